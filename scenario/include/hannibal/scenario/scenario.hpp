@@ -1,0 +1,173 @@
+// The scenario: what a run is. Parsed and validated from YAML by parse.hpp; every field
+// here has its default filled in after parsing, so consumers never see "unset" values
+// except where std::optional says so.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace hannibal::scenario {
+
+enum class Mode { lockstep, realtime };
+enum class Gait { stand, slow_wave, ripple, tripod };
+enum class Direction { forward, backward };
+
+std::string_view to_string(Mode m) noexcept;
+std::string_view to_string(Gait g) noexcept;
+std::string_view to_string(Direction d) noexcept;
+std::optional<Mode> mode_from_string(std::string_view s) noexcept;
+std::optional<Gait> gait_from_string(std::string_view s) noexcept;
+std::optional<Direction> direction_from_string(std::string_view s) noexcept;
+
+// Oscillator stages per period for a gait (paper figure 9); 0 for stand.
+int stages_per_period(Gait g) noexcept;
+
+// The legs, in the order used everywhere (arrays, telemetry columns, IDL node ids 1..6).
+inline constexpr std::array<std::string_view, 6> kLegNames = {"L1", "L2", "L3", "R1", "R2", "R3"};
+// Process names, as in DESIGN.md §7.
+inline constexpr std::array<std::string_view, 9> kProcessNames = {
+    "physics", "bus", "body", "leg_L1", "leg_L2", "leg_L3", "leg_R1", "leg_R2", "leg_R3"};
+bool is_process_name(std::string_view s) noexcept;
+
+// A timeline entry of `commands`: any subset of gait, turn and direction at sim time t.
+struct Command {
+  double t = 0.0;
+  std::optional<Gait> gait;
+  std::optional<double> turn;  // -1..1, positive turns left
+  std::optional<Direction> direction;
+  int line = 0;  // where it came from, for messages
+};
+
+enum class TerrainType { box, gap, cliff, slope, rocks };
+std::string_view to_string(TerrainType t) noexcept;
+
+// One terrain feature. x is metres ahead of the start (the robot starts at the origin
+// facing +x). Only the fields of its type are meaningful; the others keep defaults.
+struct TerrainFeature {
+  TerrainType type = TerrainType::box;
+  double x = 0.0;
+  double y = 0.0;           // box, rocks: lateral centre
+  double length = 0.0;      // box, slope, rocks: extent along x
+  double width = 0.0;       // box, rocks: extent along y; gap: extent along x
+  double height = 0.0;      // box
+  double depth = 0.0;       // cliff: drop; gap: trench depth (default 0.2 m)
+  double angle_deg = 0.0;   // slope: positive = incline (uphill), negative = decline
+  double density = 0.0;     // rocks: rocks per square metre
+  double max_height = 0.0;  // rocks: tallest rock
+  std::uint32_t seed = 0;   // rocks: 0 = derive from the scenario seed
+  int line = 0;
+};
+
+// Gilbert–Elliott burst loss: a two-state Markov chain evaluated per frame.
+struct BurstLoss {
+  double p_enter = 0.0;      // P(good -> bad) per frame
+  double p_exit = 1.0;       // P(bad -> good) per frame; mean burst length = 1/p_exit
+  double loss_in_bad = 1.0;  // loss probability while bad
+};
+
+struct BusConfig {
+  double bitrate_bps = 100000.0;  // paper §2.4
+  double duty_cap = 0.30;         // fraction of bus time transactions may use (paper §2.4)
+  double duty_window_ms = 100.0;  // the cap holds over every window of this length
+  double latency_ms = 0.0;        // added to every delivery
+  double jitter_ms = 0.0;         // uniform 0..jitter added to every delivery
+  double loss = 0.0;              // independent per-frame loss probability
+  BurstLoss burst;                // off unless p_enter > 0
+  double corruption = 0.0;        // per-frame probability of one flipped payload bit
+  double duplication = 0.0;       // per-frame probability of a second delivery
+  std::vector<std::string> partition;  // process names cut off from the bus
+  int queue_limit = 64;           // frames per node transmit queue
+};
+
+struct PhysicsConfig {
+  double step_ms = 1.0;          // physics step; the control tick is split into substeps
+  int solver_iterations = 10;
+  double friction = 1.0;
+  bool sensor_noise = false;     // Gaussian noise and bias per sensor type
+  enum class AbsentPolicy { hold, limp } absent_policy = AbsentPolicy::hold;
+};
+
+struct ControllerConfig {
+  double tick_ms = 10.0;   // control tick T
+  double stage_s = 0.6;    // oscillator clock stage (paper §6.1)
+  double stride_m = 0.10;  // |PEP - AEP|
+};
+
+struct LockstepConfig {
+  double deadline_ms = 500.0;  // wall-clock wait before a silent node is declared absent
+  double realtime_factor = 1.0;  // realtime mode: sim seconds per wall second
+};
+
+enum class FaultAction {
+  kill,      // SIGKILL the process
+  restart,   // start it again
+  pause,     // SIGSTOP
+  resume,    // SIGCONT
+  sensor,    // sensor fault on a leg or the body (physics)
+  joint,     // joint fault: locked or limp (physics)
+  bus,       // change bus knobs at run time
+  partition, // cut a node off the bus
+  heal,      // end a partition
+};
+std::string_view to_string(FaultAction a) noexcept;
+
+enum class SensorFaultKind { stuck, noise, bias, dead, clear };
+enum class JointFaultKind { locked, limp, clear };
+enum class JointId { lift, swing, extension, spine };
+std::string_view to_string(SensorFaultKind k) noexcept;
+std::string_view to_string(JointFaultKind k) noexcept;
+std::string_view to_string(JointId j) noexcept;
+
+struct Fault {
+  double t = 0.0;
+  FaultAction action = FaultAction::kill;
+  std::string target;            // process name (kill/restart/pause/resume/partition/heal),
+                                 // leg name "L1".."R3" or "body" (sensor/joint)
+  // sensor faults
+  SensorFaultKind sensor_kind = SensorFaultKind::stuck;
+  std::string channel = "all";   // e.g. "ankle", "load", "joint_angle", "inclinometer"
+  double value = 0.0;            // stuck value, bias, or noise sigma
+  // joint faults
+  JointFaultKind joint_kind = JointFaultKind::locked;
+  JointId joint = JointId::lift;
+  // bus faults: only the fields present in the file are changed
+  std::optional<double> bus_loss, bus_latency_ms, bus_jitter_ms, bus_corruption,
+      bus_duplication, bus_bitrate_bps, bus_duty_cap;
+  int line = 0;
+};
+
+struct Expect {
+  std::optional<double> min_distance_m;
+  std::optional<double> max_distance_m;
+  bool no_fall = false;
+  std::optional<double> max_abs_roll_deg;
+  std::optional<double> max_abs_pitch_deg;
+  std::optional<double> min_heading_change_deg;  // signed: positive = left
+  std::optional<double> max_bus_utilization;
+  std::optional<double> duty_factor_tolerance;   // check duty factor = (M-2)/M within this
+};
+
+struct Scenario {
+  std::string name;
+  std::string source_file;  // where it was read from ("" if built in code)
+  double duration_s = 20.0;
+  std::uint64_t seed = 1;
+  Mode mode = Mode::lockstep;
+  Gait gait = Gait::tripod;
+  Direction direction = Direction::forward;
+  double turn = 0.0;
+  std::vector<Command> commands;
+  std::vector<TerrainFeature> terrain;
+  BusConfig bus;
+  PhysicsConfig physics;
+  ControllerConfig controller;
+  LockstepConfig lockstep;
+  std::vector<Fault> faults;
+  Expect expect;
+};
+
+}  // namespace hannibal::scenario

@@ -1,1 +1,3 @@
-# placeholder: filled in by the transport work
+hannibal_add_library(transport
+  SOURCES src/error.cpp src/config.cpp src/qos.cpp src/dds.cpp src/signals.cpp src/types.cpp
+  DEPS hannibal::idl CycloneDDS::ddsc Threads::Threads)

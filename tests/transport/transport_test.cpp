@@ -1,0 +1,182 @@
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <future>
+#include <set>
+#include <string>
+#include <thread>
+
+#include "hannibal/transport/config.hpp"
+#include "hannibal/transport/dds.hpp"
+#include "hannibal/transport/error.hpp"
+#include "hannibal/transport/types.hpp"
+
+using namespace hannibal::transport;
+
+namespace {
+
+std::uint32_t test_domain(int offset) {
+  // Unique per test process and test, so parallel ctest runs never hear each other.
+  return choose_free_domain_id(static_cast<std::uint64_t>(getpid()) * 7u + static_cast<std::uint64_t>(offset));
+}
+
+pid_t spawn_peer(std::uint32_t domain, long count) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string d = std::to_string(domain);
+    const std::string c = std::to_string(count);
+    execl(TRANSPORT_PEER_PATH, "transport_peer", "--domain", d.c_str(), "--count", c.c_str(), "--timeout", "30",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+// Sends `count` pings tagged with `tag` and collects pongs; returns the set of sequence
+// numbers received back and counts samples carrying a foreign tag.
+struct ExchangeResult {
+  std::set<std::uint32_t> received;
+  int foreign = 0;
+};
+
+ExchangeResult exchange(std::uint32_t domain, std::int32_t tag, std::uint32_t count) {
+  ExchangeResult result;
+  Participant participant(domain);
+  Topic<hannibal_msg_RunControl> ping(participant, "ping", qos::reliable_keep_all());
+  Topic<hannibal_msg_RunControl> pong(participant, "pong", qos::reliable_keep_all());
+  Writer<hannibal_msg_RunControl> writer(participant, ping, qos::reliable_keep_all());
+  Reader<hannibal_msg_RunControl> reader(participant, pong, qos::reliable_keep_all());
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while ((writer.matched_readers() == 0 || reader.matched_writers() == 0) &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (writer.matched_readers() == 0) return result;
+  for (std::uint32_t i = 0; i < count; ++i) {
+    hannibal_msg_RunControl s{};
+    s.seq = i;
+    s.ivalue = tag;
+    s.kind = hannibal_msg_CONTROL_START;
+    EXPECT_GE(writer.write(s), 0);
+  }
+  WaitSet waitset(participant);
+  waitset.attach(reader.condition(), 1);
+  while (result.received.size() < count && std::chrono::steady_clock::now() < deadline) {
+    std::array<dds_attach_t, 2> fired{};
+    waitset.wait(fired, DDS_MSECS(100));
+    reader.take([&](const hannibal_msg_RunControl& s, const dds_sample_info_t&) {
+      if (s.ivalue != tag) ++result.foreign;
+      result.received.insert(s.seq);
+    });
+  }
+  return result;
+}
+
+}  // namespace
+
+TEST(Transport, CheckTurnsCodesIntoText) {
+  EXPECT_EQ(check(5, "x"), 5);
+  try {
+    check(DDS_RETCODE_TIMEOUT, "dds_waitset_wait");
+    FAIL() << "check did not throw";
+  } catch (const DdsError& e) {
+    EXPECT_EQ(e.code(), DDS_RETCODE_TIMEOUT);
+    EXPECT_NE(std::string(e.what()).find("dds_waitset_wait"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("Timeout"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Transport, ConfigIsLoopbackUnicastOnly) {
+  const std::string xml = cyclone_config_xml(42);
+  EXPECT_NE(xml.find("<Domain id=\"42\">"), std::string::npos);
+  EXPECT_NE(xml.find("name=\"lo\""), std::string::npos);
+  EXPECT_NE(xml.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos);
+  EXPECT_NE(xml.find("<Peer address=\"127.0.0.1\"/>"), std::string::npos);
+}
+
+TEST(Transport, TypedWriteTakeInOneProcess) {
+  Participant participant(test_domain(1));
+  Topic<hannibal_msg_LegCommand> topic(participant, topics::leg_command(2), qos::lockstep());
+  Writer<hannibal_msg_LegCommand> writer(participant, topic, qos::lockstep());
+  Reader<hannibal_msg_LegCommand> reader(participant, topic, qos::lockstep());
+  hannibal_msg_LegCommand cmd{};
+  cmd.node = 2;
+  cmd.tick = 77;
+  cmd.target[1] = 0.25;
+  cmd.clock = 3;
+  cmd.recovery = true;
+  ASSERT_GE(writer.write(cmd), 0);
+  WaitSet waitset(participant);
+  waitset.attach(reader.condition(), 9);
+  std::array<dds_attach_t, 2> fired{};
+  ASSERT_EQ(waitset.wait(fired, DDS_SECS(5)), 1);
+  EXPECT_EQ(fired[0], 9);
+  int n = 0;
+  reader.take([&](const hannibal_msg_LegCommand& s, const dds_sample_info_t&) {
+    ++n;
+    EXPECT_EQ(s.node, 2);
+    EXPECT_EQ(s.tick, 77u);
+    EXPECT_DOUBLE_EQ(s.target[1], 0.25);
+    EXPECT_EQ(s.clock, 3);
+    EXPECT_TRUE(s.recovery);
+  });
+  EXPECT_EQ(n, 1);
+  // Nothing left: the wait times out.
+  EXPECT_EQ(waitset.wait(fired, DDS_MSECS(50)), 0);
+}
+
+TEST(Transport, GuardConditionWakesWaitSet) {
+  Participant participant(test_domain(2));
+  GuardCondition guard(participant);
+  WaitSet waitset(participant);
+  waitset.attach(guard.handle(), 5);
+  std::thread t([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    guard.trigger();
+  });
+  std::array<dds_attach_t, 2> fired{};
+  EXPECT_EQ(waitset.wait(fired, DDS_SECS(5)), 1);
+  EXPECT_EQ(fired[0], 5);
+  t.join();
+}
+
+TEST(Transport, TwoProcessesExchangeThousandSamplesWithNoneLost) {
+  const std::uint32_t domain = test_domain(3);
+  const pid_t peer = spawn_peer(domain, 1000);
+  const ExchangeResult r = exchange(domain, 11, 1000);
+  EXPECT_EQ(r.received.size(), 1000u);
+  EXPECT_EQ(r.foreign, 0);
+  if (!r.received.empty()) {
+    EXPECT_EQ(*r.received.begin(), 0u);
+    EXPECT_EQ(*r.received.rbegin(), 999u);
+  }
+  EXPECT_EQ(wait_exit(peer), 0);
+}
+
+TEST(Transport, ExchangesOnDifferentDomainsDoNotHearEachOther) {
+  const std::uint32_t d1 = test_domain(4);
+  std::uint32_t d2 = test_domain(5);
+  if (d2 == d1) d2 = 1 + d1 % (kMaxDomainId - 1);
+  ASSERT_NE(d1, d2);
+  const pid_t p1 = spawn_peer(d1, 500);
+  const pid_t p2 = spawn_peer(d2, 500);
+  auto f1 = std::async(std::launch::async, [&] { return exchange(d1, 1, 500); });
+  auto f2 = std::async(std::launch::async, [&] { return exchange(d2, 2, 500); });
+  const ExchangeResult r1 = f1.get();
+  const ExchangeResult r2 = f2.get();
+  EXPECT_EQ(r1.received.size(), 500u);
+  EXPECT_EQ(r2.received.size(), 500u);
+  EXPECT_EQ(r1.foreign, 0) << "domain " << d1 << " heard domain " << d2;
+  EXPECT_EQ(r2.foreign, 0) << "domain " << d2 << " heard domain " << d1;
+  EXPECT_EQ(wait_exit(p1), 0);
+  EXPECT_EQ(wait_exit(p2), 0);
+}

@@ -1,0 +1,39 @@
+// QoS presets. Owned by a small RAII type so that a preset can be tweaked before use.
+#pragma once
+
+#include <dds/dds.h>
+
+#include <cstdint>
+
+namespace hannibal::transport {
+
+class Qos {
+ public:
+  Qos();
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  Qos(Qos&& other) noexcept;
+  Qos& operator=(Qos&&) = delete;
+  ~Qos();
+  dds_qos_t* get() const noexcept { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+namespace qos {
+// Per-tick streams of the lockstep barrier: reliable, keep-last `depth` (deep enough that a
+// slow reader never loses a tick), volatile.
+Qos lockstep(std::int32_t depth = 64);
+// Heartbeats and progress: keep-last 1, best effort is not enough for the final state, so
+// reliable with transient-local durability.
+Qos status();
+// Run control from the launcher: reliable, keep-all, transient-local so that a process
+// that starts (or restarts) late still sees the commands already issued.
+Qos control();
+// Bulk transfer where nothing may be lost: reliable keep-all (the writer blocks up to
+// `max_blocking` when the reader falls behind).
+Qos reliable_keep_all();
+}  // namespace qos
+
+}  // namespace hannibal::transport

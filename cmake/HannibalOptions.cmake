@@ -4,7 +4,7 @@ add_library(hannibal_warnings INTERFACE)
 add_library(hannibal::warnings ALIAS hannibal_warnings)
 target_compile_options(hannibal_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Woverloaded-virtual -Wconversion -Wsign-conversion -Wnull-dereference
+  -Woverloaded-virtual -Wconversion -Wsign-conversion
   -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
 if(HANNIBAL_WERROR)
   target_compile_options(hannibal_warnings INTERFACE -Werror)

@@ -1,0 +1,489 @@
+#include "hannibal/scenario/parse.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace hannibal::scenario {
+
+ScenarioError::ScenarioError(std::string file, int line, int column, std::string key, std::string problem)
+    : std::runtime_error(file + ":" + std::to_string(line) + ":" + std::to_string(column) + ": " +
+                         (key.empty() ? std::string() : "key '" + key + "': ") + problem),
+      file_(std::move(file)),
+      line_(line),
+      column_(column),
+      key_(std::move(key)),
+      problem_(std::move(problem)) {}
+
+namespace {
+
+// Walks the YAML tree with the file name and the dotted key path at hand, so that every
+// error can say where it is.
+class Reader {
+ public:
+  explicit Reader(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
+    const YAML::Mark mark = node.Mark();
+    const int line = mark.line >= 0 ? mark.line + 1 : 0;
+    const int column = mark.column >= 0 ? mark.column + 1 : 0;
+    throw ScenarioError(file_, line, column, key, problem);
+  }
+
+  static std::string text_of(const YAML::Node& node) {
+    if (node.IsScalar()) return node.Scalar();
+    if (node.IsSequence()) return "a list";
+    if (node.IsMap()) return "a mapping";
+    return "nothing";
+  }
+
+  void expect_map(const YAML::Node& node, const std::string& key) const {
+    if (!node.IsMap()) fail(node, key, "expected a mapping, got " + text_of(node));
+  }
+
+  // Rejects keys that are not in `allowed`, naming the allowed ones.
+  void only_keys(const YAML::Node& node, const std::string& prefix, std::initializer_list<const char*> allowed) const {
+    std::set<std::string> seen;
+    for (const auto& kv : node) {
+      const std::string k = kv.first.as<std::string>();
+      const std::string full = prefix.empty() ? k : prefix + "." + k;
+      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; })) {
+        std::string list;
+        for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+        fail(kv.first, full, "unknown key; expected one of: " + list);
+      }
+      if (!seen.insert(k).second) fail(kv.first, full, "duplicate key");
+    }
+  }
+
+  double number(const YAML::Node& node, const std::string& key, double lo, double hi) const {
+    double v = 0.0;
+    if (!node.IsScalar() || !YAML::convert<double>::decode(node, v) || !std::isfinite(v)) {
+      fail(node, key, "expected a number in [" + fmt(lo) + ", " + fmt(hi) + "], got '" + text_of(node) + "'");
+    }
+    if (v < lo || v > hi) {
+      fail(node, key, "expected a number in [" + fmt(lo) + ", " + fmt(hi) + "], got '" + node.Scalar() + "'");
+    }
+    return v;
+  }
+
+  double positive(const YAML::Node& node, const std::string& key, double hi) const {
+    const double v = number(node, key, 0.0, hi);
+    if (v <= 0.0) fail(node, key, "expected a number in (0, " + fmt(hi) + "], got '" + node.Scalar() + "'");
+    return v;
+  }
+
+  long long integer(const YAML::Node& node, const std::string& key, long long lo, long long hi) const {
+    long long v = 0;
+    if (!node.IsScalar() || !YAML::convert<long long>::decode(node, v)) {
+      fail(node, key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" +
+                          text_of(node) + "'");
+    }
+    if (v < lo || v > hi) {
+      fail(node, key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" +
+                          node.Scalar() + "'");
+    }
+    return v;
+  }
+
+  bool boolean(const YAML::Node& node, const std::string& key) const {
+    bool v = false;
+    if (!node.IsScalar() || !YAML::convert<bool>::decode(node, v)) {
+      fail(node, key, "expected true or false, got '" + text_of(node) + "'");
+    }
+    return v;
+  }
+
+  std::string string(const YAML::Node& node, const std::string& key) const {
+    if (!node.IsScalar() || node.Scalar().empty()) fail(node, key, "expected a non-empty string, got " + text_of(node));
+    return node.Scalar();
+  }
+
+  template <typename T>
+  T choice(const YAML::Node& node, const std::string& key, std::optional<T> (*from)(std::string_view),
+           const char* allowed) const {
+    if (node.IsScalar()) {
+      if (auto v = from(node.Scalar())) return *v;
+    }
+    fail(node, key, std::string("expected one of ") + allowed + ", got '" + text_of(node) + "'");
+  }
+
+  static std::string fmt(double v) {
+    std::ostringstream os;
+    os << v;
+    return os.str();
+  }
+
+ private:
+  std::string file_;
+};
+
+std::optional<SensorFaultKind> sensor_kind_from(std::string_view s) {
+  for (auto k : {SensorFaultKind::stuck, SensorFaultKind::noise, SensorFaultKind::bias, SensorFaultKind::dead,
+                 SensorFaultKind::clear}) {
+    if (s == to_string(k)) return k;
+  }
+  return std::nullopt;
+}
+std::optional<JointFaultKind> joint_kind_from(std::string_view s) {
+  for (auto k : {JointFaultKind::locked, JointFaultKind::limp, JointFaultKind::clear}) {
+    if (s == to_string(k)) return k;
+  }
+  return std::nullopt;
+}
+std::optional<JointId> joint_from(std::string_view s) {
+  for (auto k : {JointId::lift, JointId::swing, JointId::extension, JointId::spine}) {
+    if (s == to_string(k)) return k;
+  }
+  return std::nullopt;
+}
+std::optional<TerrainType> terrain_from(std::string_view s) {
+  for (auto k : {TerrainType::box, TerrainType::gap, TerrainType::cliff, TerrainType::slope, TerrainType::rocks}) {
+    if (s == to_string(k)) return k;
+  }
+  return std::nullopt;
+}
+std::optional<PhysicsConfig::AbsentPolicy> absent_from(std::string_view s) {
+  if (s == "hold") return PhysicsConfig::AbsentPolicy::hold;
+  if (s == "limp") return PhysicsConfig::AbsentPolicy::limp;
+  return std::nullopt;
+}
+
+bool is_leg_or_body(std::string_view s) {
+  return s == "body" || std::find(kLegNames.begin(), kLegNames.end(), s) != kLegNames.end();
+}
+bool is_controller_process(std::string_view s) { return is_process_name(s) && s != "physics" && s != "bus"; }
+
+constexpr double kMaxX = 100.0;
+
+void parse_bus(const Reader& r, const YAML::Node& node, const std::string& p, BusConfig& bus) {
+  r.expect_map(node, p);
+  r.only_keys(node, p,
+              {"bitrate_bps", "duty_cap", "duty_window_ms", "latency_ms", "jitter_ms", "loss", "burst", "corruption",
+               "duplication", "partition", "queue_limit"});
+  if (auto n = node["bitrate_bps"]) bus.bitrate_bps = r.number(n, p + ".bitrate_bps", 1000.0, 10e6);
+  if (auto n = node["duty_cap"]) bus.duty_cap = r.positive(n, p + ".duty_cap", 1.0);
+  if (auto n = node["duty_window_ms"]) bus.duty_window_ms = r.number(n, p + ".duty_window_ms", 0.1, 10000.0);
+  if (auto n = node["latency_ms"]) bus.latency_ms = r.number(n, p + ".latency_ms", 0.0, 10000.0);
+  if (auto n = node["jitter_ms"]) bus.jitter_ms = r.number(n, p + ".jitter_ms", 0.0, 10000.0);
+  if (auto n = node["loss"]) bus.loss = r.number(n, p + ".loss", 0.0, 1.0);
+  if (auto n = node["corruption"]) bus.corruption = r.number(n, p + ".corruption", 0.0, 1.0);
+  if (auto n = node["duplication"]) bus.duplication = r.number(n, p + ".duplication", 0.0, 1.0);
+  if (auto n = node["queue_limit"]) bus.queue_limit = static_cast<int>(r.integer(n, p + ".queue_limit", 1, 100000));
+  if (auto n = node["burst"]) {
+    r.expect_map(n, p + ".burst");
+    r.only_keys(n, p + ".burst", {"p_enter", "p_exit", "loss_in_bad"});
+    if (auto m = n["p_enter"]) bus.burst.p_enter = r.number(m, p + ".burst.p_enter", 0.0, 1.0);
+    if (auto m = n["p_exit"]) bus.burst.p_exit = r.positive(m, p + ".burst.p_exit", 1.0);
+    if (auto m = n["loss_in_bad"]) bus.burst.loss_in_bad = r.number(m, p + ".burst.loss_in_bad", 0.0, 1.0);
+  }
+  if (auto n = node["partition"]) {
+    if (!n.IsSequence()) r.fail(n, p + ".partition", "expected a list of process names, got " + Reader::text_of(n));
+    bus.partition.clear();
+    for (const auto& item : n) {
+      const std::string name = r.string(item, p + ".partition");
+      if (!is_controller_process(name)) {
+        r.fail(item, p + ".partition", "expected body or leg_L1 .. leg_R3, got '" + name + "'");
+      }
+      bus.partition.push_back(name);
+    }
+  }
+}
+
+Command parse_command(const Reader& r, const YAML::Node& node, const std::string& p, double duration) {
+  r.expect_map(node, p);
+  r.only_keys(node, p, {"t", "gait", "turn", "direction"});
+  Command c;
+  c.line = node.Mark().line + 1;
+  if (!node["t"]) r.fail(node, p + ".t", "missing: every command needs a time t (sim seconds)");
+  c.t = r.number(node["t"], p + ".t", 0.0, duration);
+  if (auto n = node["gait"]) c.gait = r.choice(n, p + ".gait", &gait_from_string, "stand, slow_wave, ripple, tripod");
+  if (auto n = node["turn"]) c.turn = r.number(n, p + ".turn", -1.0, 1.0);
+  if (auto n = node["direction"]) c.direction = r.choice(n, p + ".direction", &direction_from_string, "forward, backward");
+  if (!c.gait && !c.turn && !c.direction) r.fail(node, p, "a command needs at least one of gait, turn, direction");
+  return c;
+}
+
+TerrainFeature parse_terrain(const Reader& r, const YAML::Node& node, const std::string& p) {
+  r.expect_map(node, p);
+  if (!node["type"]) r.fail(node, p + ".type", "missing: expected one of box, gap, cliff, slope, rocks");
+  TerrainFeature f;
+  f.line = node.Mark().line + 1;
+  f.type = r.choice(node["type"], p + ".type", &terrain_from, "box, gap, cliff, slope, rocks");
+  auto need = [&](const char* key) -> YAML::Node {
+    YAML::Node n = node[key];
+    if (!n) r.fail(node, p + "." + key, std::string("missing: a ") + std::string(to_string(f.type)) + " needs " + key);
+    return n;
+  };
+  switch (f.type) {
+    case TerrainType::box:
+      r.only_keys(node, p, {"type", "x", "y", "length", "width", "height"});
+      f.x = r.number(need("x"), p + ".x", -kMaxX, kMaxX);
+      if (auto n = node["y"]) f.y = r.number(n, p + ".y", -kMaxX, kMaxX);
+      f.length = r.positive(need("length"), p + ".length", 50.0);
+      f.width = r.positive(need("width"), p + ".width", 50.0);
+      f.height = r.positive(need("height"), p + ".height", 2.0);
+      break;
+    case TerrainType::gap:
+      r.only_keys(node, p, {"type", "x", "width", "depth"});
+      f.x = r.number(need("x"), p + ".x", -kMaxX, kMaxX);
+      f.width = r.positive(need("width"), p + ".width", 5.0);
+      f.depth = 0.2;
+      if (auto n = node["depth"]) f.depth = r.positive(n, p + ".depth", 5.0);
+      break;
+    case TerrainType::cliff:
+      r.only_keys(node, p, {"type", "x", "depth"});
+      f.x = r.number(need("x"), p + ".x", -kMaxX, kMaxX);
+      f.depth = r.positive(need("depth"), p + ".depth", 5.0);
+      break;
+    case TerrainType::slope:
+      r.only_keys(node, p, {"type", "x", "length", "angle_deg"});
+      f.x = r.number(need("x"), p + ".x", -kMaxX, kMaxX);
+      f.length = r.positive(need("length"), p + ".length", 50.0);
+      f.angle_deg = r.number(need("angle_deg"), p + ".angle_deg", -45.0, 45.0);
+      if (f.angle_deg == 0.0) r.fail(node["angle_deg"], p + ".angle_deg", "expected a non-zero angle in [-45, 45]");
+      break;
+    case TerrainType::rocks:
+      r.only_keys(node, p, {"type", "x", "y", "length", "width", "density", "max_height", "seed"});
+      f.x = r.number(need("x"), p + ".x", -kMaxX, kMaxX);
+      if (auto n = node["y"]) f.y = r.number(n, p + ".y", -kMaxX, kMaxX);
+      f.length = r.positive(need("length"), p + ".length", 50.0);
+      f.width = r.positive(need("width"), p + ".width", 50.0);
+      f.density = r.positive(need("density"), p + ".density", 1000.0);
+      f.max_height = r.positive(need("max_height"), p + ".max_height", 0.5);
+      if (auto n = node["seed"]) f.seed = static_cast<std::uint32_t>(r.integer(n, p + ".seed", 0, 0xffffffffLL));
+      break;
+  }
+  return f;
+}
+
+Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p, double duration) {
+  r.expect_map(node, p);
+  Fault f;
+  f.line = node.Mark().line + 1;
+  if (!node["t"]) r.fail(node, p + ".t", "missing: every fault needs a time t (sim seconds)");
+  f.t = r.number(node["t"], p + ".t", 0.0, duration);
+  static const std::map<std::string, FaultAction> kProcessActions = {
+      {"kill", FaultAction::kill},   {"restart", FaultAction::restart},     {"pause", FaultAction::pause},
+      {"resume", FaultAction::resume}, {"partition", FaultAction::partition}, {"heal", FaultAction::heal}};
+  int actions = 0;
+  for (const auto& kv : node) {
+    const std::string k = kv.first.as<std::string>();
+    if (k != "t") ++actions;
+  }
+  if (actions != 1) {
+    r.fail(node, p, "expected exactly one action besides t: kill, restart, pause, resume, partition, heal, sensor, "
+                    "joint or bus");
+  }
+  for (const auto& kv : node) {
+    const std::string k = kv.first.as<std::string>();
+    if (k == "t") continue;
+    const std::string key = p + "." + k;
+    if (auto it = kProcessActions.find(k); it != kProcessActions.end()) {
+      f.action = it->second;
+      f.target = r.string(kv.second, key);
+      const bool controller_only = f.action == FaultAction::partition || f.action == FaultAction::heal;
+      if (controller_only ? !is_controller_process(f.target) : !is_process_name(f.target)) {
+        r.fail(kv.second, key,
+               std::string("expected a process name (") + (controller_only ? "" : "physics, bus, ") +
+                   "body, leg_L1 .. leg_R3), got '" + f.target + "'");
+      }
+      if ((f.action == FaultAction::kill || f.action == FaultAction::restart) && !is_controller_process(f.target)) {
+        r.fail(kv.second, key, "only controller processes (body, leg_L1 .. leg_R3) can be killed or restarted; got '" +
+                                   f.target + "'");
+      }
+    } else if (k == "sensor") {
+      f.action = FaultAction::sensor;
+      const YAML::Node& n = kv.second;
+      r.expect_map(n, key);
+      r.only_keys(n, key, {"leg", "kind", "channel", "value"});
+      if (!n["leg"]) r.fail(n, key + ".leg", "missing: expected L1 .. R3 or body");
+      f.target = r.string(n["leg"], key + ".leg");
+      if (!is_leg_or_body(f.target)) r.fail(n["leg"], key + ".leg", "expected L1 .. R3 or body, got '" + f.target + "'");
+      if (!n["kind"]) r.fail(n, key + ".kind", "missing: expected stuck, noise, bias, dead or clear");
+      f.sensor_kind = r.choice(n["kind"], key + ".kind", &sensor_kind_from, "stuck, noise, bias, dead, clear");
+      if (auto m = n["channel"]) {
+        f.channel = r.string(m, key + ".channel");
+        static const std::set<std::string> kChannels = {"all",   "joint_angle", "joint_velocity", "load",
+                                                        "force", "ankle",       "inclinometer",   "spine"};
+        if (!kChannels.count(f.channel)) {
+          r.fail(m, key + ".channel",
+                 "expected all, joint_angle, joint_velocity, load, force, ankle, inclinometer or spine, got '" +
+                     f.channel + "'");
+        }
+      }
+      if (auto m = n["value"]) f.value = r.number(m, key + ".value", -1e6, 1e6);
+    } else if (k == "joint") {
+      f.action = FaultAction::joint;
+      const YAML::Node& n = kv.second;
+      r.expect_map(n, key);
+      r.only_keys(n, key, {"leg", "joint", "kind"});
+      if (!n["leg"]) r.fail(n, key + ".leg", "missing: expected L1 .. R3 or body");
+      f.target = r.string(n["leg"], key + ".leg");
+      if (!is_leg_or_body(f.target)) r.fail(n["leg"], key + ".leg", "expected L1 .. R3 or body, got '" + f.target + "'");
+      if (!n["joint"]) r.fail(n, key + ".joint", "missing: expected lift, swing, extension or spine");
+      f.joint = r.choice(n["joint"], key + ".joint", &joint_from, "lift, swing, extension, spine");
+      if ((f.joint == JointId::spine) != (f.target == "body")) {
+        r.fail(n["joint"], key + ".joint", "the spine joint belongs to body; legs have lift, swing, extension");
+      }
+      if (!n["kind"]) r.fail(n, key + ".kind", "missing: expected locked, limp or clear");
+      f.joint_kind = r.choice(n["kind"], key + ".kind", &joint_kind_from, "locked, limp, clear");
+    } else if (k == "bus") {
+      f.action = FaultAction::bus;
+      const YAML::Node& n = kv.second;
+      r.expect_map(n, key);
+      r.only_keys(n, key, {"loss", "latency_ms", "jitter_ms", "corruption", "duplication", "bitrate_bps", "duty_cap"});
+      if (auto m = n["loss"]) f.bus_loss = r.number(m, key + ".loss", 0.0, 1.0);
+      if (auto m = n["latency_ms"]) f.bus_latency_ms = r.number(m, key + ".latency_ms", 0.0, 10000.0);
+      if (auto m = n["jitter_ms"]) f.bus_jitter_ms = r.number(m, key + ".jitter_ms", 0.0, 10000.0);
+      if (auto m = n["corruption"]) f.bus_corruption = r.number(m, key + ".corruption", 0.0, 1.0);
+      if (auto m = n["duplication"]) f.bus_duplication = r.number(m, key + ".duplication", 0.0, 1.0);
+      if (auto m = n["bitrate_bps"]) f.bus_bitrate_bps = r.number(m, key + ".bitrate_bps", 1000.0, 10e6);
+      if (auto m = n["duty_cap"]) f.bus_duty_cap = r.positive(m, key + ".duty_cap", 1.0);
+      if (n.size() == 0) r.fail(n, key, "expected at least one bus knob");
+    } else {
+      r.fail(kv.first, key,
+             "unknown key; expected one of: t, kill, restart, pause, resume, partition, heal, sensor, joint, bus");
+    }
+  }
+  return f;
+}
+
+void parse_expect(const Reader& r, const YAML::Node& node, const std::string& p, Expect& e) {
+  r.expect_map(node, p);
+  r.only_keys(node, p,
+              {"min_distance_m", "max_distance_m", "no_fall", "max_abs_roll_deg", "max_abs_pitch_deg",
+               "min_heading_change_deg", "max_bus_utilization", "duty_factor_tolerance"});
+  if (auto n = node["min_distance_m"]) e.min_distance_m = r.number(n, p + ".min_distance_m", -1000.0, 1000.0);
+  if (auto n = node["max_distance_m"]) e.max_distance_m = r.number(n, p + ".max_distance_m", -1000.0, 1000.0);
+  if (auto n = node["no_fall"]) e.no_fall = r.boolean(n, p + ".no_fall");
+  if (auto n = node["max_abs_roll_deg"]) e.max_abs_roll_deg = r.number(n, p + ".max_abs_roll_deg", 0.0, 180.0);
+  if (auto n = node["max_abs_pitch_deg"]) e.max_abs_pitch_deg = r.number(n, p + ".max_abs_pitch_deg", 0.0, 180.0);
+  if (auto n = node["min_heading_change_deg"]) {
+    e.min_heading_change_deg = r.number(n, p + ".min_heading_change_deg", -3600.0, 3600.0);
+  }
+  if (auto n = node["max_bus_utilization"]) e.max_bus_utilization = r.number(n, p + ".max_bus_utilization", 0.0, 1.0);
+  if (auto n = node["duty_factor_tolerance"]) {
+    e.duty_factor_tolerance = r.positive(n, p + ".duty_factor_tolerance", 1.0);
+  }
+}
+
+std::string stem_of(const std::string& file) {
+  const std::filesystem::path path(file);
+  std::string s = path.stem().string();
+  return s.empty() ? "scenario" : s;
+}
+
+}  // namespace
+
+Scenario parse_scenario(std::string_view yaml_text, const std::string& file_name) {
+  const Reader r(file_name);
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(yaml_text));
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(file_name, e.mark.line + 1, e.mark.column + 1, "", "YAML syntax error: " + e.msg);
+  }
+  Scenario s;
+  s.source_file = file_name;
+  s.name = stem_of(file_name);
+  if (!root || root.IsNull()) return s;  // an empty file is the all-defaults scenario
+  r.expect_map(root, "");
+  r.only_keys(root, "",
+              {"name", "duration_s", "seed", "mode", "gait", "direction", "turn", "commands", "terrain", "bus",
+               "physics", "controller", "lockstep", "faults", "expect"});
+  if (auto n = root["name"]) {
+    s.name = r.string(n, "name");
+    const bool ok = std::all_of(s.name.begin(), s.name.end(), [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+    });
+    if (!ok) r.fail(n, "name", "expected letters, digits, '_', '-' or '.', got '" + s.name + "'");
+  }
+  if (auto n = root["duration_s"]) s.duration_s = r.positive(n, "duration_s", 3600.0);
+  if (auto n = root["seed"]) s.seed = static_cast<std::uint64_t>(r.integer(n, "seed", 0, std::numeric_limits<long long>::max()));
+  if (auto n = root["mode"]) s.mode = r.choice(n, "mode", &mode_from_string, "lockstep, realtime");
+  if (auto n = root["gait"]) s.gait = r.choice(n, "gait", &gait_from_string, "stand, slow_wave, ripple, tripod");
+  if (auto n = root["direction"]) s.direction = r.choice(n, "direction", &direction_from_string, "forward, backward");
+  if (auto n = root["turn"]) s.turn = r.number(n, "turn", -1.0, 1.0);
+  if (auto n = root["bus"]) parse_bus(r, n, "bus", s.bus);
+  if (auto n = root["physics"]) {
+    r.expect_map(n, "physics");
+    r.only_keys(n, "physics", {"step_ms", "solver_iterations", "friction", "sensor_noise", "absent_policy"});
+    if (auto m = n["step_ms"]) s.physics.step_ms = r.number(m, "physics.step_ms", 0.1, 10.0);
+    if (auto m = n["solver_iterations"]) {
+      s.physics.solver_iterations = static_cast<int>(r.integer(m, "physics.solver_iterations", 1, 200));
+    }
+    if (auto m = n["friction"]) s.physics.friction = r.number(m, "physics.friction", 0.0, 10.0);
+    if (auto m = n["sensor_noise"]) s.physics.sensor_noise = r.boolean(m, "physics.sensor_noise");
+    if (auto m = n["absent_policy"]) s.physics.absent_policy = r.choice(m, "physics.absent_policy", &absent_from, "hold, limp");
+  }
+  if (auto n = root["controller"]) {
+    r.expect_map(n, "controller");
+    r.only_keys(n, "controller", {"tick_ms", "stage_s", "stride_m"});
+    if (auto m = n["tick_ms"]) s.controller.tick_ms = r.number(m, "controller.tick_ms", 1.0, 100.0);
+    if (auto m = n["stage_s"]) s.controller.stage_s = r.number(m, "controller.stage_s", 0.05, 10.0);
+    if (auto m = n["stride_m"]) s.controller.stride_m = r.positive(m, "controller.stride_m", 0.3);
+  }
+  if (auto n = root["lockstep"]) {
+    r.expect_map(n, "lockstep");
+    r.only_keys(n, "lockstep", {"deadline_ms", "realtime_factor"});
+    if (auto m = n["deadline_ms"]) s.lockstep.deadline_ms = r.number(m, "lockstep.deadline_ms", 1.0, 60000.0);
+    if (auto m = n["realtime_factor"]) s.lockstep.realtime_factor = r.positive(m, "lockstep.realtime_factor", 100.0);
+  }
+  // Consistency between sections: the tick must be a whole number of physics steps and a
+  // stage a whole number of ticks, so that every process counts time the same way.
+  {
+    const double ratio = s.controller.tick_ms / s.physics.step_ms;
+    if (std::abs(ratio - std::round(ratio)) > 1e-9) {
+      const YAML::Node at = root["physics"] && root["physics"]["step_ms"] ? root["physics"]["step_ms"] : root;
+      r.fail(at, "physics.step_ms", "expected a divisor of controller.tick_ms (" + Reader::fmt(s.controller.tick_ms) +
+                                        " ms), got " + Reader::fmt(s.physics.step_ms));
+    }
+    const double stage_ticks = s.controller.stage_s * 1000.0 / s.controller.tick_ms;
+    if (std::abs(stage_ticks - std::round(stage_ticks)) > 1e-6) {
+      const YAML::Node at = root["controller"] ? root["controller"] : root;
+      r.fail(at, "controller.stage_s", "expected a whole number of control ticks (" +
+                                           Reader::fmt(s.controller.tick_ms) + " ms), got " +
+                                           Reader::fmt(s.controller.stage_s) + " s");
+    }
+  }
+  if (auto n = root["commands"]) {
+    if (!n.IsSequence()) r.fail(n, "commands", "expected a list of {t, gait|turn|direction}, got " + Reader::text_of(n));
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      s.commands.push_back(parse_command(r, n[i], "commands[" + std::to_string(i) + "]", s.duration_s));
+    }
+    std::stable_sort(s.commands.begin(), s.commands.end(), [](const Command& a, const Command& b) { return a.t < b.t; });
+  }
+  if (auto n = root["terrain"]) {
+    if (!n.IsSequence() && !n.IsNull()) r.fail(n, "terrain", "expected a list of features, got " + Reader::text_of(n));
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      s.terrain.push_back(parse_terrain(r, n[i], "terrain[" + std::to_string(i) + "]"));
+    }
+  }
+  if (auto n = root["faults"]) {
+    if (!n.IsSequence() && !n.IsNull()) r.fail(n, "faults", "expected a list of faults, got " + Reader::text_of(n));
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      s.faults.push_back(parse_fault(r, n[i], "faults[" + std::to_string(i) + "]", s.duration_s));
+    }
+    std::stable_sort(s.faults.begin(), s.faults.end(), [](const Fault& a, const Fault& b) { return a.t < b.t; });
+  }
+  if (auto n = root["expect"]) parse_expect(r, n, "expect", s.expect);
+  return s;
+}
+
+Scenario load_scenario(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw ScenarioError(path.string(), 0, 0, "", "cannot read the file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse_scenario(buffer.str(), path.string());
+}
+
+}  // namespace hannibal::scenario

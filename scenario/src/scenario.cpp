@@ -1,0 +1,103 @@
+#include "hannibal/scenario/scenario.hpp"
+
+#include <algorithm>
+
+namespace hannibal::scenario {
+
+std::string_view to_string(Mode m) noexcept { return m == Mode::lockstep ? "lockstep" : "realtime"; }
+std::string_view to_string(Gait g) noexcept {
+  switch (g) {
+    case Gait::stand: return "stand";
+    case Gait::slow_wave: return "slow_wave";
+    case Gait::ripple: return "ripple";
+    case Gait::tripod: return "tripod";
+  }
+  return "?";
+}
+std::string_view to_string(Direction d) noexcept { return d == Direction::forward ? "forward" : "backward"; }
+
+std::optional<Mode> mode_from_string(std::string_view s) noexcept {
+  if (s == "lockstep") return Mode::lockstep;
+  if (s == "realtime") return Mode::realtime;
+  return std::nullopt;
+}
+std::optional<Gait> gait_from_string(std::string_view s) noexcept {
+  for (Gait g : {Gait::stand, Gait::slow_wave, Gait::ripple, Gait::tripod}) {
+    if (s == to_string(g)) return g;
+  }
+  return std::nullopt;
+}
+std::optional<Direction> direction_from_string(std::string_view s) noexcept {
+  if (s == "forward") return Direction::forward;
+  if (s == "backward") return Direction::backward;
+  return std::nullopt;
+}
+
+int stages_per_period(Gait g) noexcept {
+  switch (g) {
+    case Gait::stand: return 0;
+    case Gait::slow_wave: return 12;
+    case Gait::ripple: return 6;
+    case Gait::tripod: return 4;
+  }
+  return 0;
+}
+
+bool is_process_name(std::string_view s) noexcept {
+  return std::find(kProcessNames.begin(), kProcessNames.end(), s) != kProcessNames.end();
+}
+
+std::string_view to_string(TerrainType t) noexcept {
+  switch (t) {
+    case TerrainType::box: return "box";
+    case TerrainType::gap: return "gap";
+    case TerrainType::cliff: return "cliff";
+    case TerrainType::slope: return "slope";
+    case TerrainType::rocks: return "rocks";
+  }
+  return "?";
+}
+
+std::string_view to_string(FaultAction a) noexcept {
+  switch (a) {
+    case FaultAction::kill: return "kill";
+    case FaultAction::restart: return "restart";
+    case FaultAction::pause: return "pause";
+    case FaultAction::resume: return "resume";
+    case FaultAction::sensor: return "sensor";
+    case FaultAction::joint: return "joint";
+    case FaultAction::bus: return "bus";
+    case FaultAction::partition: return "partition";
+    case FaultAction::heal: return "heal";
+  }
+  return "?";
+}
+std::string_view to_string(SensorFaultKind k) noexcept {
+  switch (k) {
+    case SensorFaultKind::stuck: return "stuck";
+    case SensorFaultKind::noise: return "noise";
+    case SensorFaultKind::bias: return "bias";
+    case SensorFaultKind::dead: return "dead";
+    case SensorFaultKind::clear: return "clear";
+  }
+  return "?";
+}
+std::string_view to_string(JointFaultKind k) noexcept {
+  switch (k) {
+    case JointFaultKind::locked: return "locked";
+    case JointFaultKind::limp: return "limp";
+    case JointFaultKind::clear: return "clear";
+  }
+  return "?";
+}
+std::string_view to_string(JointId j) noexcept {
+  switch (j) {
+    case JointId::lift: return "lift";
+    case JointId::swing: return "swing";
+    case JointId::extension: return "extension";
+    case JointId::spine: return "spine";
+  }
+  return "?";
+}
+
+}  // namespace hannibal::scenario

@@ -1,0 +1,189 @@
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "hannibal/scenario/parse.hpp"
+
+using namespace hannibal::scenario;
+
+namespace {
+
+// Parses `text` expecting a ScenarioError; returns it for the caller to inspect.
+ScenarioError error_of(const std::string& text) {
+  try {
+    parse_scenario(text, "bad.yaml");
+  } catch (const ScenarioError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "no error for:\n" << text;
+  return ScenarioError("", 0, 0, "", "");
+}
+
+void expect_error(const std::string& text, int line, const std::string& key, const std::string& fragment) {
+  const ScenarioError e = error_of(text);
+  EXPECT_EQ(e.file(), "bad.yaml");
+  EXPECT_EQ(e.line(), line) << e.what();
+  EXPECT_EQ(e.key(), key) << e.what();
+  EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  EXPECT_EQ(std::string(e.what()).rfind("bad.yaml:" + std::to_string(line) + ":", 0), 0u) << e.what();
+}
+
+constexpr const char* kFull = R"(name: flat_tripod
+duration_s: 20          # sim seconds
+seed: 1
+mode: lockstep          # or realtime
+gait: tripod            # stand | slow_wave | ripple | tripod at t=0
+direction: forward      # or backward
+commands:               # timeline in sim seconds
+  - {t: 8, gait: ripple}
+  - {t: 12, turn: 0.3}  # signed turn command, -1..1 (0 = straight)
+  - {t: 16, direction: backward}
+terrain:                # flat ground if empty; x is metres ahead of the start
+  - {type: box, x: 0.6, y: 0.0, length: 0.05, width: 0.40, height: 0.03}
+  - {type: gap, x: 0.8, width: 0.05}
+  - {type: cliff, x: 1.0, depth: 0.10}
+  - {type: slope, x: 0.3, length: 0.6, angle_deg: 10}
+bus: {bitrate_bps: 100000, duty_cap: 0.30, latency_ms: 0, jitter_ms: 0, loss: 0.0}
+faults:
+  - {t: 5, kill: leg_R2}
+  - {t: 8, restart: leg_R2}
+expect: {min_distance_m: 0.5, no_fall: true}
+)";
+
+}  // namespace
+
+TEST(Scenario, DesignExampleParsesWithEveryField) {
+  const Scenario s = parse_scenario(kFull, "flat_tripod.yaml");
+  EXPECT_EQ(s.name, "flat_tripod");
+  EXPECT_DOUBLE_EQ(s.duration_s, 20.0);
+  EXPECT_EQ(s.seed, 1u);
+  EXPECT_EQ(s.mode, Mode::lockstep);
+  EXPECT_EQ(s.gait, Gait::tripod);
+  ASSERT_EQ(s.commands.size(), 3u);
+  EXPECT_EQ(s.commands[0].gait, Gait::ripple);
+  EXPECT_DOUBLE_EQ(*s.commands[1].turn, 0.3);
+  EXPECT_EQ(s.commands[2].direction, Direction::backward);
+  ASSERT_EQ(s.terrain.size(), 4u);
+  EXPECT_EQ(s.terrain[0].type, TerrainType::box);
+  EXPECT_DOUBLE_EQ(s.terrain[0].height, 0.03);
+  EXPECT_DOUBLE_EQ(s.terrain[1].depth, 0.2) << "gap depth default";
+  EXPECT_DOUBLE_EQ(s.terrain[3].angle_deg, 10.0);
+  ASSERT_EQ(s.faults.size(), 2u);
+  EXPECT_EQ(s.faults[0].action, FaultAction::kill);
+  EXPECT_EQ(s.faults[0].target, "leg_R2");
+  EXPECT_EQ(s.faults[1].action, FaultAction::restart);
+  EXPECT_DOUBLE_EQ(*s.expect.min_distance_m, 0.5);
+  EXPECT_TRUE(s.expect.no_fall);
+}
+
+TEST(Scenario, DefaultsAreFilledIn) {
+  const Scenario s = parse_scenario("name: x\n", "x.yaml");
+  EXPECT_DOUBLE_EQ(s.duration_s, 20.0);
+  EXPECT_EQ(s.gait, Gait::tripod);
+  EXPECT_DOUBLE_EQ(s.bus.bitrate_bps, 100000.0);
+  EXPECT_DOUBLE_EQ(s.bus.duty_cap, 0.30);
+  EXPECT_DOUBLE_EQ(s.controller.tick_ms, 10.0);
+  EXPECT_DOUBLE_EQ(s.controller.stage_s, 0.6);
+  EXPECT_DOUBLE_EQ(s.physics.step_ms, 1.0);
+  const Scenario unnamed = parse_scenario("", "dir/my_run.yaml");
+  EXPECT_EQ(unnamed.name, "my_run") << "name defaults to the file stem";
+}
+
+TEST(Scenario, ResolvedYamlRoundTrips) {
+  const Scenario s = parse_scenario(kFull, "flat_tripod.yaml");
+  const std::string yaml = to_yaml(s);
+  const Scenario again = parse_scenario(yaml, "resolved.yaml");
+  EXPECT_EQ(to_yaml(again), yaml);
+  EXPECT_NE(yaml.find("queue_limit: 64"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("stage_s: 0.6"), std::string::npos) << yaml;
+}
+
+TEST(Scenario, YamlSyntaxErrorNamesLine) { expect_error("name: x\nbus: {loss: 0.1\n", 3, "", "YAML syntax"); }
+
+TEST(Scenario, UnknownTopLevelKey) { expect_error("name: x\ndurration_s: 5\n", 2, "durration_s", "unknown key"); }
+
+TEST(Scenario, UnknownNestedKey) { expect_error("bus:\n  bitrate: 5\n", 2, "bus.bitrate", "bitrate_bps"); }
+
+TEST(Scenario, DuplicateKey) { expect_error("seed: 1\nseed: 2\n", 2, "seed", "duplicate"); }
+
+TEST(Scenario, WrongTypeNumber) { expect_error("duration_s: long\n", 1, "duration_s", "expected a number"); }
+
+TEST(Scenario, WrongTypeInteger) { expect_error("seed: 1.5\n", 1, "seed", "expected an integer"); }
+
+TEST(Scenario, WrongTypeBool) { expect_error("expect: {no_fall: maybe}\n", 1, "expect.no_fall", "true or false"); }
+
+TEST(Scenario, WrongTypeMapping) { expect_error("bus: 5\n", 1, "bus", "expected a mapping"); }
+
+TEST(Scenario, WrongTypeList) { expect_error("commands: {t: 1}\n", 1, "commands", "expected a list"); }
+
+TEST(Scenario, OutOfRangeValue) { expect_error("bus: {loss: 1.5}\n", 1, "bus.loss", "[0, 1]"); }
+
+TEST(Scenario, OutOfRangeTurn) { expect_error("turn: -2\n", 1, "turn", "[-1, 1]"); }
+
+TEST(Scenario, NonPositiveDuration) { expect_error("duration_s: 0\n", 1, "duration_s", "(0, 3600]"); }
+
+TEST(Scenario, BadEnum) { expect_error("gait: gallop\n", 1, "gait", "stand, slow_wave, ripple, tripod"); }
+
+TEST(Scenario, CommandAfterEnd) {
+  expect_error("duration_s: 5\ncommands:\n  - {t: 6, gait: ripple}\n", 3, "commands[0].t", "[0, 5]");
+}
+
+TEST(Scenario, CommandWithoutAction) { expect_error("commands:\n  - {t: 1}\n", 2, "commands[0]", "at least one"); }
+
+TEST(Scenario, MissingRequiredTerrainField) {
+  expect_error("terrain:\n  - {type: box, x: 0.5, length: 0.1, width: 0.2}\n", 2, "terrain[0].height", "missing");
+}
+
+TEST(Scenario, TerrainKeyOfAnotherType) {
+  expect_error("terrain:\n  - {type: cliff, x: 1, depth: 0.1, height: 3}\n", 2, "terrain[0].height", "unknown key");
+}
+
+TEST(Scenario, UnknownProcessInFault) {
+  expect_error("faults:\n  - {t: 1, kill: leg_X9}\n", 2, "faults[0].kill", "process name");
+}
+
+TEST(Scenario, FaultWithTwoActions) {
+  expect_error("faults:\n  - {t: 1, kill: leg_R2, restart: leg_R2}\n", 2, "faults[0]", "exactly one action");
+}
+
+TEST(Scenario, SensorAndJointFaults) {
+  const Scenario s = parse_scenario(
+      "faults:\n  - {t: 1, sensor: {leg: L2, kind: stuck, channel: ankle, value: 0.01}}\n"
+      "  - {t: 2, joint: {leg: R3, joint: lift, kind: limp}}\n  - {t: 3, bus: {loss: 0.2}}\n",
+      "f.yaml");
+  ASSERT_EQ(s.faults.size(), 3u);
+  EXPECT_EQ(s.faults[0].sensor_kind, SensorFaultKind::stuck);
+  EXPECT_EQ(s.faults[0].channel, "ankle");
+  EXPECT_EQ(s.faults[1].joint_kind, JointFaultKind::limp);
+  EXPECT_EQ(s.faults[1].target, "R3");
+  EXPECT_DOUBLE_EQ(*s.faults[2].bus_loss, 0.2);
+  expect_error("faults:\n  - {t: 2, joint: {leg: R3, joint: spine, kind: limp}}\n", 2, "faults[0].joint.joint", "spine");
+}
+
+TEST(Scenario, InconsistentStepAndTick) {
+  expect_error("physics:\n  step_ms: 3\n", 2, "physics.step_ms", "divisor");
+}
+
+TEST(Scenario, BadName) { expect_error("name: 'a b/c'\n", 1, "name", "letters"); }
+
+TEST(Scenario, UnreadableFile) {
+  try {
+    load_scenario("/nonexistent/nope.yaml");
+    FAIL();
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/nope.yaml"), std::string::npos);
+  }
+}
+
+TEST(Scenario, ShippedScenariosAllParse) {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(HANNIBAL_SCENARIO_DIR)) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++count;
+    EXPECT_NO_THROW(load_scenario(entry.path())) << entry.path();
+  }
+  EXPECT_GE(count, 1);
+}

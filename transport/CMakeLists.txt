@@ -1,3 +1,3 @@
 hannibal_add_library(transport
-  SOURCES src/error.cpp src/config.cpp src/qos.cpp src/dds.cpp src/signals.cpp src/types.cpp
-  DEPS hannibal::idl CycloneDDS::ddsc Threads::Threads)
+  SOURCES src/error.cpp src/config.cpp src/qos.cpp src/dds.cpp src/signals.cpp src/types.cpp src/process.cpp
+  DEPS hannibal::idl CycloneDDS::ddsc Threads::Threads spdlog::spdlog)

@@ -5,7 +5,10 @@
 #include <cstdio>
 #include <iostream>
 
+#include "hannibal/launcher/launch.hpp"
 #include "hannibal/scenario/parse.hpp"
+
+#include <unistd.h>
 
 namespace hannibal::launcher {
 
@@ -22,6 +25,12 @@ int check_command(const std::string& file) {
 }
 }  // namespace
 
+std::filesystem::path own_bin_dir() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::current_path() : exe.parent_path();
+}
+
 int run_cli(int argc, char** argv) {
   CLI::App app{"hannibal: a distributed simulation of MIT's hexapod Hannibal"};
   app.require_subcommand(1);
@@ -30,6 +39,31 @@ int run_cli(int argc, char** argv) {
   CLI::App* check = app.add_subcommand("check", "Validate a scenario file and print it resolved (exit 2 if bad)");
   check->add_option("SCENARIO", check_file, "scenario YAML file")->required();
 
+  LaunchOptions launch_options;
+  std::string out_dir;
+  std::uint64_t seed = 0;
+  std::string mode;
+  double duration = 0;
+  std::uint32_t domain = 0;
+  bool no_progress = false;
+  bool no_plots = false;
+  CLI::App* launch_cmd = app.add_subcommand("launch", "Start the cluster, run a scenario, write the run directory");
+  launch_cmd->add_option("SCENARIO", launch_options.scenario_file, "scenario YAML file")->required();
+  auto* out_opt = launch_cmd->add_option("--out", out_dir, "run directory (default runs/<scenario>-<timestamp>)");
+  auto* seed_opt = launch_cmd->add_option("--seed", seed, "override the scenario's seed");
+  auto* mode_opt = launch_cmd->add_option("--mode", mode, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
+  auto* duration_opt = launch_cmd->add_option("--duration", duration, "sim seconds, overrides duration_s")
+                           ->check(CLI::Range(0.001, 3600.0));
+  auto* domain_opt = launch_cmd->add_option("--domain", domain, "DDS domain id (default: a free one)")
+                         ->check(CLI::Range(0u, 230u));
+  launch_cmd->add_flag("--no-progress", no_progress, "no progress line");
+  launch_cmd->add_flag("--no-plots", no_plots, "do not draw plots at the end");
+  launch_cmd->add_option("--bin-dir", launch_options.bin_dir, "where the process executables are (default: beside hannibal)");
+
+  std::string report_dir;
+  CLI::App* report = app.add_subcommand("report", "Draw the gait diagram and bus utilisation of a run (PNG)");
+  report->add_option("RUN_DIR", report_dir, "run directory")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -37,6 +71,26 @@ int run_cli(int argc, char** argv) {
     return rc == 0 ? kExitOk : kExitBadInput;
   }
   if (check->parsed()) return check_command(check_file);
+  if (launch_cmd->parsed()) {
+    if (*out_opt) launch_options.out = out_dir;
+    if (*seed_opt) launch_options.seed = seed;
+    if (*mode_opt) launch_options.mode = scenario::mode_from_string(mode);
+    if (*duration_opt) launch_options.duration_s = duration;
+    if (*domain_opt) launch_options.domain = domain;
+    launch_options.progress = !no_progress;
+    launch_options.plots = !no_plots;
+    if (launch_options.bin_dir.empty()) launch_options.bin_dir = own_bin_dir();
+    return launch(launch_options);
+  }
+  if (report->parsed()) {
+    try {
+      for (const auto& p : draw_report(report_dir)) std::cout << p.string() << "\n";
+      return kExitOk;
+    } catch (const std::exception& e) {
+      std::cerr << "hannibal report: " << e.what() << "\n";
+      return kExitBadInput;
+    }
+  }
   return kExitBadInput;
 }
 

@@ -98,7 +98,7 @@ struct ControllerConfig {
 };
 
 struct LockstepConfig {
-  double deadline_ms = 500.0;  // wall-clock wait before a silent node is declared absent
+  double deadline_ms = 2000.0;  // wall-clock wait before a silent node is declared absent
   double realtime_factor = 1.0;  // realtime mode: sim seconds per wall second
 };
 

@@ -1,0 +1,52 @@
+// Reading a run's CSV files and measuring the gait properties the paper states (§6.3).
+// Used by the summary, `hannibal report` and the integration tests.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace hannibal::launcher {
+
+// A numeric CSV with a header row. Non-numeric cells read as NaN.
+struct Table {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+
+  std::optional<std::size_t> find(const std::string& column) const;
+  // Throws std::runtime_error naming the column when it is missing.
+  std::size_t index(const std::string& column) const;
+  std::vector<double> column(const std::string& column) const;
+  std::size_t size() const noexcept { return rows.size(); }
+};
+
+// Throws std::runtime_error with the file name when the file cannot be read.
+Table read_csv(const std::filesystem::path& path);
+
+inline constexpr std::array<const char*, 6> kLegs = {"L1", "L2", "L3", "R1", "R2", "R3"};
+
+// Fraction of rows with t in [t_from, t_to) where `<leg>_recovery` is 0 (support phase).
+double duty_factor(const Table& telemetry, const std::string& leg, double t_from, double t_to);
+// Fraction of rows with t in [t_from, t_to) where `<leg>_contact` is 1 (foot on ground).
+double contact_fraction(const Table& telemetry, const std::string& leg, double t_from, double t_to);
+// Times at which `<leg>_recovery` rises from 0 to 1 (lift-off commands), within [t_from, t_to).
+std::vector<double> recovery_onsets(const Table& telemetry, const std::string& leg, double t_from, double t_to);
+// Mean phase of b's onsets after a's onsets, as a fraction of `period` in [0, 1):
+// 0.5 means 180 degrees out of phase. NaN when there are too few onsets.
+double mean_phase_lag(const std::vector<double>& a, const std::vector<double>& b, double period);
+
+struct Motion {
+  double distance_m = 0.0;      // displacement along the start heading (+x)
+  double lateral_m = 0.0;
+  double heading_change_deg = 0.0;  // unwrapped, positive = left (counter-clockwise)
+  double max_abs_roll_deg = 0.0;
+  double max_abs_pitch_deg = 0.0;
+  double min_z = 0.0;
+  bool fell = false;
+};
+// Body motion over the rows with t in [t_from, t_to].
+Motion motion(const Table& telemetry, double t_from = 0.0, double t_to = 1e300);
+
+}  // namespace hannibal::launcher

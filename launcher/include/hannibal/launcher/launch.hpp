@@ -1,0 +1,58 @@
+// `hannibal launch`: start the cluster on a fresh domain, run the scenario, supervise,
+// record the run directory and judge the expectations.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "hannibal/launcher/analysis.hpp"
+#include "hannibal/launcher/supervisor.hpp"
+#include "hannibal/scenario/scenario.hpp"
+
+namespace hannibal::launcher {
+
+struct LaunchOptions {
+  std::filesystem::path scenario_file;
+  std::optional<std::filesystem::path> out;   // default runs/<scenario>-<timestamp>
+  std::optional<std::uint64_t> seed;
+  std::optional<scenario::Mode> mode;
+  std::optional<double> duration_s;
+  std::optional<std::uint32_t> domain;         // default: a free one
+  std::filesystem::path bin_dir;               // where the process executables are
+  bool progress = true;                        // the once-a-second progress line
+  bool plots = true;                           // draw the report plots at the end
+  double startup_timeout_s = 60.0;             // all processes ready and matched
+};
+
+// Runs everything; returns the contract's exit code (0 passed, 1 failed/incomplete, 2 bad input).
+int launch(const LaunchOptions& options);
+
+// What a finished (or interrupted) run measured, merged into summary.json.
+struct RunFacts {
+  const scenario::Scenario* scenario = nullptr;
+  std::filesystem::path run_dir;
+  std::uint32_t domain_id = 0;
+  double wall_time_s = 0.0;
+  bool complete = false;
+  std::string incomplete_reason;
+  const Supervisor* supervisor = nullptr;
+  nlohmann::json afsm_count = nlohmann::json::object();
+};
+
+// Builds summary.json from the run directory's files and the facts; never throws on a
+// missing or truncated file (a crashed run still gets a summary, marked incomplete).
+nlohmann::json build_summary(const RunFacts& facts);
+
+// The expectations of the scenario as checks against a summary (the summary's own
+// measurements must already be in it).
+nlohmann::json evaluate_checks(const scenario::Scenario& s, const nlohmann::json& summary, const Table* telemetry);
+
+// `hannibal report RUN_DIR`: gait diagram and bus utilisation plots (PNG via gnuplot).
+// Returns the files written; throws std::runtime_error if it cannot.
+std::vector<std::filesystem::path> draw_report(const std::filesystem::path& run_dir);
+
+}  // namespace hannibal::launcher

@@ -1,0 +1,171 @@
+#include "hannibal/launcher/analysis.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace hannibal::launcher {
+
+std::optional<std::size_t> Table::find(const std::string& name) const {
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    if (columns[i] == name) return i;
+  }
+  return std::nullopt;
+}
+
+std::size_t Table::index(const std::string& name) const {
+  if (auto i = find(name)) return *i;
+  throw std::runtime_error("telemetry has no column '" + name + "'");
+}
+
+std::vector<double> Table::column(const std::string& name) const {
+  const std::size_t i = index(name);
+  std::vector<double> out;
+  out.reserve(rows.size());
+  for (const auto& r : rows) out.push_back(i < r.size() ? r[i] : std::numeric_limits<double>::quiet_NaN());
+  return out;
+}
+
+Table read_csv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path.string());
+  Table t;
+  std::string line;
+  if (!std::getline(in, line)) return t;
+  {
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) t.columns.push_back(cell);
+  }
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::vector<double> row;
+    row.reserve(t.columns.size());
+    std::size_t start = 0;
+    while (start <= line.size()) {
+      const std::size_t comma = line.find(',', start);
+      const std::string cell = line.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      row.push_back(end != cell.c_str() ? v : std::numeric_limits<double>::quiet_NaN());
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    // A row cut short by a crash mid-write is dropped rather than misread.
+    if (row.size() == t.columns.size()) t.rows.push_back(std::move(row));
+  }
+  return t;
+}
+
+namespace {
+template <typename F>
+double fraction(const Table& tel, double t_from, double t_to, F&& predicate) {
+  const std::size_t ti = tel.index("t");
+  std::size_t n = 0;
+  std::size_t hits = 0;
+  for (const auto& r : tel.rows) {
+    if (r[ti] < t_from || r[ti] >= t_to) continue;
+    ++n;
+    if (predicate(r)) ++hits;
+  }
+  return n == 0 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(hits) / static_cast<double>(n);
+}
+}  // namespace
+
+double duty_factor(const Table& tel, const std::string& leg, double t_from, double t_to) {
+  const std::size_t c = tel.index(leg + "_recovery");
+  return fraction(tel, t_from, t_to, [c](const std::vector<double>& r) { return r[c] < 0.5; });
+}
+
+double contact_fraction(const Table& tel, const std::string& leg, double t_from, double t_to) {
+  const std::size_t c = tel.index(leg + "_contact");
+  return fraction(tel, t_from, t_to, [c](const std::vector<double>& r) { return r[c] > 0.5; });
+}
+
+std::vector<double> recovery_onsets(const Table& tel, const std::string& leg, double t_from, double t_to) {
+  const std::size_t ti = tel.index("t");
+  const std::size_t c = tel.index(leg + "_recovery");
+  std::vector<double> out;
+  double prev = 1.0;  // an onset needs a preceding support row
+  bool have_prev = false;
+  for (const auto& r : tel.rows) {
+    if (r[ti] < t_from || r[ti] >= t_to) {
+      have_prev = false;
+      continue;
+    }
+    if (have_prev && prev < 0.5 && r[c] > 0.5) out.push_back(r[ti]);
+    prev = r[c];
+    have_prev = true;
+  }
+  return out;
+}
+
+double mean_phase_lag(const std::vector<double>& a, const std::vector<double>& b, double period) {
+  if (a.empty() || b.empty() || period <= 0) return std::numeric_limits<double>::quiet_NaN();
+  // Circular mean of (b_next - a) / period, so lags near 0 and 1 average correctly.
+  double sx = 0;
+  double sy = 0;
+  int n = 0;
+  for (double ta : a) {
+    auto it = std::lower_bound(b.begin(), b.end(), ta - 1e-9);
+    if (it == b.end()) break;
+    const double lag = std::fmod((*it - ta) / period, 1.0);
+    sx += std::cos(2 * std::numbers::pi * lag);
+    sy += std::sin(2 * std::numbers::pi * lag);
+    ++n;
+  }
+  if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+  double phase = std::atan2(sy, sx) / (2 * std::numbers::pi);
+  if (phase < 0) phase += 1.0;
+  return phase;
+}
+
+Motion motion(const Table& tel, double t_from, double t_to) {
+  Motion m;
+  const std::size_t ti = tel.index("t");
+  const std::size_t xi = tel.index("x");
+  const std::size_t yi = tel.index("y");
+  const std::size_t zi = tel.index("z");
+  const std::size_t ri = tel.index("roll");
+  const std::size_t pi = tel.index("pitch");
+  const std::size_t wi = tel.index("yaw");
+  const double rad2deg = 180.0 / std::numbers::pi;
+  bool first = true;
+  double x0 = 0;
+  double y0 = 0;
+  double z0 = 0;
+  double prev_yaw = 0;
+  double heading = 0;
+  m.min_z = std::numeric_limits<double>::infinity();
+  for (const auto& r : tel.rows) {
+    if (r[ti] < t_from || r[ti] > t_to) continue;
+    if (first) {
+      x0 = r[xi];
+      y0 = r[yi];
+      z0 = r[zi];
+      prev_yaw = r[wi];
+      first = false;
+    }
+    double dyaw = r[wi] - prev_yaw;
+    while (dyaw > std::numbers::pi) dyaw -= 2 * std::numbers::pi;
+    while (dyaw < -std::numbers::pi) dyaw += 2 * std::numbers::pi;
+    heading += dyaw;
+    prev_yaw = r[wi];
+    m.distance_m = r[xi] - x0;
+    m.lateral_m = r[yi] - y0;
+    m.max_abs_roll_deg = std::max(m.max_abs_roll_deg, std::abs(r[ri]) * rad2deg);
+    m.max_abs_pitch_deg = std::max(m.max_abs_pitch_deg, std::abs(r[pi]) * rad2deg);
+    m.min_z = std::min(m.min_z, r[zi] - z0);
+  }
+  m.heading_change_deg = heading * rad2deg;
+  // Fallen: tipped past 30 degrees. (Slopes up to the figure 17 limits stay well below.)
+  m.fell = m.max_abs_roll_deg > 30.0 || m.max_abs_pitch_deg > 30.0;
+  if (first) m.min_z = 0;
+  return m;
+}
+
+}  // namespace hannibal::launcher

@@ -1,0 +1,199 @@
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include "hannibal/launcher/launch.hpp"
+
+namespace hannibal::launcher {
+
+namespace {
+
+nlohmann::json read_json(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception&) {
+    return nullptr;
+  }
+}
+
+double json_number(const nlohmann::json& j) {
+  return j.is_number() ? j.get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+// NaN is not JSON; report unknowns as null.
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+// The steady part of the initial gait: from two periods after the start to the first
+// command that changes the gait (or the end).
+std::pair<double, double> steady_window(const scenario::Scenario& s, double sim_end) {
+  const int m = scenario::stages_per_period(s.gait);
+  const double period = m * s.controller.stage_s;
+  double t_to = sim_end;
+  for (const auto& c : s.commands) {
+    if (c.gait || c.direction) {
+      t_to = std::min(t_to, c.t);
+      break;
+    }
+  }
+  return {std::min(2.0 * period, t_to), t_to};
+}
+
+}  // namespace
+
+nlohmann::json evaluate_checks(const scenario::Scenario& s, const nlohmann::json& summary, const Table* telemetry) {
+  nlohmann::json checks = nlohmann::json::array();
+  auto add = [&](const std::string& name, bool passed, const std::string& detail) {
+    checks.push_back({{"name", name}, {"passed", passed}, {"detail", detail}});
+  };
+  auto fmt = [](double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.4g", v);
+    return std::string(buf);
+  };
+  const bool complete = summary.value("complete", false);
+  add("run_complete", complete,
+      complete ? "ran to " + fmt(json_number(summary["sim_time_s"])) + " s"
+               : "incomplete: " + summary.value("incomplete_reason", std::string("unknown")));
+  const double distance = json_number(summary["distance_m"]);
+  const scenario::Expect& e = s.expect;
+  if (e.min_distance_m) {
+    add("min_distance_m", distance >= *e.min_distance_m, "distance " + fmt(distance) + " m >= " + fmt(*e.min_distance_m));
+  }
+  if (e.max_distance_m) {
+    add("max_distance_m", distance <= *e.max_distance_m, "distance " + fmt(distance) + " m <= " + fmt(*e.max_distance_m));
+  }
+  if (e.no_fall) {
+    const bool fell = summary.value("fell", true);
+    add("no_fall", !fell,
+        std::string(fell ? "fell" : "did not fall") + " (max |roll| " + fmt(json_number(summary["max_abs_roll_deg"])) +
+            " deg, max |pitch| " + fmt(json_number(summary["max_abs_pitch_deg"])) + " deg)");
+  }
+  if (e.max_abs_roll_deg) {
+    const double v = json_number(summary["max_abs_roll_deg"]);
+    add("max_abs_roll_deg", v <= *e.max_abs_roll_deg, fmt(v) + " deg <= " + fmt(*e.max_abs_roll_deg));
+  }
+  if (e.max_abs_pitch_deg) {
+    const double v = json_number(summary["max_abs_pitch_deg"]);
+    add("max_abs_pitch_deg", v <= *e.max_abs_pitch_deg, fmt(v) + " deg <= " + fmt(*e.max_abs_pitch_deg));
+  }
+  if (e.min_heading_change_deg) {
+    const double v = json_number(summary["heading_change_deg"]);
+    const double want = *e.min_heading_change_deg;
+    const bool ok = want >= 0 ? v >= want : v <= want;
+    add("min_heading_change_deg", ok, "heading change " + fmt(v) + " deg, wanted " + (want >= 0 ? ">= " : "<= ") + fmt(want));
+  }
+  if (e.max_bus_utilization) {
+    const double v = summary.contains("bus") ? json_number(summary["bus"]["utilization"]) : std::nan("");
+    add("max_bus_utilization", v <= *e.max_bus_utilization, "utilisation " + fmt(v) + " <= " + fmt(*e.max_bus_utilization));
+  }
+  if (e.duty_factor_tolerance) {
+    const int m = scenario::stages_per_period(s.gait);
+    const double want = m > 0 ? static_cast<double>(m - 2) / m : 1.0;
+    bool ok = telemetry != nullptr && telemetry->size() > 0;
+    std::string detail = "expected " + fmt(want) + " +- " + fmt(*e.duty_factor_tolerance) + ":";
+    if (ok) {
+      const double t_end = telemetry->rows.back()[telemetry->index("t")];
+      const auto [from, to] = steady_window(s, t_end);
+      for (const char* leg : kLegs) {
+        const double df = duty_factor(*telemetry, leg, from, to);
+        const bool leg_ok = std::isfinite(df) && std::abs(df - want) <= *e.duty_factor_tolerance;
+        ok = ok && leg_ok;
+        detail += std::string(" ") + leg + "=" + fmt(df);
+      }
+    } else {
+      detail += " no telemetry";
+    }
+    add("duty_factor", ok, detail);
+  }
+  return checks;
+}
+
+nlohmann::json build_summary(const RunFacts& f) {
+  const scenario::Scenario& s = *f.scenario;
+  nlohmann::json j;
+  j["scenario"] = s.name;
+  j["seed"] = s.seed;
+  j["mode"] = std::string(scenario::to_string(s.mode));
+  j["complete"] = f.complete;
+  if (!f.complete) j["incomplete_reason"] = f.incomplete_reason;
+  j["domain_id"] = f.domain_id;
+  j["run_dir"] = f.run_dir.string();
+
+  // Telemetry: what physics recorded up to the last flushed tick.
+  std::optional<Table> tel;
+  try {
+    tel = read_csv(f.run_dir / "telemetry.csv");
+  } catch (const std::exception&) {
+  }
+  double sim_time = 0.0;
+  if (tel && tel->size() > 0) {
+    sim_time = tel->rows.back()[tel->index("t")];
+    const Motion m = motion(*tel);
+    j["distance_m"] = m.distance_m;
+    j["lateral_m"] = m.lateral_m;
+    j["heading_change_deg"] = m.heading_change_deg;
+    j["fell"] = m.fell;
+    j["max_abs_roll_deg"] = m.max_abs_roll_deg;
+    j["max_abs_pitch_deg"] = m.max_abs_pitch_deg;
+    const auto [from, to] = steady_window(s, sim_time);
+    nlohmann::json duty = nlohmann::json::object();
+    nlohmann::json contact = nlohmann::json::object();
+    for (const char* leg : kLegs) {
+      duty[leg] = number_or_null(duty_factor(*tel, leg, from, to));
+      contact[leg] = number_or_null(contact_fraction(*tel, leg, from, to));
+    }
+    j["duty_factor"] = duty;
+    j["contact_fraction"] = contact;
+    j["duty_factor_window_s"] = {from, to};
+  } else {
+    j["distance_m"] = 0.0;
+    j["lateral_m"] = 0.0;
+    j["heading_change_deg"] = 0.0;
+    j["fell"] = false;
+    j["max_abs_roll_deg"] = 0.0;
+    j["max_abs_pitch_deg"] = 0.0;
+    nlohmann::json duty = nlohmann::json::object();
+    for (const char* leg : kLegs) duty[leg] = nullptr;
+    j["duty_factor"] = duty;
+  }
+  j["sim_time_s"] = sim_time;
+  j["wall_time_s"] = f.wall_time_s;
+  j["real_time_factor"] = f.wall_time_s > 0 ? sim_time / f.wall_time_s : 0.0;
+
+  // Bus statistics, written by the bus process at exit.
+  nlohmann::json bus = read_json(f.run_dir / "bus_stats.json");
+  if (!bus.is_object()) {
+    bus = {{"utilization", 0.0}, {"frames", 0}, {"dropped", 0}, {"nacked", 0},
+           {"latency_us", {{"p50", nullptr}, {"p99", nullptr}, {"max", nullptr}}}, {"missing", true}};
+  }
+  j["bus"] = bus;
+
+  nlohmann::json physics = read_json(f.run_dir / "physics_stats.json");
+  j["deadline_misses"] = physics.is_object() ? physics.value("deadline_misses", 0) : 0;
+  if (physics.is_object()) j["physics"] = physics;
+
+  nlohmann::json processes = nlohmann::json::array();
+  if (f.supervisor != nullptr) {
+    for (const std::string& name : f.supervisor->order()) {
+      const ChildRecord& r = f.supervisor->records().at(name);
+      processes.push_back({{"name", name},
+                           {"exit_code", r.running ? nlohmann::json(nullptr) : nlohmann::json(r.exit_code)},
+                           {"signal", r.term_signal},
+                           {"restarts", r.restarts},
+                           {"killed_by_fault", r.killed_by_fault},
+                           {"events", r.events}});
+    }
+  }
+  j["processes"] = processes;
+  j["afsm_count"] = f.afsm_count;
+
+  j["checks"] = evaluate_checks(s, j, tel ? &*tel : nullptr);
+  bool passed = true;
+  for (const auto& c : j["checks"]) passed = passed && c["passed"].get<bool>();
+  j["passed"] = passed;
+  return j;
+}
+
+}  // namespace hannibal::launcher

@@ -25,13 +25,15 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(HannibalOptions)
 include(HannibalDependencies)
 
-# Dependencies point downward only: idl, behavior at the bottom; transport, scenario
-# above; the four processes above those; launcher on top.
+# Dependencies point downward only: idl, behavior, model at the bottom; transport,
+# scenario and controller (the behaviour network) above; the four processes above
+# those; launcher on top.
 add_subdirectory(idl)
 add_subdirectory(behavior)
+add_subdirectory(model)
 add_subdirectory(transport)
 add_subdirectory(scenario)
-foreach(dir physics_server bus_emulator leg_process body_process launcher)
+foreach(dir physics_server bus_emulator controller leg_process body_process launcher)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -58,6 +58,11 @@ int run_cli(int argc, char** argv) {
                          ->check(CLI::Range(0u, 230u));
   launch_cmd->add_flag("--no-progress", no_progress, "no progress line");
   launch_cmd->add_flag("--no-plots", no_plots, "do not draw plots at the end");
+  bool in_process = false;
+  std::string hosting = "distributed";
+  launch_cmd->add_flag("--in-process", in_process, "run physics, bus and controllers in this process (no DDS)");
+  launch_cmd->add_option("--hosting", hosting, "in-process: distributed (7 networks over the bus model) or centralised")
+      ->check(CLI::IsMember({"distributed", "centralised"}));
   launch_cmd->add_option("--bin-dir", launch_options.bin_dir, "where the process executables are (default: beside hannibal)");
 
   std::string report_dir;
@@ -79,6 +84,8 @@ int run_cli(int argc, char** argv) {
     if (*domain_opt) launch_options.domain = domain;
     launch_options.progress = !no_progress;
     launch_options.plots = !no_plots;
+    launch_options.in_process = in_process;
+    launch_options.hosting = hosting == "centralised" ? Hosting::centralised : Hosting::distributed;
     if (launch_options.bin_dir.empty()) launch_options.bin_dir = own_bin_dir();
     return launch(launch_options);
   }

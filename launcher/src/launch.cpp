@@ -414,6 +414,55 @@ int Run::execute() {
   return write_results();
 }
 
+int launch_in_process(const LaunchOptions& options, const scenario::Scenario& s) {
+  const std::filesystem::path run_dir = make_run_dir(options, s);
+  std::ofstream(run_dir / "scenario.yaml") << scenario::to_yaml(s);
+  if (!options.out) update_latest(run_dir);
+  const char* hosting = options.hosting == Hosting::distributed ? "distributed" : "centralised";
+  std::cout << "[hannibal] " << s.name << ": in-process (" << hosting << "), run directory " << run_dir.string()
+            << std::endl;
+  RunFacts facts;
+  facts.scenario = &s;
+  facts.run_dir = run_dir;
+  const auto t0 = Clock::now();
+  InProcessResult r;
+  try {
+    r = run_inprocess(s, {.hosting = options.hosting, .out_dir = run_dir});
+    facts.complete = true;
+  } catch (const std::exception& e) {
+    facts.incomplete_reason = e.what();
+    std::cerr << "hannibal launch: " << e.what() << "\n";
+  }
+  facts.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  facts.afsm_count = {{"total", r.afsm_count}};
+  nlohmann::json summary = build_summary(facts);
+  summary["in_process"] = {{"hosting", hosting},
+                           {"physics_s", r.physics_s},
+                           {"controller_s", r.controller_s},
+                           {"bus_s", r.bus_s}};
+  std::ofstream(run_dir / "summary.json") << summary.dump(2) << "\n";
+  std::vector<std::filesystem::path> plots;
+  if (options.plots) {
+    try {
+      plots = draw_report(run_dir);
+    } catch (const std::exception& e) {
+      std::cout << "[hannibal] no plots: " << e.what() << "\n";
+    }
+  }
+  std::printf("%-22s %.2f s sim, %.2f s wall (physics %.2f s, controllers %.2f s, bus %.2f s)\n", "time",
+              summary["sim_time_s"].get<double>(), facts.wall_time_s, r.physics_s, r.controller_s, r.bus_s);
+  std::printf("%-22s %.3f m, heading %+.1f deg, %s\n", "distance", summary["distance_m"].get<double>(),
+              summary["heading_change_deg"].get<double>(), summary["fell"].get<bool>() ? "FELL" : "no fall");
+  for (const auto& c : summary["checks"]) {
+    std::printf("  [%s] %-20s %s\n", c["passed"].get<bool>() ? "pass" : "FAIL", c["name"].get<std::string>().c_str(),
+                c["detail"].get<std::string>().c_str());
+  }
+  std::printf("%-22s %s\n%-22s %s\n", "verdict", summary["passed"].get<bool>() ? "PASSED" : "FAILED", "run directory",
+              run_dir.string().c_str());
+  for (const auto& p : plots) std::printf("%-22s %s\n", "plot", p.string().c_str());
+  return summary["passed"].get<bool>() ? kExitOk : kExitExpectationsFailed;
+}
+
 }  // namespace
 
 int launch(const LaunchOptions& options) {
@@ -436,6 +485,7 @@ int launch(const LaunchOptions& options) {
       }
     }
   }
+  if (options.in_process) return launch_in_process(options, s);
   for (const char* program : {"physics_server", "bus_emulator", "body_process", "leg_process"}) {
     if (access((options.bin_dir / program).c_str(), X_OK) != 0) {
       std::cerr << "hannibal launch: missing executable " << (options.bin_dir / program).string() << "\n";

@@ -311,11 +311,11 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       f.sensor_kind = r.choice(n["kind"], key + ".kind", &sensor_kind_from, "stuck, noise, bias, dead, clear");
       if (auto m = n["channel"]) {
         f.channel = r.string(m, key + ".channel");
-        static const std::set<std::string> kChannels = {"all",   "joint_angle", "joint_velocity", "load",
-                                                        "force", "ankle",       "inclinometer",   "spine"};
+        static const std::set<std::string> kChannels = {"all",   "joint_angle",      "joint_velocity", "load",
+                                                        "horizontal_force", "ankle", "inclinometer", "spine"};
         if (!kChannels.count(f.channel)) {
           r.fail(m, key + ".channel",
-                 "expected all, joint_angle, joint_velocity, load, force, ankle, inclinometer or spine, got '" +
+                 "expected all, joint_angle, joint_velocity, load, horizontal_force, ankle, inclinometer or spine, got '" +
                      f.channel + "'");
         }
       }

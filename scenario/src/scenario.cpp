@@ -100,4 +100,47 @@ std::string_view to_string(JointId j) noexcept {
   return "?";
 }
 
+TimelineStep CommandTimeline::advance_to(double sim_time) {
+  TimelineStep step;
+  if (!initial_sent_) {
+    step.stages = stages_per_period(scenario_->gait);
+    step.direction = scenario_->direction == Direction::forward ? 1 : -1;
+    step.turn = scenario_->turn;
+    initial_sent_ = true;
+  }
+  const auto& cmds = scenario_->commands;
+  while (next_ < cmds.size() && cmds[next_].t <= sim_time + 1e-9) {
+    const Command& c = cmds[next_++];
+    if (c.gait) step.stages = stages_per_period(*c.gait);
+    if (c.direction) step.direction = *c.direction == Direction::forward ? 1 : -1;
+    if (c.turn) step.turn = *c.turn;
+  }
+  return step;
+}
+
+std::vector<AbsenceWindow> absence_windows(const Scenario& s) {
+  std::vector<AbsenceWindow> out;
+  for (const Fault& f : s.faults) {
+    if (f.action != FaultAction::kill && f.action != FaultAction::pause) continue;
+    const FaultAction back = f.action == FaultAction::kill ? FaultAction::restart : FaultAction::resume;
+    AbsenceWindow w{f.target, f.t, 1e300};
+    for (const Fault& g : s.faults) {
+      if (g.action == back && g.target == f.target && g.t >= f.t) {
+        w.to = g.t;
+        break;
+      }
+    }
+    out.push_back(w);
+  }
+  return out;
+}
+
+bool is_away(const std::vector<AbsenceWindow>& windows, std::string_view process, double t) noexcept {
+  constexpr double kEps = 1e-9;  // fault times are compared at tick times
+  for (const AbsenceWindow& w : windows) {
+    if (w.process == process && t + kEps >= w.from && t + kEps < w.to) return true;
+  }
+  return false;
+}
+
 }  // namespace hannibal::scenario

@@ -4,18 +4,23 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
 #include <thread>
 
 namespace hannibal::transport {
 
 std::shared_ptr<spdlog::logger> make_process_logger(const std::string& name, const std::filesystem::path& run_dir) {
   std::vector<spdlog::sink_ptr> sinks;
-  auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
-  console->set_level(spdlog::level::warn);
-  sinks.push_back(console);
+  // Under the launcher stderr is the log file itself: a console sink would write twice.
+  if (isatty(STDERR_FILENO) != 0) {
+    auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
+    console->set_level(spdlog::level::warn);
+    sinks.push_back(console);
+  }
   if (!run_dir.empty()) {
     std::filesystem::create_directories(run_dir / "logs");
-    auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>((run_dir / "logs" / (name + ".log")).string(), true);
+    auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>((run_dir / "logs" / (name + ".log")).string(), false);
     file->set_level(spdlog::level::debug);
     sinks.push_back(file);
   }

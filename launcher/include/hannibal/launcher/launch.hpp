@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hannibal/launcher/analysis.hpp"
+#include "hannibal/launcher/inprocess.hpp"
 #include "hannibal/launcher/supervisor.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
@@ -26,6 +27,9 @@ struct LaunchOptions {
   bool progress = true;                        // the once-a-second progress line
   bool plots = true;                           // draw the report plots at the end
   double startup_timeout_s = 60.0;             // all processes ready and matched
+  // Run everything in this process (no DDS): the performance baseline and a fast path.
+  bool in_process = false;
+  Hosting hosting = Hosting::distributed;
 };
 
 // Runs everything; returns the contract's exit code (0 passed, 1 failed/incomplete, 2 bad input).

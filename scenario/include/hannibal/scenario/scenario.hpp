@@ -170,4 +170,33 @@ struct Scenario {
   Expect expect;
 };
 
+// The command timeline as the body plays it: the initial gait, direction and turn at the
+// first step, then every command whose time has come. Each call returns what changed.
+struct TimelineStep {
+  std::optional<int> stages;  // M (0 = stand)
+  std::optional<int> direction;  // +1 forward, -1 backward
+  std::optional<double> turn;
+};
+class CommandTimeline {
+ public:
+  explicit CommandTimeline(const Scenario& s) : scenario_(&s) {}
+  TimelineStep advance_to(double sim_time);
+
+ private:
+  const Scenario* scenario_;
+  bool initial_sent_ = false;
+  std::size_t next_ = 0;
+};
+
+// When the scenario takes a controller process away: killed until restarted, paused until
+// resumed. Physics and the bus use this to treat the node as absent at exact ticks,
+// whatever the wall clock says, so fault runs stay deterministic.
+struct AbsenceWindow {
+  std::string process;  // body, leg_L1 .. leg_R3
+  double from = 0.0;
+  double to = 1e300;    // restart/resume time, or never
+};
+std::vector<AbsenceWindow> absence_windows(const Scenario& s);
+bool is_away(const std::vector<AbsenceWindow>& windows, std::string_view process, double t) noexcept;
+
 }  // namespace hannibal::scenario

@@ -1,0 +1,241 @@
+// Internal: the compiled form of a network, shared by builder.cpp, network.cpp, text.cpp
+// and dot.cpp. Not installed.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <string_view>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "hannibal/behavior/afsm.hpp"
+#include "hannibal/behavior/builder.hpp"
+#include "hannibal/behavior/network.hpp"
+
+namespace hannibal::behavior::detail {
+
+inline constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+inline constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
+inline constexpr std::int64_t kLongAgo = std::numeric_limits<std::int64_t>::min() / 4;
+
+enum class DestKind : std::uint8_t { reg = 0, sup = 1, inh = 2, gate = 3 };
+
+/// One local destination of a wire.
+struct Dest {
+  DestKind kind = DestKind::reg;
+  std::uint32_t target = kNone;       ///< reg / sup / inh / gate index
+  std::uint32_t reg = kNone;          ///< register written (reg and sup kinds)
+  std::uint32_t chain_begin = 0;      ///< suppressors to check: chain[begin, begin+count)
+  std::uint32_t chain_count = 0;
+  std::uint32_t wake = kNone;         ///< rank of the node to wake
+  std::uint32_t delay_slot = kNone;   ///< kNone = immediate
+  std::uint32_t wire = kNone;         ///< wire id (for the trace)
+};
+
+struct TxInfo {
+  BusPortId port = 0;
+  HostId src = 0;
+  HostId dst = 0;
+};
+
+struct OutInfo {
+  std::uint32_t wire = kNone;  ///< kNone: the output is not connected
+  std::uint32_t inh_begin = 0, inh_end = 0;
+  std::uint32_t dest_begin = 0, dest_end = 0;
+  std::uint32_t tx_begin = 0, tx_end = 0;
+};
+
+struct RuleRt {
+  When::Kind kind = When::Kind::always;
+  std::uint16_t arg = 0;
+  std::int32_t state = -1;
+  const Action* action = nullptr;
+};
+
+struct TypeRt {
+  std::shared_ptr<const AfsmType> def;
+  std::uint32_t n_in = 0, n_out = 0, n_states = 0, n_timers = 0, n_vars = 0, n_params = 0;
+  bool every_tick = false;
+  std::vector<Duration> timer_period;
+  std::vector<RuleRt> rules;
+  std::vector<std::string> state_names;
+};
+
+struct AfsmRt {
+  std::uint32_t type = 0;
+  std::uint32_t reg_base = 0;
+  std::uint32_t out_base = 0;
+  std::uint32_t var_base = 0;
+  std::uint32_t timer_base = 0;
+  std::uint32_t param_base = 0;
+  std::uint32_t gate = kNone;
+  std::uint32_t rank = 0;
+  std::uint8_t gate_mode = 0;  ///< 0: no behaviour or always active, 1: dynamic, 2: never active
+};
+
+struct GateRt {
+  std::int32_t constant = 0, lo = 0, hi = 0, threshold = 0;
+  std::int64_t continuance = 0;
+  bool dynamic = false;        ///< has activation wires: evaluated every tick
+  bool static_active = true;   ///< for non-dynamic gates
+  std::uint32_t members_begin = 0, members_end = 0;
+  std::uint32_t rank = kNone;
+};
+
+struct NodeRt {
+  std::uint32_t kind = 0;  ///< 0 AFSM, 1 gate
+  std::uint32_t index = 0;
+  std::uint32_t reg_base = 0;  ///< copies of the AFSM's bases, for prefetching
+  std::uint32_t out_base = 0;
+  std::uint32_t dest_begin = 0;
+  std::uint32_t var_base = 0;
+  std::uint32_t timer_base = 0;
+  std::uint32_t pad = 0;
+};
+
+/// Description of one connection kept for DOT and introspection.
+struct EdgeMeta {
+  std::uint32_t wire = 0;
+  std::string target;      ///< target name (register "afsm.port", actuator, S/I, behaviour)
+  DestKind kind = DestKind::reg;
+  bool local = true;       ///< target runs in this network
+  bool delayed = false;
+  bool bus = false;        ///< crosses hosts
+};
+
+struct SupMeta {
+  std::string name;
+  std::int64_t period = 0;
+  std::uint32_t reg = kNone;          ///< local register index
+  std::string on;                     ///< what it is placed on
+};
+
+struct InhMeta {
+  std::string name;
+  std::int64_t period = 0;
+  std::uint32_t out = kNone;          ///< local source index
+};
+
+struct Compiled {
+  std::uint64_t serial = 0;
+
+  // run-time tables ---------------------------------------------------------------
+  std::vector<TypeRt> types;
+  BigVector<AfsmRt> afsms;            ///< local AFSMs, in schedule order
+  BigVector<NodeRt> nodes;            ///< by rank
+  BigVector<GateRt> gates;            ///< local behaviours, by name
+  BigVector<std::uint32_t> gate_members;
+  BigVector<OutInfo> outs;            ///< local AFSM outputs, then local sensors
+  BigVector<Dest> dests;
+  BigVector<TxInfo> txs;
+  BigVector<std::uint32_t> chain;     ///< suppressor indices, closest to the register first
+  BigVector<std::uint32_t> reg_chain_begin, reg_chain_count;  ///< per register
+  BigVector<std::uint32_t> inh_list;  ///< inhibitor indices, per output range
+  BigVector<std::int64_t> sup_period, inh_period;
+  BigVector<Dest> delay_dests;        ///< by delay slot
+  BigVector<std::uint32_t> port_dest_begin, port_dest_end;  ///< by bus port
+  BigVector<Dest> port_dests;
+  BigVector<std::uint32_t> sensor_out;  ///< sensor index -> local source index or kNone
+  BigVector<std::int32_t> params;
+  BigVector<std::int32_t> var_init;
+  BigVector<std::uint32_t> timer_owner;  ///< timer -> AFSM
+  BigVector<std::uint64_t> continuous;  ///< wake mask applied every tick
+  BigVector<std::uint64_t> all_afsms;   ///< wake mask of the first tick
+  BigVector<std::uint8_t> local_host;   ///< by HostId
+  std::uint32_t n_regs = 0;
+  std::uint32_t n_vars = 0;
+  std::uint32_t n_timers = 0;
+  std::uint32_t n_sups = 0, n_inhs = 0;
+  std::uint32_t n_words = 0;
+  std::uint32_t tx_capacity = 0;
+
+  // names and meta ----------------------------------------------------------------
+  std::vector<std::string> afsm_names;
+  std::vector<std::string> afsm_host;   ///< host name
+  std::vector<std::string> reg_names;
+  std::vector<std::uint32_t> reg_owner; ///< AFSM index, kNone for actuators
+  std::vector<std::string> sensor_names;
+  std::vector<std::string> gate_names, gate_layer;
+  std::vector<BehaviorKind> gate_kind;
+  std::vector<std::string> afsm_layer;
+  std::vector<std::string> wire_names;  ///< every wire of the description
+  std::vector<std::uint32_t> wire_port; ///< wire -> bus port or kNone
+  std::vector<std::uint32_t> port_wire; ///< bus port -> wire
+  std::vector<std::uint32_t> out_of_wire;  ///< wire -> local source or kNone
+  std::vector<std::string> out_names;   ///< local sources
+  std::vector<std::string> host_names;
+  std::vector<EdgeMeta> edges;          ///< per wire, sorted by wire
+  std::vector<std::uint32_t> wire_edge_begin, wire_edge_end;
+  std::vector<std::string> wire_src_host;
+  std::vector<SupMeta> sups;
+  std::vector<InhMeta> inhs;
+  std::vector<std::string> actuator_names;
+  std::vector<std::string> actuator_host;
+  std::vector<std::string> sensor_host;
+
+  std::unordered_map<std::string, std::uint32_t> sensor_index, host_index;
+
+  /// Name -> index maps, built on first use (they are the costliest part of a large build).
+  struct Lookup {
+    std::unordered_map<std::string_view, std::uint32_t> afsm, reg, gate, wire;
+  };
+  const Lookup& lookup() const {
+    std::call_once(lookup_once_, [this] {
+      auto l = std::make_unique<Lookup>();
+      auto fill = [](auto& m, const std::vector<std::string>& names) {
+        m.reserve(names.size());
+        for (std::uint32_t i = 0; i < names.size(); ++i) m.emplace(std::string_view(names[i]), i);
+      };
+      fill(l->afsm, afsm_names);
+      fill(l->reg, reg_names);
+      fill(l->gate, gate_names);
+      fill(l->wire, wire_names);
+      lookup_ = std::move(l);
+    });
+    return *lookup_;
+  }
+
+ private:
+  mutable std::once_flag lookup_once_;
+  mutable std::unique_ptr<Lookup> lookup_;
+};
+
+/// Executes one tick on a context. Lives on the stack of Network::step().
+class Runtime {
+ public:
+  Runtime(const Compiled& c, Context& x) noexcept : c_(c), x_(x) {}
+  StepReport tick(Duration dt, const StepInputs& in) noexcept;
+  void arm_timer(std::uint32_t timer, std::int64_t deadline) noexcept;
+  void disarm_timer(std::uint32_t timer) noexcept;
+
+  // Timer heap (indexed binary min-heap on (deadline, timer id)); also used by
+  // context_from_text to rebuild the queue.
+  static void heap_update(Context& x, std::uint32_t timer) noexcept;
+  static void heap_remove(Context& x, std::uint32_t timer) noexcept;
+
+ private:
+  void deliver(const Dest& d, Value v) noexcept;
+  void emit(std::uint32_t out, Value v) noexcept;
+  void run_afsm(std::uint32_t a) noexcept;
+  void eval_gate(std::uint32_t g) noexcept;
+  void wake(std::uint32_t rank) noexcept {
+    if (rank != kNone) x_.wake_[rank >> 6] |= std::uint64_t{1} << (rank & 63U);
+  }
+  static bool heap_less(const HeapEntry& a, const HeapEntry& b) noexcept;
+  static void heap_sift_up(Context& x, std::uint32_t pos) noexcept;
+  static void heap_sift_down(Context& x, std::uint32_t pos) noexcept;
+  void deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count, Value v) noexcept;
+  void trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target, Value v) noexcept;
+
+  const Compiled& c_;
+  Context& x_;
+  StepReport rep_{};
+  std::int64_t now_ = 0;
+  std::uint32_t tick_ = 0;
+  bool tracing_ = false;
+};
+
+}  // namespace hannibal::behavior::detail

@@ -1,0 +1,507 @@
+// The tick: injection, timers, behaviour gates, AFSM runs, message propagation.
+#include <algorithm>
+#include <bit>
+#include <limits>
+
+#include "compiled.hpp"
+
+namespace hannibal::behavior {
+
+using detail::kNone;
+
+// --- Api methods that need the runtime -------------------------------------------------
+
+void Api::start_timer(TimerId t) {
+  if (t.index >= n_timers_) { fault_ = true; return; }
+  start_timer(t, timer_default_[t.index]);
+}
+
+void Api::start_timer(TimerId t, Duration period) {
+  if (t.index >= n_timers_) { fault_ = true; return; }
+  const std::int64_t p = std::max<std::int64_t>(0, period.count());
+  rt_->arm_timer(timer_base_ + t.index, now_ + p);
+}
+
+void Api::stop_timer(TimerId t) {
+  if (t.index >= n_timers_) { fault_ = true; return; }
+  rt_->disarm_timer(timer_base_ + t.index);
+}
+
+namespace detail {
+
+namespace {
+constexpr int kPrefetchFar = 12;
+constexpr int kPrefetchNear = 6;
+
+inline void prefetch_lines(const void* p, int lines) noexcept {
+  const char* c = static_cast<const char*>(p);
+  for (int i = 0; i < lines; ++i) __builtin_prefetch(c + 64 * i);
+}
+
+/// Walks the set bits of the wake mask as they were when the cursor passed (a hint only).
+struct Cursor {
+  const std::uint64_t* words;
+  std::uint32_t n_words;
+  std::uint32_t w = 0;
+  std::uint64_t bits = 0;
+  bool loaded = false;
+  Cursor(const std::uint64_t* ws, std::uint32_t n) : words(ws), n_words(n) {}
+  std::uint32_t next() noexcept {
+    if (!loaded) {
+      loaded = true;
+      if (n_words == 0) return kNone;
+      bits = words[0];
+    }
+    while (bits == 0) {
+      if (++w >= n_words) {
+        w = n_words;
+        return kNone;
+      }
+      bits = words[w];
+    }
+    const auto b = static_cast<std::uint32_t>(std::countr_zero(bits));
+    bits &= bits - 1;
+    return (w << 6) | b;
+  }
+};
+}  // namespace
+
+// --- timer heap -------------------------------------------------------------------------
+
+bool Runtime::heap_less(const HeapEntry& a, const HeapEntry& b) noexcept {
+  return a.deadline < b.deadline || (a.deadline == b.deadline && a.timer < b.timer);
+}
+
+void Runtime::heap_sift_up(Context& x, std::uint32_t pos) noexcept {
+  const HeapEntry e = x.heap_[pos];
+  while (pos > 0) {
+    const std::uint32_t parent = (pos - 1) / 2;
+    if (!heap_less(e, x.heap_[parent])) break;
+    x.heap_[pos] = x.heap_[parent];
+    x.timers_[x.heap_[pos].timer].heap_pos = pos;
+    pos = parent;
+  }
+  x.heap_[pos] = e;
+  x.timers_[e.timer].heap_pos = pos;
+}
+
+void Runtime::heap_sift_down(Context& x, std::uint32_t pos) noexcept {
+  const HeapEntry e = x.heap_[pos];
+  const std::uint32_t n = x.heap_size_;
+  for (;;) {
+    std::uint32_t child = 2 * pos + 1;
+    if (child >= n) break;
+    if (child + 1 < n && heap_less(x.heap_[child + 1], x.heap_[child])) ++child;
+    if (!heap_less(x.heap_[child], e)) break;
+    x.heap_[pos] = x.heap_[child];
+    x.timers_[x.heap_[pos].timer].heap_pos = pos;
+    pos = child;
+  }
+  x.heap_[pos] = e;
+  x.timers_[e.timer].heap_pos = pos;
+}
+
+void Runtime::heap_update(Context& x, std::uint32_t timer) noexcept {
+  const HeapEntry e{x.timers_[timer].deadline, timer};
+  std::uint32_t pos = x.timers_[timer].heap_pos;
+  if (pos == kNone) {
+    pos = x.heap_size_++;
+    x.heap_[pos] = e;
+    heap_sift_up(x, pos);
+    return;
+  }
+  x.heap_[pos] = e;
+  heap_sift_up(x, pos);
+  heap_sift_down(x, x.timers_[timer].heap_pos);
+}
+
+void Runtime::heap_remove(Context& x, std::uint32_t timer) noexcept {
+  const std::uint32_t pos = x.timers_[timer].heap_pos;
+  if (pos == kNone) return;
+  x.timers_[timer].heap_pos = kNone;
+  const std::uint32_t last = --x.heap_size_;
+  if (pos == last) return;
+  const std::uint32_t moved = x.heap_[last].timer;
+  x.heap_[pos] = x.heap_[last];
+  x.timers_[moved].heap_pos = pos;
+  heap_sift_up(x, pos);
+  heap_sift_down(x, x.timers_[moved].heap_pos);
+}
+
+void Runtime::arm_timer(std::uint32_t timer, std::int64_t deadline) noexcept {
+  x_.timers_[timer].deadline = deadline;
+  heap_update(x_, timer);
+}
+
+void Runtime::disarm_timer(std::uint32_t timer) noexcept {
+  x_.timers_[timer].deadline = kNever;
+  heap_remove(x_, timer);
+}
+
+// --- trace ----------------------------------------------------------------------------
+
+void Runtime::trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
+                    Value v) noexcept {
+  if (!tracing_) return;
+  x_.trace_[x_.trace_head_] = TraceEvent{tick_, wire, target, v, k, tkind};
+  x_.trace_head_ = (x_.trace_head_ + 1) % x_.trace_.size();
+  ++x_.trace_total_;
+}
+
+// --- delivery -------------------------------------------------------------------------
+
+void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count, Value v) noexcept {
+  for (std::uint32_t i = chain_begin; i < chain_begin + chain_count; ++i) {
+    const std::uint32_t s = c_.chain[i];
+    if (now_ < x_.sup_until_[s]) {
+      ++rep_.counters.suppressed;
+      trace(TraceEvent::Kind::suppressed, d.wire, 0, d.reg, v);
+      return;
+    }
+  }
+  detail::RegSlot& slot = x_.regs_[d.reg];
+  slot.value = v;
+  slot.tick = tick_;
+  ++rep_.counters.messages;
+  wake(d.wake);
+  trace(TraceEvent::Kind::delivered, d.wire, 0, d.reg, v);
+}
+
+void Runtime::deliver(const Dest& d, Value v) noexcept {
+  switch (d.kind) {
+    case DestKind::reg:
+      deliver_reg(d, d.chain_begin, d.chain_count, v);
+      break;
+    case DestKind::sup:
+      x_.sup_until_[d.target] = now_ + c_.sup_period[d.target];
+      trace(TraceEvent::Kind::delivered, d.wire, 1, d.target, v);
+      deliver_reg(d, d.chain_begin, d.chain_count, v);
+      break;
+    case DestKind::inh:
+      x_.inh_until_[d.target] = now_ + c_.inh_period[d.target];
+      trace(TraceEvent::Kind::delivered, d.wire, 2, d.target, v);
+      wake(d.wake);  // kNone: inhibitors need no run, the edge only orders the schedule
+      break;
+    case DestKind::gate: {
+      const std::int64_t sum = std::int64_t{x_.gate_accum_[d.target]} + v;
+      x_.gate_accum_[d.target] = static_cast<std::int32_t>(
+          std::clamp<std::int64_t>(sum, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
+      trace(TraceEvent::Kind::delivered, d.wire, 3, d.target, v);
+      break;
+    }
+  }
+}
+
+void Runtime::emit(std::uint32_t out, Value v) noexcept {
+  const OutInfo& o = c_.outs[out];
+  if (o.wire == kNone) return;
+  for (std::uint32_t i = o.inh_begin; i < o.inh_end; ++i) {
+    if (now_ < x_.inh_until_[c_.inh_list[i]]) {
+      ++rep_.counters.inhibited;
+      trace(TraceEvent::Kind::inhibited, o.wire, 2, c_.inh_list[i], v);
+      return;
+    }
+  }
+  for (std::uint32_t i = o.dest_begin; i < o.dest_end; ++i) {
+    const Dest& d = c_.dests[i];
+    if (d.delay_slot != kNone) {
+      if (x_.pend_flag_[d.delay_slot] == 0) {
+        x_.pend_flag_[d.delay_slot] = 1;
+        x_.pend_list_[x_.pend_count_++] = d.delay_slot;
+      }
+      x_.pend_val_[d.delay_slot] = v;
+    } else {
+      deliver(d, v);
+    }
+  }
+  for (std::uint32_t i = o.tx_begin; i < o.tx_end; ++i) {
+    const TxInfo& t = c_.txs[i];
+    if (x_.tx_count_ >= x_.tx_.size()) {
+      ++rep_.counters.tx_overflow;
+      continue;
+    }
+    x_.tx_[x_.tx_count_++] = BusMessage{t.port, v, t.src, t.dst};
+    ++rep_.counters.transmitted;
+    trace(TraceEvent::Kind::transmitted, o.wire, 4, t.dst, v);
+  }
+}
+
+// --- nodes ----------------------------------------------------------------------------
+
+void Runtime::run_afsm(std::uint32_t a) noexcept {
+  const AfsmRt& af = c_.afsms[a];
+  if (af.gate_mode != 0 && (af.gate_mode == 2 || x_.gate_active_[af.gate] == 0)) return;
+  const TypeRt& ty = c_.types[af.type];
+  Api api;
+  AfsmSlot& me = x_.afsm_[a];
+  api.in_ = x_.regs_.data() + af.reg_base;
+  api.state_ = &me.state;
+  api.vars_ = x_.vars_.data() + af.var_base;
+  api.params_ = c_.params.data() + af.param_base;
+  api.timers_ = x_.timers_.data();
+  api.timer_default_ = ty.timer_period.data();
+  api.rt_ = this;
+  api.now_ = now_;
+  api.tick_ = tick_;
+  api.timer_base_ = af.timer_base;
+  api.n_in_ = ty.n_in;
+  api.n_out_ = ty.n_out;
+  api.n_states_ = ty.n_states;
+  api.n_timers_ = ty.n_timers;
+  api.n_vars_ = ty.n_vars;
+  api.n_params_ = ty.n_params;
+  api.first_run_ = me.started == 0;
+  me.started = 1;
+  // a behaviour that is always active rose on tick 1, which is every member's first run
+  api.activated_ = af.gate_mode == 1 ? x_.gate_rise_[af.gate] == tick_ : api.first_run_;
+  ++rep_.counters.runs;
+
+  bool fault = false;
+  for (const RuleRt& r : ty.rules) {
+    bool fire = false;
+    switch (r.kind) {
+      case When::Kind::always: fire = true; break;
+      case When::Kind::received: fire = r.arg < ty.n_in && api.in_[r.arg].tick == tick_; break;
+      case When::Kind::any_received: fire = api.any_received(); break;
+      case When::Kind::timer: fire = r.arg < ty.n_timers && x_.timers_[af.timer_base + r.arg].fired == tick_; break;
+      case When::Kind::start: fire = api.first_run_; break;
+      case When::Kind::activated: fire = api.activated_; break;
+    }
+    if (fire && r.state >= 0 && *api.state_ != r.state) fire = false;
+    if (fire && (*r.action)(api) == Status::fault) fault = true;
+  }
+  if (fault || api.fault_) {
+    ++rep_.counters.faults;
+    if (!rep_.first_fault.valid()) rep_.first_fault = AfsmId{a};
+  }
+  std::uint64_t mask = api.out_mask_;
+  while (mask != 0) {
+    const auto i = static_cast<std::uint32_t>(std::countr_zero(mask));
+    mask &= mask - 1;
+    emit(af.out_base + i, api.out_val_[i]);
+  }
+}
+
+void Runtime::eval_gate(std::uint32_t g) noexcept {
+  const GateRt& gr = c_.gates[g];
+  const std::int32_t ra = std::clamp(x_.gate_accum_[g], gr.lo, gr.hi);
+  x_.gate_accum_[g] = 0;
+  const std::int64_t level64 = std::int64_t{ra} + gr.constant;
+  const auto level = static_cast<std::int32_t>(std::clamp<std::int64_t>(
+      level64, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
+  x_.gate_level_[g] = level;
+  const bool above = level >= gr.threshold;
+  if (above) x_.gate_last_above_[g] = now_;
+  const bool act = above || now_ < x_.gate_last_above_[g] + gr.continuance;
+  const bool was = x_.gate_active_[g] != 0;
+  x_.gate_active_[g] = act ? 1 : 0;
+  if (act && !was) {
+    x_.gate_rise_[g] = tick_;
+    for (std::uint32_t i = gr.members_begin; i < gr.members_end; ++i) wake(c_.afsms[c_.gate_members[i]].rank);
+  }
+}
+
+// --- the tick -------------------------------------------------------------------------
+
+StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
+  const std::int64_t step = std::max<std::int64_t>(0, dt.count());
+  x_.now_ += step;
+  ++x_.tick_;
+  now_ = x_.now_;
+  tick_ = x_.tick_;
+  x_.tx_count_ = 0;
+  tracing_ = !x_.trace_.empty();
+
+  // 1. messages on delayed wires written during the previous tick
+  const std::uint32_t npend = x_.pend_count_;
+  x_.pend_count_ = 0;
+  for (std::uint32_t i = 0; i < npend; ++i) {
+    const std::uint32_t slot = x_.pend_list_[i];
+    x_.pend_flag_[slot] = 0;
+    const Value v = x_.pend_val_[slot];
+    x_.pend_val_[slot] = 0;
+    deliver(c_.delay_dests[slot], v);
+  }
+
+  // 2. bus messages
+  for (const BusMessage& m : in.bus) {
+    const bool for_us = m.dst == kBroadcast || (m.dst < c_.local_host.size() && c_.local_host[m.dst] != 0);
+    if (m.port >= c_.port_dest_begin.size() || !for_us ||
+        c_.port_dest_begin[m.port] == c_.port_dest_end[m.port]) {
+      ++rep_.counters.ignored_bus;
+      continue;
+    }
+    ++rep_.counters.received_bus;
+    trace(TraceEvent::Kind::received, c_.port_wire[m.port], 4, m.src, m.value);
+    for (std::uint32_t i = c_.port_dest_begin[m.port]; i < c_.port_dest_end[m.port]; ++i)
+      deliver(c_.port_dests[i], m.value);
+  }
+
+  // 3. sensors
+  for (const SensorInput& s : in.sensors) {
+    if (s.sensor.index >= c_.sensor_out.size() || c_.sensor_out[s.sensor.index] == kNone) {
+      ++rep_.counters.ignored_sensors;
+      continue;
+    }
+    emit(c_.sensor_out[s.sensor.index], s.value);
+  }
+
+  // 4. timers
+  while (x_.heap_size_ > 0 && x_.heap_[0].deadline <= now_) {
+    const std::uint32_t t = x_.heap_[0].timer;
+    TimerSlot& ts = x_.timers_[t];
+    heap_remove(x_, t);
+    ts.deadline = kNever;
+    ts.fired = tick_;
+    wake(c_.afsms[c_.timer_owner[t]].rank);
+  }
+
+  // 5. who runs: woken above, plus every-tick AFSMs and dynamic gates (all on tick 1)
+  std::uint64_t* wake_words = x_.wake_.data();
+  const std::uint64_t* always = (tick_ == 1 ? c_.all_afsms : c_.continuous).data();
+  for (std::uint32_t w = 0; w < c_.n_words; ++w) wake_words[w] |= always[w];
+
+  // 6. run in rank order; runs only wake higher ranks, so one pass suffices. Two look-ahead
+  // cursors over the wake bits prefetch the nodes that will run next (far ahead: the node
+  // record; nearer: the AFSM's static record, registers, state and outputs), so that the
+  // cache misses of independent units overlap instead of adding up.
+  // The cursors advance by rank: one step each time the run reaches a rank that the near
+  // cursor had yielded, so they stay a fixed number of pre-woken nodes ahead.
+  Cursor far{wake_words, c_.n_words}, near{wake_words, c_.n_words};
+  const NodeRt* nodes = c_.nodes.data();
+  std::uint32_t ring[kPrefetchNear];
+  std::uint32_t ring_head = 0, ring_size = 0;
+  auto advance = [&] {
+    const std::uint32_t rf = far.next();
+    if (rf != kNone) __builtin_prefetch(&nodes[rf]);
+    const std::uint32_t r = near.next();
+    if (r == kNone) return;
+    ring[(ring_head + ring_size++) % kPrefetchNear] = r;
+    const NodeRt& n = nodes[r];
+    if (n.kind != 0) return;
+    // the rest of a chain usually sits at the next ranks: take a few lines of each array
+    prefetch_lines(&nodes[r], 2);
+    prefetch_lines(&c_.afsms[n.index], 3);
+    prefetch_lines(&x_.afsm_[n.index], 1);
+    prefetch_lines(&x_.regs_[n.reg_base], 2);
+    if (n.var_base < x_.vars_.size()) prefetch_lines(&x_.vars_[n.var_base], 1);
+    if (n.timer_base < x_.timers_.size()) prefetch_lines(&x_.timers_[n.timer_base], 1);
+    if (n.out_base < c_.outs.size()) prefetch_lines(&c_.outs[n.out_base], 3);
+    if (n.dest_begin < c_.dests.size()) prefetch_lines(&c_.dests[n.dest_begin], 4);
+  };
+  for (int i = 0; i < kPrefetchFar - kPrefetchNear; ++i) {
+    const std::uint32_t rf = far.next();
+    if (rf != kNone) __builtin_prefetch(&nodes[rf]);
+  }
+  for (int i = 0; i < kPrefetchNear; ++i) advance();
+  for (std::uint32_t w = 0; w < c_.n_words; ++w) {
+    std::uint64_t bits = 0;
+    while ((bits = wake_words[w]) != 0) {
+      const auto b = static_cast<std::uint32_t>(std::countr_zero(bits));
+      wake_words[w] = bits & (bits - 1);
+      const std::uint32_t rank = (w << 6) | b;
+      while (ring_size > 0 && ring[ring_head] <= rank) {
+        ring_head = (ring_head + 1) % kPrefetchNear;
+        --ring_size;
+        advance();
+      }
+      const NodeRt& n = nodes[rank];
+      if (n.kind == 0)
+        run_afsm(n.index);
+      else
+        eval_gate(n.index);
+    }
+  }
+
+  Counters& t = x_.totals_;
+  const Counters& r = rep_.counters;
+  t.runs += r.runs;
+  t.messages += r.messages;
+  t.suppressed += r.suppressed;
+  t.inhibited += r.inhibited;
+  t.transmitted += r.transmitted;
+  t.received_bus += r.received_bus;
+  t.ignored_bus += r.ignored_bus;
+  t.ignored_sensors += r.ignored_sensors;
+  t.tx_overflow += r.tx_overflow;
+  t.faults += r.faults;
+  return rep_;
+}
+
+}  // namespace detail
+
+// --- Network / Context ------------------------------------------------------------------
+
+StepReport Network::step(Context& ctx, Duration dt, const StepInputs& in) const noexcept {
+  if (!impl_ || ctx.network_serial_ != impl_->serial) {
+    StepReport r{};
+    r.counters.faults = 1;
+    return r;
+  }
+  detail::Runtime rt(*impl_, ctx);
+  return rt.tick(dt, in);
+}
+
+Context Network::make_context(const ContextOptions& opts) const {
+  if (!impl_) throw std::logic_error("make_context on an empty Network");
+  const detail::Compiled& c = *impl_;
+  Context x;
+  x.network_serial_ = c.serial;
+  x.regs_.assign(c.n_regs, detail::RegSlot{});
+  x.afsm_.assign(c.afsms.size(), detail::AfsmSlot{});
+  x.vars_ = c.var_init;
+  x.timers_.assign(c.n_timers, detail::TimerSlot{});
+  x.heap_.assign(c.n_timers, detail::HeapEntry{});
+  x.heap_size_ = 0;
+  x.sup_until_.assign(c.n_sups, detail::kLongAgo);
+  x.inh_until_.assign(c.n_inhs, detail::kLongAgo);
+  const std::size_t ng = c.gates.size();
+  x.gate_accum_.assign(ng, 0);
+  x.gate_level_.assign(ng, 0);
+  x.gate_active_.assign(ng, 0);
+  x.gate_rise_.assign(ng, 0);
+  x.gate_last_above_.assign(ng, detail::kLongAgo);
+  for (std::size_t g = 0; g < ng; ++g) {
+    const detail::GateRt& gr = c.gates[g];
+    x.gate_level_[g] = std::clamp(0, gr.lo, gr.hi) + gr.constant;
+    if (!gr.dynamic && gr.static_active) {
+      x.gate_active_[g] = 1;
+      x.gate_rise_[g] = 1;
+    }
+  }
+  x.wake_.assign(c.n_words, 0);
+  x.pend_val_.assign(c.delay_dests.size(), 0);
+  x.pend_flag_.assign(c.delay_dests.size(), 0);
+  x.pend_list_.assign(c.delay_dests.size(), 0);
+  x.pend_count_ = 0;
+  x.tx_.assign(c.tx_capacity, BusMessage{});
+  x.tx_count_ = 0;
+  x.trace_.assign(opts.trace_capacity, TraceEvent{});
+  return x;
+}
+
+std::vector<TraceEvent> Context::trace() const {
+  std::vector<TraceEvent> out;
+  if (trace_.empty()) return out;
+  const std::size_t n = std::min<std::uint64_t>(trace_total_, trace_.size());
+  out.reserve(n);
+  const std::size_t start = (trace_head_ + trace_.size() - n) % trace_.size();
+  for (std::size_t i = 0; i < n; ++i) out.push_back(trace_[(start + i) % trace_.size()]);
+  return out;
+}
+
+bool Context::operator==(const Context& o) const {
+  auto prefix_eq = [](const auto& a, const auto& b, std::size_t n) {
+    return std::equal(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(n), b.begin());
+  };
+  return now_ == o.now_ && tick_ == o.tick_ && regs_ == o.regs_ && afsm_ == o.afsm_ && vars_ == o.vars_ &&
+         timers_ == o.timers_ && sup_until_ == o.sup_until_ &&
+         inh_until_ == o.inh_until_ && gate_accum_ == o.gate_accum_ && gate_level_ == o.gate_level_ &&
+         gate_active_ == o.gate_active_ && gate_rise_ == o.gate_rise_ && gate_last_above_ == o.gate_last_above_ &&
+         wake_ == o.wake_ && pend_val_ == o.pend_val_ && pend_flag_ == o.pend_flag_ &&
+         pend_count_ == o.pend_count_ && prefix_eq(pend_list_, o.pend_list_, pend_count_) &&
+         tx_count_ == o.tx_count_ && tx_.size() == o.tx_.size() && prefix_eq(tx_, o.tx_, tx_count_) &&
+         totals_ == o.totals_;
+}
+
+}  // namespace hannibal::behavior

@@ -1,0 +1,415 @@
+// bus_emulator: every inter-leg message of the cluster crosses this process. Per tick k it
+// takes the seven transmit batches of tick k (queued at t(k)), runs the I²C model to
+// t(k+1), and publishes one delivery batch per node for tick k+1 (frames whose transfer
+// finished in (t(k), t(k+1)]). Writes bus.csv, bus_utilization.csv and bus_stats.json.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <array>
+#include <bitset>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <set>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "hannibal/bus_emulator/bus_model.hpp"
+#include "hannibal/bus_emulator/run_files.hpp"
+#include "hannibal/scenario/parse.hpp"
+#include "hannibal/transport/dds.hpp"
+#include "hannibal/transport/process.hpp"
+#include "hannibal/transport/signals.hpp"
+#include "hannibal/transport/types.hpp"
+
+namespace {
+
+namespace tp = hannibal::transport;
+namespace sc = hannibal::scenario;
+namespace bus = hannibal::bus;
+using Clock = std::chrono::steady_clock;
+
+constexpr std::size_t kNodes = 7;
+
+std::string process_of(std::size_t node) {
+  return node == 0 ? std::string("body") : "leg_" + std::string(sc::kLegNames[node - 1]);
+}
+
+hannibal_msg_FrameStatus to_idl(bus::FrameStatus s) {
+  switch (s) {
+    case bus::FrameStatus::delivered: return hannibal_msg_FRAME_DELIVERED;
+    case bus::FrameStatus::corrupted: return hannibal_msg_FRAME_CORRUPTED;
+    case bus::FrameStatus::duplicate: return hannibal_msg_FRAME_DUPLICATE;
+    case bus::FrameStatus::nacked: return hannibal_msg_FRAME_NACKED;
+    case bus::FrameStatus::lost:
+    case bus::FrameStatus::corrupt_detected: return hannibal_msg_FRAME_LOST;
+    case bus::FrameStatus::dropped_queue:
+    case bus::FrameStatus::partitioned:
+    case bus::FrameStatus::sender_absent: return hannibal_msg_FRAME_DROPPED_QUEUE;
+    case bus::FrameStatus::rejected: return hannibal_msg_FRAME_REJECTED;
+  }
+  return hannibal_msg_FRAME_REJECTED;
+}
+
+class BusServer {
+ public:
+  BusServer(const sc::Scenario& s, std::uint32_t domain, std::filesystem::path run_dir, tp::ShutdownSignal& sig)
+      : scenario_(s),
+        run_dir_(std::move(run_dir)),
+        shutdown_(sig),
+        model_(s.bus, bus::Options{.seed = s.seed}),
+        schedule_(sc::absence_windows(s)),
+        participant_(domain),
+        control_topic_(participant_, tp::topics::control(), tp::qos::control()),
+        control_reader_(participant_, control_topic_, tp::qos::control()),
+        status_(participant_, hannibal_msg_NODE_BUS),
+        stop_(participant_),
+        waitset_(participant_) {
+    tick_s_ = s.controller.tick_ms / 1000.0;
+    total_ticks_ = static_cast<std::uint32_t>(std::llround(s.duration_s / tick_s_));
+    for (std::size_t n = 0; n < kNodes; ++n) {
+      const auto node = static_cast<std::uint8_t>(n);
+      tx_topics_[n] = std::make_unique<tp::Topic<hannibal_msg_BusTransmitBatch>>(participant_, tp::topics::bus_transmit(node),
+                                                                                 tp::qos::lockstep());
+      tx_readers_[n] = std::make_unique<tp::Reader<hannibal_msg_BusTransmitBatch>>(participant_, *tx_topics_[n],
+                                                                                   tp::qos::lockstep());
+      rx_topics_[n] = std::make_unique<tp::Topic<hannibal_msg_BusDeliveryBatch>>(participant_, tp::topics::bus_delivery(node),
+                                                                                 tp::qos::lockstep());
+      rx_writers_[n] = std::make_unique<tp::Writer<hannibal_msg_BusDeliveryBatch>>(participant_, *rx_topics_[n],
+                                                                                   tp::qos::lockstep());
+      waitset_.attach(tx_readers_[n]->condition(), static_cast<dds_attach_t>(n));
+      out_[n].node = node;
+      out_[n].frames._buffer = out_frames_[n].data();
+      out_[n].frames._maximum = static_cast<std::uint32_t>(out_frames_[n].size());
+      out_[n].frames._release = false;
+    }
+    waitset_.attach(control_reader_.condition(), 100);
+    shutdown_.attach(stop_.handle());
+    waitset_.attach(stop_.handle(), 101);
+    for (const std::string& p : s.bus.partition) partitioned_.insert(p);
+  }
+
+  int run() {
+    const bool matched = tp::wait_until(
+        [&] {
+          for (std::size_t n = 0; n < kNodes; ++n) {
+            if (tx_readers_[n]->matched_writers() == 0 || rx_writers_[n]->matched_readers() == 0) return false;
+          }
+          return control_reader_.matched_writers() > 0;
+        },
+        std::chrono::seconds(30), [&] { return shutdown_.requested(); });
+    if (!matched) {
+      spdlog::error("discovery timed out");
+      return shutdown_.requested() ? 0 : 1;
+    }
+    trace_ = std::make_unique<bus::TraceCsvFile>(run_dir_ / "bus.csv");
+    status_.publish(hannibal_msg_HEALTH_READY, 0, 0.0);
+    spdlog::info("ready: {} bit/s, duty cap {}, frame {} bits = {} us", scenario_.bus.bitrate_bps, scenario_.bus.duty_cap,
+                 bus::kFrameBits, static_cast<double>(model_.frame_duration_ns()) / 1000.0);
+    if (!wait_for_start()) return finish(false);
+    const bool ok = scenario_.mode == sc::Mode::lockstep ? run_lockstep() : run_realtime();
+    return finish(ok);
+  }
+
+ private:
+  bool wait_for_start() {
+    while (!shutdown_.requested() && !stopped_) {
+      std::array<dds_attach_t, 16> fired{};
+      waitset_.wait(fired, DDS_MSECS(200));
+      bool start = false;
+      control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
+        if (c.kind == hannibal_msg_CONTROL_START) start = true;
+        if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
+      });
+      if (start) return true;
+    }
+    return false;
+  }
+
+  void poll_control() {
+    control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
+      if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
+    });
+  }
+
+  double t_of(std::uint32_t k) const { return static_cast<double>(k) * tick_s_; }
+
+  // Bus knobs and partitions of the scenario's fault timeline, at exact ticks.
+  void apply_scheduled_faults(double t) {
+    while (next_fault_ < scenario_.faults.size() && scenario_.faults[next_fault_].t <= t + 1e-9) {
+      const sc::Fault& f = scenario_.faults[next_fault_++];
+      if (f.action == sc::FaultAction::bus) {
+        sc::BusConfig c = model_.config();
+        if (f.bus_loss) c.loss = *f.bus_loss;
+        if (f.bus_latency_ms) c.latency_ms = *f.bus_latency_ms;
+        if (f.bus_jitter_ms) c.jitter_ms = *f.bus_jitter_ms;
+        if (f.bus_corruption) c.corruption = *f.bus_corruption;
+        if (f.bus_duplication) c.duplication = *f.bus_duplication;
+        if (f.bus_bitrate_bps) c.bitrate_bps = *f.bus_bitrate_bps;
+        if (f.bus_duty_cap) c.duty_cap = *f.bus_duty_cap;
+        const bool ok = model_.apply(c);
+        spdlog::info("t={:.3f}: bus fault {}", t, ok ? "applied" : "REFUSED");
+      } else if (f.action == sc::FaultAction::partition) {
+        partitioned_.insert(f.target);
+        spdlog::info("t={:.3f}: partition {}", t, f.target);
+      } else if (f.action == sc::FaultAction::heal) {
+        partitioned_.erase(f.target);
+        spdlog::info("t={:.3f}: heal {}", t, f.target);
+      }
+    }
+    for (std::size_t n = 0; n < kNodes; ++n) {
+      model_.set_partitioned(static_cast<bus::NodeId>(n), partitioned_.count(process_of(n)) > 0);
+    }
+  }
+
+  void submit_batch(std::size_t n, const hannibal_msg_BusTransmitBatch& b, double t) {
+    std::array<bus::Message, hannibal_msg_MAX_FRAMES_PER_BATCH> msgs{};
+    std::size_t count = 0;
+    for (std::uint32_t i = 0; i < b.frames._length && count < msgs.size(); ++i) {
+      const hannibal_msg_BusFrame& f = b.frames._buffer[i];
+      msgs[count++] = bus::Message{f.dst, f.wire, f.value};
+    }
+    if (count > 0) model_.submit(static_cast<bus::NodeId>(n), t, std::span<const bus::Message>(msgs.data(), count));
+  }
+
+  // Deliveries of the model, sorted into per-node batches (overflow waits a tick).
+  void collect(std::span<const bus::Delivery> deliveries) {
+    for (const bus::Delivery& d : deliveries) {
+      if (d.to < kNodes) pending_[d.to].push_back(d);
+    }
+  }
+
+  void publish_deliveries(std::uint32_t k, std::bitset<kNodes> to, bool rebuild) {
+    for (std::size_t n = 0; n < kNodes; ++n) {
+      if (!to[n]) continue;
+      if (rebuild) {
+        std::uint32_t len = 0;
+        while (!pending_[n].empty() && len < out_frames_[n].size()) {
+          const bus::Delivery& d = pending_[n].front();
+          hannibal_msg_BusFrame& f = out_frames_[n][len++];
+          f.src = d.src;
+          f.dst = d.dst;
+          f.wire = d.wire;
+          f.value = d.value;
+          f.t_queued = bus::to_seconds(d.t_queued);
+          f.t_start = bus::to_seconds(d.t_start);
+          f.t_end = bus::to_seconds(d.t_end);
+          f.status = to_idl(d.status);
+          pending_[n].pop_front();
+        }
+        if (!pending_[n].empty()) ++deferred_batches_;
+        out_[n].frames._length = len;
+        out_[n].tick = k;
+        out_[n].sim_time = t_of(k);
+      }
+      rx_writers_[n]->write(out_[n]);
+    }
+  }
+
+  void flush_trace() {
+    if (trace_) trace_->drain(model_);
+  }
+
+  void publish_status(std::uint32_t k) {
+    const bus::Stats& st = model_.stats();
+    status_.sample().bus_utilization = st.per_second.empty() ? st.utilization : st.per_second.back().total;
+    status_.sample().deadline_misses = static_cast<std::uint32_t>(deadline_misses_);
+    status_.sample().rejected_samples = static_cast<std::uint32_t>(st.rejected);
+    status_.publish(hannibal_msg_HEALTH_RUNNING, k, t_of(k));
+  }
+
+  bool run_lockstep() {
+    const auto deadline = std::chrono::duration<double, std::milli>(scenario_.lockstep.deadline_ms);
+    std::bitset<kNodes> deadline_absent;
+    std::bitset<kNodes> was_away;
+    publish_deliveries(0, std::bitset<kNodes>().set(), true);
+    for (std::uint32_t k = 0; k <= total_ticks_; ++k) {
+      const double t = t_of(k);
+      apply_scheduled_faults(t);
+      std::bitset<kNodes> expected;
+      std::bitset<kNodes> rejoining;
+      for (std::size_t n = 0; n < kNodes; ++n) {
+        const bool away = sc::is_away(schedule_, process_of(n), t);
+        if (!away && was_away[n]) {
+          rejoining.set(n);
+          deadline_absent.reset(n);
+        }
+        was_away[n] = away;
+        if (!away && !deadline_absent[n]) expected.set(n);
+      }
+      // Presence first: a node that is back this tick may transmit this tick.
+      for (std::size_t n = 0; n < kNodes; ++n) model_.set_present(static_cast<bus::NodeId>(n), expected[n]);
+      tp::TickBarrier<kNodes> barrier;
+      barrier.begin(k, expected);
+      const auto started = Clock::now();
+      auto last_resend = started;
+      while (!barrier.complete()) {
+        std::array<dds_attach_t, 16> fired{};
+        waitset_.wait(fired, DDS_MSECS(20));
+        if (shutdown_.requested()) return false;
+        poll_control();
+        if (stopped_) return false;
+        take_batches(k, barrier, t);
+        const auto now = Clock::now();
+        const std::bitset<kNodes> missing = barrier.missing();
+        const bool only_rejoiners = (missing & ~rejoining).none();
+        const auto limit = only_rejoiners ? std::chrono::duration<double, std::milli>(30000.0) : deadline;
+        if (now - started > std::chrono::duration_cast<Clock::duration>(limit)) {
+          for (std::size_t n = 0; n < kNodes; ++n) {
+            if (!missing[n]) continue;
+            deadline_absent.set(n);
+            ++deadline_misses_;
+            spdlog::warn("tick {} (t={:.2f}): {} missed its deadline; declared absent", k, t,
+                         tp::node_name(static_cast<std::uint8_t>(n)));
+          }
+          break;
+        }
+        if (now - last_resend > std::chrono::milliseconds(100)) {
+          publish_deliveries(k, missing, false);
+          last_resend = now;
+        }
+      }
+      for (std::size_t n = 0; n < kNodes; ++n) {
+        if (barrier.arrived()[n]) deadline_absent.reset(n);
+        if (!barrier.arrived()[n] && deadline_absent[n]) model_.set_present(static_cast<bus::NodeId>(n), false);
+      }
+      collect(model_.advance_to(t_of(k + 1)));
+      publish_deliveries(k + 1, std::bitset<kNodes>().set(), true);
+      if (k % 100 == 0) {
+        flush_trace();
+        publish_status(k);
+      }
+    }
+    return true;
+  }
+
+  // Takes every transmit batch: those of tick k are submitted queued at t(k).
+  void take_batches(std::uint32_t k, tp::TickBarrier<kNodes>& barrier, double t) {
+    for (std::size_t n = 0; n < kNodes; ++n) {
+      tx_readers_[n]->take([&](const hannibal_msg_BusTransmitBatch& b, const dds_sample_info_t&) {
+        if (b.tick != k || barrier.arrived()[n]) return;  // stale, or a resend we already have
+        barrier.arrive(n, k);
+        submit_batch(n, b, t);
+      });
+    }
+  }
+
+  bool run_realtime() {
+    const double factor = scenario_.lockstep.realtime_factor;
+    const auto wall_start = Clock::now();
+    for (std::uint32_t k = 0; k <= total_ticks_; ++k) {
+      const double t = t_of(k);
+      apply_scheduled_faults(t);
+      for (std::size_t n = 0; n < kNodes; ++n) {
+        model_.set_present(static_cast<bus::NodeId>(n), !sc::is_away(schedule_, process_of(n), t));
+      }
+      const auto tick_end = wall_start + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(t_of(k + 1) / factor));
+      while (Clock::now() < tick_end) {
+        std::array<dds_attach_t, 16> fired{};
+        const auto left = std::chrono::duration_cast<std::chrono::microseconds>(tick_end - Clock::now()).count();
+        waitset_.wait(fired, DDS_USECS(std::max<std::int64_t>(left, 0)));
+        if (shutdown_.requested()) return false;
+        poll_control();
+        if (stopped_) return false;
+        for (std::size_t n = 0; n < kNodes; ++n) {
+          // In realtime a batch is queued when it arrives (here: the current tick's time).
+          tx_readers_[n]->take([&](const hannibal_msg_BusTransmitBatch& b, const dds_sample_info_t&) {
+            submit_batch(n, b, std::max(t, b.sim_time));
+          });
+        }
+      }
+      collect(model_.advance_to(t_of(k + 1)));
+      publish_deliveries(k + 1, std::bitset<kNodes>().set(), true);
+      if (k % 100 == 0) {
+        flush_trace();
+        publish_status(k);
+      }
+    }
+    return true;
+  }
+
+  int finish(bool complete) {
+    flush_trace();
+    trace_.reset();
+    const bus::Stats& st = model_.stats();
+    bus::write_stats_json(run_dir_ / "bus_stats.json", st,
+                          {{"complete", complete},
+                           {"deadline_misses", deadline_misses_},
+                           {"deferred_delivery_batches", deferred_batches_},
+                           {"frame_bits", bus::kFrameBits}});
+    bus::write_utilization_csv(run_dir_ / "bus_utilization.csv", st);
+    spdlog::info("{}: {} frames, utilisation {:.4f}, {} NACKed, {} dropped, latency p50 {:.0f} us p99 {:.0f} us",
+                 complete ? "done" : "stopped", st.frames, st.utilization, st.nacked, st.dropped, st.latency.p50_us,
+                 st.latency.p99_us);
+    status_.sample().bus_utilization = st.utilization;
+    status_.publish(complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED, total_ticks_, model_.now());
+    // Wait (bounded) for STOP so that late samples of the nodes do not block them.
+    const auto until = Clock::now() + std::chrono::seconds(10);
+    while (!stopped_ && !shutdown_.requested() && Clock::now() < until) {
+      std::array<dds_attach_t, 16> fired{};
+      waitset_.wait(fired, DDS_MSECS(100));
+      poll_control();
+      for (auto& r : tx_readers_) r->take([](const hannibal_msg_BusTransmitBatch&, const dds_sample_info_t&) {});
+    }
+    return 0;
+  }
+
+  const sc::Scenario& scenario_;
+  std::filesystem::path run_dir_;
+  tp::ShutdownSignal& shutdown_;
+  bus::BusModel model_;
+  std::vector<sc::AbsenceWindow> schedule_;
+  tp::Participant participant_;
+  tp::Topic<hannibal_msg_RunControl> control_topic_;
+  tp::Reader<hannibal_msg_RunControl> control_reader_;
+  tp::StatusPublisher status_;
+  tp::GuardCondition stop_;
+  tp::WaitSet waitset_;
+  std::array<std::unique_ptr<tp::Topic<hannibal_msg_BusTransmitBatch>>, kNodes> tx_topics_;
+  std::array<std::unique_ptr<tp::Reader<hannibal_msg_BusTransmitBatch>>, kNodes> tx_readers_;
+  std::array<std::unique_ptr<tp::Topic<hannibal_msg_BusDeliveryBatch>>, kNodes> rx_topics_;
+  std::array<std::unique_ptr<tp::Writer<hannibal_msg_BusDeliveryBatch>>, kNodes> rx_writers_;
+  std::array<hannibal_msg_BusDeliveryBatch, kNodes> out_{};
+  std::array<std::array<hannibal_msg_BusFrame, hannibal_msg_MAX_FRAMES_PER_BATCH>, kNodes> out_frames_{};
+  std::array<std::deque<bus::Delivery>, kNodes> pending_;
+  std::set<std::string> partitioned_;
+  double tick_s_ = 0.01;
+  std::uint32_t total_ticks_ = 0;
+  std::size_t next_fault_ = 0;
+  std::unique_ptr<bus::TraceCsvFile> trace_;
+  std::uint64_t deadline_misses_ = 0;
+  std::uint64_t deferred_batches_ = 0;
+  bool stopped_ = false;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  tp::ShutdownSignal shutdown;
+  tp::die_with_parent();
+  CLI::App app{"bus_emulator: Hannibal's I2C bus between the controller processes"};
+  std::uint32_t domain = 0;
+  std::string scenario_file;
+  std::string run_dir;
+  app.add_option("--domain", domain, "DDS domain id")->required();
+  app.add_option("--scenario", scenario_file, "resolved scenario file")->required();
+  app.add_option("--run-dir", run_dir, "run directory")->required();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    tp::make_process_logger("bus", run_dir);
+    const sc::Scenario s = sc::load_scenario(scenario_file);
+    BusServer server(s, domain, run_dir, shutdown);
+    const int rc = server.run();
+    spdlog::default_logger()->flush();
+    return rc;
+  } catch (const sc::ScenarioError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("fatal: {}", e.what());
+    spdlog::default_logger()->flush();
+    return 1;
+  }
+}

@@ -1,0 +1,104 @@
+// One host's controller as a unit: its built network, its context, and the per-tick glue
+// (sensors in, bus messages in and out, servo targets out). The leg and body processes and
+// the in-process mode all step hosts through these, so they compute the same thing.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "hannibal/behavior/behavior.hpp"
+#include "hannibal/controller/hannibal_network.hpp"
+#include "hannibal/controller/io.hpp"
+
+namespace hannibal::controller {
+
+// A message as the bus carries it: node ids (0 body, 1..6 legs, 255 broadcast), the wire
+// id (the network's bus port) and the 16-bit value.
+struct WireMessage {
+  std::uint8_t src = 0;
+  std::uint8_t dst = kBroadcastNode;
+  std::uint16_t wire = 0;
+  std::uint16_t value = 0;
+};
+
+inline constexpr std::size_t kMaxMessagesPerTick = 64;
+
+class HostNode {
+ public:
+  // Builds the network of `host` ("body", "L1".."R3"); throws behavior::WiringError.
+  HostNode(const ControllerParams& params, std::string host);
+  // Forgets all state (a restarted process starts from scratch).
+  void reset() { ctx_ = net_.make_context(); }
+
+  const behavior::Network& network() const noexcept { return net_; }
+  const behavior::Context& context() const noexcept { return ctx_; }
+  std::uint8_t node() const noexcept { return node_; }
+  const std::string& host() const noexcept { return host_; }
+  // Messages written in the last step, in bus form.
+  std::span<const WireMessage> transmit() const noexcept { return {tx_.data(), tx_count_}; }
+  std::uint64_t faults() const noexcept { return faults_; }
+
+ protected:
+  // Steps the network to `sim_time` (its clock follows sim time exactly) with the given
+  // sensors and the messages the bus delivered.
+  void step(double sim_time, std::span<const WireMessage> delivered,
+            std::span<const behavior::SensorInput> sensors) noexcept;
+
+  ControllerParams params_;
+  std::string host_;
+  std::uint8_t node_;
+  behavior::Network net_;
+  behavior::Context ctx_;
+  HostMap hosts_;
+
+ private:
+  std::array<behavior::BusMessage, kMaxMessagesPerTick> inbox_{};
+  std::array<WireMessage, kMaxMessagesPerTick> tx_{};
+  std::size_t tx_count_ = 0;
+  std::uint64_t faults_ = 0;
+};
+
+struct LegCommandOut {
+  std::array<double, 3> target{};        // lift, swing, extension
+  std::array<double, 3> max_velocity{};
+  std::array<double, 3> max_force{};
+  int clock = 0;
+  bool recovery = false;
+};
+
+class LegNode : public HostNode {
+ public:
+  LegNode(const ControllerParams& params, std::string leg);
+  LegCommandOut step(double sim_time, const LegReadings& readings, std::span<const WireMessage> delivered) noexcept;
+
+ private:
+  LegIo io_;
+};
+
+struct BodyCommandOut {
+  double spine_target = 0.0;
+  double spine_max_velocity = 0.0;
+  double spine_max_force = 0.0;
+  int stages = 0;
+};
+
+struct BodyCommands {
+  std::optional<int> m;
+  std::optional<int> direction;
+  std::optional<double> turn;
+};
+
+class BodyNode : public HostNode {
+ public:
+  explicit BodyNode(const ControllerParams& params);
+  BodyCommandOut step(double sim_time, const BodyReadings& readings, const BodyCommands& commands,
+                      std::span<const WireMessage> delivered) noexcept;
+
+ private:
+  BodyIo io_;
+};
+
+}  // namespace hannibal::controller

@@ -1,0 +1,88 @@
+#include "hannibal/controller/io.hpp"
+
+#include <string>
+
+namespace hannibal::controller {
+
+std::optional<std::uint8_t> node_of_host(std::string_view host) noexcept {
+  if (host == kBodyHost) return 0;
+  for (std::size_t i = 0; i < kLegHosts.size(); ++i) {
+    if (host == kLegHosts[i]) return static_cast<std::uint8_t>(i + 1);
+  }
+  return std::nullopt;
+}
+
+HostMap::HostMap(const behavior::Network& net) {
+  to_node_.fill(kBroadcastNode);
+  to_host_.fill(behavior::kBroadcast);
+  const auto hosts = net.hosts();
+  for (std::size_t h = 0; h < hosts.size(); ++h) {
+    if (auto n = node_of_host(hosts[h])) {
+      to_node_[h] = *n;
+      to_host_[*n] = static_cast<behavior::HostId>(h);
+    }
+  }
+}
+
+LegIo::LegIo(const behavior::Network& net, std::string_view leg)
+    : lift_(net.reg(names::leg_actuator(leg, "lift_cmd"))),
+      swing_(net.reg(names::leg_actuator(leg, "swing_cmd"))),
+      ext_(net.reg(names::leg_actuator(leg, "ext_cmd"))),
+      clock_(net.reg(names::leg_actuator(leg, "clock"))) {
+  for (std::size_t i = 0; i < names::kLegSensors.size(); ++i) {
+    inputs_[i].sensor = net.sensor(names::leg_sensor(leg, names::kLegSensors[i]));
+  }
+}
+
+std::span<const behavior::SensorInput> LegIo::sensors(const LegReadings& r) noexcept {
+  // Same order as names::kLegSensors.
+  inputs_[0].value = to_value(r.lift, units::kAngle);
+  inputs_[1].value = to_value(r.swing, units::kAngle);
+  inputs_[2].value = to_value(r.extension, units::kExtension);
+  inputs_[3].value = to_value(r.load, units::kLoad);
+  inputs_[4].value = to_value(r.horizontal_force, units::kLoad);
+  inputs_[5].value = to_value(r.ankle, units::kAnkle);
+  return inputs_;
+}
+
+LegTargets LegIo::targets(const behavior::Context& ctx) const noexcept {
+  LegTargets t;
+  t.lift = ctx.value(lift_) * units::kAngle;
+  t.swing = ctx.value(swing_) * units::kAngle;
+  t.extension = ctx.value(ext_) * units::kExtension;
+  t.clock = ctx.value(clock_);
+  t.recovery = t.clock == 1 || t.clock == 2;
+  return t;
+}
+
+bool LegIo::has_targets(const behavior::Context& ctx) const noexcept { return ctx.value(ext_) != 0; }
+
+BodyIo::BodyIo(const behavior::Network& net)
+    : pitch_(net.sensor(names::kBodyPitch)),
+      roll_(net.sensor(names::kBodyRoll)),
+      gait_(net.sensor(names::kBodyGait)),
+      direction_(net.sensor(names::kBodyDirection)),
+      turn_(net.sensor(names::kBodyTurn)),
+      spine_(net.reg(names::kBodySpine)),
+      stages_(net.reg(names::kBodyStages)) {}
+
+std::span<const behavior::SensorInput> BodyIo::sensors(const BodyReadings& r) noexcept {
+  return with_commands(r, std::nullopt, std::nullopt, std::nullopt);
+}
+
+std::span<const behavior::SensorInput> BodyIo::with_commands(const BodyReadings& r, std::optional<int> m,
+                                                             std::optional<int> direction,
+                                                             std::optional<double> turn) noexcept {
+  std::size_t n = 0;
+  inputs_[n++] = {pitch_, to_value(r.pitch, units::kAngle)};
+  inputs_[n++] = {roll_, to_value(r.roll, units::kAngle)};
+  if (m) inputs_[n++] = {gait_, static_cast<behavior::Value>(*m)};
+  if (direction) inputs_[n++] = {direction_, static_cast<behavior::Value>(*direction < 0 ? -1 : 1)};
+  if (turn) inputs_[n++] = {turn_, to_value(*turn, units::kTurn)};
+  return {inputs_.data(), n};
+}
+
+double BodyIo::spine_target(const behavior::Context& ctx) const noexcept { return ctx.value(spine_) * units::kAngle; }
+int BodyIo::stages(const behavior::Context& ctx) const noexcept { return ctx.value(stages_); }
+
+}  // namespace hannibal::controller

@@ -1,0 +1,71 @@
+#include "hannibal/controller/node.hpp"
+
+namespace hannibal::controller {
+
+namespace bl = hannibal::behavior;
+
+HostNode::HostNode(const ControllerParams& params, std::string host)
+    : params_(params),
+      host_(std::move(host)),
+      node_(node_of_host(host_).value_or(kBroadcastNode)),
+      net_(build_for_host(params, host_)),
+      ctx_(net_.make_context()),
+      hosts_(net_) {
+  if (net_.bus_port_count() > 256) {
+    throw bl::WiringError("the network has " + std::to_string(net_.bus_port_count()) +
+                          " bus ports; an I2C frame carries a one-byte wire id (at most 256)");
+  }
+}
+
+void HostNode::step(double sim_time, std::span<const WireMessage> delivered,
+                    std::span<const bl::SensorInput> sensors) noexcept {
+  std::size_t n = 0;
+  for (const WireMessage& m : delivered) {
+    if (n == inbox_.size()) break;
+    inbox_[n++] = bl::BusMessage{m.wire, static_cast<bl::Value>(m.value), hosts_.host(m.src), hosts_.host(m.dst)};
+  }
+  const bl::Duration dt = bl::seconds(sim_time) - ctx_.time();
+  const bl::StepReport rep =
+      net_.step(ctx_, dt.count() > 0 ? dt : bl::Duration::zero(), {.bus = {inbox_.data(), n}, .sensors = sensors});
+  faults_ += rep.counters.faults;
+  tx_count_ = 0;
+  for (const bl::BusMessage& m : ctx_.transmit()) {
+    if (tx_count_ == tx_.size()) break;
+    tx_[tx_count_++] = WireMessage{node_, hosts_.node(m.dst), m.port, static_cast<std::uint16_t>(m.value)};
+  }
+}
+
+LegNode::LegNode(const ControllerParams& params, std::string leg) : HostNode(params, leg), io_(net_, leg) {}
+
+LegCommandOut LegNode::step(double sim_time, const LegReadings& r, std::span<const WireMessage> delivered) noexcept {
+  HostNode::step(sim_time, delivered, io_.sensors(r));
+  LegCommandOut out;
+  const LegTargets t = io_.targets(ctx_);
+  if (io_.has_targets(ctx_)) {
+    out.target = {t.lift, t.swing, t.extension};
+  } else {
+    out.target = {r.lift, r.swing, r.extension};  // before the servo has spoken: hold
+  }
+  for (std::size_t j = 0; j < 3; ++j) {
+    out.max_velocity[j] = params_.model.limits(j).max_velocity;
+    out.max_force[j] = params_.model.limits(j).max_force;
+  }
+  out.clock = t.clock;
+  out.recovery = t.recovery;
+  return out;
+}
+
+BodyNode::BodyNode(const ControllerParams& params) : HostNode(params, std::string(kBodyHost)), io_(net_) {}
+
+BodyCommandOut BodyNode::step(double sim_time, const BodyReadings& r, const BodyCommands& c,
+                              std::span<const WireMessage> delivered) noexcept {
+  HostNode::step(sim_time, delivered, io_.with_commands(r, c.m, c.direction, c.turn));
+  BodyCommandOut out;
+  out.spine_target = io_.spine_target(ctx_);
+  out.spine_max_velocity = params_.model.spine.max_velocity;
+  out.spine_max_force = params_.model.spine.max_force;
+  out.stages = io_.stages(ctx_);
+  return out;
+}
+
+}  // namespace hannibal::controller

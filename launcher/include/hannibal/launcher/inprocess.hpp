@@ -1,0 +1,45 @@
+// The in-process mode: the same physics world, bus model and behaviour network as the
+// cluster, stepped in one thread without DDS. It is the performance baseline and the fast
+// path for tests. Two hostings of the same behaviour code:
+//   distributed  — seven networks (body, L1..R3) whose wires cross the I²C bus model,
+//                  exactly the data flow of the cluster (same telemetry, bit for bit);
+//   centralised  — one network on one processor, as on the real Hannibal: cross-host
+//                  wires are delivered within the tick and never touch the bus.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "hannibal/scenario/scenario.hpp"
+
+namespace hannibal::launcher {
+
+enum class Hosting { distributed, centralised };
+
+struct InProcessOptions {
+  Hosting hosting = Hosting::distributed;
+  // Where to write telemetry.csv, bus.csv, bus_stats.json, bus_utilization.csv and
+  // physics_stats.json (the run directory's files); empty = write nothing.
+  std::filesystem::path out_dir;
+};
+
+struct InProcessResult {
+  std::uint64_t ticks = 0;
+  double sim_time_s = 0.0;
+  double wall_time_s = 0.0;
+  double physics_s = 0.0;     // wall time spent in physics
+  double controller_s = 0.0;  // wall time spent in the behaviour networks
+  double bus_s = 0.0;         // wall time spent in the bus model
+  std::uint64_t bus_frames = 0;
+  std::size_t afsm_count = 0;
+};
+
+// Runs the scenario to its end (kill/restart/pause faults of controller processes make
+// the node absent for their window, as in the cluster). Throws std::runtime_error on I/O
+// errors and behavior::WiringError for a bad network.
+InProcessResult run_inprocess(const scenario::Scenario& s, const InProcessOptions& options);
+
+}  // namespace hannibal::launcher

@@ -1,0 +1,38 @@
+// telemetry.csv (DESIGN.md §7): one row per tick — t, body x y z roll pitch yaw, and per
+// leg <leg>_phase (oscillator clock), <leg>_recovery (figure 10 waveform), <leg>_contact
+// (foot on the ground, from physics); then M (stages per period in force) and
+// present_mask (bit n set when controller node n answered this tick; 0 body, 1..6 legs).
+#pragma once
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+
+#include "hannibal/physics_server/world.hpp"
+
+namespace hannibal::physics {
+
+struct ControllerState {
+  std::array<int, model::kNumLegs> clock{};
+  std::array<bool, model::kNumLegs> recovery{};
+  int stages = 0;
+  unsigned present_mask = 0;
+};
+
+class TelemetryCsv {
+ public:
+  // Creates (truncates) the file and writes the header; throws std::runtime_error.
+  explicit TelemetryCsv(const std::filesystem::path& path);
+  TelemetryCsv(const TelemetryCsv&) = delete;
+  TelemetryCsv& operator=(const TelemetryCsv&) = delete;
+  ~TelemetryCsv();
+  // One row; flushed every `flush_every` rows so a crash loses little.
+  void write(double t, const Telemetry& tel, const ControllerState& c) noexcept;
+  void flush() noexcept;
+
+ private:
+  std::FILE* file_ = nullptr;
+  std::uint64_t rows_ = 0;
+};
+
+}  // namespace hannibal::physics

@@ -1,0 +1,4 @@
+hannibal_add_test(test_model
+  SOURCES test_robot_model.cpp test_kinematics.cpp
+  DEPS hannibal::model
+  LABELS model)

@@ -1,0 +1,285 @@
+// The controller side of the lockstep barrier (DESIGN.md §4), shared by the leg and body
+// processes: per tick k, wait for this node's sensor frame k and bus delivery batch k,
+// step the controller once, publish exactly one command and one transmit batch for tick k
+// (empty batches too). In realtime mode the same loop simply runs on arrival.
+//
+// Robustness rules, so that a late-joining, restarted or resumed node fits in:
+// - frames older than --start-tick are ignored (a restarted node rejoins at a known tick);
+// - a tick seen again (physics or bus re-sent it while waiting) re-sends the cached outputs;
+// - after a gap (the process was paused), the newest complete tick is stepped with the
+//   elapsed time as dt.
+#pragma once
+
+#include <spdlog/spdlog.h>
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <cstring>
+#include <functional>
+#include <string>
+
+#include "hannibal/transport/dds.hpp"
+#include "hannibal/transport/process.hpp"
+#include "hannibal/transport/signals.hpp"
+#include "hannibal/transport/types.hpp"
+
+namespace hannibal::transport {
+
+// One bus message as the controllers see it (copied out of the loaned DDS sample).
+struct BusMessage {
+  std::uint8_t src = 0;
+  std::uint8_t dst = 0;
+  std::uint16_t wire = 0;
+  std::uint16_t value = 0;
+  bool corrupted = false;
+};
+
+struct TickContext {
+  std::uint32_t tick = 0;
+  double sim_time = 0.0;
+  double dt = 0.0;  // sim seconds since the previous step (T, or more after a gap)
+  const BusMessage* messages = nullptr;
+  std::size_t message_count = 0;
+};
+
+// Messages a controller wants to transmit this tick.
+struct TransmitList {
+  std::array<BusMessage, hannibal_msg_MAX_FRAMES_PER_BATCH> messages{};
+  std::size_t count = 0;
+  std::uint32_t overflow = 0;  // messages that did not fit (counted, not sent)
+  void clear() noexcept {
+    count = 0;
+  }
+  bool push(const BusMessage& m) noexcept {
+    if (count >= messages.size()) {
+      ++overflow;
+      return false;
+    }
+    messages[count++] = m;
+    return true;
+  }
+};
+
+struct LockstepNodeConfig {
+  std::uint8_t node = 0;             // 0 body, 1..6 legs
+  std::string sensor_topic;
+  std::string command_topic;
+  double tick_s = 0.01;
+  std::uint32_t start_tick = 0;
+  std::chrono::milliseconds discovery_timeout{30000};
+};
+
+template <typename Sensor, typename Command>
+class LockstepNode {
+ public:
+  // step(const Sensor&, const TickContext&, Command& out, TransmitList& out) -> void;
+  // it must be noexcept and allocation-free.
+  using StepFn = std::function<void(const Sensor&, const TickContext&, Command&, TransmitList&)>;
+
+  LockstepNode(const Participant& participant, ShutdownSignal& shutdown, LockstepNodeConfig config)
+      : config_(std::move(config)),
+        participant_(participant),
+        shutdown_(shutdown),
+        sensor_topic_(participant, config_.sensor_topic, qos::lockstep()),
+        command_topic_(participant, config_.command_topic, qos::lockstep()),
+        tx_topic_(participant, topics::bus_transmit(config_.node), qos::lockstep()),
+        rx_topic_(participant, topics::bus_delivery(config_.node), qos::lockstep()),
+        control_topic_(participant, topics::control(), qos::control()),
+        sensor_reader_(participant, sensor_topic_, qos::lockstep()),
+        rx_reader_(participant, rx_topic_, qos::lockstep()),
+        control_reader_(participant, control_topic_, qos::control()),
+        command_writer_(participant, command_topic_, qos::lockstep()),
+        tx_writer_(participant, tx_topic_, qos::lockstep()),
+        status_(participant, config_.node),
+        stop_(participant),
+        waitset_(participant) {
+    shutdown_.attach(stop_.handle());
+    waitset_.attach(sensor_reader_.condition(), kSensor);
+    waitset_.attach(rx_reader_.condition(), kDelivery);
+    waitset_.attach(control_reader_.condition(), kControl);
+    waitset_.attach(stop_.handle(), kStop);
+    tx_sample_.node = config_.node;
+    tx_sample_.frames._buffer = tx_frames_.data();
+    tx_sample_.frames._maximum = static_cast<std::uint32_t>(tx_frames_.size());
+    tx_sample_.frames._release = false;
+  }
+
+  hannibal_msg_Status& status_sample() noexcept { return status_.sample(); }
+
+  // Returns the process exit code: 0 after STOP or a signal, 1 if discovery failed.
+  int run(const StepFn& step) {
+    const bool matched = wait_until(
+        [&] {
+          return sensor_reader_.matched_writers() > 0 && rx_reader_.matched_writers() > 0 &&
+                 command_writer_.matched_readers() > 0 && tx_writer_.matched_readers() > 0;
+        },
+        config_.discovery_timeout, [&] { return shutdown_.requested(); });
+    if (!matched) {
+      if (shutdown_.requested()) return 0;
+      spdlog::error("discovery timed out: sensors {} deliveries {} command readers {} tx readers {}",
+                    sensor_reader_.matched_writers(), rx_reader_.matched_writers(), command_writer_.matched_readers(),
+                    tx_writer_.matched_readers());
+      return 1;
+    }
+    status_.publish(hannibal_msg_HEALTH_READY, 0, 0.0);
+    spdlog::info("node {} ready (start tick {})", node_name(config_.node), config_.start_tick);
+    double last_status_time = -1.0;
+    while (!stopping_) {
+      std::array<dds_attach_t, 8> fired{};
+      const dds_return_t n = waitset_.wait(fired, DDS_SECS(1));
+      if (n < 0) {
+        spdlog::error("waitset: {}", dds_error_text(n));
+        return 1;
+      }
+      if (shutdown_.requested()) break;
+      control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
+        if (c.kind == hannibal_msg_CONTROL_STOP) stopping_ = true;
+      });
+      sensor_reader_.take([&](const Sensor& s, const dds_sample_info_t&) { store_sensor(s); });
+      rx_reader_.take([&](const hannibal_msg_BusDeliveryBatch& b, const dds_sample_info_t&) { store_delivery(b); });
+      process_ready(step);
+      if (have_stepped_ && last_sim_time_ - last_status_time >= 1.0) {
+        status_.publish(hannibal_msg_HEALTH_RUNNING, last_tick_, last_sim_time_);
+        last_status_time = last_sim_time_;
+      }
+    }
+    status_.publish(hannibal_msg_HEALTH_DONE, last_tick_, last_sim_time_);
+    spdlog::info("node {} stopping after tick {} ({} steps, {} resends)", node_name(config_.node), last_tick_, steps_,
+                 resends_);
+    return 0;
+  }
+
+  std::uint64_t steps() const noexcept { return steps_; }
+
+ private:
+  static constexpr dds_attach_t kSensor = 1;
+  static constexpr dds_attach_t kDelivery = 2;
+  static constexpr dds_attach_t kControl = 3;
+  static constexpr dds_attach_t kStop = 4;
+  static constexpr std::size_t kSlots = 8;  // ticks buffered while waiting for the pair
+
+  struct DeliverySlot {
+    bool valid = false;
+    std::uint32_t tick = 0;
+    std::size_t count = 0;
+    std::array<BusMessage, hannibal_msg_MAX_FRAMES_PER_BATCH> messages{};
+  };
+  struct SensorSlot {
+    bool valid = false;
+    Sensor sample{};
+  };
+
+  void store_sensor(const Sensor& s) noexcept {
+    if (s.tick < config_.start_tick) return;
+    SensorSlot& slot = sensors_[s.tick % kSlots];
+    slot.valid = true;
+    slot.sample = s;  // plain struct without pointers: a copy is safe
+  }
+
+  void store_delivery(const hannibal_msg_BusDeliveryBatch& b) noexcept {
+    if (b.tick < config_.start_tick) return;
+    DeliverySlot& slot = deliveries_[b.tick % kSlots];
+    slot.valid = true;
+    slot.tick = b.tick;
+    slot.count = 0;
+    for (std::uint32_t i = 0; i < b.frames._length && slot.count < slot.messages.size(); ++i) {
+      const hannibal_msg_BusFrame& f = b.frames._buffer[i];
+      slot.messages[slot.count++] = BusMessage{f.src, f.dst, f.wire, f.value, f.status == hannibal_msg_FRAME_CORRUPTED};
+    }
+  }
+
+  // Steps the newest tick for which both halves are here; re-sends for a repeated tick.
+  void process_ready(const StepFn& step) noexcept {
+    std::int64_t best = -1;
+    for (std::size_t i = 0; i < kSlots; ++i) {
+      const SensorSlot& s = sensors_[i];
+      const DeliverySlot& d = deliveries_[i];
+      if (s.valid && d.valid && s.sample.tick == d.tick && static_cast<std::int64_t>(d.tick) > best) {
+        best = d.tick;
+      }
+    }
+    if (best < 0) return;
+    const auto tick = static_cast<std::uint32_t>(best);
+    SensorSlot& s = sensors_[tick % kSlots];
+    DeliverySlot& d = deliveries_[tick % kSlots];
+    if (have_stepped_ && tick <= last_tick_) {
+      if (tick == last_tick_) {
+        // physics or bus is waiting for us and re-sent the tick: our outputs were lost.
+        command_writer_.write(command_);
+        tx_writer_.write(tx_sample_);
+        ++resends_;
+      }
+      s.valid = false;
+      d.valid = false;
+      return;
+    }
+    TickContext ctx;
+    ctx.tick = tick;
+    ctx.sim_time = s.sample.sim_time;
+    ctx.dt = have_stepped_ ? static_cast<double>(tick - last_tick_) * config_.tick_s : config_.tick_s;
+    ctx.messages = d.messages.data();
+    ctx.message_count = d.count;
+    tx_.clear();
+    step(s.sample, ctx, command_, tx_);
+    command_.tick = tick;
+    tx_sample_.tick = tick;
+    tx_sample_.sim_time = s.sample.sim_time;
+    tx_sample_.frames._length = static_cast<std::uint32_t>(tx_.count);
+    for (std::size_t i = 0; i < tx_.count; ++i) {
+      const BusMessage& m = tx_.messages[i];
+      hannibal_msg_BusFrame& f = tx_frames_[i];
+      f = hannibal_msg_BusFrame{};
+      f.src = config_.node;
+      f.dst = m.dst;
+      f.wire = m.wire;
+      f.value = m.value;
+      f.t_queued = s.sample.sim_time;
+      f.status = hannibal_msg_FRAME_QUEUED;
+    }
+    const dds_return_t rc1 = command_writer_.write(command_);
+    const dds_return_t rc2 = tx_writer_.write(tx_sample_);
+    if (rc1 < 0 || rc2 < 0) spdlog::warn("tick {}: write failed: {} / {}", tick, dds_error_text(rc1), dds_error_text(rc2));
+    have_stepped_ = true;
+    last_tick_ = tick;
+    last_sim_time_ = s.sample.sim_time;
+    ++steps_;
+    // Everything at or before this tick is done with.
+    for (std::size_t i = 0; i < kSlots; ++i) {
+      if (sensors_[i].valid && sensors_[i].sample.tick <= tick) sensors_[i].valid = false;
+      if (deliveries_[i].valid && deliveries_[i].tick <= tick) deliveries_[i].valid = false;
+    }
+  }
+
+  LockstepNodeConfig config_;
+  const Participant& participant_;
+  ShutdownSignal& shutdown_;
+  Topic<Sensor> sensor_topic_;
+  Topic<Command> command_topic_;
+  Topic<hannibal_msg_BusTransmitBatch> tx_topic_;
+  Topic<hannibal_msg_BusDeliveryBatch> rx_topic_;
+  Topic<hannibal_msg_RunControl> control_topic_;
+  Reader<Sensor> sensor_reader_;
+  Reader<hannibal_msg_BusDeliveryBatch> rx_reader_;
+  Reader<hannibal_msg_RunControl> control_reader_;
+  Writer<Command> command_writer_;
+  Writer<hannibal_msg_BusTransmitBatch> tx_writer_;
+  StatusPublisher status_;
+  GuardCondition stop_;
+  WaitSet waitset_;
+
+  std::array<SensorSlot, kSlots> sensors_{};
+  std::array<DeliverySlot, kSlots> deliveries_{};
+  Command command_{};
+  TransmitList tx_;
+  std::array<hannibal_msg_BusFrame, hannibal_msg_MAX_FRAMES_PER_BATCH> tx_frames_{};
+  hannibal_msg_BusTransmitBatch tx_sample_{};
+  bool stopping_ = false;
+  bool have_stepped_ = false;
+  std::uint32_t last_tick_ = 0;
+  double last_sim_time_ = 0.0;
+  std::uint64_t steps_ = 0;
+  std::uint64_t resends_ = 0;
+};
+
+}  // namespace hannibal::transport

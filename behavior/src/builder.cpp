@@ -1169,8 +1169,23 @@ void Compiler::emit() {
     }
   }
   c.tx_capacity = tx_cap;
-  for (auto& n : c.nodes)
-    if (n.kind == 0 && n.out_base < c.outs.size()) n.dest_begin = c.outs[n.out_base].dest_begin;
+  c.timer_rank.resize(c.timer_owner.size());
+  for (std::size_t t = 0; t < c.timer_owner.size(); ++t) c.timer_rank[t] = c.afsms[c.timer_owner[t]].rank;
+  for (auto& n : c.nodes) {
+    if (n.kind != 0 || n.out_base >= c.outs.size()) continue;
+    n.dest_begin = c.outs[n.out_base].dest_begin;
+    const std::uint32_t n_out = c.types[c.afsms[n.index].type].n_out;
+    for (std::uint32_t o = n.out_base; o < n.out_base + n_out; ++o) {
+      const detail::OutInfo& oi = c.outs[o];
+      if (n.inh == kNone && oi.inh_begin < oi.inh_end) n.inh = c.inh_list[oi.inh_begin];
+      for (std::uint32_t k = oi.dest_begin; k < oi.dest_end; ++k) {
+        const detail::Dest& d = c.dests[k];
+        if (n.slot == kNone && d.delay_slot != kNone) n.slot = d.delay_slot;
+        if (n.sup == kNone && d.kind == detail::DestKind::sup) n.sup = d.target;
+        if (n.sup == kNone && d.chain_count > 0) n.sup = c.chain[d.chain_begin];
+      }
+    }
+  }
 }
 
 std::shared_ptr<detail::Compiled> Compiler::run() {

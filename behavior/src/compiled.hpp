@@ -93,7 +93,10 @@ struct NodeRt {
   std::uint32_t dest_begin = 0;
   std::uint32_t var_base = 0;
   std::uint32_t timer_base = 0;
-  std::uint32_t pad = 0;
+  // state its outputs are likely to touch (kNone: none)
+  std::uint32_t inh = kNone;   ///< an inhibitor on one of its outputs
+  std::uint32_t sup = kNone;   ///< a suppressor its wires reach or pass
+  std::uint32_t slot = kNone;  ///< a delay slot of its wires
 };
 
 /// Description of one connection kept for DOT and introspection.
@@ -142,6 +145,7 @@ struct Compiled {
   BigVector<std::int32_t> params;
   BigVector<std::int32_t> var_init;
   BigVector<std::uint32_t> timer_owner;  ///< timer -> AFSM
+  BigVector<std::uint32_t> timer_rank;   ///< timer -> rank of its AFSM
   BigVector<std::uint64_t> continuous;  ///< wake mask applied every tick
   BigVector<std::uint64_t> all_afsms;   ///< wake mask of the first tick
   BigVector<std::uint8_t> local_host;   ///< by HostId

@@ -353,7 +353,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
     heap_remove(x_, t);
     ts.deadline = kNever;
     ts.fired = tick_;
-    wake(c_.afsms[c_.timer_owner[t]].rank);
+    wake(c_.timer_rank[t]);
   }
 
   // 5. who runs: woken above, plus every-tick AFSMs and dynamic gates (all on tick 1)
@@ -388,6 +388,12 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
     if (n.timer_base < x_.timers_.size()) prefetch_lines(&x_.timers_[n.timer_base], 1);
     if (n.out_base < c_.outs.size()) prefetch_lines(&c_.outs[n.out_base], 3);
     if (n.dest_begin < c_.dests.size()) prefetch_lines(&c_.dests[n.dest_begin], 4);
+    if (n.inh != kNone) prefetch_lines(&x_.inh_until_[n.inh], 1);
+    if (n.sup != kNone) prefetch_lines(&x_.sup_until_[n.sup], 1);
+    if (n.slot != kNone) {
+      prefetch_lines(&x_.pend_flag_[n.slot], 1);
+      prefetch_lines(&x_.pend_val_[n.slot], 1);
+    }
   };
   for (int i = 0; i < kPrefetchFar - kPrefetchNear; ++i) {
     const std::uint32_t rf = far.next();

@@ -217,7 +217,7 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
     if (c != 1 && c != 2) return;
     const double target = aep(params, api.param(side), api.read(direction), api.read(turn));
     const double x0 = api.var(x_start) * units::kPosition;
-    const double u = (now_s(api) - ms_to_s(api.var(t_start))) / (1.8 * params.stage_s);
+    const double u = (now_s(api) - ms_to_s(api.var(t_start))) / (1.7 * params.stage_s);
     api.output(x_out, to_value(x0 + (target - x0) * smoothstep(u), units::kPosition));
   });
   return t;
@@ -243,13 +243,15 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
     if (api.var(st.value) != 2) return;
     const bool touching = api.read(contact) != 0;
     const double since = now_s(api) - ms_to_s(api.var(st.entered_ms));
-    const double lower_s = 0.6 * params.stage_s;
+    // The leg reaches the AEP and the ground at the end of stage 2 (§6.1), when the
+    // supporting legs finish their stroke; touching down earlier would fight them.
+    const double lower_s = 0.85 * params.stage_s;
     double h = 0.0;
     if (since < lower_s) {
       h = params.model.step_height * (1.0 - smoothstep(since / lower_s));
     } else {
       // Past the nominal ground: keep reaching down (a hole, a lower step).
-      const double reach = (since - lower_s) / (0.4 * params.stage_s);
+      const double reach = (since - lower_s) / (0.5 * params.stage_s);
       h = -params.step_search_depth_m * std::min(1.0, reach);
     }
     // The first touch latches: the foot stays where it found support for the rest of

@@ -13,3 +13,11 @@ if(TARGET benchmark::benchmark)
     SOURCES bench_behavior.cpp
     DEPS hannibal::behavior benchmark::benchmark)
 endif()
+
+# The README's worked example, built and run so that it stays correct.
+hannibal_add_executable(behavior_example_leg_lift
+  SOURCES ${PROJECT_SOURCE_DIR}/behavior/examples/leg_lift.cpp
+  DEPS hannibal::behavior)
+add_test(NAME behavior.example_leg_lift COMMAND behavior_example_leg_lift)
+set_tests_properties(behavior.example_leg_lift PROPERTIES LABELS behavior
+  PASS_REGULAR_EXPRESSION "t=0.34 lift_motor=100\nt=0.35 lift_motor=0")

@@ -229,6 +229,9 @@ class PhysicsServer {
         was_away[n] = away;
         if (!away && !deadline_absent[n]) expected.set(n);
       }
+      // The launcher restarts/resumes a node when our status reaches the fault time; tell it
+      // we are at tick k now, or it waits for a status that only comes after the barrier.
+      if (rejoining.any()) publish_status(k, hannibal_msg_HEALTH_RUNNING);
       tp::TickBarrier<kNodes> barrier;
       barrier.begin(k, expected);
       publish_sensors(k, std::bitset<kNodes>().set());

@@ -1169,6 +1169,8 @@ void Compiler::emit() {
     }
   }
   c.tx_capacity = tx_cap;
+  // below this the state fits in the caches and prefetching only costs instructions
+  c.prefetch = o_.prefetch == Prefetch::always || (o_.prefetch == Prefetch::automatic && c.nodes.size() >= 20000);
   c.timer_rank.resize(c.timer_owner.size());
   for (std::size_t t = 0; t < c.timer_owner.size(); ++t) c.timer_rank[t] = c.afsms[c.timer_owner[t]].rank;
   for (auto& n : c.nodes) {

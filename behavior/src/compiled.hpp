@@ -155,6 +155,7 @@ struct Compiled {
   std::uint32_t n_sups = 0, n_inhs = 0;
   std::uint32_t n_words = 0;
   std::uint32_t tx_capacity = 0;
+  bool prefetch = false;  ///< large network: run the prefetch pipeline in the tick
 
   // names and meta ----------------------------------------------------------------
   std::vector<std::string> afsm_names;
@@ -225,6 +226,7 @@ class Runtime {
   void emit(std::uint32_t out, Value v) noexcept;
   void run_afsm(std::uint32_t a) noexcept;
   void eval_gate(std::uint32_t g) noexcept;
+  void run_prefetching(std::uint64_t* wake_words) noexcept;
   void wake(std::uint32_t rank) noexcept {
     if (rank != kNone) x_.wake_[rank >> 6] |= std::uint64_t{1} << (rank & 63U);
   }

@@ -303,6 +303,68 @@ void Runtime::eval_gate(std::uint32_t g) noexcept {
 
 // --- the tick -------------------------------------------------------------------------
 
+void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
+  // Large networks: the same pass with two look-ahead
+  // cursors over the wake bits prefetch the nodes that will run next (far ahead: the node
+  // record; nearer: the AFSM's static record, registers, state and outputs), so that the
+  // cache misses of independent units overlap instead of adding up.
+  // The cursors advance by rank: one step each time the run reaches a rank that the near
+  // cursor had yielded, so they stay a fixed number of pre-woken nodes ahead.
+  Cursor far{wake_words, c_.n_words}, near{wake_words, c_.n_words};
+  const NodeRt* nodes = c_.nodes.data();
+  std::uint32_t ring[kPrefetchNear];
+  std::uint32_t ring_head = 0, ring_size = 0;
+  auto advance = [&] {
+    const std::uint32_t rf = far.next();
+    if (rf != kNone) __builtin_prefetch(&nodes[rf]);
+    const std::uint32_t r = near.next();
+    if (r == kNone) return;
+    ring[(ring_head + ring_size++) % kPrefetchNear] = r;
+    const NodeRt& n = nodes[r];
+    if (n.kind != 0) return;
+    // the rest of a chain usually sits at the next ranks: take a few lines of each array
+    prefetch_lines(&nodes[r], 2);
+    prefetch_lines(&c_.afsms[n.index], 3);
+    prefetch_lines(&x_.afsm_[n.index], 1);
+    prefetch_lines(&x_.regs_[n.reg_base], 2);
+    if (n.var_base < x_.vars_.size()) prefetch_lines(&x_.vars_[n.var_base], 1);
+    if (n.timer_base < x_.timers_.size()) prefetch_lines(&x_.timers_[n.timer_base], 1);
+    if (n.out_base < c_.outs.size()) prefetch_lines(&c_.outs[n.out_base], 3);
+    if (n.dest_begin < c_.dests.size()) prefetch_lines(&c_.dests[n.dest_begin], 4);
+    if (n.inh != kNone) prefetch_lines(&x_.inh_until_[n.inh], 1);
+    if (n.sup != kNone) prefetch_lines(&x_.sup_until_[n.sup], 1);
+    if (n.slot != kNone) {
+      prefetch_lines(&x_.pend_flag_[n.slot], 1);
+      prefetch_lines(&x_.pend_val_[n.slot], 1);
+    }
+  };
+  for (int i = 0; i < kPrefetchFar - kPrefetchNear; ++i) {
+    const std::uint32_t rf = far.next();
+    if (rf != kNone) __builtin_prefetch(&nodes[rf]);
+  }
+  for (int i = 0; i < kPrefetchNear; ++i) advance();
+  for (std::uint32_t w = 0; w < c_.n_words; ++w) {
+    std::uint64_t bits = 0;
+    while ((bits = wake_words[w]) != 0) {
+      const auto b = static_cast<std::uint32_t>(std::countr_zero(bits));
+      wake_words[w] = bits & (bits - 1);
+      const std::uint32_t rank = (w << 6) | b;
+      while (ring_size > 0 && ring[ring_head] <= rank) {
+        ring_head = (ring_head + 1) % kPrefetchNear;
+        --ring_size;
+        advance();
+      }
+      const NodeRt& n = nodes[rank];
+      if (n.kind == 0)
+        run_afsm(n.index);
+      else
+        eval_gate(n.index);
+    }
+  }
+
+}
+
+
 StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   const std::int64_t step = std::max<std::int64_t>(0, dt.count());
   x_.now_ += step;
@@ -361,62 +423,22 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   const std::uint64_t* always = (tick_ == 1 ? c_.all_afsms : c_.continuous).data();
   for (std::uint32_t w = 0; w < c_.n_words; ++w) wake_words[w] |= always[w];
 
-  // 6. run in rank order; runs only wake higher ranks, so one pass suffices. Two look-ahead
-  // cursors over the wake bits prefetch the nodes that will run next (far ahead: the node
-  // record; nearer: the AFSM's static record, registers, state and outputs), so that the
-  // cache misses of independent units overlap instead of adding up.
-  // The cursors advance by rank: one step each time the run reaches a rank that the near
-  // cursor had yielded, so they stay a fixed number of pre-woken nodes ahead.
-  Cursor far{wake_words, c_.n_words}, near{wake_words, c_.n_words};
-  const NodeRt* nodes = c_.nodes.data();
-  std::uint32_t ring[kPrefetchNear];
-  std::uint32_t ring_head = 0, ring_size = 0;
-  auto advance = [&] {
-    const std::uint32_t rf = far.next();
-    if (rf != kNone) __builtin_prefetch(&nodes[rf]);
-    const std::uint32_t r = near.next();
-    if (r == kNone) return;
-    ring[(ring_head + ring_size++) % kPrefetchNear] = r;
-    const NodeRt& n = nodes[r];
-    if (n.kind != 0) return;
-    // the rest of a chain usually sits at the next ranks: take a few lines of each array
-    prefetch_lines(&nodes[r], 2);
-    prefetch_lines(&c_.afsms[n.index], 3);
-    prefetch_lines(&x_.afsm_[n.index], 1);
-    prefetch_lines(&x_.regs_[n.reg_base], 2);
-    if (n.var_base < x_.vars_.size()) prefetch_lines(&x_.vars_[n.var_base], 1);
-    if (n.timer_base < x_.timers_.size()) prefetch_lines(&x_.timers_[n.timer_base], 1);
-    if (n.out_base < c_.outs.size()) prefetch_lines(&c_.outs[n.out_base], 3);
-    if (n.dest_begin < c_.dests.size()) prefetch_lines(&c_.dests[n.dest_begin], 4);
-    if (n.inh != kNone) prefetch_lines(&x_.inh_until_[n.inh], 1);
-    if (n.sup != kNone) prefetch_lines(&x_.sup_until_[n.sup], 1);
-    if (n.slot != kNone) {
-      prefetch_lines(&x_.pend_flag_[n.slot], 1);
-      prefetch_lines(&x_.pend_val_[n.slot], 1);
-    }
-  };
-  for (int i = 0; i < kPrefetchFar - kPrefetchNear; ++i) {
-    const std::uint32_t rf = far.next();
-    if (rf != kNone) __builtin_prefetch(&nodes[rf]);
-  }
-  for (int i = 0; i < kPrefetchNear; ++i) advance();
-  for (std::uint32_t w = 0; w < c_.n_words; ++w) {
-    std::uint64_t bits = 0;
-    while ((bits = wake_words[w]) != 0) {
-      const auto b = static_cast<std::uint32_t>(std::countr_zero(bits));
-      wake_words[w] = bits & (bits - 1);
-      const std::uint32_t rank = (w << 6) | b;
-      while (ring_size > 0 && ring[ring_head] <= rank) {
-        ring_head = (ring_head + 1) % kPrefetchNear;
-        --ring_size;
-        advance();
+  // 6. run in rank order; runs only wake higher ranks, so one pass suffices
+  if (!c_.prefetch) {
+    for (std::uint32_t w = 0; w < c_.n_words; ++w) {
+      std::uint64_t bits = 0;
+      while ((bits = wake_words[w]) != 0) {
+        const auto b = static_cast<std::uint32_t>(std::countr_zero(bits));
+        wake_words[w] = bits & (bits - 1);
+        const NodeRt& n = c_.nodes[(w << 6) | b];
+        if (n.kind == 0)
+          run_afsm(n.index);
+        else
+          eval_gate(n.index);
       }
-      const NodeRt& n = nodes[rank];
-      if (n.kind == 0)
-        run_afsm(n.index);
-      else
-        eval_gate(n.index);
     }
+  } else {
+    run_prefetching(wake_words);
   }
 
   Counters& t = x_.totals_;

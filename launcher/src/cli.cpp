@@ -5,7 +5,10 @@
 #include <cstdio>
 #include <iostream>
 
+#include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/launcher/launch.hpp"
+
+#include <fstream>
 #include "hannibal/scenario/parse.hpp"
 
 #include <unistd.h>
@@ -13,6 +16,27 @@
 namespace hannibal::launcher {
 
 namespace {
+int afsm_command(const std::string& dot_file) {
+  const controller::ControllerParams params;
+  const behavior::Network net = controller::build_centralised(params);
+  std::cout << "AFSMs of Hannibal's network (centralised build: every host)\n\nper layer:\n";
+  for (const auto& [layer, n] : net.afsm_count_by_layer()) std::cout << "  " << (layer.empty() ? "(none)" : layer) << ": " << n << "\n";
+  std::cout << "per host:\n";
+  std::size_t total = 0;
+  for (const std::string& host : net.hosts()) {
+    const behavior::Network part = controller::build_for_host(params, host);
+    std::cout << "  " << host << ": " << part.afsm_count() << " (" << part.bus_port_count() << " bus ports)\n";
+    total += part.afsm_count();
+  }
+  std::cout << "total: " << total << " AFSMs, " << net.wire_count() << " wires, " << net.bus_port_count()
+            << " wires cross the bus\n";
+  if (!dot_file.empty()) {
+    std::ofstream(dot_file) << net.to_dot();
+    std::cout << "wrote " << dot_file << "\n";
+  }
+  return kExitOk;
+}
+
 int check_command(const std::string& file) {
   try {
     const scenario::Scenario s = scenario::load_scenario(file);
@@ -65,6 +89,10 @@ int run_cli(int argc, char** argv) {
       ->check(CLI::IsMember({"distributed", "centralised"}));
   launch_cmd->add_option("--bin-dir", launch_options.bin_dir, "where the process executables are (default: beside hannibal)");
 
+  CLI::App* afsms = app.add_subcommand("afsms", "AFSM counts of the behaviour network per host and layer (cf. figure 18)");
+  std::string dot_file;
+  afsms->add_option("--dot", dot_file, "also write the wiring as Graphviz DOT to this file");
+
   std::string report_dir;
   CLI::App* report = app.add_subcommand("report", "Draw the gait diagram and bus utilisation of a run (PNG)");
   report->add_option("RUN_DIR", report_dir, "run directory")->required();
@@ -89,6 +117,7 @@ int run_cli(int argc, char** argv) {
     if (launch_options.bin_dir.empty()) launch_options.bin_dir = own_bin_dir();
     return launch(launch_options);
   }
+  if (afsms->parsed()) return afsm_command(dot_file);
   if (report->parsed()) {
     try {
       for (const auto& p : draw_report(report_dir)) std::cout << p.string() << "\n";

@@ -108,7 +108,7 @@ TEST(Alloc, BenchNetworkStepsWithoutAllocating) {
   const auto types = benchnet::make_types();
   hb::NetworkBuilder b;
   benchnet::declare(b, types, 2000);
-  const auto net = b.build();
+  const auto net = b.build({.prefetch = hb::Prefetch::always});
   const auto inputs = benchnet::make_inputs(net, 2000);
   auto ctx = net.make_context();
   const auto before = g_allocs.load();

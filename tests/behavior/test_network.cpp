@@ -171,6 +171,31 @@ TEST(Introspection, TraceShowsSuppressionAndInhibition) {
   EXPECT_NE(text.find("tick 2 inhibited alpha_balance.L1 -> I L1/I_balance = -1"), std::string::npos) << text;
 }
 
+TEST(Scale, PrefetchingTickGivesTheSameResults) {
+  const auto types = benchnet::make_types();
+  hb::NetworkBuilder b;
+  benchnet::declare(b, types, 400);
+  const auto plain = b.build({.prefetch = hb::Prefetch::never});
+  const auto fetch = b.build({.prefetch = hb::Prefetch::always});
+  const auto inputs = benchnet::make_inputs(plain, 400);
+  auto c1 = plain.make_context();
+  auto c2 = fetch.make_context();
+  for (int k = 0; k < 150; ++k) {
+    const auto& in = inputs[static_cast<std::size_t>(k % benchnet::kTriggerEvery)];
+    const auto r1 = plain.step(c1, 0.01, {{}, in});
+    const auto r2 = fetch.step(c2, 0.01, {{}, in});
+    ASSERT_EQ(r1.counters, r2.counters) << "tick " << k + 1;
+  }
+  EXPECT_EQ(c1, c2);
+  EXPECT_EQ(plain.to_text(c1), fetch.to_text(c2));
+  // and with Genghis, which has every-tick AFSMs and behaviours
+  hb::NetworkBuilder g;
+  declare(g, ::types(), false);
+  const auto gp = g.build({.prefetch = hb::Prefetch::never});
+  const auto gf = g.build({.prefetch = hb::Prefetch::always});
+  EXPECT_EQ(run_central(gp, 300), run_central(gf, 300));
+}
+
 TEST(Scale, BenchNetworkBuildsAndRuns) {
   const auto types = benchnet::make_types();
   hb::NetworkBuilder b;

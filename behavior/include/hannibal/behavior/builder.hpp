@@ -74,10 +74,15 @@ enum class CrossHostWires : std::uint8_t {
               ///< whose caller delivers each tick's transmit list at the next tick
 };
 
+/// Whether the tick prefetches the data of the AFSMs about to run. It pays off once the
+/// state no longer fits in the caches; the result of a tick is the same either way.
+enum class Prefetch : std::uint8_t { automatic, always, never };
+
 struct BuildOptions {
   /// Hosts whose AFSMs this network runs; empty = every host (the whole robot).
   std::vector<std::string> hosts{};
   CrossHostWires cross_host = CrossHostWires::immediate;
+  Prefetch prefetch = Prefetch::automatic;  ///< automatic: from 20 000 AFSMs up
 };
 
 /// Declares a network. Names are global: AFSMs, behaviours, sensors, actuators,

@@ -95,8 +95,11 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
   const bl::InPort reinit = t->input("reinit", {.type = "clock", .allow_multiple_drivers = true});
   const bl::OutPort clock_out = t->output("clock", {.type = "clock"});
   const bl::OutPort stage1 = t->output("stage1");
+  const bl::OutPort hello = t->output("hello");
   const bl::VarId clock = t->variable("clock", 0);
   const bl::VarId m = t->variable("M", 0);
+  // A (re)started leg announces itself so that the body re-sends M and re-phases it.
+  t->whenever(When::start(), [=](Api& api) { api.output(hello, 1); });
   t->whenever(When::received(m_in), [=](Api& api) {
     const int new_m = std::max<int>(0, api.read(m_in));
     api.set_var(m, new_m);
@@ -368,15 +371,27 @@ std::shared_ptr<bl::AfsmType> make_coupling() {
 std::shared_ptr<bl::AfsmType> make_speed() {
   auto t = std::make_shared<bl::AfsmType>("speed");
   const bl::InPort gait = t->input("gait");
+  const bl::InPort rejoin = t->input("rejoin", {.allow_multiple_drivers = true});
   const bl::OutPort m = t->output("M");
   const bl::OutPort new_m = t->output("newM");
   const bl::VarId current = t->variable("M", -1);
+  const bl::VarId started_ms = t->variable("started_ms", -1);
   t->whenever(When::received(gait), [=](Api& api) {
     const Value v = api.read(gait);
     if (v == api.var(current)) return;
     api.set_var(current, v);
+    if (api.var(started_ms) < 0) api.set_var(started_ms, to_ms(api.now()));
     api.output(m, v);
     api.output(new_m, v);
+  });
+  // A leg that starts later than the body (a restarted leg process) gets M again, and the
+  // activate-phasing agent re-phases every leg so that it joins the running gait. The
+  // hellos of the first tick, when every leg starts, are not news.
+  t->whenever(When::received(rejoin), [=](Api& api) {
+    if (api.received(gait) || api.var(current) <= 0 || api.var(started_ms) < 0) return;
+    if (to_ms(api.now()) - api.var(started_ms) < 100) return;
+    api.output(m, static_cast<Value>(api.var(current)));
+    api.output(new_m, static_cast<Value>(api.var(current)));
   });
   return t;
 }
@@ -523,6 +538,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     }
     b.connect(leg + ".oscillator.clock", {leg + ".coupling_agent.own_clock", names::leg_actuator(leg, "clock")});
     b.connect(leg + ".oscillator.stage1", body + ".activate_phasing.stage1_" + leg);
+    b.connect(leg + ".oscillator.hello", body + ".speed.rejoin");
     b.connect(names::leg_sensor(leg, "ankle"), leg + ".ground_contact.ankle");
     b.connect(names::leg_sensor(leg, "load"), leg + ".ground_contact.load");
     b.connect(leg + ".ground_contact.contact", leg + ".step.contact");

@@ -7,11 +7,13 @@ add_test(NAME launcher.check_bad_exits_2 COMMAND ${CMAKE_COMMAND}
   -DEXPECT_TEXT=bad_scenario.yaml:3:9: -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 set_tests_properties(launcher.check_bad_exits_2 PROPERTIES LABELS launcher)
 
-# The §6.3 gait properties, from in-process runs of the real physics, bus model and networks.
+# The §6.3 gait properties, from real cluster runs (nine processes over DDS).
 # One ctest entry for the whole binary, so each gait is simulated once and shared by the
 # tests that examine it.
 add_executable(gait_test gait_test.cpp)
 target_link_libraries(gait_test PRIVATE hannibal::warnings hannibal::launcher GTest::gtest GTest::gtest_main)
-target_compile_definitions(gait_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/gait_runs")
+target_compile_definitions(gait_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/gait_runs"
+  HANNIBAL_BIN="$<TARGET_FILE:hannibal>")
+add_dependencies(gait_test hannibal physics_server bus_emulator body_process leg_process)
 add_test(NAME gait.paper_properties COMMAND gait_test)
 set_tests_properties(gait.paper_properties PROPERTIES TIMEOUT 300 LABELS "launcher;gait")

@@ -1,8 +1,11 @@
 // The paper's own claims about the emergent gaits (§6.3, figures 9–11), measured from the
-// telemetry of real runs: Bullet physics, the I²C bus model and the seven behaviour
-// networks, hosted distributed as in the cluster but stepped in one process (the cluster
-// gives bit-identical telemetry; tests/integration checks that).
+// telemetry of real cluster runs: `hannibal launch` with nine processes over DDS, Bullet
+// physics, the I²C bus emulator and the seven behaviour networks, in lockstep.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
 
 #include <cmath>
 #include <filesystem>
@@ -25,14 +28,38 @@ struct GaitRun {
   launcher::InProcessResult result;
 };
 
+// Runs the scenario on the cluster and returns its telemetry.
 GaitRun run(const std::string& yaml, const std::string& name) {
-  const scenario::Scenario s = scenario::parse_scenario(yaml, name + ".yaml");
-  const std::filesystem::path dir = std::filesystem::path(HANNIBAL_TEST_OUT) / name;
+  const std::filesystem::path base = std::filesystem::path(HANNIBAL_TEST_OUT);
+  std::filesystem::create_directories(base);
+  const std::filesystem::path file = base / (name + ".yaml");
+  const std::filesystem::path dir = base / name;
   std::filesystem::remove_all(dir);
+  std::ofstream(file) << "name: " << name << "\n" << yaml;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string log = (base / (name + ".launcher.log")).string();
+    if (freopen(log.c_str(), "w", stdout) == nullptr) _exit(127);
+    execl(HANNIBAL_BIN, "hannibal", "launch", file.c_str(), "--out", dir.c_str(), "--no-plots", "--no-progress",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 2) << name << ": launcher status " << status;
   GaitRun r;
-  r.result = launcher::run_inprocess(s, {.hosting = launcher::Hosting::distributed, .out_dir = dir});
   r.tel = launcher::read_csv(dir / "telemetry.csv");
   return r;
+}
+
+// One cluster run per gait, shared by every test that examines that gait.
+const GaitRun& gait_run(const std::string& gait, double duration) {
+  static std::map<std::string, GaitRun> runs;
+  auto it = runs.find(gait);
+  if (it == runs.end()) {
+    it = runs.emplace(gait, run("gait: " + gait + "\nduration_s: " + std::to_string(duration) + "\n", "gait_" + gait)).first;
+  }
+  return it->second;
 }
 
 double x_at(const Table& tel, double t) { return tel.rows.at(static_cast<std::size_t>(std::lround(t * 100)))[tel.index("x")]; }
@@ -45,21 +72,7 @@ struct GaitCase {
 
 class GaitProperties : public ::testing::TestWithParam<GaitCase> {
  protected:
-  static std::map<std::string, GaitRun>& runs() {
-    static std::map<std::string, GaitRun> r;
-    return r;
-  }
-  const GaitRun& walk() {
-    const GaitCase& c = GetParam();
-    auto it = runs().find(c.gait);
-    if (it == runs().end()) {
-      it = runs()
-               .emplace(c.gait, run("gait: " + std::string(c.gait) + "\nduration_s: " + std::to_string(c.duration) + "\n",
-                                    std::string("gait_") + c.gait))
-               .first;
-    }
-    return it->second;
-  }
+  const GaitRun& walk() { return gait_run(GetParam().gait, GetParam().duration); }
   double period() const { return GetParam().m * kStage; }
   // Whole periods after two periods of start-up.
   std::pair<double, double> window() const {
@@ -161,8 +174,8 @@ INSTANTIATE_TEST_SUITE_P(Gaits, WaveGaits, ::testing::Values(GaitCase{"ripple", 
 
 TEST(GaitSpeed, TripodIsFasterThanRippleIsFasterThanSlowWave) {
   std::map<std::string, double> speed;
-  for (const auto& [gait, m] : {std::pair{"tripod", 4}, std::pair{"ripple", 6}, std::pair{"slow_wave", 12}}) {
-    const GaitRun r = run("gait: " + std::string(gait) + "\nduration_s: 24\n", std::string("speed_") + gait);
+  for (const auto& [gait, duration] : {std::pair{"tripod", 24.0}, std::pair{"ripple", 30.0}, std::pair{"slow_wave", 44.0}}) {
+    const GaitRun& r = gait_run(gait, duration);
     speed[gait] = (x_at(r.tel, 24.0) - x_at(r.tel, 8.0)) / 16.0;
   }
   EXPECT_GT(speed["tripod"], speed["ripple"]);

@@ -381,6 +381,22 @@ void Compiler::resolve_afsms() {
     for (std::size_t p = 0; p < t->inputs().size(); ++p) reg_owner_[reg_base_[i] + p] = i;
     for (std::size_t p = 0; p < t->outputs().size(); ++p) src_owner_[src_base_[i] + p] = i;
   }
+  // a name such as "a.b" must not be both an entity and port b of AFSM a
+  auto check_ambiguous = [&](const std::string& full, EK kind) {
+    const auto dot = full.rfind('.');
+    if (dot == std::string::npos) return;
+    const std::string_view fv(full);
+    auto it = names_.find(fv.substr(0, dot));
+    if (it == names_.end() || it->second.kind != EK::afsm) return;
+    if (type_ports_[afsm_type_[it->second.idx]].count(fv.substr(dot + 1)) != 0)
+      throw WiringError("ambiguous name " + q(full) + ": a " + ek_name(kind) + " and a port of AFSM " +
+                        q(fv.substr(0, dot)));
+  };
+  for (const auto& x : d_.behaviors) check_ambiguous(x.name, EK::behavior);
+  for (const auto& x : d_.sensors) check_ambiguous(x.name, EK::sensor);
+  for (const auto& x : d_.actuators) check_ambiguous(x.name, EK::actuator);
+  for (const auto& x : d_.sups) check_ambiguous(x.name, EK::sup);
+  for (const auto& x : d_.inhs) check_ambiguous(x.name, EK::inh);
   for (auto idx : sensor_order_)
     if (d_.sensors[idx].opts.host.empty()) throw WiringError("sensor " + q(d_.sensors[idx].name) + " has an empty host name");
   for (auto idx : act_order_)
@@ -390,6 +406,22 @@ void Compiler::resolve_afsms() {
 
 End Compiler::resolve(std::string_view name) const {
   End e;
+  // "afsm.port" first (the common case: one lookup); names that could be read both ways are
+  // rejected by check_ambiguous_names()
+  const auto dot = name.rfind('.');
+  std::uint32_t prefix_afsm = kNone;
+  if (dot != std::string_view::npos) {
+    auto it = names_.find(name.substr(0, dot));
+    if (it != names_.end() && it->second.kind == EK::afsm) {
+      prefix_afsm = it->second.idx;
+      const auto& ports = type_ports_[afsm_type_[prefix_afsm]];
+      if (auto p = ports.find(name.substr(dot + 1)); p != ports.end()) {
+        e.k = p->second.first ? End::K::src : End::K::reg;
+        e.idx = (p->second.first ? src_base_[prefix_afsm] : reg_base_[prefix_afsm]) + p->second.second;
+        return e;
+      }
+    }
+  }
   if (auto it = names_.find(name); it != names_.end()) {
     e.idx = it->second.idx;
     switch (it->second.kind) {
@@ -402,29 +434,15 @@ End Compiler::resolve(std::string_view name) const {
     }
     return e;
   }
-  const auto dot = name.rfind('.');
-  if (dot == std::string_view::npos) return e;
-  auto it = names_.find(name.substr(0, dot));
-  if (it == names_.end() || it->second.kind != EK::afsm) return e;
-  const std::uint32_t a = it->second.idx;
-  const auto& ports = type_ports_[afsm_type_[a]];
-  auto p = ports.find(name.substr(dot + 1));
-  if (p == ports.end()) {
-    const AfsmType* t = types_[afsm_type_[a]];
+  if (prefix_afsm == kNone) return e;
+  {
+    const AfsmType* t = types_[afsm_type_[prefix_afsm]];
     std::string list;
     for (const auto& x : t->inputs()) list += (list.empty() ? "" : ", ") + x.name;
     for (const auto& x : t->outputs()) list += (list.empty() ? "" : ", ") + x.name;
     throw WiringError("AFSM " + q(name.substr(0, dot)) + " (type " + q(t->name()) + ") has no port " +
                       q(name.substr(dot + 1)) + "; its ports are: " + (list.empty() ? "(none)" : list));
   }
-  if (p->second.first) {
-    e.k = End::K::src;
-    e.idx = src_base_[a] + p->second.second;
-  } else {
-    e.k = End::K::reg;
-    e.idx = reg_base_[a] + p->second.second;
-  }
-  return e;
 }
 
 std::string Compiler::describe(const End& e, std::string_view name) const {
@@ -566,6 +584,7 @@ void Compiler::resolve_wires() {
     if (a.dest.name != b.dest.name) return a.dest.name < b.dest.name;
     return a.dest.user_delayed < b.dest.user_delayed;
   });
+  wires_.reserve(conns.size());
   for (std::size_t i = 0; i < conns.size();) {
     std::size_t j = i;
     TmpWire w;
@@ -930,9 +949,12 @@ void Compiler::emit() {
   c.afsms.resize(na);
   c.sensor_index.reserve(sensor_order_.size());
   c.afsm_names.resize(na);
-  c.afsm_host.resize(na);
-  c.afsm_layer.resize(na);
+  c.afsm_host_id.resize(na);
+  c.afsm_layer_id.resize(na);
+  std::unordered_map<std::string, std::uint32_t> layer_ids;
   std::uint32_t regs = 0, outs = 0, vars = 0, timers = 0;
+  c.reg_owner.reserve(n_regs_);
+  c.params.reserve(afsm_params_.size());
   for (std::uint32_t i = 0; i < na; ++i) {
     const std::uint32_t s = internal_sorted[i];
     const auto& ad = d_.afsms[afsm_order_[s]];
@@ -953,12 +975,10 @@ void Compiler::emit() {
     }
     for (std::uint32_t p = 0; p < tr.n_in; ++p) {
       reg_local[reg_base_[s] + p] = regs + p;
-      c.reg_names.push_back(ad.name + "." + ad.type->inputs()[p].name);
       c.reg_owner.push_back(i);
     }
     for (std::uint32_t p = 0; p < tr.n_out; ++p) {
       src_local[src_base_[s] + p] = outs + p;
-      c.out_names.push_back(ad.name + "." + ad.type->outputs()[p].name);
     }
     for (const auto& v : ad.type->variables()) c.var_init.push_back(v.value);
     for (std::uint32_t t = 0; t < tr.n_timers; ++t) c.timer_owner.push_back(i);
@@ -967,8 +987,11 @@ void Compiler::emit() {
     vars += tr.n_vars;
     timers += tr.n_timers;
     c.afsm_names[i] = ad.name;
-    c.afsm_host[i] = ad.opts.host;
-    c.afsm_layer[i] = ar.gate != kNone ? c.gate_layer[ar.gate] : ad.opts.layer;
+    c.afsm_host_id[i] = afsm_hid_[s];
+    const std::string& layer = ar.gate != kNone ? c.gate_layer[ar.gate] : ad.opts.layer;
+    auto [lit, lnew] = layer_ids.emplace(layer, u32(c.layer_names.size()));
+    if (lnew) c.layer_names.push_back(layer);
+    c.afsm_layer_id[i] = lit->second;
     c.all_afsms[ar.rank >> 6] |= std::uint64_t{1} << (ar.rank & 63U);
     if (tr.every_tick) c.continuous[ar.rank >> 6] |= std::uint64_t{1} << (ar.rank & 63U);
   }
@@ -984,11 +1007,12 @@ void Compiler::emit() {
       c.continuous[g.rank >> 6] |= std::uint64_t{1} << (g.rank & 63U);
       c.all_afsms[g.rank >> 6] |= std::uint64_t{1} << (g.rank & 63U);
     }
+  c.n_afsm_regs = regs;
+  c.n_afsm_outs = outs;
   for (std::uint32_t k = 0; k < act_order_.size(); ++k) {
     const auto& ad = d_.actuators[act_order_[k]];
     if (!local_id(act_hid_[k])) continue;
     reg_local[act_base_ + k] = regs++;
-    c.reg_names.push_back(ad.name);
     c.reg_owner.push_back(kNone);
     c.actuator_names.push_back(ad.name);
     c.actuator_host.push_back(ad.opts.host);
@@ -1005,7 +1029,7 @@ void Compiler::emit() {
     if (!local_id(sensor_hid_[k])) continue;
     src_local[sensor_base_ + k] = outs;
     c.sensor_out[k] = outs++;
-    c.out_names.push_back(sd.name);
+    c.local_sensor_names.push_back(k);
   }
 
   // suppressors and inhibitors (local ones, by name)
@@ -1096,6 +1120,10 @@ void Compiler::emit() {
   };
 
   std::uint32_t tx_cap = 0;
+  c.wire_names.reserve(wires_.size());
+  c.wire_src_host.reserve(wires_.size());
+  c.edges.reserve(dest_cut_.size());
+  c.dests.reserve(dest_cut_.size());
   for (std::uint32_t wi = 0; wi < wires_.size(); ++wi) {
     const TmpWire& w = wires_[wi];
     const HostId sh = src_hid(w.src);
@@ -1111,9 +1139,18 @@ void Compiler::emit() {
         const HostId dh = dest_hid(t);
         detail::EdgeMeta em;
         em.wire = wi;
-        em.target = std::string(t.name);
         em.kind = dest_kind_of(t.kind);
         em.local = local_id(dh);
+        if (!em.local) {
+          em.remote = std::string(t.name);
+        } else {
+          switch (t.kind) {
+            case End::K::reg: em.index = reg_local[t.idx]; break;
+            case End::K::sup: em.index = sup_local[t.idx]; break;
+            case End::K::inh: em.index = inh_local[t.idx]; break;
+            default: em.index = gate_of_beh_[t.idx]; break;
+          }
+        }
         em.bus = dh != sh;
         em.delayed = ls != kNone && em.local &&
                      (t.user_delayed || dest_cut_[dest_flat_base_[wi] + j] != 0 ||

@@ -102,7 +102,8 @@ struct NodeRt {
 /// Description of one connection kept for DOT and introspection.
 struct EdgeMeta {
   std::uint32_t wire = 0;
-  std::string target;      ///< target name (register "afsm.port", actuator, S/I, behaviour)
+  std::uint32_t index = kNone;  ///< local register / suppressor / inhibitor / gate index
+  std::string remote;           ///< target name when the target is not local
   DestKind kind = DestKind::reg;
   bool local = true;       ///< target runs in this network
   bool delayed = false;
@@ -159,18 +160,32 @@ struct Compiled {
 
   // names and meta ----------------------------------------------------------------
   std::vector<std::string> afsm_names;
-  std::vector<std::string> afsm_host;   ///< host name
-  std::vector<std::string> reg_names;
+  std::vector<HostId> afsm_host_id;
+  std::uint32_t n_afsm_regs = 0;  ///< registers [0, n) are AFSM inputs, then actuators
   std::vector<std::uint32_t> reg_owner; ///< AFSM index, kNone for actuators
   std::vector<std::string> sensor_names;
   std::vector<std::string> gate_names, gate_layer;
   std::vector<BehaviorKind> gate_kind;
-  std::vector<std::string> afsm_layer;
+  std::vector<std::uint32_t> afsm_layer_id;  ///< index in layer_names
+  std::vector<std::string> layer_names;
+
+  [[nodiscard]] const std::string& afsm_host(std::uint32_t a) const { return host_names[afsm_host_id[a]]; }
+  [[nodiscard]] const std::string& edge_target(const EdgeMeta& e) const {
+    if (!e.local) return e.remote;
+    switch (e.kind) {
+      case DestKind::reg: return names().reg[e.index];
+      case DestKind::sup: return sups[e.index].name;
+      case DestKind::inh: return inhs[e.index].name;
+      case DestKind::gate: break;
+    }
+    return gate_names[e.index];
+  }
   std::vector<std::string> wire_names;  ///< every wire of the description
   std::vector<std::uint32_t> wire_port; ///< wire -> bus port or kNone
   std::vector<std::uint32_t> port_wire; ///< bus port -> wire
   std::vector<std::uint32_t> out_of_wire;  ///< wire -> local source or kNone
-  std::vector<std::string> out_names;   ///< local sources
+  std::uint32_t n_afsm_outs = 0;  ///< sources [0, n) are AFSM outputs, then local sensors
+  std::vector<std::uint32_t> local_sensor_names;  ///< local sensor k (source n_afsm_outs + k) -> sensor index
   std::vector<std::string> host_names;
   std::vector<EdgeMeta> edges;          ///< per wire, sorted by wire
   std::vector<std::uint32_t> wire_edge_begin, wire_edge_end;
@@ -182,6 +197,30 @@ struct Compiled {
   std::vector<std::string> sensor_host;
 
   std::unordered_map<std::string, std::uint32_t> sensor_index, host_index;
+
+  /// Register and source names, built on first use (millions of strings in a large network).
+  struct Names {
+    std::vector<std::string> reg, out;
+  };
+  const Names& names() const {
+    std::call_once(names_once_, [this] {
+      auto n = std::make_unique<Names>();
+      n->reg.reserve(n_regs);
+      n->out.reserve(outs.size());
+      for (std::uint32_t a = 0; a < afsms.size(); ++a) {
+        const auto& ty = types[afsms[a].type];
+        for (const auto& p : ty.def->inputs()) n->reg.push_back(afsm_names[a] + "." + p.name);
+      }
+      for (const auto& act : actuator_names) n->reg.push_back(act);
+      for (std::uint32_t a = 0; a < afsms.size(); ++a) {
+        const auto& ty = types[afsms[a].type];
+        for (const auto& p : ty.def->outputs()) n->out.push_back(afsm_names[a] + "." + p.name);
+      }
+      for (const auto k : local_sensor_names) n->out.push_back(sensor_names[k]);
+      names_ = std::move(n);
+    });
+    return *names_;
+  }
 
   /// Name -> index maps, built on first use (they are the costliest part of a large build).
   struct Lookup {
@@ -195,7 +234,7 @@ struct Compiled {
         for (std::uint32_t i = 0; i < names.size(); ++i) m.emplace(std::string_view(names[i]), i);
       };
       fill(l->afsm, afsm_names);
-      fill(l->reg, reg_names);
+      fill(l->reg, names().reg);
       fill(l->gate, gate_names);
       fill(l->wire, wire_names);
       lookup_ = std::move(l);
@@ -204,6 +243,8 @@ struct Compiled {
   }
 
  private:
+  mutable std::once_flag names_once_;
+  mutable std::unique_ptr<Names> names_;
   mutable std::once_flag lookup_once_;
   mutable std::unique_ptr<Lookup> lookup_;
 };

@@ -107,7 +107,7 @@ BehaviorId Network::behavior(std::string_view name) const {
 }
 
 const std::string& Network::name_of(AfsmId a) const { return impl_->afsm_names.at(a.index); }
-const std::string& Network::name_of(RegisterId r) const { return impl_->reg_names.at(r.index); }
+const std::string& Network::name_of(RegisterId r) const { return impl_->names().reg.at(r.index); }
 const std::string& Network::name_of(BehaviorId b) const { return impl_->gate_names.at(b.index); }
 const std::string& Network::wire_name(WireId w) const { return impl_->wire_names.at(w.index); }
 const std::string& Network::bus_port_name(BusPortId p) const { return impl_->wire_names.at(impl_->port_wire.at(p)); }
@@ -118,7 +118,7 @@ const std::string& Network::state_name(const Context& ctx, AfsmId a) const {
 }
 
 std::size_t Network::register_count() const { return impl_->n_regs; }
-std::vector<std::string> Network::register_names() const { return impl_->reg_names; }
+std::vector<std::string> Network::register_names() const { return impl_->names().reg; }
 std::vector<std::string> Network::hosts() const { return impl_->host_names; }
 std::vector<HostId> Network::local_hosts() const {
   std::vector<HostId> out;
@@ -138,7 +138,7 @@ std::map<std::string, std::size_t> Network::afsm_count_by_behavior() const {
 
 std::map<std::string, std::size_t> Network::afsm_count_by_layer() const {
   std::map<std::string, std::size_t> m;
-  for (const auto& l : impl_->afsm_layer) ++m[l];
+  for (const auto l : impl_->afsm_layer_id) ++m[impl_->layer_names[l]];
   return m;
 }
 
@@ -159,7 +159,7 @@ std::vector<std::string> Network::schedule() const {
 std::vector<std::string> Network::delayed_connections() const {
   std::vector<std::string> out;
   for (const auto& e : impl_->edges)
-    if (e.delayed) out.push_back(impl_->wire_names[e.wire] + " -> " + e.target);
+    if (e.delayed) out.push_back(impl_->wire_names[e.wire] + " -> " + impl_->edge_target(e));
   return out;
 }
 
@@ -175,8 +175,8 @@ std::string Network::to_dot() const {
   for (std::uint32_t i = 0; i < c.inhs.size(); ++i) inh_by_name.emplace(c.inhs[i].name, i);
   auto reg_host = [&](std::uint32_t r) {
     const std::uint32_t o = c.reg_owner[r];
-    if (o != kNone) return c.afsm_host[o];
-    const auto& n = c.reg_names[r];
+    if (o != kNone) return c.afsm_host(o);
+    const auto& n = c.names().reg[r];
     for (std::size_t k = 0; k < c.actuator_names.size(); ++k)
       if (c.actuator_names[k] == n) return c.actuator_host[k];
     return std::string{};
@@ -186,8 +186,8 @@ std::string Network::to_dot() const {
     for (std::uint32_t k = 0; k < c.types[c.afsms[a].type].n_out; ++k) owner_of_out[c.afsms[a].out_base + k] = a;
   auto out_owner = [&](std::uint32_t s) { return owner_of_out[s]; };
   auto out_host = [&](std::uint32_t s) {
-    if (owner_of_out[s] != kNone) return c.afsm_host[owner_of_out[s]];
-    const auto& n = c.out_names[s];
+    if (owner_of_out[s] != kNone) return c.afsm_host(owner_of_out[s]);
+    const auto& n = c.names().out[s];
     for (std::size_t k = 0; k < c.sensor_names.size(); ++k)
       if (c.sensor_names[k] == n) return c.sensor_host[k];
     return std::string{};
@@ -199,11 +199,11 @@ std::string Network::to_dot() const {
   // node id of a register's owner (the AFSM box or the actuator)
   auto reg_node = [&](std::uint32_t r) {
     const std::uint32_t o = c.reg_owner[r];
-    return o != kNone ? dot_id("afsm", c.afsm_names[o]) : dot_id("actuator", c.reg_names[r]);
+    return o != kNone ? dot_id("afsm", c.afsm_names[o]) : dot_id("actuator", c.names().reg[r]);
   };
   auto src_node = [&](std::uint32_t s) {
     const std::uint32_t o = out_owner(s);
-    return o != kNone ? dot_id("afsm", c.afsm_names[o]) : dot_id("sensor", c.out_names[s]);
+    return o != kNone ? dot_id("afsm", c.afsm_names[o]) : dot_id("sensor", c.names().out[s]);
   };
 
   // clusters per host, per behaviour
@@ -214,7 +214,7 @@ std::string Network::to_dot() const {
        << "\";\n    style=rounded;\n";
     for (std::size_t g = 0; g < c.gates.size(); ++g) {
       const auto& gr = c.gates[g];
-      if (gr.members_begin == gr.members_end || c.afsm_host[c.gate_members[gr.members_begin]] != hn) continue;
+      if (gr.members_begin == gr.members_end || c.afsm_host(c.gate_members[gr.members_begin]) != hn) continue;
       os << "    subgraph " << dot_id("cluster_beh", c.gate_names[g]) << " {\n      label=\""
          << (c.gate_kind[g] == BehaviorKind::agent ? "agent " : "behaviour ") << dot_label(c.gate_names[g])
          << (c.gate_layer[g].empty() ? "" : " [" + dot_label(c.gate_layer[g]) + "]") << "\";\n      style=dashed;\n";
@@ -230,7 +230,7 @@ std::string Network::to_dot() const {
       os << "    }\n";
     }
     for (std::uint32_t a = 0; a < c.afsms.size(); ++a)
-      if (c.afsms[a].gate == kNone && c.afsm_host[a] == hn)
+      if (c.afsms[a].gate == kNone && c.afsm_host(a) == hn)
         os << "    " << dot_id("afsm", c.afsm_names[a]) << " [shape=box, label=\"" << dot_label(c.afsm_names[a])
            << "\"];\n";
     for (std::size_t k = 0; k < c.sensor_names.size(); ++k)
@@ -260,7 +260,7 @@ std::string Network::to_dot() const {
       const std::string from = dot_id("S", c.sups[c.chain[c.reg_chain_begin[r] + k]].name);
       const std::string to = k == 0 ? reg_node(r) : dot_id("S", c.sups[c.chain[c.reg_chain_begin[r] + k - 1]].name);
       os << "  " << from << " -> " << to;
-      if (k == 0 && c.reg_owner[r] != kNone) os << " [headlabel=\"" << dot_label(port_of(c.reg_names[r])) << "\"]";
+      if (k == 0 && c.reg_owner[r] != kNone) os << " [headlabel=\"" << dot_label(port_of(c.names().reg[r])) << "\"]";
       os << ";\n";
     }
   }
@@ -272,7 +272,7 @@ std::string Network::to_dot() const {
     for (std::uint32_t i = o.inh_begin; i < o.inh_end; ++i) {
       const std::string inode = dot_id("I", c.inhs[c.inh_list[i]].name);
       os << "  " << tail << " -> " << inode;
-      if (i == o.inh_begin && out_owner(s) != kNone) os << " [taillabel=\"" << dot_label(port_of(c.out_names[s])) << "\"]";
+      if (i == o.inh_begin && out_owner(s) != kNone) os << " [taillabel=\"" << dot_label(port_of(c.names().out[s])) << "\"]";
       os << ";\n";
       tail = inode;
     }
@@ -294,25 +294,26 @@ std::string Network::to_dot() const {
     }
     for (std::uint32_t e = c.wire_edge_begin[w]; e < c.wire_edge_end[w]; ++e) {
       const auto& em = c.edges[e];
+      const std::string& target = c.edge_target(em);
       std::string to;
       std::string head;
       if (!em.local) {
-        to = dot_id("remote", em.target);
-        os << "  " << to << " [shape=box, style=dotted, label=\"" << dot_label(em.target) << "\\n(other host)\"];\n";
+        to = dot_id("remote", target);
+        os << "  " << to << " [shape=box, style=dotted, label=\"" << dot_label(target) << "\\n(other host)\"];\n";
       } else if (em.kind == detail::DestKind::reg) {
-        const std::uint32_t r = c.lookup().reg.at(em.target);
+        const std::uint32_t r = em.index;
         if (c.reg_chain_count[r] > 0) {
           to = dot_id("S", c.sups[c.chain[c.reg_chain_begin[r] + c.reg_chain_count[r] - 1]].name);
         } else {
           to = reg_node(r);
-          if (c.reg_owner[r] != kNone) head = port_of(em.target);
+          if (c.reg_owner[r] != kNone) head = port_of(target);
         }
       } else if (em.kind == detail::DestKind::sup) {
-        to = dot_id("S", em.target);
+        to = dot_id("S", target);
       } else if (em.kind == detail::DestKind::inh) {
-        to = dot_id("I", em.target);
+        to = dot_id("I", target);
       } else {
-        to = dot_id("beh", em.target);
+        to = dot_id("beh", target);
       }
       std::vector<std::string> attrs;
       if (s != kNone && !src_has_inh && out_owner(s) != kNone) attrs.push_back("taillabel=\"" + dot_label(port_of(c.wire_names[w])) + "\"");
@@ -349,7 +350,7 @@ std::string Network::to_text(const Context& x) const {
   os << "tick " << x.tick_ << "\n";
   os << "time_ns " << x.now_ << "\n";
   for (std::uint32_t r = 0; r < c.n_regs; ++r)
-    os << "reg " << c.reg_names[r] << ' ' << x.regs_[r].value << ' ' << x.regs_[r].tick << "\n";
+    os << "reg " << c.names().reg[r] << ' ' << x.regs_[r].value << ' ' << x.regs_[r].tick << "\n";
   for (std::uint32_t a = 0; a < c.afsms.size(); ++a) {
     const auto& ar = c.afsms[a];
     const auto& ty = c.types[ar.type];
@@ -525,7 +526,7 @@ std::string Network::format_trace(const Context& ctx) const {
     os << "tick " << e.tick << ' ' << kinds[static_cast<int>(e.kind)] << ' '
        << (e.wire < c.wire_names.size() ? c.wire_names[e.wire] : std::string("?")) << " -> ";
     switch (e.target_kind) {
-      case 0: os << (e.target < c.reg_names.size() ? c.reg_names[e.target] : "?"); break;
+      case 0: os << (e.target < c.names().reg.size() ? c.names().reg[e.target] : "?"); break;
       case 1: os << "S " << (e.target < c.sups.size() ? c.sups[e.target].name : "?"); break;
       case 2: os << "I " << (e.target < c.inhs.size() ? c.inhs[e.target].name : "?"); break;
       case 3: os << "activation " << (e.target < c.gate_names.size() ? c.gate_names[e.target] : "?"); break;

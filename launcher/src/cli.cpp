@@ -9,6 +9,12 @@
 #include "hannibal/launcher/launch.hpp"
 
 #include <fstream>
+#include <thread>
+
+#include "hannibal/transport/control.hpp"
+#include "hannibal/transport/dds.hpp"
+#include "hannibal/transport/process.hpp"
+#include "hannibal/transport/types.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 #include <unistd.h>
@@ -34,6 +40,40 @@ int afsm_command(const std::string& dot_file) {
     std::ofstream(dot_file) << net.to_dot();
     std::cout << "wrote " << dot_file << "\n";
   }
+  return kExitOk;
+}
+
+int inject_command(std::uint32_t domain, const std::string& fault_text) {
+  scenario::Scenario s;
+  try {
+    s = scenario::parse_scenario("duration_s: 3600\nfaults:\n  - " + fault_text + "\n", "<fault>");
+  } catch (const scenario::ScenarioError& e) {
+    std::cerr << "hannibal inject: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  std::vector<hannibal_msg_RunControl> samples;
+  try {
+    samples = transport::to_control(s.faults.at(0));
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "hannibal inject: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  transport::Participant participant(domain);
+  transport::Topic<hannibal_msg_RunControl> topic(participant, transport::topics::control(), transport::qos::control());
+  transport::Writer<hannibal_msg_RunControl> writer(participant, topic, transport::qos::control());
+  // Physics and the bus must both hear it: wait for at least two matched readers.
+  if (!transport::wait_until([&] { return writer.matched_readers() >= 2; }, std::chrono::seconds(10))) {
+    std::cerr << "hannibal inject: no running cluster on domain " << domain << "\n";
+    return kExitExpectationsFailed;
+  }
+  std::uint32_t seq = 1000000;
+  for (auto& c : samples) {
+    c.seq = ++seq;
+    transport::check(writer.write(c), "dds_write control");
+  }
+  // Let reliable delivery finish before the participant goes.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::cout << "injected " << samples.size() << " control sample(s) on domain " << domain << "\n";
   return kExitOk;
 }
 
@@ -93,6 +133,15 @@ int run_cli(int argc, char** argv) {
   std::string dot_file;
   afsms->add_option("--dot", dot_file, "also write the wiring as Graphviz DOT to this file");
 
+  CLI::App* inject = app.add_subcommand("inject", "Inject a physics or bus fault into a running cluster");
+  std::uint32_t inject_domain = 0;
+  std::string inject_fault;
+  inject->add_option("--domain", inject_domain, "the run's DDS domain (printed by launch, in summary.json)")->required();
+  inject->add_option("FAULT", inject_fault,
+                     "one scenario fault entry, e.g. \"{t: 5, bus: {loss: 0.2}}\" or "
+                     "\"{t: 0, sensor: {leg: L1, kind: stuck, channel: ankle}}\" (t = 0: at once)")
+      ->required();
+
   std::string report_dir;
   CLI::App* report = app.add_subcommand("report", "Draw the gait diagram and bus utilisation of a run (PNG)");
   report->add_option("RUN_DIR", report_dir, "run directory")->required();
@@ -118,6 +167,7 @@ int run_cli(int argc, char** argv) {
     return launch(launch_options);
   }
   if (afsms->parsed()) return afsm_command(dot_file);
+  if (inject->parsed()) return inject_command(inject_domain, inject_fault);
   if (report->parsed()) {
     try {
       for (const auto& p : draw_report(report_dir)) std::cout << p.string() << "\n";

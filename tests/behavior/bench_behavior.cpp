@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <ctime>
 #include <map>
 #include <memory>
 
@@ -16,7 +17,8 @@ namespace hb = hannibal::behavior;
 struct Fixture {
   hb::Network net;
   std::vector<std::vector<hb::SensorInput>> inputs;
-  double setup_s = 0;
+  double setup_s = 0;      // wall time of declare + build + input lists
+  double setup_cpu_s = 0;  // process CPU time of the same
 };
 
 // Networks are built once per size and reused across repetitions.
@@ -25,6 +27,7 @@ Fixture& fixture(int afsms) {
   auto& f = cache[afsms];
   if (!f) {
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     f = std::make_unique<Fixture>();
     const int units = afsms / benchnet::kAfsmsPerUnit;
     static const auto types = benchnet::make_types();
@@ -33,6 +36,7 @@ Fixture& fixture(int afsms) {
     f->net = b.build();
     f->inputs = benchnet::make_inputs(f->net, units);
     f->setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    f->setup_cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   }
   return *f;
 }
@@ -59,6 +63,7 @@ void BM_NetworkTick(benchmark::State& state) {
   state.counters["runs_per_tick"] = static_cast<double>(runs) / iters;
   state.counters["msgs_per_tick"] = static_cast<double>(messages) / iters;
   state.counters["setup_s"] = f.setup_s;
+  state.counters["setup_cpu_s"] = f.setup_cpu_s;
 }
 
 }  // namespace

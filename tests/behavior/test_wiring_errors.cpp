@@ -65,6 +65,7 @@ TEST(WiringErrors, DuplicateNames) {
   expect_error([&](auto& b) { b.afsm("a", t).suppressor("a", "a.in", hb::seconds(1)); }, {"'a'", "suppressor"});
   expect_error([&](auto& b) { b.afsm("a", t).afsm("b", two_port("t")); }, {"two different AFSM types", "'t'"});
   expect_error([&](auto& b) { b.afsm("a b", t); }, {"'a b'", "whitespace"});
+  expect_error([&](auto& b) { b.afsm("a", t).actuator("a.in"); }, {"ambiguous name", "'a.in'", "actuator", "'a'"});
   EXPECT_THROW({
     hb::AfsmType ty("dup");
     (void)ty.input("p");

@@ -29,7 +29,9 @@ using Duration = std::chrono::nanoseconds;
 using HostId = std::uint8_t;
 inline constexpr HostId kBroadcast = 0xFF;
 
-/// Ids of wires that cross hosts (bus ports): assigned by sorting wire names.
+/// Ids of wires that cross hosts (bus ports), numbered in wire order: wires from AFSM
+/// outputs by AFSM name then port declaration order, then wires from sensors by name. Every
+/// build of the same description (whole robot or one host) agrees on them.
 using BusPortId = std::uint16_t;
 
 /// A message that crosses hosts. Produced in `Context::transmit()`, consumed by

@@ -1,0 +1,25 @@
+// Run-time fault injection over the control topic: a scenario fault as RunControl samples
+// and back. Physics applies sensor and joint faults, the bus applies bus knobs and
+// partitions, each at the sample's sim time t (lockstep) or at once if t has passed.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "hannibal.h"
+#include "hannibal/scenario/scenario.hpp"
+
+namespace hannibal::transport {
+
+// Node id of a fault target ("body", "L1".."R3", or "leg_L1".."leg_R3"), if any.
+std::optional<std::uint8_t> node_of_target(std::string_view target) noexcept;
+
+// The control samples that carry `fault` (several for a bus fault with several knobs).
+// Throws std::invalid_argument for faults that are the launcher's (kill, restart, pause,
+// resume) rather than physics' or the bus's.
+std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& fault);
+
+// A sensor or joint fault sample as the scenario fault physics applies; nullopt otherwise.
+std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c);
+
+}  // namespace hannibal::transport

@@ -119,8 +119,7 @@ class BusServer {
       waitset_.wait(fired, DDS_MSECS(200));
       bool start = false;
       control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
-        if (c.kind == hannibal_msg_CONTROL_START) start = true;
-        if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
+        if (on_control(c)) start = true;
       });
       if (start) return true;
     }
@@ -128,9 +127,59 @@ class BusServer {
   }
 
   void poll_control() {
-    control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
-      if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
-    });
+    control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) { on_control(c); });
+  }
+
+  // STOP, and run-time bus knobs and partitions (`hannibal inject`), applied at their time.
+  bool on_control(const hannibal_msg_RunControl& c) {
+    if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
+    if (c.kind == hannibal_msg_CONTROL_BUS_FAULT) {
+      sc::Fault f;
+      f.t = c.t;
+      f.action = sc::FaultAction::bus;
+      const std::string knob = c.text;
+      if (knob == "loss") f.bus_loss = c.fvalue;
+      else if (knob == "latency_ms") f.bus_latency_ms = c.fvalue;
+      else if (knob == "jitter_ms") f.bus_jitter_ms = c.fvalue;
+      else if (knob == "corruption") f.bus_corruption = c.fvalue;
+      else if (knob == "duplication") f.bus_duplication = c.fvalue;
+      else if (knob == "bitrate_bps") f.bus_bitrate_bps = c.fvalue;
+      else if (knob == "duty_cap") f.bus_duty_cap = c.fvalue;
+      else {
+        spdlog::warn("run-time bus fault with unknown knob '{}' ignored", knob);
+        return false;
+      }
+      spdlog::info("run-time bus fault {}={} at t={:.3f} received", knob, c.fvalue, c.t);
+      runtime_faults_.push_back(f);
+    } else if (c.kind == hannibal_msg_CONTROL_PARTITION && c.target < kNodes) {
+      sc::Fault f;
+      f.t = c.t;
+      f.action = c.ivalue != 0 ? sc::FaultAction::partition : sc::FaultAction::heal;
+      f.target = process_of(c.target);
+      runtime_faults_.push_back(f);
+    }
+    return c.kind == hannibal_msg_CONTROL_START;
+  }
+
+  void apply_fault(const sc::Fault& f, double t) {
+    if (f.action == sc::FaultAction::bus) {
+      sc::BusConfig c = model_.config();
+      if (f.bus_loss) c.loss = *f.bus_loss;
+      if (f.bus_latency_ms) c.latency_ms = *f.bus_latency_ms;
+      if (f.bus_jitter_ms) c.jitter_ms = *f.bus_jitter_ms;
+      if (f.bus_corruption) c.corruption = *f.bus_corruption;
+      if (f.bus_duplication) c.duplication = *f.bus_duplication;
+      if (f.bus_bitrate_bps) c.bitrate_bps = *f.bus_bitrate_bps;
+      if (f.bus_duty_cap) c.duty_cap = *f.bus_duty_cap;
+      const bool ok = model_.apply(c);
+      spdlog::info("t={:.3f}: bus fault {}", t, ok ? "applied" : "REFUSED");
+    } else if (f.action == sc::FaultAction::partition) {
+      partitioned_.insert(f.target);
+      spdlog::info("t={:.3f}: partition {}", t, f.target);
+    } else if (f.action == sc::FaultAction::heal) {
+      partitioned_.erase(f.target);
+      spdlog::info("t={:.3f}: heal {}", t, f.target);
+    }
   }
 
   double t_of(std::uint32_t k) const { return static_cast<double>(k) * tick_s_; }
@@ -138,25 +187,15 @@ class BusServer {
   // Bus knobs and partitions of the scenario's fault timeline, at exact ticks.
   void apply_scheduled_faults(double t) {
     while (next_fault_ < scenario_.faults.size() && scenario_.faults[next_fault_].t <= t + 1e-9) {
-      const sc::Fault& f = scenario_.faults[next_fault_++];
-      if (f.action == sc::FaultAction::bus) {
-        sc::BusConfig c = model_.config();
-        if (f.bus_loss) c.loss = *f.bus_loss;
-        if (f.bus_latency_ms) c.latency_ms = *f.bus_latency_ms;
-        if (f.bus_jitter_ms) c.jitter_ms = *f.bus_jitter_ms;
-        if (f.bus_corruption) c.corruption = *f.bus_corruption;
-        if (f.bus_duplication) c.duplication = *f.bus_duplication;
-        if (f.bus_bitrate_bps) c.bitrate_bps = *f.bus_bitrate_bps;
-        if (f.bus_duty_cap) c.duty_cap = *f.bus_duty_cap;
-        const bool ok = model_.apply(c);
-        spdlog::info("t={:.3f}: bus fault {}", t, ok ? "applied" : "REFUSED");
-      } else if (f.action == sc::FaultAction::partition) {
-        partitioned_.insert(f.target);
-        spdlog::info("t={:.3f}: partition {}", t, f.target);
-      } else if (f.action == sc::FaultAction::heal) {
-        partitioned_.erase(f.target);
-        spdlog::info("t={:.3f}: heal {}", t, f.target);
+      apply_fault(scenario_.faults[next_fault_++], t);
+    }
+    for (auto it = runtime_faults_.begin(); it != runtime_faults_.end();) {
+      if (it->t > t + 1e-9) {
+        ++it;
+        continue;
       }
+      apply_fault(*it, t);
+      it = runtime_faults_.erase(it);
     }
     for (std::size_t n = 0; n < kNodes; ++n) {
       model_.set_partitioned(static_cast<bus::NodeId>(n), partitioned_.count(process_of(n)) > 0);
@@ -213,7 +252,7 @@ class BusServer {
 
   void publish_status(std::uint32_t k) {
     const bus::Stats& st = model_.stats();
-    status_.sample().bus_utilization = st.per_second.empty() ? st.utilization : st.per_second.back().total;
+    status_.sample().bus_utilization = st.utilization;  // since the start (the last second may be partial)
     status_.sample().deadline_misses = static_cast<std::uint32_t>(deadline_misses_);
     status_.sample().rejected_samples = static_cast<std::uint32_t>(st.rejected);
     status_.publish(hannibal_msg_HEALTH_RUNNING, k, t_of(k));
@@ -289,6 +328,7 @@ class BusServer {
     for (std::size_t n = 0; n < kNodes; ++n) {
       tx_readers_[n]->take([&](const hannibal_msg_BusTransmitBatch& b, const dds_sample_info_t&) {
         if (b.tick != k || barrier.arrived()[n]) return;  // stale, or a resend we already have
+        if (!barrier.expected(n)) return;                   // taken away by the scenario
         barrier.arrive(n, k);
         submit_batch(n, b, t);
       });
@@ -378,6 +418,7 @@ class BusServer {
   double tick_s_ = 0.01;
   std::uint32_t total_ticks_ = 0;
   std::size_t next_fault_ = 0;
+  std::vector<sc::Fault> runtime_faults_;
   std::unique_ptr<bus::TraceCsvFile> trace_;
   std::uint64_t deadline_misses_ = 0;
   std::uint64_t deferred_batches_ = 0;

@@ -18,6 +18,7 @@
 #include "hannibal/physics_server/telemetry_csv.hpp"
 #include "hannibal/physics_server/world.hpp"
 #include "hannibal/scenario/parse.hpp"
+#include "hannibal/transport/control.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/process.hpp"
 #include "hannibal/transport/signals.hpp"
@@ -117,8 +118,7 @@ class PhysicsServer {
       waitset_.wait(fired, DDS_MSECS(200));
       bool start = false;
       control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
-        if (c.kind == hannibal_msg_CONTROL_START) start = true;
-        if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
+        if (on_control(c)) start = true;
       });
       if (stopped_) return false;
       if (start) return true;
@@ -127,14 +127,32 @@ class PhysicsServer {
   }
 
   void poll_control() {
-    control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
-      if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
-    });
+    control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) { on_control(c); });
+  }
+
+  // STOP, and run-time sensor/joint faults (`hannibal inject`), applied at their sim time.
+  bool on_control(const hannibal_msg_RunControl& c) {
+    if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
+    if (auto f = tp::physics_fault(c)) {
+      spdlog::info("run-time {} fault for {} at t={:.3f} received", sc::to_string(f->action), f->target, f->t);
+      runtime_faults_.push_back(*f);
+    }
+    return c.kind == hannibal_msg_CONTROL_START;
   }
 
   double t_of(std::uint32_t k) const { return static_cast<double>(k) * tick_s_; }
 
   void apply_scheduled_faults(double t) {
+    for (auto it = runtime_faults_.begin(); it != runtime_faults_.end();) {
+      if (it->t > t + 1e-9) {
+        ++it;
+        continue;
+      }
+      const bool ok = world_.apply_fault(*it);
+      spdlog::info("t={:.3f}: run-time {} fault on {} {}", t, sc::to_string(it->action), it->target,
+                   ok ? "applied" : "NOT applied");
+      it = runtime_faults_.erase(it);
+    }
     while (next_fault_ < scenario_.faults.size() && scenario_.faults[next_fault_].t <= t + 1e-9) {
       const sc::Fault& f = scenario_.faults[next_fault_++];
       if (f.action == sc::FaultAction::sensor || f.action == sc::FaultAction::joint) {
@@ -180,6 +198,9 @@ class PhysicsServer {
     for (std::size_t leg = 0; leg < 6; ++leg) {
       leg_command_readers_[leg]->take([&](const hannibal_msg_LegCommand& c, const dds_sample_info_t&) {
         if (c.tick != k && !(realtime && c.tick <= k)) return;
+        // A node the scenario has taken away does not act, even if its last sample
+        // arrives after the kill (so a fault run is the same whatever the timing).
+        if (!barrier.expected(leg + 1)) return;
         barrier.arrive(leg + 1, k);
         ph::LegCommand cmd;
         for (std::size_t j = 0; j < 3; ++j) {
@@ -197,6 +218,7 @@ class PhysicsServer {
     }
     body_command_reader_->take([&](const hannibal_msg_BodyCommand& c, const dds_sample_info_t&) {
       if (c.tick != k && !(realtime && c.tick <= k)) return;
+      if (!barrier.expected(0)) return;
       barrier.arrive(0, k);
       ph::BodyCommand cmd;
       cmd.spine_target = c.spine_target;
@@ -379,6 +401,7 @@ class PhysicsServer {
   double tick_s_ = 0.01;
   std::uint32_t total_ticks_ = 0;
   std::size_t next_fault_ = 0;
+  std::vector<sc::Fault> runtime_faults_;
   std::unique_ptr<ph::TelemetryCsv> telemetry_;
   std::array<int, 6> clock_{};
   std::array<bool, 6> recovery_{};

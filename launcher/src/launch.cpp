@@ -99,6 +99,7 @@ class Run {
   scenario::Scenario scenario_;
   std::filesystem::path run_dir_;
   std::uint32_t domain_ = 0;
+  std::unique_ptr<tp::DomainLease> lease_;
   std::unique_ptr<tp::ShutdownSignal> shutdown_;
   std::unique_ptr<tp::Participant> participant_;
   std::unique_ptr<tp::Topic<hannibal_msg_Status>> status_topic_;
@@ -362,7 +363,12 @@ int Run::execute() {
     out << scenario::to_yaml(scenario_);
   }
   if (!options_.out) update_latest(run_dir_);
-  domain_ = options_.domain ? *options_.domain : tp::choose_free_domain_id(static_cast<std::uint64_t>(getpid()));
+  if (options_.domain) {
+    domain_ = *options_.domain;
+  } else {
+    lease_ = std::make_unique<tp::DomainLease>(static_cast<std::uint64_t>(getpid()));
+    domain_ = lease_->id();
+  }
   std::cout << "[hannibal] " << scenario_.name << ": run directory " << run_dir_.string() << ", DDS domain " << domain_
             << std::endl;
 

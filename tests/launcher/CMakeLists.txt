@@ -16,4 +16,9 @@ target_compile_definitions(gait_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_
   HANNIBAL_BIN="$<TARGET_FILE:hannibal>")
 add_dependencies(gait_test hannibal physics_server bus_emulator body_process leg_process)
 add_test(NAME gait.paper_properties COMMAND gait_test)
-set_tests_properties(gait.paper_properties PROPERTIES TIMEOUT 300 LABELS "launcher;gait")
+set_tests_properties(gait.paper_properties PROPERTIES TIMEOUT 300 LABELS "launcher;gait" COST 1000)
+
+hannibal_add_test(inject_test SOURCES inject_test.cpp DEPS hannibal::launcher LABELS "launcher;multiprocess" TIMEOUT 300)
+target_compile_definitions(inject_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/inject_runs"
+  HANNIBAL_BIN="$<TARGET_FILE:hannibal>" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
+add_dependencies(inject_test hannibal physics_server bus_emulator body_process leg_process)

@@ -3,6 +3,9 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -50,6 +53,33 @@ std::uint32_t choose_free_domain_id(std::uint64_t salt) {
     if (port_free(discovery_port(id)) && port_free(discovery_port(id) + 2)) return id;
   }
   throw std::runtime_error("no free DDS domain id in 1.." + std::to_string(kMaxDomainId - 1));
+}
+
+DomainLease::DomainLease(std::uint64_t salt) {
+  const char* dir = "/tmp/hannibal-domains";
+  ::mkdir(dir, 0777);
+  const std::uint32_t first = 1 + static_cast<std::uint32_t>(salt % (kMaxDomainId - 1));
+  for (std::uint32_t i = 0; i < kMaxDomainId; ++i) {
+    const std::uint32_t id = 1 + (first - 1 + i) % (kMaxDomainId - 1);
+    const std::string path = std::string(dir) + "/" + std::to_string(id) + ".lock";
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd < 0) continue;
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd);
+      continue;
+    }
+    if (port_free(discovery_port(id)) && port_free(discovery_port(id) + 2)) {
+      id_ = id;
+      fd_ = fd;
+      return;
+    }
+    ::close(fd);
+  }
+  throw std::runtime_error("no free DDS domain id in 1.." + std::to_string(kMaxDomainId - 1));
+}
+
+DomainLease::~DomainLease() {
+  if (fd_ >= 0) ::close(fd_);  // closing releases the lock
 }
 
 std::uint32_t domain_from_environment(std::uint32_t fallback) {

@@ -54,6 +54,7 @@ class TickBarrier {
     arrived_.set(party);
     return true;
   }
+  bool expected(std::size_t party) const noexcept { return party < N && expected_[party]; }
   bool complete() const noexcept { return (expected_ & ~arrived_).none(); }
   std::bitset<N> missing() const noexcept { return expected_ & ~arrived_; }
   std::bitset<N> arrived() const noexcept { return arrived_; }

@@ -1,0 +1,100 @@
+// The other ways to run: in-process (distributed hosting must match the cluster byte for
+// byte; centralised hosting must walk) and realtime (paced to the wall clock).
+#include "integration_util.hpp"
+
+namespace hannibal::integration {
+namespace {
+
+using namespace std::chrono_literals;
+
+TEST(LaunchModes, InProcessDistributedMatchesClusterTelemetry) {
+  const fs::path dir = test_dir();
+  const fs::path cluster = dir / "cluster";
+  const fs::path inproc = dir / "in_process";
+  const std::string file = scenario("flat_tripod.yaml").string();
+  const Result rc = run_hannibal({"launch", file, "--duration", "6", "--out", cluster.string(), "--no-plots",
+                                  "--no-progress"},
+                                 dir / "cluster", 90s);
+  const Result ri = run_hannibal({"launch", file, "--duration", "6", "--out", inproc.string(), "--no-plots",
+                                  "--no-progress", "--in-process", "--hosting", "distributed"},
+                                 dir / "in_process", 90s);
+  ASSERT_FALSE(rc.timed_out) << rc.transcript();
+  ASSERT_FALSE(ri.timed_out) << ri.transcript();
+  // flat_tripod expects 1 m over its full 20 s, so 6 s fails its checks (exit 1) both ways.
+  EXPECT_TRUE(rc.exit_code == 0 || rc.exit_code == 1) << rc.transcript();
+  EXPECT_EQ(ri.exit_code, rc.exit_code) << ri.transcript();
+
+  const json sc = read_json(cluster / "summary.json");
+  const json si = read_json(inproc / "summary.json");
+  ASSERT_TRUE(sc.is_object() && si.is_object());
+  EXPECT_EQ(sc.value("complete", false), true) << sc.dump(2);
+  EXPECT_EQ(si.value("complete", false), true) << si.dump(2);
+  EXPECT_NEAR(si.value("sim_time_s", 0.0), 6.0, 1e-9);
+  ASSERT_TRUE(si.contains("in_process")) << si.dump(2);
+  EXPECT_EQ(si["in_process"].value("hosting", ""), "distributed");
+
+  const std::string tc = read_file(cluster / "telemetry.csv");
+  const std::string ti = read_file(inproc / "telemetry.csv");
+  EXPECT_EQ(read_csv(cluster / "telemetry.csv").rows.size(), 601u);
+  ASSERT_FALSE(tc.empty());
+  if (tc != ti) {
+    // Point at the first differing line.
+    std::istringstream a(tc), b(ti);
+    std::string la, lb;
+    int line = 1;
+    while (std::getline(a, la) && std::getline(b, lb) && la == lb) ++line;
+    ADD_FAILURE() << "telemetry.csv differs at line " << line << ":\n  cluster:    " << la << "\n  in-process: " << lb;
+  }
+  EXPECT_NEAR(si.value("distance_m", 0.0), sc.value("distance_m", 1.0), 1e-12);
+}
+
+TEST(LaunchModes, InProcessCentralisedWalks) {
+  const fs::path dir = test_dir();
+  const fs::path run = dir / "run";
+  const Result r = run_hannibal({"launch", scenario("flat_tripod.yaml").string(), "--duration", "6", "--out",
+                                 run.string(), "--no-plots", "--no-progress", "--in-process", "--hosting",
+                                 "centralised"},
+                                dir / "launch", 60s);
+  ASSERT_FALSE(r.timed_out) << r.transcript();
+  EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.transcript();
+  const json s = read_json(run / "summary.json");
+  ASSERT_TRUE(s.is_object()) << r.transcript();
+  EXPECT_EQ(s.value("complete", false), true) << s.dump(2);
+  EXPECT_EQ(s["in_process"].value("hosting", ""), "centralised");
+  EXPECT_NEAR(s.value("sim_time_s", 0.0), 6.0, 1e-9);
+  EXPECT_GT(s.value("distance_m", 0.0), 0.3) << s.dump(2);
+  EXPECT_EQ(s.value("fell", true), false);
+  const Csv tel = read_csv(run / "telemetry.csv");
+  EXPECT_EQ(tel.rows.size(), 601u);
+  EXPECT_NEAR(tel.number(tel.rows.size() - 1, "x"), s.value("distance_m", 0.0), 1e-6);
+  // The legs really stepped: every leg has a recovery phase in the trace.
+  for (const char* leg : kLegs) {
+    double recovery = 0;
+    for (std::size_t i = 0; i < tel.rows.size(); ++i) recovery += tel.number(i, std::string(leg) + "_recovery");
+    EXPECT_GT(recovery, 50) << leg;
+  }
+}
+
+TEST(LaunchModes, RealtimeIsPacedToWallClock) {
+  const fs::path dir = test_dir();
+  const fs::path run = dir / "run";
+  const Result r = run_hannibal({"launch", scenario("flat_tripod.yaml").string(), "--mode", "realtime", "--duration",
+                                 "3", "--out", run.string(), "--no-plots", "--no-progress"},
+                                dir / "launch", 60s);
+  ASSERT_FALSE(r.timed_out) << r.transcript();
+  EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.transcript();
+  EXPECT_GE(r.wall_s, 2.5) << "realtime finished faster than the wall clock\n" << r.transcript();
+  const json s = read_json(run / "summary.json");
+  ASSERT_TRUE(s.is_object()) << r.transcript();
+  EXPECT_EQ(s.value("mode", ""), "realtime");
+  EXPECT_EQ(s.value("complete", false), true) << s.dump(2);
+  EXPECT_NEAR(s.value("sim_time_s", 0.0), 3.0, 1e-9);
+  EXPECT_GE(s.value("wall_time_s", 0.0), 2.5);
+  EXPECT_LE(s.value("real_time_factor", 99.0), 1.2) << "paced to real time";
+  EXPECT_NE(read_file(run / "scenario.yaml").find("mode: realtime"), std::string::npos);
+  EXPECT_EQ(read_csv(run / "telemetry.csv").rows.size(), 301u);
+  EXPECT_TRUE(processes_using(run).empty()) << describe(processes_using(run));
+}
+
+}  // namespace
+}  // namespace hannibal::integration

@@ -1,3 +1,3 @@
 # The body's processor: its part of the behaviour network, over DDS.
 hannibal_add_executable(body_process SOURCES main.cpp
-  DEPS hannibal::controller hannibal::transport hannibal::scenario CLI11::CLI11 spdlog::spdlog)
+  DEPS hannibal::controller hannibal::transport hannibal::scenario spdlog::spdlog)

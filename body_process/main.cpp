@@ -1,7 +1,6 @@
 // body_process: the body's processor. Hosts the body's part of the behaviour network
 // (speed, activate-phasing, direction, turn, spine levelling) and plays the scenario's
 // command timeline into it at exact sim times.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include <array>
@@ -11,6 +10,7 @@
 #include "hannibal/controller/node.hpp"
 #include "hannibal/scenario/parse.hpp"
 #include "hannibal/transport/lockstep_node.hpp"
+#include "hannibal/transport/process_main.hpp"
 #include "hannibal/transport/signals.hpp"
 
 namespace {
@@ -21,69 +21,49 @@ namespace bl = hannibal::behavior;
 }  // namespace
 
 int main(int argc, char** argv) {
-  tp::ShutdownSignal shutdown;
-  tp::die_with_parent();
-  CLI::App app{"body_process: the body's behaviour network"};
-  std::uint32_t domain = 0;
-  std::string scenario_file;
-  std::string run_dir;
-  std::uint32_t start_tick = 0;
-  app.add_option("--domain", domain, "DDS domain id")->required();
-  app.add_option("--scenario", scenario_file, "resolved scenario file")->required();
-  app.add_option("--run-dir", run_dir, "run directory")->required();
-  app.add_option("--start-tick", start_tick, "ignore ticks before this one (a restart rejoins here)");
-  CLI11_PARSE(app, argc, argv);
-  try {
-    tp::make_process_logger("body", run_dir);
-    const sc::Scenario s = sc::load_scenario(scenario_file);
-    ctl::ControllerParams params;
-    params.stage_s = s.controller.stage_s;
-    params.tick_s = s.controller.tick_ms / 1000.0;
-    params.stride_m = s.controller.stride_m;
-    ctl::BodyNode controller(params);
-    const std::size_t afsms = controller.network().afsm_count();
-    spdlog::info("body: {} AFSMs, {} bus ports", afsms, controller.network().bus_port_count());
+  return tp::run_process_main(
+      argc, argv, {.description = "body_process: the body's behaviour network", .name = "body", .controller = true},
+      [](const tp::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
+        ctl::ControllerParams params;
+        params.stage_s = s.controller.stage_s;
+        params.tick_s = s.controller.tick_ms / 1000.0;
+        params.stride_m = s.controller.stride_m;
+        ctl::BodyNode controller(params);
+        const std::size_t afsms = controller.network().afsm_count();
+        spdlog::info("body: {} AFSMs, {} bus ports", afsms, controller.network().bus_port_count());
 
-    tp::Participant participant(domain);
-    tp::LockstepNode<hannibal_msg_BodySensorFrame, hannibal_msg_BodyCommand> lockstep(
-        participant, shutdown,
-        {.node = 0,
-         .sensor_topic = tp::topics::body_sensors(),
-         .command_topic = tp::topics::body_command(),
-         .tick_s = params.tick_s,
-         .start_tick = start_tick,
-         .discovery_timeout = std::chrono::seconds(30)});
-    lockstep.status_sample().afsm_count = static_cast<std::uint16_t>(afsms);
+        tp::Participant participant(a.domain);
+        tp::LockstepNode<hannibal_msg_BodySensorFrame, hannibal_msg_BodyCommand> lockstep(
+            participant, shutdown,
+            {.node = 0,
+             .sensor_topic = tp::topics::body_sensors(),
+             .command_topic = tp::topics::body_command(),
+             .tick_s = params.tick_s,
+             .start_tick = a.start_tick,
+             .discovery_timeout = std::chrono::seconds(30)});
+        lockstep.status_sample().afsm_count = static_cast<std::uint16_t>(afsms);
 
-    // A restarted body replays the timeline up to now, so it knows the gait in force.
-    sc::CommandTimeline timeline(s);
-    std::array<ctl::WireMessage, ctl::kMaxMessagesPerTick> inbox{};
-    const int rc = lockstep.run([&](const hannibal_msg_BodySensorFrame& f, const tp::TickContext& tick,
-                                    hannibal_msg_BodyCommand& cmd, tp::TransmitList& tx) {
-      const sc::TimelineStep due = timeline.advance_to(f.sim_time);
-      std::size_t n = 0;
-      for (std::size_t i = 0; i < tick.message_count && n < inbox.size(); ++i) {
-        const tp::BusMessage& m = tick.messages[i];
-        inbox[n++] = ctl::WireMessage{m.src, m.dst, m.wire, m.value};
-      }
-      const ctl::BodyCommandOut out =
-          controller.step(f.sim_time, {f.pitch, f.roll}, {due.stages, due.direction, due.turn}, {inbox.data(), n});
-      cmd.spine_target = out.spine_target;
-      cmd.spine_max_velocity = out.spine_max_velocity;
-      cmd.spine_max_force = out.spine_max_force;
-      cmd.stages_per_period = static_cast<std::int16_t>(out.stages);
-      cmd.afsm_count = static_cast<std::uint16_t>(afsms);
-      for (const ctl::WireMessage& m : controller.transmit()) tx.push({m.src, m.dst, m.wire, m.value, false});
-    });
-    spdlog::info("body: {} steps, {} rule faults", lockstep.steps(), controller.faults());
-    spdlog::default_logger()->flush();
-    return rc;
-  } catch (const sc::ScenarioError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("fatal: {}", e.what());
-    spdlog::default_logger()->flush();
-    return 1;
-  }
+        // A restarted body replays the timeline up to now, so it knows the gait in force.
+        sc::CommandTimeline timeline(s);
+        std::array<ctl::WireMessage, ctl::kMaxMessagesPerTick> inbox{};
+        const int rc = lockstep.run([&](const hannibal_msg_BodySensorFrame& f, const tp::TickContext& tick,
+                                        hannibal_msg_BodyCommand& cmd, tp::TransmitList& tx) {
+          const sc::TimelineStep due = timeline.advance_to(f.sim_time);
+          std::size_t n = 0;
+          for (std::size_t i = 0; i < tick.message_count && n < inbox.size(); ++i) {
+            const tp::BusMessage& m = tick.messages[i];
+            inbox[n++] = ctl::WireMessage{m.src, m.dst, m.wire, m.value};
+          }
+          const ctl::BodyCommandOut out =
+              controller.step(f.sim_time, {f.pitch, f.roll}, {due.stages, due.direction, due.turn}, {inbox.data(), n});
+          cmd.spine_target = out.spine_target;
+          cmd.spine_max_velocity = out.spine_max_velocity;
+          cmd.spine_max_force = out.spine_max_force;
+          cmd.stages_per_period = static_cast<std::int16_t>(out.stages);
+          cmd.afsm_count = static_cast<std::uint16_t>(afsms);
+          for (const ctl::WireMessage& m : controller.transmit()) tx.push({m.src, m.dst, m.wire, m.value, false});
+        });
+        spdlog::info("body: {} steps, {} rule faults", lockstep.steps(), controller.faults());
+        return rc;
+      });
 }

@@ -2,7 +2,6 @@
 // takes the seven transmit batches of tick k (queued at t(k)), runs the I²C model to
 // t(k+1), and publishes one delivery batch per node for tick k+1 (frames whose transfer
 // finished in (t(k), t(k+1)]). Writes bus.csv, bus_utilization.csv and bus_stats.json.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include <array>
@@ -16,10 +15,13 @@
 #include <nlohmann/json.hpp>
 
 #include "hannibal/bus_emulator/bus_model.hpp"
+#include "hannibal/bus_emulator/fault_schedule.hpp"
 #include "hannibal/bus_emulator/run_files.hpp"
 #include "hannibal/scenario/parse.hpp"
+#include "hannibal/transport/control.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/process.hpp"
+#include "hannibal/transport/process_main.hpp"
 #include "hannibal/transport/signals.hpp"
 #include "hannibal/transport/types.hpp"
 
@@ -60,6 +62,7 @@ class BusServer {
         shutdown_(sig),
         model_(s.bus, bus::Options{.seed = s.seed}),
         schedule_(sc::absence_windows(s)),
+        faults_(s),
         participant_(domain),
         control_topic_(participant_, tp::topics::control(), tp::qos::control()),
         control_reader_(participant_, control_topic_, tp::qos::control()),
@@ -87,7 +90,6 @@ class BusServer {
     waitset_.attach(control_reader_.condition(), 100);
     shutdown_.attach(stop_.handle());
     waitset_.attach(stop_.handle(), 101);
-    for (const std::string& p : s.bus.partition) partitioned_.insert(p);
   }
 
   int run() {
@@ -133,73 +135,17 @@ class BusServer {
   // STOP, and run-time bus knobs and partitions (`hannibal inject`), applied at their time.
   bool on_control(const hannibal_msg_RunControl& c) {
     if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
-    if (c.kind == hannibal_msg_CONTROL_BUS_FAULT) {
-      sc::Fault f;
-      f.t = c.t;
-      f.action = sc::FaultAction::bus;
-      const std::string knob = c.text;
-      if (knob == "loss") f.bus_loss = c.fvalue;
-      else if (knob == "latency_ms") f.bus_latency_ms = c.fvalue;
-      else if (knob == "jitter_ms") f.bus_jitter_ms = c.fvalue;
-      else if (knob == "corruption") f.bus_corruption = c.fvalue;
-      else if (knob == "duplication") f.bus_duplication = c.fvalue;
-      else if (knob == "bitrate_bps") f.bus_bitrate_bps = c.fvalue;
-      else if (knob == "duty_cap") f.bus_duty_cap = c.fvalue;
-      else {
-        spdlog::warn("run-time bus fault with unknown knob '{}' ignored", knob);
-        return false;
-      }
-      spdlog::info("run-time bus fault {}={} at t={:.3f} received", knob, c.fvalue, c.t);
-      runtime_faults_.push_back(f);
-    } else if (c.kind == hannibal_msg_CONTROL_PARTITION && c.target < kNodes) {
-      sc::Fault f;
-      f.t = c.t;
-      f.action = c.ivalue != 0 ? sc::FaultAction::partition : sc::FaultAction::heal;
-      f.target = process_of(c.target);
-      runtime_faults_.push_back(f);
+    if (auto f = tp::bus_fault(c)) {
+      spdlog::info("run-time {} fault at t={:.3f} received", sc::to_string(f->action), f->t);
+      faults_.add(*f);
     }
     return c.kind == hannibal_msg_CONTROL_START;
   }
 
-  void apply_fault(const sc::Fault& f, double t) {
-    if (f.action == sc::FaultAction::bus) {
-      sc::BusConfig c = model_.config();
-      if (f.bus_loss) c.loss = *f.bus_loss;
-      if (f.bus_latency_ms) c.latency_ms = *f.bus_latency_ms;
-      if (f.bus_jitter_ms) c.jitter_ms = *f.bus_jitter_ms;
-      if (f.bus_corruption) c.corruption = *f.bus_corruption;
-      if (f.bus_duplication) c.duplication = *f.bus_duplication;
-      if (f.bus_bitrate_bps) c.bitrate_bps = *f.bus_bitrate_bps;
-      if (f.bus_duty_cap) c.duty_cap = *f.bus_duty_cap;
-      const bool ok = model_.apply(c);
-      spdlog::info("t={:.3f}: bus fault {}", t, ok ? "applied" : "REFUSED");
-    } else if (f.action == sc::FaultAction::partition) {
-      partitioned_.insert(f.target);
-      spdlog::info("t={:.3f}: partition {}", t, f.target);
-    } else if (f.action == sc::FaultAction::heal) {
-      partitioned_.erase(f.target);
-      spdlog::info("t={:.3f}: heal {}", t, f.target);
-    }
-  }
-
   double t_of(std::uint32_t k) const { return static_cast<double>(k) * tick_s_; }
 
-  // Bus knobs and partitions of the scenario's fault timeline, at exact ticks.
   void apply_scheduled_faults(double t) {
-    while (next_fault_ < scenario_.faults.size() && scenario_.faults[next_fault_].t <= t + 1e-9) {
-      apply_fault(scenario_.faults[next_fault_++], t);
-    }
-    for (auto it = runtime_faults_.begin(); it != runtime_faults_.end();) {
-      if (it->t > t + 1e-9) {
-        ++it;
-        continue;
-      }
-      apply_fault(*it, t);
-      it = runtime_faults_.erase(it);
-    }
-    for (std::size_t n = 0; n < kNodes; ++n) {
-      model_.set_partitioned(static_cast<bus::NodeId>(n), partitioned_.count(process_of(n)) > 0);
-    }
+    if (faults_.apply_due(model_, t) > 0) spdlog::info("t={:.3f}: bus faults applied", t);
   }
 
   void submit_batch(std::size_t n, const hannibal_msg_BusTransmitBatch& b, double t) {
@@ -401,6 +347,7 @@ class BusServer {
   tp::ShutdownSignal& shutdown_;
   bus::BusModel model_;
   std::vector<sc::AbsenceWindow> schedule_;
+  bus::FaultSchedule faults_;
   tp::Participant participant_;
   tp::Topic<hannibal_msg_RunControl> control_topic_;
   tp::Reader<hannibal_msg_RunControl> control_reader_;
@@ -414,11 +361,8 @@ class BusServer {
   std::array<hannibal_msg_BusDeliveryBatch, kNodes> out_{};
   std::array<std::array<hannibal_msg_BusFrame, hannibal_msg_MAX_FRAMES_PER_BATCH>, kNodes> out_frames_{};
   std::array<std::deque<bus::Delivery>, kNodes> pending_;
-  std::set<std::string> partitioned_;
   double tick_s_ = 0.01;
   std::uint32_t total_ticks_ = 0;
-  std::size_t next_fault_ = 0;
-  std::vector<sc::Fault> runtime_faults_;
   std::unique_ptr<bus::TraceCsvFile> trace_;
   std::uint64_t deadline_misses_ = 0;
   std::uint64_t deferred_batches_ = 0;
@@ -428,29 +372,10 @@ class BusServer {
 }  // namespace
 
 int main(int argc, char** argv) {
-  tp::ShutdownSignal shutdown;
-  tp::die_with_parent();
-  CLI::App app{"bus_emulator: Hannibal's I2C bus between the controller processes"};
-  std::uint32_t domain = 0;
-  std::string scenario_file;
-  std::string run_dir;
-  app.add_option("--domain", domain, "DDS domain id")->required();
-  app.add_option("--scenario", scenario_file, "resolved scenario file")->required();
-  app.add_option("--run-dir", run_dir, "run directory")->required();
-  CLI11_PARSE(app, argc, argv);
-  try {
-    tp::make_process_logger("bus", run_dir);
-    const sc::Scenario s = sc::load_scenario(scenario_file);
-    BusServer server(s, domain, run_dir, shutdown);
-    const int rc = server.run();
-    spdlog::default_logger()->flush();
-    return rc;
-  } catch (const sc::ScenarioError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("fatal: {}", e.what());
-    spdlog::default_logger()->flush();
-    return 1;
-  }
+  return tp::run_process_main(
+      argc, argv, {.description = "bus_emulator: Hannibal's I2C bus between the controller processes", .name = "bus"},
+      [](const tp::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
+        BusServer server(s, a.domain, a.run_dir, shutdown);
+        return server.run();
+      });
 }

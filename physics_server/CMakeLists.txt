@@ -11,7 +11,7 @@ target_link_libraries(hannibal_physics_server PUBLIC hannibal::scenario)
 
 # The physics process: the world fed from DDS (lockstep or realtime).
 hannibal_add_executable(physics_server SOURCES main.cpp
-  DEPS hannibal::physics_server hannibal::transport hannibal::scenario CLI11::CLI11 spdlog::spdlog
+  DEPS hannibal::physics_server hannibal::transport hannibal::scenario spdlog::spdlog
        nlohmann_json::nlohmann_json)
 
 # µs per physics step and per control tick, standing and walking (see README.md).

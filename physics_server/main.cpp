@@ -1,7 +1,6 @@
 // physics_server: the world of the cluster. Owns sim time: per tick k it publishes one
 // sensor frame per node, waits for the seven commands of tick k (lockstep) or for the wall
 // clock (realtime), records the telemetry row of tick k, applies the commands and steps.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include <array>
@@ -21,6 +20,7 @@
 #include "hannibal/transport/control.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/process.hpp"
+#include "hannibal/transport/process_main.hpp"
 #include "hannibal/transport/signals.hpp"
 #include "hannibal/transport/types.hpp"
 
@@ -417,29 +417,10 @@ class PhysicsServer {
 }  // namespace
 
 int main(int argc, char** argv) {
-  tp::ShutdownSignal shutdown;  // first: block the signals before any thread starts
-  tp::die_with_parent();
-  CLI::App app{"physics_server: Hannibal in Bullet, publishing sensor frames over DDS"};
-  std::uint32_t domain = 0;
-  std::string scenario_file;
-  std::string run_dir;
-  app.add_option("--domain", domain, "DDS domain id")->required();
-  app.add_option("--scenario", scenario_file, "resolved scenario file")->required();
-  app.add_option("--run-dir", run_dir, "run directory")->required();
-  CLI11_PARSE(app, argc, argv);
-  try {
-    tp::make_process_logger("physics", run_dir);
-    const sc::Scenario s = sc::load_scenario(scenario_file);
-    PhysicsServer server(s, domain, run_dir, shutdown);
-    const int rc = server.run();
-    spdlog::default_logger()->flush();
-    return rc;
-  } catch (const sc::ScenarioError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("fatal: {}", e.what());
-    spdlog::default_logger()->flush();
-    return 1;
-  }
+  return tp::run_process_main(
+      argc, argv, {.description = "physics_server: Hannibal in Bullet, publishing sensor frames over DDS", .name = "physics"},
+      [](const tp::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
+        PhysicsServer server(s, a.domain, a.run_dir, shutdown);
+        return server.run();
+      });
 }

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hannibal/bus_emulator/fault_schedule.hpp"
 #include "hannibal/bus_emulator/run_files.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/physics_server/telemetry_csv.hpp"
@@ -35,33 +36,11 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 class InProcessBus {
  public:
   InProcessBus(const scenario::Scenario& s, bool trace)
-      : scenario_(s), model_(s.bus, bus::Options{.seed = s.seed, .trace = trace}) {
-    for (const std::string& p : s.bus.partition) partitioned_.insert(p);
-  }
+      : model_(s.bus, bus::Options{.seed = s.seed, .trace = trace}), faults_(s) {}
 
   void begin_tick(double t, const std::array<bool, kNodes>& expected) {
-    while (next_fault_ < scenario_.faults.size() && scenario_.faults[next_fault_].t <= t + 1e-9) {
-      const scenario::Fault& f = scenario_.faults[next_fault_++];
-      if (f.action == scenario::FaultAction::bus) {
-        scenario::BusConfig c = model_.config();
-        if (f.bus_loss) c.loss = *f.bus_loss;
-        if (f.bus_latency_ms) c.latency_ms = *f.bus_latency_ms;
-        if (f.bus_jitter_ms) c.jitter_ms = *f.bus_jitter_ms;
-        if (f.bus_corruption) c.corruption = *f.bus_corruption;
-        if (f.bus_duplication) c.duplication = *f.bus_duplication;
-        if (f.bus_bitrate_bps) c.bitrate_bps = *f.bus_bitrate_bps;
-        if (f.bus_duty_cap) c.duty_cap = *f.bus_duty_cap;
-        model_.apply(c);
-      } else if (f.action == scenario::FaultAction::partition) {
-        partitioned_.insert(f.target);
-      } else if (f.action == scenario::FaultAction::heal) {
-        partitioned_.erase(f.target);
-      }
-    }
-    for (std::size_t n = 0; n < kNodes; ++n) {
-      model_.set_partitioned(static_cast<bus::NodeId>(n), partitioned_.count(process_of(n)) > 0);
-      model_.set_present(static_cast<bus::NodeId>(n), expected[n]);
-    }
+    faults_.apply_due(model_, t);
+    for (std::size_t n = 0; n < kNodes; ++n) model_.set_present(static_cast<bus::NodeId>(n), expected[n]);
   }
 
   void submit(std::size_t node, double t, std::span<const ctl::WireMessage> msgs) {
@@ -93,10 +72,8 @@ class InProcessBus {
   bus::BusModel& model() { return model_; }
 
  private:
-  const scenario::Scenario& scenario_;
   bus::BusModel model_;
-  std::set<std::string> partitioned_;
-  std::size_t next_fault_ = 0;
+  bus::FaultSchedule faults_;
   std::array<std::deque<bus::Delivery>, kNodes> pending_;
   std::array<std::array<ctl::WireMessage, ctl::kMaxMessagesPerTick>, kNodes> batches_{};
   std::array<std::size_t, kNodes> batch_len_{};

@@ -98,4 +98,27 @@ std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c) {
   return f;
 }
 
+std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {
+  scenario::Fault f;
+  f.t = c.t;
+  if (c.kind == hannibal_msg_CONTROL_PARTITION) {
+    if (c.target > 6) return std::nullopt;
+    f.action = c.ivalue != 0 ? scenario::FaultAction::partition : scenario::FaultAction::heal;
+    f.target = c.target == 0 ? "body" : "leg_" + std::string(scenario::kLegNames[c.target - 1u]);
+    return f;
+  }
+  if (c.kind != hannibal_msg_CONTROL_BUS_FAULT) return std::nullopt;
+  f.action = scenario::FaultAction::bus;
+  const std::string_view knob = c.text;
+  if (knob == "loss") f.bus_loss = c.fvalue;
+  else if (knob == "latency_ms") f.bus_latency_ms = c.fvalue;
+  else if (knob == "jitter_ms") f.bus_jitter_ms = c.fvalue;
+  else if (knob == "corruption") f.bus_corruption = c.fvalue;
+  else if (knob == "duplication") f.bus_duplication = c.fvalue;
+  else if (knob == "bitrate_bps") f.bus_bitrate_bps = c.fvalue;
+  else if (knob == "duty_cap") f.bus_duty_cap = c.fvalue;
+  else return std::nullopt;
+  return f;
+}
+
 }  // namespace hannibal::transport

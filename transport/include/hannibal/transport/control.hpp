@@ -22,4 +22,7 @@ std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& fault);
 // A sensor or joint fault sample as the scenario fault physics applies; nullopt otherwise.
 std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c);
 
+// A bus knob or partition sample as the scenario fault the bus applies; nullopt otherwise.
+std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c);
+
 }  // namespace hannibal::transport

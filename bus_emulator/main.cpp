@@ -20,6 +20,7 @@
 #include "hannibal/scenario/parse.hpp"
 #include "hannibal/transport/control.hpp"
 #include "hannibal/transport/dds.hpp"
+#include "hannibal/transport/lockstep_server.hpp"
 #include "hannibal/transport/process.hpp"
 #include "hannibal/transport/process_main.hpp"
 #include "hannibal/transport/signals.hpp"
@@ -32,11 +33,7 @@ namespace sc = hannibal::scenario;
 namespace bus = hannibal::bus;
 using Clock = std::chrono::steady_clock;
 
-constexpr std::size_t kNodes = 7;
-
-std::string process_of(std::size_t node) {
-  return node == 0 ? std::string("body") : "leg_" + std::string(sc::kLegNames[node - 1]);
-}
+constexpr std::size_t kNodes = tp::kControllers;
 
 hannibal_msg_FrameStatus to_idl(bus::FrameStatus s) {
   switch (s) {
@@ -61,7 +58,7 @@ class BusServer {
         run_dir_(std::move(run_dir)),
         shutdown_(sig),
         model_(s.bus, bus::Options{.seed = s.seed}),
-        schedule_(sc::absence_windows(s)),
+        attendance_(sc::absence_windows(s)),
         faults_(s),
         participant_(domain),
         control_topic_(participant_, tp::topics::control(), tp::qos::control()),
@@ -205,59 +202,28 @@ class BusServer {
   }
 
   bool run_lockstep() {
-    const auto deadline = std::chrono::duration<double, std::milli>(scenario_.lockstep.deadline_ms);
-    std::bitset<kNodes> deadline_absent;
-    std::bitset<kNodes> was_away;
+    const tp::BarrierWait limits{.deadline = std::chrono::milliseconds(std::llround(scenario_.lockstep.deadline_ms))};
     publish_deliveries(0, std::bitset<kNodes>().set(), true);
     for (std::uint32_t k = 0; k <= total_ticks_; ++k) {
       const double t = t_of(k);
       apply_scheduled_faults(t);
-      std::bitset<kNodes> expected;
-      std::bitset<kNodes> rejoining;
-      for (std::size_t n = 0; n < kNodes; ++n) {
-        const bool away = sc::is_away(schedule_, process_of(n), t);
-        if (!away && was_away[n]) {
-          rejoining.set(n);
-          deadline_absent.reset(n);
-        }
-        was_away[n] = away;
-        if (!away && !deadline_absent[n]) expected.set(n);
-      }
+      const tp::Attendance::Roll roll = attendance_.begin(t);
       // Presence first: a node that is back this tick may transmit this tick.
-      for (std::size_t n = 0; n < kNodes; ++n) model_.set_present(static_cast<bus::NodeId>(n), expected[n]);
+      for (std::size_t n = 0; n < kNodes; ++n) model_.set_present(static_cast<bus::NodeId>(n), roll.expected[n]);
       tp::TickBarrier<kNodes> barrier;
-      barrier.begin(k, expected);
-      const auto started = Clock::now();
-      auto last_resend = started;
-      while (!barrier.complete()) {
-        std::array<dds_attach_t, 16> fired{};
-        waitset_.wait(fired, DDS_MSECS(20));
-        if (shutdown_.requested()) return false;
-        poll_control();
-        if (stopped_) return false;
-        take_batches(k, barrier, t);
-        const auto now = Clock::now();
-        const std::bitset<kNodes> missing = barrier.missing();
-        const bool only_rejoiners = (missing & ~rejoining).none();
-        const auto limit = only_rejoiners ? std::chrono::duration<double, std::milli>(30000.0) : deadline;
-        if (now - started > std::chrono::duration_cast<Clock::duration>(limit)) {
-          for (std::size_t n = 0; n < kNodes; ++n) {
-            if (!missing[n]) continue;
-            deadline_absent.set(n);
-            ++deadline_misses_;
-            spdlog::warn("tick {} (t={:.2f}): {} missed its deadline; declared absent", k, t,
-                         tp::node_name(static_cast<std::uint8_t>(n)));
-          }
-          break;
-        }
-        if (now - last_resend > std::chrono::milliseconds(100)) {
-          publish_deliveries(k, missing, false);
-          last_resend = now;
-        }
-      }
+      barrier.begin(k, roll.expected);
+      const tp::WaitOutcome outcome = tp::wait_for_barrier(
+          waitset_, barrier, roll.rejoining, limits,
+          [&] {
+            poll_control();
+            return shutdown_.requested() || stopped_;
+          },
+          [&] { take_batches(k, barrier, t); },
+          [&](const tp::NodeSet& missing) { publish_deliveries(k, missing, false); });
+      if (outcome == tp::WaitOutcome::stopped) return false;
+      deadline_misses_ += attendance_.settle(barrier.arrived(), barrier.missing(), k, t);
       for (std::size_t n = 0; n < kNodes; ++n) {
-        if (barrier.arrived()[n]) deadline_absent.reset(n);
-        if (!barrier.arrived()[n] && deadline_absent[n]) model_.set_present(static_cast<bus::NodeId>(n), false);
+        if (barrier.missing()[n]) model_.set_present(static_cast<bus::NodeId>(n), false);
       }
       collect(model_.advance_to(t_of(k + 1)));
       publish_deliveries(k + 1, std::bitset<kNodes>().set(), true);
@@ -288,7 +254,7 @@ class BusServer {
       const double t = t_of(k);
       apply_scheduled_faults(t);
       for (std::size_t n = 0; n < kNodes; ++n) {
-        model_.set_present(static_cast<bus::NodeId>(n), !sc::is_away(schedule_, process_of(n), t));
+        model_.set_present(static_cast<bus::NodeId>(n), !attendance_.away_by_schedule(n, t));
       }
       const auto tick_end = wall_start + std::chrono::duration_cast<Clock::duration>(
                                              std::chrono::duration<double>(t_of(k + 1) / factor));
@@ -346,7 +312,7 @@ class BusServer {
   std::filesystem::path run_dir_;
   tp::ShutdownSignal& shutdown_;
   bus::BusModel model_;
-  std::vector<sc::AbsenceWindow> schedule_;
+  tp::Attendance attendance_;
   bus::FaultSchedule faults_;
   tp::Participant participant_;
   tp::Topic<hannibal_msg_RunControl> control_topic_;

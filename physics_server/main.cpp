@@ -19,6 +19,7 @@
 #include "hannibal/scenario/parse.hpp"
 #include "hannibal/transport/control.hpp"
 #include "hannibal/transport/dds.hpp"
+#include "hannibal/transport/lockstep_server.hpp"
 #include "hannibal/transport/process.hpp"
 #include "hannibal/transport/process_main.hpp"
 #include "hannibal/transport/signals.hpp"
@@ -31,15 +32,10 @@ namespace sc = hannibal::scenario;
 namespace ph = hannibal::physics;
 using Clock = std::chrono::steady_clock;
 
-constexpr std::size_t kNodes = 7;  // IDL node ids: 0 body, 1..6 legs
+constexpr std::size_t kNodes = tp::kControllers;  // IDL node ids: 0 body, 1..6 legs
 
 // IDL node id <-> physics node index (legs 0..5, body 6).
 int physics_index(std::size_t node) { return node == 0 ? ph::kBodyNode : static_cast<int>(node) - 1; }
-
-// Process name of an IDL node id.
-std::string process_of(std::size_t node) {
-  return node == 0 ? std::string("body") : "leg_" + std::string(sc::kLegNames[node - 1]);
-}
 
 class PhysicsServer {
  public:
@@ -48,7 +44,7 @@ class PhysicsServer {
         run_dir_(std::move(run_dir)),
         shutdown_(sig),
         world_(hannibal::model::kHannibal, s.physics, s.terrain, s.seed),
-        schedule_(sc::absence_windows(s)),
+        attendance_(sc::absence_windows(s)),
         participant_(domain),
         control_topic_(participant_, tp::topics::control(), tp::qos::control()),
         control_reader_(participant_, control_topic_, tp::qos::control()),
@@ -233,65 +229,28 @@ class PhysicsServer {
   }
 
   bool run_lockstep() {
-    const auto deadline = std::chrono::duration<double, std::milli>(scenario_.lockstep.deadline_ms);
-    const auto rejoin_deadline = std::chrono::seconds(30);
-    std::bitset<kNodes> deadline_absent;
-    std::bitset<kNodes> was_away;
+    const tp::BarrierWait limits{.deadline = std::chrono::milliseconds(std::llround(scenario_.lockstep.deadline_ms))};
     for (std::uint32_t k = 0;; ++k) {
       const double t = t_of(k);
       apply_scheduled_faults(t);
-      std::bitset<kNodes> expected;
-      std::bitset<kNodes> rejoining;
-      for (std::size_t n = 0; n < kNodes; ++n) {
-        const bool away = sc::is_away(schedule_, process_of(n), t);
-        if (!away && was_away[n]) {
-          rejoining.set(n);
-          deadline_absent.reset(n);
-        }
-        was_away[n] = away;
-        if (!away && !deadline_absent[n]) expected.set(n);
-      }
+      const tp::Attendance::Roll roll = attendance_.begin(t);
       // The launcher restarts/resumes a node when our status reaches the fault time; tell it
       // we are at tick k now, or it waits for a status that only comes after the barrier.
-      if (rejoining.any()) publish_status(k, hannibal_msg_HEALTH_RUNNING);
+      if (roll.rejoining.any()) publish_status(k, hannibal_msg_HEALTH_RUNNING);
       tp::TickBarrier<kNodes> barrier;
-      barrier.begin(k, expected);
+      barrier.begin(k, roll.expected);
       publish_sensors(k, std::bitset<kNodes>().set());
-      const auto started = Clock::now();
-      auto last_resend = started;
-      while (!barrier.complete()) {
-        std::array<dds_attach_t, 16> fired{};
-        waitset_.wait(fired, DDS_MSECS(20));
-        if (shutdown_.requested()) return false;
-        poll_control();
-        if (stopped_) return false;
-        take_commands(k, barrier, false);
-        const auto now = Clock::now();
-        const auto waited = now - started;
-        const std::bitset<kNodes> missing = barrier.missing();
-        const bool only_rejoiners = (missing & ~rejoining).none();
-        if (waited > (only_rejoiners ? std::chrono::duration_cast<Clock::duration>(rejoin_deadline)
-                                     : std::chrono::duration_cast<Clock::duration>(deadline))) {
-          for (std::size_t n = 0; n < kNodes; ++n) {
-            if (!missing[n]) continue;
-            deadline_absent.set(n);
-            ++deadline_misses_;
-            spdlog::warn("tick {} (t={:.2f}): {} missed its deadline; declared absent", k, t,
-                         tp::node_name(static_cast<std::uint8_t>(n)));
-          }
-          break;
-        }
-        if (now - last_resend > std::chrono::milliseconds(100)) {
-          publish_sensors(k, missing);  // a rejoining node may have missed the first copy
-          last_resend = now;
-        }
-      }
-      // Nodes that answered after being declared absent are back.
+      const tp::WaitOutcome outcome = tp::wait_for_barrier(
+          waitset_, barrier, roll.rejoining, limits,
+          [&] {
+            poll_control();
+            return shutdown_.requested() || stopped_;
+          },
+          [&] { take_commands(k, barrier, false); }, [&](const tp::NodeSet& missing) { publish_sensors(k, missing); });
+      if (outcome == tp::WaitOutcome::stopped) return false;
+      deadline_misses_ += attendance_.settle(barrier.arrived(), barrier.missing(), k, t);
       present_ = barrier.arrived();
-      for (std::size_t n = 0; n < kNodes; ++n) {
-        if (barrier.arrived()[n]) deadline_absent.reset(n);
-        world_.set_node_absent(physics_index(n), !present_[n]);
-      }
+      for (std::size_t n = 0; n < kNodes; ++n) world_.set_node_absent(physics_index(n), !present_[n]);
       write_telemetry(k);
       if (k % 10 == 0) publish_status(k, hannibal_msg_HEALTH_RUNNING);
       if (k >= total_ticks_) return true;
@@ -308,7 +267,7 @@ class PhysicsServer {
       tp::TickBarrier<kNodes> barrier;
       std::bitset<kNodes> expected;
       for (std::size_t n = 0; n < kNodes; ++n) {
-        if (!sc::is_away(schedule_, process_of(n), t)) expected.set(n);
+        if (!attendance_.away_by_schedule(n, t)) expected.set(n);
       }
       barrier.begin(k, expected);
       const auto tick_end = wall_start + std::chrono::duration_cast<Clock::duration>(
@@ -382,7 +341,7 @@ class PhysicsServer {
   std::filesystem::path run_dir_;
   tp::ShutdownSignal& shutdown_;
   ph::World world_;
-  std::vector<sc::AbsenceWindow> schedule_;
+  tp::Attendance attendance_;
   tp::Participant participant_;
   tp::Topic<hannibal_msg_RunControl> control_topic_;
   tp::Reader<hannibal_msg_RunControl> control_reader_;

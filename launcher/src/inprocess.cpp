@@ -15,6 +15,7 @@
 #include "hannibal/controller/node.hpp"
 #include "hannibal/physics_server/telemetry_csv.hpp"
 #include "hannibal/physics_server/world.hpp"
+#include "hannibal/transport/lockstep_server.hpp"
 
 namespace hannibal::launcher {
 
@@ -25,10 +26,6 @@ namespace ph = hannibal::physics;
 using Clock = std::chrono::steady_clock;
 
 constexpr std::size_t kNodes = 7;  // 0 body, 1..6 legs
-
-std::string process_of(std::size_t node) {
-  return node == 0 ? std::string("body") : "leg_" + std::string(scenario::kLegNames[node - 1]);
-}
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -140,12 +137,12 @@ InProcessResult run_inprocess(const scenario::Scenario& s, const InProcessOption
     }
     std::array<bool, kNodes> expected{};
     for (std::size_t n = 0; n < kNodes; ++n) {
-      const bool is_away = scenario::is_away(away, process_of(n), t);
+      const bool is_away = scenario::is_away(away, transport::controller_process(n), t);
       // A node that comes back was restarted (fresh state) or resumed (state kept).
       if (!is_away && was_away[n] && distributed) {
         bool restarted = false;
         for (const auto& f : s.faults) {
-          if (f.action == scenario::FaultAction::restart && f.target == process_of(n) && std::abs(f.t - t) < tick_s) {
+          if (f.action == scenario::FaultAction::restart && f.target == transport::controller_process(n) && std::abs(f.t - t) < tick_s) {
             restarted = true;
           }
         }

@@ -103,12 +103,12 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
   t->whenever(When::received(m_in), [=](Api& api) {
     const int new_m = std::max<int>(0, api.read(m_in));
     api.set_var(m, new_m);
+    // A clock beyond the new M stays as it is: the coupling agent re-initialises it within
+    // a tick or two, and wrapping it here would flash a one-tick recovery (a twitch). If no
+    // re-init comes, the next advance wraps it.
     if (new_m == 0) {
       api.set_var(clock, 0);
       api.output(clock_out, 0);
-    } else if (api.var(clock) > new_m) {
-      api.set_var(clock, (api.var(clock) - 1) % new_m + 1);
-      api.output(clock_out, static_cast<Value>(api.var(clock)));
     }
   });
   t->whenever(When::received(reinit), [=](Api& api) {

@@ -319,6 +319,12 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
                      f.channel + "'");
         }
       }
+      const bool body_channel = f.channel == "inclinometer" || f.channel == "spine";
+      if (f.channel != "all" && body_channel != (f.target == "body")) {
+        r.fail(n["channel"], key + ".channel",
+               f.target == "body" ? "the body has the channels all, inclinometer and spine; got '" + f.channel + "'"
+                                  : "legs have no '" + f.channel + "' channel (inclinometer and spine are the body's)");
+      }
       if (auto m = n["value"]) f.value = r.number(m, key + ".value", -1e6, 1e6);
     } else if (k == "joint") {
       f.action = FaultAction::joint;

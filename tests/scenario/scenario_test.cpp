@@ -163,6 +163,13 @@ TEST(Scenario, SensorAndJointFaults) {
   expect_error("faults:\n  - {t: 2, joint: {leg: R3, joint: spine, kind: limp}}\n", 2, "faults[0].joint.joint", "spine");
 }
 
+TEST(Scenario, SensorChannelMustBelongToTheNode) {
+  expect_error("faults:\n  - {t: 1, sensor: {leg: L2, kind: dead, channel: inclinometer}}\n", 2,
+               "faults[0].sensor.channel", "body's");
+  expect_error("faults:\n  - {t: 1, sensor: {leg: body, kind: dead, channel: ankle}}\n", 2, "faults[0].sensor.channel",
+               "inclinometer and spine");
+}
+
 TEST(Scenario, InconsistentStepAndTick) {
   expect_error("physics:\n  step_ms: 3\n", 2, "physics.step_ms", "divisor");
 }

@@ -25,13 +25,9 @@ void FaultSchedule::add(const scenario::Fault& fault) {
 void FaultSchedule::apply(BusModel& model, const scenario::Fault& f) {
   if (f.action == scenario::FaultAction::bus) {
     scenario::BusConfig c = model.config();
-    if (f.bus_loss) c.loss = *f.bus_loss;
-    if (f.bus_latency_ms) c.latency_ms = *f.bus_latency_ms;
-    if (f.bus_jitter_ms) c.jitter_ms = *f.bus_jitter_ms;
-    if (f.bus_corruption) c.corruption = *f.bus_corruption;
-    if (f.bus_duplication) c.duplication = *f.bus_duplication;
-    if (f.bus_bitrate_bps) c.bitrate_bps = *f.bus_bitrate_bps;
-    if (f.bus_duty_cap) c.duty_cap = *f.bus_duty_cap;
+    for (const scenario::BusKnob& k : scenario::kBusKnobs) {
+      if (const auto& v = f.*k.fault) c.*k.config = *v;
+    }
     model.apply(c);
   } else if (auto n = node_from_name(f.target)) {
     partitioned_[*n] = f.action == scenario::FaultAction::partition;

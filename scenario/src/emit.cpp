@@ -132,16 +132,9 @@ std::string to_yaml(const Scenario& s) {
       case FaultAction::bus: {
         out << YAML::Key << "bus" << YAML::Value;
         flow_map_begin(out);
-        auto knob = [&](const char* k, const std::optional<double>& v) {
-          if (v) out << YAML::Key << k << YAML::Value << *v;
-        };
-        knob("loss", f.bus_loss);
-        knob("latency_ms", f.bus_latency_ms);
-        knob("jitter_ms", f.bus_jitter_ms);
-        knob("corruption", f.bus_corruption);
-        knob("duplication", f.bus_duplication);
-        knob("bitrate_bps", f.bus_bitrate_bps);
-        knob("duty_cap", f.bus_duty_cap);
+        for (const BusKnob& k : kBusKnobs) {
+          if (const auto& v = f.*k.fault) out << YAML::Key << std::string(k.name) << YAML::Value << *v;
+        }
         out << YAML::EndMap;
         break;
       }

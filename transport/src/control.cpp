@@ -50,20 +50,13 @@ std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& f) {
       break;
     }
     case A::bus: {
-      auto knob = [&](const char* name, const std::optional<double>& v) {
-        if (!v) return;
+      for (const scenario::BusKnob& k : scenario::kBusKnobs) {
+        if (!(f.*k.fault)) continue;
         auto c = base(f, hannibal_msg_CONTROL_BUS_FAULT);
-        set_text(c, name);
-        c.fvalue = *v;
+        set_text(c, k.name);
+        c.fvalue = *(f.*k.fault);
         out.push_back(c);
-      };
-      knob("loss", f.bus_loss);
-      knob("latency_ms", f.bus_latency_ms);
-      knob("jitter_ms", f.bus_jitter_ms);
-      knob("corruption", f.bus_corruption);
-      knob("duplication", f.bus_duplication);
-      knob("bitrate_bps", f.bus_bitrate_bps);
-      knob("duty_cap", f.bus_duty_cap);
+      }
       break;
     }
     case A::partition:
@@ -110,14 +103,13 @@ std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {
   if (c.kind != hannibal_msg_CONTROL_BUS_FAULT) return std::nullopt;
   f.action = scenario::FaultAction::bus;
   const std::string_view knob = c.text;
-  if (knob == "loss") f.bus_loss = c.fvalue;
-  else if (knob == "latency_ms") f.bus_latency_ms = c.fvalue;
-  else if (knob == "jitter_ms") f.bus_jitter_ms = c.fvalue;
-  else if (knob == "corruption") f.bus_corruption = c.fvalue;
-  else if (knob == "duplication") f.bus_duplication = c.fvalue;
-  else if (knob == "bitrate_bps") f.bus_bitrate_bps = c.fvalue;
-  else if (knob == "duty_cap") f.bus_duty_cap = c.fvalue;
-  else return std::nullopt;
+  for (const scenario::BusKnob& k : scenario::kBusKnobs) {
+    if (knob == k.name) {
+      f.*k.fault = c.fvalue;
+      return f;
+    }
+  }
+  return std::nullopt;
   return f;
 }
 

@@ -140,6 +140,23 @@ struct Fault {
   int line = 0;
 };
 
+// The bus knobs a `bus` fault may change, with where each lives in a Fault and in the
+// BusConfig: one table for the writers, the control topic and the bus.
+struct BusKnob {
+  std::string_view name;
+  std::optional<double> Fault::*fault;
+  double BusConfig::*config;
+};
+inline constexpr std::array<BusKnob, 7> kBusKnobs = {{
+    {"loss", &Fault::bus_loss, &BusConfig::loss},
+    {"latency_ms", &Fault::bus_latency_ms, &BusConfig::latency_ms},
+    {"jitter_ms", &Fault::bus_jitter_ms, &BusConfig::jitter_ms},
+    {"corruption", &Fault::bus_corruption, &BusConfig::corruption},
+    {"duplication", &Fault::bus_duplication, &BusConfig::duplication},
+    {"bitrate_bps", &Fault::bus_bitrate_bps, &BusConfig::bitrate_bps},
+    {"duty_cap", &Fault::bus_duty_cap, &BusConfig::duty_cap},
+}};
+
 struct Expect {
   std::optional<double> min_distance_m;
   std::optional<double> max_distance_m;

@@ -113,16 +113,9 @@ class BusServer {
 
  private:
   bool wait_for_start() {
-    while (!shutdown_.requested() && !stopped_) {
-      std::array<dds_attach_t, 16> fired{};
-      waitset_.wait(fired, DDS_MSECS(200));
-      bool start = false;
-      control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
-        if (on_control(c)) start = true;
-      });
-      if (start) return true;
-    }
-    return false;
+    return tp::wait_for_start(
+        waitset_, control_reader_, [&] { return shutdown_.requested() || stopped_; },
+        [&](const hannibal_msg_RunControl& c) { on_control(c); });
   }
 
   void poll_control() {
@@ -130,13 +123,12 @@ class BusServer {
   }
 
   // STOP, and run-time bus knobs and partitions (`hannibal inject`), applied at their time.
-  bool on_control(const hannibal_msg_RunControl& c) {
+  void on_control(const hannibal_msg_RunControl& c) {
     if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
     if (auto f = tp::bus_fault(c)) {
       spdlog::info("run-time {} fault at t={:.3f} received", sc::to_string(f->action), f->t);
       faults_.add(*f);
     }
-    return c.kind == hannibal_msg_CONTROL_START;
   }
 
   double t_of(std::uint32_t k) const { return static_cast<double>(k) * tick_s_; }

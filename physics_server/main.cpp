@@ -109,17 +109,9 @@ class PhysicsServer {
 
  private:
   bool wait_for_start() {
-    while (!shutdown_.requested()) {
-      std::array<dds_attach_t, 16> fired{};
-      waitset_.wait(fired, DDS_MSECS(200));
-      bool start = false;
-      control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
-        if (on_control(c)) start = true;
-      });
-      if (stopped_) return false;
-      if (start) return true;
-    }
-    return false;
+    return tp::wait_for_start(
+        waitset_, control_reader_, [&] { return shutdown_.requested() || stopped_; },
+        [&](const hannibal_msg_RunControl& c) { on_control(c); });
   }
 
   void poll_control() {
@@ -127,13 +119,12 @@ class PhysicsServer {
   }
 
   // STOP, and run-time sensor/joint faults (`hannibal inject`), applied at their sim time.
-  bool on_control(const hannibal_msg_RunControl& c) {
+  void on_control(const hannibal_msg_RunControl& c) {
     if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
     if (auto f = tp::physics_fault(c)) {
       spdlog::info("run-time {} fault for {} at t={:.3f} received", sc::to_string(f->action), f->target, f->t);
       runtime_faults_.push_back(*f);
     }
-    return c.kind == hannibal_msg_CONTROL_START;
   }
 
   double t_of(std::uint32_t k) const { return static_cast<double>(k) * tick_s_; }

@@ -61,4 +61,19 @@ WaitOutcome wait_for_barrier(WaitSet& waitset, const TickBarrier<kControllers>& 
   return WaitOutcome::complete;
 }
 
+bool wait_for_start(WaitSet& waitset, Reader<hannibal_msg_RunControl>& control, const std::function<bool()>& stop,
+                    const std::function<void(const hannibal_msg_RunControl&)>& on_control) {
+  while (!stop()) {
+    std::array<dds_attach_t, 16> fired{};
+    waitset.wait(fired, DDS_MSECS(200));
+    bool start = false;
+    control.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
+      on_control(c);
+      start = start || c.kind == hannibal_msg_CONTROL_START;
+    });
+    if (start && !stop()) return true;
+  }
+  return false;
+}
+
 }  // namespace hannibal::transport

@@ -61,4 +61,9 @@ WaitOutcome wait_for_barrier(WaitSet& waitset, const TickBarrier<kControllers>& 
                              const BarrierWait& limits, const std::function<bool()>& stop,
                              const std::function<void()>& take, const std::function<void(const NodeSet&)>& resend);
 
+// Blocks until the launcher's START arrives (true) or `stop()` holds (false), handing every
+// control sample to on_control() on the way (run-time faults may come before START).
+bool wait_for_start(WaitSet& waitset, Reader<hannibal_msg_RunControl>& control, const std::function<bool()>& stop,
+                    const std::function<void(const hannibal_msg_RunControl&)>& on_control);
+
 }  // namespace hannibal::transport

@@ -25,15 +25,17 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(HannibalOptions)
 include(HannibalDependencies)
 
-# Dependencies point downward only: idl, behavior, model at the bottom; transport,
-# scenario and controller (the behaviour network) above; the four processes above
-# those; launcher on top.
+# Dependencies point downward only (docs/architecture.md): idl, behavior, model at the
+# bottom; transport (pure DDS), scenario and controller above them; lockstep (the one tick
+# loop, no DDS) above scenario; the physics and bus stages above lockstep; cluster (Hannibal
+# over DDS) above transport and lockstep; the four processes above those; launcher on top.
 add_subdirectory(idl)
 add_subdirectory(behavior)
 add_subdirectory(model)
 add_subdirectory(scenario)
 add_subdirectory(transport)
-foreach(dir physics_server bus_emulator controller leg_process body_process launcher)
+add_subdirectory(lockstep)
+foreach(dir controller physics_server bus_emulator cluster leg_process body_process launcher)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

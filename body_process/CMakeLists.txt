@@ -1,3 +1,3 @@
 # The body's processor: its part of the behaviour network, over DDS.
 hannibal_add_executable(body_process SOURCES main.cpp
-  DEPS hannibal::controller hannibal::transport hannibal::scenario spdlog::spdlog)
+  DEPS hannibal::controller hannibal::cluster spdlog::spdlog)

@@ -9,21 +9,21 @@
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/scenario/parse.hpp"
-#include "hannibal/transport/lockstep_node.hpp"
-#include "hannibal/transport/process_main.hpp"
-#include "hannibal/transport/signals.hpp"
+#include "hannibal/cluster/lockstep_client.hpp"
+#include "hannibal/cluster/process_main.hpp"
 
 namespace {
 namespace tp = hannibal::transport;
+namespace cl = hannibal::cluster;
 namespace sc = hannibal::scenario;
 namespace ctl = hannibal::controller;
 namespace bl = hannibal::behavior;
 }  // namespace
 
 int main(int argc, char** argv) {
-  return tp::run_process_main(
+  return cl::run_process_main(
       argc, argv, {.description = "body_process: the body's behaviour network", .name = "body", .controller = true},
-      [](const tp::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
+      [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
         ctl::ControllerParams params;
         params.stage_s = s.controller.stage_s;
         params.tick_s = s.controller.tick_ms / 1000.0;
@@ -33,11 +33,11 @@ int main(int argc, char** argv) {
         spdlog::info("body: {} AFSMs, {} bus ports", afsms, controller.network().bus_port_count());
 
         tp::Participant participant(a.domain);
-        tp::LockstepNode<hannibal_msg_BodySensorFrame, hannibal_msg_BodyCommand> lockstep(
+        cl::LockstepNode<hannibal_msg_BodySensorFrame, hannibal_msg_BodyCommand> lockstep(
             participant, shutdown,
-            {.node = 0,
-             .sensor_topic = tp::topics::body_sensors(),
-             .command_topic = tp::topics::body_command(),
+            {.node = hannibal::model::kBodyNode,
+             .sensor_topic = cl::topics::body_sensors(),
+             .command_topic = cl::topics::body_command(),
              .tick_s = params.tick_s,
              .start_tick = a.start_tick,
              .discovery_timeout = std::chrono::seconds(30)});
@@ -45,23 +45,16 @@ int main(int argc, char** argv) {
 
         // A restarted body replays the timeline up to now, so it knows the gait in force.
         sc::CommandTimeline timeline(s);
-        std::array<ctl::WireMessage, ctl::kMaxMessagesPerTick> inbox{};
-        const int rc = lockstep.run([&](const hannibal_msg_BodySensorFrame& f, const tp::TickContext& tick,
-                                        hannibal_msg_BodyCommand& cmd, tp::TransmitList& tx) {
+        const int rc = lockstep.run([&](const hannibal_msg_BodySensorFrame& f, const cl::TickContext& tick,
+                                        hannibal_msg_BodyCommand& cmd, cl::TransmitList& tx) {
           const sc::TimelineStep due = timeline.advance_to(f.sim_time);
-          std::size_t n = 0;
-          for (std::size_t i = 0; i < tick.message_count && n < inbox.size(); ++i) {
-            const tp::BusMessage& m = tick.messages[i];
-            inbox[n++] = ctl::WireMessage{m.src, m.dst, m.wire, m.value};
-          }
           const ctl::BodyCommandOut out =
-              controller.step(f.sim_time, {f.pitch, f.roll}, {due.stages, due.direction, due.turn}, {inbox.data(), n});
+              controller.step(f.sim_time, {f.pitch, f.roll}, {due.stages, due.direction, due.turn}, {tick.messages, tick.message_count});
           cmd.spine_target = out.spine_target;
           cmd.spine_max_velocity = out.spine_max_velocity;
           cmd.spine_max_force = out.spine_max_force;
           cmd.stages_per_period = static_cast<std::int16_t>(out.stages);
-          cmd.afsm_count = static_cast<std::uint16_t>(afsms);
-          for (const ctl::WireMessage& m : controller.transmit()) tx.push({m.src, m.dst, m.wire, m.value, false});
+          for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
         });
         spdlog::info("body: {} steps, {} rule faults", lockstep.steps(), controller.faults());
         return rc;

@@ -1,3 +1,3 @@
 # One leg's satellite processor: its part of the behaviour network, over DDS.
 hannibal_add_executable(leg_process SOURCES main.cpp
-  DEPS hannibal::controller hannibal::transport hannibal::scenario spdlog::spdlog)
+  DEPS hannibal::controller hannibal::cluster spdlog::spdlog)

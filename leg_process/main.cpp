@@ -7,21 +7,21 @@
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/scenario/parse.hpp"
-#include "hannibal/transport/lockstep_node.hpp"
-#include "hannibal/transport/process_main.hpp"
-#include "hannibal/transport/signals.hpp"
+#include "hannibal/cluster/lockstep_client.hpp"
+#include "hannibal/cluster/process_main.hpp"
 
 namespace {
 namespace tp = hannibal::transport;
+namespace cl = hannibal::cluster;
 namespace sc = hannibal::scenario;
 namespace ctl = hannibal::controller;
 namespace bl = hannibal::behavior;
 }  // namespace
 
 int main(int argc, char** argv) {
-  return tp::run_process_main(
+  return cl::run_process_main(
       argc, argv, {.description = "leg_process: one leg's behaviour network", .name = "leg", .controller = true, .leg = true},
-      [](const tp::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
+      [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
         ctl::ControllerParams params;
         params.stage_s = s.controller.stage_s;
         params.tick_s = s.controller.tick_ms / 1000.0;
@@ -33,27 +33,21 @@ int main(int argc, char** argv) {
                      a.start_tick);
 
         tp::Participant participant(a.domain);
-        tp::LockstepNode<hannibal_msg_LegSensorFrame, hannibal_msg_LegCommand> lockstep(
+        cl::LockstepNode<hannibal_msg_LegSensorFrame, hannibal_msg_LegCommand> lockstep(
             participant, shutdown,
             {.node = node,
-             .sensor_topic = tp::topics::leg_sensors(node),
-             .command_topic = tp::topics::leg_command(node),
+             .sensor_topic = cl::topics::leg_sensors(node),
+             .command_topic = cl::topics::leg_command(node),
              .tick_s = params.tick_s,
              .start_tick = a.start_tick,
              .discovery_timeout = std::chrono::seconds(30)});
         lockstep.status_sample().afsm_count = static_cast<std::uint16_t>(afsms);
 
-        std::array<ctl::WireMessage, ctl::kMaxMessagesPerTick> inbox{};
-        const int rc = lockstep.run([&](const hannibal_msg_LegSensorFrame& f, const tp::TickContext& tick,
-                                        hannibal_msg_LegCommand& cmd, tp::TransmitList& tx) {
+        const int rc = lockstep.run([&](const hannibal_msg_LegSensorFrame& f, const cl::TickContext& tick,
+                                        hannibal_msg_LegCommand& cmd, cl::TransmitList& tx) {
           const ctl::LegReadings r{f.joint_angle[0], f.joint_angle[1], f.joint_angle[2],
                                    f.load_vertical,  f.force_horizontal, f.ankle};
-          std::size_t n = 0;
-          for (std::size_t i = 0; i < tick.message_count && n < inbox.size(); ++i) {
-            const tp::BusMessage& m = tick.messages[i];
-            inbox[n++] = ctl::WireMessage{m.src, m.dst, m.wire, m.value};
-          }
-          const ctl::LegCommandOut out = controller.step(f.sim_time, r, {inbox.data(), n});
+          const ctl::LegCommandOut out = controller.step(f.sim_time, r, {tick.messages, tick.message_count});
           cmd.node = node;
           for (std::size_t j = 0; j < 3; ++j) {
             cmd.target[j] = out.target[j];
@@ -62,8 +56,7 @@ int main(int argc, char** argv) {
           }
           cmd.clock = static_cast<std::int16_t>(out.clock);
           cmd.recovery = out.recovery;
-          cmd.afsm_count = static_cast<std::uint16_t>(afsms);
-          for (const ctl::WireMessage& m : controller.transmit()) tx.push({m.src, m.dst, m.wire, m.value, false});
+          for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
         });
         spdlog::info("leg {}: {} steps, {} rule faults", a.leg, lockstep.steps(), controller.faults());
         return rc;

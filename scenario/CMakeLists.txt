@@ -1,5 +1,6 @@
 hannibal_add_library(scenario
   SOURCES src/scenario.cpp src/parse.cpp src/emit.cpp
+  DEPS hannibal::model
   PRIVATE_DEPS yaml-cpp)
 # A libFuzzer target for the parser, when the compiler can build one.
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")

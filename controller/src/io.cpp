@@ -4,20 +4,12 @@
 
 namespace hannibal::controller {
 
-std::optional<std::uint8_t> node_of_host(std::string_view host) noexcept {
-  if (host == kBodyHost) return 0;
-  for (std::size_t i = 0; i < kLegHosts.size(); ++i) {
-    if (host == kLegHosts[i]) return static_cast<std::uint8_t>(i + 1);
-  }
-  return std::nullopt;
-}
-
 HostMap::HostMap(const behavior::Network& net) {
   to_node_.fill(kBroadcastNode);
   to_host_.fill(behavior::kBroadcast);
   const auto hosts = net.hosts();
   for (std::size_t h = 0; h < hosts.size(); ++h) {
-    if (auto n = node_of_host(hosts[h])) {
+    if (auto n = model::node_from_name(hosts[h]); n && model::is_node(*n)) {
       to_node_[h] = *n;
       to_host_[*n] = static_cast<behavior::HostId>(h);
     }

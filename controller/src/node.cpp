@@ -7,7 +7,7 @@ namespace bl = hannibal::behavior;
 HostNode::HostNode(const ControllerParams& params, std::string host)
     : params_(params),
       host_(std::move(host)),
-      node_(node_of_host(host_).value_or(kBroadcastNode)),
+      node_(model::node_from_name(host_).value_or(kBroadcastNode)),
       net_(build_for_host(params, host_)),
       ctx_(net_.make_context()),
       hosts_(net_) {
@@ -17,11 +17,15 @@ HostNode::HostNode(const ControllerParams& params, std::string host)
   }
 }
 
-void HostNode::step(double sim_time, std::span<const WireMessage> delivered,
+void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
                     std::span<const bl::SensorInput> sensors) noexcept {
   std::size_t n = 0;
-  for (const WireMessage& m : delivered) {
+  for (const BusFrame& m : delivered) {
     if (n == inbox_.size()) break;
+    if (!model::carries_data(m.status)) {
+      nacks_ += m.status == model::FrameStatus::nacked ? 1 : 0;
+      continue;
+    }
     inbox_[n++] = bl::BusMessage{m.wire, static_cast<bl::Value>(m.value), hosts_.host(m.src), hosts_.host(m.dst)};
   }
   const bl::Duration dt = bl::seconds(sim_time) - ctx_.time();
@@ -31,13 +35,13 @@ void HostNode::step(double sim_time, std::span<const WireMessage> delivered,
   tx_count_ = 0;
   for (const bl::BusMessage& m : ctx_.transmit()) {
     if (tx_count_ == tx_.size()) break;
-    tx_[tx_count_++] = WireMessage{node_, hosts_.node(m.dst), m.port, static_cast<std::uint16_t>(m.value)};
+    tx_[tx_count_++] = BusFrame{node_, hosts_.node(m.dst), m.port, static_cast<std::uint16_t>(m.value), model::FrameStatus::queued};
   }
 }
 
 LegNode::LegNode(const ControllerParams& params, std::string leg) : HostNode(params, leg), io_(net_, leg) {}
 
-LegCommandOut LegNode::step(double sim_time, const LegReadings& r, std::span<const WireMessage> delivered) noexcept {
+LegCommandOut LegNode::step(double sim_time, const LegReadings& r, std::span<const BusFrame> delivered) noexcept {
   HostNode::step(sim_time, delivered, io_.sensors(r));
   LegCommandOut out;
   const LegTargets t = io_.targets(ctx_);
@@ -58,7 +62,7 @@ LegCommandOut LegNode::step(double sim_time, const LegReadings& r, std::span<con
 BodyNode::BodyNode(const ControllerParams& params) : HostNode(params, std::string(kBodyHost)), io_(net_) {}
 
 BodyCommandOut BodyNode::step(double sim_time, const BodyReadings& r, const BodyCommands& c,
-                              std::span<const WireMessage> delivered) noexcept {
+                              std::span<const BusFrame> delivered) noexcept {
   HostNode::step(sim_time, delivered, io_.with_commands(r, c.m, c.direction, c.turn));
   BodyCommandOut out;
   out.spine_target = io_.spine_target(ctx_);

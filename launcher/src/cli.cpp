@@ -11,10 +11,10 @@
 #include <fstream>
 #include <thread>
 
-#include "hannibal/transport/control.hpp"
+#include "hannibal/cluster/control.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/process.hpp"
-#include "hannibal/transport/types.hpp"
+#include "hannibal/cluster/types.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 #include <unistd.h>
@@ -53,13 +53,13 @@ int inject_command(std::uint32_t domain, const std::string& fault_text) {
   }
   std::vector<hannibal_msg_RunControl> samples;
   try {
-    samples = transport::to_control(s.faults.at(0));
+    samples = cluster::to_control(s.faults.at(0));
   } catch (const std::invalid_argument& e) {
     std::cerr << "hannibal inject: " << e.what() << "\n";
     return kExitBadInput;
   }
   transport::Participant participant(domain);
-  transport::Topic<hannibal_msg_RunControl> topic(participant, transport::topics::control(), transport::qos::control());
+  transport::Topic<hannibal_msg_RunControl> topic(participant, cluster::topics::control(), transport::qos::control());
   transport::Writer<hannibal_msg_RunControl> writer(participant, topic, transport::qos::control());
   // Physics and the bus must both hear it: wait for at least two matched readers.
   if (!transport::wait_until([&] { return writer.matched_readers() >= 2; }, std::chrono::seconds(10))) {

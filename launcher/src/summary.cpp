@@ -99,7 +99,7 @@ nlohmann::json evaluate_checks(const scenario::Scenario& s, const nlohmann::json
     if (ok) {
       const double t_end = telemetry->rows.back()[telemetry->index("t")];
       const auto [from, to] = steady_window(s, t_end);
-      for (const char* leg : kLegs) {
+      for (const std::string& leg : kLegs) {
         const double df = duty_factor(*telemetry, leg, from, to);
         const bool leg_ok = std::isfinite(df) && std::abs(df - want) <= *e.duty_factor_tolerance;
         ok = ok && leg_ok;
@@ -143,7 +143,7 @@ nlohmann::json build_summary(const RunFacts& f) {
     const auto [from, to] = steady_window(s, sim_time);
     nlohmann::json duty = nlohmann::json::object();
     nlohmann::json contact = nlohmann::json::object();
-    for (const char* leg : kLegs) {
+    for (const std::string& leg : kLegs) {
       duty[leg] = number_or_null(duty_factor(*tel, leg, from, to));
       contact[leg] = number_or_null(contact_fraction(*tel, leg, from, to));
     }
@@ -158,7 +158,7 @@ nlohmann::json build_summary(const RunFacts& f) {
     j["max_abs_roll_deg"] = 0.0;
     j["max_abs_pitch_deg"] = 0.0;
     nlohmann::json duty = nlohmann::json::object();
-    for (const char* leg : kLegs) duty[leg] = nullptr;
+    for (const std::string& leg : kLegs) duty[leg] = nullptr;
     j["duty_factor"] = duty;
   }
   j["sim_time_s"] = sim_time;

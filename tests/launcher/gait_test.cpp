@@ -87,7 +87,7 @@ class GaitProperties : public ::testing::TestWithParam<GaitCase> {
 TEST_P(GaitProperties, DutyFactorIsMMinus2OverM) {
   const auto [t0, t1] = window();
   const double want = (GetParam().m - 2.0) / GetParam().m;
-  for (const char* leg : launcher::kLegs) {
+  for (const std::string& leg : launcher::kLegs) {
     EXPECT_NEAR(launcher::duty_factor(walk().tel, leg, t0, t1), want, 0.05) << leg;
   }
 }
@@ -119,7 +119,7 @@ TEST_P(GaitProperties, SupportingLegsPropelTheBodyAsFarAsTheStridePredicts) {
 TEST_P(GaitProperties, ProtractionTimeIsConstantAcrossGaits) {
   // §6.3: the oscillator keeps protraction (recovery) time constant: two stages.
   const auto [t0, t1] = window();
-  for (const char* leg : launcher::kLegs) {
+  for (const std::string& leg : launcher::kLegs) {
     const double recovery_fraction = 1.0 - launcher::duty_factor(walk().tel, leg, t0, t1);
     EXPECT_NEAR(recovery_fraction * period(), 2 * kStage, 0.1) << leg;
   }
@@ -197,7 +197,7 @@ TEST(GaitTransitions, SettleWithinOnePeriodWithoutAFall) {
     const double period = m * kStage;
     const double t0 = t_change + period + kStage;
     const double t1 = t0 + 2 * period;
-    for (const char* leg : launcher::kLegs) {
+    for (const std::string& leg : launcher::kLegs) {
       EXPECT_NEAR(launcher::duty_factor(r.tel, leg, t0, t1), (m - 2.0) / m, 0.05) << leg << " after t=" << t_change;
     }
     const double lag = launcher::mean_phase_lag(launcher::recovery_onsets(r.tel, "L2", t0, t1),
@@ -226,7 +226,7 @@ TEST(Stand, AllLegsSupportAndTheBodyStaysPut) {
   const GaitRun r = run("gait: stand\nduration_s: 5\n", "stand");
   const launcher::Motion mo = launcher::motion(r.tel);
   EXPECT_LT(std::abs(mo.distance_m), 0.005);
-  for (const char* leg : launcher::kLegs) {
+  for (const std::string& leg : launcher::kLegs) {
     EXPECT_DOUBLE_EQ(launcher::duty_factor(r.tel, leg, 0.5, 5.0), 1.0) << leg;
     EXPECT_GT(launcher::contact_fraction(r.tel, leg, 0.5, 5.0), 0.99) << leg;
   }
@@ -243,7 +243,7 @@ TEST(Hosting, CentralisedAndDistributedRunTheSameBehaviourCode) {
   const Table td = launcher::read_csv(dir / "h_dist" / "telemetry.csv");
   const Table tc = launcher::read_csv(dir / "h_cent" / "telemetry.csv");
   // Same gait either way: the bus only delays inter-leg messages by a tick or two.
-  for (const char* leg : launcher::kLegs) {
+  for (const std::string& leg : launcher::kLegs) {
     EXPECT_NEAR(launcher::duty_factor(td, leg, 7.2, 10.8), launcher::duty_factor(tc, leg, 7.2, 10.8), 0.02) << leg;
   }
   EXPECT_NEAR(launcher::motion(td).distance_m, launcher::motion(tc).distance_m, 0.05);

@@ -8,7 +8,7 @@
 
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/signals.hpp"
-#include "hannibal/transport/types.hpp"
+#include "hannibal/cluster/types.hpp"
 
 using namespace hannibal::transport;
 

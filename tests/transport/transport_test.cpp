@@ -12,7 +12,7 @@
 #include "hannibal/transport/config.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/error.hpp"
-#include "hannibal/transport/types.hpp"
+#include "hannibal/cluster/types.hpp"
 
 using namespace hannibal::transport;
 
@@ -105,7 +105,7 @@ TEST(Transport, ConfigIsLoopbackUnicastOnly) {
 
 TEST(Transport, TypedWriteTakeInOneProcess) {
   Participant participant(test_domain(1));
-  Topic<hannibal_msg_LegCommand> topic(participant, topics::leg_command(2), qos::lockstep());
+  Topic<hannibal_msg_LegCommand> topic(participant, hannibal::cluster::topics::leg_command(2), qos::lockstep());
   Writer<hannibal_msg_LegCommand> writer(participant, topic, qos::lockstep());
   Reader<hannibal_msg_LegCommand> reader(participant, topic, qos::lockstep());
   hannibal_msg_LegCommand cmd{};

@@ -15,47 +15,33 @@
 #include <optional>
 #include <string_view>
 
+#include "hannibal/model/bus_frame.hpp"
+#include "hannibal/model/node.hpp"
+
 namespace hannibal::bus {
 
-// Node ids, the same as the IDL constants: 0 = body, 1..6 = L1 L2 L3 R1 R2 R3.
-using NodeId = std::uint8_t;
-inline constexpr int kNodeCount = 7;
-inline constexpr NodeId kBody = 0;
-inline constexpr NodeId kL1 = 1;
-inline constexpr NodeId kL2 = 2;
-inline constexpr NodeId kL3 = 3;
-inline constexpr NodeId kR1 = 4;
-inline constexpr NodeId kR2 = 5;
-inline constexpr NodeId kR3 = 6;
-// Destination "every node but the sender": the I²C general call (address 0x00).
-inline constexpr NodeId kBroadcast = 0xFF;
-
-// 7-bit I²C addresses. 0x00-0x07 and 0x78-0x7F are reserved by the I²C specification, so
-// the nodes sit at 0x10-0x16 in node-id order. On a simultaneous start the frame with the
-// lowest bit string wins arbitration: first the destination address (a broadcast, 0x00,
-// beats everything; then body < L1 < ... < R3), then the source byte (the sender's address).
-inline constexpr std::uint8_t kGeneralCallAddress = 0x00;
-inline constexpr std::array<std::uint8_t, kNodeCount> kNodeAddress = {0x10, 0x11, 0x12, 0x13,
-                                                                      0x14, 0x15, 0x16};
-
-constexpr bool is_node(NodeId n) noexcept { return n < kNodeCount; }
+// Node identity is model's (model/node.hpp): 0 = body, 1..6 = L1 L2 L3 R1 R2 R3, and the
+// broadcast, "every node but the sender", the I²C general call (address 0x00).
+using model::NodeId;
+inline constexpr int kNodeCount = static_cast<int>(model::kNodeCount);
+inline constexpr NodeId kBody = model::kBodyNode;
+inline constexpr NodeId kBroadcast = model::kBroadcastNode;
+inline constexpr NodeId kL1 = model::node_of(model::Leg::L1);
+inline constexpr NodeId kL2 = model::node_of(model::Leg::L2);
+inline constexpr NodeId kL3 = model::node_of(model::Leg::L3);
+inline constexpr NodeId kR1 = model::node_of(model::Leg::R1);
+inline constexpr NodeId kR2 = model::node_of(model::Leg::R2);
+inline constexpr NodeId kR3 = model::node_of(model::Leg::R3);
+using model::kGeneralCallAddress;
+using model::is_node;
+using model::node_at_address;
+using model::node_from_name;
+using model::node_name;
 constexpr bool is_destination(NodeId n) noexcept { return is_node(n) || n == kBroadcast; }
-// Address of a node or of the broadcast destination; 0x7F (reserved, never used) otherwise.
-constexpr std::uint8_t address_of(NodeId n) noexcept {
-  return n == kBroadcast ? kGeneralCallAddress : (is_node(n) ? kNodeAddress[n] : std::uint8_t{0x7F});
-}
-// The node at a 7-bit address (not the general call).
-constexpr std::optional<NodeId> node_at_address(std::uint8_t address) noexcept {
-  for (int i = 0; i < kNodeCount; ++i) {
-    if (kNodeAddress[static_cast<std::size_t>(i)] == address) return static_cast<NodeId>(i);
-  }
-  return std::nullopt;
-}
-
-// "body", "L1".."R3", "all" for kBroadcast, "" for anything else.
-std::string_view node_name(NodeId n) noexcept;
-// Accepts "body", "L1".."R3" and the process names "leg_L1".."leg_R3"; "all" gives kBroadcast.
-std::optional<NodeId> node_from_name(std::string_view name) noexcept;
+// On a simultaneous start the frame with the lowest bit string wins arbitration: first the
+// destination address (a broadcast, 0x00, beats everything; then body < L1 < ... < R3),
+// then the source byte (the sender's address).
+constexpr std::uint8_t address_of(NodeId n) noexcept { return model::bus_address(n); }
 
 // ---- Frame format --------------------------------------------------------------------
 inline constexpr int kStartBits = 1;
@@ -90,21 +76,10 @@ struct Message {
   friend bool operator==(const Message&, const Message&) = default;
 };
 
-// Outcome of one frame (trace) or one delivery. Names match the IDL FrameStatus where one
-// exists (delivered, lost, dropped_queue, nacked, corrupted, duplicate, rejected).
-enum class FrameStatus : std::uint8_t {
-  delivered,         // reached every present, non-partitioned receiver intact
-  corrupted,         // a payload bit flipped and the receiver could not tell: delivered altered
-  duplicate,         // the second copy of a duplicated frame (trace: an extra row)
-  corrupt_detected,  // a flipped bit made the source byte invalid: the receiver dropped it
-  lost,              // random or burst loss: bus time used, nothing delivered, sender not told
-  nacked,            // nobody acknowledged the address: sender told (Delivery with this status)
-  dropped_queue,     // the sender's transmit queue was full
-  partitioned,       // the sender is cut off from the bus
-  sender_absent,     // the sender is declared absent (its queue is flushed)
-  rejected,          // malformed: bad node id, dst == src, wire id > 255, bad time
-};
-std::string_view to_string(FrameStatus s) noexcept;
+// Outcome of one frame (trace) or one delivery: the bus frame's status (model/bus_frame.hpp).
+using model::FrameStatus;
+using model::to_string;
+
 
 // One message handed to one node (or a NACK handed back to its sender).
 struct Delivery {

@@ -12,11 +12,12 @@
 #include <string_view>
 
 #include "hannibal/behavior/behavior.hpp"
+#include "hannibal/model/node.hpp"
 #include "hannibal/model/robot_model.hpp"
 
 namespace hannibal::controller {
 
-inline constexpr std::array<std::string_view, 6> kLegHosts = {"L1", "L2", "L3", "R1", "R2", "R3"};
+inline constexpr const auto& kLegHosts = model::kLegNames;  // host names are node names (model/node.hpp)
 inline constexpr std::string_view kBodyHost = "body";
 
 // Fixed-point scales of the 16-bit messages inside the network (paper §2.5: every message

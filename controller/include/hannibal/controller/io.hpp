@@ -15,10 +15,7 @@
 
 namespace hannibal::controller {
 
-inline constexpr std::uint8_t kBroadcastNode = 255;
-
-// Node id of a host name ("body" -> 0, "L1" -> 1 ... "R3" -> 6).
-std::optional<std::uint8_t> node_of_host(std::string_view host) noexcept;
+using model::kBroadcastNode;
 
 // Translates between the network's HostIds and bus node ids.
 class HostMap {

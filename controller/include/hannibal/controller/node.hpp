@@ -12,19 +12,14 @@
 #include "hannibal/behavior/behavior.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/io.hpp"
+#include "hannibal/model/bus_frame.hpp"
 
 namespace hannibal::controller {
 
-// A message as the bus carries it: node ids (0 body, 1..6 legs, 255 broadcast), the wire
-// id (the network's bus port) and the 16-bit value.
-struct WireMessage {
-  std::uint8_t src = 0;
-  std::uint8_t dst = kBroadcastNode;
-  std::uint16_t wire = 0;
-  std::uint16_t value = 0;
-};
-
-inline constexpr std::size_t kMaxMessagesPerTick = 64;
+// A message as the bus carries it (model/bus_frame.hpp): the wire id is the network's bus
+// port.
+using model::BusFrame;
+inline constexpr std::size_t kMaxMessagesPerTick = model::kMaxFramesPerTick;
 
 class HostNode {
  public:
@@ -38,13 +33,16 @@ class HostNode {
   std::uint8_t node() const noexcept { return node_; }
   const std::string& host() const noexcept { return host_; }
   // Messages written in the last step, in bus form.
-  std::span<const WireMessage> transmit() const noexcept { return {tx_.data(), tx_count_}; }
+  std::span<const BusFrame> transmit() const noexcept { return {tx_.data(), tx_count_}; }
   std::uint64_t faults() const noexcept { return faults_; }
+  // Frames the bus handed back because nobody acknowledged them (never seen as data).
+  std::uint64_t nacks() const noexcept { return nacks_; }
 
  protected:
   // Steps the network to `sim_time` (its clock follows sim time exactly) with the given
-  // sensors and the messages the bus delivered.
-  void step(double sim_time, std::span<const WireMessage> delivered,
+  // sensors and the frames the bus delivered; only frames that carry data reach the
+  // network (a NACK is the bus telling the sender, not a message).
+  void step(double sim_time, std::span<const BusFrame> delivered,
             std::span<const behavior::SensorInput> sensors) noexcept;
 
   ControllerParams params_;
@@ -56,9 +54,10 @@ class HostNode {
 
  private:
   std::array<behavior::BusMessage, kMaxMessagesPerTick> inbox_{};
-  std::array<WireMessage, kMaxMessagesPerTick> tx_{};
+  std::array<BusFrame, kMaxMessagesPerTick> tx_{};
   std::size_t tx_count_ = 0;
   std::uint64_t faults_ = 0;
+  std::uint64_t nacks_ = 0;
 };
 
 struct LegCommandOut {
@@ -72,7 +71,7 @@ struct LegCommandOut {
 class LegNode : public HostNode {
  public:
   LegNode(const ControllerParams& params, std::string leg);
-  LegCommandOut step(double sim_time, const LegReadings& readings, std::span<const WireMessage> delivered) noexcept;
+  LegCommandOut step(double sim_time, const LegReadings& readings, std::span<const BusFrame> delivered) noexcept;
 
  private:
   LegIo io_;
@@ -95,7 +94,7 @@ class BodyNode : public HostNode {
  public:
   explicit BodyNode(const ControllerParams& params);
   BodyCommandOut step(double sim_time, const BodyReadings& readings, const BodyCommands& commands,
-                      std::span<const WireMessage> delivered) noexcept;
+                      std::span<const BusFrame> delivered) noexcept;
 
  private:
   BodyIo io_;

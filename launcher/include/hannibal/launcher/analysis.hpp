@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "hannibal/model/node.hpp"
+
 namespace hannibal::launcher {
 
 // A numeric CSV with a header row. Non-numeric cells read as NaN.
@@ -25,7 +27,12 @@ struct Table {
 // Throws std::runtime_error with the file name when the file cannot be read.
 Table read_csv(const std::filesystem::path& path);
 
-inline constexpr std::array<const char*, 6> kLegs = {"L1", "L2", "L3", "R1", "R2", "R3"};
+// The leg names of model/node.hpp, as strings for the CSV column lookups.
+inline const std::array<std::string, model::kNumLegs> kLegs = [] {
+  std::array<std::string, model::kNumLegs> legs;
+  for (std::size_t i = 0; i < legs.size(); ++i) legs[i] = std::string(model::kLegNames[i]);
+  return legs;
+}();
 
 // Fraction of rows with t in [t_from, t_to) where `<leg>_recovery` is 0 (support phase).
 double duty_factor(const Table& telemetry, const std::string& leg, double t_from, double t_to);

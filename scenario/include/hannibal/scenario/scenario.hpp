@@ -3,6 +3,8 @@
 // except where std::optional says so.
 #pragma once
 
+#include "hannibal/model/node.hpp"
+
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -27,7 +29,7 @@ std::optional<Direction> direction_from_string(std::string_view s) noexcept;
 int stages_per_period(Gait g) noexcept;
 
 // The legs, in the order used everywhere (arrays, telemetry columns, IDL node ids 1..6).
-inline constexpr std::array<std::string_view, 6> kLegNames = {"L1", "L2", "L3", "R1", "R2", "R3"};
+using model::kLegNames;  // node identity: model/node.hpp
 // Process names, as in DESIGN.md §7.
 inline constexpr std::array<std::string_view, 9> kProcessNames = {
     "physics", "bus", "body", "leg_L1", "leg_L2", "leg_L3", "leg_R1", "leg_R2", "leg_R3"};

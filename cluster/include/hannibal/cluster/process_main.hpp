@@ -11,7 +11,9 @@
 #include "hannibal/scenario/scenario.hpp"
 #include "hannibal/transport/signals.hpp"
 
-namespace hannibal::transport {
+namespace hannibal::cluster {
+
+using transport::ShutdownSignal;
 
 struct ProcessArgs {
   std::uint32_t domain = 0;
@@ -32,4 +34,4 @@ using ProcessBody = std::function<int(const ProcessArgs&, const scenario::Scenar
 
 int run_process_main(int argc, char** argv, const ProcessSpec& spec, const ProcessBody& body);
 
-}  // namespace hannibal::transport
+}  // namespace hannibal::cluster

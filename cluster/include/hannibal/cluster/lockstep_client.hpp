@@ -1,4 +1,4 @@
-// The controller side of the lockstep barrier (DESIGN.md §4), shared by the leg and body
+// The controller side of the lockstep barrier (docs/architecture.md, "One tick"), shared by the leg and body
 // processes: per tick k, wait for this node's sensor frame k and bus delivery batch k,
 // step the controller once, publish exactly one command and one transmit batch for tick k
 // (empty batches too). In realtime mode the same loop simply runs on arrival.
@@ -17,41 +17,54 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <optional>
 #include <string>
 
+#include "hannibal/cluster/process.hpp"
+#include "hannibal/cluster/types.hpp"
+#include "hannibal/model/bus_frame.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/process.hpp"
 #include "hannibal/transport/signals.hpp"
-#include "hannibal/transport/types.hpp"
 
-namespace hannibal::transport {
+namespace hannibal::cluster {
 
-// One bus message as the controllers see it (copied out of the loaned DDS sample).
-struct BusMessage {
-  std::uint8_t src = 0;
-  std::uint8_t dst = 0;
-  std::uint16_t wire = 0;
-  std::uint16_t value = 0;
-  bool corrupted = false;
-};
+
+// Bus frames as the controllers see them (model/bus_frame.hpp), status included.
+using model::BusFrame;
+
+// The wire status as the frame status; a value outside the enum is rejected, never cast.
+inline std::optional<model::FrameStatus> frame_status_of(hannibal_msg_FrameStatus s) noexcept {
+  switch (s) {
+    case hannibal_msg_FRAME_QUEUED: return model::FrameStatus::queued;
+    case hannibal_msg_FRAME_DELIVERED: return model::FrameStatus::delivered;
+    case hannibal_msg_FRAME_LOST: return model::FrameStatus::lost;
+    case hannibal_msg_FRAME_DROPPED_QUEUE: return model::FrameStatus::dropped_queue;
+    case hannibal_msg_FRAME_NACKED: return model::FrameStatus::nacked;
+    case hannibal_msg_FRAME_CORRUPTED: return model::FrameStatus::corrupted;
+    case hannibal_msg_FRAME_DUPLICATE: return model::FrameStatus::duplicate;
+    case hannibal_msg_FRAME_REJECTED: return model::FrameStatus::rejected;
+  }
+  return std::nullopt;
+}
 
 struct TickContext {
   std::uint32_t tick = 0;
   double sim_time = 0.0;
   double dt = 0.0;  // sim seconds since the previous step (T, or more after a gap)
-  const BusMessage* messages = nullptr;
+  const BusFrame* messages = nullptr;
   std::size_t message_count = 0;
 };
 
 // Messages a controller wants to transmit this tick.
 struct TransmitList {
-  std::array<BusMessage, hannibal_msg_MAX_FRAMES_PER_BATCH> messages{};
+  std::array<BusFrame, hannibal_msg_MAX_FRAMES_PER_BATCH> messages{};
   std::size_t count = 0;
   std::uint32_t overflow = 0;  // messages that did not fit (counted, not sent)
   void clear() noexcept {
     count = 0;
   }
-  bool push(const BusMessage& m) noexcept {
+  bool push(const BusFrame& m) noexcept {
     if (count >= messages.size()) {
       ++overflow;
       return false;
@@ -77,20 +90,20 @@ class LockstepNode {
   // it must be noexcept and allocation-free.
   using StepFn = std::function<void(const Sensor&, const TickContext&, Command&, TransmitList&)>;
 
-  LockstepNode(const Participant& participant, ShutdownSignal& shutdown, LockstepNodeConfig config)
+  LockstepNode(const transport::Participant& participant, transport::ShutdownSignal& shutdown, LockstepNodeConfig config)
       : config_(std::move(config)),
         participant_(participant),
         shutdown_(shutdown),
-        sensor_topic_(participant, config_.sensor_topic, qos::lockstep()),
-        command_topic_(participant, config_.command_topic, qos::lockstep()),
-        tx_topic_(participant, topics::bus_transmit(config_.node), qos::lockstep()),
-        rx_topic_(participant, topics::bus_delivery(config_.node), qos::lockstep()),
-        control_topic_(participant, topics::control(), qos::control()),
-        sensor_reader_(participant, sensor_topic_, qos::lockstep()),
-        rx_reader_(participant, rx_topic_, qos::lockstep()),
-        control_reader_(participant, control_topic_, qos::control()),
-        command_writer_(participant, command_topic_, qos::lockstep()),
-        tx_writer_(participant, tx_topic_, qos::lockstep()),
+        sensor_topic_(participant, config_.sensor_topic, transport::qos::lockstep()),
+        command_topic_(participant, config_.command_topic, transport::qos::lockstep()),
+        tx_topic_(participant, topics::bus_transmit(config_.node), transport::qos::lockstep()),
+        rx_topic_(participant, topics::bus_delivery(config_.node), transport::qos::lockstep()),
+        control_topic_(participant, topics::control(), transport::qos::control()),
+        sensor_reader_(participant, sensor_topic_, transport::qos::lockstep()),
+        rx_reader_(participant, rx_topic_, transport::qos::lockstep()),
+        control_reader_(participant, control_topic_, transport::qos::control()),
+        command_writer_(participant, command_topic_, transport::qos::lockstep()),
+        tx_writer_(participant, tx_topic_, transport::qos::lockstep()),
         status_(participant, config_.node),
         stop_(participant),
         waitset_(participant) {
@@ -109,7 +122,7 @@ class LockstepNode {
 
   // Returns the process exit code: 0 after STOP or a signal, 1 if discovery failed.
   int run(const StepFn& step) {
-    const bool matched = wait_until(
+    const bool matched = transport::wait_until(
         [&] {
           return sensor_reader_.matched_writers() > 0 && rx_reader_.matched_writers() > 0 &&
                  command_writer_.matched_readers() > 0 && tx_writer_.matched_readers() > 0;
@@ -123,13 +136,13 @@ class LockstepNode {
       return 1;
     }
     status_.publish(hannibal_msg_HEALTH_READY, 0, 0.0);
-    spdlog::info("node {} ready (start tick {})", node_name(config_.node), config_.start_tick);
+    spdlog::info("node {} ready (start tick {})", model::node_name(config_.node), config_.start_tick);
     double last_status_time = -1.0;
     while (!stopping_) {
       std::array<dds_attach_t, 8> fired{};
       const dds_return_t n = waitset_.wait(fired, DDS_SECS(1));
       if (n < 0) {
-        spdlog::error("waitset: {}", dds_error_text(n));
+        spdlog::error("waitset: {}", transport::dds_error_text(n));
         return 1;
       }
       if (shutdown_.requested()) break;
@@ -145,7 +158,7 @@ class LockstepNode {
       }
     }
     status_.publish(hannibal_msg_HEALTH_DONE, last_tick_, last_sim_time_);
-    spdlog::info("node {} stopping after tick {} ({} steps, {} resends)", node_name(config_.node), last_tick_, steps_,
+    spdlog::info("node {} stopping after tick {} ({} steps, {} resends)", model::node_name(config_.node), last_tick_, steps_,
                  resends_);
     return 0;
   }
@@ -163,7 +176,7 @@ class LockstepNode {
     bool valid = false;
     std::uint32_t tick = 0;
     std::size_t count = 0;
-    std::array<BusMessage, hannibal_msg_MAX_FRAMES_PER_BATCH> messages{};
+    std::array<BusFrame, hannibal_msg_MAX_FRAMES_PER_BATCH> messages{};
   };
   struct SensorSlot {
     bool valid = false;
@@ -185,7 +198,12 @@ class LockstepNode {
     slot.count = 0;
     for (std::uint32_t i = 0; i < b.frames._length && slot.count < slot.messages.size(); ++i) {
       const hannibal_msg_BusFrame& f = b.frames._buffer[i];
-      slot.messages[slot.count++] = BusMessage{f.src, f.dst, f.wire, f.value, f.status == hannibal_msg_FRAME_CORRUPTED};
+      const auto status = frame_status_of(f.status);
+      if (!status) {
+        ++rejected_;
+        continue;
+      }
+      slot.messages[slot.count++] = BusFrame{f.src, f.dst, f.wire, f.value, *status};
     }
   }
 
@@ -227,19 +245,18 @@ class LockstepNode {
     tx_sample_.sim_time = s.sample.sim_time;
     tx_sample_.frames._length = static_cast<std::uint32_t>(tx_.count);
     for (std::size_t i = 0; i < tx_.count; ++i) {
-      const BusMessage& m = tx_.messages[i];
+      const BusFrame& m = tx_.messages[i];
       hannibal_msg_BusFrame& f = tx_frames_[i];
       f = hannibal_msg_BusFrame{};
       f.src = config_.node;
       f.dst = m.dst;
       f.wire = m.wire;
       f.value = m.value;
-      f.t_queued = s.sample.sim_time;
       f.status = hannibal_msg_FRAME_QUEUED;
     }
     const dds_return_t rc1 = command_writer_.write(command_);
     const dds_return_t rc2 = tx_writer_.write(tx_sample_);
-    if (rc1 < 0 || rc2 < 0) spdlog::warn("tick {}: write failed: {} / {}", tick, dds_error_text(rc1), dds_error_text(rc2));
+    if (rc1 < 0 || rc2 < 0) spdlog::warn("tick {}: write failed: {} / {}", tick, transport::dds_error_text(rc1), transport::dds_error_text(rc2));
     have_stepped_ = true;
     last_tick_ = tick;
     last_sim_time_ = s.sample.sim_time;
@@ -252,21 +269,21 @@ class LockstepNode {
   }
 
   LockstepNodeConfig config_;
-  const Participant& participant_;
-  ShutdownSignal& shutdown_;
-  Topic<Sensor> sensor_topic_;
-  Topic<Command> command_topic_;
-  Topic<hannibal_msg_BusTransmitBatch> tx_topic_;
-  Topic<hannibal_msg_BusDeliveryBatch> rx_topic_;
-  Topic<hannibal_msg_RunControl> control_topic_;
-  Reader<Sensor> sensor_reader_;
-  Reader<hannibal_msg_BusDeliveryBatch> rx_reader_;
-  Reader<hannibal_msg_RunControl> control_reader_;
-  Writer<Command> command_writer_;
-  Writer<hannibal_msg_BusTransmitBatch> tx_writer_;
+  const transport::Participant& participant_;
+  transport::ShutdownSignal& shutdown_;
+  transport::Topic<Sensor> sensor_topic_;
+  transport::Topic<Command> command_topic_;
+  transport::Topic<hannibal_msg_BusTransmitBatch> tx_topic_;
+  transport::Topic<hannibal_msg_BusDeliveryBatch> rx_topic_;
+  transport::Topic<hannibal_msg_RunControl> control_topic_;
+  transport::Reader<Sensor> sensor_reader_;
+  transport::Reader<hannibal_msg_BusDeliveryBatch> rx_reader_;
+  transport::Reader<hannibal_msg_RunControl> control_reader_;
+  transport::Writer<Command> command_writer_;
+  transport::Writer<hannibal_msg_BusTransmitBatch> tx_writer_;
   StatusPublisher status_;
-  GuardCondition stop_;
-  WaitSet waitset_;
+  transport::GuardCondition stop_;
+  transport::WaitSet waitset_;
 
   std::array<SensorSlot, kSlots> sensors_{};
   std::array<DeliverySlot, kSlots> deliveries_{};
@@ -280,6 +297,7 @@ class LockstepNode {
   double last_sim_time_ = 0.0;
   std::uint64_t steps_ = 0;
   std::uint64_t resends_ = 0;
+  std::uint64_t rejected_ = 0;  // frames with a status outside the enum
 };
 
-}  // namespace hannibal::transport
+}  // namespace hannibal::cluster

@@ -7,12 +7,13 @@
 #include <vector>
 
 #include "hannibal.h"
+#include "hannibal/model/node.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
-namespace hannibal::transport {
+namespace hannibal::cluster {
 
 // Node id of a fault target ("body", "L1".."R3", or "leg_L1".."leg_R3"), if any.
-std::optional<std::uint8_t> node_of_target(std::string_view target) noexcept;
+std::optional<model::NodeId> node_of_target(std::string_view target) noexcept;
 
 // The control samples that carry `fault` (several for a bus fault with several knobs).
 // Throws std::invalid_argument for faults that are the launcher's (kill, restart, pause,
@@ -25,4 +26,4 @@ std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c);
 // A bus knob or partition sample as the scenario fault the bus applies; nullopt otherwise.
 std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c);
 
-}  // namespace hannibal::transport
+}  // namespace hannibal::cluster

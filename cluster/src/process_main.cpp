@@ -1,16 +1,16 @@
-#include "hannibal/transport/process_main.hpp"
+#include "hannibal/cluster/process_main.hpp"
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include "hannibal/scenario/parse.hpp"
-#include "hannibal/transport/process.hpp"
+#include "hannibal/cluster/process.hpp"
 
-namespace hannibal::transport {
+namespace hannibal::cluster {
 
 int run_process_main(int argc, char** argv, const ProcessSpec& spec, const ProcessBody& body) {
   ShutdownSignal shutdown;  // first: block the signals before any thread starts
-  die_with_parent();
+  transport::die_with_parent();
   CLI::App app{spec.description};
   ProcessArgs args;
   app.add_option("--domain", args.domain, "DDS domain id")->required();
@@ -46,4 +46,4 @@ int run_process_main(int argc, char** argv, const ProcessSpec& spec, const Proce
   }
 }
 
-}  // namespace hannibal::transport
+}  // namespace hannibal::cluster

@@ -1,18 +1,16 @@
-#include "hannibal/transport/control.hpp"
+#include "hannibal/cluster/control.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
-namespace hannibal::transport {
+namespace hannibal::cluster {
 
-std::optional<std::uint8_t> node_of_target(std::string_view target) noexcept {
-  if (target.rfind("leg_", 0) == 0) target.remove_prefix(4);
-  if (target == "body") return 0;
-  for (std::size_t i = 0; i < scenario::kLegNames.size(); ++i) {
-    if (target == scenario::kLegNames[i]) return static_cast<std::uint8_t>(i + 1);
-  }
-  return std::nullopt;
+std::optional<model::NodeId> node_of_target(std::string_view target) noexcept {
+  const auto n = model::node_from_name(target);
+  return n && model::is_node(*n) ? n : std::nullopt;
 }
 
 namespace {
@@ -20,7 +18,7 @@ hannibal_msg_RunControl base(const scenario::Fault& f, hannibal_msg_ControlKind 
   hannibal_msg_RunControl c{};
   c.kind = kind;
   c.t = f.t;
-  c.target = node_of_target(f.target).value_or(255);
+  c.target = node_of_target(f.target).value_or(model::kBroadcastNode);
   return c;
 }
 void set_text(hannibal_msg_RunControl& c, std::string_view text) {
@@ -28,6 +26,12 @@ void set_text(hannibal_msg_RunControl& c, std::string_view text) {
   std::memcpy(c.text, text.data(), n);
   c.text[n] = '\0';
 }
+// A wire integer as an enum of `count` values; nullopt when out of range (never cast blindly).
+template <typename Enum>
+std::optional<Enum> enum_of(std::int32_t v, int count) noexcept {
+  return v >= 0 && v < count ? std::optional<Enum>(static_cast<Enum>(v)) : std::nullopt;
+}
+bool valid_time(double t) noexcept { return std::isfinite(t) && t >= 0.0; }
 }  // namespace
 
 std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& f) {
@@ -75,34 +79,42 @@ std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& f) {
 
 std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c) {
   if (c.kind != hannibal_msg_CONTROL_SENSOR_FAULT && c.kind != hannibal_msg_CONTROL_JOINT_FAULT) return std::nullopt;
+  if (!model::is_node(c.target) || !valid_time(c.t)) return std::nullopt;
   scenario::Fault f;
   f.t = c.t;
-  f.target = c.target == 0 ? "body" : (c.target <= 6 ? std::string(scenario::kLegNames[c.target - 1u]) : "?");
+  f.target = std::string(model::node_name(c.target));
   if (c.kind == hannibal_msg_CONTROL_SENSOR_FAULT) {
+    const auto kind = enum_of<scenario::SensorFaultKind>(c.ivalue, 5);
+    const std::size_t len = strnlen(c.text, sizeof c.text);
+    if (!kind || len == sizeof c.text) return std::nullopt;
     f.action = scenario::FaultAction::sensor;
-    f.sensor_kind = static_cast<scenario::SensorFaultKind>(c.ivalue);
-    f.channel = c.text;
+    f.sensor_kind = *kind;
+    f.channel = std::string(c.text, len);
     f.value = c.fvalue;
   } else {
+    const auto kind = enum_of<scenario::JointFaultKind>(c.ivalue, 3);
+    const auto joint = enum_of<scenario::JointId>(c.ivalue2, 4);
+    if (!kind || !joint) return std::nullopt;
     f.action = scenario::FaultAction::joint;
-    f.joint_kind = static_cast<scenario::JointFaultKind>(c.ivalue);
-    f.joint = static_cast<scenario::JointId>(c.ivalue2);
+    f.joint_kind = *kind;
+    f.joint = *joint;
   }
   return f;
 }
 
 std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {
+  if (!valid_time(c.t)) return std::nullopt;
   scenario::Fault f;
   f.t = c.t;
   if (c.kind == hannibal_msg_CONTROL_PARTITION) {
-    if (c.target > 6) return std::nullopt;
+    if (!model::is_node(c.target) || (c.ivalue != 0 && c.ivalue != 1)) return std::nullopt;
     f.action = c.ivalue != 0 ? scenario::FaultAction::partition : scenario::FaultAction::heal;
-    f.target = c.target == 0 ? "body" : "leg_" + std::string(scenario::kLegNames[c.target - 1u]);
+    f.target = model::process_name(c.target);
     return f;
   }
-  if (c.kind != hannibal_msg_CONTROL_BUS_FAULT) return std::nullopt;
+  if (c.kind != hannibal_msg_CONTROL_BUS_FAULT || !std::isfinite(c.fvalue)) return std::nullopt;
   f.action = scenario::FaultAction::bus;
-  const std::string_view knob = c.text;
+  const std::string_view knob(c.text, strnlen(c.text, sizeof c.text));
   for (const scenario::BusKnob& k : scenario::kBusKnobs) {
     if (knob == k.name) {
       f.*k.fault = c.fvalue;
@@ -110,7 +122,6 @@ std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {
     }
   }
   return std::nullopt;
-  return f;
 }
 
-}  // namespace hannibal::transport
+}  // namespace hannibal::cluster

@@ -1,0 +1,76 @@
+#include "hannibal/cluster/server_process.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <array>
+
+#include "hannibal/cluster/control.hpp"
+#include "hannibal/transport/process.hpp"
+
+namespace hannibal::cluster {
+
+namespace {
+constexpr dds_attach_t kWake = 1;
+using Clock = std::chrono::steady_clock;
+}  // namespace
+
+ServerProcess::ServerProcess(std::uint32_t domain, std::uint8_t node, transport::ShutdownSignal& shutdown)
+    : shutdown_(shutdown),
+      participant_(domain),
+      control_topic_(participant_, topics::control(), transport::qos::control()),
+      control_reader_(participant_, control_topic_, transport::qos::control()),
+      status_(participant_, node),
+      stop_(participant_),
+      waitset_(participant_) {
+  waitset_.attach(control_reader_.condition(), kWake);
+  shutdown_.attach(stop_.handle());
+  waitset_.attach(stop_.handle(), kWake);
+}
+
+void ServerProcess::attach(dds_entity_t condition) { waitset_.attach(condition, kWake); }
+
+bool ServerProcess::wait_for_peers(const std::function<bool()>& matched) {
+  const bool ok = transport::wait_until([&] { return matched() && control_reader_.matched_writers() > 0; },
+                                        std::chrono::seconds(30), [&] { return shutdown_.requested(); });
+  if (!ok && !shutdown_.requested()) spdlog::error("discovery timed out");
+  return ok;
+}
+
+void ServerProcess::wait(std::chrono::microseconds timeout) noexcept {
+  std::array<dds_attach_t, 16> fired{};
+  const dds_return_t rc = waitset_.wait(fired, DDS_USECS(std::max<std::int64_t>(timeout.count(), 0)));
+  if (rc < 0) spdlog::error("waitset: {}", transport::dds_error_text(rc));
+}
+
+bool ServerProcess::poll_control(std::vector<scenario::Fault>& runtime_faults) {
+  control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
+    if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
+    if (c.kind == hannibal_msg_CONTROL_START) started_ = true;
+    if (auto f = physics_fault(c)) runtime_faults.push_back(*f);
+    if (auto f = bus_fault(c)) runtime_faults.push_back(*f);
+  });
+  return stopped_ || shutdown_.requested();
+}
+
+bool ServerProcess::wait_for_start(lockstep::LockstepServer& server) {
+  std::vector<scenario::Fault> faults;
+  while (true) {
+    faults.clear();
+    const bool stop = poll_control(faults);
+    for (const scenario::Fault& f : faults) server.add_fault(f);
+    if (stop) return false;
+    if (started_) return true;
+    wait(std::chrono::milliseconds(200));
+  }
+}
+
+void ServerProcess::hold_until_stop(std::chrono::milliseconds limit, const std::function<void()>& drain) {
+  const auto until = Clock::now() + limit;
+  std::vector<scenario::Fault> ignored;
+  while (!poll_control(ignored) && Clock::now() < until) {
+    wait(std::chrono::milliseconds(100));
+    drain();
+  }
+}
+
+}  // namespace hannibal::cluster

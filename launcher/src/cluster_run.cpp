@@ -1,0 +1,340 @@
+#include "hannibal/launcher/cluster_run.hpp"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include <spdlog/spdlog.h>
+
+#include "hannibal/cluster/types.hpp"
+#include "hannibal/launcher/cli.hpp"
+#include "hannibal/launcher/run_dir.hpp"
+#include "hannibal/model/node.hpp"
+#include "hannibal/transport/dds.hpp"
+#include "hannibal/transport/signals.hpp"
+
+namespace hannibal::launcher {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+namespace tp = hannibal::transport;
+
+// The status topic's key of a process: its node id (model/node.hpp), or physics' and the bus's.
+int status_key(std::string_view process) {
+  if (process == "physics") return hannibal_msg_NODE_PHYSICS;
+  if (process == "bus") return hannibal_msg_NODE_BUS;
+  const auto n = model::node_from_name(process);
+  return n && model::is_node(*n) ? *n : -1;
+}
+
+struct ProcessFault {
+  double t;
+  scenario::FaultAction action;
+  std::string target;
+  bool done = false;
+};
+
+class Run {
+ public:
+  Run(const LaunchOptions& o, scenario::Scenario s) : options_(o), scenario_(std::move(s)) {}
+
+  int execute();
+
+ private:
+  void start_children();
+  bool wait_ready();
+  void loop();
+  void handle_status();
+  void apply_faults(double sim_time);
+  void print_progress(bool force);
+  void finish_children();
+  int write_results();
+
+  std::vector<std::string> common_args(const std::string& process) const;
+
+  const LaunchOptions& options_;
+  scenario::Scenario scenario_;
+  std::filesystem::path run_dir_;
+  std::uint32_t domain_ = 0;
+  std::unique_ptr<tp::DomainLease> lease_;
+  std::unique_ptr<tp::ShutdownSignal> shutdown_;
+  std::unique_ptr<tp::Participant> participant_;
+  std::unique_ptr<tp::Topic<hannibal_msg_Status>> status_topic_;
+  std::unique_ptr<tp::Reader<hannibal_msg_Status>> status_reader_;
+  std::unique_ptr<tp::Topic<hannibal_msg_RunControl>> control_topic_;
+  std::unique_ptr<tp::Writer<hannibal_msg_RunControl>> control_writer_;
+  std::unique_ptr<tp::GuardCondition> stop_guard_;
+  std::unique_ptr<tp::WaitSet> waitset_;
+  std::unique_ptr<Supervisor> supervisor_;
+  std::map<int, hannibal_msg_Status> status_;  // by status_key()
+  std::vector<ProcessFault> faults_;
+  Clock::time_point started_;
+  Clock::time_point last_progress_;
+  bool physics_done_ = false;
+  bool complete_ = false;
+  std::string incomplete_reason_;
+  std::uint32_t control_seq_ = 0;
+  nlohmann::json afsm_count_ = nlohmann::json::object();
+};
+
+std::vector<std::string> Run::common_args(const std::string& process) const {
+  std::vector<std::string> a = {"--domain", std::to_string(domain_), "--scenario", (run_dir_ / "scenario.yaml").string(),
+                                "--run-dir", run_dir_.string()};
+  if (process.rfind("leg_", 0) == 0) {
+    a.push_back("--leg");
+    a.push_back(process.substr(4));
+  }
+  return a;
+}
+
+void Run::start_children() {
+  const std::map<std::string, std::string> programs = {{"physics", "physics_server"}, {"bus", "bus_emulator"},
+                                                       {"body", "body_process"}};
+  for (std::string_view name : scenario::kProcessNames) {
+    const std::string n(name);
+    ChildSpec spec;
+    spec.name = n;
+    spec.program = options_.bin_dir / (programs.count(n) ? programs.at(n) : "leg_process");
+    spec.args = common_args(n);
+    spec.required = n == "physics" || n == "bus";
+    supervisor_->start(spec);
+  }
+}
+
+void Run::handle_status() {
+  status_reader_->take([&](const hannibal_msg_Status& st, const dds_sample_info_t&) {
+    status_[st.node] = st;
+    if (st.afsm_count > 0) {
+      const std::string name = model::process_name(st.node);
+      if (!name.empty()) afsm_count_[name] = st.afsm_count;
+    }
+    if (st.node == hannibal_msg_NODE_PHYSICS && st.health == hannibal_msg_HEALTH_DONE) physics_done_ = true;
+  });
+}
+
+bool Run::wait_ready() {
+  const auto deadline = Clock::now() + std::chrono::duration<double>(options_.startup_timeout_s);
+  while (Clock::now() < deadline) {
+    std::array<dds_attach_t, 4> fired{};
+    waitset_->wait(fired, DDS_MSECS(100));
+    if (shutdown_->requested()) {
+      incomplete_reason_ = "interrupted during start-up";
+      return false;
+    }
+    handle_status();
+    for (const std::string& name : supervisor_->reap()) {
+      incomplete_reason_ = name + " exited during start-up (" + supervisor_->records().at(name).events.back() + ")";
+      return false;
+    }
+    int ready = 0;
+    for (std::string_view name : scenario::kProcessNames) {
+      auto it = status_.find(status_key(name));
+      if (it != status_.end() && it->second.health >= hannibal_msg_HEALTH_READY) ++ready;
+    }
+    if (ready == static_cast<int>(scenario::kProcessNames.size())) return true;
+  }
+  std::string missing;
+  for (std::string_view name : scenario::kProcessNames) {
+    auto it = status_.find(status_key(name));
+    if (it == status_.end() || it->second.health < hannibal_msg_HEALTH_READY) missing += " " + std::string(name);
+  }
+  incomplete_reason_ = "start-up timed out waiting for:" + missing;
+  return false;
+}
+
+void Run::apply_faults(double sim_time) {
+  for (ProcessFault& f : faults_) {
+    if (f.done || sim_time + 1e-9 < f.t) continue;
+    f.done = true;
+    switch (f.action) {
+      case scenario::FaultAction::kill:
+        spdlog::info("t={:.3f}: fault kill {}", sim_time, f.target);
+        std::cout << "[hannibal] t=" << sim_time << " s: kill " << f.target << std::endl;
+        supervisor_->signal(f.target, SIGKILL, "fault at t=" + std::to_string(f.t));
+        break;
+      case scenario::FaultAction::pause:
+        std::cout << "[hannibal] t=" << sim_time << " s: pause " << f.target << std::endl;
+        supervisor_->signal(f.target, SIGSTOP, "fault pause at t=" + std::to_string(f.t));
+        break;
+      case scenario::FaultAction::resume:
+        std::cout << "[hannibal] t=" << sim_time << " s: resume " << f.target << std::endl;
+        supervisor_->signal(f.target, SIGCONT, "fault resume at t=" + std::to_string(f.t));
+        break;
+      case scenario::FaultAction::restart: {
+        std::cout << "[hannibal] t=" << sim_time << " s: restart " << f.target << std::endl;
+        if (supervisor_->running(f.target)) {
+          supervisor_->signal(f.target, SIGKILL, "restart at t=" + std::to_string(f.t));
+          while (supervisor_->running(f.target)) {
+            supervisor_->reap();
+            usleep(1000);
+          }
+        }
+        const auto tick = static_cast<long>(std::llround(f.t * 1000.0 / scenario_.controller.tick_ms));
+        supervisor_->restart(f.target, {"--start-tick", std::to_string(tick)});
+        break;
+      }
+      default:
+        break;  // physics and bus apply their own faults from the scenario, at exact ticks
+    }
+  }
+}
+
+void Run::print_progress(bool force) {
+  const auto now = Clock::now();
+  if (!force && now - last_progress_ < std::chrono::seconds(1)) return;
+  last_progress_ = now;
+  if (!options_.progress) return;
+  const double wall = std::chrono::duration<double>(now - started_).count();
+  double sim = 0;
+  double distance = 0;
+  double util = 0;
+  if (auto it = status_.find(hannibal_msg_NODE_PHYSICS); it != status_.end()) {
+    sim = it->second.sim_time;
+    distance = it->second.distance_m;
+  }
+  if (auto it = status_.find(hannibal_msg_NODE_BUS); it != status_.end()) util = it->second.bus_utilization;
+  std::printf("[hannibal] t=%6.1f/%.1f s  rtf %5.2fx  distance %6.3f m  bus %5.2f %%\n", sim, scenario_.duration_s,
+              wall > 0 ? sim / wall : 0.0, distance, 100.0 * util);
+  std::fflush(stdout);
+}
+
+void Run::loop() {
+  for (;;) {
+    std::array<dds_attach_t, 4> fired{};
+    waitset_->wait(fired, DDS_MSECS(50));
+    if (shutdown_->requested()) {
+      incomplete_reason_ = "interrupted by signal " + std::to_string(shutdown_->signal_number());
+      std::cout << "[hannibal] interrupted: stopping the cluster" << std::endl;
+      return;
+    }
+    handle_status();
+    double sim = 0;
+    if (auto it = status_.find(hannibal_msg_NODE_PHYSICS); it != status_.end()) sim = it->second.sim_time;
+    apply_faults(sim);
+    for (const std::string& name : supervisor_->reap()) {
+      const ChildRecord& r = supervisor_->records().at(name);
+      spdlog::info("{} {}", name, r.events.back());
+      if (name == "physics" && r.exit_code == 0 && physics_done_) continue;
+      if (!r.killed_by_fault) std::cout << "[hannibal] " << name << " " << r.events.back() << std::endl;
+      if (r.spec.required) {
+        if (!(physics_done_ && r.exit_code == 0)) {
+          incomplete_reason_ = name + " " + r.events.back();
+          return;
+        }
+      }
+    }
+    print_progress(false);
+    if (physics_done_) {
+      complete_ = true;
+      return;
+    }
+  }
+}
+
+void Run::finish_children() {
+  // Ask everyone to stop, then make sure they did.
+  hannibal_msg_RunControl stop{};
+  stop.seq = ++control_seq_;
+  stop.kind = hannibal_msg_CONTROL_STOP;
+  control_writer_->write(stop);
+  const auto deadline = Clock::now() + std::chrono::seconds(complete_ ? 5 : 0);
+  while (supervisor_->any_running() && Clock::now() < deadline) {
+    supervisor_->reap();
+    usleep(10000);
+  }
+  supervisor_->stop_all(std::chrono::milliseconds(3000));
+}
+
+int Run::write_results() {
+  RunFacts facts;
+  facts.scenario = &scenario_;
+  facts.run_dir = run_dir_;
+  facts.domain_id = domain_;
+  facts.wall_time_s = std::chrono::duration<double>(Clock::now() - started_).count();
+  facts.complete = complete_;
+  facts.incomplete_reason = incomplete_reason_;
+  facts.supervisor = supervisor_.get();
+  facts.afsm_count = afsm_count_;
+  for (std::string_view name : scenario::kProcessNames) {
+    const auto log = run_dir_ / "logs" / (std::string(name) + ".log");
+    if (!std::filesystem::exists(log)) std::ofstream(log).flush();
+  }
+  return close_run_dir(options_, facts);
+}
+
+int Run::execute() {
+  // Signals first, before any thread exists, so that every thread inherits the mask.
+  shutdown_ = std::make_unique<tp::ShutdownSignal>();
+  run_dir_ = open_run_dir(options_, scenario_);
+  if (options_.domain) {
+    domain_ = *options_.domain;
+  } else {
+    lease_ = std::make_unique<tp::DomainLease>(static_cast<std::uint64_t>(getpid()));
+    domain_ = lease_->id();
+  }
+  std::cout << "[hannibal] " << scenario_.name << ": run directory " << run_dir_.string() << ", DDS domain " << domain_
+            << std::endl;
+
+  for (const scenario::Fault& f : scenario_.faults) {
+    using A = scenario::FaultAction;
+    if (f.action == A::kill || f.action == A::restart || f.action == A::pause || f.action == A::resume) {
+      faults_.push_back({f.t, f.action, f.target});
+    }
+  }
+
+  participant_ = std::make_unique<tp::Participant>(domain_);
+  status_topic_ = std::make_unique<tp::Topic<hannibal_msg_Status>>(*participant_, hannibal::cluster::topics::status(), tp::qos::status());
+  status_reader_ = std::make_unique<tp::Reader<hannibal_msg_Status>>(*participant_, *status_topic_, tp::qos::status());
+  control_topic_ =
+      std::make_unique<tp::Topic<hannibal_msg_RunControl>>(*participant_, hannibal::cluster::topics::control(), tp::qos::control());
+  control_writer_ =
+      std::make_unique<tp::Writer<hannibal_msg_RunControl>>(*participant_, *control_topic_, tp::qos::control());
+  stop_guard_ = std::make_unique<tp::GuardCondition>(*participant_);
+  shutdown_->attach(stop_guard_->handle());
+  waitset_ = std::make_unique<tp::WaitSet>(*participant_);
+  waitset_->attach(status_reader_->condition(), 1);
+  waitset_->attach(stop_guard_->handle(), 2);
+
+  supervisor_ = std::make_unique<Supervisor>(run_dir_ / "logs");
+  started_ = Clock::now();
+  last_progress_ = started_;
+  try {
+    start_children();
+  } catch (const std::exception& e) {
+    incomplete_reason_ = e.what();
+    std::cerr << "hannibal launch: " << e.what() << "\n";
+    supervisor_->stop_all(std::chrono::milliseconds(2000));
+    write_results();
+    return kExitExpectationsFailed;
+  }
+  if (wait_ready()) {
+    std::cout << "[hannibal] all " << scenario::kProcessNames.size() << " processes ready; starting" << std::endl;
+    hannibal_msg_RunControl start{};
+    start.seq = ++control_seq_;
+    start.kind = hannibal_msg_CONTROL_START;
+    control_writer_->write(start);
+    started_ = Clock::now();
+    loop();
+  } else {
+    std::cout << "[hannibal] " << incomplete_reason_ << std::endl;
+  }
+  print_progress(true);
+  finish_children();
+  return write_results();
+}
+
+}  // namespace
+
+int run_cluster(const LaunchOptions& options, scenario::Scenario s) {
+  Run run(options, std::move(s));
+  return run.execute();
+}
+
+}  // namespace hannibal::launcher

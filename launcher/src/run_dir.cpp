@@ -1,0 +1,110 @@
+#include "hannibal/launcher/run_dir.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <iostream>
+
+#include "hannibal/launcher/cli.hpp"
+#include "hannibal/scenario/parse.hpp"
+
+namespace hannibal::launcher {
+
+namespace {
+
+std::string timestamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", &tm);
+  return buf;
+}
+
+// runs/latest points at the newest run made under runs/ (relative link, so the tree can move).
+void update_latest(const std::filesystem::path& run_dir) {
+  const std::filesystem::path link = run_dir.parent_path() / "latest";
+  std::error_code ec;
+  std::filesystem::remove(link, ec);
+  std::filesystem::create_directory_symlink(run_dir.filename(), link, ec);
+}
+
+void print_report(const nlohmann::json& summary, const RunFacts& facts,
+                  const std::vector<std::filesystem::path>& plots) {
+  std::printf("\n%-22s %s\n", "scenario", summary["scenario"].get<std::string>().c_str());
+  std::printf("%-22s %.2f s sim, %.2f s wall, %.2fx real time%s\n", "time", summary["sim_time_s"].get<double>(),
+              summary["wall_time_s"].get<double>(), summary["real_time_factor"].get<double>(),
+              facts.complete ? "" : "  (INCOMPLETE)");
+  if (summary.contains("in_process")) {
+    const auto& ip = summary["in_process"];
+    std::printf("%-22s %s: physics %.2f s, controllers %.2f s, bus %.2f s\n", "in-process",
+                ip["hosting"].get<std::string>().c_str(), ip["physics_s"].get<double>(),
+                ip["controller_s"].get<double>(), ip["bus_s"].get<double>());
+  }
+  std::printf("%-22s %.3f m, heading %+.1f deg, %s\n", "distance", summary["distance_m"].get<double>(),
+              summary["heading_change_deg"].get<double>(), summary["fell"].get<bool>() ? "FELL" : "no fall");
+  std::printf("%-22s roll %.2f deg, pitch %.2f deg\n", "max tilt", summary["max_abs_roll_deg"].get<double>(),
+              summary["max_abs_pitch_deg"].get<double>());
+  std::string duty;
+  for (const std::string& leg : kLegs) {
+    const auto& d = summary["duty_factor"][leg];
+    char buf[32];
+    std::snprintf(buf, sizeof buf, " %s %.2f", leg.c_str(), d.is_number() ? d.get<double>() : std::nan(""));
+    duty += buf;
+  }
+  std::printf("%-22s%s\n", "duty factor", duty.c_str());
+  const auto& bus = summary["bus"];
+  std::printf("%-22s %.2f %% used, %s frames, %s dropped, %s NACKed\n", "bus",
+              100.0 * bus.value("utilization", 0.0), bus.value("frames", nlohmann::json(0)).dump().c_str(),
+              bus.value("dropped", nlohmann::json(0)).dump().c_str(), bus.value("nacked", nlohmann::json(0)).dump().c_str());
+  std::printf("%-22s %s\n", "deadline misses", summary["deadline_misses"].dump().c_str());
+  for (const auto& c : summary["checks"]) {
+    std::printf("  [%s] %-20s %s\n", c["passed"].get<bool>() ? "pass" : "FAIL", c["name"].get<std::string>().c_str(),
+                c["detail"].get<std::string>().c_str());
+  }
+  std::printf("%-22s %s\n", "verdict", summary["passed"].get<bool>() ? "PASSED" : "FAILED");
+  std::printf("%-22s %s\n", "run directory", facts.run_dir.string().c_str());
+  for (const auto& p : plots) std::printf("%-22s %s\n", "plot", p.string().c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+std::filesystem::path open_run_dir(const LaunchOptions& o, const scenario::Scenario& s) {
+  std::filesystem::path dir;
+  if (o.out) {
+    dir = *o.out;
+  } else {
+    const std::filesystem::path base = std::filesystem::path("runs") / (s.name + "-" + timestamp());
+    dir = base;
+    for (int i = 2; std::filesystem::exists(dir); ++i) dir = base.string() + "-" + std::to_string(i);
+  }
+  std::filesystem::create_directories(dir / "logs");
+  dir = std::filesystem::absolute(dir);
+  std::ofstream(dir / "scenario.yaml") << scenario::to_yaml(s);
+  if (!o.out) update_latest(dir);
+  return dir;
+}
+
+int close_run_dir(const LaunchOptions& options, const RunFacts& facts,
+                  const std::function<void(nlohmann::json&)>& amend) {
+  nlohmann::json summary = build_summary(facts);
+  if (amend) amend(summary);
+  std::ofstream(facts.run_dir / "summary.json") << summary.dump(2) << "\n";
+  for (const char* file : {"telemetry.csv", "bus.csv"}) {
+    if (!std::filesystem::exists(facts.run_dir / file)) std::ofstream(facts.run_dir / file).flush();
+  }
+  std::vector<std::filesystem::path> plots;
+  if (options.plots) {
+    try {
+      plots = draw_report(facts.run_dir);
+    } catch (const std::exception& e) {
+      std::cout << "[hannibal] no plots: " << e.what() << "\n";
+    }
+  }
+  print_report(summary, facts, plots);
+  return summary["passed"].get<bool>() ? kExitOk : kExitExpectationsFailed;
+}
+
+}  // namespace hannibal::launcher

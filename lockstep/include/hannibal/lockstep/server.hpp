@@ -1,0 +1,109 @@
+// The one tick loop of the cluster (docs/architecture.md, "One tick"). Physics and the bus
+// are *stages* of it; the loop owns the rest: the faults due at each tick, attendance, the
+// barrier (lockstep) or the wall-clock pacing (realtime), resends and deadlines, progress.
+// The processes run it over DDS (cluster/server_process.hpp); the in-process mode calls
+// the same begin_tick/end_tick and hands the inputs to the stages itself.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <vector>
+
+#include "hannibal/lockstep/attendance.hpp"
+#include "hannibal/scenario/scenario.hpp"
+
+namespace hannibal::lockstep {
+
+// What advances with the tick: physics (the world) or the bus (the I²C model).
+class Stage {
+ public:
+  Stage() = default;
+  Stage(const Stage&) = delete;
+  Stage& operator=(const Stage&) = delete;
+  virtual ~Stage() = default;
+  // The faults this stage applies (physics: sensor and joint; the bus: bus, partition, heal).
+  virtual bool owns(const scenario::Fault& fault) const noexcept = 0;
+  // Returns false if the fault does not apply (logged by the loop).
+  virtual bool apply(const scenario::Fault& fault) noexcept = 0;
+  // Start of tick k, after the faults due at t(k): `expected` will be waited for; the
+  // stage prepares its outputs of tick k (sensor frames, delivery batches).
+  virtual void begin_tick(std::uint32_t k, double t, const NodeSet& expected) noexcept = 0;
+  // End of tick k; `present` answered. Physics records tick k and steps to t(k+1) (not
+  // after the last tick); the bus runs its model to t(k+1).
+  virtual void end_tick(std::uint32_t k, double t, const NodeSet& present, bool last) noexcept = 0;
+  // Progress is reported every this many ticks.
+  virtual std::uint32_t progress_every() const noexcept = 0;
+};
+
+// How a server reaches its seven nodes (DDS in the cluster).
+class ServerPort {
+ public:
+  ServerPort() = default;
+  ServerPort(const ServerPort&) = delete;
+  ServerPort& operator=(const ServerPort&) = delete;
+  virtual ~ServerPort() = default;
+  // Sends the stage's outputs of tick k to the nodes in `to` (again when they are late).
+  virtual void send(std::uint32_t k, const NodeSet& to) noexcept = 0;
+  // Takes the waiting inputs. Those that count for tick k (lockstep: of tick k; realtime:
+  // of tick k or before) from an expected node that has not arrived go to the stage, and
+  // the node arrives at the barrier.
+  virtual void receive(std::uint32_t k, TickBarrier& barrier, bool realtime) noexcept = 0;
+  // Blocks until an input or a control sample may have arrived, or `timeout` passes.
+  virtual void wait(std::chrono::microseconds timeout) noexcept = 0;
+  // Takes control samples: appends run-time faults; true once STOP or a signal came.
+  virtual bool poll_control(std::vector<scenario::Fault>& runtime_faults) = 0;
+  // Reports that tick k has been reached (the launcher applies process faults by it).
+  virtual void progress(std::uint32_t k) noexcept = 0;
+};
+
+struct ServerLimits {
+  std::chrono::milliseconds deadline{2000};          // for nodes that were here last tick
+  std::chrono::milliseconds rejoin_deadline{30000};  // when only rejoining nodes are missing
+  std::chrono::milliseconds resend_every{100};       // re-send the tick's outputs to the missing
+};
+
+class LockstepServer {
+ public:
+  LockstepServer(const scenario::Scenario& s, Stage& stage);
+
+  std::uint32_t total_ticks() const noexcept { return total_ticks_; }
+  double t_of(std::uint32_t k) const noexcept { return static_cast<double>(k) * tick_s_; }
+  std::uint64_t deadline_misses() const noexcept { return deadline_misses_; }
+
+  // The two halves of tick k, for a caller that hands the stage its inputs itself (the
+  // in-process mode): the faults due, attendance and the stage's begin; then, with who
+  // answered, attendance settles and the stage ends the tick.
+  Attendance::Roll begin_tick(std::uint32_t k);
+  void end_tick(std::uint32_t k, const NodeSet& arrived, const NodeSet& missing, bool realtime = false);
+
+  // A fault that arrived at run time (`hannibal inject`); applied at its time t.
+  void add_fault(const scenario::Fault& fault);
+
+  // The whole run over `port`, in the scenario's mode. False if stopped before the end.
+  bool run(ServerPort& port);
+
+ private:
+  enum class Wait { complete, timed_out, stopped };
+  bool run_lockstep(ServerPort& port);
+  bool run_realtime(ServerPort& port);
+  Wait wait_for_barrier(ServerPort& port, std::uint32_t k, const NodeSet& rejoining);
+  bool poll(ServerPort& port);
+  void apply_due(double t);
+
+  Stage& stage_;
+  scenario::Mode mode_;
+  double tick_s_;
+  double realtime_factor_;
+  std::uint32_t total_ticks_;
+  ServerLimits limits_;
+  Attendance attendance_;
+  TickBarrier barrier_;
+  std::vector<scenario::Fault> scheduled_;  // the scenario's faults of this stage, by time
+  std::size_t next_scheduled_ = 0;
+  std::vector<scenario::Fault> runtime_;
+  std::vector<scenario::Fault> incoming_;
+  std::uint64_t deadline_misses_ = 0;
+  bool stopped_ = false;
+};
+
+}  // namespace hannibal::lockstep

@@ -1,0 +1,38 @@
+#include "hannibal/lockstep/attendance.hpp"
+
+#include <spdlog/spdlog.h>
+
+namespace hannibal::lockstep {
+
+bool Attendance::away_by_schedule(model::NodeId node, double t) const {
+  return scenario::is_away(windows_, model::process_name(node), t);
+}
+
+Attendance::Roll Attendance::begin(double t) {
+  Roll roll;
+  for (std::size_t n = 0; n < model::kNodeCount; ++n) {
+    const bool away = away_by_schedule(static_cast<model::NodeId>(n), t);
+    if (!away && was_away_[n]) {
+      roll.rejoining.set(n);
+      deadline_absent_.reset(n);
+    }
+    was_away_[n] = away;
+    if (!away && !deadline_absent_[n]) roll.expected.set(n);
+  }
+  return roll;
+}
+
+std::uint64_t Attendance::settle(const NodeSet& arrived, const NodeSet& missing, std::uint32_t tick, double t) {
+  std::uint64_t misses = 0;
+  for (std::size_t n = 0; n < model::kNodeCount; ++n) {
+    if (arrived[n]) deadline_absent_.reset(n);
+    if (!missing[n]) continue;
+    deadline_absent_.set(n);
+    ++misses;
+    spdlog::warn("tick {} (t={:.2f}): {} missed its deadline; declared absent", tick, t,
+                 model::node_name(static_cast<model::NodeId>(n)));
+  }
+  return misses;
+}
+
+}  // namespace hannibal::lockstep

@@ -1,0 +1,137 @@
+#include "hannibal/lockstep/server.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+
+namespace hannibal::lockstep {
+
+namespace {
+constexpr double kTimeEps = 1e-9;  // fault times are compared at tick times
+using Clock = std::chrono::steady_clock;
+}  // namespace
+
+LockstepServer::LockstepServer(const scenario::Scenario& s, Stage& stage)
+    : stage_(stage),
+      mode_(s.mode),
+      tick_s_(s.controller.tick_ms / 1000.0),
+      realtime_factor_(s.lockstep.realtime_factor),
+      total_ticks_(static_cast<std::uint32_t>(std::llround(s.duration_s / tick_s_))),
+      limits_{.deadline = std::chrono::milliseconds(std::llround(s.lockstep.deadline_ms))},
+      attendance_(scenario::absence_windows(s)) {
+  for (const scenario::Fault& f : s.faults) {
+    if (stage_.owns(f)) scheduled_.push_back(f);  // the scenario keeps them sorted by time
+  }
+}
+
+void LockstepServer::add_fault(const scenario::Fault& fault) {
+  if (!stage_.owns(fault)) return;
+  spdlog::info("run-time {} fault for {} at t={:.3f} received", scenario::to_string(fault.action), fault.target, fault.t);
+  runtime_.push_back(fault);
+}
+
+void LockstepServer::apply_due(double t) {
+  while (next_scheduled_ < scheduled_.size() && scheduled_[next_scheduled_].t <= t + kTimeEps) {
+    const scenario::Fault& f = scheduled_[next_scheduled_++];
+    const bool ok = stage_.apply(f);
+    spdlog::info("t={:.3f}: {} fault on {} {}", t, scenario::to_string(f.action), f.target, ok ? "applied" : "NOT applied");
+  }
+  for (auto it = runtime_.begin(); it != runtime_.end();) {
+    if (it->t > t + kTimeEps) {
+      ++it;
+      continue;
+    }
+    const bool ok = stage_.apply(*it);
+    spdlog::info("t={:.3f}: run-time {} fault on {} {}", t, scenario::to_string(it->action), it->target,
+                 ok ? "applied" : "NOT applied");
+    it = runtime_.erase(it);
+  }
+}
+
+Attendance::Roll LockstepServer::begin_tick(std::uint32_t k) {
+  const double t = t_of(k);
+  apply_due(t);
+  const Attendance::Roll roll = attendance_.begin(t);
+  barrier_.begin(k, roll.expected);
+  stage_.begin_tick(k, t, roll.expected);
+  return roll;
+}
+
+void LockstepServer::end_tick(std::uint32_t k, const NodeSet& arrived, const NodeSet& missing, bool realtime) {
+  const double t = t_of(k);
+  if (realtime) {
+    // Realtime has no barrier: a late node is counted, and absent for this tick only.
+    deadline_misses_ += missing.count();
+  } else {
+    deadline_misses_ += attendance_.settle(arrived, missing, k, t);
+  }
+  stage_.end_tick(k, t, arrived, k >= total_ticks_);
+}
+
+bool LockstepServer::poll(ServerPort& port) {
+  incoming_.clear();
+  if (port.poll_control(incoming_)) stopped_ = true;
+  for (const scenario::Fault& f : incoming_) add_fault(f);
+  return stopped_;
+}
+
+LockstepServer::Wait LockstepServer::wait_for_barrier(ServerPort& port, std::uint32_t k, const NodeSet& rejoining) {
+  const auto started = Clock::now();
+  auto last_resend = started;
+  port.receive(k, barrier_, false);
+  while (!barrier_.complete()) {
+    port.wait(std::chrono::milliseconds(20));
+    if (poll(port)) return Wait::stopped;
+    port.receive(k, barrier_, false);
+    if (barrier_.complete()) break;
+    const auto now = Clock::now();
+    const NodeSet missing = barrier_.missing();
+    const bool only_rejoiners = (missing & ~rejoining).none();
+    if (now - started > (only_rejoiners ? limits_.rejoin_deadline : limits_.deadline)) return Wait::timed_out;
+    if (now - last_resend > limits_.resend_every) {
+      port.send(k, missing);  // a rejoining node may have missed the first copy
+      last_resend = now;
+    }
+  }
+  return Wait::complete;
+}
+
+bool LockstepServer::run(ServerPort& port) {
+  return mode_ == scenario::Mode::lockstep ? run_lockstep(port) : run_realtime(port);
+}
+
+bool LockstepServer::run_lockstep(ServerPort& port) {
+  for (std::uint32_t k = 0; k <= total_ticks_; ++k) {
+    if (poll(port)) return false;
+    const Attendance::Roll roll = begin_tick(k);
+    // The launcher restarts/resumes a node when our progress reaches the fault time; tell
+    // it we are at tick k now, or it waits for a report that only comes after the barrier.
+    if (roll.rejoining.any()) port.progress(k);
+    port.send(k, NodeSet().set());
+    if (wait_for_barrier(port, k, roll.rejoining) == Wait::stopped) return false;
+    end_tick(k, barrier_.arrived(), barrier_.missing());
+    if (k % stage_.progress_every() == 0) port.progress(k);
+  }
+  return true;
+}
+
+bool LockstepServer::run_realtime(ServerPort& port) {
+  const auto wall_start = Clock::now();
+  for (std::uint32_t k = 0; k <= total_ticks_; ++k) {
+    if (poll(port)) return false;
+    begin_tick(k);
+    port.send(k, NodeSet().set());
+    const auto tick_end = wall_start + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(t_of(k + 1) / realtime_factor_));
+    for (auto now = Clock::now(); now < tick_end; now = Clock::now()) {
+      port.wait(std::chrono::duration_cast<std::chrono::microseconds>(tick_end - now));
+      if (poll(port)) return false;
+      port.receive(k, barrier_, true);
+    }
+    end_tick(k, barrier_.arrived(), barrier_.missing(), true);
+    if (k % stage_.progress_every() == 0) port.progress(k);
+  }
+  return true;
+}
+
+}  // namespace hannibal::lockstep

@@ -1,0 +1,67 @@
+// Physics as a stage of the one tick loop (lockstep/server.hpp): per tick k it offers the
+// sensor frames of tick k, takes the seven commands of tick k, records the telemetry row of
+// tick k, and steps the world to t(k+1). The physics process runs it over DDS, the
+// in-process mode directly; both therefore compute the same bytes.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <memory>
+
+#include "hannibal/lockstep/server.hpp"
+#include "hannibal/model/node.hpp"
+#include "hannibal/physics_server/telemetry_csv.hpp"
+#include "hannibal/physics_server/world.hpp"
+#include "hannibal/scenario/scenario.hpp"
+
+namespace hannibal::physics {
+
+// What a leg's controller reports beside its servo command, for the telemetry row.
+struct LegReport {
+  int clock = 0;          // oscillator clock 1..M (0 while standing)
+  bool recovery = false;  // recovery phase excited (figure 10 waveform)
+};
+
+class PhysicsStage final : public lockstep::Stage {
+ public:
+  // With an empty run_dir nothing is written.
+  PhysicsStage(const scenario::Scenario& s, std::filesystem::path run_dir);
+
+  World& world() noexcept { return world_; }
+  const World& world() const noexcept { return world_; }
+  // Opens telemetry.csv (the process does so once its peers are matched).
+  void open_files();
+
+  // Outputs of the current tick (read after begin_tick).
+  const LegSensors& leg_sensors(int leg) const noexcept { return leg_sensors_[static_cast<std::size_t>(leg)]; }
+  const BodySensors& body_sensors() const noexcept { return body_sensors_; }
+  // Inputs of the current tick.
+  CommandStatus accept_leg(model::NodeId node, const LegCommand& cmd, const LegReport& report) noexcept;
+  CommandStatus accept_body(const BodyCommand& cmd, int stages_per_period) noexcept;
+
+  double distance() const noexcept { return last_x_; }
+  // Closes telemetry and writes physics_stats.json.
+  void finish(bool complete, double wall_s, std::uint64_t deadline_misses, std::string_view hosting = {});
+
+  bool owns(const scenario::Fault& fault) const noexcept override;
+  bool apply(const scenario::Fault& fault) noexcept override;
+  void begin_tick(std::uint32_t k, double t, const lockstep::NodeSet& expected) noexcept override;
+  void end_tick(std::uint32_t k, double t, const lockstep::NodeSet& present, bool last) noexcept override;
+  std::uint32_t progress_every() const noexcept override { return 10; }
+
+ private:
+  void log_rejected(std::uint32_t k, std::string_view who, CommandStatus st) noexcept;
+
+  World world_;
+  std::filesystem::path run_dir_;
+  double tick_s_;
+  std::unique_ptr<TelemetryCsv> telemetry_;
+  std::array<LegSensors, model::kNumLegs> leg_sensors_{};
+  BodySensors body_sensors_{};
+  ControllerState controllers_;
+  std::uint32_t tick_ = 0;
+  int rejected_logged_ = 0;
+  double last_x_ = 0.0;
+};
+
+}  // namespace hannibal::physics

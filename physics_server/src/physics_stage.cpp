@@ -1,0 +1,90 @@
+#include "hannibal/physics_server/physics_stage.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+namespace hannibal::physics {
+
+namespace {
+// The World keeps the body's servo after the six legs.
+int world_node(std::size_t node) { return node == model::kBodyNode ? kBodyNode : static_cast<int>(node) - 1; }
+}  // namespace
+
+PhysicsStage::PhysicsStage(const scenario::Scenario& s, std::filesystem::path run_dir)
+    : world_(model::kHannibal, s.physics, s.terrain, s.seed),
+      run_dir_(std::move(run_dir)),
+      tick_s_(s.controller.tick_ms / 1000.0) {}
+
+void PhysicsStage::open_files() {
+  if (!run_dir_.empty()) telemetry_ = std::make_unique<TelemetryCsv>(run_dir_ / "telemetry.csv");
+}
+
+bool PhysicsStage::owns(const scenario::Fault& f) const noexcept {
+  return f.action == scenario::FaultAction::sensor || f.action == scenario::FaultAction::joint;
+}
+
+bool PhysicsStage::apply(const scenario::Fault& f) noexcept {
+  try {
+    return world_.apply_fault(f);
+  } catch (const std::exception& e) {
+    spdlog::error("{} fault on {}: {}", scenario::to_string(f.action), f.target, e.what());
+    return false;
+  }
+}
+
+void PhysicsStage::begin_tick(std::uint32_t k, double /*t*/, const lockstep::NodeSet& /*expected*/) noexcept {
+  tick_ = k;
+  for (int leg = 0; leg < model::kNumLegs; ++leg) leg_sensors_[static_cast<std::size_t>(leg)] = world_.leg_sensors(leg);
+  body_sensors_ = world_.body_sensors();
+}
+
+void PhysicsStage::log_rejected(std::uint32_t k, std::string_view who, CommandStatus st) noexcept {
+  if (st != CommandStatus::accepted && rejected_logged_++ < 20) {
+    spdlog::warn("tick {}: {} command rejected: {}", k, who, to_string(st));
+  }
+}
+
+CommandStatus PhysicsStage::accept_leg(model::NodeId node, const LegCommand& cmd, const LegReport& report) noexcept {
+  const auto leg = model::leg_index(node);
+  if (!leg) return CommandStatus::bad_node;
+  const CommandStatus st = world_.set_leg_command(*leg, cmd);
+  log_rejected(tick_, model::node_name(node), st);
+  controllers_.clock[static_cast<std::size_t>(*leg)] = report.clock;
+  controllers_.recovery[static_cast<std::size_t>(*leg)] = report.recovery;
+  return st;
+}
+
+CommandStatus PhysicsStage::accept_body(const BodyCommand& cmd, int stages_per_period) noexcept {
+  const CommandStatus st = world_.set_body_command(cmd);
+  log_rejected(tick_, "body", st);
+  controllers_.stages = stages_per_period;
+  return st;
+}
+
+void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeSet& present, bool last) noexcept {
+  for (std::size_t n = 0; n < model::kNodeCount; ++n) world_.set_node_absent(world_node(n), !present[n]);
+  const Telemetry tel = world_.telemetry();
+  controllers_.present_mask = static_cast<unsigned>(present.to_ulong());
+  if (telemetry_) telemetry_->write(t, tel, controllers_);
+  last_x_ = tel.x;
+  if (!last) world_.step_tick(tick_s_);
+}
+
+void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_misses, std::string_view hosting) {
+  telemetry_.reset();
+  if (run_dir_.empty()) return;
+  nlohmann::json stats = {{"complete", complete},
+                          {"ticks", world_.ticks()},
+                          {"physics_steps", world_.physics_steps()},
+                          {"sim_time_s", world_.sim_time()},
+                          {"wall_time_s", wall_s},
+                          {"deadline_misses", deadline_misses},
+                          {"rejected_commands", world_.rejected_commands()}};
+  if (!hosting.empty()) stats["hosting"] = hosting;
+  std::ofstream(run_dir_ / "physics_stats.json") << stats.dump(2) << "\n";
+}
+
+}  // namespace hannibal::physics

@@ -1,0 +1,127 @@
+// Fault <-> RunControl conversion (cluster/control.hpp): what `hannibal inject` sends is
+// what physics and the bus apply, and a sample with values outside their range is
+// rejected, never cast and used.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "hannibal/cluster/control.hpp"
+#include "hannibal/cluster/types.hpp"
+
+namespace {
+
+namespace cl = hannibal::cluster;
+namespace sc = hannibal::scenario;
+
+sc::Fault fault(sc::FaultAction a, const char* target, double t = 1.5) {
+  sc::Fault f;
+  f.action = a;
+  f.target = target;
+  f.t = t;
+  return f;
+}
+
+TEST(Control, SensorFaultRoundTrip) {
+  sc::Fault f = fault(sc::FaultAction::sensor, "L2");
+  f.sensor_kind = sc::SensorFaultKind::bias;
+  f.channel = "ankle";
+  f.value = 0.25;
+  const auto samples = cl::to_control(f);
+  ASSERT_EQ(samples.size(), 1U);
+  EXPECT_EQ(samples[0].target, 2);
+  const auto back = cl::physics_fault(samples[0]);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->action, sc::FaultAction::sensor);
+  EXPECT_EQ(back->target, "L2");
+  EXPECT_EQ(back->sensor_kind, sc::SensorFaultKind::bias);
+  EXPECT_EQ(back->channel, "ankle");
+  EXPECT_DOUBLE_EQ(back->value, 0.25);
+  EXPECT_DOUBLE_EQ(back->t, 1.5);
+  EXPECT_FALSE(cl::bus_fault(samples[0]));
+}
+
+TEST(Control, JointFaultRoundTrip) {
+  sc::Fault f = fault(sc::FaultAction::joint, "body");
+  f.joint_kind = sc::JointFaultKind::limp;
+  f.joint = sc::JointId::spine;
+  const auto back = cl::physics_fault(cl::to_control(f).at(0));
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->target, "body");
+  EXPECT_EQ(back->joint_kind, sc::JointFaultKind::limp);
+  EXPECT_EQ(back->joint, sc::JointId::spine);
+}
+
+TEST(Control, BusFaultOneSamplePerKnob) {
+  sc::Fault f = fault(sc::FaultAction::bus, "");
+  f.bus_loss = 0.3;
+  f.bus_latency_ms = 20.0;
+  const auto samples = cl::to_control(f);
+  ASSERT_EQ(samples.size(), 2U);
+  const auto a = cl::bus_fault(samples[0]);
+  const auto b = cl::bus_fault(samples[1]);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->bus_loss.value_or(-1), 0.3);
+  EXPECT_EQ(b->bus_latency_ms.value_or(-1), 20.0);
+  EXPECT_FALSE(cl::physics_fault(samples[0]));
+}
+
+TEST(Control, PartitionAndHealUseProcessNames) {
+  const auto p = cl::bus_fault(cl::to_control(fault(sc::FaultAction::partition, "leg_R3")).at(0));
+  const auto h = cl::bus_fault(cl::to_control(fault(sc::FaultAction::heal, "leg_R3")).at(0));
+  ASSERT_TRUE(p && h);
+  EXPECT_EQ(p->action, sc::FaultAction::partition);
+  EXPECT_EQ(p->target, "leg_R3");
+  EXPECT_EQ(h->action, sc::FaultAction::heal);
+}
+
+TEST(Control, ProcessFaultsAreTheLaunchers) {
+  EXPECT_THROW(cl::to_control(fault(sc::FaultAction::kill, "leg_L1")), std::invalid_argument);
+}
+
+TEST(Control, OutOfRangeSamplesAreRejected) {
+  sc::Fault f = fault(sc::FaultAction::joint, "L1");
+  hannibal_msg_RunControl c = cl::to_control(f).at(0);
+  c.ivalue = 7;  // no such joint fault kind
+  EXPECT_FALSE(cl::physics_fault(c));
+  c = cl::to_control(f).at(0);
+  c.ivalue2 = -1;  // no such joint
+  EXPECT_FALSE(cl::physics_fault(c));
+  c = cl::to_control(f).at(0);
+  c.target = 42;  // no such node
+  EXPECT_FALSE(cl::physics_fault(c));
+  c = cl::to_control(f).at(0);
+  c.t = std::nan("");
+  EXPECT_FALSE(cl::physics_fault(c));
+
+  sc::Fault s = fault(sc::FaultAction::sensor, "L1");
+  c = cl::to_control(s).at(0);
+  std::memset(c.text, 'x', sizeof c.text);  // no terminator
+  EXPECT_FALSE(cl::physics_fault(c));
+  c = cl::to_control(s).at(0);
+  c.ivalue = 99;
+  EXPECT_FALSE(cl::physics_fault(c));
+
+  c = cl::to_control(fault(sc::FaultAction::partition, "body")).at(0);
+  c.ivalue = 2;
+  EXPECT_FALSE(cl::bus_fault(c));
+  sc::Fault b = fault(sc::FaultAction::bus, "");
+  b.bus_loss = 0.1;
+  c = cl::to_control(b).at(0);
+  c.fvalue = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(cl::bus_fault(c));
+  std::strcpy(c.text, "no_such_knob");
+  c.fvalue = 1.0;
+  EXPECT_FALSE(cl::bus_fault(c));
+}
+
+TEST(Topics, OnePerNodeAndStream) {
+  EXPECT_EQ(cl::topics::leg_sensors(1), "hannibal_sensors_L1");
+  EXPECT_EQ(cl::topics::body_sensors(), "hannibal_sensors_body");
+  EXPECT_EQ(cl::topics::leg_command(6), "hannibal_command_R3");
+  EXPECT_EQ(cl::topics::bus_transmit(0), "hannibal_bus_tx_body");
+  EXPECT_EQ(cl::topics::bus_delivery(4), "hannibal_bus_rx_R1");
+}
+
+}  // namespace

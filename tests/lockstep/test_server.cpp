@@ -1,0 +1,203 @@
+// The one tick loop (lockstep/server.hpp) against a recording stage and a scripted port:
+// the order of a tick, faults at their exact tick, attendance (absence windows, rejoin,
+// deadline), resends, STOP, and realtime pacing.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+#include <string>
+#include <vector>
+
+#include "hannibal/lockstep/server.hpp"
+#include "hannibal/scenario/parse.hpp"
+
+namespace {
+
+namespace ls = hannibal::lockstep;
+namespace sc = hannibal::scenario;
+
+sc::Scenario scenario(const std::string& extra, const std::string& duration = "0.05") {
+  return sc::parse_scenario("name: t\nduration_s: " + duration + "\n" + extra, "test.yaml");
+}
+
+struct RecordingStage final : ls::Stage {
+  std::vector<std::string> log;
+  std::vector<ls::NodeSet> expected, present;
+  std::vector<std::pair<std::uint32_t, std::string>> applied;  // tick, target
+  std::uint32_t tick = 0;
+  bool owns(const sc::Fault& f) const noexcept override {
+    return f.action == sc::FaultAction::partition || f.action == sc::FaultAction::heal;
+  }
+  bool apply(const sc::Fault& f) noexcept override {
+    applied.emplace_back(tick, f.target);
+    return true;
+  }
+  void begin_tick(std::uint32_t k, double, const ls::NodeSet& e) noexcept override {
+    log.push_back("begin " + std::to_string(k));
+    expected.push_back(e);
+  }
+  void end_tick(std::uint32_t k, double, const ls::NodeSet& p, bool last) noexcept override {
+    log.push_back("end " + std::to_string(k) + (last ? " last" : ""));
+    tick = k + 1;  // faults due at t(k+1) are applied before the next begin_tick
+    present.push_back(p);
+  }
+  std::uint32_t progress_every() const noexcept override { return 2; }
+};
+
+// Every expected node answers at once, except those in `silent` (never) and `late` (after
+// the first resend).
+struct ScriptedPort final : ls::ServerPort {
+  ls::NodeSet silent, late;
+  std::vector<std::pair<std::uint32_t, ls::NodeSet>> sends;
+  std::vector<std::uint32_t> progress_ticks;
+  std::vector<sc::Fault> inject;
+  std::uint32_t stop_at_tick = UINT32_MAX;
+  std::uint32_t current = 0;
+  int sends_this_tick = 0;
+  void send(std::uint32_t k, const ls::NodeSet& to) noexcept override {
+    sends_this_tick = (k == current && !sends.empty()) ? sends_this_tick + 1 : 1;
+    current = k;
+    sends.emplace_back(k, to);
+  }
+  void receive(std::uint32_t k, ls::TickBarrier& b, bool) noexcept override {
+    for (std::size_t n = 0; n < 7; ++n) {
+      if (!b.expected(n) || silent[n] || (late[n] && sends_this_tick < 2)) continue;
+      b.arrive(n, k);
+    }
+  }
+  void wait(std::chrono::microseconds t) noexcept override {
+    std::this_thread::sleep_for(std::min<std::chrono::microseconds>(t, std::chrono::milliseconds(5)));
+  }
+  bool poll_control(std::vector<sc::Fault>& faults) override {
+    for (const auto& f : inject) faults.push_back(f);
+    inject.clear();
+    return current >= stop_at_tick;
+  }
+  void progress(std::uint32_t k) noexcept override { progress_ticks.push_back(k); }
+};
+
+TEST(LockstepServer, TickOrderAndLastTick) {
+  const sc::Scenario s = scenario("");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  ASSERT_EQ(server.total_ticks(), 5U);
+  EXPECT_TRUE(server.run(port));
+  ASSERT_EQ(stage.log.size(), 12U);  // ticks 0..5
+  EXPECT_EQ(stage.log[0], "begin 0");
+  EXPECT_EQ(stage.log[1], "end 0");
+  EXPECT_EQ(stage.log[11], "end 5 last");
+  for (const auto& p : stage.present) EXPECT_EQ(p.count(), 7U);
+  EXPECT_EQ(port.progress_ticks, (std::vector<std::uint32_t>{0, 2, 4}));
+  EXPECT_EQ(server.deadline_misses(), 0U);
+}
+
+TEST(LockstepServer, FaultsAtTheirExactTickAndOnlyTheStagesOwn) {
+  const sc::Scenario s = scenario(
+      "faults:\n  - {t: 0.02, partition: leg_L2}\n  - {t: 0.03, bus: {loss: 0.5}}\n  - {t: 0.04, heal: leg_L2}\n");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  ASSERT_TRUE(server.run(port));
+  ASSERT_EQ(stage.applied.size(), 2U);  // the bus fault is not this stage's
+  EXPECT_EQ(stage.applied[0], std::make_pair(2U, std::string("leg_L2")));
+  EXPECT_EQ(stage.applied[1], std::make_pair(4U, std::string("leg_L2")));
+}
+
+TEST(LockstepServer, RunTimeFaultAppliedAtItsTime) {
+  const sc::Scenario s = scenario("");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  sc::Fault f;
+  f.t = 0.03;
+  f.action = sc::FaultAction::partition;
+  f.target = "body";
+  port.inject.push_back(f);
+  ASSERT_TRUE(server.run(port));
+  ASSERT_EQ(stage.applied.size(), 1U);
+  EXPECT_EQ(stage.applied[0].first, 3U);
+}
+
+TEST(LockstepServer, AbsenceWindowsAreExactAndNotWaitedFor) {
+  const sc::Scenario s = scenario("faults:\n  - {t: 0.02, kill: leg_R1}\n  - {t: 0.04, restart: leg_R1}\n");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  ASSERT_TRUE(server.run(port));
+  const std::size_t r1 = 4;  // node id of R1
+  for (std::uint32_t k = 0; k <= 5; ++k) {
+    const bool away = k == 2 || k == 3;
+    EXPECT_EQ(stage.expected[k][r1], !away) << "tick " << k;
+    EXPECT_EQ(stage.present[k][r1], !away) << "tick " << k;
+  }
+  // The launcher is told the tick when a node rejoins (it restarts the process then).
+  EXPECT_NE(std::find(port.progress_ticks.begin(), port.progress_ticks.end(), 4U), port.progress_ticks.end());
+  EXPECT_EQ(server.deadline_misses(), 0U);
+}
+
+TEST(LockstepServer, SilentNodeMissesTheDeadlineAndIsAbsentUntilItAnswers) {
+  const sc::Scenario s = scenario("lockstep: {deadline_ms: 50}\n");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  port.silent.set(3);
+  ASSERT_TRUE(server.run(port));
+  EXPECT_EQ(server.deadline_misses(), 1U);  // waited for once, then declared absent
+  EXPECT_TRUE(stage.expected[0][3]);
+  EXPECT_FALSE(stage.present[0][3]);
+  for (std::size_t k = 1; k < stage.expected.size(); ++k) EXPECT_FALSE(stage.expected[k][3]) << k;
+}
+
+TEST(LockstepServer, LateNodeGetsTheTicksOutputsAgain) {
+  const sc::Scenario s = scenario("", "0.01");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  port.late.set(5);
+  ASSERT_TRUE(server.run(port));
+  // A resend goes to the missing node only, and it then arrives.
+  bool resent_to_5 = false;
+  for (const auto& [k, to] : port.sends) resent_to_5 = resent_to_5 || (to.count() == 1 && to[5]);
+  EXPECT_TRUE(resent_to_5);
+  EXPECT_TRUE(stage.present[0][5]);
+  EXPECT_EQ(server.deadline_misses(), 0U);
+}
+
+TEST(LockstepServer, StopEndsTheRunIncomplete) {
+  const sc::Scenario s = scenario("");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  port.stop_at_tick = 2;
+  EXPECT_FALSE(server.run(port));
+  EXPECT_LT(stage.log.size(), 12U);
+}
+
+TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {
+  const sc::Scenario s = scenario("mode: realtime\nlockstep: {realtime_factor: 1}\n");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  port.silent.set(2);
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(server.run(port));
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(wall, 0.059);  // six ticks of 10 ms, never ahead of the wall clock
+  EXPECT_EQ(server.deadline_misses(), 6U);
+  for (const auto& e : stage.expected) EXPECT_TRUE(e[2]);  // realtime never declares absence
+}
+
+TEST(Attendance, RejoiningNodeIsReported) {
+  const sc::Scenario s = scenario("faults:\n  - {t: 0.01, pause: body}\n  - {t: 0.03, resume: body}\n");
+  ls::Attendance a(sc::absence_windows(s));
+  EXPECT_TRUE(a.begin(0.0).expected[0]);
+  EXPECT_FALSE(a.begin(0.01).expected[0]);
+  EXPECT_FALSE(a.begin(0.02).expected[0]);
+  const ls::Attendance::Roll back = a.begin(0.03);
+  EXPECT_TRUE(back.expected[0]);
+  EXPECT_TRUE(back.rejoining[0]);
+}
+
+}  // namespace

@@ -1,5 +1,6 @@
-# The I²C bus model (DESIGN.md §5): pure C++, no DDS. The bus process main (DDS side)
-# lives with the transport work and links hannibal::bus_emulator.
+# The I²C bus model (bus_emulator/README.md; knobs: docs/contracts.md §5.5): pure C++, no
+# DDS. The bus process main (DDS side) lives with the transport work and links
+# hannibal::bus_emulator.
 hannibal_add_library(bus_emulator
   SOURCES src/types.cpp src/bus_model.cpp src/trace_csv.cpp src/stats_json.cpp src/run_files.cpp src/fault_schedule.cpp
   DEPS nlohmann_json::nlohmann_json)

@@ -1,4 +1,5 @@
-# Integration tests: real clusters started through `hannibal launch` (DESIGN.md §7, issue 7).
+# Integration tests: real clusters started through `hannibal launch` (docs/contracts.md
+# §2.2, §6; issue 7).
 # Each test writes under ${CMAKE_CURRENT_BINARY_DIR}/runs/<Suite>.<Test>; every cluster picks
 # its own free DDS domain on loopback, so the tests can run in parallel (ctest -j).
 hannibal_add_test(integration_test

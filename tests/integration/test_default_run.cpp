@@ -1,4 +1,4 @@
-// The default scenario end to end: exit 0, every file and summary key of DESIGN.md §7,
+// The default scenario end to end: exit 0, every file and summary key of docs/contracts.md §6,
 // telemetry and bus traces in the contract format; and runs/latest without --out.
 #include <regex>
 #include <set>

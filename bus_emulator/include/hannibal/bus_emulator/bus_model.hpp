@@ -1,7 +1,8 @@
 // The I²C bus model: one shared medium that serialises, arbitrates, throttles and
-// corrupts the frames of the seven nodes (DESIGN.md §5). Pure C++, no DDS, deterministic.
+// corrupts the frames of the seven nodes (bus_emulator/README.md; knobs:
+// docs/contracts.md §5.5). Pure C++, no DDS, deterministic.
 //
-// Lockstep use (DESIGN.md §4), tick k at t(k):
+// Lockstep use (docs/architecture.md §3.1), tick k at t(k):
 //
 //   BusModel bus(scenario.bus, {.seed = scenario.seed});
 //   for (k = 1; ...; ++k) {

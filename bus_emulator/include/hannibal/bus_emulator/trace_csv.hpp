@@ -1,4 +1,4 @@
-// bus.csv (DESIGN.md §7): one row per frame, columns
+// bus.csv (docs/contracts.md §6.5): one row per frame, columns
 //   t_queued,t_start,t_end,src,dst,wire,value,status
 // times in seconds with 9 decimals (exact: the model keeps integer ns), empty when the
 // message never reached the bus; src/dst as node names (body, L1..R3, all); status as

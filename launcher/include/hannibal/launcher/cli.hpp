@@ -3,7 +3,7 @@
 
 namespace hannibal::launcher {
 
-// Exit codes of the contract (DESIGN.md §7).
+// Exit codes of the contract (docs/contracts.md §3).
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitExpectationsFailed = 1;
 inline constexpr int kExitBadInput = 2;

@@ -1,5 +1,5 @@
 // The robot's one model description: every dimension, mass, joint range and limit of
-// Hannibal lives in RobotModel (defaults = the robot of paper §2 / DESIGN.md §3). The
+// Hannibal lives in RobotModel (defaults = the robot of paper §2, docs/glossary.md §2). The
 // physics server builds its multibody from it and the leg controllers compute their
 // joint targets from it, so both sides always agree. Conventions are in model/README.md.
 //
@@ -114,7 +114,7 @@ struct RobotModel {
   double shank_com_from_foot = 0.045;  // m, inner tube + foot COM measured up the leg from the foot
   double foot_diameter = 0.02;        // m (named parameter)
 
-  // Named gait parameters (DESIGN.md §3; tests and scenarios refer to them).
+  // Named gait parameters (paper §2, §6.1; tests and scenarios refer to them).
   double clearance = 0.10;    // h: body bottom above the ground, standing
   double stride = 0.10;       // |PEP - AEP|, along x
   double foot_reach = 0.10;   // m, nominal horizontal hip-to-foot distance, sideways

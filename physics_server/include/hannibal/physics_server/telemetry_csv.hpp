@@ -1,7 +1,8 @@
-// telemetry.csv (DESIGN.md §7): one row per tick — t, body x y z roll pitch yaw, and per
-// leg <leg>_phase (oscillator clock), <leg>_recovery (figure 10 waveform), <leg>_contact
-// (foot on the ground, from physics); then M (stages per period in force) and
-// present_mask (bit n set when controller node n answered this tick; 0 body, 1..6 legs).
+// telemetry.csv (docs/contracts.md §6.4): one row per tick — t, body x y z roll pitch
+// yaw, and per leg <leg>_phase (oscillator clock), <leg>_recovery (figure 10 waveform),
+// <leg>_contact (foot on the ground, from physics); then M (stages per period in force)
+// and present_mask (bit n set when controller node n answered this tick; 0 body, 1..6
+// legs).
 #pragma once
 
 #include <array>

@@ -65,7 +65,7 @@ struct CommandCounters {
   std::uint64_t rejected() const noexcept { return bad_node + not_finite + out_of_range; }
 };
 
-// Ground truth for the run directory, one row per tick (DESIGN.md §7).
+// Ground truth for the run directory, one row per tick (docs/contracts.md §6.4).
 struct Telemetry {
   double t = 0.0;  // sim time, s
   double x = 0.0, y = 0.0, z = 0.0;  // body centre, world frame, m

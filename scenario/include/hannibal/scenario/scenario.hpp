@@ -28,7 +28,7 @@ int stages_per_period(Gait g) noexcept;
 
 // The legs, in the order used everywhere (arrays, telemetry columns, IDL node ids 1..6).
 inline constexpr std::array<std::string_view, 6> kLegNames = {"L1", "L2", "L3", "R1", "R2", "R3"};
-// Process names, as in DESIGN.md §7.
+// Process names (docs/contracts.md §4).
 inline constexpr std::array<std::string_view, 9> kProcessNames = {
     "physics", "bus", "body", "leg_L1", "leg_L2", "leg_L3", "leg_R1", "leg_R2", "leg_R3"};
 bool is_process_name(std::string_view s) noexcept;

@@ -1,0 +1,42 @@
+// Internal to controller/: the AFSM types of Hannibal's network (paper §6), split into the
+// leg agents (leg_agents.cpp) and the body agents (body_agents.cpp), and the time helpers
+// they share. describe_network (hannibal_network.cpp) instantiates and wires them.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "hannibal/behavior/behavior.hpp"
+#include "hannibal/controller/hannibal_network.hpp"
+
+namespace hannibal::controller::agents {
+
+using Ns = std::int64_t;
+inline constexpr Ns kMs = 1'000'000;
+
+inline Ns ns(double s) { return static_cast<Ns>(std::llround(s * 1e9)); }
+// Times kept in AFSM variables (int32) are milliseconds: 24 days of range.
+inline std::int32_t to_ms(behavior::Duration t) { return static_cast<std::int32_t>(t.count() / kMs); }
+inline double ms_to_s(std::int32_t ms) { return static_cast<double>(ms) * 1e-3; }
+inline double now_s(const behavior::Api& api) { return static_cast<double>(api.now().count()) * 1e-9; }
+
+// Leg agents (leg_agents.cpp), one instance of each per leg.
+std::shared_ptr<behavior::AfsmType> make_stage_clock(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_oscillator();
+std::shared_ptr<behavior::AfsmType> make_ground_contact(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_lift(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_swing(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_step(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_support(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_servo(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_coupling();
+
+// Body agents (body_agents.cpp).
+std::shared_ptr<behavior::AfsmType> make_speed();
+std::shared_ptr<behavior::AfsmType> make_activate_phasing(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_broadcast_agent(const std::string& name);
+std::shared_ptr<behavior::AfsmType> make_spine_level(const ControllerParams& p);
+
+}  // namespace hannibal::controller::agents

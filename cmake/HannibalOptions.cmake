@@ -41,14 +41,15 @@ function(hannibal_add_executable name)
   target_link_libraries(${name} PRIVATE hannibal::warnings ${ARG_DEPS})
 endfunction()
 
-# hannibal_add_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s])
+# hannibal_add_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s] [TEST_PREFIX p])
+# TEST_PREFIX is prepended to every discovered test name (so that `ctest -R <folder>` finds them).
 function(hannibal_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT;TEST_PREFIX" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE hannibal::warnings GTest::gtest GTest::gtest_main ${ARG_DEPS})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${ARG_TEST_PREFIX}"
     PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
 endfunction()

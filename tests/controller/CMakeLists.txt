@@ -1,0 +1,7 @@
+# Hannibal's behaviour network: the figure-9 coupling table and every AFSM kind, driven
+# through built networks (one host's, or the whole robot's).
+hannibal_add_test(test_controller
+  SOURCES test_gaits.cpp test_leg_agents.cpp test_body_agents.cpp
+  DEPS hannibal::controller
+  LABELS controller
+  TEST_PREFIX "controller.")

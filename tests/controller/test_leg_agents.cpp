@@ -1,0 +1,568 @@
+// The leg agents (paper §6.1, figures 4, 5, 12), each driven through one leg's built
+// network: messages from the body and the other legs arrive as bus messages, the leg's
+// sensors as sensor inputs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "hannibal/model/kinematics.hpp"
+#include "rig.hpp"
+
+using namespace ctl_test;
+
+namespace {
+
+constexpr std::string_view kM = "body.speed.M";
+constexpr std::string_view kDirection = "body.direction.out";
+constexpr std::string_view kTurn = "body.turn.out";
+
+// Sets `leg`'s clock through another leg's coupling agent (a re-init message).
+void reinit(Rig& r, std::string_view leg, int clock) {
+  r.bus(std::string(leg == "L3" ? "L2" : "L3") + ".coupling_agent." + std::string(leg) + "clock",
+        static_cast<hb::Value>(clock));
+}
+
+std::string reg(std::string_view leg, std::string_view what) { return std::string(leg) + "." + std::string(what); }
+
+// Ticks (as times) at which the oscillator's advance input received a message in [0, until].
+std::vector<double> advances(Rig& r, std::string_view leg, double until) {
+  std::vector<double> at;
+  while (r.t() < until - 1e-9 || r.ctx().tick() == 0) {
+    r.step();
+    if (::testing::Test::HasFatalFailure()) break;
+    if (r.received(reg(leg, "oscillator.advance"))) at.push_back(r.t());
+  }
+  return at;
+}
+
+// A readable test name for a leg, a direction and a turn: "L1_forward_turn_m25".
+std::string case_name(std::string_view leg, int direction, double turn) {
+  const int percent = static_cast<int>(std::lround(std::abs(turn) * 100));
+  return std::string(leg) + (direction < 0 ? "_backward" : "_forward") + "_turn_" + (turn < 0 ? "m" : "p") +
+         std::to_string(percent);
+}
+
+}  // namespace
+
+// ---- stage_clock -----------------------------------------------------------------------
+
+// The two loops of a leg's network are closed by one-tick delays, and only those: the
+// timing every other test here relies on.
+TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
+  for (std::string_view leg : hc::kLegHosts) {
+    const hb::Network net = hc::build_for_host({}, leg);
+    const std::string l(leg);
+    EXPECT_EQ(net.delayed_connections(), (std::vector<std::string>{l + ".oscillator.clock -> " + l + ".coupling_agent.own_clock",
+                                                                   l + ".stage_clock.advance -> " + l + ".oscillator.advance"}))
+        << leg;
+  }
+}
+
+TEST(StageClock, AdvancesAtEveryMultipleOfTheStage) {
+  for (double stage : {0.6, 0.3}) {
+    hc::ControllerParams p;
+    p.stage_s = stage;
+    Rig r = leg_rig("L2", p);
+    const std::vector<double> at = advances(r, "L2", 4 * stage + 0.05);
+    ASSERT_EQ(at.size(), 4u) << "stage " << stage;
+    for (std::size_t k = 0; k < at.size(); ++k) {
+      EXPECT_NEAR(at[k], after_boundary(static_cast<double>(k + 1) * stage, p), 1e-9) << "stage " << stage;
+    }
+  }
+}
+
+TEST(StageClock, HoldInhibitsOneBoundary) {
+  Rig r = leg_rig("L1");
+  r.run_to(0.57);
+  r.bus("R3.step.hold", 1);  // another leg's step agent, at t = 0.58
+  std::vector<double> at = advances(r, "L1", 1.85);
+  ASSERT_EQ(at.size(), 2u);
+  EXPECT_NEAR(at[0], after_boundary(1.2), 1e-9) << "the boundary at 0.6 is held";
+  EXPECT_NEAR(at[1], after_boundary(1.8), 1e-9);
+}
+
+TEST(StageClock, HoldLastsHoldPeriod) {
+  hc::ControllerParams p;
+  Rig r = leg_rig("L1", p);
+  // A hold at 0.6 - hold_period_s no longer covers the boundary; one a tick later does.
+  r.run_to(0.6 - p.hold_period_s - p.tick_s);
+  r.bus("L2.step.hold", 1);
+  std::vector<double> at = advances(r, "L1", 0.65);
+  ASSERT_EQ(at.size(), 1u);
+  EXPECT_NEAR(at[0], after_boundary(0.6, p), 1e-9);
+
+  Rig held = leg_rig("L1", p);
+  held.run_to(0.6 - p.hold_period_s);
+  held.bus("L2.step.hold", 1);
+  EXPECT_TRUE(advances(held, "L1", 0.65).empty());
+}
+
+// ---- oscillator ------------------------------------------------------------------------
+
+TEST(Oscillator, AnnouncesItselfOnStart) {
+  Rig r = leg_rig("R2");
+  r.step();
+  EXPECT_EQ(r.sent("R2.oscillator.hello"), hb::Value{1});
+  r.step();
+  EXPECT_FALSE(r.sent("R2.oscillator.hello"));
+}
+
+TEST(Oscillator, CountsOneToMOnTheCommonClock) {
+  Rig r = leg_rig("L1");
+  r.bus(kM, 6);
+  r.run_to(0.6);
+  EXPECT_EQ(r.value("L1.clock"), 0) << "no clock before a re-init: the leg stands";
+  r.run_to(0.7);
+  reinit(r, "L1", 5);
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 5);
+  const std::vector<int> expected = {6, 1, 2, 3, 4, 5, 6, 1};
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    const double boundary = 1.2 + 0.6 * static_cast<double>(k);
+    r.run_to(boundary);
+    EXPECT_EQ(r.value("L1.clock"), k == 0 ? 5 : expected[k - 1]);
+    r.step();
+    EXPECT_EQ(r.value("L1.clock"), expected[k]) << "t=" << r.t();
+    // Entering stage 1 is reported to the activate-phasing agent, once a period.
+    EXPECT_EQ(r.sent("L1.oscillator.stage1").has_value(), expected[k] == 1) << "t=" << r.t();
+  }
+}
+
+TEST(Oscillator, ReinitIsClampedAndNewMReTimes) {
+  Rig r = leg_rig("L1");
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "L1", 9);
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 4) << "a re-init beyond M is clamped to M";
+  reinit(r, "L1", 1);
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 1);
+  EXPECT_TRUE(r.sent("L1.oscillator.stage1"));
+  r.bus(kM, 12);  // a slower gait: more stages per period
+  r.run_to(after_boundary(3.0));
+  EXPECT_EQ(r.value("L1.clock"), 6) << "five boundaries after 1 under M=12";
+  r.bus(kM, 0);  // stand
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 0);
+  r.run_to(4.3);
+  EXPECT_EQ(r.value("L1.clock"), 0) << "a standing oscillator does not advance";
+  reinit(r, "L1", 2);
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 0) << "re-inits are ignored while standing";
+}
+
+// ---- ground_contact --------------------------------------------------------------------
+
+TEST(GroundContact, AnkleOrLoadWithHysteresis) {
+  hc::ControllerParams p;
+  Rig r(hc::build_for_host(p, "R1"), p);
+  const std::string ankle_s = hc::names::leg_sensor("R1", "ankle");
+  const std::string load_s = hc::names::leg_sensor("R1", "load");
+  auto feed = [&](double ankle_m, double load_n) {
+    r.hold_sensor(ankle_s, ankle(ankle_m));
+    r.hold_sensor(load_s, load(load_n));
+    r.step();
+  };
+  const double on_load = p.contact_load_n, on_ankle = p.contact_ankle_m;
+  feed(0.0, 0.0);
+  EXPECT_TRUE(r.received("R1.step.contact")) << "the first reading is always reported";
+  EXPECT_EQ(r.value("R1.step.contact"), 0);
+  feed(0.0, 0.9 * on_load);
+  EXPECT_FALSE(r.received("R1.step.contact")) << "only changes are reported";
+  feed(0.0, 1.1 * on_load);
+  EXPECT_TRUE(r.received("R1.step.contact"));
+  EXPECT_EQ(r.value("R1.step.contact"), 1);
+  feed(0.0, 0.6 * on_load);  // above half the threshold: still in contact
+  EXPECT_FALSE(r.received("R1.step.contact"));
+  feed(0.0, 0.4 * on_load);
+  EXPECT_EQ(r.value("R1.step.contact"), 0);
+  EXPECT_TRUE(r.received("R1.step.contact"));
+  feed(1.2 * on_ankle, 0.0);  // the ankle alone is enough
+  EXPECT_EQ(r.value("R1.step.contact"), 1);
+  feed(0.6 * on_ankle, 0.0);
+  EXPECT_EQ(r.value("R1.step.contact"), 1);
+  feed(0.4 * on_ankle, 0.4 * on_load);
+  EXPECT_EQ(r.value("R1.step.contact"), 0);
+  feed(0.9 * on_ankle, 0.9 * on_load);
+  EXPECT_EQ(r.value("R1.step.contact"), 0) << "neither above its threshold";
+}
+
+// ---- lift ------------------------------------------------------------------------------
+
+TEST(Lift, RaisesTheFootInStageOne) {
+  hc::ControllerParams p;
+  Rig r = leg_rig("L2", p);
+  r.bus(kM, 6);
+  r.step();
+  reinit(r, "L2", 6);
+  r.run_to(0.6);
+  EXPECT_EQ(r.value("L2.servo.height"), 0);
+  r.step();
+  ASSERT_EQ(r.value("L2.clock"), 1);
+  // The rise is timed from the boundary of the common clock.
+  const double u = p.tick_s / (0.4 * p.stage_s);
+  EXPECT_EQ(r.value("L2.servo.height"), pos(p.model.step_height * u * u * (3 - 2 * u))) << "smooth start";
+  const double rise_s = 0.4 * p.stage_s;
+  r.run_to(0.6 + rise_s / 2);
+  EXPECT_EQ(r.value("L2.servo.height"), pos(p.model.step_height / 2));
+  hb::Value last = r.value("L2.servo.height");
+  while (r.t() < 1.19 - 1e-9) {
+    r.step();
+    EXPECT_GE(r.value("L2.servo.height"), last) << "t=" << r.t();
+    last = r.value("L2.servo.height");
+    if (r.t() >= 0.6 + rise_s - 1e-9) {
+      EXPECT_EQ(last, pos(p.model.step_height)) << "t=" << r.t();
+    }
+  }
+}
+
+// ---- swing -----------------------------------------------------------------------------
+
+struct SwingCase {
+  std::string_view leg;
+  int direction;
+  double turn;
+  double aep_in_half_strides;  // expected AEP / (stride/2)
+};
+
+void PrintTo(const SwingCase& c, std::ostream* os) { *os << case_name(c.leg, c.direction, c.turn); }
+
+class Swing : public ::testing::TestWithParam<SwingCase> {};
+
+TEST_P(Swing, CarriesTheFootToTheAepInStagesOneAndTwo) {
+  const SwingCase c = GetParam();
+  hc::ControllerParams p;
+  Rig r = leg_rig(c.leg, p);
+  const double aep = c.aep_in_half_strides * p.stride_m / 2;
+  const double x0 = -0.8 * aep + 0.01;  // where the power stroke left the foot
+  r.hold_sensor(hc::names::leg_sensor(c.leg, "swing_pos"), angle(hannibal::model::swing_for_offset(p.model, x0)));
+  r.bus(kM, 6);
+  r.bus(kDirection, static_cast<hb::Value>(c.direction));
+  r.bus(kTurn, hc::to_value(c.turn, hc::units::kTurn));
+  r.step();
+  reinit(r, c.leg, 6);
+  r.run_to(after_boundary(0.6));
+  ASSERT_EQ(r.value(reg(c.leg, "clock")), 1);
+  // The start is the measured position, as the servo sees it.
+  const double measured = hannibal::model::offset_for_swing(p.model, r.value(reg(c.leg, "swing.swing_pos")) * hc::units::kAngle);
+  EXPECT_NEAR(r.value(reg(c.leg, "servo.x")), pos(measured), 1);
+  EXPECT_NEAR(measured, x0, 1e-3);
+  r.run_to(0.6 + 0.85 * p.stage_s);  // half of the 1.7-stage swing
+  EXPECT_NEAR(r.value(reg(c.leg, "servo.x")), pos((measured + aep) / 2), 1);
+  r.run_to(0.6 + 1.7 * p.stage_s);
+  EXPECT_EQ(r.value(reg(c.leg, "servo.x")), pos(aep));
+  r.run_to(1.8);
+  ASSERT_EQ(r.value(reg(c.leg, "clock")), 2);
+  EXPECT_EQ(r.value(reg(c.leg, "servo.x")), pos(aep)) << "at the AEP at the end of stage 2";
+}
+
+// Positive turn shortens the left stride (reversing it at +1), negative the right one;
+// backward walking swaps AEP and PEP.
+INSTANTIATE_TEST_SUITE_P(
+    DirectionAndTurn, Swing,
+    ::testing::Values(SwingCase{"L1", 1, 0.0, 1.0}, SwingCase{"R3", 1, 0.0, 1.0}, SwingCase{"L2", -1, 0.0, -1.0},
+                      SwingCase{"L1", 1, 0.25, 0.5}, SwingCase{"R1", 1, 0.25, 1.0}, SwingCase{"R2", 1, -0.25, 0.5},
+                      SwingCase{"L3", 1, -0.25, 1.0}, SwingCase{"L3", 1, 1.0, -1.0}, SwingCase{"R3", 1, 1.0, 1.0},
+                      SwingCase{"R1", 1, -1.0, -1.0}, SwingCase{"R2", -1, 0.25, -1.0}),
+    [](const ::testing::TestParamInfo<SwingCase>& i) {
+      return case_name(i.param.leg, i.param.direction, i.param.turn);
+    });
+
+// ---- step ------------------------------------------------------------------------------
+
+TEST(Step, LowersTheFootInStageTwoAndSearchesBelow) {
+  hc::ControllerParams p;
+  Rig r(hc::build_for_host(p, "L3"), p);  // no ground under this foot
+  r.bus(kM, 6);
+  r.step();
+  reinit(r, "L3", 1);
+  r.run_to(after_boundary(0.6));
+  ASSERT_EQ(r.value("L3.clock"), 2);
+  EXPECT_NEAR(r.value("L3.servo.height"), pos(p.model.step_height), 1) << "stage 2 starts where the lift left it";
+  const double lower_s = 0.85 * p.stage_s;
+  hb::Value last = r.value("L3.servo.height");
+  while (r.t() < 0.6 + lower_s - 1e-9) {
+    r.step();
+    EXPECT_LE(r.value("L3.servo.height"), last) << "t=" << r.t();
+    last = r.value("L3.servo.height");
+  }
+  EXPECT_EQ(last, 0) << "at the nominal ground after 0.85 stage";
+  r.run_to(1.19);
+  EXPECT_LT(r.value("L3.servo.height"), 0) << "past the nominal ground: reaching down";
+  r.run_to(0.6 + lower_s + 0.5 * p.stage_s + 0.3);
+  EXPECT_EQ(r.value("L3.servo.height"), pos(-p.step_search_depth_m)) << "down to the search depth, no further";
+}
+
+TEST(Step, HoldsEveryLegWhileTheFootFindsNoGround) {
+  hc::ControllerParams p;
+  Rig r(hc::build_for_host(p, "R3"), p);
+  r.bus(kM, 6);
+  r.step();
+  reinit(r, "R3", 6);
+  // Stage 1 (0.6 .. 1.2) has no ground contact either, but only a stepping leg holds.
+  for (r.step(); r.t() < after_boundary(1.2) - 1e-9; r.step()) EXPECT_FALSE(r.sent("R3.step.hold")) << "t=" << r.t();
+  ASSERT_EQ(r.value("R3.clock"), 2);
+  for (double boundary : {1.8, 2.4}) {
+    while (r.t() < boundary - 0.015) {
+      r.step();
+      const bool lead = r.t() > boundary - p.hold_lead_s - 0.005;
+      // One broadcast hold message on each of the last ticks before the boundary.
+      EXPECT_EQ(r.sent("R3.step.hold"), lead ? std::optional<hb::Value>(1) : std::nullopt) << "t=" << r.t();
+      if (lead) {
+        EXPECT_EQ(r.sent_to("R3.step.hold"), hb::kBroadcast);
+      }
+    }
+    r.run_to(after_boundary(boundary));
+    EXPECT_EQ(r.value("R3.clock"), 2) << "its own oscillator is held at " << boundary;
+  }
+  // The foot finds the ground: the step agent lets the clock go on.
+  r.hold_sensor(hc::names::leg_sensor("R3", "load"), load(5.0));
+  for (r.step(); r.t() < 3.0 - 1e-9; r.step()) EXPECT_FALSE(r.sent("R3.step.hold")) << "t=" << r.t();
+  r.run_to(after_boundary(3.0));
+  EXPECT_EQ(r.value("R3.clock"), 3);
+}
+
+TEST(Step, FirstTouchLatchesTheHeight) {
+  hc::ControllerParams p;
+  Rig r(hc::build_for_host(p, "L1"), p);
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "L1", 1);
+  r.run_to(0.6 + 0.7 * p.stage_s);  // stage 2, foot still above the nominal ground
+  const hb::Value before = r.value("L1.servo.height");
+  ASSERT_GT(before, 0);
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));  // a high step: ground now
+  r.step();
+  const hb::Value latched = r.value("L1.servo.height");
+  EXPECT_EQ(latched, 0) << "a touch before the nominal ground latches the foot at the nominal ground";
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(0.0));  // the load flickers off
+  for (r.step(); r.t() < 1.2 - 1e-9; r.step()) {
+    EXPECT_EQ(r.value("L1.servo.height"), latched) << "t=" << r.t();
+    EXPECT_FALSE(r.sent("L1.step.hold")) << "t=" << r.t();
+  }
+  r.run_to(after_boundary(1.2));
+  EXPECT_EQ(r.value("L1.clock"), 3);
+}
+
+// Figure 12 on the whole robot: one recovering leg without ground holds all six.
+TEST(Step, OneFootWithoutGroundHoldsTheRobot) {
+  hc::ControllerParams p;
+  Rig r = robot_rig(p);
+  r.hold_sensor(hc::names::leg_sensor("R3", "load"), load(0.0));
+  r.sensor_once(hc::names::kBodyGait, 4);
+  r.run_to(0.1);  // the command crosses the delayed speed -> oscillator and coupling wires
+  // Tripod from standing: R3 is at 3, so it steps (clock 2) in 1.8 .. 2.4.
+  ASSERT_EQ(r.value("R3.clock"), 3);
+  r.run_to(2.39);
+  ASSERT_EQ(r.value("R3.clock"), 2);
+  std::array<int, 6> before{};
+  for (std::size_t i = 0; i < 6; ++i) before[i] = r.value(reg(hc::kLegHosts[i], "clock"));
+  r.run_to(3.0);
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(r.value(reg(hc::kLegHosts[i], "clock")), before[i]) << hc::kLegHosts[i];
+  r.hold_sensor(hc::names::leg_sensor("R3", "load"), load(5.0));
+  r.run_to(after_boundary(3.6));
+  for (std::size_t i = 0; i < 6; ++i) {
+    EXPECT_EQ(r.value(reg(hc::kLegHosts[i], "clock")), before[i] % 4 + 1) << hc::kLegHosts[i] << " released";
+  }
+}
+
+// ---- support ---------------------------------------------------------------------------
+
+struct SupportCase {
+  std::string_view leg;
+  int m;
+  int direction;
+  double turn;
+  double aep_in_half_strides;
+};
+
+void PrintTo(const SupportCase& c, std::ostream* os) { *os << "M=" << c.m << " " << case_name(c.leg, c.direction, c.turn); }
+
+class Support : public ::testing::TestWithParam<SupportCase> {};
+
+TEST_P(Support, MovesSOverMMinusTwoPerStageToThePep) {
+  const SupportCase c = GetParam();
+  hc::ControllerParams p;
+  Rig r = leg_rig(c.leg, p);
+  const double aep = c.aep_in_half_strides * p.stride_m / 2;
+  const double increment = 2 * aep / (c.m - 2);  // S/(M-2) towards the PEP
+  r.bus(kM, static_cast<hb::Value>(c.m));
+  r.bus(kDirection, static_cast<hb::Value>(c.direction));
+  r.bus(kTurn, hc::to_value(c.turn, hc::units::kTurn));
+  r.step();
+  reinit(r, c.leg, 2);
+  for (int stage = 3; stage <= c.m; ++stage) {
+    const double start = 0.6 * (stage - 2);
+    const double x0 = aep - (stage - 3) * increment;
+    r.run_to(start);  // the boundary: the stroke of the stage before ends here
+    EXPECT_NEAR(r.value(reg(c.leg, "servo.x")), pos(x0), 1) << "stage " << stage;
+    r.step();
+    ASSERT_EQ(r.value(reg(c.leg, "clock")), stage);
+    EXPECT_EQ(r.value(reg(c.leg, "servo.height")), 0) << "stage " << stage;
+    r.run_to(start + 0.3);
+    EXPECT_NEAR(r.value(reg(c.leg, "servo.x")), pos(x0 - increment / 2), 1) << "stage " << stage;
+    EXPECT_EQ(r.value(reg(c.leg, "servo.height")), 0) << "stage " << stage;
+  }
+  r.run_to(0.6 * (c.m - 1));
+  EXPECT_NEAR(r.value(reg(c.leg, "servo.x")), pos(-aep), 1) << "at the PEP";
+  r.step();
+  EXPECT_EQ(r.value(reg(c.leg, "clock")), 1) << "the recovery starts right after the PEP";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    GaitsDirectionAndTurn, Support,
+    ::testing::Values(SupportCase{"L1", 4, 1, 0.0, 1.0}, SupportCase{"R2", 6, 1, 0.0, 1.0},
+                      SupportCase{"L3", 12, 1, 0.0, 1.0}, SupportCase{"R1", 6, -1, 0.0, -1.0},
+                      SupportCase{"L2", 6, 1, 0.5, 0.0}, SupportCase{"R2", 6, 1, 0.5, 1.0},
+                      SupportCase{"R3", 6, 1, -0.25, 0.5}, SupportCase{"L1", 6, 1, 1.0, -1.0}),
+    [](const ::testing::TestParamInfo<SupportCase>& i) {
+      return "M" + std::to_string(i.param.m) + "_" + case_name(i.param.leg, i.param.direction, i.param.turn);
+    });
+
+TEST(Support, StandingLegHoldsWhereItIs) {
+  hc::ControllerParams p;
+  Rig r = leg_rig("L1", p);
+  r.hold_sensor(hc::names::leg_sensor("L1", "swing_pos"), angle(hannibal::model::swing_for_offset(p.model, 0.02)));
+  r.bus(kM, 6);
+  r.step();
+  reinit(r, "L1", 4);
+  r.run_to(0.3);
+  r.bus(kM, 0);  // stand
+  r.step();
+  ASSERT_EQ(r.value("L1.clock"), 0);
+  const double measured = hannibal::model::offset_for_swing(p.model, r.value("L1.support.swing_pos") * hc::units::kAngle);
+  while (r.t() < 2.0) {
+    r.step();
+    EXPECT_EQ(r.value("L1.servo.x"), pos(measured)) << "t=" << r.t();
+    EXPECT_EQ(r.value("L1.servo.height"), 0) << "t=" << r.t();
+  }
+}
+
+// ---- servo -----------------------------------------------------------------------------
+
+TEST(Servo, FootTargetsToJointTargets) {
+  hc::ControllerParams p;
+  for (std::string_view leg : {"L1", "R2"}) {
+    Rig r = leg_rig(leg, p);
+    r.bus(kM, 6);
+    r.step();
+    reinit(r, leg, 6);
+    int checked = 0;
+    while (r.t() < 3.0) {
+      r.step();
+      if (r.ctx().tick() % 7 != 0) continue;
+      const double x = r.value(reg(leg, "servo.x")) * hc::units::kPosition;
+      const double h = r.value(reg(leg, "servo.height")) * hc::units::kPosition;
+      const hannibal::model::LegJoints q =
+          hannibal::model::lifted_joints(p.model, static_cast<int>(leg_index(leg)), x, p.model.clearance, h);
+      EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "lift_cmd")), angle(q.lift)) << leg << " t=" << r.t();
+      EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "swing_cmd")), angle(q.swing)) << leg << " t=" << r.t();
+      EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "ext_cmd")), hc::to_value(q.extension, hc::units::kExtension))
+          << leg << " t=" << r.t();
+      ++checked;
+    }
+    EXPECT_GT(checked, 30);
+  }
+}
+
+// ---- coupling agent --------------------------------------------------------------------
+
+TEST(Coupling, ReinitialisesEveryLegRelativeToItsOwnClock) {
+  Rig r = leg_rig("L1");
+  r.bus(kM, 6);
+  r.step();
+  reinit(r, "L1", 4);
+  r.step();
+  r.bus("body.activate_phasing.activate_L1", 6);
+  r.step();
+  // Ripple (figure 9: L1 3, L2 5, L3 1, R1 6, R2 2, R3 4) shifted so that L1 is at 4.
+  const std::map<std::string, int> expected = {{"L2", 6}, {"L3", 2}, {"R1", 1}, {"R2", 3}, {"R3", 5}};
+  for (const auto& [leg, clock] : expected) {
+    EXPECT_EQ(r.sent("L1.coupling_agent." + leg + "clock"), static_cast<hb::Value>(clock)) << leg;
+  }
+  EXPECT_EQ(r.value("L1.clock"), 4) << "its own clock is the reference";
+  r.step();
+  for (const auto& [leg, clock] : expected) EXPECT_FALSE(r.sent("L1.coupling_agent." + leg + "clock")) << leg;
+}
+
+TEST(Coupling, TripodFromTheRearLeg) {
+  Rig r = leg_rig("R3");
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "R3", 1);
+  r.step();
+  r.bus("body.activate_phasing.activate_R3", 4);
+  r.step();
+  // Tripod: R3 at 3 in the table, here at 1, so everyone is two stages back.
+  const std::map<std::string, int> expected = {{"L1", 3}, {"L2", 1}, {"L3", 3}, {"R1", 1}, {"R2", 3}};
+  for (const auto& [leg, clock] : expected) {
+    EXPECT_EQ(r.sent("R3.coupling_agent." + leg + "clock"), static_cast<hb::Value>(clock)) << leg;
+  }
+}
+
+namespace {
+// The network with a probe wire into one leg's coupling behaviour, so that a test can send
+// it received activation.
+Rig coupling_probe_rig(std::string_view leg) {
+  hc::ControllerParams p;
+  hb::NetworkBuilder b = hc::describe_network(p);
+  b.sensor("probe.activation", {.host = std::string(leg)});
+  b.connect("probe.activation", std::string(leg) + ".coupling");
+  Rig r(b.build({.hosts = {std::string(leg)}}), p);
+  r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(10.0));
+  return r;
+}
+}  // namespace
+
+TEST(Coupling, ActivationConstantRangeAndThreshold) {
+  Rig r = coupling_probe_rig("L3");
+  const hb::BehaviorId gate = r.net().behavior("L3.coupling");
+  r.step();
+  EXPECT_EQ(r.ctx().activation(gate), 10) << "+10 with nothing received";
+  EXPECT_TRUE(r.ctx().active(gate));
+  const std::vector<std::pair<hb::Value, int>> cases = {{0, 10},   {-1, 9},    {-30, -20}, {-31, -20},
+                                                        {-500, -20}, {20, 30}, {30, 40},   {31, 40}, {500, 40}};
+  for (const auto& [received, level] : cases) {
+    r.sensor_once("probe.activation", received);
+    r.step();
+    EXPECT_EQ(r.ctx().activation(gate), level) << "received " << received;
+  }
+  // Threshold 10: at 9 it goes inactive, at 10 it is active again on that very tick.
+  for (int k = 0; k < 10; ++k) {
+    r.sensor_once("probe.activation", -1);
+    r.step();
+  }
+  EXPECT_FALSE(r.ctx().active(gate)) << "activation 9";
+  r.step();
+  EXPECT_EQ(r.ctx().activation(gate), 10);
+  EXPECT_TRUE(r.ctx().active(gate)) << "activation 10";
+}
+
+TEST(Coupling, ContinuanceAndAnInactiveAgentDoesNothing) {
+  Rig r = coupling_probe_rig("L3");
+  const hb::BehaviorId gate = r.net().behavior("L3.coupling");
+  r.bus(kM, 6);
+  r.run_to(0.5);
+  ASSERT_TRUE(r.ctx().active(gate));
+  // Just below the threshold from 0.51 on: active for less than 0.05 s more.
+  std::vector<bool> active;
+  for (int k = 0; k < 8; ++k) {
+    r.sensor_once("probe.activation", -1);
+    r.step();
+    active.push_back(r.ctx().active(gate));
+  }
+  EXPECT_EQ(active, (std::vector<bool>{true, true, true, true, false, false, false, false}));
+  r.sensor_once("probe.activation", -1);
+  r.bus("body.activate_phasing.activate_L3", 6);
+  r.step();
+  EXPECT_FALSE(r.sent("L3.coupling_agent.L1clock")) << "an inactive coupling agent sends nothing";
+  r.step();  // released
+  EXPECT_TRUE(r.ctx().active(gate));
+  r.bus("body.activate_phasing.activate_L3", 6);
+  r.step();
+  EXPECT_EQ(r.sent("L3.coupling_agent.L1clock"), hb::Value{3});  // L3 standing counts as 1
+}

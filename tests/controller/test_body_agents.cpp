@@ -176,14 +176,14 @@ TEST(SpineLevel, IntegratesPitchBeyondTheDeadBand) {
   EXPECT_EQ(r.value(hc::names::kBodySpine), 0);
   // Nose down (positive pitch) raises the nose with a positive spine, at 0.5 rad/s per rad
   // of pitch beyond the dead band.
-  r.hold_sensor(hc::names::kBodyPitch, angle(5.0 * deg));
+  r.hold_sensor(hc::names::kBodyPitch, angle(12.0 * deg));
   hb::Value last = r.value(hc::names::kBodySpine);
   for (int k = 0; k < 100; ++k) {
     r.step();
     EXPECT_GT(r.value(hc::names::kBodySpine), last) << "t=" << r.t();
     last = r.value(hc::names::kBodySpine);
   }
-  const double expected = 0.5 * 1.0 * 3.0 * deg;  // one second at 3° beyond the band
+  const double expected = 0.5 * 1.0 * 10.0 * deg;  // one second at 10° beyond the band
   // Each tick's target is a 16-bit message: the rounding moves it by up to half a count a tick.
   EXPECT_NEAR(last * hc::units::kAngle, expected, 50 * hc::units::kAngle);
   // It holds where it is once the body is level again.

@@ -155,6 +155,18 @@ TEST(Oscillator, ReinitIsClampedAndNewMReTimes) {
   EXPECT_EQ(r.value("L1.clock"), 0) << "re-inits are ignored while standing";
 }
 
+TEST(Oscillator, AReinitOnAnAdvanceTickWins) {
+  Rig r = leg_rig("L1");
+  r.bus(kM, 6);
+  r.step();
+  reinit(r, "L1", 3);
+  r.run_to(0.6);
+  reinit(r, "L1", 5);  // arrives with the boundary's advance
+  r.step();
+  ASSERT_TRUE(r.received("L1.oscillator.advance"));
+  EXPECT_EQ(r.value("L1.clock"), 5) << "re-initialised, not re-initialised and advanced";
+}
+
 // ---- ground_contact --------------------------------------------------------------------
 
 TEST(GroundContact, AnkleOrLoadWithHysteresis) {
@@ -339,8 +351,10 @@ TEST(Step, FirstTouchLatchesTheHeight) {
   r.step();
   const hb::Value latched = r.value("L1.servo.height");
   EXPECT_EQ(latched, 0) << "a touch before the nominal ground latches the foot at the nominal ground";
-  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(0.0));  // the load flickers off
+  // The load flickers off and on again once the nominal stroke would be below the ground.
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(0.0));
   for (r.step(); r.t() < 1.2 - 1e-9; r.step()) {
+    if (r.t() > 1.15 - 1e-9) r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));
     EXPECT_EQ(r.value("L1.servo.height"), latched) << "t=" << r.t();
     EXPECT_FALSE(r.sent("L1.step.hold")) << "t=" << r.t();
   }
@@ -440,6 +454,23 @@ TEST(Support, StandingLegHoldsWhereItIs) {
     EXPECT_EQ(r.value("L1.servo.x"), pos(measured)) << "t=" << r.t();
     EXPECT_EQ(r.value("L1.servo.height"), 0) << "t=" << r.t();
   }
+}
+
+TEST(Support, NeverPastThePep) {
+  hc::ControllerParams p;
+  Rig r = leg_rig("R2", p);
+  const double pep = -p.stride_m / 2;
+  // A re-init late in the stroke (a gait change) with the foot already near the PEP.
+  r.hold_sensor(hc::names::leg_sensor("R2", "swing_pos"), angle(hannibal::model::swing_for_offset(p.model, 0.8 * pep)));
+  r.bus(kM, 6);
+  r.step();
+  reinit(r, "R2", 5);
+  r.step();
+  while (r.t() < 1.2 - 1e-9) {
+    r.step();
+    EXPECT_GE(r.value("R2.servo.x"), pos(pep)) << "t=" << r.t();
+  }
+  EXPECT_EQ(r.value("R2.servo.x"), pos(pep));
 }
 
 // ---- servo -----------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 # The subsumption runtime: pure C++, no DDS, Bullet or yaml.
 hannibal_add_library(behavior
-  SOURCES src/afsm.cpp src/big_alloc.cpp src/builder.cpp src/network.cpp src/network_info.cpp)
+  SOURCES src/afsm.cpp src/big_alloc.cpp src/builder.cpp src/resolve.cpp src/schedule.cpp src/emit.cpp
+          src/network.cpp src/network_info.cpp)
 target_compile_features(hannibal_behavior PUBLIC cxx_std_20)
 
 # Installable and usable from other projects: find_package(hannibal) + hannibal::behavior.

@@ -1,5 +1,5 @@
-// Internal: the compiled form of a network, shared by builder.cpp, network.cpp, text.cpp
-// and dot.cpp. Not installed.
+// Internal: the compiled form of a network, written by the compiler (compiler.hpp) and read
+// by network.cpp and network_info.cpp. Not installed.
 #pragma once
 
 #include <cstdint>

@@ -2,7 +2,7 @@
 # process main is built on top of it (elsewhere); Bullet stays private.
 
 hannibal_add_library(physics_server
-  SOURCES src/world.cpp src/terrain.cpp src/sensors.cpp src/scripted_gait.cpp src/telemetry_csv.cpp
+  SOURCES src/world.cpp src/world_build.cpp src/terrain.cpp src/sensors.cpp src/scripted_gait.cpp src/telemetry_csv.cpp
   DEPS hannibal::model
   PRIVATE_DEPS PkgConfig::BULLET)
 # Bullet's headers are not warning-clean: include them as system headers.

@@ -309,18 +309,18 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       if (!is_leg_or_body(f.target)) r.fail(n["leg"], key + ".leg", "expected L1 .. R3 or body, got '" + f.target + "'");
       if (!n["kind"]) r.fail(n, key + ".kind", "missing: expected stuck, noise, bias, dead or clear");
       f.sensor_kind = r.choice(n["kind"], key + ".kind", &sensor_kind_from, "stuck, noise, bias, dead, clear");
+      SensorChannel channel = SensorChannel::all;
       if (auto m = n["channel"]) {
         f.channel = r.string(m, key + ".channel");
-        static const std::set<std::string> kChannels = {"all",   "joint_angle",      "joint_velocity", "load",
-                                                        "horizontal_force", "ankle", "inclinometer", "spine"};
-        if (!kChannels.count(f.channel)) {
+        const auto parsed = sensor_channel_from_string(f.channel);
+        if (!parsed) {
           r.fail(m, key + ".channel",
                  "expected all, joint_angle, joint_velocity, load, horizontal_force, ankle, inclinometer or spine, got '" +
                      f.channel + "'");
         }
+        channel = *parsed;
       }
-      const bool body_channel = f.channel == "inclinometer" || f.channel == "spine";
-      if (f.channel != "all" && body_channel != (f.target == "body")) {
+      if (!sensor_channel_on(channel, f.target == "body")) {
         r.fail(n["channel"], key + ".channel",
                f.target == "body" ? "the body has the channels all, inclinometer and spine; got '" + f.channel + "'"
                                   : "legs have no '" + f.channel + "' channel (inclinometer and spine are the body's)");

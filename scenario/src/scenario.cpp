@@ -90,6 +90,30 @@ std::string_view to_string(JointFaultKind k) noexcept {
   }
   return "?";
 }
+std::string_view to_string(SensorChannel c) noexcept {
+  switch (c) {
+    case SensorChannel::joint_angle: return "joint_angle";
+    case SensorChannel::joint_velocity: return "joint_velocity";
+    case SensorChannel::load: return "load";
+    case SensorChannel::horizontal_force: return "horizontal_force";
+    case SensorChannel::ankle: return "ankle";
+    case SensorChannel::inclinometer: return "inclinometer";
+    case SensorChannel::spine: return "spine";
+    case SensorChannel::all: return "all";
+  }
+  return "?";
+}
+std::optional<SensorChannel> sensor_channel_from_string(std::string_view s) noexcept {
+  for (SensorChannel c : kSensorChannels) {
+    if (to_string(c) == s) return c;
+  }
+  return std::nullopt;
+}
+bool sensor_channel_on(SensorChannel c, bool body_node) noexcept {
+  if (c == SensorChannel::all) return true;
+  const bool body_channel = c == SensorChannel::inclinometer || c == SensorChannel::spine;
+  return body_channel == body_node;
+}
 std::string_view to_string(JointId j) noexcept {
   switch (j) {
     case JointId::lift: return "lift";

@@ -38,8 +38,9 @@ TEST(Sensors, QuantisationHelpers) {
   EXPECT_DOUBLE_EQ(hp::quantize(0.5, hp::scale::kAngle), 5215 * hp::scale::kAngle);
   EXPECT_DOUBLE_EQ(hp::quantize(4.0, hp::scale::kAngle), 32767 * hp::scale::kAngle);  // saturates
   EXPECT_EQ(hp::sensor_channel_from_string("ankle"), hp::SensorChannel::ankle);
-  EXPECT_EQ(hp::sensor_channel_from_string("strain"), hp::SensorChannel::horizontal_force);
+  EXPECT_EQ(hp::sensor_channel_from_string("horizontal_force"), hp::SensorChannel::horizontal_force);
   EXPECT_FALSE(hp::sensor_channel_from_string("nose").has_value());
+  EXPECT_FALSE(hp::sensor_channel_from_string("strain").has_value());  // one name per channel
   EXPECT_EQ(hp::node_from_target("L2"), 1);
   EXPECT_EQ(hp::node_from_target("leg_R3"), 5);
   EXPECT_EQ(hp::node_from_target("body"), hp::kBodyNode);

@@ -170,6 +170,20 @@ TEST(Scenario, SensorChannelMustBelongToTheNode) {
                "inclinometer and spine");
 }
 
+TEST(Scenario, SensorChannelNamesRoundTrip) {
+  for (SensorChannel c : kSensorChannels) EXPECT_EQ(sensor_channel_from_string(to_string(c)), c) << to_string(c);
+  EXPECT_FALSE(sensor_channel_from_string("strain").has_value());
+  EXPECT_FALSE(sensor_channel_from_string("").has_value());
+  EXPECT_TRUE(sensor_channel_on(SensorChannel::ankle, false));
+  EXPECT_FALSE(sensor_channel_on(SensorChannel::ankle, true));
+  EXPECT_TRUE(sensor_channel_on(SensorChannel::spine, true));
+  EXPECT_FALSE(sensor_channel_on(SensorChannel::inclinometer, false));
+  EXPECT_TRUE(sensor_channel_on(SensorChannel::all, true));
+  EXPECT_TRUE(sensor_channel_on(SensorChannel::all, false));
+  expect_error("faults:\n  - {t: 1, sensor: {leg: L2, kind: dead, channel: nose}}\n", 2, "faults[0].sensor.channel",
+               "got 'nose'");
+}
+
 TEST(Scenario, InconsistentStepAndTick) {
   expect_error("physics:\n  step_ms: 3\n", 2, "physics.step_ms", "divisor");
 }

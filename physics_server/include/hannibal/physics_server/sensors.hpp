@@ -6,10 +6,9 @@
 
 #include <cstdint>
 #include <numbers>
-#include <optional>
-#include <string_view>
 
 #include "hannibal/model/robot_model.hpp"
+#include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::physics {
 
@@ -62,14 +61,13 @@ struct BodySensors {
   double spine_velocity = 0.0;  // rad/s
 };
 
-// Sensor channels, for faults. joint_angle/joint_velocity cover all three joints of a
-// leg; inclinometer (pitch and roll) and spine (angle and velocity) belong to the body.
-enum class SensorChannel { joint_angle, joint_velocity, load, horizontal_force, ankle, inclinometer, spine, all };
-std::string_view to_string(SensorChannel c) noexcept;
-// Accepts the names above plus "strain" (= horizontal_force) and "velocity".
-std::optional<SensorChannel> sensor_channel_from_string(std::string_view s) noexcept;
-// Whether the channel exists on a node (legs: the first five; body: the last two; "all"
-// everywhere).
+// Sensor channels, for faults: one declaration, the scenario's (a sensor fault names its
+// channel there).
+using scenario::SensorChannel;
+using scenario::sensor_channel_from_string;
+using scenario::to_string;
+// Whether the channel exists on a node (legs: joint_angle .. ankle; body: inclinometer and
+// spine; "all" everywhere); false for a bad node.
 bool channel_on_node(SensorChannel c, int node) noexcept;
 
 // Gaussian noise per reading (sigma) and a constant bias per sensor drawn once at start

@@ -122,6 +122,19 @@ std::string_view to_string(SensorFaultKind k) noexcept;
 std::string_view to_string(JointFaultKind k) noexcept;
 std::string_view to_string(JointId j) noexcept;
 
+// The sensor channels a sensor fault names (Fault::channel). joint_angle and
+// joint_velocity cover the three joints of a leg; inclinometer (pitch and roll) and spine
+// (angle and velocity) are the body's; `all` is every channel of the node.
+enum class SensorChannel { joint_angle, joint_velocity, load, horizontal_force, ankle, inclinometer, spine, all };
+inline constexpr std::array<SensorChannel, 8> kSensorChannels = {
+    SensorChannel::joint_angle,  SensorChannel::joint_velocity, SensorChannel::load,
+    SensorChannel::horizontal_force, SensorChannel::ankle,      SensorChannel::inclinometer,
+    SensorChannel::spine,        SensorChannel::all};
+std::string_view to_string(SensorChannel c) noexcept;
+std::optional<SensorChannel> sensor_channel_from_string(std::string_view s) noexcept;
+// Whether the body (body_node) or a leg has the channel; `all` is on both.
+bool sensor_channel_on(SensorChannel c, bool body_node) noexcept;
+
 struct Fault {
   double t = 0.0;
   FaultAction action = FaultAction::kill;
@@ -129,7 +142,7 @@ struct Fault {
                                  // leg name "L1".."R3" or "body" (sensor/joint)
   // sensor faults
   SensorFaultKind sensor_kind = SensorFaultKind::stuck;
-  std::string channel = "all";   // e.g. "ankle", "load", "joint_angle", "inclinometer"
+  std::string channel = "all";   // a SensorChannel name (sensor_channel_from_string)
   double value = 0.0;            // stuck value, bias, or noise sigma
   // joint faults
   JointFaultKind joint_kind = JointFaultKind::locked;

@@ -112,7 +112,7 @@ void Run::handle_status() {
   status_reader_->take([&](const hannibal_msg_Status& st, const dds_sample_info_t&) {
     status_[st.node] = st;
     if (st.afsm_count > 0) {
-      const std::string name = model::process_name(st.node);
+      const std::string name(model::process_name(st.node));
       if (!name.empty()) afsm_count_[name] = st.afsm_count;
     }
     if (st.node == hannibal_msg_NODE_PHYSICS && st.health == hannibal_msg_HEALTH_DONE) physics_done_ = true;

@@ -2,11 +2,6 @@
 
 namespace hannibal::model {
 
-std::string process_name(NodeId n) {
-  if (n == kBodyNode) return "body";
-  return is_leg_node(n) ? "leg_" + std::string(kNodeNames[n]) : std::string();
-}
-
 std::optional<NodeId> node_from_name(std::string_view name) noexcept {
   if (name == "all") return kBroadcastNode;
   if (name.starts_with("leg_")) {

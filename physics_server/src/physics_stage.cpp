@@ -8,11 +8,6 @@
 
 namespace hannibal::physics {
 
-namespace {
-// The World keeps the body's servo after the six legs.
-int world_node(std::size_t node) { return node == model::kBodyNode ? kBodyNode : static_cast<int>(node) - 1; }
-}  // namespace
-
 PhysicsStage::PhysicsStage(const scenario::Scenario& s, std::filesystem::path run_dir)
     : world_(model::kHannibal, s.physics, s.terrain, s.seed),
       run_dir_(std::move(run_dir)),
@@ -65,7 +60,7 @@ CommandStatus PhysicsStage::accept_body(const BodyCommand& cmd, int stages_per_p
 }
 
 void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeSet& present, bool last) noexcept {
-  for (std::size_t n = 0; n < model::kNodeCount; ++n) world_.set_node_absent(world_node(n), !present[n]);
+  for (std::size_t n = 0; n < model::kNodeCount; ++n) world_.set_node_absent(static_cast<model::NodeId>(n), !present[n]);
   const Telemetry tel = world_.telemetry();
   controllers_.present_mask = static_cast<unsigned>(present.to_ulong());
   if (telemetry_) telemetry_->write(t, tel, controllers_);

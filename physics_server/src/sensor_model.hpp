@@ -76,8 +76,8 @@ class SensorModel {
   bool noise_on_;
   SensorNoise noise_;
   Rng rng_;
-  std::array<std::array<ChannelFault, kNumChannels>, kNumNodes> faults_{};
-  std::array<std::array<ChannelValues, kNumChannels>, kNumNodes> bias_{};
+  std::array<std::array<ChannelFault, kNumChannels>, kNumSlots> faults_{};
+  std::array<std::array<ChannelValues, kNumChannels>, kNumSlots> bias_{};
   std::array<LegSensors, model::kNumLegs> legs_{};
   BodySensors body_{};
 };

@@ -18,8 +18,8 @@ std::int16_t to_counts(double value, double lsb) noexcept {
 }
 
 bool channel_on_node(SensorChannel c, int node) noexcept {
-  if (node < 0 || node >= kNumNodes) return false;
-  return scenario::sensor_channel_on(c, node == kBodyNode);
+  if (node < 0 || node >= kNumSlots) return false;
+  return scenario::sensor_channel_on(c, node == kBodySlot);
 }
 
 // --- SensorModel -------------------------------------------------------------------------
@@ -50,10 +50,10 @@ void SensorModel::draw_biases() {
     bias(node, SensorChannel::horizontal_force)[0] = draw(n.horizontal_force.bias_sigma);
     bias(node, SensorChannel::ankle)[0] = draw(n.ankle.bias_sigma);
   }
-  bias(kBodyNode, SensorChannel::inclinometer)[0] = draw(n.inclinometer.bias_sigma);
-  bias(kBodyNode, SensorChannel::inclinometer)[1] = draw(n.inclinometer.bias_sigma);
-  bias(kBodyNode, SensorChannel::spine)[0] = draw(n.spine.bias_sigma);
-  bias(kBodyNode, SensorChannel::spine)[1] = draw(n.spine.bias_sigma);
+  bias(kBodySlot, SensorChannel::inclinometer)[0] = draw(n.inclinometer.bias_sigma);
+  bias(kBodySlot, SensorChannel::inclinometer)[1] = draw(n.inclinometer.bias_sigma);
+  bias(kBodySlot, SensorChannel::spine)[0] = draw(n.spine.bias_sigma);
+  bias(kBodySlot, SensorChannel::spine)[1] = draw(n.spine.bias_sigma);
 }
 
 double SensorModel::read(int node, SensorChannel channel, std::size_t k, double raw, const NoiseSpec& spec,
@@ -94,15 +94,15 @@ void SensorModel::sample(const std::array<LegReading, model::kNumLegs>& legs, co
     out.ankle = read(leg, SensorChannel::ankle, 0, ankle, n.ankle, scale::kAnkle);
     out.contact = r.touching;
   }
-  body_.pitch = read(kBodyNode, SensorChannel::inclinometer, 0, body.pitch, n.inclinometer, scale::kAngle);
-  body_.roll = read(kBodyNode, SensorChannel::inclinometer, 1, body.roll, n.inclinometer, scale::kAngle);
-  body_.spine = read(kBodyNode, SensorChannel::spine, 0, body.spine, n.spine, scale::kAngle);
+  body_.pitch = read(kBodySlot, SensorChannel::inclinometer, 0, body.pitch, n.inclinometer, scale::kAngle);
+  body_.roll = read(kBodySlot, SensorChannel::inclinometer, 1, body.roll, n.inclinometer, scale::kAngle);
+  body_.spine = read(kBodySlot, SensorChannel::spine, 0, body.spine, n.spine, scale::kAngle);
   body_.spine_velocity =
-      read(kBodyNode, SensorChannel::spine, 1, body.spine_velocity, n.spine, scale::kAngularVelocity);
+      read(kBodySlot, SensorChannel::spine, 1, body.spine_velocity, n.spine, scale::kAngularVelocity);
 }
 
 SensorModel::ChannelValues SensorModel::current_reading(int node, SensorChannel channel) const noexcept {
-  if (node == kBodyNode) {
+  if (node == kBodySlot) {
     if (channel == SensorChannel::inclinometer) return {body_.pitch, body_.roll, 0.0};
     return {body_.spine, body_.spine_velocity, 0.0};
   }

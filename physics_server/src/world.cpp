@@ -37,12 +37,6 @@ std::string_view to_string(CommandStatus s) noexcept {
   return "?";
 }
 
-std::optional<int> node_from_target(std::string_view target) noexcept {
-  if (target == "body") return kBodyNode;
-  if (target.substr(0, 4) == "leg_") target.remove_prefix(4);
-  return model::leg_from_name(target);
-}
-
 namespace {
 
 bool finite(const LegJoints& j) {
@@ -290,13 +284,15 @@ Telemetry World::telemetry() const {
   return t;
 }
 
-bool World::set_sensor_fault(int node, SensorChannel channel, SensorFaultKind kind, double value) {
-  return impl_->sensors.set_fault(node, channel, kind, value);
+bool World::set_sensor_fault(model::NodeId node_id, SensorChannel channel, SensorFaultKind kind, double value) {
+  const int node = slot_of(node_id);
+  return node >= 0 && impl_->sensors.set_fault(node, channel, kind, value);
 }
 
-bool World::set_joint_fault(int node, JointId joint, JointFaultKind kind) {
+bool World::set_joint_fault(model::NodeId node_id, JointId joint, JointFaultKind kind) {
+  const int node = slot_of(node_id);
   int servo = -1;
-  if (node == kBodyNode) {
+  if (node == kBodySlot) {
     if (joint != JointId::spine) return false;
     servo = kSpineServo;
   } else if (model::is_valid_leg(node)) {
@@ -323,8 +319,8 @@ bool World::set_joint_fault(int node, JointId joint, JointFaultKind kind) {
 }
 
 bool World::apply_fault(const scenario::Fault& fault) {
-  const auto node = node_from_target(fault.target);
-  if (!node) return false;
+  const auto node = model::node_from_name(fault.target);
+  if (!node || !model::is_node(*node)) return false;
   if (fault.action == scenario::FaultAction::sensor) {
     const auto ch = sensor_channel_from_string(fault.channel);
     if (!ch) return false;
@@ -336,8 +332,9 @@ bool World::apply_fault(const scenario::Fault& fault) {
   return false;
 }
 
-void World::set_node_absent(int node, bool absent) {
-  if (node < 0 || node >= kNumNodes) return;
+void World::set_node_absent(model::NodeId node_id, bool absent) {
+  const int node = slot_of(node_id);
+  if (node < 0) return;
   if (impl_->absent[static_cast<std::size_t>(node)] == absent) return;
   impl_->absent[static_cast<std::size_t>(node)] = absent;
   if (!absent) {
@@ -350,8 +347,9 @@ void World::set_node_absent(int node, bool absent) {
   }
 }
 
-bool World::node_absent(int node) const noexcept {
-  return node >= 0 && node < kNumNodes && impl_->absent[static_cast<std::size_t>(node)];
+bool World::node_absent(model::NodeId node_id) const noexcept {
+  const int node = slot_of(node_id);
+  return node >= 0 && impl_->absent[static_cast<std::size_t>(node)];
 }
 
 LegJoints World::joint_positions(int leg) const {

@@ -168,7 +168,7 @@ void World::Impl::build_robot() {
     Servo& sv = servos[static_cast<std::size_t>(i)];
     if (i == kSpineServo) {
       sv.link = 0;
-      sv.node = kBodyNode;
+      sv.node = kBodySlot;
       sv.limits = &model.spine;
     } else {
       sv.link = link_of(i / 3, i % 3);

@@ -116,7 +116,7 @@ struct World::Impl {
   std::array<LegCommand, kNumLegs> leg_cmd{};
   BodyCommand body_cmd{};
   CommandCounters counters;
-  std::array<bool, kNumNodes> absent{};
+  std::array<bool, kNumSlots> absent{};
 
   std::array<LegContact, kNumLegs> contact{};
 

@@ -41,10 +41,9 @@ TEST(Sensors, QuantisationHelpers) {
   EXPECT_EQ(hp::sensor_channel_from_string("horizontal_force"), hp::SensorChannel::horizontal_force);
   EXPECT_FALSE(hp::sensor_channel_from_string("nose").has_value());
   EXPECT_FALSE(hp::sensor_channel_from_string("strain").has_value());  // one name per channel
-  EXPECT_EQ(hp::node_from_target("L2"), 1);
-  EXPECT_EQ(hp::node_from_target("leg_R3"), 5);
-  EXPECT_EQ(hp::node_from_target("body"), hp::kBodyNode);
-  EXPECT_FALSE(hp::node_from_target("leg").has_value());
+  EXPECT_EQ(hp::slot_of(hm::kBodyNode), hp::kBodySlot);
+  EXPECT_EQ(hp::slot_of(hm::leg_node(2)), 2);
+  EXPECT_EQ(hp::slot_of(7), -1);
 }
 
 TEST(Sensors, EveryReadingIsOnItsSixteenBitGrid) {
@@ -95,11 +94,11 @@ TEST(Faults, SensorStuckBiasNoiseDeadAndClear) {
   const double load = w.leg_sensors(2).load;
   ASSERT_GT(load, 1.0);
 
-  ASSERT_TRUE(w.set_sensor_fault(2, hp::SensorChannel::load, hs::SensorFaultKind::stuck, 12.5));
+  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::load, hs::SensorFaultKind::stuck, 12.5));
   run(w, 0.1);
   EXPECT_DOUBLE_EQ(w.leg_sensors(2).load, 12.5);
   // Stuck at its last reading (value NaN), while the leg is lifted.
-  ASSERT_TRUE(w.set_sensor_fault(2, hp::SensorChannel::joint_angle, hs::SensorFaultKind::stuck));
+  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::joint_angle, hs::SensorFaultKind::stuck));
   const hm::LegJoints frozen = w.leg_sensors(2).angle;
   ASSERT_EQ(w.set_leg_command(2, hp::full_power_command(M(), hm::lifted_joints(M(), 2, 0.0))),
             hp::CommandStatus::accepted);
@@ -107,18 +106,18 @@ TEST(Faults, SensorStuckBiasNoiseDeadAndClear) {
   EXPECT_EQ(w.leg_sensors(2).angle, frozen);
   EXPECT_GT(w.joint_positions(2).lift, frozen.lift + 0.1);  // the joint itself moved
 
-  ASSERT_TRUE(w.set_sensor_fault(2, hp::SensorChannel::all, hs::SensorFaultKind::clear));
+  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::all, hs::SensorFaultKind::clear));
   run(w, 0.1);
   EXPECT_NEAR(w.leg_sensors(2).angle.lift, w.joint_positions(2).lift, hp::scale::kAngle);
 
-  ASSERT_TRUE(w.set_sensor_fault(4, hp::SensorChannel::ankle, hs::SensorFaultKind::dead));
-  ASSERT_TRUE(w.set_sensor_fault(4, hp::SensorChannel::load, hs::SensorFaultKind::bias, 3.0));
+  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(4), hp::SensorChannel::ankle, hs::SensorFaultKind::dead));
+  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(4), hp::SensorChannel::load, hs::SensorFaultKind::bias, 3.0));
   const double load4 = w.leg_sensors(4).load;
   run(w, 0.1);
   EXPECT_EQ(w.leg_sensors(4).ankle, 0.0);
   EXPECT_NEAR(w.leg_sensors(4).load, load4 + 3.0, 0.5);
 
-  ASSERT_TRUE(w.set_sensor_fault(hp::kBodyNode, hp::SensorChannel::inclinometer, hs::SensorFaultKind::noise, 0.1));
+  ASSERT_TRUE(w.set_sensor_fault(hm::kBodyNode, hp::SensorChannel::inclinometer, hs::SensorFaultKind::noise, 0.1));
   double spread = 0.0;
   for (int i = 0; i < 20; ++i) {
     w.step_tick(kTick);
@@ -127,10 +126,10 @@ TEST(Faults, SensorStuckBiasNoiseDeadAndClear) {
   EXPECT_GT(spread / 20, 0.02);
 
   // Channels a node lacks, and bad nodes, are refused.
-  EXPECT_FALSE(w.set_sensor_fault(0, hp::SensorChannel::inclinometer, hs::SensorFaultKind::dead));
-  EXPECT_FALSE(w.set_sensor_fault(hp::kBodyNode, hp::SensorChannel::ankle, hs::SensorFaultKind::dead));
+  EXPECT_FALSE(w.set_sensor_fault(hm::leg_node(0), hp::SensorChannel::inclinometer, hs::SensorFaultKind::dead));
+  EXPECT_FALSE(w.set_sensor_fault(hm::kBodyNode, hp::SensorChannel::ankle, hs::SensorFaultKind::dead));
   EXPECT_FALSE(w.set_sensor_fault(9, hp::SensorChannel::all, hs::SensorFaultKind::dead));
-  EXPECT_FALSE(w.set_sensor_fault(0, hp::SensorChannel::load, hs::SensorFaultKind::bias, std::nan("")));
+  EXPECT_FALSE(w.set_sensor_fault(hm::leg_node(0), hp::SensorChannel::load, hs::SensorFaultKind::bias, std::nan("")));
 }
 
 TEST(Faults, ScenarioFaultsApply) {
@@ -164,27 +163,27 @@ TEST(Faults, LimpLegDropsLockedJointHoldsClearRecovers) {
   run(w, 0.6);
   const double lifted = w.joint_positions(0).lift;
   ASSERT_FALSE(w.telemetry().contact[0]);
-  ASSERT_TRUE(w.set_joint_fault(0, hs::JointId::lift, hs::JointFaultKind::limp));
+  ASSERT_TRUE(w.set_joint_fault(hm::leg_node(0), hs::JointId::lift, hs::JointFaultKind::limp));
   run(w, 0.6);
   EXPECT_LT(w.joint_positions(0).lift, lifted - 0.1);
   EXPECT_GE(w.joint_positions(0).lift, M().lift.min - 0.02);  // the range still holds
   // Clear: the servo takes the leg back up.
-  ASSERT_TRUE(w.set_joint_fault(0, hs::JointId::lift, hs::JointFaultKind::clear));
+  ASSERT_TRUE(w.set_joint_fault(hm::leg_node(0), hs::JointId::lift, hs::JointFaultKind::clear));
   run(w, 1.0);
   EXPECT_NEAR(w.joint_positions(0).lift, lifted, 0.01);
 
   // Locked swing ignores commands.
-  ASSERT_TRUE(w.set_joint_fault(0, hs::JointId::swing, hs::JointFaultKind::locked));
+  ASSERT_TRUE(w.set_joint_fault(hm::leg_node(0), hs::JointId::swing, hs::JointFaultKind::locked));
   const double swing = w.joint_positions(0).swing;
   ASSERT_EQ(w.set_leg_command(0, hp::full_power_command(M(), hm::lifted_joints(M(), 0, M().aep_offset()))),
             hp::CommandStatus::accepted);
   run(w, 0.5);
   EXPECT_NEAR(w.joint_positions(0).swing, swing, 0.005);
-  ASSERT_TRUE(w.set_joint_fault(0, hs::JointId::swing, hs::JointFaultKind::clear));
+  ASSERT_TRUE(w.set_joint_fault(hm::leg_node(0), hs::JointId::swing, hs::JointFaultKind::clear));
   run(w, 0.8);
   EXPECT_NEAR(w.joint_positions(0).swing, hm::lifted_joints(M(), 0, M().aep_offset()).swing, 0.01);
 
-  EXPECT_FALSE(w.set_joint_fault(hp::kBodyNode, hs::JointId::lift, hs::JointFaultKind::limp));
+  EXPECT_FALSE(w.set_joint_fault(hm::kBodyNode, hs::JointId::lift, hs::JointFaultKind::limp));
   EXPECT_FALSE(w.set_joint_fault(7, hs::JointId::lift, hs::JointFaultKind::limp));
 }
 
@@ -198,15 +197,15 @@ TEST(Faults, AbsentNodeHoldsOrGoesLimp) {
               hp::CommandStatus::accepted);
     run(w, 0.6);
     const double lifted = w.joint_positions(5).lift;
-    w.set_node_absent(5, true);
-    EXPECT_TRUE(w.node_absent(5));
+    w.set_node_absent(hm::leg_node(5), true);
+    EXPECT_TRUE(w.node_absent(hm::leg_node(5)));
     run(w, 0.6);
     if (policy == hs::PhysicsConfig::AbsentPolicy::hold) {
       EXPECT_NEAR(w.joint_positions(5).lift, lifted, 0.005);
     } else {
       EXPECT_LT(w.joint_positions(5).lift, lifted - 0.1);
     }
-    w.set_node_absent(5, false);
+    w.set_node_absent(hm::leg_node(5), false);
     run(w, 1.0);
     EXPECT_NEAR(w.joint_positions(5).lift, lifted, 0.01);
   }

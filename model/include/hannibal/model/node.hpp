@@ -38,8 +38,13 @@ constexpr std::string_view node_name(NodeId n) noexcept {
   if (is_node(n)) return kNodeNames[n];
   return n == kBroadcastNode ? std::string_view("all") : std::string_view();
 }
-// The cluster process that hosts a node: "body", "leg_L1".."leg_R3".
-std::string process_name(NodeId n);
+// The nine cluster processes: physics, the bus, and the seven nodes' hosts in node-id order.
+inline constexpr std::array<std::string_view, 2 + kNodeCount> kProcessNames = {
+    "physics", "bus", "body", "leg_L1", "leg_L2", "leg_L3", "leg_R1", "leg_R2", "leg_R3"};
+// The cluster process that hosts a node: "body", "leg_L1".."leg_R3"; "" for anything else.
+constexpr std::string_view process_name(NodeId n) noexcept {
+  return is_node(n) ? kProcessNames[2 + n] : std::string_view();
+}
 // Accepts "body", "L1".."R3" and the process names "leg_L1".."leg_R3"; "all" gives the
 // broadcast. nullopt for anything else.
 std::optional<NodeId> node_from_name(std::string_view name) noexcept;

@@ -7,14 +7,21 @@
 #include <cstdint>
 #include <numbers>
 
+#include "hannibal/model/node.hpp"
 #include "hannibal/model/robot_model.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::physics {
 
-// Node indices: legs 0..5 in model order (L1 L2 L3 R1 R2 R3), the body is 6.
-inline constexpr int kBodyNode = 6;
-inline constexpr int kNumNodes = 7;
+// Storage slots of the seven satellites inside physics: legs 0..5 in model order (L1 L2
+// L3 R1 R2 R3), the body 6. Slots are not node ids: the API takes model/node.hpp's ids.
+inline constexpr int kBodySlot = 6;
+inline constexpr int kNumSlots = 7;
+// The slot of node id `node`; -1 for anything that is not a node.
+constexpr int slot_of(model::NodeId node) noexcept {
+  if (node == model::kBodyNode) return kBodySlot;
+  return model::is_leg_node(node) ? node - 1 : -1;
+}
 
 // LSB of each channel (value per count); the range is ±32768 counts.
 namespace scale {

@@ -83,8 +83,6 @@ struct WorldOptions {
   SensorNoise noise;
 };
 
-// "L1".."R3" (or "leg_L1".."leg_R3") -> 0..5, "body" -> kBodyNode; else nullopt.
-std::optional<int> node_from_target(std::string_view target) noexcept;
 
 class World {
  public:
@@ -132,20 +130,20 @@ class World {
   //   dead:  the reading is 0
   //   clear: back to normal
   // Returns false (and changes nothing) for a bad node or a channel the node lacks.
-  bool set_sensor_fault(int node, SensorChannel channel, scenario::SensorFaultKind kind,
+  bool set_sensor_fault(model::NodeId node, SensorChannel channel, scenario::SensorFaultKind kind,
                         double value = std::numeric_limits<double>::quiet_NaN());
   // Joint fault: locked (held where it is, commands ignored), limp (no motor force),
   // clear (back to the command in force). JointId::spine only for the body, lift/swing/
   // extension only for legs; returns false otherwise.
-  bool set_joint_fault(int node, scenario::JointId joint, scenario::JointFaultKind kind);
+  bool set_joint_fault(model::NodeId node, scenario::JointId joint, scenario::JointFaultKind kind);
   // Applies a scenario fault of action sensor or joint (target "L1".."R3" or "body",
   // channel names as sensor_channel_from_string); false if it is not one of those or
   // does not apply.
   bool apply_fault(const scenario::Fault& fault);
   // A node declared absent (missed its deadline): its joints hold the last command
   // (PhysicsConfig::AbsentPolicy::hold) or go limp (limp) until it is present again.
-  void set_node_absent(int node, bool absent);
-  bool node_absent(int node) const noexcept;
+  void set_node_absent(model::NodeId node, bool absent);
+  bool node_absent(model::NodeId node) const noexcept;
 
   // --- ground truth and queries (not sensors: exact, no noise) ---
   model::LegJoints joint_positions(int leg) const;

@@ -31,8 +31,7 @@ int stages_per_period(Gait g) noexcept;
 // The legs, in the order used everywhere (arrays, telemetry columns, IDL node ids 1..6).
 using model::kLegNames;  // node identity: model/node.hpp
 // Process names (docs/contracts.md §4).
-inline constexpr std::array<std::string_view, 9> kProcessNames = {
-    "physics", "bus", "body", "leg_L1", "leg_L2", "leg_L3", "leg_R1", "leg_R2", "leg_R3"};
+using model::kProcessNames;
 bool is_process_name(std::string_view s) noexcept;
 
 // A timeline entry of `commands`: any subset of gait, turn and direction at sim time t.

@@ -1,15 +1,11 @@
 #include "hannibal/launcher/supervisor.hpp"
 
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <cerrno>
-#include <cstring>
 #include <stdexcept>
 #include <thread>
+
+#include "hannibal/launcher/spawn.hpp"
 
 namespace hannibal::launcher {
 
@@ -22,49 +18,19 @@ Supervisor::~Supervisor() {
 }
 
 pid_t Supervisor::start(const ChildSpec& spec) {
-  const std::string log_path = (log_dir_ / (spec.name + ".log")).string();
-  std::vector<std::string> argv_storage;
-  argv_storage.push_back(spec.program.string());
-  argv_storage.insert(argv_storage.end(), spec.args.begin(), spec.args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_storage) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t parent = getpid();
-
-  // Error pipe: the child writes errno there if exec fails; close-on-exec closes it on success.
-  int pipe_fds[2];
-  if (pipe2(pipe_fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe2: ") + std::strerror(errno));
-  const pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error("fork " + spec.name + ": " + std::strerror(errno));
-  if (pid == 0) {
-    // Child: only async-signal-safe calls until exec.
-    setpgid(0, 0);
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(127);  // the launcher died before prctl took effect
-    sigset_t none;
-    sigemptyset(&none);
-    sigprocmask(SIG_SETMASK, &none, nullptr);
-    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    if (fd >= 0) {
-      dup2(fd, STDOUT_FILENO);
-      dup2(fd, STDERR_FILENO);
-      close(fd);
-    }
-    const int devnull = open("/dev/null", O_RDONLY);
-    if (devnull >= 0) dup2(devnull, STDIN_FILENO);
-    execv(argv[0], argv.data());
-    const int err = errno;
-    (void)!write(pipe_fds[1], &err, sizeof err);
-    _exit(127);
-  }
-  setpgid(pid, pid);  // also from the parent, so the group exists before we signal it
-  close(pipe_fds[1]);
-  int child_errno = 0;
-  const ssize_t n = read(pipe_fds[0], &child_errno, sizeof child_errno);
-  close(pipe_fds[0]);
-  if (n == static_cast<ssize_t>(sizeof child_errno)) {
-    waitpid(pid, nullptr, 0);
-    throw std::runtime_error("exec " + spec.program.string() + " for " + spec.name + ": " + std::strerror(child_errno));
+  const std::filesystem::path log = log_dir_ / (spec.name + ".log");
+  // Its own group, so a signal reaches anything it spawns; killed with the launcher, even
+  // when the launcher is SIGKILLed.
+  SpawnOptions options;
+  options.stdout_file = options.stderr_file = log;
+  options.append = true;
+  options.own_process_group = true;
+  options.parent_death_signal = SIGKILL;
+  pid_t pid = -1;
+  try {
+    pid = spawn(spec.program, spec.args, options);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(spec.name + ": " + e.what());
   }
   auto [it, inserted] = records_.try_emplace(spec.name);
   ChildRecord& rec = it->second;
@@ -103,19 +69,13 @@ std::vector<std::string> Supervisor::reap() {
   std::vector<std::string> exited;
   for (auto& [name, rec] : records_) {
     if (!rec.running) continue;
-    int status = 0;
-    const pid_t r = waitpid(rec.pid, &status, WNOHANG);
-    if (r != rec.pid) continue;
+    const std::optional<ExitStatus> status = poll_exit(rec.pid);
+    if (!status) continue;
     rec.running = false;
-    if (WIFEXITED(status)) {
-      rec.exit_code = WEXITSTATUS(status);
-      rec.term_signal = 0;
-      rec.events.push_back("exited with code " + std::to_string(rec.exit_code));
-    } else if (WIFSIGNALED(status)) {
-      rec.term_signal = WTERMSIG(status);
-      rec.exit_code = 128 + rec.term_signal;
-      rec.events.push_back("killed by signal " + std::to_string(rec.term_signal));
-    }
+    rec.exit_code = status->code();
+    rec.term_signal = status->term_signal;
+    rec.events.push_back(status->term_signal != 0 ? "killed by signal " + std::to_string(status->term_signal)
+                                                  : "exited with code " + std::to_string(status->exit_code));
     // Anything the child left in its group goes with it.
     ::kill(-rec.pid, SIGKILL);
     exited.push_back(name);

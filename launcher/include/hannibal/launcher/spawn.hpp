@@ -1,0 +1,40 @@
+// The project's one way to start a child process (fork + exec) and to reap it: used by the
+// launcher's Supervisor for the cluster and by every test that starts processes.
+#pragma once
+
+#include <sys/types.h>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace hannibal::launcher {
+
+struct SpawnOptions {
+  std::filesystem::path stdout_file;  // empty: inherit the parent's
+  std::filesystem::path stderr_file;  // empty: inherit; the same path as stdout_file: one shared file
+  bool append = false;                // append to the files instead of truncating them
+  std::filesystem::path working_dir;  // empty: the parent's
+  bool own_process_group = false;     // a group of its own, so a signal to -pid reaches its children too
+  int parent_death_signal = 0;        // sent to the child when the parent dies; 0: none
+};
+
+// Starts `program` with `args` (without argv[0]); stdin is /dev/null and the signal mask
+// is cleared. Throws std::runtime_error naming the program when fork or exec fails.
+pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>& args,
+            const SpawnOptions& options = {});
+
+struct ExitStatus {
+  int exit_code = -1;   // its exit code, or -1 if a signal ended it
+  int term_signal = 0;  // the signal that ended it, 0 if it exited
+  // The shell's convention: the exit code, or 128 + signal.
+  int code() const noexcept { return term_signal != 0 ? 128 + term_signal : exit_code; }
+};
+
+// Reaps the child if it has ended (non-blocking).
+std::optional<ExitStatus> poll_exit(pid_t pid);
+// Waits for the child to end and reaps it.
+ExitStatus wait_exit(pid_t pid);
+
+}  // namespace hannibal::launcher

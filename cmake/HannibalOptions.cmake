@@ -41,14 +41,54 @@ function(hannibal_add_executable name)
   target_link_libraries(${name} PRIVATE hannibal::warnings ${ARG_DEPS})
 endfunction()
 
-# hannibal_add_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s])
+# hannibal_add_test(NAME SOURCES ... DEPS ... [LABELS label] [TIMEOUT s] [NO_DISCOVERY])
+# NO_DISCOVERY: the caller registers the ctest entries (hannibal_discover_tests, add_test).
 function(hannibal_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "NO_DISCOVERY" "TIMEOUT;LABELS" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE hannibal::warnings GTest::gtest GTest::gtest_main ${ARG_DEPS})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+  if(NOT ARG_NO_DISCOVERY)
+    hannibal_discover_tests(${name} TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABELS})
+  endif()
+endfunction()
+
+# Cluster tests start processes that talk over DDS: a cluster (nine processes: physics and
+# the bus work every tick, the seven controllers mostly wait) or a few transport peers.
+# Each declares PROCESSORS 2 per cluster and all take one RESOURCE_LOCK: the machine this
+# is built for has two cores, and one cluster on them already sets the pace, so however
+# large `ctest --parallel N` is, at most one cluster runs at a time and the rest of the
+# suite (single-process tests) fills the other slots. Without that a node can miss the
+# lockstep wall-clock deadline and break a determinism check, or a test its time bound.
+set(HANNIBAL_CLUSTER_LOCK hannibal_cluster)
+# Sets `out` to the test properties for a test that runs `clusters` clusters at once.
+function(hannibal_cluster_properties out clusters)
+  math(EXPR processors "2 * ${clusters}")
+  set(${out} PROCESSORS ${processors} RESOURCE_LOCK ${HANNIBAL_CLUSTER_LOCK} PARENT_SCOPE)
+endfunction()
+
+# hannibal_discover_tests(TARGET [FILTER gtest-filter] [CLUSTERS n] [LABELS label] [TIMEOUT s]):
+# one ctest entry per gtest test matching FILTER; CLUSTERS n marks them as cluster tests.
+# One label only: gtest_discover_tests flattens a list-valued property, so a second label
+# would be read as a property name.
+function(hannibal_discover_tests target)
+  cmake_parse_arguments(ARG "" "FILTER;CLUSTERS;TIMEOUT;LABELS" "" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
+  set(properties TIMEOUT ${ARG_TIMEOUT})
+  if(ARG_LABELS)
+    list(APPEND properties LABELS ${ARG_LABELS})
+  endif()
+  if(ARG_CLUSTERS)
+    hannibal_cluster_properties(cluster ${ARG_CLUSTERS})
+    list(APPEND properties ${cluster})
+  endif()
+  set(filter)
+  if(ARG_FILTER)
+    set(filter TEST_FILTER ${ARG_FILTER})
+  endif()
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 ${filter} PROPERTIES ${properties})
 endfunction()

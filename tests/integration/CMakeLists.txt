@@ -1,12 +1,17 @@
-# Integration tests: real clusters started through `hannibal launch` (DESIGN.md §7, issue 7).
-# Each test writes under ${CMAKE_CURRENT_BINARY_DIR}/runs/<Suite>.<Test>; every cluster picks
-# its own free DDS domain on loopback, so the tests can run in parallel (ctest -j).
+# Integration tests: real clusters started through `hannibal launch` (issue 7). Each test
+# writes under ${CMAKE_CURRENT_BINARY_DIR}/runs/<Suite>.<Test>; every cluster leases its own
+# free DDS domain on loopback. The cluster tests (one cluster each, or two for isolation)
+# are marked as such (hannibal_cluster_properties); the rest start no cluster.
 hannibal_add_test(integration_test
   SOURCES test_default_run.cpp test_interrupt.cpp test_faults.cpp test_isolation.cpp test_bad_input.cpp
           test_modes.cpp
-  DEPS nlohmann_json::nlohmann_json
-  LABELS integration
-  TIMEOUT 300)
+  DEPS hannibal::launcher_spawn nlohmann_json::nlohmann_json
+  NO_DISCOVERY)
+set(one_cluster "LaunchDefault.*:LaunchFaults.*:LaunchInterrupt.*:LaunchModes.InProcessDistributedMatchesClusterTelemetry:LaunchModes.RealtimeIsPacedToWallClock")
+set(two_clusters "LaunchIsolation.*")
+hannibal_discover_tests(integration_test FILTER ${one_cluster} CLUSTERS 1 LABELS integration TIMEOUT 300)
+hannibal_discover_tests(integration_test FILTER ${two_clusters} CLUSTERS 2 LABELS integration TIMEOUT 300)
+hannibal_discover_tests(integration_test FILTER -${one_cluster}:${two_clusters} LABELS integration TIMEOUT 300)
 target_compile_definitions(integration_test PRIVATE
   HANNIBAL_BIN="$<TARGET_FILE:hannibal>"
   HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios"

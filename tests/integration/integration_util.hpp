@@ -4,31 +4,27 @@
 #pragma once
 
 #include <dirent.h>
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/types.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
-#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "hannibal/launcher/spawn.hpp"
 
 #ifndef HANNIBAL_BIN
 #error "HANNIBAL_BIN must be the path of the hannibal executable"
@@ -217,53 +213,33 @@ inline Child spawn_hannibal(const std::vector<std::string>& args, const fs::path
   Child c;
   c.stdout_path = log_prefix.string() + ".stdout";
   c.stderr_path = log_prefix.string() + ".stderr";
-  std::vector<std::string> storage;
-  storage.push_back(hannibal_bin().string());
-  storage.insert(storage.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : storage) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const std::string out_path = c.stdout_path.string();
-  const std::string err_path = c.stderr_path.string();
-  const std::string dir = cwd.string();
-  const pid_t parent = getpid();
   c.started = Clock::now();
-  const pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
-  if (pid == 0) {
-    // If the test dies (ctest timeout), the launcher is told to stop and cleans up.
-    prctl(PR_SET_PDEATHSIG, SIGTERM);
-    if (getppid() != parent) _exit(126);
-    if (!dir.empty() && chdir(dir.c_str()) != 0) _exit(125);
-    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (out < 0 || err < 0) _exit(124);
-    dup2(out, STDOUT_FILENO);
-    dup2(err, STDERR_FILENO);
-    close(out);
-    close(err);
-    const int devnull = open("/dev/null", O_RDONLY);
-    if (devnull >= 0) dup2(devnull, STDIN_FILENO);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  c.pid = pid;
+  // If the test dies (ctest timeout), the launcher is told to stop and cleans up.
+  launcher::SpawnOptions options;
+  options.stdout_file = c.stdout_path;
+  options.stderr_file = c.stderr_path;
+  options.working_dir = cwd;
+  options.parent_death_signal = SIGTERM;
+  c.pid = launcher::spawn(hannibal_bin(), args, options);
   return c;
 }
 
-// Non-blocking: the result if the child has exited.
-inline std::optional<Result> poll_child(Child& c) {
-  int status = 0;
-  const pid_t r = waitpid(c.pid, &status, WNOHANG);
-  if (r != c.pid) return std::nullopt;
+inline Result finished(Child& c, const launcher::ExitStatus& status) {
   Result res;
   res.wall_s = std::chrono::duration<double>(Clock::now() - c.started).count();
-  if (WIFEXITED(status)) res.exit_code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) res.term_signal = WTERMSIG(status);
+  res.exit_code = status.exit_code;
+  res.term_signal = status.term_signal;
   res.out = read_file(c.stdout_path);
   res.err = read_file(c.stderr_path);
   c.pid = -1;
   return res;
+}
+
+// Non-blocking: the result if the child has exited.
+inline std::optional<Result> poll_child(Child& c) {
+  const std::optional<launcher::ExitStatus> status = launcher::poll_exit(c.pid);
+  if (!status) return std::nullopt;
+  return finished(c, *status);
 }
 
 // Waits at most `limit` (from the child's start); past it the launcher is killed (its
@@ -276,14 +252,10 @@ inline Result wait_child(Child& c, std::chrono::duration<double> limit) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ::kill(c.pid, SIGKILL);
-  int status = 0;
-  waitpid(c.pid, &status, 0);
-  Result res;
+  Result res = finished(c, launcher::wait_exit(c.pid));
+  res.exit_code = -1;
+  res.term_signal = 0;
   res.timed_out = true;
-  res.wall_s = std::chrono::duration<double>(Clock::now() - c.started).count();
-  res.out = read_file(c.stdout_path);
-  res.err = read_file(c.stderr_path);
-  c.pid = -1;
   return res;
 }
 

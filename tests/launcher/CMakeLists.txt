@@ -7,18 +7,40 @@ add_test(NAME launcher.check_bad_exits_2 COMMAND ${CMAKE_COMMAND}
   -DEXPECT_TEXT=bad_scenario.yaml:3:9: -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 set_tests_properties(launcher.check_bad_exits_2 PROPERTIES LABELS launcher)
 
-# The §6.3 gait properties, from real cluster runs (nine processes over DDS).
-# One ctest entry for the whole binary, so each gait is simulated once and shared by the
-# tests that examine it.
-add_executable(gait_test gait_test.cpp)
-target_link_libraries(gait_test PRIVATE hannibal::warnings hannibal::launcher GTest::gtest GTest::gtest_main)
+# The §6.3 gait properties from `hannibal launch --in-process` runs, and one short cluster
+# run per gait. One ctest entry per group of tests that examine the same runs (a gtest
+# filter), so each run is simulated once and the groups run in parallel; every gtest test
+# of gait_test.cpp must be in exactly one group.
+hannibal_add_test(gait_test SOURCES gait_test.cpp DEPS hannibal::launcher NO_DISCOVERY)
 target_compile_definitions(gait_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/gait_runs"
   HANNIBAL_BIN="$<TARGET_FILE:hannibal>")
 add_dependencies(gait_test hannibal physics_server bus_emulator body_process leg_process)
-add_test(NAME gait.paper_properties COMMAND gait_test)
-set_tests_properties(gait.paper_properties PROPERTIES TIMEOUT 300 LABELS "launcher;gait" COST 1000)
+set(gait_groups
+  tripod "Gaits/*/tripod" ripple "Gaits/*/ripple" slow_wave "Gaits/*/slow_wave" speed "GaitSpeed.*"
+  transitions "GaitTransitions.*" steering "Steering.*" stand "Stand.*" hosting "Hosting.*")
+hannibal_cluster_properties(one_cluster 1)
+foreach(gait tripod ripple slow_wave)
+  list(APPEND gait_groups cluster.${gait} "Cluster/*/${gait}")
+endforeach()
+while(gait_groups)
+  list(POP_FRONT gait_groups group filter)
+  add_test(NAME gait.${group} COMMAND gait_test --gtest_filter=${filter})
+  # A filter that selects nothing must not pass silently.
+  set_tests_properties(gait.${group} PROPERTIES TIMEOUT 300 LABELS "launcher;gait"
+    FAIL_REGULAR_EXPRESSION "\\[  PASSED  \\] 0 tests")
+  if(group MATCHES "^cluster\\.")
+    set_tests_properties(gait.${group} PROPERTIES ${one_cluster})
+  endif()
+endwhile()
+# gait.speed compares the three gaits' runs: it reads what gait.tripod, gait.ripple and
+# gait.slow_wave simulated instead of simulating them again.
+foreach(gait tripod ripple slow_wave)
+  set_tests_properties(gait.${gait} PROPERTIES FIXTURES_SETUP gait_${gait}_run)
+endforeach()
+set_tests_properties(gait.speed PROPERTIES FIXTURES_REQUIRED "gait_tripod_run;gait_ripple_run;gait_slow_wave_run")
 
-hannibal_add_test(inject_test SOURCES inject_test.cpp DEPS hannibal::launcher LABELS "launcher;multiprocess" TIMEOUT 300)
+hannibal_add_test(inject_test SOURCES inject_test.cpp DEPS hannibal::launcher NO_DISCOVERY)
+hannibal_discover_tests(inject_test CLUSTERS 1 LABELS launcher TIMEOUT 300)
 target_compile_definitions(inject_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/inject_runs"
   HANNIBAL_BIN="$<TARGET_FILE:hannibal>" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
 add_dependencies(inject_test hannibal physics_server bus_emulator body_process leg_process)

@@ -1,20 +1,26 @@
 // The paper's own claims about the emergent gaits (§6.3, figures 9–11), measured from the
-// telemetry of real cluster runs: `hannibal launch` with nine processes over DDS, Bullet
-// physics, the I²C bus emulator and the seven behaviour networks, in lockstep.
+// telemetry of `hannibal launch --in-process` runs: the same Bullet physics, I²C bus model
+// and seven behaviour networks as the cluster, whose telemetry it reproduces byte for byte
+// (tests/integration, LaunchModes.InProcessDistributedMatchesClusterTelemetry). One short
+// cluster run per gait (Cluster/GaitOnTheCluster) keeps the nine-process path honest.
+//
+// tests/launcher/CMakeLists.txt runs this binary as several ctest entries (gtest filters),
+// each simulating only the runs it examines, so that they run in parallel.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <fstream>
+#include <signal.h>
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <optional>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "hannibal/launcher/analysis.hpp"
-#include "hannibal/launcher/inprocess.hpp"
-#include "hannibal/scenario/parse.hpp"
+#include "hannibal/launcher/spawn.hpp"
 
 using namespace hannibal;
 using launcher::Table;
@@ -25,39 +31,73 @@ constexpr double kStage = 0.6;
 
 struct GaitRun {
   Table tel;
-  launcher::InProcessResult result;
+  nlohmann::json summary;
 };
 
-// Runs the scenario on the cluster and returns its telemetry.
-GaitRun run(const std::string& yaml, const std::string& name) {
+enum class Where { in_process, centralised, cluster };
+
+// Runs the scenario through `hannibal launch` and returns its telemetry and summary. Each
+// run has its own name: parallel ctest entries never share a run directory.
+GaitRun run(const std::string& yaml, const std::string& name, Where where = Where::in_process) {
   const std::filesystem::path base = std::filesystem::path(HANNIBAL_TEST_OUT);
   std::filesystem::create_directories(base);
   const std::filesystem::path file = base / (name + ".yaml");
   const std::filesystem::path dir = base / name;
+  const std::filesystem::path log = base / (name + ".launcher.log");
   std::filesystem::remove_all(dir);
   std::ofstream(file) << "name: " << name << "\n" << yaml;
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const std::string log = (base / (name + ".launcher.log")).string();
-    if (freopen(log.c_str(), "w", stdout) == nullptr) _exit(127);
-    execl(HANNIBAL_BIN, "hannibal", "launch", file.c_str(), "--out", dir.c_str(), "--no-plots", "--no-progress",
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 2) << name << ": launcher status " << status;
+  std::vector<std::string> args{"launch", file.string(), "--out", dir.string(), "--no-plots", "--no-progress"};
+  if (where == Where::in_process) args.insert(args.end(), {"--in-process", "--hosting", "distributed"});
+  if (where == Where::centralised) args.insert(args.end(), {"--in-process", "--hosting", "centralised"});
+  // The cluster run takes a domain lease itself (no --domain); SIGTERM makes the launcher
+  // stop its children if this test is killed (ctest timeout).
+  launcher::SpawnOptions options;
+  options.stdout_file = options.stderr_file = log;
+  options.parent_death_signal = SIGTERM;
+  const launcher::ExitStatus status = launcher::wait_exit(launcher::spawn(HANNIBAL_BIN, args, options));
+  // 0 or 1: the run completed, whether or not the scenario's own checks held.
+  EXPECT_TRUE(status.exit_code == 0 || status.exit_code == 1) << name << ": launcher status " << status.code()
+                                                               << ", see " << log;
   GaitRun r;
+  r.tel = launcher::read_csv(dir / "telemetry.csv");
+  std::ifstream summary(dir / "summary.json");
+  r.summary = nlohmann::json::parse(summary, nullptr, /*allow_exceptions=*/false);
+  EXPECT_TRUE(r.summary.is_object() && r.summary.value("complete", false)) << name << ": run incomplete, see " << log;
+  return r;
+}
+
+std::string walk_yaml(const std::string& gait, double duration) {
+  return "gait: " + gait + "\nduration_s: " + std::to_string(duration) + "\n";
+}
+
+std::string gait_run_name(const std::string& gait, double duration) {
+  return gait + "_" + std::to_string(std::lround(duration)) + "s";
+}
+
+// The run directory of a completed run written by this build's hannibal, read back.
+std::optional<GaitRun> read_recorded(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(HANNIBAL_TEST_OUT) / name;
+  std::error_code ec;
+  const auto written = std::filesystem::last_write_time(dir / "summary.json", ec);
+  if (ec || written < std::filesystem::last_write_time(HANNIBAL_BIN)) return std::nullopt;
+  std::ifstream summary(dir / "summary.json");
+  GaitRun r;
+  r.summary = nlohmann::json::parse(summary, nullptr, /*allow_exceptions=*/false);
+  if (!r.summary.is_object() || !r.summary.value("complete", false)) return std::nullopt;
   r.tel = launcher::read_csv(dir / "telemetry.csv");
   return r;
 }
 
-// One cluster run per gait, shared by every test that examines that gait.
-const GaitRun& gait_run(const std::string& gait, double duration) {
+// One run per gait and duration, shared by every test in this process that examines it.
+// `recorded`: another process may have simulated it already (gait.speed reads the runs of
+// gait.tripod, gait.ripple and gait.slow_wave, its ctest fixtures).
+const GaitRun& gait_run(const std::string& gait, double duration, bool recorded = false) {
   static std::map<std::string, GaitRun> runs;
-  auto it = runs.find(gait);
+  const std::string name = gait_run_name(gait, duration);
+  auto it = runs.find(name);
   if (it == runs.end()) {
-    it = runs.emplace(gait, run("gait: " + gait + "\nduration_s: " + std::to_string(duration) + "\n", "gait_" + gait)).first;
+    std::optional<GaitRun> r = recorded ? read_recorded(name) : std::nullopt;
+    it = runs.emplace(name, r ? std::move(*r) : run(walk_yaml(gait, duration), name)).first;
   }
   return it->second;
 }
@@ -70,16 +110,24 @@ struct GaitCase {
   double duration;
 };
 
+double period_of(const GaitCase& c) { return c.m * kStage; }
+
+// Whole periods after two periods of start-up.
+std::pair<double, double> steady_window(const GaitCase& c) {
+  const double t0 = 2 * period_of(c);
+  const double n = std::floor((c.duration - t0) / period_of(c) + 1e-9);
+  return {t0, t0 + n * period_of(c)};
+}
+
+// The supporting legs move the body one stride S = 0.10 m every M-2 stages: each leg moves S
+// backwards over its M-2 support stages, and all supporting legs move together.
+double predicted_distance(const GaitCase& c, double t0, double t1) { return 0.10 * (t1 - t0) / ((c.m - 2) * kStage); }
+
 class GaitProperties : public ::testing::TestWithParam<GaitCase> {
  protected:
   const GaitRun& walk() { return gait_run(GetParam().gait, GetParam().duration); }
-  double period() const { return GetParam().m * kStage; }
-  // Whole periods after two periods of start-up.
-  std::pair<double, double> window() const {
-    const double t0 = 2 * period();
-    const double n = std::floor((GetParam().duration - t0) / period());
-    return {t0, t0 + n * period()};
-  }
+  double period() const { return period_of(GetParam()); }
+  std::pair<double, double> window() const { return steady_window(GetParam()); }
 };
 
 }  // namespace
@@ -103,10 +151,7 @@ TEST_P(GaitProperties, ContralateralLegsAreHalfAPeriodApart) {
 
 TEST_P(GaitProperties, SupportingLegsPropelTheBodyAsFarAsTheStridePredicts) {
   const auto [t0, t1] = window();
-  const int m = GetParam().m;
-  // Each leg moves S backwards over its M-2 support stages, and all supporting legs move
-  // together: the body advances S every M-2 stages.
-  const double predicted = 0.10 * (t1 - t0) / ((m - 2) * kStage);
+  const double predicted = predicted_distance(GetParam(), t0, t1);
   const double covered = x_at(walk().tel, t1) - x_at(walk().tel, t0);
   EXPECT_GE(covered, 0.8 * predicted) << "covered " << covered << " m, predicted " << predicted << " m";
   EXPECT_LE(covered, 1.2 * predicted);
@@ -173,9 +218,10 @@ INSTANTIATE_TEST_SUITE_P(Gaits, WaveGaits, ::testing::Values(GaitCase{"ripple", 
                          [](const auto& p) { return std::string(p.param.gait); });
 
 TEST(GaitSpeed, TripodIsFasterThanRippleIsFasterThanSlowWave) {
+  // Speed over 8..24 s, on the runs the Gaits tests examine.
   std::map<std::string, double> speed;
   for (const auto& [gait, duration] : {std::pair{"tripod", 24.0}, std::pair{"ripple", 30.0}, std::pair{"slow_wave", 44.0}}) {
-    const GaitRun& r = gait_run(gait, duration);
+    const GaitRun& r = gait_run(gait, duration, /*recorded=*/true);
     speed[gait] = (x_at(r.tel, 24.0) - x_at(r.tel, 8.0)) / 16.0;
   }
   EXPECT_GT(speed["tripod"], speed["ripple"]);
@@ -186,7 +232,7 @@ TEST(GaitSpeed, TripodIsFasterThanRippleIsFasterThanSlowWave) {
 TEST(GaitTransitions, SettleWithinOnePeriodWithoutAFall) {
   // Figure 11: slow wave -> ripple -> tripod.
   const GaitRun r = run("gait: slow_wave\nduration_s: 36\ncommands:\n  - {t: 12, gait: ripple}\n  - {t: 24, gait: tripod}\n",
-                    "transitions");
+                        "transitions");
   const launcher::Motion mo = launcher::motion(r.tel);
   EXPECT_FALSE(mo.fell);
   EXPECT_LT(mo.max_abs_roll_deg, 10.0);
@@ -233,18 +279,48 @@ TEST(Stand, AllLegsSupportAndTheBodyStaysPut) {
 }
 
 TEST(Hosting, CentralisedAndDistributedRunTheSameBehaviourCode) {
-  const scenario::Scenario s = scenario::parse_scenario("gait: ripple\nduration_s: 12\n", "hosting.yaml");
-  const auto dir = std::filesystem::path(HANNIBAL_TEST_OUT);
-  const auto d = launcher::run_inprocess(s, {.hosting = launcher::Hosting::distributed, .out_dir = dir / "h_dist"});
-  const auto c = launcher::run_inprocess(s, {.hosting = launcher::Hosting::centralised, .out_dir = dir / "h_cent"});
-  EXPECT_EQ(d.afsm_count, c.afsm_count);
-  EXPECT_GT(d.bus_frames, 0u) << "distributed wires cross the bus";
-  EXPECT_EQ(c.bus_frames, 0u) << "centralised wires never touch the bus";
-  const Table td = launcher::read_csv(dir / "h_dist" / "telemetry.csv");
-  const Table tc = launcher::read_csv(dir / "h_cent" / "telemetry.csv");
+  const std::string yaml = "gait: ripple\nduration_s: 12\n";
+  const GaitRun d = run(yaml, "hosting_distributed", Where::in_process);
+  const GaitRun c = run(yaml, "hosting_centralised", Where::centralised);
+  ASSERT_TRUE(d.summary.is_object() && c.summary.is_object());
+  EXPECT_EQ(d.summary["in_process"].value("hosting", ""), "distributed");
+  EXPECT_EQ(c.summary["in_process"].value("hosting", ""), "centralised");
+  const int afsms = d.summary["afsm_count"].value("total", 0);
+  EXPECT_GT(afsms, 0);
+  EXPECT_EQ(afsms, c.summary["afsm_count"].value("total", -1));
+  EXPECT_GT(d.summary["bus"].value("frames", 0), 0) << "distributed wires cross the bus";
+  EXPECT_EQ(c.summary["bus"].value("frames", -1), 0) << "centralised wires never touch the bus";
   // Same gait either way: the bus only delays inter-leg messages by a tick or two.
   for (const char* leg : launcher::kLegs) {
-    EXPECT_NEAR(launcher::duty_factor(td, leg, 7.2, 10.8), launcher::duty_factor(tc, leg, 7.2, 10.8), 0.02) << leg;
+    EXPECT_NEAR(launcher::duty_factor(d.tel, leg, 7.2, 10.8), launcher::duty_factor(c.tel, leg, 7.2, 10.8), 0.02) << leg;
   }
-  EXPECT_NEAR(launcher::motion(td).distance_m, launcher::motion(tc).distance_m, 0.05);
+  EXPECT_NEAR(launcher::motion(d.tel).distance_m, launcher::motion(c.tel).distance_m, 0.05);
 }
+
+// One short run of each gait on the real cluster (nine processes over DDS): the gait's
+// duty factor and the distance its stride predicts, over whole periods after start-up.
+class GaitOnTheCluster : public ::testing::TestWithParam<GaitCase> {};
+
+TEST_P(GaitOnTheCluster, WalksWithItsDutyFactorAndStride) {
+  const GaitCase& c = GetParam();
+  const GaitRun r = run(walk_yaml(c.gait, c.duration), std::string("cluster_") + c.gait, Where::cluster);
+  ASSERT_TRUE(r.summary.is_object());
+  EXPECT_FALSE(r.summary.contains("in_process")) << "ran on the cluster";
+  const auto [t0, t1] = steady_window(c);
+  ASSERT_GE(t1 - t0, period_of(c) - 1e-9) << "at least one whole period";
+  const double want = (c.m - 2.0) / c.m;
+  for (const char* leg : launcher::kLegs) {
+    EXPECT_NEAR(launcher::duty_factor(r.tel, leg, t0, t1), want, 0.05) << leg;
+  }
+  const double predicted = predicted_distance(c, t0, t1);
+  const double covered = x_at(r.tel, t1) - x_at(r.tel, t0);
+  EXPECT_GE(covered, 0.8 * predicted) << "covered " << covered << " m, predicted " << predicted << " m";
+  EXPECT_LE(covered, 1.2 * predicted);
+  EXPECT_FALSE(launcher::motion(r.tel).fell);
+}
+
+// Two periods of start-up and then two (tripod, ripple) or one (slow wave) whole periods.
+INSTANTIATE_TEST_SUITE_P(Cluster, GaitOnTheCluster,
+                         ::testing::Values(GaitCase{"tripod", 4, 10.0}, GaitCase{"ripple", 6, 15.0},
+                                           GaitCase{"slow_wave", 12, 22.0}),
+                         [](const auto& p) { return std::string(p.param.gait); });

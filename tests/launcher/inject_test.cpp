@@ -1,38 +1,30 @@
 // Run-time fault injection: `hannibal inject` sends a fault over the control topic to a
 // running cluster; physics and the bus apply it at its sim time, exactly.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
+#include <signal.h>
 #include <unistd.h>
 
-#include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <thread>
+#include <vector>
 
 #include "hannibal/launcher/analysis.hpp"
+#include "hannibal/launcher/spawn.hpp"
 #include "hannibal/transport/config.hpp"
 
 namespace {
 
-pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (freopen(log.c_str(), "w", stdout) == nullptr) _exit(127);
-    std::vector<char*> argv;
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
+// `hannibal ARGS...` with stdout and stderr in `log`; stopped with this test (ctest timeout).
+pid_t spawn_hannibal(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  hannibal::launcher::SpawnOptions options;
+  options.stdout_file = options.stderr_file = log;
+  options.parent_death_signal = SIGTERM;
+  return hannibal::launcher::spawn(HANNIBAL_BIN, args, options);
 }
 
-int wait_exit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+int wait_exit(pid_t pid) { return hannibal::launcher::wait_exit(pid).code(); }
 
 std::string read_file(const std::filesystem::path& p) {
   std::ifstream in(p);
@@ -47,17 +39,20 @@ TEST(Inject, BusAndJointFaultsReachARunningClusterAndApplyAtTheirSimTime) {
   const std::filesystem::path base = std::filesystem::path(HANNIBAL_TEST_OUT) / "inject";
   std::filesystem::remove_all(base);
   std::filesystem::create_directories(base);
-  const std::uint32_t domain = hannibal::transport::choose_free_domain_id(static_cast<std::uint64_t>(getpid()) * 31u);
+  // The test holds the domain's lease for the whole run: the launcher, given --domain,
+  // takes none itself, and inject must know the domain beforehand.
+  const hannibal::transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) * 31u);
+  const std::uint32_t domain = lease.id();
   const std::filesystem::path run_dir = base / "run";
-  const pid_t launcher = spawn({HANNIBAL_BIN, "launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--duration",
+  const pid_t launcher = spawn_hannibal({"launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--duration",
                                 "40", "--domain", std::to_string(domain), "--out", run_dir.string(), "--no-plots"},
-                               (base / "launch.log").string());
+                               base / "launch.log");
   // No wait: inject itself waits until the cluster's control readers have matched.
-  const int rc1 = wait_exit(spawn({HANNIBAL_BIN, "inject", "--domain", std::to_string(domain), "{t: 20, bus: {loss: 1.0}}"},
-                                  (base / "inject1.log").string()));
-  const int rc2 = wait_exit(spawn({HANNIBAL_BIN, "inject", "--domain", std::to_string(domain),
+  const int rc1 = wait_exit(spawn_hannibal({"inject", "--domain", std::to_string(domain), "{t: 20, bus: {loss: 1.0}}"},
+                                  base / "inject1.log"));
+  const int rc2 = wait_exit(spawn_hannibal({"inject", "--domain", std::to_string(domain),
                                    "{t: 20, joint: {leg: R2, joint: lift, kind: limp}}"},
-                                  (base / "inject2.log").string()));
+                                  base / "inject2.log"));
   const int rc = wait_exit(launcher);
   ASSERT_EQ(rc1, 0) << read_file(base / "inject1.log");
   ASSERT_EQ(rc2, 0) << read_file(base / "inject2.log");

@@ -1,5 +1,4 @@
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -9,6 +8,7 @@
 #include <string>
 #include <thread>
 
+#include "hannibal/launcher/spawn.hpp"
 #include "hannibal/transport/config.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/error.hpp"
@@ -18,28 +18,19 @@ using namespace hannibal::transport;
 
 namespace {
 
-std::uint32_t test_domain(int offset) {
-  // Unique per test process and test, so parallel ctest runs never hear each other.
-  return choose_free_domain_id(static_cast<std::uint64_t>(getpid()) * 7u + static_cast<std::uint64_t>(offset));
+// A leased domain, unique per test process and test, so parallel ctest runs and clusters
+// never hear each other; held until the test ends.
+DomainLease test_domain(int offset) {
+  return DomainLease(static_cast<std::uint64_t>(getpid()) * 7u + static_cast<std::uint64_t>(offset));
 }
 
+// The echo peer (transport_peer); it dies with this test (its own parent-death signal).
 pid_t spawn_peer(std::uint32_t domain, long count) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const std::string d = std::to_string(domain);
-    const std::string c = std::to_string(count);
-    execl(TRANSPORT_PEER_PATH, "transport_peer", "--domain", d.c_str(), "--count", c.c_str(), "--timeout", "30",
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  return pid;
+  return hannibal::launcher::spawn(TRANSPORT_PEER_PATH, {"--domain", std::to_string(domain), "--count",
+                                                          std::to_string(count), "--timeout", "30"});
 }
 
-int wait_exit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+int wait_exit(pid_t pid) { return hannibal::launcher::wait_exit(pid).code(); }
 
 // Sends `count` pings tagged with `tag` and collects pongs; returns the set of sequence
 // numbers received back and counts samples carrying a foreign tag.
@@ -104,7 +95,8 @@ TEST(Transport, ConfigIsLoopbackUnicastOnly) {
 }
 
 TEST(Transport, TypedWriteTakeInOneProcess) {
-  Participant participant(test_domain(1));
+  const DomainLease lease = test_domain(1);
+  Participant participant(lease.id());
   Topic<hannibal_msg_LegCommand> topic(participant, topics::leg_command(2), qos::lockstep());
   Writer<hannibal_msg_LegCommand> writer(participant, topic, qos::lockstep());
   Reader<hannibal_msg_LegCommand> reader(participant, topic, qos::lockstep());
@@ -135,7 +127,8 @@ TEST(Transport, TypedWriteTakeInOneProcess) {
 }
 
 TEST(Transport, GuardConditionWakesWaitSet) {
-  Participant participant(test_domain(2));
+  const DomainLease lease = test_domain(2);
+  Participant participant(lease.id());
   GuardCondition guard(participant);
   WaitSet waitset(participant);
   waitset.attach(guard.handle(), 5);
@@ -150,7 +143,8 @@ TEST(Transport, GuardConditionWakesWaitSet) {
 }
 
 TEST(Transport, TwoProcessesExchangeThousandSamplesWithNoneLost) {
-  const std::uint32_t domain = test_domain(3);
+  const DomainLease lease = test_domain(3);
+  const std::uint32_t domain = lease.id();
   const pid_t peer = spawn_peer(domain, 1000);
   const ExchangeResult r = exchange(domain, 11, 1000);
   EXPECT_EQ(r.received.size(), 1000u);
@@ -163,9 +157,10 @@ TEST(Transport, TwoProcessesExchangeThousandSamplesWithNoneLost) {
 }
 
 TEST(Transport, ExchangesOnDifferentDomainsDoNotHearEachOther) {
-  const std::uint32_t d1 = test_domain(4);
-  std::uint32_t d2 = test_domain(5);
-  if (d2 == d1) d2 = 1 + d1 % (kMaxDomainId - 1);
+  const DomainLease l1 = test_domain(4);
+  const DomainLease l2 = test_domain(5);
+  const std::uint32_t d1 = l1.id();
+  const std::uint32_t d2 = l2.id();
   ASSERT_NE(d1, d2);
   const pid_t p1 = spawn_peer(d1, 500);
   const pid_t p2 = spawn_peer(d2, 500);

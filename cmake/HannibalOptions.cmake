@@ -55,17 +55,19 @@ function(hannibal_add_test name)
   endif()
 endfunction()
 
-# Cluster tests start processes that talk over DDS: a cluster (nine processes: physics and
-# the bus work every tick, the seven controllers mostly wait) or a few transport peers.
-# Each declares PROCESSORS 2 per cluster and all take one RESOURCE_LOCK: the machine this
-# is built for has two cores, and one cluster on them already sets the pace, so however
-# large `ctest --parallel N` is, at most one cluster runs at a time and the rest of the
-# suite (single-process tests) fills the other slots. Without that a node can miss the
-# lockstep wall-clock deadline and break a determinism check, or a test its time bound.
+# Cluster tests start processes that talk over DDS: a cluster (nine processes) or a few
+# transport peers. A lockstep cluster is a pipeline (physics, then the seven controllers,
+# then the bus, each waiting for the others; physics is ~97 % of the work): measured, it
+# keeps about one core busy (2.9 s CPU in 3.3 s wall for 10 s sim), so each declares
+# PROCESSORS 1 per cluster. What starves a cluster past its wall-clock deadline is other
+# clusters on the same cores, so all of them take one RESOURCE_LOCK: at most one cluster
+# runs at a time however large `ctest --parallel N` is (the machine this is built for has
+# two cores), and single-process tests fill the other slots.
 set(HANNIBAL_CLUSTER_LOCK hannibal_cluster)
+set(HANNIBAL_CLUSTER_PROCESSORS 1 CACHE STRING "ctest PROCESSORS a cluster test declares per cluster")
 # Sets `out` to the test properties for a test that runs `clusters` clusters at once.
 function(hannibal_cluster_properties out clusters)
-  math(EXPR processors "2 * ${clusters}")
+  math(EXPR processors "${HANNIBAL_CLUSTER_PROCESSORS} * ${clusters}")
   set(${out} PROCESSORS ${processors} RESOURCE_LOCK ${HANNIBAL_CLUSTER_LOCK} PARENT_SCOPE)
 endfunction()
 

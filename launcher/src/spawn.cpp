@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
+#include <thread>
 
 namespace hannibal::launcher {
 
@@ -130,6 +131,18 @@ ExitStatus wait_exit(pid_t pid) {
   } while (r < 0 && errno == EINTR);
   if (r != pid) throw std::runtime_error("waitpid " + std::to_string(pid) + ": " + std::strerror(errno));
   return decode(status);
+}
+
+std::optional<ExitStatus> wait_exit_for(pid_t pid, std::chrono::milliseconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  for (;;) {
+    if (std::optional<ExitStatus> status = poll_exit(pid)) return status;
+    if (std::chrono::steady_clock::now() > deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ::kill(pid, SIGKILL);
+  wait_exit(pid);
+  return std::nullopt;
 }
 
 }  // namespace hannibal::launcher

@@ -245,16 +245,12 @@ inline std::optional<Result> poll_child(Child& c) {
 // Waits at most `limit` (from the child's start); past it the launcher is killed (its
 // children die with it: parent-death signal) and the result is marked timed out.
 inline Result wait_child(Child& c, std::chrono::duration<double> limit) {
-  const auto deadline = c.started + std::chrono::duration_cast<Clock::duration>(limit);
-  for (;;) {
-    if (auto r = poll_child(c)) return *r;
-    if (Clock::now() > deadline) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+      c.started + std::chrono::duration_cast<Clock::duration>(limit) - Clock::now());
+  if (const auto status = launcher::wait_exit_for(c.pid, std::max(left, std::chrono::milliseconds(0)))) {
+    return finished(c, *status);
   }
-  ::kill(c.pid, SIGKILL);
-  Result res = finished(c, launcher::wait_exit(c.pid));
-  res.exit_code = -1;
-  res.term_signal = 0;
+  Result res = finished(c, launcher::ExitStatus{});
   res.timed_out = true;
   return res;
 }

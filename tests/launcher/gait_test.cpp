@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -28,6 +29,9 @@ using launcher::Table;
 namespace {
 
 constexpr double kStage = 0.6;
+// Wall-clock bound of one run (the longest, 44 s sim, takes ~3 s in-process, ~12 s on the
+// cluster on an idle machine).
+constexpr std::chrono::seconds kRunLimit{240};
 
 struct GaitRun {
   Table tel;
@@ -54,10 +58,12 @@ GaitRun run(const std::string& yaml, const std::string& name, Where where = Wher
   launcher::SpawnOptions options;
   options.stdout_file = options.stderr_file = log;
   options.parent_death_signal = SIGTERM;
-  const launcher::ExitStatus status = launcher::wait_exit(launcher::spawn(HANNIBAL_BIN, args, options));
+  const std::optional<launcher::ExitStatus> status =
+      launcher::wait_exit_for(launcher::spawn(HANNIBAL_BIN, args, options), kRunLimit);
   // 0 or 1: the run completed, whether or not the scenario's own checks held.
-  EXPECT_TRUE(status.exit_code == 0 || status.exit_code == 1) << name << ": launcher status " << status.code()
-                                                               << ", see " << log;
+  EXPECT_TRUE(status && (status->exit_code == 0 || status->exit_code == 1))
+      << name << ": " << (status ? "launcher status " + std::to_string(status->code()) : std::string("timed out"))
+      << ", see " << log;
   GaitRun r;
   r.tel = launcher::read_csv(dir / "telemetry.csv");
   std::ifstream summary(dir / "summary.json");
@@ -306,7 +312,10 @@ TEST_P(GaitOnTheCluster, WalksWithItsDutyFactorAndStride) {
   const GaitRun r = run(walk_yaml(c.gait, c.duration), std::string("cluster_") + c.gait, Where::cluster);
   ASSERT_TRUE(r.summary.is_object());
   EXPECT_FALSE(r.summary.contains("in_process")) << "ran on the cluster";
-  const auto [t0, t1] = steady_window(c);
+  // One period of start-up is enough for the duty factor and the stride (measured on the
+  // in-process runs, the same telemetry), then whole periods.
+  const double t0 = period_of(c);
+  const double t1 = t0 + std::floor((c.duration - t0) / period_of(c) + 1e-9) * period_of(c);
   ASSERT_GE(t1 - t0, period_of(c) - 1e-9) << "at least one whole period";
   const double want = (c.m - 2.0) / c.m;
   for (const char* leg : launcher::kLegs) {
@@ -319,8 +328,8 @@ TEST_P(GaitOnTheCluster, WalksWithItsDutyFactorAndStride) {
   EXPECT_FALSE(launcher::motion(r.tel).fell);
 }
 
-// Two periods of start-up and then two (tripod, ripple) or one (slow wave) whole periods.
+// One period of start-up and one whole period.
 INSTANTIATE_TEST_SUITE_P(Cluster, GaitOnTheCluster,
-                         ::testing::Values(GaitCase{"tripod", 4, 10.0}, GaitCase{"ripple", 6, 15.0},
-                                           GaitCase{"slow_wave", 12, 22.0}),
+                         ::testing::Values(GaitCase{"tripod", 4, 5.0}, GaitCase{"ripple", 6, 7.5},
+                                           GaitCase{"slow_wave", 12, 14.5}),
                          [](const auto& p) { return std::string(p.param.gait); });

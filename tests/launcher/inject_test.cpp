@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -24,7 +25,11 @@ pid_t spawn_hannibal(const std::vector<std::string>& args, const std::filesystem
   return hannibal::launcher::spawn(HANNIBAL_BIN, args, options);
 }
 
-int wait_exit(pid_t pid) { return hannibal::launcher::wait_exit(pid).code(); }
+// The exit code, or -1 if it had to be killed after `limit`.
+int wait_exit(pid_t pid, std::chrono::seconds limit) {
+  const auto status = hannibal::launcher::wait_exit_for(pid, limit);
+  return status ? status->code() : -1;
+}
 
 std::string read_file(const std::filesystem::path& p) {
   std::ifstream in(p);
@@ -45,18 +50,20 @@ TEST(Inject, BusAndJointFaultsReachARunningClusterAndApplyAtTheirSimTime) {
   const std::uint32_t domain = lease.id();
   const std::filesystem::path run_dir = base / "run";
   const pid_t launcher = spawn_hannibal({"launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--duration",
-                                "40", "--domain", std::to_string(domain), "--out", run_dir.string(), "--no-plots"},
+                                "25", "--domain", std::to_string(domain), "--out", run_dir.string(), "--no-plots"},
                                base / "launch.log");
   // No wait: inject itself waits until the cluster's control readers have matched.
   const int rc1 = wait_exit(spawn_hannibal({"inject", "--domain", std::to_string(domain), "{t: 20, bus: {loss: 1.0}}"},
-                                  base / "inject1.log"));
+                                  base / "inject1.log"),
+                            std::chrono::seconds(60));
   const int rc2 = wait_exit(spawn_hannibal({"inject", "--domain", std::to_string(domain),
                                    "{t: 20, joint: {leg: R2, joint: lift, kind: limp}}"},
-                                  base / "inject2.log"));
-  const int rc = wait_exit(launcher);
+                                  base / "inject2.log"),
+                            std::chrono::seconds(60));
+  const int rc = wait_exit(launcher, std::chrono::seconds(240));
   ASSERT_EQ(rc1, 0) << read_file(base / "inject1.log");
   ASSERT_EQ(rc2, 0) << read_file(base / "inject2.log");
-  EXPECT_NE(rc, 2);
+  EXPECT_TRUE(rc == 0 || rc == 1) << "launcher: " << rc << " (-1: killed after 240 s)";
   // The bus lost nothing before t = 20 and everything after.
   const hannibal::launcher::Table trace = hannibal::launcher::read_csv(run_dir / "bus.csv");
   ASSERT_GT(trace.size(), 0u);

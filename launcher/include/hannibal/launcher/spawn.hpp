@@ -4,6 +4,7 @@
 
 #include <sys/types.h>
 
+#include <chrono>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -36,5 +37,8 @@ struct ExitStatus {
 std::optional<ExitStatus> poll_exit(pid_t pid);
 // Waits for the child to end and reaps it.
 ExitStatus wait_exit(pid_t pid);
+// Waits at most `limit` for the child to end; past it the child is SIGKILLed, reaped, and
+// nullopt returned (for tests, which must be bounded in time).
+std::optional<ExitStatus> wait_exit_for(pid_t pid, std::chrono::milliseconds limit);
 
 }  // namespace hannibal::launcher

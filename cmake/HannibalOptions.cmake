@@ -41,15 +41,58 @@ function(hannibal_add_executable name)
   target_link_libraries(${name} PRIVATE hannibal::warnings ${ARG_DEPS})
 endfunction()
 
-# hannibal_add_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s] [TEST_PREFIX p])
+# hannibal_add_test(NAME SOURCES ... DEPS ... [LABELS label] [TIMEOUT s] [TEST_PREFIX p] [NO_DISCOVERY])
 # TEST_PREFIX is prepended to every discovered test name (so that `ctest -R <folder>` finds them).
+# NO_DISCOVERY: the caller registers the ctest entries (hannibal_discover_tests, add_test).
 function(hannibal_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT;TEST_PREFIX" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "NO_DISCOVERY" "TIMEOUT;LABELS;TEST_PREFIX" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE hannibal::warnings GTest::gtest GTest::gtest_main ${ARG_DEPS})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${ARG_TEST_PREFIX}"
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+  if(NOT ARG_NO_DISCOVERY)
+    hannibal_discover_tests(${name} TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABELS} TEST_PREFIX "${ARG_TEST_PREFIX}")
+  endif()
+endfunction()
+
+# Cluster tests start processes that talk over DDS: a cluster (nine processes) or a few
+# transport peers. A lockstep cluster is a pipeline (physics, then the seven controllers,
+# then the bus, each waiting for the others; physics is ~97 % of the work): measured, it
+# keeps about one core busy (2.9 s CPU in 3.3 s wall for 10 s sim), so each declares
+# PROCESSORS 1 per cluster. What starves a cluster past its wall-clock deadline is other
+# clusters on the same cores, so all of them take one RESOURCE_LOCK: at most one cluster
+# runs at a time however large `ctest --parallel N` is (the machine this is built for has
+# two cores), and single-process tests fill the other slots.
+set(HANNIBAL_CLUSTER_LOCK hannibal_cluster)
+set(HANNIBAL_CLUSTER_PROCESSORS 1 CACHE STRING "ctest PROCESSORS a cluster test declares per cluster")
+# Sets `out` to the test properties for a test that runs `clusters` clusters at once.
+function(hannibal_cluster_properties out clusters)
+  math(EXPR processors "${HANNIBAL_CLUSTER_PROCESSORS} * ${clusters}")
+  set(${out} PROCESSORS ${processors} RESOURCE_LOCK ${HANNIBAL_CLUSTER_LOCK} PARENT_SCOPE)
+endfunction()
+
+# hannibal_discover_tests(TARGET [FILTER gtest-filter] [CLUSTERS n] [LABELS label] [TIMEOUT s]
+#                         [TEST_PREFIX p]):
+# one ctest entry per gtest test matching FILTER; CLUSTERS n marks them as cluster tests.
+# One label only: gtest_discover_tests flattens a list-valued property, so a second label
+# would be read as a property name.
+function(hannibal_discover_tests target)
+  cmake_parse_arguments(ARG "" "FILTER;CLUSTERS;TIMEOUT;LABELS;TEST_PREFIX" "" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
+  set(properties TIMEOUT ${ARG_TIMEOUT})
+  if(ARG_LABELS)
+    list(APPEND properties LABELS ${ARG_LABELS})
+  endif()
+  if(ARG_CLUSTERS)
+    hannibal_cluster_properties(cluster ${ARG_CLUSTERS})
+    list(APPEND properties ${cluster})
+  endif()
+  set(filter)
+  if(ARG_FILTER)
+    set(filter TEST_FILTER ${ARG_FILTER})
+  endif()
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 ${filter} TEST_PREFIX "${ARG_TEST_PREFIX}" PROPERTIES ${properties})
 endfunction()

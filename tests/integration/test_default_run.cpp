@@ -80,7 +80,7 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
 
   ASSERT_TRUE(s.contains("duty_factor") && s["duty_factor"].is_object()) << s.dump(2);
   EXPECT_EQ(s["duty_factor"].size(), 6u) << s["duty_factor"].dump();
-  for (const char* leg : kLegs) {
+  for (std::string_view leg : kLegs) {
     ASSERT_TRUE(s["duty_factor"].contains(leg)) << leg;
     ASSERT_TRUE(s["duty_factor"][leg].is_number()) << leg << ": " << s["duty_factor"][leg].dump();
     EXPECT_NEAR(s["duty_factor"][leg].get<double>(), 0.5, 0.05) << "tripod duty factor of " << leg;
@@ -155,7 +155,7 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
   const std::vector<std::string> first = {"t", "x", "y", "z", "roll", "pitch", "yaw"};
   ASSERT_GE(tel.header.size(), first.size() + 18);
   EXPECT_EQ(std::vector<std::string>(tel.header.begin(), tel.header.begin() + 7), first);
-  for (const char* leg : kLegs) {
+  for (std::string_view leg : kLegs) {
     for (const char* suffix : {"_phase", "_recovery", "_contact"}) {
       EXPECT_GE(tel.index(std::string(leg) + suffix), 0) << "telemetry.csv lacks " << leg << suffix;
     }
@@ -164,7 +164,7 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
   for (std::size_t i = 0; i < tel.rows.size(); ++i) {
     ASSERT_EQ(tel.rows[i].size(), tel.header.size()) << "row " << i;
     ASSERT_NEAR(tel.number(i, "t"), static_cast<double>(i) * 0.01, 1e-6) << "row " << i;
-    for (const char* leg : kLegs) {
+    for (std::string_view leg : kLegs) {
       for (const char* suffix : {"_recovery", "_contact"}) {
         const double v = tel.number(i, std::string(leg) + suffix);
         ASSERT_TRUE(v == 0.0 || v == 1.0) << "row " << i << " " << leg << suffix << " = " << v;
@@ -173,7 +173,7 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
     }
   }
   // Every leg recovers (swings) and touches down during the walk.
-  for (const char* leg : kLegs) {
+  for (std::string_view leg : kLegs) {
     double recovery = 0;
     double contact = 0;
     for (std::size_t i = 0; i < tel.rows.size(); ++i) {

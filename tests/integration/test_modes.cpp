@@ -68,7 +68,7 @@ TEST(LaunchModes, InProcessCentralisedWalks) {
   EXPECT_EQ(tel.rows.size(), 601u);
   EXPECT_NEAR(tel.number(tel.rows.size() - 1, "x"), s.value("distance_m", 0.0), 1e-6);
   // The legs really stepped: every leg has a recovery phase in the trace.
-  for (const char* leg : kLegs) {
+  for (std::string_view leg : kLegs) {
     double recovery = 0;
     for (std::size_t i = 0; i < tel.rows.size(); ++i) recovery += tel.number(i, std::string(leg) + "_recovery");
     EXPECT_GT(recovery, 50) << leg;

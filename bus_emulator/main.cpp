@@ -7,6 +7,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 
 #include "hannibal/bus_emulator/bus_stage.hpp"
 #include "hannibal/cluster/process_main.hpp"
@@ -23,21 +24,16 @@ namespace bus = hannibal::bus;
 namespace md = hannibal::model;
 namespace ls = hannibal::lockstep;
 
-hannibal_msg_FrameStatus to_idl(md::FrameStatus s) noexcept {
+// The wire status of a frame handed to a receiver; nullopt for outcomes that reach no
+// receiver (they are in bus.csv only).
+std::optional<hannibal_msg_FrameStatus> to_idl(md::FrameStatus s) noexcept {
   switch (s) {
-    case md::FrameStatus::queued: return hannibal_msg_FRAME_QUEUED;
     case md::FrameStatus::delivered: return hannibal_msg_FRAME_DELIVERED;
     case md::FrameStatus::corrupted: return hannibal_msg_FRAME_CORRUPTED;
     case md::FrameStatus::duplicate: return hannibal_msg_FRAME_DUPLICATE;
     case md::FrameStatus::nacked: return hannibal_msg_FRAME_NACKED;
-    case md::FrameStatus::lost:
-    case md::FrameStatus::corrupt_detected: return hannibal_msg_FRAME_LOST;
-    case md::FrameStatus::dropped_queue:
-    case md::FrameStatus::partitioned:
-    case md::FrameStatus::sender_absent: return hannibal_msg_FRAME_DROPPED_QUEUE;
-    case md::FrameStatus::rejected: return hannibal_msg_FRAME_REJECTED;
+    default: return std::nullopt;
   }
-  return hannibal_msg_FRAME_REJECTED;
 }
 
 class BusProcess final : public cl::ServerProcess {
@@ -72,7 +68,7 @@ class BusProcess final : public cl::ServerProcess {
     });
     if (!matched) return interrupted() ? 0 : 1;
     stage_.open_files();
-    status().publish(hannibal_msg_HEALTH_READY, 0, 0.0);
+    status().publish(hannibal_msg_HEALTH_READY, 0.0);
     spdlog::info("ready: {} bit/s, duty cap {}, frame {} bits = {} us", s.bus.bitrate_bps, s.bus.duty_cap, bus::kFrameBits,
                  static_cast<double>(stage_.model().frame_duration_ns()) / 1000.0);
     if (!wait_for_start(server_)) return finish(false);
@@ -88,11 +84,12 @@ class BusProcess final : public cl::ServerProcess {
         const auto frames = stage_.deliveries(static_cast<md::NodeId>(n));
         std::uint32_t len = 0;
         for (const md::BusFrame& d : frames) {
-          st.out_frames[len++] = hannibal_msg_BusFrame{d.src, d.dst, d.wire, d.value, to_idl(d.status)};
+          if (const auto status = to_idl(d.status)) {
+            st.out_frames[len++] = hannibal_msg_BusFrame{d.src, d.dst, d.wire, d.value, *status};
+          }
         }
         st.out.frames._length = len;
         st.out.tick = k;
-        st.out.sim_time = server_.t_of(k);
         st.built_for = k;
       }
       const dds_return_t rc = st.rx_writer->write(st.out);
@@ -122,7 +119,7 @@ class BusProcess final : public cl::ServerProcess {
   void progress(std::uint32_t k) noexcept override {
     const bus::Stats& st = stage_.model().stats();
     status().sample().bus_utilization = st.utilization;  // since the start
-    status().publish(hannibal_msg_HEALTH_RUNNING, k, server_.t_of(k));
+    status().publish(hannibal_msg_HEALTH_RUNNING, server_.t_of(k));
   }
 
  private:
@@ -153,8 +150,7 @@ class BusProcess final : public cl::ServerProcess {
                  complete ? "done" : "stopped", st.frames, st.utilization, st.nacked, st.dropped, st.latency.p50_us,
                  st.latency.p99_us);
     status().sample().bus_utilization = st.utilization;
-    status().publish(complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED, server_.total_ticks(),
-                     stage_.model().now());
+    status().publish(complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED, stage_.model().now());
     // Wait (bounded) for STOP so that late samples of the nodes do not block them.
     hold_until_stop(std::chrono::seconds(10), [&] {
       for (auto& node : nodes_) node.tx_reader->take([](const hannibal_msg_BusTransmitBatch&, const dds_sample_info_t&) {});

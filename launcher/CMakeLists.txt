@@ -1,8 +1,6 @@
-# The one fork/exec helper, small on purpose: tests that start processes link only this.
-hannibal_add_library(launcher_spawn SOURCES src/spawn.cpp)
 hannibal_add_library(launcher
   SOURCES src/cli.cpp src/supervisor.cpp src/analysis.cpp src/summary.cpp src/run_dir.cpp src/cluster_run.cpp src/launch.cpp src/report.cpp src/inprocess.cpp
-  DEPS hannibal::launcher_spawn hannibal::scenario hannibal::cluster hannibal::controller hannibal::physics_server hannibal::bus_emulator
+  DEPS hannibal::scenario hannibal::cluster hannibal::controller hannibal::physics_server hannibal::bus_emulator
        nlohmann_json::nlohmann_json
   PRIVATE_DEPS CLI11::CLI11 spdlog::spdlog)
 hannibal_add_executable(hannibal SOURCES main.cpp DEPS hannibal::launcher)

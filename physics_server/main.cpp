@@ -59,7 +59,7 @@ class PhysicsProcess final : public cl::ServerProcess {
     });
     if (!matched) return interrupted() ? 0 : 1;
     stage_.open_files();
-    status().publish(hannibal_msg_HEALTH_READY, 0, 0.0);
+    status().publish(hannibal_msg_HEALTH_READY, 0.0);
     spdlog::info("ready: {} ticks of {} ms, {} physics steps per tick, mode {}", server_.total_ticks(),
                  s.controller.tick_ms, stage_.world().substeps_per_tick(s.controller.tick_ms / 1000.0),
                  sc::to_string(s.mode));
@@ -79,10 +79,7 @@ class PhysicsProcess final : public cl::ServerProcess {
       f.node = node;
       f.tick = k;
       f.sim_time = t;
-      for (std::size_t j = 0; j < 3; ++j) {
-        f.joint_angle[j] = s.angle[j];
-        f.joint_velocity[j] = s.velocity[j];
-      }
+      for (std::size_t j = 0; j < 3; ++j) f.joint_angle[j] = s.angle[j];
       f.load_vertical = s.load;
       f.force_horizontal = s.horizontal_force;
       f.ankle = s.ankle;
@@ -95,7 +92,6 @@ class PhysicsProcess final : public cl::ServerProcess {
       f.sim_time = t;
       f.pitch = b.pitch;
       f.roll = b.roll;
-      f.spine_angle = b.spine;
       write(body_sensor_writer_, f, k);
     }
   }
@@ -147,7 +143,7 @@ class PhysicsProcess final : public cl::ServerProcess {
 
   void publish_status(std::uint32_t k, hannibal_msg_Health health) noexcept {
     status().sample().distance_m = stage_.distance();
-    status().publish(health, k, server_.t_of(k));
+    status().publish(health, server_.t_of(k));
   }
 
   int finish(bool complete, double wall_s) {

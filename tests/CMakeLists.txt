@@ -4,3 +4,7 @@ foreach(dir behavior model transport scenario lockstep cluster controller physic
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# The dependency rule of docs/architecture.md §1, checked on the sources.
+add_test(NAME architecture.layering COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layers)
+set_tests_properties(architecture.layering PROPERTIES LABELS architecture)

@@ -37,9 +37,8 @@ StatusPublisher::StatusPublisher(const transport::Participant& participant, std:
   sample_.node = node;
 }
 
-void StatusPublisher::publish(hannibal_msg_Health health, std::uint32_t tick, double sim_time) noexcept {
+void StatusPublisher::publish(hannibal_msg_Health health, double sim_time) noexcept {
   sample_.health = health;
-  sample_.tick = tick;
   sample_.sim_time = sim_time;
   const dds_return_t rc = writer_.write(sample_);
   if (rc < 0) spdlog::warn("status write failed: {}", transport::dds_error_text(rc));

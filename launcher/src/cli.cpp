@@ -66,9 +66,7 @@ int inject_command(std::uint32_t domain, const std::string& fault_text) {
     std::cerr << "hannibal inject: no running cluster on domain " << domain << "\n";
     return kExitExpectationsFailed;
   }
-  std::uint32_t seq = 1000000;
   for (auto& c : samples) {
-    c.seq = ++seq;
     transport::check(writer.write(c), "dds_write control");
   }
   // Let reliable delivery finish before the participant goes.

@@ -80,7 +80,6 @@ class Run {
   bool physics_done_ = false;
   bool complete_ = false;
   std::string incomplete_reason_;
-  std::uint32_t control_seq_ = 0;
   nlohmann::json afsm_count_ = nlohmann::json::object();
 };
 
@@ -241,7 +240,6 @@ void Run::loop() {
 void Run::finish_children() {
   // Ask everyone to stop, then make sure they did.
   hannibal_msg_RunControl stop{};
-  stop.seq = ++control_seq_;
   stop.kind = hannibal_msg_CONTROL_STOP;
   control_writer_->write(stop);
   const auto deadline = Clock::now() + std::chrono::seconds(complete_ ? 5 : 0);
@@ -317,7 +315,6 @@ int Run::execute() {
   if (wait_ready()) {
     std::cout << "[hannibal] all " << scenario::kProcessNames.size() << " processes ready; starting" << std::endl;
     hannibal_msg_RunControl start{};
-    start.seq = ++control_seq_;
     start.kind = hannibal_msg_CONTROL_START;
     control_writer_->write(start);
     started_ = Clock::now();

@@ -5,9 +5,14 @@
 #include <stdexcept>
 #include <thread>
 
-#include "hannibal/launcher/spawn.hpp"
+#include "hannibal/cluster/spawn.hpp"
 
 namespace hannibal::launcher {
+
+using cluster::ExitStatus;
+using cluster::poll_exit;
+using cluster::spawn;
+using cluster::SpawnOptions;
 
 Supervisor::Supervisor(std::filesystem::path log_dir) : log_dir_(std::move(log_dir)) {
   std::filesystem::create_directories(log_dir_);

@@ -5,7 +5,7 @@
 hannibal_add_test(integration_test
   SOURCES test_default_run.cpp test_interrupt.cpp test_faults.cpp test_isolation.cpp test_bad_input.cpp
           test_modes.cpp
-  DEPS hannibal::launcher_spawn hannibal::model nlohmann_json::nlohmann_json
+  DEPS hannibal::cluster hannibal::model nlohmann_json::nlohmann_json
   NO_DISCOVERY)
 set(one_cluster "LaunchDefault.*:LaunchFaults.*:LaunchInterrupt.*:LaunchModes.InProcessDistributedMatchesClusterTelemetry:LaunchModes.RealtimeIsPacedToWallClock")
 set(two_clusters "LaunchIsolation.*")

@@ -24,7 +24,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "hannibal/launcher/spawn.hpp"
+#include "hannibal/cluster/spawn.hpp"
 #include "hannibal/model/node.hpp"
 
 #ifndef HANNIBAL_BIN
@@ -216,16 +216,16 @@ inline Child spawn_hannibal(const std::vector<std::string>& args, const fs::path
   c.stderr_path = log_prefix.string() + ".stderr";
   c.started = Clock::now();
   // If the test dies (ctest timeout), the launcher is told to stop and cleans up.
-  launcher::SpawnOptions options;
+  cluster::SpawnOptions options;
   options.stdout_file = c.stdout_path;
   options.stderr_file = c.stderr_path;
   options.working_dir = cwd;
   options.parent_death_signal = SIGTERM;
-  c.pid = launcher::spawn(hannibal_bin(), args, options);
+  c.pid = cluster::spawn(hannibal_bin(), args, options);
   return c;
 }
 
-inline Result finished(Child& c, const launcher::ExitStatus& status) {
+inline Result finished(Child& c, const cluster::ExitStatus& status) {
   Result res;
   res.wall_s = std::chrono::duration<double>(Clock::now() - c.started).count();
   res.exit_code = status.exit_code;
@@ -238,7 +238,7 @@ inline Result finished(Child& c, const launcher::ExitStatus& status) {
 
 // Non-blocking: the result if the child has exited.
 inline std::optional<Result> poll_child(Child& c) {
-  const std::optional<launcher::ExitStatus> status = launcher::poll_exit(c.pid);
+  const std::optional<cluster::ExitStatus> status = cluster::poll_exit(c.pid);
   if (!status) return std::nullopt;
   return finished(c, *status);
 }
@@ -248,10 +248,10 @@ inline std::optional<Result> poll_child(Child& c) {
 inline Result wait_child(Child& c, std::chrono::duration<double> limit) {
   const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
       c.started + std::chrono::duration_cast<Clock::duration>(limit) - Clock::now());
-  if (const auto status = launcher::wait_exit_for(c.pid, std::max(left, std::chrono::milliseconds(0)))) {
+  if (const auto status = cluster::wait_exit_for(c.pid, std::max(left, std::chrono::milliseconds(0)))) {
     return finished(c, *status);
   }
-  Result res = finished(c, launcher::ExitStatus{});
+  Result res = finished(c, cluster::ExitStatus{});
   res.timed_out = true;
   return res;
 }

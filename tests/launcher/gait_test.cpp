@@ -21,7 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hannibal/launcher/analysis.hpp"
-#include "hannibal/launcher/spawn.hpp"
+#include "hannibal/cluster/spawn.hpp"
 
 using namespace hannibal;
 using launcher::Table;
@@ -55,11 +55,11 @@ GaitRun run(const std::string& yaml, const std::string& name, Where where = Wher
   if (where == Where::centralised) args.insert(args.end(), {"--in-process", "--hosting", "centralised"});
   // The cluster run takes a domain lease itself (no --domain); SIGTERM makes the launcher
   // stop its children if this test is killed (ctest timeout).
-  launcher::SpawnOptions options;
+  cluster::SpawnOptions options;
   options.stdout_file = options.stderr_file = log;
   options.parent_death_signal = SIGTERM;
-  const std::optional<launcher::ExitStatus> status =
-      launcher::wait_exit_for(launcher::spawn(HANNIBAL_BIN, args, options), kRunLimit);
+  const std::optional<cluster::ExitStatus> status =
+      cluster::wait_exit_for(cluster::spawn(HANNIBAL_BIN, args, options), kRunLimit);
   // 0 or 1: the run completed, whether or not the scenario's own checks held.
   EXPECT_TRUE(status && (status->exit_code == 0 || status->exit_code == 1))
       << name << ": " << (status ? "launcher status " + std::to_string(status->code()) : std::string("timed out"))

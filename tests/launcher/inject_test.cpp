@@ -12,22 +12,22 @@
 #include <vector>
 
 #include "hannibal/launcher/analysis.hpp"
-#include "hannibal/launcher/spawn.hpp"
+#include "hannibal/cluster/spawn.hpp"
 #include "hannibal/transport/config.hpp"
 
 namespace {
 
 // `hannibal ARGS...` with stdout and stderr in `log`; stopped with this test (ctest timeout).
 pid_t spawn_hannibal(const std::vector<std::string>& args, const std::filesystem::path& log) {
-  hannibal::launcher::SpawnOptions options;
+  hannibal::cluster::SpawnOptions options;
   options.stdout_file = options.stderr_file = log;
   options.parent_death_signal = SIGTERM;
-  return hannibal::launcher::spawn(HANNIBAL_BIN, args, options);
+  return hannibal::cluster::spawn(HANNIBAL_BIN, args, options);
 }
 
 // The exit code, or -1 if it had to be killed after `limit`.
 int wait_exit(pid_t pid, std::chrono::seconds limit) {
-  const auto status = hannibal::launcher::wait_exit_for(pid, limit);
+  const auto status = hannibal::cluster::wait_exit_for(pid, limit);
   return status ? status->code() : -1;
 }
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <thread>
 
-#include "hannibal/launcher/spawn.hpp"
+#include "hannibal/cluster/spawn.hpp"
 #include "hannibal/transport/config.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/error.hpp"
@@ -26,11 +26,11 @@ DomainLease test_domain(int offset) {
 
 // The echo peer (transport_peer); it dies with this test (its own parent-death signal).
 pid_t spawn_peer(std::uint32_t domain, long count) {
-  return hannibal::launcher::spawn(TRANSPORT_PEER_PATH, {"--domain", std::to_string(domain), "--count",
+  return hannibal::cluster::spawn(TRANSPORT_PEER_PATH, {"--domain", std::to_string(domain), "--count",
                                                           std::to_string(count), "--timeout", "30"});
 }
 
-int wait_exit(pid_t pid) { return hannibal::launcher::wait_exit(pid).code(); }
+int wait_exit(pid_t pid) { return hannibal::cluster::wait_exit(pid).code(); }
 
 // Sends `count` pings tagged with `tag` and collects pongs; returns the set of sequence
 // numbers received back and counts samples carrying a foreign tag.
@@ -54,7 +54,7 @@ ExchangeResult exchange(std::uint32_t domain, std::int32_t tag, std::uint32_t co
   if (writer.matched_readers() == 0) return result;
   for (std::uint32_t i = 0; i < count; ++i) {
     hannibal_msg_RunControl s{};
-    s.seq = i;
+    s.ivalue2 = static_cast<std::int32_t>(i);  // the sample's number
     s.ivalue = tag;
     s.kind = hannibal_msg_CONTROL_START;
     EXPECT_GE(writer.write(s), 0);
@@ -66,7 +66,7 @@ ExchangeResult exchange(std::uint32_t domain, std::int32_t tag, std::uint32_t co
     waitset.wait(fired, DDS_MSECS(100));
     reader.take([&](const hannibal_msg_RunControl& s, const dds_sample_info_t&) {
       if (s.ivalue != tag) ++result.foreign;
-      result.received.insert(s.seq);
+      result.received.insert(static_cast<std::uint32_t>(s.ivalue2));
     });
   }
   return result;

@@ -38,12 +38,9 @@ inline std::optional<model::FrameStatus> frame_status_of(hannibal_msg_FrameStatu
   switch (s) {
     case hannibal_msg_FRAME_QUEUED: return model::FrameStatus::queued;
     case hannibal_msg_FRAME_DELIVERED: return model::FrameStatus::delivered;
-    case hannibal_msg_FRAME_LOST: return model::FrameStatus::lost;
-    case hannibal_msg_FRAME_DROPPED_QUEUE: return model::FrameStatus::dropped_queue;
     case hannibal_msg_FRAME_NACKED: return model::FrameStatus::nacked;
     case hannibal_msg_FRAME_CORRUPTED: return model::FrameStatus::corrupted;
     case hannibal_msg_FRAME_DUPLICATE: return model::FrameStatus::duplicate;
-    case hannibal_msg_FRAME_REJECTED: return model::FrameStatus::rejected;
   }
   return std::nullopt;
 }
@@ -135,7 +132,7 @@ class LockstepNode {
                     tx_writer_.matched_readers());
       return 1;
     }
-    status_.publish(hannibal_msg_HEALTH_READY, 0, 0.0);
+    status_.publish(hannibal_msg_HEALTH_READY, 0.0);
     spdlog::info("node {} ready (start tick {})", model::node_name(config_.node), config_.start_tick);
     double last_status_time = -1.0;
     while (!stopping_) {
@@ -153,11 +150,11 @@ class LockstepNode {
       rx_reader_.take([&](const hannibal_msg_BusDeliveryBatch& b, const dds_sample_info_t&) { store_delivery(b); });
       process_ready(step);
       if (have_stepped_ && last_sim_time_ - last_status_time >= 1.0) {
-        status_.publish(hannibal_msg_HEALTH_RUNNING, last_tick_, last_sim_time_);
+        status_.publish(hannibal_msg_HEALTH_RUNNING, last_sim_time_);
         last_status_time = last_sim_time_;
       }
     }
-    status_.publish(hannibal_msg_HEALTH_DONE, last_tick_, last_sim_time_);
+    status_.publish(hannibal_msg_HEALTH_DONE, last_sim_time_);
     spdlog::info("node {} stopping after tick {} ({} steps, {} resends)", model::node_name(config_.node), last_tick_, steps_,
                  resends_);
     return 0;

@@ -21,7 +21,7 @@ std::shared_ptr<spdlog::logger> make_process_logger(const std::string& name, con
 class StatusPublisher {
  public:
   StatusPublisher(const transport::Participant& participant, std::uint8_t node);
-  void publish(hannibal_msg_Health health, std::uint32_t tick, double sim_time) noexcept;
+  void publish(hannibal_msg_Health health, double sim_time) noexcept;
   hannibal_msg_Status& sample() noexcept { return sample_; }  // fill extra fields first
 
  private:

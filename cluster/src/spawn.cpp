@@ -1,4 +1,4 @@
-#include "hannibal/launcher/spawn.hpp"
+#include "hannibal/cluster/spawn.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -12,7 +12,7 @@
 #include <stdexcept>
 #include <thread>
 
-namespace hannibal::launcher {
+namespace hannibal::cluster {
 
 namespace {
 
@@ -145,4 +145,4 @@ std::optional<ExitStatus> wait_exit_for(pid_t pid, std::chrono::milliseconds lim
   return std::nullopt;
 }
 
-}  // namespace hannibal::launcher
+}  // namespace hannibal::cluster

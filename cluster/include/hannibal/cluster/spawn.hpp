@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace hannibal::launcher {
+namespace hannibal::cluster {
 
 struct SpawnOptions {
   std::filesystem::path stdout_file;  // empty: inherit the parent's
@@ -41,4 +41,4 @@ ExitStatus wait_exit(pid_t pid);
 // nullopt returned (for tests, which must be bounded in time).
 std::optional<ExitStatus> wait_exit_for(pid_t pid, std::chrono::milliseconds limit);
 
-}  // namespace hannibal::launcher
+}  // namespace hannibal::cluster

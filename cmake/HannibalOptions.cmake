@@ -10,6 +10,21 @@ if(HANNIBAL_WERROR)
   target_compile_options(hannibal_warnings INTERFACE -Werror)
 endif()
 
+# The fuzz build (scripts/fuzz-smoke, tests/fuzz/): every library is instrumented for
+# libFuzzer's coverage and runs under ASan and UBSan, so that the fuzzer explores the
+# project's code and any memory error or undefined behaviour is a crash.
+option(HANNIBAL_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+if(HANNIBAL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HANNIBAL_FUZZ=ON needs clang (CC=clang CXX=clang++), got ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  if(NOT HANNIBAL_SANITIZE STREQUAL "")
+    message(FATAL_ERROR "HANNIBAL_FUZZ=ON brings its own sanitizers; leave HANNIBAL_SANITIZE empty")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 if(HANNIBAL_SANITIZE STREQUAL "address")
   add_compile_options(-fsanitize=address -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address)

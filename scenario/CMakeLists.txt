@@ -1,10 +1,3 @@
 hannibal_add_library(scenario
-  SOURCES src/scenario.cpp src/parse.cpp src/emit.cpp
+  SOURCES src/scenario.cpp src/parse.cpp src/yaml_input.cpp src/validate.cpp src/emit.cpp
   PRIVATE_DEPS yaml-cpp)
-# A libFuzzer target for the parser, when the compiler can build one.
-if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  add_executable(fuzz_scenario fuzz/fuzz_scenario.cpp)
-  target_compile_options(fuzz_scenario PRIVATE -fsanitize=fuzzer,address)
-  target_link_options(fuzz_scenario PRIVATE -fsanitize=fuzzer,address)
-  target_link_libraries(fuzz_scenario PRIVATE hannibal::scenario)
-endif()

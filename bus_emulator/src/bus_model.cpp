@@ -242,8 +242,10 @@ struct BusModel::Impl {
     if (duty_on) {
       budget_ns = static_cast<Nanos>(std::floor(cfg.duty_cap * static_cast<double>(window_ns)));
       if (budget_ns < frame_ns) {
-        // One frame would not fit in one window: widen the window so that it does.
-        window_ns = static_cast<Nanos>(std::ceil(static_cast<double>(frame_ns) / cfg.duty_cap));
+        // One frame would not fit in one window: widen the window so that it does (for a
+        // vanishing cap, up to the end of the clock: one frame, then the bus stays closed).
+        const double wide = std::ceil(static_cast<double>(frame_ns) / cfg.duty_cap);
+        window_ns = wide < static_cast<double>(kMaxTimeNs) ? static_cast<Nanos>(wide) : kMaxTimeNs;
         budget_ns = std::max(frame_ns, static_cast<Nanos>(std::floor(
                                            cfg.duty_cap * static_cast<double>(window_ns))));
       }
@@ -332,6 +334,11 @@ struct BusModel::Impl {
 
   void submit_one(NodeId src, Nanos tq, const Message& m) {
     tq = std::max<Nanos>(tq, 0);
+    // A time past the end of the clock can never come (and would overflow what is added to it).
+    if (tq > kMaxTimeNs) {
+      reject(src, kNoTime, m);
+      return;
+    }
     if (!is_node(src) || !is_destination(m.dst) || m.dst == src || m.wire > kMaxWireId) {
       reject(src, tq, m);
       return;
@@ -623,8 +630,8 @@ struct BusModel::Impl {
 
   std::span<const Delivery> advance(Nanos t) {
     out.clear();
-    if (t <= now) {
-      if (t < now) ++st.bad_times;
+    if (t <= now || t > kMaxTimeNs) {
+      if (t != now) ++st.bad_times;
       return out;
     }
     schedule(t);

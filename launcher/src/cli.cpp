@@ -44,16 +44,16 @@ int afsm_command(const std::string& dot_file) {
 }
 
 int inject_command(std::uint32_t domain, const std::string& fault_text) {
-  scenario::Scenario s;
+  scenario::Fault fault;
   try {
-    s = scenario::parse_scenario("duration_s: 3600\nfaults:\n  - " + fault_text + "\n", "<fault>");
+    fault = scenario::parse_fault_text(fault_text, "<fault>");
   } catch (const scenario::ScenarioError& e) {
     std::cerr << "hannibal inject: " << e.what() << "\n";
     return kExitBadInput;
   }
   std::vector<hannibal_msg_RunControl> samples;
   try {
-    samples = transport::to_control(s.faults.at(0));
+    samples = transport::to_control(fault);
   } catch (const std::invalid_argument& e) {
     std::cerr << "hannibal inject: " << e.what() << "\n";
     return kExitBadInput;

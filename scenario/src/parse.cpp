@@ -2,6 +2,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "hannibal/scenario/validate.hpp"
+#include "yaml_input.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -31,14 +34,11 @@ class Reader {
   explicit Reader(std::string file) : file_(std::move(file)) {}
 
   [[noreturn]] void fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
-    const YAML::Mark mark = node.Mark();
-    const int line = mark.line >= 0 ? mark.line + 1 : 0;
-    const int column = mark.column >= 0 ? mark.column + 1 : 0;
-    throw ScenarioError(file_, line, column, key, problem);
+    detail::fail_at(file_, node.Mark(), key, problem);
   }
 
   static std::string text_of(const YAML::Node& node) {
-    if (node.IsScalar()) return node.Scalar();
+    if (node.IsScalar()) return detail::shown(node.Scalar());
     if (node.IsSequence()) return "a list";
     if (node.IsMap()) return "a mapping";
     return "nothing";
@@ -48,35 +48,39 @@ class Reader {
     if (!node.IsMap()) fail(node, key, "expected a mapping, got " + text_of(node));
   }
 
+  // The name of a mapping key. load_untrusted has already refused complex, empty and
+  // duplicate keys; this only keeps a tree built some other way from being misread.
+  const std::string& key_of(const YAML::Node& key, const std::string& prefix) const {
+    if (!key.IsScalar()) fail(key, prefix, "expected a key (a plain name), got " + text_of(key));
+    return key.Scalar();
+  }
+
   // Rejects keys that are not in `allowed`, naming the allowed ones.
   void only_keys(const YAML::Node& node, const std::string& prefix, std::initializer_list<const char*> allowed) const {
-    std::set<std::string> seen;
     for (const auto& kv : node) {
-      const std::string k = kv.first.as<std::string>();
-      const std::string full = prefix.empty() ? k : prefix + "." + k;
+      const std::string& k = key_of(kv.first, prefix);
       if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; })) {
         std::string list;
         for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-        fail(kv.first, full, "unknown key; expected one of: " + list);
+        fail(kv.first, prefix.empty() ? k : prefix + "." + k, "unknown key; expected one of: " + list);
       }
-      if (!seen.insert(k).second) fail(kv.first, full, "duplicate key");
     }
   }
 
   double number(const YAML::Node& node, const std::string& key, double lo, double hi) const {
     double v = 0.0;
-    if (!node.IsScalar() || !YAML::convert<double>::decode(node, v) || !std::isfinite(v)) {
-      fail(node, key, "expected a number in [" + fmt(lo) + ", " + fmt(hi) + "], got '" + text_of(node) + "'");
-    }
-    if (v < lo || v > hi) {
-      fail(node, key, "expected a number in [" + fmt(lo) + ", " + fmt(hi) + "], got '" + node.Scalar() + "'");
+    // yaml-cpp reads .inf and .nan; an overflowing literal such as 1e999 does not decode.
+    const bool decoded = node.IsScalar() && YAML::convert<double>::decode(node, v);
+    if (!decoded || !std::isfinite(v) || v < lo || v > hi) {
+      fail(node, key, std::string("expected a ") + (decoded && !std::isfinite(v) ? "finite " : "") + "number in [" +
+                          fmt(lo) + ", " + fmt(hi) + "], got '" + text_of(node) + "'");
     }
     return v;
   }
 
   double positive(const YAML::Node& node, const std::string& key, double hi) const {
     const double v = number(node, key, 0.0, hi);
-    if (v <= 0.0) fail(node, key, "expected a number in (0, " + fmt(hi) + "], got '" + node.Scalar() + "'");
+    if (v <= 0.0) fail(node, key, "expected a number in (0, " + fmt(hi) + "], got '" + text_of(node) + "'");
     return v;
   }
 
@@ -88,8 +92,14 @@ class Reader {
     }
     if (v < lo || v > hi) {
       fail(node, key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" +
-                          node.Scalar() + "'");
+                          text_of(node) + "'");
     }
+    return v;
+  }
+
+  double knob(const YAML::Node& node, const std::string& key, const BusKnob& k) const {
+    const double v = number(node, key, k.lo, k.hi);
+    if (!in_range(k, v)) fail(node, key, "expected a number in " + range_text(k) + ", got '" + text_of(node) + "'");
     return v;
   }
 
@@ -138,7 +148,7 @@ std::optional<JointFaultKind> joint_kind_from(std::string_view s) {
   }
   return std::nullopt;
 }
-std::optional<JointId> joint_from(std::string_view s) {
+std::optional<JointId> joint_from_name(std::string_view s) {
   for (auto k : {JointId::lift, JointId::swing, JointId::extension, JointId::spine}) {
     if (s == to_string(k)) return k;
   }
@@ -156,10 +166,6 @@ std::optional<PhysicsConfig::AbsentPolicy> absent_from(std::string_view s) {
   return std::nullopt;
 }
 
-bool is_leg_or_body(std::string_view s) {
-  return s == "body" || std::find(kLegNames.begin(), kLegNames.end(), s) != kLegNames.end();
-}
-bool is_controller_process(std::string_view s) { return is_process_name(s) && s != "physics" && s != "bus"; }
 
 constexpr double kMaxX = 100.0;
 
@@ -168,14 +174,11 @@ void parse_bus(const Reader& r, const YAML::Node& node, const std::string& p, Bu
   r.only_keys(node, p,
               {"bitrate_bps", "duty_cap", "duty_window_ms", "latency_ms", "jitter_ms", "loss", "burst", "corruption",
                "duplication", "partition", "queue_limit"});
-  if (auto n = node["bitrate_bps"]) bus.bitrate_bps = r.number(n, p + ".bitrate_bps", 1000.0, 10e6);
-  if (auto n = node["duty_cap"]) bus.duty_cap = r.positive(n, p + ".duty_cap", 1.0);
+  for (const BusKnob& k : kBusKnobs) {
+    const std::string name(k.name);
+    if (auto n = node[name]) bus.*k.config = r.knob(n, p + "." + name, k);
+  }
   if (auto n = node["duty_window_ms"]) bus.duty_window_ms = r.number(n, p + ".duty_window_ms", 0.1, 10000.0);
-  if (auto n = node["latency_ms"]) bus.latency_ms = r.number(n, p + ".latency_ms", 0.0, 10000.0);
-  if (auto n = node["jitter_ms"]) bus.jitter_ms = r.number(n, p + ".jitter_ms", 0.0, 10000.0);
-  if (auto n = node["loss"]) bus.loss = r.number(n, p + ".loss", 0.0, 1.0);
-  if (auto n = node["corruption"]) bus.corruption = r.number(n, p + ".corruption", 0.0, 1.0);
-  if (auto n = node["duplication"]) bus.duplication = r.number(n, p + ".duplication", 0.0, 1.0);
   if (auto n = node["queue_limit"]) bus.queue_limit = static_cast<int>(r.integer(n, p + ".queue_limit", 1, 100000));
   if (auto n = node["burst"]) {
     r.expect_map(n, p + ".burst");
@@ -190,7 +193,7 @@ void parse_bus(const Reader& r, const YAML::Node& node, const std::string& p, Bu
     for (const auto& item : n) {
       const std::string name = r.string(item, p + ".partition");
       if (!is_controller_process(name)) {
-        r.fail(item, p + ".partition", "expected body or leg_L1 .. leg_R3, got '" + name + "'");
+        r.fail(item, p + ".partition", "expected body or leg_L1 .. leg_R3, got '" + detail::shown(name) + "'");
       }
       bus.partition.push_back(name);
     }
@@ -275,15 +278,14 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       {"resume", FaultAction::resume}, {"partition", FaultAction::partition}, {"heal", FaultAction::heal}};
   int actions = 0;
   for (const auto& kv : node) {
-    const std::string k = kv.first.as<std::string>();
-    if (k != "t") ++actions;
+    if (r.key_of(kv.first, p) != "t") ++actions;
   }
   if (actions != 1) {
     r.fail(node, p, "expected exactly one action besides t: kill, restart, pause, resume, partition, heal, sensor, "
                     "joint or bus");
   }
   for (const auto& kv : node) {
-    const std::string k = kv.first.as<std::string>();
+    const std::string& k = r.key_of(kv.first, p);
     if (k == "t") continue;
     const std::string key = p + "." + k;
     if (auto it = kProcessActions.find(k); it != kProcessActions.end()) {
@@ -293,11 +295,11 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       if (controller_only ? !is_controller_process(f.target) : !is_process_name(f.target)) {
         r.fail(kv.second, key,
                std::string("expected a process name (") + (controller_only ? "" : "physics, bus, ") +
-                   "body, leg_L1 .. leg_R3), got '" + f.target + "'");
+                   "body, leg_L1 .. leg_R3), got '" + detail::shown(f.target) + "'");
       }
       if ((f.action == FaultAction::kill || f.action == FaultAction::restart) && !is_controller_process(f.target)) {
         r.fail(kv.second, key, "only controller processes (body, leg_L1 .. leg_R3) can be killed or restarted; got '" +
-                                   f.target + "'");
+                                   detail::shown(f.target) + "'");
       }
     } else if (k == "sensor") {
       f.action = FaultAction::sensor;
@@ -306,26 +308,16 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       r.only_keys(n, key, {"leg", "kind", "channel", "value"});
       if (!n["leg"]) r.fail(n, key + ".leg", "missing: expected L1 .. R3 or body");
       f.target = r.string(n["leg"], key + ".leg");
-      if (!is_leg_or_body(f.target)) r.fail(n["leg"], key + ".leg", "expected L1 .. R3 or body, got '" + f.target + "'");
+      if (!is_leg_or_body(f.target)) r.fail(n["leg"], key + ".leg", "expected L1 .. R3 or body, got '" + detail::shown(f.target) + "'");
       if (!n["kind"]) r.fail(n, key + ".kind", "missing: expected stuck, noise, bias, dead or clear");
       f.sensor_kind = r.choice(n["kind"], key + ".kind", &sensor_kind_from, "stuck, noise, bias, dead, clear");
       if (auto m = n["channel"]) {
         f.channel = r.string(m, key + ".channel");
-        static const std::set<std::string> kChannels = {"all",   "joint_angle",      "joint_velocity", "load",
-                                                        "horizontal_force", "ankle", "inclinometer", "spine"};
-        if (!kChannels.count(f.channel)) {
-          r.fail(m, key + ".channel",
-                 "expected all, joint_angle, joint_velocity, load, horizontal_force, ankle, inclinometer or spine, got '" +
-                     f.channel + "'");
+        if (std::string problem = sensor_channel_problem(f.target, detail::shown(f.channel)); !problem.empty()) {
+          r.fail(m, key + ".channel", problem);
         }
       }
-      const bool body_channel = f.channel == "inclinometer" || f.channel == "spine";
-      if (f.channel != "all" && body_channel != (f.target == "body")) {
-        r.fail(n["channel"], key + ".channel",
-               f.target == "body" ? "the body has the channels all, inclinometer and spine; got '" + f.channel + "'"
-                                  : "legs have no '" + f.channel + "' channel (inclinometer and spine are the body's)");
-      }
-      if (auto m = n["value"]) f.value = r.number(m, key + ".value", -1e6, 1e6);
+      if (auto m = n["value"]) f.value = r.number(m, key + ".value", -kMaxSensorFaultValue, kMaxSensorFaultValue);
     } else if (k == "joint") {
       f.action = FaultAction::joint;
       const YAML::Node& n = kv.second;
@@ -333,12 +325,10 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       r.only_keys(n, key, {"leg", "joint", "kind"});
       if (!n["leg"]) r.fail(n, key + ".leg", "missing: expected L1 .. R3 or body");
       f.target = r.string(n["leg"], key + ".leg");
-      if (!is_leg_or_body(f.target)) r.fail(n["leg"], key + ".leg", "expected L1 .. R3 or body, got '" + f.target + "'");
+      if (!is_leg_or_body(f.target)) r.fail(n["leg"], key + ".leg", "expected L1 .. R3 or body, got '" + detail::shown(f.target) + "'");
       if (!n["joint"]) r.fail(n, key + ".joint", "missing: expected lift, swing, extension or spine");
-      f.joint = r.choice(n["joint"], key + ".joint", &joint_from, "lift, swing, extension, spine");
-      if ((f.joint == JointId::spine) != (f.target == "body")) {
-        r.fail(n["joint"], key + ".joint", "the spine joint belongs to body; legs have lift, swing, extension");
-      }
+      f.joint = r.choice(n["joint"], key + ".joint", &joint_from_name, "lift, swing, extension, spine");
+      if (std::string problem = joint_problem(f.target, f.joint); !problem.empty()) r.fail(n["joint"], key + ".joint", problem);
       if (!n["kind"]) r.fail(n, key + ".kind", "missing: expected locked, limp or clear");
       f.joint_kind = r.choice(n["kind"], key + ".kind", &joint_kind_from, "locked, limp, clear");
     } else if (k == "bus") {
@@ -346,13 +336,10 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       const YAML::Node& n = kv.second;
       r.expect_map(n, key);
       r.only_keys(n, key, {"loss", "latency_ms", "jitter_ms", "corruption", "duplication", "bitrate_bps", "duty_cap"});
-      if (auto m = n["loss"]) f.bus_loss = r.number(m, key + ".loss", 0.0, 1.0);
-      if (auto m = n["latency_ms"]) f.bus_latency_ms = r.number(m, key + ".latency_ms", 0.0, 10000.0);
-      if (auto m = n["jitter_ms"]) f.bus_jitter_ms = r.number(m, key + ".jitter_ms", 0.0, 10000.0);
-      if (auto m = n["corruption"]) f.bus_corruption = r.number(m, key + ".corruption", 0.0, 1.0);
-      if (auto m = n["duplication"]) f.bus_duplication = r.number(m, key + ".duplication", 0.0, 1.0);
-      if (auto m = n["bitrate_bps"]) f.bus_bitrate_bps = r.number(m, key + ".bitrate_bps", 1000.0, 10e6);
-      if (auto m = n["duty_cap"]) f.bus_duty_cap = r.positive(m, key + ".duty_cap", 1.0);
+      for (const BusKnob& knob : kBusKnobs) {
+        const std::string name(knob.name);
+        if (auto m = n[name]) f.*knob.fault = r.knob(m, key + "." + name, knob);
+      }
       if (n.size() == 0) r.fail(n, key, "expected at least one bus knob");
     } else {
       r.fail(kv.first, key,
@@ -387,20 +374,38 @@ std::string stem_of(const std::string& file) {
   return s.empty() ? "scenario" : s;
 }
 
-}  // namespace
+// Where an empty document is: its node's mark, or the start of the text if there is no node.
+YAML::Mark start_of(const YAML::Node& node) {
+  YAML::Mark mark = node.Mark();
+  if (mark.line < 0 || mark.column < 0) mark.line = mark.column = 0;
+  return mark;
+}
 
-Scenario parse_scenario(std::string_view yaml_text, const std::string& file_name) {
-  const Reader r(file_name);
-  YAML::Node root;
+// Any exception but ScenarioError escaping a parse is a bug; it still becomes a
+// ScenarioError so that bad input never aborts a command (position unknown: 0:0).
+template <typename F>
+auto guarded(const std::string& file_name, F&& parse) -> decltype(parse()) {
   try {
-    root = YAML::Load(std::string(yaml_text));
-  } catch (const YAML::ParserException& e) {
-    throw ScenarioError(file_name, e.mark.line + 1, e.mark.column + 1, "", "YAML syntax error: " + e.msg);
+    return parse();
+  } catch (const ScenarioError&) {
+    throw;
+  } catch (const YAML::Exception& e) {
+    detail::fail_at(file_name, e.mark, "", std::string("cannot read the YAML: ") + e.what());
+  } catch (const std::exception& e) {
+    throw ScenarioError(file_name, 0, 0, "", std::string("cannot read the input: ") + e.what());
   }
+}
+
+Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file_name) {
+  const Reader r(file_name);
+  const YAML::Node root = detail::load_untrusted(yaml_text, file_name);
   Scenario s;
   s.source_file = file_name;
   s.name = stem_of(file_name);
-  if (!root || root.IsNull()) return s;  // an empty file is the all-defaults scenario
+  if (!root || root.IsNull()) {
+    detail::fail_at(file_name, start_of(root), "",
+                    "empty document: expected a mapping of scenario keys (write {} for all the defaults)");
+  }
   r.expect_map(root, "");
   r.only_keys(root, "",
               {"name", "duration_s", "seed", "mode", "gait", "direction", "turn", "commands", "terrain", "bus",
@@ -410,9 +415,9 @@ Scenario parse_scenario(std::string_view yaml_text, const std::string& file_name
     const bool ok = std::all_of(s.name.begin(), s.name.end(), [](char c) {
       return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
     });
-    if (!ok) r.fail(n, "name", "expected letters, digits, '_', '-' or '.', got '" + s.name + "'");
+    if (!ok) r.fail(n, "name", "expected letters, digits, '_', '-' or '.', got '" + detail::shown(s.name) + "'");
   }
-  if (auto n = root["duration_s"]) s.duration_s = r.positive(n, "duration_s", 3600.0);
+  if (auto n = root["duration_s"]) s.duration_s = r.positive(n, "duration_s", kMaxDurationS);
   if (auto n = root["seed"]) s.seed = static_cast<std::uint64_t>(r.integer(n, "seed", 0, std::numeric_limits<long long>::max()));
   if (auto n = root["mode"]) s.mode = r.choice(n, "mode", &mode_from_string, "lockstep, realtime");
   if (auto n = root["gait"]) s.gait = r.choice(n, "gait", &gait_from_string, "stand, slow_wave, ripple, tripod");
@@ -484,12 +489,35 @@ Scenario parse_scenario(std::string_view yaml_text, const std::string& file_name
   return s;
 }
 
+}  // namespace
+
+Scenario parse_scenario(std::string_view yaml_text, const std::string& file_name) {
+  return guarded(file_name, [&] { return parse_scenario_tree(yaml_text, file_name); });
+}
+
+Fault parse_fault_text(std::string_view yaml_text, const std::string& source_name) {
+  return guarded(source_name, [&] {
+    const Reader r(source_name);
+    const YAML::Node root = detail::load_untrusted(yaml_text, source_name);
+    if (!root || root.IsNull()) {
+      detail::fail_at(source_name, start_of(root), "", "empty fault: expected a mapping such as {t: 5, bus: {loss: 0.2}}");
+    }
+    return parse_fault(r, root, "fault", kMaxDurationS);
+  });
+}
+
 Scenario load_scenario(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw ScenarioError(path.string(), 0, 0, "", "cannot read the file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return parse_scenario(buffer.str(), path.string());
+  const std::string file = path.string();
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw ScenarioError(file, 0, 0, "", "is a directory, not a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(file, 0, 0, "", "cannot read the file");
+  // Read one byte past the limit, never more: the path may be a pipe or /dev/zero.
+  std::string text(detail::kMaxInputBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.bad()) throw ScenarioError(file, 0, 0, "", "cannot read the file");
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  return parse_scenario(text, file);
 }
 
 }  // namespace hannibal::scenario

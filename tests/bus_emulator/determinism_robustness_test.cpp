@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -201,6 +202,46 @@ TEST(BusRobustness, HugeBatchesAndJumpsStayBounded) {
   EXPECT_EQ(d.size(), 64u);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(2));
   EXPECT_EQ(bus.stats().dropped_queue, 200000u - 64u);
+}
+
+// Found by fuzz_bus (tests/fuzz/regressions/bus/clock_jump_stats_oom): a jump to the end
+// of the 64-bit clock made stats() allocate one utilisation entry per sim second (~300 GB).
+TEST(BusRobustness, ClockStopsAtItsLimitSoStatsStayBounded) {
+  BusModel bus({}, {.seed = 1, .trace = false});
+  bus.submit(kBody, 0.0, Message{kL1, 1, 1});
+  EXPECT_TRUE(bus.advance_to_ns(std::numeric_limits<Nanos>::max()).empty());
+  EXPECT_TRUE(bus.advance_to(9e9).empty());
+  EXPECT_EQ(bus.now_ns(), 0);
+  EXPECT_EQ(bus.stats().bad_times, 2u);
+  EXPECT_EQ(bus.advance_to_ns(kMaxTimeNs).size(), 1u) << "the limit itself is a valid time";
+  EXPECT_EQ(bus.stats().per_second.size(), static_cast<std::size_t>(kMaxTimeNs / kNanosPerSecond));
+}
+
+// Found by fuzz_bus (tests/fuzz/regressions/bus/tiny_duty_cap_window_overflow): a valid but
+// vanishing duty cap widened the duty window beyond the 64-bit clock (undefined behaviour).
+TEST(BusRobustness, AVanishingDutyCapClosesTheBusAfterOneFrame) {
+  scenario::BusConfig c;
+  c.duty_cap = 1e-300;
+  ASSERT_EQ(BusModel::validate(c), "");
+  BusModel bus(c, {.seed = 1});
+  bus.submit(kBody, 0.0, std::array{Message{kL1, 1, 1}, Message{kL1, 2, 2}});
+  const auto d = collect(bus.advance_to(1000.0));
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].wire, 1);
+  EXPECT_EQ(bus.queue_depth(kBody), 1u);
+}
+
+// Found by fuzz_bus (tests/fuzz/regressions/bus/submit_at_clock_end_overflow): a message
+// queued for the end of the 64-bit clock overflowed next_event_ns() (undefined behaviour).
+TEST(BusRobustness, MessagesQueuedPastTheClockEndAreRejected) {
+  BusModel bus({}, {.seed = 1});
+  bus.submit_ns(kBody, std::numeric_limits<Nanos>::max() - 73, std::array{Message{kL1, 1, 1}});
+  bus.submit_ns(kBody, kMaxTimeNs + 1, std::array{Message{kL1, 2, 2}});
+  EXPECT_FALSE(bus.next_event_ns());
+  EXPECT_EQ(bus.stats().rejected, 2u);
+  bus.submit_ns(kBody, kMaxTimeNs, std::array{Message{kL1, 3, 3}});
+  EXPECT_EQ(bus.stats().rejected, 2u) << "the clock's last instant is still a time";
+  EXPECT_TRUE(bus.next_event_ns());
 }
 
 TEST(BusConfigTest, ValidateAndApplyAtRunTime) {

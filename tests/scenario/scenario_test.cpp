@@ -88,7 +88,7 @@ TEST(Scenario, DefaultsAreFilledIn) {
   EXPECT_DOUBLE_EQ(s.controller.tick_ms, 10.0);
   EXPECT_DOUBLE_EQ(s.controller.stage_s, 0.6);
   EXPECT_DOUBLE_EQ(s.physics.step_ms, 1.0);
-  const Scenario unnamed = parse_scenario("", "dir/my_run.yaml");
+  const Scenario unnamed = parse_scenario("{}", "dir/my_run.yaml");
   EXPECT_EQ(unnamed.name, "my_run") << "name defaults to the file stem";
 }
 

@@ -70,15 +70,17 @@ class BusModel {
 
   // ---- traffic ----
   // Queue messages from `src`, queued at t_queued (seconds or ns). A time before now()
-  // is scheduled from now() (counted as late). Malformed messages are rejected and
-  // counted; queue overflow is dropped and counted. Never throws.
+  // is scheduled from now() (counted as late). Malformed messages (bad node ids, wire id,
+  // a time that is not finite or past kMaxTimeNs) are rejected and counted; queue overflow
+  // is dropped and counted. Never throws.
   void submit(NodeId src, double t_queued, std::span<const Message> batch);
   void submit(NodeId src, double t_queued, const Message& message);
   void submit_ns(NodeId src, Nanos t_queued, std::span<const Message> batch);
 
   // Run the bus up to t and return the deliveries (data and NACKs) with t_deliver in
   // (previous t, t], ordered by (t_deliver, creation). The span stays valid until the next
-  // non-const call. A t that is not after now() returns nothing (NaN/backwards: counted).
+  // non-const call. A t that is not after now() or is past kMaxTimeNs returns nothing
+  // (NaN, backwards, too late: counted in Stats::bad_times).
   // Work is bounded by the frames queued and pending, never by the size of the jump.
   std::span<const Delivery> advance_to(double t);
   std::span<const Delivery> advance_to_ns(Nanos t);

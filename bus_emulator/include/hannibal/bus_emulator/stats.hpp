@@ -70,7 +70,7 @@ struct Stats {
   std::uint64_t arbitration_losses = 0;
   std::uint64_t duty_deferrals = 0;    // frames whose start the duty cap delayed
   std::uint64_t late_submissions = 0;  // queued before "now": scheduled from now
-  std::uint64_t bad_times = 0;         // advance_to with NaN/inf or going backwards
+  std::uint64_t bad_times = 0;         // advance_to with NaN/inf, going backwards or past kMaxTimeNs
   std::uint64_t rejected_configs = 0;  // apply() calls refused
   std::uint64_t trace_truncated = 0;   // rows not traced (Options::max_trace_records)
   std::size_t max_queue_depth = 0;

@@ -75,6 +75,10 @@ inline constexpr std::uint16_t kMaxWireId = 255;  // the wire id travels in one 
 using Nanos = std::int64_t;
 inline constexpr Nanos kNanosPerSecond = 1'000'000'000;
 inline constexpr Nanos kNoTime = -1;  // "never happened" (a frame that never reached the bus)
+// The model's clock stops here (advance_to beyond it counts as a bad time): far beyond
+// any run a scenario can ask for, and it bounds the per-second statistics, which hold one
+// entry per sim second up to now.
+inline constexpr Nanos kMaxTimeNs = 1'000'000 * kNanosPerSecond;
 // Seconds -> ns; nullopt for NaN, infinities and |t| beyond ±9e9 s.
 std::optional<Nanos> to_nanos(double seconds) noexcept;
 constexpr double to_seconds(Nanos t) noexcept { return static_cast<double>(t) * 1e-9; }

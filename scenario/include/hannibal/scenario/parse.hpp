@@ -30,7 +30,13 @@ class ScenarioError : public std::runtime_error {
 };
 
 // Parses YAML text; `file_name` is used in messages and as the default scenario name.
+// Whatever the text, the only exception is ScenarioError: malformed YAML, anchors and
+// aliases, complex or duplicate keys, deep nesting, oversized or non-UTF-8 input, several
+// documents and an empty document are all reported with their position.
 Scenario parse_scenario(std::string_view yaml_text, const std::string& file_name);
+// Parses one `faults` entry given on its own, e.g. "{t: 5, bus: {loss: 0.2}}" (hannibal
+// inject): the same syntax and checks, t in [0, kMaxDurationS]. Keys are named 'fault.*'.
+Fault parse_fault_text(std::string_view yaml_text, const std::string& source_name);
 // Reads and parses a file (an unreadable file is a ScenarioError too).
 Scenario load_scenario(const std::filesystem::path& path);
 // The resolved scenario, every default filled in, as YAML that parse_scenario accepts.

@@ -26,6 +26,9 @@ std::optional<Direction> direction_from_string(std::string_view s) noexcept;
 // Oscillator stages per period for a gait (paper figure 9); 0 for stand.
 int stages_per_period(Gait g) noexcept;
 
+// The longest run a scenario may ask for (duration_s), and so the latest fault time.
+inline constexpr double kMaxDurationS = 3600.0;
+
 // The legs, in the order used everywhere (arrays, telemetry columns, IDL node ids 1..6).
 inline constexpr std::array<std::string_view, 6> kLegNames = {"L1", "L2", "L3", "R1", "R2", "R3"};
 // Process names, as in DESIGN.md §7.
@@ -141,20 +144,24 @@ struct Fault {
 };
 
 // The bus knobs a `bus` fault may change, with where each lives in a Fault and in the
-// BusConfig: one table for the writers, the control topic and the bus.
+// BusConfig and the values a scenario may give it ([lo, hi], or (lo, hi] if lo_open):
+// one table for the parser, the writers, the control topic and the bus.
 struct BusKnob {
   std::string_view name;
   std::optional<double> Fault::*fault;
   double BusConfig::*config;
+  double lo;
+  double hi;
+  bool lo_open = false;
 };
 inline constexpr std::array<BusKnob, 7> kBusKnobs = {{
-    {"loss", &Fault::bus_loss, &BusConfig::loss},
-    {"latency_ms", &Fault::bus_latency_ms, &BusConfig::latency_ms},
-    {"jitter_ms", &Fault::bus_jitter_ms, &BusConfig::jitter_ms},
-    {"corruption", &Fault::bus_corruption, &BusConfig::corruption},
-    {"duplication", &Fault::bus_duplication, &BusConfig::duplication},
-    {"bitrate_bps", &Fault::bus_bitrate_bps, &BusConfig::bitrate_bps},
-    {"duty_cap", &Fault::bus_duty_cap, &BusConfig::duty_cap},
+    {"loss", &Fault::bus_loss, &BusConfig::loss, 0.0, 1.0},
+    {"latency_ms", &Fault::bus_latency_ms, &BusConfig::latency_ms, 0.0, 10000.0},
+    {"jitter_ms", &Fault::bus_jitter_ms, &BusConfig::jitter_ms, 0.0, 10000.0},
+    {"corruption", &Fault::bus_corruption, &BusConfig::corruption, 0.0, 1.0},
+    {"duplication", &Fault::bus_duplication, &BusConfig::duplication, 0.0, 1.0},
+    {"bitrate_bps", &Fault::bus_bitrate_bps, &BusConfig::bitrate_bps, 1000.0, 10e6},
+    {"duty_cap", &Fault::bus_duty_cap, &BusConfig::duty_cap, 0.0, 1.0, true},
 }};
 
 struct Expect {

@@ -1,0 +1,46 @@
+// Pure checks of scenario values, one home for each rule: the YAML parser uses them on what
+// it reads, and code that gets scenario values from elsewhere (a fault decoded from a
+// control sample, whose integers may be anything) uses them before trusting a value.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "hannibal/scenario/scenario.hpp"
+
+namespace hannibal::scenario {
+
+// body, leg_L1 .. leg_R3 (the processes a partition, kill or restart may name).
+bool is_controller_process(std::string_view s) noexcept;
+// body, L1 .. R3 (the targets of sensor and joint faults).
+bool is_leg_or_body(std::string_view s) noexcept;
+
+// Finite and inside the knob's range.
+bool in_range(const BusKnob& knob, double value) noexcept;
+// "[0, 1]" or "(0, 1]".
+std::string range_text(const BusKnob& knob);
+// The knob called `name`, if there is one.
+const BusKnob* bus_knob(std::string_view name) noexcept;
+
+// Sensor fault channels: all, joint_angle, joint_velocity, load, horizontal_force, ankle
+// (legs), inclinometer, spine (the body).
+bool is_sensor_channel(std::string_view channel) noexcept;
+// "" if `target` (body or L1 .. R3) has `channel`, else why not.
+std::string sensor_channel_problem(std::string_view target, std::string_view channel);
+// "" if `joint` belongs to `target`, else why not.
+std::string joint_problem(std::string_view target, JointId joint);
+
+// Enumerators from integers off the wire: nullopt unless the value names one.
+std::optional<SensorFaultKind> sensor_fault_kind_from(int value) noexcept;
+std::optional<JointFaultKind> joint_fault_kind_from(int value) noexcept;
+std::optional<JointId> joint_from(int value) noexcept;
+
+inline constexpr double kMaxSensorFaultValue = 1e6;  // |stuck value, bias, noise sigma|
+
+// "" if `f` is a fault the parser would have produced (t in [0, max_t], enums named,
+// targets, channels and joints that fit the action, bus knobs in range, at least one
+// knob for a bus fault), else what is wrong with it, naming the value.
+std::string check_fault(const Fault& f, double max_t = kMaxDurationS);
+
+}  // namespace hannibal::scenario

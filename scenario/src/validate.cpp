@@ -1,0 +1,125 @@
+#include "hannibal/scenario/validate.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <sstream>
+
+namespace hannibal::scenario {
+
+namespace {
+std::string number_text(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+constexpr std::array<std::string_view, 8> kSensorChannels = {
+    "all", "joint_angle", "joint_velocity", "load", "horizontal_force", "ankle", "inclinometer", "spine"};
+bool is_body_channel(std::string_view channel) { return channel == "inclinometer" || channel == "spine"; }
+}  // namespace
+
+bool is_controller_process(std::string_view s) noexcept { return is_process_name(s) && s != "physics" && s != "bus"; }
+
+bool is_leg_or_body(std::string_view s) noexcept {
+  return s == "body" || std::find(kLegNames.begin(), kLegNames.end(), s) != kLegNames.end();
+}
+
+bool in_range(const BusKnob& knob, double value) noexcept {
+  return std::isfinite(value) && (knob.lo_open ? value > knob.lo : value >= knob.lo) && value <= knob.hi;
+}
+
+std::string range_text(const BusKnob& knob) {
+  return (knob.lo_open ? "(" : "[") + number_text(knob.lo) + ", " + number_text(knob.hi) + "]";
+}
+
+const BusKnob* bus_knob(std::string_view name) noexcept {
+  for (const BusKnob& k : kBusKnobs) {
+    if (k.name == name) return &k;
+  }
+  return nullptr;
+}
+
+bool is_sensor_channel(std::string_view channel) noexcept {
+  return std::find(kSensorChannels.begin(), kSensorChannels.end(), channel) != kSensorChannels.end();
+}
+
+std::string sensor_channel_problem(std::string_view target, std::string_view channel) {
+  if (!is_sensor_channel(channel)) {
+    return "expected all, joint_angle, joint_velocity, load, horizontal_force, ankle, inclinometer or spine, got '" +
+           std::string(channel) + "'";
+  }
+  if (channel == "all" || is_body_channel(channel) == (target == "body")) return {};
+  return target == "body" ? "the body has the channels all, inclinometer and spine; got '" + std::string(channel) + "'"
+                          : "legs have no '" + std::string(channel) + "' channel (inclinometer and spine are the body's)";
+}
+
+std::string joint_problem(std::string_view target, JointId joint) {
+  if ((joint == JointId::spine) == (target == "body")) return {};
+  return "the spine joint belongs to body; legs have lift, swing, extension";
+}
+
+std::optional<SensorFaultKind> sensor_fault_kind_from(int value) noexcept {
+  if (value < 0 || value > static_cast<int>(SensorFaultKind::clear)) return std::nullopt;
+  return static_cast<SensorFaultKind>(value);
+}
+std::optional<JointFaultKind> joint_fault_kind_from(int value) noexcept {
+  if (value < 0 || value > static_cast<int>(JointFaultKind::clear)) return std::nullopt;
+  return static_cast<JointFaultKind>(value);
+}
+std::optional<JointId> joint_from(int value) noexcept {
+  if (value < 0 || value > static_cast<int>(JointId::spine)) return std::nullopt;
+  return static_cast<JointId>(value);
+}
+
+std::string check_fault(const Fault& f, double max_t) {
+  if (!(std::isfinite(f.t) && f.t >= 0.0 && f.t <= max_t)) {
+    return "t: expected a number in [0, " + number_text(max_t) + "], got " + number_text(f.t);
+  }
+  const auto target_problem = [&](const char* expected) {
+    return "target: expected " + std::string(expected) + ", got '" + f.target + "'";
+  };
+  switch (f.action) {
+    case FaultAction::kill:
+    case FaultAction::restart:
+    case FaultAction::partition:
+    case FaultAction::heal:
+      return is_controller_process(f.target) ? "" : target_problem("body or leg_L1 .. leg_R3");
+    case FaultAction::pause:
+    case FaultAction::resume:
+      return is_process_name(f.target) ? "" : target_problem("a process name");
+    case FaultAction::sensor: {
+      if (!is_leg_or_body(f.target)) return target_problem("L1 .. R3 or body");
+      if (!sensor_fault_kind_from(static_cast<int>(f.sensor_kind))) {
+        return "kind: no sensor fault kind " + std::to_string(static_cast<int>(f.sensor_kind));
+      }
+      if (std::string p = sensor_channel_problem(f.target, f.channel); !p.empty()) return "channel: " + p;
+      if (!(std::isfinite(f.value) && std::abs(f.value) <= kMaxSensorFaultValue)) {
+        return "value: expected a number in [-1e+06, 1e+06], got " + number_text(f.value);
+      }
+      return {};
+    }
+    case FaultAction::joint:
+      if (!is_leg_or_body(f.target)) return target_problem("L1 .. R3 or body");
+      if (!joint_fault_kind_from(static_cast<int>(f.joint_kind))) {
+        return "kind: no joint fault kind " + std::to_string(static_cast<int>(f.joint_kind));
+      }
+      if (!joint_from(static_cast<int>(f.joint))) return "joint: no joint " + std::to_string(static_cast<int>(f.joint));
+      if (std::string p = joint_problem(f.target, f.joint); !p.empty()) return "joint: " + p;
+      return {};
+    case FaultAction::bus: {
+      bool any = false;
+      for (const BusKnob& k : kBusKnobs) {
+        const std::optional<double>& v = f.*k.fault;
+        if (!v) continue;
+        any = true;
+        if (!in_range(k, *v)) {
+          return std::string(k.name) + ": expected a number in " + range_text(k) + ", got " + number_text(*v);
+        }
+      }
+      return any ? "" : "expected at least one bus knob";
+    }
+  }
+  return "action: no fault action " + std::to_string(static_cast<int>(f.action));
+}
+
+}  // namespace hannibal::scenario

@@ -1,0 +1,1 @@
+{t: 7, bus: {latency_ms: 5, jitter_ms: 2, corruption: 0.01, duplication: 0.02, bitrate_bps: 50000, duty_cap: 0.5}}

@@ -1,0 +1,1 @@
+{t: 0, sensor: {leg: L1, kind: stuck, channel: ankle}}

@@ -1,0 +1,1 @@
+{t: 3, sensor: {leg: body, kind: bias, channel: inclinometer, value: 0.1}}

@@ -1,0 +1,1 @@
+{t: 2, joint: {leg: R3, joint: lift, kind: locked}}

@@ -1,0 +1,1 @@
+{t: 2, joint: {leg: body, joint: spine, kind: limp}}

@@ -1,0 +1,3 @@
+name: alias
+bus: {loss: 0.1}
+expect: *fast

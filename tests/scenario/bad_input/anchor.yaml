@@ -1,0 +1,2 @@
+name: anchors
+bus: &fast {loss: 0.1}

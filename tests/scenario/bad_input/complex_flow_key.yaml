@@ -1,0 +1,2 @@
+name: flowkey
+bus: {[loss]: 0.1}

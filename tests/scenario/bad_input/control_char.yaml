@@ -1,0 +1,2 @@
+name: ok
+gait: tripod

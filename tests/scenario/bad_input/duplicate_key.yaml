@@ -1,0 +1,3 @@
+name: dup
+seed: 1
+seed: 2

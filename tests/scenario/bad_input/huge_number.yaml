@@ -1,0 +1,2 @@
+name: huge
+duration_s: 1e999

@@ -1,0 +1,3 @@
+name: inf
+bus:
+  loss: -.inf

@@ -1,0 +1,4 @@
+# l
+faults:
+? - {t: 5,kill: leg_R2}
+  - {}

@@ -1,0 +1,3 @@
+name: merge
+bus:
+  <<: {loss: 0.1}

@@ -1,0 +1,2 @@
+name: nan
+duration_s: .nan

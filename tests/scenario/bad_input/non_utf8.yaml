@@ -1,0 +1,3 @@
+name: ok
+terrain: []
+seed: 1 # café

@@ -103,7 +103,8 @@ NetworkBuilder& NetworkBuilder::connect(std::string from, std::string to, WireOp
   return *this;
 }
 
-NetworkBuilder& NetworkBuilder::connect(std::string from, std::initializer_list<std::string> to, WireOptions opts) {
+NetworkBuilder& NetworkBuilder::connect(const std::string& from, std::initializer_list<std::string> to,
+                                        WireOptions opts) {
   for (const auto& t : to) impl_->conns.push_back(Impl::ConnDecl{from, t, opts});
   return *this;
 }
@@ -167,7 +168,7 @@ detail::DestKind dest_kind_of(End::K k) {
 }
 
 struct TmpWire {
-  std::uint32_t src;  // global source
+  std::uint32_t src = 0;  // global source
   bool broadcast = false;
   std::vector<TmpDest> dests;
 };
@@ -364,7 +365,8 @@ void Compiler::resolve_afsms() {
     for (const auto& p : t->params()) afsm_params_.push_back(p.value);
     for (const auto& [pn, pv] : a.opts.params) {
       const auto& ps = t->params();
-      auto f = std::find_if(ps.begin(), ps.end(), [&](const AfsmType::Named& x) { return x.name == pn; });
+      // Named capture: clang 14 (clang-tidy) cannot capture a structured binding.
+      auto f = std::find_if(ps.begin(), ps.end(), [&pn = pn](const AfsmType::Named& x) { return x.name == pn; });
       if (f == ps.end())
         throw WiringError("AFSM " + q(a.name) + " sets unknown param " + q(pn) + " of type " + q(t->name()));
       afsm_params_[afsm_param_base_[i] + static_cast<std::uint32_t>(f - ps.begin())] = pv;

@@ -7,8 +7,6 @@
 
 namespace hannibal::behavior {
 
-using detail::kNone;
-
 // --- Api methods that need the runtime -------------------------------------------------
 
 void Api::start_timer(TimerId t) {
@@ -35,7 +33,7 @@ constexpr int kPrefetchNear = 6;
 
 inline void prefetch_lines(const void* p, int lines) noexcept {
   const char* c = static_cast<const char*>(p);
-  for (int i = 0; i < lines; ++i) __builtin_prefetch(c + 64 * i);
+  for (int i = 0; i < lines; ++i) __builtin_prefetch(c + std::ptrdiff_t{64} * i);
 }
 
 /// Walks the set bits of the wake mask as they were when the cursor passed (a hint only).

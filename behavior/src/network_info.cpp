@@ -521,9 +521,9 @@ Context Network::context_from_text(std::string_view text) const {
 std::string Network::format_trace(const Context& ctx) const {
   const detail::Compiled& c = *impl_;
   std::ostringstream os;
-  static constexpr const char* kinds[] = {"delivered", "suppressed", "inhibited", "transmitted", "received"};
+  static constexpr const char* kKinds[] = {"delivered", "suppressed", "inhibited", "transmitted", "received"};
   for (const TraceEvent& e : ctx.trace()) {
-    os << "tick " << e.tick << ' ' << kinds[static_cast<int>(e.kind)] << ' '
+    os << "tick " << e.tick << ' ' << kKinds[static_cast<int>(e.kind)] << ' '
        << (e.wire < c.wire_names.size() ? c.wire_names[e.wire] : std::string("?")) << " -> ";
     switch (e.target_kind) {
       case 0: os << (e.target < c.names().reg.size() ? c.names().reg[e.target] : "?"); break;

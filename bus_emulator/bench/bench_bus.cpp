@@ -39,7 +39,7 @@ void run_saturated(benchmark::State& state, bool faults, bool trace) {
           {i % 8 == 0 ? hb::kBroadcast : dst, static_cast<std::uint16_t>(i), static_cast<std::uint16_t>(n * 1000 + i)});
     }
   }
-  const hb::Nanos step = 64 * hb::kNodeCount * bus.frame_duration_ns() * (faults ? 4 : 1) + 10'000'000;
+  const hb::Nanos step = hb::Nanos{64} * hb::kNodeCount * bus.frame_duration_ns() * (faults ? 4 : 1) + 10'000'000;
   hb::Nanos t = 0;
   std::uint64_t frames0 = bus.stats().frames;
   std::size_t delivered = 0;

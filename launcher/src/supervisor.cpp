@@ -27,6 +27,7 @@ pid_t Supervisor::start(const ChildSpec& spec) {
   argv_storage.push_back(spec.program.string());
   argv_storage.insert(argv_storage.end(), spec.args.begin(), spec.args.end());
   std::vector<char*> argv;
+  argv.reserve(argv_storage.size() + 1);
   for (auto& a : argv_storage) argv.push_back(a.data());
   argv.push_back(nullptr);
   const pid_t parent = getpid();
@@ -137,7 +138,7 @@ void Supervisor::stop_all(std::chrono::milliseconds grace) {
   }
   for (auto& [name, rec] : records_) {
     if (rec.running) {
-      rec.events.push_back("did not stop within grace period: SIGKILL");
+      rec.events.emplace_back("did not stop within grace period: SIGKILL");
       ::kill(-rec.pid, SIGKILL);
     }
   }

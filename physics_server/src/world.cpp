@@ -172,7 +172,7 @@ class ServoMotor : public btMultiBodyConstraint {
                             -m_maxAppliedImpulse, m_maxAppliedImpulse, false, 1, false, rhs);
   }
 
-  void debugDraw(btIDebugDraw*) override {}
+  void debugDraw(btIDebugDraw* /*drawer*/) override {}
 
  private:
   btScalar setpoint_ = 0.0;
@@ -265,8 +265,12 @@ struct World::Impl {
   Impl(const model::RobotModel& m, const scenario::PhysicsConfig& c,
        const std::vector<scenario::TerrainFeature>& features, std::uint64_t seed,
        const WorldOptions& o)
-      : model(m), config(c), options(o), terrain(features, seed), rng(mix_seed(seed, 0x5e750125ULL)) {
-    dt = config.step_ms / 1000.0;
+      : model(m),
+        config(c),
+        options(o),
+        terrain(features, seed),
+        dt(config.step_ms / 1000.0),
+        rng(mix_seed(seed, 0x5e750125ULL)) {
     collision_config = std::make_unique<btDefaultCollisionConfiguration>();
     dispatcher = std::make_unique<btCollisionDispatcher>(collision_config.get());
     broadphase = std::make_unique<btDbvtBroadphase>();

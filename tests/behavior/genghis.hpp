@@ -98,6 +98,7 @@ inline Types make_types() {
     auto a = std::make_shared<hb::AfsmType>("walk");
     const auto enable = a->input("enable");
     std::vector<hb::OutPort> legs;
+    legs.reserve(kLegs.size());
     for (const auto& l : kLegs) legs.push_back(a->output(l));
     const auto stage = a->timer("stage", kStagePeriod);
     const auto group = a->variable("group", 0);
@@ -128,6 +129,7 @@ inline Types make_types() {
   {
     auto a = std::make_shared<hb::AfsmType>("alpha_balance");
     std::vector<hb::OutPort> legs;
+    legs.reserve(kLegs.size());
     for (const auto& l : kLegs) legs.push_back(a->output(l, {.type = "alpha"}));
     a->every_tick().whenever(hb::When::always(), [=](hb::Api& api) {
       for (const auto& p : legs) api.output(p, kBalanceStep);

@@ -59,6 +59,7 @@ inline std::vector<Snapshot> run_central(const hb::Network& net, int ticks, hb::
 inline std::vector<Snapshot> run_distributed(const std::vector<hb::Network>& nets, int ticks,
                                              std::uint64_t* bus_messages = nullptr) {
   std::vector<hb::Context> ctxs;
+  ctxs.reserve(nets.size());
   for (const auto& n : nets) ctxs.push_back(n.make_context());
   Plant plant;
   std::vector<Snapshot> out;

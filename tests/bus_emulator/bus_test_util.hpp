@@ -38,6 +38,7 @@ inline scenario::BusConfig open_bus() {
 inline std::vector<Delivery> send_and_drain(BusModel& bus, NodeId src, NodeId dst, int n,
                                             Nanos t = 0) {
   std::vector<Message> batch;
+  batch.reserve(static_cast<std::size_t>(std::max(n, 0)));
   for (int i = 0; i < n; ++i) {
     batch.push_back({dst, static_cast<std::uint16_t>(i % 256), static_cast<std::uint16_t>(i)});
   }

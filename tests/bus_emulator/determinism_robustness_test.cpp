@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -38,7 +39,7 @@ RunOutput lockstep_run(std::uint64_t seed) {
   Xoshiro256 traffic(1234);  // the inputs stay the same whatever the bus seed
   RunOutput r;
   for (int k = 0; k < 500; ++k) {
-    const Nanos t = k * 10 * kMs;
+    const Nanos t = Nanos{k} * 10 * kMs;
     if (k == 100) bus.set_present(kL2, false);
     if (k == 200) bus.set_present(kL2, true);
     if (k == 250) bus.set_partitioned(kR3, true);
@@ -102,7 +103,7 @@ TEST(BusRobustness, MalformedMessagesAreRejectedAndCounted) {
   bus.submit(kL1, 0.0, Message{kL1, 1, 1});              // to itself
   bus.submit(kL1, 0.0, Message{kL2, 256, 1});            // wire id does not fit a byte
   bus.submit(kL1, std::nan(""), Message{kL2, 1, 1});     // bad times
-  bus.submit(kL1, INFINITY, Message{kL2, 1, 1});
+  bus.submit(kL1, std::numeric_limits<double>::infinity(), Message{kL2, 1, 1});
   bus.submit(kL1, 0.0, Message{kL2, 255, 0xFFFF});       // fine
   const auto d = collect(bus.advance_to(0.01));
   ASSERT_EQ(d.size(), 1u);
@@ -137,7 +138,7 @@ FloodRun flood_run(bool flood) {
   const std::vector<Message> storm(64, Message{kR2, 9, 9});
   std::uint64_t frames_before = 0;
   for (int k = 0; k < 300; ++k) {
-    const Nanos t = k * 10 * kMs;
+    const Nanos t = Nanos{k} * 10 * kMs;
     if (flood) bus.submit_ns(kR3, t, storm);
     if (k < 290) {
       bus.submit_ns(kBody, t, std::array{Message{kL1, 1, static_cast<std::uint16_t>(k)}});
@@ -181,7 +182,7 @@ TEST(BusRobustness, WithoutTheGuardianAFloodStallsHigherPriorityTraffic) {
   const std::vector<Message> storm(64, Message{kR2, 9, 9});
   Nanos worst = 0;
   for (int k = 0; k < 100; ++k) {
-    const Nanos t = k * 10 * kMs;
+    const Nanos t = Nanos{k} * 10 * kMs;
     bus.submit_ns(kR3, t, storm);
     bus.submit_ns(kBody, t, std::array{Message{kL1, 1, 1}});
     for (const auto& d : bus.advance_to_ns(t + 10 * kMs)) {

@@ -69,7 +69,7 @@ TEST(BusDutyCapEdge, CapOfOneIsWorkConserving) {
   send_and_drain(bus, kL1, kL2, 1000);
   const auto& st = bus.stats();
   EXPECT_EQ(st.frames, 1000u);
-  EXPECT_EQ(bus_frames(bus).back().t_end, 1000 * 470 * kUs);
+  EXPECT_EQ(bus_frames(bus).back().t_end, Nanos{1000} * 470 * kUs);
   EXPECT_EQ(st.duty_deferrals, 0u);
 }
 
@@ -105,6 +105,7 @@ TEST(BusQueue, LimitDropsExactlyTheOverflow) {
   cfg.queue_limit = 10;
   BusModel bus(cfg);
   std::vector<Message> batch;
+  batch.reserve(25);
   for (int i = 0; i < 25; ++i) batch.push_back({kR1, static_cast<std::uint16_t>(i), 0});
   bus.submit(kL1, 0.0, batch);
   EXPECT_EQ(bus.queue_depth(kL1), 10u);

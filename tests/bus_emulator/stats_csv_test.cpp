@@ -16,7 +16,7 @@ TEST(BusStats, UtilisationBitsAndLatency) {
   BusModel bus;
   // 10 frames per second from L1 and 20 from R2 for 3 s, one at a time (no queueing).
   for (int i = 0; i < 60; ++i) {
-    const Nanos t = i * 50 * kMs;
+    const Nanos t = static_cast<Nanos>(i) * 50 * kMs;
     bus.submit_ns(i % 3 == 0 ? kL1 : kR2, t, std::array{Message{kBody, 1, 1}});
     bus.advance_to_ns(t + 50 * kMs);
   }

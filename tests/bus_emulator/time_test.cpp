@@ -85,7 +85,7 @@ TEST(BusLatency, AddedLatencyShiftsEveryDeliveryExactly) {
   for (const auto& x : d) EXPECT_EQ(x.t_deliver - x.t_end, 5 * kMs);
   // The bus is not held: frames still follow each other back to back.
   const auto frames = bus_frames(bus);
-  EXPECT_EQ(frames.back().t_start, 199 * 470 * kUs);
+  EXPECT_EQ(frames.back().t_start, Nanos{199} * 470 * kUs);
   // NACKs are seen on the wire by the sender: not delayed.
   bus.submit(kBody, bus.now(), Message{kR3, 1, 1});
   const auto n = collect(bus.advance_to(bus.now() + 1.0));

@@ -59,7 +59,7 @@ inline fs::path test_scenario(const std::string& file) { return fs::path(HANNIBA
 // runs/<Suite>.<Test>, emptied: a place for this test's run directories and console output.
 inline fs::path test_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::path(HANNIBAL_TEST_RUNS) / (std::string(info->test_suite_name()) + "." + info->name());
+  fs::path dir = fs::path(HANNIBAL_TEST_RUNS) / (std::string(info->test_suite_name()) + "." + info->name());
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -221,6 +221,7 @@ inline Child spawn_hannibal(const std::vector<std::string>& args, const fs::path
   storage.push_back(hannibal_bin().string());
   storage.insert(storage.end(), args.begin(), args.end());
   std::vector<char*> argv;
+  argv.reserve(storage.size() + 1);
   for (auto& a : storage) argv.push_back(a.data());
   argv.push_back(nullptr);
   const std::string out_path = c.stdout_path.string();

@@ -20,6 +20,7 @@ pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
   if (pid == 0) {
     if (freopen(log.c_str(), "w", stdout) == nullptr) _exit(127);
     std::vector<char*> argv;
+    argv.reserve(args.size() + 1);
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
     execv(argv[0], argv.data());

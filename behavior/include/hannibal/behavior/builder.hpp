@@ -94,8 +94,8 @@ class NetworkBuilder {
  public:
   NetworkBuilder();
   ~NetworkBuilder();
-  NetworkBuilder(NetworkBuilder&&) noexcept;
-  NetworkBuilder& operator=(NetworkBuilder&&) noexcept;
+  NetworkBuilder(NetworkBuilder&& other) noexcept;
+  NetworkBuilder& operator=(NetworkBuilder&& other) noexcept;
   NetworkBuilder(const NetworkBuilder&) = delete;
   NetworkBuilder& operator=(const NetworkBuilder&) = delete;
 
@@ -124,7 +124,8 @@ class NetworkBuilder {
   /// inhibitors or behaviours (activation). Several connect() calls with one source extend
   /// the same wire.
   NetworkBuilder& connect(std::string from, std::string to, WireOptions opts = {});
-  NetworkBuilder& connect(std::string from, std::initializer_list<std::string> to, WireOptions opts = {});
+  NetworkBuilder& connect(const std::string& from, std::initializer_list<std::string> to,
+                          WireOptions opts = {});
 
   /// Checks the wiring and compiles. Throws WiringError.
   [[nodiscard]] Network build(const BuildOptions& opts = {}) const;

@@ -72,11 +72,11 @@ struct BigAlloc {
   using value_type = T;
   BigAlloc() = default;
   template <class U>
-  BigAlloc(const BigAlloc<U>&) noexcept {}  // NOLINT(google-explicit-constructor)
+  BigAlloc(const BigAlloc<U>& /*other*/) noexcept {}  // NOLINT(google-explicit-constructor)
   T* allocate(std::size_t n) { return static_cast<T*>(big_allocate(n * sizeof(T))); }
   void deallocate(T* p, std::size_t n) noexcept { big_deallocate(p, n * sizeof(T)); }
   template <class U>
-  friend bool operator==(const BigAlloc&, const BigAlloc<U>&) noexcept { return true; }
+  friend bool operator==(const BigAlloc& /*a*/, const BigAlloc<U>& /*b*/) noexcept { return true; }
 };
 template <class T>
 using BigVector = std::vector<T, BigAlloc<T>>;

@@ -95,8 +95,8 @@ class World {
         const std::vector<scenario::TerrainFeature>& terrain, std::uint64_t seed,
         const WorldOptions& options = {});
   ~World();
-  World(World&&) noexcept;
-  World& operator=(World&&) noexcept;
+  World(World&& other) noexcept;
+  World& operator=(World&& other) noexcept;
   World(const World&) = delete;
   World& operator=(const World&) = delete;
 

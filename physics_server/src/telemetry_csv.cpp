@@ -10,7 +10,8 @@ TelemetryCsv::TelemetryCsv(const std::filesystem::path& path) : file_(std::fopen
   std::string header = "t,x,y,z,roll,pitch,yaw";
   for (std::string_view leg : model::kLegNames) {
     const std::string l(leg);
-    header += "," + l + "_phase," + l + "_recovery," + l + "_contact";
+    header.append(",").append(l).append("_phase,").append(l).append("_recovery,").append(l).append(
+        "_contact");
   }
   header += ",M,present_mask\n";
   std::fputs(header.c_str(), file_);

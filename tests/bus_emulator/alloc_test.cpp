@@ -22,7 +22,7 @@ void* operator new(std::size_t n) {
   throw std::bad_alloc();
 }
 void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t /*size*/) noexcept { std::free(p); }
 
 namespace hannibal::bus {
 namespace {
@@ -41,7 +41,7 @@ TEST(BusAllocation, PerTickPathIsAllocationFreeAfterWarmUp) {
   Xoshiro256 rng(1);
   std::array<std::array<Message, 4>, kNodeCount> batches{};
   auto tick = [&](int k) {
-    const Nanos t = k * 10 * kMs;
+    const Nanos t = Nanos{k} * 10 * kMs;
     for (int n = 0; n < kNodeCount; ++n) {
       const auto count = rng.below(4);
       auto& b = batches[static_cast<std::size_t>(n)];

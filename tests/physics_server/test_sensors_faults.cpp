@@ -14,7 +14,7 @@ namespace hs = hannibal::scenario;
 namespace {
 
 constexpr double kTick = 0.01;
-const hm::RobotModel& M() { return hm::kHannibal; }
+const hm::RobotModel& robot() { return hm::kHannibal; }
 
 void run(hp::World& w, double seconds) {
   const auto n = static_cast<int>(std::lround(seconds / kTick));
@@ -47,7 +47,7 @@ TEST(Sensors, QuantisationHelpers) {
 }
 
 TEST(Sensors, EveryReadingIsOnItsSixteenBitGrid) {
-  hp::World w(M(), hs::PhysicsConfig{}, {}, 1);
+  hp::World w(robot(), hs::PhysicsConfig{}, {}, 1);
   run(w, 0.5);
   for (int leg = 0; leg < hm::kNumLegs; ++leg) {
     const hp::LegSensors s = w.leg_sensors(leg);
@@ -70,9 +70,9 @@ TEST(Sensors, EveryReadingIsOnItsSixteenBitGrid) {
 TEST(Sensors, NoiseIsOffByDefaultAndSeededWhenOn) {
   hs::PhysicsConfig noisy;
   noisy.sensor_noise = true;
-  hp::World quiet(M(), hs::PhysicsConfig{}, {}, 1);
-  hp::World a(M(), noisy, {}, 1);
-  hp::World b(M(), noisy, {}, 2);
+  hp::World quiet(robot(), hs::PhysicsConfig{}, {}, 1);
+  hp::World a(robot(), noisy, {}, 1);
+  hp::World b(robot(), noisy, {}, 2);
   double diff_quiet = 0.0, diff_noisy = 0.0, diff_seed = 0.0;
   for (int i = 0; i < 50; ++i) {
     quiet.step_tick(kTick);
@@ -89,7 +89,7 @@ TEST(Sensors, NoiseIsOffByDefaultAndSeededWhenOn) {
 }
 
 TEST(Faults, SensorStuckBiasNoiseDeadAndClear) {
-  hp::World w(M(), hs::PhysicsConfig{}, {}, 1);
+  hp::World w(robot(), hs::PhysicsConfig{}, {}, 1);
   run(w, 0.5);
   const double load = w.leg_sensors(2).load;
   ASSERT_GT(load, 1.0);
@@ -100,7 +100,7 @@ TEST(Faults, SensorStuckBiasNoiseDeadAndClear) {
   // Stuck at its last reading (value NaN), while the leg is lifted.
   ASSERT_TRUE(w.set_sensor_fault(2, hp::SensorChannel::joint_angle, hs::SensorFaultKind::stuck));
   const hm::LegJoints frozen = w.leg_sensors(2).angle;
-  ASSERT_EQ(w.set_leg_command(2, hp::full_power_command(M(), hm::lifted_joints(M(), 2, 0.0))),
+  ASSERT_EQ(w.set_leg_command(2, hp::full_power_command(robot(), hm::lifted_joints(robot(), 2, 0.0))),
             hp::CommandStatus::accepted);
   run(w, 0.5);
   EXPECT_EQ(w.leg_sensors(2).angle, frozen);
@@ -133,7 +133,7 @@ TEST(Faults, SensorStuckBiasNoiseDeadAndClear) {
 }
 
 TEST(Faults, ScenarioFaultsApply) {
-  hp::World w(M(), hs::PhysicsConfig{}, {}, 1);
+  hp::World w(robot(), hs::PhysicsConfig{}, {}, 1);
   hs::Fault f;
   f.action = hs::FaultAction::sensor;
   f.target = "R1";
@@ -155,10 +155,10 @@ TEST(Faults, ScenarioFaultsApply) {
 }
 
 TEST(Faults, LimpLegDropsLockedJointHoldsClearRecovers) {
-  hp::World w(M(), hs::PhysicsConfig{}, {}, 1);
+  hp::World w(robot(), hs::PhysicsConfig{}, {}, 1);
   run(w, 0.3);
   // Lift L1, then its lift joint goes limp: the leg falls back down.
-  ASSERT_EQ(w.set_leg_command(0, hp::full_power_command(M(), hm::lifted_joints(M(), 0, 0.0, M().clearance, 0.05))),
+  ASSERT_EQ(w.set_leg_command(0, hp::full_power_command(robot(), hm::lifted_joints(robot(), 0, 0.0, robot().clearance, 0.05))),
             hp::CommandStatus::accepted);
   run(w, 0.6);
   const double lifted = w.joint_positions(0).lift;
@@ -166,7 +166,7 @@ TEST(Faults, LimpLegDropsLockedJointHoldsClearRecovers) {
   ASSERT_TRUE(w.set_joint_fault(0, hs::JointId::lift, hs::JointFaultKind::limp));
   run(w, 0.6);
   EXPECT_LT(w.joint_positions(0).lift, lifted - 0.1);
-  EXPECT_GE(w.joint_positions(0).lift, M().lift.min - 0.02);  // the range still holds
+  EXPECT_GE(w.joint_positions(0).lift, robot().lift.min - 0.02);  // the range still holds
   // Clear: the servo takes the leg back up.
   ASSERT_TRUE(w.set_joint_fault(0, hs::JointId::lift, hs::JointFaultKind::clear));
   run(w, 1.0);
@@ -175,13 +175,13 @@ TEST(Faults, LimpLegDropsLockedJointHoldsClearRecovers) {
   // Locked swing ignores commands.
   ASSERT_TRUE(w.set_joint_fault(0, hs::JointId::swing, hs::JointFaultKind::locked));
   const double swing = w.joint_positions(0).swing;
-  ASSERT_EQ(w.set_leg_command(0, hp::full_power_command(M(), hm::lifted_joints(M(), 0, M().aep_offset()))),
+  ASSERT_EQ(w.set_leg_command(0, hp::full_power_command(robot(), hm::lifted_joints(robot(), 0, robot().aep_offset()))),
             hp::CommandStatus::accepted);
   run(w, 0.5);
   EXPECT_NEAR(w.joint_positions(0).swing, swing, 0.005);
   ASSERT_TRUE(w.set_joint_fault(0, hs::JointId::swing, hs::JointFaultKind::clear));
   run(w, 0.8);
-  EXPECT_NEAR(w.joint_positions(0).swing, hm::lifted_joints(M(), 0, M().aep_offset()).swing, 0.01);
+  EXPECT_NEAR(w.joint_positions(0).swing, hm::lifted_joints(robot(), 0, robot().aep_offset()).swing, 0.01);
 
   EXPECT_FALSE(w.set_joint_fault(hp::kBodyNode, hs::JointId::lift, hs::JointFaultKind::limp));
   EXPECT_FALSE(w.set_joint_fault(7, hs::JointId::lift, hs::JointFaultKind::limp));
@@ -191,9 +191,9 @@ TEST(Faults, AbsentNodeHoldsOrGoesLimp) {
   for (auto policy : {hs::PhysicsConfig::AbsentPolicy::hold, hs::PhysicsConfig::AbsentPolicy::limp}) {
     hs::PhysicsConfig cfg;
     cfg.absent_policy = policy;
-    hp::World w(M(), cfg, {}, 1);
+    hp::World w(robot(), cfg, {}, 1);
     run(w, 0.3);
-    ASSERT_EQ(w.set_leg_command(5, hp::full_power_command(M(), hm::lifted_joints(M(), 5, 0.0))),
+    ASSERT_EQ(w.set_leg_command(5, hp::full_power_command(robot(), hm::lifted_joints(robot(), 5, 0.0))),
               hp::CommandStatus::accepted);
     run(w, 0.6);
     const double lifted = w.joint_positions(5).lift;

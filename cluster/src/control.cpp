@@ -1,5 +1,7 @@
 #include "hannibal/cluster/control.hpp"
 
+#include "hannibal/scenario/validate.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -26,12 +28,11 @@ void set_text(hannibal_msg_RunControl& c, std::string_view text) {
   std::memcpy(c.text, text.data(), n);
   c.text[n] = '\0';
 }
-// A wire integer as an enum of `count` values; nullopt when out of range (never cast blindly).
-template <typename Enum>
-std::optional<Enum> enum_of(std::int32_t v, int count) noexcept {
-  return v >= 0 && v < count ? std::optional<Enum>(static_cast<Enum>(v)) : std::nullopt;
-}
 bool valid_time(double t) noexcept { return std::isfinite(t) && t >= 0.0; }
+// The fault if it is one the scenario parser would have produced (scenario/validate.hpp).
+std::optional<scenario::Fault> checked(scenario::Fault f) {
+  return scenario::check_fault(f).empty() ? std::optional<scenario::Fault>(std::move(f)) : std::nullopt;
+}
 }  // namespace
 
 std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& f) {
@@ -84,7 +85,7 @@ std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c) {
   f.t = c.t;
   f.target = std::string(model::node_name(c.target));
   if (c.kind == hannibal_msg_CONTROL_SENSOR_FAULT) {
-    const auto kind = enum_of<scenario::SensorFaultKind>(c.ivalue, 5);
+    const auto kind = scenario::sensor_fault_kind_from(c.ivalue);
     const std::size_t len = strnlen(c.text, sizeof c.text);
     if (!kind || len == sizeof c.text) return std::nullopt;
     f.action = scenario::FaultAction::sensor;
@@ -92,14 +93,14 @@ std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c) {
     f.channel = std::string(c.text, len);
     f.value = c.fvalue;
   } else {
-    const auto kind = enum_of<scenario::JointFaultKind>(c.ivalue, 3);
-    const auto joint = enum_of<scenario::JointId>(c.ivalue2, 4);
+    const auto kind = scenario::joint_fault_kind_from(c.ivalue);
+    const auto joint = scenario::joint_from(c.ivalue2);
     if (!kind || !joint) return std::nullopt;
     f.action = scenario::FaultAction::joint;
     f.joint_kind = *kind;
     f.joint = *joint;
   }
-  return f;
+  return checked(std::move(f));
 }
 
 std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {
@@ -110,7 +111,7 @@ std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {
     if (!model::is_node(c.target) || (c.ivalue != 0 && c.ivalue != 1)) return std::nullopt;
     f.action = c.ivalue != 0 ? scenario::FaultAction::partition : scenario::FaultAction::heal;
     f.target = model::process_name(c.target);
-    return f;
+    return checked(std::move(f));
   }
   if (c.kind != hannibal_msg_CONTROL_BUS_FAULT || !std::isfinite(c.fvalue)) return std::nullopt;
   f.action = scenario::FaultAction::bus;
@@ -118,7 +119,7 @@ std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {
   for (const scenario::BusKnob& k : scenario::kBusKnobs) {
     if (knob == k.name) {
       f.*k.fault = c.fvalue;
-      return f;
+      return checked(std::move(f));
     }
   }
   return std::nullopt;

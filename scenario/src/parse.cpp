@@ -311,13 +311,11 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       if (!is_leg_or_body(f.target)) r.fail(n["leg"], key + ".leg", "expected L1 .. R3 or body, got '" + detail::shown(f.target) + "'");
       if (!n["kind"]) r.fail(n, key + ".kind", "missing: expected stuck, noise, bias, dead or clear");
       f.sensor_kind = r.choice(n["kind"], key + ".kind", &sensor_kind_from, "stuck, noise, bias, dead, clear");
-      SensorChannel channel = SensorChannel::all;
       if (auto m = n["channel"]) {
         f.channel = r.string(m, key + ".channel");
         if (std::string problem = sensor_channel_problem(f.target, detail::shown(f.channel)); !problem.empty()) {
           r.fail(m, key + ".channel", problem);
         }
-        channel = *parsed;
       }
       if (auto m = n["value"]) f.value = r.number(m, key + ".value", -kMaxSensorFaultValue, kMaxSensorFaultValue);
     } else if (k == "joint") {

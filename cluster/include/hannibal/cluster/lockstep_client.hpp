@@ -155,8 +155,8 @@ class LockstepNode {
       }
     }
     status_.publish(hannibal_msg_HEALTH_DONE, last_sim_time_);
-    spdlog::info("node {} stopping after tick {} ({} steps, {} resends)", model::node_name(config_.node), last_tick_, steps_,
-                 resends_);
+    spdlog::info("node {} stopping after tick {} ({} steps, {} resends, {} frames rejected)",
+                 model::node_name(config_.node), last_tick_, steps_, resends_, rejected_);
     return 0;
   }
 

@@ -1,16 +1,16 @@
 // body_process: the body's processor. Hosts the body's part of the behaviour network
 // (speed, activate-phasing, direction, turn, spine levelling) and plays the scenario's
 // command timeline into it at exact sim times.
-#include <spdlog/spdlog.h>
-
 #include <array>
 #include <cmath>
 
+#include <spdlog/spdlog.h>
+
+#include "hannibal/cluster/lockstep_client.hpp"
+#include "hannibal/cluster/process_main.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/scenario/parse.hpp"
-#include "hannibal/cluster/lockstep_client.hpp"
-#include "hannibal/cluster/process_main.hpp"
 
 namespace {
 namespace tp = hannibal::transport;
@@ -22,7 +22,10 @@ namespace bl = hannibal::behavior;
 
 int main(int argc, char** argv) {
   return cl::run_process_main(
-      argc, argv, {.description = "body_process: the body's behaviour network", .name = "body", .controller = true},
+      argc, argv,
+      {.description = "body_process: the body's behaviour network",
+       .name = "body",
+       .controller = true},
       [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
         ctl::ControllerParams params;
         params.stage_s = s.controller.stage_s;
@@ -45,17 +48,19 @@ int main(int argc, char** argv) {
 
         // A restarted body replays the timeline up to now, so it knows the gait in force.
         sc::CommandTimeline timeline(s);
-        const int rc = lockstep.run([&](const hannibal_msg_BodySensorFrame& f, const cl::TickContext& tick,
-                                        hannibal_msg_BodyCommand& cmd, cl::TransmitList& tx) {
-          const sc::TimelineStep due = timeline.advance_to(f.sim_time);
-          const ctl::BodyCommandOut out =
-              controller.step(f.sim_time, {f.pitch, f.roll}, {due.stages, due.direction, due.turn}, {tick.messages, tick.message_count});
-          cmd.spine_target = out.spine_target;
-          cmd.spine_max_velocity = out.spine_max_velocity;
-          cmd.spine_max_force = out.spine_max_force;
-          cmd.stages_per_period = static_cast<std::int16_t>(out.stages);
-          for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
-        });
+        const int rc =
+            lockstep.run([&](const hannibal_msg_BodySensorFrame& f, const cl::TickContext& tick,
+                             hannibal_msg_BodyCommand& cmd, cl::TransmitList& tx) {
+              const sc::TimelineStep due = timeline.advance_to(f.sim_time);
+              const ctl::BodyCommandOut out = controller.step(f.sim_time, {f.pitch, f.roll},
+                                                              {due.stages, due.direction, due.turn},
+                                                              {tick.messages, tick.message_count});
+              cmd.spine_target = out.spine_target;
+              cmd.spine_max_velocity = out.spine_max_velocity;
+              cmd.spine_max_force = out.spine_max_force;
+              cmd.stages_per_period = static_cast<std::int16_t>(out.stages);
+              for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
+            });
         spdlog::info("body: {} steps, {} rule faults", lockstep.steps(), controller.faults());
         return rc;
       });

@@ -3,11 +3,11 @@
 // frames whose transfer ended in (t(k-1), t(k)]), takes the seven transmit batches of tick k
 // (queued at t(k)) and runs the I²C model to t(k+1) (lockstep/server.hpp,
 // bus_emulator/bus_stage.hpp). Writes bus.csv, bus_utilization.csv and bus_stats.json.
-#include <spdlog/spdlog.h>
-
 #include <array>
 #include <memory>
 #include <optional>
+
+#include <spdlog/spdlog.h>
 
 #include "hannibal/bus_emulator/bus_stage.hpp"
 #include "hannibal/cluster/process_main.hpp"
@@ -38,19 +38,22 @@ std::optional<hannibal_msg_FrameStatus> to_idl(md::FrameStatus s) noexcept {
 
 class BusProcess final : public cl::ServerProcess {
  public:
-  BusProcess(const sc::Scenario& s, std::uint32_t domain, std::filesystem::path run_dir, tp::ShutdownSignal& sig)
-      : ServerProcess(domain, hannibal_msg_NODE_BUS, sig), stage_(s, std::move(run_dir)), server_(s, stage_) {
+  BusProcess(const sc::Scenario& s, std::uint32_t domain, std::filesystem::path run_dir,
+             tp::ShutdownSignal& sig)
+      : ServerProcess(domain, hannibal_msg_NODE_BUS, sig),
+        stage_(s, std::move(run_dir)),
+        server_(s, stage_) {
     for (std::size_t n = 0; n < md::kNodeCount; ++n) {
       const auto node = static_cast<md::NodeId>(n);
       Streams& st = nodes_[n];
-      st.tx_topic = std::make_unique<tp::Topic<hannibal_msg_BusTransmitBatch>>(participant(), cl::topics::bus_transmit(node),
-                                                                              tp::qos::lockstep());
-      st.tx_reader = std::make_unique<tp::Reader<hannibal_msg_BusTransmitBatch>>(participant(), *st.tx_topic,
-                                                                                tp::qos::lockstep());
-      st.rx_topic = std::make_unique<tp::Topic<hannibal_msg_BusDeliveryBatch>>(participant(), cl::topics::bus_delivery(node),
-                                                                              tp::qos::lockstep());
-      st.rx_writer = std::make_unique<tp::Writer<hannibal_msg_BusDeliveryBatch>>(participant(), *st.rx_topic,
-                                                                                tp::qos::lockstep());
+      st.tx_topic = std::make_unique<tp::Topic<hannibal_msg_BusTransmitBatch>>(
+          participant(), cl::topics::bus_transmit(node), tp::qos::lockstep());
+      st.tx_reader = std::make_unique<tp::Reader<hannibal_msg_BusTransmitBatch>>(
+          participant(), *st.tx_topic, tp::qos::lockstep());
+      st.rx_topic = std::make_unique<tp::Topic<hannibal_msg_BusDeliveryBatch>>(
+          participant(), cl::topics::bus_delivery(node), tp::qos::lockstep());
+      st.rx_writer = std::make_unique<tp::Writer<hannibal_msg_BusDeliveryBatch>>(
+          participant(), *st.rx_topic, tp::qos::lockstep());
       attach(st.tx_reader->condition());
       st.out.node = node;
       st.out.frames._buffer = st.out_frames.data();
@@ -62,14 +65,16 @@ class BusProcess final : public cl::ServerProcess {
   int run(const sc::Scenario& s) {
     const bool matched = wait_for_peers([&] {
       for (const Streams& st : nodes_) {
-        if (st.tx_reader->matched_writers() == 0 || st.rx_writer->matched_readers() == 0) return false;
+        if (st.tx_reader->matched_writers() == 0 || st.rx_writer->matched_readers() == 0)
+          return false;
       }
       return true;
     });
     if (!matched) return interrupted() ? 0 : 1;
     stage_.open_files();
     status().publish(hannibal_msg_HEALTH_READY, 0.0);
-    spdlog::info("ready: {} bit/s, duty cap {}, frame {} bits = {} us", s.bus.bitrate_bps, s.bus.duty_cap, bus::kFrameBits,
+    spdlog::info("ready: {} bit/s, duty cap {}, frame {} bits = {} us", s.bus.bitrate_bps,
+                 s.bus.duty_cap, bus::kFrameBits,
                  static_cast<double>(stage_.model().frame_duration_ns()) / 1000.0);
     if (!wait_for_start(server_)) return finish(false);
     return finish(server_.run(*this));
@@ -103,16 +108,18 @@ class BusProcess final : public cl::ServerProcess {
     const double t = server_.t_of(k);
     for (std::size_t n = 0; n < md::kNodeCount; ++n) {
       const auto node = static_cast<md::NodeId>(n);
-      nodes_[n].tx_reader->take([&](const hannibal_msg_BusTransmitBatch& b, const dds_sample_info_t&) {
-        if (realtime) {
-          submit(node, std::max(t, b.sim_time), b);
-          barrier.arrive(n, b.tick);
-          return;
-        }
-        if (b.tick != k || barrier.has_arrived(n) || !barrier.expected(n)) return;  // stale, a resend, or away
-        barrier.arrive(n, k);
-        submit(node, t, b);
-      });
+      nodes_[n].tx_reader->take(
+          [&](const hannibal_msg_BusTransmitBatch& b, const dds_sample_info_t&) {
+            if (realtime) {
+              submit(node, std::max(t, b.sim_time), b);
+              barrier.arrive(n, b.tick);
+              return;
+            }
+            if (b.tick != k || barrier.has_arrived(n) || !barrier.expected(n))
+              return;  // stale, a resend, or away
+            barrier.arrive(n, k);
+            submit(node, t, b);
+          });
     }
   }
 
@@ -146,14 +153,18 @@ class BusProcess final : public cl::ServerProcess {
   int finish(bool complete) {
     stage_.finish(complete, {{"deadline_misses", server_.deadline_misses()}});
     const bus::Stats& st = stage_.model().stats();
-    spdlog::info("{}: {} frames, utilisation {:.4f}, {} NACKed, {} dropped, latency p50 {:.0f} us p99 {:.0f} us",
-                 complete ? "done" : "stopped", st.frames, st.utilization, st.nacked, st.dropped, st.latency.p50_us,
-                 st.latency.p99_us);
+    spdlog::info(
+        "{}: {} frames, utilisation {:.4f}, {} NACKed, {} dropped, latency p50 {:.0f} us p99 "
+        "{:.0f} us",
+        complete ? "done" : "stopped", st.frames, st.utilization, st.nacked, st.dropped,
+        st.latency.p50_us, st.latency.p99_us);
     status().sample().bus_utilization = st.utilization;
-    status().publish(complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED, stage_.model().now());
+    status().publish(complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED,
+                     stage_.model().now());
     // Wait (bounded) for STOP so that late samples of the nodes do not block them.
     hold_until_stop(std::chrono::seconds(10), [&] {
-      for (auto& node : nodes_) node.tx_reader->take([](const hannibal_msg_BusTransmitBatch&, const dds_sample_info_t&) {});
+      for (auto& node : nodes_)
+        node.tx_reader->take([](const hannibal_msg_BusTransmitBatch&, const dds_sample_info_t&) {});
     });
     return 0;
   }
@@ -167,7 +178,9 @@ class BusProcess final : public cl::ServerProcess {
 
 int main(int argc, char** argv) {
   return cl::run_process_main(
-      argc, argv, {.description = "bus_emulator: Hannibal's I2C bus between the controller processes", .name = "bus"},
+      argc, argv,
+      {.description = "bus_emulator: Hannibal's I2C bus between the controller processes",
+       .name = "bus"},
       [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
         BusProcess process(s, a.domain, a.run_dir, shutdown);
         return process.run(s);

@@ -1,14 +1,14 @@
 // leg_process --leg L1 .. R3: one leg's satellite processor. Hosts only that leg's part of
 // Hannibal's behaviour network; every wire to another leg or the body crosses the bus.
-#include <spdlog/spdlog.h>
-
 #include <array>
 
+#include <spdlog/spdlog.h>
+
+#include "hannibal/cluster/lockstep_client.hpp"
+#include "hannibal/cluster/process_main.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/scenario/parse.hpp"
-#include "hannibal/cluster/lockstep_client.hpp"
-#include "hannibal/cluster/process_main.hpp"
 
 namespace {
 namespace tp = hannibal::transport;
@@ -20,7 +20,11 @@ namespace bl = hannibal::behavior;
 
 int main(int argc, char** argv) {
   return cl::run_process_main(
-      argc, argv, {.description = "leg_process: one leg's behaviour network", .name = "leg", .controller = true, .leg = true},
+      argc, argv,
+      {.description = "leg_process: one leg's behaviour network",
+       .name = "leg",
+       .controller = true,
+       .leg = true},
       [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
         ctl::ControllerParams params;
         params.stage_s = s.controller.stage_s;
@@ -29,8 +33,8 @@ int main(int argc, char** argv) {
         ctl::LegNode controller(params, a.leg);
         const std::uint8_t node = controller.node();
         const std::size_t afsms = controller.network().afsm_count();
-        spdlog::info("leg {}: {} AFSMs, {} bus ports, start tick {}", a.leg, afsms, controller.network().bus_port_count(),
-                     a.start_tick);
+        spdlog::info("leg {}: {} AFSMs, {} bus ports, start tick {}", a.leg, afsms,
+                     controller.network().bus_port_count(), a.start_tick);
 
         tp::Participant participant(a.domain);
         cl::LockstepNode<hannibal_msg_LegSensorFrame, hannibal_msg_LegCommand> lockstep(
@@ -43,22 +47,25 @@ int main(int argc, char** argv) {
              .discovery_timeout = std::chrono::seconds(30)});
         lockstep.status_sample().afsm_count = static_cast<std::uint16_t>(afsms);
 
-        const int rc = lockstep.run([&](const hannibal_msg_LegSensorFrame& f, const cl::TickContext& tick,
-                                        hannibal_msg_LegCommand& cmd, cl::TransmitList& tx) {
-          const ctl::LegReadings r{f.joint_angle[0], f.joint_angle[1], f.joint_angle[2],
-                                   f.load_vertical,  f.force_horizontal, f.ankle};
-          const ctl::LegCommandOut out = controller.step(f.sim_time, r, {tick.messages, tick.message_count});
-          cmd.node = node;
-          for (std::size_t j = 0; j < 3; ++j) {
-            cmd.target[j] = out.target[j];
-            cmd.max_velocity[j] = out.max_velocity[j];
-            cmd.max_force[j] = out.max_force[j];
-          }
-          cmd.clock = static_cast<std::int16_t>(out.clock);
-          cmd.recovery = out.recovery;
-          for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
-        });
-        spdlog::info("leg {}: {} steps, {} rule faults", a.leg, lockstep.steps(), controller.faults());
+        const int rc =
+            lockstep.run([&](const hannibal_msg_LegSensorFrame& f, const cl::TickContext& tick,
+                             hannibal_msg_LegCommand& cmd, cl::TransmitList& tx) {
+              const ctl::LegReadings r{f.joint_angle[0], f.joint_angle[1],   f.joint_angle[2],
+                                       f.load_vertical,  f.force_horizontal, f.ankle};
+              const ctl::LegCommandOut out =
+                  controller.step(f.sim_time, r, {tick.messages, tick.message_count});
+              cmd.node = node;
+              for (std::size_t j = 0; j < 3; ++j) {
+                cmd.target[j] = out.target[j];
+                cmd.max_velocity[j] = out.max_velocity[j];
+                cmd.max_force[j] = out.max_force[j];
+              }
+              cmd.clock = static_cast<std::int16_t>(out.clock);
+              cmd.recovery = out.recovery;
+              for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
+            });
+        spdlog::info("leg {}: {} steps, {} rule faults", a.leg, lockstep.steps(),
+                     controller.faults());
         return rc;
       });
 }

@@ -2,11 +2,11 @@
 // DDS. Per tick k it publishes one sensor frame per node, waits for the seven commands of
 // tick k (lockstep) or for the wall clock (realtime), records the telemetry row of tick k,
 // applies the commands and steps (lockstep/server.hpp, physics_server/physics_stage.hpp).
-#include <spdlog/spdlog.h>
-
 #include <array>
 #include <chrono>
 #include <memory>
+
+#include <spdlog/spdlog.h>
 
 #include "hannibal/cluster/process_main.hpp"
 #include "hannibal/cluster/server_process.hpp"
@@ -26,7 +26,8 @@ using Clock = std::chrono::steady_clock;
 
 class PhysicsProcess final : public cl::ServerProcess {
  public:
-  PhysicsProcess(const sc::Scenario& s, std::uint32_t domain, std::filesystem::path run_dir, tp::ShutdownSignal& sig)
+  PhysicsProcess(const sc::Scenario& s, std::uint32_t domain, std::filesystem::path run_dir,
+                 tp::ShutdownSignal& sig)
       : ServerProcess(domain, hannibal_msg_NODE_PHYSICS, sig),
         stage_(s, std::move(run_dir)),
         server_(s, stage_),
@@ -39,12 +40,12 @@ class PhysicsProcess final : public cl::ServerProcess {
       auto& l = legs_[static_cast<std::size_t>(leg)];
       l.sensor_topic = std::make_unique<tp::Topic<hannibal_msg_LegSensorFrame>>(
           participant(), cl::topics::leg_sensors(node), tp::qos::lockstep());
-      l.sensor_writer = std::make_unique<tp::Writer<hannibal_msg_LegSensorFrame>>(participant(), *l.sensor_topic,
-                                                                                   tp::qos::lockstep());
+      l.sensor_writer = std::make_unique<tp::Writer<hannibal_msg_LegSensorFrame>>(
+          participant(), *l.sensor_topic, tp::qos::lockstep());
       l.command_topic = std::make_unique<tp::Topic<hannibal_msg_LegCommand>>(
           participant(), cl::topics::leg_command(node), tp::qos::lockstep());
-      l.command_reader = std::make_unique<tp::Reader<hannibal_msg_LegCommand>>(participant(), *l.command_topic,
-                                                                                tp::qos::lockstep());
+      l.command_reader = std::make_unique<tp::Reader<hannibal_msg_LegCommand>>(
+          participant(), *l.command_topic, tp::qos::lockstep());
       attach(l.command_reader->condition());
     }
     attach(body_command_reader_.condition());
@@ -53,15 +54,18 @@ class PhysicsProcess final : public cl::ServerProcess {
   int run(const sc::Scenario& s) {
     const bool matched = wait_for_peers([&] {
       for (const LegStreams& l : legs_) {
-        if (l.sensor_writer->matched_readers() == 0 || l.command_reader->matched_writers() == 0) return false;
+        if (l.sensor_writer->matched_readers() == 0 || l.command_reader->matched_writers() == 0)
+          return false;
       }
-      return body_sensor_writer_.matched_readers() > 0 && body_command_reader_.matched_writers() > 0;
+      return body_sensor_writer_.matched_readers() > 0 &&
+             body_command_reader_.matched_writers() > 0;
     });
     if (!matched) return interrupted() ? 0 : 1;
     stage_.open_files();
     status().publish(hannibal_msg_HEALTH_READY, 0.0);
-    spdlog::info("ready: {} ticks of {} ms, {} physics steps per tick, mode {}", server_.total_ticks(),
-                 s.controller.tick_ms, stage_.world().substeps_per_tick(s.controller.tick_ms / 1000.0),
+    spdlog::info("ready: {} ticks of {} ms, {} physics steps per tick, mode {}",
+                 server_.total_ticks(), s.controller.tick_ms,
+                 stage_.world().substeps_per_tick(s.controller.tick_ms / 1000.0),
                  sc::to_string(s.mode));
     if (!wait_for_start(server_)) return finish(false, 0.0);
     const auto wall_start = Clock::now();
@@ -121,11 +125,14 @@ class PhysicsProcess final : public cl::ServerProcess {
     body_command_reader_.take([&](const hannibal_msg_BodyCommand& c, const dds_sample_info_t&) {
       if (!counts(c.tick, md::kBodyNode)) return;
       barrier.arrive(md::kBodyNode, k);
-      stage_.accept_body({c.spine_target, c.spine_max_velocity, c.spine_max_force}, c.stages_per_period);
+      stage_.accept_body({c.spine_target, c.spine_max_velocity, c.spine_max_force},
+                         c.stages_per_period);
     });
   }
 
-  void progress(std::uint32_t k) noexcept override { publish_status(k, hannibal_msg_HEALTH_RUNNING); }
+  void progress(std::uint32_t k) noexcept override {
+    publish_status(k, hannibal_msg_HEALTH_RUNNING);
+  }
 
  private:
   struct LegStreams {
@@ -149,13 +156,16 @@ class PhysicsProcess final : public cl::ServerProcess {
   int finish(bool complete, double wall_s) {
     stage_.finish(complete, wall_s, server_.deadline_misses());
     const ph::World& w = stage_.world();
-    publish_status(static_cast<std::uint32_t>(w.ticks()), complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED);
+    publish_status(static_cast<std::uint32_t>(w.ticks()),
+                   complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED);
     spdlog::info("{} at t={:.2f} s after {:.2f} s wall; {} deadline misses, {} rejected commands",
-                 complete ? "done" : "stopped", w.sim_time(), wall_s, server_.deadline_misses(), w.rejected_commands());
+                 complete ? "done" : "stopped", w.sim_time(), wall_s, server_.deadline_misses(),
+                 w.rejected_commands());
     // Hold the participant until the launcher has seen DONE and says STOP (bounded).
     if (complete) {
       hold_until_stop(std::chrono::seconds(5), [&] {
-        for (auto& l : legs_) l.command_reader->take([](const hannibal_msg_LegCommand&, const dds_sample_info_t&) {});
+        for (auto& l : legs_)
+          l.command_reader->take([](const hannibal_msg_LegCommand&, const dds_sample_info_t&) {});
         body_command_reader_.take([](const hannibal_msg_BodyCommand&, const dds_sample_info_t&) {});
       });
     }
@@ -175,7 +185,9 @@ class PhysicsProcess final : public cl::ServerProcess {
 
 int main(int argc, char** argv) {
   return cl::run_process_main(
-      argc, argv, {.description = "physics_server: Hannibal in Bullet, publishing sensor frames over DDS", .name = "physics"},
+      argc, argv,
+      {.description = "physics_server: Hannibal in Bullet, publishing sensor frames over DDS",
+       .name = "physics"},
       [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
         PhysicsProcess process(s, a.domain, a.run_dir, shutdown);
         return process.run(s);

@@ -1,10 +1,12 @@
 // The README example: Leg Down, Beta Pos and a suppressor that lifts the leg for 0.3 s.
 #include <cstdio>
+
 #include <hannibal/behavior/behavior.hpp>
 namespace hb = hannibal::behavior;
 
 int main() {
-  auto beta_pos = std::make_shared<hb::AfsmType>("beta_pos");  // forwards a position to the lift motor
+  auto beta_pos =
+      std::make_shared<hb::AfsmType>("beta_pos");  // forwards a position to the lift motor
   const auto pos = beta_pos->input("pos");
   const auto cmd = beta_pos->output("cmd");
   beta_pos->whenever(hb::When::received(pos), [=](hb::Api& a) { a.output(cmd, a.read(pos)); });
@@ -17,7 +19,9 @@ int main() {
   b.afsm("leg_down", leg_down, {.behavior = "leg"}).afsm("beta_pos", beta_pos, {.behavior = "leg"});
   b.sensor("lift").actuator("lift_motor");
   b.suppressor("S", "beta_pos.pos", hb::seconds(0.3));  // a lift message overrides "down" for 0.3 s
-  b.connect("leg_down.down", "beta_pos.pos").connect("lift", "S").connect("beta_pos.cmd", "lift_motor");
+  b.connect("leg_down.down", "beta_pos.pos")
+      .connect("lift", "S")
+      .connect("beta_pos.cmd", "lift_motor");
   const hb::Network net = b.build();
 
   hb::Context ctx = net.make_context();

@@ -13,10 +13,12 @@ AfsmType::AfsmType(std::string name) : name_(std::move(name)) {
 void AfsmType::check_new_name(const std::string& what, const std::string& n) const {
   if (n.empty()) throw WiringError("AFSM type '" + name_ + "': a " + what + " needs a name");
   if (n.find_first_of(" \t\r\n") != std::string::npos)
-    throw WiringError("AFSM type '" + name_ + "': " + what + " name '" + n + "' contains whitespace");
+    throw WiringError("AFSM type '" + name_ + "': " + what + " name '" + n +
+                      "' contains whitespace");
   auto clash = [&](const std::string& kind, bool found) {
     if (found)
-      throw WiringError("AFSM type '" + name_ + "': " + what + " '" + n + "' clashes with " + kind + " '" + n + "'");
+      throw WiringError("AFSM type '" + name_ + "': " + what + " '" + n + "' clashes with " + kind +
+                        " '" + n + "'");
   };
   auto has_port = [&](const std::vector<Port>& v) {
     return std::any_of(v.begin(), v.end(), [&](const Port& p) { return p.name == n; });
@@ -29,11 +31,14 @@ void AfsmType::check_new_name(const std::string& what, const std::string& n) con
   } else if (what == "state") {
     clash("state", std::find(states_.begin(), states_.end(), n) != states_.end());
   } else if (what == "timer") {
-    clash("timer", std::any_of(timers_.begin(), timers_.end(), [&](const Timer& t) { return t.name == n; }));
+    clash("timer",
+          std::any_of(timers_.begin(), timers_.end(), [&](const Timer& t) { return t.name == n; }));
   } else if (what == "variable") {
-    clash("variable", std::any_of(vars_.begin(), vars_.end(), [&](const Named& t) { return t.name == n; }));
+    clash("variable",
+          std::any_of(vars_.begin(), vars_.end(), [&](const Named& t) { return t.name == n; }));
   } else if (what == "param") {
-    clash("param", std::any_of(params_.begin(), params_.end(), [&](const Named& t) { return t.name == n; }));
+    clash("param",
+          std::any_of(params_.begin(), params_.end(), [&](const Named& t) { return t.name == n; }));
   }
 }
 
@@ -81,13 +86,18 @@ ParamId AfsmType::param(std::string name, std::int32_t default_value) {
 }
 
 AfsmType& AfsmType::add_rule(When when, Action action, std::string rule_name) {
-  if (!action) throw WiringError("AFSM type '" + name_ + "': rule '" + rule_name + "' has no action");
+  if (!action)
+    throw WiringError("AFSM type '" + name_ + "': rule '" + rule_name + "' has no action");
   if (when.kind() == When::Kind::received && when.arg() >= inputs_.size())
-    throw WiringError("AFSM type '" + name_ + "': rule '" + rule_name + "' waits on an input it does not declare");
+    throw WiringError("AFSM type '" + name_ + "': rule '" + rule_name +
+                      "' waits on an input it does not declare");
   if (when.kind() == When::Kind::timer && when.arg() >= timers_.size())
-    throw WiringError("AFSM type '" + name_ + "': rule '" + rule_name + "' waits on a timer it does not declare");
-  if (when.state_filter() >= 0 && static_cast<std::size_t>(when.state_filter()) >= std::max<std::size_t>(1, states_.size()))
-    throw WiringError("AFSM type '" + name_ + "': rule '" + rule_name + "' names a state it does not declare");
+    throw WiringError("AFSM type '" + name_ + "': rule '" + rule_name +
+                      "' waits on a timer it does not declare");
+  if (when.state_filter() >= 0 &&
+      static_cast<std::size_t>(when.state_filter()) >= std::max<std::size_t>(1, states_.size()))
+    throw WiringError("AFSM type '" + name_ + "': rule '" + rule_name +
+                      "' names a state it does not declare");
   if (rule_name.empty()) rule_name = "rule" + std::to_string(rules_.size());
   rules_.push_back(Rule{std::move(rule_name), when, std::move(action)});
   return *this;
@@ -95,22 +105,29 @@ AfsmType& AfsmType::add_rule(When when, Action action, std::string rule_name) {
 
 // --- library ------------------------------------------------------------------------
 
-std::shared_ptr<const AfsmType> make_monostable(std::string type_name, Duration period, Value high, Value low) {
+std::shared_ptr<const AfsmType> make_monostable(std::string type_name, Duration period, Value high,
+                                                Value low) {
   auto t = std::make_shared<AfsmType>(std::move(type_name));
   const InPort trigger = t->input("trigger");
   const OutPort out = t->output("out");
   const StateId idle = t->state("idle");
   const StateId on = t->state("on");
   const TimerId timer = t->timer("period", period);
-  t->whenever(When::received(trigger), [=](Api& a) {
-    if (!a.in(on)) a.output(out, high);
-    a.set_state(on);
-    a.start_timer(timer);
-  }, "trigger");
-  t->whenever(When::timer(timer).in_state(on), [=](Api& a) {
-    a.output(out, low);
-    a.set_state(idle);
-  }, "expire");
+  t->whenever(
+      When::received(trigger),
+      [=](Api& a) {
+        if (!a.in(on)) a.output(out, high);
+        a.set_state(on);
+        a.start_timer(timer);
+      },
+      "trigger");
+  t->whenever(
+      When::timer(timer).in_state(on),
+      [=](Api& a) {
+        a.output(out, low);
+        a.set_state(idle);
+      },
+      "expire");
   return t;
 }
 
@@ -118,7 +135,8 @@ std::shared_ptr<const AfsmType> make_relay(std::string type_name) {
   auto t = std::make_shared<AfsmType>(std::move(type_name));
   const InPort in = t->input("in");
   const OutPort out = t->output("out");
-  t->whenever(When::received(in), [=](Api& a) { a.output(out, a.read(in)); }, "relay");
+  t->whenever(
+      When::received(in), [=](Api& a) { a.output(out, a.read(in)); }, "relay");
   return t;
 }
 

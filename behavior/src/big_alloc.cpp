@@ -29,6 +29,8 @@ void* big_allocate(std::size_t bytes) {
   return p;
 }
 
-void big_deallocate(void* p, std::size_t /*bytes*/) noexcept { std::free(p); }
+void big_deallocate(void* p, std::size_t /*bytes*/) noexcept {
+  std::free(p);
+}
 
 }  // namespace hannibal::behavior::detail

@@ -10,7 +10,8 @@ NetworkBuilder::~NetworkBuilder() = default;
 NetworkBuilder::NetworkBuilder(NetworkBuilder&&) noexcept = default;
 NetworkBuilder& NetworkBuilder::operator=(NetworkBuilder&&) noexcept = default;
 
-NetworkBuilder& NetworkBuilder::afsm(std::string name, std::shared_ptr<const AfsmType> type, AfsmOptions opts) {
+NetworkBuilder& NetworkBuilder::afsm(std::string name, std::shared_ptr<const AfsmType> type,
+                                     AfsmOptions opts) {
   if (!type) throw WiringError("AFSM '" + name + "' has no type");
   impl_->afsms.push_back(Impl::AfsmDecl{std::move(name), std::move(type), std::move(opts)});
   return *this;
@@ -38,13 +39,15 @@ NetworkBuilder& NetworkBuilder::actuator(std::string name, ActuatorOptions opts)
 }
 
 NetworkBuilder& NetworkBuilder::suppressor(std::string name, std::string on, Duration period) {
-  if (period < Duration::zero()) throw WiringError("suppressor '" + name + "' has a negative period");
+  if (period < Duration::zero())
+    throw WiringError("suppressor '" + name + "' has a negative period");
   impl_->sups.push_back(Impl::NodeDecl{std::move(name), std::move(on), period});
   return *this;
 }
 
 NetworkBuilder& NetworkBuilder::inhibitor(std::string name, std::string on, Duration period) {
-  if (period < Duration::zero()) throw WiringError("inhibitor '" + name + "' has a negative period");
+  if (period < Duration::zero())
+    throw WiringError("inhibitor '" + name + "' has a negative period");
   impl_->inhs.push_back(Impl::NodeDecl{std::move(name), std::move(on), period});
   return *this;
 }
@@ -54,7 +57,8 @@ NetworkBuilder& NetworkBuilder::connect(std::string from, std::string to, WireOp
   return *this;
 }
 
-NetworkBuilder& NetworkBuilder::connect(std::string from, std::initializer_list<std::string> to, WireOptions opts) {
+NetworkBuilder& NetworkBuilder::connect(const std::string& from,
+                                        std::initializer_list<std::string> to, WireOptions opts) {
   for (const auto& t : to) impl_->conns.push_back(Impl::ConnDecl{from, t, opts});
   return *this;
 }

@@ -6,8 +6,8 @@
 #include <limits>
 #include <memory>
 #include <mutex>
-#include <string_view>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -26,13 +26,13 @@ enum class DestKind : std::uint8_t { reg = 0, sup = 1, inh = 2, gate = 3 };
 /// One local destination of a wire.
 struct Dest {
   DestKind kind = DestKind::reg;
-  std::uint32_t target = kNone;       ///< reg / sup / inh / gate index
-  std::uint32_t reg = kNone;          ///< register written (reg and sup kinds)
-  std::uint32_t chain_begin = 0;      ///< suppressors to check: chain[begin, begin+count)
+  std::uint32_t target = kNone;   ///< reg / sup / inh / gate index
+  std::uint32_t reg = kNone;      ///< register written (reg and sup kinds)
+  std::uint32_t chain_begin = 0;  ///< suppressors to check: chain[begin, begin+count)
   std::uint32_t chain_count = 0;
-  std::uint32_t wake = kNone;         ///< rank of the node to wake
-  std::uint32_t delay_slot = kNone;   ///< kNone = immediate
-  std::uint32_t wire = kNone;         ///< wire id (for the trace)
+  std::uint32_t wake = kNone;        ///< rank of the node to wake
+  std::uint32_t delay_slot = kNone;  ///< kNone = immediate
+  std::uint32_t wire = kNone;        ///< wire id (for the trace)
 };
 
 struct TxInfo {
@@ -79,8 +79,8 @@ struct AfsmRt {
 struct GateRt {
   std::int32_t constant = 0, lo = 0, hi = 0, threshold = 0;
   std::int64_t continuance = 0;
-  bool dynamic = false;        ///< has activation wires: evaluated every tick
-  bool static_active = true;   ///< for non-dynamic gates
+  bool dynamic = false;       ///< has activation wires: evaluated every tick
+  bool static_active = true;  ///< for non-dynamic gates
   std::uint32_t members_begin = 0, members_end = 0;
   std::uint32_t rank = kNone;
 };
@@ -105,22 +105,22 @@ struct EdgeMeta {
   std::uint32_t index = kNone;  ///< local register / suppressor / inhibitor / gate index
   std::string remote;           ///< target name when the target is not local
   DestKind kind = DestKind::reg;
-  bool local = true;       ///< target runs in this network
+  bool local = true;  ///< target runs in this network
   bool delayed = false;
-  bool bus = false;        ///< crosses hosts
+  bool bus = false;  ///< crosses hosts
 };
 
 struct SupMeta {
   std::string name;
   std::int64_t period = 0;
-  std::uint32_t reg = kNone;          ///< local register index
-  std::string on;                     ///< what it is placed on
+  std::uint32_t reg = kNone;  ///< local register index
+  std::string on;             ///< what it is placed on
 };
 
 struct InhMeta {
   std::string name;
   std::int64_t period = 0;
-  std::uint32_t out = kNone;          ///< local source index
+  std::uint32_t out = kNone;  ///< local source index
 };
 
 struct Compiled {
@@ -128,18 +128,18 @@ struct Compiled {
 
   // run-time tables ---------------------------------------------------------------
   std::vector<TypeRt> types;
-  BigVector<AfsmRt> afsms;            ///< local AFSMs, in schedule order
-  BigVector<NodeRt> nodes;            ///< by rank
-  BigVector<GateRt> gates;            ///< local behaviours, by name
+  BigVector<AfsmRt> afsms;  ///< local AFSMs, in schedule order
+  BigVector<NodeRt> nodes;  ///< by rank
+  BigVector<GateRt> gates;  ///< local behaviours, by name
   BigVector<std::uint32_t> gate_members;
-  BigVector<OutInfo> outs;            ///< local AFSM outputs, then local sensors
+  BigVector<OutInfo> outs;  ///< local AFSM outputs, then local sensors
   BigVector<Dest> dests;
   BigVector<TxInfo> txs;
-  BigVector<std::uint32_t> chain;     ///< suppressor indices, closest to the register first
+  BigVector<std::uint32_t> chain;  ///< suppressor indices, closest to the register first
   BigVector<std::uint32_t> reg_chain_begin, reg_chain_count;  ///< per register
   BigVector<std::uint32_t> inh_list;  ///< inhibitor indices, per output range
   BigVector<std::int64_t> sup_period, inh_period;
-  BigVector<Dest> delay_dests;        ///< by delay slot
+  BigVector<Dest> delay_dests;                              ///< by delay slot
   BigVector<std::uint32_t> port_dest_begin, port_dest_end;  ///< by bus port
   BigVector<Dest> port_dests;
   BigVector<std::uint32_t> sensor_out;  ///< sensor index -> local source index or kNone
@@ -147,9 +147,9 @@ struct Compiled {
   BigVector<std::int32_t> var_init;
   BigVector<std::uint32_t> timer_owner;  ///< timer -> AFSM
   BigVector<std::uint32_t> timer_rank;   ///< timer -> rank of its AFSM
-  BigVector<std::uint64_t> continuous;  ///< wake mask applied every tick
-  BigVector<std::uint64_t> all_afsms;   ///< wake mask of the first tick
-  BigVector<std::uint8_t> local_host;   ///< by HostId
+  BigVector<std::uint64_t> continuous;   ///< wake mask applied every tick
+  BigVector<std::uint64_t> all_afsms;    ///< wake mask of the first tick
+  BigVector<std::uint8_t> local_host;    ///< by HostId
   std::uint32_t n_regs = 0;
   std::uint32_t n_vars = 0;
   std::uint32_t n_timers = 0;
@@ -161,15 +161,17 @@ struct Compiled {
   // names and meta ----------------------------------------------------------------
   std::vector<std::string> afsm_names;
   std::vector<HostId> afsm_host_id;
-  std::uint32_t n_afsm_regs = 0;  ///< registers [0, n) are AFSM inputs, then actuators
-  std::vector<std::uint32_t> reg_owner; ///< AFSM index, kNone for actuators
+  std::uint32_t n_afsm_regs = 0;         ///< registers [0, n) are AFSM inputs, then actuators
+  std::vector<std::uint32_t> reg_owner;  ///< AFSM index, kNone for actuators
   std::vector<std::string> sensor_names;
   std::vector<std::string> gate_names, gate_layer;
   std::vector<BehaviorKind> gate_kind;
   std::vector<std::uint32_t> afsm_layer_id;  ///< index in layer_names
   std::vector<std::string> layer_names;
 
-  [[nodiscard]] const std::string& afsm_host(std::uint32_t a) const { return host_names[afsm_host_id[a]]; }
+  [[nodiscard]] const std::string& afsm_host(std::uint32_t a) const {
+    return host_names[afsm_host_id[a]];
+  }
   [[nodiscard]] const std::string& edge_target(const EdgeMeta& e) const {
     if (!e.local) return e.remote;
     switch (e.kind) {
@@ -180,14 +182,15 @@ struct Compiled {
     }
     return gate_names[e.index];
   }
-  std::vector<std::string> wire_names;  ///< every wire of the description
-  std::vector<std::uint32_t> wire_port; ///< wire -> bus port or kNone
-  std::vector<std::uint32_t> port_wire; ///< bus port -> wire
+  std::vector<std::string> wire_names;     ///< every wire of the description
+  std::vector<std::uint32_t> wire_port;    ///< wire -> bus port or kNone
+  std::vector<std::uint32_t> port_wire;    ///< bus port -> wire
   std::vector<std::uint32_t> out_of_wire;  ///< wire -> local source or kNone
-  std::uint32_t n_afsm_outs = 0;  ///< sources [0, n) are AFSM outputs, then local sensors
-  std::vector<std::uint32_t> local_sensor_names;  ///< local sensor k (source n_afsm_outs + k) -> sensor index
+  std::uint32_t n_afsm_outs = 0;           ///< sources [0, n) are AFSM outputs, then local sensors
+  std::vector<std::uint32_t>
+      local_sensor_names;  ///< local sensor k (source n_afsm_outs + k) -> sensor index
   std::vector<std::string> host_names;
-  std::vector<EdgeMeta> edges;          ///< per wire, sorted by wire
+  std::vector<EdgeMeta> edges;  ///< per wire, sorted by wire
   std::vector<std::uint32_t> wire_edge_begin, wire_edge_end;
   std::vector<std::string> wire_src_host;
   std::vector<SupMeta> sups;
@@ -274,8 +277,10 @@ class Runtime {
   static bool heap_less(const HeapEntry& a, const HeapEntry& b) noexcept;
   static void heap_sift_up(Context& x, std::uint32_t pos) noexcept;
   static void heap_sift_down(Context& x, std::uint32_t pos) noexcept;
-  void deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count, Value v) noexcept;
-  void trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target, Value v) noexcept;
+  void deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count,
+                   Value v) noexcept;
+  void trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
+             Value v) noexcept;
 
   const Compiled& c_;
   Context& x_;

@@ -78,7 +78,9 @@ struct End {
   bool is_actuator_or_sensor = false;
 };
 
-inline std::uint32_t u32(std::size_t n) { return static_cast<std::uint32_t>(n); }
+inline std::uint32_t u32(std::size_t n) {
+  return static_cast<std::uint32_t>(n);
+}
 
 // One destination of a wire, before hosts decide where it is delivered.
 struct TmpDest {
@@ -194,14 +196,15 @@ class Compiler {
   const BuildOptions& o_;
   std::unordered_map<std::string_view, Ent> names_;
 
-  std::vector<std::uint32_t> afsm_order_, beh_order_, sensor_order_, act_order_, sup_order_, inh_order_;
+  std::vector<std::uint32_t> afsm_order_, beh_order_, sensor_order_, act_order_, sup_order_,
+      inh_order_;
   // types
   std::vector<const AfsmType*> types_;
   std::unordered_map<const AfsmType*, std::uint32_t> type_index_;
   std::vector<std::unordered_map<std::string_view, std::pair<bool, std::uint16_t>>> type_ports_;
-  std::vector<std::uint32_t> afsm_type_;     // by sorted afsm
-  std::vector<std::uint32_t> afsm_beh_;      // by sorted afsm: sorted behaviour or kNone
-  std::vector<std::int32_t> afsm_params_;    // flattened, per sorted afsm
+  std::vector<std::uint32_t> afsm_type_;   // by sorted afsm
+  std::vector<std::uint32_t> afsm_beh_;    // by sorted afsm: sorted behaviour or kNone
+  std::vector<std::int32_t> afsm_params_;  // flattened, per sorted afsm
   std::vector<std::uint32_t> afsm_param_base_;
   // registers / sources
   std::vector<std::uint32_t> reg_base_, src_base_;
@@ -209,7 +212,8 @@ class Compiler {
   std::uint32_t act_base_ = 0, n_regs_ = 0, sensor_base_ = 0, n_srcs_ = 0;
   // suppressors / inhibitors
   std::vector<std::uint32_t> sup_reg_, sup_level_, inh_src_;
-  std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> chains_;  // reg -> sups, closest first
+  std::unordered_map<std::uint32_t, std::vector<std::uint32_t>>
+      chains_;  // reg -> sups, closest first
   std::vector<std::string> sup_on_;
   // behaviours
   std::vector<std::string> beh_host_;
@@ -219,28 +223,30 @@ class Compiler {
   std::vector<TmpWire> wires_;  // sorted by source name
   std::vector<std::uint32_t> wire_port_;
   std::vector<std::uint32_t> port_wire_;
-  std::vector<std::uint32_t> dest_flat_base_;  // per wire: index of its first dest in the flat numbering
-  std::vector<std::uint8_t> dest_cut_;         // flat dest: removed by loop breaking
+  std::vector<std::uint32_t>
+      dest_flat_base_;                  // per wire: index of its first dest in the flat numbering
+  std::vector<std::uint8_t> dest_cut_;  // flat dest: removed by loop breaking
   // hosts
   std::vector<std::string> hosts_;
   std::unordered_map<std::string, HostId> host_id_;
   std::vector<std::uint8_t> local_;
-  std::vector<HostId> afsm_hid_, sensor_hid_, act_hid_, beh_hid_;  // by sorted index; kBroadcast = none
+  std::vector<HostId> afsm_hid_, sensor_hid_, act_hid_,
+      beh_hid_;  // by sorted index; kBroadcast = none
   // ordering
-  std::vector<std::uint32_t> local_afsms_;        // sorted afsm indices that are local
-  std::vector<std::uint32_t> node_of_afsm_;       // sorted afsm -> node or kNone
-  std::vector<std::uint32_t> local_behs_;         // sorted behaviour indices that are local
-  std::vector<std::uint32_t> gate_of_beh_;        // sorted behaviour -> local gate or kNone
-  std::vector<std::uint32_t> node_of_gate_;       // local gate -> node or kNone
-  std::vector<std::uint32_t> schedule_;           // nodes in rank order
+  std::vector<std::uint32_t> local_afsms_;   // sorted afsm indices that are local
+  std::vector<std::uint32_t> node_of_afsm_;  // sorted afsm -> node or kNone
+  std::vector<std::uint32_t> local_behs_;    // sorted behaviour indices that are local
+  std::vector<std::uint32_t> gate_of_beh_;   // sorted behaviour -> local gate or kNone
+  std::vector<std::uint32_t> node_of_gate_;  // local gate -> node or kNone
+  std::vector<std::uint32_t> schedule_;      // nodes in rank order
   std::vector<std::uint32_t> rank_of_node_;
 
   // emission: global index -> local (this build's hosts) index, kNone = not local
-  std::vector<std::uint32_t> afsm_internal_;  // sorted afsm -> internal (schedule order)
+  std::vector<std::uint32_t> afsm_internal_;    // sorted afsm -> internal (schedule order)
   std::vector<std::uint32_t> internal_sorted_;  // internal -> sorted afsm
   std::vector<std::uint32_t> reg_local_, src_local_, sup_local_, inh_local_;
   std::vector<std::vector<std::uint32_t>> inh_of_src_;  // local source -> local inhibitors
-  std::uint32_t n_local_outs_ = 0;                       // local sources: AFSM outputs, then sensors
+  std::uint32_t n_local_outs_ = 0;                      // local sources: AFSM outputs, then sensors
 
   std::shared_ptr<detail::Compiled> c_;
 };

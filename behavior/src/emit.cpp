@@ -75,7 +75,8 @@ void Compiler::emit_types() {
     tr.every_tick = t->is_every_tick();
     for (const auto& tm : t->timers()) tr.timer_period.push_back(tm.period);
     for (const auto& r : t->rules())
-      tr.rules.push_back(detail::RuleRt{r.when.kind(), r.when.arg(), r.when.state_filter(), &r.action});
+      tr.rules.push_back(
+          detail::RuleRt{r.when.kind(), r.when.arg(), r.when.state_filter(), &r.action});
     tr.state_names = t->states();
     if (tr.state_names.empty()) tr.state_names.emplace_back("idle");
     c.types.push_back(std::move(tr));
@@ -162,7 +163,8 @@ void Compiler::emit_afsms() {
     ar.timer_base = timers;
     ar.rank = rank_of_node_[node_of_afsm_[s]];
     ar.param_base = u32(c.params.size());
-    for (std::uint32_t p = 0; p < tr.n_params; ++p) c.params.push_back(afsm_params_[afsm_param_base_[s] + p]);
+    for (std::uint32_t p = 0; p < tr.n_params; ++p)
+      c.params.push_back(afsm_params_[afsm_param_base_[s] + p]);
     ar.gate = afsm_beh_[s] == kNone ? kNone : gate_of_beh_[afsm_beh_[s]];
     if (ar.gate != kNone) {
       const detail::GateRt& gr = c.gates[ar.gate];
@@ -251,8 +253,9 @@ void Compiler::emit_suppressors() {
     if (reg_local_[sup_reg_[s]] == kNone) continue;
     sup_local_[s] = c.n_sups++;
     c.sup_period.push_back(d_.sups[sup_order_[s]].period.count());
-    c.sups.push_back(detail::SupMeta{d_.sups[sup_order_[s]].name, d_.sups[sup_order_[s]].period.count(),
-                                     reg_local_[sup_reg_[s]], sup_on_[s]});
+    c.sups.push_back(detail::SupMeta{d_.sups[sup_order_[s]].name,
+                                     d_.sups[sup_order_[s]].period.count(), reg_local_[sup_reg_[s]],
+                                     sup_on_[s]});
   }
   c.reg_chain_begin.assign(c.n_regs, 0);
   c.reg_chain_count.assign(c.n_regs, 0);
@@ -279,7 +282,8 @@ void Compiler::emit_inhibitors() {
     if (ls == kNone) continue;
     inh_local_[k] = c.n_inhs++;
     c.inh_period.push_back(d_.inhs[inh_order_[k]].period.count());
-    c.inhs.push_back(detail::InhMeta{d_.inhs[inh_order_[k]].name, d_.inhs[inh_order_[k]].period.count(), ls});
+    c.inhs.push_back(
+        detail::InhMeta{d_.inhs[inh_order_[k]].name, d_.inhs[inh_order_[k]].period.count(), ls});
     inh_of_src_[ls].push_back(inh_local_[k]);
   }
 }
@@ -337,7 +341,8 @@ void Compiler::emit_wires() {
   detail::Compiled& c = *c_;
   c.local_host.assign(local_.begin(), local_.end());
   c.host_names = hosts_;
-  for (std::size_t h = 0; h < hosts_.size(); ++h) c.host_index.emplace(hosts_[h], static_cast<std::uint32_t>(h));
+  for (std::size_t h = 0; h < hosts_.size(); ++h)
+    c.host_index.emplace(hosts_[h], static_cast<std::uint32_t>(h));
   c.wire_port = wire_port_;
   c.port_wire = port_wire_;
   c.port_dest_begin.assign(port_wire_.size(), 0);
@@ -440,9 +445,11 @@ void Compiler::emit_wires() {
 void Compiler::emit_node_summaries() {
   detail::Compiled& c = *c_;
   // below this the state fits in the caches and prefetching only costs instructions
-  c.prefetch = o_.prefetch == Prefetch::always || (o_.prefetch == Prefetch::automatic && c.nodes.size() >= 20000);
+  c.prefetch = o_.prefetch == Prefetch::always ||
+               (o_.prefetch == Prefetch::automatic && c.nodes.size() >= 20000);
   c.timer_rank.resize(c.timer_owner.size());
-  for (std::size_t t = 0; t < c.timer_owner.size(); ++t) c.timer_rank[t] = c.afsms[c.timer_owner[t]].rank;
+  for (std::size_t t = 0; t < c.timer_owner.size(); ++t)
+    c.timer_rank[t] = c.afsms[c.timer_owner[t]].rank;
   for (auto& n : c.nodes) {
     if (n.kind != 0 || n.out_base >= c.outs.size()) continue;
     n.dest_begin = c.outs[n.out_base].dest_begin;

@@ -10,18 +10,27 @@ namespace hannibal::behavior {
 // --- Api methods that need the runtime -------------------------------------------------
 
 void Api::start_timer(TimerId t) {
-  if (t.index >= n_timers_) { fault_ = true; return; }
+  if (t.index >= n_timers_) {
+    fault_ = true;
+    return;
+  }
   start_timer(t, timer_default_[t.index]);
 }
 
 void Api::start_timer(TimerId t, Duration period) {
-  if (t.index >= n_timers_) { fault_ = true; return; }
+  if (t.index >= n_timers_) {
+    fault_ = true;
+    return;
+  }
   const std::int64_t p = std::max<std::int64_t>(0, period.count());
   rt_->arm_timer(timer_base_ + t.index, now_ + p);
 }
 
 void Api::stop_timer(TimerId t) {
-  if (t.index >= n_timers_) { fault_ = true; return; }
+  if (t.index >= n_timers_) {
+    fault_ = true;
+    return;
+  }
   rt_->disarm_timer(timer_base_ + t.index);
 }
 
@@ -138,8 +147,8 @@ void Runtime::disarm_timer(std::uint32_t timer) noexcept {
 
 // --- trace ----------------------------------------------------------------------------
 
-void Runtime::trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
-                    Value v) noexcept {
+void Runtime::trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
+                    std::uint32_t target, Value v) noexcept {
   if (!tracing_) return;
   x_.trace_[x_.trace_head_] = TraceEvent{tick_, wire, target, v, k, tkind};
   x_.trace_head_ = (x_.trace_head_ + 1) % x_.trace_.size();
@@ -148,7 +157,8 @@ void Runtime::trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, 
 
 // --- delivery -------------------------------------------------------------------------
 
-void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count, Value v) noexcept {
+void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count,
+                          Value v) noexcept {
   for (std::uint32_t i = chain_begin; i < chain_begin + chain_count; ++i) {
     const std::uint32_t s = c_.chain[i];
     if (now_ < x_.sup_until_[s]) {
@@ -167,9 +177,7 @@ void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_
 
 void Runtime::deliver(const Dest& d, Value v) noexcept {
   switch (d.kind) {
-    case DestKind::reg:
-      deliver_reg(d, d.chain_begin, d.chain_count, v);
-      break;
+    case DestKind::reg: deliver_reg(d, d.chain_begin, d.chain_count, v); break;
     case DestKind::sup:
       x_.sup_until_[d.target] = now_ + c_.sup_period[d.target];
       trace(TraceEvent::Kind::delivered, d.wire, 1, d.target, v);
@@ -182,8 +190,8 @@ void Runtime::deliver(const Dest& d, Value v) noexcept {
       break;
     case DestKind::gate: {
       const std::int64_t sum = std::int64_t{x_.gate_accum_[d.target]} + v;
-      x_.gate_accum_[d.target] = static_cast<std::int32_t>(
-          std::clamp<std::int64_t>(sum, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
+      x_.gate_accum_[d.target] = static_cast<std::int32_t>(std::clamp<std::int64_t>(
+          sum, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
       trace(TraceEvent::Kind::delivered, d.wire, 3, d.target, v);
       break;
     }
@@ -261,7 +269,9 @@ void Runtime::run_afsm(std::uint32_t a) noexcept {
       case When::Kind::always: fire = true; break;
       case When::Kind::received: fire = r.arg < ty.n_in && api.in_[r.arg].tick == tick_; break;
       case When::Kind::any_received: fire = api.any_received(); break;
-      case When::Kind::timer: fire = r.arg < ty.n_timers && x_.timers_[af.timer_base + r.arg].fired == tick_; break;
+      case When::Kind::timer:
+        fire = r.arg < ty.n_timers && x_.timers_[af.timer_base + r.arg].fired == tick_;
+        break;
       case When::Kind::start: fire = api.first_run_; break;
       case When::Kind::activated: fire = api.activated_; break;
     }
@@ -295,7 +305,8 @@ void Runtime::eval_gate(std::uint32_t g) noexcept {
   x_.gate_active_[g] = act ? 1 : 0;
   if (act && !was) {
     x_.gate_rise_[g] = tick_;
-    for (std::uint32_t i = gr.members_begin; i < gr.members_end; ++i) wake(c_.afsms[c_.gate_members[i]].rank);
+    for (std::uint32_t i = gr.members_begin; i < gr.members_end; ++i)
+      wake(c_.afsms[c_.gate_members[i]].rank);
   }
 }
 
@@ -359,9 +370,7 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
         eval_gate(n.index);
     }
   }
-
 }
-
 
 StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   const std::int64_t step = std::max<std::int64_t>(0, dt.count());
@@ -385,7 +394,8 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
 
   // 2. bus messages
   for (const BusMessage& m : in.bus) {
-    const bool for_us = m.dst == kBroadcast || (m.dst < c_.local_host.size() && c_.local_host[m.dst] != 0);
+    const bool for_us =
+        m.dst == kBroadcast || (m.dst < c_.local_host.size() && c_.local_host[m.dst] != 0);
     if (m.port >= c_.port_dest_begin.size() || !for_us ||
         c_.port_dest_begin[m.port] == c_.port_dest_end[m.port]) {
       ++rep_.counters.ignored_bus;
@@ -520,14 +530,14 @@ bool Context::operator==(const Context& o) const {
   auto prefix_eq = [](const auto& a, const auto& b, std::size_t n) {
     return std::equal(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(n), b.begin());
   };
-  return now_ == o.now_ && tick_ == o.tick_ && regs_ == o.regs_ && afsm_ == o.afsm_ && vars_ == o.vars_ &&
-         timers_ == o.timers_ && sup_until_ == o.sup_until_ &&
-         inh_until_ == o.inh_until_ && gate_accum_ == o.gate_accum_ && gate_level_ == o.gate_level_ &&
-         gate_active_ == o.gate_active_ && gate_rise_ == o.gate_rise_ && gate_last_above_ == o.gate_last_above_ &&
-         wake_ == o.wake_ && pend_val_ == o.pend_val_ && pend_flag_ == o.pend_flag_ &&
-         pend_count_ == o.pend_count_ && prefix_eq(pend_list_, o.pend_list_, pend_count_) &&
-         tx_count_ == o.tx_count_ && tx_.size() == o.tx_.size() && prefix_eq(tx_, o.tx_, tx_count_) &&
-         totals_ == o.totals_;
+  return now_ == o.now_ && tick_ == o.tick_ && regs_ == o.regs_ && afsm_ == o.afsm_ &&
+         vars_ == o.vars_ && timers_ == o.timers_ && sup_until_ == o.sup_until_ &&
+         inh_until_ == o.inh_until_ && gate_accum_ == o.gate_accum_ &&
+         gate_level_ == o.gate_level_ && gate_active_ == o.gate_active_ &&
+         gate_rise_ == o.gate_rise_ && gate_last_above_ == o.gate_last_above_ && wake_ == o.wake_ &&
+         pend_val_ == o.pend_val_ && pend_flag_ == o.pend_flag_ && pend_count_ == o.pend_count_ &&
+         prefix_eq(pend_list_, o.pend_list_, pend_count_) && tx_count_ == o.tx_count_ &&
+         tx_.size() == o.tx_.size() && prefix_eq(tx_, o.tx_, tx_count_) && totals_ == o.totals_;
 }
 
 }  // namespace hannibal::behavior

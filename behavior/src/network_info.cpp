@@ -13,19 +13,22 @@ using detail::kNone;
 
 namespace {
 
-std::optional<std::uint32_t> lookup(const std::unordered_map<std::string, std::uint32_t>& m, std::string_view name) {
+std::optional<std::uint32_t> lookup(const std::unordered_map<std::string, std::uint32_t>& m,
+                                    std::string_view name) {
   auto it = m.find(std::string(name));
   if (it == m.end()) return std::nullopt;
   return it->second;
 }
-std::optional<std::uint32_t> lookup(const std::unordered_map<std::string_view, std::uint32_t>& m, std::string_view name) {
+std::optional<std::uint32_t> lookup(const std::unordered_map<std::string_view, std::uint32_t>& m,
+                                    std::string_view name) {
   auto it = m.find(name);
   if (it == m.end()) return std::nullopt;
   return it->second;
 }
 
 [[noreturn]] void not_found(const char* what, std::string_view name) {
-  throw std::out_of_range(std::string("no ") + what + " named '" + std::string(name) + "' in this network");
+  throw std::out_of_range(std::string("no ") + what + " named '" + std::string(name) +
+                          "' in this network");
 }
 
 std::string time_str(std::int64_t t) {
@@ -106,33 +109,58 @@ BehaviorId Network::behavior(std::string_view name) const {
   not_found("behaviour", name);
 }
 
-const std::string& Network::name_of(AfsmId a) const { return impl_->afsm_names.at(a.index); }
-const std::string& Network::name_of(RegisterId r) const { return impl_->names().reg.at(r.index); }
-const std::string& Network::name_of(BehaviorId b) const { return impl_->gate_names.at(b.index); }
-const std::string& Network::wire_name(WireId w) const { return impl_->wire_names.at(w.index); }
-const std::string& Network::bus_port_name(BusPortId p) const { return impl_->wire_names.at(impl_->port_wire.at(p)); }
-const std::string& Network::host_name(HostId h) const { return impl_->host_names.at(h); }
+const std::string& Network::name_of(AfsmId a) const {
+  return impl_->afsm_names.at(a.index);
+}
+const std::string& Network::name_of(RegisterId r) const {
+  return impl_->names().reg.at(r.index);
+}
+const std::string& Network::name_of(BehaviorId b) const {
+  return impl_->gate_names.at(b.index);
+}
+const std::string& Network::wire_name(WireId w) const {
+  return impl_->wire_names.at(w.index);
+}
+const std::string& Network::bus_port_name(BusPortId p) const {
+  return impl_->wire_names.at(impl_->port_wire.at(p));
+}
+const std::string& Network::host_name(HostId h) const {
+  return impl_->host_names.at(h);
+}
 const std::string& Network::state_name(const Context& ctx, AfsmId a) const {
   const auto& ty = impl_->types.at(impl_->afsms.at(a.index).type);
   return ty.state_names.at(ctx.state(a));
 }
 
-std::size_t Network::register_count() const { return impl_->n_regs; }
-std::vector<std::string> Network::register_names() const { return impl_->names().reg; }
-std::vector<std::string> Network::hosts() const { return impl_->host_names; }
+std::size_t Network::register_count() const {
+  return impl_->n_regs;
+}
+std::vector<std::string> Network::register_names() const {
+  return impl_->names().reg;
+}
+std::vector<std::string> Network::hosts() const {
+  return impl_->host_names;
+}
 std::vector<HostId> Network::local_hosts() const {
   std::vector<HostId> out;
   for (std::size_t h = 0; h < impl_->local_host.size(); ++h)
     if (impl_->local_host[h] != 0) out.push_back(static_cast<HostId>(h));
   return out;
 }
-std::size_t Network::bus_port_count() const { return impl_->port_wire.size(); }
-std::size_t Network::afsm_count() const { return impl_->afsms.size(); }
-std::size_t Network::wire_count() const { return impl_->wire_names.size(); }
+std::size_t Network::bus_port_count() const {
+  return impl_->port_wire.size();
+}
+std::size_t Network::afsm_count() const {
+  return impl_->afsms.size();
+}
+std::size_t Network::wire_count() const {
+  return impl_->wire_names.size();
+}
 
 std::map<std::string, std::size_t> Network::afsm_count_by_behavior() const {
   std::map<std::string, std::size_t> m;
-  for (const auto& a : impl_->afsms) ++m[a.gate == kNone ? std::string{} : impl_->gate_names[a.gate]];
+  for (const auto& a : impl_->afsms)
+    ++m[a.gate == kNone ? std::string{} : impl_->gate_names[a.gate]];
   return m;
 }
 
@@ -152,7 +180,8 @@ std::vector<std::string> Network::active_behaviors(const Context& ctx) const {
 std::vector<std::string> Network::schedule() const {
   std::vector<std::string> out;
   for (const auto& n : impl_->nodes)
-    out.push_back(n.kind == 0 ? impl_->afsm_names[n.index] : impl_->gate_names[n.index] + " (activation)");
+    out.push_back(n.kind == 0 ? impl_->afsm_names[n.index]
+                              : impl_->gate_names[n.index] + " (activation)");
   return out;
 }
 
@@ -168,7 +197,8 @@ std::vector<std::string> Network::delayed_connections() const {
 std::string Network::to_dot() const {
   const detail::Compiled& c = *impl_;
   std::ostringstream os;
-  os << "digraph hannibal {\n  rankdir=LR;\n  compound=true;\n  node [fontname=\"Helvetica\", fontsize=10];\n"
+  os << "digraph hannibal {\n  rankdir=LR;\n  compound=true;\n  node [fontname=\"Helvetica\", "
+        "fontsize=10];\n"
         "  edge [fontname=\"Helvetica\", fontsize=8];\n";
   std::unordered_map<std::string, std::uint32_t> sup_by_name, inh_by_name;
   for (std::uint32_t i = 0; i < c.sups.size(); ++i) sup_by_name.emplace(c.sups[i].name, i);
@@ -183,7 +213,8 @@ std::string Network::to_dot() const {
   };
   std::vector<std::uint32_t> owner_of_out(c.outs.size(), kNone);
   for (std::uint32_t a = 0; a < c.afsms.size(); ++a)
-    for (std::uint32_t k = 0; k < c.types[c.afsms[a].type].n_out; ++k) owner_of_out[c.afsms[a].out_base + k] = a;
+    for (std::uint32_t k = 0; k < c.types[c.afsms[a].type].n_out; ++k)
+      owner_of_out[c.afsms[a].out_base + k] = a;
   auto out_owner = [&](std::uint32_t s) { return owner_of_out[s]; };
   auto out_host = [&](std::uint32_t s) {
     if (owner_of_out[s] != kNone) return c.afsm_host(owner_of_out[s]);
@@ -214,25 +245,28 @@ std::string Network::to_dot() const {
        << "\";\n    style=rounded;\n";
     for (std::size_t g = 0; g < c.gates.size(); ++g) {
       const auto& gr = c.gates[g];
-      if (gr.members_begin == gr.members_end || c.afsm_host(c.gate_members[gr.members_begin]) != hn) continue;
+      if (gr.members_begin == gr.members_end || c.afsm_host(c.gate_members[gr.members_begin]) != hn)
+        continue;
       os << "    subgraph " << dot_id("cluster_beh", c.gate_names[g]) << " {\n      label=\""
-         << (c.gate_kind[g] == BehaviorKind::agent ? "agent " : "behaviour ") << dot_label(c.gate_names[g])
-         << (c.gate_layer[g].empty() ? "" : " [" + dot_label(c.gate_layer[g]) + "]") << "\";\n      style=dashed;\n";
+         << (c.gate_kind[g] == BehaviorKind::agent ? "agent " : "behaviour ")
+         << dot_label(c.gate_names[g])
+         << (c.gate_layer[g].empty() ? "" : " [" + dot_label(c.gate_layer[g]) + "]")
+         << "\";\n      style=dashed;\n";
       if (gr.dynamic)
         os << "      " << dot_id("beh", c.gate_names[g])
-           << " [shape=diamond, label=\"activation\\n+" << gr.constant << " [" << gr.lo << "," << gr.hi
-           << "] >= " << gr.threshold << "\"];\n";
+           << " [shape=diamond, label=\"activation\\n+" << gr.constant << " [" << gr.lo << ","
+           << gr.hi << "] >= " << gr.threshold << "\"];\n";
       for (std::uint32_t i = gr.members_begin; i < gr.members_end; ++i) {
         const std::uint32_t a = c.gate_members[i];
-        os << "      " << dot_id("afsm", c.afsm_names[a]) << " [shape=box, label=\"" << dot_label(c.afsm_names[a])
-           << "\"];\n";
+        os << "      " << dot_id("afsm", c.afsm_names[a]) << " [shape=box, label=\""
+           << dot_label(c.afsm_names[a]) << "\"];\n";
       }
       os << "    }\n";
     }
     for (std::uint32_t a = 0; a < c.afsms.size(); ++a)
       if (c.afsms[a].gate == kNone && c.afsm_host(a) == hn)
-        os << "    " << dot_id("afsm", c.afsm_names[a]) << " [shape=box, label=\"" << dot_label(c.afsm_names[a])
-           << "\"];\n";
+        os << "    " << dot_id("afsm", c.afsm_names[a]) << " [shape=box, label=\""
+           << dot_label(c.afsm_names[a]) << "\"];\n";
     for (std::size_t k = 0; k < c.sensor_names.size(); ++k)
       if (c.sensor_host[k] == hn)
         os << "    " << dot_id("sensor", c.sensor_names[k]) << " [shape=invhouse, label=\""
@@ -243,12 +277,16 @@ std::string Network::to_dot() const {
            << dot_label(c.actuator_names[k]) << "\"];\n";
     for (const auto& s : c.sups)
       if (reg_host(s.reg) == hn)
-        os << "    " << dot_id("S", s.name) << " [shape=circle, fixedsize=true, width=0.3, label=\"S\", xlabel=\""
-           << dot_label(s.name) << "\\n" << seconds_str(s.period) << "\"];\n";
+        os << "    " << dot_id("S", s.name)
+           << " [shape=circle, fixedsize=true, width=0.3, label=\"S\", xlabel=\""
+           << dot_label(s.name) << "\\n"
+           << seconds_str(s.period) << "\"];\n";
     for (const auto& i : c.inhs)
       if (out_host(i.out) == hn)
-        os << "    " << dot_id("I", i.name) << " [shape=circle, fixedsize=true, width=0.3, label=\"I\", xlabel=\""
-           << dot_label(i.name) << "\\n" << seconds_str(i.period) << "\"];\n";
+        os << "    " << dot_id("I", i.name)
+           << " [shape=circle, fixedsize=true, width=0.3, label=\"I\", xlabel=\""
+           << dot_label(i.name) << "\\n"
+           << seconds_str(i.period) << "\"];\n";
     os << "  }\n";
   }
 
@@ -258,9 +296,11 @@ std::string Network::to_dot() const {
     if (n == 0) continue;
     for (std::uint32_t k = n; k-- > 0;) {
       const std::string from = dot_id("S", c.sups[c.chain[c.reg_chain_begin[r] + k]].name);
-      const std::string to = k == 0 ? reg_node(r) : dot_id("S", c.sups[c.chain[c.reg_chain_begin[r] + k - 1]].name);
+      const std::string to =
+          k == 0 ? reg_node(r) : dot_id("S", c.sups[c.chain[c.reg_chain_begin[r] + k - 1]].name);
       os << "  " << from << " -> " << to;
-      if (k == 0 && c.reg_owner[r] != kNone) os << " [headlabel=\"" << dot_label(port_of(c.names().reg[r])) << "\"]";
+      if (k == 0 && c.reg_owner[r] != kNone)
+        os << " [headlabel=\"" << dot_label(port_of(c.names().reg[r])) << "\"]";
       os << ";\n";
     }
   }
@@ -272,7 +312,8 @@ std::string Network::to_dot() const {
     for (std::uint32_t i = o.inh_begin; i < o.inh_end; ++i) {
       const std::string inode = dot_id("I", c.inhs[c.inh_list[i]].name);
       os << "  " << tail << " -> " << inode;
-      if (i == o.inh_begin && out_owner(s) != kNone) os << " [taillabel=\"" << dot_label(port_of(c.names().out[s])) << "\"]";
+      if (i == o.inh_begin && out_owner(s) != kNone)
+        os << " [taillabel=\"" << dot_label(port_of(c.names().out[s])) << "\"]";
       os << ";\n";
       tail = inode;
     }
@@ -289,8 +330,8 @@ std::string Network::to_dot() const {
       src_has_inh = c.outs[s].inh_begin != c.outs[s].inh_end;
     } else {
       from = dot_id("remote", c.wire_names[w]);
-      os << "  " << from << " [shape=box, style=dotted, label=\"" << dot_label(c.wire_names[w]) << "\\n(host "
-         << dot_label(c.wire_src_host[w]) << ")\"];\n";
+      os << "  " << from << " [shape=box, style=dotted, label=\"" << dot_label(c.wire_names[w])
+         << "\\n(host " << dot_label(c.wire_src_host[w]) << ")\"];\n";
     }
     for (std::uint32_t e = c.wire_edge_begin[w]; e < c.wire_edge_end[w]; ++e) {
       const auto& em = c.edges[e];
@@ -299,7 +340,8 @@ std::string Network::to_dot() const {
       std::string head;
       if (!em.local) {
         to = dot_id("remote", target);
-        os << "  " << to << " [shape=box, style=dotted, label=\"" << dot_label(target) << "\\n(other host)\"];\n";
+        os << "  " << to << " [shape=box, style=dotted, label=\"" << dot_label(target)
+           << "\\n(other host)\"];\n";
       } else if (em.kind == detail::DestKind::reg) {
         const std::uint32_t r = em.index;
         if (c.reg_chain_count[r] > 0) {
@@ -316,9 +358,11 @@ std::string Network::to_dot() const {
         to = dot_id("beh", target);
       }
       std::vector<std::string> attrs;
-      if (s != kNone && !src_has_inh && out_owner(s) != kNone) attrs.push_back("taillabel=\"" + dot_label(port_of(c.wire_names[w])) + "\"");
+      if (s != kNone && !src_has_inh && out_owner(s) != kNone)
+        attrs.push_back("taillabel=\"" + dot_label(port_of(c.wire_names[w])) + "\"");
       if (!head.empty()) attrs.push_back("headlabel=\"" + dot_label(head) + "\"");
-      if (em.kind == detail::DestKind::sup || em.kind == detail::DestKind::inh) attrs.emplace_back("arrowhead=odot");
+      if (em.kind == detail::DestKind::sup || em.kind == detail::DestKind::inh)
+        attrs.emplace_back("arrowhead=odot");
       if (em.delayed) {
         attrs.emplace_back("style=dashed");
         attrs.emplace_back("label=\"1 tick\"");
@@ -326,7 +370,8 @@ std::string Network::to_dot() const {
       if (em.bus) {
         attrs.emplace_back("color=blue");
         attrs.emplace_back("penwidth=2");
-        if (c.wire_port[w] != kNone && !em.delayed) attrs.push_back("label=\"bus " + std::to_string(c.wire_port[w]) + "\"");
+        if (c.wire_port[w] != kNone && !em.delayed)
+          attrs.push_back("label=\"bus " + std::to_string(c.wire_port[w]) + "\"");
       }
       os << "  " << from << " -> " << to;
       if (!attrs.empty()) {
@@ -354,26 +399,33 @@ std::string Network::to_text(const Context& x) const {
   for (std::uint32_t a = 0; a < c.afsms.size(); ++a) {
     const auto& ar = c.afsms[a];
     const auto& ty = c.types[ar.type];
-    os << "afsm " << c.afsm_names[a] << ' ' << ty.state_names[x.afsm_[a].state] << ' ' << int{x.afsm_[a].started} << "\n";
+    os << "afsm " << c.afsm_names[a] << ' ' << ty.state_names[x.afsm_[a].state] << ' '
+       << int{x.afsm_[a].started} << "\n";
     for (std::uint32_t v = 0; v < ty.n_vars; ++v)
-      os << "var " << c.afsm_names[a] << '.' << ty.def->variables()[v].name << ' ' << x.vars_[ar.var_base + v] << "\n";
+      os << "var " << c.afsm_names[a] << '.' << ty.def->variables()[v].name << ' '
+         << x.vars_[ar.var_base + v] << "\n";
     for (std::uint32_t t = 0; t < ty.n_timers; ++t)
       os << "timer " << c.afsm_names[a] << '.' << ty.def->timers()[t].name << ' '
-         << time_str(x.timers_[ar.timer_base + t].deadline) << ' ' << x.timers_[ar.timer_base + t].fired << "\n";
+         << time_str(x.timers_[ar.timer_base + t].deadline) << ' '
+         << x.timers_[ar.timer_base + t].fired << "\n";
   }
-  for (std::uint32_t s = 0; s < c.n_sups; ++s) os << "sup " << c.sups[s].name << ' ' << time_str(x.sup_until_[s]) << "\n";
-  for (std::uint32_t i = 0; i < c.n_inhs; ++i) os << "inh " << c.inhs[i].name << ' ' << time_str(x.inh_until_[i]) << "\n";
+  for (std::uint32_t s = 0; s < c.n_sups; ++s)
+    os << "sup " << c.sups[s].name << ' ' << time_str(x.sup_until_[s]) << "\n";
+  for (std::uint32_t i = 0; i < c.n_inhs; ++i)
+    os << "inh " << c.inhs[i].name << ' ' << time_str(x.inh_until_[i]) << "\n";
   for (std::uint32_t g = 0; g < c.gates.size(); ++g)
-    os << "behavior " << c.gate_names[g] << ' ' << int{x.gate_active_[g]} << ' ' << x.gate_level_[g] << ' '
-       << x.gate_accum_[g] << ' ' << x.gate_rise_[g] << ' ' << time_str(x.gate_last_above_[g]) << "\n";
+    os << "behavior " << c.gate_names[g] << ' ' << int{x.gate_active_[g]} << ' ' << x.gate_level_[g]
+       << ' ' << x.gate_accum_[g] << ' ' << x.gate_rise_[g] << ' '
+       << time_str(x.gate_last_above_[g]) << "\n";
   for (std::uint32_t i = 0; i < x.pend_count_; ++i)
     os << "pending " << x.pend_list_[i] << ' ' << x.pend_val_[x.pend_list_[i]] << "\n";
   for (std::uint32_t i = 0; i < x.tx_count_; ++i)
-    os << "tx " << x.tx_[i].port << ' ' << x.tx_[i].value << ' ' << int{x.tx_[i].src} << ' ' << int{x.tx_[i].dst} << "\n";
+    os << "tx " << x.tx_[i].port << ' ' << x.tx_[i].value << ' ' << int{x.tx_[i].src} << ' '
+       << int{x.tx_[i].dst} << "\n";
   const Counters& t = x.totals_;
-  os << "totals " << t.runs << ' ' << t.messages << ' ' << t.suppressed << ' ' << t.inhibited << ' ' << t.transmitted
-     << ' ' << t.received_bus << ' ' << t.ignored_bus << ' ' << t.ignored_sensors << ' ' << t.tx_overflow << ' '
-     << t.faults << "\n";
+  os << "totals " << t.runs << ' ' << t.messages << ' ' << t.suppressed << ' ' << t.inhibited << ' '
+     << t.transmitted << ' ' << t.received_bus << ' ' << t.ignored_bus << ' ' << t.ignored_sensors
+     << ' ' << t.tx_overflow << ' ' << t.faults << "\n";
   return os.str();
 }
 
@@ -407,7 +459,8 @@ class LineReader {
     return v;
   }
   [[noreturn]] void fail(const std::string& why) const {
-    throw ContextParseError("context text line " + std::to_string(lineno_) + ": " + why + ": '" + std::string(line_) + "'");
+    throw ContextParseError("context text line " + std::to_string(lineno_) + ": " + why + ": '" +
+                            std::string(line_) + "'");
   }
 
  private:
@@ -421,12 +474,15 @@ class LineReader {
 Context Network::context_from_text(std::string_view text) const {
   const detail::Compiled& c = *impl_;
   Context x = make_context();
-  std::unordered_map<std::string, std::pair<std::uint32_t, std::uint32_t>> vars, timers;  // name -> (afsm, k)
+  std::unordered_map<std::string, std::pair<std::uint32_t, std::uint32_t>> vars,
+      timers;  // name -> (afsm, k)
   std::unordered_map<std::string, std::uint32_t> sups, inhs;
   for (std::uint32_t a = 0; a < c.afsms.size(); ++a) {
     const auto& ty = c.types[c.afsms[a].type];
-    for (std::uint32_t v = 0; v < ty.n_vars; ++v) vars.emplace(c.afsm_names[a] + "." + ty.def->variables()[v].name, std::pair{a, v});
-    for (std::uint32_t t = 0; t < ty.n_timers; ++t) timers.emplace(c.afsm_names[a] + "." + ty.def->timers()[t].name, std::pair{a, t});
+    for (std::uint32_t v = 0; v < ty.n_vars; ++v)
+      vars.emplace(c.afsm_names[a] + "." + ty.def->variables()[v].name, std::pair{a, v});
+    for (std::uint32_t t = 0; t < ty.n_timers; ++t)
+      timers.emplace(c.afsm_names[a] + "." + ty.def->timers()[t].name, std::pair{a, t});
   }
   for (std::uint32_t s = 0; s < c.n_sups; ++s) sups.emplace(c.sups[s].name, s);
   for (std::uint32_t i = 0; i < c.n_inhs; ++i) inhs.emplace(c.inhs[i].name, i);
@@ -505,14 +561,16 @@ Context Network::context_from_text(std::string_view text) const {
       x.tx_[x.tx_count_++] = m;
     } else if (kw == "totals") {
       Counters& t = x.totals_;
-      for (std::uint64_t* f : {&t.runs, &t.messages, &t.suppressed, &t.inhibited, &t.transmitted, &t.received_bus,
-                               &t.ignored_bus, &t.ignored_sensors, &t.tx_overflow, &t.faults})
+      for (std::uint64_t* f :
+           {&t.runs, &t.messages, &t.suppressed, &t.inhibited, &t.transmitted, &t.received_bus,
+            &t.ignored_bus, &t.ignored_sensors, &t.tx_overflow, &t.faults})
         *f = r.num<std::uint64_t>();
     } else {
       r.fail("unknown item");
     }
   }
-  if (!header) throw ContextParseError("context text: missing header 'hannibal-behavior-context 1'");
+  if (!header)
+    throw ContextParseError("context text: missing header 'hannibal-behavior-context 1'");
   for (std::uint32_t t = 0; t < c.n_timers; ++t)
     if (x.timers_[t].deadline != detail::kNever) detail::Runtime::heap_update(x, t);
   return x;
@@ -521,7 +579,8 @@ Context Network::context_from_text(std::string_view text) const {
 std::string Network::format_trace(const Context& ctx) const {
   const detail::Compiled& c = *impl_;
   std::ostringstream os;
-  static constexpr const char* kKinds[] = {"delivered", "suppressed", "inhibited", "transmitted", "received"};
+  static constexpr const char* kKinds[] = {"delivered", "suppressed", "inhibited", "transmitted",
+                                           "received"};
   for (const TraceEvent& e : ctx.trace()) {
     os << "tick " << e.tick << ' ' << kKinds[static_cast<int>(e.kind)] << ' '
        << (e.wire < c.wire_names.size() ? c.wire_names[e.wire] : std::string("?")) << " -> ";
@@ -529,11 +588,14 @@ std::string Network::format_trace(const Context& ctx) const {
       case 0: os << (e.target < c.names().reg.size() ? c.names().reg[e.target] : "?"); break;
       case 1: os << "S " << (e.target < c.sups.size() ? c.sups[e.target].name : "?"); break;
       case 2: os << "I " << (e.target < c.inhs.size() ? c.inhs[e.target].name : "?"); break;
-      case 3: os << "activation " << (e.target < c.gate_names.size() ? c.gate_names[e.target] : "?"); break;
+      case 3:
+        os << "activation " << (e.target < c.gate_names.size() ? c.gate_names[e.target] : "?");
+        break;
       default:
         os << "host "
-           << (e.target == kBroadcast ? std::string("*")
-                                      : (e.target < c.host_names.size() ? c.host_names[e.target] : std::string("?")));
+           << (e.target == kBroadcast
+                   ? std::string("*")
+                   : (e.target < c.host_names.size() ? c.host_names[e.target] : std::string("?")));
         break;
     }
     os << " = " << e.value << "\n";

@@ -44,14 +44,17 @@ void Compiler::order() {
   {
     std::vector<std::uint32_t> by_name(n);
     std::iota(by_name.begin(), by_name.end(), 0U);
-    std::sort(by_name.begin(), by_name.end(), [&](std::uint32_t a, std::uint32_t b) { return node_names[a] < node_names[b]; });
+    std::sort(by_name.begin(), by_name.end(),
+              [&](std::uint32_t a, std::uint32_t b) { return node_names[a] < node_names[b]; });
     node_name_key.resize(n);
     for (std::uint32_t r = 0; r < n; ++r) node_name_key[by_name[r]] = r;
   }
 
   // edges
   std::vector<std::uint32_t> e_from, e_to, e_flat;  // e_flat: flat dest index, kNone = gate->member
-  auto reg_node = [&](std::uint32_t r) { return r < act_base_ ? node_of_afsm_[reg_owner_[r]] : kNone; };
+  auto reg_node = [&](std::uint32_t r) {
+    return r < act_base_ ? node_of_afsm_[reg_owner_[r]] : kNone;
+  };
   for (std::uint32_t wi = 0; wi < wires_.size(); ++wi) {
     const TmpWire& w = wires_[wi];
     if (w.src >= sensor_base_) continue;
@@ -68,7 +71,9 @@ void Compiler::order() {
       switch (t.kind) {
         case End::K::reg: to = reg_node(t.idx); break;
         case End::K::sup: to = reg_node(sup_reg_[t.idx]); break;
-        case End::K::inh: to = inh_src_[t.idx] < sensor_base_ ? node_of_afsm_[src_owner_[inh_src_[t.idx]]] : kNone; break;
+        case End::K::inh:
+          to = inh_src_[t.idx] < sensor_base_ ? node_of_afsm_[src_owner_[inh_src_[t.idx]]] : kNone;
+          break;
         case End::K::behavior: to = node_of_gate_[gate_of_beh_[t.idx]]; break;
         default: break;
       }
@@ -161,7 +166,8 @@ void Compiler::order() {
       if (cyclic[c] == 0) continue;
       any = true;
       const std::uint32_t cur = entry[c];
-      if (cur == kNone || std::pair{node_is_gate[v] == 0, node_name_key[v]} < std::pair{node_is_gate[cur] == 0, node_name_key[cur]})
+      if (cur == kNone || std::pair{node_is_gate[v] == 0, node_name_key[v]} <
+                              std::pair{node_is_gate[cur] == 0, node_name_key[cur]})
         entry[c] = v;
     }
     if (!any) break;
@@ -183,8 +189,8 @@ void Compiler::order() {
   std::vector<std::uint32_t> indeg(n, 0);
   for (std::size_t e = 0; e < ne; ++e)
     if (alive[e] != 0) ++indeg[e_to[e]];
-  std::priority_queue<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::pair<std::uint32_t, std::uint32_t>>,
-                      std::greater<>>
+  std::priority_queue<std::pair<std::uint32_t, std::uint32_t>,
+                      std::vector<std::pair<std::uint32_t, std::uint32_t>>, std::greater<>>
       ready;
   for (std::uint32_t v = 0; v < n; ++v)
     if (indeg[v] == 0) ready.emplace(node_name_key[v], v);

@@ -1,10 +1,10 @@
 // Frames scheduled per wall-clock second (goal >= 1M/s so the emulator is never the
 // bottleneck). Counters: frames/s = frames committed to the bus per second of CPU time.
-#include <benchmark/benchmark.h>
-
 #include <array>
 #include <cstdint>
 #include <vector>
+
+#include <benchmark/benchmark.h>
 
 #include "hannibal/bus_emulator/bus_model.hpp"
 
@@ -35,11 +35,13 @@ void run_saturated(benchmark::State& state, bool faults, bool trace) {
   for (int n = 0; n < hb::kNodeCount; ++n) {
     for (int i = 0; i < 64; ++i) {
       const auto dst = static_cast<hb::NodeId>((n + 1 + i % 6) % hb::kNodeCount);
-      batches[static_cast<std::size_t>(n)].push_back(
-          {i % 8 == 0 ? hb::kBroadcast : dst, static_cast<std::uint16_t>(i), static_cast<std::uint16_t>(n * 1000 + i)});
+      batches[static_cast<std::size_t>(n)].push_back({i % 8 == 0 ? hb::kBroadcast : dst,
+                                                      static_cast<std::uint16_t>(i),
+                                                      static_cast<std::uint16_t>(n * 1000 + i)});
     }
   }
-  const hb::Nanos step = hb::Nanos{64} * hb::kNodeCount * bus.frame_duration_ns() * (faults ? 4 : 1) + 10'000'000;
+  const hb::Nanos step =
+      hb::Nanos{64} * hb::kNodeCount * bus.frame_duration_ns() * (faults ? 4 : 1) + 10'000'000;
   hb::Nanos t = 0;
   std::uint64_t frames0 = bus.stats().frames;
   std::size_t delivered = 0;
@@ -57,9 +59,15 @@ void run_saturated(benchmark::State& state, bool faults, bool trace) {
   benchmark::DoNotOptimize(delivered);
 }
 
-void BM_Saturated(benchmark::State& state) { run_saturated(state, false, false); }
-void BM_SaturatedTrace(benchmark::State& state) { run_saturated(state, false, true); }
-void BM_SaturatedFaultsDutyCap(benchmark::State& state) { run_saturated(state, true, true); }
+void BM_Saturated(benchmark::State& state) {
+  run_saturated(state, false, false);
+}
+void BM_SaturatedTrace(benchmark::State& state) {
+  run_saturated(state, false, true);
+}
+void BM_SaturatedFaultsDutyCap(benchmark::State& state) {
+  run_saturated(state, true, true);
+}
 
 // The lockstep shape: 10 ms ticks, every node submits one message per tick, default bus
 // (100 kbit/s, 30 % duty cap). Frames per tick are limited by the bus (~6.4), so this
@@ -80,7 +88,8 @@ void BM_LockstepTick(benchmark::State& state) {
   }
   const auto frames = static_cast<double>(bus.stats().frames - frames0);
   state.counters["frames/s"] = benchmark::Counter(frames, benchmark::Counter::kIsRate);
-  state.counters["ticks/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["ticks/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 }  // namespace

@@ -92,7 +92,10 @@ struct History {
     std::size_t hi = ring.size() - 1;  // ring[hi].end > x
     while (lo < hi) {
       const std::size_t mid = lo + (hi - lo) / 2;
-      if (ring[mid].end > x) hi = mid; else lo = mid + 1;
+      if (ring[mid].end > x)
+        hi = mid;
+      else
+        lo = mid + 1;
     }
     const Busy& b = ring[lo];
     return (ring.back().cum_end - b.cum_end) + (b.end - std::max(b.start, x));
@@ -113,7 +116,10 @@ struct History {
     std::size_t hi = ring.size();  // busy_from(hi) <= left (or past the end)
     while (hi - lo > 1) {
       const std::size_t mid = lo + (hi - lo) / 2;
-      if (busy_from(mid) > left) lo = mid; else hi = mid;
+      if (busy_from(mid) > left)
+        lo = mid;
+      else
+        hi = mid;
     }
     const Nanos after = last_cum - ring[lo].cum_end;  // <= left
     const Nanos left_edge = ring[lo].end - (left - after);
@@ -160,7 +166,9 @@ std::string knob_error(const char* knob, double v, const char* range) {
   return os.str();
 }
 
-bool in_range(double v, double lo, double hi) noexcept { return v >= lo && v <= hi; }
+bool in_range(double v, double lo, double hi) noexcept {
+  return v >= lo && v <= hi;
+}
 
 }  // namespace
 
@@ -246,12 +254,14 @@ struct BusModel::Impl {
         // vanishing cap, up to the end of the clock: one frame, then the bus stays closed).
         const double wide = std::ceil(static_cast<double>(frame_ns) / cfg.duty_cap);
         window_ns = wide < static_cast<double>(kMaxTimeNs) ? static_cast<Nanos>(wide) : kMaxTimeNs;
-        budget_ns = std::max(frame_ns, static_cast<Nanos>(std::floor(
-                                           cfg.duty_cap * static_cast<double>(window_ns))));
+        budget_ns =
+            std::max(frame_ns,
+                     static_cast<Nanos>(std::floor(cfg.duty_cap * static_cast<double>(window_ns))));
       }
     }
-    node_budget_ns = std::max(frame_ns, static_cast<Nanos>(std::floor(
-                                            opt.node_duty_share * static_cast<double>(budget_ns))));
+    node_budget_ns = std::max(
+        frame_ns,
+        static_cast<Nanos>(std::floor(opt.node_duty_share * static_cast<double>(budget_ns))));
     latency_ns = std::llround(cfg.latency_ms * 1e6);
     jitter_ns = std::llround(cfg.jitter_ms * 1e6);
     queue_limit = static_cast<std::size_t>(cfg.queue_limit);
@@ -263,7 +273,8 @@ struct BusModel::Impl {
     for (const auto& name : cfg.partition) {
       if (auto n = node_from_name(name); n && is_node(*n)) cut[*n] = true;
     }
-    for (int i = 0; i < kNodeCount; ++i) set_partitioned(static_cast<NodeId>(i), cut[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < kNodeCount; ++i)
+      set_partitioned(static_cast<NodeId>(i), cut[static_cast<std::size_t>(i)]);
   }
 
   void set_partitioned(NodeId n, bool cut) {
@@ -378,7 +389,8 @@ struct BusModel::Impl {
   void admit(NodeId src, Nanos tq, std::uint64_t frame, const Message& m) {
     if (!present[src]) return drop(src, tq, frame, m, FrameStatus::sender_absent);
     if (part[src]) return drop(src, tq, frame, m, FrameStatus::partitioned);
-    if (queues[src].size() >= queue_limit) return drop(src, tq, frame, m, FrameStatus::dropped_queue);
+    if (queues[src].size() >= queue_limit)
+      return drop(src, tq, frame, m, FrameStatus::dropped_queue);
     Nanos ready = tq;
     if (tq < now) {
       ++st.late_submissions;
@@ -517,8 +529,9 @@ struct BusModel::Impl {
     ns.bits += static_cast<std::uint64_t>(bits);
     if (deferred) ++st.duty_deferrals;
     if (duty_on) {
-      max_window_duty = std::max(max_window_duty, static_cast<double>(hist.busy_after(e - window_ns)) /
-                                                      static_cast<double>(window_ns));
+      max_window_duty =
+          std::max(max_window_duty, static_cast<double>(hist.busy_after(e - window_ns)) /
+                                        static_cast<double>(window_ns));
     }
     lat.add(e - qf.t_queued);
 
@@ -701,7 +714,8 @@ struct BusModel::Impl {
 BusModel::BusModel(const scenario::BusConfig& config, Options options) {
   if (auto err = validate(config); !err.empty()) throw std::invalid_argument(err);
   if (!(options.node_duty_share > 0.0 && options.node_duty_share <= 1.0)) {
-    throw std::invalid_argument(knob_error("Options::node_duty_share", options.node_duty_share, "(0, 1]"));
+    throw std::invalid_argument(
+        knob_error("Options::node_duty_share", options.node_duty_share, "(0, 1]"));
   }
   impl_ = std::make_unique<Impl>(config, options);
 }
@@ -710,16 +724,20 @@ BusModel::BusModel(BusModel&&) noexcept = default;
 BusModel& BusModel::operator=(BusModel&&) noexcept = default;
 
 std::string BusModel::validate(const scenario::BusConfig& c) {
-  if (!in_range(c.bitrate_bps, 10.0, 1e8)) return knob_error("bitrate_bps", c.bitrate_bps, "10..1e8");
+  if (!in_range(c.bitrate_bps, 10.0, 1e8))
+    return knob_error("bitrate_bps", c.bitrate_bps, "10..1e8");
   if (!(c.duty_cap > 0.0 && c.duty_cap <= 1.0)) return knob_error("duty_cap", c.duty_cap, "(0, 1]");
   if (!(c.duty_window_ms > 0.0 && c.duty_window_ms <= 3.6e6)) {
     return knob_error("duty_window_ms", c.duty_window_ms, "(0, 3.6e6]");
   }
-  if (!in_range(c.latency_ms, 0.0, 3.6e6)) return knob_error("latency_ms", c.latency_ms, "0..3.6e6");
+  if (!in_range(c.latency_ms, 0.0, 3.6e6))
+    return knob_error("latency_ms", c.latency_ms, "0..3.6e6");
   if (!in_range(c.jitter_ms, 0.0, 3.6e6)) return knob_error("jitter_ms", c.jitter_ms, "0..3.6e6");
   if (!in_range(c.loss, 0.0, 1.0)) return knob_error("loss", c.loss, "0..1");
-  if (!in_range(c.burst.p_enter, 0.0, 1.0)) return knob_error("burst.p_enter", c.burst.p_enter, "0..1");
-  if (!in_range(c.burst.p_exit, 0.0, 1.0)) return knob_error("burst.p_exit", c.burst.p_exit, "0..1");
+  if (!in_range(c.burst.p_enter, 0.0, 1.0))
+    return knob_error("burst.p_enter", c.burst.p_enter, "0..1");
+  if (!in_range(c.burst.p_exit, 0.0, 1.0))
+    return knob_error("burst.p_exit", c.burst.p_exit, "0..1");
   if (!in_range(c.burst.loss_in_bad, 0.0, 1.0)) {
     return knob_error("burst.loss_in_bad", c.burst.loss_in_bad, "0..1");
   }
@@ -746,7 +764,9 @@ bool BusModel::apply(const scenario::BusConfig& config) {
   return true;
 }
 
-const scenario::BusConfig& BusModel::config() const noexcept { return impl_->cfg; }
+const scenario::BusConfig& BusModel::config() const noexcept {
+  return impl_->cfg;
+}
 
 bool BusModel::set_present(NodeId node, bool is_present) {
   if (!is_node(node)) return false;
@@ -754,14 +774,18 @@ bool BusModel::set_present(NodeId node, bool is_present) {
   if (!is_present) impl_->flush(node, FrameStatus::sender_absent);
   return true;
 }
-bool BusModel::present(NodeId node) const noexcept { return is_node(node) && impl_->present[node]; }
+bool BusModel::present(NodeId node) const noexcept {
+  return is_node(node) && impl_->present[node];
+}
 
 bool BusModel::set_partitioned(NodeId node, bool cut) {
   if (!is_node(node)) return false;
   impl_->set_partitioned(node, cut);
   return true;
 }
-bool BusModel::partitioned(NodeId node) const noexcept { return is_node(node) && impl_->part[node]; }
+bool BusModel::partitioned(NodeId node) const noexcept {
+  return is_node(node) && impl_->part[node];
+}
 
 void BusModel::submit(NodeId src, double t_queued, std::span<const Message> batch) {
   const auto t = to_nanos(t_queued);
@@ -787,10 +811,16 @@ std::span<const Delivery> BusModel::advance_to(double t) {
   }
   return impl_->advance(*ns);
 }
-std::span<const Delivery> BusModel::advance_to_ns(Nanos t) { return impl_->advance(t); }
+std::span<const Delivery> BusModel::advance_to_ns(Nanos t) {
+  return impl_->advance(t);
+}
 
-Nanos BusModel::now_ns() const noexcept { return impl_->now; }
-double BusModel::now() const noexcept { return to_seconds(impl_->now); }
+Nanos BusModel::now_ns() const noexcept {
+  return impl_->now;
+}
+double BusModel::now() const noexcept {
+  return to_seconds(impl_->now);
+}
 
 std::optional<Nanos> BusModel::next_event_ns() const {
   const Impl& m = *impl_;
@@ -810,11 +840,21 @@ std::optional<Nanos> BusModel::next_event_ns() const {
 std::size_t BusModel::queue_depth(NodeId node) const noexcept {
   return is_node(node) ? impl_->queues[node].size() : 0;
 }
-Nanos BusModel::frame_duration_ns() const noexcept { return impl_->frame_ns; }
-Nanos BusModel::nack_duration_ns() const noexcept { return impl_->nack_ns; }
+Nanos BusModel::frame_duration_ns() const noexcept {
+  return impl_->frame_ns;
+}
+Nanos BusModel::nack_duration_ns() const noexcept {
+  return impl_->nack_ns;
+}
 
-const Stats& BusModel::stats() const { return impl_->refresh(); }
-std::span<const FrameRecord> BusModel::trace() const noexcept { return impl_->trace; }
-void BusModel::clear_trace() noexcept { impl_->trace.clear(); }
+const Stats& BusModel::stats() const {
+  return impl_->refresh();
+}
+std::span<const FrameRecord> BusModel::trace() const noexcept {
+  return impl_->trace;
+}
+void BusModel::clear_trace() noexcept {
+  impl_->trace.clear();
+}
 
 }  // namespace hannibal::bus

@@ -36,11 +36,14 @@ bool BusStage::apply(const scenario::Fault& f) noexcept {
   return true;
 }
 
-void BusStage::begin_tick(std::uint32_t /*k*/, double /*t*/, const lockstep::NodeSet& expected) noexcept {
+void BusStage::begin_tick(std::uint32_t /*k*/, double /*t*/,
+                          const lockstep::NodeSet& expected) noexcept {
   // Partitions are ours, not the configuration's (a knob change re-reads its list).
-  for (std::size_t n = 0; n < kNodeCount; ++n) model_.set_partitioned(static_cast<NodeId>(n), partitioned_[n]);
+  for (std::size_t n = 0; n < kNodeCount; ++n)
+    model_.set_partitioned(static_cast<NodeId>(n), partitioned_[n]);
   // Presence first: a node that is back this tick may transmit this tick.
-  for (std::size_t n = 0; n < kNodeCount; ++n) model_.set_present(static_cast<NodeId>(n), expected[n]);
+  for (std::size_t n = 0; n < kNodeCount; ++n)
+    model_.set_present(static_cast<NodeId>(n), expected[n]);
   expected_ = expected;
   for (std::size_t n = 0; n < kNodeCount; ++n) {
     std::size_t len = 0;
@@ -64,7 +67,8 @@ void BusStage::accept(NodeId src, double t, std::span<const model::BusFrame> fra
   if (count > 0) model_.submit(src, t, std::span<const Message>(msgs.data(), count));
 }
 
-void BusStage::end_tick(std::uint32_t k, double /*t*/, const lockstep::NodeSet& present, bool /*last*/) noexcept {
+void BusStage::end_tick(std::uint32_t k, double /*t*/, const lockstep::NodeSet& present,
+                        bool /*last*/) noexcept {
   for (std::size_t n = 0; n < kNodeCount; ++n) {
     if (expected_[n] && !present[n]) model_.set_present(static_cast<NodeId>(n), false);
   }

@@ -8,7 +8,8 @@
 
 namespace hannibal::bus {
 
-TraceCsvFile::TraceCsvFile(const std::filesystem::path& path) : file_(std::fopen(path.c_str(), "w")) {
+TraceCsvFile::TraceCsvFile(const std::filesystem::path& path)
+    : file_(std::fopen(path.c_str(), "w")) {
   if (file_ == nullptr) throw std::runtime_error("cannot write " + path.string());
   std::fprintf(file_, "%.*s\n", static_cast<int>(kTraceCsvHeader.size()), kTraceCsvHeader.data());
 }
@@ -28,7 +29,8 @@ void TraceCsvFile::drain(BusModel& model) {
   model.clear_trace();
 }
 
-void write_stats_json(const std::filesystem::path& path, const Stats& stats, const nlohmann::json& extra) {
+void write_stats_json(const std::filesystem::path& path, const Stats& stats,
+                      const nlohmann::json& extra) {
   nlohmann::json j = stats;
   if (extra.is_object()) {
     for (const auto& [k, v] : extra.items()) j[k] = v;

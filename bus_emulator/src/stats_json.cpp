@@ -5,8 +5,11 @@
 namespace hannibal::bus {
 
 void to_json(nlohmann::json& j, const LatencySummary& s) {
-  j = nlohmann::json{{"count", s.count}, {"mean", s.mean_us}, {"p50", s.p50_us},
-                     {"p99", s.p99_us},  {"max", s.max_us}};
+  j = nlohmann::json{{"count", s.count},
+                     {"mean", s.mean_us},
+                     {"p50", s.p50_us},
+                     {"p99", s.p99_us},
+                     {"max", s.max_us}};
 }
 
 void to_json(nlohmann::json& j, const NodeStats& s) {

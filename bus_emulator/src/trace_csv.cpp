@@ -33,7 +33,10 @@ void append_time(std::string& out, Nanos t) {
 
 void append_node(std::string& out, NodeId n) {
   const auto name = node_name(n);
-  if (name.empty()) append_uint(out, n); else out.append(name);
+  if (name.empty())
+    append_uint(out, n);
+  else
+    out.append(name);
 }
 
 }  // namespace

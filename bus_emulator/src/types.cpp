@@ -14,5 +14,4 @@ Nanos bits_to_nanos(int bits, double bitrate_bps) noexcept {
   return ns < 1 ? 1 : ns;
 }
 
-
 }  // namespace hannibal::bus

@@ -1,12 +1,12 @@
 #include "hannibal/cluster/control.hpp"
 
-#include "hannibal/scenario/validate.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <string>
+
+#include "hannibal/scenario/validate.hpp"
 
 namespace hannibal::cluster {
 
@@ -28,10 +28,13 @@ void set_text(hannibal_msg_RunControl& c, std::string_view text) {
   std::memcpy(c.text, text.data(), n);
   c.text[n] = '\0';
 }
-bool valid_time(double t) noexcept { return std::isfinite(t) && t >= 0.0; }
+bool valid_time(double t) noexcept {
+  return std::isfinite(t) && t >= 0.0;
+}
 // The fault if it is one the scenario parser would have produced (scenario/validate.hpp).
 std::optional<scenario::Fault> checked(scenario::Fault f) {
-  return scenario::check_fault(f).empty() ? std::optional<scenario::Fault>(std::move(f)) : std::nullopt;
+  return scenario::check_fault(f).empty() ? std::optional<scenario::Fault>(std::move(f))
+                                          : std::nullopt;
 }
 }  // namespace
 
@@ -79,7 +82,8 @@ std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& f) {
 }
 
 std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c) {
-  if (c.kind != hannibal_msg_CONTROL_SENSOR_FAULT && c.kind != hannibal_msg_CONTROL_JOINT_FAULT) return std::nullopt;
+  if (c.kind != hannibal_msg_CONTROL_SENSOR_FAULT && c.kind != hannibal_msg_CONTROL_JOINT_FAULT)
+    return std::nullopt;
   if (!model::is_node(c.target) || !valid_time(c.t)) return std::nullopt;
   scenario::Fault f;
   f.t = c.t;

@@ -1,14 +1,15 @@
 #include "hannibal/cluster/process.hpp"
 
+#include <unistd.h>
+
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include <unistd.h>
-
 namespace hannibal::cluster {
 
-std::shared_ptr<spdlog::logger> make_process_logger(const std::string& name, const std::filesystem::path& run_dir) {
+std::shared_ptr<spdlog::logger> make_process_logger(const std::string& name,
+                                                    const std::filesystem::path& run_dir) {
   std::vector<spdlog::sink_ptr> sinks;
   // Under the launcher stderr is the log file itself: a console sink would write twice.
   if (isatty(STDERR_FILENO) != 0) {
@@ -18,7 +19,8 @@ std::shared_ptr<spdlog::logger> make_process_logger(const std::string& name, con
   }
   if (!run_dir.empty()) {
     std::filesystem::create_directories(run_dir / "logs");
-    auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>((run_dir / "logs" / (name + ".log")).string(), false);
+    auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>(
+        (run_dir / "logs" / (name + ".log")).string(), false);
     file->set_level(spdlog::level::debug);
     sinks.push_back(file);
   }

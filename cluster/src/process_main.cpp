@@ -3,8 +3,8 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
-#include "hannibal/scenario/parse.hpp"
 #include "hannibal/cluster/process.hpp"
+#include "hannibal/scenario/parse.hpp"
 
 namespace hannibal::cluster {
 
@@ -17,10 +17,13 @@ int run_process_main(int argc, char** argv, const ProcessSpec& spec, const Proce
   app.add_option("--scenario", args.scenario_file, "resolved scenario file")->required();
   app.add_option("--run-dir", args.run_dir, "run directory")->required();
   if (spec.controller) {
-    app.add_option("--start-tick", args.start_tick, "ignore ticks before this one (a restart rejoins here)");
+    app.add_option("--start-tick", args.start_tick,
+                   "ignore ticks before this one (a restart rejoins here)");
   }
   if (spec.leg) {
-    app.add_option("--leg", args.leg, "L1 L2 L3 R1 R2 R3")->required()->check(CLI::IsMember({"L1", "L2", "L3", "R1", "R2", "R3"}));
+    app.add_option("--leg", args.leg, "L1 L2 L3 R1 R2 R3")
+        ->required()
+        ->check(CLI::IsMember({"L1", "L2", "L3", "R1", "R2", "R3"}));
   }
   try {
     app.parse(argc, argv);

@@ -1,8 +1,8 @@
 #include "hannibal/cluster/server_process.hpp"
 
-#include <spdlog/spdlog.h>
-
 #include <array>
+
+#include <spdlog/spdlog.h>
 
 #include "hannibal/cluster/control.hpp"
 #include "hannibal/transport/process.hpp"
@@ -14,7 +14,8 @@ constexpr dds_attach_t kWake = 1;
 using Clock = std::chrono::steady_clock;
 }  // namespace
 
-ServerProcess::ServerProcess(std::uint32_t domain, std::uint8_t node, transport::ShutdownSignal& shutdown)
+ServerProcess::ServerProcess(std::uint32_t domain, std::uint8_t node,
+                             transport::ShutdownSignal& shutdown)
     : shutdown_(shutdown),
       participant_(domain),
       control_topic_(participant_, topics::control(), transport::qos::control()),
@@ -27,18 +28,22 @@ ServerProcess::ServerProcess(std::uint32_t domain, std::uint8_t node, transport:
   waitset_.attach(stop_.handle(), kWake);
 }
 
-void ServerProcess::attach(dds_entity_t condition) { waitset_.attach(condition, kWake); }
+void ServerProcess::attach(dds_entity_t condition) {
+  waitset_.attach(condition, kWake);
+}
 
 bool ServerProcess::wait_for_peers(const std::function<bool()>& matched) {
-  const bool ok = transport::wait_until([&] { return matched() && control_reader_.matched_writers() > 0; },
-                                        std::chrono::seconds(30), [&] { return shutdown_.requested(); });
+  const bool ok =
+      transport::wait_until([&] { return matched() && control_reader_.matched_writers() > 0; },
+                            std::chrono::seconds(30), [&] { return shutdown_.requested(); });
   if (!ok && !shutdown_.requested()) spdlog::error("discovery timed out");
   return ok;
 }
 
 void ServerProcess::wait(std::chrono::microseconds timeout) noexcept {
   std::array<dds_attach_t, 16> fired{};
-  const dds_return_t rc = waitset_.wait(fired, DDS_USECS(std::max<std::int64_t>(timeout.count(), 0)));
+  const dds_return_t rc =
+      waitset_.wait(fired, DDS_USECS(std::max<std::int64_t>(timeout.count(), 0)));
   if (rc < 0) spdlog::error("waitset: {}", transport::dds_error_text(rc));
 }
 
@@ -64,7 +69,8 @@ bool ServerProcess::wait_for_start(lockstep::LockstepServer& server) {
   }
 }
 
-void ServerProcess::hold_until_stop(std::chrono::milliseconds limit, const std::function<void()>& drain) {
+void ServerProcess::hold_until_stop(std::chrono::milliseconds limit,
+                                    const std::function<void()>& drain) {
   const auto until = Clock::now() + limit;
   std::vector<scenario::Fault> ignored;
   while (!poll_control(ignored) && Clock::now() < until) {

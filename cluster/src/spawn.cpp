@@ -45,7 +45,8 @@ ExitStatus decode(int status) {
 
 }  // namespace
 
-pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>& args, const SpawnOptions& options) {
+pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>& args,
+            const SpawnOptions& options) {
   // Everything the child needs is prepared before fork: it must not allocate.
   std::vector<std::string> argv_storage;
   argv_storage.push_back(program.string());
@@ -62,7 +63,8 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
 
   // Error pipe: the child reports there why it could not exec; close-on-exec closes it on success.
   int pipe_fds[2];
-  if (pipe2(pipe_fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe2: ") + std::strerror(errno));
+  if (pipe2(pipe_fds, O_CLOEXEC) != 0)
+    throw std::runtime_error(std::string("pipe2: ") + std::strerror(errno));
   const pid_t pid = fork();
   if (pid < 0) {
     const int err = errno;
@@ -101,7 +103,8 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
     execv(argv[0], argv.data());
     fail(pipe_fds[1], ChildStep::exec);
   }
-  if (options.own_process_group) setpgid(pid, pid);  // also from the parent, so the group exists before it is signalled
+  if (options.own_process_group)
+    setpgid(pid, pid);  // also from the parent, so the group exists before it is signalled
   close(pipe_fds[1]);
   std::array<int, 2> report{};
   ssize_t n = 0;
@@ -111,8 +114,8 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
   close(pipe_fds[0]);
   if (n == static_cast<ssize_t>(sizeof report)) {
     wait_exit(pid);
-    throw std::runtime_error(std::string(describe(static_cast<ChildStep>(report[0]))) + " for " + program.string() +
-                             ": " + std::strerror(report[1]));
+    throw std::runtime_error(std::string(describe(static_cast<ChildStep>(report[0]))) + " for " +
+                             program.string() + ": " + std::strerror(report[1]));
   }
   return pid;
 }
@@ -129,7 +132,8 @@ ExitStatus wait_exit(pid_t pid) {
   do {
     r = waitpid(pid, &status, 0);
   } while (r < 0 && errno == EINTR);
-  if (r != pid) throw std::runtime_error("waitpid " + std::to_string(pid) + ": " + std::strerror(errno));
+  if (r != pid)
+    throw std::runtime_error("waitpid " + std::to_string(pid) + ": " + std::strerror(errno));
   return decode(status);
 }
 

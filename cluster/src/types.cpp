@@ -8,11 +8,23 @@ std::string named(std::string_view stream, model::NodeId node) {
 }
 }  // namespace
 
-std::string leg_sensors(model::NodeId leg_node) { return named("sensors", leg_node); }
-std::string body_sensors() { return named("sensors", model::kBodyNode); }
-std::string leg_command(model::NodeId leg_node) { return named("command", leg_node); }
-std::string body_command() { return named("command", model::kBodyNode); }
-std::string bus_transmit(model::NodeId node) { return named("bus_tx", node); }
-std::string bus_delivery(model::NodeId node) { return named("bus_rx", node); }
+std::string leg_sensors(model::NodeId leg_node) {
+  return named("sensors", leg_node);
+}
+std::string body_sensors() {
+  return named("sensors", model::kBodyNode);
+}
+std::string leg_command(model::NodeId leg_node) {
+  return named("command", leg_node);
+}
+std::string body_command() {
+  return named("command", model::kBodyNode);
+}
+std::string bus_transmit(model::NodeId node) {
+  return named("bus_tx", node);
+}
+std::string bus_delivery(model::NodeId node) {
+  return named("bus_rx", node);
+}
 
 }  // namespace hannibal::cluster::topics

@@ -16,11 +16,19 @@ namespace hannibal::controller::agents {
 using Ns = std::int64_t;
 inline constexpr Ns kMs = 1'000'000;
 
-inline Ns ns(double s) { return static_cast<Ns>(std::llround(s * 1e9)); }
+inline Ns ns(double s) {
+  return static_cast<Ns>(std::llround(s * 1e9));
+}
 // Times kept in AFSM variables (int32) are milliseconds: 24 days of range.
-inline std::int32_t to_ms(behavior::Duration t) { return static_cast<std::int32_t>(t.count() / kMs); }
-inline double ms_to_s(std::int32_t ms) { return static_cast<double>(ms) * 1e-3; }
-inline double now_s(const behavior::Api& api) { return static_cast<double>(api.now().count()) * 1e-9; }
+inline std::int32_t to_ms(behavior::Duration t) {
+  return static_cast<std::int32_t>(t.count() / kMs);
+}
+inline double ms_to_s(std::int32_t ms) {
+  return static_cast<double>(ms) * 1e-3;
+}
+inline double now_s(const behavior::Api& api) {
+  return static_cast<double>(api.now().count()) * 1e-9;
+}
 
 // Leg agents (leg_agents.cpp), one instance of each per leg.
 std::shared_ptr<behavior::AfsmType> make_stage_clock(const ControllerParams& p);

@@ -20,14 +20,17 @@ int coupled_clock(int m, int ref, int ref_clock, int leg) noexcept {
   for (const GaitTable& g : kGaits) {
     if (g.m != m) continue;
     const int rc = std::clamp(ref_clock, 1, m);
-    const int offset = g.clock[static_cast<std::size_t>(leg)] - g.clock[static_cast<std::size_t>(ref)];
+    const int offset =
+        g.clock[static_cast<std::size_t>(leg)] - g.clock[static_cast<std::size_t>(ref)];
     return ((offset + rc - 1) % m + m) % m + 1;
   }
   return 0;
 }
 
 namespace names {
-std::string leg_sensor(std::string_view leg, std::string_view what) { return std::string(leg) + "." + std::string(what); }
+std::string leg_sensor(std::string_view leg, std::string_view what) {
+  return std::string(leg) + "." + std::string(what);
+}
 std::string leg_actuator(std::string_view leg, std::string_view what) {
   return std::string(leg) + "." + std::string(what);
 }
@@ -50,10 +53,13 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);
     const int side = leg[0] == 'L' ? 1 : -1;
-    auto on_leg = [&](const char* layer, std::vector<std::pair<std::string, std::int32_t>> params = {}) {
-      return bl::AfsmOptions{.host = leg, .behavior = {}, .layer = layer, .params = std::move(params)};
+    auto on_leg = [&](const char* layer,
+                      std::vector<std::pair<std::string, std::int32_t>> params = {}) {
+      return bl::AfsmOptions{
+          .host = leg, .behavior = {}, .layer = layer, .params = std::move(params)};
     };
-    for (std::string_view s : names::kLegSensors) b.sensor(names::leg_sensor(leg, s), {.host = leg});
+    for (std::string_view s : names::kLegSensors)
+      b.sensor(names::leg_sensor(leg, s), {.host = leg});
     for (std::string_view a : {"lift_cmd", "swing_cmd", "ext_cmd", "clock"}) {
       b.actuator(names::leg_actuator(leg, a), {.host = leg});
     }
@@ -73,7 +79,10 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
                                                   .threshold = 10,
                                                   .continuance = bl::seconds(0.05)}});
     b.afsm(leg + ".coupling_agent", coupling,
-           {.host = leg, .behavior = leg + ".coupling", .layer = {}, .params = {{"leg", static_cast<std::int32_t>(i)}}});
+           {.host = leg,
+            .behavior = leg + ".coupling",
+            .layer = {},
+            .params = {{"leg", static_cast<std::int32_t>(i)}}});
 
     // The hold inhibitor on the common clock's advance (figure 12).
     b.inhibitor(leg + ".hold", leg + ".stage_clock.advance", bl::seconds(p.hold_period_s));
@@ -81,13 +90,15 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     for (const char* agent : {".lift", ".swing", ".step", ".support"}) {
       b.connect(leg + ".oscillator.clock", leg + agent + ".clock");
     }
-    b.connect(leg + ".oscillator.clock", {leg + ".coupling_agent.own_clock", names::leg_actuator(leg, "clock")});
+    b.connect(leg + ".oscillator.clock",
+              {leg + ".coupling_agent.own_clock", names::leg_actuator(leg, "clock")});
     b.connect(leg + ".oscillator.stage1", body + ".activate_phasing.stage1_" + leg);
     b.connect(leg + ".oscillator.hello", body + ".speed.rejoin");
     b.connect(names::leg_sensor(leg, "ankle"), leg + ".ground_contact.ankle");
     b.connect(names::leg_sensor(leg, "load"), leg + ".ground_contact.load");
     b.connect(leg + ".ground_contact.contact", leg + ".step.contact");
-    b.connect(names::leg_sensor(leg, "swing_pos"), {leg + ".swing.swing_pos", leg + ".support.swing_pos"});
+    b.connect(names::leg_sensor(leg, "swing_pos"),
+              {leg + ".swing.swing_pos", leg + ".support.swing_pos"});
     b.connect(leg + ".swing.x", leg + ".servo.x");
     b.connect(leg + ".support.x", leg + ".servo.x");
     b.connect(leg + ".lift.height", leg + ".servo.height");
@@ -105,7 +116,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     for (std::string_view other : kLegHosts) holds.push_back(std::string(other) + ".hold");
     for (const auto& h : holds) b.connect(leg + ".step.hold", h, {.broadcast = true});
     for (std::string_view other : kLegHosts) {
-      b.connect(leg + ".coupling_agent." + std::string(other) + "clock", std::string(other) + ".oscillator.reinit");
+      b.connect(leg + ".coupling_agent." + std::string(other) + "clock",
+                std::string(other) + ".oscillator.reinit");
     }
   }
 
@@ -117,7 +129,9 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   b.sensor(std::string(names::kBodyRoll), {.host = body});
   b.actuator(std::string(names::kBodySpine), {.host = body});
   b.actuator(std::string(names::kBodyStages), {.host = body});
-  auto on_body = [&](const char* layer) { return bl::AfsmOptions{.host = body, .behavior = {}, .layer = layer, .params = {}}; };
+  auto on_body = [&](const char* layer) {
+    return bl::AfsmOptions{.host = body, .behavior = {}, .layer = layer, .params = {}};
+  };
   b.afsm(body + ".speed", agents::make_speed(), on_body("gaits"));
   b.afsm(body + ".activate_phasing", agents::make_activate_phasing(p), on_body("gaits"));
   b.afsm(body + ".direction", agents::make_broadcast_agent("direction"), on_body("steering"));
@@ -128,22 +142,27 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   b.connect(std::string(names::kBodyTurn), body + ".turn.command");
   b.connect(std::string(names::kBodyPitch), body + ".spine_level.pitch");
   b.connect(body + ".spine_level.spine", std::string(names::kBodySpine));
-  b.connect(body + ".speed.newM", {body + ".activate_phasing.newM", std::string(names::kBodyStages)});
+  b.connect(body + ".speed.newM",
+            {body + ".activate_phasing.newM", std::string(names::kBodyStages)});
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);
     b.connect(body + ".speed.M", {leg + ".oscillator.M", leg + ".support.M"}, {.broadcast = true});
-    b.connect(body + ".direction.out", {leg + ".swing.direction", leg + ".support.direction"}, {.broadcast = true});
-    b.connect(body + ".turn.out", {leg + ".swing.turn", leg + ".support.turn"}, {.broadcast = true});
+    b.connect(body + ".direction.out", {leg + ".swing.direction", leg + ".support.direction"},
+              {.broadcast = true});
+    b.connect(body + ".turn.out", {leg + ".swing.turn", leg + ".support.turn"},
+              {.broadcast = true});
     b.connect(body + ".activate_phasing.activate_" + leg, leg + ".coupling_agent.newM");
   }
   return b;
 }
 
 behavior::Network build_for_host(const ControllerParams& params, std::string_view host) {
-  return describe_network(params).build({.hosts = {std::string(host)}, .cross_host = bl::CrossHostWires::immediate});
+  return describe_network(params).build(
+      {.hosts = {std::string(host)}, .cross_host = bl::CrossHostWires::immediate});
 }
 
-behavior::Network build_centralised(const ControllerParams& params, behavior::CrossHostWires cross) {
+behavior::Network build_centralised(const ControllerParams& params,
+                                    behavior::CrossHostWires cross) {
   return describe_network(params).build({.hosts = {}, .cross_host = cross});
 }
 

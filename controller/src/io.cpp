@@ -47,7 +47,9 @@ LegTargets LegIo::targets(const behavior::Context& ctx) const noexcept {
   return t;
 }
 
-bool LegIo::has_targets(const behavior::Context& ctx) const noexcept { return ctx.value(ext_) != 0; }
+bool LegIo::has_targets(const behavior::Context& ctx) const noexcept {
+  return ctx.value(ext_) != 0;
+}
 
 BodyIo::BodyIo(const behavior::Network& net)
     : pitch_(net.sensor(names::kBodyPitch)),
@@ -62,7 +64,8 @@ std::span<const behavior::SensorInput> BodyIo::sensors(const BodyReadings& r) no
   return with_commands(r, std::nullopt, std::nullopt, std::nullopt);
 }
 
-std::span<const behavior::SensorInput> BodyIo::with_commands(const BodyReadings& r, std::optional<int> m,
+std::span<const behavior::SensorInput> BodyIo::with_commands(const BodyReadings& r,
+                                                             std::optional<int> m,
                                                              std::optional<int> direction,
                                                              std::optional<double> turn) noexcept {
   std::size_t n = 0;
@@ -74,7 +77,11 @@ std::span<const behavior::SensorInput> BodyIo::with_commands(const BodyReadings&
   return {inputs_.data(), n};
 }
 
-double BodyIo::spine_target(const behavior::Context& ctx) const noexcept { return ctx.value(spine_) * units::kAngle; }
-int BodyIo::stages(const behavior::Context& ctx) const noexcept { return ctx.value(stages_); }
+double BodyIo::spine_target(const behavior::Context& ctx) const noexcept {
+  return ctx.value(spine_) * units::kAngle;
+}
+int BodyIo::stages(const behavior::Context& ctx) const noexcept {
+  return ctx.value(stages_);
+}
 
 }  // namespace hannibal::controller

@@ -43,8 +43,8 @@ struct StageTracker {
 };
 
 StageTracker add_stage_tracker(bl::AfsmType& t, const ControllerParams& p) {
-  StageTracker s{t.input("clock", {.type = "clock"}), t.variable("clock", 0), t.variable("entered_ms", 0),
-                 t.variable("previous", 0)};
+  StageTracker s{t.input("clock", {.type = "clock"}), t.variable("clock", 0),
+                 t.variable("entered_ms", 0), t.variable("previous", 0)};
   const Ns stage = ns(p.stage_s);
   t.whenever(When::received(s.clock), [=](Api& api) {
     api.set_var(s.previous, api.var(s.value));
@@ -146,7 +146,6 @@ std::shared_ptr<bl::AfsmType> make_ground_contact(const ControllerParams& p) {
   return t;
 }
 
-
 // Lift agent (figure 4): stage 1 raises the foot.
 std::shared_ptr<bl::AfsmType> make_lift(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("lift");
@@ -183,7 +182,8 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
     const double x = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
     api.set_var(x_start, to_value(x, units::kPosition));
     // Entering at stage 2 (a re-init) leaves one stage for the whole swing.
-    const std::int32_t begin = api.var(st.entered_ms) - (c == 2 ? to_ms(bl::seconds(params.stage_s)) : 0);
+    const std::int32_t begin =
+        api.var(st.entered_ms) - (c == 2 ? to_ms(bl::seconds(params.stage_s)) : 0);
     api.set_var(t_start, begin);
   });
   t->whenever(When::always(), [=](Api& api) {
@@ -263,7 +263,8 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
     const int c = api.var(st.value);
     const int prev = api.var(st.previous);
     const int m = api.read(m_in);
-    const double measured = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
+    const double measured =
+        model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
     double x0 = measured;
     if (c >= 3 && prev == c - 1 && prev >= 3) {
       x0 = api.var(x_end) * units::kPosition;  // continue the power stroke where it was
@@ -287,7 +288,8 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
     if (c == 1 || c == 2) return;
     const double x0 = api.var(x_start) * units::kPosition;
     const double x1 = api.var(x_end) * units::kPosition;
-    const double u = std::clamp((now_s(api) - ms_to_s(api.var(st.entered_ms))) / params.stage_s, 0.0, 1.0);
+    const double u =
+        std::clamp((now_s(api) - ms_to_s(api.var(st.entered_ms))) / params.stage_s, 0.0, 1.0);
     api.output(x_out, to_value(x0 + (x1 - x0) * u, units::kPosition));
     api.output(height, 0);
   });
@@ -323,7 +325,8 @@ std::shared_ptr<bl::AfsmType> make_coupling() {
   const bl::InPort new_m = t->input("newM");
   const bl::InPort own_clock = t->input("own_clock", {.type = "clock"});
   std::array<bl::OutPort, 6> outs{};
-  for (std::size_t i = 0; i < 6; ++i) outs[i] = t->output(std::string(kLegHosts[i]) + "clock", {.type = "clock"});
+  for (std::size_t i = 0; i < 6; ++i)
+    outs[i] = t->output(std::string(kLegHosts[i]) + "clock", {.type = "clock"});
   const bl::ParamId leg = t->param("leg", 0);
   t->whenever(When::received(new_m), [=](Api& api) {
     const int m = api.read(new_m);

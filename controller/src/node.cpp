@@ -26,22 +26,26 @@ void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
       nacks_ += m.status == model::FrameStatus::nacked ? 1 : 0;
       continue;
     }
-    inbox_[n++] = bl::BusMessage{m.wire, static_cast<bl::Value>(m.value), hosts_.host(m.src), hosts_.host(m.dst)};
+    inbox_[n++] = bl::BusMessage{m.wire, static_cast<bl::Value>(m.value), hosts_.host(m.src),
+                                 hosts_.host(m.dst)};
   }
   const bl::Duration dt = bl::seconds(sim_time) - ctx_.time();
-  const bl::StepReport rep =
-      net_.step(ctx_, dt.count() > 0 ? dt : bl::Duration::zero(), {.bus = {inbox_.data(), n}, .sensors = sensors});
+  const bl::StepReport rep = net_.step(ctx_, dt.count() > 0 ? dt : bl::Duration::zero(),
+                                       {.bus = {inbox_.data(), n}, .sensors = sensors});
   faults_ += rep.counters.faults;
   tx_count_ = 0;
   for (const bl::BusMessage& m : ctx_.transmit()) {
     if (tx_count_ == tx_.size()) break;
-    tx_[tx_count_++] = BusFrame{node_, hosts_.node(m.dst), m.port, static_cast<std::uint16_t>(m.value), model::FrameStatus::queued};
+    tx_[tx_count_++] = BusFrame{node_, hosts_.node(m.dst), m.port,
+                                static_cast<std::uint16_t>(m.value), model::FrameStatus::queued};
   }
 }
 
-LegNode::LegNode(const ControllerParams& params, std::string leg) : HostNode(params, leg), io_(net_, leg) {}
+LegNode::LegNode(const ControllerParams& params, std::string leg)
+    : HostNode(params, leg), io_(net_, leg) {}
 
-LegCommandOut LegNode::step(double sim_time, const LegReadings& r, std::span<const BusFrame> delivered) noexcept {
+LegCommandOut LegNode::step(double sim_time, const LegReadings& r,
+                            std::span<const BusFrame> delivered) noexcept {
   HostNode::step(sim_time, delivered, io_.sensors(r));
   LegCommandOut out;
   const LegTargets t = io_.targets(ctx_);
@@ -59,7 +63,8 @@ LegCommandOut LegNode::step(double sim_time, const LegReadings& r, std::span<con
   return out;
 }
 
-BodyNode::BodyNode(const ControllerParams& params) : HostNode(params, std::string(kBodyHost)), io_(net_) {}
+BodyNode::BodyNode(const ControllerParams& params)
+    : HostNode(params, std::string(kBodyHost)), io_(net_) {}
 
 BodyCommandOut BodyNode::step(double sim_time, const BodyReadings& r, const BodyCommands& c,
                               std::span<const BusFrame> delivered) noexcept {

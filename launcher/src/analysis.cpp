@@ -26,7 +26,8 @@ std::vector<double> Table::column(const std::string& name) const {
   const std::size_t i = index(name);
   std::vector<double> out;
   out.reserve(rows.size());
-  for (const auto& r : rows) out.push_back(i < r.size() ? r[i] : std::numeric_limits<double>::quiet_NaN());
+  for (const auto& r : rows)
+    out.push_back(i < r.size() ? r[i] : std::numeric_limits<double>::quiet_NaN());
   return out;
 }
 
@@ -48,7 +49,8 @@ Table read_csv(const std::filesystem::path& path) {
     std::size_t start = 0;
     while (start <= line.size()) {
       const std::size_t comma = line.find(',', start);
-      const std::string cell = line.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      const std::string cell =
+          line.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
       char* end = nullptr;
       const double v = std::strtod(cell.c_str(), &end);
       row.push_back(end != cell.c_str() ? v : std::numeric_limits<double>::quiet_NaN());
@@ -72,7 +74,8 @@ double fraction(const Table& tel, double t_from, double t_to, F&& predicate) {
     ++n;
     if (predicate(r)) ++hits;
   }
-  return n == 0 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(hits) / static_cast<double>(n);
+  return n == 0 ? std::numeric_limits<double>::quiet_NaN()
+                : static_cast<double>(hits) / static_cast<double>(n);
 }
 }  // namespace
 
@@ -86,7 +89,8 @@ double contact_fraction(const Table& tel, const std::string& leg, double t_from,
   return fraction(tel, t_from, t_to, [c](const std::vector<double>& r) { return r[c] > 0.5; });
 }
 
-std::vector<double> recovery_onsets(const Table& tel, const std::string& leg, double t_from, double t_to) {
+std::vector<double> recovery_onsets(const Table& tel, const std::string& leg, double t_from,
+                                    double t_to) {
   const std::size_t ti = tel.index("t");
   const std::size_t c = tel.index(leg + "_recovery");
   std::vector<double> out;

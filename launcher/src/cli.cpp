@@ -1,23 +1,21 @@
 #include "hannibal/launcher/cli.hpp"
 
-#include <CLI/CLI.hpp>
+#include <unistd.h>
 
 #include <cstdio>
-#include <iostream>
-
-#include "hannibal/controller/hannibal_network.hpp"
-#include "hannibal/launcher/launch.hpp"
-
 #include <fstream>
+#include <iostream>
 #include <thread>
 
+#include <CLI/CLI.hpp>
+
 #include "hannibal/cluster/control.hpp"
+#include "hannibal/cluster/types.hpp"
+#include "hannibal/controller/hannibal_network.hpp"
+#include "hannibal/launcher/launch.hpp"
+#include "hannibal/scenario/parse.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/process.hpp"
-#include "hannibal/cluster/types.hpp"
-#include "hannibal/scenario/parse.hpp"
-
-#include <unistd.h>
 
 namespace hannibal::launcher {
 
@@ -26,16 +24,18 @@ int afsm_command(const std::string& dot_file) {
   const controller::ControllerParams params;
   const behavior::Network net = controller::build_centralised(params);
   std::cout << "AFSMs of Hannibal's network (centralised build: every host)\n\nper layer:\n";
-  for (const auto& [layer, n] : net.afsm_count_by_layer()) std::cout << "  " << (layer.empty() ? "(none)" : layer) << ": " << n << "\n";
+  for (const auto& [layer, n] : net.afsm_count_by_layer())
+    std::cout << "  " << (layer.empty() ? "(none)" : layer) << ": " << n << "\n";
   std::cout << "per host:\n";
   std::size_t total = 0;
   for (const std::string& host : net.hosts()) {
     const behavior::Network part = controller::build_for_host(params, host);
-    std::cout << "  " << host << ": " << part.afsm_count() << " (" << part.bus_port_count() << " bus ports)\n";
+    std::cout << "  " << host << ": " << part.afsm_count() << " (" << part.bus_port_count()
+              << " bus ports)\n";
     total += part.afsm_count();
   }
-  std::cout << "total: " << total << " AFSMs, " << net.wire_count() << " wires, " << net.bus_port_count()
-            << " wires cross the bus\n";
+  std::cout << "total: " << total << " AFSMs, " << net.wire_count() << " wires, "
+            << net.bus_port_count() << " wires cross the bus\n";
   if (!dot_file.empty()) {
     std::ofstream(dot_file) << net.to_dot();
     std::cout << "wrote " << dot_file << "\n";
@@ -59,10 +59,12 @@ int inject_command(std::uint32_t domain, const std::string& fault_text) {
     return kExitBadInput;
   }
   transport::Participant participant(domain);
-  transport::Topic<hannibal_msg_RunControl> topic(participant, cluster::topics::control(), transport::qos::control());
+  transport::Topic<hannibal_msg_RunControl> topic(participant, cluster::topics::control(),
+                                                  transport::qos::control());
   transport::Writer<hannibal_msg_RunControl> writer(participant, topic, transport::qos::control());
   // Physics and the bus must both hear it: wait for at least two matched readers.
-  if (!transport::wait_until([&] { return writer.matched_readers() >= 2; }, std::chrono::seconds(10))) {
+  if (!transport::wait_until([&] { return writer.matched_readers() >= 2; },
+                             std::chrono::seconds(10))) {
     std::cerr << "hannibal inject: no running cluster on domain " << domain << "\n";
     return kExitExpectationsFailed;
   }
@@ -98,7 +100,8 @@ int run_cli(int argc, char** argv) {
   app.require_subcommand(1);
 
   std::string check_file;
-  CLI::App* check = app.add_subcommand("check", "Validate a scenario file and print it resolved (exit 2 if bad)");
+  CLI::App* check =
+      app.add_subcommand("check", "Validate a scenario file and print it resolved (exit 2 if bad)");
   check->add_option("SCENARIO", check_file, "scenario YAML file")->required();
 
   LaunchOptions launch_options;
@@ -109,39 +112,56 @@ int run_cli(int argc, char** argv) {
   std::uint32_t domain = 0;
   bool no_progress = false;
   bool no_plots = false;
-  CLI::App* launch_cmd = app.add_subcommand("launch", "Start the cluster, run a scenario, write the run directory");
-  launch_cmd->add_option("SCENARIO", launch_options.scenario_file, "scenario YAML file")->required();
-  auto* out_opt = launch_cmd->add_option("--out", out_dir, "run directory (default runs/<scenario>-<timestamp>)");
+  CLI::App* launch_cmd =
+      app.add_subcommand("launch", "Start the cluster, run a scenario, write the run directory");
+  launch_cmd->add_option("SCENARIO", launch_options.scenario_file, "scenario YAML file")
+      ->required();
+  auto* out_opt = launch_cmd->add_option("--out", out_dir,
+                                         "run directory (default runs/<scenario>-<timestamp>)");
   auto* seed_opt = launch_cmd->add_option("--seed", seed, "override the scenario's seed");
-  auto* mode_opt = launch_cmd->add_option("--mode", mode, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
-  auto* duration_opt = launch_cmd->add_option("--duration", duration, "sim seconds, overrides duration_s")
-                           ->check(CLI::Range(0.001, 3600.0));
-  auto* domain_opt = launch_cmd->add_option("--domain", domain, "DDS domain id (default: a free one)")
-                         ->check(CLI::Range(0u, 230u));
+  auto* mode_opt = launch_cmd->add_option("--mode", mode, "lockstep or realtime")
+                       ->check(CLI::IsMember({"lockstep", "realtime"}));
+  auto* duration_opt =
+      launch_cmd->add_option("--duration", duration, "sim seconds, overrides duration_s")
+          ->check(CLI::Range(0.001, 3600.0));
+  auto* domain_opt =
+      launch_cmd->add_option("--domain", domain, "DDS domain id (default: a free one)")
+          ->check(CLI::Range(0u, 230u));
   launch_cmd->add_flag("--no-progress", no_progress, "no progress line");
   launch_cmd->add_flag("--no-plots", no_plots, "do not draw plots at the end");
   bool in_process = false;
   std::string hosting = "distributed";
-  launch_cmd->add_flag("--in-process", in_process, "run physics, bus and controllers in this process (no DDS)");
-  launch_cmd->add_option("--hosting", hosting, "in-process: distributed (7 networks over the bus model) or centralised")
+  launch_cmd->add_flag("--in-process", in_process,
+                       "run physics, bus and controllers in this process (no DDS)");
+  launch_cmd
+      ->add_option("--hosting", hosting,
+                   "in-process: distributed (7 networks over the bus model) or centralised")
       ->check(CLI::IsMember({"distributed", "centralised"}));
-  launch_cmd->add_option("--bin-dir", launch_options.bin_dir, "where the process executables are (default: beside hannibal)");
+  launch_cmd->add_option("--bin-dir", launch_options.bin_dir,
+                         "where the process executables are (default: beside hannibal)");
 
-  CLI::App* afsms = app.add_subcommand("afsms", "AFSM counts of the behaviour network per host and layer (cf. figure 18)");
+  CLI::App* afsms = app.add_subcommand(
+      "afsms", "AFSM counts of the behaviour network per host and layer (cf. figure 18)");
   std::string dot_file;
   afsms->add_option("--dot", dot_file, "also write the wiring as Graphviz DOT to this file");
 
-  CLI::App* inject = app.add_subcommand("inject", "Inject a physics or bus fault into a running cluster");
+  CLI::App* inject =
+      app.add_subcommand("inject", "Inject a physics or bus fault into a running cluster");
   std::uint32_t inject_domain = 0;
   std::string inject_fault;
-  inject->add_option("--domain", inject_domain, "the run's DDS domain (printed by launch, in summary.json)")->required();
-  inject->add_option("FAULT", inject_fault,
-                     "one scenario fault entry, e.g. \"{t: 5, bus: {loss: 0.2}}\" or "
-                     "\"{t: 0, sensor: {leg: L1, kind: stuck, channel: ankle}}\" (t = 0: at once)")
+  inject
+      ->add_option("--domain", inject_domain,
+                   "the run's DDS domain (printed by launch, in summary.json)")
+      ->required();
+  inject
+      ->add_option("FAULT", inject_fault,
+                   "one scenario fault entry, e.g. \"{t: 5, bus: {loss: 0.2}}\" or "
+                   "\"{t: 0, sensor: {leg: L1, kind: stuck, channel: ankle}}\" (t = 0: at once)")
       ->required();
 
   std::string report_dir;
-  CLI::App* report = app.add_subcommand("report", "Draw the gait diagram and bus utilisation of a run (PNG)");
+  CLI::App* report =
+      app.add_subcommand("report", "Draw the gait diagram and bus utilisation of a run (PNG)");
   report->add_option("RUN_DIR", report_dir, "run directory")->required();
 
   try {

@@ -84,8 +84,9 @@ class Run {
 };
 
 std::vector<std::string> Run::common_args(const std::string& process) const {
-  std::vector<std::string> a = {"--domain", std::to_string(domain_), "--scenario", (run_dir_ / "scenario.yaml").string(),
-                                "--run-dir", run_dir_.string()};
+  std::vector<std::string> a = {"--domain",   std::to_string(domain_),
+                                "--scenario", (run_dir_ / "scenario.yaml").string(),
+                                "--run-dir",  run_dir_.string()};
   if (process.rfind("leg_", 0) == 0) {
     a.push_back("--leg");
     a.push_back(process.substr(4));
@@ -94,8 +95,8 @@ std::vector<std::string> Run::common_args(const std::string& process) const {
 }
 
 void Run::start_children() {
-  const std::map<std::string, std::string> programs = {{"physics", "physics_server"}, {"bus", "bus_emulator"},
-                                                       {"body", "body_process"}};
+  const std::map<std::string, std::string> programs = {
+      {"physics", "physics_server"}, {"bus", "bus_emulator"}, {"body", "body_process"}};
   for (std::string_view name : scenario::kProcessNames) {
     const std::string n(name);
     ChildSpec spec;
@@ -114,7 +115,8 @@ void Run::handle_status() {
       const std::string name(model::process_name(st.node));
       if (!name.empty()) afsm_count_[name] = st.afsm_count;
     }
-    if (st.node == hannibal_msg_NODE_PHYSICS && st.health == hannibal_msg_HEALTH_DONE) physics_done_ = true;
+    if (st.node == hannibal_msg_NODE_PHYSICS && st.health == hannibal_msg_HEALTH_DONE)
+      physics_done_ = true;
   });
 }
 
@@ -129,7 +131,8 @@ bool Run::wait_ready() {
     }
     handle_status();
     for (const std::string& name : supervisor_->reap()) {
-      incomplete_reason_ = name + " exited during start-up (" + supervisor_->records().at(name).events.back() + ")";
+      incomplete_reason_ =
+          name + " exited during start-up (" + supervisor_->records().at(name).events.back() + ")";
       return false;
     }
     int ready = 0;
@@ -142,7 +145,8 @@ bool Run::wait_ready() {
   std::string missing;
   for (std::string_view name : scenario::kProcessNames) {
     auto it = status_.find(status_key(name));
-    if (it == status_.end() || it->second.health < hannibal_msg_HEALTH_READY) missing += " " + std::string(name);
+    if (it == status_.end() || it->second.health < hannibal_msg_HEALTH_READY)
+      missing += " " + std::string(name);
   }
   incomplete_reason_ = "start-up timed out waiting for:" + missing;
   return false;
@@ -175,12 +179,12 @@ void Run::apply_faults(double sim_time) {
             usleep(1000);
           }
         }
-        const auto tick = static_cast<long>(std::llround(f.t * 1000.0 / scenario_.controller.tick_ms));
+        const auto tick =
+            static_cast<long>(std::llround(f.t * 1000.0 / scenario_.controller.tick_ms));
         supervisor_->restart(f.target, {"--start-tick", std::to_string(tick)});
         break;
       }
-      default:
-        break;  // physics and bus apply their own faults from the scenario, at exact ticks
+      default: break;  // physics and bus apply their own faults from the scenario, at exact ticks
     }
   }
 }
@@ -198,9 +202,10 @@ void Run::print_progress(bool force) {
     sim = it->second.sim_time;
     distance = it->second.distance_m;
   }
-  if (auto it = status_.find(hannibal_msg_NODE_BUS); it != status_.end()) util = it->second.bus_utilization;
-  std::printf("[hannibal] t=%6.1f/%.1f s  rtf %5.2fx  distance %6.3f m  bus %5.2f %%\n", sim, scenario_.duration_s,
-              wall > 0 ? sim / wall : 0.0, distance, 100.0 * util);
+  if (auto it = status_.find(hannibal_msg_NODE_BUS); it != status_.end())
+    util = it->second.bus_utilization;
+  std::printf("[hannibal] t=%6.1f/%.1f s  rtf %5.2fx  distance %6.3f m  bus %5.2f %%\n", sim,
+              scenario_.duration_s, wall > 0 ? sim / wall : 0.0, distance, 100.0 * util);
   std::fflush(stdout);
 }
 
@@ -215,13 +220,15 @@ void Run::loop() {
     }
     handle_status();
     double sim = 0;
-    if (auto it = status_.find(hannibal_msg_NODE_PHYSICS); it != status_.end()) sim = it->second.sim_time;
+    if (auto it = status_.find(hannibal_msg_NODE_PHYSICS); it != status_.end())
+      sim = it->second.sim_time;
     apply_faults(sim);
     for (const std::string& name : supervisor_->reap()) {
       const ChildRecord& r = supervisor_->records().at(name);
       spdlog::info("{} {}", name, r.events.back());
       if (name == "physics" && r.exit_code == 0 && physics_done_) continue;
-      if (!r.killed_by_fault) std::cout << "[hannibal] " << name << " " << r.events.back() << std::endl;
+      if (!r.killed_by_fault)
+        std::cout << "[hannibal] " << name << " " << r.events.back() << std::endl;
       if (r.spec.required) {
         if (!(physics_done_ && r.exit_code == 0)) {
           incomplete_reason_ = name + " " + r.events.back();
@@ -277,23 +284,26 @@ int Run::execute() {
     lease_ = std::make_unique<tp::DomainLease>(static_cast<std::uint64_t>(getpid()));
     domain_ = lease_->id();
   }
-  std::cout << "[hannibal] " << scenario_.name << ": run directory " << run_dir_.string() << ", DDS domain " << domain_
-            << std::endl;
+  std::cout << "[hannibal] " << scenario_.name << ": run directory " << run_dir_.string()
+            << ", DDS domain " << domain_ << std::endl;
 
   for (const scenario::Fault& f : scenario_.faults) {
     using A = scenario::FaultAction;
-    if (f.action == A::kill || f.action == A::restart || f.action == A::pause || f.action == A::resume) {
+    if (f.action == A::kill || f.action == A::restart || f.action == A::pause ||
+        f.action == A::resume) {
       faults_.push_back({f.t, f.action, f.target});
     }
   }
 
   participant_ = std::make_unique<tp::Participant>(domain_);
-  status_topic_ = std::make_unique<tp::Topic<hannibal_msg_Status>>(*participant_, hannibal::cluster::topics::status(), tp::qos::status());
-  status_reader_ = std::make_unique<tp::Reader<hannibal_msg_Status>>(*participant_, *status_topic_, tp::qos::status());
-  control_topic_ =
-      std::make_unique<tp::Topic<hannibal_msg_RunControl>>(*participant_, hannibal::cluster::topics::control(), tp::qos::control());
-  control_writer_ =
-      std::make_unique<tp::Writer<hannibal_msg_RunControl>>(*participant_, *control_topic_, tp::qos::control());
+  status_topic_ = std::make_unique<tp::Topic<hannibal_msg_Status>>(
+      *participant_, hannibal::cluster::topics::status(), tp::qos::status());
+  status_reader_ = std::make_unique<tp::Reader<hannibal_msg_Status>>(*participant_, *status_topic_,
+                                                                     tp::qos::status());
+  control_topic_ = std::make_unique<tp::Topic<hannibal_msg_RunControl>>(
+      *participant_, hannibal::cluster::topics::control(), tp::qos::control());
+  control_writer_ = std::make_unique<tp::Writer<hannibal_msg_RunControl>>(
+      *participant_, *control_topic_, tp::qos::control());
   stop_guard_ = std::make_unique<tp::GuardCondition>(*participant_);
   shutdown_->attach(stop_guard_->handle());
   waitset_ = std::make_unique<tp::WaitSet>(*participant_);
@@ -313,7 +323,8 @@ int Run::execute() {
     return kExitExpectationsFailed;
   }
   if (wait_ready()) {
-    std::cout << "[hannibal] all " << scenario::kProcessNames.size() << " processes ready; starting" << std::endl;
+    std::cout << "[hannibal] all " << scenario::kProcessNames.size() << " processes ready; starting"
+              << std::endl;
     hannibal_msg_RunControl start{};
     start.kind = hannibal_msg_CONTROL_START;
     control_writer_->write(start);

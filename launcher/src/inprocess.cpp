@@ -20,12 +20,15 @@ namespace ph = hannibal::physics;
 namespace md = hannibal::model;
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 // True if `node` comes back at t by a restart (fresh state) rather than a resume.
 bool restarted_at(const scenario::Scenario& s, md::NodeId node, double t, double tick_s) {
   for (const scenario::Fault& f : s.faults) {
-    if (f.action == scenario::FaultAction::restart && f.target == md::process_name(node) && std::abs(f.t - t) < tick_s) {
+    if (f.action == scenario::FaultAction::restart && f.target == md::process_name(node) &&
+        std::abs(f.t - t) < tick_s) {
       return true;
     }
   }
@@ -52,7 +55,8 @@ class DistributedControllers {
  public:
   explicit DistributedControllers(const ctl::ControllerParams& params) : body_(params) {
     for (int i = 0; i < md::kNumLegs; ++i) {
-      legs_[static_cast<std::size_t>(i)] = std::make_unique<ctl::LegNode>(params, std::string(md::kLegNames[static_cast<std::size_t>(i)]));
+      legs_[static_cast<std::size_t>(i)] = std::make_unique<ctl::LegNode>(
+          params, std::string(md::kLegNames[static_cast<std::size_t>(i)]));
     }
   }
   std::size_t afsm_count() const {
@@ -61,20 +65,24 @@ class DistributedControllers {
     return n;
   }
   void reset(md::NodeId node) {
-    if (node == md::kBodyNode) body_.reset();
-    else legs_[static_cast<std::size_t>(node - 1)]->reset();
+    if (node == md::kBodyNode)
+      body_.reset();
+    else
+      legs_[static_cast<std::size_t>(node - 1)]->reset();
   }
 
-  void step(std::uint32_t k, double t, const lockstep::NodeSet& expected, const scenario::TimelineStep& due,
-            ph::PhysicsStage& physics, bus::BusStage& bus) {
+  void step(std::uint32_t k, double t, const lockstep::NodeSet& expected,
+            const scenario::TimelineStep& due, ph::PhysicsStage& physics, bus::BusStage& bus) {
     for (std::size_t n = 0; n < md::kNodeCount; ++n) {
       if (!expected[n]) continue;
       const auto node = static_cast<md::NodeId>(n);
       const std::span<const md::BusFrame> inbox = bus.deliveries(node);
       if (node == md::kBodyNode) {
         const ph::BodySensors& b = physics.body_sensors();
-        const ctl::BodyCommandOut out = body_.step(t, {b.pitch, b.roll}, {due.stages, due.direction, due.turn}, inbox);
-        physics.accept_body({out.spine_target, out.spine_max_velocity, out.spine_max_force}, out.stages);
+        const ctl::BodyCommandOut out =
+            body_.step(t, {b.pitch, b.roll}, {due.stages, due.direction, due.turn}, inbox);
+        physics.accept_body({out.spine_target, out.spine_max_velocity, out.spine_max_force},
+                            out.stages);
       } else {
         const int leg = static_cast<int>(n) - 1;
         ctl::LegNode& l = *legs_[static_cast<std::size_t>(leg)];
@@ -104,21 +112,27 @@ class CentralisedController {
         net_(ctl::build_centralised(params, behavior::CrossHostWires::immediate)),
         ctx_(net_.make_context()),
         body_io_(net_) {
-    for (std::size_t i = 0; i < leg_io_.size(); ++i) leg_io_[i] = std::make_unique<ctl::LegIo>(net_, md::kLegNames[i]);
+    for (std::size_t i = 0; i < leg_io_.size(); ++i)
+      leg_io_[i] = std::make_unique<ctl::LegIo>(net_, md::kLegNames[i]);
   }
   std::size_t afsm_count() const { return net_.afsm_count(); }
 
   void step(double t, const scenario::TimelineStep& due, ph::PhysicsStage& physics) {
     std::size_t n = 0;
     const ph::BodySensors& b = physics.body_sensors();
-    for (const auto& in : body_io_.with_commands({b.pitch, b.roll}, due.stages, due.direction, due.turn)) sensors_[n++] = in;
+    for (const auto& in :
+         body_io_.with_commands({b.pitch, b.roll}, due.stages, due.direction, due.turn))
+      sensors_[n++] = in;
     for (std::size_t i = 0; i < leg_io_.size(); ++i) {
-      for (const auto& in : leg_io_[i]->sensors(readings(physics.leg_sensors(static_cast<int>(i))))) sensors_[n++] = in;
+      for (const auto& in : leg_io_[i]->sensors(readings(physics.leg_sensors(static_cast<int>(i)))))
+        sensors_[n++] = in;
     }
     const behavior::Duration dt = behavior::seconds(t) - ctx_.time();
-    net_.step(ctx_, dt.count() > 0 ? dt : behavior::Duration::zero(), {.bus = {}, .sensors = {sensors_.data(), n}});
+    net_.step(ctx_, dt.count() > 0 ? dt : behavior::Duration::zero(),
+              {.bus = {}, .sensors = {sensors_.data(), n}});
     const md::RobotModel& m = params_.model;
-    physics.accept_body({body_io_.spine_target(ctx_), m.spine.max_velocity, m.spine.max_force}, body_io_.stages(ctx_));
+    physics.accept_body({body_io_.spine_target(ctx_), m.spine.max_velocity, m.spine.max_force},
+                        body_io_.stages(ctx_));
     for (std::size_t i = 0; i < leg_io_.size(); ++i) {
       const ctl::LegTargets lt = leg_io_[i]->targets(ctx_);
       ph::LegCommand cmd;
@@ -128,7 +142,8 @@ class CentralisedController {
         cmd.max_velocity[j] = m.limits(j).max_velocity;
         cmd.max_force[j] = m.limits(j).max_force;
       }
-      physics.accept_leg(md::leg_node(static_cast<int>(i)), cmd, {.clock = lt.clock, .recovery = lt.recovery});
+      physics.accept_leg(md::leg_node(static_cast<int>(i)), cmd,
+                         {.clock = lt.clock, .recovery = lt.recovery});
     }
   }
 

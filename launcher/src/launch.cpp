@@ -21,8 +21,8 @@ int launch_in_process(const LaunchOptions& options, const scenario::Scenario& s)
   facts.scenario = &s;
   facts.run_dir = open_run_dir(options, s);
   const char* hosting = options.hosting == Hosting::distributed ? "distributed" : "centralised";
-  std::cout << "[hannibal] " << s.name << ": in-process (" << hosting << "), run directory " << facts.run_dir.string()
-            << std::endl;
+  std::cout << "[hannibal] " << s.name << ": in-process (" << hosting << "), run directory "
+            << facts.run_dir.string() << std::endl;
   const auto t0 = Clock::now();
   InProcessResult r;
   try {
@@ -35,8 +35,10 @@ int launch_in_process(const LaunchOptions& options, const scenario::Scenario& s)
   facts.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
   facts.afsm_count = {{"total", r.afsm_count}};
   return close_run_dir(options, facts, [&](nlohmann::json& summary) {
-    summary["in_process"] = {
-        {"hosting", hosting}, {"physics_s", r.physics_s}, {"controller_s", r.controller_s}, {"bus_s", r.bus_s}};
+    summary["in_process"] = {{"hosting", hosting},
+                             {"physics_s", r.physics_s},
+                             {"controller_s", r.controller_s},
+                             {"bus_s", r.bus_s}};
   });
 }
 
@@ -57,7 +59,8 @@ int launch(const LaunchOptions& options) {
     for (const auto& c : s.commands) {
       if (c.t > s.duration_s) {
         std::cerr << "hannibal launch: " << options.scenario_file.string() << ":" << c.line
-                  << ": key 'commands': t=" << c.t << " is after --duration " << s.duration_s << "\n";
+                  << ": key 'commands': t=" << c.t << " is after --duration " << s.duration_s
+                  << "\n";
         return kExitBadInput;
       }
     }
@@ -65,7 +68,8 @@ int launch(const LaunchOptions& options) {
   if (options.in_process) return launch_in_process(options, s);
   for (const char* program : {"physics_server", "bus_emulator", "body_process", "leg_process"}) {
     if (access((options.bin_dir / program).c_str(), X_OK) != 0) {
-      std::cerr << "hannibal launch: missing executable " << (options.bin_dir / program).string() << "\n";
+      std::cerr << "hannibal launch: missing executable " << (options.bin_dir / program).string()
+                << "\n";
       return kExitBadInput;
     }
   }

@@ -10,11 +10,14 @@
 namespace hannibal::launcher {
 
 namespace {
-std::string quote(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+std::string quote(const std::filesystem::path& p) {
+  return "'" + p.string() + "'";
+}
 
 void run_gnuplot(const std::filesystem::path& script) {
   const std::string cmd = "gnuplot " + quote(script) + " >/dev/null 2>&1";
-  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("gnuplot failed on " + script.string());
+  if (std::system(cmd.c_str()) != 0)
+    throw std::runtime_error("gnuplot failed on " + script.string());
 }
 }  // namespace
 
@@ -35,17 +38,19 @@ std::vector<std::filesystem::path> draw_report(const std::filesystem::path& run_
     const auto png = plots / "gait.png";
     gp << "set terminal pngcairo size 1200,500 font 'sans,10'\nset output " << quote(png) << "\n";
     gp << "set datafile separator ','\nset key off\nset xlabel 'sim time (s)'\n";
-    gp << "set title 'Gait diagram: high while the recovery phase is excited (cf. paper figs. 10-11)'\n";
+    gp << "set title 'Gait diagram: high while the recovery phase is excited (cf. paper figs. "
+          "10-11)'\n";
     gp << "set yrange [-0.5:" << static_cast<double>(order.size()) * 1.5 << "]\nset ytics (";
     for (std::size_t i = 0; i < order.size(); ++i) {
-      gp << (i ? ", " : "") << "'" << order[i] << "' " << static_cast<double>(order.size() - 1 - i) * 1.5 + 0.4;
+      gp << (i ? ", " : "") << "'" << order[i] << "' "
+         << static_cast<double>(order.size() - 1 - i) * 1.5 + 0.4;
     }
     gp << ")\nplot ";
     for (std::size_t i = 0; i < order.size(); ++i) {
       const std::size_t col = tel.index(order[i] + "_recovery") + 1;
       const double offset = static_cast<double>(order.size() - 1 - i) * 1.5;
-      gp << (i ? ", \\\n     " : "") << quote(run_dir / "telemetry.csv") << " using 1:($" << col << "*0.9+" << offset
-         << ") every ::1 with steps lw 1.5 lc rgb '#1f4e79'";
+      gp << (i ? ", \\\n     " : "") << quote(run_dir / "telemetry.csv") << " using 1:($" << col
+         << "*0.9+" << offset << ") every ::1 with steps lw 1.5 lc rgb '#1f4e79'";
     }
     gp << "\n";
     const auto script = plots / "gait.gp";
@@ -58,9 +63,11 @@ std::vector<std::filesystem::path> draw_report(const std::filesystem::path& run_
     std::ostringstream gp;
     const auto png = plots / "bus.png";
     gp << "set terminal pngcairo size 1200,400 font 'sans,10'\nset output " << quote(png) << "\n";
-    gp << "set datafile separator ','\nset key top left\nset xlabel 'sim time (s)'\nset ylabel 'bus utilisation'\n";
+    gp << "set datafile separator ','\nset key top left\nset xlabel 'sim time (s)'\nset ylabel "
+          "'bus utilisation'\n";
     gp << "set yrange [0:*]\nset title 'I2C bus utilisation per window'\n";
-    gp << "plot " << quote(bus_csv) << " using 1:2 every ::1 with steps lw 1.5 title 'utilisation'\n";
+    gp << "plot " << quote(bus_csv)
+       << " using 1:2 every ::1 with steps lw 1.5 title 'utilisation'\n";
     const auto script = plots / "bus.gp";
     std::ofstream(script) << gp.str();
     run_gnuplot(script);

@@ -33,35 +33,40 @@ void update_latest(const std::filesystem::path& run_dir) {
 void print_report(const nlohmann::json& summary, const RunFacts& facts,
                   const std::vector<std::filesystem::path>& plots) {
   std::printf("\n%-22s %s\n", "scenario", summary["scenario"].get<std::string>().c_str());
-  std::printf("%-22s %.2f s sim, %.2f s wall, %.2fx real time%s\n", "time", summary["sim_time_s"].get<double>(),
-              summary["wall_time_s"].get<double>(), summary["real_time_factor"].get<double>(),
-              facts.complete ? "" : "  (INCOMPLETE)");
+  std::printf("%-22s %.2f s sim, %.2f s wall, %.2fx real time%s\n", "time",
+              summary["sim_time_s"].get<double>(), summary["wall_time_s"].get<double>(),
+              summary["real_time_factor"].get<double>(), facts.complete ? "" : "  (INCOMPLETE)");
   if (summary.contains("in_process")) {
     const auto& ip = summary["in_process"];
     std::printf("%-22s %s: physics %.2f s, controllers %.2f s, bus %.2f s\n", "in-process",
                 ip["hosting"].get<std::string>().c_str(), ip["physics_s"].get<double>(),
                 ip["controller_s"].get<double>(), ip["bus_s"].get<double>());
   }
-  std::printf("%-22s %.3f m, heading %+.1f deg, %s\n", "distance", summary["distance_m"].get<double>(),
-              summary["heading_change_deg"].get<double>(), summary["fell"].get<bool>() ? "FELL" : "no fall");
-  std::printf("%-22s roll %.2f deg, pitch %.2f deg\n", "max tilt", summary["max_abs_roll_deg"].get<double>(),
+  std::printf("%-22s %.3f m, heading %+.1f deg, %s\n", "distance",
+              summary["distance_m"].get<double>(), summary["heading_change_deg"].get<double>(),
+              summary["fell"].get<bool>() ? "FELL" : "no fall");
+  std::printf("%-22s roll %.2f deg, pitch %.2f deg\n", "max tilt",
+              summary["max_abs_roll_deg"].get<double>(),
               summary["max_abs_pitch_deg"].get<double>());
   std::string duty;
   for (const std::string& leg : kLegs) {
     const auto& d = summary["duty_factor"][leg];
     char buf[32];
-    std::snprintf(buf, sizeof buf, " %s %.2f", leg.c_str(), d.is_number() ? d.get<double>() : std::nan(""));
+    std::snprintf(buf, sizeof buf, " %s %.2f", leg.c_str(),
+                  d.is_number() ? d.get<double>() : std::nan(""));
     duty += buf;
   }
   std::printf("%-22s%s\n", "duty factor", duty.c_str());
   const auto& bus = summary["bus"];
   std::printf("%-22s %.2f %% used, %s frames, %s dropped, %s NACKed\n", "bus",
-              100.0 * bus.value("utilization", 0.0), bus.value("frames", nlohmann::json(0)).dump().c_str(),
-              bus.value("dropped", nlohmann::json(0)).dump().c_str(), bus.value("nacked", nlohmann::json(0)).dump().c_str());
+              100.0 * bus.value("utilization", 0.0),
+              bus.value("frames", nlohmann::json(0)).dump().c_str(),
+              bus.value("dropped", nlohmann::json(0)).dump().c_str(),
+              bus.value("nacked", nlohmann::json(0)).dump().c_str());
   std::printf("%-22s %s\n", "deadline misses", summary["deadline_misses"].dump().c_str());
   for (const auto& c : summary["checks"]) {
-    std::printf("  [%s] %-20s %s\n", c["passed"].get<bool>() ? "pass" : "FAIL", c["name"].get<std::string>().c_str(),
-                c["detail"].get<std::string>().c_str());
+    std::printf("  [%s] %-20s %s\n", c["passed"].get<bool>() ? "pass" : "FAIL",
+                c["name"].get<std::string>().c_str(), c["detail"].get<std::string>().c_str());
   }
   std::printf("%-22s %s\n", "verdict", summary["passed"].get<bool>() ? "PASSED" : "FAILED");
   std::printf("%-22s %s\n", "run directory", facts.run_dir.string().c_str());
@@ -78,7 +83,8 @@ std::filesystem::path open_run_dir(const LaunchOptions& o, const scenario::Scena
   } else {
     const std::filesystem::path base = std::filesystem::path("runs") / (s.name + "-" + timestamp());
     dir = base;
-    for (int i = 2; std::filesystem::exists(dir); ++i) dir = base.string() + "-" + std::to_string(i);
+    for (int i = 2; std::filesystem::exists(dir); ++i)
+      dir = base.string() + "-" + std::to_string(i);
   }
   std::filesystem::create_directories(dir / "logs");
   dir = std::filesystem::absolute(dir);

@@ -23,7 +23,9 @@ double json_number(const nlohmann::json& j) {
 }
 
 // NaN is not JSON; report unknowns as null.
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json number_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 
 // The steady part of the initial gait: from two periods after the start to the first
 // command that changes the gait (or the end), in whole periods.
@@ -45,7 +47,8 @@ std::pair<double, double> steady_window(const scenario::Scenario& s, double sim_
 
 }  // namespace
 
-nlohmann::json evaluate_checks(const scenario::Scenario& s, const nlohmann::json& summary, const Table* telemetry) {
+nlohmann::json evaluate_checks(const scenario::Scenario& s, const nlohmann::json& summary,
+                               const Table* telemetry) {
   nlohmann::json checks = nlohmann::json::array();
   auto add = [&](const std::string& name, bool passed, const std::string& detail) {
     checks.push_back({{"name", name}, {"passed", passed}, {"detail", detail}});
@@ -62,34 +65,42 @@ nlohmann::json evaluate_checks(const scenario::Scenario& s, const nlohmann::json
   const double distance = json_number(summary["distance_m"]);
   const scenario::Expect& e = s.expect;
   if (e.min_distance_m) {
-    add("min_distance_m", distance >= *e.min_distance_m, "distance " + fmt(distance) + " m >= " + fmt(*e.min_distance_m));
+    add("min_distance_m", distance >= *e.min_distance_m,
+        "distance " + fmt(distance) + " m >= " + fmt(*e.min_distance_m));
   }
   if (e.max_distance_m) {
-    add("max_distance_m", distance <= *e.max_distance_m, "distance " + fmt(distance) + " m <= " + fmt(*e.max_distance_m));
+    add("max_distance_m", distance <= *e.max_distance_m,
+        "distance " + fmt(distance) + " m <= " + fmt(*e.max_distance_m));
   }
   if (e.no_fall) {
     const bool fell = summary.value("fell", true);
     add("no_fall", !fell,
-        std::string(fell ? "fell" : "did not fall") + " (max |roll| " + fmt(json_number(summary["max_abs_roll_deg"])) +
-            " deg, max |pitch| " + fmt(json_number(summary["max_abs_pitch_deg"])) + " deg)");
+        std::string(fell ? "fell" : "did not fall") + " (max |roll| " +
+            fmt(json_number(summary["max_abs_roll_deg"])) + " deg, max |pitch| " +
+            fmt(json_number(summary["max_abs_pitch_deg"])) + " deg)");
   }
   if (e.max_abs_roll_deg) {
     const double v = json_number(summary["max_abs_roll_deg"]);
-    add("max_abs_roll_deg", v <= *e.max_abs_roll_deg, fmt(v) + " deg <= " + fmt(*e.max_abs_roll_deg));
+    add("max_abs_roll_deg", v <= *e.max_abs_roll_deg,
+        fmt(v) + " deg <= " + fmt(*e.max_abs_roll_deg));
   }
   if (e.max_abs_pitch_deg) {
     const double v = json_number(summary["max_abs_pitch_deg"]);
-    add("max_abs_pitch_deg", v <= *e.max_abs_pitch_deg, fmt(v) + " deg <= " + fmt(*e.max_abs_pitch_deg));
+    add("max_abs_pitch_deg", v <= *e.max_abs_pitch_deg,
+        fmt(v) + " deg <= " + fmt(*e.max_abs_pitch_deg));
   }
   if (e.min_heading_change_deg) {
     const double v = json_number(summary["heading_change_deg"]);
     const double want = *e.min_heading_change_deg;
     const bool ok = want >= 0 ? v >= want : v <= want;
-    add("min_heading_change_deg", ok, "heading change " + fmt(v) + " deg, wanted " + (want >= 0 ? ">= " : "<= ") + fmt(want));
+    add("min_heading_change_deg", ok,
+        "heading change " + fmt(v) + " deg, wanted " + (want >= 0 ? ">= " : "<= ") + fmt(want));
   }
   if (e.max_bus_utilization) {
-    const double v = summary.contains("bus") ? json_number(summary["bus"]["utilization"]) : std::nan("");
-    add("max_bus_utilization", v <= *e.max_bus_utilization, "utilisation " + fmt(v) + " <= " + fmt(*e.max_bus_utilization));
+    const double v =
+        summary.contains("bus") ? json_number(summary["bus"]["utilization"]) : std::nan("");
+    add("max_bus_utilization", v <= *e.max_bus_utilization,
+        "utilisation " + fmt(v) + " <= " + fmt(*e.max_bus_utilization));
   }
   if (e.duty_factor_tolerance) {
     const int m = scenario::stages_per_period(s.gait);
@@ -168,8 +179,12 @@ nlohmann::json build_summary(const RunFacts& f) {
   // Bus statistics, written by the bus process at exit.
   nlohmann::json bus = read_json(f.run_dir / "bus_stats.json");
   if (!bus.is_object()) {
-    bus = {{"utilization", 0.0}, {"frames", 0}, {"dropped", 0}, {"nacked", 0},
-           {"latency_us", {{"p50", nullptr}, {"p99", nullptr}, {"max", nullptr}}}, {"missing", true}};
+    bus = {{"utilization", 0.0},
+           {"frames", 0},
+           {"dropped", 0},
+           {"nacked", 0},
+           {"latency_us", {{"p50", nullptr}, {"p99", nullptr}, {"max", nullptr}}},
+           {"missing", true}};
   }
   j["bus"] = bus;
 
@@ -181,12 +196,13 @@ nlohmann::json build_summary(const RunFacts& f) {
   if (f.supervisor != nullptr) {
     for (const std::string& name : f.supervisor->order()) {
       const ChildRecord& r = f.supervisor->records().at(name);
-      processes.push_back({{"name", name},
-                           {"exit_code", r.running ? nlohmann::json(nullptr) : nlohmann::json(r.exit_code)},
-                           {"signal", r.term_signal},
-                           {"restarts", r.restarts},
-                           {"killed_by_fault", r.killed_by_fault},
-                           {"events", r.events}});
+      processes.push_back(
+          {{"name", name},
+           {"exit_code", r.running ? nlohmann::json(nullptr) : nlohmann::json(r.exit_code)},
+           {"signal", r.term_signal},
+           {"restarts", r.restarts},
+           {"killed_by_fault", r.killed_by_fault},
+           {"events", r.events}});
     }
   }
   j["processes"] = processes;

@@ -56,7 +56,8 @@ pid_t Supervisor::restart(const std::string& name, const std::vector<std::string
   ChildSpec spec = it->second.spec;
   spec.args.insert(spec.args.end(), extra_args.begin(), extra_args.end());
   const pid_t pid = start(spec);
-  it->second.spec.args.resize(it->second.spec.args.size() - extra_args.size());  // keep the base spec
+  it->second.spec.args.resize(it->second.spec.args.size() -
+                              extra_args.size());  // keep the base spec
   ++it->second.restarts;
   return pid;
 }
@@ -65,7 +66,8 @@ bool Supervisor::signal(const std::string& name, int signo, const std::string& w
   auto it = records_.find(name);
   if (it == records_.end() || !it->second.running) return false;
   if (::kill(-it->second.pid, signo) != 0) ::kill(it->second.pid, signo);
-  it->second.events.push_back("sent signal " + std::to_string(signo) + (why.empty() ? "" : " (" + why + ")"));
+  it->second.events.push_back("sent signal " + std::to_string(signo) +
+                              (why.empty() ? "" : " (" + why + ")"));
   if (signo == SIGKILL && !why.empty()) it->second.killed_by_fault = true;
   return true;
 }
@@ -79,8 +81,9 @@ std::vector<std::string> Supervisor::reap() {
     rec.running = false;
     rec.exit_code = status->code();
     rec.term_signal = status->term_signal;
-    rec.events.push_back(status->term_signal != 0 ? "killed by signal " + std::to_string(status->term_signal)
-                                                  : "exited with code " + std::to_string(status->exit_code));
+    rec.events.push_back(status->term_signal != 0
+                             ? "killed by signal " + std::to_string(status->term_signal)
+                             : "exited with code " + std::to_string(status->exit_code));
     // Anything the child left in its group goes with it.
     ::kill(-rec.pid, SIGKILL);
     exited.push_back(name);

@@ -22,7 +22,8 @@ Attendance::Roll Attendance::begin(double t) {
   return roll;
 }
 
-std::uint64_t Attendance::settle(const NodeSet& arrived, const NodeSet& missing, std::uint32_t tick, double t) {
+std::uint64_t Attendance::settle(const NodeSet& arrived, const NodeSet& missing, std::uint32_t tick,
+                                 double t) {
   std::uint64_t misses = 0;
   for (std::size_t n = 0; n < model::kNodeCount; ++n) {
     if (arrived[n]) deadline_absent_.reset(n);

@@ -1,8 +1,8 @@
 #include "hannibal/lockstep/server.hpp"
 
-#include <spdlog/spdlog.h>
-
 #include <cmath>
+
+#include <spdlog/spdlog.h>
 
 namespace hannibal::lockstep {
 
@@ -26,7 +26,8 @@ LockstepServer::LockstepServer(const scenario::Scenario& s, Stage& stage)
 
 void LockstepServer::add_fault(const scenario::Fault& fault) {
   if (!stage_.owns(fault)) return;
-  spdlog::info("run-time {} fault for {} at t={:.3f} received", scenario::to_string(fault.action), fault.target, fault.t);
+  spdlog::info("run-time {} fault for {} at t={:.3f} received", scenario::to_string(fault.action),
+               fault.target, fault.t);
   runtime_.push_back(fault);
 }
 
@@ -34,7 +35,8 @@ void LockstepServer::apply_due(double t) {
   while (next_scheduled_ < scheduled_.size() && scheduled_[next_scheduled_].t <= t + kTimeEps) {
     const scenario::Fault& f = scheduled_[next_scheduled_++];
     const bool ok = stage_.apply(f);
-    spdlog::info("t={:.3f}: {} fault on {} {}", t, scenario::to_string(f.action), f.target, ok ? "applied" : "NOT applied");
+    spdlog::info("t={:.3f}: {} fault on {} {}", t, scenario::to_string(f.action), f.target,
+                 ok ? "applied" : "NOT applied");
   }
   for (auto it = runtime_.begin(); it != runtime_.end();) {
     if (it->t > t + kTimeEps) {
@@ -42,8 +44,8 @@ void LockstepServer::apply_due(double t) {
       continue;
     }
     const bool ok = stage_.apply(*it);
-    spdlog::info("t={:.3f}: run-time {} fault on {} {}", t, scenario::to_string(it->action), it->target,
-                 ok ? "applied" : "NOT applied");
+    spdlog::info("t={:.3f}: run-time {} fault on {} {}", t, scenario::to_string(it->action),
+                 it->target, ok ? "applied" : "NOT applied");
     it = runtime_.erase(it);
   }
 }
@@ -57,7 +59,8 @@ Attendance::Roll LockstepServer::begin_tick(std::uint32_t k) {
   return roll;
 }
 
-void LockstepServer::end_tick(std::uint32_t k, const NodeSet& arrived, const NodeSet& missing, bool realtime) {
+void LockstepServer::end_tick(std::uint32_t k, const NodeSet& arrived, const NodeSet& missing,
+                              bool realtime) {
   const double t = t_of(k);
   if (realtime) {
     // Realtime has no barrier: a late node is counted, and absent for this tick only.
@@ -75,7 +78,8 @@ bool LockstepServer::poll(ServerPort& port) {
   return stopped_;
 }
 
-LockstepServer::Wait LockstepServer::wait_for_barrier(ServerPort& port, std::uint32_t k, const NodeSet& rejoining) {
+LockstepServer::Wait LockstepServer::wait_for_barrier(ServerPort& port, std::uint32_t k,
+                                                      const NodeSet& rejoining) {
   const auto started = Clock::now();
   auto last_resend = started;
   port.receive(k, barrier_, false);
@@ -87,7 +91,8 @@ LockstepServer::Wait LockstepServer::wait_for_barrier(ServerPort& port, std::uin
     const auto now = Clock::now();
     const NodeSet missing = barrier_.missing();
     const bool only_rejoiners = (missing & ~rejoining).none();
-    if (now - started > (only_rejoiners ? limits_.rejoin_deadline : limits_.deadline)) return Wait::timed_out;
+    if (now - started > (only_rejoiners ? limits_.rejoin_deadline : limits_.deadline))
+      return Wait::timed_out;
     if (now - last_resend > limits_.resend_every) {
       port.send(k, missing);  // a rejoining node may have missed the first copy
       last_resend = now;
@@ -121,8 +126,9 @@ bool LockstepServer::run_realtime(ServerPort& port) {
     if (poll(port)) return false;
     begin_tick(k);
     port.send(k, NodeSet().set());
-    const auto tick_end = wall_start + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(t_of(k + 1) / realtime_factor_));
+    const auto tick_end =
+        wall_start + std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(t_of(k + 1) / realtime_factor_));
     for (auto now = Clock::now(); now < tick_end; now = Clock::now()) {
       port.wait(std::chrono::duration_cast<std::chrono::microseconds>(tick_end - now));
       if (poll(port)) return false;

@@ -16,11 +16,13 @@ std::optional<int> leg_from_name(std::string_view name) noexcept {
 
 namespace {
 
-bool positive(double v) { return std::isfinite(v) && v > 0.0; }
+bool positive(double v) {
+  return std::isfinite(v) && v > 0.0;
+}
 
 bool good_limits(const JointLimits& l) {
-  return std::isfinite(l.min) && std::isfinite(l.max) && l.min < l.max && positive(l.max_velocity) &&
-         positive(l.max_force);
+  return std::isfinite(l.min) && std::isfinite(l.max) && l.min < l.max &&
+         positive(l.max_velocity) && positive(l.max_force);
 }
 
 }  // namespace
@@ -52,7 +54,8 @@ std::string validate(const RobotModel& m) {
            good_limits(m.spine),
        "joint limits must be ordered with positive velocity and force limits");
   need(m.extension.min > 0.0, "extension.min must be positive");
-  need(positive(m.ankle_stiffness) && positive(m.ankle_travel), "ankle parameters must be positive");
+  need(positive(m.ankle_stiffness) && positive(m.ankle_travel),
+       "ankle parameters must be positive");
   need(positive(m.gravity), "gravity must be positive");
   if (why.tellp() == 0) {
     // The whole nominal stride, standing and lifted, must be reachable.

@@ -31,8 +31,8 @@ double cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-Result run(bool walk, const std::vector<hannibal::scenario::TerrainFeature>& terrain, double seconds,
-           int iterations) {
+Result run(bool walk, const std::vector<hannibal::scenario::TerrainFeature>& terrain,
+           double seconds, int iterations) {
   const hannibal::model::RobotModel& m = hannibal::model::kHannibal;
   hannibal::scenario::PhysicsConfig cfg;
   cfg.solver_iterations = iterations;
@@ -45,14 +45,16 @@ Result run(bool walk, const std::vector<hannibal::scenario::TerrainFeature>& ter
   for (long k = 0; k < ticks; ++k) {
     if (walk) {
       const auto cmds = gait.commands(w.sim_time());
-      for (int leg = 0; leg < hannibal::model::kNumLegs; ++leg) w.set_leg_command(leg, cmds[static_cast<std::size_t>(leg)]);
+      for (int leg = 0; leg < hannibal::model::kNumLegs; ++leg)
+        w.set_leg_command(leg, cmds[static_cast<std::size_t>(leg)]);
     }
     w.step_tick(kTick);
     for (int leg = 0; leg < hannibal::model::kNumLegs; ++leg) (void)w.leg_sensors(leg);
     (void)w.body_sensors();
     (void)w.telemetry();
   }
-  const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  const double us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   const double cpu_us = 1e6 * (cpu_seconds() - c0);
   const auto steps = static_cast<double>(w.physics_steps());
   return {us / static_cast<double>(ticks), us / steps, cpu_us / steps, w.telemetry().x};
@@ -72,10 +74,10 @@ int main(int argc, char** argv) {
   rocks.max_height = 0.02;
   const std::vector<hannibal::scenario::TerrainFeature> flat;
   const std::vector<hannibal::scenario::TerrainFeature> rocky{rocks};
-  std::printf("bench_physics: %.1f sim s per case, 10 ms tick, 1 ms step, %d solver iterations\n", seconds,
-              iterations);
-  std::printf("%-22s %10s %10s %14s %10s %12s\n", "case", "us/tick", "us/step", "cpu_us/step", "x_end_m",
-              "realtime_x");
+  std::printf("bench_physics: %.1f sim s per case, 10 ms tick, 1 ms step, %d solver iterations\n",
+              seconds, iterations);
+  std::printf("%-22s %10s %10s %14s %10s %12s\n", "case", "us/tick", "us/step", "cpu_us/step",
+              "x_end_m", "realtime_x");
   struct Case {
     const char* name;
     bool walk;

@@ -36,7 +36,8 @@ class PaddedSphere : public btSphereShape {
 class ServoMotor : public btMultiBodyConstraint {
  public:
   ServoMotor(btMultiBody* body, int link, btScalar max_impulse)
-      : btMultiBodyConstraint(body, nullptr, link, -1, 1, true, MULTIBODY_CONSTRAINT_1DOF_JOINT_MOTOR) {
+      : btMultiBodyConstraint(body, nullptr, link, -1, 1, true,
+                              MULTIBODY_CONSTRAINT_1DOF_JOINT_MOTOR) {
     m_maxAppliedImpulse = max_impulse;
   }
 
@@ -77,7 +78,8 @@ class ServoMotor : public btMultiBodyConstraint {
     row.m_angularComponentA.setZero();
     row.m_angularComponentB.setZero();
     const btScalar q = m_bodyA->getJointPos(m_linkA);
-    const btScalar rhs = btClamped(kp_ * (setpoint_ - q) / info.m_timeStep, -max_velocity_, max_velocity_);
+    const btScalar rhs =
+        btClamped(kp_ * (setpoint_ - q) / info.m_timeStep, -max_velocity_, max_velocity_);
     const btVector3 zero(0, 0, 0);
     fillMultiBodyConstraint(row, data, jacobianA(0), nullptr, zero, zero, zero, zero, 0.0, info,
                             -m_maxAppliedImpulse, m_maxAppliedImpulse, false, 1, false, rhs);

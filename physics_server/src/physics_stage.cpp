@@ -1,10 +1,9 @@
 #include "hannibal/physics_server/physics_stage.hpp"
 
-#include <spdlog/spdlog.h>
-
 #include <fstream>
 
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 namespace hannibal::physics {
 
@@ -30,9 +29,11 @@ bool PhysicsStage::apply(const scenario::Fault& f) noexcept {
   }
 }
 
-void PhysicsStage::begin_tick(std::uint32_t k, double /*t*/, const lockstep::NodeSet& /*expected*/) noexcept {
+void PhysicsStage::begin_tick(std::uint32_t k, double /*t*/,
+                              const lockstep::NodeSet& /*expected*/) noexcept {
   tick_ = k;
-  for (int leg = 0; leg < model::kNumLegs; ++leg) leg_sensors_[static_cast<std::size_t>(leg)] = world_.leg_sensors(leg);
+  for (int leg = 0; leg < model::kNumLegs; ++leg)
+    leg_sensors_[static_cast<std::size_t>(leg)] = world_.leg_sensors(leg);
   body_sensors_ = world_.body_sensors();
 }
 
@@ -42,7 +43,8 @@ void PhysicsStage::log_rejected(std::uint32_t k, std::string_view who, CommandSt
   }
 }
 
-CommandStatus PhysicsStage::accept_leg(model::NodeId node, const LegCommand& cmd, const LegReport& report) noexcept {
+CommandStatus PhysicsStage::accept_leg(model::NodeId node, const LegCommand& cmd,
+                                       const LegReport& report) noexcept {
   const auto leg = model::leg_index(node);
   if (!leg) return CommandStatus::bad_node;
   const CommandStatus st = world_.set_leg_command(*leg, cmd);
@@ -59,8 +61,10 @@ CommandStatus PhysicsStage::accept_body(const BodyCommand& cmd, int stages_per_p
   return st;
 }
 
-void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeSet& present, bool last) noexcept {
-  for (std::size_t n = 0; n < model::kNodeCount; ++n) world_.set_node_absent(static_cast<model::NodeId>(n), !present[n]);
+void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeSet& present,
+                            bool last) noexcept {
+  for (std::size_t n = 0; n < model::kNodeCount; ++n)
+    world_.set_node_absent(static_cast<model::NodeId>(n), !present[n]);
   const Telemetry tel = world_.telemetry();
   controllers_.present_mask = static_cast<unsigned>(present.to_ulong());
   if (telemetry_) telemetry_->write(t, tel, controllers_);
@@ -68,7 +72,8 @@ void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeS
   if (!last) world_.step_tick(tick_s_);
 }
 
-void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_misses, std::string_view hosting) {
+void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_misses,
+                          std::string_view hosting) {
   telemetry_.reset();
   if (run_dir_.empty()) return;
   nlohmann::json stats = {{"complete", complete},

@@ -26,7 +26,8 @@ double ScriptedTripod::phase(int leg, double t) const {
 }
 
 model::LegJoints ScriptedTripod::joints(int leg, double t) const {
-  const double ramp = p_.ramp_periods > 0.0 ? std::clamp(t / (p_.ramp_periods * p_.period_s), 0.0, 1.0) : 1.0;
+  const double ramp =
+      p_.ramp_periods > 0.0 ? std::clamp(t / (p_.ramp_periods * p_.period_s), 0.0, 1.0) : 1.0;
   const double stride = p_.stride * ramp * p_.direction;
   const double lift = p_.step_height * ramp;
   const double ph = phase(leg, t);

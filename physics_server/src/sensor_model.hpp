@@ -37,16 +37,19 @@ class SensorModel {
  public:
   // Draws the per-sensor biases (when `noise_on`) from the sensors' own generator, seeded
   // from the world seed.
-  SensorModel(const model::RobotModel& m, bool noise_on, const SensorNoise& noise, std::uint64_t world_seed);
+  SensorModel(const model::RobotModel& m, bool noise_on, const SensorNoise& noise,
+              std::uint64_t world_seed);
 
   // The frames of one tick.
-  void sample(const std::array<LegReading, model::kNumLegs>& legs, const BodyReading& body) noexcept;
+  void sample(const std::array<LegReading, model::kNumLegs>& legs,
+              const BodyReading& body) noexcept;
   const LegSensors& leg(int leg) const noexcept { return legs_[static_cast<std::size_t>(leg)]; }
   const BodySensors& body() const noexcept { return body_; }
 
   // World::set_sensor_fault: false (and nothing changes) for a bad node, a channel the
   // node lacks, a non-finite bias or noise sigma, or an infinite stuck value.
-  bool set_fault(int node, SensorChannel channel, scenario::SensorFaultKind kind, double value) noexcept;
+  bool set_fault(int node, SensorChannel channel, scenario::SensorFaultKind kind,
+                 double value) noexcept;
 
  private:
   // SensorChannel values before `all`: the channels that exist (on some node).

@@ -42,7 +42,8 @@ void SensorModel::draw_biases() {
   };
   for (int node = 0; node < model::kNumLegs; ++node) {
     for (std::size_t j = 0; j < 3; ++j) {
-      bias(node, SensorChannel::joint_angle)[j] = draw(j == 2 ? n.extension.bias_sigma : n.joint_angle.bias_sigma);
+      bias(node, SensorChannel::joint_angle)[j] =
+          draw(j == 2 ? n.extension.bias_sigma : n.joint_angle.bias_sigma);
       bias(node, SensorChannel::joint_velocity)[j] =
           draw(j == 2 ? n.extension_velocity.bias_sigma : n.joint_velocity.bias_sigma);
     }
@@ -56,8 +57,8 @@ void SensorModel::draw_biases() {
   bias(kBodySlot, SensorChannel::spine)[1] = draw(n.spine.bias_sigma);
 }
 
-double SensorModel::read(int node, SensorChannel channel, std::size_t k, double raw, const NoiseSpec& spec,
-                         double lsb) noexcept {
+double SensorModel::read(int node, SensorChannel channel, std::size_t k, double raw,
+                         const NoiseSpec& spec, double lsb) noexcept {
   double v = raw;
   if (noise_on_) {
     v += bias_[static_cast<std::size_t>(node)][static_cast<std::size_t>(channel)][k];
@@ -74,34 +75,39 @@ double SensorModel::read(int node, SensorChannel channel, std::size_t k, double 
   return quantize(v, lsb);
 }
 
-void SensorModel::sample(const std::array<LegReading, model::kNumLegs>& legs, const BodyReading& body) noexcept {
+void SensorModel::sample(const std::array<LegReading, model::kNumLegs>& legs,
+                         const BodyReading& body) noexcept {
   const SensorNoise& n = noise_;
   for (int leg = 0; leg < model::kNumLegs; ++leg) {
     const auto li = static_cast<std::size_t>(leg);
     const LegReading& r = legs[li];
     LegSensors& out = legs_[li];
     for (std::size_t j = 0; j < 3; ++j) {
-      out.angle[j] = read(leg, SensorChannel::joint_angle, j, r.angle[j], j == 2 ? n.extension : n.joint_angle,
-                          joint_angle_lsb(j));
-      out.velocity[j] = read(leg, SensorChannel::joint_velocity, j, r.velocity[j],
-                             j == 2 ? n.extension_velocity : n.joint_velocity, joint_velocity_lsb(j));
+      out.angle[j] = read(leg, SensorChannel::joint_angle, j, r.angle[j],
+                          j == 2 ? n.extension : n.joint_angle, joint_angle_lsb(j));
+      out.velocity[j] =
+          read(leg, SensorChannel::joint_velocity, j, r.velocity[j],
+               j == 2 ? n.extension_velocity : n.joint_velocity, joint_velocity_lsb(j));
     }
     out.load = read(leg, SensorChannel::load, 0, r.load, n.load, scale::kForce);
-    out.horizontal_force = read(leg, SensorChannel::horizontal_force, 0, r.horizontal_force, n.horizontal_force,
-                                scale::kForce);
+    out.horizontal_force = read(leg, SensorChannel::horizontal_force, 0, r.horizontal_force,
+                                n.horizontal_force, scale::kForce);
     // The ankle pad is a spring: compression = normal load / stiffness, up to its travel.
     const double ankle = std::clamp(r.foot_normal / ankle_stiffness_, 0.0, ankle_travel_);
     out.ankle = read(leg, SensorChannel::ankle, 0, ankle, n.ankle, scale::kAnkle);
     out.contact = r.touching;
   }
-  body_.pitch = read(kBodySlot, SensorChannel::inclinometer, 0, body.pitch, n.inclinometer, scale::kAngle);
-  body_.roll = read(kBodySlot, SensorChannel::inclinometer, 1, body.roll, n.inclinometer, scale::kAngle);
+  body_.pitch =
+      read(kBodySlot, SensorChannel::inclinometer, 0, body.pitch, n.inclinometer, scale::kAngle);
+  body_.roll =
+      read(kBodySlot, SensorChannel::inclinometer, 1, body.roll, n.inclinometer, scale::kAngle);
   body_.spine = read(kBodySlot, SensorChannel::spine, 0, body.spine, n.spine, scale::kAngle);
-  body_.spine_velocity =
-      read(kBodySlot, SensorChannel::spine, 1, body.spine_velocity, n.spine, scale::kAngularVelocity);
+  body_.spine_velocity = read(kBodySlot, SensorChannel::spine, 1, body.spine_velocity, n.spine,
+                              scale::kAngularVelocity);
 }
 
-SensorModel::ChannelValues SensorModel::current_reading(int node, SensorChannel channel) const noexcept {
+SensorModel::ChannelValues SensorModel::current_reading(int node,
+                                                        SensorChannel channel) const noexcept {
   if (node == kBodySlot) {
     if (channel == SensorChannel::inclinometer) return {body_.pitch, body_.roll, 0.0};
     return {body_.spine, body_.spine_velocity, 0.0};
@@ -109,16 +115,19 @@ SensorModel::ChannelValues SensorModel::current_reading(int node, SensorChannel 
   const LegSensors& s = legs_[static_cast<std::size_t>(node)];
   switch (channel) {
     case SensorChannel::joint_angle: return {s.angle.lift, s.angle.swing, s.angle.extension};
-    case SensorChannel::joint_velocity: return {s.velocity.lift, s.velocity.swing, s.velocity.extension};
+    case SensorChannel::joint_velocity:
+      return {s.velocity.lift, s.velocity.swing, s.velocity.extension};
     case SensorChannel::load: return {s.load, 0.0, 0.0};
     case SensorChannel::horizontal_force: return {s.horizontal_force, 0.0, 0.0};
     default: return {s.ankle, 0.0, 0.0};
   }
 }
 
-bool SensorModel::set_fault(int node, SensorChannel channel, SensorFaultKind kind, double value) noexcept {
+bool SensorModel::set_fault(int node, SensorChannel channel, SensorFaultKind kind,
+                            double value) noexcept {
   if (!channel_on_node(channel, node)) return false;
-  if ((kind == SensorFaultKind::bias || kind == SensorFaultKind::noise) && !std::isfinite(value)) return false;
+  if ((kind == SensorFaultKind::bias || kind == SensorFaultKind::noise) && !std::isfinite(value))
+    return false;
   if (kind == SensorFaultKind::stuck && std::isinf(value)) return false;
   for (std::size_t ch = 0; ch < kNumChannels; ++ch) {
     const auto c = static_cast<SensorChannel>(ch);

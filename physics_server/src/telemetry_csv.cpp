@@ -5,13 +5,19 @@
 
 namespace hannibal::physics {
 
-TelemetryCsv::TelemetryCsv(const std::filesystem::path& path) : file_(std::fopen(path.c_str(), "w")) {
+TelemetryCsv::TelemetryCsv(const std::filesystem::path& path)
+    : file_(std::fopen(path.c_str(), "w")) {
   if (file_ == nullptr) throw std::runtime_error("cannot write " + path.string());
   std::string header = "t,x,y,z,roll,pitch,yaw";
   for (std::string_view leg : model::kLegNames) {
     const std::string l(leg);
-    header.append(",").append(l).append("_phase,").append(l).append("_recovery,").append(l).append(
-        "_contact");
+    header.append(",")
+        .append(l)
+        .append("_phase,")
+        .append(l)
+        .append("_recovery,")
+        .append(l)
+        .append("_contact");
   }
   header += ",M,present_mask\n";
   std::fputs(header.c_str(), file_);
@@ -22,14 +28,18 @@ TelemetryCsv::~TelemetryCsv() {
 }
 
 void TelemetryCsv::write(double t, const Telemetry& tel, const ControllerState& c) noexcept {
-  std::fprintf(file_, "%.3f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", t, tel.x, tel.y, tel.z, tel.roll, tel.pitch, tel.yaw);
+  std::fprintf(file_, "%.3f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", t, tel.x, tel.y, tel.z, tel.roll,
+               tel.pitch, tel.yaw);
   for (std::size_t leg = 0; leg < model::kNumLegs; ++leg) {
-    std::fprintf(file_, ",%d,%d,%d", c.clock[leg], c.recovery[leg] ? 1 : 0, tel.contact[leg] ? 1 : 0);
+    std::fprintf(file_, ",%d,%d,%d", c.clock[leg], c.recovery[leg] ? 1 : 0,
+                 tel.contact[leg] ? 1 : 0);
   }
   std::fprintf(file_, ",%d,%u\n", c.stages, c.present_mask);
   if (++rows_ % 100 == 0) std::fflush(file_);
 }
 
-void TelemetryCsv::flush() noexcept { std::fflush(file_); }
+void TelemetryCsv::flush() noexcept {
+  std::fflush(file_);
+}
 
 }  // namespace hannibal::physics

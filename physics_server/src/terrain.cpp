@@ -109,16 +109,23 @@ Terrain::Terrain(const std::vector<TerrainFeature>& features, std::uint64_t seed
   std::vector<double> xs{min_x_, max_x_};
   for (const auto& f : features) {
     switch (f.type) {
-      case TerrainType::gap: xs.push_back(f.x); xs.push_back(f.x + f.width); break;
+      case TerrainType::gap:
+        xs.push_back(f.x);
+        xs.push_back(f.x + f.width);
+        break;
       case TerrainType::cliff: xs.push_back(f.x); break;
-      case TerrainType::slope: xs.push_back(f.x); xs.push_back(f.x + f.length); break;
+      case TerrainType::slope:
+        xs.push_back(f.x);
+        xs.push_back(f.x + f.length);
+        break;
       default: break;
     }
   }
   std::sort(xs.begin(), xs.end());
   xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
-  xs.erase(std::remove_if(xs.begin(), xs.end(), [this](double x) { return x < min_x_ || x > max_x_; }),
-           xs.end());
+  xs.erase(
+      std::remove_if(xs.begin(), xs.end(), [this](double x) { return x < min_x_ || x > max_x_; }),
+      xs.end());
   const double thickness = 1.0 + max_depth;
   for (std::size_t i = 0; i + 1 < xs.size(); ++i) {
     const double x0 = xs[i];
@@ -133,7 +140,8 @@ Terrain::Terrain(const std::vector<TerrainFeature>& features, std::uint64_t seed
     const double nx = -std::sin(pitch);
     const double nz = std::cos(pitch);
     TerrainBox b;
-    b.center = {0.5 * (x0 + x1) - 0.5 * thickness * nx, 0.0, 0.5 * (z0 + z1) - 0.5 * thickness * nz};
+    b.center = {0.5 * (x0 + x1) - 0.5 * thickness * nx, 0.0,
+                0.5 * (z0 + z1) - 0.5 * thickness * nz};
     b.half_extents = {half_len, kGroundHalfWidth, 0.5 * thickness};
     b.pitch = pitch;
     boxes_.push_back(b);

@@ -52,7 +52,8 @@ void World::Impl::update_servos() {
   for (int i = 0; i < kNumDof; ++i) {
     Servo& sv = servos[static_cast<std::size_t>(i)];
     const model::JointLimits& lim = *sv.limits;
-    const bool limp = sv.fault == ServoMode::limp || (limp_absent && absent[static_cast<std::size_t>(sv.node)]);
+    const bool limp =
+        sv.fault == ServoMode::limp || (limp_absent && absent[static_cast<std::size_t>(sv.node)]);
     if (sv.limit != nullptr) {
       const double q = body->getJointPos(sv.link);
       const bool need = limp || q < lim.min + sv.limit_margin || q > lim.max - sv.limit_margin;
@@ -148,7 +149,8 @@ void World::Impl::sample_sensors(int substeps) noexcept {
     r.touching = lc.touching;
   }
   const Rpy rot = rpy(body->getBaseWorldTransform().getRotation());
-  sensors.sample(legs, BodyReading{rot.pitch, rot.roll, body->getJointPos(0), body->getJointVel(0)});
+  sensors.sample(legs,
+                 BodyReading{rot.pitch, rot.roll, body->getJointPos(0), body->getJointVel(0)});
 }
 
 void World::Impl::step_tick(double tick_s) {
@@ -171,7 +173,6 @@ int World::Impl::substeps(double tick_s) const noexcept {
   const double r = std::round(tick_s / dt);
   return r < 1.0 ? 1 : (r > 1e6 ? 1000000 : static_cast<int>(r));
 }
-
 
 // --- World ---------------------------------------------------------------------------
 
@@ -198,7 +199,8 @@ World::World(const model::RobotModel& model, const scenario::PhysicsConfig& conf
              const std::vector<scenario::TerrainFeature>& terrain, std::uint64_t seed,
              const WorldOptions& options) {
   check_config(model, config);
-  if (!(std::isfinite(options.position_gain) && options.position_gain > 0.0 && options.position_gain <= 1.0)) {
+  if (!(std::isfinite(options.position_gain) && options.position_gain > 0.0 &&
+        options.position_gain <= 1.0)) {
     throw std::invalid_argument("position_gain must be in (0, 1]");
   }
   impl_ = std::make_unique<Impl>(model, config, terrain, seed, options);
@@ -221,8 +223,9 @@ CommandStatus World::set_leg_command(int leg, const LegCommand& cmd) noexcept {
   const model::RobotModel& m = impl_->model;
   for (std::size_t j = 0; j < 3; ++j) {
     const model::JointLimits& l = m.limits(j);
-    if (!l.contains(cmd.target[j]) || !(cmd.max_velocity[j] > 0.0) || cmd.max_velocity[j] > l.max_velocity ||
-        cmd.max_force[j] < 0.0 || cmd.max_force[j] > l.max_force) {
+    if (!l.contains(cmd.target[j]) || !(cmd.max_velocity[j] > 0.0) ||
+        cmd.max_velocity[j] > l.max_velocity || cmd.max_force[j] < 0.0 ||
+        cmd.max_force[j] > l.max_force) {
       ++c.out_of_range;
       return CommandStatus::out_of_range;
     }
@@ -234,13 +237,14 @@ CommandStatus World::set_leg_command(int leg, const LegCommand& cmd) noexcept {
 
 CommandStatus World::set_body_command(const BodyCommand& cmd) noexcept {
   CommandCounters& c = impl_->counters;
-  if (!std::isfinite(cmd.spine_target) || !std::isfinite(cmd.max_velocity) || !std::isfinite(cmd.max_force)) {
+  if (!std::isfinite(cmd.spine_target) || !std::isfinite(cmd.max_velocity) ||
+      !std::isfinite(cmd.max_force)) {
     ++c.not_finite;
     return CommandStatus::not_finite;
   }
   const model::JointLimits& l = impl_->model.spine;
-  if (!l.contains(cmd.spine_target) || !(cmd.max_velocity > 0.0) || cmd.max_velocity > l.max_velocity ||
-      cmd.max_force < 0.0 || cmd.max_force > l.max_force) {
+  if (!l.contains(cmd.spine_target) || !(cmd.max_velocity > 0.0) ||
+      cmd.max_velocity > l.max_velocity || cmd.max_force < 0.0 || cmd.max_force > l.max_force) {
     ++c.out_of_range;
     return CommandStatus::out_of_range;
   }
@@ -253,21 +257,39 @@ const LegCommand& World::leg_command(int leg) const {
   if (!model::is_valid_leg(leg)) throw std::out_of_range("leg index");
   return impl_->leg_cmd[static_cast<std::size_t>(leg)];
 }
-const BodyCommand& World::body_command() const noexcept { return impl_->body_cmd; }
-const CommandCounters& World::command_counters() const noexcept { return impl_->counters; }
+const BodyCommand& World::body_command() const noexcept {
+  return impl_->body_cmd;
+}
+const CommandCounters& World::command_counters() const noexcept {
+  return impl_->counters;
+}
 
-void World::step_tick(double tick_s) { impl_->step_tick(tick_s); }
-double World::sim_time() const noexcept { return static_cast<double>(impl_->steps) * impl_->dt; }
-std::uint64_t World::ticks() const noexcept { return impl_->ticks; }
-std::uint64_t World::physics_steps() const noexcept { return impl_->steps; }
-double World::step_s() const noexcept { return impl_->dt; }
-int World::substeps_per_tick(double tick_s) const noexcept { return impl_->substeps(tick_s); }
+void World::step_tick(double tick_s) {
+  impl_->step_tick(tick_s);
+}
+double World::sim_time() const noexcept {
+  return static_cast<double>(impl_->steps) * impl_->dt;
+}
+std::uint64_t World::ticks() const noexcept {
+  return impl_->ticks;
+}
+std::uint64_t World::physics_steps() const noexcept {
+  return impl_->steps;
+}
+double World::step_s() const noexcept {
+  return impl_->dt;
+}
+int World::substeps_per_tick(double tick_s) const noexcept {
+  return impl_->substeps(tick_s);
+}
 
 LegSensors World::leg_sensors(int leg) const {
   if (!model::is_valid_leg(leg)) throw std::out_of_range("leg index");
   return impl_->sensors.leg(leg);
 }
-BodySensors World::body_sensors() const noexcept { return impl_->sensors.body(); }
+BodySensors World::body_sensors() const noexcept {
+  return impl_->sensors.body();
+}
 
 Telemetry World::telemetry() const {
   Telemetry t;
@@ -280,11 +302,13 @@ Telemetry World::telemetry() const {
   t.roll = r.roll;
   t.pitch = r.pitch;
   t.yaw = r.yaw;
-  for (std::size_t i = 0; i < static_cast<std::size_t>(kNumLegs); ++i) t.contact[i] = impl_->contact[i].touching;
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kNumLegs); ++i)
+    t.contact[i] = impl_->contact[i].touching;
   return t;
 }
 
-bool World::set_sensor_fault(model::NodeId node_id, SensorChannel channel, SensorFaultKind kind, double value) {
+bool World::set_sensor_fault(model::NodeId node_id, SensorChannel channel, SensorFaultKind kind,
+                             double value) {
   const int node = slot_of(node_id);
   return node >= 0 && impl_->sensors.set_fault(node, channel, kind, value);
 }
@@ -311,7 +335,8 @@ bool World::set_joint_fault(model::NodeId node_id, JointId joint, JointFaultKind
       break;
     case JointFaultKind::limp: sv.fault = ServoMode::limp; break;
     case JointFaultKind::clear:
-      if (sv.fault == ServoMode::limp) sv.setpoint = std::clamp(impl_->body->getJointPos(sv.link), sv.limits->min, sv.limits->max);
+      if (sv.fault == ServoMode::limp)
+        sv.setpoint = std::clamp(impl_->body->getJointPos(sv.link), sv.limits->min, sv.limits->max);
       sv.fault = ServoMode::normal;
       break;
   }
@@ -355,26 +380,33 @@ bool World::node_absent(model::NodeId node_id) const noexcept {
 LegJoints World::joint_positions(int leg) const {
   if (!model::is_valid_leg(leg)) throw std::out_of_range("leg index");
   LegJoints q;
-  for (int j = 0; j < 3; ++j) q[static_cast<std::size_t>(j)] = impl_->body->getJointPos(link_of(leg, j));
+  for (int j = 0; j < 3; ++j)
+    q[static_cast<std::size_t>(j)] = impl_->body->getJointPos(link_of(leg, j));
   return q;
 }
 
 LegJoints World::joint_velocities(int leg) const {
   if (!model::is_valid_leg(leg)) throw std::out_of_range("leg index");
   LegJoints q;
-  for (int j = 0; j < 3; ++j) q[static_cast<std::size_t>(j)] = impl_->body->getJointVel(link_of(leg, j));
+  for (int j = 0; j < 3; ++j)
+    q[static_cast<std::size_t>(j)] = impl_->body->getJointVel(link_of(leg, j));
   return q;
 }
 
-double World::spine_angle() const { return impl_->body->getJointPos(0); }
+double World::spine_angle() const {
+  return impl_->body->getJointPos(0);
+}
 
 Vec3 World::foot_position(int leg) const {
   if (!model::is_valid_leg(leg)) throw std::out_of_range("leg index");
   const double s = model::side_sign(leg);
-  return vec(impl_->body->localPosToWorld(link_of(leg, 2), btVector3(0, s * impl_->model.shank_com_from_foot, 0)));
+  return vec(impl_->body->localPosToWorld(link_of(leg, 2),
+                                          btVector3(0, s * impl_->model.shank_com_from_foot, 0)));
 }
 
-Vec3 World::body_position() const { return vec(impl_->body->getBasePos()); }
+Vec3 World::body_position() const {
+  return vec(impl_->body->getBasePos());
+}
 
 double World::body_clearance() const {
   const btTransform tr = impl_->body->getBaseWorldTransform();
@@ -382,21 +414,29 @@ double World::body_clearance() const {
   return bottom.z() - impl_->terrain.height(bottom.x(), bottom.y());
 }
 
-double World::terrain_height(double x, double y) const noexcept { return impl_->terrain.height(x, y); }
+double World::terrain_height(double x, double y) const noexcept {
+  return impl_->terrain.height(x, y);
+}
 
 std::optional<double> World::raycast_height(double x, double y) const {
   const btVector3 from(x, y, 100.0);
   const btVector3 to(x, y, -100.0);
   btCollisionWorld::ClosestRayResultCallback cb(from, to);
-  cb.m_collisionFilterGroup = kRobotGroup;  // what the terrain accepts...
+  cb.m_collisionFilterGroup = kRobotGroup;   // what the terrain accepts...
   cb.m_collisionFilterMask = kTerrainGroup;  // ...and only the terrain
   impl_->world->rayTest(from, to, cb);
   if (!cb.hasHit()) return std::nullopt;
   return cb.m_hitPointWorld.z();
 }
 
-const Terrain& World::terrain() const noexcept { return impl_->terrain; }
-const model::RobotModel& World::model() const noexcept { return impl_->model; }
-const scenario::PhysicsConfig& World::config() const noexcept { return impl_->config; }
+const Terrain& World::terrain() const noexcept {
+  return impl_->terrain;
+}
+const model::RobotModel& World::model() const noexcept {
+  return impl_->model;
+}
+const scenario::PhysicsConfig& World::config() const noexcept {
+  return impl_->config;
+}
 
 }  // namespace hannibal::physics

@@ -29,14 +29,18 @@ btVector3 rod_inertia_y(double m, double length, double radius) {
 World::Impl::Impl(const model::RobotModel& m, const scenario::PhysicsConfig& c,
                   const std::vector<scenario::TerrainFeature>& features, std::uint64_t seed,
                   const WorldOptions& o)
-    : model(m), config(c), options(o), terrain(features, seed), sensors(m, c.sensor_noise, o.noise, seed) {
+    : model(m),
+      config(c),
+      options(o),
+      terrain(features, seed),
+      sensors(m, c.sensor_noise, o.noise, seed) {
   dt = config.step_ms / 1000.0;
   collision_config = std::make_unique<btDefaultCollisionConfiguration>();
   dispatcher = std::make_unique<btCollisionDispatcher>(collision_config.get());
   broadphase = std::make_unique<btDbvtBroadphase>();
   solver = std::make_unique<btMultiBodyConstraintSolver>();
-  world = std::make_unique<btMultiBodyDynamicsWorld>(dispatcher.get(), broadphase.get(), solver.get(),
-                                                     collision_config.get());
+  world = std::make_unique<btMultiBodyDynamicsWorld>(dispatcher.get(), broadphase.get(),
+                                                     solver.get(), collision_config.get());
   world->setGravity(btVector3(0, 0, -model.gravity));
   btContactSolverInfo& info = world->getSolverInfo();
   info.m_numIterations = config.solver_iterations;
@@ -98,17 +102,18 @@ btMultiBodyLinkCollider* World::Impl::add_collider(int link, btCollisionShape* s
 
 void World::Impl::build_robot() {
   const model::RobotModel& m = model;
-  body = std::make_unique<btMultiBody>(kNumLinks, m.body_mass,
-                                       box_inertia(m.body_mass, m.body_length, m.body_width, m.body_height),
-                                       false, false);
+  body = std::make_unique<btMultiBody>(
+      kNumLinks, m.body_mass, box_inertia(m.body_mass, m.body_length, m.body_width, m.body_height),
+      false, false);
   const double z0 = terrain.height(0.0, 0.0) + m.body_center_height(m.clearance);
   body->setBaseWorldTransform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0, z0)));
   const btQuaternion id = btQuaternion::getIdentity();
   const btVector3 zero(0, 0, 0);
   // Spine frame: revolute about +y through the body centre.
-  body->setupRevolute(0, m.spine_frame_mass,
-                      box_inertia(m.spine_frame_mass, 0.8 * m.body_length, 0.8 * m.body_width, 0.02),
-                      -1, id, btVector3(0, 1, 0), zero, zero, true);
+  body->setupRevolute(
+      0, m.spine_frame_mass,
+      box_inertia(m.spine_frame_mass, 0.8 * m.body_length, 0.8 * m.body_width, 0.02), -1, id,
+      btVector3(0, 1, 0), zero, zero, true);
   const double com_back = m.shank_com_from_foot;
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const double s = model::side_sign(leg);
@@ -117,13 +122,14 @@ void World::Impl::build_robot() {
     const int ext = link_of(leg, 2);
     body->setupRevolute(swing, m.hip_mass, box_inertia(m.hip_mass, 0.02, 0.02, 0.02), 0, id,
                         btVector3(0, 0, -s), bt(m.hip_position(leg)), zero, true);
-    body->setupRevolute(lift, m.thigh_mass, rod_inertia_y(m.thigh_mass, m.thigh_length, m.thigh_radius),
-                        swing, id, btVector3(s, 0, 0), zero, btVector3(0, s * m.thigh_length / 2.0, 0),
-                        true);
-    body->setupPrismatic(ext, m.shank_mass + m.foot_mass,
-                         rod_inertia_y(m.shank_mass + m.foot_mass, m.shank_length + m.foot_diameter, m.shank_radius),
-                         lift, id, btVector3(0, s, 0), btVector3(0, -s * m.thigh_length / 2.0, 0),
-                         btVector3(0, -s * com_back, 0), true);
+    body->setupRevolute(lift, m.thigh_mass,
+                        rod_inertia_y(m.thigh_mass, m.thigh_length, m.thigh_radius), swing, id,
+                        btVector3(s, 0, 0), zero, btVector3(0, s * m.thigh_length / 2.0, 0), true);
+    body->setupPrismatic(
+        ext, m.shank_mass + m.foot_mass,
+        rod_inertia_y(m.shank_mass + m.foot_mass, m.shank_length + m.foot_diameter, m.shank_radius),
+        lift, id, btVector3(0, s, 0), btVector3(0, -s * m.thigh_length / 2.0, 0),
+        btVector3(0, -s * com_back, 0), true);
   }
   body->finalizeMultiDof();
   body->setHasSelfCollision(false);
@@ -133,7 +139,8 @@ void World::Impl::build_robot() {
   // Colliders: body box; hip yoke sphere; thigh capsule; shank capsule + foot sphere.
   // Every link needs one: Bullet solves a link's motor only if the link (or its
   // parent) has a collider, which gives the constraint its simulation island.
-  add_collider(-1, make_shape<btBoxShape>(btVector3(m.body_length / 2, m.body_width / 2, m.body_height / 2)));
+  add_collider(-1, make_shape<btBoxShape>(
+                       btVector3(m.body_length / 2, m.body_width / 2, m.body_height / 2)));
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const double s = model::side_sign(leg);
     add_collider(link_of(leg, 1), make_shape<btSphereShape>(m.thigh_radius));
@@ -146,14 +153,16 @@ void World::Impl::build_robot() {
     auto* shank = make_shape<btCapsuleShape>(m.shank_radius, m.shank_length - 2.0 * m.shank_radius);
     compound->addChildShape(btTransform(id, btVector3(0, s * com_back, 0)), foot);
     compound->addChildShape(
-        btTransform(id, btVector3(0, s * (com_back - m.foot_radius() - m.shank_length / 2.0), 0)), shank);
+        btTransform(id, btVector3(0, s * (com_back - m.foot_radius() - m.shank_length / 2.0), 0)),
+        shank);
     add_collider(link_of(leg, 2), compound);
   }
 
   // Standing pose.
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const LegJoints q = model::standing_joints(m, leg);
-    for (int j = 0; j < kJointsPerLeg; ++j) body->setJointPos(link_of(leg, j), q[static_cast<std::size_t>(j)]);
+    for (int j = 0; j < kJointsPerLeg; ++j)
+      body->setJointPos(link_of(leg, j), q[static_cast<std::size_t>(j)]);
     leg_cmd[static_cast<std::size_t>(leg)] = full_power_command(m, q);
   }
   body->setJointPos(0, 0.0);
@@ -177,13 +186,14 @@ void World::Impl::build_robot() {
     }
     sv.setpoint = body->getJointPos(sv.link);
     auto motor = std::make_unique<ServoMotor>(body.get(), sv.link, sv.limits->max_force * dt);
-    motor->set(sv.setpoint, options.position_gain, sv.limits->max_velocity, sv.limits->max_force * dt);
+    motor->set(sv.setpoint, options.position_gain, sv.limits->max_velocity,
+               sv.limits->max_force * dt);
     sv.motor = motor.get();
     world->addMultiBodyConstraint(motor.get());
     constraints.push_back(std::move(motor));
     if (options.joint_limits) {
-      auto lim = std::make_unique<btMultiBodyJointLimitConstraint>(body.get(), sv.link, sv.limits->min,
-                                                                   sv.limits->max);
+      auto lim = std::make_unique<btMultiBodyJointLimitConstraint>(body.get(), sv.link,
+                                                                   sv.limits->min, sv.limits->max);
       sv.limit = lim.get();
       sv.limit_margin = i % 3 == 2 && i != kSpineServo ? kLimitMarginLinear : kLimitMarginAngular;
       limit_constraints.push_back(std::move(lim));

@@ -3,14 +3,6 @@
 // (servos, contacts, sensor sampling) and is the public API.
 #pragma once
 
-#include <BulletCollision/CollisionShapes/btCompoundShape.h>
-#include <BulletDynamics/Featherstone/btMultiBody.h>
-#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
-#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
-#include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
-#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
-#include <btBulletDynamicsCommon.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -18,6 +10,14 @@
 #include <memory>
 #include <utility>
 #include <vector>
+
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <btBulletDynamicsCommon.h>
 
 #include "bullet_parts.hpp"
 #include "hannibal/physics_server/world.hpp"
@@ -38,8 +38,12 @@ constexpr int kSpineServo = kNumDof - 1;
 constexpr int kFootChild = 0;  // child index of the foot in the extension link's compound
 constexpr double kContactDistance = 1e-3;  // m: a foot this close to the terrain touches it
 
-inline btVector3 bt(const Vec3& v) { return {v.x, v.y, v.z}; }
-inline Vec3 vec(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
+inline btVector3 bt(const Vec3& v) {
+  return {v.x, v.y, v.z};
+}
+inline Vec3 vec(const btVector3& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
 // Multibody links: 0 = spine frame, then per leg 3 links (chain: swing -> lift ->
 // extension; the foot is part of the extension link).

@@ -7,7 +7,9 @@
 namespace hannibal::scenario {
 
 namespace {
-void flow_map_begin(YAML::Emitter& out) { out << YAML::Flow << YAML::BeginMap; }
+void flow_map_begin(YAML::Emitter& out) {
+  out << YAML::Flow << YAML::BeginMap;
+}
 }  // namespace
 
 std::string to_yaml(const Scenario& s) {
@@ -28,7 +30,8 @@ std::string to_yaml(const Scenario& s) {
     out << YAML::Key << "t" << YAML::Value << c.t;
     if (c.gait) out << YAML::Key << "gait" << YAML::Value << std::string(to_string(*c.gait));
     if (c.turn) out << YAML::Key << "turn" << YAML::Value << *c.turn;
-    if (c.direction) out << YAML::Key << "direction" << YAML::Value << std::string(to_string(*c.direction));
+    if (c.direction)
+      out << YAML::Key << "direction" << YAML::Value << std::string(to_string(*c.direction));
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;
@@ -40,24 +43,24 @@ std::string to_yaml(const Scenario& s) {
     out << YAML::Key << "x" << YAML::Value << f.x;
     switch (f.type) {
       case TerrainType::box:
-        out << YAML::Key << "y" << YAML::Value << f.y << YAML::Key << "length" << YAML::Value << f.length
-            << YAML::Key << "width" << YAML::Value << f.width << YAML::Key << "height" << YAML::Value << f.height;
+        out << YAML::Key << "y" << YAML::Value << f.y << YAML::Key << "length" << YAML::Value
+            << f.length << YAML::Key << "width" << YAML::Value << f.width << YAML::Key << "height"
+            << YAML::Value << f.height;
         break;
       case TerrainType::gap:
-        out << YAML::Key << "width" << YAML::Value << f.width << YAML::Key << "depth" << YAML::Value << f.depth;
+        out << YAML::Key << "width" << YAML::Value << f.width << YAML::Key << "depth" << YAML::Value
+            << f.depth;
         break;
-      case TerrainType::cliff:
-        out << YAML::Key << "depth" << YAML::Value << f.depth;
-        break;
+      case TerrainType::cliff: out << YAML::Key << "depth" << YAML::Value << f.depth; break;
       case TerrainType::slope:
-        out << YAML::Key << "length" << YAML::Value << f.length << YAML::Key << "angle_deg" << YAML::Value
-            << f.angle_deg;
+        out << YAML::Key << "length" << YAML::Value << f.length << YAML::Key << "angle_deg"
+            << YAML::Value << f.angle_deg;
         break;
       case TerrainType::rocks:
-        out << YAML::Key << "y" << YAML::Value << f.y << YAML::Key << "length" << YAML::Value << f.length
-            << YAML::Key << "width" << YAML::Value << f.width << YAML::Key << "density" << YAML::Value << f.density
-            << YAML::Key << "max_height" << YAML::Value << f.max_height << YAML::Key << "seed" << YAML::Value
-            << f.seed;
+        out << YAML::Key << "y" << YAML::Value << f.y << YAML::Key << "length" << YAML::Value
+            << f.length << YAML::Key << "width" << YAML::Value << f.width << YAML::Key << "density"
+            << YAML::Value << f.density << YAML::Key << "max_height" << YAML::Value << f.max_height
+            << YAML::Key << "seed" << YAML::Value << f.seed;
         break;
     }
     out << YAML::EndMap;
@@ -74,8 +77,9 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::Key << "loss" << YAML::Value << b.loss;
   out << YAML::Key << "burst" << YAML::Value;
   flow_map_begin(out);
-  out << YAML::Key << "p_enter" << YAML::Value << b.burst.p_enter << YAML::Key << "p_exit" << YAML::Value
-      << b.burst.p_exit << YAML::Key << "loss_in_bad" << YAML::Value << b.burst.loss_in_bad << YAML::EndMap;
+  out << YAML::Key << "p_enter" << YAML::Value << b.burst.p_enter << YAML::Key << "p_exit"
+      << YAML::Value << b.burst.p_exit << YAML::Key << "loss_in_bad" << YAML::Value
+      << b.burst.loss_in_bad << YAML::EndMap;
   out << YAML::Key << "corruption" << YAML::Value << b.corruption;
   out << YAML::Key << "duplication" << YAML::Value << b.duplication;
   out << YAML::Key << "partition" << YAML::Value << YAML::Flow << b.partition;
@@ -119,8 +123,8 @@ std::string to_yaml(const Scenario& s) {
         out << YAML::Key << "sensor" << YAML::Value;
         flow_map_begin(out);
         out << YAML::Key << "leg" << YAML::Value << f.target << YAML::Key << "kind" << YAML::Value
-            << std::string(to_string(f.sensor_kind)) << YAML::Key << "channel" << YAML::Value << f.channel
-            << YAML::Key << "value" << YAML::Value << f.value << YAML::EndMap;
+            << std::string(to_string(f.sensor_kind)) << YAML::Key << "channel" << YAML::Value
+            << f.channel << YAML::Key << "value" << YAML::Value << f.value << YAML::EndMap;
         break;
       case FaultAction::joint:
         out << YAML::Key << "joint" << YAML::Value;
@@ -133,7 +137,8 @@ std::string to_yaml(const Scenario& s) {
         out << YAML::Key << "bus" << YAML::Value;
         flow_map_begin(out);
         for (const BusKnob& k : kBusKnobs) {
-          if (const auto& v = f.*k.fault) out << YAML::Key << std::string(k.name) << YAML::Value << *v;
+          if (const auto& v = f.*k.fault)
+            out << YAML::Key << std::string(k.name) << YAML::Value << *v;
         }
         out << YAML::EndMap;
         break;

@@ -4,7 +4,9 @@
 
 namespace hannibal::scenario {
 
-std::string_view to_string(Mode m) noexcept { return m == Mode::lockstep ? "lockstep" : "realtime"; }
+std::string_view to_string(Mode m) noexcept {
+  return m == Mode::lockstep ? "lockstep" : "realtime";
+}
 std::string_view to_string(Gait g) noexcept {
   switch (g) {
     case Gait::stand: return "stand";
@@ -14,7 +16,9 @@ std::string_view to_string(Gait g) noexcept {
   }
   return "?";
 }
-std::string_view to_string(Direction d) noexcept { return d == Direction::forward ? "forward" : "backward"; }
+std::string_view to_string(Direction d) noexcept {
+  return d == Direction::forward ? "forward" : "backward";
+}
 
 std::optional<Mode> mode_from_string(std::string_view s) noexcept {
   if (s == "lockstep") return Mode::lockstep;
@@ -146,7 +150,8 @@ std::vector<AbsenceWindow> absence_windows(const Scenario& s) {
   std::vector<AbsenceWindow> out;
   for (const Fault& f : s.faults) {
     if (f.action != FaultAction::kill && f.action != FaultAction::pause) continue;
-    const FaultAction back = f.action == FaultAction::kill ? FaultAction::restart : FaultAction::resume;
+    const FaultAction back =
+        f.action == FaultAction::kill ? FaultAction::restart : FaultAction::resume;
     AbsenceWindow w{f.target, f.t, 1e300};
     for (const Fault& g : s.faults) {
       if (g.action == back && g.target == f.target && g.t >= f.t) {
@@ -159,7 +164,8 @@ std::vector<AbsenceWindow> absence_windows(const Scenario& s) {
   return out;
 }
 
-bool is_away(const std::vector<AbsenceWindow>& windows, std::string_view process, double t) noexcept {
+bool is_away(const std::vector<AbsenceWindow>& windows, std::string_view process,
+             double t) noexcept {
   constexpr double kEps = 1e-9;  // fault times are compared at tick times
   for (const AbsenceWindow& w : windows) {
     if (w.process == process && t + kEps >= w.from && t + kEps < w.to) return true;

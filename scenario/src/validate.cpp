@@ -17,20 +17,24 @@ std::string number_text(double v) {
 std::string channel_names() {
   std::string out(to_string(SensorChannel::all));
   for (std::size_t i = 0; i + 1 < kSensorChannels.size(); ++i) {
-    out += (i + 2 < kSensorChannels.size() ? ", " : " or ") + std::string(to_string(kSensorChannels[i]));
+    out += (i + 2 < kSensorChannels.size() ? ", " : " or ") +
+           std::string(to_string(kSensorChannels[i]));
   }
   return out;
 }
 }  // namespace
 
-bool is_controller_process(std::string_view s) noexcept { return is_process_name(s) && s != "physics" && s != "bus"; }
+bool is_controller_process(std::string_view s) noexcept {
+  return is_process_name(s) && s != "physics" && s != "bus";
+}
 
 bool is_leg_or_body(std::string_view s) noexcept {
   return s == "body" || std::find(kLegNames.begin(), kLegNames.end(), s) != kLegNames.end();
 }
 
 bool in_range(const BusKnob& knob, double value) noexcept {
-  return std::isfinite(value) && (knob.lo_open ? value > knob.lo : value >= knob.lo) && value <= knob.hi;
+  return std::isfinite(value) && (knob.lo_open ? value > knob.lo : value >= knob.lo) &&
+         value <= knob.hi;
 }
 
 std::string range_text(const BusKnob& knob) {
@@ -44,14 +48,18 @@ const BusKnob* bus_knob(std::string_view name) noexcept {
   return nullptr;
 }
 
-bool is_sensor_channel(std::string_view channel) noexcept { return sensor_channel_from_string(channel).has_value(); }
+bool is_sensor_channel(std::string_view channel) noexcept {
+  return sensor_channel_from_string(channel).has_value();
+}
 
 std::string sensor_channel_problem(std::string_view target, std::string_view channel) {
   const auto c = sensor_channel_from_string(channel);
   if (!c) return "expected " + channel_names() + ", got '" + std::string(channel) + "'";
   if (sensor_channel_on(*c, target == "body")) return {};
-  return target == "body" ? "the body has the channels all, inclinometer and spine; got '" + std::string(channel) + "'"
-                          : "legs have no '" + std::string(channel) + "' channel (inclinometer and spine are the body's)";
+  return target == "body" ? "the body has the channels all, inclinometer and spine; got '" +
+                                std::string(channel) + "'"
+                          : "legs have no '" + std::string(channel) +
+                                "' channel (inclinometer and spine are the body's)";
 }
 
 std::string joint_problem(std::string_view target, JointId joint) {
@@ -93,7 +101,8 @@ std::string check_fault(const Fault& f, double max_t) {
       if (!sensor_fault_kind_from(static_cast<int>(f.sensor_kind))) {
         return "kind: no sensor fault kind " + std::to_string(static_cast<int>(f.sensor_kind));
       }
-      if (std::string p = sensor_channel_problem(f.target, f.channel); !p.empty()) return "channel: " + p;
+      if (std::string p = sensor_channel_problem(f.target, f.channel); !p.empty())
+        return "channel: " + p;
       if (!(std::isfinite(f.value) && std::abs(f.value) <= kMaxSensorFaultValue)) {
         return "value: expected a number in [-1e+06, 1e+06], got " + number_text(f.value);
       }
@@ -104,7 +113,8 @@ std::string check_fault(const Fault& f, double max_t) {
       if (!joint_fault_kind_from(static_cast<int>(f.joint_kind))) {
         return "kind: no joint fault kind " + std::to_string(static_cast<int>(f.joint_kind));
       }
-      if (!joint_from(static_cast<int>(f.joint))) return "joint: no joint " + std::to_string(static_cast<int>(f.joint));
+      if (!joint_from(static_cast<int>(f.joint)))
+        return "joint: no joint " + std::to_string(static_cast<int>(f.joint));
       if (std::string p = joint_problem(f.target, f.joint); !p.empty()) return "joint: " + p;
       return {};
     case FaultAction::bus: {
@@ -114,7 +124,8 @@ std::string check_fault(const Fault& f, double max_t) {
         if (!v) continue;
         any = true;
         if (!in_range(k, *v)) {
-          return std::string(k.name) + ": expected a number in " + range_text(k) + ", got " + number_text(*v);
+          return std::string(k.name) + ": expected a number in " + range_text(k) + ", got " +
+                 number_text(*v);
         }
       }
       return any ? "" : "expected at least one bus knob";

@@ -1,12 +1,12 @@
 #include "yaml_input.hpp"
 
-#include <yaml-cpp/eventhandler.h>
-
 #include <optional>
 #include <set>
 #include <sstream>
 #include <utility>
 #include <vector>
+
+#include <yaml-cpp/eventhandler.h>
 
 namespace hannibal::scenario::detail {
 
@@ -18,7 +18,8 @@ std::string shown(std::string_view text) {
   return std::string(text.substr(0, n)) + "...";
 }
 
-void fail_at(const std::string& file, const YAML::Mark& mark, const std::string& key, const std::string& problem) {
+void fail_at(const std::string& file, const YAML::Mark& mark, const std::string& key,
+             const std::string& problem) {
   const int line = mark.line >= 0 ? mark.line + 1 : 0;
   const int column = mark.column >= 0 ? mark.column + 1 : 0;
   throw ScenarioError(file, line, column, key, problem);
@@ -74,8 +75,8 @@ std::size_t utf8_length(std::string_view text, std::size_t i) {
 void check_bytes(std::string_view text, const std::string& file) {
   if (text.size() > kMaxInputBytes) {
     throw ScenarioError(file, 0, 0, "",
-                        "input too large: " + std::to_string(text.size()) + " bytes, the limit is " +
-                            std::to_string(kMaxInputBytes));
+                        "input too large: " + std::to_string(text.size()) +
+                            " bytes, the limit is " + std::to_string(kMaxInputBytes));
   }
   for (std::size_t i = 0; i < text.size();) {
     const auto b = static_cast<unsigned char>(text[i]);
@@ -87,7 +88,8 @@ void check_bytes(std::string_view text, const std::string& file) {
     const std::size_t n = utf8_length(text, i);
     if (n == 0) {
       std::ostringstream os;
-      os << "not UTF-8: byte 0x" << std::hex << static_cast<int>(b) << " at offset " << std::dec << i;
+      os << "not UTF-8: byte 0x" << std::hex << static_cast<int>(b) << " at offset " << std::dec
+         << i;
       fail_at(file, mark_of_offset(text, i), "", os.str());
     }
     i += n;
@@ -115,7 +117,8 @@ class Guard : public YAML::EventHandler {
   void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override {
     fail_at(file_, mark, path(), "aliases (*name) are not supported; write the value out");
   }
-  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor, const std::string& value) override {
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                const std::string& value) override {
     node(mark, anchor, &value);
     leaf_done();
   }
@@ -132,7 +135,8 @@ class Guard : public YAML::EventHandler {
   }
   void OnMapEnd() override { close(); }
   void OnAnchor(const YAML::Mark& mark, const std::string& name) override {
-    fail_at(file_, mark, path(), "anchors (&" + shown(name) + ") are not supported; write the value out");
+    fail_at(file_, mark, path(),
+            "anchors (&" + shown(name) + ") are not supported; write the value out");
   }
 
  private:
@@ -172,9 +176,11 @@ class Guard : public YAML::EventHandler {
     if (scalar == nullptr || scalar->empty()) {
       fail_at(file_, mark, path(),
               "expected a key (a plain name), got " +
-                  std::string(scalar != nullptr ? "an empty string" : "a null, list or mapping (complex '?' key)"));
+                  std::string(scalar != nullptr ? "an empty string"
+                                                : "a null, list or mapping (complex '?' key)"));
     }
-    if (*scalar == "<<") fail_at(file_, mark, path(), "merge keys (<<) are not supported; write the keys out");
+    if (*scalar == "<<")
+      fail_at(file_, mark, path(), "merge keys (<<) are not supported; write the keys out");
     const std::string full = path().empty() ? *scalar : path() + "." + *scalar;
     if (!map.keys.insert(*scalar).second) fail_at(file_, mark, full, "duplicate key");
     map.key = *scalar;

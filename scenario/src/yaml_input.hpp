@@ -2,11 +2,11 @@
 // problem, yaml-cpp's own exceptions included, becomes a ScenarioError with file:line:column.
 #pragma once
 
-#include <yaml-cpp/yaml.h>
-
 #include <cstddef>
 #include <string>
 #include <string_view>
+
+#include <yaml-cpp/yaml.h>
 
 #include "hannibal/scenario/parse.hpp"
 

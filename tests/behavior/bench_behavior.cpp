@@ -1,12 +1,12 @@
 // BM_NetworkTick/<N>: one tick of a network of N AFSMs (benchnet: leg-like units with
 // suppressors, inhibitors, timers and loops; about 10 % of the AFSMs receive a message per
 // tick). Reports ns per tick (the benchmark time) and ns per AFSM (counter).
-#include <benchmark/benchmark.h>
-
 #include <chrono>
 #include <ctime>
 #include <map>
 #include <memory>
+
+#include <benchmark/benchmark.h>
 
 #include "bench_network.hpp"
 
@@ -59,7 +59,8 @@ void BM_NetworkTick(benchmark::State& state) {
   const auto iters = static_cast<double>(state.iterations());
   state.counters["afsms"] = static_cast<double>(f.net.afsm_count());
   state.counters["ns_per_afsm"] = benchmark::Counter(
-      static_cast<double>(f.net.afsm_count()), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+      static_cast<double>(f.net.afsm_count()),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["runs_per_tick"] = static_cast<double>(runs) / iters;
   state.counters["msgs_per_tick"] = static_cast<double>(messages) / iters;
   state.counters["setup_s"] = f.setup_s;

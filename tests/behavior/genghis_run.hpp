@@ -25,17 +25,21 @@ struct Recorder {
 };
 
 /// Sensor inputs of one tick for the hosts of `net` (sensors of other hosts are skipped).
-inline std::vector<hb::SensorInput> sensor_inputs(const hb::Network& net, const Plant& plant, std::uint32_t tick) {
+inline std::vector<hb::SensorInput> sensor_inputs(const hb::Network& net, const Plant& plant,
+                                                  std::uint32_t tick) {
   std::vector<hb::SensorInput> in;
   if (tick == 1)
-    if (auto s = net.find_sensor("walk_enable"); s && net.find_register("walk.enable")) in.push_back({*s, 1});
+    if (auto s = net.find_sensor("walk_enable"); s && net.find_register("walk.enable"))
+      in.push_back({*s, 1});
   for (const auto& leg : kLegs)
-    if (net.find_register(leg + "/alpha_advance.beta")) in.push_back({net.sensor(leg + "/beta_sensor"), plant.beta.at(leg)});
+    if (net.find_register(leg + "/alpha_advance.beta"))
+      in.push_back({net.sensor(leg + "/beta_sensor"), plant.beta.at(leg)});
   return in;
 }
 
 /// Whole robot in one network.
-inline std::vector<Snapshot> run_central(const hb::Network& net, int ticks, hb::Context* final_ctx = nullptr) {
+inline std::vector<Snapshot> run_central(const hb::Network& net, int ticks,
+                                         hb::Context* final_ctx = nullptr) {
   auto ctx = net.make_context();
   Plant plant;
   std::vector<Snapshot> out;
@@ -83,7 +87,8 @@ inline std::vector<Snapshot> run_distributed(const std::vector<hb::Network>& net
         for (std::size_t j = 0; j < nets.size(); ++j) {
           if (j == i) continue;
           const auto lh = nets[j].local_hosts();
-          if (m.dst == hb::kBroadcast || std::find(lh.begin(), lh.end(), m.dst) != lh.end()) inbox[j].push_back(m);
+          if (m.dst == hb::kBroadcast || std::find(lh.begin(), lh.end(), m.dst) != lh.end())
+            inbox[j].push_back(m);
         }
       }
     plant.update(cmd);

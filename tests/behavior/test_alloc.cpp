@@ -1,11 +1,11 @@
 // step() allocates nothing: a counting global operator new watches every tick of the
 // Genghis network (centralised with the trace on, and distributed with bus traffic) and of
 // the benchmark network.
-#include <gtest/gtest.h>
-
 #include <atomic>
 #include <cstdlib>
 #include <new>
+
+#include <gtest/gtest.h>
 
 #include "bench_network.hpp"
 #include "genghis.hpp"
@@ -25,16 +25,28 @@ void* operator new(std::size_t n) {
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
-void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new[](std::size_t n) {
+  return operator new(n);
+}
 void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
   g_allocs.fetch_add(1, std::memory_order_relaxed);
   return std::malloc(n == 0 ? 1 : n);
 }
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept {
+  return operator new(n, t);
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace hb = hannibal::behavior;
 
@@ -95,7 +107,8 @@ TEST(Alloc, DistributedStepsWithoutAllocating) {
     leg.step(lctx, 0.01, {to_leg, beta});
     to_leg.clear();
     to_body.clear();
-    for (const auto& m : bctx.transmit()) to_leg.push_back(m);  // the leg ignores other legs' messages
+    for (const auto& m : bctx.transmit())
+      to_leg.push_back(m);  // the leg ignores other legs' messages
     for (const auto& m : lctx.transmit()) to_body.push_back(m);
     carried += to_leg.size() + to_body.size();
   }
@@ -112,7 +125,8 @@ TEST(Alloc, BenchNetworkStepsWithoutAllocating) {
   const auto inputs = benchnet::make_inputs(net, 2000);
   auto ctx = net.make_context();
   const auto before = g_allocs.load();
-  for (int k = 0; k < 500; ++k) net.step(ctx, 0.01, {{}, inputs[static_cast<std::size_t>(k % benchnet::kTriggerEvery)]});
+  for (int k = 0; k < 500; ++k)
+    net.step(ctx, 0.01, {{}, inputs[static_cast<std::size_t>(k % benchnet::kTriggerEvery)]});
   EXPECT_EQ(g_allocs.load() - before, 0U);
   EXPECT_GT(ctx.totals().runs, 10000U);
 }

@@ -86,7 +86,8 @@ TEST(ContextText, RoundTrip) {
   drive(net, ctx, plant, 200);
   drive(net, back, p2, 200);
   EXPECT_EQ(back, ctx);
-  EXPECT_THROW((void)net.context_from_text("hannibal-behavior-context 1\nreg nope 1 2\n"), hb::ContextParseError);
+  EXPECT_THROW((void)net.context_from_text("hannibal-behavior-context 1\nreg nope 1 2\n"),
+               hb::ContextParseError);
   EXPECT_THROW((void)net.context_from_text("reg L1/beta_motor 1 2\n"), hb::ContextParseError);
 }
 
@@ -102,7 +103,8 @@ TEST(Introspection, CountsAndActiveBehaviours) {
   EXPECT_EQ(net.afsm_count(), 4U);
   EXPECT_EQ(net.afsm_count_by_behavior(),
             (std::map<std::string, std::size_t>{{"", 1}, {"avoid", 1}, {"walking", 2}}));
-  EXPECT_EQ(net.afsm_count_by_layer(), (std::map<std::string, std::size_t>{{"0-walk", 3}, {"1-rough", 1}}));
+  EXPECT_EQ(net.afsm_count_by_layer(),
+            (std::map<std::string, std::size_t>{{"0-walk", 3}, {"1-rough", 1}}));
   auto ctx = net.make_context();
   net.step(ctx, 0.01);
   EXPECT_EQ(net.active_behaviors(ctx), (std::vector<std::string>{"walking"}));
@@ -114,8 +116,11 @@ TEST(Introspection, DotDrawsSuppressorsAndInhibitorsAsCircledNodes) {
   const auto net = build();
   const std::string dot = net.to_dot();
   EXPECT_EQ(dot.rfind("digraph hannibal {", 0), 0U);
-  EXPECT_NE(dot.find("\"S:L1/S_lift\" [shape=circle, fixedsize=true, width=0.3, label=\"S\""), std::string::npos) << dot;
-  EXPECT_NE(dot.find("\"I:L1/I_balance\" [shape=circle, fixedsize=true, width=0.3, label=\"I\""), std::string::npos);
+  EXPECT_NE(dot.find("\"S:L1/S_lift\" [shape=circle, fixedsize=true, width=0.3, label=\"S\""),
+            std::string::npos)
+      << dot;
+  EXPECT_NE(dot.find("\"I:L1/I_balance\" [shape=circle, fixedsize=true, width=0.3, label=\"I\""),
+            std::string::npos);
   // the suppressing wire ends at S, S feeds beta_pos, and leg_down's wire enters S
   EXPECT_NE(dot.find("\"S:L1/S_lift\" -> \"afsm:L1/beta_pos\""), std::string::npos);
   EXPECT_NE(dot.find("\"afsm:L1/up_leg_trigger\" -> \"S:L1/S_lift\""), std::string::npos);
@@ -125,7 +130,9 @@ TEST(Introspection, DotDrawsSuppressorsAndInhibitorsAsCircledNodes) {
   EXPECT_NE(dot.find("\"I:L1/I_balance\" -> \"afsm:L1/alpha_pos\""), std::string::npos);
   EXPECT_NE(dot.find("subgraph \"cluster_beh:L1\""), std::string::npos);
   std::size_t s_nodes = 0;
-  for (std::size_t p = dot.find("label=\"S\""); p != std::string::npos; p = dot.find("label=\"S\"", p + 1)) ++s_nodes;
+  for (std::size_t p = dot.find("label=\"S\""); p != std::string::npos;
+       p = dot.find("label=\"S\"", p + 1))
+    ++s_nodes;
   EXPECT_EQ(s_nodes, 6U);
   // distributed builds draw bus wires
   hb::NetworkBuilder b;
@@ -167,8 +174,12 @@ TEST(Introspection, TraceShowsSuppressionAndInhibition) {
   Plant p;
   drive(net, ctx, p, 3);
   const std::string text = net.format_trace(ctx);
-  EXPECT_NE(text.find("tick 2 suppressed L1/leg_down.down -> L1/beta_pos.pos = 0"), std::string::npos) << text;
-  EXPECT_NE(text.find("tick 2 inhibited alpha_balance.L1 -> I L1/I_balance = -1"), std::string::npos) << text;
+  EXPECT_NE(text.find("tick 2 suppressed L1/leg_down.down -> L1/beta_pos.pos = 0"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("tick 2 inhibited alpha_balance.L1 -> I L1/I_balance = -1"),
+            std::string::npos)
+      << text;
 }
 
 TEST(Scale, PrefetchingTickGivesTheSameResults) {
@@ -207,7 +218,8 @@ TEST(Scale, BenchNetworkBuildsAndRuns) {
   auto ctx = net.make_context();
   std::uint64_t received = 0;
   for (int k = 0; k < 200; ++k) {
-    const auto rep = net.step(ctx, 0.01, {{}, inputs[static_cast<std::size_t>(k % benchnet::kTriggerEvery)]});
+    const auto rep =
+        net.step(ctx, 0.01, {{}, inputs[static_cast<std::size_t>(k % benchnet::kTriggerEvery)]});
     received += rep.counters.messages;
   }
   EXPECT_EQ(ctx.totals().faults, 0U);

@@ -31,7 +31,8 @@ std::vector<hb::Network> build_per_host() {
 
 TEST(Partition, HostsAndBusPorts) {
   const auto whole = build({});
-  EXPECT_EQ(whole.hosts(), (std::vector<std::string>{"body", "leg_L1", "leg_L2", "leg_L3", "leg_R1", "leg_R2", "leg_R3"}));
+  EXPECT_EQ(whole.hosts(), (std::vector<std::string>{"body", "leg_L1", "leg_L2", "leg_L3", "leg_R1",
+                                                     "leg_R2", "leg_R3"}));
   // crossing wires: walk.<leg>, alpha_balance.<leg> (body -> leg) and
   // <leg>/alpha_advance.inhibit (leg -> body's inhibitor)
   EXPECT_EQ(whole.bus_port_count(), 18U);
@@ -40,7 +41,8 @@ TEST(Partition, HostsAndBusPorts) {
   EXPECT_FALSE(whole.find_bus_port("L1/beta_pos.cmd"));
   const auto leg = build({.hosts = {"leg_L1"}});
   EXPECT_EQ(leg.afsm_count(), 5U);
-  EXPECT_EQ(leg.find_bus_port("walk.L1"), whole.find_bus_port("walk.L1"));  // ids agree across builds
+  EXPECT_EQ(leg.find_bus_port("walk.L1"),
+            whole.find_bus_port("walk.L1"));  // ids agree across builds
   EXPECT_EQ(leg.find_host("body"), whole.find_host("body"));
 }
 
@@ -71,7 +73,8 @@ TEST(Partition, TransmitListAndInjection) {
   EXPECT_EQ(lctx.value(leg.reg("L1/beta_motor")), kUp);
   EXPECT_EQ(lctx.value(leg.reg("L1/alpha_pos.delta")), kBalanceStep);
   // messages for another host or an unknown port are ignored and counted
-  std::vector<hb::BusMessage> junk{{for_l1[0].port, 5, 0, *leg.find_host("leg_R2")}, {9999, 1, 0, hb::kBroadcast}};
+  std::vector<hb::BusMessage> junk{{for_l1[0].port, 5, 0, *leg.find_host("leg_R2")},
+                                   {9999, 1, 0, hb::kBroadcast}};
   const auto rep2 = leg.step(lctx, 0.01, {junk, {}});
   EXPECT_EQ(rep2.counters.ignored_bus, 2U);
   EXPECT_EQ(rep2.counters.received_bus, 0U);
@@ -128,6 +131,7 @@ TEST(Partition, BroadcastWire) {
   c.step(cctx, 0.01, {ctx.transmit(), {}});
   EXPECT_EQ(cctx.value(c.reg("c/osc.in")), 6);
   // a sensor of another host cannot be injected here
-  const auto rep = c.step(cctx, 0.01, {{}, std::vector<hb::SensorInput>{{body.sensor("speed"), 1}}});
+  const auto rep =
+      c.step(cctx, 0.01, {{}, std::vector<hb::SensorInput>{{body.sensor("speed"), 1}}});
   EXPECT_EQ(rep.counters.ignored_sensors, 1U);
 }

@@ -1,12 +1,12 @@
 // Exact timing and semantics of each primitive: registers, wires, suppressors, inhibitors,
 // timers, monostables, activation (threshold, range, continuance), ordering and loops.
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/behavior/behavior.hpp"
 
@@ -29,7 +29,8 @@ std::shared_ptr<hb::AfsmType> sink_type() {
 std::shared_ptr<hb::AfsmType> ticker_type() {
   auto t = std::make_shared<hb::AfsmType>("ticker");
   const auto out = t->output("out");
-  t->every_tick().whenever(hb::When::always(), [=](hb::Api& a) { a.output(out, static_cast<hb::Value>(a.tick())); });
+  t->every_tick().whenever(hb::When::always(),
+                           [=](hb::Api& a) { a.output(out, static_cast<hb::Value>(a.tick())); });
   return t;
 }
 
@@ -90,7 +91,10 @@ TEST(Suppressor, EndsExactlyPeriodAfterLastSuppressingMessage) {
     if (tick == 10) in.push_back({high, 1000});
     if (tick == 12) in.push_back({high, 1200});
     net.step(ctx, kDt, {{}, in});
-    const int expected = tick < 10 ? static_cast<int>(tick) : tick < 12 ? 1000 : tick < 17 ? 1200 : static_cast<int>(tick);
+    const int expected = tick < 10   ? static_cast<int>(tick)
+                         : tick < 12 ? 1000
+                         : tick < 17 ? 1200
+                                     : static_cast<int>(tick);
     EXPECT_EQ(ctx.value(r), expected) << "tick " << tick;
     const bool got_message = !(tick == 11 || (tick >= 13 && tick <= 16));
     EXPECT_EQ(ctx.received(r), got_message) << "tick " << tick;
@@ -114,7 +118,8 @@ TEST(Suppressor, PeriodNotAMultipleOfTheTick) {
     net.step(ctx, 0.02, {{}, in});
     got.push_back(ctx.value(r) == 1 && ctx.received(r));
   }
-  EXPECT_EQ(got, (std::vector<bool>{true, true, true, true, false, false, false, true, true, true}));
+  EXPECT_EQ(got,
+            (std::vector<bool>{true, true, true, true, false, false, false, true, true, true}));
 }
 
 TEST(Suppressor, StackedSuppressorsTheOuterDominates) {
@@ -183,7 +188,8 @@ TEST(Timer, FiresOnTheFirstTickAtOrAfterItsDeadline) {
     a.start_timer(every);
   });
   auto seen_odd = t->variable("odd_tick");
-  t->whenever(hb::When::timer(odd), [=](hb::Api& a) { a.set_var(seen_odd, static_cast<std::int32_t>(a.tick())); });
+  t->whenever(hb::When::timer(odd),
+              [=](hb::Api& a) { a.set_var(seen_odd, static_cast<std::int32_t>(a.tick())); });
   hb::NetworkBuilder b;
   b.afsm("o", t).actuator("fired").connect("o.out", "fired");
   const auto net = b.build();
@@ -209,7 +215,8 @@ TEST(Timer, StopAndRestart) {
     if (a.read(cmd) == 0) a.stop_timer(tm);
     if (a.read(cmd) == 2) a.start_timer(tm, hb::seconds(0.05));
   });
-  t->whenever(hb::When::timer(tm), [=](hb::Api& a) { a.output(out, static_cast<hb::Value>(a.tick())); });
+  t->whenever(hb::When::timer(tm),
+              [=](hb::Api& a) { a.output(out, static_cast<hb::Value>(a.tick())); });
   hb::NetworkBuilder b;
   b.sensor("cmd").afsm("s", t).actuator("out").connect("cmd", "s.cmd").connect("s.out", "out");
   const auto net = b.build();
@@ -258,9 +265,14 @@ struct ActivationRig {
   explicit ActivationRig(hb::Activation a) {
     auto t = std::make_shared<hb::AfsmType>("worker");
     const auto out = t->output("out");
-    t->every_tick().whenever(hb::When::always(), [=](hb::Api& api) { api.output(out, static_cast<hb::Value>(api.tick())); });
+    t->every_tick().whenever(hb::When::always(), [=](hb::Api& api) {
+      api.output(out, static_cast<hb::Value>(api.tick()));
+    });
     hb::NetworkBuilder b;
-    b.behavior("b", {.layer = "l", .activation = a}).afsm("w", t, {.behavior = "b"}).sensor("act").actuator("runs");
+    b.behavior("b", {.layer = "l", .activation = a})
+        .afsm("w", t, {.behavior = "b"})
+        .sensor("act")
+        .actuator("runs");
     b.connect("act", "b").connect("w.out", "runs");
     net = b.build();
     ctx = net.make_context();
@@ -279,19 +291,23 @@ struct ActivationRig {
 }  // namespace
 
 TEST(Activation, ThresholdAndContinuance) {
-  ActivationRig rig({.constant = 0, .received_min = -30, .received_max = 30, .threshold = 10,
+  ActivationRig rig({.constant = 0,
+                     .received_min = -30,
+                     .received_max = 30,
+                     .threshold = 10,
                      .continuance = hb::seconds(0.05)});
   std::vector<bool> ran;
   for (std::uint32_t tick = 1; tick <= 20; ++tick) {
     std::vector<hb::Value> m;
-    if (tick == 3) m = {9};          // below threshold: not active
-    if (tick == 5) m = {10};         // crosses at t=0.05; continuance holds through t<0.10
-    if (tick == 14) m = {4, 6};      // two senders add up to the threshold
+    if (tick == 3) m = {9};      // below threshold: not active
+    if (tick == 5) m = {10};     // crosses at t=0.05; continuance holds through t<0.10
+    if (tick == 14) m = {4, 6};  // two senders add up to the threshold
     ran.push_back(rig.step(m));
     EXPECT_EQ(rig.ctx.active(rig.beh), ran.back()) << "tick " << tick;
   }
-  const std::vector<bool> expected{false, false, false, false, true, true, true, true, true, false,
-                                   false, false, false, true,  true, true, true, true, false, false};
+  const std::vector<bool> expected{false, false, false, false, true,  true,  true,
+                                   true,  true,  false, false, false, false, true,
+                                   true,  true,  true,  true,  false, false};
   EXPECT_EQ(ran, expected);
 }
 
@@ -306,23 +322,31 @@ TEST(Activation, ReceivedActivationIsClamped) {
 
 // Figure 9: the L3 coupling agent.
 TEST(Activation, Figure9CouplingAgent) {
-  const std::vector<std::string> outs = {"L3clock", "L2clock", "L1clock", "R3clock", "R2clock", "R1clock"};
+  const std::vector<std::string> outs = {"L3clock", "L2clock", "L1clock",
+                                         "R3clock", "R2clock", "R1clock"};
   auto t = std::make_shared<hb::AfsmType>("coupling_agent");
   const auto m = t->input("newM");
   std::vector<hb::OutPort> clocks;
   for (const auto& o : outs) clocks.push_back(t->output(o));
   t->whenever(hb::When::received(m), [=](hb::Api& a) {
-    static constexpr hb::Value slow[] = {1, 11, 9, 7, 5, 3}, ripple[] = {1, 5, 3, 4, 2, 6}, tripod[] = {1, 3, 1, 3, 1, 3};
-    const hb::Value* v = a.read(m) == 12 ? slow : a.read(m) == 6 ? ripple : a.read(m) == 4 ? tripod : nullptr;
+    static constexpr hb::Value slow[] = {1, 11, 9, 7, 5, 3}, ripple[] = {1, 5, 3, 4, 2, 6},
+                               tripod[] = {1, 3, 1, 3, 1, 3};
+    const hb::Value* v = a.read(m) == 12  ? slow
+                         : a.read(m) == 6 ? ripple
+                         : a.read(m) == 4 ? tripod
+                                          : nullptr;
     if (v == nullptr) return hb::Status::fault;
     for (std::size_t i = 0; i < 6; ++i) a.output(clocks[i], v[i]);
     return hb::Status::ok;
   });
   hb::NetworkBuilder b;
-  b.behavior("L3-coupling-agent",
-             {.layer = "gait", .kind = hb::BehaviorKind::agent,
-              .activation = {.constant = 10, .received_min = -30, .received_max = 30, .threshold = 10,
-                             .continuance = hb::seconds(0.05)}});
+  b.behavior("L3-coupling-agent", {.layer = "gait",
+                                   .kind = hb::BehaviorKind::agent,
+                                   .activation = {.constant = 10,
+                                                  .received_min = -30,
+                                                  .received_max = 30,
+                                                  .threshold = 10,
+                                                  .continuance = hb::seconds(0.05)}});
   b.afsm("L3-coupling", t, {.behavior = "L3-coupling-agent"}).sensor("M").sensor("suppress-agent");
   b.connect("M", "L3-coupling.newM").connect("suppress-agent", "L3-coupling-agent");
   for (const auto& o : outs) {
@@ -335,7 +359,8 @@ TEST(Activation, Figure9CouplingAgent) {
   const auto M = net.sensor("M"), neg = net.sensor("suppress-agent");
   auto clocks_now = [&] {
     std::vector<int> v;
-    for (const auto& o : outs) v.push_back(ctx.value(net.reg(o.substr(0, 2) + "-osc.reinit-clock")));
+    for (const auto& o : outs)
+      v.push_back(ctx.value(net.reg(o.substr(0, 2) + "-osc.reinit-clock")));
     return v;
   };
   net.step(ctx, kDt, {{}, std::vector<hb::SensorInput>{{M, 12}}});
@@ -387,8 +412,11 @@ TEST(Order, ChainReactsWithinOneTickWhateverTheNames) {
     hb::NetworkBuilder b;
     // the chain runs z -> y -> x -> w: opposite to name order
     std::vector<std::function<void()>> d{
-        [&] { b.afsm("z", relay); }, [&] { b.afsm("y", relay); }, [&] { b.afsm("x", relay); },
-        [&] { b.afsm("w", relay); }, [&] { b.sensor("in").actuator("out"); },
+        [&] { b.afsm("z", relay); },
+        [&] { b.afsm("y", relay); },
+        [&] { b.afsm("x", relay); },
+        [&] { b.afsm("w", relay); },
+        [&] { b.sensor("in").actuator("out"); },
         [&] { b.connect("in", "z.in").connect("z.out", "y.in"); },
         [&] { b.connect("y.out", "x.in").connect("x.out", "w.in").connect("w.out", "out"); }};
     if (reverse) std::reverse(d.begin(), d.end());

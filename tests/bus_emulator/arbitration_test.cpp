@@ -1,7 +1,7 @@
 // Node addresses and I²C arbitration of simultaneous starts.
-#include <gtest/gtest.h>
-
 #include <set>
+
+#include <gtest/gtest.h>
 
 #include "bus_test_util.hpp"
 
@@ -31,9 +31,12 @@ TEST(BusAddresses, SevenDistinctUnreservedAddresses) {
 
 TEST(BusArbitration, SimultaneousStartsLowestBitStringWins) {
   BusModel bus;
-  struct Tx { NodeId src; NodeId dst; };
+  struct Tx {
+    NodeId src;
+    NodeId dst;
+  };
   // Submitted in an order unrelated to priority.
-  const std::vector<Tx> txs = {{kBody, kR3}, {kL1, kBody}, {kL2, kBody}, {kL3, kBroadcast},
+  const std::vector<Tx> txs = {{kBody, kR3}, {kL1, kBody},      {kL2, kBody}, {kL3, kBroadcast},
                                {kR1, kL1},   {kR2, kBroadcast}, {kR3, kL2}};
   for (const auto& tx : txs) bus.submit(tx.src, 0.002, Message{tx.dst, 9, tx.src});
   bus.advance_to(0.02);
@@ -42,7 +45,7 @@ TEST(BusArbitration, SimultaneousStartsLowestBitStringWins) {
   // Lowest (destination address, source address) first: general call 0x00 beats every
   // node address; within a destination the lower source byte wins.
   const std::vector<Tx> expected = {{kL3, kBroadcast}, {kR2, kBroadcast}, {kL1, kBody},
-                                    {kL2, kBody},      {kR1, kL1},         {kR3, kL2},
+                                    {kL2, kBody},      {kR1, kL1},        {kR3, kL2},
                                     {kBody, kR3}};
   for (std::size_t i = 0; i < frames.size(); ++i) {
     EXPECT_EQ(frames[i].src, expected[i].src) << "position " << i;
@@ -56,7 +59,7 @@ TEST(BusArbitration, SimultaneousStartsLowestBitStringWins) {
 
 TEST(BusArbitration, NoPreemptionOfAFrameInProgress) {
   BusModel bus;
-  bus.submit_ns(kR3, 0, std::array{Message{kR2, 1, 1}});          // lowest priority, alone
+  bus.submit_ns(kR3, 0, std::array{Message{kR2, 1, 1}});                 // lowest priority, alone
   bus.submit_ns(kBody, 1 * kUs, std::array{Message{kBroadcast, 1, 1}});  // highest, 1 us later
   bus.advance_to(0.01);
   const auto frames = bus_frames(bus);

@@ -19,12 +19,15 @@ inline std::vector<FrameRecord> bus_frames(const BusModel& bus) {
   for (const auto& r : bus.trace()) {
     if (r.t_start != kNoTime && r.status != FrameStatus::duplicate) v.push_back(r);
   }
-  std::stable_sort(v.begin(), v.end(),
-                   [](const FrameRecord& a, const FrameRecord& b) { return a.t_start < b.t_start; });
+  std::stable_sort(v.begin(), v.end(), [](const FrameRecord& a, const FrameRecord& b) {
+    return a.t_start < b.t_start;
+  });
   return v;
 }
 
-inline std::vector<Delivery> collect(std::span<const Delivery> s) { return {s.begin(), s.end()}; }
+inline std::vector<Delivery> collect(std::span<const Delivery> s) {
+  return {s.begin(), s.end()};
+}
 
 // A config with no duty cap and room for long queues: the bus just serialises.
 inline scenario::BusConfig open_bus() {

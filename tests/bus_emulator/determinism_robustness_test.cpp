@@ -1,11 +1,11 @@
 // Determinism, malformed input, flooding, runtime reconfiguration.
-#include <gtest/gtest.h>
-
 #include <chrono>
 #include <cstring>
 #include <limits>
 #include <memory>
 #include <sstream>
+
+#include <gtest/gtest.h>
 
 #include "bus_test_util.hpp"
 #include "hannibal/bus_emulator/stats_json.hpp"
@@ -53,7 +53,8 @@ RunOutput lockstep_run(std::uint64_t seed) {
       for (std::uint32_t i = traffic.below(3); i > 0; --i) {
         auto dst = static_cast<NodeId>(traffic.below(8));
         if (dst == 7 || dst == n) dst = kBroadcast;
-        batch.push_back({dst, static_cast<std::uint16_t>(traffic.below(256)), static_cast<std::uint16_t>(traffic.next())});
+        batch.push_back({dst, static_cast<std::uint16_t>(traffic.below(256)),
+                         static_cast<std::uint16_t>(traffic.next())});
       }
       bus.submit_ns(static_cast<NodeId>(n), t, batch);
     }
@@ -72,10 +73,10 @@ bool same_deliveries(const std::vector<Delivery>& a, const std::vector<Delivery>
   for (std::size_t i = 0; i < a.size(); ++i) {
     const auto& x = a[i];
     const auto& y = b[i];
-    if (std::tie(x.t_deliver, x.to, x.src, x.dst, x.wire, x.value, x.status, x.corrupted, x.t_queued,
-                 x.t_start, x.t_end, x.frame) !=
-        std::tie(y.t_deliver, y.to, y.src, y.dst, y.wire, y.value, y.status, y.corrupted, y.t_queued,
-                 y.t_start, y.t_end, y.frame)) {
+    if (std::tie(x.t_deliver, x.to, x.src, x.dst, x.wire, x.value, x.status, x.corrupted,
+                 x.t_queued, x.t_start, x.t_end,
+                 x.frame) != std::tie(y.t_deliver, y.to, y.src, y.dst, y.wire, y.value, y.status,
+                                      y.corrupted, y.t_queued, y.t_start, y.t_end, y.frame)) {
       return false;
     }
   }
@@ -96,15 +97,15 @@ TEST(BusDeterminism, SameInputsAndSeedGiveABitIdenticalTrace) {
 
 TEST(BusRobustness, MalformedMessagesAreRejectedAndCounted) {
   BusModel bus;
-  bus.submit(7, 0.0, Message{kBody, 1, 1});              // not a node
-  bus.submit(kBroadcast, 0.0, Message{kBody, 1, 1});     // broadcast is not a sender
-  bus.submit(kL1, 0.0, Message{7, 1, 1});                // bad destination
+  bus.submit(7, 0.0, Message{kBody, 1, 1});           // not a node
+  bus.submit(kBroadcast, 0.0, Message{kBody, 1, 1});  // broadcast is not a sender
+  bus.submit(kL1, 0.0, Message{7, 1, 1});             // bad destination
   bus.submit(kL1, 0.0, Message{100, 1, 1});
-  bus.submit(kL1, 0.0, Message{kL1, 1, 1});              // to itself
-  bus.submit(kL1, 0.0, Message{kL2, 256, 1});            // wire id does not fit a byte
-  bus.submit(kL1, std::nan(""), Message{kL2, 1, 1});     // bad times
+  bus.submit(kL1, 0.0, Message{kL1, 1, 1});           // to itself
+  bus.submit(kL1, 0.0, Message{kL2, 256, 1});         // wire id does not fit a byte
+  bus.submit(kL1, std::nan(""), Message{kL2, 1, 1});  // bad times
   bus.submit(kL1, std::numeric_limits<double>::infinity(), Message{kL2, 1, 1});
-  bus.submit(kL1, 0.0, Message{kL2, 255, 0xFFFF});       // fine
+  bus.submit(kL1, 0.0, Message{kL2, 255, 0xFFFF});  // fine
   const auto d = collect(bus.advance_to(0.01));
   ASSERT_EQ(d.size(), 1u);
   EXPECT_EQ(d[0].wire, 255);

@@ -1,7 +1,7 @@
 // Duty cap over every window, the bus guardian, and queue limits.
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include "bus_test_util.hpp"
 
@@ -12,7 +12,8 @@ using namespace test;
 // Bus time of `frames` inside [a, b).
 Nanos busy_in(const std::vector<FrameRecord>& frames, Nanos a, Nanos b) {
   Nanos busy = 0;
-  for (const auto& f : frames) busy += std::max<Nanos>(0, std::min(b, f.t_end) - std::max(a, f.t_start));
+  for (const auto& f : frames)
+    busy += std::max<Nanos>(0, std::min(b, f.t_end) - std::max(a, f.t_start));
   return busy;
 }
 
@@ -20,7 +21,9 @@ struct DutyCase {
   double cap;
   double window_ms;
 };
-void PrintTo(const DutyCase& c, std::ostream* os) { *os << "cap " << c.cap << " window " << c.window_ms << " ms"; }
+void PrintTo(const DutyCase& c, std::ostream* os) {
+  *os << "cap " << c.cap << " window " << c.window_ms << " ms";
+}
 
 class BusDutyCap : public ::testing::TestWithParam<DutyCase> {};
 
@@ -46,7 +49,8 @@ TEST_P(BusDutyCap, HoldsInEveryWindowAndIsReached) {
   // starts at a frame start; check all of those and a sweep of other positions.
   for (const auto& f : frames) {
     ASSERT_LE(busy_in(frames, f.t_end - window, f.t_end), budget) << "window ending " << f.t_end;
-    ASSERT_LE(busy_in(frames, f.t_start, f.t_start + window), budget) << "window from " << f.t_start;
+    ASSERT_LE(busy_in(frames, f.t_start, f.t_start + window), budget)
+        << "window from " << f.t_start;
   }
   for (Nanos a = -window; a < horizon; a += 37 * kUs) {
     ASSERT_LE(busy_in(frames, a, a + window), budget) << "window from " << a;

@@ -1,9 +1,9 @@
 // Seeded link faults: loss, burst loss, corruption, duplication, NACK, partition, absence.
-#include <gtest/gtest.h>
-
 #include <bit>
 #include <cmath>
 #include <map>
+
+#include <gtest/gtest.h>
 
 #include "bus_test_util.hpp"
 
@@ -90,8 +90,10 @@ TEST(BusCorruption, OneFlippedBitDeliveredUnlessDetected) {
   std::uint64_t corrupted = 0;
   for (const auto& x : d) {
     const auto& r = rec.at(x.frame);
-    const std::uint32_t sent = (std::uint32_t{address_of(kL2)} << 24) | (std::uint32_t{r.wire} << 16) | r.value;
-    const std::uint32_t got = (std::uint32_t{address_of(x.src)} << 24) | (std::uint32_t{x.wire} << 16) | x.value;
+    const std::uint32_t sent =
+        (std::uint32_t{address_of(kL2)} << 24) | (std::uint32_t{r.wire} << 16) | r.value;
+    const std::uint32_t got =
+        (std::uint32_t{address_of(x.src)} << 24) | (std::uint32_t{x.wire} << 16) | x.value;
     if (x.corrupted) {
       ++corrupted;
       EXPECT_EQ(x.status, FrameStatus::corrupted);

@@ -1,8 +1,8 @@
 // Statistics, JSON and bus.csv.
-#include <gtest/gtest.h>
-
 #include <fstream>
 #include <sstream>
+
+#include <gtest/gtest.h>
 
 #include "bus_test_util.hpp"
 #include "hannibal/bus_emulator/stats_json.hpp"
@@ -67,7 +67,8 @@ TEST(BusStats, JsonHasTheSummaryKeys) {
   bus.submit(kL1, 0.0, Message{kR2, 1, 1});
   bus.advance_to(1.5);
   const nlohmann::json j = bus.stats();
-  for (const char* k : {"utilization", "frames", "dropped", "nacked", "latency_us", "nodes", "per_second"}) {
+  for (const char* k :
+       {"utilization", "frames", "dropped", "nacked", "latency_us", "nodes", "per_second"}) {
     EXPECT_TRUE(j.contains(k)) << k;
   }
   for (const char* k : {"p50", "p99", "max"}) EXPECT_TRUE(j["latency_us"].contains(k)) << k;
@@ -106,7 +107,8 @@ TEST(BusTraceCsv, TraceCanBeDisabledOrCapped) {
   off.submit(kL1, 0.0, Message{kL2, 1, 1});
   off.advance_to(0.01);
   EXPECT_TRUE(off.trace().empty());
-  BusModel capped(open_bus(), {.seed = 1, .trace = true, .trace_reserve = 0, .max_trace_records = 5});
+  BusModel capped(open_bus(),
+                  {.seed = 1, .trace = true, .trace_reserve = 0, .max_trace_records = 5});
   send_and_drain(capped, kL1, kL2, 20);
   EXPECT_EQ(capped.trace().size(), 5u);
   EXPECT_EQ(capped.stats().trace_truncated, 15u);

@@ -1,8 +1,8 @@
 // Lockstep tick intervals, added latency and jitter, realtime-style advancing.
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <tuple>
+
+#include <gtest/gtest.h>
 
 #include "bus_test_util.hpp"
 
@@ -26,7 +26,11 @@ TEST(BusTicks, DeliveriesLandInTheirTickInterval) {
     const Nanos t = k * tick;
     if (k < 300) {
       for (int n = 0; n < kNodeCount; ++n) {
-        std::vector<Message> batch(rng.below(3), Message{static_cast<NodeId>((static_cast<std::uint32_t>(n) + 1 + rng.below(6)) % kNodeCount), 1, 1});
+        std::vector<Message> batch(
+            rng.below(3),
+            Message{static_cast<NodeId>((static_cast<std::uint32_t>(n) + 1 + rng.below(6)) %
+                                        kNodeCount),
+                    1, 1});
         bus.submit_ns(static_cast<NodeId>(n), t_prev, batch);
       }
     }
@@ -115,8 +119,9 @@ TEST(BusLatency, JitterIsUniformWithinItsBound) {
   EXPECT_LT(lo, 50 * kUs);
   EXPECT_GT(hi, 2 * kMs - 50 * kUs);
   // Returned in delivery-time order even though jitter reorders them.
-  EXPECT_TRUE(std::is_sorted(d.begin(), d.end(),
-                             [](const Delivery& a, const Delivery& b) { return a.t_deliver < b.t_deliver; }));
+  EXPECT_TRUE(std::is_sorted(d.begin(), d.end(), [](const Delivery& a, const Delivery& b) {
+    return a.t_deliver < b.t_deliver;
+  }));
   const auto& st = bus.stats();
   EXPECT_NEAR(st.delivery_latency.mean_us - st.latency.mean_us, 2000.0, 40.0);
 }
@@ -134,7 +139,9 @@ std::vector<Offer> offers(std::uint64_t seed) {
     const auto src = static_cast<NodeId>(rng.below(7));
     auto dst = static_cast<NodeId>(rng.below(8));
     if (dst == 7 || dst == src) dst = kBroadcast;
-    v.push_back({t, src, Message{dst, static_cast<std::uint16_t>(rng.below(256)), static_cast<std::uint16_t>(rng.below(65536))}});
+    v.push_back({t, src,
+                 Message{dst, static_cast<std::uint16_t>(rng.below(256)),
+                         static_cast<std::uint16_t>(rng.below(65536))}});
   }
   return v;
 }
@@ -151,7 +158,9 @@ scenario::BusConfig faulty() {
   return cfg;
 }
 
-auto key(const Delivery& d) { return std::tuple(d.t_deliver, d.frame, d.to, d.status, d.value); }
+auto key(const Delivery& d) {
+  return std::tuple(d.t_deliver, d.frame, d.to, d.status, d.value);
+}
 
 TEST(BusRealtime, HowTimeIsChoppedDoesNotChangeTheResult) {
   const auto offered = offers(3);

@@ -1,7 +1,7 @@
 // Timing against the analytic model: frame bit count, durations, serialisation.
-#include <gtest/gtest.h>
-
 #include <map>
+
+#include <gtest/gtest.h>
 
 #include "bus_test_util.hpp"
 
@@ -61,8 +61,9 @@ void random_traffic(BusModel& bus, std::uint64_t seed, int ticks) {
         if (dst == 7) dst = kBroadcast;
         if (dst == n) dst = kBroadcast;
         bus.submit_ns(static_cast<NodeId>(n), t + rng.below(10'000) * kUs / 1000,
-                      std::span<const Message>(std::array{Message{dst, static_cast<std::uint16_t>(rng.below(256)),
-                                                                  static_cast<std::uint16_t>(rng.below(65536))}}));
+                      std::span<const Message>(
+                          std::array{Message{dst, static_cast<std::uint16_t>(rng.below(256)),
+                                             static_cast<std::uint16_t>(rng.below(65536))}}));
       }
     }
     bus.advance_to_ns(t + 10 * kMs);
@@ -103,7 +104,8 @@ TEST(BusTiming, HalvingBitrateDoublesEveryDuration) {
     bus.set_present(kL1, false);  // frames to L1 are NACKed: those durations double too
     for (int n = 0; n < kNodeCount; ++n) {
       std::vector<Message> batch;
-      for (int i = 0; i < 20; ++i) batch.push_back({static_cast<NodeId>((n + 1 + i % 6) % kNodeCount), 1, 2});
+      for (int i = 0; i < 20; ++i)
+        batch.push_back({static_cast<NodeId>((n + 1 + i % 6) % kNodeCount), 1, 2});
       bus.submit_ns(static_cast<NodeId>(n), 0, batch);
     }
     bus.advance_to(100.0);

@@ -1,11 +1,11 @@
 // Fault <-> RunControl conversion (cluster/control.hpp): what `hannibal inject` sends is
 // what physics and the bus apply, and a sample with values outside their range is
 // rejected, never cast and used.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/cluster/control.hpp"
 #include "hannibal/cluster/types.hpp"

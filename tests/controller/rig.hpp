@@ -4,8 +4,6 @@
 // reads registers, variables and the transmit list by name.
 #pragma once
 
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstdint>
 #include <map>
@@ -15,6 +13,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/behavior/behavior.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
@@ -117,13 +117,23 @@ class Rig {
 // The oscillators change on the tick after a boundary of the common clock: the wire
 // stage_clock.advance -> oscillator.advance closes the loop advance -> clock -> step.hold ->
 // hold inhibitor on advance, so the builder delays it by one tick (see Wiring.*).
-inline double after_boundary(double boundary_s, const hc::ControllerParams& p = {}) { return boundary_s + p.tick_s; }
+inline double after_boundary(double boundary_s, const hc::ControllerParams& p = {}) {
+  return boundary_s + p.tick_s;
+}
 
 // Message counts of physical values (the scales of the network's messages).
-inline hb::Value pos(double m) { return hc::to_value(m, hc::units::kPosition); }
-inline hb::Value load(double n) { return hc::to_value(n, hc::units::kLoad); }
-inline hb::Value ankle(double m) { return hc::to_value(m, hc::units::kAnkle); }
-inline hb::Value angle(double rad) { return hc::to_value(rad, hc::units::kAngle); }
+inline hb::Value pos(double m) {
+  return hc::to_value(m, hc::units::kPosition);
+}
+inline hb::Value load(double n) {
+  return hc::to_value(n, hc::units::kLoad);
+}
+inline hb::Value ankle(double m) {
+  return hc::to_value(m, hc::units::kAnkle);
+}
+inline hb::Value angle(double rad) {
+  return hc::to_value(rad, hc::units::kAngle);
+}
 
 inline std::size_t leg_index(std::string_view leg) {
   for (std::size_t i = 0; i < hc::kLegHosts.size(); ++i) {
@@ -142,7 +152,8 @@ inline Rig leg_rig(std::string_view leg, const hc::ControllerParams& p = {}) {
 // The whole robot on one processor, every foot on the ground.
 inline Rig robot_rig(const hc::ControllerParams& p = {}) {
   Rig r(hc::build_centralised(p), p);
-  for (std::string_view leg : hc::kLegHosts) r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(10.0));
+  for (std::string_view leg : hc::kLegHosts)
+    r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(10.0));
   return r;
 }
 

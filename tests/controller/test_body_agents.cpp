@@ -1,11 +1,11 @@
 // The body agents (paper §6.2, figure 7; steering; spine levelling), each driven through
 // the body's built network: commands and body attitude as sensor inputs, the legs'
 // reports as bus messages, and what the body broadcasts read from its transmit list.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <numbers>
 #include <string>
+
+#include <gtest/gtest.h>
 
 #include "rig.hpp"
 
@@ -13,10 +13,16 @@ using namespace ctl_test;
 
 namespace {
 
-Rig body_rig(const hc::ControllerParams& p = {}) { return Rig(hc::build_for_host(p, hc::kBodyHost), p); }
+Rig body_rig(const hc::ControllerParams& p = {}) {
+  return Rig(hc::build_for_host(p, hc::kBodyHost), p);
+}
 
-std::string activate(std::string_view leg) { return "body.activate_phasing.activate_" + std::string(leg); }
-std::string stage1(std::string_view leg) { return std::string(leg) + ".oscillator.stage1"; }
+std::string activate(std::string_view leg) {
+  return "body.activate_phasing.activate_" + std::string(leg);
+}
+std::string stage1(std::string_view leg) {
+  return std::string(leg) + ".oscillator.stage1";
+}
 
 // Legs whose coupling agent the last tick activated, with the M handed to it.
 std::vector<std::pair<std::string, hb::Value>> activated(const Rig& r) {
@@ -103,8 +109,8 @@ TEST(ActivatePhasing, PicksTheMostPosteriorLegInStageOne) {
   // Each case: legs that entered stage 1 in the current stage (before the gait change),
   // and the one whose coupling agent is activated.
   const std::vector<std::pair<std::vector<std::string_view>, std::string>> cases = {
-      {{"L1", "R2"}, "R2"}, {{"L1", "R1", "L2"}, "L2"}, {{"R3", "L2"}, "R3"},
-      {{"L3", "R3"}, "L3"}, {{"R1"}, "R1"},             {{"L1", "R1"}, "L1"}};
+      {{"L1", "R2"}, "R2"}, {{"L1", "R1", "L2"}, "L2"}, {{"R3", "L2"}, "R3"}, {{"L3", "R3"}, "L3"},
+      {{"R1"}, "R1"},       {{"L1", "R1"}, "L1"}};
   for (const auto& [in_stage1, expected] : cases) {
     Rig r = body_rig();
     r.sensor_once(hc::names::kBodyGait, 12);
@@ -133,7 +139,8 @@ TEST(ActivatePhasing, WaitsForALegToEnterStageOne) {
   EXPECT_TRUE(activated(r).empty());
   r.bus(stage1("L1"), 1);
   r.step();
-  EXPECT_EQ(activated(r), (Activations{{"L1", 12}})) << "the first leg to enter stage 1 under the new M";
+  EXPECT_EQ(activated(r), (Activations{{"L1", 12}}))
+      << "the first leg to enter stage 1 under the new M";
   r.bus(stage1("L3"), 1);
   r.step();
   EXPECT_TRUE(activated(r).empty()) << "one activation per new M";
@@ -149,8 +156,14 @@ TEST(Steering, DirectionAndTurnAreBroadcastOnChange) {
     std::vector<bool> sent;
   };
   const std::vector<Case> cases = {
-      {hc::names::kBodyDirection, "body.direction.out", {1, 1, -1, -1, 1}, {true, false, true, false, true}},
-      {hc::names::kBodyTurn, "body.turn.out", {0, 250, 250, -1000, 0}, {true, true, false, true, true}},
+      {hc::names::kBodyDirection,
+       "body.direction.out",
+       {1, 1, -1, -1, 1},
+       {true, false, true, false, true}},
+      {hc::names::kBodyTurn,
+       "body.turn.out",
+       {0, 250, 250, -1000, 0},
+       {true, true, false, true, true}},
   };
   for (const Case& c : cases) {
     for (std::size_t k = 0; k < c.commands.size(); ++k) {

@@ -1,10 +1,10 @@
 // The coupling table of figure 9 (controller::kGaits, coupled_clock) and the gaits it
 // produces when the whole network runs: phase offsets, stages 1..M, duty factor (M-2)/M.
-#include <gtest/gtest.h>
-
 #include <array>
 #include <map>
 #include <string>
+
+#include <gtest/gtest.h>
 
 #include "rig.hpp"
 
@@ -12,7 +12,9 @@ using namespace ctl_test;
 
 namespace {
 
-int mod(int a, int m) { return ((a % m) + m) % m; }
+int mod(int a, int m) {
+  return ((a % m) + m) % m;
+}
 
 const hc::GaitTable& gait(int m) {
   for (const hc::GaitTable& g : hc::kGaits) {
@@ -28,11 +30,14 @@ const std::map<int, std::map<std::string, int>> kFigure9 = {
     {4, {{"L3", 1}, {"L2", 3}, {"L1", 1}, {"R3", 3}, {"R2", 1}, {"R1", 3}}},    // tripod
 };
 
-int clock_of(const hc::GaitTable& g, int leg) { return g.clock[static_cast<std::size_t>(leg)]; }
+int clock_of(const hc::GaitTable& g, int leg) {
+  return g.clock[static_cast<std::size_t>(leg)];
+}
 
 std::array<int, 6> clocks(const Rig& r) {
   std::array<int, 6> c{};
-  for (std::size_t i = 0; i < 6; ++i) c[i] = r.value(hc::names::leg_actuator(hc::kLegHosts[i], "clock"));
+  for (std::size_t i = 0; i < 6; ++i)
+    c[i] = r.value(hc::names::leg_actuator(hc::kLegHosts[i], "clock"));
   return c;
 }
 
@@ -56,7 +61,8 @@ TEST(Figure9, ReinitialisationValuesForEveryLeg) {
 // §6.3: contralateral legs 180° apart; on each side the hind, middle and fore legs step one
 // recovery (two stages) after each other, posterior to anterior.
 TEST(Figure9, PhaseRelations) {
-  const std::array<std::array<std::string_view, 3>, 2> sides = {{{"L3", "L2", "L1"}, {"R3", "R2", "R1"}}};
+  const std::array<std::array<std::string_view, 3>, 2> sides = {
+      {{"L3", "L2", "L1"}, {"R3", "R2", "R1"}}};
   for (const hc::GaitTable& g : hc::kGaits) {
     for (std::string_view seg : {"1", "2", "3"}) {
       const int l = g.clock[leg_index("L" + std::string(seg))];
@@ -67,7 +73,8 @@ TEST(Figure9, PhaseRelations) {
       for (std::size_t k = 0; k + 1 < side.size(); ++k) {
         const int behind = g.clock[leg_index(side[k])];
         const int ahead = g.clock[leg_index(side[k + 1])];
-        EXPECT_EQ(mod(behind - ahead, g.m), 2) << "M=" << g.m << " " << side[k] << " -> " << side[k + 1];
+        EXPECT_EQ(mod(behind - ahead, g.m), 2)
+            << "M=" << g.m << " " << side[k] << " -> " << side[k + 1];
       }
     }
   }
@@ -89,7 +96,8 @@ TEST(Figure9, CoupledClockIsRelativeToTheReferenceLeg) {
       }
     }
     // The table itself is what L3 at 1 hands out (figure 9).
-    for (int leg = 0; leg < 6; ++leg) EXPECT_EQ(hc::coupled_clock(g.m, 2, 1, leg), clock_of(g, leg));
+    for (int leg = 0; leg < 6; ++leg)
+      EXPECT_EQ(hc::coupled_clock(g.m, 2, 1, leg), clock_of(g, leg));
   }
   EXPECT_EQ(hc::coupled_clock(5, 2, 1, 0), 0);  // no such gait
   EXPECT_EQ(hc::coupled_clock(0, 2, 1, 0), 0);
@@ -131,19 +139,23 @@ TEST_P(GaitRun, StagesOffsetsAndDutyFactor) {
     for (std::size_t i = 0; i < 6; ++i) {
       EXPECT_EQ(mod(c[i] - c[2], m), mod(gait(m).clock[i] - gait(m).clock[2], m))
           << "M=" << m << " leg " << hc::kLegHosts[i] << " t=" << r.t();
-      EXPECT_EQ(c[i], boundary ? previous[i] % m + 1 : previous[i]) << "leg " << hc::kLegHosts[i] << " t=" << r.t();
+      EXPECT_EQ(c[i], boundary ? previous[i] % m + 1 : previous[i])
+          << "leg " << hc::kLegHosts[i] << " t=" << r.t();
       // The io layer (and the gait plot) calls clock 1 and 2 the recovery phase.
       if (c[i] >= 3) ++support_ticks[i];
     }
     previous = c;
   }
   for (std::size_t i = 0; i < 6; ++i) {
-    EXPECT_EQ(support_ticks[i] * m, (m - 2) * total) << "duty factor of " << hc::kLegHosts[i] << " M=" << m;
+    EXPECT_EQ(support_ticks[i] * m, (m - 2) * total)
+        << "duty factor of " << hc::kLegHosts[i] << " M=" << m;
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Gaits, GaitRun, ::testing::Values(12, 6, 4),
-                         [](const ::testing::TestParamInfo<int>& i) { return "M" + std::to_string(i.param); });
+                         [](const ::testing::TestParamInfo<int>& i) {
+                           return "M" + std::to_string(i.param);
+                         });
 
 // Figure 11: a new M re-phases the running legs to the new gait's table.
 TEST(GaitTransition, EveryChangeEndsInTheNewTable) {

@@ -1,12 +1,12 @@
 // The leg agents (paper §6.1, figures 4, 5, 12), each driven through one leg's built
 // network: messages from the body and the other legs arrive as bus messages, the leg's
 // sensors as sensor inputs.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <ostream>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/model/kinematics.hpp"
 #include "rig.hpp"
@@ -25,7 +25,9 @@ void reinit(Rig& r, std::string_view leg, int clock) {
         static_cast<hb::Value>(clock));
 }
 
-std::string reg(std::string_view leg, std::string_view what) { return std::string(leg) + "." + std::string(what); }
+std::string reg(std::string_view leg, std::string_view what) {
+  return std::string(leg) + "." + std::string(what);
+}
 
 // Ticks (as times) at which the oscillator's advance input received a message in [0, until].
 std::vector<double> advances(Rig& r, std::string_view leg, double until) {
@@ -41,8 +43,8 @@ std::vector<double> advances(Rig& r, std::string_view leg, double until) {
 // A readable test name for a leg, a direction and a turn: "L1_forward_turn_m25".
 std::string case_name(std::string_view leg, int direction, double turn) {
   const int percent = static_cast<int>(std::lround(std::abs(turn) * 100));
-  return std::string(leg) + (direction < 0 ? "_backward" : "_forward") + "_turn_" + (turn < 0 ? "m" : "p") +
-         std::to_string(percent);
+  return std::string(leg) + (direction < 0 ? "_backward" : "_forward") + "_turn_" +
+         (turn < 0 ? "m" : "p") + std::to_string(percent);
 }
 
 }  // namespace
@@ -55,8 +57,10 @@ TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
   for (std::string_view leg : hc::kLegHosts) {
     const hb::Network net = hc::build_for_host({}, leg);
     const std::string l(leg);
-    EXPECT_EQ(net.delayed_connections(), (std::vector<std::string>{l + ".oscillator.clock -> " + l + ".coupling_agent.own_clock",
-                                                                   l + ".stage_clock.advance -> " + l + ".oscillator.advance"}))
+    EXPECT_EQ(
+        net.delayed_connections(),
+        (std::vector<std::string>{l + ".oscillator.clock -> " + l + ".coupling_agent.own_clock",
+                                  l + ".stage_clock.advance -> " + l + ".oscillator.advance"}))
         << leg;
   }
 }
@@ -69,7 +73,8 @@ TEST(StageClock, AdvancesAtEveryMultipleOfTheStage) {
     const std::vector<double> at = advances(r, "L2", 4 * stage + 0.05);
     ASSERT_EQ(at.size(), 4u) << "stage " << stage;
     for (std::size_t k = 0; k < at.size(); ++k) {
-      EXPECT_NEAR(at[k], after_boundary(static_cast<double>(k + 1) * stage, p), 1e-9) << "stage " << stage;
+      EXPECT_NEAR(at[k], after_boundary(static_cast<double>(k + 1) * stage, p), 1e-9)
+          << "stage " << stage;
     }
   }
 }
@@ -217,7 +222,8 @@ TEST(Lift, RaisesTheFootInStageOne) {
   ASSERT_EQ(r.value("L2.clock"), 1);
   // The rise is timed from the boundary of the common clock.
   const double u = p.tick_s / (0.4 * p.stage_s);
-  EXPECT_EQ(r.value("L2.servo.height"), pos(p.model.step_height * u * u * (3 - 2 * u))) << "smooth start";
+  EXPECT_EQ(r.value("L2.servo.height"), pos(p.model.step_height * u * u * (3 - 2 * u)))
+      << "smooth start";
   const double rise_s = 0.4 * p.stage_s;
   r.run_to(0.6 + rise_s / 2);
   EXPECT_EQ(r.value("L2.servo.height"), pos(p.model.step_height / 2));
@@ -241,7 +247,9 @@ struct SwingCase {
   double aep_in_half_strides;  // expected AEP / (stride/2)
 };
 
-void PrintTo(const SwingCase& c, std::ostream* os) { *os << case_name(c.leg, c.direction, c.turn); }
+void PrintTo(const SwingCase& c, std::ostream* os) {
+  *os << case_name(c.leg, c.direction, c.turn);
+}
 
 class Swing : public ::testing::TestWithParam<SwingCase> {};
 
@@ -251,7 +259,8 @@ TEST_P(Swing, CarriesTheFootToTheAepInStagesOneAndTwo) {
   Rig r = leg_rig(c.leg, p);
   const double aep = c.aep_in_half_strides * p.stride_m / 2;
   const double x0 = -0.8 * aep + 0.01;  // where the power stroke left the foot
-  r.hold_sensor(hc::names::leg_sensor(c.leg, "swing_pos"), angle(hannibal::model::swing_for_offset(p.model, x0)));
+  r.hold_sensor(hc::names::leg_sensor(c.leg, "swing_pos"),
+                angle(hannibal::model::swing_for_offset(p.model, x0)));
   r.bus(kM, 6);
   r.bus(kDirection, static_cast<hb::Value>(c.direction));
   r.bus(kTurn, hc::to_value(c.turn, hc::units::kTurn));
@@ -260,7 +269,8 @@ TEST_P(Swing, CarriesTheFootToTheAepInStagesOneAndTwo) {
   r.run_to(after_boundary(0.6));
   ASSERT_EQ(r.value(reg(c.leg, "clock")), 1);
   // The start is the measured position, as the servo sees it.
-  const double measured = hannibal::model::offset_for_swing(p.model, r.value(reg(c.leg, "swing.swing_pos")) * hc::units::kAngle);
+  const double measured = hannibal::model::offset_for_swing(
+      p.model, r.value(reg(c.leg, "swing.swing_pos")) * hc::units::kAngle);
   EXPECT_NEAR(r.value(reg(c.leg, "servo.x")), pos(measured), 1);
   EXPECT_NEAR(measured, x0, 1e-3);
   r.run_to(0.6 + 0.85 * p.stage_s);  // half of the 1.7-stage swing
@@ -276,10 +286,12 @@ TEST_P(Swing, CarriesTheFootToTheAepInStagesOneAndTwo) {
 // backward walking swaps AEP and PEP.
 INSTANTIATE_TEST_SUITE_P(
     DirectionAndTurn, Swing,
-    ::testing::Values(SwingCase{"L1", 1, 0.0, 1.0}, SwingCase{"R3", 1, 0.0, 1.0}, SwingCase{"L2", -1, 0.0, -1.0},
-                      SwingCase{"L1", 1, 0.25, 0.5}, SwingCase{"R1", 1, 0.25, 1.0}, SwingCase{"R2", 1, -0.25, 0.5},
-                      SwingCase{"L3", 1, -0.25, 1.0}, SwingCase{"L3", 1, 1.0, -1.0}, SwingCase{"R3", 1, 1.0, 1.0},
-                      SwingCase{"R1", 1, -1.0, -1.0}, SwingCase{"R2", -1, 0.25, -1.0}),
+    ::testing::Values(SwingCase{"L1", 1, 0.0, 1.0}, SwingCase{"R3", 1, 0.0, 1.0},
+                      SwingCase{"L2", -1, 0.0, -1.0}, SwingCase{"L1", 1, 0.25, 0.5},
+                      SwingCase{"R1", 1, 0.25, 1.0}, SwingCase{"R2", 1, -0.25, 0.5},
+                      SwingCase{"L3", 1, -0.25, 1.0}, SwingCase{"L3", 1, 1.0, -1.0},
+                      SwingCase{"R3", 1, 1.0, 1.0}, SwingCase{"R1", 1, -1.0, -1.0},
+                      SwingCase{"R2", -1, 0.25, -1.0}),
     [](const ::testing::TestParamInfo<SwingCase>& i) {
       return case_name(i.param.leg, i.param.direction, i.param.turn);
     });
@@ -294,7 +306,8 @@ TEST(Step, LowersTheFootInStageTwoAndSearchesBelow) {
   reinit(r, "L3", 1);
   r.run_to(after_boundary(0.6));
   ASSERT_EQ(r.value("L3.clock"), 2);
-  EXPECT_NEAR(r.value("L3.servo.height"), pos(p.model.step_height), 1) << "stage 2 starts where the lift left it";
+  EXPECT_NEAR(r.value("L3.servo.height"), pos(p.model.step_height), 1)
+      << "stage 2 starts where the lift left it";
   const double lower_s = 0.85 * p.stage_s;
   hb::Value last = r.value("L3.servo.height");
   while (r.t() < 0.6 + lower_s - 1e-9) {
@@ -306,7 +319,8 @@ TEST(Step, LowersTheFootInStageTwoAndSearchesBelow) {
   r.run_to(1.19);
   EXPECT_LT(r.value("L3.servo.height"), 0) << "past the nominal ground: reaching down";
   r.run_to(0.6 + lower_s + 0.5 * p.stage_s + 0.3);
-  EXPECT_EQ(r.value("L3.servo.height"), pos(-p.step_search_depth_m)) << "down to the search depth, no further";
+  EXPECT_EQ(r.value("L3.servo.height"), pos(-p.step_search_depth_m))
+      << "down to the search depth, no further";
 }
 
 TEST(Step, HoldsEveryLegWhileTheFootFindsNoGround) {
@@ -316,14 +330,16 @@ TEST(Step, HoldsEveryLegWhileTheFootFindsNoGround) {
   r.step();
   reinit(r, "R3", 6);
   // Stage 1 (0.6 .. 1.2) has no ground contact either, but only a stepping leg holds.
-  for (r.step(); r.t() < after_boundary(1.2) - 1e-9; r.step()) EXPECT_FALSE(r.sent("R3.step.hold")) << "t=" << r.t();
+  for (r.step(); r.t() < after_boundary(1.2) - 1e-9; r.step())
+    EXPECT_FALSE(r.sent("R3.step.hold")) << "t=" << r.t();
   ASSERT_EQ(r.value("R3.clock"), 2);
   for (double boundary : {1.8, 2.4}) {
     while (r.t() < boundary - 0.015) {
       r.step();
       const bool lead = r.t() > boundary - p.hold_lead_s - 0.005;
       // One broadcast hold message on each of the last ticks before the boundary.
-      EXPECT_EQ(r.sent("R3.step.hold"), lead ? std::optional<hb::Value>(1) : std::nullopt) << "t=" << r.t();
+      EXPECT_EQ(r.sent("R3.step.hold"), lead ? std::optional<hb::Value>(1) : std::nullopt)
+          << "t=" << r.t();
       if (lead) {
         EXPECT_EQ(r.sent_to("R3.step.hold"), hb::kBroadcast);
       }
@@ -333,7 +349,8 @@ TEST(Step, HoldsEveryLegWhileTheFootFindsNoGround) {
   }
   // The foot finds the ground: the step agent lets the clock go on.
   r.hold_sensor(hc::names::leg_sensor("R3", "load"), load(5.0));
-  for (r.step(); r.t() < 3.0 - 1e-9; r.step()) EXPECT_FALSE(r.sent("R3.step.hold")) << "t=" << r.t();
+  for (r.step(); r.t() < 3.0 - 1e-9; r.step())
+    EXPECT_FALSE(r.sent("R3.step.hold")) << "t=" << r.t();
   r.run_to(after_boundary(3.0));
   EXPECT_EQ(r.value("R3.clock"), 3);
 }
@@ -350,7 +367,8 @@ TEST(Step, FirstTouchLatchesTheHeight) {
   r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));  // a high step: ground now
   r.step();
   const hb::Value latched = r.value("L1.servo.height");
-  EXPECT_EQ(latched, 0) << "a touch before the nominal ground latches the foot at the nominal ground";
+  EXPECT_EQ(latched, 0)
+      << "a touch before the nominal ground latches the foot at the nominal ground";
   // The load flickers off and on again once the nominal stroke would be below the ground.
   r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(0.0));
   for (r.step(); r.t() < 1.2 - 1e-9; r.step()) {
@@ -376,11 +394,13 @@ TEST(Step, OneFootWithoutGroundHoldsTheRobot) {
   std::array<int, 6> before{};
   for (std::size_t i = 0; i < 6; ++i) before[i] = r.value(reg(hc::kLegHosts[i], "clock"));
   r.run_to(3.0);
-  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(r.value(reg(hc::kLegHosts[i], "clock")), before[i]) << hc::kLegHosts[i];
+  for (std::size_t i = 0; i < 6; ++i)
+    EXPECT_EQ(r.value(reg(hc::kLegHosts[i], "clock")), before[i]) << hc::kLegHosts[i];
   r.hold_sensor(hc::names::leg_sensor("R3", "load"), load(5.0));
   r.run_to(after_boundary(3.6));
   for (std::size_t i = 0; i < 6; ++i) {
-    EXPECT_EQ(r.value(reg(hc::kLegHosts[i], "clock")), before[i] % 4 + 1) << hc::kLegHosts[i] << " released";
+    EXPECT_EQ(r.value(reg(hc::kLegHosts[i], "clock")), before[i] % 4 + 1)
+        << hc::kLegHosts[i] << " released";
   }
 }
 
@@ -394,7 +414,9 @@ struct SupportCase {
   double aep_in_half_strides;
 };
 
-void PrintTo(const SupportCase& c, std::ostream* os) { *os << "M=" << c.m << " " << case_name(c.leg, c.direction, c.turn); }
+void PrintTo(const SupportCase& c, std::ostream* os) {
+  *os << "M=" << c.m << " " << case_name(c.leg, c.direction, c.turn);
+}
 
 class Support : public ::testing::TestWithParam<SupportCase> {};
 
@@ -434,13 +456,15 @@ INSTANTIATE_TEST_SUITE_P(
                       SupportCase{"L2", 6, 1, 0.5, 0.0}, SupportCase{"R2", 6, 1, 0.5, 1.0},
                       SupportCase{"R3", 6, 1, -0.25, 0.5}, SupportCase{"L1", 6, 1, 1.0, -1.0}),
     [](const ::testing::TestParamInfo<SupportCase>& i) {
-      return "M" + std::to_string(i.param.m) + "_" + case_name(i.param.leg, i.param.direction, i.param.turn);
+      return "M" + std::to_string(i.param.m) + "_" +
+             case_name(i.param.leg, i.param.direction, i.param.turn);
     });
 
 TEST(Support, StandingLegHoldsWhereItIs) {
   hc::ControllerParams p;
   Rig r = leg_rig("L1", p);
-  r.hold_sensor(hc::names::leg_sensor("L1", "swing_pos"), angle(hannibal::model::swing_for_offset(p.model, 0.02)));
+  r.hold_sensor(hc::names::leg_sensor("L1", "swing_pos"),
+                angle(hannibal::model::swing_for_offset(p.model, 0.02)));
   r.bus(kM, 6);
   r.step();
   reinit(r, "L1", 4);
@@ -448,7 +472,8 @@ TEST(Support, StandingLegHoldsWhereItIs) {
   r.bus(kM, 0);  // stand
   r.step();
   ASSERT_EQ(r.value("L1.clock"), 0);
-  const double measured = hannibal::model::offset_for_swing(p.model, r.value("L1.support.swing_pos") * hc::units::kAngle);
+  const double measured = hannibal::model::offset_for_swing(
+      p.model, r.value("L1.support.swing_pos") * hc::units::kAngle);
   while (r.t() < 2.0) {
     r.step();
     EXPECT_EQ(r.value("L1.servo.x"), pos(measured)) << "t=" << r.t();
@@ -461,7 +486,8 @@ TEST(Support, NeverPastThePep) {
   Rig r = leg_rig("R2", p);
   const double pep = -p.stride_m / 2;
   // A re-init late in the stroke (a gait change) with the foot already near the PEP.
-  r.hold_sensor(hc::names::leg_sensor("R2", "swing_pos"), angle(hannibal::model::swing_for_offset(p.model, 0.8 * pep)));
+  r.hold_sensor(hc::names::leg_sensor("R2", "swing_pos"),
+                angle(hannibal::model::swing_for_offset(p.model, 0.8 * pep)));
   r.bus(kM, 6);
   r.step();
   reinit(r, "R2", 5);
@@ -488,11 +514,14 @@ TEST(Servo, FootTargetsToJointTargets) {
       if (r.ctx().tick() % 7 != 0) continue;
       const double x = r.value(reg(leg, "servo.x")) * hc::units::kPosition;
       const double h = r.value(reg(leg, "servo.height")) * hc::units::kPosition;
-      const hannibal::model::LegJoints q =
-          hannibal::model::lifted_joints(p.model, static_cast<int>(leg_index(leg)), x, p.model.clearance, h);
-      EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "lift_cmd")), angle(q.lift)) << leg << " t=" << r.t();
-      EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "swing_cmd")), angle(q.swing)) << leg << " t=" << r.t();
-      EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "ext_cmd")), hc::to_value(q.extension, hc::units::kExtension))
+      const hannibal::model::LegJoints q = hannibal::model::lifted_joints(
+          p.model, static_cast<int>(leg_index(leg)), x, p.model.clearance, h);
+      EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "lift_cmd")), angle(q.lift))
+          << leg << " t=" << r.t();
+      EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "swing_cmd")), angle(q.swing))
+          << leg << " t=" << r.t();
+      EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "ext_cmd")),
+                hc::to_value(q.extension, hc::units::kExtension))
           << leg << " t=" << r.t();
       ++checked;
     }
@@ -511,13 +540,15 @@ TEST(Coupling, ReinitialisesEveryLegRelativeToItsOwnClock) {
   r.bus("body.activate_phasing.activate_L1", 6);
   r.step();
   // Ripple (figure 9: L1 3, L2 5, L3 1, R1 6, R2 2, R3 4) shifted so that L1 is at 4.
-  const std::map<std::string, int> expected = {{"L2", 6}, {"L3", 2}, {"R1", 1}, {"R2", 3}, {"R3", 5}};
+  const std::map<std::string, int> expected = {
+      {"L2", 6}, {"L3", 2}, {"R1", 1}, {"R2", 3}, {"R3", 5}};
   for (const auto& [leg, clock] : expected) {
     EXPECT_EQ(r.sent("L1.coupling_agent." + leg + "clock"), static_cast<hb::Value>(clock)) << leg;
   }
   EXPECT_EQ(r.value("L1.clock"), 4) << "its own clock is the reference";
   r.step();
-  for (const auto& [leg, clock] : expected) EXPECT_FALSE(r.sent("L1.coupling_agent." + leg + "clock")) << leg;
+  for (const auto& [leg, clock] : expected)
+    EXPECT_FALSE(r.sent("L1.coupling_agent." + leg + "clock")) << leg;
 }
 
 TEST(Coupling, TripodFromTheRearLeg) {
@@ -529,7 +560,8 @@ TEST(Coupling, TripodFromTheRearLeg) {
   r.bus("body.activate_phasing.activate_R3", 4);
   r.step();
   // Tripod: R3 at 3 in the table, here at 1, so everyone is two stages back.
-  const std::map<std::string, int> expected = {{"L1", 3}, {"L2", 1}, {"L3", 3}, {"R1", 1}, {"R2", 3}};
+  const std::map<std::string, int> expected = {
+      {"L1", 3}, {"L2", 1}, {"L3", 3}, {"R1", 1}, {"R2", 3}};
   for (const auto& [leg, clock] : expected) {
     EXPECT_EQ(r.sent("R3.coupling_agent." + leg + "clock"), static_cast<hb::Value>(clock)) << leg;
   }
@@ -555,8 +587,9 @@ TEST(Coupling, ActivationConstantRangeAndThreshold) {
   r.step();
   EXPECT_EQ(r.ctx().activation(gate), 10) << "+10 with nothing received";
   EXPECT_TRUE(r.ctx().active(gate));
-  const std::vector<std::pair<hb::Value, int>> cases = {{0, 10},   {-1, 9},    {-30, -20}, {-31, -20},
-                                                        {-500, -20}, {20, 30}, {30, 40},   {31, 40}, {500, 40}};
+  const std::vector<std::pair<hb::Value, int>> cases = {{0, 10},    {-1, 9},     {-30, -20},
+                                                        {-31, -20}, {-500, -20}, {20, 30},
+                                                        {30, 40},   {31, 40},    {500, 40}};
   for (const auto& [received, level] : cases) {
     r.sensor_once("probe.activation", received);
     r.step();

@@ -1,8 +1,8 @@
 // A host's controller and the bus frame status: only frames that carry data reach the
 // network; a NACK (the bus handing an unacknowledged frame back to its sender) never does.
-#include <gtest/gtest.h>
-
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/controller/node.hpp"
 
@@ -21,7 +21,8 @@ std::vector<std::vector<md::BusFrame>> body_traffic(const ctl::ControllerParams&
   std::vector<std::vector<md::BusFrame>> out;
   for (int k = 0; k < ticks; ++k) {
     const double t = k * p.tick_s;
-    body.step(t, {0.0, 0.0}, {k == 0 ? std::optional<int>(4) : std::nullopt, std::nullopt, std::nullopt}, {});
+    body.step(t, {0.0, 0.0},
+              {k == 0 ? std::optional<int>(4) : std::nullopt, std::nullopt, std::nullopt}, {});
     std::vector<md::BusFrame> frames(body.transmit().begin(), body.transmit().end());
     out.push_back(frames);
   }
@@ -30,8 +31,9 @@ std::vector<std::vector<md::BusFrame>> body_traffic(const ctl::ControllerParams&
 
 // Runs leg L3 (the leg the activate-phasing agent starts from) on `traffic`, every frame
 // given `status`; returns how many ticks its oscillator was running.
-int ticks_running(const ctl::ControllerParams& p, const std::vector<std::vector<md::BusFrame>>& traffic,
-                  md::FrameStatus status, std::uint64_t& nacks) {
+int ticks_running(const ctl::ControllerParams& p,
+                  const std::vector<std::vector<md::BusFrame>>& traffic, md::FrameStatus status,
+                  std::uint64_t& nacks) {
   ctl::LegNode leg(p, "L3");
   int running = 0;
   for (std::size_t k = 0; k < traffic.size(); ++k) {

@@ -4,8 +4,6 @@
 // crash or hit undefined behaviour, and what it hands out must hold its documented
 // invariants: deliveries in (previous now, now], ordered, to real nodes; validate()
 // agrees with the constructor and apply(); next_event_ns() is in the future.
-#include <fuzzer/FuzzedDataProvider.h>
-
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -16,6 +14,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <fuzzer/FuzzedDataProvider.h>
 
 #include "hannibal/bus_emulator/bus_model.hpp"
 
@@ -62,9 +62,11 @@ hannibal::scenario::BusConfig config_from(FuzzedDataProvider& in) {
   c.corruption = knob(in, 0.0, 1.0);
   c.duplication = knob(in, 0.0, 1.0);
   c.queue_limit = in.ConsumeIntegralInRange(-1, 300);
-  static const char* const kNames[] = {"body", "leg_L1", "L2", "leg_R3", "all", "physics", "", "leg_X9"};
+  static const char* const kNames[] = {"body", "leg_L1",  "L2", "leg_R3",
+                                       "all",  "physics", "",   "leg_X9"};
   for (int n = in.ConsumeIntegralInRange(0, 2); n > 0; --n) {
-    c.partition.emplace_back(kNames[in.ConsumeIntegralInRange<std::size_t>(0, std::size(kNames) - 1)]);
+    c.partition.emplace_back(
+        kNames[in.ConsumeIntegralInRange<std::size_t>(0, std::size(kNames) - 1)]);
   }
   return c;
 }
@@ -81,7 +83,8 @@ double time_from(FuzzedDataProvider& in, double now) {
 void check_deliveries(const BusModel& bus, std::span<const Delivery> out, Nanos before) {
   Nanos last = before;
   for (const Delivery& d : out) {
-    if (d.t_deliver <= before || d.t_deliver > bus.now_ns()) broken("delivery outside (previous now, now]");
+    if (d.t_deliver <= before || d.t_deliver > bus.now_ns())
+      broken("delivery outside (previous now, now]");
     if (d.t_deliver < last) broken("deliveries out of order");
     if (!hannibal::bus::is_node(d.to)) broken("delivery to a node that does not exist");
     last = d.t_deliver;
@@ -135,34 +138,40 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
       case 4: {
         const Nanos before = bus.now_ns();
-        const Nanos t = in.ConsumeBool() ? in.ConsumeIntegral<Nanos>()
-                                         : before + in.ConsumeIntegralInRange<Nanos>(0, 100'000'000);
+        const Nanos t = in.ConsumeBool()
+                            ? in.ConsumeIntegral<Nanos>()
+                            : before + in.ConsumeIntegralInRange<Nanos>(0, 100'000'000);
         check_deliveries(bus, bus.advance_to_ns(t), before);
         break;
       }
       case 5: {
         const auto node = in.ConsumeIntegral<NodeId>();
         const bool accepted = bus.set_present(node, in.ConsumeBool());
-        if (accepted != hannibal::bus::is_node(node)) broken("set_present accepted a bad node id or refused a good one");
+        if (accepted != hannibal::bus::is_node(node))
+          broken("set_present accepted a bad node id or refused a good one");
         break;
       }
       case 6: {
         const auto node = in.ConsumeIntegral<NodeId>();
         const bool accepted = bus.set_partitioned(node, in.ConsumeBool());
-        if (accepted != hannibal::bus::is_node(node)) broken("set_partitioned accepted a bad node id or refused a good one");
+        if (accepted != hannibal::bus::is_node(node))
+          broken("set_partitioned accepted a bad node id or refused a good one");
         break;
       }
       case 7: {
         const hannibal::scenario::BusConfig next = config_from(in);
-        if (bus.apply(next) != BusModel::validate(next).empty()) broken("apply() and validate() disagree");
+        if (bus.apply(next) != BusModel::validate(next).empty())
+          broken("apply() and validate() disagree");
         break;
       }
       default: {
-        if (const auto t = bus.next_event_ns(); t && *t <= bus.now_ns()) broken("next_event_ns() is not after now");
+        if (const auto t = bus.next_event_ns(); t && *t <= bus.now_ns())
+          broken("next_event_ns() is not after now");
         (void)bus.queue_depth(in.ConsumeIntegral<NodeId>());
         // stats() costs one step per sim second (bounded by kMaxTimeNs, unit-tested); past
         // a long run it would only slow the fuzzer down.
-        if (bus.now_ns() <= kLongRunNs && std::isnan(bus.stats().utilization)) broken("utilisation is NaN");
+        if (bus.now_ns() <= kLongRunNs && std::isnan(bus.stats().utilization))
+          broken("utilisation is NaN");
         if (in.ConsumeBool()) bus.clear_trace();
         break;
       }

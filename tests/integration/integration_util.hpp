@@ -8,8 +8,6 @@
 #include <sys/types.h>
 #include <unistd.h>
 
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "hannibal/cluster/spawn.hpp"
@@ -47,16 +46,23 @@ inline constexpr const char* kProcesses[] = {"physics", "bus",    "body",   "leg
                                              "leg_L3",  "leg_R1", "leg_R2", "leg_R3"};
 inline constexpr const auto& kLegs = hannibal::model::kLegNames;  // node identity: model/node.hpp
 
-inline fs::path hannibal_bin() { return HANNIBAL_BIN; }
-inline fs::path scenario(const std::string& file) { return fs::path(HANNIBAL_SCENARIOS) / file; }
+inline fs::path hannibal_bin() {
+  return HANNIBAL_BIN;
+}
+inline fs::path scenario(const std::string& file) {
+  return fs::path(HANNIBAL_SCENARIOS) / file;
+}
 #ifdef HANNIBAL_TEST_SCENARIOS
-inline fs::path test_scenario(const std::string& file) { return fs::path(HANNIBAL_TEST_SCENARIOS) / file; }
+inline fs::path test_scenario(const std::string& file) {
+  return fs::path(HANNIBAL_TEST_SCENARIOS) / file;
+}
 #endif
 
 // runs/<Suite>.<Test>, emptied: a place for this test's run directories and console output.
 inline fs::path test_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::path(HANNIBAL_TEST_RUNS) / (std::string(info->test_suite_name()) + "." + info->name());
+  const fs::path dir =
+      fs::path(HANNIBAL_TEST_RUNS) / (std::string(info->test_suite_name()) + "." + info->name());
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -112,7 +118,8 @@ struct Csv {
   // Numeric value of a column in a row (NaN if absent or unparsable).
   double number(std::size_t row, const std::string& column) const {
     const std::ptrdiff_t i = index(column);
-    if (i < 0 || row >= rows.size() || static_cast<std::size_t>(i) >= rows[row].size()) return std::nan("");
+    if (i < 0 || row >= rows.size() || static_cast<std::size_t>(i) >= rows[row].size())
+      return std::nan("");
     const std::string& s = rows[row][static_cast<std::size_t>(i)];
     char* end = nullptr;
     const double v = std::strtod(s.c_str(), &end);
@@ -191,8 +198,8 @@ struct Child {
 };
 
 struct Result {
-  int exit_code = -1;    // exit status if it exited normally, else -1
-  int term_signal = 0;   // the signal that ended it, if any
+  int exit_code = -1;      // exit status if it exited normally, else -1
+  int term_signal = 0;     // the signal that ended it, if any
   bool timed_out = false;  // it exceeded the limit and was killed
   double wall_s = 0.0;
   std::string out;
@@ -201,16 +208,20 @@ struct Result {
   bool exited() const { return exit_code >= 0; }
   // For assertion messages: how it ended, and the tail of its output.
   std::string transcript() const {
-    auto tail = [](const std::string& s) { return s.size() > 4000 ? "..." + s.substr(s.size() - 4000) : s; };
-    std::string how = timed_out ? "TIMED OUT and killed" : exited() ? "exit " + std::to_string(exit_code)
-                                                                     : "signal " + std::to_string(term_signal);
-    return how + " after " + std::to_string(wall_s) + " s\n--- stdout ---\n" + tail(out) + "\n--- stderr ---\n" +
-           tail(err);
+    auto tail = [](const std::string& s) {
+      return s.size() > 4000 ? "..." + s.substr(s.size() - 4000) : s;
+    };
+    std::string how = timed_out  ? "TIMED OUT and killed"
+                      : exited() ? "exit " + std::to_string(exit_code)
+                                 : "signal " + std::to_string(term_signal);
+    return how + " after " + std::to_string(wall_s) + " s\n--- stdout ---\n" + tail(out) +
+           "\n--- stderr ---\n" + tail(err);
   }
 };
 
 // Starts `hannibal ARGS...` with the working directory `cwd` (unchanged if empty).
-inline Child spawn_hannibal(const std::vector<std::string>& args, const fs::path& log_prefix, const fs::path& cwd = {}) {
+inline Child spawn_hannibal(const std::vector<std::string>& args, const fs::path& log_prefix,
+                            const fs::path& cwd = {}) {
   Child c;
   c.stdout_path = log_prefix.string() + ".stdout";
   c.stderr_path = log_prefix.string() + ".stderr";
@@ -248,7 +259,8 @@ inline std::optional<Result> poll_child(Child& c) {
 inline Result wait_child(Child& c, std::chrono::duration<double> limit) {
   const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
       c.started + std::chrono::duration_cast<Clock::duration>(limit) - Clock::now());
-  if (const auto status = cluster::wait_exit_for(c.pid, std::max(left, std::chrono::milliseconds(0)))) {
+  if (const auto status =
+          cluster::wait_exit_for(c.pid, std::max(left, std::chrono::milliseconds(0)))) {
     return finished(c, *status);
   }
   Result res = finished(c, cluster::ExitStatus{});
@@ -285,7 +297,8 @@ inline json process_entry(const json& summary, const std::string& name) {
 inline std::string joined_events(const json& entry) {
   std::string s;
   if (entry.is_object() && entry.contains("events") && entry["events"].is_array()) {
-    for (const json& e : entry["events"]) s += (e.is_string() ? e.get<std::string>() : e.dump()) + "; ";
+    for (const json& e : entry["events"])
+      s += (e.is_string() ? e.get<std::string>() : e.dump()) + "; ";
   }
   return s;
 }

@@ -8,9 +8,11 @@ using namespace std::chrono_literals;
 
 // Runs `hannibal launch FILE` both with --out and without it (from an empty directory), and
 // checks that neither run created a run directory or left a process.
-void expect_rejected(const fs::path& dir, const fs::path& file, const std::vector<std::string>& wanted_in_stderr) {
+void expect_rejected(const fs::path& dir, const fs::path& file,
+                     const std::vector<std::string>& wanted_in_stderr) {
   const fs::path out = dir / "out";
-  const Result r = run_hannibal({"launch", file.string(), "--out", out.string(), "--no-plots"}, dir / "with_out", 20s);
+  const Result r = run_hannibal({"launch", file.string(), "--out", out.string(), "--no-plots"},
+                                dir / "with_out", 20s);
   ASSERT_FALSE(r.timed_out) << r.transcript();
   EXPECT_EQ(r.exit_code, 2) << r.transcript();
   for (const std::string& w : wanted_in_stderr) {
@@ -18,12 +20,14 @@ void expect_rejected(const fs::path& dir, const fs::path& file, const std::vecto
   }
   EXPECT_FALSE(fs::exists(out)) << "a run directory was created for bad input";
   EXPECT_EQ(r.out.find("run directory"), std::string::npos) << r.transcript();
-  EXPECT_EQ(r.out.find("DDS domain"), std::string::npos) << "the cluster was started\n" << r.transcript();
+  EXPECT_EQ(r.out.find("DDS domain"), std::string::npos) << "the cluster was started\n"
+                                                         << r.transcript();
   EXPECT_TRUE(processes_using(out).empty()) << describe(processes_using(out));
 
   const fs::path cwd = dir / "cwd";
   fs::create_directories(cwd);
-  const Result r2 = run_hannibal({"launch", file.string(), "--no-plots"}, dir / "without_out", 20s, cwd);
+  const Result r2 =
+      run_hannibal({"launch", file.string(), "--no-plots"}, dir / "without_out", 20s, cwd);
   ASSERT_FALSE(r2.timed_out) << r2.transcript();
   EXPECT_EQ(r2.exit_code, 2) << r2.transcript();
   EXPECT_FALSE(fs::exists(cwd / "runs")) << "runs/ was created for bad input";
@@ -79,10 +83,12 @@ TEST(LaunchBadInput, BadCommandLineExits2) {
   const fs::path dir = test_dir();
   const fs::path out = dir / "out";
   for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"launch", scenario("default.yaml").string(), "--out", out.string(), "--mode", "fast"},
-        std::vector<std::string>{"launch", scenario("default.yaml").string(), "--out", out.string(), "--duration",
-                                 "-1"},
-        std::vector<std::string>{"launch", (dir / "no_such_file.yaml").string(), "--out", out.string()}}) {
+       {std::vector<std::string>{"launch", scenario("default.yaml").string(), "--out", out.string(),
+                                 "--mode", "fast"},
+        std::vector<std::string>{"launch", scenario("default.yaml").string(), "--out", out.string(),
+                                 "--duration", "-1"},
+        std::vector<std::string>{"launch", (dir / "no_such_file.yaml").string(), "--out",
+                                 out.string()}}) {
     const Result r = run_hannibal(args, dir / "launch", 20s);
     ASSERT_FALSE(r.timed_out) << r.transcript();
     EXPECT_EQ(r.exit_code, 2) << args.back() << "\n" << r.transcript();

@@ -26,15 +26,16 @@ void expect_count(const json& j, const char* key, const std::string& where) {
 TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
   const fs::path dir = test_dir();
   const fs::path run = dir / "run";
-  const Result r = run_hannibal({"launch", scenario("default.yaml").string(), "--out", run.string(), "--no-progress"},
-                                dir / "launch", 120s);
+  const Result r = run_hannibal(
+      {"launch", scenario("default.yaml").string(), "--out", run.string(), "--no-progress"},
+      dir / "launch", 120s);
   ASSERT_FALSE(r.timed_out) << r.transcript();
   ASSERT_EQ(r.exit_code, 0) << r.transcript();
   EXPECT_NE(r.out.find("PASSED"), std::string::npos) << r.transcript();
 
   // Every file of the run directory.
-  for (const char* f : {"scenario.yaml", "summary.json", "telemetry.csv", "bus.csv", "bus_stats.json",
-                        "bus_utilization.csv", "physics_stats.json"}) {
+  for (const char* f : {"scenario.yaml", "summary.json", "telemetry.csv", "bus.csv",
+                        "bus_stats.json", "bus_utilization.csv", "physics_stats.json"}) {
     EXPECT_TRUE(fs::is_regular_file(run / f)) << f;
     EXPECT_GT(fs::exists(run / f) ? fs::file_size(run / f) : 0, 0u) << f << " is empty";
   }
@@ -49,9 +50,10 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
 
   // The resolved scenario: defaults filled in.
   const std::string yaml = read_file(run / "scenario.yaml");
-  for (const char* line : {"name: default", "duration_s: 20", "seed: 1", "mode: lockstep", "gait: tripod",
-                           "deadline_ms:", "tick_ms: 10"}) {
-    EXPECT_NE(yaml.find(line), std::string::npos) << "scenario.yaml lacks '" << line << "':\n" << yaml;
+  for (const char* line : {"name: default", "duration_s: 20", "seed: 1", "mode: lockstep",
+                           "gait: tripod", "deadline_ms:", "tick_ms: 10"}) {
+    EXPECT_NE(yaml.find(line), std::string::npos) << "scenario.yaml lacks '" << line << "':\n"
+                                                  << yaml;
   }
 
   // summary.json: every key of §7, with sensible values.
@@ -62,14 +64,15 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
   EXPECT_EQ(s["seed"].get<int>(), 1);
   EXPECT_EQ(s.value("mode", ""), "lockstep");
   EXPECT_EQ(s.value("complete", false), true);
-  for (const char* k : {"sim_time_s", "wall_time_s", "real_time_factor", "distance_m", "max_abs_roll_deg",
-                        "max_abs_pitch_deg"}) {
+  for (const char* k : {"sim_time_s", "wall_time_s", "real_time_factor", "distance_m",
+                        "max_abs_roll_deg", "max_abs_pitch_deg"}) {
     expect_number(s, k, "summary");
   }
   if (HasFatalFailure()) return;
   EXPECT_NEAR(s["sim_time_s"].get<double>(), 20.0, 1e-9);
   EXPECT_GT(s["wall_time_s"].get<double>(), 0.0);
-  EXPECT_LT(s["wall_time_s"].get<double>(), r.wall_s + 0.1) << "the run took longer than the launcher lived";
+  EXPECT_LT(s["wall_time_s"].get<double>(), r.wall_s + 0.1)
+      << "the run took longer than the launcher lived";
   EXPECT_NEAR(s["real_time_factor"].get<double>(), 20.0 / s["wall_time_s"].get<double>(), 1e-3);
   EXPECT_GE(s["distance_m"].get<double>(), 1.0);
   ASSERT_TRUE(s.contains("fell") && s["fell"].is_boolean());
@@ -127,7 +130,8 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
 
   ASSERT_TRUE(s.contains("afsm_count") && s["afsm_count"].is_object()) << s.dump(2);
   for (const char* p : {"body", "leg_L1", "leg_L2", "leg_L3", "leg_R1", "leg_R2", "leg_R3"}) {
-    ASSERT_TRUE(s["afsm_count"].contains(p)) << "afsm_count lacks " << p << ": " << s["afsm_count"].dump();
+    ASSERT_TRUE(s["afsm_count"].contains(p))
+        << "afsm_count lacks " << p << ": " << s["afsm_count"].dump();
     ASSERT_TRUE(s["afsm_count"][p].is_number_integer());
     EXPECT_GT(s["afsm_count"][p].get<int>(), 0) << p;
   }
@@ -145,8 +149,8 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
     checks.insert(c["name"].get<std::string>());
   }
   // default.yaml's expect block, one check per key, plus run_complete.
-  for (const char* c : {"run_complete", "min_distance_m", "no_fall", "max_abs_roll_deg", "max_abs_pitch_deg",
-                        "duty_factor"}) {
+  for (const char* c : {"run_complete", "min_distance_m", "no_fall", "max_abs_roll_deg",
+                        "max_abs_pitch_deg", "duty_factor"}) {
     EXPECT_EQ(checks.count(c), 1u) << "no check " << c;
   }
 
@@ -189,8 +193,8 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
 
   // bus.csv: the contract header, one row per frame.
   const Csv bcsv = read_csv(run / "bus.csv");
-  EXPECT_EQ(bcsv.header,
-            (std::vector<std::string>{"t_queued", "t_start", "t_end", "src", "dst", "wire", "value", "status"}));
+  EXPECT_EQ(bcsv.header, (std::vector<std::string>{"t_queued", "t_start", "t_end", "src", "dst",
+                                                   "wire", "value", "status"}));
   ASSERT_GE(bcsv.rows.size(), 1u);
   EXPECT_EQ(static_cast<long long>(bcsv.rows.size()), bus["frames"].get<long long>())
       << "one row per frame (nothing was dropped)";
@@ -215,8 +219,8 @@ TEST(LaunchDefault, WithoutOutMakesTimestampedRunAndLatestLink) {
   const fs::path dir = test_dir();
   const fs::path cwd = dir / "cwd";
   fs::create_directories(cwd);
-  const Result r = run_hannibal({"launch", scenario("default.yaml").string(), "--duration", "1", "--no-plots",
-                                 "--no-progress"},
+  const Result r = run_hannibal({"launch", scenario("default.yaml").string(), "--duration", "1",
+                                 "--no-plots", "--no-progress"},
                                 dir / "launch", 60s, cwd);
   ASSERT_FALSE(r.timed_out) << r.transcript();
   // 1 s is too short for default's 1 m: expectations fail, but the run is complete.
@@ -226,15 +230,18 @@ TEST(LaunchDefault, WithoutOutMakesTimestampedRunAndLatestLink) {
   ASSERT_TRUE(fs::is_symlink(latest)) << "runs/latest is not a symlink";
   const fs::path target = fs::read_symlink(latest);
   EXPECT_TRUE(target.is_relative()) << "runs/latest -> " << target << " (should be relative)";
-  EXPECT_TRUE(std::regex_match(target.filename().string(), std::regex(R"(default-\d{8}-\d{6}(-\d+)?)")))
+  EXPECT_TRUE(
+      std::regex_match(target.filename().string(), std::regex(R"(default-\d{8}-\d{6}(-\d+)?)")))
       << "runs/latest -> " << target;
   const fs::path real = fs::canonical(latest);
   EXPECT_EQ(real.parent_path(), fs::canonical(cwd / "runs"));
-  EXPECT_NE(r.out.find(real.string()), std::string::npos) << "the console names the run directory\n" << r.transcript();
+  EXPECT_NE(r.out.find(real.string()), std::string::npos) << "the console names the run directory\n"
+                                                          << r.transcript();
 
   // Exactly one run directory besides the link, and it is the full record.
   std::vector<std::string> entries;
-  for (const auto& e : fs::directory_iterator(cwd / "runs")) entries.push_back(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(cwd / "runs"))
+    entries.push_back(e.path().filename().string());
   EXPECT_EQ(entries.size(), 2u);
   for (const char* f : {"scenario.yaml", "summary.json", "telemetry.csv", "bus.csv"}) {
     EXPECT_TRUE(fs::is_regular_file(latest / f)) << f;

@@ -10,8 +10,8 @@ using namespace std::chrono_literals;
 TEST(LaunchFaults, KilledLegIsRecordedAndRunGoesOn) {
   const fs::path dir = test_dir();
   const fs::path run = dir / "run";
-  const Result r = run_hannibal({"launch", scenario("kill_leg.yaml").string(), "--out", run.string(), "--no-plots",
-                                 "--no-progress"},
+  const Result r = run_hannibal({"launch", scenario("kill_leg.yaml").string(), "--out",
+                                 run.string(), "--no-plots", "--no-progress"},
                                 dir / "launch", 90s);
   ASSERT_FALSE(r.timed_out) << r.transcript();
   EXPECT_EQ(r.exit_code, 0) << r.transcript();
@@ -27,15 +27,18 @@ TEST(LaunchFaults, KilledLegIsRecordedAndRunGoesOn) {
   ASSERT_TRUE(s.is_object()) << r.transcript();
   EXPECT_EQ(s.value("complete", false), true) << s.dump(2);
   EXPECT_NEAR(s.value("sim_time_s", 0.0), 16.0, 1e-9);
-  EXPECT_EQ(s.value("deadline_misses", -1), 0) << "the restarted leg should rejoin at its tick, not time out";
+  EXPECT_EQ(s.value("deadline_misses", -1), 0)
+      << "the restarted leg should rejoin at its tick, not time out";
 
   const json r2 = process_entry(s, "leg_R2");
   ASSERT_TRUE(r2.is_object()) << s["processes"].dump(2);
   EXPECT_EQ(r2.value("restarts", -1), 1) << r2.dump(2);
   const std::string events = joined_events(r2);
   EXPECT_NE(events.find("sent signal 9"), std::string::npos) << events;
-  EXPECT_NE(events.find("killed by signal 9"), std::string::npos) << "the kill's exit status: " << events;
-  EXPECT_LT(events.find("killed by signal 9"), events.rfind("started pid")) << "restarted after the kill: " << events;
+  EXPECT_NE(events.find("killed by signal 9"), std::string::npos)
+      << "the kill's exit status: " << events;
+  EXPECT_LT(events.find("killed by signal 9"), events.rfind("started pid"))
+      << "restarted after the kill: " << events;
   // The restarted process ran to the end and stopped cleanly.
   ASSERT_TRUE(r2.contains("exit_code") && r2["exit_code"].is_number_integer()) << r2.dump(2);
   EXPECT_EQ(r2["exit_code"].get<int>(), 0) << r2.dump(2);
@@ -64,10 +67,14 @@ TEST(LaunchFaults, KilledLegIsRecordedAndRunGoesOn) {
 
   // present_mask (bit n = IDL node n; R2 is node 5): absent while killed, back from t = 10.
   ASSERT_GE(tel.index("present_mask"), 0);
-  const auto r2_present = [&](std::size_t row) { return (static_cast<long>(tel.number(row, "present_mask")) >> 5) & 1; };
+  const auto r2_present = [&](std::size_t row) {
+    return (static_cast<long>(tel.number(row, "present_mask")) >> 5) & 1;
+  };
   EXPECT_EQ(r2_present(400), 1);
-  for (std::size_t i = 550; i < 1000; ++i) ASSERT_EQ(r2_present(i), 0) << "t=" << tel.number(i, "t");
-  for (std::size_t i = 1000; i < tel.rows.size(); ++i) ASSERT_EQ(r2_present(i), 1) << "t=" << tel.number(i, "t");
+  for (std::size_t i = 550; i < 1000; ++i)
+    ASSERT_EQ(r2_present(i), 0) << "t=" << tel.number(i, "t");
+  for (std::size_t i = 1000; i < tel.rows.size(); ++i)
+    ASSERT_EQ(r2_present(i), 1) << "t=" << tel.number(i, "t");
 }
 
 }  // namespace

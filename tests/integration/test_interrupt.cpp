@@ -10,8 +10,8 @@ using namespace std::chrono_literals;
 TEST(LaunchInterrupt, SigintStopsEveryChildAndMarksRunIncomplete) {
   const fs::path dir = test_dir();
   const fs::path run = dir / "run";
-  Child launcher = spawn_hannibal({"launch", scenario("default.yaml").string(), "--out", run.string(), "--duration",
-                                   "300", "--no-plots"},
+  Child launcher = spawn_hannibal({"launch", scenario("default.yaml").string(), "--out",
+                                   run.string(), "--duration", "300", "--no-plots"},
                                   dir / "launch");
 
   // Mid-run: at least ~2 s after the start, with the cluster up and telemetry flowing.
@@ -19,12 +19,14 @@ TEST(LaunchInterrupt, SigintStopsEveryChildAndMarksRunIncomplete) {
   const bool walking = eventually(
       [&] {
         if (poll_child(launcher)) return true;  // ended early: reported below
-        return read_csv(run / "telemetry.csv").rows.size() > 10 && processes_using(run, launcher.pid).size() >= 9;
+        return read_csv(run / "telemetry.csv").rows.size() > 10 &&
+               processes_using(run, launcher.pid).size() >= 9;
       },
       30s);
   ASSERT_NE(launcher.pid, -1) << "the launcher ended before it was interrupted:\n"
                               << read_file(launcher.stdout_path) << read_file(launcher.stderr_path);
-  ASSERT_TRUE(walking) << "the cluster did not start within 30 s\n" << read_file(launcher.stdout_path);
+  ASSERT_TRUE(walking) << "the cluster did not start within 30 s\n"
+                       << read_file(launcher.stdout_path);
   const std::vector<pid_t> children = processes_using(run, launcher.pid);
   EXPECT_EQ(children.size(), 9u) << describe(children);
 
@@ -39,14 +41,19 @@ TEST(LaunchInterrupt, SigintStopsEveryChildAndMarksRunIncomplete) {
       },
       5s);
   const double gone_after = std::chrono::duration<double>(Clock::now() - signalled).count();
-  EXPECT_TRUE(children_gone) << "still running 5 s after SIGINT:" << describe(processes_using(run, launcher_pid));
+  EXPECT_TRUE(children_gone) << "still running 5 s after SIGINT:"
+                             << describe(processes_using(run, launcher_pid));
 
-  Result r = result ? *result : wait_child(launcher, std::chrono::duration<double>(signalled - launcher.started) + 10s);
+  Result r = result ? *result
+                    : wait_child(launcher,
+                                 std::chrono::duration<double>(signalled - launcher.started) + 10s);
   const double exited_after = std::chrono::duration<double>(Clock::now() - signalled).count();
-  ASSERT_FALSE(r.timed_out) << "the launcher did not exit within 10 s of SIGINT\n" << r.transcript();
+  ASSERT_FALSE(r.timed_out) << "the launcher did not exit within 10 s of SIGINT\n"
+                            << r.transcript();
   EXPECT_TRUE(r.exited()) << "killed by a signal instead of exiting cleanly\n" << r.transcript();
   EXPECT_NE(r.exit_code, 0) << r.transcript();
-  EXPECT_EQ(r.exit_code, 1) << "interrupted = failed/incomplete (1), not bad input (2)\n" << r.transcript();
+  EXPECT_EQ(r.exit_code, 1) << "interrupted = failed/incomplete (1), not bad input (2)\n"
+                            << r.transcript();
   EXPECT_LT(exited_after, 10.0);
   RecordProperty("children_gone_after_s", std::to_string(gone_after));
 
@@ -85,7 +92,8 @@ TEST(LaunchInterrupt, SigintStopsEveryChildAndMarksRunIncomplete) {
   EXPECT_EQ(tel.header[0], "t");
   ASSERT_GT(tel.rows.size(), 10u);
   EXPECT_NEAR(tel.number(tel.rows.size() - 1, "t"), sim, 1e-9);
-  EXPECT_NEAR(tel.number(tel.rows.size() - 1, "t"), static_cast<double>(tel.rows.size() - 1) * 0.01, 1e-6);
+  EXPECT_NEAR(tel.number(tel.rows.size() - 1, "t"), static_cast<double>(tel.rows.size() - 1) * 0.01,
+              1e-6);
   EXPECT_EQ(read_csv(run / "bus.csv").header.size(), 8u);
 }
 

@@ -11,8 +11,10 @@ TEST(LaunchIsolation, ConcurrentRunsOfSameSeedAreIdenticalAndSeparate) {
   const fs::path dir = test_dir();
   const fs::path run_a = dir / "a";
   const fs::path run_b = dir / "b";
-  const std::vector<std::string> common = {"launch", test_scenario("tripod_6s.yaml").string(), "--seed", "3",
-                                           "--no-plots", "--no-progress", "--out"};
+  const std::vector<std::string> common = {"launch",     test_scenario("tripod_6s.yaml").string(),
+                                           "--seed",     "3",
+                                           "--no-plots", "--no-progress",
+                                           "--out"};
   auto args = [&](const fs::path& out) {
     auto a = common;
     a.push_back(out.string());
@@ -22,7 +24,11 @@ TEST(LaunchIsolation, ConcurrentRunsOfSameSeedAreIdenticalAndSeparate) {
   Child b = spawn_hannibal(args(run_b), dir / "b");
   // Both clusters really run side by side.
   const bool overlapped = eventually(
-      [&] { return processes_using(run_a, a.pid).size() == 9 && processes_using(run_b, b.pid).size() == 9; }, 30s);
+      [&] {
+        return processes_using(run_a, a.pid).size() == 9 &&
+               processes_using(run_b, b.pid).size() == 9;
+      },
+      30s);
   const Result ra = wait_child(a, 90s);
   const Result rb = wait_child(b, 90s);
   ASSERT_FALSE(ra.timed_out) << ra.transcript();
@@ -38,7 +44,8 @@ TEST(LaunchIsolation, ConcurrentRunsOfSameSeedAreIdenticalAndSeparate) {
   EXPECT_EQ(sb.value("complete", false), true);
   EXPECT_EQ(sa.value("seed", -1), 3);
   ASSERT_TRUE(sa["domain_id"].is_number_integer() && sb["domain_id"].is_number_integer());
-  EXPECT_NE(sa["domain_id"].get<int>(), sb["domain_id"].get<int>()) << "both runs used one DDS domain";
+  EXPECT_NE(sa["domain_id"].get<int>(), sb["domain_id"].get<int>())
+      << "both runs used one DDS domain";
 
   const std::string ta = read_file(run_a / "telemetry.csv");
   const std::string tb = read_file(run_b / "telemetry.csv");

@@ -12,12 +12,13 @@ TEST(LaunchModes, InProcessDistributedMatchesClusterTelemetry) {
   const fs::path cluster = dir / "cluster";
   const fs::path inproc = dir / "in_process";
   const std::string file = scenario("flat_tripod.yaml").string();
-  const Result rc = run_hannibal({"launch", file, "--duration", "6", "--out", cluster.string(), "--no-plots",
-                                  "--no-progress"},
-                                 dir / "cluster", 90s);
-  const Result ri = run_hannibal({"launch", file, "--duration", "6", "--out", inproc.string(), "--no-plots",
-                                  "--no-progress", "--in-process", "--hosting", "distributed"},
-                                 dir / "in_process", 90s);
+  const Result rc = run_hannibal(
+      {"launch", file, "--duration", "6", "--out", cluster.string(), "--no-plots", "--no-progress"},
+      dir / "cluster", 90s);
+  const Result ri =
+      run_hannibal({"launch", file, "--duration", "6", "--out", inproc.string(), "--no-plots",
+                    "--no-progress", "--in-process", "--hosting", "distributed"},
+                   dir / "in_process", 90s);
   ASSERT_FALSE(rc.timed_out) << rc.transcript();
   ASSERT_FALSE(ri.timed_out) << ri.transcript();
   // flat_tripod expects 1 m over its full 20 s, so 6 s fails its checks (exit 1) both ways.
@@ -43,7 +44,8 @@ TEST(LaunchModes, InProcessDistributedMatchesClusterTelemetry) {
     std::string la, lb;
     int line = 1;
     while (std::getline(a, la) && std::getline(b, lb) && la == lb) ++line;
-    ADD_FAILURE() << "telemetry.csv differs at line " << line << ":\n  cluster:    " << la << "\n  in-process: " << lb;
+    ADD_FAILURE() << "telemetry.csv differs at line " << line << ":\n  cluster:    " << la
+                  << "\n  in-process: " << lb;
   }
   EXPECT_NEAR(si.value("distance_m", 0.0), sc.value("distance_m", 1.0), 1e-12);
 }
@@ -51,10 +53,10 @@ TEST(LaunchModes, InProcessDistributedMatchesClusterTelemetry) {
 TEST(LaunchModes, InProcessCentralisedWalks) {
   const fs::path dir = test_dir();
   const fs::path run = dir / "run";
-  const Result r = run_hannibal({"launch", scenario("flat_tripod.yaml").string(), "--duration", "6", "--out",
-                                 run.string(), "--no-plots", "--no-progress", "--in-process", "--hosting",
-                                 "centralised"},
-                                dir / "launch", 60s);
+  const Result r = run_hannibal(
+      {"launch", scenario("flat_tripod.yaml").string(), "--duration", "6", "--out", run.string(),
+       "--no-plots", "--no-progress", "--in-process", "--hosting", "centralised"},
+      dir / "launch", 60s);
   ASSERT_FALSE(r.timed_out) << r.transcript();
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.transcript();
   const json s = read_json(run / "summary.json");
@@ -70,7 +72,8 @@ TEST(LaunchModes, InProcessCentralisedWalks) {
   // The legs really stepped: every leg has a recovery phase in the trace.
   for (std::string_view leg : kLegs) {
     double recovery = 0;
-    for (std::size_t i = 0; i < tel.rows.size(); ++i) recovery += tel.number(i, std::string(leg) + "_recovery");
+    for (std::size_t i = 0; i < tel.rows.size(); ++i)
+      recovery += tel.number(i, std::string(leg) + "_recovery");
     EXPECT_GT(recovery, 50) << leg;
   }
 }
@@ -78,9 +81,10 @@ TEST(LaunchModes, InProcessCentralisedWalks) {
 TEST(LaunchModes, RealtimeIsPacedToWallClock) {
   const fs::path dir = test_dir();
   const fs::path run = dir / "run";
-  const Result r = run_hannibal({"launch", scenario("flat_tripod.yaml").string(), "--mode", "realtime", "--duration",
-                                 "3", "--out", run.string(), "--no-plots", "--no-progress"},
-                                dir / "launch", 60s);
+  const Result r =
+      run_hannibal({"launch", scenario("flat_tripod.yaml").string(), "--mode", "realtime",
+                    "--duration", "3", "--out", run.string(), "--no-plots", "--no-progress"},
+                   dir / "launch", 60s);
   ASSERT_FALSE(r.timed_out) << r.transcript();
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.transcript();
   EXPECT_GE(r.wall_s, 2.5) << "realtime finished faster than the wall clock\n" << r.transcript();

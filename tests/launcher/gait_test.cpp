@@ -6,7 +6,6 @@
 //
 // tests/launcher/CMakeLists.txt runs this binary as several ctest entries (gtest filters),
 // each simulating only the runs it examines, so that they run in parallel.
-#include <gtest/gtest.h>
 #include <signal.h>
 
 #include <chrono>
@@ -18,10 +17,11 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "hannibal/launcher/analysis.hpp"
 #include "hannibal/cluster/spawn.hpp"
+#include "hannibal/launcher/analysis.hpp"
 
 using namespace hannibal;
 using launcher::Table;
@@ -50,9 +50,12 @@ GaitRun run(const std::string& yaml, const std::string& name, Where where = Wher
   const std::filesystem::path log = base / (name + ".launcher.log");
   std::filesystem::remove_all(dir);
   std::ofstream(file) << "name: " << name << "\n" << yaml;
-  std::vector<std::string> args{"launch", file.string(), "--out", dir.string(), "--no-plots", "--no-progress"};
-  if (where == Where::in_process) args.insert(args.end(), {"--in-process", "--hosting", "distributed"});
-  if (where == Where::centralised) args.insert(args.end(), {"--in-process", "--hosting", "centralised"});
+  std::vector<std::string> args{"launch",     file.string(), "--out",
+                                dir.string(), "--no-plots",  "--no-progress"};
+  if (where == Where::in_process)
+    args.insert(args.end(), {"--in-process", "--hosting", "distributed"});
+  if (where == Where::centralised)
+    args.insert(args.end(), {"--in-process", "--hosting", "centralised"});
   // The cluster run takes a domain lease itself (no --domain); SIGTERM makes the launcher
   // stop its children if this test is killed (ctest timeout).
   cluster::SpawnOptions options;
@@ -62,13 +65,15 @@ GaitRun run(const std::string& yaml, const std::string& name, Where where = Wher
       cluster::wait_exit_for(cluster::spawn(HANNIBAL_BIN, args, options), kRunLimit);
   // 0 or 1: the run completed, whether or not the scenario's own checks held.
   EXPECT_TRUE(status && (status->exit_code == 0 || status->exit_code == 1))
-      << name << ": " << (status ? "launcher status " + std::to_string(status->code()) : std::string("timed out"))
+      << name << ": "
+      << (status ? "launcher status " + std::to_string(status->code()) : std::string("timed out"))
       << ", see " << log;
   GaitRun r;
   r.tel = launcher::read_csv(dir / "telemetry.csv");
   std::ifstream summary(dir / "summary.json");
   r.summary = nlohmann::json::parse(summary, nullptr, /*allow_exceptions=*/false);
-  EXPECT_TRUE(r.summary.is_object() && r.summary.value("complete", false)) << name << ": run incomplete, see " << log;
+  EXPECT_TRUE(r.summary.is_object() && r.summary.value("complete", false))
+      << name << ": run incomplete, see " << log;
   return r;
 }
 
@@ -108,7 +113,9 @@ const GaitRun& gait_run(const std::string& gait, double duration, bool recorded 
   return it->second;
 }
 
-double x_at(const Table& tel, double t) { return tel.rows.at(static_cast<std::size_t>(std::lround(t * 100)))[tel.index("x")]; }
+double x_at(const Table& tel, double t) {
+  return tel.rows.at(static_cast<std::size_t>(std::lround(t * 100)))[tel.index("x")];
+}
 
 struct GaitCase {
   const char* gait;
@@ -116,7 +123,9 @@ struct GaitCase {
   double duration;
 };
 
-double period_of(const GaitCase& c) { return c.m * kStage; }
+double period_of(const GaitCase& c) {
+  return c.m * kStage;
+}
 
 // Whole periods after two periods of start-up.
 std::pair<double, double> steady_window(const GaitCase& c) {
@@ -127,7 +136,9 @@ std::pair<double, double> steady_window(const GaitCase& c) {
 
 // The supporting legs move the body one stride S = 0.10 m every M-2 stages: each leg moves S
 // backwards over its M-2 support stages, and all supporting legs move together.
-double predicted_distance(const GaitCase& c, double t0, double t1) { return 0.10 * (t1 - t0) / ((c.m - 2) * kStage); }
+double predicted_distance(const GaitCase& c, double t0, double t1) {
+  return 0.10 * (t1 - t0) / ((c.m - 2) * kStage);
+}
 
 class GaitProperties : public ::testing::TestWithParam<GaitCase> {
  protected:
@@ -149,8 +160,9 @@ TEST_P(GaitProperties, DutyFactorIsMMinus2OverM) {
 TEST_P(GaitProperties, ContralateralLegsAreHalfAPeriodApart) {
   const auto [t0, t1] = window();
   for (const auto& [l, r] : {std::pair{"L1", "R1"}, std::pair{"L2", "R2"}, std::pair{"L3", "R3"}}) {
-    const double lag = launcher::mean_phase_lag(launcher::recovery_onsets(walk().tel, l, t0, t1),
-                                                launcher::recovery_onsets(walk().tel, r, t0, t1), period());
+    const double lag =
+        launcher::mean_phase_lag(launcher::recovery_onsets(walk().tel, l, t0, t1),
+                                 launcher::recovery_onsets(walk().tel, r, t0, t1), period());
     EXPECT_NEAR(lag * 360.0, 180.0, 15.0) << l << " vs " << r;
   }
 }
@@ -159,7 +171,8 @@ TEST_P(GaitProperties, SupportingLegsPropelTheBodyAsFarAsTheStridePredicts) {
   const auto [t0, t1] = window();
   const double predicted = predicted_distance(GetParam(), t0, t1);
   const double covered = x_at(walk().tel, t1) - x_at(walk().tel, t0);
-  EXPECT_GE(covered, 0.8 * predicted) << "covered " << covered << " m, predicted " << predicted << " m";
+  EXPECT_GE(covered, 0.8 * predicted)
+      << "covered " << covered << " m, predicted " << predicted << " m";
   EXPECT_LE(covered, 1.2 * predicted);
   const launcher::Motion mo = launcher::motion(walk().tel);
   EXPECT_LT(mo.max_abs_roll_deg, 10.0);
@@ -190,11 +203,13 @@ TEST_P(WaveGaits, ProtractionRunsFromPosteriorToAnterior) {
     const std::string mid = std::string(side) + "2";
     const std::string front = std::string(side) + "1";
     const auto onsets_rear = launcher::recovery_onsets(walk().tel, rear, t0, t1);
-    const double to_mid = launcher::mean_phase_lag(onsets_rear, launcher::recovery_onsets(walk().tel, mid, t0, t1), period());
-    const double to_front =
-        launcher::mean_phase_lag(onsets_rear, launcher::recovery_onsets(walk().tel, front, t0, t1), period());
+    const double to_mid = launcher::mean_phase_lag(
+        onsets_rear, launcher::recovery_onsets(walk().tel, mid, t0, t1), period());
+    const double to_front = launcher::mean_phase_lag(
+        onsets_rear, launcher::recovery_onsets(walk().tel, front, t0, t1), period());
     EXPECT_GT(to_mid, 0.05) << side;
-    EXPECT_GT(to_front, to_mid) << side << ": rear -> middle " << to_mid << ", rear -> front " << to_front;
+    EXPECT_GT(to_front, to_mid) << side << ": rear -> middle " << to_mid << ", rear -> front "
+                                << to_front;
     EXPECT_LT(to_front, 0.95) << side;
   }
 }
@@ -203,8 +218,8 @@ TEST_P(WaveGaits, NoLegProtractsUntilTheLegBehindSupports) {
   const auto [t0, t1] = window();
   const Table& tel = walk().tel;
   const std::size_t ti = tel.index("t");
-  for (const auto& [front, behind] :
-       {std::pair{"L1", "L2"}, std::pair{"L2", "L3"}, std::pair{"R1", "R2"}, std::pair{"R2", "R3"}}) {
+  for (const auto& [front, behind] : {std::pair{"L1", "L2"}, std::pair{"L2", "L3"},
+                                      std::pair{"R1", "R2"}, std::pair{"R2", "R3"}}) {
     const std::size_t fi = tel.index(std::string(front) + "_recovery");
     const std::size_t bi = tel.index(std::string(behind) + "_recovery");
     int onsets = 0;
@@ -213,20 +228,24 @@ TEST_P(WaveGaits, NoLegProtractsUntilTheLegBehindSupports) {
       if (r[ti] < t0 || r[ti] >= t1) continue;
       if (tel.rows[k - 1][fi] < 0.5 && r[fi] > 0.5) {
         ++onsets;
-        EXPECT_LT(r[bi], 0.5) << front << " lifted at t=" << r[ti] << " while " << behind << " was recovering";
+        EXPECT_LT(r[bi], 0.5) << front << " lifted at t=" << r[ti] << " while " << behind
+                              << " was recovering";
       }
     }
     EXPECT_GE(onsets, 2) << front;
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Gaits, WaveGaits, ::testing::Values(GaitCase{"ripple", 6, 30.0}, GaitCase{"slow_wave", 12, 44.0}),
+INSTANTIATE_TEST_SUITE_P(Gaits, WaveGaits,
+                         ::testing::Values(GaitCase{"ripple", 6, 30.0},
+                                           GaitCase{"slow_wave", 12, 44.0}),
                          [](const auto& p) { return std::string(p.param.gait); });
 
 TEST(GaitSpeed, TripodIsFasterThanRippleIsFasterThanSlowWave) {
   // Speed over 8..24 s, on the runs the Gaits tests examine.
   std::map<std::string, double> speed;
-  for (const auto& [gait, duration] : {std::pair{"tripod", 24.0}, std::pair{"ripple", 30.0}, std::pair{"slow_wave", 44.0}}) {
+  for (const auto& [gait, duration] :
+       {std::pair{"tripod", 24.0}, std::pair{"ripple", 30.0}, std::pair{"slow_wave", 44.0}}) {
     const GaitRun& r = gait_run(gait, duration, /*recorded=*/true);
     speed[gait] = (x_at(r.tel, 24.0) - x_at(r.tel, 8.0)) / 16.0;
   }
@@ -237,8 +256,10 @@ TEST(GaitSpeed, TripodIsFasterThanRippleIsFasterThanSlowWave) {
 
 TEST(GaitTransitions, SettleWithinOnePeriodWithoutAFall) {
   // Figure 11: slow wave -> ripple -> tripod.
-  const GaitRun r = run("gait: slow_wave\nduration_s: 36\ncommands:\n  - {t: 12, gait: ripple}\n  - {t: 24, gait: tripod}\n",
-                        "transitions");
+  const GaitRun r =
+      run("gait: slow_wave\nduration_s: 36\ncommands:\n  - {t: 12, gait: ripple}\n  - {t: 24, "
+          "gait: tripod}\n",
+          "transitions");
   const launcher::Motion mo = launcher::motion(r.tel);
   EXPECT_FALSE(mo.fell);
   EXPECT_LT(mo.max_abs_roll_deg, 10.0);
@@ -250,10 +271,12 @@ TEST(GaitTransitions, SettleWithinOnePeriodWithoutAFall) {
     const double t0 = t_change + period + kStage;
     const double t1 = t0 + 2 * period;
     for (const std::string& leg : launcher::kLegs) {
-      EXPECT_NEAR(launcher::duty_factor(r.tel, leg, t0, t1), (m - 2.0) / m, 0.05) << leg << " after t=" << t_change;
+      EXPECT_NEAR(launcher::duty_factor(r.tel, leg, t0, t1), (m - 2.0) / m, 0.05)
+          << leg << " after t=" << t_change;
     }
-    const double lag = launcher::mean_phase_lag(launcher::recovery_onsets(r.tel, "L2", t0, t1),
-                                                launcher::recovery_onsets(r.tel, "R2", t0, t1), period);
+    const double lag =
+        launcher::mean_phase_lag(launcher::recovery_onsets(r.tel, "L2", t0, t1),
+                                 launcher::recovery_onsets(r.tel, "R2", t0, t1), period);
     EXPECT_NEAR(lag * 360.0, 180.0, 15.0) << "after t=" << t_change;
     // The stages-per-period column shows the new M.
     EXPECT_EQ(r.tel.rows.at(static_cast<std::size_t>(t0 * 100))[r.tel.index("M")], m);
@@ -298,7 +321,9 @@ TEST(Hosting, CentralisedAndDistributedRunTheSameBehaviourCode) {
   EXPECT_EQ(c.summary["bus"].value("frames", -1), 0) << "centralised wires never touch the bus";
   // Same gait either way: the bus only delays inter-leg messages by a tick or two.
   for (const std::string& leg : launcher::kLegs) {
-    EXPECT_NEAR(launcher::duty_factor(d.tel, leg, 7.2, 10.8), launcher::duty_factor(c.tel, leg, 7.2, 10.8), 0.02) << leg;
+    EXPECT_NEAR(launcher::duty_factor(d.tel, leg, 7.2, 10.8),
+                launcher::duty_factor(c.tel, leg, 7.2, 10.8), 0.02)
+        << leg;
   }
   EXPECT_NEAR(launcher::motion(d.tel).distance_m, launcher::motion(c.tel).distance_m, 0.05);
 }
@@ -309,7 +334,8 @@ class GaitOnTheCluster : public ::testing::TestWithParam<GaitCase> {};
 
 TEST_P(GaitOnTheCluster, WalksWithItsDutyFactorAndStride) {
   const GaitCase& c = GetParam();
-  const GaitRun r = run(walk_yaml(c.gait, c.duration), std::string("cluster_") + c.gait, Where::cluster);
+  const GaitRun r =
+      run(walk_yaml(c.gait, c.duration), std::string("cluster_") + c.gait, Where::cluster);
   ASSERT_TRUE(r.summary.is_object());
   EXPECT_FALSE(r.summary.contains("in_process")) << "ran on the cluster";
   // One period of start-up is enough for the duty factor and the stride (measured on the
@@ -323,7 +349,8 @@ TEST_P(GaitOnTheCluster, WalksWithItsDutyFactorAndStride) {
   }
   const double predicted = predicted_distance(c, t0, t1);
   const double covered = x_at(r.tel, t1) - x_at(r.tel, t0);
-  EXPECT_GE(covered, 0.8 * predicted) << "covered " << covered << " m, predicted " << predicted << " m";
+  EXPECT_GE(covered, 0.8 * predicted)
+      << "covered " << covered << " m, predicted " << predicted << " m";
   EXPECT_LE(covered, 1.2 * predicted);
   EXPECT_FALSE(launcher::motion(r.tel).fell);
 }

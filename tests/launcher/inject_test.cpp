@@ -1,6 +1,5 @@
 // Run-time fault injection: `hannibal inject` sends a fault over the control topic to a
 // running cluster; physics and the bus apply it at its sim time, exactly.
-#include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -11,8 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "hannibal/launcher/analysis.hpp"
+#include <gtest/gtest.h>
+
 #include "hannibal/cluster/spawn.hpp"
+#include "hannibal/launcher/analysis.hpp"
 #include "hannibal/transport/config.hpp"
 
 namespace {
@@ -49,16 +50,18 @@ TEST(Inject, BusAndJointFaultsReachARunningClusterAndApplyAtTheirSimTime) {
   const hannibal::transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) * 31u);
   const std::uint32_t domain = lease.id();
   const std::filesystem::path run_dir = base / "run";
-  const pid_t launcher = spawn_hannibal({"launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--duration",
-                                "25", "--domain", std::to_string(domain), "--out", run_dir.string(), "--no-plots"},
-                               base / "launch.log");
+  const pid_t launcher = spawn_hannibal(
+      {"launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--duration", "25",
+       "--domain", std::to_string(domain), "--out", run_dir.string(), "--no-plots"},
+      base / "launch.log");
   // No wait: inject itself waits until the cluster's control readers have matched.
-  const int rc1 = wait_exit(spawn_hannibal({"inject", "--domain", std::to_string(domain), "{t: 20, bus: {loss: 1.0}}"},
-                                  base / "inject1.log"),
-                            std::chrono::seconds(60));
+  const int rc1 = wait_exit(
+      spawn_hannibal({"inject", "--domain", std::to_string(domain), "{t: 20, bus: {loss: 1.0}}"},
+                     base / "inject1.log"),
+      std::chrono::seconds(60));
   const int rc2 = wait_exit(spawn_hannibal({"inject", "--domain", std::to_string(domain),
-                                   "{t: 20, joint: {leg: R2, joint: lift, kind: limp}}"},
-                                  base / "inject2.log"),
+                                            "{t: 20, joint: {leg: R2, joint: lift, kind: limp}}"},
+                                           base / "inject2.log"),
                             std::chrono::seconds(60));
   const int rc = wait_exit(launcher, std::chrono::seconds(240));
   ASSERT_EQ(rc1, 0) << read_file(base / "inject1.log");
@@ -85,5 +88,6 @@ TEST(Inject, BusAndJointFaultsReachARunningClusterAndApplyAtTheirSimTime) {
   EXPECT_GT(lost_after, 0);
   EXPECT_EQ(delivered_after, 0);
   const std::string physics_log = read_file(run_dir / "logs" / "physics.log");
-  EXPECT_NE(physics_log.find("t=20.000: run-time joint fault on R2 applied"), std::string::npos) << physics_log;
+  EXPECT_NE(physics_log.find("t=20.000: run-time joint fault on R2 applied"), std::string::npos)
+      << physics_log;
 }

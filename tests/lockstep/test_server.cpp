@@ -1,13 +1,13 @@
 // The one tick loop (lockstep/server.hpp) against a recording stage and a scripted port:
 // the order of a tick, faults at their exact tick, attendance (absence windows, rejoin,
 // deadline), resends, STOP, and realtime pacing.
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <chrono>
-#include <thread>
 #include <string>
+#include <thread>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/lockstep/server.hpp"
 #include "hannibal/scenario/parse.hpp"
@@ -67,7 +67,8 @@ struct ScriptedPort final : ls::ServerPort {
     }
   }
   void wait(std::chrono::microseconds t) noexcept override {
-    std::this_thread::sleep_for(std::min<std::chrono::microseconds>(t, std::chrono::milliseconds(5)));
+    std::this_thread::sleep_for(
+        std::min<std::chrono::microseconds>(t, std::chrono::milliseconds(5)));
   }
   bool poll_control(std::vector<sc::Fault>& faults) override {
     for (const auto& f : inject) faults.push_back(f);
@@ -95,7 +96,8 @@ TEST(LockstepServer, TickOrderAndLastTick) {
 
 TEST(LockstepServer, FaultsAtTheirExactTickAndOnlyTheStagesOwn) {
   const sc::Scenario s = scenario(
-      "faults:\n  - {t: 0.02, partition: leg_L2}\n  - {t: 0.03, bus: {loss: 0.5}}\n  - {t: 0.04, heal: leg_L2}\n");
+      "faults:\n  - {t: 0.02, partition: leg_L2}\n  - {t: 0.03, bus: {loss: 0.5}}\n  - {t: 0.04, "
+      "heal: leg_L2}\n");
   RecordingStage stage;
   ls::LockstepServer server(s, stage);
   ScriptedPort port;
@@ -121,7 +123,8 @@ TEST(LockstepServer, RunTimeFaultAppliedAtItsTime) {
 }
 
 TEST(LockstepServer, AbsenceWindowsAreExactAndNotWaitedFor) {
-  const sc::Scenario s = scenario("faults:\n  - {t: 0.02, kill: leg_R1}\n  - {t: 0.04, restart: leg_R1}\n");
+  const sc::Scenario s =
+      scenario("faults:\n  - {t: 0.02, kill: leg_R1}\n  - {t: 0.04, restart: leg_R1}\n");
   RecordingStage stage;
   ls::LockstepServer server(s, stage);
   ScriptedPort port;
@@ -133,7 +136,8 @@ TEST(LockstepServer, AbsenceWindowsAreExactAndNotWaitedFor) {
     EXPECT_EQ(stage.present[k][r1], !away) << "tick " << k;
   }
   // The launcher is told the tick when a node rejoins (it restarts the process then).
-  EXPECT_NE(std::find(port.progress_ticks.begin(), port.progress_ticks.end(), 4U), port.progress_ticks.end());
+  EXPECT_NE(std::find(port.progress_ticks.begin(), port.progress_ticks.end(), 4U),
+            port.progress_ticks.end());
   EXPECT_EQ(server.deadline_misses(), 0U);
 }
 
@@ -190,7 +194,8 @@ TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {
 }
 
 TEST(Attendance, RejoiningNodeIsReported) {
-  const sc::Scenario s = scenario("faults:\n  - {t: 0.01, pause: body}\n  - {t: 0.03, resume: body}\n");
+  const sc::Scenario s =
+      scenario("faults:\n  - {t: 0.01, pause: body}\n  - {t: 0.03, resume: body}\n");
   ls::Attendance a(sc::absence_windows(s));
   EXPECT_TRUE(a.begin(0.0).expected[0]);
   EXPECT_FALSE(a.begin(0.01).expected[0]);

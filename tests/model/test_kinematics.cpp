@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/model/kinematics.hpp"
 
@@ -8,10 +8,13 @@ namespace hm = hannibal::model;
 
 namespace {
 
-const hm::RobotModel& M() { return hm::kHannibal; }
+const hm::RobotModel& M() {
+  return hm::kHannibal;
+}
 
 double dist(const hm::Vec3& a, const hm::Vec3& b) {
-  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z));
+  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) +
+                   (a.z - b.z) * (a.z - b.z));
 }
 
 }  // namespace
@@ -26,7 +29,8 @@ TEST(Kinematics, IkOfFkIsIdentityOverTheJointRanges) {
             const hm::LegJoints q{lift, swing, ext};
             const hm::Vec3 p = hm::forward_kinematics(M(), leg, q, spine);
             const auto back = hm::inverse_kinematics(M(), leg, p, spine);
-            ASSERT_TRUE(back.has_value()) << "leg " << leg << " lift " << lift << " swing " << swing;
+            ASSERT_TRUE(back.has_value())
+                << "leg " << leg << " lift " << lift << " swing " << swing;
             EXPECT_NEAR(back->lift, lift, 1e-9);
             EXPECT_NEAR(back->swing, swing, 1e-9);
             EXPECT_NEAR(back->extension, ext, 1e-9);

@@ -1,8 +1,8 @@
 // The model can walk: a scripted tripod built from the model's kinematics helpers moves
 // the robot forward on flat ground without falling. The controllers rely on this.
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/physics_server/scripted_gait.hpp"
 #include "hannibal/physics_server/world.hpp"
@@ -17,7 +17,8 @@ struct Walk {
   double distance, lateral, max_roll, max_pitch, min_clearance, yaw;
 };
 
-Walk walk(const hp::TripodParams& p, double seconds, const std::vector<hs::TerrainFeature>& terrain = {}) {
+Walk walk(const hp::TripodParams& p, double seconds,
+          const std::vector<hs::TerrainFeature>& terrain = {}) {
   const hm::RobotModel& m = hm::kHannibal;
   hp::World w(m, hs::PhysicsConfig{}, terrain, 1);
   const hp::ScriptedTripod gait(m, p);
@@ -26,7 +27,8 @@ Walk walk(const hp::TripodParams& p, double seconds, const std::vector<hs::Terra
   for (int i = 0; i < ticks; ++i) {
     const auto cmds = gait.commands(w.sim_time());
     for (int leg = 0; leg < hm::kNumLegs; ++leg) {
-      EXPECT_EQ(w.set_leg_command(leg, cmds[static_cast<std::size_t>(leg)]), hp::CommandStatus::accepted);
+      EXPECT_EQ(w.set_leg_command(leg, cmds[static_cast<std::size_t>(leg)]),
+                hp::CommandStatus::accepted);
     }
     w.step_tick(0.01);
     const hp::Telemetry t = w.telemetry();

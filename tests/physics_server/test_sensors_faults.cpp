@@ -1,8 +1,8 @@
 // Sensor frames: 16-bit quantisation, seeded noise; fault hooks: sensor stuck/noise/
 // bias/dead/clear, joint locked/limp/clear, absent nodes.
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/model/kinematics.hpp"
 #include "hannibal/physics_server/world.hpp"
@@ -14,7 +14,9 @@ namespace hs = hannibal::scenario;
 namespace {
 
 constexpr double kTick = 0.01;
-const hm::RobotModel& robot() { return hm::kHannibal; }
+const hm::RobotModel& robot() {
+  return hm::kHannibal;
+}
 
 void run(hp::World& w, double seconds) {
   const auto n = static_cast<int>(std::lround(seconds / kTick));
@@ -38,7 +40,8 @@ TEST(Sensors, QuantisationHelpers) {
   EXPECT_DOUBLE_EQ(hp::quantize(0.5, hp::scale::kAngle), 5215 * hp::scale::kAngle);
   EXPECT_DOUBLE_EQ(hp::quantize(4.0, hp::scale::kAngle), 32767 * hp::scale::kAngle);  // saturates
   EXPECT_EQ(hp::sensor_channel_from_string("ankle"), hp::SensorChannel::ankle);
-  EXPECT_EQ(hp::sensor_channel_from_string("horizontal_force"), hp::SensorChannel::horizontal_force);
+  EXPECT_EQ(hp::sensor_channel_from_string("horizontal_force"),
+            hp::SensorChannel::horizontal_force);
   EXPECT_FALSE(hp::sensor_channel_from_string("nose").has_value());
   EXPECT_FALSE(hp::sensor_channel_from_string("strain").has_value());  // one name per channel
   EXPECT_EQ(hp::slot_of(hm::kBodyNode), hp::kBodySlot);
@@ -94,30 +97,37 @@ TEST(Faults, SensorStuckBiasNoiseDeadAndClear) {
   const double load = w.leg_sensors(2).load;
   ASSERT_GT(load, 1.0);
 
-  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::load, hs::SensorFaultKind::stuck, 12.5));
+  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::load,
+                                 hs::SensorFaultKind::stuck, 12.5));
   run(w, 0.1);
   EXPECT_DOUBLE_EQ(w.leg_sensors(2).load, 12.5);
   // Stuck at its last reading (value NaN), while the leg is lifted.
-  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::joint_angle, hs::SensorFaultKind::stuck));
+  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::joint_angle,
+                                 hs::SensorFaultKind::stuck));
   const hm::LegJoints frozen = w.leg_sensors(2).angle;
-  ASSERT_EQ(w.set_leg_command(2, hp::full_power_command(robot(), hm::lifted_joints(robot(), 2, 0.0))),
-            hp::CommandStatus::accepted);
+  ASSERT_EQ(
+      w.set_leg_command(2, hp::full_power_command(robot(), hm::lifted_joints(robot(), 2, 0.0))),
+      hp::CommandStatus::accepted);
   run(w, 0.5);
   EXPECT_EQ(w.leg_sensors(2).angle, frozen);
   EXPECT_GT(w.joint_positions(2).lift, frozen.lift + 0.1);  // the joint itself moved
 
-  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::all, hs::SensorFaultKind::clear));
+  ASSERT_TRUE(
+      w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::all, hs::SensorFaultKind::clear));
   run(w, 0.1);
   EXPECT_NEAR(w.leg_sensors(2).angle.lift, w.joint_positions(2).lift, hp::scale::kAngle);
 
-  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(4), hp::SensorChannel::ankle, hs::SensorFaultKind::dead));
-  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(4), hp::SensorChannel::load, hs::SensorFaultKind::bias, 3.0));
+  ASSERT_TRUE(
+      w.set_sensor_fault(hm::leg_node(4), hp::SensorChannel::ankle, hs::SensorFaultKind::dead));
+  ASSERT_TRUE(
+      w.set_sensor_fault(hm::leg_node(4), hp::SensorChannel::load, hs::SensorFaultKind::bias, 3.0));
   const double load4 = w.leg_sensors(4).load;
   run(w, 0.1);
   EXPECT_EQ(w.leg_sensors(4).ankle, 0.0);
   EXPECT_NEAR(w.leg_sensors(4).load, load4 + 3.0, 0.5);
 
-  ASSERT_TRUE(w.set_sensor_fault(hm::kBodyNode, hp::SensorChannel::inclinometer, hs::SensorFaultKind::noise, 0.1));
+  ASSERT_TRUE(w.set_sensor_fault(hm::kBodyNode, hp::SensorChannel::inclinometer,
+                                 hs::SensorFaultKind::noise, 0.1));
   double spread = 0.0;
   for (int i = 0; i < 20; ++i) {
     w.step_tick(kTick);
@@ -126,10 +136,13 @@ TEST(Faults, SensorStuckBiasNoiseDeadAndClear) {
   EXPECT_GT(spread / 20, 0.02);
 
   // Channels a node lacks, and bad nodes, are refused.
-  EXPECT_FALSE(w.set_sensor_fault(hm::leg_node(0), hp::SensorChannel::inclinometer, hs::SensorFaultKind::dead));
-  EXPECT_FALSE(w.set_sensor_fault(hm::kBodyNode, hp::SensorChannel::ankle, hs::SensorFaultKind::dead));
+  EXPECT_FALSE(w.set_sensor_fault(hm::leg_node(0), hp::SensorChannel::inclinometer,
+                                  hs::SensorFaultKind::dead));
+  EXPECT_FALSE(
+      w.set_sensor_fault(hm::kBodyNode, hp::SensorChannel::ankle, hs::SensorFaultKind::dead));
   EXPECT_FALSE(w.set_sensor_fault(9, hp::SensorChannel::all, hs::SensorFaultKind::dead));
-  EXPECT_FALSE(w.set_sensor_fault(hm::leg_node(0), hp::SensorChannel::load, hs::SensorFaultKind::bias, std::nan("")));
+  EXPECT_FALSE(w.set_sensor_fault(hm::leg_node(0), hp::SensorChannel::load,
+                                  hs::SensorFaultKind::bias, std::nan("")));
 }
 
 TEST(Faults, ScenarioFaultsApply) {
@@ -158,7 +171,9 @@ TEST(Faults, LimpLegDropsLockedJointHoldsClearRecovers) {
   hp::World w(robot(), hs::PhysicsConfig{}, {}, 1);
   run(w, 0.3);
   // Lift L1, then its lift joint goes limp: the leg falls back down.
-  ASSERT_EQ(w.set_leg_command(0, hp::full_power_command(robot(), hm::lifted_joints(robot(), 0, 0.0, robot().clearance, 0.05))),
+  ASSERT_EQ(w.set_leg_command(
+                0, hp::full_power_command(
+                       robot(), hm::lifted_joints(robot(), 0, 0.0, robot().clearance, 0.05))),
             hp::CommandStatus::accepted);
   run(w, 0.6);
   const double lifted = w.joint_positions(0).lift;
@@ -175,26 +190,30 @@ TEST(Faults, LimpLegDropsLockedJointHoldsClearRecovers) {
   // Locked swing ignores commands.
   ASSERT_TRUE(w.set_joint_fault(hm::leg_node(0), hs::JointId::swing, hs::JointFaultKind::locked));
   const double swing = w.joint_positions(0).swing;
-  ASSERT_EQ(w.set_leg_command(0, hp::full_power_command(robot(), hm::lifted_joints(robot(), 0, robot().aep_offset()))),
+  ASSERT_EQ(w.set_leg_command(0, hp::full_power_command(
+                                     robot(), hm::lifted_joints(robot(), 0, robot().aep_offset()))),
             hp::CommandStatus::accepted);
   run(w, 0.5);
   EXPECT_NEAR(w.joint_positions(0).swing, swing, 0.005);
   ASSERT_TRUE(w.set_joint_fault(hm::leg_node(0), hs::JointId::swing, hs::JointFaultKind::clear));
   run(w, 0.8);
-  EXPECT_NEAR(w.joint_positions(0).swing, hm::lifted_joints(robot(), 0, robot().aep_offset()).swing, 0.01);
+  EXPECT_NEAR(w.joint_positions(0).swing, hm::lifted_joints(robot(), 0, robot().aep_offset()).swing,
+              0.01);
 
   EXPECT_FALSE(w.set_joint_fault(hm::kBodyNode, hs::JointId::lift, hs::JointFaultKind::limp));
   EXPECT_FALSE(w.set_joint_fault(7, hs::JointId::lift, hs::JointFaultKind::limp));
 }
 
 TEST(Faults, AbsentNodeHoldsOrGoesLimp) {
-  for (auto policy : {hs::PhysicsConfig::AbsentPolicy::hold, hs::PhysicsConfig::AbsentPolicy::limp}) {
+  for (auto policy :
+       {hs::PhysicsConfig::AbsentPolicy::hold, hs::PhysicsConfig::AbsentPolicy::limp}) {
     hs::PhysicsConfig cfg;
     cfg.absent_policy = policy;
     hp::World w(robot(), cfg, {}, 1);
     run(w, 0.3);
-    ASSERT_EQ(w.set_leg_command(5, hp::full_power_command(robot(), hm::lifted_joints(robot(), 5, 0.0))),
-              hp::CommandStatus::accepted);
+    ASSERT_EQ(
+        w.set_leg_command(5, hp::full_power_command(robot(), hm::lifted_joints(robot(), 5, 0.0))),
+        hp::CommandStatus::accepted);
     run(w, 0.6);
     const double lifted = w.joint_positions(5).lift;
     w.set_node_absent(hm::leg_node(5), true);

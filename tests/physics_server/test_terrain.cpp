@@ -1,11 +1,11 @@
 // Each terrain type puts its geometry where the scenario says: checked against the
 // feature's own numbers, both on the Terrain description and by ray casts into Bullet.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <numbers>
 #include <set>
 #include <stdexcept>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/physics_server/terrain.hpp"
 #include "hannibal/physics_server/world.hpp"
@@ -50,12 +50,12 @@ TEST(Terrain, BoxStandsWhereTheScenarioSays) {
   f.width = 0.40;
   f.height = 0.03;
   const hp::World w = world({f});
-  expect_height(w, 0.625, 0.1, 0.03);    // centre
-  expect_height(w, 0.6005, 0.29, 0.03);  // just inside the near-left corner
-  expect_height(w, 0.6495, -0.09, 0.03); // just inside the far-right corner
-  expect_height(w, 0.5995, 0.1, 0.0);    // just before it
-  expect_height(w, 0.6505, 0.1, 0.0);    // just after it
-  expect_height(w, 0.625, 0.31, 0.0);    // beside it
+  expect_height(w, 0.625, 0.1, 0.03);     // centre
+  expect_height(w, 0.6005, 0.29, 0.03);   // just inside the near-left corner
+  expect_height(w, 0.6495, -0.09, 0.03);  // just inside the far-right corner
+  expect_height(w, 0.5995, 0.1, 0.0);     // just before it
+  expect_height(w, 0.6505, 0.1, 0.0);     // just after it
+  expect_height(w, 0.625, 0.31, 0.0);     // beside it
   expect_height(w, 0.625, -0.11, 0.0);
 }
 
@@ -144,7 +144,8 @@ TEST(Terrain, RocksAreSeededAndInsideTheirArea) {
     const double top = b.center.z + b.half_extents.z;
     EXPECT_GT(top, 0.0);
     EXPECT_LE(top, f.max_height + 1e-12);
-    EXPECT_NEAR(t.height(b.center.x, b.center.y), top, 1e-12 + 0.03);  // a taller neighbour may overlap
+    EXPECT_NEAR(t.height(b.center.x, b.center.y), top,
+                1e-12 + 0.03);  // a taller neighbour may overlap
     EXPECT_GE(t.height(b.center.x, b.center.y), top - 1e-12);
   }
   EXPECT_EQ(rocks, 18);  // density · length · width

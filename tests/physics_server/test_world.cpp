@@ -1,12 +1,12 @@
 // The robot in Bullet: its kinematics are the model's, it stands, its strain gauges
 // carry its weight, its servos respect their limits, its feet feel boxes, bad commands
 // are refused, and two runs are bit-identical.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/model/kinematics.hpp"
 #include "hannibal/physics_server/scripted_gait.hpp"
@@ -20,7 +20,9 @@ namespace {
 
 constexpr double kTick = 0.01;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-const hm::RobotModel& M() { return hm::kHannibal; }
+const hm::RobotModel& M() {
+  return hm::kHannibal;
+}
 
 hp::World make_world(const std::vector<hs::TerrainFeature>& terrain = {}, std::uint64_t seed = 1,
                      hs::PhysicsConfig cfg = {}) {
@@ -46,7 +48,8 @@ hm::Vec3 model_foot_world(const hp::World& w, int leg) {
 }
 
 double dist(const hm::Vec3& a, const hm::Vec3& b) {
-  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z));
+  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) +
+                   (a.z - b.z) * (a.z - b.z));
 }
 
 // Commands one leg's joints with the model's full limits.
@@ -107,7 +110,8 @@ TEST(World, StandsStillForTenSeconds) {
   EXPECT_LT(max_roll, 1.0 * kDeg);
   EXPECT_LT(max_pitch, 1.0 * kDeg);
   EXPECT_LT(std::hypot(t.x - t0.x, t.y - t0.y), 0.005);
-  for (int leg = 0; leg < hm::kNumLegs; ++leg) EXPECT_TRUE(t.contact[static_cast<std::size_t>(leg)]);
+  for (int leg = 0; leg < hm::kNumLegs; ++leg)
+    EXPECT_TRUE(t.contact[static_cast<std::size_t>(leg)]);
   // The body sensors agree with the telemetry (to the quantisation step).
   EXPECT_NEAR(w.body_sensors().pitch, t.pitch, hp::scale::kAngle);
   EXPECT_NEAR(w.body_sensors().roll, t.roll, hp::scale::kAngle);
@@ -174,7 +178,8 @@ TEST(World, JointMovesAtItsCommandedVelocityLimit) {
   reached = -1.0;
   for (int i = 0; i < 100 && reached < 0.0; ++i) {
     w.step_tick(kTick);
-    if (std::abs(w.joint_positions(leg).extension - e.target.extension) < 0.001) reached = w.sim_time() - t1;
+    if (std::abs(w.joint_positions(leg).extension - e.target.extension) < 0.001)
+      reached = w.sim_time() - t1;
   }
   ASSERT_GT(reached, 0.0);
   EXPECT_GT(reached, 0.26);
@@ -317,7 +322,8 @@ std::vector<unsigned char> record(std::uint64_t seed, bool noise) {
   };
   for (int i = 0; i < 300; ++i) {
     const auto cmds = gait.commands(w.sim_time());
-    for (int leg = 0; leg < hm::kNumLegs; ++leg) w.set_leg_command(leg, cmds[static_cast<std::size_t>(leg)]);
+    for (int leg = 0; leg < hm::kNumLegs; ++leg)
+      w.set_leg_command(leg, cmds[static_cast<std::size_t>(leg)]);
     w.step_tick(kTick);
     const hp::Telemetry t = w.telemetry();
     for (double v : {t.t, t.x, t.y, t.z, t.roll, t.pitch, t.yaw}) append(v);

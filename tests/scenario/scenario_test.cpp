@@ -1,9 +1,9 @@
-#include <gtest/gtest.h>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/scenario/parse.hpp"
 
@@ -22,13 +22,15 @@ ScenarioError error_of(const std::string& text) {
   return ScenarioError("", 0, 0, "", "");
 }
 
-void expect_error(const std::string& text, int line, const std::string& key, const std::string& fragment) {
+void expect_error(const std::string& text, int line, const std::string& key,
+                  const std::string& fragment) {
   const ScenarioError e = error_of(text);
   EXPECT_EQ(e.file(), "bad.yaml");
   EXPECT_EQ(e.line(), line) << e.what();
   EXPECT_EQ(e.key(), key) << e.what();
   EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  EXPECT_EQ(std::string(e.what()).rfind("bad.yaml:" + std::to_string(line) + ":", 0), 0u) << e.what();
+  EXPECT_EQ(std::string(e.what()).rfind("bad.yaml:" + std::to_string(line) + ":", 0), 0u)
+      << e.what();
 }
 
 constexpr const char* kFull = R"(name: flat_tripod
@@ -101,44 +103,75 @@ TEST(Scenario, ResolvedYamlRoundTrips) {
   EXPECT_NE(yaml.find("stage_s: 0.6"), std::string::npos) << yaml;
 }
 
-TEST(Scenario, YamlSyntaxErrorNamesLine) { expect_error("name: x\nbus: {loss: 0.1\n", 3, "", "YAML syntax"); }
-
-TEST(Scenario, UnknownTopLevelKey) { expect_error("name: x\ndurration_s: 5\n", 2, "durration_s", "unknown key"); }
-
-TEST(Scenario, UnknownNestedKey) { expect_error("bus:\n  bitrate: 5\n", 2, "bus.bitrate", "bitrate_bps"); }
-
-TEST(Scenario, DuplicateKey) { expect_error("seed: 1\nseed: 2\n", 2, "seed", "duplicate"); }
-
-TEST(Scenario, WrongTypeNumber) { expect_error("duration_s: long\n", 1, "duration_s", "expected a number"); }
-
-TEST(Scenario, WrongTypeInteger) { expect_error("seed: 1.5\n", 1, "seed", "expected an integer"); }
-
-TEST(Scenario, WrongTypeBool) { expect_error("expect: {no_fall: maybe}\n", 1, "expect.no_fall", "true or false"); }
-
-TEST(Scenario, WrongTypeMapping) { expect_error("bus: 5\n", 1, "bus", "expected a mapping"); }
-
-TEST(Scenario, WrongTypeList) { expect_error("commands: {t: 1}\n", 1, "commands", "expected a list"); }
-
-TEST(Scenario, OutOfRangeValue) { expect_error("bus: {loss: 1.5}\n", 1, "bus.loss", "[0, 1]"); }
-
-TEST(Scenario, OutOfRangeTurn) { expect_error("turn: -2\n", 1, "turn", "[-1, 1]"); }
-
-TEST(Scenario, NonPositiveDuration) { expect_error("duration_s: 0\n", 1, "duration_s", "(0, 3600]"); }
-
-TEST(Scenario, BadEnum) { expect_error("gait: gallop\n", 1, "gait", "stand, slow_wave, ripple, tripod"); }
-
-TEST(Scenario, CommandAfterEnd) {
-  expect_error("duration_s: 5\ncommands:\n  - {t: 6, gait: ripple}\n", 3, "commands[0].t", "[0, 5]");
+TEST(Scenario, YamlSyntaxErrorNamesLine) {
+  expect_error("name: x\nbus: {loss: 0.1\n", 3, "", "YAML syntax");
 }
 
-TEST(Scenario, CommandWithoutAction) { expect_error("commands:\n  - {t: 1}\n", 2, "commands[0]", "at least one"); }
+TEST(Scenario, UnknownTopLevelKey) {
+  expect_error("name: x\ndurration_s: 5\n", 2, "durration_s", "unknown key");
+}
+
+TEST(Scenario, UnknownNestedKey) {
+  expect_error("bus:\n  bitrate: 5\n", 2, "bus.bitrate", "bitrate_bps");
+}
+
+TEST(Scenario, DuplicateKey) {
+  expect_error("seed: 1\nseed: 2\n", 2, "seed", "duplicate");
+}
+
+TEST(Scenario, WrongTypeNumber) {
+  expect_error("duration_s: long\n", 1, "duration_s", "expected a number");
+}
+
+TEST(Scenario, WrongTypeInteger) {
+  expect_error("seed: 1.5\n", 1, "seed", "expected an integer");
+}
+
+TEST(Scenario, WrongTypeBool) {
+  expect_error("expect: {no_fall: maybe}\n", 1, "expect.no_fall", "true or false");
+}
+
+TEST(Scenario, WrongTypeMapping) {
+  expect_error("bus: 5\n", 1, "bus", "expected a mapping");
+}
+
+TEST(Scenario, WrongTypeList) {
+  expect_error("commands: {t: 1}\n", 1, "commands", "expected a list");
+}
+
+TEST(Scenario, OutOfRangeValue) {
+  expect_error("bus: {loss: 1.5}\n", 1, "bus.loss", "[0, 1]");
+}
+
+TEST(Scenario, OutOfRangeTurn) {
+  expect_error("turn: -2\n", 1, "turn", "[-1, 1]");
+}
+
+TEST(Scenario, NonPositiveDuration) {
+  expect_error("duration_s: 0\n", 1, "duration_s", "(0, 3600]");
+}
+
+TEST(Scenario, BadEnum) {
+  expect_error("gait: gallop\n", 1, "gait", "stand, slow_wave, ripple, tripod");
+}
+
+TEST(Scenario, CommandAfterEnd) {
+  expect_error("duration_s: 5\ncommands:\n  - {t: 6, gait: ripple}\n", 3, "commands[0].t",
+               "[0, 5]");
+}
+
+TEST(Scenario, CommandWithoutAction) {
+  expect_error("commands:\n  - {t: 1}\n", 2, "commands[0]", "at least one");
+}
 
 TEST(Scenario, MissingRequiredTerrainField) {
-  expect_error("terrain:\n  - {type: box, x: 0.5, length: 0.1, width: 0.2}\n", 2, "terrain[0].height", "missing");
+  expect_error("terrain:\n  - {type: box, x: 0.5, length: 0.1, width: 0.2}\n", 2,
+               "terrain[0].height", "missing");
 }
 
 TEST(Scenario, TerrainKeyOfAnotherType) {
-  expect_error("terrain:\n  - {type: cliff, x: 1, depth: 0.1, height: 3}\n", 2, "terrain[0].height", "unknown key");
+  expect_error("terrain:\n  - {type: cliff, x: 1, depth: 0.1, height: 3}\n", 2, "terrain[0].height",
+               "unknown key");
 }
 
 TEST(Scenario, UnknownProcessInFault) {
@@ -146,7 +179,8 @@ TEST(Scenario, UnknownProcessInFault) {
 }
 
 TEST(Scenario, FaultWithTwoActions) {
-  expect_error("faults:\n  - {t: 1, kill: leg_R2, restart: leg_R2}\n", 2, "faults[0]", "exactly one action");
+  expect_error("faults:\n  - {t: 1, kill: leg_R2, restart: leg_R2}\n", 2, "faults[0]",
+               "exactly one action");
 }
 
 TEST(Scenario, SensorAndJointFaults) {
@@ -160,18 +194,20 @@ TEST(Scenario, SensorAndJointFaults) {
   EXPECT_EQ(s.faults[1].joint_kind, JointFaultKind::limp);
   EXPECT_EQ(s.faults[1].target, "R3");
   EXPECT_DOUBLE_EQ(*s.faults[2].bus_loss, 0.2);
-  expect_error("faults:\n  - {t: 2, joint: {leg: R3, joint: spine, kind: limp}}\n", 2, "faults[0].joint.joint", "spine");
+  expect_error("faults:\n  - {t: 2, joint: {leg: R3, joint: spine, kind: limp}}\n", 2,
+               "faults[0].joint.joint", "spine");
 }
 
 TEST(Scenario, SensorChannelMustBelongToTheNode) {
   expect_error("faults:\n  - {t: 1, sensor: {leg: L2, kind: dead, channel: inclinometer}}\n", 2,
                "faults[0].sensor.channel", "body's");
-  expect_error("faults:\n  - {t: 1, sensor: {leg: body, kind: dead, channel: ankle}}\n", 2, "faults[0].sensor.channel",
-               "inclinometer and spine");
+  expect_error("faults:\n  - {t: 1, sensor: {leg: body, kind: dead, channel: ankle}}\n", 2,
+               "faults[0].sensor.channel", "inclinometer and spine");
 }
 
 TEST(Scenario, SensorChannelNamesRoundTrip) {
-  for (SensorChannel c : kSensorChannels) EXPECT_EQ(sensor_channel_from_string(to_string(c)), c) << to_string(c);
+  for (SensorChannel c : kSensorChannels)
+    EXPECT_EQ(sensor_channel_from_string(to_string(c)), c) << to_string(c);
   EXPECT_FALSE(sensor_channel_from_string("strain").has_value());
   EXPECT_FALSE(sensor_channel_from_string("").has_value());
   EXPECT_TRUE(sensor_channel_on(SensorChannel::ankle, false));
@@ -180,15 +216,17 @@ TEST(Scenario, SensorChannelNamesRoundTrip) {
   EXPECT_FALSE(sensor_channel_on(SensorChannel::inclinometer, false));
   EXPECT_TRUE(sensor_channel_on(SensorChannel::all, true));
   EXPECT_TRUE(sensor_channel_on(SensorChannel::all, false));
-  expect_error("faults:\n  - {t: 1, sensor: {leg: L2, kind: dead, channel: nose}}\n", 2, "faults[0].sensor.channel",
-               "got 'nose'");
+  expect_error("faults:\n  - {t: 1, sensor: {leg: L2, kind: dead, channel: nose}}\n", 2,
+               "faults[0].sensor.channel", "got 'nose'");
 }
 
 TEST(Scenario, InconsistentStepAndTick) {
   expect_error("physics:\n  step_ms: 3\n", 2, "physics.step_ms", "divisor");
 }
 
-TEST(Scenario, BadName) { expect_error("name: 'a b/c'\n", 1, "name", "letters"); }
+TEST(Scenario, BadName) {
+  expect_error("name: 'a b/c'\n", 1, "name", "letters");
+}
 
 TEST(Scenario, UnreadableFile) {
   try {

@@ -1,12 +1,13 @@
 // The pure validators: what the parser accepts they accept, and values that no parse can
 // produce (wire integers cast to enums, NaN, out-of-range knobs) they reject by name.
-#include <gtest/gtest.h>
+#include "hannibal/scenario/validate.hpp"
 
 #include <cmath>
 #include <limits>
 
+#include <gtest/gtest.h>
+
 #include "hannibal/scenario/parse.hpp"
-#include "hannibal/scenario/validate.hpp"
 
 using namespace hannibal::scenario;
 
@@ -31,7 +32,8 @@ TEST(Validate, RejectsValuesNoParseProduces) {
   EXPECT_NE(check_fault(f).find("value"), std::string::npos);
   f.value = 0.0;
   f.channel = "spine";
-  EXPECT_NE(check_fault(f).find("legs have no 'spine' channel"), std::string::npos) << check_fault(f);
+  EXPECT_NE(check_fault(f).find("legs have no 'spine' channel"), std::string::npos)
+      << check_fault(f);
   f.channel = "all";
   f.t = -1.0;
   EXPECT_NE(check_fault(f).find("t: expected"), std::string::npos);
@@ -47,7 +49,8 @@ TEST(Validate, RejectsValuesNoParseProduces) {
 
   Fault b = parse_fault_text("{t: 1, bus: {loss: 0.5}}", "<fault>");
   b.bus_duty_cap = 0.0;
-  EXPECT_NE(check_fault(b).find("duty_cap: expected a number in (0, 1]"), std::string::npos) << check_fault(b);
+  EXPECT_NE(check_fault(b).find("duty_cap: expected a number in (0, 1]"), std::string::npos)
+      << check_fault(b);
   b.bus_duty_cap.reset();
   b.bus_loss = std::numeric_limits<double>::infinity();
   EXPECT_NE(check_fault(b).find("loss"), std::string::npos);
@@ -75,7 +78,8 @@ TEST(Validate, BusKnobRangesAreTheParsersRanges) {
     EXPECT_TRUE(in_range(k, k.hi)) << k.name;
     EXPECT_EQ(in_range(k, k.lo), !k.lo_open) << k.name;
     EXPECT_FALSE(in_range(k, std::nan(""))) << k.name;
-    const std::string text = "{t: 1, bus: {" + std::string(k.name) + ": " + std::to_string(k.hi * 1.5 + 1) + "}}";
+    const std::string text =
+        "{t: 1, bus: {" + std::string(k.name) + ": " + std::to_string(k.hi * 1.5 + 1) + "}}";
     EXPECT_THROW(parse_fault_text(text, "<fault>"), ScenarioError) << text;
   }
   EXPECT_EQ(bus_knob("queue_limit"), nullptr);

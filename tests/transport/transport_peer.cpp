@@ -6,9 +6,9 @@
 #include <string>
 #include <thread>
 
+#include "hannibal/cluster/types.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/signals.hpp"
-#include "hannibal/cluster/types.hpp"
 
 using namespace hannibal::transport;
 
@@ -36,18 +36,20 @@ int main(int argc, char** argv) {
     waitset.attach(reader.condition(), 1);
     waitset.attach(stop.handle(), 2);
     long echoed = 0;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     // Volatile samples written before the pong reader is matched would go nowhere.
-    while (writer.matched_readers() == 0 && !shutdown.requested() && std::chrono::steady_clock::now() < deadline) {
+    while (writer.matched_readers() == 0 && !shutdown.requested() &&
+           std::chrono::steady_clock::now() < deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     while (echoed < count && !shutdown.requested() && std::chrono::steady_clock::now() < deadline) {
       std::array<dds_attach_t, 4> fired{};
       check(waitset.wait(fired, DDS_MSECS(100)), "dds_waitset_wait");
       check(reader.take([&](const hannibal_msg_RunControl& s, const dds_sample_info_t&) {
-              check(writer.write(s), "dds_write pong");
-              ++echoed;
-            }),
+        check(writer.write(s), "dds_write pong");
+        ++echoed;
+      }),
             "dds_take ping");
     }
     // Give the last pongs time to be acknowledged before the participant goes.

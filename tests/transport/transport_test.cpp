@@ -1,4 +1,3 @@
-#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -8,11 +7,13 @@
 #include <string>
 #include <thread>
 
+#include <gtest/gtest.h>
+
 #include "hannibal/cluster/spawn.hpp"
+#include "hannibal/cluster/types.hpp"
 #include "hannibal/transport/config.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/error.hpp"
-#include "hannibal/cluster/types.hpp"
 
 using namespace hannibal::transport;
 
@@ -21,16 +22,20 @@ namespace {
 // A leased domain, unique per test process and test, so parallel ctest runs and clusters
 // never hear each other; held until the test ends.
 DomainLease test_domain(int offset) {
-  return DomainLease(static_cast<std::uint64_t>(getpid()) * 7u + static_cast<std::uint64_t>(offset));
+  return DomainLease(static_cast<std::uint64_t>(getpid()) * 7u +
+                     static_cast<std::uint64_t>(offset));
 }
 
 // The echo peer (transport_peer); it dies with this test (its own parent-death signal).
 pid_t spawn_peer(std::uint32_t domain, long count) {
-  return hannibal::cluster::spawn(TRANSPORT_PEER_PATH, {"--domain", std::to_string(domain), "--count",
-                                                          std::to_string(count), "--timeout", "30"});
+  return hannibal::cluster::spawn(
+      TRANSPORT_PEER_PATH,
+      {"--domain", std::to_string(domain), "--count", std::to_string(count), "--timeout", "30"});
 }
 
-int wait_exit(pid_t pid) { return hannibal::cluster::wait_exit(pid).code(); }
+int wait_exit(pid_t pid) {
+  return hannibal::cluster::wait_exit(pid).code();
+}
 
 // Sends `count` pings tagged with `tag` and collects pongs; returns the set of sequence
 // numbers received back and counts samples carrying a foreign tag.
@@ -97,7 +102,8 @@ TEST(Transport, ConfigIsLoopbackUnicastOnly) {
 TEST(Transport, TypedWriteTakeInOneProcess) {
   const DomainLease lease = test_domain(1);
   Participant participant(lease.id());
-  Topic<hannibal_msg_LegCommand> topic(participant, hannibal::cluster::topics::leg_command(2), qos::lockstep());
+  Topic<hannibal_msg_LegCommand> topic(participant, hannibal::cluster::topics::leg_command(2),
+                                       qos::lockstep());
   Writer<hannibal_msg_LegCommand> writer(participant, topic, qos::lockstep());
   Reader<hannibal_msg_LegCommand> reader(participant, topic, qos::lockstep());
   hannibal_msg_LegCommand cmd{};

@@ -1,10 +1,10 @@
 #include "hannibal/transport/config.hpp"
 
 #include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <sys/file.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -22,8 +22,9 @@ std::string cyclone_config_xml(std::uint32_t domain_id, const NetworkOptions& op
   xml += "<General><Interfaces><NetworkInterface name=\"" + options.interface_name +
          "\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>";
   xml += "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>" +
-         std::to_string(options.max_participants) + "</MaxAutoParticipantIndex><Peers><Peer address=\"" +
-         options.peer + "\"/></Peers></Discovery>";
+         std::to_string(options.max_participants) +
+         "</MaxAutoParticipantIndex><Peers><Peer address=\"" + options.peer +
+         "\"/></Peers></Discovery>";
   xml += "<Tracing><Verbosity>none</Verbosity></Tracing>";
   xml += "</Domain></CycloneDDS>";
   return xml;
@@ -31,7 +32,9 @@ std::string cyclone_config_xml(std::uint32_t domain_id, const NetworkOptions& op
 
 namespace {
 // The discovery port of participant index 0 on a domain (RTPS port mapping).
-int discovery_port(std::uint32_t domain_id) { return 7400 + 250 * static_cast<int>(domain_id) + 10; }
+int discovery_port(std::uint32_t domain_id) {
+  return 7400 + 250 * static_cast<int>(domain_id) + 10;
+}
 
 bool port_free(int port) {
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
@@ -88,8 +91,8 @@ std::uint32_t domain_from_environment(std::uint32_t fallback) {
   char* end = nullptr;
   const unsigned long id = std::strtoul(value, &end, 10);
   if (*end != '\0' || id > kMaxDomainId) {
-    throw std::runtime_error(std::string("HANNIBAL_DOMAIN='") + value + "': expected an integer 0.." +
-                             std::to_string(kMaxDomainId));
+    throw std::runtime_error(std::string("HANNIBAL_DOMAIN='") + value +
+                             "': expected an integer 0.." + std::to_string(kMaxDomainId));
   }
   return static_cast<std::uint32_t>(id);
 }

@@ -20,8 +20,8 @@ struct DomainRegistry {
       return;
     }
     const std::string xml = cyclone_config_xml(id, options);
-    const dds_entity_t domain = check(dds_create_domain(id, xml.c_str()),
-                                      "dds_create_domain " + std::to_string(id));
+    const dds_entity_t domain =
+        check(dds_create_domain(id, xml.c_str()), "dds_create_domain " + std::to_string(id));
     domains.emplace(id, std::make_pair(domain, 1));
   }
   void release(std::uint32_t id) noexcept {
@@ -40,7 +40,8 @@ DomainRegistry& registry() {
 }
 }  // namespace
 
-Participant::Participant(std::uint32_t domain_id, const NetworkOptions& options) : domain_id_(domain_id) {
+Participant::Participant(std::uint32_t domain_id, const NetworkOptions& options)
+    : domain_id_(domain_id) {
   registry().acquire(domain_id, options);
   const dds_entity_t p = dds_create_participant(domain_id, nullptr, nullptr);
   if (p < 0) {
@@ -58,7 +59,8 @@ Participant::~Participant() {
 }
 
 GuardCondition::GuardCondition(const Participant& participant)
-    : entity_(check(dds_create_guardcondition(participant.handle()), "dds_create_guardcondition")) {}
+    : entity_(check(dds_create_guardcondition(participant.handle()), "dds_create_guardcondition")) {
+}
 
 bool GuardCondition::triggered() const noexcept {
   bool value = false;

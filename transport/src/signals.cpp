@@ -53,6 +53,8 @@ void ShutdownSignal::attach(dds_entity_t guard_condition) {
   if (requested()) dds_set_guardcondition(guard_condition, true);
 }
 
-void die_with_parent() noexcept { prctl(PR_SET_PDEATHSIG, SIGTERM); }
+void die_with_parent() noexcept {
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+}
 
 }  // namespace hannibal::transport

@@ -16,15 +16,25 @@ namespace hannibal::behavior {
 /// Port, state, timer, variable and parameter handles. They index into the AfsmType that
 /// returned them; using a handle of another type is caught at run time (the access is
 /// ignored and the rule's run is counted as a fault).
-struct InPort { std::uint16_t index = 0; };
-struct OutPort { std::uint16_t index = 0; };
+struct InPort {
+  std::uint16_t index = 0;
+};
+struct OutPort {
+  std::uint16_t index = 0;
+};
 struct StateId {
   std::uint16_t index = 0;
   friend constexpr bool operator==(StateId, StateId) = default;
 };
-struct TimerId { std::uint16_t index = 0; };
-struct VarId { std::uint16_t index = 0; };
-struct ParamId { std::uint16_t index = 0; };
+struct TimerId {
+  std::uint16_t index = 0;
+};
+struct VarId {
+  std::uint16_t index = 0;
+};
+struct ParamId {
+  std::uint16_t index = 0;
+};
 
 /// Options of a port. `type` is an optional tag ("angle", "clock", ...): a wire between two
 /// tagged ports with different tags is a WiringError. An input accepts one normal wire
@@ -102,7 +112,10 @@ class Api {
 
   // --- outputs ---------------------------------------------------------------------
   void output(OutPort p, Value v) {
-    if (p.index >= n_out_) { fault_ = true; return; }
+    if (p.index >= n_out_) {
+      fault_ = true;
+      return;
+    }
     out_val_[p.index] = v;
     out_mask_ |= std::uint64_t{1} << p.index;
   }
@@ -111,7 +124,10 @@ class Api {
   [[nodiscard]] StateId state() const { return StateId{*state_}; }
   [[nodiscard]] bool in(StateId s) const { return *state_ == s.index; }
   void set_state(StateId s) {
-    if (s.index >= n_states_) { fault_ = true; return; }
+    if (s.index >= n_states_) {
+      fault_ = true;
+      return;
+    }
     *state_ = s.index;
   }
 
@@ -136,7 +152,10 @@ class Api {
     return vars_[v.index];
   }
   void set_var(VarId v, std::int32_t x) {
-    if (v.index >= n_vars_) { fault_ = true; return; }
+    if (v.index >= n_vars_) {
+      fault_ = true;
+      return;
+    }
     vars_[v.index] = x;
   }
   /// Per-instance constant (NetworkBuilder AfsmOptions::params).

@@ -100,7 +100,8 @@ class NetworkBuilder {
   NetworkBuilder& operator=(const NetworkBuilder&) = delete;
 
   /// An AFSM instance of `type`. Instances sharing a type share its rules.
-  NetworkBuilder& afsm(std::string name, std::shared_ptr<const AfsmType> type, AfsmOptions opts = {});
+  NetworkBuilder& afsm(std::string name, std::shared_ptr<const AfsmType> type,
+                       AfsmOptions opts = {});
   NetworkBuilder& afsm(std::string name, const AfsmType& type, AfsmOptions opts = {});
 
   NetworkBuilder& behavior(std::string name, BehaviorOptions opts = {});

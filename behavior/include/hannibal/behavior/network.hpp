@@ -36,16 +36,16 @@ struct StepInputs {
 
 /// Counters of one tick (StepReport) or cumulated over a context's life (Context::totals).
 struct Counters {
-  std::uint64_t runs = 0;           ///< AFSM runs
-  std::uint64_t messages = 0;       ///< messages written into registers
-  std::uint64_t suppressed = 0;     ///< messages dropped by a suppressor
-  std::uint64_t inhibited = 0;      ///< output messages dropped by an inhibitor
-  std::uint64_t transmitted = 0;    ///< bus messages put in the transmit list
-  std::uint64_t received_bus = 0;   ///< bus messages injected into local nodes
-  std::uint64_t ignored_bus = 0;    ///< bus messages for an unknown port or another host
-  std::uint64_t ignored_sensors = 0;///< sensor inputs for an unknown or remote sensor
-  std::uint64_t tx_overflow = 0;    ///< transmit list full (a sensor injected twice a tick)
-  std::uint64_t faults = 0;         ///< rule runs that returned Status::fault or misused Api
+  std::uint64_t runs = 0;             ///< AFSM runs
+  std::uint64_t messages = 0;         ///< messages written into registers
+  std::uint64_t suppressed = 0;       ///< messages dropped by a suppressor
+  std::uint64_t inhibited = 0;        ///< output messages dropped by an inhibitor
+  std::uint64_t transmitted = 0;      ///< bus messages put in the transmit list
+  std::uint64_t received_bus = 0;     ///< bus messages injected into local nodes
+  std::uint64_t ignored_bus = 0;      ///< bus messages for an unknown port or another host
+  std::uint64_t ignored_sensors = 0;  ///< sensor inputs for an unknown or remote sensor
+  std::uint64_t tx_overflow = 0;      ///< transmit list full (a sensor injected twice a tick)
+  std::uint64_t faults = 0;           ///< rule runs that returned Status::fault or misused Api
   friend bool operator==(const Counters&, const Counters&) = default;
 };
 
@@ -58,8 +58,9 @@ struct StepReport {
 struct TraceEvent {
   enum class Kind : std::uint8_t { delivered, suppressed, inhibited, transmitted, received };
   std::uint32_t tick = 0;
-  std::uint32_t wire = 0;    ///< WireId::index
-  std::uint32_t target = 0;  ///< RegisterId / suppressor / inhibitor / behaviour index, or bus dst host
+  std::uint32_t wire = 0;  ///< WireId::index
+  std::uint32_t target =
+      0;  ///< RegisterId / suppressor / inhibitor / behaviour index, or bus dst host
   Value value = 0;
   Kind kind = Kind::delivered;
   std::uint8_t target_kind = 0;  ///< 0 register, 1 suppressor, 2 inhibitor, 3 behaviour, 4 bus
@@ -91,7 +92,9 @@ class Context {
   /// Last value held by an input register or actuator.
   [[nodiscard]] Value value(RegisterId r) const { return regs_[r.index].value; }
   /// True when a message reached the register during the last tick.
-  [[nodiscard]] bool received(RegisterId r) const { return tick_ != 0 && regs_[r.index].tick == tick_; }
+  [[nodiscard]] bool received(RegisterId r) const {
+    return tick_ != 0 && regs_[r.index].tick == tick_;
+  }
   /// Index of the AFSM's current state in its type's states().
   [[nodiscard]] std::uint16_t state(AfsmId a) const { return afsm_[a.index].state; }
   [[nodiscard]] bool active(BehaviorId b) const { return gate_active_[b.index] != 0; }
@@ -102,8 +105,13 @@ class Context {
 
   /// The trace ring buffer, oldest first (copies; not for use inside a control loop).
   [[nodiscard]] std::vector<TraceEvent> trace() const;
-  [[nodiscard]] std::uint64_t trace_dropped() const { return trace_total_ > trace_.size() ? trace_total_ - trace_.size() : 0; }
-  void clear_trace() { trace_head_ = 0; trace_total_ = 0; }
+  [[nodiscard]] std::uint64_t trace_dropped() const {
+    return trace_total_ > trace_.size() ? trace_total_ - trace_.size() : 0;
+  }
+  void clear_trace() {
+    trace_head_ = 0;
+    trace_total_ = 0;
+  }
 
   bool operator==(const Context& o) const;
 
@@ -177,10 +185,10 @@ class Network {
   [[nodiscard]] std::optional<BusPortId> find_bus_port(std::string_view wire) const;
   [[nodiscard]] std::optional<HostId> find_host(std::string_view name) const;
 
-  [[nodiscard]] RegisterId reg(std::string_view name) const;     ///< throws std::out_of_range
-  [[nodiscard]] SensorId sensor(std::string_view name) const;    ///< throws std::out_of_range
-  [[nodiscard]] AfsmId afsm(std::string_view name) const;        ///< throws std::out_of_range
-  [[nodiscard]] BehaviorId behavior(std::string_view name) const;///< throws std::out_of_range
+  [[nodiscard]] RegisterId reg(std::string_view name) const;       ///< throws std::out_of_range
+  [[nodiscard]] SensorId sensor(std::string_view name) const;      ///< throws std::out_of_range
+  [[nodiscard]] AfsmId afsm(std::string_view name) const;          ///< throws std::out_of_range
+  [[nodiscard]] BehaviorId behavior(std::string_view name) const;  ///< throws std::out_of_range
 
   [[nodiscard]] const std::string& name_of(AfsmId a) const;
   [[nodiscard]] const std::string& name_of(RegisterId r) const;
@@ -192,8 +200,9 @@ class Network {
 
   [[nodiscard]] std::size_t register_count() const;
   [[nodiscard]] std::vector<std::string> register_names() const;  ///< index order
-  [[nodiscard]] std::vector<std::string> hosts() const;           ///< every host of the description, id order
-  [[nodiscard]] std::vector<HostId> local_hosts() const;          ///< hosts this network runs
+  [[nodiscard]] std::vector<std::string> hosts()
+      const;  ///< every host of the description, id order
+  [[nodiscard]] std::vector<HostId> local_hosts() const;  ///< hosts this network runs
   [[nodiscard]] std::size_t bus_port_count() const;
 
   // --- introspection -------------------------------------------------------------

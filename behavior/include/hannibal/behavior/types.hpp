@@ -52,7 +52,9 @@ namespace detail {
 template <class Tag>
 struct Id {
   std::uint32_t index = std::numeric_limits<std::uint32_t>::max();
-  [[nodiscard]] constexpr bool valid() const { return index != std::numeric_limits<std::uint32_t>::max(); }
+  [[nodiscard]] constexpr bool valid() const {
+    return index != std::numeric_limits<std::uint32_t>::max();
+  }
   friend constexpr auto operator<=>(const Id&, const Id&) = default;
 };
 struct AfsmTag;
@@ -76,7 +78,9 @@ struct BigAlloc {
   T* allocate(std::size_t n) { return static_cast<T*>(big_allocate(n * sizeof(T))); }
   void deallocate(T* p, std::size_t n) noexcept { big_deallocate(p, n * sizeof(T)); }
   template <class U>
-  friend bool operator==(const BigAlloc& /*a*/, const BigAlloc<U>& /*b*/) noexcept { return true; }
+  friend bool operator==(const BigAlloc& /*a*/, const BigAlloc<U>& /*b*/) noexcept {
+    return true;
+  }
 };
 template <class T>
 using BigVector = std::vector<T, BigAlloc<T>>;
@@ -94,9 +98,11 @@ struct AfsmSlot {
 };
 struct TimerSlot {
   std::int64_t deadline = std::numeric_limits<std::int64_t>::max();
-  std::uint32_t fired = 0;                                          ///< tick it last expired
+  std::uint32_t fired = 0;                                             ///< tick it last expired
   std::uint32_t heap_pos = std::numeric_limits<std::uint32_t>::max();  ///< queue bookkeeping
-  friend bool operator==(const TimerSlot& a, const TimerSlot& b) { return a.deadline == b.deadline && a.fired == b.fired; }
+  friend bool operator==(const TimerSlot& a, const TimerSlot& b) {
+    return a.deadline == b.deadline && a.fired == b.fired;
+  }
 };
 struct HeapEntry {
   std::int64_t deadline = 0;

@@ -45,7 +45,8 @@ class BusStage final : public lockstep::Stage {
   bool owns(const scenario::Fault& fault) const noexcept override;
   bool apply(const scenario::Fault& fault) noexcept override;
   void begin_tick(std::uint32_t k, double t, const lockstep::NodeSet& expected) noexcept override;
-  void end_tick(std::uint32_t k, double t, const lockstep::NodeSet& present, bool last) noexcept override;
+  void end_tick(std::uint32_t k, double t, const lockstep::NodeSet& present,
+                bool last) noexcept override;
   std::uint32_t progress_every() const noexcept override { return 100; }
 
  private:

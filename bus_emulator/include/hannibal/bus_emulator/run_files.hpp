@@ -26,7 +26,8 @@ class TraceCsvFile {
 };
 
 // bus_stats.json: the stats (as summary.json's "bus" object) plus `extra` keys.
-void write_stats_json(const std::filesystem::path& path, const Stats& stats, const nlohmann::json& extra = {});
+void write_stats_json(const std::filesystem::path& path, const Stats& stats,
+                      const nlohmann::json& extra = {});
 // bus_utilization.csv: t,utilization,body,L1..R3 per sim second.
 void write_utilization_csv(const std::filesystem::path& path, const Stats& stats);
 

@@ -20,19 +20,19 @@ struct LatencySummary {
 };
 
 struct NodeStats {
-  std::uint64_t submitted = 0;      // well-formed messages offered by this node
-  std::uint64_t frames = 0;         // frames it put on the bus (NACKed ones included)
-  std::uint64_t bits = 0;           // bit times of those frames
-  double busy_s = 0.0;              // bus time they used (up to now)
-  double utilization = 0.0;         // busy_s / sim_time_s
-  std::uint64_t received = 0;       // data deliveries to this node (duplicates included)
-  std::uint64_t nacked = 0;         // NACKs reported to this node (as sender)
+  std::uint64_t submitted = 0;  // well-formed messages offered by this node
+  std::uint64_t frames = 0;     // frames it put on the bus (NACKed ones included)
+  std::uint64_t bits = 0;       // bit times of those frames
+  double busy_s = 0.0;          // bus time they used (up to now)
+  double utilization = 0.0;     // busy_s / sim_time_s
+  std::uint64_t received = 0;   // data deliveries to this node (duplicates included)
+  std::uint64_t nacked = 0;     // NACKs reported to this node (as sender)
   std::uint64_t dropped_queue = 0;
   std::uint64_t dropped_partition = 0;
   std::uint64_t dropped_absent = 0;
   std::uint64_t rejected = 0;
   std::uint64_t arbitration_losses = 0;
-  std::size_t queue_depth = 0;      // now
+  std::size_t queue_depth = 0;  // now
   std::size_t max_queue_depth = 0;
 };
 
@@ -47,19 +47,19 @@ struct UtilizationSample {
 struct Stats {
   double sim_time_s = 0.0;
   double busy_s = 0.0;
-  double utilization = 0.0;       // busy_s / sim_time_s
-  double max_window_duty = 0.0;   // highest busy share of any duty window seen (<= duty_cap)
-  std::uint64_t bits = 0;         // bit times on the bus
-  std::uint64_t frames = 0;       // frames on the bus (delivered, lost, corrupted, NACKed)
-  std::uint64_t submitted = 0;    // every message offered, malformed ones included
-  std::uint64_t delivered = 0;    // frames delivered to >= 1 receiver (corrupted ones included)
-  std::uint64_t deliveries = 0;   // per-receiver data deliveries (duplicates included)
+  double utilization = 0.0;      // busy_s / sim_time_s
+  double max_window_duty = 0.0;  // highest busy share of any duty window seen (<= duty_cap)
+  std::uint64_t bits = 0;        // bit times on the bus
+  std::uint64_t frames = 0;      // frames on the bus (delivered, lost, corrupted, NACKed)
+  std::uint64_t submitted = 0;   // every message offered, malformed ones included
+  std::uint64_t delivered = 0;   // frames delivered to >= 1 receiver (corrupted ones included)
+  std::uint64_t deliveries = 0;  // per-receiver data deliveries (duplicates included)
   std::uint64_t nacked = 0;
-  std::uint64_t lost = 0;         // random + burst
-  std::uint64_t lost_burst = 0;   // of which in a Gilbert–Elliott bad state
-  std::uint64_t corrupted = 0;    // delivered with a flipped bit
+  std::uint64_t lost = 0;        // random + burst
+  std::uint64_t lost_burst = 0;  // of which in a Gilbert–Elliott bad state
+  std::uint64_t corrupted = 0;   // delivered with a flipped bit
   std::uint64_t corrupt_detected = 0;
-  std::uint64_t duplicated = 0;   // frames delivered twice
+  std::uint64_t duplicated = 0;  // frames delivered twice
   std::uint64_t dropped_queue = 0;
   std::uint64_t dropped_partition = 0;
   std::uint64_t dropped_absent = 0;
@@ -70,7 +70,7 @@ struct Stats {
   std::uint64_t arbitration_losses = 0;
   std::uint64_t duty_deferrals = 0;    // frames whose start the duty cap delayed
   std::uint64_t late_submissions = 0;  // queued before "now": scheduled from now
-  std::uint64_t bad_times = 0;         // advance_to with NaN/inf, going backwards or past kMaxTimeNs
+  std::uint64_t bad_times = 0;  // advance_to with NaN/inf, going backwards or past kMaxTimeNs
   std::uint64_t rejected_configs = 0;  // apply() calls refused
   std::uint64_t trace_truncated = 0;   // rows not traced (Options::max_trace_records)
   std::size_t max_queue_depth = 0;

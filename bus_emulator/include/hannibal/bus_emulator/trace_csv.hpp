@@ -13,7 +13,8 @@
 
 namespace hannibal::bus {
 
-inline constexpr std::string_view kTraceCsvHeader = "t_queued,t_start,t_end,src,dst,wire,value,status";
+inline constexpr std::string_view kTraceCsvHeader =
+    "t_queued,t_start,t_end,src,dst,wire,value,status";
 
 // "12.345678901"; "" for kNoTime.
 std::string format_time(Nanos t);

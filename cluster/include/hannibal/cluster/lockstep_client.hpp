@@ -1,5 +1,5 @@
-// The controller side of the lockstep barrier (docs/architecture.md, "One tick"), shared by the leg and body
-// processes: per tick k, wait for this node's sensor frame k and bus delivery batch k,
+// The controller side of the lockstep barrier (docs/architecture.md, "One tick"), shared by the leg
+// and body processes: per tick k, wait for this node's sensor frame k and bus delivery batch k,
 // step the controller once, publish exactly one command and one transmit batch for tick k
 // (empty batches too). In realtime mode the same loop simply runs on arrival.
 //
@@ -10,8 +10,6 @@
 //   elapsed time as dt.
 #pragma once
 
-#include <spdlog/spdlog.h>
-
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -19,6 +17,8 @@
 #include <functional>
 #include <optional>
 #include <string>
+
+#include <spdlog/spdlog.h>
 
 #include "hannibal/cluster/process.hpp"
 #include "hannibal/cluster/types.hpp"
@@ -28,7 +28,6 @@
 #include "hannibal/transport/signals.hpp"
 
 namespace hannibal::cluster {
-
 
 // Bus frames as the controllers see them (model/bus_frame.hpp), status included.
 using model::BusFrame;
@@ -58,9 +57,7 @@ struct TransmitList {
   std::array<BusFrame, hannibal_msg_MAX_FRAMES_PER_BATCH> messages{};
   std::size_t count = 0;
   std::uint32_t overflow = 0;  // messages that did not fit (counted, not sent)
-  void clear() noexcept {
-    count = 0;
-  }
+  void clear() noexcept { count = 0; }
   bool push(const BusFrame& m) noexcept {
     if (count >= messages.size()) {
       ++overflow;
@@ -72,7 +69,7 @@ struct TransmitList {
 };
 
 struct LockstepNodeConfig {
-  std::uint8_t node = 0;             // 0 body, 1..6 legs
+  std::uint8_t node = 0;  // 0 body, 1..6 legs
   std::string sensor_topic;
   std::string command_topic;
   double tick_s = 0.01;
@@ -87,7 +84,8 @@ class LockstepNode {
   // it must be noexcept and allocation-free.
   using StepFn = std::function<void(const Sensor&, const TickContext&, Command&, TransmitList&)>;
 
-  LockstepNode(const transport::Participant& participant, transport::ShutdownSignal& shutdown, LockstepNodeConfig config)
+  LockstepNode(const transport::Participant& participant, transport::ShutdownSignal& shutdown,
+               LockstepNodeConfig config)
       : config_(std::move(config)),
         participant_(participant),
         shutdown_(shutdown),
@@ -127,13 +125,15 @@ class LockstepNode {
         config_.discovery_timeout, [&] { return shutdown_.requested(); });
     if (!matched) {
       if (shutdown_.requested()) return 0;
-      spdlog::error("discovery timed out: sensors {} deliveries {} command readers {} tx readers {}",
-                    sensor_reader_.matched_writers(), rx_reader_.matched_writers(), command_writer_.matched_readers(),
-                    tx_writer_.matched_readers());
+      spdlog::error(
+          "discovery timed out: sensors {} deliveries {} command readers {} tx readers {}",
+          sensor_reader_.matched_writers(), rx_reader_.matched_writers(),
+          command_writer_.matched_readers(), tx_writer_.matched_readers());
       return 1;
     }
     status_.publish(hannibal_msg_HEALTH_READY, 0.0);
-    spdlog::info("node {} ready (start tick {})", model::node_name(config_.node), config_.start_tick);
+    spdlog::info("node {} ready (start tick {})", model::node_name(config_.node),
+                 config_.start_tick);
     double last_status_time = -1.0;
     while (!stopping_) {
       std::array<dds_attach_t, 8> fired{};
@@ -147,7 +147,9 @@ class LockstepNode {
         if (c.kind == hannibal_msg_CONTROL_STOP) stopping_ = true;
       });
       sensor_reader_.take([&](const Sensor& s, const dds_sample_info_t&) { store_sensor(s); });
-      rx_reader_.take([&](const hannibal_msg_BusDeliveryBatch& b, const dds_sample_info_t&) { store_delivery(b); });
+      rx_reader_.take([&](const hannibal_msg_BusDeliveryBatch& b, const dds_sample_info_t&) {
+        store_delivery(b);
+      });
       process_ready(step);
       if (have_stepped_ && last_sim_time_ - last_status_time >= 1.0) {
         status_.publish(hannibal_msg_HEALTH_RUNNING, last_sim_time_);
@@ -210,7 +212,8 @@ class LockstepNode {
     for (std::size_t i = 0; i < kSlots; ++i) {
       const SensorSlot& s = sensors_[i];
       const DeliverySlot& d = deliveries_[i];
-      if (s.valid && d.valid && s.sample.tick == d.tick && static_cast<std::int64_t>(d.tick) > best) {
+      if (s.valid && d.valid && s.sample.tick == d.tick &&
+          static_cast<std::int64_t>(d.tick) > best) {
         best = d.tick;
       }
     }
@@ -232,7 +235,8 @@ class LockstepNode {
     TickContext ctx;
     ctx.tick = tick;
     ctx.sim_time = s.sample.sim_time;
-    ctx.dt = have_stepped_ ? static_cast<double>(tick - last_tick_) * config_.tick_s : config_.tick_s;
+    ctx.dt =
+        have_stepped_ ? static_cast<double>(tick - last_tick_) * config_.tick_s : config_.tick_s;
     ctx.messages = d.messages.data();
     ctx.message_count = d.count;
     tx_.clear();
@@ -253,7 +257,9 @@ class LockstepNode {
     }
     const dds_return_t rc1 = command_writer_.write(command_);
     const dds_return_t rc2 = tx_writer_.write(tx_sample_);
-    if (rc1 < 0 || rc2 < 0) spdlog::warn("tick {}: write failed: {} / {}", tick, transport::dds_error_text(rc1), transport::dds_error_text(rc2));
+    if (rc1 < 0 || rc2 < 0)
+      spdlog::warn("tick {}: write failed: {} / {}", tick, transport::dds_error_text(rc1),
+                   transport::dds_error_text(rc2));
     have_stepped_ = true;
     last_tick_ = tick;
     last_sim_time_ = s.sample.sim_time;

@@ -1,12 +1,12 @@
 // What every cluster process shares: its logger and its status heartbeat.
 #pragma once
 
-#include <spdlog/logger.h>
-
 #include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
+
+#include <spdlog/logger.h>
 
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/transport/dds.hpp"
@@ -15,7 +15,8 @@ namespace hannibal::cluster {
 
 // One logger per process: everything to <run_dir>/logs/<name>.log (flushed every second
 // and on warnings), warnings and errors also to stderr. Registered as spdlog's default.
-std::shared_ptr<spdlog::logger> make_process_logger(const std::string& name, const std::filesystem::path& run_dir);
+std::shared_ptr<spdlog::logger> make_process_logger(const std::string& name,
+                                                    const std::filesystem::path& run_dir);
 
 // Heartbeat and progress on the keyed, keep-last status topic.
 class StatusPublisher {

@@ -24,13 +24,14 @@ struct ProcessArgs {
 };
 
 struct ProcessSpec {
-  std::string description;      // --help text
-  std::string name;             // process name and logger ("physics", "bus", "body", "leg_" + leg)
-  bool controller = false;      // accepts --start-tick
-  bool leg = false;             // requires --leg L1..R3; the name becomes "leg_<leg>"
+  std::string description;  // --help text
+  std::string name;         // process name and logger ("physics", "bus", "body", "leg_" + leg)
+  bool controller = false;  // accepts --start-tick
+  bool leg = false;         // requires --leg L1..R3; the name becomes "leg_<leg>"
 };
 
-using ProcessBody = std::function<int(const ProcessArgs&, const scenario::Scenario&, ShutdownSignal&)>;
+using ProcessBody =
+    std::function<int(const ProcessArgs&, const scenario::Scenario&, ShutdownSignal&)>;
 
 int run_process_main(int argc, char** argv, const ProcessSpec& spec, const ProcessBody& body);
 

@@ -14,11 +14,13 @@ namespace hannibal::cluster {
 
 struct SpawnOptions {
   std::filesystem::path stdout_file;  // empty: inherit the parent's
-  std::filesystem::path stderr_file;  // empty: inherit; the same path as stdout_file: one shared file
-  bool append = false;                // append to the files instead of truncating them
+  std::filesystem::path
+      stderr_file;      // empty: inherit; the same path as stdout_file: one shared file
+  bool append = false;  // append to the files instead of truncating them
   std::filesystem::path working_dir;  // empty: the parent's
-  bool own_process_group = false;     // a group of its own, so a signal to -pid reaches its children too
-  int parent_death_signal = 0;        // sent to the child when the parent dies; 0: none
+  bool own_process_group =
+      false;                    // a group of its own, so a signal to -pid reaches its children too
+  int parent_death_signal = 0;  // sent to the child when the parent dies; 0: none
 };
 
 // Starts `program` with `args` (without argv[0]); stdin is /dev/null and the signal mask

@@ -34,13 +34,17 @@ namespace hannibal::cluster {
 
 namespace topics {
 std::string leg_sensors(model::NodeId leg_node);  // "hannibal_sensors_L1"
-std::string body_sensors();                        // "hannibal_sensors_body"
+std::string body_sensors();                       // "hannibal_sensors_body"
 std::string leg_command(model::NodeId leg_node);  // "hannibal_command_L1"
 std::string body_command();
-std::string bus_transmit(model::NodeId node);     // "hannibal_bus_tx_L1"
-std::string bus_delivery(model::NodeId node);     // "hannibal_bus_rx_L1"
-inline std::string control() { return "hannibal_control"; }
-inline std::string status() { return "hannibal_status"; }
+std::string bus_transmit(model::NodeId node);  // "hannibal_bus_tx_L1"
+std::string bus_delivery(model::NodeId node);  // "hannibal_bus_rx_L1"
+inline std::string control() {
+  return "hannibal_control";
+}
+inline std::string status() {
+  return "hannibal_status";
+}
 }  // namespace topics
 
 }  // namespace hannibal::cluster

@@ -17,18 +17,19 @@
 
 namespace hannibal::controller {
 
-inline constexpr const auto& kLegHosts = model::kLegNames;  // host names are node names (model/node.hpp)
+inline constexpr const auto& kLegHosts =
+    model::kLegNames;  // host names are node names (model/node.hpp)
 inline constexpr std::string_view kBodyHost = "body";
 
 // Fixed-point scales of the 16-bit messages inside the network (paper §2.5: every message
 // is a 16-bit integer).
 namespace units {
-inline constexpr double kPosition = 1e-4;      // m per count: foot targets (±3.2 m)
+inline constexpr double kPosition = 1e-4;  // m per count: foot targets (±3.2 m)
 inline constexpr double kAngle = 3.14159265358979323846 / 32768.0;  // rad per count
-inline constexpr double kExtension = 1e-5;     // m per count: extension joint
-inline constexpr double kLoad = 0.01;          // N per count: strain gauges
-inline constexpr double kAnkle = 1e-6;         // m per count: ankle pad compression
-inline constexpr double kTurn = 1e-3;          // turn command per count (-1000..1000)
+inline constexpr double kExtension = 1e-5;                          // m per count: extension joint
+inline constexpr double kLoad = 0.01;                               // N per count: strain gauges
+inline constexpr double kAnkle = 1e-6;  // m per count: ankle pad compression
+inline constexpr double kTurn = 1e-3;   // turn command per count (-1000..1000)
 }  // namespace units
 
 // Saturating conversion of a physical value to a message.
@@ -36,9 +37,9 @@ behavior::Value to_value(double x, double lsb) noexcept;
 
 struct ControllerParams {
   model::RobotModel model = model::kHannibal;
-  double stage_s = 0.6;   // oscillator clock stage (paper §6.1)
-  double tick_s = 0.01;   // control tick
-  double stride_m = 0.10; // |PEP - AEP|
+  double stage_s = 0.6;    // oscillator clock stage (paper §6.1)
+  double tick_s = 0.01;    // control tick
+  double stride_m = 0.10;  // |PEP - AEP|
   // Ground-contact virtual sensor thresholds (figure 12: ankle, vertical force).
   double contact_ankle_m = 0.0004;
   double contact_load_n = 1.0;
@@ -53,19 +54,19 @@ struct ControllerParams {
 
 // Names used to talk to a built network (sensors and actuators of each host).
 namespace names {
-std::string leg_sensor(std::string_view leg, std::string_view what);   // "L1.ankle"
-std::string leg_actuator(std::string_view leg, std::string_view what); // "L1.lift_cmd"
+std::string leg_sensor(std::string_view leg, std::string_view what);    // "L1.ankle"
+std::string leg_actuator(std::string_view leg, std::string_view what);  // "L1.lift_cmd"
 inline constexpr std::array<std::string_view, 6> kLegSensors = {"lift_pos", "swing_pos", "ext_pos",
                                                                 "load",     "hforce",    "ankle"};
-inline constexpr std::array<std::string_view, 5> kLegActuators = {"lift_cmd", "swing_cmd", "ext_cmd", "clock",
-                                                                  "recovery"};
-inline constexpr std::string_view kBodyGait = "body.gait_cmd";        // M (0 = stand)
+inline constexpr std::array<std::string_view, 5> kLegActuators = {"lift_cmd", "swing_cmd",
+                                                                  "ext_cmd", "clock", "recovery"};
+inline constexpr std::string_view kBodyGait = "body.gait_cmd";            // M (0 = stand)
 inline constexpr std::string_view kBodyDirection = "body.direction_cmd";  // +1 / -1
-inline constexpr std::string_view kBodyTurn = "body.turn_cmd";        // units::kTurn
-inline constexpr std::string_view kBodyPitch = "body.pitch";          // units::kAngle
+inline constexpr std::string_view kBodyTurn = "body.turn_cmd";            // units::kTurn
+inline constexpr std::string_view kBodyPitch = "body.pitch";              // units::kAngle
 inline constexpr std::string_view kBodyRoll = "body.roll";
-inline constexpr std::string_view kBodySpine = "body.spine_cmd";      // actuator, units::kAngle
-inline constexpr std::string_view kBodyStages = "body.stages";        // actuator: M in force
+inline constexpr std::string_view kBodySpine = "body.spine_cmd";  // actuator, units::kAngle
+inline constexpr std::string_view kBodyStages = "body.stages";    // actuator: M in force
 }  // namespace names
 
 // Stages per period for the three gaits of figure 9 and the re-initialisation table of
@@ -88,7 +89,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& params);
 // Convenience: build for one host ("body" or "L1".."R3"), or for all hosts (centralised)
 // with cross-host wires either immediate or delayed by a tick (= the distributed timing).
 behavior::Network build_for_host(const ControllerParams& params, std::string_view host);
-behavior::Network build_centralised(const ControllerParams& params,
-                                    behavior::CrossHostWires cross = behavior::CrossHostWires::immediate);
+behavior::Network build_centralised(
+    const ControllerParams& params,
+    behavior::CrossHostWires cross = behavior::CrossHostWires::immediate);
 
 }  // namespace hannibal::controller

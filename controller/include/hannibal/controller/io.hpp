@@ -25,7 +25,9 @@ class HostMap {
     return h == behavior::kBroadcast ? kBroadcastNode : to_node_[h];
   }
   behavior::HostId host(std::uint8_t node) const noexcept {
-    return node == kBroadcastNode ? behavior::kBroadcast : (node < to_host_.size() ? to_host_[node] : behavior::kBroadcast);
+    return node == kBroadcastNode
+               ? behavior::kBroadcast
+               : (node < to_host_.size() ? to_host_[node] : behavior::kBroadcast);
   }
 
  private:
@@ -35,9 +37,9 @@ class HostMap {
 
 struct LegReadings {
   double lift = 0.0, swing = 0.0, extension = 0.0;  // rad, rad, m
-  double load = 0.0;                                 // N
-  double horizontal_force = 0.0;                     // N
-  double ankle = 0.0;                                // m
+  double load = 0.0;                                // N
+  double horizontal_force = 0.0;                    // N
+  double ankle = 0.0;                               // m
 };
 
 struct LegTargets {
@@ -69,7 +71,8 @@ class BodyIo {
   std::span<const behavior::SensorInput> sensors(const BodyReadings& r) noexcept;
   // Commands to inject this tick (gait M, direction +-1, turn -1..1); only the given ones.
   std::span<const behavior::SensorInput> with_commands(const BodyReadings& r, std::optional<int> m,
-                                                       std::optional<int> direction, std::optional<double> turn) noexcept;
+                                                       std::optional<int> direction,
+                                                       std::optional<double> turn) noexcept;
   double spine_target(const behavior::Context& ctx) const noexcept;
   int stages(const behavior::Context& ctx) const noexcept;
 

@@ -61,7 +61,7 @@ class HostNode {
 };
 
 struct LegCommandOut {
-  std::array<double, 3> target{};        // lift, swing, extension
+  std::array<double, 3> target{};  // lift, swing, extension
   std::array<double, 3> max_velocity{};
   std::array<double, 3> max_force{};
   int clock = 0;
@@ -71,7 +71,8 @@ struct LegCommandOut {
 class LegNode : public HostNode {
  public:
   LegNode(const ControllerParams& params, std::string leg);
-  LegCommandOut step(double sim_time, const LegReadings& readings, std::span<const BusFrame> delivered) noexcept;
+  LegCommandOut step(double sim_time, const LegReadings& readings,
+                     std::span<const BusFrame> delivered) noexcept;
 
  private:
   LegIo io_;

@@ -39,13 +39,14 @@ double duty_factor(const Table& telemetry, const std::string& leg, double t_from
 // Fraction of rows with t in [t_from, t_to) where `<leg>_contact` is 1 (foot on ground).
 double contact_fraction(const Table& telemetry, const std::string& leg, double t_from, double t_to);
 // Times at which `<leg>_recovery` rises from 0 to 1 (lift-off commands), within [t_from, t_to).
-std::vector<double> recovery_onsets(const Table& telemetry, const std::string& leg, double t_from, double t_to);
+std::vector<double> recovery_onsets(const Table& telemetry, const std::string& leg, double t_from,
+                                    double t_to);
 // Mean phase of b's onsets after a's onsets, as a fraction of `period` in [0, 1):
 // 0.5 means 180 degrees out of phase. NaN when there are too few onsets.
 double mean_phase_lag(const std::vector<double>& a, const std::vector<double>& b, double period);
 
 struct Motion {
-  double distance_m = 0.0;      // displacement along the start heading (+x)
+  double distance_m = 0.0;  // displacement along the start heading (+x)
   double lateral_m = 0.0;
   double heading_change_deg = 0.0;  // unwrapped, positive = left (counter-clockwise)
   double max_abs_roll_deg = 0.0;

@@ -18,15 +18,15 @@ namespace hannibal::launcher {
 
 struct LaunchOptions {
   std::filesystem::path scenario_file;
-  std::optional<std::filesystem::path> out;   // default runs/<scenario>-<timestamp>
+  std::optional<std::filesystem::path> out;  // default runs/<scenario>-<timestamp>
   std::optional<std::uint64_t> seed;
   std::optional<scenario::Mode> mode;
   std::optional<double> duration_s;
-  std::optional<std::uint32_t> domain;         // default: a free one
-  std::filesystem::path bin_dir;               // where the process executables are
-  bool progress = true;                        // the once-a-second progress line
-  bool plots = true;                           // draw the report plots at the end
-  double startup_timeout_s = 60.0;             // all processes ready and matched
+  std::optional<std::uint32_t> domain;  // default: a free one
+  std::filesystem::path bin_dir;        // where the process executables are
+  bool progress = true;                 // the once-a-second progress line
+  bool plots = true;                    // draw the report plots at the end
+  double startup_timeout_s = 60.0;      // all processes ready and matched
   // Run everything in this process (no DDS): the performance baseline and a fast path.
   bool in_process = false;
   Hosting hosting = Hosting::distributed;
@@ -53,7 +53,8 @@ nlohmann::json build_summary(const RunFacts& facts);
 
 // The expectations of the scenario as checks against a summary (the summary's own
 // measurements must already be in it).
-nlohmann::json evaluate_checks(const scenario::Scenario& s, const nlohmann::json& summary, const Table* telemetry);
+nlohmann::json evaluate_checks(const scenario::Scenario& s, const nlohmann::json& summary,
+                               const Table* telemetry);
 
 // `hannibal report RUN_DIR`: gait diagram and bus utilisation plots (PNG via gnuplot).
 // Returns the files written; throws std::runtime_error if it cannot.

@@ -14,18 +14,18 @@
 namespace hannibal::launcher {
 
 struct ChildSpec {
-  std::string name;                // process name of the contract: physics, bus, leg_L1 ...
+  std::string name;  // process name of the contract: physics, bus, leg_L1 ...
   std::filesystem::path program;
-  std::vector<std::string> args;   // without argv[0]
-  bool required = false;           // the run cannot go on without it
+  std::vector<std::string> args;  // without argv[0]
+  bool required = false;          // the run cannot go on without it
 };
 
 struct ChildRecord {
   ChildSpec spec;
   pid_t pid = -1;
   bool running = false;
-  int exit_code = 0;     // last exit: code, or 128 + signal
-  int term_signal = 0;   // signal that ended it, 0 if it exited
+  int exit_code = 0;    // last exit: code, or 128 + signal
+  int term_signal = 0;  // signal that ended it, 0 if it exited
   int restarts = 0;
   int starts = 0;
   bool killed_by_fault = false;

@@ -16,7 +16,8 @@ using NodeSet = std::bitset<model::kNodeCount>;  // bit n: controller node n (mo
 
 class Attendance {
  public:
-  explicit Attendance(std::vector<scenario::AbsenceWindow> windows) : windows_(std::move(windows)) {}
+  explicit Attendance(std::vector<scenario::AbsenceWindow> windows)
+      : windows_(std::move(windows)) {}
 
   struct Roll {
     NodeSet expected;   // must answer this tick
@@ -25,7 +26,8 @@ class Attendance {
   Roll begin(double t);
   // After the wait: who answered is present; who did not is declared absent (and logged).
   // Returns the number of deadline misses.
-  std::uint64_t settle(const NodeSet& arrived, const NodeSet& missing, std::uint32_t tick, double t);
+  std::uint64_t settle(const NodeSet& arrived, const NodeSet& missing, std::uint32_t tick,
+                       double t);
   bool away_by_schedule(model::NodeId node, double t) const;
 
  private:
@@ -49,8 +51,12 @@ class TickBarrier {
     arrived_.set(node);
     return true;
   }
-  bool expected(std::size_t node) const noexcept { return node < model::kNodeCount && expected_[node]; }
-  bool has_arrived(std::size_t node) const noexcept { return node < model::kNodeCount && arrived_[node]; }
+  bool expected(std::size_t node) const noexcept {
+    return node < model::kNodeCount && expected_[node];
+  }
+  bool has_arrived(std::size_t node) const noexcept {
+    return node < model::kNodeCount && arrived_[node];
+  }
   bool complete() const noexcept { return (expected_ & ~arrived_).none(); }
   NodeSet missing() const noexcept { return expected_ & ~arrived_; }
   NodeSet arrived() const noexcept { return arrived_; }

@@ -74,7 +74,8 @@ class LockstepServer {
   // in-process mode): the faults due, attendance and the stage's begin; then, with who
   // answered, attendance settles and the stage ends the tick.
   Attendance::Roll begin_tick(std::uint32_t k);
-  void end_tick(std::uint32_t k, const NodeSet& arrived, const NodeSet& missing, bool realtime = false);
+  void end_tick(std::uint32_t k, const NodeSet& arrived, const NodeSet& missing,
+                bool realtime = false);
 
   // A fault that arrived at run time (`hannibal inject`); applied at its time t.
   void add_fault(const scenario::Fault& fault);

@@ -23,11 +23,19 @@ inline constexpr NodeId kBroadcastNode = 0xFF;
 inline constexpr std::array<std::string_view, kNodeCount> kNodeNames = {"body", "L1", "L2", "L3",
                                                                         "R1",   "R2", "R3"};
 
-constexpr bool is_node(NodeId n) noexcept { return n < kNodeCount; }
-constexpr bool is_leg_node(NodeId n) noexcept { return n >= 1 && n < kNodeCount; }
-constexpr NodeId node_of(Leg leg) noexcept { return static_cast<NodeId>(static_cast<int>(leg) + 1); }
+constexpr bool is_node(NodeId n) noexcept {
+  return n < kNodeCount;
+}
+constexpr bool is_leg_node(NodeId n) noexcept {
+  return n >= 1 && n < kNodeCount;
+}
+constexpr NodeId node_of(Leg leg) noexcept {
+  return static_cast<NodeId>(static_cast<int>(leg) + 1);
+}
 // Node id of leg index 0..5.
-constexpr NodeId leg_node(int leg) noexcept { return static_cast<NodeId>(leg + 1); }
+constexpr NodeId leg_node(int leg) noexcept {
+  return static_cast<NodeId>(leg + 1);
+}
 // Leg index 0..5 of a leg node; nullopt for the body and anything else.
 constexpr std::optional<int> leg_index(NodeId n) noexcept {
   return is_leg_node(n) ? std::optional<int>(n - 1) : std::nullopt;

@@ -23,28 +23,40 @@ inline constexpr int kNumDof = kNumLegs * kJointsPerLeg + 1;  // 19: 18 leg join
 // Leg order everywhere (arrays, telemetry columns, IDL node ids 1..6): index 0..5.
 enum class Leg : int { L1 = 0, L2 = 1, L3 = 2, R1 = 3, R2 = 4, R3 = 5 };
 inline constexpr std::array<std::string_view, kNumLegs> kLegNames = {"L1", "L2", "L3",
-                                                                    "R1", "R2", "R3"};
+                                                                     "R1", "R2", "R3"};
 // "L1".."R3" -> 0..5; nullopt for anything else.
 std::optional<int> leg_from_name(std::string_view name) noexcept;
 
-constexpr bool is_valid_leg(int leg) noexcept { return leg >= 0 && leg < kNumLegs; }
-constexpr bool is_left(int leg) noexcept { return leg < 3; }
+constexpr bool is_valid_leg(int leg) noexcept {
+  return leg >= 0 && leg < kNumLegs;
+}
+constexpr bool is_left(int leg) noexcept {
+  return leg < 3;
+}
 // +1 for the left legs (they stick out towards +y), -1 for the right legs.
-constexpr double side_sign(int leg) noexcept { return leg < 3 ? 1.0 : -1.0; }
+constexpr double side_sign(int leg) noexcept {
+  return leg < 3 ? 1.0 : -1.0;
+}
 // 0 = front (L1, R1), 1 = middle (L2, R2), 2 = rear (L3, R3).
-constexpr int leg_row(int leg) noexcept { return leg % 3; }
+constexpr int leg_row(int leg) noexcept {
+  return leg % 3;
+}
 
 // Joint order inside a leg: index 0..2.
 enum class Joint : int { lift = 0, swing = 1, extension = 2 };
 inline constexpr std::array<std::string_view, kJointsPerLeg> kJointNames = {"lift", "swing",
-                                                                           "extension"};
+                                                                            "extension"};
 
 struct Vec3 {
   double x = 0.0;
   double y = 0.0;
   double z = 0.0;
-  friend constexpr Vec3 operator+(Vec3 a, Vec3 b) noexcept { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-  friend constexpr Vec3 operator-(Vec3 a, Vec3 b) noexcept { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+  friend constexpr Vec3 operator+(Vec3 a, Vec3 b) noexcept {
+    return {a.x + b.x, a.y + b.y, a.z + b.z};
+  }
+  friend constexpr Vec3 operator-(Vec3 a, Vec3 b) noexcept {
+    return {a.x - b.x, a.y - b.y, a.z - b.z};
+  }
   friend constexpr Vec3 operator*(double k, Vec3 a) noexcept { return {k * a.x, k * a.y, k * a.z}; }
   friend constexpr bool operator==(const Vec3&, const Vec3&) = default;
 };
@@ -63,7 +75,9 @@ struct LegJoints {
     return i == 0 ? lift : (i == 1 ? swing : extension);
   }
   constexpr double& operator[](Joint j) noexcept { return (*this)[static_cast<std::size_t>(j)]; }
-  constexpr double operator[](Joint j) const noexcept { return (*this)[static_cast<std::size_t>(j)]; }
+  constexpr double operator[](Joint j) const noexcept {
+    return (*this)[static_cast<std::size_t>(j)];
+  }
   friend constexpr bool operator==(const LegJoints&, const LegJoints&) = default;
 };
 
@@ -90,10 +104,10 @@ struct JointLimits {
 // the spine frame coincides with the body frame. See model/README.md.
 struct RobotModel {
   // Body: a box centred on the body frame origin.
-  double body_length = 0.356;  // m, along x (14 in)
-  double body_width = 0.14;    // m, along y
-  double body_height = 0.103;  // m, along z; standing overall height = clearance + this
-  double body_mass = 1.60;     // kg, the base link
+  double body_length = 0.356;      // m, along x (14 in)
+  double body_width = 0.14;        // m, along y
+  double body_height = 0.103;      // m, along z; standing overall height = clearance + this
+  double body_mass = 1.60;         // kg, the base link
   double spine_frame_mass = 0.40;  // kg, the frame that carries the six hips
 
   // Hips (the point where the swing and lift axes meet), in the spine frame (= body
@@ -112,7 +126,7 @@ struct RobotModel {
   double shank_length = 0.09;  // m, the inner tube's collision capsule above the foot
   double shank_radius = 0.005;
   double shank_com_from_foot = 0.045;  // m, inner tube + foot COM measured up the leg from the foot
-  double foot_diameter = 0.02;        // m (named parameter)
+  double foot_diameter = 0.02;         // m (named parameter)
 
   // Named gait parameters (paper §2, §6.1; tests and scenarios refer to them).
   double clearance = 0.10;    // h: body bottom above the ground, standing
@@ -135,7 +149,9 @@ struct RobotModel {
 
   // --- derived values ---
   constexpr double foot_radius() const noexcept { return foot_diameter / 2.0; }
-  constexpr double leg_mass() const noexcept { return hip_mass + thigh_mass + shank_mass + foot_mass; }
+  constexpr double leg_mass() const noexcept {
+    return hip_mass + thigh_mass + shank_mass + foot_mass;
+  }
   constexpr double total_mass() const noexcept {
     return body_mass + spine_frame_mass + kNumLegs * leg_mass();
   }

@@ -33,20 +33,25 @@ class PhysicsStage final : public lockstep::Stage {
   void open_files();
 
   // Outputs of the current tick (read after begin_tick).
-  const LegSensors& leg_sensors(int leg) const noexcept { return leg_sensors_[static_cast<std::size_t>(leg)]; }
+  const LegSensors& leg_sensors(int leg) const noexcept {
+    return leg_sensors_[static_cast<std::size_t>(leg)];
+  }
   const BodySensors& body_sensors() const noexcept { return body_sensors_; }
   // Inputs of the current tick.
-  CommandStatus accept_leg(model::NodeId node, const LegCommand& cmd, const LegReport& report) noexcept;
+  CommandStatus accept_leg(model::NodeId node, const LegCommand& cmd,
+                           const LegReport& report) noexcept;
   CommandStatus accept_body(const BodyCommand& cmd, int stages_per_period) noexcept;
 
   double distance() const noexcept { return last_x_; }
   // Closes telemetry and writes physics_stats.json.
-  void finish(bool complete, double wall_s, std::uint64_t deadline_misses, std::string_view hosting = {});
+  void finish(bool complete, double wall_s, std::uint64_t deadline_misses,
+              std::string_view hosting = {});
 
   bool owns(const scenario::Fault& fault) const noexcept override;
   bool apply(const scenario::Fault& fault) noexcept override;
   void begin_tick(std::uint32_t k, double t, const lockstep::NodeSet& expected) noexcept override;
-  void end_tick(std::uint32_t k, double t, const lockstep::NodeSet& present, bool last) noexcept override;
+  void end_tick(std::uint32_t k, double t, const lockstep::NodeSet& present,
+                bool last) noexcept override;
   std::uint32_t progress_every() const noexcept override { return 10; }
 
  private:

@@ -16,8 +16,8 @@
 namespace hannibal::physics {
 
 struct TripodParams {
-  double period_s = 1.2;  // one step cycle
-  double duty = 0.5;      // supporting fraction of the cycle
+  double period_s = 1.2;      // one step cycle
+  double duty = 0.5;          // supporting fraction of the cycle
   double stride = -1.0;       // m; < 0: model.stride
   double step_height = -1.0;  // m; < 0: model.step_height
   double clearance = -1.0;    // m; < 0: model.clearance

@@ -25,8 +25,9 @@ constexpr int slot_of(model::NodeId node) noexcept {
 
 // LSB of each channel (value per count); the range is ±32768 counts.
 namespace scale {
-inline constexpr double kAngle = std::numbers::pi / 32768.0;  // rad: ±π (joints, inclinometer, spine)
-inline constexpr double kExtension = 1e-5;       // m: ±0.328 m (extension joint position)
+inline constexpr double kAngle =
+    std::numbers::pi / 32768.0;                   // rad: ±π (joints, inclinometer, spine)
+inline constexpr double kExtension = 1e-5;        // m: ±0.328 m (extension joint position)
 inline constexpr double kAngularVelocity = 1e-3;  // rad/s: ±32.8 rad/s
 inline constexpr double kLinearVelocity = 1e-4;   // m/s: ±3.28 m/s (extension velocity)
 inline constexpr double kForce = 0.01;            // N: ±328 N (load, horizontal force)
@@ -35,8 +36,12 @@ inline constexpr double kAnkle = 1e-6;            // m: ±32.8 mm (ankle pad com
 
 // Round to the nearest count, saturating at the int16 range; NaN gives 0.
 std::int16_t to_counts(double value, double lsb) noexcept;
-inline double from_counts(std::int16_t counts, double lsb) noexcept { return counts * lsb; }
-inline double quantize(double value, double lsb) noexcept { return from_counts(to_counts(value, lsb), lsb); }
+inline double from_counts(std::int16_t counts, double lsb) noexcept {
+  return counts * lsb;
+}
+inline double quantize(double value, double lsb) noexcept {
+  return from_counts(to_counts(value, lsb), lsb);
+}
 // LSB of a leg joint's position / velocity channel (index 0..2 = lift, swing, extension).
 constexpr double joint_angle_lsb(std::size_t joint) noexcept {
   return joint == 2 ? scale::kExtension : scale::kAngle;
@@ -70,8 +75,8 @@ struct BodySensors {
 
 // Sensor channels, for faults: one declaration, the scenario's (a sensor fault names its
 // channel there).
-using scenario::SensorChannel;
 using scenario::sensor_channel_from_string;
+using scenario::SensorChannel;
 using scenario::to_string;
 // Whether the channel exists on a node (legs: joint_angle .. ankle; body: inclinometer and
 // spine; "all" everywhere); false for a bad node.
@@ -84,15 +89,15 @@ struct NoiseSpec {
   double bias_sigma = 0.0;
 };
 struct SensorNoise {
-  NoiseSpec joint_angle{0.002, 0.001};             // rad
-  NoiseSpec extension{1e-4, 5e-5};                 // m
-  NoiseSpec joint_velocity{0.02, 0.0};             // rad/s
-  NoiseSpec extension_velocity{0.002, 0.0};        // m/s
-  NoiseSpec load{0.1, 0.1};                        // N
-  NoiseSpec horizontal_force{0.1, 0.05};           // N
-  NoiseSpec ankle{2e-5, 1e-5};                     // m
-  NoiseSpec inclinometer{0.002, 0.003};            // rad
-  NoiseSpec spine{0.002, 0.001};                   // rad (and /s for its velocity)
+  NoiseSpec joint_angle{0.002, 0.001};       // rad
+  NoiseSpec extension{1e-4, 5e-5};           // m
+  NoiseSpec joint_velocity{0.02, 0.0};       // rad/s
+  NoiseSpec extension_velocity{0.002, 0.0};  // m/s
+  NoiseSpec load{0.1, 0.1};                  // N
+  NoiseSpec horizontal_force{0.1, 0.05};     // N
+  NoiseSpec ankle{2e-5, 1e-5};               // m
+  NoiseSpec inclinometer{0.002, 0.003};      // rad
+  NoiseSpec spine{0.002, 0.001};             // rad (and /s for its velocity)
 };
 
 }  // namespace hannibal::physics

@@ -3,14 +3,14 @@
 // except where std::optional says so.
 #pragma once
 
-#include "hannibal/model/node.hpp"
-
 #include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "hannibal/model/node.hpp"
 
 namespace hannibal::scenario {
 
@@ -74,24 +74,24 @@ struct BurstLoss {
 };
 
 struct BusConfig {
-  double bitrate_bps = 100000.0;  // paper §2.4
-  double duty_cap = 0.30;         // fraction of bus time transactions may use (paper §2.4)
-  double duty_window_ms = 100.0;  // the cap holds over every window of this length
-  double latency_ms = 0.0;        // added to every delivery
-  double jitter_ms = 0.0;         // uniform 0..jitter added to every delivery
-  double loss = 0.0;              // independent per-frame loss probability
-  BurstLoss burst;                // off unless p_enter > 0
-  double corruption = 0.0;        // per-frame probability of one flipped payload bit
-  double duplication = 0.0;       // per-frame probability of a second delivery
+  double bitrate_bps = 100000.0;       // paper §2.4
+  double duty_cap = 0.30;              // fraction of bus time transactions may use (paper §2.4)
+  double duty_window_ms = 100.0;       // the cap holds over every window of this length
+  double latency_ms = 0.0;             // added to every delivery
+  double jitter_ms = 0.0;              // uniform 0..jitter added to every delivery
+  double loss = 0.0;                   // independent per-frame loss probability
+  BurstLoss burst;                     // off unless p_enter > 0
+  double corruption = 0.0;             // per-frame probability of one flipped payload bit
+  double duplication = 0.0;            // per-frame probability of a second delivery
   std::vector<std::string> partition;  // process names cut off from the bus
-  int queue_limit = 64;           // frames per node transmit queue
+  int queue_limit = 64;                // frames per node transmit queue
 };
 
 struct PhysicsConfig {
-  double step_ms = 1.0;          // physics step; the control tick is split into substeps
+  double step_ms = 1.0;  // physics step; the control tick is split into substeps
   int solver_iterations = 10;
   double friction = 1.0;
-  bool sensor_noise = false;     // Gaussian noise and bias per sensor type
+  bool sensor_noise = false;  // Gaussian noise and bias per sensor type
   enum class AbsentPolicy { hold, limp } absent_policy = AbsentPolicy::hold;
 };
 
@@ -102,20 +102,20 @@ struct ControllerConfig {
 };
 
 struct LockstepConfig {
-  double deadline_ms = 2000.0;  // wall-clock wait before a silent node is declared absent
+  double deadline_ms = 2000.0;   // wall-clock wait before a silent node is declared absent
   double realtime_factor = 1.0;  // realtime mode: sim seconds per wall second
 };
 
 enum class FaultAction {
-  kill,      // SIGKILL the process
-  restart,   // start it again
-  pause,     // SIGSTOP
-  resume,    // SIGCONT
-  sensor,    // sensor fault on a leg or the body (physics)
-  joint,     // joint fault: locked or limp (physics)
-  bus,       // change bus knobs at run time
-  partition, // cut a node off the bus
-  heal,      // end a partition
+  kill,       // SIGKILL the process
+  restart,    // start it again
+  pause,      // SIGSTOP
+  resume,     // SIGCONT
+  sensor,     // sensor fault on a leg or the body (physics)
+  joint,      // joint fault: locked or limp (physics)
+  bus,        // change bus knobs at run time
+  partition,  // cut a node off the bus
+  heal,       // end a partition
 };
 std::string_view to_string(FaultAction a) noexcept;
 
@@ -129,11 +129,21 @@ std::string_view to_string(JointId j) noexcept;
 // The sensor channels a sensor fault names (Fault::channel). joint_angle and
 // joint_velocity cover the three joints of a leg; inclinometer (pitch and roll) and spine
 // (angle and velocity) are the body's; `all` is every channel of the node.
-enum class SensorChannel { joint_angle, joint_velocity, load, horizontal_force, ankle, inclinometer, spine, all };
+enum class SensorChannel {
+  joint_angle,
+  joint_velocity,
+  load,
+  horizontal_force,
+  ankle,
+  inclinometer,
+  spine,
+  all
+};
 inline constexpr std::array<SensorChannel, 8> kSensorChannels = {
-    SensorChannel::joint_angle,  SensorChannel::joint_velocity, SensorChannel::load,
-    SensorChannel::horizontal_force, SensorChannel::ankle,      SensorChannel::inclinometer,
-    SensorChannel::spine,        SensorChannel::all};
+    SensorChannel::joint_angle, SensorChannel::joint_velocity,
+    SensorChannel::load,        SensorChannel::horizontal_force,
+    SensorChannel::ankle,       SensorChannel::inclinometer,
+    SensorChannel::spine,       SensorChannel::all};
 std::string_view to_string(SensorChannel c) noexcept;
 std::optional<SensorChannel> sensor_channel_from_string(std::string_view s) noexcept;
 // Whether the body (body_node) or a leg has the channel; `all` is on both.
@@ -142,18 +152,18 @@ bool sensor_channel_on(SensorChannel c, bool body_node) noexcept;
 struct Fault {
   double t = 0.0;
   FaultAction action = FaultAction::kill;
-  std::string target;            // process name (kill/restart/pause/resume/partition/heal),
-                                 // leg name "L1".."R3" or "body" (sensor/joint)
+  std::string target;  // process name (kill/restart/pause/resume/partition/heal),
+                       // leg name "L1".."R3" or "body" (sensor/joint)
   // sensor faults
   SensorFaultKind sensor_kind = SensorFaultKind::stuck;
-  std::string channel = "all";   // a SensorChannel name (sensor_channel_from_string)
-  double value = 0.0;            // stuck value, bias, or noise sigma
+  std::string channel = "all";  // a SensorChannel name (sensor_channel_from_string)
+  double value = 0.0;           // stuck value, bias, or noise sigma
   // joint faults
   JointFaultKind joint_kind = JointFaultKind::locked;
   JointId joint = JointId::lift;
   // bus faults: only the fields present in the file are changed
-  std::optional<double> bus_loss, bus_latency_ms, bus_jitter_ms, bus_corruption,
-      bus_duplication, bus_bitrate_bps, bus_duty_cap;
+  std::optional<double> bus_loss, bus_latency_ms, bus_jitter_ms, bus_corruption, bus_duplication,
+      bus_bitrate_bps, bus_duty_cap;
   int line = 0;
 };
 
@@ -186,7 +196,7 @@ struct Expect {
   std::optional<double> max_abs_pitch_deg;
   std::optional<double> min_heading_change_deg;  // signed: positive = left
   std::optional<double> max_bus_utilization;
-  std::optional<double> duty_factor_tolerance;   // check duty factor = (M-2)/M within this
+  std::optional<double> duty_factor_tolerance;  // check duty factor = (M-2)/M within this
 };
 
 struct Scenario {
@@ -211,7 +221,7 @@ struct Scenario {
 // The command timeline as the body plays it: the initial gait, direction and turn at the
 // first step, then every command whose time has come. Each call returns what changed.
 struct TimelineStep {
-  std::optional<int> stages;  // M (0 = stand)
+  std::optional<int> stages;     // M (0 = stand)
   std::optional<int> direction;  // +1 forward, -1 backward
   std::optional<double> turn;
 };
@@ -232,9 +242,10 @@ class CommandTimeline {
 struct AbsenceWindow {
   std::string process;  // body, leg_L1 .. leg_R3
   double from = 0.0;
-  double to = 1e300;    // restart/resume time, or never
+  double to = 1e300;  // restart/resume time, or never
 };
 std::vector<AbsenceWindow> absence_windows(const Scenario& s);
-bool is_away(const std::vector<AbsenceWindow>& windows, std::string_view process, double t) noexcept;
+bool is_away(const std::vector<AbsenceWindow>& windows, std::string_view process,
+             double t) noexcept;
 
 }  // namespace hannibal::scenario

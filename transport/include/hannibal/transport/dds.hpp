@@ -2,13 +2,13 @@
 // waitset, guard condition, and loaned samples. Cyclone has no C++ binding in Debian.
 #pragma once
 
-#include <dds/dds.h>
-
 #include <array>
 #include <cstdint>
 #include <span>
 #include <string>
 #include <utility>
+
+#include <dds/dds.h>
 
 #include "hannibal/transport/config.hpp"
 #include "hannibal/transport/entity.hpp"
@@ -69,7 +69,8 @@ class Writer {
   // Number of matched readers (for discovery waits).
   std::uint32_t matched_readers() const {
     dds_publication_matched_status_t st{};
-    check(dds_get_publication_matched_status(entity_.handle(), &st), "publication_matched " + topic_name_);
+    check(dds_get_publication_matched_status(entity_.handle(), &st),
+          "publication_matched " + topic_name_);
     return st.current_count;
   }
   dds_entity_t handle() const noexcept { return entity_.handle(); }
@@ -100,8 +101,9 @@ class Reader {
     for (;;) {
       std::array<void*, kBatch> buffer{};
       std::array<dds_sample_info_t, kBatch> info{};
-      const dds_return_t n = dds_take(entity_.handle(), buffer.data(), info.data(),
-                                      static_cast<size_t>(kBatch), static_cast<std::uint32_t>(kBatch));
+      const dds_return_t n =
+          dds_take(entity_.handle(), buffer.data(), info.data(), static_cast<size_t>(kBatch),
+                   static_cast<std::uint32_t>(kBatch));
       if (n < 0) return n;
       if (n == 0) break;
       for (dds_return_t i = 0; i < n; ++i) {
@@ -117,7 +119,8 @@ class Reader {
 
   std::uint32_t matched_writers() const {
     dds_subscription_matched_status_t st{};
-    check(dds_get_subscription_matched_status(entity_.handle(), &st), "subscription_matched " + topic_name_);
+    check(dds_get_subscription_matched_status(entity_.handle(), &st),
+          "subscription_matched " + topic_name_);
     return st.current_count;
   }
   dds_entity_t handle() const noexcept { return entity_.handle(); }

@@ -1,9 +1,9 @@
 // Move-only owner of one Cyclone entity handle; deletes it (and its children) on scope exit.
 #pragma once
 
-#include <dds/dds.h>
-
 #include <utility>
+
+#include <dds/dds.h>
 
 namespace hannibal::transport {
 

@@ -2,11 +2,11 @@
 // turned into text.
 #pragma once
 
-#include <dds/dds.h>
-
 #include <stdexcept>
 #include <string>
 #include <string_view>
+
+#include <dds/dds.h>
 
 namespace hannibal::transport {
 

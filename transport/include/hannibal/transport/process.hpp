@@ -7,7 +7,8 @@
 namespace hannibal::transport {
 
 // Polls `ready` until it holds or `timeout` passes; false also when `abort` holds.
-bool wait_until(const std::function<bool()>& ready, std::chrono::milliseconds timeout,
-                const std::function<bool()>& abort = [] { return false; });
+bool wait_until(
+    const std::function<bool()>& ready, std::chrono::milliseconds timeout,
+    const std::function<bool()>& abort = [] { return false; });
 
 }  // namespace hannibal::transport

@@ -1,9 +1,9 @@
 // QoS presets. Owned by a small RAII type so that a preset can be tweaked before use.
 #pragma once
 
-#include <dds/dds.h>
-
 #include <cstdint>
+
+#include <dds/dds.h>
 
 namespace hannibal::transport {
 

@@ -3,12 +3,12 @@
 // Construct it first thing in main(), before any other thread (Cyclone's) starts.
 #pragma once
 
-#include <dds/dds.h>
-
 #include <atomic>
 #include <mutex>
 #include <thread>
 #include <vector>
+
+#include <dds/dds.h>
 
 namespace hannibal::transport {
 

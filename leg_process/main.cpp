@@ -15,7 +15,6 @@ namespace tp = hannibal::transport;
 namespace cl = hannibal::cluster;
 namespace sc = hannibal::scenario;
 namespace ctl = hannibal::controller;
-namespace bl = hannibal::behavior;
 }  // namespace
 
 int main(int argc, char** argv) {

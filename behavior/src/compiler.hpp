@@ -92,7 +92,7 @@ struct TmpDest {
 
 // All connections out of one source.
 struct TmpWire {
-  std::uint32_t src;  // global source
+  std::uint32_t src = 0;  // global source
   bool broadcast = false;
   std::vector<TmpDest> dests;
 };

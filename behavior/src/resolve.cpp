@@ -114,7 +114,9 @@ void Compiler::resolve_afsms() {
     srcs += u32(t->outputs().size());
     afsm_param_base_[i] = u32(afsm_params_.size());
     for (const auto& p : t->params()) afsm_params_.push_back(p.value);
-    for (const auto& [pn, pv] : a.opts.params) {
+    for (const auto& [param_name, pv] : a.opts.params) {
+      const std::string& pn =
+          param_name;  // a lambda cannot capture a structured binding (C++20, clang 14)
       const auto& ps = t->params();
       auto f = std::find_if(ps.begin(), ps.end(),
                             [&](const AfsmType::Named& x) { return x.name == pn; });

@@ -49,9 +49,11 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
             const SpawnOptions& options) {
   // Everything the child needs is prepared before fork: it must not allocate.
   std::vector<std::string> argv_storage;
+  argv_storage.reserve(args.size() + 1);
   argv_storage.push_back(program.string());
   argv_storage.insert(argv_storage.end(), args.begin(), args.end());
   std::vector<char*> argv;
+  argv.reserve(argv_storage.size() + 1);
   for (auto& a : argv_storage) argv.push_back(a.data());
   argv.push_back(nullptr);
   const std::string out_path = options.stdout_file.string();

@@ -113,6 +113,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);
     std::vector<std::string> holds;
+    holds.reserve(kLegHosts.size());
     for (std::string_view other : kLegHosts) holds.push_back(std::string(other) + ".hold");
     for (const auto& h : holds) b.connect(leg + ".step.hold", h, {.broadcast = true});
     for (std::string_view other : kLegHosts) {

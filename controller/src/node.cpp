@@ -41,7 +41,7 @@ void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
   }
 }
 
-LegNode::LegNode(const ControllerParams& params, std::string leg)
+LegNode::LegNode(const ControllerParams& params, const std::string& leg)
     : HostNode(params, leg), io_(net_, leg) {}
 
 LegCommandOut LegNode::step(double sim_time, const LegReadings& r,

@@ -88,7 +88,7 @@ std::vector<std::string> Run::common_args(const std::string& process) const {
                                 "--scenario", (run_dir_ / "scenario.yaml").string(),
                                 "--run-dir",  run_dir_.string()};
   if (process.rfind("leg_", 0) == 0) {
-    a.push_back("--leg");
+    a.emplace_back("--leg");
     a.push_back(process.substr(4));
   }
   return a;

@@ -105,7 +105,7 @@ void Supervisor::stop_all(std::chrono::milliseconds grace) {
   }
   for (auto& [name, rec] : records_) {
     if (rec.running) {
-      rec.events.push_back("did not stop within grace period: SIGKILL");
+      rec.events.emplace_back("did not stop within grace period: SIGKILL");
       ::kill(-rec.pid, SIGKILL);
     }
   }

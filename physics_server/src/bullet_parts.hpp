@@ -85,7 +85,7 @@ class ServoMotor : public btMultiBodyConstraint {
                             -m_maxAppliedImpulse, m_maxAppliedImpulse, false, 1, false, rhs);
   }
 
-  void debugDraw(btIDebugDraw*) override {}
+  void debugDraw(btIDebugDraw* /*drawer*/) override {}
 
  private:
   btScalar setpoint_ = 0.0;

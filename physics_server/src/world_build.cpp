@@ -33,8 +33,8 @@ World::Impl::Impl(const model::RobotModel& m, const scenario::PhysicsConfig& c,
       config(c),
       options(o),
       terrain(features, seed),
+      dt(c.step_ms / 1000.0),
       sensors(m, c.sensor_noise, o.noise, seed) {
-  dt = config.step_ms / 1000.0;
   collision_config = std::make_unique<btDefaultCollisionConfiguration>();
   dispatcher = std::make_unique<btCollisionDispatcher>(collision_config.get());
   broadphase = std::make_unique<btDbvtBroadphase>();

@@ -46,8 +46,8 @@ class BusModel {
   // Throws std::invalid_argument if validate(config) is not empty.
   explicit BusModel(const scenario::BusConfig& config = {}, Options options = {});
   ~BusModel();
-  BusModel(BusModel&&) noexcept;
-  BusModel& operator=(BusModel&&) noexcept;
+  BusModel(BusModel&& other) noexcept;
+  BusModel& operator=(BusModel&& other) noexcept;
   BusModel(const BusModel&) = delete;
   BusModel& operator=(const BusModel&) = delete;
 
@@ -66,7 +66,7 @@ class BusModel {
   bool present(NodeId node) const noexcept;
   // A partitioned node is cut off: frames to it are NACKed, its own frames are dropped
   // (status partitioned) without using bus time. Returns false for a bad node id.
-  bool set_partitioned(NodeId node, bool partitioned);
+  bool set_partitioned(NodeId node, bool cut);
   bool partitioned(NodeId node) const noexcept;
 
   // ---- traffic ----

@@ -70,7 +70,7 @@ struct LegCommandOut {
 
 class LegNode : public HostNode {
  public:
-  LegNode(const ControllerParams& params, std::string leg);
+  LegNode(const ControllerParams& params, const std::string& leg);
   LegCommandOut step(double sim_time, const LegReadings& readings,
                      std::span<const BusFrame> delivered) noexcept;
 

@@ -17,10 +17,10 @@ struct Table {
   std::vector<std::string> columns;
   std::vector<std::vector<double>> rows;
 
-  std::optional<std::size_t> find(const std::string& column) const;
+  std::optional<std::size_t> find(const std::string& name) const;
   // Throws std::runtime_error naming the column when it is missing.
-  std::size_t index(const std::string& column) const;
-  std::vector<double> column(const std::string& column) const;
+  std::size_t index(const std::string& name) const;
+  std::vector<double> column(const std::string& name) const;
   std::size_t size() const noexcept { return rows.size(); }
 };
 

@@ -109,6 +109,7 @@ int run_cli(int argc, char** argv) {
   std::uint64_t seed = 0;
   std::string mode;
   double duration = 0;
+  int actuation_delay = 1;
   std::uint32_t domain = 0;
   bool no_progress = false;
   bool no_plots = false;
@@ -124,6 +125,12 @@ int run_cli(int argc, char** argv) {
   auto* duration_opt =
       launch_cmd->add_option("--duration", duration, "sim seconds, overrides duration_s")
           ->check(CLI::Range(0.001, 3600.0));
+  auto* delay_opt =
+      launch_cmd
+          ->add_option("--actuation-delay-ticks", actuation_delay,
+                       "0: command k drives the step from t(k); 1: from t(k+1) (pipelined); "
+                       "overrides lockstep.actuation_delay_ticks")
+          ->check(CLI::Range(0, 1));
   auto* domain_opt =
       launch_cmd->add_option("--domain", domain, "DDS domain id (default: a free one)")
           ->check(CLI::Range(0u, 230u));
@@ -176,6 +183,7 @@ int run_cli(int argc, char** argv) {
     if (*seed_opt) launch_options.seed = seed;
     if (*mode_opt) launch_options.mode = scenario::mode_from_string(mode);
     if (*duration_opt) launch_options.duration_s = duration;
+    if (*delay_opt) launch_options.actuation_delay_ticks = actuation_delay;
     if (*domain_opt) launch_options.domain = domain;
     launch_options.progress = !no_progress;
     launch_options.plots = !no_plots;

@@ -76,6 +76,8 @@ class Run {
   std::map<int, hannibal_msg_Status> status_;  // by status_key()
   std::vector<ProcessFault> faults_;
   Clock::time_point started_;
+  double startup_s_ = 0.0;
+  double shutdown_s_ = 0.0;
   Clock::time_point last_progress_;
   bool physics_done_ = false;
   bool complete_ = false;
@@ -263,6 +265,8 @@ int Run::write_results() {
   facts.run_dir = run_dir_;
   facts.domain_id = domain_;
   facts.wall_time_s = std::chrono::duration<double>(Clock::now() - started_).count();
+  facts.startup_s = startup_s_;
+  facts.shutdown_s = shutdown_s_;
   facts.complete = complete_;
   facts.incomplete_reason = incomplete_reason_;
   facts.supervisor = supervisor_.get();
@@ -328,13 +332,17 @@ int Run::execute() {
     hannibal_msg_RunControl start{};
     start.kind = hannibal_msg_CONTROL_START;
     control_writer_->write(start);
-    started_ = Clock::now();
+    const auto now = Clock::now();
+    startup_s_ = std::chrono::duration<double>(now - started_).count();
+    started_ = now;
     loop();
   } else {
     std::cout << "[hannibal] " << incomplete_reason_ << std::endl;
   }
   print_progress(true);
+  const auto stopping = Clock::now();
   finish_children();
+  shutdown_s_ = std::chrono::duration<double>(Clock::now() - stopping).count();
   return write_results();
 }
 

@@ -194,6 +194,10 @@ InProcessResult run_inprocess(const scenario::Scenario& s, const InProcessOption
     const double t = physics_server.t_of(k);
     const lockstep::Attendance::Roll roll = physics_server.begin_tick(k);
     if (bus_server) bus_server->begin_tick(k);
+    const auto p0 = Clock::now();
+    physics_server.overlap_tick(k);  // the step of a pipelined lockstep (actuation delay 1)
+    if (bus_server) bus_server->overlap_tick(k);
+    result.physics_s += seconds_since(p0);
     const auto c0 = Clock::now();
     const scenario::TimelineStep due = timeline.advance_to(t);
     if (distributed) {
@@ -211,9 +215,9 @@ InProcessResult run_inprocess(const scenario::Scenario& s, const InProcessOption
       bus_server->end_tick(k, roll.expected, none);
       result.bus_s += seconds_since(b0);
     }
-    const auto p0 = Clock::now();
+    const auto p1 = Clock::now();
     physics_server.end_tick(k, roll.expected, none);
-    result.physics_s += seconds_since(p0);
+    result.physics_s += seconds_since(p1);
   }
   result.ticks = physics.world().ticks();
   result.sim_time_s = physics.world().sim_time();

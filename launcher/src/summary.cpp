@@ -174,6 +174,8 @@ nlohmann::json build_summary(const RunFacts& f) {
   }
   j["sim_time_s"] = sim_time;
   j["wall_time_s"] = f.wall_time_s;
+  if (f.startup_s > 0) j["startup_s"] = f.startup_s;
+  if (f.shutdown_s > 0) j["shutdown_s"] = f.shutdown_s;
   j["real_time_factor"] = f.wall_time_s > 0 ? sim_time / f.wall_time_s : 0.0;
 
   // Bus statistics, written by the bus process at exit.

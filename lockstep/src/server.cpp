@@ -59,6 +59,10 @@ Attendance::Roll LockstepServer::begin_tick(std::uint32_t k) {
   return roll;
 }
 
+void LockstepServer::overlap_tick(std::uint32_t k) {
+  stage_.overlap_tick(k, t_of(k), k >= total_ticks_);
+}
+
 void LockstepServer::end_tick(std::uint32_t k, const NodeSet& arrived, const NodeSet& missing,
                               bool realtime) {
   const double t = t_of(k);
@@ -113,6 +117,7 @@ bool LockstepServer::run_lockstep(ServerPort& port) {
     // it we are at tick k now, or it waits for a report that only comes after the barrier.
     if (roll.rejoining.any()) port.progress(k);
     port.send(k, NodeSet().set());
+    overlap_tick(k);
     if (wait_for_barrier(port, k, roll.rejoining) == Wait::stopped) return false;
     end_tick(k, barrier_.arrived(), barrier_.missing());
     if (k % stage_.progress_every() == 0) port.progress(k);
@@ -126,6 +131,7 @@ bool LockstepServer::run_realtime(ServerPort& port) {
     if (poll(port)) return false;
     begin_tick(k);
     port.send(k, NodeSet().set());
+    overlap_tick(k);
     const auto tick_end =
         wall_start + std::chrono::duration_cast<Clock::duration>(
                          std::chrono::duration<double>(t_of(k + 1) / realtime_factor_));
@@ -134,6 +140,8 @@ bool LockstepServer::run_realtime(ServerPort& port) {
       if (poll(port)) return false;
       port.receive(k, barrier_, true);
     }
+    // What arrived while this loop was late itself (an overloaded host) still counts.
+    port.receive(k, barrier_, true);
     end_tick(k, barrier_.arrived(), barrier_.missing(), true);
     if (k % stage_.progress_every() == 0) port.progress(k);
   }

@@ -10,7 +10,8 @@ namespace hannibal::physics {
 PhysicsStage::PhysicsStage(const scenario::Scenario& s, std::filesystem::path run_dir)
     : world_(model::kHannibal, s.physics, s.terrain, s.seed),
       run_dir_(std::move(run_dir)),
-      tick_s_(s.controller.tick_ms / 1000.0) {}
+      tick_s_(s.controller.tick_ms / 1000.0),
+      actuation_delay_ticks_(s.lockstep.actuation_delay_ticks) {}
 
 void PhysicsStage::open_files() {
   if (!run_dir_.empty()) telemetry_ = std::make_unique<TelemetryCsv>(run_dir_ / "telemetry.csv");
@@ -43,32 +44,78 @@ void PhysicsStage::log_rejected(std::uint32_t k, std::string_view who, CommandSt
   }
 }
 
-CommandStatus PhysicsStage::accept_leg(model::NodeId node, const LegCommand& cmd,
-                                       const LegReport& report) noexcept {
+CommandStatus PhysicsStage::apply_leg(model::NodeId node, const LegCommand& cmd) noexcept {
   const auto leg = model::leg_index(node);
   if (!leg) return CommandStatus::bad_node;
   const CommandStatus st = world_.set_leg_command(*leg, cmd);
   log_rejected(tick_, model::node_name(node), st);
-  controllers_.clock[static_cast<std::size_t>(*leg)] = report.clock;
-  controllers_.recovery[static_cast<std::size_t>(*leg)] = report.recovery;
   return st;
 }
 
-CommandStatus PhysicsStage::accept_body(const BodyCommand& cmd, int stages_per_period) noexcept {
+CommandStatus PhysicsStage::apply_body(const BodyCommand& cmd) noexcept {
   const CommandStatus st = world_.set_body_command(cmd);
   log_rejected(tick_, "body", st);
-  controllers_.stages = stages_per_period;
   return st;
+}
+
+void PhysicsStage::apply_presence(const lockstep::NodeSet& present) noexcept {
+  for (std::size_t n = 0; n < model::kNodeCount; ++n)
+    world_.set_node_absent(static_cast<model::NodeId>(n), !present[n]);
+}
+
+CommandStatus PhysicsStage::accept_leg(model::NodeId node, const LegCommand& cmd,
+                                       const LegReport& report) noexcept {
+  const auto leg = model::leg_index(node);
+  if (!leg) return CommandStatus::bad_node;
+  const auto i = static_cast<std::size_t>(*leg);
+  controllers_.clock[i] = report.clock;
+  controllers_.recovery[i] = report.recovery;
+  if (actuation_delay_ticks_ == 0) return apply_leg(node, cmd);
+  pending_.leg[i] = cmd;  // checked when it takes effect, at the next step
+  pending_.has_leg[i] = true;
+  return CommandStatus::accepted;
+}
+
+CommandStatus PhysicsStage::accept_body(const BodyCommand& cmd, int stages_per_period) noexcept {
+  controllers_.stages = stages_per_period;
+  if (actuation_delay_ticks_ == 0) return apply_body(cmd);
+  pending_.body = cmd;
+  pending_.has_body = true;
+  return CommandStatus::accepted;
+}
+
+void PhysicsStage::overlap_tick(std::uint32_t /*k*/, double /*t*/, bool last) noexcept {
+  if (actuation_delay_ticks_ == 0) return;
+  tick_telemetry_ = world_.telemetry();
+  // The commands of tick k-1 (and who sent them) drive the step from t(k) to t(k+1).
+  apply_presence(pending_.present);
+  for (int leg = 0; leg < model::kNumLegs; ++leg) {
+    const auto i = static_cast<std::size_t>(leg);
+    if (pending_.has_leg[i]) apply_leg(model::leg_node(leg), pending_.leg[i]);
+    pending_.has_leg[i] = false;
+  }
+  if (pending_.has_body) apply_body(pending_.body);
+  pending_.has_body = false;
+  if (!last) world_.step_tick(tick_s_);
+}
+
+void PhysicsStage::record(double t, const Telemetry& tel,
+                          const lockstep::NodeSet& present) noexcept {
+  controllers_.present_mask = static_cast<unsigned>(present.to_ulong());
+  if (telemetry_) telemetry_->write(t, tel, controllers_);
+  last_x_ = tel.x;
 }
 
 void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeSet& present,
                             bool last) noexcept {
-  for (std::size_t n = 0; n < model::kNodeCount; ++n)
-    world_.set_node_absent(static_cast<model::NodeId>(n), !present[n]);
-  const Telemetry tel = world_.telemetry();
-  controllers_.present_mask = static_cast<unsigned>(present.to_ulong());
-  if (telemetry_) telemetry_->write(t, tel, controllers_);
-  last_x_ = tel.x;
+  if (actuation_delay_ticks_ != 0) {
+    // Already stepped (overlap_tick); the commands just taken act from the next tick.
+    record(t, tick_telemetry_, present);
+    pending_.present = present;
+    return;
+  }
+  apply_presence(present);
+  record(t, world_.telemetry(), present);
   if (!last) world_.step_tick(tick_s_);
 }
 

@@ -7,18 +7,37 @@ namespace {
 
 using namespace std::chrono_literals;
 
-TEST(LaunchModes, InProcessDistributedMatchesClusterTelemetry) {
+// Points at the first line where two run files differ.
+void expect_same_file(const fs::path& cluster, const fs::path& inproc) {
+  const std::string tc = read_file(cluster);
+  const std::string ti = read_file(inproc);
+  ASSERT_FALSE(tc.empty()) << cluster;
+  if (tc == ti) return;
+  std::istringstream a(tc), b(ti);
+  std::string la, lb;
+  int line = 1;
+  while (std::getline(a, la) && std::getline(b, lb) && la == lb) ++line;
+  ADD_FAILURE() << cluster.filename().string() << " differs at line " << line
+                << ":\n  cluster:    " << la << "\n  in-process: " << lb;
+}
+
+// Cluster and in-process runs are the same bytes in both lockstep settings (the actuation
+// delay of the pipelined lockstep lives in the shared tick loop and physics stage).
+class ClusterMatchesInProcess : public ::testing::TestWithParam<int> {};
+
+TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
   const fs::path dir = test_dir();
   const fs::path cluster = dir / "cluster";
   const fs::path inproc = dir / "in_process";
   const std::string file = scenario("flat_tripod.yaml").string();
-  const Result rc = run_hannibal(
-      {"launch", file, "--duration", "6", "--out", cluster.string(), "--no-plots", "--no-progress"},
-      dir / "cluster", 90s);
-  const Result ri =
-      run_hannibal({"launch", file, "--duration", "6", "--out", inproc.string(), "--no-plots",
-                    "--no-progress", "--in-process", "--hosting", "distributed"},
-                   dir / "in_process", 90s);
+  const std::string delay = std::to_string(GetParam());
+  const Result rc = run_hannibal({"launch", file, "--duration", "6", "--out", cluster.string(),
+                                  "--no-plots", "--no-progress", "--actuation-delay-ticks", delay},
+                                 dir / "cluster", 90s);
+  const Result ri = run_hannibal(
+      {"launch", file, "--duration", "6", "--out", inproc.string(), "--no-plots", "--no-progress",
+       "--in-process", "--hosting", "distributed", "--actuation-delay-ticks", delay},
+      dir / "in_process", 90s);
   ASSERT_FALSE(rc.timed_out) << rc.transcript();
   ASSERT_FALSE(ri.timed_out) << ri.transcript();
   // flat_tripod expects 1 m over its full 20 s, so 6 s fails its checks (exit 1) both ways.
@@ -34,21 +53,14 @@ TEST(LaunchModes, InProcessDistributedMatchesClusterTelemetry) {
   ASSERT_TRUE(si.contains("in_process")) << si.dump(2);
   EXPECT_EQ(si["in_process"].value("hosting", ""), "distributed");
 
-  const std::string tc = read_file(cluster / "telemetry.csv");
-  const std::string ti = read_file(inproc / "telemetry.csv");
   EXPECT_EQ(read_csv(cluster / "telemetry.csv").rows.size(), 601u);
-  ASSERT_FALSE(tc.empty());
-  if (tc != ti) {
-    // Point at the first differing line.
-    std::istringstream a(tc), b(ti);
-    std::string la, lb;
-    int line = 1;
-    while (std::getline(a, la) && std::getline(b, lb) && la == lb) ++line;
-    ADD_FAILURE() << "telemetry.csv differs at line " << line << ":\n  cluster:    " << la
-                  << "\n  in-process: " << lb;
-  }
+  expect_same_file(cluster / "telemetry.csv", inproc / "telemetry.csv");
+  expect_same_file(cluster / "bus.csv", inproc / "bus.csv");
   EXPECT_NEAR(si.value("distance_m", 0.0), sc.value("distance_m", 1.0), 1e-12);
 }
+
+INSTANTIATE_TEST_SUITE_P(ActuationDelay, ClusterMatchesInProcess, ::testing::Values(0, 1),
+                         [](const auto& p) { return "delay" + std::to_string(p.param); });
 
 TEST(LaunchModes, InProcessCentralisedWalks) {
   const fs::path dir = test_dir();

@@ -46,29 +46,42 @@ hannibal_add_test(gait_test SOURCES gait_test.cpp DEPS hannibal::launcher NO_DIS
 target_compile_definitions(gait_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/gait_runs"
   HANNIBAL_BIN="$<TARGET_FILE:hannibal>")
 add_dependencies(gait_test hannibal physics_server bus_emulator body_process leg_process)
-set(gait_groups
+set(gait_group_filters
   tripod "Gaits/*/tripod" ripple "Gaits/*/ripple" slow_wave "Gaits/*/slow_wave" speed "GaitSpeed.*"
   transitions "GaitTransitions.*" steering "Steering.*" stand "Stand.*" hosting "Hosting.*")
 hannibal_cluster_properties(one_cluster 1)
 foreach(gait tripod ripple slow_wave)
-  list(APPEND gait_groups cluster.${gait} "Cluster/*/${gait}")
+  list(APPEND gait_group_filters cluster.${gait} "Cluster/*/${gait}")
 endforeach()
-while(gait_groups)
-  list(POP_FRONT gait_groups group filter)
-  add_test(NAME gait.${group} COMMAND gait_test --gtest_filter=${filter})
-  # A filter that selects nothing must not pass silently.
-  set_tests_properties(gait.${group} PROPERTIES TIMEOUT 300 LABELS "launcher;gait"
-    FAIL_REGULAR_EXPRESSION "\\[  PASSED  \\] 0 tests")
-  if(group MATCHES "^cluster\\.")
-    set_tests_properties(gait.${group} PROPERTIES ${one_cluster})
+# Every group in both lockstep settings: gait.<group> with the default actuation delay (1,
+# pipelined) and gait.delay0.<group> with 0 (docs/architecture.md, "Pipelined lockstep").
+foreach(setting default delay0)
+  if(setting STREQUAL "default")
+    set(prefix "gait")
+    set(env "HANNIBAL_TEST_ACTUATION_DELAY=")
+  else()
+    set(prefix "gait.${setting}")
+    set(env "HANNIBAL_TEST_ACTUATION_DELAY=0")
   endif()
-endwhile()
-# gait.speed compares the three gaits' runs: it reads what gait.tripod, gait.ripple and
-# gait.slow_wave simulated instead of simulating them again.
-foreach(gait tripod ripple slow_wave)
-  set_tests_properties(gait.${gait} PROPERTIES FIXTURES_SETUP gait_${gait}_run)
+  set(gait_groups ${gait_group_filters})
+  while(gait_groups)
+    list(POP_FRONT gait_groups group filter)
+    add_test(NAME ${prefix}.${group} COMMAND gait_test --gtest_filter=${filter})
+    # A filter that selects nothing must not pass silently.
+    set_tests_properties(${prefix}.${group} PROPERTIES TIMEOUT 300 LABELS "launcher;gait"
+      ENVIRONMENT "${env}" FAIL_REGULAR_EXPRESSION "\\[  PASSED  \\] 0 tests")
+    if(group MATCHES "^cluster\\.")
+      set_tests_properties(${prefix}.${group} PROPERTIES ${one_cluster})
+    endif()
+  endwhile()
+  # gait.speed compares the three gaits' runs: it reads what gait.tripod, gait.ripple and
+  # gait.slow_wave simulated instead of simulating them again.
+  foreach(gait tripod ripple slow_wave)
+    set_tests_properties(${prefix}.${gait} PROPERTIES FIXTURES_SETUP ${prefix}_${gait}_run)
+  endforeach()
+  set_tests_properties(${prefix}.speed PROPERTIES
+    FIXTURES_REQUIRED "${prefix}_tripod_run;${prefix}_ripple_run;${prefix}_slow_wave_run")
 endforeach()
-set_tests_properties(gait.speed PROPERTIES FIXTURES_REQUIRED "gait_tripod_run;gait_ripple_run;gait_slow_wave_run")
 
 hannibal_add_test(inject_test SOURCES inject_test.cpp DEPS hannibal::launcher NO_DISCOVERY)
 hannibal_discover_tests(inject_test CLUSTERS 1 LABELS launcher TIMEOUT 300)

@@ -1,7 +1,7 @@
 // The paper's own claims about the emergent gaits (§6.3, figures 9–11), measured from the
 // telemetry of `hannibal launch --in-process` runs: the same Bullet physics, I²C bus model
 // and seven behaviour networks as the cluster, whose telemetry it reproduces byte for byte
-// (tests/integration, LaunchModes.InProcessDistributedMatchesClusterTelemetry). One short
+// (tests/integration, ClusterMatchesInProcess). One short
 // cluster run per gait (Cluster/GaitOnTheCluster) keeps the nine-process path honest.
 //
 // tests/launcher/CMakeLists.txt runs this binary as several ctest entries (gtest filters),
@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -40,10 +41,24 @@ struct GaitRun {
 
 enum class Where { in_process, centralised, cluster };
 
+// The lockstep setting under test: tests/launcher/CMakeLists.txt runs every group with the
+// default and again with HANNIBAL_TEST_ACTUATION_DELAY=0 (the unpipelined lockstep).
+std::optional<std::string> actuation_delay() {
+  const char* v = std::getenv("HANNIBAL_TEST_ACTUATION_DELAY");
+  if (v == nullptr || *v == '\0') return std::nullopt;
+  return std::string(v);
+}
+
+// Where the runs of this setting go (each setting has its own, so both can run at once).
+std::filesystem::path run_base() {
+  const auto delay = actuation_delay();
+  return std::filesystem::path(HANNIBAL_TEST_OUT) / (delay ? "delay" + *delay : "default");
+}
+
 // Runs the scenario through `hannibal launch` and returns its telemetry and summary. Each
 // run has its own name: parallel ctest entries never share a run directory.
 GaitRun run(const std::string& yaml, const std::string& name, Where where = Where::in_process) {
-  const std::filesystem::path base = std::filesystem::path(HANNIBAL_TEST_OUT);
+  const std::filesystem::path base = run_base();
   std::filesystem::create_directories(base);
   const std::filesystem::path file = base / (name + ".yaml");
   const std::filesystem::path dir = base / name;
@@ -52,6 +67,8 @@ GaitRun run(const std::string& yaml, const std::string& name, Where where = Wher
   std::ofstream(file) << "name: " << name << "\n" << yaml;
   std::vector<std::string> args{"launch",     file.string(), "--out",
                                 dir.string(), "--no-plots",  "--no-progress"};
+  if (const auto delay = actuation_delay())
+    args.insert(args.end(), {"--actuation-delay-ticks", *delay});
   if (where == Where::in_process)
     args.insert(args.end(), {"--in-process", "--hosting", "distributed"});
   if (where == Where::centralised)
@@ -87,7 +104,7 @@ std::string gait_run_name(const std::string& gait, double duration) {
 
 // The run directory of a completed run written by this build's hannibal, read back.
 std::optional<GaitRun> read_recorded(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::path(HANNIBAL_TEST_OUT) / name;
+  const std::filesystem::path dir = run_base() / name;
   std::error_code ec;
   const auto written = std::filesystem::last_write_time(dir / "summary.json", ec);
   if (ec || written < std::filesystem::last_write_time(HANNIBAL_BIN)) return std::nullopt;

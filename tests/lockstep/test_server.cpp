@@ -26,6 +26,8 @@ struct RecordingStage final : ls::Stage {
   std::vector<ls::NodeSet> expected, present;
   std::vector<std::pair<std::uint32_t, std::string>> applied;  // tick, target
   std::uint32_t tick = 0;
+  // The port's sends, to check that the overlapped work starts after the tick's outputs.
+  const std::vector<std::pair<std::uint32_t, ls::NodeSet>>* sends = nullptr;
   bool owns(const sc::Fault& f) const noexcept override {
     return f.action == sc::FaultAction::partition || f.action == sc::FaultAction::heal;
   }
@@ -36,6 +38,11 @@ struct RecordingStage final : ls::Stage {
   void begin_tick(std::uint32_t k, double, const ls::NodeSet& e) noexcept override {
     log.push_back("begin " + std::to_string(k));
     expected.push_back(e);
+  }
+  void overlap_tick(std::uint32_t k, double, bool last) noexcept override {
+    const bool after_send = sends == nullptr || (!sends->empty() && sends->back().first == k);
+    log.push_back("overlap " + std::to_string(k) + (last ? " last" : "") +
+                  (after_send ? "" : " before send"));
   }
   void end_tick(std::uint32_t k, double, const ls::NodeSet& p, bool last) noexcept override {
     log.push_back("end " + std::to_string(k) + (last ? " last" : ""));
@@ -83,12 +90,15 @@ TEST(LockstepServer, TickOrderAndLastTick) {
   RecordingStage stage;
   ls::LockstepServer server(s, stage);
   ScriptedPort port;
+  stage.sends = &port.sends;
   ASSERT_EQ(server.total_ticks(), 5U);
   EXPECT_TRUE(server.run(port));
-  ASSERT_EQ(stage.log.size(), 12U);  // ticks 0..5
+  ASSERT_EQ(stage.log.size(), 18U);  // ticks 0..5
   EXPECT_EQ(stage.log[0], "begin 0");
-  EXPECT_EQ(stage.log[1], "end 0");
-  EXPECT_EQ(stage.log[11], "end 5 last");
+  EXPECT_EQ(stage.log[1], "overlap 0");  // after the outputs of tick 0 went out
+  EXPECT_EQ(stage.log[2], "end 0");
+  EXPECT_EQ(stage.log[16], "overlap 5 last");
+  EXPECT_EQ(stage.log[17], "end 5 last");
   for (const auto& p : stage.present) EXPECT_EQ(p.count(), 7U);
   EXPECT_EQ(port.progress_ticks, (std::vector<std::uint32_t>{0, 2, 4}));
   EXPECT_EQ(server.deadline_misses(), 0U);
@@ -176,7 +186,7 @@ TEST(LockstepServer, StopEndsTheRunIncomplete) {
   ScriptedPort port;
   port.stop_at_tick = 2;
   EXPECT_FALSE(server.run(port));
-  EXPECT_LT(stage.log.size(), 12U);
+  EXPECT_LT(stage.log.size(), 18U);  // fewer than the full run's
 }
 
 TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {

@@ -22,6 +22,7 @@ struct LaunchOptions {
   std::optional<std::uint64_t> seed;
   std::optional<scenario::Mode> mode;
   std::optional<double> duration_s;
+  std::optional<int> actuation_delay_ticks;  // overrides lockstep.actuation_delay_ticks
   std::optional<std::uint32_t> domain;  // default: a free one
   std::filesystem::path bin_dir;        // where the process executables are
   bool progress = true;                 // the once-a-second progress line
@@ -41,6 +42,8 @@ struct RunFacts {
   std::filesystem::path run_dir;
   std::uint32_t domain_id = 0;
   double wall_time_s = 0.0;
+  double startup_s = 0.0;   // cluster: first spawn to START (every process ready and matched)
+  double shutdown_s = 0.0;  // cluster: end of the run to the last child reaped
   bool complete = false;
   std::string incomplete_reason;
   const Supervisor* supervisor = nullptr;

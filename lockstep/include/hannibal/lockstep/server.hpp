@@ -28,6 +28,9 @@ class Stage {
   // Start of tick k, after the faults due at t(k): `expected` will be waited for; the
   // stage prepares its outputs of tick k (sensor frames, delivery batches).
   virtual void begin_tick(std::uint32_t k, double t, const NodeSet& expected) noexcept = 0;
+  // Work of tick k that needs no input of tick k, done after the outputs are sent and
+  // while the nodes compute (physics with an actuation delay steps here). Default: none.
+  virtual void overlap_tick(std::uint32_t /*k*/, double /*t*/, bool /*last*/) noexcept {}
   // End of tick k; `present` answered. Physics records tick k and steps to t(k+1) (not
   // after the last tick); the bus runs its model to t(k+1).
   virtual void end_tick(std::uint32_t k, double t, const NodeSet& present, bool last) noexcept = 0;
@@ -71,9 +74,12 @@ class LockstepServer {
   std::uint64_t deadline_misses() const noexcept { return deadline_misses_; }
 
   // The two halves of tick k, for a caller that hands the stage its inputs itself (the
-  // in-process mode): the faults due, attendance and the stage's begin; then, with who
-  // answered, attendance settles and the stage ends the tick.
+  // in-process mode): the faults due, attendance and the stage's begin; the stage's work
+  // that overlaps the nodes; then, with who answered, attendance settles and the stage
+  // ends the tick.
   Attendance::Roll begin_tick(std::uint32_t k);
+  // Between the two halves, once the outputs of tick k are out (Stage::overlap_tick).
+  void overlap_tick(std::uint32_t k);
   void end_tick(std::uint32_t k, const NodeSet& arrived, const NodeSet& missing,
                 bool realtime = false);
 

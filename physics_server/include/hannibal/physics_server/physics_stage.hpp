@@ -1,7 +1,9 @@
 // Physics as a stage of the one tick loop (lockstep/server.hpp): per tick k it offers the
 // sensor frames of tick k, takes the seven commands of tick k, records the telemetry row of
-// tick k, and steps the world to t(k+1). The physics process runs it over DDS, the
-// in-process mode directly; both therefore compute the same bytes.
+// tick k, and steps the world to t(k+1). With `lockstep.actuation_delay_ticks` 0 that step
+// is driven by the commands of tick k, so it waits for them (end_tick); with 1 it is driven
+// by those of tick k-1 and runs while the nodes compute (overlap_tick). The physics process
+// runs it over DDS, the in-process mode directly; both therefore compute the same bytes.
 #pragma once
 
 #include <array>
@@ -50,12 +52,26 @@ class PhysicsStage final : public lockstep::Stage {
   bool owns(const scenario::Fault& fault) const noexcept override;
   bool apply(const scenario::Fault& fault) noexcept override;
   void begin_tick(std::uint32_t k, double t, const lockstep::NodeSet& expected) noexcept override;
+  void overlap_tick(std::uint32_t k, double t, bool last) noexcept override;
   void end_tick(std::uint32_t k, double t, const lockstep::NodeSet& present,
                 bool last) noexcept override;
   std::uint32_t progress_every() const noexcept override { return 10; }
 
  private:
   void log_rejected(std::uint32_t k, std::string_view who, CommandStatus st) noexcept;
+  CommandStatus apply_leg(model::NodeId node, const LegCommand& cmd) noexcept;
+  CommandStatus apply_body(const BodyCommand& cmd) noexcept;
+  void apply_presence(const lockstep::NodeSet& present) noexcept;
+  void record(double t, const Telemetry& tel, const lockstep::NodeSet& present) noexcept;
+
+  // The commands of the last tick, held for the next step (actuation delay 1).
+  struct Pending {
+    std::array<LegCommand, model::kNumLegs> leg{};
+    std::array<bool, model::kNumLegs> has_leg{};
+    BodyCommand body{};
+    bool has_body = false;
+    lockstep::NodeSet present = lockstep::NodeSet().set();
+  };
 
   World world_;
   std::filesystem::path run_dir_;
@@ -64,6 +80,9 @@ class PhysicsStage final : public lockstep::Stage {
   std::array<LegSensors, model::kNumLegs> leg_sensors_{};
   BodySensors body_sensors_{};
   ControllerState controllers_;
+  int actuation_delay_ticks_;
+  Pending pending_;
+  Telemetry tick_telemetry_{};  // the state at t(k), taken before the overlapped step
   std::uint32_t tick_ = 0;
   int rejected_logged_ = 0;
   double last_x_ = 0.0;

@@ -104,6 +104,10 @@ struct ControllerConfig {
 struct LockstepConfig {
   double deadline_ms = 2000.0;   // wall-clock wait before a silent node is declared absent
   double realtime_factor = 1.0;  // realtime mode: sim seconds per wall second
+  // Ticks between a command's tick and the physics step it drives: 0 = command k drives the
+  // step from t(k) (physics waits for it); 1 = from t(k+1), so physics steps tick k while
+  // the controllers compute command k (sense, compute, then actuate, as on the robot).
+  int actuation_delay_ticks = 1;
 };
 
 enum class FaultAction {

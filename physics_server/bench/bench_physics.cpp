@@ -1,5 +1,7 @@
 // µs per physics step and per control tick for the default Hannibal world, standing and
-// walking (the scripted tripod), on flat ground and on rocks.
+// walking (the scripted tripod), on flat ground and on rocks; then the physics cost in ms of
+// wall (and CPU) per simulated second of the walking tripod at 1, 2 and 5 ms steps, one
+// line each: "ms_per_sim_s step_ms=<s> wall=<ms> cpu=<ms> x_end_m=<m>" for bench scripts.
 //   bench_physics [sim_seconds_per_case (default 10)] [solver_iterations (default 10)]
 #include <time.h>
 
@@ -22,6 +24,8 @@ struct Result {
   double us_per_tick;      // wall clock
   double us_per_step;      // wall clock
   double cpu_us_per_step;  // this process's CPU time (less sensitive to a busy machine)
+  double cpu_ms_per_sim_s;
+  double wall_ms_per_sim_s;
   double distance;
 };
 
@@ -32,10 +36,11 @@ double cpu_seconds() {
 }
 
 Result run(bool walk, const std::vector<hannibal::scenario::TerrainFeature>& terrain,
-           double seconds, int iterations) {
+           double seconds, int iterations, double step_ms) {
   const hannibal::model::RobotModel& m = hannibal::model::kHannibal;
   hannibal::scenario::PhysicsConfig cfg;
   cfg.solver_iterations = iterations;
+  cfg.step_ms = step_ms;
   World w(m, cfg, terrain, 1);
   ScriptedTripod gait(m);
   constexpr double kTick = 0.01;
@@ -57,7 +62,8 @@ Result run(bool walk, const std::vector<hannibal::scenario::TerrainFeature>& ter
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   const double cpu_us = 1e6 * (cpu_seconds() - c0);
   const auto steps = static_cast<double>(w.physics_steps());
-  return {us / static_cast<double>(ticks), us / steps, cpu_us / steps, w.telemetry().x};
+  return {us / static_cast<double>(ticks), us / steps, cpu_us / steps, cpu_us / seconds / 1e3,
+          us / seconds / 1e3, w.telemetry().x};
 }
 
 }  // namespace
@@ -74,8 +80,9 @@ int main(int argc, char** argv) {
   rocks.max_height = 0.02;
   const std::vector<hannibal::scenario::TerrainFeature> flat;
   const std::vector<hannibal::scenario::TerrainFeature> rocky{rocks};
-  std::printf("bench_physics: %.1f sim s per case, 10 ms tick, 1 ms step, %d solver iterations\n",
-              seconds, iterations);
+  const double default_step_ms = hannibal::scenario::PhysicsConfig{}.step_ms;
+  std::printf("bench_physics: %.1f sim s per case, 10 ms tick, %g ms step, %d solver iterations\n",
+              seconds, default_step_ms, iterations);
   std::printf("%-22s %10s %10s %14s %10s %12s\n", "case", "us/tick", "us/step", "cpu_us/step",
               "x_end_m", "realtime_x");
   struct Case {
@@ -85,9 +92,16 @@ int main(int argc, char** argv) {
   };
   for (const Case& c : {Case{"stand_flat", false, &flat}, Case{"walk_tripod_flat", true, &flat},
                         Case{"walk_tripod_rocks", true, &rocky}}) {
-    const Result r = run(c.walk, *c.terrain, seconds, iterations);
+    const Result r = run(c.walk, *c.terrain, seconds, iterations, default_step_ms);
     std::printf("%-22s %10.1f %10.1f %14.1f %10.3f %12.1f\n", c.name, r.us_per_tick, r.us_per_step,
                 r.cpu_us_per_step, r.distance, 1e4 / r.us_per_tick);
+  }
+  std::printf("physics ms per simulated second, walk_tripod_flat, %d solver iterations:\n",
+              iterations);
+  for (const double step_ms : {1.0, 2.0, 5.0}) {
+    const Result r = run(true, flat, seconds, iterations, step_ms);
+    std::printf("ms_per_sim_s step_ms=%g wall=%.1f cpu=%.1f x_end_m=%.3f\n", step_ms,
+                r.wall_ms_per_sim_s, r.cpu_ms_per_sim_s, r.distance);
   }
   return 0;
 }

@@ -62,8 +62,8 @@ Result run(bool walk, const std::vector<hannibal::scenario::TerrainFeature>& ter
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   const double cpu_us = 1e6 * (cpu_seconds() - c0);
   const auto steps = static_cast<double>(w.physics_steps());
-  return {us / static_cast<double>(ticks), us / steps, cpu_us / steps, cpu_us / seconds / 1e3,
-          us / seconds / 1e3, w.telemetry().x};
+  return {us / static_cast<double>(ticks), us / steps,         cpu_us / steps,
+          cpu_us / seconds / 1e3,          us / seconds / 1e3, w.telemetry().x};
 }
 
 }  // namespace

@@ -67,7 +67,7 @@ void World::Impl::update_servos() {
       }
     }
     if (limp) {
-      sv.motor->set(sv.setpoint, options.position_gain, lim.max_velocity, 0.0);
+      sv.motor->set(sv.setpoint, servo_gain, lim.max_velocity, 0.0);
       sv.setpoint = std::clamp(body->getJointPos(sv.link), lim.min, lim.max);
       continue;
     }
@@ -89,7 +89,7 @@ void World::Impl::update_servos() {
     }
     const double max_step = vmax * dt;
     sv.setpoint += std::clamp(target - sv.setpoint, -max_step, max_step);
-    sv.motor->set(sv.setpoint, options.position_gain, vmax, fmax * dt);
+    sv.motor->set(sv.setpoint, servo_gain, vmax, fmax * dt);
   }
 }
 

@@ -34,6 +34,9 @@ World::Impl::Impl(const model::RobotModel& m, const scenario::PhysicsConfig& c,
       options(o),
       terrain(features, seed),
       dt(c.step_ms / 1000.0),
+      // A servo's bandwidth is the motor's, not the integrator's: the same gain per second
+      // at every step (exactly position_gain at 1 ms), at most the whole error in one step.
+      servo_gain(std::min(1.0, o.position_gain * (dt / kServoGainStep))),
       sensors(m, c.sensor_noise, o.noise, seed) {
   collision_config = std::make_unique<btDefaultCollisionConfiguration>();
   dispatcher = std::make_unique<btCollisionDispatcher>(collision_config.get());
@@ -186,8 +189,7 @@ void World::Impl::build_robot() {
     }
     sv.setpoint = body->getJointPos(sv.link);
     auto motor = std::make_unique<ServoMotor>(body.get(), sv.link, sv.limits->max_force * dt);
-    motor->set(sv.setpoint, options.position_gain, sv.limits->max_velocity,
-               sv.limits->max_force * dt);
+    motor->set(sv.setpoint, servo_gain, sv.limits->max_velocity, sv.limits->max_force * dt);
     sv.motor = motor.get();
     world->addMultiBodyConstraint(motor.get());
     constraints.push_back(std::move(motor));

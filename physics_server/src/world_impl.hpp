@@ -37,6 +37,8 @@ constexpr int kRobotGroup = 1 << 7;
 constexpr int kSpineServo = kNumDof - 1;
 constexpr int kFootChild = 0;  // child index of the foot in the extension link's compound
 constexpr double kContactDistance = 1e-3;  // m: a foot this close to the terrain touches it
+// WorldOptions::position_gain is the fraction of the error removed per this much time.
+constexpr double kServoGainStep = 1e-3;  // s
 
 inline btVector3 bt(const Vec3& v) {
   return {v.x, v.y, v.z};
@@ -102,6 +104,7 @@ struct World::Impl {
   WorldOptions options;
   Terrain terrain;
   double dt = 0.001;
+  double servo_gain = 0.2;  // the motors' kp per physics step: position_gain scaled to dt
   SensorModel sensors;
 
   std::unique_ptr<btDefaultCollisionConfiguration> collision_config;

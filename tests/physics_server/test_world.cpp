@@ -1,9 +1,11 @@
 // The robot in Bullet: its kinematics are the model's, it stands, its strain gauges
 // carry its weight, its servos respect their limits, its feet feel boxes, bad commands
 // are refused, and two runs are bit-identical.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -184,6 +186,38 @@ TEST(World, JointMovesAtItsCommandedVelocityLimit) {
   ASSERT_GT(reached, 0.0);
   EXPECT_GT(reached, 0.26);
   EXPECT_LT(reached, 0.36);
+}
+
+// The servo's gain is per second, not per physics step: a lifted leg swinging at full speed
+// follows the same track at 1, 2 and 5 ms steps (within 0.002 / 0.008 rad here). With a gain
+// per step its lag would grow with the step (0.008 / 0.03 rad off the 1 ms track).
+TEST(World, ServoTracksAlikeAtEveryStepSize) {
+  const int leg = 1;
+  auto swing_track = [&](double step_ms) {
+    hs::PhysicsConfig cfg;
+    cfg.step_ms = step_ms;
+    hp::World w = make_world({}, 1, cfg);
+    command(w, leg, hm::lifted_joints(M(), leg, 0.0));
+    run(w, 0.5);
+    hp::LegCommand c = hp::full_power_command(M(), hm::lifted_joints(M(), leg, 0.0));
+    c.target.swing = w.joint_positions(leg).swing + 0.4;
+    EXPECT_EQ(w.set_leg_command(leg, c), hp::CommandStatus::accepted);
+    std::vector<double> track;
+    for (int i = 0; i < 30; ++i) {
+      w.step_tick(kTick);
+      track.push_back(w.joint_positions(leg).swing);
+    }
+    return track;
+  };
+  const std::vector<double> ref = swing_track(1.0);
+  ASSERT_GT(ref.back() - ref.front(), 0.3) << "the swing did not move";
+  for (const auto& [step_ms, tolerance] : {std::pair{2.0, 0.004}, std::pair{5.0, 0.015}}) {
+    const std::vector<double> track = swing_track(step_ms);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < ref.size(); ++i)
+      worst = std::max(worst, std::abs(track[i] - ref[i]));
+    EXPECT_LT(worst, tolerance) << "step " << step_ms << " ms";
+  }
 }
 
 TEST(World, FootLoweredOntoABoxFeelsIt) {

@@ -75,7 +75,9 @@ struct Telemetry {
 
 struct WorldOptions {
   // Motor position gain: the fraction of the position error a motor asks to remove per
-  // physics step (btMultiBodyJointMotor kp; 0.2 is the configuration known to walk).
+  // millisecond (btMultiBodyJointMotor kp at 1 ms steps; 0.2 is the configuration known to
+  // walk). Scaled to the physics step (kp = gain · step / 1 ms, at most 1) so the servo
+  // behaves the same at every step size.
   double position_gain = 0.2;
   // Hard joint-range constraints (also what stops a limp joint).
   bool joint_limits = true;

@@ -179,6 +179,14 @@ std::optional<PhysicsConfig::AbsentPolicy> absent_from(std::string_view s) {
 }
 
 constexpr double kMaxX = 100.0;
+// The physics step when the default one does not divide the control tick.
+constexpr double kFallbackStepMs = 1.0;
+
+// A tick is a whole number of physics steps.
+bool divides(double step_ms, double tick_ms) {
+  const double ratio = tick_ms / step_ms;
+  return std::abs(ratio - std::round(ratio)) <= 1e-9;
+}
 
 void parse_bus(const Reader& r, const YAML::Node& node, const std::string& p, BusConfig& bus) {
   r.expect_map(node, p);
@@ -516,10 +524,13 @@ Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file
   // Consistency between sections: the tick must be a whole number of physics steps and a
   // stage a whole number of ticks, so that every process counts time the same way.
   {
-    const double ratio = s.controller.tick_ms / s.physics.step_ms;
-    if (std::abs(ratio - std::round(ratio)) > 1e-9) {
-      const YAML::Node at =
-          root["physics"] && root["physics"]["step_ms"] ? root["physics"]["step_ms"] : root;
+    // A tick the default step does not divide (an odd tick_ms) falls back to 1 ms steps,
+    // so such scenarios stay valid without a physics section.
+    const bool step_given = root["physics"] && root["physics"]["step_ms"];
+    if (!step_given && !divides(s.physics.step_ms, s.controller.tick_ms))
+      s.physics.step_ms = kFallbackStepMs;
+    if (!divides(s.physics.step_ms, s.controller.tick_ms)) {
+      const YAML::Node at = step_given ? root["physics"]["step_ms"] : root;
       r.fail(at, "physics.step_ms",
              "expected a divisor of controller.tick_ms (" + Reader::fmt(s.controller.tick_ms) +
                  " ms), got " + Reader::fmt(s.physics.step_ms));

@@ -76,7 +76,10 @@ TEST(World, StartsStandingAtTheNominalClearance) {
 
 TEST(World, MultibodyKinematicsAreTheModels) {
   hp::World w = make_world();
-  EXPECT_EQ(w.substeps_per_tick(kTick), 10);
+  EXPECT_EQ(w.substeps_per_tick(kTick), std::lround(1e3 * kTick / hs::PhysicsConfig{}.step_ms));
+  hs::PhysicsConfig one_ms;
+  one_ms.step_ms = 1.0;
+  EXPECT_EQ(make_world({}, 1, one_ms).substeps_per_tick(kTick), 10);
   for (int leg = 0; leg < hm::kNumLegs; ++leg) {
     EXPECT_LT(dist(w.foot_position(leg), model_foot_world(w, leg)), 1e-9);
   }

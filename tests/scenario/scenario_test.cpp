@@ -89,7 +89,10 @@ TEST(Scenario, DefaultsAreFilledIn) {
   EXPECT_DOUBLE_EQ(s.bus.duty_cap, 0.30);
   EXPECT_DOUBLE_EQ(s.controller.tick_ms, 10.0);
   EXPECT_DOUBLE_EQ(s.controller.stage_s, 0.6);
-  EXPECT_DOUBLE_EQ(s.physics.step_ms, 1.0);
+  EXPECT_DOUBLE_EQ(s.physics.step_ms, 2.0);
+  EXPECT_DOUBLE_EQ(parse_scenario("controller: {tick_ms: 5}\n", "x.yaml").physics.step_ms, 1.0)
+      << "a tick 2 ms does not divide falls back to 1 ms steps";
+  EXPECT_DOUBLE_EQ(parse_scenario("controller: {tick_ms: 6}\n", "x.yaml").physics.step_ms, 2.0);
   const Scenario unnamed = parse_scenario("{}", "dir/my_run.yaml");
   EXPECT_EQ(unnamed.name, "my_run") << "name defaults to the file stem";
 }

@@ -88,7 +88,10 @@ struct BusConfig {
 };
 
 struct PhysicsConfig {
-  double step_ms = 1.0;  // physics step; the control tick is split into substeps
+  // Physics step; the control tick is split into substeps. 2 ms reproduces 1 ms within 1 %
+  // on the shipped gaits at half the cost (physics_server/README.md, step-size study); a
+  // scenario whose tick 2 ms does not divide gets 1 ms (parse_scenario).
+  double step_ms = 2.0;
   int solver_iterations = 10;
   double friction = 1.0;
   bool sensor_noise = false;  // Gaussian noise and bias per sensor type

@@ -5,7 +5,7 @@
 // leg_sensors()/body_sensors()/telemetry(). Bullet stays behind the pimpl.
 //
 // Time: step_tick(T) runs the servos at the control tick T (the satellites' 100 Hz) and
-// integrates T/step physics steps (PhysicsConfig::step_ms, 1 kHz by default). Within a
+// integrates T/step physics steps (PhysicsConfig::step_ms, 500 Hz by default). Within a
 // tick each servo moves its setpoint towards the commanded target at no more than the
 // commanded velocity (per physics step), and its motor (a btMultiBodyJointMotor) drives
 // the joint to the setpoint with at most the commanded force, never faster than the

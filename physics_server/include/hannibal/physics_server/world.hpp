@@ -5,7 +5,7 @@
 // leg_sensors()/body_sensors()/telemetry(). Bullet stays behind the pimpl.
 //
 // Time: step_tick(T) runs the servos at the control tick T (the satellites' 100 Hz) and
-// integrates T/step physics steps (PhysicsConfig::step_ms, 1 kHz by default). Within a
+// integrates T/step physics steps (PhysicsConfig::step_ms, 500 Hz by default). Within a
 // tick each servo moves its setpoint towards the commanded target at no more than the
 // commanded velocity (per physics step), and its motor (a btMultiBodyJointMotor) drives
 // the joint to the setpoint with at most the commanded force, never faster than the
@@ -75,7 +75,9 @@ struct Telemetry {
 
 struct WorldOptions {
   // Motor position gain: the fraction of the position error a motor asks to remove per
-  // physics step (btMultiBodyJointMotor kp; 0.2 is the configuration known to walk).
+  // millisecond (btMultiBodyJointMotor kp at 1 ms steps; 0.2 is the configuration known to
+  // walk). Scaled to the physics step (kp = gain · step / 1 ms, at most 1) so the servo
+  // behaves the same at every step size.
   double position_gain = 0.2;
   // Hard joint-range constraints (also what stops a limp joint).
   bool joint_limits = true;

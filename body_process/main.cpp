@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
              .sensor_topic = cl::topics::body_sensors(),
              .command_topic = cl::topics::body_command(),
              .tick_s = params.tick_s,
+             .last_tick = sc::last_tick(s),
              .start_tick = a.start_tick,
              .discovery_timeout = std::chrono::seconds(30)});
         lockstep.status_sample().afsm_count = static_cast<std::uint16_t>(afsms);

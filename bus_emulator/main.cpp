@@ -11,6 +11,7 @@
 
 #include "hannibal/bus_emulator/bus_stage.hpp"
 #include "hannibal/cluster/process_main.hpp"
+#include "hannibal/cluster/sample_checks.hpp"
 #include "hannibal/cluster/server_process.hpp"
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/lockstep/server.hpp"
@@ -42,7 +43,8 @@ class BusProcess final : public cl::ServerProcess {
              tp::ShutdownSignal& sig)
       : ServerProcess(domain, hannibal_msg_NODE_BUS, sig),
         stage_(s, std::move(run_dir)),
-        server_(s, stage_) {
+        server_(s, stage_),
+        ticks_{sc::last_tick(s), s.controller.tick_ms / 1000.0} {
     for (std::size_t n = 0; n < md::kNodeCount; ++n) {
       const auto node = static_cast<md::NodeId>(n);
       Streams& st = nodes_[n];
@@ -110,6 +112,13 @@ class BusProcess final : public cl::ServerProcess {
       const auto node = static_cast<md::NodeId>(n);
       nodes_[n].tx_reader->take(
           [&](const hannibal_msg_BusTransmitBatch& b, const dds_sample_info_t&) {
+            if (const cl::SampleFault why = cl::check_transmit_batch(b, node, ticks_);
+                why != cl::SampleFault::none) {
+              if (refused_++ < 10)
+                spdlog::warn("transmit batch from {} refused: {}", md::node_name(node),
+                             cl::to_string(why));
+              return;
+            }
             if (realtime) {
               submit(node, std::max(t, b.sim_time), b);
               barrier.arrive(n, b.tick);
@@ -151,7 +160,8 @@ class BusProcess final : public cl::ServerProcess {
   }
 
   int finish(bool complete) {
-    stage_.finish(complete, {{"deadline_misses", server_.deadline_misses()}});
+    stage_.finish(complete,
+                  {{"deadline_misses", server_.deadline_misses()}, {"refused_batches", refused_}});
     const bus::Stats& st = stage_.model().stats();
     spdlog::info(
         "{}: {} frames, utilisation {:.4f}, {} NACKed, {} dropped, latency p50 {:.0f} us p99 "
@@ -171,6 +181,8 @@ class BusProcess final : public cl::ServerProcess {
 
   bus::BusStage stage_;
   ls::LockstepServer server_;
+  cl::TickRange ticks_;
+  std::uint64_t refused_ = 0;  // transmit batches that failed their check
   std::array<Streams, md::kNodeCount> nodes_;
 };
 

@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "hannibal/cluster/process_main.hpp"
+#include "hannibal/cluster/sample_checks.hpp"
 #include "hannibal/cluster/server_process.hpp"
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/lockstep/server.hpp"
@@ -31,6 +32,7 @@ class PhysicsProcess final : public cl::ServerProcess {
       : ServerProcess(domain, hannibal_msg_NODE_PHYSICS, sig),
         stage_(s, std::move(run_dir)),
         server_(s, stage_),
+        ticks_{sc::last_tick(s), s.controller.tick_ms / 1000.0},
         body_sensor_topic_(participant(), cl::topics::body_sensors(), tp::qos::lockstep()),
         body_sensor_writer_(participant(), body_sensor_topic_, tp::qos::lockstep()),
         body_command_topic_(participant(), cl::topics::body_command(), tp::qos::lockstep()),
@@ -111,7 +113,8 @@ class PhysicsProcess final : public cl::ServerProcess {
       const md::NodeId node = md::leg_node(leg);
       legs_[static_cast<std::size_t>(leg)].command_reader->take(
           [&](const hannibal_msg_LegCommand& c, const dds_sample_info_t&) {
-            if (!counts(c.tick, node) || c.node != node) return;
+            if (refused(cl::check_command(c, node, ticks_), "command")) return;
+            if (!counts(c.tick, node)) return;
             barrier.arrive(node, k);
             ph::LegCommand cmd;
             for (std::size_t j = 0; j < 3; ++j) {
@@ -123,6 +126,7 @@ class PhysicsProcess final : public cl::ServerProcess {
           });
     }
     body_command_reader_.take([&](const hannibal_msg_BodyCommand& c, const dds_sample_info_t&) {
+      if (refused(cl::check_command(c, ticks_), "body command")) return;
       if (!counts(c.tick, md::kBodyNode)) return;
       barrier.arrive(md::kBodyNode, k);
       stage_.accept_body({c.spine_target, c.spine_max_velocity, c.spine_max_force},
@@ -142,6 +146,13 @@ class PhysicsProcess final : public cl::ServerProcess {
     std::unique_ptr<tp::Reader<hannibal_msg_LegCommand>> command_reader;
   };
 
+  // A sample that fails its check (cluster/sample_checks.hpp) is counted, never used.
+  bool refused(cl::SampleFault why, std::string_view what) noexcept {
+    if (why == cl::SampleFault::none) return false;
+    if (refused_++ < 10) spdlog::warn("{} refused: {}", what, cl::to_string(why));
+    return true;
+  }
+
   template <typename Writer, typename Sample>
   static void write(Writer& w, const Sample& s, std::uint32_t k) noexcept {
     const dds_return_t rc = w.write(s);
@@ -158,9 +169,11 @@ class PhysicsProcess final : public cl::ServerProcess {
     const ph::World& w = stage_.world();
     publish_status(static_cast<std::uint32_t>(w.ticks()),
                    complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED);
-    spdlog::info("{} at t={:.2f} s after {:.2f} s wall; {} deadline misses, {} rejected commands",
-                 complete ? "done" : "stopped", w.sim_time(), wall_s, server_.deadline_misses(),
-                 w.rejected_commands());
+    spdlog::info(
+        "{} at t={:.2f} s after {:.2f} s wall; {} deadline misses, {} rejected commands, {} "
+        "refused samples",
+        complete ? "done" : "stopped", w.sim_time(), wall_s, server_.deadline_misses(),
+        w.rejected_commands(), refused_);
     // Hold the participant until the launcher has seen DONE and says STOP (bounded).
     if (complete) {
       hold_until_stop(std::chrono::seconds(5), [&] {
@@ -174,6 +187,8 @@ class PhysicsProcess final : public cl::ServerProcess {
 
   ph::PhysicsStage stage_;
   ls::LockstepServer server_;
+  cl::TickRange ticks_;
+  std::uint64_t refused_ = 0;  // command samples that failed their check
   std::array<LegStreams, md::kNumLegs> legs_;
   tp::Topic<hannibal_msg_BodySensorFrame> body_sensor_topic_;
   tp::Writer<hannibal_msg_BodySensorFrame> body_sensor_writer_;

@@ -81,14 +81,26 @@ std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& f) {
   return out;
 }
 
+namespace {
+// The sample's kind as its integer: a hostile writer can send any value, and loading an
+// enum outside its range is undefined behaviour in C++.
+std::int32_t kind_of(const hannibal_msg_RunControl& c) noexcept {
+  std::int32_t kind = 0;
+  static_assert(sizeof kind == sizeof c.kind);
+  std::memcpy(&kind, &c.kind, sizeof kind);
+  return kind;
+}
+}  // namespace
+
 std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c) {
-  if (c.kind != hannibal_msg_CONTROL_SENSOR_FAULT && c.kind != hannibal_msg_CONTROL_JOINT_FAULT)
+  if (kind_of(c) != hannibal_msg_CONTROL_SENSOR_FAULT &&
+      kind_of(c) != hannibal_msg_CONTROL_JOINT_FAULT)
     return std::nullopt;
   if (!model::is_node(c.target) || !valid_time(c.t)) return std::nullopt;
   scenario::Fault f;
   f.t = c.t;
   f.target = std::string(model::node_name(c.target));
-  if (c.kind == hannibal_msg_CONTROL_SENSOR_FAULT) {
+  if (kind_of(c) == hannibal_msg_CONTROL_SENSOR_FAULT) {
     const auto kind = scenario::sensor_fault_kind_from(c.ivalue);
     const std::size_t len = strnlen(c.text, sizeof c.text);
     if (!kind || len == sizeof c.text) return std::nullopt;
@@ -111,13 +123,13 @@ std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {
   if (!valid_time(c.t)) return std::nullopt;
   scenario::Fault f;
   f.t = c.t;
-  if (c.kind == hannibal_msg_CONTROL_PARTITION) {
+  if (kind_of(c) == hannibal_msg_CONTROL_PARTITION) {
     if (!model::is_node(c.target) || (c.ivalue != 0 && c.ivalue != 1)) return std::nullopt;
     f.action = c.ivalue != 0 ? scenario::FaultAction::partition : scenario::FaultAction::heal;
     f.target = model::process_name(c.target);
     return checked(std::move(f));
   }
-  if (c.kind != hannibal_msg_CONTROL_BUS_FAULT || !std::isfinite(c.fvalue)) return std::nullopt;
+  if (kind_of(c) != hannibal_msg_CONTROL_BUS_FAULT || !std::isfinite(c.fvalue)) return std::nullopt;
   f.action = scenario::FaultAction::bus;
   const std::string_view knob(c.text, strnlen(c.text, sizeof c.text));
   for (const scenario::BusKnob& k : scenario::kBusKnobs) {

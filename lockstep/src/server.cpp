@@ -16,7 +16,7 @@ LockstepServer::LockstepServer(const scenario::Scenario& s, Stage& stage)
       mode_(s.mode),
       tick_s_(s.controller.tick_ms / 1000.0),
       realtime_factor_(s.lockstep.realtime_factor),
-      total_ticks_(static_cast<std::uint32_t>(std::llround(s.duration_s / tick_s_))),
+      total_ticks_(scenario::last_tick(s)),
       limits_{.deadline = std::chrono::milliseconds(std::llround(s.lockstep.deadline_ms))},
       attendance_(scenario::absence_windows(s)) {
   for (const scenario::Fault& f : s.faults) {

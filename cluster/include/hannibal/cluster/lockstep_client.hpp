@@ -21,6 +21,7 @@
 #include <spdlog/spdlog.h>
 
 #include "hannibal/cluster/process.hpp"
+#include "hannibal/cluster/sample_checks.hpp"
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/model/bus_frame.hpp"
 #include "hannibal/transport/dds.hpp"
@@ -31,18 +32,6 @@ namespace hannibal::cluster {
 
 // Bus frames as the controllers see them (model/bus_frame.hpp), status included.
 using model::BusFrame;
-
-// The wire status as the frame status; a value outside the enum is rejected, never cast.
-inline std::optional<model::FrameStatus> frame_status_of(hannibal_msg_FrameStatus s) noexcept {
-  switch (s) {
-    case hannibal_msg_FRAME_QUEUED: return model::FrameStatus::queued;
-    case hannibal_msg_FRAME_DELIVERED: return model::FrameStatus::delivered;
-    case hannibal_msg_FRAME_NACKED: return model::FrameStatus::nacked;
-    case hannibal_msg_FRAME_CORRUPTED: return model::FrameStatus::corrupted;
-    case hannibal_msg_FRAME_DUPLICATE: return model::FrameStatus::duplicate;
-  }
-  return std::nullopt;
-}
 
 struct TickContext {
   std::uint32_t tick = 0;
@@ -73,6 +62,7 @@ struct LockstepNodeConfig {
   std::string sensor_topic;
   std::string command_topic;
   double tick_s = 0.01;
+  std::uint32_t last_tick = 0;  // the run's last tick: a sample of a later one is refused
   std::uint32_t start_tick = 0;
   std::chrono::milliseconds discovery_timeout{30000};
 };
@@ -157,8 +147,9 @@ class LockstepNode {
       }
     }
     status_.publish(hannibal_msg_HEALTH_DONE, last_sim_time_);
-    spdlog::info("node {} stopping after tick {} ({} steps, {} resends, {} frames rejected)",
-                 model::node_name(config_.node), last_tick_, steps_, resends_, rejected_);
+    spdlog::info(
+        "node {} stopping after tick {} ({} steps, {} resends, {} samples or frames refused)",
+        model::node_name(config_.node), last_tick_, steps_, resends_, rejected_);
     return 0;
   }
 
@@ -182,7 +173,17 @@ class LockstepNode {
     Sensor sample{};
   };
 
+  TickRange tick_range() const noexcept { return {config_.last_tick, config_.tick_s}; }
+  void refuse(std::string_view what, SampleFault why) noexcept {
+    if (rejected_++ < 10)
+      spdlog::warn("{} refused: {}", what, to_string(why));  // the first few, then counted
+  }
   void store_sensor(const Sensor& s) noexcept {
+    if (const SampleFault why = check_sensor_frame(s, config_.node, tick_range());
+        why != SampleFault::none) {
+      refuse("sensor frame", why);
+      return;
+    }
     if (s.tick < config_.start_tick) return;
     SensorSlot& slot = sensors_[s.tick % kSlots];
     slot.valid = true;
@@ -190,19 +191,23 @@ class LockstepNode {
   }
 
   void store_delivery(const hannibal_msg_BusDeliveryBatch& b) noexcept {
+    if (const SampleFault why = check_delivery_batch(b, config_.node, tick_range());
+        why != SampleFault::none) {
+      refuse("delivery batch", why);
+      return;
+    }
     if (b.tick < config_.start_tick) return;
     DeliverySlot& slot = deliveries_[b.tick % kSlots];
     slot.valid = true;
     slot.tick = b.tick;
     slot.count = 0;
     for (std::uint32_t i = 0; i < b.frames._length && slot.count < slot.messages.size(); ++i) {
-      const hannibal_msg_BusFrame& f = b.frames._buffer[i];
-      const auto status = frame_status_of(f.status);
-      if (!status) {
-        ++rejected_;
-        continue;
+      SampleFault why = SampleFault::none;
+      if (const auto frame = delivered_frame(b.frames._buffer[i], config_.node, why)) {
+        slot.messages[slot.count++] = *frame;
+      } else {
+        refuse("delivered frame", why);
       }
-      slot.messages[slot.count++] = BusFrame{f.src, f.dst, f.wire, f.value, *status};
     }
   }
 
@@ -300,7 +305,7 @@ class LockstepNode {
   double last_sim_time_ = 0.0;
   std::uint64_t steps_ = 0;
   std::uint64_t resends_ = 0;
-  std::uint64_t rejected_ = 0;  // frames with a status outside the enum
+  std::uint64_t rejected_ = 0;  // samples and frames refused (cluster/sample_checks.hpp)
 };
 
 }  // namespace hannibal::cluster

@@ -9,6 +9,7 @@
 
 #include "hannibal/model/node.hpp"
 #include "hannibal/model/robot_model.hpp"
+#include "hannibal/model/sensor_scale.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::physics {
@@ -23,16 +24,9 @@ constexpr int slot_of(model::NodeId node) noexcept {
   return model::is_leg_node(node) ? node - 1 : -1;
 }
 
-// LSB of each channel (value per count); the range is ±32768 counts.
-namespace scale {
-inline constexpr double kAngle =
-    std::numbers::pi / 32768.0;                   // rad: ±π (joints, inclinometer, spine)
-inline constexpr double kExtension = 1e-5;        // m: ±0.328 m (extension joint position)
-inline constexpr double kAngularVelocity = 1e-3;  // rad/s: ±32.8 rad/s
-inline constexpr double kLinearVelocity = 1e-4;   // m/s: ±3.28 m/s (extension velocity)
-inline constexpr double kForce = 0.01;            // N: ±328 N (load, horizontal force)
-inline constexpr double kAnkle = 1e-6;            // m: ±32.8 mm (ankle pad compression)
-}  // namespace scale
+// LSB of each channel (value per count); the range is ±32768 counts (the grid is the
+// wire contract with the controllers, so it lives in the model).
+namespace scale = model::sensor_scale;
 
 // Round to the nearest count, saturating at the int16 range; NaN gives 0.
 std::int16_t to_counts(double value, double lsb) noexcept;

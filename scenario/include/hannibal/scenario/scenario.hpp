@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -224,6 +225,11 @@ struct Scenario {
   std::vector<Fault> faults;
   Expect expect;
 };
+
+// The run's last tick: ticks 0..last_tick(s) of controller.tick_ms each.
+inline std::uint32_t last_tick(const Scenario& s) noexcept {
+  return static_cast<std::uint32_t>(std::llround(s.duration_s / (s.controller.tick_ms / 1000.0)));
+}
 
 // The command timeline as the body plays it: the initial gait, direction and turn at the
 // first step, then every command whose time has come. Each call returns what changed.

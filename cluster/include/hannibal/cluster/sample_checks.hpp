@@ -1,0 +1,66 @@
+// Checks of the samples that cross a process boundary, before anything uses them: a value
+// from a misbehaving or hostile participant is counted and refused, never cast and used.
+// Run-time faults (RunControl) are checked by cluster/control.hpp with the scenario's own
+// validator; the frames a node queues are checked by the bus model (status `rejected`).
+// Everything here is noexcept and allocation-free (it runs per sample).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+#include "hannibal.h"
+#include "hannibal/model/bus_frame.hpp"
+#include "hannibal/model/node.hpp"
+
+namespace hannibal::cluster {
+
+enum class SampleFault : std::uint8_t {
+  none,
+  wrong_node,    // keyed for another node, or a node id that does not exist
+  bad_tick,      // after the run's last tick, or a sim time that is not the tick's
+  not_finite,    // NaN or infinity
+  out_of_range,  // outside the channel's 16-bit grid or the field's range
+  bad_status,    // a frame status outside the enum, or one a receiver never gets
+  bad_address,   // a frame from a non-node, or to someone other than the receiver
+};
+std::string_view to_string(SampleFault f) noexcept;
+
+// What the run's clock allows: ticks 0..last_tick of tick_s each.
+struct TickRange {
+  std::uint32_t last_tick = 0;
+  double tick_s = 0.01;
+};
+
+// The wire status as the frame status; a value outside the enum is refused, never cast.
+std::optional<model::FrameStatus> frame_status_of(const hannibal_msg_FrameStatus& s) noexcept;
+
+// Sensor frames from physics for `node`: its own key, a tick of the run whose sim time is
+// the tick's, every value finite and inside its channel's grid (model/sensor_scale.hpp).
+SampleFault check_sensor_frame(const hannibal_msg_LegSensorFrame& f, model::NodeId node,
+                               const TickRange& ticks) noexcept;
+SampleFault check_sensor_frame(const hannibal_msg_BodySensorFrame& f, model::NodeId node,
+                               const TickRange& ticks) noexcept;
+
+// A delivery batch for `receiver`: its key and a tick of the run.
+SampleFault check_delivery_batch(const hannibal_msg_BusDeliveryBatch& b, model::NodeId receiver,
+                                 const TickRange& ticks) noexcept;
+// One frame of it: from a node to the receiver (or the broadcast), with a status a
+// receiver gets (delivered, corrupted, duplicate, or NACKed back to its sender).
+std::optional<model::BusFrame> delivered_frame(const hannibal_msg_BusFrame& f,
+                                               model::NodeId receiver, SampleFault& why) noexcept;
+
+// Commands from a controller to physics: its own key, a tick of the run, finite servo
+// values (their ranges are the World's to check: it counts what it refuses), and the
+// telemetry report in range (clock 0..kMaxClock, stages 0..kMaxClock, recovery 0 or 1).
+inline constexpr int kMaxClock = 64;
+SampleFault check_command(const hannibal_msg_LegCommand& c, model::NodeId node,
+                          const TickRange& ticks) noexcept;
+SampleFault check_command(const hannibal_msg_BodyCommand& c, const TickRange& ticks) noexcept;
+
+// A transmit batch from `sender` to the bus: its key and a tick of the run (the frames are
+// the bus model's to check).
+SampleFault check_transmit_batch(const hannibal_msg_BusTransmitBatch& b, model::NodeId sender,
+                                 const TickRange& ticks) noexcept;
+
+}  // namespace hannibal::cluster

@@ -154,4 +154,20 @@ SampleFault check_transmit_batch(const hannibal_msg_BusTransmitBatch& b, model::
   return SampleFault::none;
 }
 
+std::optional<hannibal_msg_Health> health_of(const hannibal_msg_Status& s) noexcept {
+  if (!model::is_node(s.node) && s.node != hannibal_msg_NODE_PHYSICS &&
+      s.node != hannibal_msg_NODE_BUS)
+    return std::nullopt;
+  std::int32_t wire = 0;
+  static_assert(sizeof wire == sizeof s.health);
+  std::memcpy(&wire, &s.health, sizeof wire);
+  switch (wire) {
+    case hannibal_msg_HEALTH_READY: return hannibal_msg_HEALTH_READY;
+    case hannibal_msg_HEALTH_RUNNING: return hannibal_msg_HEALTH_RUNNING;
+    case hannibal_msg_HEALTH_DONE: return hannibal_msg_HEALTH_DONE;
+    case hannibal_msg_HEALTH_FAILED: return hannibal_msg_HEALTH_FAILED;
+  }
+  return std::nullopt;
+}
+
 }  // namespace hannibal::cluster

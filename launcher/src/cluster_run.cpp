@@ -12,6 +12,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "hannibal/cluster/sample_checks.hpp"
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/launcher/cli.hpp"
 #include "hannibal/launcher/run_dir.hpp"
@@ -112,6 +113,7 @@ void Run::start_children() {
 
 void Run::handle_status() {
   status_reader_->take([&](const hannibal_msg_Status& st, const dds_sample_info_t&) {
+    if (!hannibal::cluster::health_of(st)) return;  // not a process of ours, or no health
     status_[st.node] = st;
     if (st.afsm_count > 0) {
       const std::string name(model::process_name(st.node));

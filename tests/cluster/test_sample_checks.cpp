@@ -137,3 +137,20 @@ TEST(SampleChecks, TransmitBatchKeyAndTick) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(SampleChecks, StatusHealthIsReadAsItsInteger) {
+  hannibal_msg_Status s{};
+  s.node = hannibal_msg_NODE_BUS;
+  s.health = hannibal_msg_HEALTH_DONE;
+  EXPECT_EQ(cl::health_of(s), hannibal_msg_HEALTH_DONE);
+  const int out_of_enum = 9;
+  std::memcpy(&s.health, &out_of_enum, sizeof s.health);
+  EXPECT_FALSE(cl::health_of(s));
+  s.health = hannibal_msg_HEALTH_READY;
+  s.node = 42;  // neither a controller, physics nor the bus
+  EXPECT_FALSE(cl::health_of(s));
+}
+
+}  // namespace

@@ -1,5 +1,6 @@
 // libFuzzer target: the checks of every sample that crosses a process boundary
-// (cluster/sample_checks.hpp) and of run-time faults (cluster/control.hpp). The input is
+// (cluster/sample_checks.hpp), of run-time faults (cluster/control.hpp) and of status
+// heartbeats. The input is
 // raw bytes poured into the DDS sample structs, as a hostile participant could send them
 // (enums outside their range and booleans other than 0/1 included). Nothing may crash or
 // hit undefined behaviour, and whatever a check accepts must hold what the receiver relies
@@ -37,7 +38,7 @@ Sample raw(FuzzedDataProvider& in) {
   static_assert(std::is_trivially_copyable_v<Sample>);
   Sample s{};
   const std::vector<std::uint8_t> bytes = in.ConsumeBytes<std::uint8_t>(sizeof(Sample));
-  std::memcpy(&s, bytes.data(), bytes.size());
+  if (!bytes.empty()) std::memcpy(&s, bytes.data(), bytes.size());
   return s;
 }
 
@@ -175,6 +176,12 @@ void control(FuzzedDataProvider& in) {
   std::memcpy(c.text, buffer.data(), sizeof c.text);
   (void)cl::physics_fault(c);
   (void)cl::bus_fault(c);
+  const auto status = raw<hannibal_msg_Status>(in);
+  if (const auto health = cl::health_of(status)) {
+    if (*health != hannibal_msg_HEALTH_READY && *health != hannibal_msg_HEALTH_RUNNING &&
+        *health != hannibal_msg_HEALTH_DONE && *health != hannibal_msg_HEALTH_FAILED)
+      broken("a health outside the enum");
+  }
 }
 
 }  // namespace

@@ -63,4 +63,8 @@ SampleFault check_command(const hannibal_msg_BodyCommand& c, const TickRange& ti
 SampleFault check_transmit_batch(const hannibal_msg_BusTransmitBatch& b, model::NodeId sender,
                                  const TickRange& ticks) noexcept;
 
+// A status heartbeat's health; nullopt for a value outside the enum (and for a node id that
+// is neither a controller, physics nor the bus).
+std::optional<hannibal_msg_Health> health_of(const hannibal_msg_Status& s) noexcept;
+
 }  // namespace hannibal::cluster

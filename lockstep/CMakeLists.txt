@@ -2,6 +2,6 @@
 # timing and the stage interface that physics and the bus implement. The processes run it
 # over DDS (cluster/), the in-process mode over direct calls.
 hannibal_add_library(lockstep
-  SOURCES src/attendance.cpp src/server.cpp
+  SOURCES src/attendance.cpp src/lateness.cpp src/server.cpp
   DEPS hannibal::scenario hannibal::model
   PRIVATE_DEPS spdlog::spdlog)

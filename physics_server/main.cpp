@@ -5,6 +5,7 @@
 #include <array>
 #include <chrono>
 #include <memory>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
@@ -31,6 +32,7 @@ class PhysicsProcess final : public cl::ServerProcess {
       : ServerProcess(domain, hannibal_msg_NODE_PHYSICS, sig),
         stage_(s, std::move(run_dir)),
         server_(s, stage_),
+        realtime_(s.mode == sc::Mode::realtime),
         body_sensor_topic_(participant(), cl::topics::body_sensors(), tp::qos::lockstep()),
         body_sensor_writer_(participant(), body_sensor_topic_, tp::qos::lockstep()),
         body_command_topic_(participant(), cl::topics::body_command(), tp::qos::lockstep()),
@@ -154,13 +156,19 @@ class PhysicsProcess final : public cl::ServerProcess {
   }
 
   int finish(bool complete, double wall_s) {
-    stage_.finish(complete, wall_s, server_.deadline_misses());
+    stage_.finish(complete, wall_s, server_.deadline_misses(), {},
+                  realtime_ ? std::optional(server_.lateness().summary()) : std::nullopt);
     const ph::World& w = stage_.world();
     publish_status(static_cast<std::uint32_t>(w.ticks()),
                    complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED);
     spdlog::info("{} at t={:.2f} s after {:.2f} s wall; {} deadline misses, {} rejected commands",
                  complete ? "done" : "stopped", w.sim_time(), wall_s, server_.deadline_misses(),
                  w.rejected_commands());
+    if (realtime_) {
+      const ls::LatenessSummary l = server_.lateness().summary();
+      spdlog::info("tick lateness over {} ticks: p50 {} us, p99 {} us, max {} us", l.ticks, l.p50_us,
+                   l.p99_us, l.max_us);
+    }
     // Hold the participant until the launcher has seen DONE and says STOP (bounded).
     if (complete) {
       hold_until_stop(std::chrono::seconds(5), [&] {
@@ -174,6 +182,7 @@ class PhysicsProcess final : public cl::ServerProcess {
 
   ph::PhysicsStage stage_;
   ls::LockstepServer server_;
+  bool realtime_;
   std::array<LegStreams, md::kNumLegs> legs_;
   tp::Topic<hannibal_msg_BodySensorFrame> body_sensor_topic_;
   tp::Writer<hannibal_msg_BodySensorFrame> body_sensor_writer_;

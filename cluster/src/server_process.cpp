@@ -1,6 +1,7 @@
 #include "hannibal/cluster/server_process.hpp"
 
 #include <array>
+#include <type_traits>
 
 #include <spdlog/spdlog.h>
 
@@ -44,6 +45,15 @@ void ServerProcess::wait(std::chrono::microseconds timeout) noexcept {
   std::array<dds_attach_t, 16> fired{};
   const dds_return_t rc =
       waitset_.wait(fired, DDS_USECS(std::max<std::int64_t>(timeout.count(), 0)));
+  if (rc < 0) spdlog::error("waitset: {}", transport::dds_error_text(rc));
+}
+
+void ServerProcess::wait_until(lockstep::RealtimeClock::time_point deadline) noexcept {
+  // RealtimeClock is the system clock, whose epoch is dds_time()'s: no conversion.
+  static_assert(std::is_same_v<lockstep::RealtimeClock, std::chrono::system_clock>);
+  std::array<dds_attach_t, 16> fired{};
+  const dds_return_t rc = waitset_.wait_until(
+      fired, std::chrono::duration_cast<std::chrono::nanoseconds>(deadline.time_since_epoch()).count());
   if (rc < 0) spdlog::error("waitset: {}", transport::dds_error_text(rc));
 }
 

@@ -121,16 +121,21 @@ bool LockstepServer::run_lockstep(ServerPort& port) {
 }
 
 bool LockstepServer::run_realtime(ServerPort& port) {
-  const auto wall_start = Clock::now();
+  // Every deadline is an absolute offset from one origin, and the waits are until it: a
+  // late wake-up delays one tick, never the schedule.
+  const auto origin = RealtimeClock::now();
+  const auto scheduled = [&](std::uint32_t k) {
+    return origin + std::chrono::duration_cast<RealtimeClock::duration>(
+                        std::chrono::duration<double>(t_of(k) / realtime_factor_));
+  };
   for (std::uint32_t k = 0; k <= total_ticks_; ++k) {
+    if (k > 0) lateness_.record(RealtimeClock::now() - scheduled(k));  // tick 0 is the origin
     if (poll(port)) return false;
     begin_tick(k);
     port.send(k, NodeSet().set());
-    const auto tick_end =
-        wall_start + std::chrono::duration_cast<Clock::duration>(
-                         std::chrono::duration<double>(t_of(k + 1) / realtime_factor_));
-    for (auto now = Clock::now(); now < tick_end; now = Clock::now()) {
-      port.wait(std::chrono::duration_cast<std::chrono::microseconds>(tick_end - now));
+    const auto tick_end = scheduled(k + 1);
+    while (RealtimeClock::now() < tick_end) {
+      port.wait_until(tick_end);
       if (poll(port)) return false;
       port.receive(k, barrier_, true);
     }

@@ -73,7 +73,8 @@ void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeS
 }
 
 void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_misses,
-                          std::string_view hosting) {
+                          std::string_view hosting,
+                          const std::optional<lockstep::LatenessSummary>& lateness) {
   telemetry_.reset();
   if (run_dir_.empty()) return;
   nlohmann::json stats = {{"complete", complete},
@@ -84,6 +85,12 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
                           {"deadline_misses", deadline_misses},
                           {"rejected_commands", world_.rejected_commands()}};
   if (!hosting.empty()) stats["hosting"] = hosting;
+  if (lateness) {
+    stats["tick_lateness_us"] = {{"ticks", lateness->ticks},
+                                 {"p50", lateness->p50_us},
+                                 {"p99", lateness->p99_us},
+                                 {"max", lateness->max_us}};
+  }
   std::ofstream(run_dir_ / "physics_stats.json") << stats.dump(2) << "\n";
 }
 

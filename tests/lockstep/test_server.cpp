@@ -55,6 +55,7 @@ struct ScriptedPort final : ls::ServerPort {
   std::uint32_t stop_at_tick = UINT32_MAX;
   std::uint32_t current = 0;
   int sends_this_tick = 0;
+  int waits_until = 0;
   void send(std::uint32_t k, const ls::NodeSet& to) noexcept override {
     sends_this_tick = (k == current && !sends.empty()) ? sends_this_tick + 1 : 1;
     current = k;
@@ -69,6 +70,11 @@ struct ScriptedPort final : ls::ServerPort {
   void wait(std::chrono::microseconds t) noexcept override {
     std::this_thread::sleep_for(
         std::min<std::chrono::microseconds>(t, std::chrono::milliseconds(5)));
+  }
+  void wait_until(ls::RealtimeClock::time_point deadline) noexcept override {
+    ++waits_until;
+    std::this_thread::sleep_until(
+        std::min(deadline, ls::RealtimeClock::now() + std::chrono::milliseconds(5)));
   }
   bool poll_control(std::vector<sc::Fault>& faults) override {
     for (const auto& f : inject) faults.push_back(f);
@@ -191,6 +197,19 @@ TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {
   EXPECT_GE(wall, 0.059);  // six ticks of 10 ms, never ahead of the wall clock
   EXPECT_EQ(server.deadline_misses(), 6U);
   for (const auto& e : stage.expected) EXPECT_TRUE(e[2]);  // realtime never declares absence
+  EXPECT_GE(port.waits_until, 6);                           // paced by absolute deadlines
+  // Ticks 1..5 started after their scheduled time (tick 0 is the origin of the schedule).
+  EXPECT_EQ(server.lateness().summary().ticks, 5U);
+}
+
+TEST(LockstepServer, LockstepRecordsNoLateness) {
+  const sc::Scenario s = scenario("");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  ASSERT_TRUE(server.run(port));
+  EXPECT_EQ(server.lateness().summary().ticks, 0U);
+  EXPECT_EQ(port.waits_until, 0);
 }
 
 TEST(Attendance, RejoiningNodeIsReported) {

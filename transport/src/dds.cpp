@@ -83,4 +83,8 @@ dds_return_t WaitSet::wait(std::span<dds_attach_t> triggered, dds_duration_t tim
   return dds_waitset_wait(entity_.handle(), triggered.data(), triggered.size(), timeout);
 }
 
+dds_return_t WaitSet::wait_until(std::span<dds_attach_t> triggered, dds_time_t deadline) noexcept {
+  return dds_waitset_wait_until(entity_.handle(), triggered.data(), triggered.size(), deadline);
+}
+
 }  // namespace hannibal::transport

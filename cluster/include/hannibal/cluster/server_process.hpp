@@ -38,6 +38,7 @@ class ServerProcess : public lockstep::ServerPort {
   bool interrupted() const noexcept { return shutdown_.requested(); }
 
   void wait(std::chrono::microseconds timeout) noexcept override;
+  void wait_until(lockstep::RealtimeClock::time_point deadline) noexcept override;
   bool poll_control(std::vector<scenario::Fault>& runtime_faults) override;
 
  private:

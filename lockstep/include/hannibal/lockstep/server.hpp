@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "hannibal/lockstep/attendance.hpp"
+#include "hannibal/lockstep/lateness.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::lockstep {
@@ -35,6 +36,10 @@ class Stage {
   virtual std::uint32_t progress_every() const noexcept = 0;
 };
 
+// The clock of the realtime schedule: the one Cyclone's absolute waitset deadlines are
+// on (dds_time(), CLOCK_REALTIME), so a deadline reaches the waitset unconverted.
+using RealtimeClock = std::chrono::system_clock;
+
 // How a server reaches its seven nodes (DDS in the cluster).
 class ServerPort {
  public:
@@ -50,6 +55,8 @@ class ServerPort {
   virtual void receive(std::uint32_t k, TickBarrier& barrier, bool realtime) noexcept = 0;
   // Blocks until an input or a control sample may have arrived, or `timeout` passes.
   virtual void wait(std::chrono::microseconds timeout) noexcept = 0;
+  // The same until an absolute time (realtime pacing: no error accumulates over waits).
+  virtual void wait_until(RealtimeClock::time_point deadline) noexcept = 0;
   // Takes control samples: appends run-time faults; true once STOP or a signal came.
   virtual bool poll_control(std::vector<scenario::Fault>& runtime_faults) = 0;
   // Reports that tick k has been reached (the launcher applies process faults by it).
@@ -69,6 +76,8 @@ class LockstepServer {
   std::uint32_t total_ticks() const noexcept { return total_ticks_; }
   double t_of(std::uint32_t k) const noexcept { return static_cast<double>(k) * tick_s_; }
   std::uint64_t deadline_misses() const noexcept { return deadline_misses_; }
+  // Realtime: how late each tick started against its scheduled wall time.
+  const LatenessStats& lateness() const noexcept { return lateness_; }
 
   // The two halves of tick k, for a caller that hands the stage its inputs itself (the
   // in-process mode): the faults due, attendance and the stage's begin; then, with who
@@ -104,6 +113,7 @@ class LockstepServer {
   std::vector<scenario::Fault> runtime_;
   std::vector<scenario::Fault> incoming_;
   std::uint64_t deadline_misses_ = 0;
+  LatenessStats lateness_;
   bool stopped_ = false;
 };
 

@@ -7,6 +7,7 @@
 #include <array>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "hannibal/lockstep/server.hpp"
 #include "hannibal/model/node.hpp"
@@ -43,9 +44,10 @@ class PhysicsStage final : public lockstep::Stage {
   CommandStatus accept_body(const BodyCommand& cmd, int stages_per_period) noexcept;
 
   double distance() const noexcept { return last_x_; }
-  // Closes telemetry and writes physics_stats.json.
+  // Closes telemetry and writes physics_stats.json (with the tick lateness of a realtime run).
   void finish(bool complete, double wall_s, std::uint64_t deadline_misses,
-              std::string_view hosting = {});
+              std::string_view hosting = {},
+              const std::optional<lockstep::LatenessSummary>& lateness = std::nullopt);
 
   bool owns(const scenario::Fault& fault) const noexcept override;
   bool apply(const scenario::Fault& fault) noexcept override;

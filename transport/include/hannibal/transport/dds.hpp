@@ -154,6 +154,8 @@ class WaitSet {
   // Fills `triggered` with the tags of the triggered conditions; returns how many (0 on
   // timeout) or a negative Cyclone code.
   dds_return_t wait(std::span<dds_attach_t> triggered, dds_duration_t timeout) noexcept;
+  // The same until `deadline`, an absolute time on dds_time()'s clock (CLOCK_REALTIME).
+  dds_return_t wait_until(std::span<dds_attach_t> triggered, dds_time_t deadline) noexcept;
 
  private:
   Entity entity_;

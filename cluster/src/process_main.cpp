@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "hannibal/cluster/process.hpp"
+#include "hannibal/cluster/realtime.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 namespace hannibal::cluster {
@@ -35,6 +36,9 @@ int run_process_main(int argc, char** argv, const ProcessSpec& spec, const Proce
   try {
     make_process_logger(name, args.run_dir);
     const scenario::Scenario s = scenario::load_scenario(args.scenario_file);
+    // Before the body creates the participant, so that Cyclone's threads inherit it.
+    if (s.mode == scenario::Mode::realtime && s.lockstep.realtime_priority > 0)
+      enter_realtime(s.lockstep.realtime_priority);
     const int rc = body(args, s, shutdown);
     spdlog::default_logger()->flush();
     return rc;

@@ -104,6 +104,7 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::Key << "lockstep" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "deadline_ms" << YAML::Value << s.lockstep.deadline_ms;
   out << YAML::Key << "realtime_factor" << YAML::Value << s.lockstep.realtime_factor;
+  out << YAML::Key << "realtime_priority" << YAML::Value << s.lockstep.realtime_priority;
   out << YAML::EndMap;
 
   out << YAML::Key << "faults" << YAML::Value << YAML::BeginSeq;

@@ -507,11 +507,15 @@ Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file
   }
   if (auto n = root["lockstep"]) {
     r.expect_map(n, "lockstep");
-    r.only_keys(n, "lockstep", {"deadline_ms", "realtime_factor"});
+    r.only_keys(n, "lockstep", {"deadline_ms", "realtime_factor", "realtime_priority"});
     if (auto m = n["deadline_ms"])
       s.lockstep.deadline_ms = r.number(m, "lockstep.deadline_ms", 1.0, 60000.0);
     if (auto m = n["realtime_factor"])
       s.lockstep.realtime_factor = r.positive(m, "lockstep.realtime_factor", 100.0);
+    if (auto m = n["realtime_priority"]) {
+      s.lockstep.realtime_priority =
+          static_cast<int>(r.integer(m, "lockstep.realtime_priority", 0, kMaxRealtimePriority));
+    }
   }
   // Consistency between sections: the tick must be a whole number of physics steps and a
   // stage a whole number of ticks, so that every process counts time the same way.

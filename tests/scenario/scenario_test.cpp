@@ -103,6 +103,23 @@ TEST(Scenario, ResolvedYamlRoundTrips) {
   EXPECT_NE(yaml.find("stage_s: 0.6"), std::string::npos) << yaml;
 }
 
+TEST(Scenario, RealtimePriorityIsOffByDefaultAndRoundTrips) {
+  EXPECT_EQ(parse_scenario("name: x\n", "x.yaml").lockstep.realtime_priority, 0);
+  const Scenario s =
+      parse_scenario("name: x\nmode: realtime\nlockstep: {realtime_priority: 40}\n", "x.yaml");
+  EXPECT_EQ(s.lockstep.realtime_priority, 40);
+  EXPECT_EQ(parse_scenario(to_yaml(s), "resolved.yaml").lockstep.realtime_priority, 40);
+}
+
+TEST(Scenario, RealtimePriorityOutOfRangeOrNotAnInteger) {
+  expect_error("name: x\nlockstep:\n  realtime_priority: 100\n", 3, "lockstep.realtime_priority",
+               "expected an integer in [0, 99], got '100'");
+  expect_error("lockstep: {realtime_priority: -1}\n", 1, "lockstep.realtime_priority",
+               "got '-1'");
+  expect_error("lockstep: {realtime_priority: high}\n", 1, "lockstep.realtime_priority",
+               "expected an integer");
+}
+
 TEST(Scenario, YamlSyntaxErrorNamesLine) {
   expect_error("name: x\nbus: {loss: 0.1\n", 3, "", "YAML syntax");
 }

@@ -104,7 +104,12 @@ struct ControllerConfig {
 struct LockstepConfig {
   double deadline_ms = 2000.0;   // wall-clock wait before a silent node is declared absent
   double realtime_factor = 1.0;  // realtime mode: sim seconds per wall second
+  // Realtime mode: the processes run SCHED_FIFO at this priority with their memory locked
+  // (when the system permits it); 0 = the normal scheduler.
+  int realtime_priority = 0;
 };
+
+inline constexpr int kMaxRealtimePriority = 99;  // SCHED_FIFO's range is 1..99
 
 enum class FaultAction {
   kill,       // SIGKILL the process

@@ -1,0 +1,3 @@
+name: rt
+lockstep:
+  realtime_priority: 100

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -36,8 +37,9 @@ const char* describe(ChildStep step) {
   _exit(127);
 }
 
-ExitStatus decode(int status) {
+ExitStatus decode(int status, const rusage& usage) {
   ExitStatus s;
+  s.peak_rss_kb = usage.ru_maxrss;  // KiB on Linux
   if (WIFEXITED(status)) s.exit_code = WEXITSTATUS(status);
   if (WIFSIGNALED(status)) s.term_signal = WTERMSIG(status);
   return s;
@@ -124,19 +126,26 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
 
 std::optional<ExitStatus> poll_exit(pid_t pid) {
   int status = 0;
-  if (waitpid(pid, &status, WNOHANG) != pid) return std::nullopt;
-  return decode(status);
+  rusage usage{};
+  if (wait4(pid, &status, WNOHANG, &usage) != pid) return std::nullopt;
+  return decode(status, usage);
 }
 
 ExitStatus wait_exit(pid_t pid) {
   int status = 0;
+  rusage usage{};
   pid_t r = 0;
   do {
-    r = waitpid(pid, &status, 0);
+    r = wait4(pid, &status, 0, &usage);
   } while (r < 0 && errno == EINTR);
   if (r != pid)
-    throw std::runtime_error("waitpid " + std::to_string(pid) + ": " + std::strerror(errno));
-  return decode(status);
+    throw std::runtime_error("wait4 " + std::to_string(pid) + ": " + std::strerror(errno));
+  return decode(status, usage);
+}
+
+long own_peak_rss_kb() noexcept {
+  rusage usage{};
+  return getrusage(RUSAGE_SELF, &usage) == 0 ? usage.ru_maxrss : 0;
 }
 
 std::optional<ExitStatus> wait_exit_for(pid_t pid, std::chrono::milliseconds limit) {

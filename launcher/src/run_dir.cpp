@@ -64,6 +64,15 @@ void print_report(const nlohmann::json& summary, const RunFacts& facts,
               bus.value("dropped", nlohmann::json(0)).dump().c_str(),
               bus.value("nacked", nlohmann::json(0)).dump().c_str());
   std::printf("%-22s %s\n", "deadline misses", summary["deadline_misses"].dump().c_str());
+  if (summary.contains("physics") && summary["physics"].contains("tick_lateness_us")) {
+    const auto& l = summary["physics"]["tick_lateness_us"];
+    std::printf("%-22s p50 %s us, p99 %s us, max %s us\n", "tick lateness", l["p50"].dump().c_str(),
+                l["p99"].dump().c_str(), l["max"].dump().c_str());
+  }
+  const auto& rss = summary["peak_rss_kb"];
+  std::printf("%-22s %.1f MiB total (launcher %.1f, processes %.1f)\n", "peak RSS",
+              rss["total"].get<double>() / 1024.0, rss["launcher"].get<double>() / 1024.0,
+              rss["processes"].get<double>() / 1024.0);
   for (const auto& c : summary["checks"]) {
     std::printf("  [%s] %-20s %s\n", c["passed"].get<bool>() ? "pass" : "FAIL",
                 c["name"].get<std::string>().c_str(), c["detail"].get<std::string>().c_str());

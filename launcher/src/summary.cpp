@@ -2,6 +2,7 @@
 #include <fstream>
 #include <limits>
 
+#include "hannibal/cluster/spawn.hpp"
 #include "hannibal/launcher/launch.hpp"
 
 namespace hannibal::launcher {
@@ -193,19 +194,28 @@ nlohmann::json build_summary(const RunFacts& f) {
   if (physics.is_object()) j["physics"] = physics;
 
   nlohmann::json processes = nlohmann::json::array();
+  long processes_rss_kb = 0;
   if (f.supervisor != nullptr) {
     for (const std::string& name : f.supervisor->order()) {
       const ChildRecord& r = f.supervisor->records().at(name);
+      processes_rss_kb += r.peak_rss_kb;
       processes.push_back(
           {{"name", name},
            {"exit_code", r.running ? nlohmann::json(nullptr) : nlohmann::json(r.exit_code)},
            {"signal", r.term_signal},
            {"restarts", r.restarts},
            {"killed_by_fault", r.killed_by_fault},
+           {"peak_rss_kb", r.peak_rss_kb},
            {"events", r.events}});
     }
   }
   j["processes"] = processes;
+  // The sum of peaks bounds what the run held at once (the peaks need not coincide). The
+  // launcher is this process: in the in-process mode it is the whole simulation.
+  const long launcher_rss_kb = cluster::own_peak_rss_kb();
+  j["peak_rss_kb"] = {{"launcher", launcher_rss_kb},
+                      {"processes", processes_rss_kb},
+                      {"total", launcher_rss_kb + processes_rss_kb}};
   j["afsm_count"] = f.afsm_count;
 
   j["checks"] = evaluate_checks(s, j, tel ? &*tel : nullptr);

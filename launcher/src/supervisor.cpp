@@ -2,6 +2,7 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <stdexcept>
 #include <thread>
 
@@ -81,6 +82,7 @@ std::vector<std::string> Supervisor::reap() {
     rec.running = false;
     rec.exit_code = status->code();
     rec.term_signal = status->term_signal;
+    rec.peak_rss_kb = std::max(rec.peak_rss_kb, status->peak_rss_kb);
     rec.events.push_back(status->term_signal != 0
                              ? "killed by signal " + std::to_string(status->term_signal)
                              : "exited with code " + std::to_string(status->exit_code));

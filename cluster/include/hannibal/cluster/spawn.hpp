@@ -31,6 +31,9 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
 struct ExitStatus {
   int exit_code = -1;   // its exit code, or -1 if a signal ended it
   int term_signal = 0;  // the signal that ended it, 0 if it exited
+  // Its peak resident set in KiB (wait4's ru_maxrss). It includes what the child had at
+  // fork, before exec: the launcher's few MiB of private pages.
+  long peak_rss_kb = 0;
   // The shell's convention: the exit code, or 128 + signal.
   int code() const noexcept { return term_signal != 0 ? 128 + term_signal : exit_code; }
 };
@@ -42,5 +45,8 @@ ExitStatus wait_exit(pid_t pid);
 // Waits at most `limit` for the child to end; past it the child is SIGKILLed, reaped, and
 // nullopt returned (for tests, which must be bounded in time).
 std::optional<ExitStatus> wait_exit_for(pid_t pid, std::chrono::milliseconds limit);
+
+// This process's own peak resident set in KiB (getrusage's ru_maxrss).
+long own_peak_rss_kb() noexcept;
 
 }  // namespace hannibal::cluster

@@ -29,6 +29,7 @@ struct ChildRecord {
   int restarts = 0;
   int starts = 0;
   bool killed_by_fault = false;
+  long peak_rss_kb = 0;  // peak resident set in KiB, the largest of its starts (0 until reaped)
   std::vector<std::string> events;  // "started pid 123", "killed by signal 9 (fault)", ...
 };
 

@@ -1,6 +1,7 @@
 #include "hannibal/cluster/server_process.hpp"
 
 #include <array>
+#include <cmath>
 #include <type_traits>
 
 #include <spdlog/spdlog.h>
@@ -13,6 +14,20 @@ namespace hannibal::cluster {
 namespace {
 constexpr dds_attach_t kWake = 1;
 using Clock = std::chrono::steady_clock;
+using lockstep::RealtimeClock;
+
+// START's fvalue: the wall time of tick 0 (seconds since the epoch). A value from another
+// participant is trusted only if it is within a minute of now.
+RealtimeClock::time_point realtime_origin_of(const hannibal_msg_RunControl& start) noexcept {
+  const RealtimeClock::time_point now = RealtimeClock::now();
+  const double now_s = std::chrono::duration<double>(now.time_since_epoch()).count();
+  if (!std::isfinite(start.fvalue) || std::abs(start.fvalue - now_s) > 60.0) {
+    spdlog::warn("START carries no usable realtime origin ({}); ticking from now", start.fvalue);
+    return now;
+  }
+  return RealtimeClock::time_point(std::chrono::duration_cast<RealtimeClock::duration>(
+      std::chrono::duration<double>(start.fvalue)));
+}
 }  // namespace
 
 ServerProcess::ServerProcess(std::uint32_t domain, std::uint8_t node,
@@ -60,7 +75,10 @@ void ServerProcess::wait_until(lockstep::RealtimeClock::time_point deadline) noe
 bool ServerProcess::poll_control(std::vector<scenario::Fault>& runtime_faults) {
   control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
     if (c.kind == hannibal_msg_CONTROL_STOP) stopped_ = true;
-    if (c.kind == hannibal_msg_CONTROL_START) started_ = true;
+    if (c.kind == hannibal_msg_CONTROL_START) {
+      started_ = true;
+      origin_ = realtime_origin_of(c);
+    }
     if (auto f = physics_fault(c)) runtime_faults.push_back(*f);
     if (auto f = bus_fault(c)) runtime_faults.push_back(*f);
   });

@@ -127,6 +127,13 @@ int run_cli(int argc, char** argv) {
   auto* domain_opt =
       launch_cmd->add_option("--domain", domain, "DDS domain id (default: a free one)")
           ->check(CLI::Range(0u, 230u));
+  int realtime_priority = 0;
+  auto* priority_opt =
+      launch_cmd
+          ->add_option("--realtime-priority", realtime_priority,
+                       "realtime mode: SCHED_FIFO priority of every process, 0 = off "
+                       "(overrides lockstep.realtime_priority)")
+          ->check(CLI::Range(0, scenario::kMaxRealtimePriority));
   launch_cmd->add_flag("--no-progress", no_progress, "no progress line");
   launch_cmd->add_flag("--no-plots", no_plots, "do not draw plots at the end");
   bool in_process = false;
@@ -177,6 +184,7 @@ int run_cli(int argc, char** argv) {
     if (*mode_opt) launch_options.mode = scenario::mode_from_string(mode);
     if (*duration_opt) launch_options.duration_s = duration;
     if (*domain_opt) launch_options.domain = domain;
+    if (*priority_opt) launch_options.realtime_priority = realtime_priority;
     launch_options.progress = !no_progress;
     launch_options.plots = !no_plots;
     launch_options.in_process = in_process;

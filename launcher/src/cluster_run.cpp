@@ -25,6 +25,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 namespace tp = hannibal::transport;
+constexpr std::chrono::milliseconds kRealtimeStartAhead{20};
 
 // The status topic's key of a process: its node id (model/node.hpp), or physics' and the bus's.
 int status_key(std::string_view process) {
@@ -327,6 +328,11 @@ int Run::execute() {
               << std::endl;
     hannibal_msg_RunControl start{};
     start.kind = hannibal_msg_CONTROL_START;
+    // Realtime: physics and the bus tick from this one wall time, a little ahead so that
+    // both have START before it comes.
+    start.fvalue = std::chrono::duration<double>(
+                       (std::chrono::system_clock::now() + kRealtimeStartAhead).time_since_epoch())
+                       .count();
     control_writer_->write(start);
     started_ = Clock::now();
     loop();

@@ -54,6 +54,7 @@ int launch(const LaunchOptions& options) {
   }
   if (options.seed) s.seed = *options.seed;
   if (options.mode) s.mode = *options.mode;
+  if (options.realtime_priority) s.lockstep.realtime_priority = *options.realtime_priority;
   if (options.duration_s) {
     s.duration_s = *options.duration_s;
     for (const auto& c : s.commands) {

@@ -121,15 +121,19 @@ bool LockstepServer::run_lockstep(ServerPort& port) {
 }
 
 bool LockstepServer::run_realtime(ServerPort& port) {
-  // Every deadline is an absolute offset from one origin, and the waits are until it: a
-  // late wake-up delays one tick, never the schedule.
-  const auto origin = RealtimeClock::now();
+  // Every deadline is an absolute offset from the run's one origin, and the waits are until
+  // it: a late wake-up delays one tick, never the schedule.
+  const auto origin = port.realtime_origin();
   const auto scheduled = [&](std::uint32_t k) {
     return origin + std::chrono::duration_cast<RealtimeClock::duration>(
                         std::chrono::duration<double>(t_of(k) / realtime_factor_));
   };
+  while (RealtimeClock::now() < origin) {
+    port.wait_until(origin);
+    if (poll(port)) return false;
+  }
   for (std::uint32_t k = 0; k <= total_ticks_; ++k) {
-    if (k > 0) lateness_.record(RealtimeClock::now() - scheduled(k));  // tick 0 is the origin
+    lateness_.record(RealtimeClock::now() - scheduled(k));
     if (poll(port)) return false;
     begin_tick(k);
     port.send(k, NodeSet().set());

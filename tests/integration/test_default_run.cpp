@@ -112,6 +112,7 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
 
   ASSERT_TRUE(s.contains("processes") && s["processes"].is_array());
   std::set<std::string> names;
+  long long processes_rss_kb = 0;
   for (const json& p : s["processes"]) {
     ASSERT_TRUE(p.contains("name") && p["name"].is_string()) << p.dump();
     names.insert(p["name"].get<std::string>());
@@ -119,9 +120,30 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
     EXPECT_EQ(p["exit_code"].get<int>(), 0) << p.dump();
     ASSERT_TRUE(p.contains("restarts") && p["restarts"].is_number_integer()) << p.dump();
     EXPECT_EQ(p["restarts"].get<int>(), 0) << p.dump();
+    // Peak RSS from wait4: a process linking Cyclone and spdlog holds more than 2 MiB; none
+    // of them near 1 GiB.
+    ASSERT_TRUE(p.contains("peak_rss_kb") && p["peak_rss_kb"].is_number_integer()) << p.dump();
+    EXPECT_GT(p["peak_rss_kb"].get<long long>(), 2048) << p.dump();
+    EXPECT_LT(p["peak_rss_kb"].get<long long>(), 1024 * 1024) << p.dump();
+    processes_rss_kb += p["peak_rss_kb"].get<long long>();
   }
   EXPECT_EQ(names, std::set<std::string>(std::begin(kProcesses), std::end(kProcesses)));
   EXPECT_EQ(s["processes"].size(), 9u);
+  // The run's peak RSS: the launcher's own, the sum of the processes' and the total.
+  ASSERT_TRUE(s.contains("peak_rss_kb") && s["peak_rss_kb"].is_object()) << s.dump(2);
+  const json& rss = s["peak_rss_kb"];
+  expect_count(rss, "launcher", "peak_rss_kb");
+  expect_count(rss, "processes", "peak_rss_kb");
+  expect_count(rss, "total", "peak_rss_kb");
+  if (HasFatalFailure()) return;
+  EXPECT_GT(rss["launcher"].get<long long>(), 2048) << rss.dump();
+  EXPECT_EQ(rss["processes"].get<long long>(), processes_rss_kb) << rss.dump();
+  EXPECT_EQ(rss["total"].get<long long>(),
+            rss["launcher"].get<long long>() + rss["processes"].get<long long>())
+      << rss.dump();
+
+  // Lockstep does not pace: no tick lateness.
+  EXPECT_FALSE(s.value("physics", json::object()).contains("tick_lateness_us")) << s.dump(2);
 
   expect_count(s, "deadline_misses", "summary");
   if (s["deadline_misses"].is_number_integer()) {

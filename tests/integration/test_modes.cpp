@@ -63,6 +63,11 @@ TEST(LaunchModes, InProcessCentralisedWalks) {
   ASSERT_TRUE(s.is_object()) << r.transcript();
   EXPECT_EQ(s.value("complete", false), true) << s.dump(2);
   EXPECT_EQ(s["in_process"].value("hosting", ""), "centralised");
+  // In-process, the launcher is the whole simulation: its own peak is the total.
+  const json rss = s.value("peak_rss_kb", json::object());
+  EXPECT_GT(rss.value("launcher", 0), 2048) << s.dump(2);
+  EXPECT_EQ(rss.value("processes", -1), 0) << rss.dump();
+  EXPECT_EQ(rss.value("total", 0), rss.value("launcher", -1)) << rss.dump();
   EXPECT_NEAR(s.value("sim_time_s", 0.0), 6.0, 1e-9);
   EXPECT_GT(s.value("distance_m", 0.0), 0.3) << s.dump(2);
   EXPECT_EQ(s.value("fell", true), false);
@@ -97,6 +102,12 @@ TEST(LaunchModes, RealtimeIsPacedToWallClock) {
   EXPECT_LE(s.value("real_time_factor", 99.0), 1.2) << "paced to real time";
   EXPECT_NE(read_file(run / "scenario.yaml").find("mode: realtime"), std::string::npos);
   EXPECT_EQ(read_csv(run / "telemetry.csv").rows.size(), 301u);
+  // Tick lateness: ticks 0..300 against their scheduled wall time, p50 <= p99 <= max.
+  const json l = s.value("physics", json::object()).value("tick_lateness_us", json());
+  ASSERT_TRUE(l.is_object()) << s.dump(2);
+  EXPECT_EQ(l.value("ticks", 0), 301);
+  EXPECT_LE(l.value("p50", -1), l.value("p99", -2)) << l.dump();
+  EXPECT_LE(l.value("p99", -1), l.value("max", -2)) << l.dump();
   EXPECT_TRUE(processes_using(run).empty()) << describe(processes_using(run));
 }
 

@@ -82,6 +82,10 @@ struct ScriptedPort final : ls::ServerPort {
     return current >= stop_at_tick;
   }
   void progress(std::uint32_t k) noexcept override { progress_ticks.push_back(k); }
+  ls::RealtimeClock::time_point realtime_origin() const noexcept override {
+    return ls::RealtimeClock::now() + origin_ahead;
+  }
+  std::chrono::milliseconds origin_ahead{0};
 };
 
 TEST(LockstepServer, TickOrderAndLastTick) {
@@ -198,8 +202,20 @@ TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {
   EXPECT_EQ(server.deadline_misses(), 6U);
   for (const auto& e : stage.expected) EXPECT_TRUE(e[2]);  // realtime never declares absence
   EXPECT_GE(port.waits_until, 6);                           // paced by absolute deadlines
-  // Ticks 1..5 started after their scheduled time (tick 0 is the origin of the schedule).
-  EXPECT_EQ(server.lateness().summary().ticks, 5U);
+  EXPECT_EQ(server.lateness().summary().ticks, 6U);          // ticks 0..5
+}
+
+TEST(LockstepServer, RealtimeStartsAtThePortsOrigin) {
+  const sc::Scenario s = scenario("mode: realtime\nlockstep: {realtime_factor: 1}\n");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  port.origin_ahead = std::chrono::milliseconds(40);
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(server.run(port));
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(wall, 0.099);  // 40 ms until tick 0, then six ticks of 10 ms
+  EXPECT_EQ(server.deadline_misses(), 0U);
 }
 
 TEST(LockstepServer, LockstepRecordsNoLateness) {

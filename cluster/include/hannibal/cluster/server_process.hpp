@@ -39,6 +39,8 @@ class ServerProcess : public lockstep::ServerPort {
 
   void wait(std::chrono::microseconds timeout) noexcept override;
   void wait_until(lockstep::RealtimeClock::time_point deadline) noexcept override;
+  // START's origin if it carried a valid one, else the time START arrived.
+  lockstep::RealtimeClock::time_point realtime_origin() const noexcept override { return origin_; }
   bool poll_control(std::vector<scenario::Fault>& runtime_faults) override;
 
  private:
@@ -51,6 +53,7 @@ class ServerProcess : public lockstep::ServerPort {
   transport::WaitSet waitset_;
   bool stopped_ = false;
   bool started_ = false;
+  lockstep::RealtimeClock::time_point origin_;
 };
 
 }  // namespace hannibal::cluster

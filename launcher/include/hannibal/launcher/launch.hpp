@@ -23,6 +23,7 @@ struct LaunchOptions {
   std::optional<scenario::Mode> mode;
   std::optional<double> duration_s;
   std::optional<std::uint32_t> domain;  // default: a free one
+  std::optional<int> realtime_priority;  // overrides lockstep.realtime_priority
   std::filesystem::path bin_dir;        // where the process executables are
   bool progress = true;                 // the once-a-second progress line
   bool plots = true;                    // draw the report plots at the end

@@ -61,6 +61,9 @@ class ServerPort {
   virtual bool poll_control(std::vector<scenario::Fault>& runtime_faults) = 0;
   // Reports that tick k has been reached (the launcher applies process faults by it).
   virtual void progress(std::uint32_t k) noexcept = 0;
+  // Realtime: the wall time of tick 0, one for every server of the run so that physics and
+  // the bus tick together (the cluster's START carries it).
+  virtual RealtimeClock::time_point realtime_origin() const noexcept = 0;
 };
 
 struct ServerLimits {

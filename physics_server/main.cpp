@@ -157,7 +157,7 @@ class PhysicsProcess final : public cl::ServerProcess {
 
   int finish(bool complete, double wall_s) {
     stage_.finish(complete, wall_s, server_.deadline_misses(), {},
-                  realtime_ ? std::optional(server_.lateness().summary()) : std::nullopt);
+                  realtime_ ? std::optional(server_.lateness()) : std::nullopt);
     const ph::World& w = stage_.world();
     publish_status(static_cast<std::uint32_t>(w.ticks()),
                    complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED);
@@ -165,9 +165,11 @@ class PhysicsProcess final : public cl::ServerProcess {
                  complete ? "done" : "stopped", w.sim_time(), wall_s, server_.deadline_misses(),
                  w.rejected_commands());
     if (realtime_) {
-      const ls::LatenessSummary l = server_.lateness().summary();
-      spdlog::info("tick lateness over {} ticks: p50 {} us, p99 {} us, max {} us", l.ticks, l.p50_us,
-                   l.p99_us, l.max_us);
+      const ls::TickLateness l = server_.lateness();
+      spdlog::info("tick start lateness over {} ticks: p50 {} us, p99 {} us, max {} us; wake-up "
+                   "lateness p50 {} us, p99 {} us, max {} us",
+                   l.start.ticks, l.start.p50_us, l.start.p99_us, l.start.max_us, l.wake.p50_us,
+                   l.wake.p99_us, l.wake.max_us);
     }
     // Hold the participant until the launcher has seen DONE and says STOP (bounded).
     if (complete) {

@@ -64,9 +64,11 @@ void print_report(const nlohmann::json& summary, const RunFacts& facts,
               bus.value("dropped", nlohmann::json(0)).dump().c_str(),
               bus.value("nacked", nlohmann::json(0)).dump().c_str());
   std::printf("%-22s %s\n", "deadline misses", summary["deadline_misses"].dump().c_str());
-  if (summary.contains("physics") && summary["physics"].contains("tick_lateness_us")) {
-    const auto& l = summary["physics"]["tick_lateness_us"];
-    std::printf("%-22s p50 %s us, p99 %s us, max %s us\n", "tick lateness", l["p50"].dump().c_str(),
+  for (const char* key : {"tick_lateness_us", "wake_lateness_us"}) {
+    if (!summary.contains("physics") || !summary["physics"].contains(key)) continue;
+    const auto& l = summary["physics"][key];
+    std::printf("%-22s p50 %s us, p99 %s us, max %s us\n",
+                key[0] == 't' ? "tick start lateness" : "wake-up lateness", l["p50"].dump().c_str(),
                 l["p99"].dump().c_str(), l["max"].dump().c_str());
   }
   const auto& rss = summary["peak_rss_kb"];

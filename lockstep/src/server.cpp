@@ -133,7 +133,7 @@ bool LockstepServer::run_realtime(ServerPort& port) {
     if (poll(port)) return false;
   }
   for (std::uint32_t k = 0; k <= total_ticks_; ++k) {
-    lateness_.record(RealtimeClock::now() - scheduled(k));
+    start_lateness_.record(RealtimeClock::now() - scheduled(k));
     if (poll(port)) return false;
     begin_tick(k);
     port.send(k, NodeSet().set());
@@ -143,6 +143,7 @@ bool LockstepServer::run_realtime(ServerPort& port) {
       if (poll(port)) return false;
       port.receive(k, barrier_, true);
     }
+    wake_lateness_.record(RealtimeClock::now() - tick_end);
     end_tick(k, barrier_.arrived(), barrier_.missing(), true);
     if (k % stage_.progress_every() == 0) port.progress(k);
   }

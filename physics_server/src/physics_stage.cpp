@@ -74,7 +74,7 @@ void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeS
 
 void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_misses,
                           std::string_view hosting,
-                          const std::optional<lockstep::LatenessSummary>& lateness) {
+                          const std::optional<lockstep::TickLateness>& lateness) {
   telemetry_.reset();
   if (run_dir_.empty()) return;
   nlohmann::json stats = {{"complete", complete},
@@ -86,10 +86,11 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
                           {"rejected_commands", world_.rejected_commands()}};
   if (!hosting.empty()) stats["hosting"] = hosting;
   if (lateness) {
-    stats["tick_lateness_us"] = {{"ticks", lateness->ticks},
-                                 {"p50", lateness->p50_us},
-                                 {"p99", lateness->p99_us},
-                                 {"max", lateness->max_us}};
+    const auto us = [](const lockstep::LatenessSummary& l) {
+      return nlohmann::json{{"ticks", l.ticks}, {"p50", l.p50_us}, {"p99", l.p99_us}, {"max", l.max_us}};
+    };
+    stats["tick_lateness_us"] = us(lateness->start);
+    stats["wake_lateness_us"] = us(lateness->wake);
   }
   std::ofstream(run_dir_ / "physics_stats.json") << stats.dump(2) << "\n";
 }

@@ -144,6 +144,7 @@ TEST(LaunchDefault, PassesAndWritesEveryFileAndSummaryKey) {
 
   // Lockstep does not pace: no tick lateness.
   EXPECT_FALSE(s.value("physics", json::object()).contains("tick_lateness_us")) << s.dump(2);
+  EXPECT_FALSE(s.value("physics", json::object()).contains("wake_lateness_us")) << s.dump(2);
 
   expect_count(s, "deadline_misses", "summary");
   if (s["deadline_misses"].is_number_integer()) {

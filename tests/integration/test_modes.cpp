@@ -102,12 +102,14 @@ TEST(LaunchModes, RealtimeIsPacedToWallClock) {
   EXPECT_LE(s.value("real_time_factor", 99.0), 1.2) << "paced to real time";
   EXPECT_NE(read_file(run / "scenario.yaml").find("mode: realtime"), std::string::npos);
   EXPECT_EQ(read_csv(run / "telemetry.csv").rows.size(), 301u);
-  // Tick lateness: ticks 0..300 against their scheduled wall time, p50 <= p99 <= max.
-  const json l = s.value("physics", json::object()).value("tick_lateness_us", json());
-  ASSERT_TRUE(l.is_object()) << s.dump(2);
-  EXPECT_EQ(l.value("ticks", 0), 301);
-  EXPECT_LE(l.value("p50", -1), l.value("p99", -2)) << l.dump();
-  EXPECT_LE(l.value("p99", -1), l.value("max", -2)) << l.dump();
+  // Lateness of ticks 0..300 against their scheduled wall time, p50 <= p99 <= max.
+  for (const char* key : {"tick_lateness_us", "wake_lateness_us"}) {
+    const json l = s.value("physics", json::object()).value(key, json());
+    ASSERT_TRUE(l.is_object()) << key << ": " << s.dump(2);
+    EXPECT_EQ(l.value("ticks", 0), 301) << key;
+    EXPECT_LE(l.value("p50", -1), l.value("p99", -2)) << key << ": " << l.dump();
+    EXPECT_LE(l.value("p99", -1), l.value("max", -2)) << key << ": " << l.dump();
+  }
   EXPECT_TRUE(processes_using(run).empty()) << describe(processes_using(run));
 }
 

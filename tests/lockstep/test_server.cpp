@@ -202,7 +202,8 @@ TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {
   EXPECT_EQ(server.deadline_misses(), 6U);
   for (const auto& e : stage.expected) EXPECT_TRUE(e[2]);  // realtime never declares absence
   EXPECT_GE(port.waits_until, 6);                           // paced by absolute deadlines
-  EXPECT_EQ(server.lateness().summary().ticks, 6U);          // ticks 0..5
+  EXPECT_EQ(server.lateness().start.ticks, 6U);              // ticks 0..5
+  EXPECT_EQ(server.lateness().wake.ticks, 6U);
 }
 
 TEST(LockstepServer, RealtimeStartsAtThePortsOrigin) {
@@ -224,7 +225,8 @@ TEST(LockstepServer, LockstepRecordsNoLateness) {
   ls::LockstepServer server(s, stage);
   ScriptedPort port;
   ASSERT_TRUE(server.run(port));
-  EXPECT_EQ(server.lateness().summary().ticks, 0U);
+  EXPECT_EQ(server.lateness().start.ticks, 0U);
+  EXPECT_EQ(server.lateness().wake.ticks, 0U);
   EXPECT_EQ(port.waits_until, 0);
 }
 

@@ -1,5 +1,5 @@
 // Tick lateness of the realtime loop: how long after its scheduled wall time each tick
-// started. Recording is allocation-free (a fixed histogram of 1 µs bins, preallocated), so
+// started, and how late the loop woke for each deadline. Recording is allocation-free (a fixed histogram of 1 µs bins, preallocated), so
 // it can run every tick for any run length; the summary is computed once at the end.
 #pragma once
 
@@ -16,6 +16,13 @@ struct LatenessSummary {
   std::uint64_t p50_us = 0;
   std::uint64_t p99_us = 0;
   std::uint64_t max_us = 0;
+};
+
+// The two lateness figures of a realtime run.
+struct TickLateness {
+  LatenessSummary start;  // tick start vs its scheduled time: the wake-up plus the work of
+                          // closing the previous tick (physics steps the world then)
+  LatenessSummary wake;   // how late the loop woke after each tick's deadline
 };
 
 class LatenessStats {

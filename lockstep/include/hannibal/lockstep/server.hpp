@@ -79,8 +79,11 @@ class LockstepServer {
   std::uint32_t total_ticks() const noexcept { return total_ticks_; }
   double t_of(std::uint32_t k) const noexcept { return static_cast<double>(k) * tick_s_; }
   std::uint64_t deadline_misses() const noexcept { return deadline_misses_; }
-  // Realtime: how late each tick started against its scheduled wall time.
-  const LatenessStats& lateness() const noexcept { return lateness_; }
+  // Realtime: how late each tick started against its scheduled wall time, and how late the
+  // loop woke for each tick's deadline.
+  TickLateness lateness() const noexcept {
+    return {.start = start_lateness_.summary(), .wake = wake_lateness_.summary()};
+  }
 
   // The two halves of tick k, for a caller that hands the stage its inputs itself (the
   // in-process mode): the faults due, attendance and the stage's begin; then, with who
@@ -116,7 +119,8 @@ class LockstepServer {
   std::vector<scenario::Fault> runtime_;
   std::vector<scenario::Fault> incoming_;
   std::uint64_t deadline_misses_ = 0;
-  LatenessStats lateness_;
+  LatenessStats start_lateness_;
+  LatenessStats wake_lateness_;
   bool stopped_ = false;
 };
 

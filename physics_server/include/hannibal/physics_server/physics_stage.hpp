@@ -47,7 +47,7 @@ class PhysicsStage final : public lockstep::Stage {
   // Closes telemetry and writes physics_stats.json (with the tick lateness of a realtime run).
   void finish(bool complete, double wall_s, std::uint64_t deadline_misses,
               std::string_view hosting = {},
-              const std::optional<lockstep::LatenessSummary>& lateness = std::nullopt);
+              const std::optional<lockstep::TickLateness>& lateness = std::nullopt);
 
   bool owns(const scenario::Fault& fault) const noexcept override;
   bool apply(const scenario::Fault& fault) noexcept override;

@@ -166,10 +166,11 @@ class PhysicsProcess final : public cl::ServerProcess {
                  w.rejected_commands());
     if (realtime_) {
       const ls::TickLateness l = server_.lateness();
-      spdlog::info("tick start lateness over {} ticks: p50 {} us, p99 {} us, max {} us; wake-up "
-                   "lateness p50 {} us, p99 {} us, max {} us",
-                   l.start.ticks, l.start.p50_us, l.start.p99_us, l.start.max_us, l.wake.p50_us,
-                   l.wake.p99_us, l.wake.max_us);
+      spdlog::info(
+          "tick start lateness over {} ticks: p50 {} us, p99 {} us, max {} us; wake-up "
+          "lateness p50 {} us, p99 {} us, max {} us",
+          l.start.ticks, l.start.p50_us, l.start.p99_us, l.start.max_us, l.wake.p50_us,
+          l.wake.p99_us, l.wake.max_us);
     }
     // Hold the participant until the launcher has seen DONE and says STOP (bounded).
     if (complete) {

@@ -68,7 +68,8 @@ void ServerProcess::wait_until(lockstep::RealtimeClock::time_point deadline) noe
   static_assert(std::is_same_v<lockstep::RealtimeClock, std::chrono::system_clock>);
   std::array<dds_attach_t, 16> fired{};
   const dds_return_t rc = waitset_.wait_until(
-      fired, std::chrono::duration_cast<std::chrono::nanoseconds>(deadline.time_since_epoch()).count());
+      fired,
+      std::chrono::duration_cast<std::chrono::nanoseconds>(deadline.time_since_epoch()).count());
   if (rc < 0) spdlog::error("waitset: {}", transport::dds_error_text(rc));
 }
 

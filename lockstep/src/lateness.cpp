@@ -5,8 +5,8 @@
 namespace hannibal::lockstep {
 
 void LatenessStats::record(std::chrono::nanoseconds lateness) noexcept {
-  const auto us = static_cast<std::uint64_t>(
-      std::max<std::int64_t>(0, std::chrono::duration_cast<std::chrono::microseconds>(lateness).count()));
+  const auto us = static_cast<std::uint64_t>(std::max<std::int64_t>(
+      0, std::chrono::duration_cast<std::chrono::microseconds>(lateness).count()));
   ++bins_[std::min(us, kRangeUs)];
   ++ticks_;
   max_us_ = std::max(max_us_, us);

@@ -87,7 +87,8 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
   if (!hosting.empty()) stats["hosting"] = hosting;
   if (lateness) {
     const auto us = [](const lockstep::LatenessSummary& l) {
-      return nlohmann::json{{"ticks", l.ticks}, {"p50", l.p50_us}, {"p99", l.p99_us}, {"max", l.max_us}};
+      return nlohmann::json{
+          {"ticks", l.ticks}, {"p50", l.p50_us}, {"p99", l.p99_us}, {"max", l.max_us}};
     };
     stats["tick_lateness_us"] = us(lateness->start);
     stats["wake_lateness_us"] = us(lateness->wake);

@@ -201,8 +201,8 @@ TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {
   EXPECT_GE(wall, 0.059);  // six ticks of 10 ms, never ahead of the wall clock
   EXPECT_EQ(server.deadline_misses(), 6U);
   for (const auto& e : stage.expected) EXPECT_TRUE(e[2]);  // realtime never declares absence
-  EXPECT_GE(port.waits_until, 6);                           // paced by absolute deadlines
-  EXPECT_EQ(server.lateness().start.ticks, 6U);              // ticks 0..5
+  EXPECT_GE(port.waits_until, 6);                          // paced by absolute deadlines
+  EXPECT_EQ(server.lateness().start.ticks, 6U);            // ticks 0..5
   EXPECT_EQ(server.lateness().wake.ticks, 6U);
 }
 

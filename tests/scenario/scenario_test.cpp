@@ -114,8 +114,7 @@ TEST(Scenario, RealtimePriorityIsOffByDefaultAndRoundTrips) {
 TEST(Scenario, RealtimePriorityOutOfRangeOrNotAnInteger) {
   expect_error("name: x\nlockstep:\n  realtime_priority: 100\n", 3, "lockstep.realtime_priority",
                "expected an integer in [0, 99], got '100'");
-  expect_error("lockstep: {realtime_priority: -1}\n", 1, "lockstep.realtime_priority",
-               "got '-1'");
+  expect_error("lockstep: {realtime_priority: -1}\n", 1, "lockstep.realtime_priority", "got '-1'");
   expect_error("lockstep: {realtime_priority: high}\n", 1, "lockstep.realtime_priority",
                "expected an integer");
 }

@@ -1,6 +1,7 @@
 // Tick lateness of the realtime loop: how long after its scheduled wall time each tick
-// started, and how late the loop woke for each deadline. Recording is allocation-free (a fixed histogram of 1 µs bins, preallocated), so
-// it can run every tick for any run length; the summary is computed once at the end.
+// started, and how late the loop woke for each deadline. Recording is allocation-free (a fixed
+// histogram of 1 µs bins, preallocated), so it can run every tick for any run length; the summary
+// is computed once at the end.
 #pragma once
 
 #include <array>

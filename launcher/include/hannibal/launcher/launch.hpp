@@ -22,15 +22,16 @@ struct LaunchOptions {
   std::optional<std::uint64_t> seed;
   std::optional<scenario::Mode> mode;
   std::optional<double> duration_s;
-  std::optional<std::uint32_t> domain;   // default: a free one
-  std::optional<int> realtime_priority;  // overrides lockstep.realtime_priority
-  std::filesystem::path bin_dir;         // where the process executables are
-  bool progress = true;                  // the once-a-second progress line
-  bool plots = true;                     // draw the report plots at the end
-  double startup_timeout_s = 60.0;       // all processes ready and matched
+  std::optional<std::uint32_t> domain;  // default: a free one
+  std::filesystem::path bin_dir;        // where the process executables are
+  bool progress = true;                 // the once-a-second progress line
+  bool plots = true;                    // draw the report plots at the end
+  double startup_timeout_s = 60.0;      // all processes ready and matched
   // Run everything in this process (no DDS): the performance baseline and a fast path.
   bool in_process = false;
   Hosting hosting = Hosting::distributed;
+  // Overrides the scenario's lockstep.realtime_priority.
+  std::optional<int> realtime_priority;
 };
 
 // Runs everything; returns the contract's exit code (0 passed, 1 failed/incomplete, 2 bad input).

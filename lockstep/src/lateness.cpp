@@ -1,13 +1,37 @@
 #include "hannibal/lockstep/lateness.hpp"
 
 #include <algorithm>
+#include <bit>
 
 namespace hannibal::lockstep {
 
+namespace {
+constexpr int kExactBits = std::countr_zero(LatenessStats::kExactUs);      // 11
+constexpr int kOctaveBits = std::countr_zero(LatenessStats::kOctaveBins);  // 10
+}  // namespace
+
+std::size_t LatenessStats::bin_of(std::uint64_t us) noexcept {
+  if (us < kExactUs) return us;
+  // The octave [2^msb, 2^(msb+1)) split into kOctaveBins bins of 2^(msb - 10) µs.
+  const int msb = static_cast<int>(std::bit_width(us)) - 1;
+  const int shift = msb - kOctaveBits;
+  return kExactUs + static_cast<std::size_t>(msb - kExactBits) * kOctaveBins +
+         static_cast<std::size_t>((us >> shift) - kOctaveBins);
+}
+
+std::uint64_t LatenessStats::lower_edge(std::size_t bin) noexcept {
+  if (bin < kExactUs) return bin;
+  const std::size_t octave = (bin - kExactUs) / kOctaveBins;
+  const std::uint64_t within = (bin - kExactUs) % kOctaveBins;
+  const int shift = static_cast<int>(octave) + kExactBits - kOctaveBits;
+  return (kOctaveBins + within) << shift;
+}
+
 void LatenessStats::record(std::chrono::nanoseconds lateness) noexcept {
-  const auto us = static_cast<std::uint64_t>(std::max<std::int64_t>(
-      0, std::chrono::duration_cast<std::chrono::microseconds>(lateness).count()));
-  ++bins_[std::min(us, kRangeUs)];
+  const auto us = std::min<std::uint64_t>(
+      kMaxUs, static_cast<std::uint64_t>(std::max<std::int64_t>(
+                  0, std::chrono::duration_cast<std::chrono::microseconds>(lateness).count())));
+  ++bins_[bin_of(us)];
   ++ticks_;
   max_us_ = std::max(max_us_, us);
 }
@@ -21,14 +45,14 @@ LatenessSummary LatenessStats::summary() const noexcept {
   const std::uint64_t want99 = rank(99);
   std::uint64_t seen = 0;
   bool have50 = false;
-  for (std::uint64_t us = 0; us <= kRangeUs; ++us) {
-    seen += bins_[us];
+  for (std::size_t bin = 0; bin < kBins; ++bin) {
+    seen += bins_[bin];
     if (!have50 && seen >= want50) {
-      s.p50_us = us;
+      s.p50_us = lower_edge(bin);
       have50 = true;
     }
     if (seen >= want99) {
-      s.p99_us = us;
+      s.p99_us = lower_edge(bin);
       break;
     }
   }

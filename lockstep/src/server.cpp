@@ -138,10 +138,14 @@ bool LockstepServer::run_realtime(ServerPort& port) {
     begin_tick(k);
     port.send(k, NodeSet().set());
     const auto tick_end = scheduled(k + 1);
-    while (RealtimeClock::now() < tick_end) {
+    // Inputs are taken once more after the deadline: a loop that woke late must not count
+    // as late the commands that were waiting for it.
+    for (;;) {
+      const bool due = RealtimeClock::now() >= tick_end;
+      port.receive(k, barrier_, true);
+      if (due) break;
       port.wait_until(tick_end);
       if (poll(port)) return false;
-      port.receive(k, barrier_, true);
     }
     wake_lateness_.record(RealtimeClock::now() - tick_end);
     end_tick(k, barrier_.arrived(), barrier_.missing(), true);

@@ -1,5 +1,5 @@
-// Tick lateness statistics (lockstep/lateness.hpp): nearest-rank percentiles, the exact
-// maximum past the histogram's range, early ticks as on time.
+// Tick lateness statistics (lockstep/lateness.hpp): nearest-rank percentiles, exact in the
+// 1 µs range and within 0.1 % beyond it, the exact maximum, early ticks as on time.
 #include <chrono>
 #include <cstdint>
 
@@ -51,13 +51,27 @@ TEST(LatenessStats, EarlyIsOnTimeAndSubMicrosecondRoundsDown) {
   EXPECT_EQ(s.p99_us, 0U);
 }
 
-TEST(LatenessStats, BeyondTheRangePercentilesSaturateAndTheMaximumIsExact) {
+TEST(LatenessStats, LongLatenessIsWithinATenthOfAPercentAndTheMaximumIsExact) {
   ls::LatenessStats stats;
-  for (int i = 0; i < 10; ++i) stats.record(std::chrono::seconds(1 + i));
+  // 10 ms .. 1 s, beyond the 1 µs bins: percentiles from bins under 0.1 % wide.
+  for (int i = 1; i <= 100; ++i) stats.record(microseconds(10'007 * i));
   const ls::LatenessSummary s = stats.summary();
-  EXPECT_EQ(s.p50_us, ls::LatenessStats::kRangeUs);
-  EXPECT_EQ(s.p99_us, ls::LatenessStats::kRangeUs);
-  EXPECT_EQ(s.max_us, 10'000'000U);
+  EXPECT_LE(s.p50_us, 500'350U);
+  EXPECT_GE(s.p50_us, 500'350U - 500'350U / 1000);
+  EXPECT_LE(s.p99_us, 990'693U);
+  EXPECT_GE(s.p99_us, 990'693U - 990'693U / 1000);
+  EXPECT_EQ(s.max_us, 1'000'700U);
+}
+
+TEST(LatenessStats, ExactUpToTheLinearRangeAndClampedAtTheTop) {
+  ls::LatenessStats stats;
+  stats.record(microseconds(ls::LatenessStats::kExactUs - 1));
+  EXPECT_EQ(stats.summary().p50_us, ls::LatenessStats::kExactUs - 1);
+  ls::LatenessStats huge;
+  huge.record(std::chrono::hours(100'000));
+  EXPECT_EQ(huge.summary().max_us, ls::LatenessStats::kMaxUs);
+  EXPECT_LE(huge.summary().p99_us, ls::LatenessStats::kMaxUs);
+  EXPECT_GE(huge.summary().p99_us, ls::LatenessStats::kMaxUs - ls::LatenessStats::kMaxUs / 1000);
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // Tick lateness of the realtime loop: how long after its scheduled wall time each tick
 // started, and how late the loop woke for each deadline. Recording is allocation-free (a fixed
-// histogram of 1 µs bins, preallocated), so it can run every tick for any run length; the summary
+// log-linear histogram, preallocated), so it can run every tick for any run length; the summary
 // is computed once at the end.
 #pragma once
 
@@ -12,8 +12,8 @@ namespace hannibal::lockstep {
 
 struct LatenessSummary {
   std::uint64_t ticks = 0;  // how many ticks were recorded
-  // Nearest-rank percentiles, in whole µs. They saturate at LatenessStats::kRangeUs
-  // (a tick later than that is counted there); the maximum is exact.
+  // Nearest-rank percentiles in µs: exact below LatenessStats::kExactUs, above it the lower
+  // edge of a bin less than 0.1 % wide; the maximum is exact.
   std::uint64_t p50_us = 0;
   std::uint64_t p99_us = 0;
   std::uint64_t max_us = 0;
@@ -28,16 +28,21 @@ struct TickLateness {
 
 class LatenessStats {
  public:
-  // The histogram's exact range: longer than any tick a scenario allows late, and small
-  // enough (64 KiB) to stay in cache.
-  static constexpr std::uint64_t kRangeUs = 16384;
+  // 1 µs bins up to here; above it every power-of-two octave has kOctaveBins bins.
+  static constexpr std::uint64_t kExactUs = 2048;
+  static constexpr std::uint64_t kOctaveBins = 1024;
+  // Later than this (71 minutes) is counted as this.
+  static constexpr std::uint64_t kMaxUs = (std::uint64_t{1} << 32) - 1;
 
   // A tick that started `lateness` after its scheduled time (early counts as on time).
   void record(std::chrono::nanoseconds lateness) noexcept;
   LatenessSummary summary() const noexcept;
 
  private:
-  std::array<std::uint32_t, kRangeUs + 1> bins_{};  // the last bin: kRangeUs µs or later
+  static constexpr std::size_t kBins = kExactUs + (32 - 11) * kOctaveBins;  // 96 KiB of counts
+  static std::size_t bin_of(std::uint64_t us) noexcept;
+  static std::uint64_t lower_edge(std::size_t bin) noexcept;
+  std::array<std::uint32_t, kBins> bins_{};
   std::uint64_t ticks_ = 0;
   std::uint64_t max_us_ = 0;
 };

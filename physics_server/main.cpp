@@ -5,6 +5,7 @@
 #include <array>
 #include <chrono>
 #include <memory>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
@@ -33,6 +34,7 @@ class PhysicsProcess final : public cl::ServerProcess {
         stage_(s, std::move(run_dir)),
         server_(s, stage_),
         ticks_{sc::last_tick(s), s.controller.tick_ms / 1000.0},
+        realtime_(s.mode == sc::Mode::realtime),
         body_sensor_topic_(participant(), cl::topics::body_sensors(), tp::qos::lockstep()),
         body_sensor_writer_(participant(), body_sensor_topic_, tp::qos::lockstep()),
         body_command_topic_(participant(), cl::topics::body_command(), tp::qos::lockstep()),
@@ -165,7 +167,8 @@ class PhysicsProcess final : public cl::ServerProcess {
   }
 
   int finish(bool complete, double wall_s) {
-    stage_.finish(complete, wall_s, server_.deadline_misses());
+    stage_.finish(complete, wall_s, server_.deadline_misses(), {},
+                  realtime_ ? std::optional(server_.lateness()) : std::nullopt);
     const ph::World& w = stage_.world();
     publish_status(static_cast<std::uint32_t>(w.ticks()),
                    complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED);
@@ -174,6 +177,14 @@ class PhysicsProcess final : public cl::ServerProcess {
         "refused samples",
         complete ? "done" : "stopped", w.sim_time(), wall_s, server_.deadline_misses(),
         w.rejected_commands(), refused_);
+    if (realtime_) {
+      const ls::TickLateness l = server_.lateness();
+      spdlog::info(
+          "tick start lateness over {} ticks: p50 {} us, p99 {} us, max {} us; wake-up "
+          "lateness p50 {} us, p99 {} us, max {} us",
+          l.start.ticks, l.start.p50_us, l.start.p99_us, l.start.max_us, l.wake.p50_us,
+          l.wake.p99_us, l.wake.max_us);
+    }
     // Hold the participant until the launcher has seen DONE and says STOP (bounded).
     if (complete) {
       hold_until_stop(std::chrono::seconds(5), [&] {
@@ -189,6 +200,7 @@ class PhysicsProcess final : public cl::ServerProcess {
   ls::LockstepServer server_;
   cl::TickRange ticks_;
   std::uint64_t refused_ = 0;  // command samples that failed their check
+  bool realtime_;
   std::array<LegStreams, md::kNumLegs> legs_;
   tp::Topic<hannibal_msg_BodySensorFrame> body_sensor_topic_;
   tp::Writer<hannibal_msg_BodySensorFrame> body_sensor_writer_;

@@ -126,22 +126,34 @@ bool LockstepServer::run_lockstep(ServerPort& port) {
 }
 
 bool LockstepServer::run_realtime(ServerPort& port) {
-  const auto wall_start = Clock::now();
+  // Every deadline is an absolute offset from the run's one origin, and the waits are until
+  // it: a late wake-up delays one tick, never the schedule.
+  const auto origin = port.realtime_origin();
+  const auto scheduled = [&](std::uint32_t k) {
+    return origin + std::chrono::duration_cast<RealtimeClock::duration>(
+                        std::chrono::duration<double>(t_of(k) / realtime_factor_));
+  };
+  while (RealtimeClock::now() < origin) {
+    port.wait_until(origin);
+    if (poll(port)) return false;
+  }
   for (std::uint32_t k = 0; k <= total_ticks_; ++k) {
+    start_lateness_.record(RealtimeClock::now() - scheduled(k));
     if (poll(port)) return false;
     begin_tick(k);
     port.send(k, NodeSet().set());
     overlap_tick(k);
-    const auto tick_end =
-        wall_start + std::chrono::duration_cast<Clock::duration>(
-                         std::chrono::duration<double>(t_of(k + 1) / realtime_factor_));
-    for (auto now = Clock::now(); now < tick_end; now = Clock::now()) {
-      port.wait(std::chrono::duration_cast<std::chrono::microseconds>(tick_end - now));
-      if (poll(port)) return false;
+    const auto tick_end = scheduled(k + 1);
+    // Inputs are taken once more after the deadline: a loop that woke late must not count
+    // as late the commands that were waiting for it.
+    for (;;) {
+      const bool due = RealtimeClock::now() >= tick_end;
       port.receive(k, barrier_, true);
+      if (due) break;
+      port.wait_until(tick_end);
+      if (poll(port)) return false;
     }
-    // What arrived while this loop was late itself (an overloaded host) still counts.
-    port.receive(k, barrier_, true);
+    wake_lateness_.record(RealtimeClock::now() - tick_end);
     end_tick(k, barrier_.arrived(), barrier_.missing(), true);
     if (k % stage_.progress_every() == 0) port.progress(k);
   }

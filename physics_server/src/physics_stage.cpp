@@ -120,7 +120,8 @@ void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeS
 }
 
 void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_misses,
-                          std::string_view hosting) {
+                          std::string_view hosting,
+                          const std::optional<lockstep::TickLateness>& lateness) {
   telemetry_.reset();
   if (run_dir_.empty()) return;
   nlohmann::json stats = {{"complete", complete},
@@ -131,6 +132,14 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
                           {"deadline_misses", deadline_misses},
                           {"rejected_commands", world_.rejected_commands()}};
   if (!hosting.empty()) stats["hosting"] = hosting;
+  if (lateness) {
+    const auto us = [](const lockstep::LatenessSummary& l) {
+      return nlohmann::json{
+          {"ticks", l.ticks}, {"p50", l.p50_us}, {"p99", l.p99_us}, {"max", l.max_us}};
+    };
+    stats["tick_lateness_us"] = us(lateness->start);
+    stats["wake_lateness_us"] = us(lateness->wake);
+  }
   std::ofstream(run_dir_ / "physics_stats.json") << stats.dump(2) << "\n";
 }
 

@@ -515,7 +515,8 @@ Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file
   }
   if (auto n = root["lockstep"]) {
     r.expect_map(n, "lockstep");
-    r.only_keys(n, "lockstep", {"deadline_ms", "realtime_factor", "actuation_delay_ticks"});
+    r.only_keys(n, "lockstep",
+                {"deadline_ms", "realtime_factor", "actuation_delay_ticks", "realtime_priority"});
     if (auto m = n["deadline_ms"])
       s.lockstep.deadline_ms = r.number(m, "lockstep.deadline_ms", 1.0, 60000.0);
     if (auto m = n["realtime_factor"])
@@ -523,6 +524,10 @@ Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file
     if (auto m = n["actuation_delay_ticks"]) {
       s.lockstep.actuation_delay_ticks =
           static_cast<int>(r.integer(m, "lockstep.actuation_delay_ticks", 0, 1));
+    }
+    if (auto m = n["realtime_priority"]) {
+      s.lockstep.realtime_priority =
+          static_cast<int>(r.integer(m, "lockstep.realtime_priority", 0, kMaxRealtimePriority));
     }
   }
   // Consistency between sections: the tick must be a whole number of physics steps and a

@@ -62,6 +62,7 @@ struct ScriptedPort final : ls::ServerPort {
   std::uint32_t stop_at_tick = UINT32_MAX;
   std::uint32_t current = 0;
   int sends_this_tick = 0;
+  int waits_until = 0;
   void send(std::uint32_t k, const ls::NodeSet& to) noexcept override {
     sends_this_tick = (k == current && !sends.empty()) ? sends_this_tick + 1 : 1;
     current = k;
@@ -77,12 +78,21 @@ struct ScriptedPort final : ls::ServerPort {
     std::this_thread::sleep_for(
         std::min<std::chrono::microseconds>(t, std::chrono::milliseconds(5)));
   }
+  void wait_until(ls::RealtimeClock::time_point deadline) noexcept override {
+    ++waits_until;
+    std::this_thread::sleep_until(
+        std::min(deadline, ls::RealtimeClock::now() + std::chrono::milliseconds(5)));
+  }
   bool poll_control(std::vector<sc::Fault>& faults) override {
     for (const auto& f : inject) faults.push_back(f);
     inject.clear();
     return current >= stop_at_tick;
   }
   void progress(std::uint32_t k) noexcept override { progress_ticks.push_back(k); }
+  ls::RealtimeClock::time_point realtime_origin() const noexcept override {
+    return ls::RealtimeClock::now() + origin_ahead;
+  }
+  std::chrono::milliseconds origin_ahead{0};
 };
 
 TEST(LockstepServer, TickOrderAndLastTick) {
@@ -201,6 +211,33 @@ TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {
   EXPECT_GE(wall, 0.059);  // six ticks of 10 ms, never ahead of the wall clock
   EXPECT_EQ(server.deadline_misses(), 6U);
   for (const auto& e : stage.expected) EXPECT_TRUE(e[2]);  // realtime never declares absence
+  EXPECT_GE(port.waits_until, 6);                          // paced by absolute deadlines
+  EXPECT_EQ(server.lateness().start.ticks, 6U);            // ticks 0..5
+  EXPECT_EQ(server.lateness().wake.ticks, 6U);
+}
+
+TEST(LockstepServer, RealtimeStartsAtThePortsOrigin) {
+  const sc::Scenario s = scenario("mode: realtime\nlockstep: {realtime_factor: 1}\n");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  port.origin_ahead = std::chrono::milliseconds(40);
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(server.run(port));
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(wall, 0.099);  // 40 ms until tick 0, then six ticks of 10 ms
+  EXPECT_EQ(server.deadline_misses(), 0U);
+}
+
+TEST(LockstepServer, LockstepRecordsNoLateness) {
+  const sc::Scenario s = scenario("");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  ASSERT_TRUE(server.run(port));
+  EXPECT_EQ(server.lateness().start.ticks, 0U);
+  EXPECT_EQ(server.lateness().wake.ticks, 0U);
+  EXPECT_EQ(port.waits_until, 0);
 }
 
 TEST(Attendance, RejoiningNodeIsReported) {

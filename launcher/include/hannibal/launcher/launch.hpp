@@ -31,6 +31,8 @@ struct LaunchOptions {
   // Run everything in this process (no DDS): the performance baseline and a fast path.
   bool in_process = false;
   Hosting hosting = Hosting::distributed;
+  // Overrides the scenario's lockstep.realtime_priority.
+  std::optional<int> realtime_priority;
 };
 
 // Runs everything; returns the contract's exit code (0 passed, 1 failed/incomplete, 2 bad input).

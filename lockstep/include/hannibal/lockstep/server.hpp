@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "hannibal/lockstep/attendance.hpp"
+#include "hannibal/lockstep/lateness.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::lockstep {
@@ -38,6 +39,10 @@ class Stage {
   virtual std::uint32_t progress_every() const noexcept = 0;
 };
 
+// The clock of the realtime schedule: the one Cyclone's absolute waitset deadlines are
+// on (dds_time(), CLOCK_REALTIME), so a deadline reaches the waitset unconverted.
+using RealtimeClock = std::chrono::system_clock;
+
 // How a server reaches its seven nodes (DDS in the cluster).
 class ServerPort {
  public:
@@ -53,10 +58,15 @@ class ServerPort {
   virtual void receive(std::uint32_t k, TickBarrier& barrier, bool realtime) noexcept = 0;
   // Blocks until an input or a control sample may have arrived, or `timeout` passes.
   virtual void wait(std::chrono::microseconds timeout) noexcept = 0;
+  // The same until an absolute time (realtime pacing: no error accumulates over waits).
+  virtual void wait_until(RealtimeClock::time_point deadline) noexcept = 0;
   // Takes control samples: appends run-time faults; true once STOP or a signal came.
   virtual bool poll_control(std::vector<scenario::Fault>& runtime_faults) = 0;
   // Reports that tick k has been reached (the launcher applies process faults by it).
   virtual void progress(std::uint32_t k) noexcept = 0;
+  // Realtime: the wall time of tick 0, one for every server of the run so that physics and
+  // the bus tick together (the cluster's START carries it).
+  virtual RealtimeClock::time_point realtime_origin() const noexcept = 0;
 };
 
 struct ServerLimits {
@@ -72,6 +82,11 @@ class LockstepServer {
   std::uint32_t total_ticks() const noexcept { return total_ticks_; }
   double t_of(std::uint32_t k) const noexcept { return static_cast<double>(k) * tick_s_; }
   std::uint64_t deadline_misses() const noexcept { return deadline_misses_; }
+  // Realtime: how late each tick started against its scheduled wall time, and how late the
+  // loop woke for each tick's deadline.
+  TickLateness lateness() const noexcept {
+    return {.start = start_lateness_.summary(), .wake = wake_lateness_.summary()};
+  }
 
   // The two halves of tick k, for a caller that hands the stage its inputs itself (the
   // in-process mode): the faults due, attendance and the stage's begin; the stage's work
@@ -110,6 +125,8 @@ class LockstepServer {
   std::vector<scenario::Fault> runtime_;
   std::vector<scenario::Fault> incoming_;
   std::uint64_t deadline_misses_ = 0;
+  LatenessStats start_lateness_;
+  LatenessStats wake_lateness_;
   bool stopped_ = false;
 };
 

@@ -112,7 +112,12 @@ struct LockstepConfig {
   // step from t(k) (physics waits for it); 1 = from t(k+1), so physics steps tick k while
   // the controllers compute command k (sense, compute, then actuate, as on the robot).
   int actuation_delay_ticks = 1;
+  // Realtime mode: the processes run SCHED_FIFO at this priority with their memory locked
+  // (when the system permits it); 0 = the normal scheduler.
+  int realtime_priority = 0;
 };
+
+inline constexpr int kMaxRealtimePriority = 99;  // SCHED_FIFO's range is 1..99
 
 enum class FaultAction {
   kill,       // SIGKILL the process

@@ -260,10 +260,14 @@ class Runtime {
   void arm_timer(std::uint32_t timer, std::int64_t deadline) noexcept;
   void disarm_timer(std::uint32_t timer) noexcept;
 
-  // Timer heap (indexed binary min-heap on (deadline, timer id)); also used by
-  // context_from_text to rebuild the queue.
-  static void heap_update(Context& x, std::uint32_t timer) noexcept;
-  static void heap_remove(Context& x, std::uint32_t timer) noexcept;
+  // Timer wheel: a timer with a deadline is in the list of bucket (deadline >> kWheelShift)
+  // mod kWheelSize; a tick scans the buckets its clock advance covers and fires the timers
+  // that are due (the order of expiry within a tick has no effect). O(1) per start and
+  // stop. Also used by context_from_text to rebuild the lists.
+  static constexpr unsigned kWheelShift = 20;  // buckets of 1.05 ms
+  static constexpr std::uint32_t kWheelSize = 4096;  // one turn: 4.3 s
+  static void wheel_insert(Context& x, std::uint32_t timer) noexcept;
+  static void wheel_unlink(Context& x, std::uint32_t timer) noexcept;
 
  private:
   void deliver(const Dest& d, Value v) noexcept;
@@ -274,9 +278,7 @@ class Runtime {
   void wake(std::uint32_t rank) noexcept {
     if (rank != kNone) x_.wake_[rank >> 6] |= std::uint64_t{1} << (rank & 63U);
   }
-  static bool heap_less(const HeapEntry& a, const HeapEntry& b) noexcept;
-  static void heap_sift_up(Context& x, std::uint32_t pos) noexcept;
-  static void heap_sift_down(Context& x, std::uint32_t pos) noexcept;
+  void expire_timers(std::int64_t before) noexcept;
   void deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count,
                    Value v) noexcept;
   void trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,

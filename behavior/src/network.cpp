@@ -73,76 +73,74 @@ struct Cursor {
 };
 }  // namespace
 
-// --- timer heap -------------------------------------------------------------------------
+// --- timer wheel ------------------------------------------------------------------------
 
-bool Runtime::heap_less(const HeapEntry& a, const HeapEntry& b) noexcept {
-  return a.deadline < b.deadline || (a.deadline == b.deadline && a.timer < b.timer);
+namespace {
+inline std::uint32_t wheel_bucket(std::int64_t t) noexcept {
+  return static_cast<std::uint32_t>(static_cast<std::uint64_t>(t) >> Runtime::kWheelShift) &
+         (Runtime::kWheelSize - 1);
+}
+}  // namespace
+
+void Runtime::wheel_insert(Context& x, std::uint32_t timer) noexcept {
+  TimerSlot& ts = x.timers_[timer];
+  std::uint32_t& head = x.wheel_[wheel_bucket(ts.deadline)];
+  ts.prev = kNone;
+  ts.next = head;
+  if (head != kNone) x.timers_[head].prev = timer;
+  head = timer;
 }
 
-void Runtime::heap_sift_up(Context& x, std::uint32_t pos) noexcept {
-  const HeapEntry e = x.heap_[pos];
-  while (pos > 0) {
-    const std::uint32_t parent = (pos - 1) / 2;
-    if (!heap_less(e, x.heap_[parent])) break;
-    x.heap_[pos] = x.heap_[parent];
-    x.timers_[x.heap_[pos].timer].heap_pos = pos;
-    pos = parent;
-  }
-  x.heap_[pos] = e;
-  x.timers_[e.timer].heap_pos = pos;
-}
-
-void Runtime::heap_sift_down(Context& x, std::uint32_t pos) noexcept {
-  const HeapEntry e = x.heap_[pos];
-  const std::uint32_t n = x.heap_size_;
-  for (;;) {
-    std::uint32_t child = 2 * pos + 1;
-    if (child >= n) break;
-    if (child + 1 < n && heap_less(x.heap_[child + 1], x.heap_[child])) ++child;
-    if (!heap_less(x.heap_[child], e)) break;
-    x.heap_[pos] = x.heap_[child];
-    x.timers_[x.heap_[pos].timer].heap_pos = pos;
-    pos = child;
-  }
-  x.heap_[pos] = e;
-  x.timers_[e.timer].heap_pos = pos;
-}
-
-void Runtime::heap_update(Context& x, std::uint32_t timer) noexcept {
-  const HeapEntry e{x.timers_[timer].deadline, timer};
-  std::uint32_t pos = x.timers_[timer].heap_pos;
-  if (pos == kNone) {
-    pos = x.heap_size_++;
-    x.heap_[pos] = e;
-    heap_sift_up(x, pos);
-    return;
-  }
-  x.heap_[pos] = e;
-  heap_sift_up(x, pos);
-  heap_sift_down(x, x.timers_[timer].heap_pos);
-}
-
-void Runtime::heap_remove(Context& x, std::uint32_t timer) noexcept {
-  const std::uint32_t pos = x.timers_[timer].heap_pos;
-  if (pos == kNone) return;
-  x.timers_[timer].heap_pos = kNone;
-  const std::uint32_t last = --x.heap_size_;
-  if (pos == last) return;
-  const std::uint32_t moved = x.heap_[last].timer;
-  x.heap_[pos] = x.heap_[last];
-  x.timers_[moved].heap_pos = pos;
-  heap_sift_up(x, pos);
-  heap_sift_down(x, x.timers_[moved].heap_pos);
+void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
+  TimerSlot& ts = x.timers_[timer];
+  if (ts.prev != kNone)
+    x.timers_[ts.prev].next = ts.next;
+  else
+    x.wheel_[wheel_bucket(ts.deadline)] = ts.next;
+  if (ts.next != kNone) x.timers_[ts.next].prev = ts.prev;
+  ts.next = ts.prev = kNone;
 }
 
 void Runtime::arm_timer(std::uint32_t timer, std::int64_t deadline) noexcept {
-  x_.timers_[timer].deadline = deadline;
-  heap_update(x_, timer);
+  TimerSlot& ts = x_.timers_[timer];
+  const bool queued = ts.deadline != kNever;
+  if (queued && wheel_bucket(ts.deadline) == wheel_bucket(deadline) && deadline != kNever) {
+    ts.deadline = deadline;  // same bucket: the list stays as it is
+    return;
+  }
+  if (queued) wheel_unlink(x_, timer);
+  ts.deadline = deadline;
+  if (deadline != kNever) wheel_insert(x_, timer);
 }
 
 void Runtime::disarm_timer(std::uint32_t timer) noexcept {
-  x_.timers_[timer].deadline = kNever;
-  heap_remove(x_, timer);
+  TimerSlot& ts = x_.timers_[timer];
+  if (ts.deadline == kNever) return;
+  wheel_unlink(x_, timer);
+  ts.deadline = kNever;
+}
+
+void Runtime::expire_timers(std::int64_t before) noexcept {
+  // every bucket from the previous tick's time to this tick's (one turn at most); a bucket
+  // also holds timers of later turns and, at its ends, later deadlines: those stay
+  if (x_.wheel_.empty()) return;
+  const auto first = static_cast<std::uint64_t>(before) >> kWheelShift;
+  const auto last = static_cast<std::uint64_t>(now_) >> kWheelShift;
+  const std::uint64_t count = std::min<std::uint64_t>(last - first + 1, kWheelSize);
+  for (std::uint64_t k = 0; k < count; ++k) {
+    std::uint32_t t = x_.wheel_[(first + k) & (kWheelSize - 1)];
+    while (t != kNone) {
+      TimerSlot& ts = x_.timers_[t];
+      const std::uint32_t next = ts.next;
+      if (ts.deadline <= now_) {
+        wheel_unlink(x_, t);
+        ts.deadline = kNever;
+        ts.fired = tick_;
+        wake(c_.timer_rank[t]);
+      }
+      t = next;
+    }
+  }
 }
 
 // --- trace ----------------------------------------------------------------------------
@@ -374,6 +372,7 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
 
 StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   const std::int64_t step = std::max<std::int64_t>(0, dt.count());
+  const std::int64_t before = x_.now_;
   x_.now_ += step;
   ++x_.tick_;
   now_ = x_.now_;
@@ -417,14 +416,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   }
 
   // 4. timers
-  while (x_.heap_size_ > 0 && x_.heap_[0].deadline <= now_) {
-    const std::uint32_t t = x_.heap_[0].timer;
-    TimerSlot& ts = x_.timers_[t];
-    heap_remove(x_, t);
-    ts.deadline = kNever;
-    ts.fired = tick_;
-    wake(c_.timer_rank[t]);
-  }
+  expire_timers(before);
 
   // 5. who runs: woken above, plus every-tick AFSMs and dynamic gates (all on tick 1)
   std::uint64_t* wake_words = x_.wake_.data();
@@ -487,8 +479,7 @@ Context Network::make_context(const ContextOptions& opts) const {
   x.afsm_.assign(c.afsms.size(), detail::AfsmSlot{});
   x.vars_ = c.var_init;
   x.timers_.assign(c.n_timers, detail::TimerSlot{});
-  x.heap_.assign(c.n_timers, detail::HeapEntry{});
-  x.heap_size_ = 0;
+  x.wheel_.assign(c.n_timers == 0 ? 0 : detail::Runtime::kWheelSize, detail::kNone);
   x.sup_until_.assign(c.n_sups, detail::kLongAgo);
   x.inh_until_.assign(c.n_inhs, detail::kLongAgo);
   const std::size_t ng = c.gates.size();

@@ -572,7 +572,7 @@ Context Network::context_from_text(std::string_view text) const {
   if (!header)
     throw ContextParseError("context text: missing header 'hannibal-behavior-context 1'");
   for (std::uint32_t t = 0; t < c.n_timers; ++t)
-    if (x.timers_[t].deadline != detail::kNever) detail::Runtime::heap_update(x, t);
+    if (x.timers_[t].deadline != detail::kNever) detail::Runtime::wheel_insert(x, t);
   return x;
 }
 

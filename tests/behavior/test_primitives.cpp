@@ -235,6 +235,56 @@ TEST(Timer, StopAndRestart) {
   EXPECT_EQ(fired, (std::vector<std::uint32_t>{17}));
 }
 
+// Periods around the timer queue's bucket width and turn, clock steps from 0 to several
+// seconds: every timer fires on the first tick at or after its deadline, computed here
+// from the tick times alone.
+TEST(Timer, ExpiryIsExactForAnyPeriodAndClockStep) {
+  const std::vector<std::int64_t> periods_us = {0,      1,       999,     1000,    1048,    1049,
+                                                10000,  50000,   333333,  4194303, 4194304, 4300000,
+                                                9000000, 20000000};
+  auto t = std::make_shared<hb::AfsmType>("rearm");
+  const auto out = t->output("out");
+  const auto period = t->param("period_us");
+  const auto tm = t->timer("t");
+  auto start = [=](hb::Api& a) {
+    a.start_timer(tm, std::chrono::microseconds(a.param(period)));
+  };
+  t->whenever(hb::When::start(), start);
+  t->whenever(hb::When::timer(tm), [=](hb::Api& a) {
+    a.output(out, 1);
+    start(a);
+  });
+  hb::NetworkBuilder b;
+  for (std::size_t i = 0; i < periods_us.size(); ++i) {
+    const std::string n = "t" + std::to_string(i);
+    b.afsm(n, t, {.params = {{"period_us", static_cast<std::int32_t>(periods_us[i])}}});
+    b.actuator(n + "_fired").connect(n + ".out", n + "_fired");
+  }
+  const auto net = b.build();
+  auto ctx = net.make_context();
+  const std::vector<std::int64_t> steps_us = {10000, 0, 1000, 3300, 1048, 2500000, 0, 7, 5000000};
+  std::vector<std::int64_t> deadline(periods_us.size(), 0);
+  std::int64_t now = 0;
+  int fired_total = 0;
+  for (std::uint32_t tick = 1; tick <= 400; ++tick) {
+    now += steps_us[(tick * 7U) % steps_us.size()] * 1000;
+    net.step(ctx, hb::Duration(now - ctx.time().count()));
+    for (std::size_t i = 0; i < periods_us.size(); ++i) {
+      bool expect = false;
+      if (tick == 1) {
+        deadline[i] = now + periods_us[i] * 1000;
+      } else if (now >= deadline[i]) {
+        expect = true;
+        deadline[i] = now + periods_us[i] * 1000;
+      }
+      const bool got = ctx.received(net.reg("t" + std::to_string(i) + "_fired"));
+      ASSERT_EQ(got, expect) << "timer of " << periods_us[i] << " us at tick " << tick;
+      fired_total += got ? 1 : 0;
+    }
+  }
+  EXPECT_GT(fired_total, 400);  // the long periods fired too, not only the short ones
+}
+
 TEST(Monostable, HighForPeriodAfterLastTrigger) {
   hb::NetworkBuilder b;
   b.sensor("trig").afsm("m", hb::make_monostable("mono", hb::seconds(0.1))).actuator("out");

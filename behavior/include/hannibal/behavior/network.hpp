@@ -76,7 +76,7 @@ struct ContextOptions {
 /// suppressor/inhibitor windows, behaviour activation, delayed messages, the transmit list
 /// and counters. Plain value: copy it to fork a run, compare it with ==, print it with
 /// Network::to_text(). Created by Network::make_context(); step() never allocates.
-/// Equality ignores the trace buffer and the internal layout of the timer queue.
+/// Equality ignores the trace buffer and the internal layout of the timer wheel.
 class Context {
  public:
   Context() = default;
@@ -129,8 +129,7 @@ class Context {
   detail::BigVector<std::int32_t> vars_;
   // timers
   detail::BigVector<detail::TimerSlot> timers_;
-  detail::BigVector<detail::HeapEntry> heap_;
-  std::uint32_t heap_size_ = 0;
+  detail::BigVector<std::uint32_t> wheel_;  ///< timer wheel: first timer of each bucket
   // suppressors / inhibitors: end of the current window (exclusive)
   detail::BigVector<std::int64_t> sup_until_;
   detail::BigVector<std::int64_t> inh_until_;

@@ -97,16 +97,14 @@ struct AfsmSlot {
   friend bool operator==(const AfsmSlot&, const AfsmSlot&) = default;
 };
 struct TimerSlot {
-  std::int64_t deadline = std::numeric_limits<std::int64_t>::max();
-  std::uint32_t fired = 0;                                             ///< tick it last expired
-  std::uint32_t heap_pos = std::numeric_limits<std::uint32_t>::max();  ///< queue bookkeeping
+  std::int64_t deadline = std::numeric_limits<std::int64_t>::max();  ///< queued iff not max
+  std::uint32_t fired = 0;  ///< tick it last expired
+  // timer wheel bookkeeping: neighbours in the deadline's bucket list
+  std::uint32_t next = std::numeric_limits<std::uint32_t>::max();
+  std::uint32_t prev = std::numeric_limits<std::uint32_t>::max();
   friend bool operator==(const TimerSlot& a, const TimerSlot& b) {
     return a.deadline == b.deadline && a.fired == b.fired;
   }
-};
-struct HeapEntry {
-  std::int64_t deadline = 0;
-  std::uint32_t timer = 0;
 };
 }  // namespace detail
 

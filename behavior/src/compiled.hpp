@@ -85,15 +85,21 @@ struct GateRt {
   std::uint32_t rank = kNone;
 };
 
+/// One entry of the schedule, by rank: what a run of the node reads first, in one record
+/// (for an AFSM a copy of its AfsmRt fields, so a run touches no second table).
 struct NodeRt {
-  std::uint32_t kind = 0;  ///< 0 AFSM, 1 gate
-  std::uint32_t index = 0;
-  std::uint32_t reg_base = 0;  ///< copies of the AFSM's bases, for prefetching
+  std::uint8_t kind = 0;       ///< 0 AFSM, 1 gate
+  std::uint8_t gate_mode = 0;  ///< as AfsmRt::gate_mode
+  std::uint32_t index = 0;     ///< AFSM or gate index
+  std::uint32_t type = 0;
+  std::uint32_t reg_base = 0;
   std::uint32_t out_base = 0;
-  std::uint32_t dest_begin = 0;
   std::uint32_t var_base = 0;
   std::uint32_t timer_base = 0;
-  // state its outputs are likely to touch (kNone: none)
+  std::uint32_t param_base = 0;
+  std::uint32_t gate = kNone;
+  std::uint32_t dest_begin = 0;
+  // state its outputs are likely to touch (kNone: none), for prefetching
   std::uint32_t inh = kNone;   ///< an inhibitor on one of its outputs
   std::uint32_t sup = kNone;   ///< a suppressor its wires reach or pass
   std::uint32_t slot = kNone;  ///< a delay slot of its wires
@@ -272,7 +278,7 @@ class Runtime {
  private:
   void deliver(const Dest& d, Value v) noexcept;
   void emit(std::uint32_t out, Value v) noexcept;
-  void run_afsm(std::uint32_t a) noexcept;
+  void run_afsm(const NodeRt& n) noexcept;
   void eval_gate(std::uint32_t g) noexcept;
   void run_prefetching(std::uint64_t* wake_words) noexcept;
   void wake(std::uint32_t rank) noexcept {
@@ -282,7 +288,12 @@ class Runtime {
   void deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count,
                    Value v) noexcept;
   void trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
-             Value v) noexcept;
+             Value v) noexcept {
+    if (tracing_) [[unlikely]]
+      record(k, wire, tkind, target, v);
+  }
+  void record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
+              Value v) noexcept;
 
   const Compiled& c_;
   Context& x_;

@@ -125,11 +125,12 @@ void Compiler::emit_nodes() {
   for (std::uint32_t r = 0; r < schedule_.size(); ++r) {
     const std::uint32_t v = schedule_[r];
     if (v < na) {
-      c.nodes[r] = detail::NodeRt{0, afsm_internal_[local_afsms_[v]]};
+      c.nodes[r].index = afsm_internal_[local_afsms_[v]];
     } else {
       std::uint32_t g = 0;
       while (node_of_gate_[g] != v) ++g;
-      c.nodes[r] = detail::NodeRt{1, g};
+      c.nodes[r].kind = 1;
+      c.nodes[r].index = g;
     }
   }
   c.n_words = u32((schedule_.size() + 63) / 64);
@@ -194,10 +195,15 @@ void Compiler::emit_afsms() {
   }
   for (auto& n : c.nodes)
     if (n.kind == 0) {
-      n.reg_base = c.afsms[n.index].reg_base;
-      n.out_base = c.afsms[n.index].out_base;
-      n.var_base = c.afsms[n.index].var_base;
-      n.timer_base = c.afsms[n.index].timer_base;
+      const detail::AfsmRt& ar = c.afsms[n.index];
+      n.gate_mode = ar.gate_mode;
+      n.type = ar.type;
+      n.reg_base = ar.reg_base;
+      n.out_base = ar.out_base;
+      n.var_base = ar.var_base;
+      n.timer_base = ar.timer_base;
+      n.param_base = ar.param_base;
+      n.gate = ar.gate;
     }
   for (const auto& g : c.gates)
     if (g.dynamic) {

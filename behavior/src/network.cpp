@@ -145,9 +145,8 @@ void Runtime::expire_timers(std::int64_t before) noexcept {
 
 // --- trace ----------------------------------------------------------------------------
 
-void Runtime::trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
-                    std::uint32_t target, Value v) noexcept {
-  if (!tracing_) return;
+void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
+                     std::uint32_t target, Value v) noexcept {
   x_.trace_[x_.trace_head_] = TraceEvent{tick_, wire, target, v, k, tkind};
   x_.trace_head_ = (x_.trace_head_ + 1) % x_.trace_.size();
   ++x_.trace_total_;
@@ -155,7 +154,7 @@ void Runtime::trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
 
 // --- delivery -------------------------------------------------------------------------
 
-void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count,
+[[gnu::always_inline]] inline void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count,
                           Value v) noexcept {
   for (std::uint32_t i = chain_begin; i < chain_begin + chain_count; ++i) {
     const std::uint32_t s = c_.chain[i];
@@ -232,8 +231,8 @@ void Runtime::emit(std::uint32_t out, Value v) noexcept {
 
 // --- nodes ----------------------------------------------------------------------------
 
-void Runtime::run_afsm(std::uint32_t a) noexcept {
-  const AfsmRt& af = c_.afsms[a];
+void Runtime::run_afsm(const NodeRt& af) noexcept {
+  const std::uint32_t a = af.index;
   if (af.gate_mode != 0 && (af.gate_mode == 2 || x_.gate_active_[af.gate] == 0)) return;
   const TypeRt& ty = c_.types[af.type];
   Api api;
@@ -330,8 +329,7 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
     const NodeRt& n = nodes[r];
     if (n.kind != 0) return;
     // the rest of a chain usually sits at the next ranks: take a few lines of each array
-    prefetch_lines(&nodes[r], 2);
-    prefetch_lines(&c_.afsms[n.index], 3);
+    prefetch_lines(&nodes[r], 5);
     prefetch_lines(&x_.afsm_[n.index], 1);
     prefetch_lines(&x_.regs_[n.reg_base], 2);
     if (n.var_base < x_.vars_.size()) prefetch_lines(&x_.vars_[n.var_base], 1);
@@ -363,7 +361,7 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
       }
       const NodeRt& n = nodes[rank];
       if (n.kind == 0)
-        run_afsm(n.index);
+        run_afsm(n);
       else
         eval_gate(n.index);
     }
@@ -432,7 +430,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
         wake_words[w] = bits & (bits - 1);
         const NodeRt& n = c_.nodes[(w << 6) | b];
         if (n.kind == 0)
-          run_afsm(n.index);
+          run_afsm(n);
         else
           eval_gate(n.index);
       }

@@ -21,19 +21,19 @@ inline constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max()
 inline constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
 inline constexpr std::int64_t kLongAgo = std::numeric_limits<std::int64_t>::min() / 4;
 
-enum class DestKind : std::uint8_t { reg = 0, sup = 1, inh = 2, gate = 3 };
+enum class DestKind : std::uint8_t { reg = 0, sup = 1, inh = 2, gate = 3, delay = 4 };
 
-/// One local destination of a wire.
+/// One local destination of a wire (16 bytes: a unit's wires share few cache lines). The
+/// wire itself (for the trace) is known to the caller; a register's suppressor chain starts
+/// at reg_chain_begin[reg].
 struct Dest {
   DestKind kind = DestKind::reg;
-  std::uint32_t target = kNone;   ///< reg / sup / inh / gate index
+  std::uint16_t chain_count = 0;  ///< suppressors to check above the register
+  std::uint32_t target = kNone;   ///< reg / sup / inh / gate index; delay: the delay slot
   std::uint32_t reg = kNone;      ///< register written (reg and sup kinds)
-  std::uint32_t chain_begin = 0;  ///< suppressors to check: chain[begin, begin+count)
-  std::uint32_t chain_count = 0;
-  std::uint32_t wake = kNone;        ///< rank of the node to wake
-  std::uint32_t delay_slot = kNone;  ///< kNone = immediate
-  std::uint32_t wire = kNone;        ///< wire id (for the trace)
+  std::uint32_t wake = kNone;     ///< rank of the node to wake
 };
+static_assert(sizeof(Dest) == 16);
 
 struct TxInfo {
   BusPortId port = 0;
@@ -146,6 +146,7 @@ struct Compiled {
   BigVector<std::uint32_t> inh_list;  ///< inhibitor indices, per output range
   BigVector<std::int64_t> sup_period, inh_period;
   BigVector<Dest> delay_dests;                              ///< by delay slot
+  BigVector<std::uint32_t> delay_wire;                      ///< by delay slot
   BigVector<std::uint32_t> port_dest_begin, port_dest_end;  ///< by bus port
   BigVector<Dest> port_dests;
   BigVector<std::uint32_t> sensor_out;  ///< sensor index -> local source index or kNone
@@ -184,7 +185,8 @@ struct Compiled {
       case DestKind::reg: return names().reg[e.index];
       case DestKind::sup: return sups[e.index].name;
       case DestKind::inh: return inhs[e.index].name;
-      case DestKind::gate: break;
+      case DestKind::gate:
+      case DestKind::delay: break;  // edges name what they reach, never a delay slot
     }
     return gate_names[e.index];
   }
@@ -276,7 +278,7 @@ class Runtime {
   static void wheel_unlink(Context& x, std::uint32_t timer) noexcept;
 
  private:
-  void deliver(const Dest& d, Value v) noexcept;
+  void deliver(const Dest& d, Value v, std::uint32_t wire) noexcept;
   void emit(std::uint32_t out, Value v) noexcept;
   void run_afsm(const NodeRt& n) noexcept;
   void eval_gate(std::uint32_t g) noexcept;
@@ -285,8 +287,7 @@ class Runtime {
     if (rank != kNone) x_.wake_[rank >> 6] |= std::uint64_t{1} << (rank & 63U);
   }
   void expire_timers(std::int64_t before) noexcept;
-  void deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count,
-                   Value v) noexcept;
+  void deliver_reg(const Dest& d, std::uint32_t chain_count, Value v, std::uint32_t wire) noexcept;
   void trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
              Value v) noexcept {
     if (tracing_) [[unlikely]]

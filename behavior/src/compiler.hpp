@@ -130,7 +130,7 @@ class Compiler {
   void emit_outputs();
   void emit_wires();
   void emit_node_summaries();
-  [[nodiscard]] detail::Dest make_dest(const TmpDest& t, std::uint32_t wi) const;
+  [[nodiscard]] detail::Dest make_dest(const TmpDest& t) const;
 
   [[nodiscard]] const std::string& reg_host(std::uint32_t r) const {
     return r < act_base_ ? d_.afsms[afsm_order_[reg_owner_[r]]].opts.host

@@ -305,24 +305,28 @@ void Compiler::emit_outputs() {
   }
 }
 
-detail::Dest Compiler::make_dest(const TmpDest& t, std::uint32_t wi) const {
+namespace {
+std::uint16_t chain_count(std::uint32_t n) {
+  if (n > 0xFFFF) throw WiringError("more than 65535 suppressors stacked on one line");
+  return static_cast<std::uint16_t>(n);
+}
+}  // namespace
+
+detail::Dest Compiler::make_dest(const TmpDest& t) const {
   const detail::Compiled& c = *c_;
   detail::Dest d;
-  d.wire = wi;
   switch (t.kind) {
     case End::K::reg: {
       d.kind = detail::DestKind::reg;
       d.reg = d.target = reg_local_[t.idx];
-      d.chain_begin = c.reg_chain_begin[d.reg];
-      d.chain_count = c.reg_chain_count[d.reg];
+      d.chain_count = chain_count(c.reg_chain_count[d.reg]);
       break;
     }
     case End::K::sup: {
       d.kind = detail::DestKind::sup;
       d.target = sup_local_[t.idx];
       d.reg = reg_local_[sup_reg_[t.idx]];
-      d.chain_begin = c.reg_chain_begin[d.reg];
-      d.chain_count = sup_level_[t.idx];
+      d.chain_count = chain_count(sup_level_[t.idx]);
       break;
     }
     case End::K::inh:
@@ -410,14 +414,16 @@ void Compiler::emit_wires() {
           remote.insert(dh);
           continue;
         }
-        detail::Dest d = make_dest(t, wi);
+        detail::Dest d = make_dest(t);
         const bool delayed = t.user_delayed || dest_cut_[dest_flat_base_[wi] + j] != 0 ||
                              (o_.cross_host == CrossHostWires::next_tick && dh != sh);
         if (delayed) {
-          d.delay_slot = u32(c.delay_dests.size());
-          detail::Dest copy = d;
-          copy.delay_slot = kNone;
-          c.delay_dests.push_back(copy);
+          detail::Dest slot;
+          slot.kind = detail::DestKind::delay;
+          slot.target = u32(c.delay_dests.size());
+          c.delay_dests.push_back(d);
+          c.delay_wire.push_back(wi);
+          d = slot;
         }
         c.dests.push_back(d);
       }
@@ -439,7 +445,7 @@ void Compiler::emit_wires() {
       const std::uint32_t p = wire_port_[wi];
       c.port_dest_begin[p] = u32(c.port_dests.size());
       for (const TmpDest& t : w.dests)
-        if (local_id(dest_hid(t))) c.port_dests.push_back(make_dest(t, wi));
+        if (local_id(dest_hid(t))) c.port_dests.push_back(make_dest(t));
       c.port_dest_end[p] = u32(c.port_dests.size());
     }
   }
@@ -465,9 +471,10 @@ void Compiler::emit_node_summaries() {
       if (n.inh == kNone && oi.inh_begin < oi.inh_end) n.inh = c.inh_list[oi.inh_begin];
       for (std::uint32_t k = oi.dest_begin; k < oi.dest_end; ++k) {
         const detail::Dest& d = c.dests[k];
-        if (n.slot == kNone && d.delay_slot != kNone) n.slot = d.delay_slot;
+        if (n.slot == kNone && d.kind == detail::DestKind::delay) n.slot = d.target;
         if (n.sup == kNone && d.kind == detail::DestKind::sup) n.sup = d.target;
-        if (n.sup == kNone && d.chain_count > 0) n.sup = c.chain[d.chain_begin];
+        if (n.sup == kNone && d.kind != detail::DestKind::delay && d.chain_count > 0)
+          n.sup = c.chain[c.reg_chain_begin[d.reg]];
       }
     }
   }

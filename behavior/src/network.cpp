@@ -154,14 +154,16 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
 
 // --- delivery -------------------------------------------------------------------------
 
-[[gnu::always_inline]] inline void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count,
-                          Value v) noexcept {
-  for (std::uint32_t i = chain_begin; i < chain_begin + chain_count; ++i) {
-    const std::uint32_t s = c_.chain[i];
-    if (now_ < x_.sup_until_[s]) {
-      ++rep_.counters.suppressed;
-      trace(TraceEvent::Kind::suppressed, d.wire, 0, d.reg, v);
-      return;
+[[gnu::always_inline]] inline void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_count,
+                                                        Value v, std::uint32_t wire) noexcept {
+  if (chain_count != 0) {
+    const std::uint32_t* chain = c_.chain.data() + c_.reg_chain_begin[d.reg];
+    for (std::uint32_t i = 0; i < chain_count; ++i) {
+      if (now_ < x_.sup_until_[chain[i]]) {
+        ++rep_.counters.suppressed;
+        trace(TraceEvent::Kind::suppressed, wire, 0, d.reg, v);
+        return;
+      }
     }
   }
   detail::RegSlot& slot = x_.regs_[d.reg];
@@ -169,27 +171,37 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
   slot.tick = tick_;
   ++rep_.counters.messages;
   wake(d.wake);
-  trace(TraceEvent::Kind::delivered, d.wire, 0, d.reg, v);
+  trace(TraceEvent::Kind::delivered, wire, 0, d.reg, v);
 }
 
-void Runtime::deliver(const Dest& d, Value v) noexcept {
+void Runtime::deliver(const Dest& d, Value v, std::uint32_t wire) noexcept {
   switch (d.kind) {
-    case DestKind::reg: deliver_reg(d, d.chain_begin, d.chain_count, v); break;
+    case DestKind::reg: deliver_reg(d, d.chain_count, v, wire); break;
     case DestKind::sup:
       x_.sup_until_[d.target] = now_ + c_.sup_period[d.target];
-      trace(TraceEvent::Kind::delivered, d.wire, 1, d.target, v);
-      deliver_reg(d, d.chain_begin, d.chain_count, v);
+      trace(TraceEvent::Kind::delivered, wire, 1, d.target, v);
+      deliver_reg(d, d.chain_count, v, wire);
       break;
     case DestKind::inh:
       x_.inh_until_[d.target] = now_ + c_.inh_period[d.target];
-      trace(TraceEvent::Kind::delivered, d.wire, 2, d.target, v);
+      trace(TraceEvent::Kind::delivered, wire, 2, d.target, v);
       wake(d.wake);  // kNone: inhibitors need no run, the edge only orders the schedule
       break;
     case DestKind::gate: {
       const std::int64_t sum = std::int64_t{x_.gate_accum_[d.target]} + v;
       x_.gate_accum_[d.target] = static_cast<std::int32_t>(std::clamp<std::int64_t>(
           sum, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
-      trace(TraceEvent::Kind::delivered, d.wire, 3, d.target, v);
+      trace(TraceEvent::Kind::delivered, wire, 3, d.target, v);
+      break;
+    }
+    case DestKind::delay: {
+      // written now, delivered at the start of the next tick (the last write wins)
+      const std::uint32_t slot = d.target;
+      if (x_.pend_flag_[slot] == 0) {
+        x_.pend_flag_[slot] = 1;
+        x_.pend_list_[x_.pend_count_++] = slot;
+      }
+      x_.pend_val_[slot] = v;
       break;
     }
   }
@@ -205,18 +217,7 @@ void Runtime::emit(std::uint32_t out, Value v) noexcept {
       return;
     }
   }
-  for (std::uint32_t i = o.dest_begin; i < o.dest_end; ++i) {
-    const Dest& d = c_.dests[i];
-    if (d.delay_slot != kNone) {
-      if (x_.pend_flag_[d.delay_slot] == 0) {
-        x_.pend_flag_[d.delay_slot] = 1;
-        x_.pend_list_[x_.pend_count_++] = d.delay_slot;
-      }
-      x_.pend_val_[d.delay_slot] = v;
-    } else {
-      deliver(d, v);
-    }
-  }
+  for (std::uint32_t i = o.dest_begin; i < o.dest_end; ++i) deliver(c_.dests[i], v, o.wire);
   for (std::uint32_t i = o.tx_begin; i < o.tx_end; ++i) {
     const TxInfo& t = c_.txs[i];
     if (x_.tx_count_ >= x_.tx_.size()) {
@@ -386,7 +387,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
     x_.pend_flag_[slot] = 0;
     const Value v = x_.pend_val_[slot];
     x_.pend_val_[slot] = 0;
-    deliver(c_.delay_dests[slot], v);
+    deliver(c_.delay_dests[slot], v, c_.delay_wire[slot]);
   }
 
   // 2. bus messages
@@ -401,7 +402,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
     ++rep_.counters.received_bus;
     trace(TraceEvent::Kind::received, c_.port_wire[m.port], 4, m.src, m.value);
     for (std::uint32_t i = c_.port_dest_begin[m.port]; i < c_.port_dest_end[m.port]; ++i)
-      deliver(c_.port_dests[i], m.value);
+      deliver(c_.port_dests[i], m.value, c_.port_wire[m.port]);
   }
 
   // 3. sensors

@@ -6,6 +6,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -283,6 +284,9 @@ class Runtime {
   void run_afsm(const NodeRt& n) noexcept;
   void eval_gate(std::uint32_t g) noexcept;
   void run_prefetching(std::uint64_t* wake_words) noexcept;
+  void prefetch_dest(const Dest& d) noexcept;
+  void prefetch_pending(std::uint32_t i, std::uint32_t n) noexcept;
+  void prefetch_sensor(std::span<const SensorInput> in, std::size_t i) noexcept;
   void wake(std::uint32_t rank) noexcept {
     if (rank != kNone) x_.wake_[rank >> 6] |= std::uint64_t{1} << (rank & 63U);
   }

@@ -39,6 +39,7 @@ namespace detail {
 namespace {
 constexpr int kPrefetchFar = 12;
 constexpr int kPrefetchNear = 6;
+constexpr std::size_t kPrefetchStep = 4;  // inputs between two links of a sensor's chain
 
 inline void prefetch_lines(const void* p, int lines) noexcept {
   const char* c = static_cast<const char*>(p);
@@ -310,6 +311,57 @@ void Runtime::eval_gate(std::uint32_t g) noexcept {
 
 // --- the tick -------------------------------------------------------------------------
 
+// Large networks: the injections at the start of a tick reach units spread over the whole
+// network, each through a chain of dependent loads (sensor -> source -> destination ->
+// register); touching the links of later inputs ahead, one step further for each, lets
+// their cache misses overlap.
+void Runtime::prefetch_dest(const Dest& d) noexcept {
+  if (d.reg != kNone) __builtin_prefetch(&x_.regs_[d.reg], 1);
+  if (d.wake != kNone) __builtin_prefetch(&x_.wake_[d.wake >> 6], 1);
+  switch (d.kind) {
+    case DestKind::sup: __builtin_prefetch(&x_.sup_until_[d.target], 1); break;
+    case DestKind::inh: __builtin_prefetch(&x_.inh_until_[d.target], 1); break;
+    case DestKind::delay: __builtin_prefetch(&x_.pend_val_[d.target], 1); break;
+    case DestKind::reg:
+    case DestKind::gate: break;
+  }
+}
+
+void Runtime::prefetch_pending(std::uint32_t i, std::uint32_t n) noexcept {
+  if (i + kPrefetchFar < n) {
+    const std::uint32_t slot = x_.pend_list_[i + kPrefetchFar];
+    __builtin_prefetch(&c_.delay_dests[slot]);
+    __builtin_prefetch(&x_.pend_val_[slot], 1);
+    __builtin_prefetch(&x_.pend_flag_[slot], 1);
+  }
+  if (i + kPrefetchNear < n) prefetch_dest(c_.delay_dests[x_.pend_list_[i + kPrefetchNear]]);
+}
+
+void Runtime::prefetch_sensor(std::span<const SensorInput> in, std::size_t i) noexcept {
+  auto source = [&](std::size_t k) {
+    const std::uint32_t s = in[k].sensor.index;
+    return s < c_.sensor_out.size() ? c_.sensor_out[s] : kNone;
+  };
+  const std::size_t n = in.size();
+  if (i + 3 * kPrefetchStep < n && in[i + 3 * kPrefetchStep].sensor.index < c_.sensor_out.size())
+    __builtin_prefetch(&c_.sensor_out[in[i + 3 * kPrefetchStep].sensor.index]);
+  if (i + 2 * kPrefetchStep < n) {
+    const std::uint32_t o = source(i + 2 * kPrefetchStep);
+    if (o != kNone) __builtin_prefetch(&c_.outs[o]);
+  }
+  if (i + kPrefetchStep < n) {
+    const std::uint32_t o = source(i + kPrefetchStep);
+    if (o != kNone && c_.outs[o].dest_begin < c_.outs[o].dest_end)
+      __builtin_prefetch(&c_.dests[c_.outs[o].dest_begin]);
+  }
+  if (i + 1 < n) {
+    const std::uint32_t o = source(i + 1);
+    if (o != kNone)
+      for (std::uint32_t k = c_.outs[o].dest_begin; k < c_.outs[o].dest_end; ++k)
+        prefetch_dest(c_.dests[k]);
+  }
+}
+
 void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
   // Large networks: the same pass with two look-ahead
   // cursors over the wake bits prefetch the nodes that will run next (far ahead: the node
@@ -383,6 +435,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   const std::uint32_t npend = x_.pend_count_;
   x_.pend_count_ = 0;
   for (std::uint32_t i = 0; i < npend; ++i) {
+    if (c_.prefetch) prefetch_pending(i, npend);
     const std::uint32_t slot = x_.pend_list_[i];
     x_.pend_flag_[slot] = 0;
     const Value v = x_.pend_val_[slot];
@@ -406,7 +459,9 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   }
 
   // 3. sensors
-  for (const SensorInput& s : in.sensors) {
+  for (std::size_t i = 0; i < in.sensors.size(); ++i) {
+    if (c_.prefetch) prefetch_sensor(in.sensors, i);
+    const SensorInput& s = in.sensors[i];
     if (s.sensor.index >= c_.sensor_out.size() || c_.sensor_out[s.sensor.index] == kNone) {
       ++rep_.counters.ignored_sensors;
       continue;

@@ -42,10 +42,17 @@ struct TxInfo {
   HostId dst = 0;
 };
 
+/// What a message on a source reaches: 16 bytes read on every emission; the rarer
+/// inhibitors and bus transmissions are in OutSide, read only when `side` is set.
 struct OutInfo {
   std::uint32_t wire = kNone;  ///< kNone: the output is not connected
-  std::uint32_t inh_begin = 0, inh_end = 0;
   std::uint32_t dest_begin = 0, dest_end = 0;
+  std::uint32_t side = 0;  ///< 1: has inhibitors or bus transmissions (out_side)
+};
+static_assert(sizeof(OutInfo) == 16);
+
+struct OutSide {
+  std::uint32_t inh_begin = 0, inh_end = 0;
   std::uint32_t tx_begin = 0, tx_end = 0;
 };
 
@@ -139,7 +146,8 @@ struct Compiled {
   BigVector<NodeRt> nodes;  ///< by rank
   BigVector<GateRt> gates;  ///< local behaviours, by name
   BigVector<std::uint32_t> gate_members;
-  BigVector<OutInfo> outs;  ///< local AFSM outputs, then local sensors
+  BigVector<OutInfo> outs;      ///< local AFSM outputs, then local sensors
+  BigVector<OutSide> out_side;  ///< by source, as outs
   BigVector<Dest> dests;
   BigVector<TxInfo> txs;
   BigVector<std::uint32_t> chain;  ///< suppressor indices, closest to the register first

@@ -298,10 +298,11 @@ void Compiler::emit_inhibitors() {
 void Compiler::emit_outputs() {
   detail::Compiled& c = *c_;
   c.outs.assign(n_local_outs_, detail::OutInfo{});
+  c.out_side.assign(n_local_outs_, detail::OutSide{});
   for (std::uint32_t s = 0; s < n_local_outs_; ++s) {
-    c.outs[s].inh_begin = u32(c.inh_list.size());
+    c.out_side[s].inh_begin = u32(c.inh_list.size());
     c.inh_list.insert(c.inh_list.end(), inh_of_src_[s].begin(), inh_of_src_[s].end());
-    c.outs[s].inh_end = u32(c.inh_list.size());
+    c.out_side[s].inh_end = u32(c.inh_list.size());
   }
 }
 
@@ -428,7 +429,8 @@ void Compiler::emit_wires() {
         c.dests.push_back(d);
       }
       o.dest_end = u32(c.dests.size());
-      o.tx_begin = u32(c.txs.size());
+      detail::OutSide& side = c.out_side[ls];
+      side.tx_begin = u32(c.txs.size());
       const HostId src_h = sh;
       if (!remote.empty()) {
         const auto port = static_cast<BusPortId>(wire_port_[wi]);
@@ -438,9 +440,10 @@ void Compiler::emit_wires() {
           for (HostId h : remote) c.txs.push_back(detail::TxInfo{port, src_h, h});
         }
       }
-      o.tx_end = u32(c.txs.size());
+      side.tx_end = u32(c.txs.size());
+      o.side = side.inh_begin != side.inh_end || side.tx_begin != side.tx_end ? 1 : 0;
       // a sensor may be injected more than once a tick: leave room for a few
-      tx_cap += (o.tx_end - o.tx_begin) * (w.src >= sensor_base_ ? 4U : 1U);
+      tx_cap += (side.tx_end - side.tx_begin) * (w.src >= sensor_base_ ? 4U : 1U);
     } else if (wire_port_[wi] != kNone && any_local_dest) {
       const std::uint32_t p = wire_port_[wi];
       c.port_dest_begin[p] = u32(c.port_dests.size());
@@ -468,7 +471,8 @@ void Compiler::emit_node_summaries() {
     const std::uint32_t n_out = c.types[c.afsms[n.index].type].n_out;
     for (std::uint32_t o = n.out_base; o < n.out_base + n_out; ++o) {
       const detail::OutInfo& oi = c.outs[o];
-      if (n.inh == kNone && oi.inh_begin < oi.inh_end) n.inh = c.inh_list[oi.inh_begin];
+      const detail::OutSide& side = c.out_side[o];
+      if (n.inh == kNone && side.inh_begin < side.inh_end) n.inh = c.inh_list[side.inh_begin];
       for (std::uint32_t k = oi.dest_begin; k < oi.dest_end; ++k) {
         const detail::Dest& d = c.dests[k];
         if (n.slot == kNone && d.kind == detail::DestKind::delay) n.slot = d.target;

@@ -211,15 +211,19 @@ void Runtime::deliver(const Dest& d, Value v, std::uint32_t wire) noexcept {
 void Runtime::emit(std::uint32_t out, Value v) noexcept {
   const OutInfo& o = c_.outs[out];
   if (o.wire == kNone) return;
-  for (std::uint32_t i = o.inh_begin; i < o.inh_end; ++i) {
-    if (now_ < x_.inh_until_[c_.inh_list[i]]) {
-      ++rep_.counters.inhibited;
-      trace(TraceEvent::Kind::inhibited, o.wire, 2, c_.inh_list[i], v);
-      return;
+  const OutSide* side = o.side != 0 ? &c_.out_side[out] : nullptr;
+  if (side != nullptr) {
+    for (std::uint32_t i = side->inh_begin; i < side->inh_end; ++i) {
+      if (now_ < x_.inh_until_[c_.inh_list[i]]) {
+        ++rep_.counters.inhibited;
+        trace(TraceEvent::Kind::inhibited, o.wire, 2, c_.inh_list[i], v);
+        return;
+      }
     }
   }
   for (std::uint32_t i = o.dest_begin; i < o.dest_end; ++i) deliver(c_.dests[i], v, o.wire);
-  for (std::uint32_t i = o.tx_begin; i < o.tx_end; ++i) {
+  if (side == nullptr) return;
+  for (std::uint32_t i = side->tx_begin; i < side->tx_end; ++i) {
     const TxInfo& t = c_.txs[i];
     if (x_.tx_count_ >= x_.tx_.size()) {
       ++rep_.counters.tx_overflow;
@@ -387,8 +391,9 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
     prefetch_lines(&x_.regs_[n.reg_base], 2);
     if (n.var_base < x_.vars_.size()) prefetch_lines(&x_.vars_[n.var_base], 1);
     if (n.timer_base < x_.timers_.size()) prefetch_lines(&x_.timers_[n.timer_base], 1);
-    if (n.out_base < c_.outs.size()) prefetch_lines(&c_.outs[n.out_base], 3);
-    if (n.dest_begin < c_.dests.size()) prefetch_lines(&c_.dests[n.dest_begin], 4);
+    if (n.out_base < c_.outs.size()) prefetch_lines(&c_.outs[n.out_base], 2);
+    if (n.inh != kNone) prefetch_lines(&c_.out_side[n.out_base], 2);
+    if (n.dest_begin < c_.dests.size()) prefetch_lines(&c_.dests[n.dest_begin], 2);
     if (n.inh != kNone) prefetch_lines(&x_.inh_until_[n.inh], 1);
     if (n.sup != kNone) prefetch_lines(&x_.sup_until_[n.sup], 1);
     if (n.slot != kNone) {

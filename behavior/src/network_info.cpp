@@ -307,7 +307,7 @@ std::string Network::to_dot() const {
   // inhibitor chains on outputs: source -> I1 -> I2 ...
   std::vector<std::string> out_tail(c.outs.size());
   for (std::uint32_t s = 0; s < c.outs.size(); ++s) {
-    const auto& o = c.outs[s];
+    const auto& o = c.out_side[s];
     std::string tail = src_node(s);
     for (std::uint32_t i = o.inh_begin; i < o.inh_end; ++i) {
       const std::string inode = dot_id("I", c.inhs[c.inh_list[i]].name);
@@ -327,7 +327,7 @@ std::string Network::to_dot() const {
     bool src_has_inh = false;
     if (s != kNone) {
       from = out_tail[s];
-      src_has_inh = c.outs[s].inh_begin != c.outs[s].inh_end;
+      src_has_inh = c.out_side[s].inh_begin != c.out_side[s].inh_end;
     } else {
       from = dot_id("remote", c.wire_names[w]);
       os << "  " << from << " [shape=box, style=dotted, label=\"" << dot_label(c.wire_names[w])

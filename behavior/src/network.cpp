@@ -14,7 +14,8 @@ void Api::start_timer(TimerId t) {
     fault_ = true;
     return;
   }
-  start_timer(t, timer_default_[t.index]);
+  const std::int64_t p = std::max<std::int64_t>(0, timer_default_[t.index].count());
+  rt_->arm_timer(timer_base_ + t.index, now_ + p);
 }
 
 void Api::start_timer(TimerId t, Duration period) {
@@ -102,7 +103,8 @@ void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
   ts.next = ts.prev = kNone;
 }
 
-void Runtime::arm_timer(std::uint32_t timer, std::int64_t deadline) noexcept {
+[[gnu::always_inline]] inline void Runtime::arm_timer(std::uint32_t timer,
+                                                     std::int64_t deadline) noexcept {
   TimerSlot& ts = x_.timers_[timer];
   const bool queued = ts.deadline != kNever;
   if (queued && wheel_bucket(ts.deadline) == wheel_bucket(deadline) && deadline != kNever) {
@@ -175,7 +177,7 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
   trace(TraceEvent::Kind::delivered, wire, 0, d.reg, v);
 }
 
-void Runtime::deliver(const Dest& d, Value v, std::uint32_t wire) noexcept {
+[[gnu::always_inline]] inline void Runtime::deliver(const Dest& d, Value v, std::uint32_t wire) noexcept {
   switch (d.kind) {
     case DestKind::reg: deliver_reg(d, d.chain_count, v, wire); break;
     case DestKind::sup:
@@ -208,7 +210,7 @@ void Runtime::deliver(const Dest& d, Value v, std::uint32_t wire) noexcept {
   }
 }
 
-void Runtime::emit(std::uint32_t out, Value v) noexcept {
+[[gnu::always_inline]] inline void Runtime::emit(std::uint32_t out, Value v) noexcept {
   const OutInfo& o = c_.outs[out];
   if (o.wire == kNone) return;
   const OutSide* side = o.side != 0 ? &c_.out_side[out] : nullptr;

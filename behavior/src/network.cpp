@@ -139,7 +139,7 @@ void Runtime::expire_timers(std::int64_t before) noexcept {
         wheel_unlink(x_, t);
         ts.deadline = kNever;
         ts.fired = tick_;
-        wake(c_.timer_rank[t]);
+        wake(ts.wake_rank);
       }
       t = next;
     }
@@ -540,6 +540,7 @@ Context Network::make_context(const ContextOptions& opts) const {
   x.afsm_.assign(c.afsms.size(), detail::AfsmSlot{});
   x.vars_ = c.var_init;
   x.timers_.assign(c.n_timers, detail::TimerSlot{});
+  for (std::uint32_t t = 0; t < c.n_timers; ++t) x.timers_[t].wake_rank = c.timer_rank[t];
   x.wheel_.assign(c.n_timers == 0 ? 0 : detail::Runtime::kWheelSize, detail::kNone);
   x.sup_until_.assign(c.n_sups, detail::kLongAgo);
   x.inh_until_.assign(c.n_inhs, detail::kLongAgo);

@@ -102,6 +102,7 @@ struct TimerSlot {
   // timer wheel bookkeeping: neighbours in the deadline's bucket list
   std::uint32_t next = std::numeric_limits<std::uint32_t>::max();
   std::uint32_t prev = std::numeric_limits<std::uint32_t>::max();
+  std::uint32_t wake_rank = 0;  ///< the owner's schedule rank (a copy, saves a lookup on expiry)
   friend bool operator==(const TimerSlot& a, const TimerSlot& b) {
     return a.deadline == b.deadline && a.fired == b.fired;
   }

@@ -25,12 +25,13 @@ inline constexpr std::int64_t kLongAgo = std::numeric_limits<std::int64_t>::min(
 enum class DestKind : std::uint8_t { reg = 0, sup = 1, inh = 2, gate = 3, delay = 4 };
 
 /// One local destination of a wire (16 bytes: a unit's wires share few cache lines). The
-/// wire itself (for the trace) is known to the caller; a register's suppressor chain starts
-/// at reg_chain_begin[reg].
+/// wire itself (for the trace) is known to the caller.
 struct Dest {
   DestKind kind = DestKind::reg;
   std::uint16_t chain_count = 0;  ///< suppressors to check above the register
-  std::uint32_t target = kNone;   ///< reg / sup / inh / gate index; delay: the delay slot
+  /// reg: where its suppressor chain starts in `chain`; sup / inh / gate: its index (a
+  /// suppressor's chain starts at reg_chain_begin[reg]); delay: the delay slot
+  std::uint32_t target = kNone;
   std::uint32_t reg = kNone;      ///< register written (reg and sup kinds)
   std::uint32_t wake = kNone;     ///< rank of the node to wake
 };
@@ -299,7 +300,8 @@ class Runtime {
     if (rank != kNone) x_.wake_[rank >> 6] |= std::uint64_t{1} << (rank & 63U);
   }
   void expire_timers(std::int64_t before) noexcept;
-  void deliver_reg(const Dest& d, std::uint32_t chain_count, Value v, std::uint32_t wire) noexcept;
+  void deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count, Value v,
+                   std::uint32_t wire) noexcept;
   void trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
              Value v) noexcept {
     if (tracing_) [[unlikely]]

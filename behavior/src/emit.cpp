@@ -319,7 +319,8 @@ detail::Dest Compiler::make_dest(const TmpDest& t) const {
   switch (t.kind) {
     case End::K::reg: {
       d.kind = detail::DestKind::reg;
-      d.reg = d.target = reg_local_[t.idx];
+      d.reg = reg_local_[t.idx];
+      d.target = c.reg_chain_begin[d.reg];
       d.chain_count = chain_count(c.reg_chain_count[d.reg]);
       break;
     }

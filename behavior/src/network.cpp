@@ -157,10 +157,11 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
 
 // --- delivery -------------------------------------------------------------------------
 
-[[gnu::always_inline]] inline void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_count,
-                                                        Value v, std::uint32_t wire) noexcept {
+[[gnu::always_inline]] inline void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin,
+                                                        std::uint32_t chain_count, Value v,
+                                                        std::uint32_t wire) noexcept {
   if (chain_count != 0) {
-    const std::uint32_t* chain = c_.chain.data() + c_.reg_chain_begin[d.reg];
+    const std::uint32_t* chain = c_.chain.data() + chain_begin;
     for (std::uint32_t i = 0; i < chain_count; ++i) {
       if (now_ < x_.sup_until_[chain[i]]) {
         ++rep_.counters.suppressed;
@@ -179,11 +180,11 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
 
 [[gnu::always_inline]] inline void Runtime::deliver(const Dest& d, Value v, std::uint32_t wire) noexcept {
   switch (d.kind) {
-    case DestKind::reg: deliver_reg(d, d.chain_count, v, wire); break;
+    case DestKind::reg: deliver_reg(d, d.target, d.chain_count, v, wire); break;
     case DestKind::sup:
       x_.sup_until_[d.target] = now_ + c_.sup_period[d.target];
       trace(TraceEvent::Kind::delivered, wire, 1, d.target, v);
-      deliver_reg(d, d.chain_count, v, wire);
+      deliver_reg(d, d.chain_count != 0 ? c_.reg_chain_begin[d.reg] : 0, d.chain_count, v, wire);
       break;
     case DestKind::inh:
       x_.inh_until_[d.target] = now_ + c_.inh_period[d.target];
@@ -396,8 +397,14 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
     if (n.out_base < c_.outs.size()) prefetch_lines(&c_.outs[n.out_base], 2);
     if (n.inh != kNone) prefetch_lines(&c_.out_side[n.out_base], 2);
     if (n.dest_begin < c_.dests.size()) prefetch_lines(&c_.dests[n.dest_begin], 2);
-    if (n.inh != kNone) prefetch_lines(&x_.inh_until_[n.inh], 1);
-    if (n.sup != kNone) prefetch_lines(&x_.sup_until_[n.sup], 1);
+    if (n.inh != kNone) {
+      prefetch_lines(&x_.inh_until_[n.inh], 1);
+      prefetch_lines(&c_.inh_period[n.inh], 1);
+    }
+    if (n.sup != kNone) {
+      prefetch_lines(&x_.sup_until_[n.sup], 1);
+      prefetch_lines(&c_.sup_period[n.sup], 1);
+    }
     if (n.slot != kNone) {
       prefetch_lines(&x_.pend_flag_[n.slot], 1);
       prefetch_lines(&x_.pend_val_[n.slot], 1);

@@ -32,8 +32,8 @@ struct Dest {
   /// reg: where its suppressor chain starts in `chain`; sup / inh / gate: its index (a
   /// suppressor's chain starts at reg_chain_begin[reg]); delay: the delay slot
   std::uint32_t target = kNone;
-  std::uint32_t reg = kNone;      ///< register written (reg and sup kinds)
-  std::uint32_t wake = kNone;     ///< rank of the node to wake
+  std::uint32_t reg = kNone;   ///< register written (reg and sup kinds)
+  std::uint32_t wake = kNone;  ///< rank of the node to wake
 };
 static_assert(sizeof(Dest) == 16);
 
@@ -282,7 +282,7 @@ class Runtime {
   // mod kWheelSize; a tick scans the buckets its clock advance covers and fires the timers
   // that are due (the order of expiry within a tick has no effect). O(1) per start and
   // stop. Also used by context_from_text to rebuild the lists.
-  static constexpr unsigned kWheelShift = 20;  // buckets of 1.05 ms
+  static constexpr unsigned kWheelShift = 20;        // buckets of 1.05 ms
   static constexpr std::uint32_t kWheelSize = 4096;  // one turn: 4.3 s
   static void wheel_insert(Context& x, std::uint32_t timer) noexcept;
   static void wheel_unlink(Context& x, std::uint32_t timer) noexcept;
@@ -290,7 +290,7 @@ class Runtime {
  private:
   void deliver(const Dest& d, Value v, std::uint32_t wire) noexcept;
   void emit(std::uint32_t out, Value v) noexcept;
-  void run_afsm(const NodeRt& n) noexcept;
+  void run_afsm(const NodeRt& af) noexcept;
   void eval_gate(std::uint32_t g) noexcept;
   void run_prefetching(std::uint64_t* wake_words) noexcept;
   void prefetch_dest(const Dest& d) noexcept;

@@ -104,7 +104,7 @@ void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
 }
 
 [[gnu::always_inline]] inline void Runtime::arm_timer(std::uint32_t timer,
-                                                     std::int64_t deadline) noexcept {
+                                                      std::int64_t deadline) noexcept {
   TimerSlot& ts = x_.timers_[timer];
   const bool queued = ts.deadline != kNever;
   if (queued && wheel_bucket(ts.deadline) == wheel_bucket(deadline) && deadline != kNever) {
@@ -178,7 +178,8 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
   trace(TraceEvent::Kind::delivered, wire, 0, d.reg, v);
 }
 
-[[gnu::always_inline]] inline void Runtime::deliver(const Dest& d, Value v, std::uint32_t wire) noexcept {
+[[gnu::always_inline]] inline void Runtime::deliver(const Dest& d, Value v,
+                                                    std::uint32_t wire) noexcept {
   switch (d.kind) {
     case DestKind::reg: deliver_reg(d, d.target, d.chain_count, v, wire); break;
     case DestKind::sup:

@@ -239,16 +239,14 @@ TEST(Timer, StopAndRestart) {
 // seconds: every timer fires on the first tick at or after its deadline, computed here
 // from the tick times alone.
 TEST(Timer, ExpiryIsExactForAnyPeriodAndClockStep) {
-  const std::vector<std::int64_t> periods_us = {0,      1,       999,     1000,    1048,    1049,
-                                                10000,  50000,   333333,  4194303, 4194304, 4300000,
-                                                9000000, 20000000};
+  const std::vector<std::int64_t> periods_us = {0,       1,       999,     1000,    1048,
+                                                1049,    10000,   50000,   333333,  4194303,
+                                                4194304, 4300000, 9000000, 20000000};
   auto t = std::make_shared<hb::AfsmType>("rearm");
   const auto out = t->output("out");
   const auto period = t->param("period_us");
   const auto tm = t->timer("t");
-  auto start = [=](hb::Api& a) {
-    a.start_timer(tm, std::chrono::microseconds(a.param(period)));
-  };
+  auto start = [=](hb::Api& a) { a.start_timer(tm, std::chrono::microseconds(a.param(period))); };
   t->whenever(hb::When::start(), start);
   t->whenever(hb::When::timer(tm), [=](hb::Api& a) {
     a.output(out, 1);

@@ -98,7 +98,7 @@ struct AfsmSlot {
 };
 struct TimerSlot {
   std::int64_t deadline = std::numeric_limits<std::int64_t>::max();  ///< queued iff not max
-  std::uint32_t fired = 0;  ///< tick it last expired
+  std::uint32_t fired = 0;                                           ///< tick it last expired
   // timer wheel bookkeeping: neighbours in the deadline's bucket list
   std::uint32_t next = std::numeric_limits<std::uint32_t>::max();
   std::uint32_t prev = std::numeric_limits<std::uint32_t>::max();

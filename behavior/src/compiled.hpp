@@ -6,6 +6,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -21,19 +22,20 @@ inline constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max()
 inline constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
 inline constexpr std::int64_t kLongAgo = std::numeric_limits<std::int64_t>::min() / 4;
 
-enum class DestKind : std::uint8_t { reg = 0, sup = 1, inh = 2, gate = 3 };
+enum class DestKind : std::uint8_t { reg = 0, sup = 1, inh = 2, gate = 3, delay = 4 };
 
-/// One local destination of a wire.
+/// One local destination of a wire (16 bytes: a unit's wires share few cache lines). The
+/// wire itself (for the trace) is known to the caller.
 struct Dest {
   DestKind kind = DestKind::reg;
-  std::uint32_t target = kNone;   ///< reg / sup / inh / gate index
-  std::uint32_t reg = kNone;      ///< register written (reg and sup kinds)
-  std::uint32_t chain_begin = 0;  ///< suppressors to check: chain[begin, begin+count)
-  std::uint32_t chain_count = 0;
-  std::uint32_t wake = kNone;        ///< rank of the node to wake
-  std::uint32_t delay_slot = kNone;  ///< kNone = immediate
-  std::uint32_t wire = kNone;        ///< wire id (for the trace)
+  std::uint16_t chain_count = 0;  ///< suppressors to check above the register
+  /// reg: where its suppressor chain starts in `chain`; sup / inh / gate: its index (a
+  /// suppressor's chain starts at reg_chain_begin[reg]); delay: the delay slot
+  std::uint32_t target = kNone;
+  std::uint32_t reg = kNone;   ///< register written (reg and sup kinds)
+  std::uint32_t wake = kNone;  ///< rank of the node to wake
 };
+static_assert(sizeof(Dest) == 16);
 
 struct TxInfo {
   BusPortId port = 0;
@@ -41,10 +43,17 @@ struct TxInfo {
   HostId dst = 0;
 };
 
+/// What a message on a source reaches: 16 bytes read on every emission; the rarer
+/// inhibitors and bus transmissions are in OutSide, read only when `side` is set.
 struct OutInfo {
   std::uint32_t wire = kNone;  ///< kNone: the output is not connected
-  std::uint32_t inh_begin = 0, inh_end = 0;
   std::uint32_t dest_begin = 0, dest_end = 0;
+  std::uint32_t side = 0;  ///< 1: has inhibitors or bus transmissions (out_side)
+};
+static_assert(sizeof(OutInfo) == 16);
+
+struct OutSide {
+  std::uint32_t inh_begin = 0, inh_end = 0;
   std::uint32_t tx_begin = 0, tx_end = 0;
 };
 
@@ -85,15 +94,21 @@ struct GateRt {
   std::uint32_t rank = kNone;
 };
 
+/// One entry of the schedule, by rank: what a run of the node reads first, in one record
+/// (for an AFSM a copy of its AfsmRt fields, so a run touches no second table).
 struct NodeRt {
-  std::uint32_t kind = 0;  ///< 0 AFSM, 1 gate
-  std::uint32_t index = 0;
-  std::uint32_t reg_base = 0;  ///< copies of the AFSM's bases, for prefetching
+  std::uint8_t kind = 0;       ///< 0 AFSM, 1 gate
+  std::uint8_t gate_mode = 0;  ///< as AfsmRt::gate_mode
+  std::uint32_t index = 0;     ///< AFSM or gate index
+  std::uint32_t type = 0;
+  std::uint32_t reg_base = 0;
   std::uint32_t out_base = 0;
-  std::uint32_t dest_begin = 0;
   std::uint32_t var_base = 0;
   std::uint32_t timer_base = 0;
-  // state its outputs are likely to touch (kNone: none)
+  std::uint32_t param_base = 0;
+  std::uint32_t gate = kNone;
+  std::uint32_t dest_begin = 0;
+  // state its outputs are likely to touch (kNone: none), for prefetching
   std::uint32_t inh = kNone;   ///< an inhibitor on one of its outputs
   std::uint32_t sup = kNone;   ///< a suppressor its wires reach or pass
   std::uint32_t slot = kNone;  ///< a delay slot of its wires
@@ -132,7 +147,8 @@ struct Compiled {
   BigVector<NodeRt> nodes;  ///< by rank
   BigVector<GateRt> gates;  ///< local behaviours, by name
   BigVector<std::uint32_t> gate_members;
-  BigVector<OutInfo> outs;  ///< local AFSM outputs, then local sensors
+  BigVector<OutInfo> outs;      ///< local AFSM outputs, then local sensors
+  BigVector<OutSide> out_side;  ///< by source, as outs
   BigVector<Dest> dests;
   BigVector<TxInfo> txs;
   BigVector<std::uint32_t> chain;  ///< suppressor indices, closest to the register first
@@ -140,6 +156,7 @@ struct Compiled {
   BigVector<std::uint32_t> inh_list;  ///< inhibitor indices, per output range
   BigVector<std::int64_t> sup_period, inh_period;
   BigVector<Dest> delay_dests;                              ///< by delay slot
+  BigVector<std::uint32_t> delay_wire;                      ///< by delay slot
   BigVector<std::uint32_t> port_dest_begin, port_dest_end;  ///< by bus port
   BigVector<Dest> port_dests;
   BigVector<std::uint32_t> sensor_out;  ///< sensor index -> local source index or kNone
@@ -178,7 +195,8 @@ struct Compiled {
       case DestKind::reg: return names().reg[e.index];
       case DestKind::sup: return sups[e.index].name;
       case DestKind::inh: return inhs[e.index].name;
-      case DestKind::gate: break;
+      case DestKind::gate:
+      case DestKind::delay: break;  // edges name what they reach, never a delay slot
     }
     return gate_names[e.index];
   }
@@ -260,27 +278,37 @@ class Runtime {
   void arm_timer(std::uint32_t timer, std::int64_t deadline) noexcept;
   void disarm_timer(std::uint32_t timer) noexcept;
 
-  // Timer heap (indexed binary min-heap on (deadline, timer id)); also used by
-  // context_from_text to rebuild the queue.
-  static void heap_update(Context& x, std::uint32_t timer) noexcept;
-  static void heap_remove(Context& x, std::uint32_t timer) noexcept;
+  // Timer wheel: a timer with a deadline is in the list of bucket (deadline >> kWheelShift)
+  // mod kWheelSize; a tick scans the buckets its clock advance covers and fires the timers
+  // that are due (the order of expiry within a tick has no effect). O(1) per start and
+  // stop. Also used by context_from_text to rebuild the lists.
+  static constexpr unsigned kWheelShift = 20;        // buckets of 1.05 ms
+  static constexpr std::uint32_t kWheelSize = 4096;  // one turn: 4.3 s
+  static void wheel_insert(Context& x, std::uint32_t timer) noexcept;
+  static void wheel_unlink(Context& x, std::uint32_t timer) noexcept;
 
  private:
-  void deliver(const Dest& d, Value v) noexcept;
+  void deliver(const Dest& d, Value v, std::uint32_t wire) noexcept;
   void emit(std::uint32_t out, Value v) noexcept;
-  void run_afsm(std::uint32_t a) noexcept;
+  void run_afsm(const NodeRt& af) noexcept;
   void eval_gate(std::uint32_t g) noexcept;
   void run_prefetching(std::uint64_t* wake_words) noexcept;
+  void prefetch_dest(const Dest& d) noexcept;
+  void prefetch_pending(std::uint32_t i, std::uint32_t n) noexcept;
+  void prefetch_sensor(std::span<const SensorInput> in, std::size_t i) noexcept;
   void wake(std::uint32_t rank) noexcept {
     if (rank != kNone) x_.wake_[rank >> 6] |= std::uint64_t{1} << (rank & 63U);
   }
-  static bool heap_less(const HeapEntry& a, const HeapEntry& b) noexcept;
-  static void heap_sift_up(Context& x, std::uint32_t pos) noexcept;
-  static void heap_sift_down(Context& x, std::uint32_t pos) noexcept;
-  void deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count,
-                   Value v) noexcept;
+  void expire_timers(std::int64_t before) noexcept;
+  void deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count, Value v,
+                   std::uint32_t wire) noexcept;
   void trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
-             Value v) noexcept;
+             Value v) noexcept {
+    if (tracing_) [[unlikely]]
+      record(k, wire, tkind, target, v);
+  }
+  void record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
+              Value v) noexcept;
 
   const Compiled& c_;
   Context& x_;

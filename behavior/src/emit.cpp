@@ -125,11 +125,12 @@ void Compiler::emit_nodes() {
   for (std::uint32_t r = 0; r < schedule_.size(); ++r) {
     const std::uint32_t v = schedule_[r];
     if (v < na) {
-      c.nodes[r] = detail::NodeRt{0, afsm_internal_[local_afsms_[v]]};
+      c.nodes[r].index = afsm_internal_[local_afsms_[v]];
     } else {
       std::uint32_t g = 0;
       while (node_of_gate_[g] != v) ++g;
-      c.nodes[r] = detail::NodeRt{1, g};
+      c.nodes[r].kind = 1;
+      c.nodes[r].index = g;
     }
   }
   c.n_words = u32((schedule_.size() + 63) / 64);
@@ -194,10 +195,15 @@ void Compiler::emit_afsms() {
   }
   for (auto& n : c.nodes)
     if (n.kind == 0) {
-      n.reg_base = c.afsms[n.index].reg_base;
-      n.out_base = c.afsms[n.index].out_base;
-      n.var_base = c.afsms[n.index].var_base;
-      n.timer_base = c.afsms[n.index].timer_base;
+      const detail::AfsmRt& ar = c.afsms[n.index];
+      n.gate_mode = ar.gate_mode;
+      n.type = ar.type;
+      n.reg_base = ar.reg_base;
+      n.out_base = ar.out_base;
+      n.var_base = ar.var_base;
+      n.timer_base = ar.timer_base;
+      n.param_base = ar.param_base;
+      n.gate = ar.gate;
     }
   for (const auto& g : c.gates)
     if (g.dynamic) {
@@ -292,31 +298,37 @@ void Compiler::emit_inhibitors() {
 void Compiler::emit_outputs() {
   detail::Compiled& c = *c_;
   c.outs.assign(n_local_outs_, detail::OutInfo{});
+  c.out_side.assign(n_local_outs_, detail::OutSide{});
   for (std::uint32_t s = 0; s < n_local_outs_; ++s) {
-    c.outs[s].inh_begin = u32(c.inh_list.size());
+    c.out_side[s].inh_begin = u32(c.inh_list.size());
     c.inh_list.insert(c.inh_list.end(), inh_of_src_[s].begin(), inh_of_src_[s].end());
-    c.outs[s].inh_end = u32(c.inh_list.size());
+    c.out_side[s].inh_end = u32(c.inh_list.size());
   }
 }
 
-detail::Dest Compiler::make_dest(const TmpDest& t, std::uint32_t wi) const {
+namespace {
+std::uint16_t chain_count(std::uint32_t n) {
+  if (n > 0xFFFF) throw WiringError("more than 65535 suppressors stacked on one line");
+  return static_cast<std::uint16_t>(n);
+}
+}  // namespace
+
+detail::Dest Compiler::make_dest(const TmpDest& t) const {
   const detail::Compiled& c = *c_;
   detail::Dest d;
-  d.wire = wi;
   switch (t.kind) {
     case End::K::reg: {
       d.kind = detail::DestKind::reg;
-      d.reg = d.target = reg_local_[t.idx];
-      d.chain_begin = c.reg_chain_begin[d.reg];
-      d.chain_count = c.reg_chain_count[d.reg];
+      d.reg = reg_local_[t.idx];
+      d.target = c.reg_chain_begin[d.reg];
+      d.chain_count = chain_count(c.reg_chain_count[d.reg]);
       break;
     }
     case End::K::sup: {
       d.kind = detail::DestKind::sup;
       d.target = sup_local_[t.idx];
       d.reg = reg_local_[sup_reg_[t.idx]];
-      d.chain_begin = c.reg_chain_begin[d.reg];
-      d.chain_count = sup_level_[t.idx];
+      d.chain_count = chain_count(sup_level_[t.idx]);
       break;
     }
     case End::K::inh:
@@ -404,19 +416,22 @@ void Compiler::emit_wires() {
           remote.insert(dh);
           continue;
         }
-        detail::Dest d = make_dest(t, wi);
+        detail::Dest d = make_dest(t);
         const bool delayed = t.user_delayed || dest_cut_[dest_flat_base_[wi] + j] != 0 ||
                              (o_.cross_host == CrossHostWires::next_tick && dh != sh);
         if (delayed) {
-          d.delay_slot = u32(c.delay_dests.size());
-          detail::Dest copy = d;
-          copy.delay_slot = kNone;
-          c.delay_dests.push_back(copy);
+          detail::Dest slot;
+          slot.kind = detail::DestKind::delay;
+          slot.target = u32(c.delay_dests.size());
+          c.delay_dests.push_back(d);
+          c.delay_wire.push_back(wi);
+          d = slot;
         }
         c.dests.push_back(d);
       }
       o.dest_end = u32(c.dests.size());
-      o.tx_begin = u32(c.txs.size());
+      detail::OutSide& side = c.out_side[ls];
+      side.tx_begin = u32(c.txs.size());
       const HostId src_h = sh;
       if (!remote.empty()) {
         const auto port = static_cast<BusPortId>(wire_port_[wi]);
@@ -426,14 +441,15 @@ void Compiler::emit_wires() {
           for (HostId h : remote) c.txs.push_back(detail::TxInfo{port, src_h, h});
         }
       }
-      o.tx_end = u32(c.txs.size());
+      side.tx_end = u32(c.txs.size());
+      o.side = side.inh_begin != side.inh_end || side.tx_begin != side.tx_end ? 1 : 0;
       // a sensor may be injected more than once a tick: leave room for a few
-      tx_cap += (o.tx_end - o.tx_begin) * (w.src >= sensor_base_ ? 4U : 1U);
+      tx_cap += (side.tx_end - side.tx_begin) * (w.src >= sensor_base_ ? 4U : 1U);
     } else if (wire_port_[wi] != kNone && any_local_dest) {
       const std::uint32_t p = wire_port_[wi];
       c.port_dest_begin[p] = u32(c.port_dests.size());
       for (const TmpDest& t : w.dests)
-        if (local_id(dest_hid(t))) c.port_dests.push_back(make_dest(t, wi));
+        if (local_id(dest_hid(t))) c.port_dests.push_back(make_dest(t));
       c.port_dest_end[p] = u32(c.port_dests.size());
     }
   }
@@ -456,12 +472,14 @@ void Compiler::emit_node_summaries() {
     const std::uint32_t n_out = c.types[c.afsms[n.index].type].n_out;
     for (std::uint32_t o = n.out_base; o < n.out_base + n_out; ++o) {
       const detail::OutInfo& oi = c.outs[o];
-      if (n.inh == kNone && oi.inh_begin < oi.inh_end) n.inh = c.inh_list[oi.inh_begin];
+      const detail::OutSide& side = c.out_side[o];
+      if (n.inh == kNone && side.inh_begin < side.inh_end) n.inh = c.inh_list[side.inh_begin];
       for (std::uint32_t k = oi.dest_begin; k < oi.dest_end; ++k) {
         const detail::Dest& d = c.dests[k];
-        if (n.slot == kNone && d.delay_slot != kNone) n.slot = d.delay_slot;
+        if (n.slot == kNone && d.kind == detail::DestKind::delay) n.slot = d.target;
         if (n.sup == kNone && d.kind == detail::DestKind::sup) n.sup = d.target;
-        if (n.sup == kNone && d.chain_count > 0) n.sup = c.chain[d.chain_begin];
+        if (n.sup == kNone && d.kind != detail::DestKind::delay && d.chain_count > 0)
+          n.sup = c.chain[c.reg_chain_begin[d.reg]];
       }
     }
   }

@@ -14,7 +14,8 @@ void Api::start_timer(TimerId t) {
     fault_ = true;
     return;
   }
-  start_timer(t, timer_default_[t.index]);
+  const std::int64_t p = std::max<std::int64_t>(0, timer_default_[t.index].count());
+  rt_->arm_timer(timer_base_ + t.index, now_ + p);
 }
 
 void Api::start_timer(TimerId t, Duration period) {
@@ -39,6 +40,7 @@ namespace detail {
 namespace {
 constexpr int kPrefetchFar = 12;
 constexpr int kPrefetchNear = 6;
+constexpr std::size_t kPrefetchStep = 4;  // inputs between two links of a sensor's chain
 
 inline void prefetch_lines(const void* p, int lines) noexcept {
   const char* c = static_cast<const char*>(p);
@@ -73,83 +75,81 @@ struct Cursor {
 };
 }  // namespace
 
-// --- timer heap -------------------------------------------------------------------------
+// --- timer wheel ------------------------------------------------------------------------
 
-bool Runtime::heap_less(const HeapEntry& a, const HeapEntry& b) noexcept {
-  return a.deadline < b.deadline || (a.deadline == b.deadline && a.timer < b.timer);
+namespace {
+inline std::uint32_t wheel_bucket(std::int64_t t) noexcept {
+  return static_cast<std::uint32_t>(static_cast<std::uint64_t>(t) >> Runtime::kWheelShift) &
+         (Runtime::kWheelSize - 1);
+}
+}  // namespace
+
+void Runtime::wheel_insert(Context& x, std::uint32_t timer) noexcept {
+  TimerSlot& ts = x.timers_[timer];
+  std::uint32_t& head = x.wheel_[wheel_bucket(ts.deadline)];
+  ts.prev = kNone;
+  ts.next = head;
+  if (head != kNone) x.timers_[head].prev = timer;
+  head = timer;
 }
 
-void Runtime::heap_sift_up(Context& x, std::uint32_t pos) noexcept {
-  const HeapEntry e = x.heap_[pos];
-  while (pos > 0) {
-    const std::uint32_t parent = (pos - 1) / 2;
-    if (!heap_less(e, x.heap_[parent])) break;
-    x.heap_[pos] = x.heap_[parent];
-    x.timers_[x.heap_[pos].timer].heap_pos = pos;
-    pos = parent;
-  }
-  x.heap_[pos] = e;
-  x.timers_[e.timer].heap_pos = pos;
+void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
+  TimerSlot& ts = x.timers_[timer];
+  if (ts.prev != kNone)
+    x.timers_[ts.prev].next = ts.next;
+  else
+    x.wheel_[wheel_bucket(ts.deadline)] = ts.next;
+  if (ts.next != kNone) x.timers_[ts.next].prev = ts.prev;
+  ts.next = ts.prev = kNone;
 }
 
-void Runtime::heap_sift_down(Context& x, std::uint32_t pos) noexcept {
-  const HeapEntry e = x.heap_[pos];
-  const std::uint32_t n = x.heap_size_;
-  for (;;) {
-    std::uint32_t child = 2 * pos + 1;
-    if (child >= n) break;
-    if (child + 1 < n && heap_less(x.heap_[child + 1], x.heap_[child])) ++child;
-    if (!heap_less(x.heap_[child], e)) break;
-    x.heap_[pos] = x.heap_[child];
-    x.timers_[x.heap_[pos].timer].heap_pos = pos;
-    pos = child;
-  }
-  x.heap_[pos] = e;
-  x.timers_[e.timer].heap_pos = pos;
-}
-
-void Runtime::heap_update(Context& x, std::uint32_t timer) noexcept {
-  const HeapEntry e{x.timers_[timer].deadline, timer};
-  std::uint32_t pos = x.timers_[timer].heap_pos;
-  if (pos == kNone) {
-    pos = x.heap_size_++;
-    x.heap_[pos] = e;
-    heap_sift_up(x, pos);
+[[gnu::always_inline]] inline void Runtime::arm_timer(std::uint32_t timer,
+                                                      std::int64_t deadline) noexcept {
+  TimerSlot& ts = x_.timers_[timer];
+  const bool queued = ts.deadline != kNever;
+  if (queued && wheel_bucket(ts.deadline) == wheel_bucket(deadline) && deadline != kNever) {
+    ts.deadline = deadline;  // same bucket: the list stays as it is
     return;
   }
-  x.heap_[pos] = e;
-  heap_sift_up(x, pos);
-  heap_sift_down(x, x.timers_[timer].heap_pos);
-}
-
-void Runtime::heap_remove(Context& x, std::uint32_t timer) noexcept {
-  const std::uint32_t pos = x.timers_[timer].heap_pos;
-  if (pos == kNone) return;
-  x.timers_[timer].heap_pos = kNone;
-  const std::uint32_t last = --x.heap_size_;
-  if (pos == last) return;
-  const std::uint32_t moved = x.heap_[last].timer;
-  x.heap_[pos] = x.heap_[last];
-  x.timers_[moved].heap_pos = pos;
-  heap_sift_up(x, pos);
-  heap_sift_down(x, x.timers_[moved].heap_pos);
-}
-
-void Runtime::arm_timer(std::uint32_t timer, std::int64_t deadline) noexcept {
-  x_.timers_[timer].deadline = deadline;
-  heap_update(x_, timer);
+  if (queued) wheel_unlink(x_, timer);
+  ts.deadline = deadline;
+  if (deadline != kNever) wheel_insert(x_, timer);
 }
 
 void Runtime::disarm_timer(std::uint32_t timer) noexcept {
-  x_.timers_[timer].deadline = kNever;
-  heap_remove(x_, timer);
+  TimerSlot& ts = x_.timers_[timer];
+  if (ts.deadline == kNever) return;
+  wheel_unlink(x_, timer);
+  ts.deadline = kNever;
+}
+
+void Runtime::expire_timers(std::int64_t before) noexcept {
+  // every bucket from the previous tick's time to this tick's (one turn at most); a bucket
+  // also holds timers of later turns and, at its ends, later deadlines: those stay
+  if (x_.wheel_.empty()) return;
+  const auto first = static_cast<std::uint64_t>(before) >> kWheelShift;
+  const auto last = static_cast<std::uint64_t>(now_) >> kWheelShift;
+  const std::uint64_t count = std::min<std::uint64_t>(last - first + 1, kWheelSize);
+  for (std::uint64_t k = 0; k < count; ++k) {
+    std::uint32_t t = x_.wheel_[(first + k) & (kWheelSize - 1)];
+    while (t != kNone) {
+      TimerSlot& ts = x_.timers_[t];
+      const std::uint32_t next = ts.next;
+      if (ts.deadline <= now_) {
+        wheel_unlink(x_, t);
+        ts.deadline = kNever;
+        ts.fired = tick_;
+        wake(ts.wake_rank);
+      }
+      t = next;
+    }
+  }
 }
 
 // --- trace ----------------------------------------------------------------------------
 
-void Runtime::trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
-                    std::uint32_t target, Value v) noexcept {
-  if (!tracing_) return;
+void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
+                     std::uint32_t target, Value v) noexcept {
   x_.trace_[x_.trace_head_] = TraceEvent{tick_, wire, target, v, k, tkind};
   x_.trace_head_ = (x_.trace_head_ + 1) % x_.trace_.size();
   ++x_.trace_total_;
@@ -157,14 +157,17 @@ void Runtime::trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
 
 // --- delivery -------------------------------------------------------------------------
 
-void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count,
-                          Value v) noexcept {
-  for (std::uint32_t i = chain_begin; i < chain_begin + chain_count; ++i) {
-    const std::uint32_t s = c_.chain[i];
-    if (now_ < x_.sup_until_[s]) {
-      ++rep_.counters.suppressed;
-      trace(TraceEvent::Kind::suppressed, d.wire, 0, d.reg, v);
-      return;
+[[gnu::always_inline]] inline void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin,
+                                                        std::uint32_t chain_count, Value v,
+                                                        std::uint32_t wire) noexcept {
+  if (chain_count != 0) {
+    const std::uint32_t* chain = c_.chain.data() + chain_begin;
+    for (std::uint32_t i = 0; i < chain_count; ++i) {
+      if (now_ < x_.sup_until_[chain[i]]) {
+        ++rep_.counters.suppressed;
+        trace(TraceEvent::Kind::suppressed, wire, 0, d.reg, v);
+        return;
+      }
     }
   }
   detail::RegSlot& slot = x_.regs_[d.reg];
@@ -172,55 +175,59 @@ void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_
   slot.tick = tick_;
   ++rep_.counters.messages;
   wake(d.wake);
-  trace(TraceEvent::Kind::delivered, d.wire, 0, d.reg, v);
+  trace(TraceEvent::Kind::delivered, wire, 0, d.reg, v);
 }
 
-void Runtime::deliver(const Dest& d, Value v) noexcept {
+[[gnu::always_inline]] inline void Runtime::deliver(const Dest& d, Value v,
+                                                    std::uint32_t wire) noexcept {
   switch (d.kind) {
-    case DestKind::reg: deliver_reg(d, d.chain_begin, d.chain_count, v); break;
+    case DestKind::reg: deliver_reg(d, d.target, d.chain_count, v, wire); break;
     case DestKind::sup:
       x_.sup_until_[d.target] = now_ + c_.sup_period[d.target];
-      trace(TraceEvent::Kind::delivered, d.wire, 1, d.target, v);
-      deliver_reg(d, d.chain_begin, d.chain_count, v);
+      trace(TraceEvent::Kind::delivered, wire, 1, d.target, v);
+      deliver_reg(d, d.chain_count != 0 ? c_.reg_chain_begin[d.reg] : 0, d.chain_count, v, wire);
       break;
     case DestKind::inh:
       x_.inh_until_[d.target] = now_ + c_.inh_period[d.target];
-      trace(TraceEvent::Kind::delivered, d.wire, 2, d.target, v);
+      trace(TraceEvent::Kind::delivered, wire, 2, d.target, v);
       wake(d.wake);  // kNone: inhibitors need no run, the edge only orders the schedule
       break;
     case DestKind::gate: {
       const std::int64_t sum = std::int64_t{x_.gate_accum_[d.target]} + v;
       x_.gate_accum_[d.target] = static_cast<std::int32_t>(std::clamp<std::int64_t>(
           sum, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
-      trace(TraceEvent::Kind::delivered, d.wire, 3, d.target, v);
+      trace(TraceEvent::Kind::delivered, wire, 3, d.target, v);
+      break;
+    }
+    case DestKind::delay: {
+      // written now, delivered at the start of the next tick (the last write wins)
+      const std::uint32_t slot = d.target;
+      if (x_.pend_flag_[slot] == 0) {
+        x_.pend_flag_[slot] = 1;
+        x_.pend_list_[x_.pend_count_++] = slot;
+      }
+      x_.pend_val_[slot] = v;
       break;
     }
   }
 }
 
-void Runtime::emit(std::uint32_t out, Value v) noexcept {
+[[gnu::always_inline]] inline void Runtime::emit(std::uint32_t out, Value v) noexcept {
   const OutInfo& o = c_.outs[out];
   if (o.wire == kNone) return;
-  for (std::uint32_t i = o.inh_begin; i < o.inh_end; ++i) {
-    if (now_ < x_.inh_until_[c_.inh_list[i]]) {
-      ++rep_.counters.inhibited;
-      trace(TraceEvent::Kind::inhibited, o.wire, 2, c_.inh_list[i], v);
-      return;
-    }
-  }
-  for (std::uint32_t i = o.dest_begin; i < o.dest_end; ++i) {
-    const Dest& d = c_.dests[i];
-    if (d.delay_slot != kNone) {
-      if (x_.pend_flag_[d.delay_slot] == 0) {
-        x_.pend_flag_[d.delay_slot] = 1;
-        x_.pend_list_[x_.pend_count_++] = d.delay_slot;
+  const OutSide* side = o.side != 0 ? &c_.out_side[out] : nullptr;
+  if (side != nullptr) {
+    for (std::uint32_t i = side->inh_begin; i < side->inh_end; ++i) {
+      if (now_ < x_.inh_until_[c_.inh_list[i]]) {
+        ++rep_.counters.inhibited;
+        trace(TraceEvent::Kind::inhibited, o.wire, 2, c_.inh_list[i], v);
+        return;
       }
-      x_.pend_val_[d.delay_slot] = v;
-    } else {
-      deliver(d, v);
     }
   }
-  for (std::uint32_t i = o.tx_begin; i < o.tx_end; ++i) {
+  for (std::uint32_t i = o.dest_begin; i < o.dest_end; ++i) deliver(c_.dests[i], v, o.wire);
+  if (side == nullptr) return;
+  for (std::uint32_t i = side->tx_begin; i < side->tx_end; ++i) {
     const TxInfo& t = c_.txs[i];
     if (x_.tx_count_ >= x_.tx_.size()) {
       ++rep_.counters.tx_overflow;
@@ -234,8 +241,8 @@ void Runtime::emit(std::uint32_t out, Value v) noexcept {
 
 // --- nodes ----------------------------------------------------------------------------
 
-void Runtime::run_afsm(std::uint32_t a) noexcept {
-  const AfsmRt& af = c_.afsms[a];
+void Runtime::run_afsm(const NodeRt& af) noexcept {
+  const std::uint32_t a = af.index;
   if (af.gate_mode != 0 && (af.gate_mode == 2 || x_.gate_active_[af.gate] == 0)) return;
   const TypeRt& ty = c_.types[af.type];
   Api api;
@@ -312,6 +319,57 @@ void Runtime::eval_gate(std::uint32_t g) noexcept {
 
 // --- the tick -------------------------------------------------------------------------
 
+// Large networks: the injections at the start of a tick reach units spread over the whole
+// network, each through a chain of dependent loads (sensor -> source -> destination ->
+// register); touching the links of later inputs ahead, one step further for each, lets
+// their cache misses overlap.
+void Runtime::prefetch_dest(const Dest& d) noexcept {
+  if (d.reg != kNone) __builtin_prefetch(&x_.regs_[d.reg], 1);
+  if (d.wake != kNone) __builtin_prefetch(&x_.wake_[d.wake >> 6], 1);
+  switch (d.kind) {
+    case DestKind::sup: __builtin_prefetch(&x_.sup_until_[d.target], 1); break;
+    case DestKind::inh: __builtin_prefetch(&x_.inh_until_[d.target], 1); break;
+    case DestKind::delay: __builtin_prefetch(&x_.pend_val_[d.target], 1); break;
+    case DestKind::reg:
+    case DestKind::gate: break;
+  }
+}
+
+void Runtime::prefetch_pending(std::uint32_t i, std::uint32_t n) noexcept {
+  if (i + kPrefetchFar < n) {
+    const std::uint32_t slot = x_.pend_list_[i + kPrefetchFar];
+    __builtin_prefetch(&c_.delay_dests[slot]);
+    __builtin_prefetch(&x_.pend_val_[slot], 1);
+    __builtin_prefetch(&x_.pend_flag_[slot], 1);
+  }
+  if (i + kPrefetchNear < n) prefetch_dest(c_.delay_dests[x_.pend_list_[i + kPrefetchNear]]);
+}
+
+void Runtime::prefetch_sensor(std::span<const SensorInput> in, std::size_t i) noexcept {
+  auto source = [&](std::size_t k) {
+    const std::uint32_t s = in[k].sensor.index;
+    return s < c_.sensor_out.size() ? c_.sensor_out[s] : kNone;
+  };
+  const std::size_t n = in.size();
+  if (i + 3 * kPrefetchStep < n && in[i + 3 * kPrefetchStep].sensor.index < c_.sensor_out.size())
+    __builtin_prefetch(&c_.sensor_out[in[i + 3 * kPrefetchStep].sensor.index]);
+  if (i + 2 * kPrefetchStep < n) {
+    const std::uint32_t o = source(i + 2 * kPrefetchStep);
+    if (o != kNone) __builtin_prefetch(&c_.outs[o]);
+  }
+  if (i + kPrefetchStep < n) {
+    const std::uint32_t o = source(i + kPrefetchStep);
+    if (o != kNone && c_.outs[o].dest_begin < c_.outs[o].dest_end)
+      __builtin_prefetch(&c_.dests[c_.outs[o].dest_begin]);
+  }
+  if (i + 1 < n) {
+    const std::uint32_t o = source(i + 1);
+    if (o != kNone)
+      for (std::uint32_t k = c_.outs[o].dest_begin; k < c_.outs[o].dest_end; ++k)
+        prefetch_dest(c_.dests[k]);
+  }
+}
+
 void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
   // Large networks: the same pass with two look-ahead
   // cursors over the wake bits prefetch the nodes that will run next (far ahead: the node
@@ -332,16 +390,22 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
     const NodeRt& n = nodes[r];
     if (n.kind != 0) return;
     // the rest of a chain usually sits at the next ranks: take a few lines of each array
-    prefetch_lines(&nodes[r], 2);
-    prefetch_lines(&c_.afsms[n.index], 3);
+    prefetch_lines(&nodes[r], 5);
     prefetch_lines(&x_.afsm_[n.index], 1);
     prefetch_lines(&x_.regs_[n.reg_base], 2);
     if (n.var_base < x_.vars_.size()) prefetch_lines(&x_.vars_[n.var_base], 1);
     if (n.timer_base < x_.timers_.size()) prefetch_lines(&x_.timers_[n.timer_base], 1);
-    if (n.out_base < c_.outs.size()) prefetch_lines(&c_.outs[n.out_base], 3);
-    if (n.dest_begin < c_.dests.size()) prefetch_lines(&c_.dests[n.dest_begin], 4);
-    if (n.inh != kNone) prefetch_lines(&x_.inh_until_[n.inh], 1);
-    if (n.sup != kNone) prefetch_lines(&x_.sup_until_[n.sup], 1);
+    if (n.out_base < c_.outs.size()) prefetch_lines(&c_.outs[n.out_base], 2);
+    if (n.inh != kNone) prefetch_lines(&c_.out_side[n.out_base], 2);
+    if (n.dest_begin < c_.dests.size()) prefetch_lines(&c_.dests[n.dest_begin], 2);
+    if (n.inh != kNone) {
+      prefetch_lines(&x_.inh_until_[n.inh], 1);
+      prefetch_lines(&c_.inh_period[n.inh], 1);
+    }
+    if (n.sup != kNone) {
+      prefetch_lines(&x_.sup_until_[n.sup], 1);
+      prefetch_lines(&c_.sup_period[n.sup], 1);
+    }
     if (n.slot != kNone) {
       prefetch_lines(&x_.pend_flag_[n.slot], 1);
       prefetch_lines(&x_.pend_val_[n.slot], 1);
@@ -365,7 +429,7 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
       }
       const NodeRt& n = nodes[rank];
       if (n.kind == 0)
-        run_afsm(n.index);
+        run_afsm(n);
       else
         eval_gate(n.index);
     }
@@ -374,6 +438,7 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
 
 StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   const std::int64_t step = std::max<std::int64_t>(0, dt.count());
+  const std::int64_t before = x_.now_;
   x_.now_ += step;
   ++x_.tick_;
   now_ = x_.now_;
@@ -385,11 +450,12 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   const std::uint32_t npend = x_.pend_count_;
   x_.pend_count_ = 0;
   for (std::uint32_t i = 0; i < npend; ++i) {
+    if (c_.prefetch) prefetch_pending(i, npend);
     const std::uint32_t slot = x_.pend_list_[i];
     x_.pend_flag_[slot] = 0;
     const Value v = x_.pend_val_[slot];
     x_.pend_val_[slot] = 0;
-    deliver(c_.delay_dests[slot], v);
+    deliver(c_.delay_dests[slot], v, c_.delay_wire[slot]);
   }
 
   // 2. bus messages
@@ -404,11 +470,13 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
     ++rep_.counters.received_bus;
     trace(TraceEvent::Kind::received, c_.port_wire[m.port], 4, m.src, m.value);
     for (std::uint32_t i = c_.port_dest_begin[m.port]; i < c_.port_dest_end[m.port]; ++i)
-      deliver(c_.port_dests[i], m.value);
+      deliver(c_.port_dests[i], m.value, c_.port_wire[m.port]);
   }
 
   // 3. sensors
-  for (const SensorInput& s : in.sensors) {
+  for (std::size_t i = 0; i < in.sensors.size(); ++i) {
+    if (c_.prefetch) prefetch_sensor(in.sensors, i);
+    const SensorInput& s = in.sensors[i];
     if (s.sensor.index >= c_.sensor_out.size() || c_.sensor_out[s.sensor.index] == kNone) {
       ++rep_.counters.ignored_sensors;
       continue;
@@ -417,14 +485,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   }
 
   // 4. timers
-  while (x_.heap_size_ > 0 && x_.heap_[0].deadline <= now_) {
-    const std::uint32_t t = x_.heap_[0].timer;
-    TimerSlot& ts = x_.timers_[t];
-    heap_remove(x_, t);
-    ts.deadline = kNever;
-    ts.fired = tick_;
-    wake(c_.timer_rank[t]);
-  }
+  expire_timers(before);
 
   // 5. who runs: woken above, plus every-tick AFSMs and dynamic gates (all on tick 1)
   std::uint64_t* wake_words = x_.wake_.data();
@@ -440,7 +501,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
         wake_words[w] = bits & (bits - 1);
         const NodeRt& n = c_.nodes[(w << 6) | b];
         if (n.kind == 0)
-          run_afsm(n.index);
+          run_afsm(n);
         else
           eval_gate(n.index);
       }
@@ -487,8 +548,8 @@ Context Network::make_context(const ContextOptions& opts) const {
   x.afsm_.assign(c.afsms.size(), detail::AfsmSlot{});
   x.vars_ = c.var_init;
   x.timers_.assign(c.n_timers, detail::TimerSlot{});
-  x.heap_.assign(c.n_timers, detail::HeapEntry{});
-  x.heap_size_ = 0;
+  for (std::uint32_t t = 0; t < c.n_timers; ++t) x.timers_[t].wake_rank = c.timer_rank[t];
+  x.wheel_.assign(c.n_timers == 0 ? 0 : detail::Runtime::kWheelSize, detail::kNone);
   x.sup_until_.assign(c.n_sups, detail::kLongAgo);
   x.inh_until_.assign(c.n_inhs, detail::kLongAgo);
   const std::size_t ng = c.gates.size();

@@ -84,11 +84,10 @@ SampleFault check_sensor_frame(const hannibal_msg_LegSensorFrame& f, model::Node
   if (f.node != node || !model::is_leg_node(node)) return SampleFault::wrong_node;
   if (!tick_ok(f.tick, ticks) || !sim_time_ok(f.tick, f.sim_time, ticks))
     return SampleFault::bad_tick;
-  return first_fault({reading(f.joint_angle[0], scale::kAngle),
-                      reading(f.joint_angle[1], scale::kAngle),
-                      reading(f.joint_angle[2], scale::kExtension),
-                      reading(f.load_vertical, scale::kForce),
-                      reading(f.force_horizontal, scale::kForce), reading(f.ankle, scale::kAnkle)});
+  return first_fault(
+      {reading(f.joint_angle[0], scale::kAngle), reading(f.joint_angle[1], scale::kAngle),
+       reading(f.joint_angle[2], scale::kExtension), reading(f.load_vertical, scale::kForce),
+       reading(f.force_horizontal, scale::kForce), reading(f.ankle, scale::kAnkle)});
 }
 
 SampleFault check_sensor_frame(const hannibal_msg_BodySensorFrame& f, model::NodeId node,

@@ -81,8 +81,8 @@ TEST(SampleChecks, DeliveredFramesComeFromANodeToTheReceiver) {
   ASSERT_TRUE(ok);
   EXPECT_EQ(ok->src, 2);
   EXPECT_EQ(ok->status, md::FrameStatus::delivered);
-  EXPECT_TRUE(cl::delivered_frame(frame(2, md::kBroadcastNode, hannibal_msg_FRAME_DUPLICATE), 1,
-                                  why));
+  EXPECT_TRUE(
+      cl::delivered_frame(frame(2, md::kBroadcastNode, hannibal_msg_FRAME_DUPLICATE), 1, why));
   // A NACK goes back to its sender.
   EXPECT_TRUE(cl::delivered_frame(frame(1, 3, hannibal_msg_FRAME_NACKED), 1, why));
   EXPECT_FALSE(cl::delivered_frame(frame(3, 1, hannibal_msg_FRAME_NACKED), 1, why));

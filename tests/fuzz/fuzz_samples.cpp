@@ -122,8 +122,8 @@ void delivery(FuzzedDataProvider& in, const cl::TickRange& r) {
       continue;
     }
     if (!md::is_node(frame->src)) broken("a frame from a non-node");
-    if (frame->status == md::FrameStatus::queued || !(md::carries_data(frame->status) ||
-                                                      frame->status == md::FrameStatus::nacked))
+    if (frame->status == md::FrameStatus::queued ||
+        !(md::carries_data(frame->status) || frame->status == md::FrameStatus::nacked))
       broken("a status a receiver never gets");
     const bool to_receiver = frame->status == md::FrameStatus::nacked
                                  ? frame->src == receiver

@@ -292,6 +292,16 @@ TerrainFeature parse_terrain(const Reader& r, const YAML::Node& node, const std:
   return f;
 }
 
+// The `leg` key of a sensor or joint fault (at `key`): L1 .. R3 or body, required.
+std::string leg_target(const Reader& r, const YAML::Node& n, const std::string& key) {
+  if (!n["leg"]) r.fail(n, key + ".leg", "missing: expected L1 .. R3 or body");
+  std::string target = r.string(n["leg"], key + ".leg");
+  if (!is_leg_or_body(target))
+    r.fail(n["leg"], key + ".leg",
+           "expected L1 .. R3 or body, got '" + detail::shown(target) + "'");
+  return target;
+}
+
 Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p, double duration) {
   r.expect_map(node, p);
   Fault f;
@@ -339,11 +349,7 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       const YAML::Node& n = kv.second;
       r.expect_map(n, key);
       r.only_keys(n, key, {"leg", "kind", "channel", "value"});
-      if (!n["leg"]) r.fail(n, key + ".leg", "missing: expected L1 .. R3 or body");
-      f.target = r.string(n["leg"], key + ".leg");
-      if (!is_leg_or_body(f.target))
-        r.fail(n["leg"], key + ".leg",
-               "expected L1 .. R3 or body, got '" + detail::shown(f.target) + "'");
+      f.target = leg_target(r, n, key);
       if (!n["kind"])
         r.fail(n, key + ".kind", "missing: expected stuck, noise, bias, dead or clear");
       f.sensor_kind =
@@ -362,11 +368,7 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       const YAML::Node& n = kv.second;
       r.expect_map(n, key);
       r.only_keys(n, key, {"leg", "joint", "kind"});
-      if (!n["leg"]) r.fail(n, key + ".leg", "missing: expected L1 .. R3 or body");
-      f.target = r.string(n["leg"], key + ".leg");
-      if (!is_leg_or_body(f.target))
-        r.fail(n["leg"], key + ".leg",
-               "expected L1 .. R3 or body, got '" + detail::shown(f.target) + "'");
+      f.target = leg_target(r, n, key);
       if (!n["joint"])
         r.fail(n, key + ".joint", "missing: expected lift, swing, extension or spine");
       f.joint =

@@ -54,7 +54,8 @@ int launch(const LaunchOptions& options) {
   }
   if (options.seed) s.seed = *options.seed;
   if (options.mode) s.mode = *options.mode;
-  if (options.actuation_delay_ticks) s.lockstep.actuation_delay_ticks = *options.actuation_delay_ticks;
+  if (options.actuation_delay_ticks)
+    s.lockstep.actuation_delay_ticks = *options.actuation_delay_ticks;
   if (options.duration_s) {
     s.duration_s = *options.duration_s;
     for (const auto& c : s.commands) {

@@ -23,11 +23,11 @@ struct LaunchOptions {
   std::optional<scenario::Mode> mode;
   std::optional<double> duration_s;
   std::optional<int> actuation_delay_ticks;  // overrides lockstep.actuation_delay_ticks
-  std::optional<std::uint32_t> domain;  // default: a free one
-  std::filesystem::path bin_dir;        // where the process executables are
-  bool progress = true;                 // the once-a-second progress line
-  bool plots = true;                    // draw the report plots at the end
-  double startup_timeout_s = 60.0;      // all processes ready and matched
+  std::optional<std::uint32_t> domain;       // default: a free one
+  std::filesystem::path bin_dir;             // where the process executables are
+  bool progress = true;                      // the once-a-second progress line
+  bool plots = true;                         // draw the report plots at the end
+  double startup_timeout_s = 60.0;           // all processes ready and matched
   // Run everything in this process (no DDS): the performance baseline and a fast path.
   bool in_process = false;
   Hosting hosting = Hosting::distributed;

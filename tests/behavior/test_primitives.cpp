@@ -281,8 +281,9 @@ struct ActivationRig {
     runs = net.reg("runs");
   }
   /// Steps once with the given activation messages; returns whether the worker ran.
-  bool step(std::vector<hb::Value> msgs) {
+  bool step(const std::vector<hb::Value>& msgs) {
     std::vector<hb::SensorInput> in;
+    in.reserve(msgs.size());
     for (auto v : msgs) in.push_back({act, v});
     net.step(ctx, kDt, {{}, in});
     return ctx.received(runs);
@@ -327,13 +328,14 @@ TEST(Activation, Figure9CouplingAgent) {
   auto t = std::make_shared<hb::AfsmType>("coupling_agent");
   const auto m = t->input("newM");
   std::vector<hb::OutPort> clocks;
+  clocks.reserve(outs.size());
   for (const auto& o : outs) clocks.push_back(t->output(o));
   t->whenever(hb::When::received(m), [=](hb::Api& a) {
-    static constexpr hb::Value slow[] = {1, 11, 9, 7, 5, 3}, ripple[] = {1, 5, 3, 4, 2, 6},
-                               tripod[] = {1, 3, 1, 3, 1, 3};
-    const hb::Value* v = a.read(m) == 12  ? slow
-                         : a.read(m) == 6 ? ripple
-                         : a.read(m) == 4 ? tripod
+    static constexpr hb::Value kSlow[] = {1, 11, 9, 7, 5, 3}, kRipple[] = {1, 5, 3, 4, 2, 6},
+                               kTripod[] = {1, 3, 1, 3, 1, 3};
+    const hb::Value* v = a.read(m) == 12  ? kSlow
+                         : a.read(m) == 6 ? kRipple
+                         : a.read(m) == 4 ? kTripod
                                           : nullptr;
     if (v == nullptr) return hb::Status::fault;
     for (std::size_t i = 0; i < 6; ++i) a.output(clocks[i], v[i]);
@@ -356,29 +358,30 @@ TEST(Activation, Figure9CouplingAgent) {
   }
   const auto net = b.build();
   auto ctx = net.make_context();
-  const auto M = net.sensor("M"), neg = net.sensor("suppress-agent");
+  const auto gait_m = net.sensor("M"), neg = net.sensor("suppress-agent");
   auto clocks_now = [&] {
     std::vector<int> v;
+    v.reserve(outs.size());
     for (const auto& o : outs)
       v.push_back(ctx.value(net.reg(o.substr(0, 2) + "-osc.reinit-clock")));
     return v;
   };
-  net.step(ctx, kDt, {{}, std::vector<hb::SensorInput>{{M, 12}}});
+  net.step(ctx, kDt, {{}, std::vector<hb::SensorInput>{{gait_m, 12}}});
   EXPECT_EQ(clocks_now(), (std::vector<int>{1, 11, 9, 7, 5, 3}));
-  net.step(ctx, kDt, {{}, std::vector<hb::SensorInput>{{M, 6}}});
+  net.step(ctx, kDt, {{}, std::vector<hb::SensorInput>{{gait_m, 6}}});
   EXPECT_EQ(clocks_now(), (std::vector<int>{1, 5, 3, 4, 2, 6}));
   // negative activation for 10 ticks: activation 10-5 = 5 < 10; after the 0.05 s
   // continuance the agent is inactive and ignores M
   for (int i = 0; i < 10; ++i) net.step(ctx, kDt, {{}, std::vector<hb::SensorInput>{{neg, -5}}});
   EXPECT_FALSE(ctx.active(net.behavior("L3-coupling-agent")));
-  std::vector<hb::SensorInput> both{{neg, -5}, {M, 4}};
+  std::vector<hb::SensorInput> both{{neg, -5}, {gait_m, 4}};
   net.step(ctx, kDt, {{}, both});
   EXPECT_EQ(clocks_now(), (std::vector<int>{1, 5, 3, 4, 2, 6}));
   // released: active again by default (received-activation 0 + 10 >= 10)
-  net.step(ctx, kDt, {{}, std::vector<hb::SensorInput>{{M, 4}}});
+  net.step(ctx, kDt, {{}, std::vector<hb::SensorInput>{{gait_m, 4}}});
   EXPECT_EQ(clocks_now(), (std::vector<int>{1, 3, 1, 3, 1, 3}));
   // an unknown M is reported as a fault, not an exception
-  const auto rep = net.step(ctx, kDt, {{}, std::vector<hb::SensorInput>{{M, 5}}});
+  const auto rep = net.step(ctx, kDt, {{}, std::vector<hb::SensorInput>{{gait_m, 5}}});
   EXPECT_EQ(rep.counters.faults, 1U);
   EXPECT_EQ(rep.first_fault, net.afsm("L3-coupling"));
 }

@@ -18,14 +18,14 @@ TEST(BusTiming, FrameFormatBitCount) {
 
 TEST(BusTiming, OneFrameAt100kbpsLastsBitCountTimes10us) {
   BusModel bus;  // defaults: 100 kbit/s
-  EXPECT_EQ(bus.frame_duration_ns(), 47 * 10 * kUs);
+  EXPECT_EQ(bus.frame_duration_ns(), 47 * (10 * kUs));
   bus.submit(kL1, 0.001, Message{kR2, 7, 0xBEEF});
   const auto d = collect(bus.advance_to(0.01));
   ASSERT_EQ(d.size(), 1u);
   const auto frames = bus_frames(bus);
   ASSERT_EQ(frames.size(), 1u);
   EXPECT_EQ(frames[0].t_start, 1 * kMs);
-  EXPECT_EQ(frames[0].t_end - frames[0].t_start, kFrameBits * 10 * kUs);
+  EXPECT_EQ(frames[0].t_end - frames[0].t_start, kFrameBits * (10 * kUs));
   EXPECT_EQ(frames[0].bits, kFrameBits);
   EXPECT_EQ(d[0].t_deliver, frames[0].t_end);
   EXPECT_EQ(d[0].to, kR2);
@@ -43,7 +43,7 @@ TEST(BusTiming, NackCostsTheAddressPhaseOnly) {
   const auto d = collect(bus.advance_to(0.01));
   const auto frames = bus_frames(bus);
   ASSERT_EQ(frames.size(), 1u);
-  EXPECT_EQ(frames[0].t_end - frames[0].t_start, kNackFrameBits * 10 * kUs);
+  EXPECT_EQ(frames[0].t_end - frames[0].t_start, kNackFrameBits * (10 * kUs));
   EXPECT_EQ(frames[0].bits, kNackFrameBits);
   ASSERT_EQ(d.size(), 1u);
   EXPECT_EQ(d[0].status, FrameStatus::nacked);
@@ -53,7 +53,7 @@ TEST(BusTiming, NackCostsTheAddressPhaseOnly) {
 void random_traffic(BusModel& bus, std::uint64_t seed, int ticks) {
   Xoshiro256 rng(seed);
   for (int k = 0; k < ticks; ++k) {
-    const Nanos t = k * 10 * kMs;
+    const Nanos t = k * (10 * kMs);
     for (int n = 0; n < kNodeCount; ++n) {
       const auto count = rng.below(4);
       for (std::uint32_t i = 0; i < count; ++i) {
@@ -104,6 +104,7 @@ TEST(BusTiming, HalvingBitrateDoublesEveryDuration) {
     bus.set_present(kL1, false);  // frames to L1 are NACKed: those durations double too
     for (int n = 0; n < kNodeCount; ++n) {
       std::vector<Message> batch;
+      batch.reserve(20);
       for (int i = 0; i < 20; ++i)
         batch.push_back({static_cast<NodeId>((n + 1 + i % 6) % kNodeCount), 1, 2});
       bus.submit_ns(static_cast<NodeId>(n), 0, batch);

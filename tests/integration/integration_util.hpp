@@ -61,7 +61,7 @@ inline fs::path test_scenario(const std::string& file) {
 // runs/<Suite>.<Test>, emptied: a place for this test's run directories and console output.
 inline fs::path test_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir =
+  fs::path dir =
       fs::path(HANNIBAL_TEST_RUNS) / (std::string(info->test_suite_name()) + "." + info->name());
   fs::remove_all(dir);
   fs::create_directories(dir);

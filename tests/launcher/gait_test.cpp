@@ -34,6 +34,8 @@ constexpr double kStage = 0.6;
 // cluster on an idle machine).
 constexpr std::chrono::seconds kRunLimit{240};
 
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json's noexcept move calls
+// assert_invariant(), which clang-tidy cannot prove does not throw.
 struct GaitRun {
   Table tel;
   nlohmann::json summary;

@@ -20,13 +20,13 @@ namespace {
 
 constexpr double kTick = 0.01;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-const hm::RobotModel& M() {
+const hm::RobotModel& robot() {
   return hm::kHannibal;
 }
 
 hp::World make_world(const std::vector<hs::TerrainFeature>& terrain = {}, std::uint64_t seed = 1,
                      hs::PhysicsConfig cfg = {}) {
-  return hp::World(M(), cfg, terrain, seed);
+  return hp::World(robot(), cfg, terrain, seed);
 }
 
 void run(hp::World& w, double seconds) {
@@ -37,7 +37,7 @@ void run(hp::World& w, double seconds) {
 // Foot centre in the world from the model's kinematics and the body pose.
 hm::Vec3 model_foot_world(const hp::World& w, int leg) {
   const hp::Telemetry t = w.telemetry();
-  const hm::Vec3 b = hm::forward_kinematics(M(), leg, w.joint_positions(leg), w.spine_angle());
+  const hm::Vec3 b = hm::forward_kinematics(robot(), leg, w.joint_positions(leg), w.spine_angle());
   // Body rotation from ZYX Euler angles.
   const double cr = std::cos(t.roll), sr = std::sin(t.roll);
   const double cp = std::cos(t.pitch), sp = std::sin(t.pitch);
@@ -54,19 +54,20 @@ double dist(const hm::Vec3& a, const hm::Vec3& b) {
 
 // Commands one leg's joints with the model's full limits.
 void command(hp::World& w, int leg, const hm::LegJoints& q) {
-  ASSERT_EQ(w.set_leg_command(leg, hp::full_power_command(M(), q)), hp::CommandStatus::accepted);
+  ASSERT_EQ(w.set_leg_command(leg, hp::full_power_command(robot(), q)),
+            hp::CommandStatus::accepted);
 }
 
 }  // namespace
 
 TEST(World, StartsStandingAtTheNominalClearance) {
   const hp::World w = make_world();
-  EXPECT_NEAR(w.body_clearance(), M().clearance, 1e-9);
+  EXPECT_NEAR(w.body_clearance(), robot().clearance, 1e-9);
   EXPECT_DOUBLE_EQ(w.sim_time(), 0.0);
   for (int leg = 0; leg < hm::kNumLegs; ++leg) {
-    EXPECT_NEAR(w.foot_position(leg).z, M().foot_radius(), 1e-9);  // feet on the ground
+    EXPECT_NEAR(w.foot_position(leg).z, robot().foot_radius(), 1e-9);  // feet on the ground
     const hm::LegJoints q = w.joint_positions(leg);
-    const hm::LegJoints s = hm::standing_joints(M(), leg);
+    const hm::LegJoints s = hm::standing_joints(robot(), leg);
     EXPECT_NEAR(q.lift, s.lift, 1e-12);
     EXPECT_NEAR(q.extension, s.extension, 1e-12);
   }
@@ -81,7 +82,8 @@ TEST(World, MultibodyKinematicsAreTheModels) {
   // Move every joint of two legs (and the spine) somewhere else and compare again.
   command(w, 0, {-0.5, 0.3, 0.14});
   command(w, 4, {-0.6, -0.25, 0.12});
-  ASSERT_EQ(w.set_body_command(hp::full_power_body_command(M(), 0.1)), hp::CommandStatus::accepted);
+  ASSERT_EQ(w.set_body_command(hp::full_power_body_command(robot(), 0.1)),
+            hp::CommandStatus::accepted);
   run(w, 1.0);
   EXPECT_NEAR(w.spine_angle(), 0.1, 0.01);
   for (int leg = 0; leg < hm::kNumLegs; ++leg) {
@@ -105,8 +107,8 @@ TEST(World, StandsStillForTenSeconds) {
   }
   const hp::Telemetry t = w.telemetry();
   EXPECT_NEAR(t.t, 10.0, 1e-9);
-  EXPECT_GT(min_clear, M().clearance - 0.01);
-  EXPECT_LT(max_clear, M().clearance + 0.01);
+  EXPECT_GT(min_clear, robot().clearance - 0.01);
+  EXPECT_LT(max_clear, robot().clearance + 0.01);
   EXPECT_LT(max_roll, 1.0 * kDeg);
   EXPECT_LT(max_pitch, 1.0 * kDeg);
   EXPECT_LT(std::hypot(t.x - t0.x, t.y - t0.y), 0.005);
@@ -127,15 +129,15 @@ TEST(World, FootLoadsCarryTheRobotsWeight) {
     double tick_sum = 0.0;
     for (int leg = 0; leg < hm::kNumLegs; ++leg) {
       const hp::LegSensors s = w.leg_sensors(leg);
-      EXPECT_GT(s.load, 0.1 * M().weight() / 6);  // every foot carries some of it
+      EXPECT_GT(s.load, 0.1 * robot().weight() / 6);  // every foot carries some of it
       EXPECT_GT(s.ankle, 0.0);
       tick_sum += s.load;
     }
-    EXPECT_NEAR(tick_sum, M().weight(), 0.05 * M().weight());
+    EXPECT_NEAR(tick_sum, robot().weight(), 0.05 * robot().weight());
     sum += tick_sum;
     ++n;
   }
-  EXPECT_NEAR(sum / n, M().weight(), 0.01 * M().weight());
+  EXPECT_NEAR(sum / n, robot().weight(), 0.01 * robot().weight());
 }
 
 TEST(World, JointMovesAtItsCommandedVelocityLimit) {
@@ -143,10 +145,10 @@ TEST(World, JointMovesAtItsCommandedVelocityLimit) {
   run(w, 0.3);
   // Lift L2 off the ground first, then swing it through 0.5 rad at 1 rad/s.
   const int leg = 1;
-  command(w, leg, hm::lifted_joints(M(), leg, 0.0));
+  command(w, leg, hm::lifted_joints(robot(), leg, 0.0));
   run(w, 0.5);
   ASSERT_FALSE(w.telemetry().contact[1]);
-  hp::LegCommand c = hp::full_power_command(M(), hm::lifted_joints(M(), leg, 0.0));
+  hp::LegCommand c = hp::full_power_command(robot(), hm::lifted_joints(robot(), leg, 0.0));
   const double start = w.joint_positions(leg).swing;
   c.target.swing = start + 0.5;
   c.max_velocity.swing = 1.0;
@@ -188,7 +190,7 @@ TEST(World, JointMovesAtItsCommandedVelocityLimit) {
 
 TEST(World, FootLoweredOntoABoxFeelsIt) {
   // A 3 cm box under L1's AEP, clear of the foot at the start.
-  const hm::Vec3 aep = hm::stance_foot_position(M(), 0, M().aep_offset());
+  const hm::Vec3 aep = hm::stance_foot_position(robot(), 0, robot().aep_offset());
   hs::TerrainFeature box;
   box.type = hs::TerrainType::box;
   box.x = aep.x - 0.025;
@@ -199,25 +201,25 @@ TEST(World, FootLoweredOntoABoxFeelsIt) {
   hp::World w = make_world({box});
   run(w, 0.3);
   // Lift L1 well above the box and swing it over the box.
-  command(w, 0, hm::lifted_joints(M(), 0, M().aep_offset(), M().clearance, 0.06));
+  command(w, 0, hm::lifted_joints(robot(), 0, robot().aep_offset(), robot().clearance, 0.06));
   run(w, 0.8);
   EXPECT_FALSE(w.telemetry().contact[0]);
   EXPECT_LT(w.leg_sensors(0).load, 0.05);
   EXPECT_EQ(w.leg_sensors(0).ankle, 0.0);
   // Lower it as if onto flat ground: the box stops it 3 cm higher.
-  command(w, 0, hm::stance_joints(M(), 0, M().aep_offset()));
+  command(w, 0, hm::stance_joints(robot(), 0, robot().aep_offset()));
   run(w, 1.0);
   EXPECT_TRUE(w.telemetry().contact[0]);
   const hp::LegSensors s = w.leg_sensors(0);
   EXPECT_TRUE(s.contact);
   EXPECT_GT(s.load, 1.0);
   EXPECT_GT(s.ankle, 0.0);
-  EXPECT_NEAR(w.foot_position(0).z, box.height + M().foot_radius(), 0.003);
+  EXPECT_NEAR(w.foot_position(0).z, box.height + robot().foot_radius(), 0.003);
 }
 
 TEST(World, SwingingIntoABoxRaisesTheHorizontalStrain) {
   // A tall box just ahead of L1's foot.
-  const hm::Vec3 foot = hm::stance_foot_position(M(), 0, 0.0);
+  const hm::Vec3 foot = hm::stance_foot_position(robot(), 0, 0.0);
   hs::TerrainFeature box;
   box.type = hs::TerrainType::box;
   box.x = foot.x + 0.03;
@@ -227,7 +229,7 @@ TEST(World, SwingingIntoABoxRaisesTheHorizontalStrain) {
   box.height = 0.08;
   hp::World w = make_world({box});
   run(w, 0.3);
-  command(w, 0, hm::lifted_joints(M(), 0, 0.0));  // 4 cm up: lower than the box
+  command(w, 0, hm::lifted_joints(robot(), 0, 0.0));  // 4 cm up: lower than the box
   run(w, 0.5);
   double before = 0.0;
   for (int i = 0; i < 10; ++i) {
@@ -236,7 +238,8 @@ TEST(World, SwingingIntoABoxRaisesTheHorizontalStrain) {
   }
   EXPECT_LT(before, 0.05);
   // Swing forward to the AEP, through the box.
-  hp::LegCommand c = hp::full_power_command(M(), hm::lifted_joints(M(), 0, M().aep_offset()));
+  hp::LegCommand c =
+      hp::full_power_command(robot(), hm::lifted_joints(robot(), 0, robot().aep_offset()));
   c.max_velocity.swing = 0.5;
   c.max_force.swing = 2.0;
   ASSERT_EQ(w.set_leg_command(0, c), hp::CommandStatus::accepted);
@@ -266,13 +269,13 @@ TEST(World, BadCommandsAreRejectedCountedAndNeverApplied) {
   c.max_force.extension = inf;
   EXPECT_EQ(w.set_leg_command(2, c), hp::CommandStatus::not_finite);
   c = held;
-  c.target.swing = M().swing.max + 0.01;
+  c.target.swing = robot().swing.max + 0.01;
   EXPECT_EQ(w.set_leg_command(2, c), hp::CommandStatus::out_of_range);
   c = held;
   c.max_velocity.lift = 0.0;
   EXPECT_EQ(w.set_leg_command(2, c), hp::CommandStatus::out_of_range);
   c = held;
-  c.max_force.swing = M().swing.max_force * 2;
+  c.max_force.swing = robot().swing.max_force * 2;
   EXPECT_EQ(w.set_leg_command(2, c), hp::CommandStatus::out_of_range);
   EXPECT_EQ(w.set_leg_command(6, held), hp::CommandStatus::bad_node);
   EXPECT_EQ(w.set_leg_command(-1, held), hp::CommandStatus::bad_node);
@@ -313,8 +316,8 @@ std::vector<unsigned char> record(std::uint64_t seed, bool noise) {
   rocks.width = 0.6;
   rocks.density = 40;
   rocks.max_height = 0.015;
-  hp::World w(M(), cfg, {rocks}, seed);
-  hp::ScriptedTripod gait(M());
+  hp::World w(robot(), cfg, {rocks}, seed);
+  hp::ScriptedTripod gait(robot());
   std::vector<unsigned char> out;
   auto append = [&out](const auto& v) {
     const auto* p = reinterpret_cast<const unsigned char*>(&v);
@@ -360,7 +363,7 @@ TEST(World, SameInputsGiveBitIdenticalTelemetry) {
 TEST(World, SpineTurnsTheLegsAndTheInclinometerSeesTheBody) {
   hp::World w = make_world();
   run(w, 0.2);
-  hp::BodyCommand b = hp::full_power_body_command(M(), 0.15);
+  hp::BodyCommand b = hp::full_power_body_command(robot(), 0.15);
   b.max_velocity = 0.5;
   ASSERT_EQ(w.set_body_command(b), hp::CommandStatus::accepted);
   run(w, 0.2);

@@ -28,7 +28,7 @@ void* operator new(std::size_t n) {
 void* operator new[](std::size_t n) {
   return operator new(n);
 }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+void* operator new(std::size_t n, const std::nothrow_t& /*tag*/) noexcept {
   g_allocs.fetch_add(1, std::memory_order_relaxed);
   return std::malloc(n == 0 ? 1 : n);
 }
@@ -41,10 +41,10 @@ void operator delete(void* p) noexcept {
 void operator delete[](void* p) noexcept {
   std::free(p);
 }
-void operator delete(void* p, std::size_t) noexcept {
+void operator delete(void* p, std::size_t /*size*/) noexcept {
   std::free(p);
 }
-void operator delete[](void* p, std::size_t) noexcept {
+void operator delete[](void* p, std::size_t /*size*/) noexcept {
   std::free(p);
 }
 
@@ -67,6 +67,7 @@ TEST(Alloc, GenghisCentralisedWithTraceStepsWithoutAllocating) {
   std::vector<hb::SensorInput> inputs;
   inputs.reserve(16);
   std::vector<hb::SensorId> beta;
+  beta.reserve(genghis::kLegs.size());
   for (const auto& leg : genghis::kLegs) beta.push_back(net.sensor(leg + "/beta_sensor"));
   const auto enable = net.sensor("walk_enable");
   const auto before = g_allocs.load();

@@ -34,8 +34,9 @@ constexpr double kStage = 0.6;
 // cluster on an idle machine).
 constexpr std::chrono::seconds kRunLimit{240};
 
-// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json's noexcept move calls
-// assert_invariant(), which clang-tidy cannot prove does not throw.
+// nlohmann::json's noexcept move calls assert_invariant(), which clang-tidy cannot prove
+// does not throw.
+// NOLINTNEXTLINE(bugprone-exception-escape)
 struct GaitRun {
   Table tel;
   nlohmann::json summary;

@@ -35,16 +35,16 @@ struct RecordingStage final : ls::Stage {
     applied.emplace_back(tick, f.target);
     return true;
   }
-  void begin_tick(std::uint32_t k, double, const ls::NodeSet& e) noexcept override {
+  void begin_tick(std::uint32_t k, double /*t*/, const ls::NodeSet& e) noexcept override {
     log.push_back("begin " + std::to_string(k));
     expected.push_back(e);
   }
-  void overlap_tick(std::uint32_t k, double, bool last) noexcept override {
+  void overlap_tick(std::uint32_t k, double /*t*/, bool last) noexcept override {
     const bool after_send = sends == nullptr || (!sends->empty() && sends->back().first == k);
     log.push_back("overlap " + std::to_string(k) + (last ? " last" : "") +
                   (after_send ? "" : " before send"));
   }
-  void end_tick(std::uint32_t k, double, const ls::NodeSet& p, bool last) noexcept override {
+  void end_tick(std::uint32_t k, double /*t*/, const ls::NodeSet& p, bool last) noexcept override {
     log.push_back("end " + std::to_string(k) + (last ? " last" : ""));
     tick = k + 1;  // faults due at t(k+1) are applied before the next begin_tick
     present.push_back(p);
@@ -67,7 +67,7 @@ struct ScriptedPort final : ls::ServerPort {
     current = k;
     sends.emplace_back(k, to);
   }
-  void receive(std::uint32_t k, ls::TickBarrier& b, bool) noexcept override {
+  void receive(std::uint32_t k, ls::TickBarrier& b, bool /*realtime*/) noexcept override {
     for (std::size_t n = 0; n < 7; ++n) {
       if (!b.expected(n) || silent[n] || (late[n] && sends_this_tick < 2)) continue;
       b.arrive(n, k);

@@ -46,11 +46,17 @@ int main(int argc, char** argv) {
     while (echoed < count && !shutdown.requested() && std::chrono::steady_clock::now() < deadline) {
       std::array<dds_attach_t, 4> fired{};
       check(waitset.wait(fired, DDS_MSECS(100)), "dds_waitset_wait");
+      // take() is noexcept: a failed write is kept and thrown after it.
+      dds_return_t write_rc = DDS_RETCODE_OK;
       check(reader.take([&](const hannibal_msg_RunControl& s, const dds_sample_info_t&) {
-        check(writer.write(s), "dds_write pong");
-        ++echoed;
+        if (const dds_return_t rc = writer.write(s); rc < 0) {
+          write_rc = rc;
+        } else {
+          ++echoed;
+        }
       }),
             "dds_take ping");
+      check(write_rc, "dds_write pong");
     }
     // Give the last pongs time to be acknowledged before the participant goes.
     std::this_thread::sleep_for(std::chrono::milliseconds(200));

@@ -265,7 +265,7 @@ TEST(Timer, ExpiryIsExactForAnyPeriodAndClockStep) {
   std::int64_t now = 0;
   int fired_total = 0;
   for (std::uint32_t tick = 1; tick <= 400; ++tick) {
-    now += steps_us[(tick * 7U) % steps_us.size()] * 1000;
+    now += steps_us[(static_cast<std::size_t>(tick) * 7U) % steps_us.size()] * 1000;
     net.step(ctx, hb::Duration(now - ctx.time().count()));
     for (std::size_t i = 0; i < periods_us.size(); ++i) {
       bool expect = false;

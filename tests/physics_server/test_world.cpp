@@ -202,9 +202,9 @@ TEST(World, ServoTracksAlikeAtEveryStepSize) {
     hs::PhysicsConfig cfg;
     cfg.step_ms = step_ms;
     hp::World w = make_world({}, 1, cfg);
-    command(w, leg, hm::lifted_joints(M(), leg, 0.0));
+    command(w, leg, hm::lifted_joints(robot(), leg, 0.0));
     run(w, 0.5);
-    hp::LegCommand c = hp::full_power_command(M(), hm::lifted_joints(M(), leg, 0.0));
+    hp::LegCommand c = hp::full_power_command(robot(), hm::lifted_joints(robot(), leg, 0.0));
     c.target.swing = w.joint_positions(leg).swing + 0.4;
     EXPECT_EQ(w.set_leg_command(leg, c), hp::CommandStatus::accepted);
     std::vector<double> track;

@@ -44,7 +44,7 @@ class BusProcess final : public cl::ServerProcess {
       : ServerProcess(domain, hannibal_msg_NODE_BUS, sig),
         stage_(s, std::move(run_dir)),
         server_(s, stage_),
-        ticks_{sc::last_tick(s), s.controller.tick_ms / 1000.0} {
+        ticks_(cl::tick_range(s)) {
     for (std::size_t n = 0; n < md::kNodeCount; ++n) {
       const auto node = static_cast<md::NodeId>(n);
       Streams& st = nodes_[n];
@@ -112,13 +112,8 @@ class BusProcess final : public cl::ServerProcess {
       const auto node = static_cast<md::NodeId>(n);
       nodes_[n].tx_reader->take(
           [&](const hannibal_msg_BusTransmitBatch& b, const dds_sample_info_t&) {
-            if (const cl::SampleFault why = cl::check_transmit_batch(b, node, ticks_);
-                why != cl::SampleFault::none) {
-              if (refused_++ < 10)
-                spdlog::warn("transmit batch from {} refused: {}", md::node_name(node),
-                             cl::to_string(why));
+            if (refused_.refuse(cl::check_transmit_batch(b, node, ticks_), "transmit batch"))
               return;
-            }
             if (realtime) {
               submit(node, std::max(t, b.sim_time), b);
               barrier.arrive(n, b.tick);
@@ -160,8 +155,8 @@ class BusProcess final : public cl::ServerProcess {
   }
 
   int finish(bool complete) {
-    stage_.finish(complete,
-                  {{"deadline_misses", server_.deadline_misses()}, {"refused_batches", refused_}});
+    stage_.finish(complete, {{"deadline_misses", server_.deadline_misses()},
+                             {"refused_batches", refused_.count()}});
     const bus::Stats& st = stage_.model().stats();
     spdlog::info(
         "{}: {} frames, utilisation {:.4f}, {} NACKed, {} dropped, latency p50 {:.0f} us p99 "
@@ -182,7 +177,7 @@ class BusProcess final : public cl::ServerProcess {
   bus::BusStage stage_;
   ls::LockstepServer server_;
   cl::TickRange ticks_;
-  std::uint64_t refused_ = 0;  // transmit batches that failed their check
+  cl::RefusedSamples refused_;  // transmit batches that failed their check
   std::array<Streams, md::kNodeCount> nodes_;
 };
 

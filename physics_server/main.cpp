@@ -33,7 +33,7 @@ class PhysicsProcess final : public cl::ServerProcess {
       : ServerProcess(domain, hannibal_msg_NODE_PHYSICS, sig),
         stage_(s, std::move(run_dir)),
         server_(s, stage_),
-        ticks_{sc::last_tick(s), s.controller.tick_ms / 1000.0},
+        ticks_(cl::tick_range(s)),
         realtime_(s.mode == sc::Mode::realtime),
         body_sensor_topic_(participant(), cl::topics::body_sensors(), tp::qos::lockstep()),
         body_sensor_writer_(participant(), body_sensor_topic_, tp::qos::lockstep()),
@@ -115,7 +115,7 @@ class PhysicsProcess final : public cl::ServerProcess {
       const md::NodeId node = md::leg_node(leg);
       legs_[static_cast<std::size_t>(leg)].command_reader->take(
           [&](const hannibal_msg_LegCommand& c, const dds_sample_info_t&) {
-            if (refused(cl::check_command(c, node, ticks_), "command")) return;
+            if (refused_.refuse(cl::check_command(c, node, ticks_), "command")) return;
             if (!counts(c.tick, node)) return;
             barrier.arrive(node, k);
             ph::LegCommand cmd;
@@ -128,7 +128,7 @@ class PhysicsProcess final : public cl::ServerProcess {
           });
     }
     body_command_reader_.take([&](const hannibal_msg_BodyCommand& c, const dds_sample_info_t&) {
-      if (refused(cl::check_command(c, ticks_), "body command")) return;
+      if (refused_.refuse(cl::check_command(c, ticks_), "body command")) return;
       if (!counts(c.tick, md::kBodyNode)) return;
       barrier.arrive(md::kBodyNode, k);
       stage_.accept_body({c.spine_target, c.spine_max_velocity, c.spine_max_force},
@@ -147,13 +147,6 @@ class PhysicsProcess final : public cl::ServerProcess {
     std::unique_ptr<tp::Topic<hannibal_msg_LegCommand>> command_topic;
     std::unique_ptr<tp::Reader<hannibal_msg_LegCommand>> command_reader;
   };
-
-  // A sample that fails its check (cluster/sample_checks.hpp) is counted, never used.
-  bool refused(cl::SampleFault why, std::string_view what) noexcept {
-    if (why == cl::SampleFault::none) return false;
-    if (refused_++ < 10) spdlog::warn("{} refused: {}", what, cl::to_string(why));
-    return true;
-  }
 
   template <typename Writer, typename Sample>
   static void write(Writer& w, const Sample& s, std::uint32_t k) noexcept {
@@ -176,7 +169,7 @@ class PhysicsProcess final : public cl::ServerProcess {
         "{} at t={:.2f} s after {:.2f} s wall; {} deadline misses, {} rejected commands, {} "
         "refused samples",
         complete ? "done" : "stopped", w.sim_time(), wall_s, server_.deadline_misses(),
-        w.rejected_commands(), refused_);
+        w.rejected_commands(), refused_.count());
     if (realtime_) {
       const ls::TickLateness l = server_.lateness();
       spdlog::info(
@@ -199,7 +192,7 @@ class PhysicsProcess final : public cl::ServerProcess {
   ph::PhysicsStage stage_;
   ls::LockstepServer server_;
   cl::TickRange ticks_;
-  std::uint64_t refused_ = 0;  // command samples that failed their check
+  cl::RefusedSamples refused_;  // command samples that failed their check
   bool realtime_;
   std::array<LegStreams, md::kNumLegs> legs_;
   tp::Topic<hannibal_msg_BodySensorFrame> body_sensor_topic_;

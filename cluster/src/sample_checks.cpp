@@ -4,6 +4,8 @@
 #include <cstring>
 #include <initializer_list>
 
+#include <spdlog/spdlog.h>
+
 #include "hannibal/model/sensor_scale.hpp"
 
 namespace hannibal::cluster {
@@ -61,6 +63,12 @@ std::string_view to_string(SampleFault f) noexcept {
     case SampleFault::bad_address: return "bad_address";
   }
   return "unknown";
+}
+
+bool RefusedSamples::refuse(SampleFault why, std::string_view what) noexcept {
+  if (why == SampleFault::none) return false;
+  if (count_++ < 10) spdlog::warn("{} refused: {}", what, to_string(why));
+  return true;
 }
 
 std::optional<model::FrameStatus> frame_status_of(const hannibal_msg_FrameStatus& s) noexcept {

@@ -149,7 +149,7 @@ class LockstepNode {
     status_.publish(hannibal_msg_HEALTH_DONE, last_sim_time_);
     spdlog::info(
         "node {} stopping after tick {} ({} steps, {} resends, {} samples or frames refused)",
-        model::node_name(config_.node), last_tick_, steps_, resends_, rejected_);
+        model::node_name(config_.node), last_tick_, steps_, resends_, refused_.count());
     return 0;
   }
 
@@ -174,16 +174,8 @@ class LockstepNode {
   };
 
   TickRange tick_range() const noexcept { return {config_.last_tick, config_.tick_s}; }
-  void refuse(std::string_view what, SampleFault why) noexcept {
-    if (rejected_++ < 10)
-      spdlog::warn("{} refused: {}", what, to_string(why));  // the first few, then counted
-  }
   void store_sensor(const Sensor& s) noexcept {
-    if (const SampleFault why = check_sensor_frame(s, config_.node, tick_range());
-        why != SampleFault::none) {
-      refuse("sensor frame", why);
-      return;
-    }
+    if (refused_.refuse(check_sensor_frame(s, config_.node, tick_range()), "sensor frame")) return;
     if (s.tick < config_.start_tick) return;
     SensorSlot& slot = sensors_[s.tick % kSlots];
     slot.valid = true;
@@ -191,11 +183,8 @@ class LockstepNode {
   }
 
   void store_delivery(const hannibal_msg_BusDeliveryBatch& b) noexcept {
-    if (const SampleFault why = check_delivery_batch(b, config_.node, tick_range());
-        why != SampleFault::none) {
-      refuse("delivery batch", why);
+    if (refused_.refuse(check_delivery_batch(b, config_.node, tick_range()), "delivery batch"))
       return;
-    }
     if (b.tick < config_.start_tick) return;
     DeliverySlot& slot = deliveries_[b.tick % kSlots];
     slot.valid = true;
@@ -206,7 +195,7 @@ class LockstepNode {
       if (const auto frame = delivered_frame(b.frames._buffer[i], config_.node, why)) {
         slot.messages[slot.count++] = *frame;
       } else {
-        refuse("delivered frame", why);
+        refused_.refuse(why, "delivered frame");
       }
     }
   }
@@ -305,7 +294,7 @@ class LockstepNode {
   double last_sim_time_ = 0.0;
   std::uint64_t steps_ = 0;
   std::uint64_t resends_ = 0;
-  std::uint64_t rejected_ = 0;  // samples and frames refused (cluster/sample_checks.hpp)
+  RefusedSamples refused_;  // samples and frames refused (cluster/sample_checks.hpp)
 };
 
 }  // namespace hannibal::cluster

@@ -12,6 +12,7 @@
 #include "hannibal.h"
 #include "hannibal/model/bus_frame.hpp"
 #include "hannibal/model/node.hpp"
+#include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::cluster {
 
@@ -30,6 +31,21 @@ std::string_view to_string(SampleFault f) noexcept;
 struct TickRange {
   std::uint32_t last_tick = 0;
   double tick_s = 0.01;
+};
+
+inline TickRange tick_range(const scenario::Scenario& s) noexcept {
+  return {scenario::last_tick(s), s.controller.tick_ms / 1000.0};
+}
+
+// Counts the samples a process refuses and logs the first few (then only counts).
+class RefusedSamples {
+ public:
+  // True (and counted) if `why` is a fault.
+  bool refuse(SampleFault why, std::string_view what) noexcept;
+  std::uint64_t count() const noexcept { return count_; }
+
+ private:
+  std::uint64_t count_ = 0;
 };
 
 // The wire status as the frame status; a value outside the enum is refused, never cast.

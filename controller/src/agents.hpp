@@ -30,6 +30,11 @@ inline double now_s(const behavior::Api& api) {
   return static_cast<double>(api.now().count()) * 1e-9;
 }
 
+// The foot's height above its nominal stance (m), from the joint pots (the P1 position of
+// figures 12 and 13): positive = higher, the leg frame (level legs).
+double foot_height(const model::RobotModel& m, int leg, behavior::Value lift,
+                   behavior::Value swing, behavior::Value ext);
+
 // Leg agents (leg_agents.cpp), one instance of each per leg.
 std::shared_ptr<behavior::AfsmType> make_stage_clock(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_oscillator();

@@ -68,7 +68,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.afsm(leg + ".ground_contact", ground_contact, on_leg("walking"));
     b.afsm(leg + ".lift", lift, on_leg("walking"));
     b.afsm(leg + ".swing", swing, on_leg("walking", {{"side", side}}));
-    b.afsm(leg + ".step", step, on_leg("walking"));
+    b.afsm(leg + ".step", step, on_leg("walking", {{"leg", static_cast<std::int32_t>(i)}}));
     b.afsm(leg + ".support", support, on_leg("walking", {{"side", side}}));
     b.afsm(leg + ".servo", servo, on_leg("walking", {{"leg", static_cast<std::int32_t>(i)}}));
     b.behavior(leg + ".coupling", {.layer = "gaits",
@@ -97,6 +97,10 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(names::leg_sensor(leg, "ankle"), leg + ".ground_contact.ankle");
     b.connect(names::leg_sensor(leg, "load"), leg + ".ground_contact.load");
     b.connect(leg + ".ground_contact.contact", leg + ".step.contact");
+    for (std::string_view joint : {"lift_pos", "swing_pos", "ext_pos"}) {
+      b.connect(names::leg_sensor(leg, joint), leg + ".step." + std::string(joint));
+    }
+    b.connect(leg + ".step.foothold", {leg + ".lift.foothold", leg + ".support.foothold"});
     b.connect(names::leg_sensor(leg, "swing_pos"),
               {leg + ".swing.swing_pos", leg + ".support.swing_pos"});
     b.connect(leg + ".swing.x", leg + ".servo.x");

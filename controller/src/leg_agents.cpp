@@ -29,6 +29,13 @@ double aep(const ControllerParams& p, int side, Value direction, Value turn) {
   return dir * side_factor(side, turn * units::kTurn) * p.stride_m / 2.0;
 }
 
+// How high the lift agent raises a foot that stood on `foothold` (m above the nominal
+// ground): a step height above it, and never less than a step height above the nominal
+// ground (a foot that stood in a dip).
+double lifted_height(double foothold, double step) {
+  return std::max(foothold, 0.0) + step;
+}
+
 double smoothstep(double u) {
   u = std::clamp(u, 0.0, 1.0);
   return u * u * (3.0 - 2.0 * u);
@@ -57,6 +64,13 @@ StageTracker add_stage_tracker(bl::AfsmType& t, const ControllerParams& p) {
 }
 
 }  // namespace
+
+double foot_height(const model::RobotModel& m, int leg, Value lift, Value swing, Value ext) {
+  const model::LegJoints q{lift * units::kAngle, swing * units::kAngle, ext * units::kExtension};
+  const double offset = model::offset_for_swing(m, q.swing);
+  return model::forward_kinematics(m, leg, q).z -
+         model::stance_foot_position(m, leg, offset, m.clearance).z;
+}
 
 // ---- leg AFSM types -------------------------------------------------------------------
 
@@ -146,18 +160,27 @@ std::shared_ptr<bl::AfsmType> make_ground_contact(const ControllerParams& p) {
   return t;
 }
 
-// Lift agent (figure 4): stage 1 raises the foot.
+// Lift agent (figure 4): stage 1 raises the foot a step height above the foothold it
+// stood on (a foot that stood on a stone lifts from the stone).
 std::shared_ptr<bl::AfsmType> make_lift(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("lift");
   const StageTracker st = add_stage_tracker(*t, p);
+  const bl::InPort foothold = t->input("foothold");
+  const bl::InPort raise = t->input("raise");
   const bl::OutPort height = t->output("height");
   t->every_tick();
   const double rise_s = 0.4 * p.stage_s;
-  const double h = p.model.step_height;
+  const double step = p.model.step_height;
   t->whenever(When::always(), [=](Api& api) {
     if (api.var(st.value) != 1) return;
     const double u = (now_s(api) - ms_to_s(api.var(st.entered_ms))) / rise_s;
-    api.output(height, to_value(h * smoothstep(u), units::kPosition));
+    // Heights are commanded relative to the nominal stance, so a raised body lowers them.
+    const double from = api.read(foothold) * units::kPosition;
+    const double to = lifted_height(from, step);
+    // Ease out: the foot leaves the ground at once when the stage starts (§6.1).
+    const double e = 1.0 - std::pow(1.0 - std::clamp(u, 0.0, 1.0), 2.0);
+    const double h = from + (to - from) * e - api.read(raise) * units::kPosition;
+    api.output(height, to_value(h, units::kPosition));
   });
   return t;
 }
@@ -197,44 +220,66 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
   return t;
 }
 
-// Step agent (figures 4, 12): stage 2 lowers the foot until the ground-contact sensor
-// says it supports the body; if it does not by the end of the stage it holds every
-// oscillator (its own included), so the robot waits rather than stepping on.
+// Step agent (figures 4, 12): stage 2 lowers the foot so that it reaches the nominal
+// ground just before the end of the stage (the AEP is reached then, §6.1: touching down
+// earlier would drag the foot against the supporting legs' stroke), then keeps reaching
+// down (a hole, a lower step). The first touch of the ground-contact sensor latches the
+// foothold at the foot's measured height (the P1 position, from the joint pots), so a foot
+// that landed on something higher is not driven back down to the nominal ground. If the
+// foot has no support by the end of the stage it holds every oscillator (its own
+// included), so the robot waits rather than stepping on.
 std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("step");
   const StageTracker st = add_stage_tracker(*t, p);
   const bl::InPort contact = t->input("contact");
+  const bl::InPort lift_pos = t->input("lift_pos");
+  const bl::InPort swing_pos = t->input("swing_pos");
+  const bl::InPort ext_pos = t->input("ext_pos");
+  const bl::InPort raise = t->input("raise");
   const bl::OutPort height = t->output("height");
   const bl::OutPort hold = t->output("hold");
+  const bl::OutPort foothold = t->output("foothold");
   const bl::VarId frozen = t->variable("frozen_height", 0);
   const bl::VarId is_frozen = t->variable("is_frozen", 0);
+  const bl::ParamId leg = t->param("leg", 0);
   t->every_tick();
   const ControllerParams params = p;
   const Ns stage = ns(p.stage_s);
   const Ns lead = ns(p.hold_lead_s);
+  // The frozen height stays the last foothold until the next touch: the lift started from it.
   t->whenever(When::received(st.clock), [=](Api& api) { api.set_var(is_frozen, 0); });
   t->whenever(When::always(), [=](Api& api) {
     if (api.var(st.value) != 2) return;
     const bool touching = api.read(contact) != 0;
     const double since = now_s(api) - ms_to_s(api.var(st.entered_ms));
-    // The leg reaches the AEP and the ground at the end of stage 2 (§6.1), when the
-    // supporting legs finish their stroke; touching down earlier would fight them.
-    const double lower_s = 0.85 * params.stage_s;
-    double h = 0.0;
-    if (since < lower_s) {
-      h = params.model.step_height * (1.0 - smoothstep(since / lower_s));
-    } else {
-      // Past the nominal ground: keep reaching down (a hole, a lower step).
-      const double reach = (since - lower_s) / (0.5 * params.stage_s);
-      h = -params.step_search_depth_m * std::min(1.0, reach);
+    const double ground = -api.read(raise) * units::kPosition;  // nominal ground, body raised
+    const double top =
+        ground + lifted_height(api.var(frozen) * units::kPosition, params.model.step_height);
+    const double lower_from = params.step_lower_from * params.stage_s;
+    const double touch_at = params.stage_s - params.touchdown_lead_s;
+    const double span = touch_at - lower_from;
+    double h = top;
+    if (since >= lower_from) {
+      // Ease in, so the foot arrives with speed (a slow final approach would touch early
+      // within the contact distance); past the nominal ground, the same speed downwards.
+      const double u = (since - lower_from) / span;
+      h = u < 1.0 ? ground + (top - ground) * (1.0 - u * u)
+                  : ground - std::min(params.step_search_depth_m,
+                                      2.0 * (top - ground) * (u - 1.0));
     }
-    // The first touch latches: the foot stays where it found support for the rest of
-    // the step (a load that flickers as the body shifts must not restart the search).
     if (touching && since > 0.3 * params.stage_s && api.var(is_frozen) == 0) {
+      const double measured = foot_height(params.model, api.param(leg), api.read(lift_pos),
+                                          api.read(swing_pos), api.read(ext_pos));
+      // Within the flat-ground tolerance the foothold is the nominal ground (the body's
+      // own sag must not ratchet the stance height); beyond it, where the foot is.
+      const double landed = std::abs(measured - ground) < params.flat_ground_tolerance_m
+                                ? ground
+                                : measured - params.foothold_preload_m;
       api.set_var(is_frozen, 1);
-      api.set_var(frozen, to_value(std::min(h, 0.0), units::kPosition));
+      api.set_var(frozen, to_value(landed + api.read(raise) * units::kPosition, units::kPosition));
+      api.output(foothold, static_cast<Value>(api.var(frozen)));
     }
-    if (api.var(is_frozen) != 0) h = api.var(frozen) * units::kPosition;
+    if (api.var(is_frozen) != 0) h = api.var(frozen) * units::kPosition + ground;
     api.output(height, to_value(h, units::kPosition));
     // Just before a boundary of the common clock: no support yet means everyone holds.
     const Ns to_boundary = stage - api.now().count() % stage;
@@ -252,6 +297,8 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
   const bl::InPort swing_pos = t->input("swing_pos");
   const bl::InPort direction = t->input("direction");
   const bl::InPort turn = t->input("turn");
+  const bl::InPort foothold = t->input("foothold");
+  const bl::InPort raise = t->input("raise");
   const bl::OutPort x_out = t->output("x");
   const bl::OutPort height = t->output("height");
   const bl::VarId x_start = t->variable("x_start", 0);
@@ -291,7 +338,8 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
     const double u =
         std::clamp((now_s(api) - ms_to_s(api.var(st.entered_ms))) / params.stage_s, 0.0, 1.0);
     api.output(x_out, to_value(x0 + (x1 - x0) * u, units::kPosition));
-    api.output(height, 0);
+    // The foot stays on the foothold it found; lift-body raises the body above it.
+    api.output(height, static_cast<Value>(api.read(foothold) - api.read(raise)));
   });
   return t;
 }

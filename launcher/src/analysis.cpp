@@ -80,13 +80,40 @@ double fraction(const Table& tel, double t_from, double t_to, F&& predicate) {
 }  // namespace
 
 double duty_factor(const Table& tel, const std::string& leg, double t_from, double t_to) {
+  const std::size_t c = tel.index(leg + "_contact");
+  return fraction(tel, t_from, t_to, [c](const std::vector<double>& r) { return r[c] > 0.5; });
+}
+
+double duty_factor_phase(const Table& tel, const std::string& leg, double t_from, double t_to) {
   const std::size_t c = tel.index(leg + "_recovery");
   return fraction(tel, t_from, t_to, [c](const std::vector<double>& r) { return r[c] < 0.5; });
 }
 
-double contact_fraction(const Table& tel, const std::string& leg, double t_from, double t_to) {
+std::vector<SwingContact> swing_contacts(const Table& tel, const std::string& leg, double t_from,
+                                         double t_to, double stage_s) {
+  const std::size_t ti = tel.index("t");
   const std::size_t c = tel.index(leg + "_contact");
-  return fraction(tel, t_from, t_to, [c](const std::vector<double>& r) { return r[c] > 0.5; });
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<SwingContact> out;
+  for (double onset : recovery_onsets(tel, leg, t_from, t_to)) {
+    const double end = onset + 2.0 * stage_s;
+    if (end >= t_to) break;
+    // The row nearest the middle of the recovery, then outwards while the foot is off.
+    std::size_t mid = 0;
+    while (mid + 1 < tel.rows.size() && tel.rows[mid][ti] < onset + stage_s) ++mid;
+    if (tel.rows[mid][c] > 0.5) {
+      out.push_back({nan, nan});
+      continue;
+    }
+    std::size_t first = mid;
+    while (first > 0 && tel.rows[first - 1][c] < 0.5) --first;
+    std::size_t last = mid;
+    while (last + 1 < tel.rows.size() && tel.rows[last + 1][c] < 0.5) ++last;
+    // Lift-off: the first row without contact; touch-down: the first row with it again.
+    const double touch = last + 1 < tel.rows.size() ? tel.rows[last + 1][ti] : nan;
+    out.push_back({tel.rows[first][ti] - onset, touch - end});
+  }
+  return out;
 }
 
 std::vector<double> recovery_onsets(const Table& tel, const std::string& leg, double t_from,

@@ -154,13 +154,13 @@ nlohmann::json build_summary(const RunFacts& f) {
     j["max_abs_pitch_deg"] = m.max_abs_pitch_deg;
     const auto [from, to] = steady_window(s, sim_time);
     nlohmann::json duty = nlohmann::json::object();
-    nlohmann::json contact = nlohmann::json::object();
+    nlohmann::json phase = nlohmann::json::object();
     for (const std::string& leg : kLegs) {
       duty[leg] = number_or_null(duty_factor(*tel, leg, from, to));
-      contact[leg] = number_or_null(contact_fraction(*tel, leg, from, to));
+      phase[leg] = number_or_null(duty_factor_phase(*tel, leg, from, to));
     }
     j["duty_factor"] = duty;
-    j["contact_fraction"] = contact;
+    j["duty_factor_phase"] = phase;
     j["duty_factor_window_s"] = {from, to};
   } else {
     j["distance_m"] = 0.0;
@@ -172,6 +172,7 @@ nlohmann::json build_summary(const RunFacts& f) {
     nlohmann::json duty = nlohmann::json::object();
     for (const std::string& leg : kLegs) duty[leg] = nullptr;
     j["duty_factor"] = duty;
+    j["duty_factor_phase"] = duty;
   }
   j["sim_time_s"] = sim_time;
   j["wall_time_s"] = f.wall_time_s;

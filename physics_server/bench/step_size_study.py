@@ -2,7 +2,7 @@
 """Step-size study: runs the shipped gait scenarios (and two terrain cases) in-process at several physics steps (and
 solver iterations) and prints, per scenario and variant, what a larger step changes against
 the reference (the first variant): distance, duty factor measured from foot contact
-(summary contact_fraction, mean over the legs), body tilt, heading, whether the scenario's
+(summary duty_factor, from foot contact, mean over the legs), body tilt, heading, whether the scenario's
 expectations held, and the physics cost in ms of wall per simulated second.
 
   physics_server/bench/step_size_study.py [--bin-dir build/bin] [--variants 1:10,2:10,5:10]
@@ -61,7 +61,7 @@ def run(bin_dir, scenario, step_ms, iterations, work):
                     "--no-plots", "--out", str(out)], stdout=subprocess.DEVNULL,
                    stderr=subprocess.DEVNULL, check=False)
     d = json.loads((out / "summary.json").read_text())
-    contact = [v for v in (d.get("contact_fraction") or {}).values() if v is not None]
+    contact = [v for v in (d.get("duty_factor") or {}).values() if v is not None]
     return {
         "distance": d["distance_m"],
         "contact": statistics.mean(contact) if contact else None,

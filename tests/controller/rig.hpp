@@ -18,6 +18,7 @@
 
 #include "hannibal/behavior/behavior.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
+#include "hannibal/model/kinematics.hpp"
 
 namespace ctl_test {
 
@@ -142,18 +143,31 @@ inline std::size_t leg_index(std::string_view leg) {
   throw std::out_of_range("no leg " + std::string(leg));
 }
 
+// Holds a leg's lift and extension pots where they are with the foot `height` above its
+// nominal stance (the foot's height depends on those two joints only).
+inline void hold_foot_height(Rig& r, std::string_view leg, double height) {
+  const auto& m = r.params().model;
+  const hannibal::model::LegJoints q = hannibal::model::lifted_joints(
+      m, static_cast<int>(leg_index(leg)), 0.0, m.clearance, height);
+  r.hold_sensor(hc::names::leg_sensor(leg, "lift_pos"), angle(q.lift));
+  r.hold_sensor(hc::names::leg_sensor(leg, "ext_pos"), hc::to_value(q.extension, hc::units::kExtension));
+}
+
 // One leg's network with its foot on the ground (a load well above the contact threshold).
 inline Rig leg_rig(std::string_view leg, const hc::ControllerParams& p = {}) {
   Rig r(hc::build_for_host(p, leg), p);
   r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(10.0));
+  hold_foot_height(r, leg, 0.0);
   return r;
 }
 
 // The whole robot on one processor, every foot on the ground.
 inline Rig robot_rig(const hc::ControllerParams& p = {}) {
   Rig r(hc::build_centralised(p), p);
-  for (std::string_view leg : hc::kLegHosts)
+  for (std::string_view leg : hc::kLegHosts) {
     r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(10.0));
+    hold_foot_height(r, leg, 0.0);
+  }
   return r;
 }
 

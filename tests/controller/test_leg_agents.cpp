@@ -220,13 +220,14 @@ TEST(Lift, RaisesTheFootInStageOne) {
   EXPECT_EQ(r.value("L2.servo.height"), 0);
   r.step();
   ASSERT_EQ(r.value("L2.clock"), 1);
-  // The rise is timed from the boundary of the common clock.
+  // The rise is timed from the boundary of the common clock, fast at first so that the foot
+  // leaves the ground as the stage starts.
   const double u = p.tick_s / (0.4 * p.stage_s);
-  EXPECT_EQ(r.value("L2.servo.height"), pos(p.model.step_height * u * u * (3 - 2 * u)))
-      << "smooth start";
+  EXPECT_EQ(r.value("L2.servo.height"), pos(p.model.step_height * (1 - (1 - u) * (1 - u))))
+      << "quick start";
   const double rise_s = 0.4 * p.stage_s;
   r.run_to(0.6 + rise_s / 2);
-  EXPECT_EQ(r.value("L2.servo.height"), pos(p.model.step_height / 2));
+  EXPECT_EQ(r.value("L2.servo.height"), pos(p.model.step_height * 0.75));
   hb::Value last = r.value("L2.servo.height");
   while (r.t() < 1.19 - 1e-9) {
     r.step();
@@ -301,6 +302,7 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(Step, LowersTheFootInStageTwoAndSearchesBelow) {
   hc::ControllerParams p;
   Rig r(hc::build_for_host(p, "L3"), p);  // no ground under this foot
+  hold_foot_height(r, "L3", 0.0);
   r.bus(kM, 6);
   r.step();
   reinit(r, "L3", 1);
@@ -308,17 +310,22 @@ TEST(Step, LowersTheFootInStageTwoAndSearchesBelow) {
   ASSERT_EQ(r.value("L3.clock"), 2);
   EXPECT_NEAR(r.value("L3.servo.height"), pos(p.model.step_height), 1)
       << "stage 2 starts where the lift left it";
-  const double lower_s = 0.85 * p.stage_s;
+  // It holds the height while the swing goes on, then lowers, arriving at the nominal ground
+  // the touch-down lead before the end of the stage (figure 17's touch-down at the AEP).
+  const double lower_from = p.step_lower_from * p.stage_s;
+  const double touch_s = p.stage_s - p.touchdown_lead_s;
+  r.run_to(0.6 + lower_from);
+  EXPECT_NEAR(r.value("L3.servo.height"), pos(p.model.step_height), 1) << "held while swinging";
   hb::Value last = r.value("L3.servo.height");
-  while (r.t() < 0.6 + lower_s - 1e-9) {
+  while (r.t() < 0.6 + touch_s - 1e-9) {
     r.step();
     EXPECT_LE(r.value("L3.servo.height"), last) << "t=" << r.t();
     last = r.value("L3.servo.height");
   }
-  EXPECT_EQ(last, 0) << "at the nominal ground after 0.85 stage";
+  EXPECT_NEAR(last, 0, 1) << "at the nominal ground the touch-down lead before the boundary";
   r.run_to(1.19);
   EXPECT_LT(r.value("L3.servo.height"), 0) << "past the nominal ground: reaching down";
-  r.run_to(0.6 + lower_s + 0.5 * p.stage_s + 0.3);
+  r.run_to(0.6 + touch_s + 0.5 * p.stage_s + 0.3);
   EXPECT_EQ(r.value("L3.servo.height"), pos(-p.step_search_depth_m))
       << "down to the search depth, no further";
 }
@@ -358,6 +365,7 @@ TEST(Step, HoldsEveryLegWhileTheFootFindsNoGround) {
 TEST(Step, FirstTouchLatchesTheHeight) {
   hc::ControllerParams p;
   Rig r(hc::build_for_host(p, "L1"), p);
+  hold_foot_height(r, "L1", 0.003);  // within the flat-ground tolerance
   r.bus(kM, 4);
   r.step();
   reinit(r, "L1", 1);
@@ -368,7 +376,7 @@ TEST(Step, FirstTouchLatchesTheHeight) {
   r.step();
   const hb::Value latched = r.value("L1.servo.height");
   EXPECT_EQ(latched, 0)
-      << "a touch before the nominal ground latches the foot at the nominal ground";
+      << "a touch near the nominal ground latches the foot at the nominal ground";
   // The load flickers off and on again once the nominal stroke would be below the ground.
   r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(0.0));
   for (r.step(); r.t() < 1.2 - 1e-9; r.step()) {
@@ -378,6 +386,33 @@ TEST(Step, FirstTouchLatchesTheHeight) {
   }
   r.run_to(after_boundary(1.2));
   EXPECT_EQ(r.value("L1.clock"), 3);
+}
+
+// Figure 17's small obstacle: a foot that lands on something higher stands on it through
+// the support phase and lifts from it; it is never driven back down to the nominal ground.
+TEST(Step, AFootOnAStoneStaysOnTheStone) {
+  hc::ControllerParams p;
+  Rig r(hc::build_for_host(p, "L1"), p);
+  const double stone = 0.015;
+  hold_foot_height(r, "L1", stone + 0.02);  // in the air above the stone
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "L1", 1);
+  r.run_to(0.6 + 0.7 * p.stage_s);
+  hold_foot_height(r, "L1", stone);  // it lands on the stone
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));
+  r.step();
+  const hb::Value on_stone = pos(stone - p.foothold_preload_m);
+  EXPECT_NEAR(r.value("L1.servo.height"), on_stone, 2) << "latched where the foot is";
+  r.run_to(after_boundary(1.2));
+  ASSERT_EQ(r.value("L1.clock"), 3);
+  for (; r.t() < 2.4 - 1e-9; r.step()) {
+    EXPECT_NEAR(r.value("L1.servo.height"), on_stone, 2) << "support on the stone, t=" << r.t();
+  }
+  r.run_to(after_boundary(2.4) + 0.4 * p.stage_s);
+  ASSERT_EQ(r.value("L1.clock"), 1);
+  EXPECT_NEAR(r.value("L1.servo.height"), on_stone + pos(p.model.step_height), 2)
+      << "the next lift is a step height above the stone";
 }
 
 // Figure 12 on the whole robot: one recovering leg without ground holds all six.

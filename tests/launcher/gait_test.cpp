@@ -170,10 +170,31 @@ class GaitProperties : public ::testing::TestWithParam<GaitCase> {
 }  // namespace
 
 TEST_P(GaitProperties, DutyFactorIsMMinus2OverM) {
+  // Measured from foot contact (the paper's measure), and from the oscillator's phase flag.
   const auto [t0, t1] = window();
   const double want = (GetParam().m - 2.0) / GetParam().m;
   for (const std::string& leg : launcher::kLegs) {
-    EXPECT_NEAR(launcher::duty_factor(walk().tel, leg, t0, t1), want, 0.05) << leg;
+    EXPECT_NEAR(launcher::duty_factor(walk().tel, leg, t0, t1), want, 0.04) << leg;
+    EXPECT_NEAR(launcher::duty_factor_phase(walk().tel, leg, t0, t1), want, 0.01) << leg;
+  }
+}
+
+TEST_P(GaitProperties, FootLeavesTheGroundAsStage1StartsAndLandsAsStage2Ends) {
+  // §6.1: the foot lifts in stage 1 and reaches the ground at the AEP at the end of stage 2.
+  // Telemetry rows are one tick (10 ms) apart, so a touch-down happens up to a tick before
+  // the row that first shows it.
+  constexpr double kWithin = 0.05;
+  constexpr double kRow = 0.01;
+  const auto [t0, t1] = window();
+  for (const std::string& leg : launcher::kLegs) {
+    const auto swings = launcher::swing_contacts(walk().tel, leg, t0, t1, kStage);
+    ASSERT_GE(swings.size(), 2u) << leg;
+    for (const launcher::SwingContact& s : swings) {
+      EXPECT_GE(s.lift_off_s, 0.0) << leg << ": lifted before stage 1";
+      EXPECT_LE(s.lift_off_s, kWithin) << leg << ": lifted late";
+      EXPECT_GE(s.touch_down_s, -kWithin - kRow) << leg << ": touched down early";
+      EXPECT_LE(s.touch_down_s, kWithin) << leg << ": touched down late";
+    }
   }
 }
 
@@ -191,7 +212,8 @@ TEST_P(GaitProperties, SupportingLegsPropelTheBodyAsFarAsTheStridePredicts) {
   const auto [t0, t1] = window();
   const double predicted = predicted_distance(GetParam(), t0, t1);
   const double covered = x_at(walk().tel, t1) - x_at(walk().tel, t0);
-  EXPECT_GE(covered, 0.8 * predicted)
+  // Rough-terrain behaviour must not cost speed on flat ground (issue 12: >= 0.95).
+  EXPECT_GE(covered, 0.95 * predicted)
       << "covered " << covered << " m, predicted " << predicted << " m";
   EXPECT_LE(covered, 1.2 * predicted);
   const launcher::Motion mo = launcher::motion(walk().tel);
@@ -204,7 +226,7 @@ TEST_P(GaitProperties, ProtractionTimeIsConstantAcrossGaits) {
   // §6.3: the oscillator keeps protraction (recovery) time constant: two stages.
   const auto [t0, t1] = window();
   for (const std::string& leg : launcher::kLegs) {
-    const double recovery_fraction = 1.0 - launcher::duty_factor(walk().tel, leg, t0, t1);
+    const double recovery_fraction = 1.0 - launcher::duty_factor_phase(walk().tel, leg, t0, t1);
     EXPECT_NEAR(recovery_fraction * period(), 2 * kStage, 0.1) << leg;
   }
 }
@@ -322,8 +344,8 @@ TEST(Stand, AllLegsSupportAndTheBodyStaysPut) {
   const launcher::Motion mo = launcher::motion(r.tel);
   EXPECT_LT(std::abs(mo.distance_m), 0.005);
   for (const std::string& leg : launcher::kLegs) {
-    EXPECT_DOUBLE_EQ(launcher::duty_factor(r.tel, leg, 0.5, 5.0), 1.0) << leg;
-    EXPECT_GT(launcher::contact_fraction(r.tel, leg, 0.5, 5.0), 0.99) << leg;
+    EXPECT_DOUBLE_EQ(launcher::duty_factor_phase(r.tel, leg, 0.5, 5.0), 1.0) << leg;
+    EXPECT_GT(launcher::duty_factor(r.tel, leg, 0.5, 5.0), 0.99) << leg;
   }
 }
 
@@ -365,7 +387,7 @@ TEST_P(GaitOnTheCluster, WalksWithItsDutyFactorAndStride) {
   ASSERT_GE(t1 - t0, period_of(c) - 1e-9) << "at least one whole period";
   const double want = (c.m - 2.0) / c.m;
   for (const std::string& leg : launcher::kLegs) {
-    EXPECT_NEAR(launcher::duty_factor(r.tel, leg, t0, t1), want, 0.05) << leg;
+    EXPECT_NEAR(launcher::duty_factor(r.tel, leg, t0, t1), want, 0.04) << leg;
   }
   const double predicted = predicted_distance(c, t0, t1);
   const double covered = x_at(r.tel, t1) - x_at(r.tel, t0);

@@ -50,6 +50,14 @@ struct ControllerParams {
   double hold_period_s = 0.05;
   // The step agent pushes a foot this far below the nominal stance looking for ground.
   double step_search_depth_m = 0.03;
+  // The step agent's profile (fraction of stage 2 when lowering starts; how long before the
+  // end of stage 2 the foot reaches the nominal ground).
+  double step_lower_from = 0.25;
+  double touchdown_lead_s = 0.05;
+  // A foot that touches down within this of the nominal ground stands on the nominal
+  // ground; beyond it, on what it found (pressed this much further to load it).
+  double flat_ground_tolerance_m = 0.008;
+  double foothold_preload_m = 0.002;
 };
 
 // Names used to talk to a built network (sensors and actuators of each host).

@@ -34,10 +34,23 @@ inline const std::array<std::string, model::kNumLegs> kLegs = [] {
   return legs;
 }();
 
-// Fraction of rows with t in [t_from, t_to) where `<leg>_recovery` is 0 (support phase).
+// The duty factor measured from foot contact (the paper's): fraction of rows with t in
+// [t_from, t_to) where `<leg>_contact` is 1.
 double duty_factor(const Table& telemetry, const std::string& leg, double t_from, double t_to);
-// Fraction of rows with t in [t_from, t_to) where `<leg>_contact` is 1 (foot on ground).
-double contact_fraction(const Table& telemetry, const std::string& leg, double t_from, double t_to);
+// The duty factor of the oscillator's phase flag: fraction of rows where `<leg>_recovery`
+// is 0 (the controller's support phase, whatever the foot does).
+double duty_factor_phase(const Table& telemetry, const std::string& leg, double t_from,
+                         double t_to);
+// For each recovery onset in [t_from, t_to) whose two recovery stages end before t_to: when
+// the foot left the ground relative to the onset, and when it touched down relative to the
+// end of the recovery (onset + 2 stages), in s. The contact-free stretch is the one around
+// the middle of the recovery; NaN if the foot touched the ground there.
+struct SwingContact {
+  double lift_off_s;
+  double touch_down_s;
+};
+std::vector<SwingContact> swing_contacts(const Table& telemetry, const std::string& leg,
+                                         double t_from, double t_to, double stage_s);
 // Times at which `<leg>_recovery` rises from 0 to 1 (lift-off commands), within [t_from, t_to).
 std::vector<double> recovery_onsets(const Table& telemetry, const std::string& leg, double t_from,
                                     double t_to);

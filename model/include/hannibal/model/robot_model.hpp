@@ -132,7 +132,7 @@ struct RobotModel {
   double clearance = 0.10;    // h: body bottom above the ground, standing
   double stride = 0.10;       // |PEP - AEP|, along x
   double foot_reach = 0.10;   // m, nominal horizontal hip-to-foot distance, sideways
-  double step_height = 0.04;  // m, how far a recovering (lifted) foot rises
+  double step_height = 0.02;  // m, how far a recovering foot rises: below h/4 (figure 17)
 
   // Joint ranges and servo limits. Extension is the distance hip -> foot centre.
   JointLimits lift{-1.45, 0.60, 2.0, 20.0};        // rad, rad/s, N·m

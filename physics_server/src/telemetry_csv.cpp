@@ -19,7 +19,17 @@ TelemetryCsv::TelemetryCsv(const std::filesystem::path& path)
         .append(l)
         .append("_contact");
   }
-  header += ",M,present_mask\n";
+  header += ",M,present_mask";
+  // Appended after the original columns, so readers by position keep working.
+  for (std::string_view leg : model::kLegNames) {
+    for (const char* axis : {"_foot_x", "_foot_y", "_foot_z"})
+      header.append(",").append(leg).append(axis);
+  }
+  for (std::string_view leg : model::kLegNames) {
+    for (const char* joint : {"_lift", "_swing", "_ext"})
+      header.append(",").append(leg).append(joint);
+  }
+  header += ",spine\n";
   std::fputs(header.c_str(), file_);
 }
 
@@ -34,7 +44,14 @@ void TelemetryCsv::write(double t, const Telemetry& tel, const ControllerState& 
     std::fprintf(file_, ",%d,%d,%d", c.clock[leg], c.recovery[leg] ? 1 : 0,
                  tel.contact[leg] ? 1 : 0);
   }
-  std::fprintf(file_, ",%d,%u\n", c.stages, c.present_mask);
+  std::fprintf(file_, ",%d,%u", c.stages, c.present_mask);
+  for (const model::Vec3& p : tel.foot) std::fprintf(file_, ",%.9g,%.9g,%.9g", p.x, p.y, p.z);
+  for (const model::LegJoints& q : tel.joints) {
+    std::fprintf(file_, ",%.9g,%.9g,%.9g", q[static_cast<std::size_t>(model::Joint::lift)],
+                 q[static_cast<std::size_t>(model::Joint::swing)],
+                 q[static_cast<std::size_t>(model::Joint::extension)]);
+  }
+  std::fprintf(file_, ",%.9g\n", tel.spine);
   if (++rows_ % 100 == 0) std::fflush(file_);
 }
 

@@ -302,8 +302,13 @@ Telemetry World::telemetry() const {
   t.roll = r.roll;
   t.pitch = r.pitch;
   t.yaw = r.yaw;
-  for (std::size_t i = 0; i < static_cast<std::size_t>(kNumLegs); ++i)
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const auto i = static_cast<std::size_t>(leg);
     t.contact[i] = impl_->contact[i].touching;
+    t.foot[i] = foot_position(leg);
+    t.joints[i] = joint_positions(leg);
+  }
+  t.spine = spine_angle();
   return t;
 }
 

@@ -2,7 +2,8 @@
 // yaw, and per leg <leg>_phase (oscillator clock), <leg>_recovery (figure 10 waveform),
 // <leg>_contact (foot on the ground, from physics); then M (stages per period in force)
 // and present_mask (bit n set when controller node n answered this tick; 0 body, 1..6
-// legs).
+// legs); then per leg <leg>_foot_x/_y/_z (foot sphere centre, world frame), per leg
+// <leg>_lift/_swing/_ext (measured joint positions: rad, rad, m) and spine (rad).
 #pragma once
 
 #include <array>

@@ -67,10 +67,14 @@ struct CommandCounters {
 
 // Ground truth for the run directory, one row per tick (docs/contracts.md §6.4).
 struct Telemetry {
-  double t = 0.0;                               // sim time, s
-  double x = 0.0, y = 0.0, z = 0.0;             // body centre, world frame, m
-  double roll = 0.0, pitch = 0.0, yaw = 0.0;    // body, rad (ZYX Euler, REP 103)
-  std::array<bool, model::kNumLegs> contact{};  // foot touches the terrain
+  double t = 0.0;                                   // sim time, s
+  double x = 0.0, y = 0.0, z = 0.0;                 // body centre, world frame, m
+  double roll = 0.0, pitch = 0.0, yaw = 0.0;        // body, rad (ZYX Euler, REP 103)
+  std::array<bool, model::kNumLegs> contact{};      // foot touches the terrain
+  std::array<model::Vec3, model::kNumLegs> foot{};  // foot sphere centre, world frame, m
+  // Measured joint positions (lift, swing, extension: rad, rad, m), as joint_positions().
+  std::array<model::LegJoints, model::kNumLegs> joints{};
+  double spine = 0.0;  // rad, as spine_angle()
 };
 
 struct WorldOptions {

@@ -1,5 +1,7 @@
 // Building the World: Bullet's dynamics world, the terrain boxes, and Hannibal as a
 // btMultiBody (links, colliders, standing pose, one servo motor and range limit per joint).
+#include <BulletCollision/CollisionShapes/btHeightfieldTerrainShape.h>
+
 #include "hannibal/model/kinematics.hpp"
 #include "world_impl.hpp"
 
@@ -79,11 +81,29 @@ void World::Impl::build_terrain() {
       obj->setCollisionShape(shape);
       obj->setWorldTransform(btTransform(rot, bt(b.center)));
     }
-    obj->setFriction(1.0);
-    obj->setRestitution(0.0);
-    world->addCollisionObject(obj.get(), kTerrainGroup, kRobotGroup);
-    terrain_objects.push_back(std::move(obj));
+    add_terrain_object(std::move(obj));
   }
+  for (const TerrainHeightfield& hf : terrain.heightfields()) {
+    // Bullet reads the samples in place (terrain outlives the world) and centres the grid
+    // on its bounding box: the object sits at the middle of the samples' x, y and z range.
+    auto* shape = make_shape<btHeightfieldTerrainShape>(hf.nx, hf.ny, hf.z.data(), hf.min_z,
+                                                        hf.max_z, 2, false);
+    shape->setLocalScaling(btVector3(hf.dx, hf.dy, 1.0));
+    auto obj = std::make_unique<btCollisionObject>();
+    obj->setCollisionShape(shape);
+    obj->setWorldTransform(
+        btTransform(btQuaternion::getIdentity(),
+                    btVector3(hf.x0 + 0.5 * (hf.nx - 1) * hf.dx, hf.y0 + 0.5 * (hf.ny - 1) * hf.dy,
+                              0.5 * (hf.min_z + hf.max_z))));
+    add_terrain_object(std::move(obj));
+  }
+}
+
+void World::Impl::add_terrain_object(std::unique_ptr<btCollisionObject> obj) {
+  obj->setFriction(1.0);
+  obj->setRestitution(0.0);
+  world->addCollisionObject(obj.get(), kTerrainGroup, kRobotGroup);
+  terrain_objects.push_back(std::move(obj));
 }
 
 btMultiBodyLinkCollider* World::Impl::add_collider(int link, btCollisionShape* shape) {

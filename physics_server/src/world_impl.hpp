@@ -145,6 +145,7 @@ struct World::Impl {
     return raw;
   }
   void build_terrain();
+  void add_terrain_object(std::unique_ptr<btCollisionObject> obj);
   btMultiBodyLinkCollider* add_collider(int link, btCollisionShape* shape);
   void build_robot();
   // world.cpp: one tick is round(tick/step) steps of update_servos, a Bullet step and

@@ -62,6 +62,12 @@ std::string to_yaml(const Scenario& s) {
             << YAML::Value << f.density << YAML::Key << "max_height" << YAML::Value << f.max_height
             << YAML::Key << "seed" << YAML::Value << f.seed;
         break;
+      case TerrainType::hills:
+        out << YAML::Key << "y" << YAML::Value << f.y << YAML::Key << "length" << YAML::Value
+            << f.length << YAML::Key << "width" << YAML::Value << f.width << YAML::Key
+            << "amplitude" << YAML::Value << f.amplitude << YAML::Key << "wavelength" << YAML::Value
+            << f.wavelength << YAML::Key << "seed" << YAML::Value << f.seed;
+        break;
     }
     out << YAML::EndMap;
   }

@@ -167,7 +167,7 @@ std::optional<JointId> joint_from_name(std::string_view s) {
 }
 std::optional<TerrainType> terrain_from(std::string_view s) {
   for (auto k : {TerrainType::box, TerrainType::gap, TerrainType::cliff, TerrainType::slope,
-                 TerrainType::rocks}) {
+                 TerrainType::rocks, TerrainType::hills}) {
     if (s == to_string(k)) return k;
   }
   return std::nullopt;
@@ -245,10 +245,11 @@ Command parse_command(const Reader& r, const YAML::Node& node, const std::string
 TerrainFeature parse_terrain(const Reader& r, const YAML::Node& node, const std::string& p) {
   r.expect_map(node, p);
   if (!node["type"])
-    r.fail(node, p + ".type", "missing: expected one of box, gap, cliff, slope, rocks");
+    r.fail(node, p + ".type", "missing: expected one of box, gap, cliff, slope, rocks, hills");
   TerrainFeature f;
   f.line = node.Mark().line + 1;
-  f.type = r.choice(node["type"], p + ".type", &terrain_from, "box, gap, cliff, slope, rocks");
+  f.type =
+      r.choice(node["type"], p + ".type", &terrain_from, "box, gap, cliff, slope, rocks, hills");
   auto need = [&](const char* key) -> YAML::Node {
     YAML::Node n = node[key];
     if (!n)
@@ -293,6 +294,20 @@ TerrainFeature parse_terrain(const Reader& r, const YAML::Node& node, const std:
       f.width = r.positive(need("width"), p + ".width", 50.0);
       f.density = r.positive(need("density"), p + ".density", 1000.0);
       f.max_height = r.positive(need("max_height"), p + ".max_height", 0.5);
+      if (auto n = node["seed"])
+        f.seed = static_cast<std::uint32_t>(r.integer(n, p + ".seed", 0, 0xffffffffLL));
+      break;
+    case TerrainType::hills:
+      r.only_keys(node, p,
+                  {"type", "x", "y", "length", "width", "amplitude", "wavelength", "seed"});
+      f.x = r.number(need("x"), p + ".x", -kMaxX, kMaxX);
+      if (auto n = node["y"]) f.y = r.number(n, p + ".y", -kMaxX, kMaxX);
+      f.length = r.positive(need("length"), p + ".length", 50.0);
+      f.width = kHillsDefaultWidth;
+      if (auto n = node["width"]) f.width = r.positive(n, p + ".width", 50.0);
+      f.amplitude = r.positive(need("amplitude"), p + ".amplitude", 0.5);
+      // Shorter waves than this are finer than the 2 cm foot can feel.
+      f.wavelength = r.number(need("wavelength"), p + ".wavelength", 0.05, 50.0);
       if (auto n = node["seed"])
         f.seed = static_cast<std::uint32_t>(r.integer(n, p + ".seed", 0, 0xffffffffLL));
       break;

@@ -58,6 +58,7 @@ std::string_view to_string(TerrainType t) noexcept {
     case TerrainType::cliff: return "cliff";
     case TerrainType::slope: return "slope";
     case TerrainType::rocks: return "rocks";
+    case TerrainType::hills: return "hills";
   }
   return "?";
 }

@@ -1,6 +1,8 @@
 // Each terrain type puts its geometry where the scenario says: checked against the
 // feature's own numbers, both on the Terrain description and by ray casts into Bullet.
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <set>
 #include <stdexcept>
@@ -173,6 +175,111 @@ TEST(Terrain, RocksAreSeededAndInsideTheirArea) {
   }
 }
 
+hs::TerrainFeature hills(double x, double length, double amplitude, double wavelength) {
+  auto f = feature(hs::TerrainType::hills);
+  f.x = x;
+  f.length = length;
+  f.width = 0.8;
+  f.amplitude = amplitude;
+  f.wavelength = wavelength;
+  return f;
+}
+
+TEST(Terrain, HillsFollowTheirSurfaceInTheTerrainAndInBullet) {
+  auto f = hills(0.5, 1.5, 0.03, 0.4);
+  f.y = 0.1;
+  const hp::World w = world({f}, 3);
+  ASSERT_EQ(w.terrain().heightfields().size(), 1u);
+  const hp::TerrainHeightfield& hf = w.terrain().heightfields()[0];
+  EXPECT_EQ(hf.feature, 0);
+  EXPECT_TRUE(w.terrain().flat_ground()) << "hills leave the ground a plane";
+  double lowest = 1.0;
+  double highest = -1.0;
+  for (double x = 0.5; x <= 2.0; x += 0.0137) {
+    for (double y = -0.3; y <= 0.5; y += 0.0291) {
+      const double analytic = hf.surface.rise(x, y);
+      EXPECT_GE(analytic, 0.0);
+      EXPECT_LE(analytic, f.amplitude);
+      // The triangulated samples stay within tens of microns of the analytic surface...
+      EXPECT_NEAR(w.terrain_height(x, y), analytic, 1e-4) << "at x=" << x << " y=" << y;
+      // ...and Bullet's heightfield is those very triangles.
+      const auto ray = w.raycast_height(x, y);
+      ASSERT_TRUE(ray.has_value());
+      EXPECT_NEAR(*ray, w.terrain_height(x, y), 1e-6) << "ray at x=" << x << " y=" << y;
+      lowest = std::min(lowest, analytic);
+      highest = std::max(highest, analytic);
+    }
+  }
+  EXPECT_GT(highest - lowest, 0.5 * f.amplitude) << "the hills undulate";
+  // Zero at every edge and beyond, so they join the flat ground.
+  for (double y : {-0.3, 0.1, 0.5}) {
+    expect_height(w, 0.5, y, 0.0);
+    expect_height(w, 2.0, y, 0.0);
+    expect_height(w, 0.45, y, 0.0);
+    expect_height(w, 2.05, y, 0.0);
+  }
+  for (double x : {0.7, 1.2, 1.9}) {
+    expect_height(w, x, -0.3, 0.0);
+    expect_height(w, x, 0.5, 0.0);
+    expect_height(w, x, 0.6, 0.0);
+  }
+}
+
+TEST(Terrain, HillsAreSeeded) {
+  const auto f = hills(0.5, 1.0, 0.02, 0.5);
+  const auto samples = [](const hs::TerrainFeature& g, std::uint64_t seed) {
+    return hp::Terrain(std::vector<hs::TerrainFeature>{g}, seed).heightfields().at(0).z;
+  };
+  EXPECT_EQ(samples(f, 7), samples(f, 7));
+  EXPECT_NE(samples(f, 7), samples(f, 8));
+  auto own = f;
+  own.seed = 42;
+  EXPECT_EQ(samples(own, 7), samples(own, 8)) << "a feature seed overrides the world's";
+  EXPECT_NE(samples(own, 7), samples(f, 7));
+}
+
+TEST(Terrain, HillsLieOnTheGroundBelowThem) {
+  auto slope = feature(hs::TerrainType::slope);
+  slope.x = 0.3;
+  slope.length = 2.0;
+  slope.angle_deg = 5.0;
+  const auto f = hills(0.5, 1.0, 0.02, 0.5);
+  const hp::World w = world({slope, f});
+  const hp::TerrainHeightfield& hf = w.terrain().heightfields().at(0);
+  for (double x : {0.6, 0.93, 1.31}) {
+    const double ground = (x - 0.3) * std::tan(5.0 * std::numbers::pi / 180.0);
+    EXPECT_NEAR(w.terrain_height(x, 0.05), ground + hf.surface.rise(x, 0.05), 1e-4);
+    EXPECT_NEAR(*w.raycast_height(x, 0.05), w.terrain_height(x, 0.05), 1e-6);
+  }
+}
+
+TEST(Terrain, TheRobotStandsOnHills) {
+  // Hills under the start: each foot that touches rests one radius above the surface
+  // below it, which differs from foot to foot.
+  auto f = hills(-0.5, 1.0, 0.015, 0.4);
+  f.width = 1.0;
+  hp::World w = world({f}, 5);
+  for (int k = 0; k < 150; ++k) w.step_tick(0.01);
+  const hp::Telemetry t = w.telemetry();
+  int touching = 0;
+  double lowest = 1.0;
+  double highest = -1.0;
+  for (int leg = 0; leg < hannibal::model::kNumLegs; ++leg) {
+    const auto i = static_cast<std::size_t>(leg);
+    const hannibal::model::Vec3 p = t.foot[i];
+    const double under = w.terrain_height(p.x, p.y);
+    lowest = std::min(lowest, under);
+    highest = std::max(highest, under);
+    if (!t.contact[i]) continue;
+    ++touching;
+    EXPECT_NEAR(p.z - under, hannibal::model::kHannibal.foot_radius(), 1.5e-3) << "leg " << leg;
+  }
+  EXPECT_GE(touching, 3);
+  EXPECT_GT(highest - lowest, 3e-3) << "the feet stand at different heights";
+  EXPECT_LT(std::abs(t.roll), 0.2);
+  EXPECT_LT(std::abs(t.pitch), 0.2);
+}
+
 TEST(Terrain, InvalidFeaturesAreRefused) {
   auto box = feature(hs::TerrainType::box);  // no length, no height
   EXPECT_THROW(hp::Terrain({box}, 1), std::invalid_argument);
@@ -184,4 +291,8 @@ TEST(Terrain, InvalidFeaturesAreRefused) {
   slope.angle_deg = 80.0;
   EXPECT_THROW(hp::Terrain({slope}, 1), std::invalid_argument);
   EXPECT_THROW(world({box}), std::invalid_argument);
+  auto flat = hills(0.5, 1.0, 0.0, 0.5);
+  EXPECT_THROW(hp::Terrain({flat}, 1), std::invalid_argument);
+  auto endless = hills(0.5, 1.0, 0.01, std::numeric_limits<double>::infinity());
+  EXPECT_THROW(hp::Terrain({endless}, 1), std::invalid_argument);
 }

@@ -193,6 +193,55 @@ TEST(Scenario, TerrainKeyOfAnotherType) {
                "unknown key");
 }
 
+TEST(Scenario, HillsParseWithTheirDefaultsAndRoundTrip) {
+  const Scenario s = parse_scenario(
+      "terrain:\n  - {type: hills, x: 0.3, length: 2, amplitude: 0.01, wavelength: 0.5}\n"
+      "  - {type: hills, x: 3, y: -0.2, length: 1, width: 0.6, amplitude: 0.02, "
+      "wavelength: 0.3, seed: 9}\n",
+      "h.yaml");
+  ASSERT_EQ(s.terrain.size(), 2u);
+  const TerrainFeature& h = s.terrain[0];
+  EXPECT_EQ(h.type, TerrainType::hills);
+  EXPECT_EQ(to_string(h.type), "hills");
+  EXPECT_DOUBLE_EQ(h.x, 0.3);
+  EXPECT_DOUBLE_EQ(h.y, 0.0);
+  EXPECT_DOUBLE_EQ(h.length, 2.0);
+  EXPECT_DOUBLE_EQ(h.width, kHillsDefaultWidth) << "width default filled in";
+  EXPECT_DOUBLE_EQ(h.amplitude, 0.01);
+  EXPECT_DOUBLE_EQ(h.wavelength, 0.5);
+  EXPECT_EQ(h.seed, 0u);
+  EXPECT_DOUBLE_EQ(s.terrain[1].y, -0.2);
+  EXPECT_DOUBLE_EQ(s.terrain[1].width, 0.6);
+  EXPECT_EQ(s.terrain[1].seed, 9u);
+  const std::string yaml = to_yaml(s);
+  const Scenario again = parse_scenario(yaml, "resolved.yaml");
+  EXPECT_EQ(to_yaml(again), yaml);
+  ASSERT_EQ(again.terrain.size(), 2u);
+  EXPECT_DOUBLE_EQ(again.terrain[1].amplitude, 0.02);
+  EXPECT_DOUBLE_EQ(again.terrain[1].wavelength, 0.3);
+  EXPECT_EQ(again.terrain[1].seed, 9u);
+}
+
+TEST(Scenario, BadHills) {
+  const std::string head = "terrain:\n  - {type: hills, x: 0.3, length: 2, ";
+  expect_error(head + "wavelength: 0.5}\n", 2, "terrain[0].amplitude", "missing");
+  expect_error(head + "amplitude: 0.01}\n", 2, "terrain[0].wavelength", "missing");
+  expect_error(head + "amplitude: -0.01, wavelength: 0.5}\n", 2, "terrain[0].amplitude",
+               "got '-0.01'");
+  expect_error(head + "amplitude: 0, wavelength: 0.5}\n", 2, "terrain[0].amplitude", "(0, 0.5]");
+  expect_error(head + "amplitude: .nan, wavelength: 0.5}\n", 2, "terrain[0].amplitude", "finite");
+  expect_error(head + "amplitude: 0.01, wavelength: .inf}\n", 2, "terrain[0].wavelength", "finite");
+  expect_error(head + "amplitude: 0.01, wavelength: 0.01}\n", 2, "terrain[0].wavelength",
+               "[0.05, 50]");
+  expect_error(head + "amplitude: 0.01, wavelength: 0.5, width: -1}\n", 2, "terrain[0].width",
+               "got '-1'");
+  expect_error(head + "amplitude: 0.01, wavelength: 0.5, height: 1}\n", 2, "terrain[0].height",
+               "unknown key");
+  expect_error("terrain:\n  - {type: hills, length: 2, amplitude: 0.01, wavelength: 0.5}\n", 2,
+               "terrain[0].x", "missing");
+  expect_error("terrain:\n  - {type: hill, x: 1}\n", 2, "terrain[0].type", "hills");
+}
+
 TEST(Scenario, UnknownProcessInFault) {
   expect_error("faults:\n  - {t: 1, kill: leg_X9}\n", 2, "faults[0].kill", "process name");
 }

@@ -1,6 +1,7 @@
 // Terrain geometry from the scenario's `terrain` list, as a set of static boxes. Pure
-// C++ (no Bullet): the World turns every box into a Bullet collision object, and
-// height() answers from the very same boxes, so the two cannot disagree.
+// C++ (no Bullet): the World turns every box and heightfield into a Bullet collision
+// object, and height() answers from the very same boxes and samples, so the two cannot
+// disagree.
 //
 // Placement (x is metres ahead of the start; the robot starts at the origin facing +x;
 // every feature begins at its x, the edge the robot meets first):
@@ -14,11 +15,19 @@
 //          centred on y, `width` across (<= 0: 1 m); footprint sides 0.03–0.08 m, random
 //          yaw, height 0.25–1 × max_height above the ground; `seed` 0 = derived from the
 //          world seed and the feature's index. The same seed gives the same rocks.
-// Gaps, cliffs and slopes change the ground; boxes and rocks stand on it. The ground is
-// 20 m wide (|y| <= 10 m) and runs from 20 m behind the start to 30 m past the last
-// feature.
+//   hills  an undulating heightfield over x..x+length, centred on y, `width` across
+//          (<= 0: scenario::kHillsDefaultWidth): amplitude·taper·(1 + s)/2 above the
+//          ground, s the mean of four sinusoids of wavelength 0.8–1.2 × `wavelength`
+//          with directions and phases from `seed` (0 = derived from the world seed and
+//          the feature's index), taper rising from 0 at the edges to 1 half a
+//          wavelength in, so the hills join the ground without a step and never rise
+//          more than `amplitude` above it. The same seed gives the same hills.
+// Gaps, cliffs and slopes change the ground; boxes, rocks and hills stand on it. The
+// ground is 20 m wide (|y| <= 10 m) and runs from 20 m behind the start to 30 m past the
+// last feature.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -37,6 +46,40 @@ struct TerrainBox {
   int feature = -1;    // index into the scenario list; -1 for plain ground
 };
 
+// The analytic surface of a hills feature: its rise above the ground at (x, y).
+class HillsSurface {
+ public:
+  HillsSurface() = default;  // flat: no rise anywhere
+  // `seed` is the feature's own (already derived from the world's when it is 0).
+  HillsSurface(const scenario::TerrainFeature& f, std::uint64_t seed) noexcept;
+  double rise(double x, double y) const noexcept;
+
+ private:
+  struct Wave {
+    double kx, ky, phase;  // rad/m, rad/m, rad
+  };
+  static constexpr int kWaves = 4;
+  std::array<Wave, kWaves> waves_{};
+  double x0_ = 0.0, x1_ = 0.0, y0_ = 0.0, y1_ = 0.0;
+  double taper_x_ = 0.0, taper_y_ = 0.0;
+  double amplitude_ = 0.0;
+};
+
+// A hills feature sampled on a regular grid: the heights Bullet's heightfield is built
+// from. at() interpolates them on the triangles btHeightfieldTerrainShape makes (each
+// cell split along its diagonal from sample (i+1, j) to (i, j+1)), so the two agree.
+struct TerrainHeightfield {
+  double x0 = 0.0, y0 = 0.0;  // world position of sample (0, 0)
+  double dx = 0.0, dy = 0.0;  // spacing along x and y
+  int nx = 0, ny = 0;         // samples along x and y, each >= 2
+  std::vector<double> z;      // world heights; z[j * nx + i] is at (x0 + i·dx, y0 + j·dy)
+  double min_z = 0.0, max_z = 0.0;
+  int feature = -1;  // index into the scenario list
+  HillsSurface surface;
+  // Height of the sampled surface at (x, y); -1e9 outside the grid.
+  double at(double x, double y) const noexcept;
+};
+
 class Terrain {
  public:
   static constexpr double kGroundHalfWidth = 10.0;
@@ -46,13 +89,14 @@ class Terrain {
 
   // Throws std::invalid_argument for a feature whose sizes are not finite or not
   // positive where they must be (box length/height, slope length, rocks length/density/
-  // max_height, gap width, cliff depth).
+  // max_height, gap width, cliff depth, hills length/amplitude/wavelength).
   Terrain(const std::vector<scenario::TerrainFeature>& features, std::uint64_t seed);
 
   const std::vector<TerrainBox>& boxes() const noexcept { return boxes_; }
+  const std::vector<TerrainHeightfield>& heightfields() const noexcept { return heightfields_; }
   // Height of the highest terrain surface at (x, y); -1e9 outside the ground.
   double height(double x, double y) const noexcept;
-  // The ground alone (gaps, cliffs, slopes; no boxes or rocks) at x.
+  // The ground alone (gaps, cliffs, slopes; no boxes, rocks or hills) at x.
   double ground(double x) const noexcept;
   // True if the ground is one flat piece at z = 0 (no gap, cliff or slope): the World
   // then uses a plane for it, which is cheaper to collide with than a box.
@@ -67,8 +111,10 @@ class Terrain {
   struct Segment {
     double x0, x1, z0, z1;
   };
+  void add_hills(const scenario::TerrainFeature& f, std::size_t index, std::uint64_t seed);
   std::vector<Segment> segments_;
   std::vector<TerrainBox> boxes_;
+  std::vector<TerrainHeightfield> heightfields_;
   double min_x_ = 0.0;
   double max_x_ = 0.0;
 };

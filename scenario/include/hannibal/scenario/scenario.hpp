@@ -47,7 +47,7 @@ struct Command {
   int line = 0;  // where it came from, for messages
 };
 
-enum class TerrainType { box, gap, cliff, slope, rocks };
+enum class TerrainType { box, gap, cliff, slope, rocks, hills };
 std::string_view to_string(TerrainType t) noexcept;
 
 // One terrain feature. x is metres ahead of the start (the robot starts at the origin
@@ -55,17 +55,21 @@ std::string_view to_string(TerrainType t) noexcept;
 struct TerrainFeature {
   TerrainType type = TerrainType::box;
   double x = 0.0;
-  double y = 0.0;           // box, rocks: lateral centre
-  double length = 0.0;      // box, slope, rocks: extent along x
-  double width = 0.0;       // box, rocks: extent along y; gap: extent along x
+  double y = 0.0;           // box, rocks, hills: lateral centre
+  double length = 0.0;      // box, slope, rocks, hills: extent along x
+  double width = 0.0;       // box, rocks, hills: extent along y; gap: extent along x
   double height = 0.0;      // box
   double depth = 0.0;       // cliff: drop; gap: trench depth (default 0.2 m)
   double angle_deg = 0.0;   // slope: positive = incline (uphill), negative = decline
   double density = 0.0;     // rocks: rocks per square metre
   double max_height = 0.0;  // rocks: tallest rock
-  std::uint32_t seed = 0;   // rocks: 0 = derive from the scenario seed
+  double amplitude = 0.0;   // hills: highest rise above the ground (the troughs touch it)
+  double wavelength = 0.0;  // hills: the main distance between crests
+  std::uint32_t seed = 0;   // rocks, hills: 0 = derive from the scenario seed
   int line = 0;
 };
+// hills: the width when the file gives none (filled in by the parser).
+inline constexpr double kHillsDefaultWidth = 1.0;  // m
 
 // Gilbert–Elliott burst loss: a two-state Markov chain evaluated per frame.
 struct BurstLoss {

@@ -1,0 +1,6 @@
+name: hills_missing_wavelength
+terrain:
+  - type: hills
+    x: 0.3
+    length: 2
+    amplitude: 0.01

@@ -307,10 +307,16 @@ TEST(Scenario, UnreadableFile) {
 
 TEST(Scenario, ShippedScenariosAllParse) {
   int count = 0;
+  bool hills = false;
   for (const auto& entry : std::filesystem::directory_iterator(HANNIBAL_SCENARIO_DIR)) {
     if (entry.path().extension() != ".yaml") continue;
     ++count;
     EXPECT_NO_THROW(load_scenario(entry.path())) << entry.path();
+    if (entry.path().filename() == "hills.yaml") {
+      const Scenario s = load_scenario(entry.path());
+      hills = !s.terrain.empty() && s.terrain[0].type == TerrainType::hills;
+    }
   }
   EXPECT_GE(count, 1);
+  EXPECT_TRUE(hills) << "scenarios/hills.yaml walks over a hills feature";
 }

@@ -78,7 +78,7 @@ std::vector<std::string> contract_columns() {
   for (int i = 0; i < hm::kNumLegs; ++i) {
     for (const char* s : {"_lift", "_swing", "_ext"}) c.push_back(leg(i) + s);
   }
-  c.push_back("spine");
+  c.emplace_back("spine");
   return c;
 }
 
@@ -90,7 +90,7 @@ TEST(TelemetryCsv, FeetAndJointsAreTheRobots) {
   hp::World w(m, {}, {}, 1);
   constexpr int kStandTicks = 100;  // settled by then
   constexpr int kLiftTicks = 50;
-  constexpr int kLeg = 0;  // L1
+  constexpr int kLeg = 0;          // L1
   constexpr double kLiftBy = 0.3;  // rad: the foot rises by about 3 cm
   hm::LegJoints raised = hm::standing_joints(m, kLeg);
   raised[static_cast<std::size_t>(hm::Joint::lift)] += kLiftBy;

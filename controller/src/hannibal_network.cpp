@@ -92,6 +92,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     }
     b.connect(leg + ".oscillator.clock",
               {leg + ".coupling_agent.own_clock", names::leg_actuator(leg, "clock")});
+    b.connect(leg + ".oscillator.stages", leg + ".support.M");
     b.connect(leg + ".oscillator.stage1", body + ".activate_phasing.stage1_" + leg);
     b.connect(leg + ".oscillator.hello", body + ".speed.rejoin");
     b.connect(names::leg_sensor(leg, "ankle"), leg + ".ground_contact.ankle");
@@ -147,7 +148,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
             {body + ".activate_phasing.newM", std::string(names::kBodyStages)});
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);
-    b.connect(body + ".speed.M", {leg + ".oscillator.M", leg + ".support.M"}, {.broadcast = true});
+    b.connect(body + ".speed.M", leg + ".oscillator.M", {.broadcast = true});
     b.connect(body + ".direction.out", {leg + ".swing.direction", leg + ".support.direction"},
               {.broadcast = true});
     b.connect(body + ".turn.out", {leg + ".swing.turn", leg + ".support.turn"},

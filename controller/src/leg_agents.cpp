@@ -79,7 +79,8 @@ std::shared_ptr<bl::AfsmType> make_stage_clock(const ControllerParams& p) {
 }
 
 // The oscillator agent (figure 5): a clock 1..M. Re-initialised by the coupling agents,
-// re-timed by the speed agent's M, advanced by the common clock unless held.
+// re-timed by the speed agent's M (while walking, from the re-init on), advanced by the
+// common clock unless held.
 std::shared_ptr<bl::AfsmType> make_oscillator() {
   auto t = std::make_shared<bl::AfsmType>("oscillator");
   const bl::InPort advance = t->input("advance");
@@ -88,22 +89,38 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
   const bl::OutPort clock_out = t->output("clock", {.type = "clock"});
   const bl::OutPort stage1 = t->output("stage1");
   const bl::OutPort hello = t->output("hello");
+  const bl::OutPort stages = t->output("stages");  // the M in force (the support agent's S/(M-2))
   const bl::VarId clock = t->variable("clock", 0);
   const bl::VarId m = t->variable("M", 0);
+  const bl::VarId next_m = t->variable("next_M", 0);  // received, in force from the re-init
   // A (re)started leg announces itself so that the body re-sends M and re-phases it.
   t->whenever(When::start(), [=](Api& api) { api.output(hello, 1); });
   t->whenever(When::received(m_in), [=](Api& api) {
     const int new_m = std::max<int>(0, api.read(m_in));
+    // A walking oscillator keeps counting to its old M until the coupling agent re-phases
+    // it, so the old gait runs on while the activate-phasing agent waits for a leg to enter
+    // stage 1 (at most a stage: every gait starts a recovery at least every other stage).
+    // Counting to a larger M at once would hold every leg in support until some clock
+    // reached 1 again: up to M(new) - M(old) stages (tripod -> slow wave stood for 4.8 s).
+    // Stopping, and starting from standing, take effect at once.
+    if (new_m != 0 && api.var(m) != 0) {
+      api.set_var(next_m, new_m == api.var(m) ? 0 : new_m);
+      return;
+    }
+    api.set_var(next_m, 0);
     api.set_var(m, new_m);
-    // A clock beyond the new M stays as it is: the coupling agent re-initialises it within
-    // a tick or two, and wrapping it here would flash a one-tick recovery (a twitch). If no
-    // re-init comes, the next advance wraps it.
+    api.output(stages, static_cast<Value>(new_m));
     if (new_m == 0) {
       api.set_var(clock, 0);
       api.output(clock_out, 0);
     }
   });
   t->whenever(When::received(reinit), [=](Api& api) {
+    if (api.var(next_m) > 0) {
+      api.set_var(m, api.var(next_m));
+      api.set_var(next_m, 0);
+      api.output(stages, static_cast<Value>(api.var(m)));
+    }
     if (api.var(m) <= 0) return;
     const int c = std::clamp<int>(api.read(reinit), 1, api.var(m));
     const bool changed = c != api.var(clock);

@@ -1,6 +1,8 @@
 // The coupling table of figure 9 (controller::kGaits, coupled_clock) and the gaits it
 // produces when the whole network runs: phase offsets, stages 1..M, duty factor (M-2)/M.
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <map>
 #include <string>
 
@@ -157,23 +159,78 @@ INSTANTIATE_TEST_SUITE_P(Gaits, GaitRun, ::testing::Values(12, 6, 4),
                            return "M" + std::to_string(i.param);
                          });
 
-// Figure 11: a new M re-phases the running legs to the new gait's table.
-TEST(GaitTransition, EveryChangeEndsInTheNewTable) {
-  Rig r = robot_rig();
-  r.run_to(0.1);
-  double t = 0.1;
-  for (int m : {12, 6, 4, 12, 4, 6}) {
-    r.sensor_once(hc::names::kBodyGait, static_cast<hb::Value>(m));
-    // Going slower waits for a leg to reach stage 1 (up to a period), then re-phases.
-    t += (2 * m + 2) * r.params().stage_s + 0.05;
-    r.run_to(t);
-    if (HasFatalFailure()) return;
-    const std::array<int, 6> c = clocks(r);
-    for (std::size_t i = 0; i < 6; ++i) {
-      EXPECT_GE(c[i], 1);
-      EXPECT_LE(c[i], m);
-      EXPECT_EQ(mod(c[i] - c[2], m), mod(gait(m).clock[i] - gait(m).clock[2], m))
-          << "M=" << m << " leg " << hc::kLegHosts[i] << " t=" << r.t();
+// Figure 11, §6.3: every change between the three gaits, commanded on every tick of a
+// period of the old gait. The old gait runs on until the activate-phasing agent sees a leg
+// enter stage 1 (at most a stage: every gait starts a recovery at least every other stage),
+// then the coupling agent re-phases every leg to the new gait's table. No stretch of more
+// than a stage may hold all six legs in support (clock >= 3): going slower used to wait
+// for a clock counting to the new, larger M to reach 1 again (up to 8 stages).
+struct Change {
+  int from;
+  int to;
+};
+
+class GaitTransition : public ::testing::TestWithParam<Change> {};
+
+TEST_P(GaitTransition, RephasesWithinAStageAndNeverStandsStill) {
+  const Change change = GetParam();
+  Rig walking = robot_rig();
+  const double stage = walking.params().stage_s;
+  const double tick = walking.params().tick_s;
+  walking.run_to(0.1);
+  walking.sensor_once(hc::names::kBodyGait, static_cast<hb::Value>(change.from));
+  walking.run_to(0.1 + change.from * stage);  // one period of the old gait
+  const int offsets = static_cast<int>(std::lround(change.from * stage / tick));
+  // Per command time: the longest all-support stretch (ticks) and whether the table held.
+  int worst_all_support = 0;
+  double worst_at = 0.0;
+  int unsettled = 0;
+  std::string first_unsettled;
+  for (int k = 0; k < offsets; ++k) {
+    Rig r = walking;
+    r.run_to(walking.t() + tick * k);
+    r.sensor_once(hc::names::kBodyGait, static_cast<hb::Value>(change.to));
+    const double t_command = r.t() + tick;  // read on the next tick
+    // A stage of waiting, the stage-1 report, the activation and the re-inits (a tick each).
+    const double t_settled = t_command + stage + 5 * tick;
+    const double t_end = t_settled + change.to * stage;
+    int all_support = 0;
+    bool settled = true;
+    while (r.t() < t_end - 1e-9) {
+      r.step();
+      if (HasFatalFailure()) return;
+      const std::array<int, 6> c = clocks(r);
+      const bool standing = std::all_of(c.begin(), c.end(), [](int x) { return x >= 3; });
+      all_support = standing ? all_support + 1 : 0;
+      if (all_support > worst_all_support) {
+        worst_all_support = all_support;
+        worst_at = t_command;
+      }
+      if (r.t() < t_settled || !settled) continue;
+      bool ok = r.value(hc::names::kBodyStages) == change.to;
+      for (std::size_t i = 0; i < 6; ++i) {
+        ok = ok && c[i] >= 1 && c[i] <= change.to &&
+             mod(c[i] - c[2], change.to) ==
+                 mod(gait(change.to).clock[i] - gait(change.to).clock[2], change.to);
+      }
+      if (!ok) {
+        settled = false;
+        if (unsettled++ == 0)
+          first_unsettled = "commanded at t=" + std::to_string(t_command) +
+                            ", out of the table at t=" + std::to_string(r.t());
+      }
     }
   }
+  EXPECT_LE(worst_all_support * tick, stage + 1e-9)
+      << "every leg in support for " << worst_all_support * tick
+      << " s (commanded at t=" << worst_at << ")";
+  EXPECT_EQ(unsettled, 0) << "of " << offsets << " command times; the first " << first_unsettled;
 }
+
+INSTANTIATE_TEST_SUITE_P(AllSix, GaitTransition,
+                         ::testing::Values(Change{12, 6}, Change{6, 4}, Change{12, 4}, Change{4, 6},
+                                           Change{6, 12}, Change{4, 12}),
+                         [](const ::testing::TestParamInfo<Change>& i) {
+                           return "M" + std::to_string(i.param.from) + "_to_M" +
+                                  std::to_string(i.param.to);
+                         });

@@ -147,17 +147,47 @@ TEST(Oscillator, ReinitIsClampedAndNewMReTimes) {
   r.step();
   EXPECT_EQ(r.value("L1.clock"), 1);
   EXPECT_TRUE(r.sent("L1.oscillator.stage1"));
-  r.bus(kM, 12);  // a slower gait: more stages per period
-  r.run_to(after_boundary(3.0));
-  EXPECT_EQ(r.value("L1.clock"), 6) << "five boundaries after 1 under M=12";
   r.bus(kM, 0);  // stand
   r.step();
   EXPECT_EQ(r.value("L1.clock"), 0);
-  r.run_to(4.3);
+  r.run_to(1.3);
   EXPECT_EQ(r.value("L1.clock"), 0) << "a standing oscillator does not advance";
   reinit(r, "L1", 2);
   r.step();
   EXPECT_EQ(r.value("L1.clock"), 0) << "re-inits are ignored while standing";
+}
+
+// While walking, a new M is in force from the coupling agent's re-init: until then the old
+// gait runs on, so that some leg still reaches stage 1 for the activate-phasing agent.
+TEST(Oscillator, ANewMWhileWalkingTakesEffectWithTheReinit) {
+  Rig r = leg_rig("L1");
+  r.bus(kM, 4);
+  r.step();
+  EXPECT_EQ(r.value("L1.support.M"), 4) << "from standing at once";
+  reinit(r, "L1", 1);
+  r.step();
+  r.bus(kM, 12);  // a slower gait: more stages per period
+  r.step();
+  EXPECT_FALSE(r.received("L1.support.M"));
+  r.run_to(after_boundary(3.0));
+  EXPECT_EQ(r.value("L1.clock"), 2) << "five boundaries after 1, still counting to 4";
+  EXPECT_EQ(r.value("L1.support.M"), 4) << "the support agent strokes S/(M-2) of the M in force";
+  reinit(r, "L1", 9);
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 9) << "9 is a clock of M=12";
+  EXPECT_TRUE(r.received("L1.support.M"));
+  EXPECT_EQ(r.value("L1.support.M"), 12);
+  const std::vector<int> expected = {10, 11, 12, 1};
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    r.run_to(after_boundary(3.6 + 0.6 * static_cast<double>(k)));
+    EXPECT_EQ(r.value("L1.clock"), expected[k]) << "t=" << r.t();
+  }
+  r.bus(kM, 12);  // the same M again (a leg rejoining): nothing pending
+  r.step();
+  reinit(r, "L1", 3);
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 3);
+  EXPECT_FALSE(r.received("L1.support.M"));
 }
 
 TEST(Oscillator, AReinitOnAnAdvanceTickWins) {

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <ostream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -169,6 +170,10 @@ struct Change {
   int from;
   int to;
 };
+
+void PrintTo(const Change& c, std::ostream* os) {
+  *os << "M=" << c.from << " -> M=" << c.to;
+}
 
 class GaitTransition : public ::testing::TestWithParam<Change> {};
 

@@ -48,7 +48,9 @@ target_compile_definitions(gait_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_
 add_dependencies(gait_test hannibal physics_server bus_emulator body_process leg_process)
 set(gait_group_filters
   tripod "Gaits/*/tripod" ripple "Gaits/*/ripple" slow_wave "Gaits/*/slow_wave" speed "GaitSpeed.*"
-  transitions "GaitTransitions.*" steering "Steering.*" stand "Stand.*" hosting "Hosting.*")
+  transitions "GaitTransitions.*" transitions.speeding_up "SpeedingUp/EveryTransition.*"
+  transitions.slowing_down "SlowingDown/EveryTransition.*" steering "Steering.*" stand "Stand.*"
+  hosting "Hosting.*")
 hannibal_cluster_properties(one_cluster 1)
 foreach(gait tripod ripple slow_wave)
   list(APPEND gait_group_filters cluster.${gait} "Cluster/*/${gait}")

@@ -8,13 +8,18 @@
 // each simulating only the runs it examines, so that they run in parallel.
 #include <signal.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <map>
 #include <optional>
+#include <ostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -22,6 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hannibal/cluster/spawn.hpp"
+#include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/launcher/analysis.hpp"
 
 using namespace hannibal;
@@ -302,6 +308,132 @@ TEST(GaitTransitions, SettleWithinOnePeriodWithoutAFall) {
     EXPECT_EQ(r.tel.rows.at(static_cast<std::size_t>(t0 * 100))[r.tel.index("M")], m);
   }
 }
+
+// ---- every transition between the three gaits, both ways (§6.3, figure 11) ------------
+
+namespace {
+
+struct TransitionCase {
+  GaitCase from;
+  GaitCase to;
+  // The command comes this long after two periods of `from`, when L3 enters stage 1 (the
+  // gait starts from standing with L3 at 1): 0 on that boundary, 0.3 s mid-stage with L3
+  // in stage 1, 0.9 s mid-stage with L3 in stage 2 (in the tripod and the slow wave no leg
+  // is then in stage 1).
+  double after_s;
+};
+
+std::string case_name(const TransitionCase& c) {
+  const char* when = c.after_s < 0.1   ? "as_L3_lifts"
+                     : c.after_s < 0.6 ? "L3_in_stage_1"
+                                       : "L3_in_stage_2";
+  return std::string(c.from.gait) + "_to_" + c.to.gait + "_" + when;
+}
+
+void PrintTo(const TransitionCase& c, std::ostream* os) {
+  *os << case_name(c);
+}
+
+std::vector<TransitionCase> transition_cases(
+    std::initializer_list<std::pair<GaitCase, GaitCase>> pairs) {
+  std::vector<TransitionCase> cases;
+  for (const auto& [from, to] : pairs) {
+    for (double after : {0.0, 0.3, 0.9}) cases.push_back({from, to, after});
+  }
+  return cases;
+}
+
+const GaitCase kSlowWave{"slow_wave", 12, 0.0};
+const GaitCase kRipple{"ripple", 6, 0.0};
+const GaitCase kTripod{"tripod", 4, 0.0};
+
+// Longest run of consecutive telemetry rows with t in [t_from, t_to) in which every leg's
+// `<leg>_<what>` column equals `value`, in seconds (rows times the tick).
+double longest_all_legs(const Table& tel, const std::string& what, double value, double t_from,
+                        double t_to) {
+  const std::size_t ti = tel.index("t");
+  std::vector<std::size_t> cols;
+  for (const std::string& leg : launcher::kLegs) cols.push_back(tel.index(leg + "_" + what));
+  const double tick = tel.rows.at(1)[ti] - tel.rows.at(0)[ti];
+  int run = 0;
+  int longest = 0;
+  for (const auto& row : tel.rows) {
+    if (row[ti] < t_from || row[ti] >= t_to) continue;
+    const bool all =
+        std::all_of(cols.begin(), cols.end(), [&](std::size_t c) { return row[c] == value; });
+    run = all ? run + 1 : 0;
+    longest = std::max(longest, run);
+  }
+  return longest * tick;
+}
+
+}  // namespace
+
+class EveryTransition : public ::testing::TestWithParam<TransitionCase> {};
+
+TEST_P(EveryTransition, RephasesWithinOnePeriodWithoutStandingStill) {
+  const TransitionCase& c = GetParam();
+  const double t_command = 2 * period_of(c.from) + c.after_s;
+  const double t_end = t_command + 3 * period_of(c.to);
+  std::ostringstream yaml;
+  yaml << "gait: " << c.from.gait << "\nduration_s: " << t_end
+       << "\ncommands:\n  - {t: " << t_command << ", gait: " << c.to.gait << "}\n";
+  const GaitRun r = run(yaml.str(), "transition_" + case_name(c));
+  const Table& tel = r.tel;
+  ASSERT_GT(tel.size(), 1u);
+
+  const launcher::Motion mo = launcher::motion(tel);
+  EXPECT_FALSE(mo.fell);
+  EXPECT_LT(mo.max_abs_roll_deg, 10.0);
+  EXPECT_LT(mo.max_abs_pitch_deg, 10.0);
+
+  // Going slower used to stand: all six legs in support until a clock counting to the new,
+  // larger M reached stage 1 again (4.8 s from the tripod to the slow wave). Measured from
+  // the oscillators' recovery flag and, independently, from the feet's ground contact.
+  EXPECT_LE(longest_all_legs(tel, "recovery", 0.0, t_command, t_end), kStage + 1e-6)
+      << "every leg in support (recovery flags) for more than a stage";
+  EXPECT_LE(longest_all_legs(tel, "contact", 1.0, t_command, t_end), kStage + 1e-6)
+      << "every foot on the ground for more than a stage";
+
+  // From one period of the new gait after the command: its M, and every clock where the
+  // coupling table puts it relative to L3's (figure 9, controller::kGaits).
+  const double t_settled = t_command + period_of(c.to);
+  const std::size_t ti = tel.index("t");
+  const std::size_t mi = tel.index("M");
+  std::array<std::size_t, 6> clock_col{};
+  for (std::size_t i = 0; i < 6; ++i) clock_col[i] = tel.index(launcher::kLegs[i] + "_phase");
+  int wrong_rows = 0;
+  std::string first_wrong;
+  for (const auto& row : tel.rows) {
+    if (row[ti] < t_settled) continue;
+    const int l3 = static_cast<int>(row[clock_col[2]]);
+    bool ok = static_cast<int>(row[mi]) == c.to.m;
+    for (std::size_t i = 0; i < 6; ++i) {
+      const int clock = static_cast<int>(row[clock_col[i]]);
+      ok = ok && clock >= 1 && clock <= c.to.m &&
+           clock == controller::coupled_clock(c.to.m, 2, l3, static_cast<int>(i));
+    }
+    if (!ok && wrong_rows++ == 0) first_wrong = std::to_string(row[ti]);
+  }
+  EXPECT_EQ(wrong_rows, 0) << "not in the " << c.to.gait << " pattern from t=" << first_wrong
+                           << " (command at t=" << t_command << ")";
+  for (const auto& [left, right] :
+       {std::pair{"L1", "R1"}, std::pair{"L2", "R2"}, std::pair{"L3", "R3"}}) {
+    const double lag = launcher::mean_phase_lag(
+        launcher::recovery_onsets(tel, left, t_settled, t_end),
+        launcher::recovery_onsets(tel, right, t_settled, t_end), period_of(c.to));
+    EXPECT_NEAR(lag * 360.0, 180.0, 15.0) << left << " vs " << right;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(SpeedingUp, EveryTransition,
+                         ::testing::ValuesIn(transition_cases(
+                             {{kSlowWave, kRipple}, {kRipple, kTripod}, {kSlowWave, kTripod}})),
+                         [](const auto& p) { return case_name(p.param); });
+INSTANTIATE_TEST_SUITE_P(SlowingDown, EveryTransition,
+                         ::testing::ValuesIn(transition_cases(
+                             {{kTripod, kRipple}, {kRipple, kSlowWave}, {kTripod, kSlowWave}})),
+                         [](const auto& p) { return case_name(p.param); });
 
 TEST(Steering, PositiveTurnTurnsLeftNegativeTurnsRight) {
   const GaitRun left = run("gait: tripod\nduration_s: 12\nturn: 0.5\n", "turn_left");

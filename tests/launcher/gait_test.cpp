@@ -352,8 +352,9 @@ const GaitCase kTripod{"tripod", 4, 0.0};
 double longest_all_legs(const Table& tel, const std::string& what, double value, double t_from,
                         double t_to) {
   const std::size_t ti = tel.index("t");
-  std::vector<std::size_t> cols;
-  for (const std::string& leg : launcher::kLegs) cols.push_back(tel.index(leg + "_" + what));
+  std::array<std::size_t, launcher::kLegs.size()> cols{};
+  for (std::size_t i = 0; i < cols.size(); ++i)
+    cols[i] = tel.index(launcher::kLegs[i] + "_" + what);
   const double tick = tel.rows.at(1)[ti] - tel.rows.at(0)[ti];
   int run = 0;
   int longest = 0;

@@ -46,6 +46,13 @@ std::shared_ptr<behavior::AfsmType> make_support(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_servo(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_coupling();
 
+// Rough-terrain leg agents (rough_terrain_agents.cpp), figures 12–14.
+std::shared_ptr<behavior::AfsmType> make_swing_collision(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_step_high(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_lift_body(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_step_in_hole(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_find_foothold(const ControllerParams& p);
+
 // Body agents (body_agents.cpp).
 std::shared_ptr<behavior::AfsmType> make_speed();
 std::shared_ptr<behavior::AfsmType> make_activate_phasing(const ControllerParams& p);

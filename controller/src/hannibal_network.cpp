@@ -47,6 +47,11 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   const auto support = agents::make_support(p);
   const auto servo = agents::make_servo(p);
   const auto coupling = agents::make_coupling();
+  const auto swing_collision = agents::make_swing_collision(p);
+  const auto step_high = agents::make_step_high(p);
+  const auto lift_body = agents::make_lift_body(p);
+  const auto step_in_hole = agents::make_step_in_hole(p);
+  const auto find_foothold = agents::make_find_foothold(p);
 
   const std::string body(kBodyHost);
 
@@ -109,6 +114,38 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(leg + ".lift.height", leg + ".servo.height");
     b.connect(leg + ".step.height", leg + ".servo.height");
     b.connect(leg + ".support.height", leg + ".servo.height");
+    // Rough terrain (figures 12–14): the leg's own hazards, handled on its own host.
+    b.afsm(leg + ".swing_collision", swing_collision,
+           on_leg("rough_terrain", {{"leg", static_cast<std::int32_t>(i)}}));
+    b.afsm(leg + ".step_high", step_high,
+           on_leg("rough_terrain", {{"leg", static_cast<std::int32_t>(i)}}));
+    b.afsm(leg + ".lift_body", lift_body, on_leg("rough_terrain"));
+    b.afsm(leg + ".step_in_hole", step_in_hole,
+           on_leg("rough_terrain", {{"leg", static_cast<std::int32_t>(i)}}));
+    b.afsm(leg + ".find_foothold", find_foothold, on_leg("rough_terrain"));
+    b.connect(leg + ".oscillator.clock",
+              {leg + ".swing_collision.clock", leg + ".step_high.clock",
+               leg + ".step_in_hole.clock", leg + ".find_foothold.clock"});
+    b.connect(names::leg_sensor(leg, "hforce"), leg + ".swing_collision.hforce");
+    b.connect(names::leg_sensor(leg, "load"), leg + ".swing_collision.load");
+    for (std::string_view joint : {"lift_pos", "swing_pos", "ext_pos"}) {
+      b.connect(names::leg_sensor(leg, joint),
+                {leg + ".step_high." + std::string(joint), leg + ".step_in_hole." + std::string(joint)});
+    }
+    b.connect(leg + ".swing_collision.collision", leg + ".step_high.collision");
+    b.connect(leg + ".swing.arrived", leg + ".step_high.arrived");
+    // Extend-elbow: step-high's height overrides the walking agents' while it is active.
+    b.suppressor(leg + ".extend_elbow", leg + ".servo.height", bl::seconds(0.03));
+    b.connect(leg + ".step_high.height", leg + ".extend_elbow");
+    b.connect(leg + ".lift_body.raise",
+              {leg + ".step.raise", leg + ".lift.raise", leg + ".support.raise",
+               leg + ".step_high.raise", leg + ".step_in_hole.raise"});
+    b.connect(leg + ".ground_contact.contact",
+              {leg + ".step_in_hole.contact", leg + ".find_foothold.contact"});
+    b.connect(leg + ".step_in_hole.hole", leg + ".find_foothold.hole");
+    b.connect(leg + ".find_foothold.reinit", leg + ".oscillator.reinit");
+    b.connect(leg + ".find_foothold.offset", {leg + ".swing.offset", leg + ".support.offset"});
+
     b.connect(leg + ".servo.lift", names::leg_actuator(leg, "lift_cmd"));
     b.connect(leg + ".servo.swing", names::leg_actuator(leg, "swing_cmd"));
     b.connect(leg + ".servo.ext", names::leg_actuator(leg, "ext_cmd"));
@@ -124,6 +161,15 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     for (std::string_view other : kLegHosts) {
       b.connect(leg + ".coupling_agent." + std::string(other) + "clock",
                 std::string(other) + ".oscillator.reinit");
+    }
+    // A searching leg holds the others (figure 13); a colliding one recruits every leg's
+    // lift-body agent (figure 14).
+    for (std::string_view other : kLegHosts) {
+      if (other != leg) {
+        b.connect(leg + ".find_foothold.hold", std::string(other) + ".hold", {.broadcast = true});
+      }
+      b.connect(leg + ".step_high.recruit", std::string(other) + ".lift_body.request",
+                {.broadcast = true});
     }
   }
 
@@ -153,7 +199,9 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);
     b.connect(body + ".speed.M", leg + ".oscillator.M", {.broadcast = true});
-    b.connect(body + ".direction.out", {leg + ".swing.direction", leg + ".support.direction"},
+    b.connect(body + ".direction.out",
+              {leg + ".swing.direction", leg + ".support.direction",
+               leg + ".swing_collision.direction"},
               {.broadcast = true});
     b.connect(body + ".turn.out", {leg + ".swing.turn", leg + ".support.turn"},
               {.broadcast = true});

@@ -1,6 +1,7 @@
 // The leg agents of Hannibal's network (paper §6.1, figures 4, 5, 8, 9, 12).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "agents.hpp"
@@ -202,16 +203,21 @@ std::shared_ptr<bl::AfsmType> make_lift(const ControllerParams& p) {
   return t;
 }
 
-// Swing agent (figure 4): stages 1 and 2 swing the foot from where it was to the AEP.
+// Swing agent (figure 4): stages 1 and 2 swing the foot from where it was to the AEP
+// (shifted by the find-foothold agent's search offset, figure 13). It reports the foot at
+// its target once (figure 14: that ends step-high).
 std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("swing");
   const StageTracker st = add_stage_tracker(*t, p);
   const bl::InPort swing_pos = t->input("swing_pos");
   const bl::InPort direction = t->input("direction");
   const bl::InPort turn = t->input("turn");
+  const bl::InPort search = t->input("offset");
   const bl::OutPort x_out = t->output("x");
+  const bl::OutPort arrived = t->output("arrived");
   const bl::VarId x_start = t->variable("x_start", 0);
   const bl::VarId t_start = t->variable("t_start_ms", 0);
+  const bl::VarId reported = t->variable("arrived", 0);
   const bl::ParamId side = t->param("side", 1);
   t->every_tick();
   const ControllerParams params = p;
@@ -225,14 +231,22 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
     const std::int32_t begin =
         api.var(st.entered_ms) - (c == 2 ? to_ms(bl::seconds(params.stage_s)) : 0);
     api.set_var(t_start, begin);
+    api.set_var(reported, 0);
   });
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.var(st.value);
     if (c != 1 && c != 2) return;
-    const double target = aep(params, api.param(side), api.read(direction), api.read(turn));
+    const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
+    const double target = aep(params, api.param(side), api.read(direction), api.read(turn)) +
+                          dir * api.read(search) * units::kPosition;
     const double x0 = api.var(x_start) * units::kPosition;
-    const double u = (now_s(api) - ms_to_s(api.var(t_start))) / (1.7 * params.stage_s);
+    const double u =
+        (now_s(api) - ms_to_s(api.var(t_start))) / (params.swing_stages * params.stage_s);
     api.output(x_out, to_value(x0 + (target - x0) * smoothstep(u), units::kPosition));
+    if (u >= 1.0 && api.var(reported) == 0) {
+      api.set_var(reported, 1);
+      api.output(arrived, 1);
+    }
   });
   return t;
 }
@@ -274,15 +288,18 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
         ground + lifted_height(api.var(frozen) * units::kPosition, params.model.step_height);
     const double lower_from = params.step_lower_from * params.stage_s;
     const double touch_at = params.stage_s - params.touchdown_lead_s;
-    const double span = touch_at - lower_from;
+    const double approach_from = touch_at - params.approach_s;
     double h = top;
-    if (since >= lower_from) {
-      // Ease in, so the foot arrives with speed (a slow final approach would touch early
-      // within the contact distance); past the nominal ground, the same speed downwards.
-      const double u = (since - lower_from) / span;
-      h = u < 1.0 ? ground + (top - ground) * (1.0 - u * u)
-                  : ground - std::min(params.step_search_depth_m,
-                                      2.0 * (top - ground) * (u - 1.0));
+    if (since >= touch_at) {
+      // Past the nominal ground: keep reaching down (a hole, a lower step).
+      h = ground - std::min(params.step_search_depth_m,
+                            params.search_speed_m_s * (since - touch_at));
+    } else if (since >= approach_from) {
+      // The last few millimetres slowly, so that the foot lands without bouncing.
+      h = ground + params.approach_m * (touch_at - since) / params.approach_s;
+    } else if (since >= lower_from) {
+      const double u = (since - lower_from) / (approach_from - lower_from);
+      h = top + (ground + params.approach_m - top) * smoothstep(u);
     }
     if (touching && since > 0.3 * params.stage_s && api.var(is_frozen) == 0) {
       const double measured = foot_height(params.model, api.param(leg), api.read(lift_pos),
@@ -300,7 +317,9 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
     api.output(height, to_value(h, units::kPosition));
     // Just before a boundary of the common clock: no support yet means everyone holds.
     const Ns to_boundary = stage - api.now().count() % stage;
-    if (api.var(is_frozen) == 0 && to_boundary <= lead) api.output(hold, 1);
+    if (api.var(is_frozen) == 0 && to_boundary <= lead) { api.output(hold, 1);
+      std::fprintf(stderr, "DBG t=%.2f leg %d HOLD touching %d since %.3f h %.4f meas %.4f\n", now_s(api), api.param(leg), touching, since, h,
+      foot_height(params.model, api.param(leg), api.read(lift_pos), api.read(swing_pos), api.read(ext_pos))); }
   });
   return t;
 }
@@ -316,6 +335,7 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
   const bl::InPort turn = t->input("turn");
   const bl::InPort foothold = t->input("foothold");
   const bl::InPort raise = t->input("raise");
+  const bl::InPort search = t->input("offset");
   const bl::OutPort x_out = t->output("x");
   const bl::OutPort height = t->output("height");
   const bl::VarId x_start = t->variable("x_start", 0);
@@ -333,7 +353,9 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
     if (c >= 3 && prev == c - 1 && prev >= 3) {
       x0 = api.var(x_end) * units::kPosition;  // continue the power stroke where it was
     } else if (c == 3 && prev == 2) {
-      x0 = aep(params, api.param(side), api.read(direction), api.read(turn));
+      const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
+      x0 = aep(params, api.param(side), api.read(direction), api.read(turn)) +
+           dir * api.read(search) * units::kPosition;  // where find-foothold put it
     }
     double x1 = x0;
     if (c >= 3 && m > 2) {

@@ -51,8 +51,11 @@ std::string case_name(std::string_view leg, int direction, double turn) {
 
 // ---- stage_clock -----------------------------------------------------------------------
 
-// The two loops of a leg's network are closed by one-tick delays, and only those: the
-// timing every other test here relies on.
+// The loops of a leg's network are closed by one-tick delays, and only those: the timing
+// every other test here relies on. Two are the walking network's (the coupling agent's
+// own clock, the common clock's advance); three are the rough-terrain layer's (find-foothold
+// re-initialises its own oscillator, a step-in-hole restarts the search, step-high's
+// recruit raises the body it measures against).
 TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
   for (std::string_view leg : hc::kLegHosts) {
     const hb::Network net = hc::build_for_host({}, leg);
@@ -60,7 +63,10 @@ TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
     EXPECT_EQ(
         net.delayed_connections(),
         (std::vector<std::string>{l + ".oscillator.clock -> " + l + ".coupling_agent.own_clock",
-                                  l + ".stage_clock.advance -> " + l + ".oscillator.advance"}))
+                                  l + ".oscillator.clock -> " + l + ".find_foothold.clock",
+                                  l + ".stage_clock.advance -> " + l + ".oscillator.advance",
+                                  l + ".step_high.recruit -> " + l + ".lift_body.request",
+                                  l + ".step_in_hole.hole -> " + l + ".find_foothold.hole"}))
         << leg;
   }
 }
@@ -304,9 +310,9 @@ TEST_P(Swing, CarriesTheFootToTheAepInStagesOneAndTwo) {
       p.model, r.value(reg(c.leg, "swing.swing_pos")) * hc::units::kAngle);
   EXPECT_NEAR(r.value(reg(c.leg, "servo.x")), pos(measured), 1);
   EXPECT_NEAR(measured, x0, 1e-3);
-  r.run_to(0.6 + 0.85 * p.stage_s);  // half of the 1.7-stage swing
+  r.run_to(0.6 + 0.5 * p.swing_stages * p.stage_s);  // half of the swing
   EXPECT_NEAR(r.value(reg(c.leg, "servo.x")), pos((measured + aep) / 2), 1);
-  r.run_to(0.6 + 1.7 * p.stage_s);
+  r.run_to(0.6 + p.swing_stages * p.stage_s);
   EXPECT_EQ(r.value(reg(c.leg, "servo.x")), pos(aep));
   r.run_to(1.8);
   ASSERT_EQ(r.value(reg(c.leg, "clock")), 2);

@@ -45,19 +45,37 @@ struct ControllerParams {
   double contact_load_n = 1.0;
   // The step agent decides this long before a stage boundary whether the other legs must
   // hold (the hold message has to cross the bus before the boundary).
-  double hold_lead_s = 0.03;
+  double hold_lead_s = 0.02;
   // How long one hold message inhibits an oscillator's advance.
   double hold_period_s = 0.05;
   // The step agent pushes a foot this far below the nominal stance looking for ground.
   double step_search_depth_m = 0.03;
+  // The swing reaches the AEP this many stages after stage 1 starts, before the step agent
+  // lowers the foot (a foot lowered while it still swings catches small obstacles).
+  double swing_stages = 1.5;
   // The step agent's profile (fraction of stage 2 when lowering starts; how long before the
   // end of stage 2 the foot reaches the nominal ground).
-  double step_lower_from = 0.25;
-  double touchdown_lead_s = 0.05;
+  double step_lower_from = 0.5;
+  double touchdown_lead_s = 0.03;
+  // It approaches the ground from this high over this long (a slow touch-down does not
+  // bounce), and searches below it at this speed.
+  double approach_m = 0.004;
+  double approach_s = 0.05;
+  double search_speed_m_s = 0.1;
   // A foot that touches down within this of the nominal ground stands on the nominal
   // ground; beyond it, on what it found (pressed this much further to load it).
   double flat_ground_tolerance_m = 0.008;
   double foothold_preload_m = 0.002;
+  // Rough terrain (§7.1, figures 13, 14, 17), h = model.clearance = 0.10 m.
+  double collision_force_n = 1.5;     // swing collision: horizontal force against the swing
+  double high_step_height_m = 0.07;   // step-high: the foot as high as the leg takes it
+  double small_obstacle_m = 0.033;    // h/3: colliding above this recruits lift-body
+  double recruit_period_s = 0.1;      // a colliding step-high re-sends its request this often
+  double lift_body_m = 0.03;          // lift-body raises the body this much
+  double lift_body_rate_m_s = 0.15;   // how fast
+  double lift_body_hold_s = 1.5;      // and keeps it up this long after the last request
+  double hole_depth_m = 0.025;        // h/4 below the expected ground: step-in-hole
+  double foothold_search_step_m = 0.035;  // find-foothold moves the target this far, then 2x
 };
 
 // Names used to talk to a built network (sensors and actuators of each host).

@@ -1,0 +1,245 @@
+// The rough-terrain agents of each leg (paper §7.1, figures 12–14): the swing-collision
+// and step-in-hole virtual sensors, step-high, lift-body and find-foothold.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "agents.hpp"
+
+namespace hannibal::controller::agents {
+
+namespace bl = hannibal::behavior;
+using bl::Api;
+using bl::Value;
+using bl::When;
+
+namespace {
+
+bool recovering(int clock) {
+  return clock == 1 || clock == 2;
+}
+
+// The stage index of the common clock at `now` (every leg shares the grid).
+std::int32_t stage_index(const Api& api, Ns stage) {
+  return static_cast<std::int32_t>(api.now().count() / stage);
+}
+
+}  // namespace
+
+// Swing-collision virtual sensor (figure 14): while the leg recovers, the horizontal strain
+// gauge feels the foot pushed back against its swing (an obstacle in the way), harder than
+// the vertical one feels it pushed up (a foot brushing the ground as it lifts or lands is
+// mostly loaded vertically).
+std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("swing_collision");
+  const bl::InPort clock = t->input("clock", {.type = "clock"});
+  const bl::InPort hforce = t->input("hforce");
+  const bl::InPort load = t->input("load");
+  const bl::InPort direction = t->input("direction");
+  const bl::OutPort collision = t->output("collision");
+  const bl::VarId state = t->variable("collision", 0);
+  const bl::VarId above = t->variable("ticks_above", 0);
+  const bl::ParamId dbg_leg = t->param("leg", 0);
+  t->every_tick();
+  const double on_n = p.collision_force_n;
+  t->whenever(When::always(), [=](Api& api) {
+    const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
+    const double push = -dir * api.read(hforce) * units::kLoad;  // against the swing
+    bool on = api.var(state) != 0;
+    if (!recovering(api.read(clock))) {
+      on = false;
+      api.set_var(above, 0);
+    } else if (push > on_n && push > 2.0 * std::abs(api.read(load) * units::kLoad)) {
+      api.set_var(above, api.var(above) + 1);
+      on = on || api.var(above) >= 2;  // two ticks: not a single jolt
+    } else {
+      api.set_var(above, 0);
+      if (push < on_n / 2.0) on = false;
+    }
+    if (on != (api.var(state) != 0)) {
+      std::fprintf(stderr, "DBG t=%.2f leg %d clock %d collision %d push %.2f load %.2f\n", now_s(api), api.param(dbg_leg), api.read(clock), on, push, api.read(load)*units::kLoad);
+      api.set_var(state, on ? 1 : 0);
+      api.output(collision, on ? 1 : 0);
+    }
+  });
+  return t;
+}
+
+// Step-high agent (figure 14): on a swing collision it raises the foot as high as the leg
+// goes (extend-elbow) and keeps it there until the swing agent reports the foot at its
+// target; then the step agent steps down (onto the obstacle or beyond it). While the foot
+// still collides above a small obstacle's height it recruits the lift-body agents.
+std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("step_high");
+  const bl::InPort clock = t->input("clock", {.type = "clock"});
+  const bl::InPort collision = t->input("collision");
+  const bl::InPort arrived = t->input("arrived");
+  const bl::InPort lift_pos = t->input("lift_pos");
+  const bl::InPort swing_pos = t->input("swing_pos");
+  const bl::InPort ext_pos = t->input("ext_pos");
+  const bl::InPort raise = t->input("raise");
+  const bl::OutPort height = t->output("height");
+  const bl::OutPort recruit = t->output("recruit");
+  const bl::OutPort active_out = t->output("active");
+  const bl::VarId active = t->variable("active", 0);
+  const bl::VarId last_recruit_ms = t->variable("last_recruit_ms", -1000000);
+  const bl::ParamId leg = t->param("leg", 0);
+  t->every_tick();
+  const ControllerParams params = p;
+  t->whenever(When::always(), [=](Api& api) {
+    const bool was = api.var(active) != 0;
+    bool on = was;
+    if (!recovering(api.read(clock)) || (api.received(arrived) && api.read(arrived) != 0)) {
+      on = false;
+    } else if (api.read(collision) != 0) {
+      on = true;
+    }
+    if (on != was) {
+      api.set_var(active, on ? 1 : 0);
+      api.output(active_out, on ? 1 : 0);
+    }
+    if (!on) return;
+    api.output(height, to_value(params.high_step_height_m, units::kPosition));
+    if (api.read(collision) == 0) return;
+    // Still colliding with the foot above a small obstacle: a medium one; the body must
+    // rise. One request every recruit period keeps the lift-body agents active.
+    const double foot = foot_height(params.model, api.param(leg), api.read(lift_pos),
+                                    api.read(swing_pos), api.read(ext_pos)) +
+                        api.read(raise) * units::kPosition;
+    const std::int32_t now = to_ms(api.now());
+    if (foot > params.small_obstacle_m &&
+        now - api.var(last_recruit_ms) >= to_ms(bl::seconds(params.recruit_period_s))) {
+      api.set_var(last_recruit_ms, now);
+      std::fprintf(stderr, "DBG t=%.2f recruit foot %.3f\n", now_s(api), foot);
+      api.output(recruit, 1);
+    }
+  });
+  return t;
+}
+
+// Lift-body agent (figure 14): recruited by any leg's step-high, it raises the body by
+// lowering every supporting foot (the stance heights), and lets it down again once no
+// request has come for a while (the collided leg has stepped over).
+std::shared_ptr<bl::AfsmType> make_lift_body(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("lift_body");
+  const bl::InPort request = t->input("request", {.allow_multiple_drivers = true});
+  const bl::OutPort raise = t->output("raise");
+  const bl::OutPort active_out = t->output("active");
+  const bl::VarId last_ms = t->variable("last_request_ms", -1000000);
+  const bl::VarId current = t->variable("raise", 0);
+  t->every_tick();
+  const ControllerParams params = p;
+  t->whenever(When::always(), [=](Api& api) {
+    const std::int32_t now = to_ms(api.now());
+    if (api.received(request)) api.set_var(last_ms, now);
+    const bool wanted = now - api.var(last_ms) < to_ms(bl::seconds(params.lift_body_hold_s));
+    const double target = wanted ? params.lift_body_m : 0.0;
+    const double was = api.var(current) * units::kPosition;
+    const double step = params.lift_body_rate_m_s * params.tick_s;
+    const double next = std::clamp(target, was - step, was + step);
+    const Value v = to_value(next, units::kPosition);
+    if (v != api.var(current)) {
+      if ((v == 0) != (api.var(current) == 0)) api.output(active_out, v != 0 ? 1 : 0);
+      api.set_var(current, v);
+      api.output(raise, v);
+    }
+  });
+  return t;
+}
+
+// Step-in-hole virtual sensor (figure 13): the stepping foot has gone a quarter of the body
+// height below the ground it expected (P1, from the joint pots) and bears no load.
+std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("step_in_hole");
+  const bl::InPort clock = t->input("clock", {.type = "clock"});
+  const bl::InPort contact = t->input("contact");
+  const bl::InPort lift_pos = t->input("lift_pos");
+  const bl::InPort swing_pos = t->input("swing_pos");
+  const bl::InPort ext_pos = t->input("ext_pos");
+  const bl::InPort raise = t->input("raise");
+  const bl::OutPort hole = t->output("hole");
+  const bl::VarId state = t->variable("hole", 0);
+  const bl::ParamId leg = t->param("leg", 0);
+  t->every_tick();
+  const ControllerParams params = p;
+  t->whenever(When::always(), [=](Api& api) {
+    bool on = false;
+    if (api.read(clock) == 2 && api.read(contact) == 0) {
+      const double foot = foot_height(params.model, api.param(leg), api.read(lift_pos),
+                                      api.read(swing_pos), api.read(ext_pos)) +
+                          api.read(raise) * units::kPosition;
+      on = foot < -params.hole_depth_m;
+    }
+    if (on != (api.var(state) != 0)) {
+      std::fprintf(stderr, "DBG t=%.2f leg %d hole %d\n", now_s(api), api.param(leg), on);
+      api.set_var(state, on ? 1 : 0);
+      api.output(hole, on ? 1 : 0);
+    }
+  });
+  return t;
+}
+
+// Find-foothold agent (figure 13): on step-in-hole it makes the leg's oscillator repeat
+// the recovery (a re-init to clock 1 at the next stage boundary) with a new target along
+// the stride (forward, back, further forward, further back), and meanwhile holds the other
+// legs' oscillators, as the step agent does. Ground contact ends the search.
+std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("find_foothold");
+  const bl::InPort hole = t->input("hole");
+  const bl::InPort contact = t->input("contact");
+  const bl::InPort clock = t->input("clock", {.type = "clock"});
+  const bl::OutPort reinit = t->output("reinit", {.type = "clock"});
+  const bl::OutPort offset = t->output("offset");
+  const bl::OutPort hold = t->output("hold");
+  const bl::OutPort active_out = t->output("active");
+  const bl::VarId active = t->variable("active", 0);
+  const bl::VarId attempt = t->variable("attempt", 0);
+  const bl::VarId pending = t->variable("pending_reinit", 0);
+  const bl::VarId last_stage = t->variable("stage_index", -1);
+  const bl::VarId shifted = t->variable("offset", 0);
+  t->every_tick();
+  const ControllerParams params = p;
+  const Ns stage = ns(p.stage_s);
+  const Ns lead = ns(p.hold_lead_s);
+  t->whenever(When::always(), [=](Api& api) {
+    const std::int32_t idx = stage_index(api, stage);
+    const bool boundary = idx != api.var(last_stage);
+    api.set_var(last_stage, idx);
+    if (api.received(hole) && api.read(hole) != 0) {
+      // Forward, back, further forward, further back, then round again.
+      const int n = api.var(attempt) % 4;
+      const double step = (n < 2 ? 1.0 : 2.0) * params.foothold_search_step_m;
+      const double x = (n % 2 == 0) ? step : -step;
+      api.set_var(attempt, api.var(attempt) + 1);
+      api.set_var(pending, 1);
+      api.set_var(shifted, to_value(x, units::kPosition));
+      api.output(offset, static_cast<Value>(api.var(shifted)));
+      if (api.var(active) == 0) {
+        api.set_var(active, 1);
+        api.output(active_out, 1);
+      }
+    }
+    if (api.var(active) != 0 && api.read(contact) != 0 && api.read(clock) == 2) {
+      api.set_var(active, 0);
+      api.set_var(attempt, 0);
+      api.output(active_out, 0);
+    }
+    // The shifted target is for the search only: the next normal step goes to the AEP.
+    if (api.var(active) == 0 && api.var(shifted) != 0 && !recovering(api.read(clock)) &&
+        api.read(clock) != 3) {
+      api.set_var(shifted, 0);
+      api.output(offset, 0);
+    }
+    if (api.var(active) == 0) return;
+    if (boundary && api.var(pending) != 0) {
+      api.set_var(pending, 0);
+      api.output(reinit, 1);
+    }
+    const Ns to_boundary = stage - api.now().count() % stage;
+    if (to_boundary <= lead) api.output(hold, 1);
+  });
+  return t;
+}
+
+}  // namespace hannibal::controller::agents

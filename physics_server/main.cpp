@@ -100,6 +100,7 @@ class PhysicsProcess final : public cl::ServerProcess {
       f.sim_time = t;
       f.pitch = b.pitch;
       f.roll = b.roll;
+      f.spine = b.spine;
       write(body_sensor_writer_, f, k);
     }
   }

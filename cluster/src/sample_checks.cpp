@@ -103,7 +103,8 @@ SampleFault check_sensor_frame(const hannibal_msg_BodySensorFrame& f, model::Nod
   if (node != model::kBodyNode) return SampleFault::wrong_node;
   if (!tick_ok(f.tick, ticks) || !sim_time_ok(f.tick, f.sim_time, ticks))
     return SampleFault::bad_tick;
-  return first_fault({reading(f.pitch, scale::kAngle), reading(f.roll, scale::kAngle)});
+  return first_fault({reading(f.pitch, scale::kAngle), reading(f.roll, scale::kAngle),
+                      reading(f.spine, scale::kAngle)});
 }
 
 SampleFault check_delivery_batch(const hannibal_msg_BusDeliveryBatch& b, model::NodeId receiver,

@@ -19,7 +19,7 @@ TelemetryCsv::TelemetryCsv(const std::filesystem::path& path)
         .append(l)
         .append("_contact");
   }
-  header += ",M,present_mask\n";
+  header += ",M,present_mask,spine\n";
   std::fputs(header.c_str(), file_);
 }
 
@@ -34,7 +34,7 @@ void TelemetryCsv::write(double t, const Telemetry& tel, const ControllerState& 
     std::fprintf(file_, ",%d,%d,%d", c.clock[leg], c.recovery[leg] ? 1 : 0,
                  tel.contact[leg] ? 1 : 0);
   }
-  std::fprintf(file_, ",%d,%u\n", c.stages, c.present_mask);
+  std::fprintf(file_, ",%d,%u,%.9g\n", c.stages, c.present_mask, tel.spine);
   if (++rows_ % 100 == 0) std::fflush(file_);
 }
 

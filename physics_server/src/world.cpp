@@ -302,6 +302,7 @@ Telemetry World::telemetry() const {
   t.roll = r.roll;
   t.pitch = r.pitch;
   t.yaw = r.yaw;
+  t.spine = impl_->body->getJointPos(0);
   for (std::size_t i = 0; i < static_cast<std::size_t>(kNumLegs); ++i)
     t.contact[i] = impl_->contact[i].touching;
   return t;

@@ -71,6 +71,9 @@ TEST(SampleChecks, BodySensorFrame) {
   b.pitch = 0.01;
   EXPECT_EQ(cl::check_sensor_frame(b, md::kBodyNode, kTicks), SampleFault::none);
   EXPECT_EQ(cl::check_sensor_frame(b, 1, kTicks), SampleFault::wrong_node);
+  b.spine = 4.0;  // beyond ±π
+  EXPECT_EQ(cl::check_sensor_frame(b, md::kBodyNode, kTicks), SampleFault::out_of_range);
+  b.spine = 0.2;
   b.roll = std::numeric_limits<double>::infinity();
   EXPECT_EQ(cl::check_sensor_frame(b, md::kBodyNode, kTicks), SampleFault::not_finite);
 }

@@ -91,11 +91,13 @@ void body_sensors(FuzzedDataProvider& in, const cl::TickRange& r) {
     f.sim_time = f.tick * r.tick_s;
     f.pitch = value(in, 4.0);
     f.roll = value(in, 4.0);
+    f.spine = value(in, 4.0);
   }
   if (cl::check_sensor_frame(f, md::kBodyNode, r) != SampleFault::none) return;
   tick_within(f.tick, r, "a body frame after the run");
   within(f.pitch, md::sensor_scale::kAngle, "a pitch off the grid");
   within(f.roll, md::sensor_scale::kAngle, "a roll off the grid");
+  within(f.spine, md::sensor_scale::kAngle, "a spine angle off the grid");
 }
 
 void delivery(FuzzedDataProvider& in, const cl::TickRange& r) {

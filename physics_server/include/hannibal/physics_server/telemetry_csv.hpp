@@ -2,7 +2,7 @@
 // yaw, and per leg <leg>_phase (oscillator clock), <leg>_recovery (figure 10 waveform),
 // <leg>_contact (foot on the ground, from physics); then M (stages per period in force)
 // and present_mask (bit n set when controller node n answered this tick; 0 body, 1..6
-// legs).
+// legs); then spine (the spine joint's angle).
 #pragma once
 
 #include <array>

@@ -67,9 +67,10 @@ struct CommandCounters {
 
 // Ground truth for the run directory, one row per tick (docs/contracts.md §6.4).
 struct Telemetry {
-  double t = 0.0;                               // sim time, s
-  double x = 0.0, y = 0.0, z = 0.0;             // body centre, world frame, m
-  double roll = 0.0, pitch = 0.0, yaw = 0.0;    // body, rad (ZYX Euler, REP 103)
+  double t = 0.0;                             // sim time, s
+  double x = 0.0, y = 0.0, z = 0.0;           // body centre, world frame, m
+  double roll = 0.0, pitch = 0.0, yaw = 0.0;  // body, rad (ZYX Euler, REP 103)
+  double spine = 0.0;  // spine joint, rad (positive turns the hips' frame nose down)
   std::array<bool, model::kNumLegs> contact{};  // foot touches the terrain
 };
 

@@ -52,9 +52,9 @@ int main(int argc, char** argv) {
             lockstep.run([&](const hannibal_msg_BodySensorFrame& f, const cl::TickContext& tick,
                              hannibal_msg_BodyCommand& cmd, cl::TransmitList& tx) {
               const sc::TimelineStep due = timeline.advance_to(f.sim_time);
-              const ctl::BodyCommandOut out = controller.step(f.sim_time, {f.pitch, f.roll},
-                                                              {due.stages, due.direction, due.turn},
-                                                              {tick.messages, tick.message_count});
+              const ctl::BodyCommandOut out = controller.step(
+                  f.sim_time, {f.pitch, f.roll, f.spine}, {due.stages, due.direction, due.turn},
+                  {tick.messages, tick.message_count});
               cmd.spine_target = out.spine_target;
               cmd.spine_max_velocity = out.spine_max_velocity;
               cmd.spine_max_force = out.spine_max_force;

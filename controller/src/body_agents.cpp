@@ -1,4 +1,5 @@
-// The body agents of Hannibal's network (paper §6.2, figure 7; steering; spine levelling).
+// The body agents of Hannibal's network (paper §6.2, figure 7; steering; the spine that
+// keeps the legs vertical, §2.2; the lean on slopes, figure 17).
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -106,29 +107,92 @@ std::shared_ptr<bl::AfsmType> make_broadcast_agent(const std::string& name) {
   return t;
 }
 
-// Spine levelling (paper §2.2). The six hips sit on the spine frame, so with the feet
-// planted a spine angle pitches the body by the opposite amount: on flat ground every
-// spine angle keeps the legs vertical, and "legs vertical" alone is a neutral equilibrium
-// that drifts. The agent therefore integrates the measured body pitch (a positive spine
-// raises the nose, which is negative pitch in REP 103) with a dead band, so that the body
-// stays level and the spine only moves when the ground makes the body pitch.
+// Spine agent (paper §2.2, §2.3): keeps the legs vertical in the world. The six hips sit
+// on the spine frame, whose pitch in the world is the inclinometer's body pitch plus the
+// spine pot's angle (a positive spine turns the hips' frame nose down relative to the
+// body, REP 103). With the feet planted, turning the spine alone would turn the body, not
+// the legs: the spine angle therefore also goes to every leg (the lean agent's posture
+// message), whose servo changes the legs' lengths so that the legs turn with the spine
+// while the body keeps its attitude to the ground. The agent integrates the legs' pitch
+// beyond a dead band into the spine angle, so the legs settle upright on any slope; on
+// flat ground they are upright at spine 0 and it stays there.
 std::shared_ptr<bl::AfsmType> make_spine_level(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("spine_level");
   const bl::InPort pitch = t->input("pitch");
+  const bl::InPort spine_pos = t->input("spine_pos");
   const bl::OutPort spine = t->output("spine");
   const bl::VarId target = t->variable("target", 0);
   t->every_tick();
-  const double limit = 0.6 * p.model.spine.max;
-  const double dead_band = 2.0 * 3.14159265358979323846 / 180.0;
-  const double gain_per_s = 0.5;  // rad of spine per rad of pitch error per second
-  const double tick_s = p.tick_s;
+  // A margin inside the joint's range, so the servo never presses on its stop.
+  const double lowest = 0.9 * p.model.spine.min;
+  const double highest = 0.9 * p.model.spine.max;
+  const double dead_band = p.legs_vertical_dead_band;
+  const double step = p.legs_vertical_gain_per_s * p.tick_s;
   t->whenever(When::always(), [=](Api& api) {
-    const double e = api.read(pitch) * units::kAngle;
-    const double err = std::abs(e) < dead_band ? 0.0 : e - std::copysign(dead_band, e);
+    const double legs = (api.read(pitch) + api.read(spine_pos)) * units::kAngle;
+    const double err = std::abs(legs) < dead_band ? 0.0 : legs - std::copysign(dead_band, legs);
     const double now = api.var(target) * units::kAngle;
-    const double next = std::clamp(now + gain_per_s * tick_s * err, -limit, limit);
+    const double next = std::clamp(now - step * err, lowest, highest);
     api.set_var(target, to_value(next, units::kAngle));
     api.output(spine, to_value(next, units::kAngle));
+  });
+  return t;
+}
+
+// Lean agent (figure 17): leans the body into a slope. The body stays parallel to the
+// ground under the feet (the spine agent turns the legs, not the body), so the
+// inclinometer minus the lean this agent commands is the ground's pitch; low-passed, it
+// starts a lean at lean_onset and ends it below lean_release. An incline (ground rising
+// ahead of the nose: negative pitch) leans the body forward, nose down relative to the
+// slope; a decline leans it back. The posture message to every leg is the pitch of the
+// hips' frame relative to the ground, spine angle plus lean: each servo raises its foot by
+// its fore/aft position times its tangent, which turns the legs with the spine and pitches
+// the body by the lean. Sent when it moved by posture_step (and again each second while it
+// differs from zero, for a message the bus lost); nothing on flat ground.
+std::shared_ptr<bl::AfsmType> make_lean(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("lean");
+  const bl::InPort pitch = t->input("pitch");
+  const bl::InPort spine = t->input("spine");
+  const bl::OutPort posture = t->output("posture");
+  // The slope estimate keeps kSlopeScale times the message resolution, so that the
+  // low-pass filter's small steps are not rounded away.
+  static constexpr std::int32_t kSlopeScale = 64;
+  const bl::VarId slope = t->variable("slope", 0);  // units::kAngle / kSlopeScale
+  const bl::VarId lean = t->variable("lean", 0);    // units::kAngle, + = forward
+  const bl::VarId state = t->variable("state", 0);  // +1 forward, -1 back, 0 none
+  const bl::VarId sent = t->variable("sent", 0);
+  const bl::VarId sent_ms = t->variable("sent_ms", 0);
+  t->every_tick();
+  const double alpha = std::clamp(p.tick_s / p.slope_filter_s, 0.0, 1.0);
+  const double onset = p.lean_onset;
+  const double release = p.lean_release;
+  const Value forward = to_value(p.lean_forward, units::kAngle);
+  const Value back = to_value(-p.lean_back, units::kAngle);
+  const auto rate =
+      std::max<std::int32_t>(1, to_value(p.lean_rate_per_s * p.tick_s, units::kAngle));
+  const auto step = std::max<std::int32_t>(1, to_value(p.posture_step, units::kAngle));
+  t->whenever(When::always(), [=](Api& api) {
+    const double ground = (api.read(pitch) - api.var(lean)) * units::kAngle;
+    const double before = api.var(slope) * units::kAngle / kSlopeScale;
+    const double g = before + alpha * (ground - before);
+    api.set_var(slope, static_cast<std::int32_t>(std::lround(g * kSlopeScale / units::kAngle)));
+    int s = api.var(state);
+    if (s == 0 && g <= -onset) s = 1;
+    if (s == 0 && g >= onset) s = -1;
+    if ((s > 0 && g > -release) || (s < 0 && g < release)) s = 0;
+    api.set_var(state, s);
+    const std::int32_t wanted = s > 0 ? forward : (s < 0 ? back : 0);
+    const std::int32_t l = api.var(lean);
+    api.set_var(lean, l + std::clamp(wanted - l, -rate, rate));
+    const std::int32_t value =
+        std::clamp<std::int32_t>(api.read(spine) + api.var(lean), -32768, 32767);
+    const std::int32_t now = to_ms(api.now());
+    const bool moved = std::abs(value - api.var(sent)) >= step;
+    const bool refresh = (value != 0 || api.var(sent) != 0) && now - api.var(sent_ms) >= 1000;
+    if (!moved && !refresh) return;
+    api.set_var(sent, value);
+    api.set_var(sent_ms, now);
+    api.output(posture, static_cast<Value>(value));
   });
   return t;
 }

@@ -145,6 +145,17 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   b.connect(body + ".spine_level.spine", std::string(names::kBodySpine));
   b.connect(body + ".speed.newM",
             {body + ".activate_phasing.newM", std::string(names::kBodyStages)});
+  // Posture on slopes (§2.2, §2.3, figure 17): the spine agent keeps the legs vertical
+  // from the inclinometer and the spine pot; the lean agent adds the lean and broadcasts
+  // the hips' frame pitch to every leg's servo.
+  b.sensor(std::string(names::kBodySpinePos), {.host = body});
+  b.afsm(body + ".lean", agents::make_lean(p), on_body("rough_terrain"));
+  b.connect(std::string(names::kBodySpinePos), body + ".spine_level.spine_pos");
+  b.connect(std::string(names::kBodyPitch), body + ".lean.pitch");
+  b.connect(body + ".spine_level.spine", body + ".lean.spine");
+  for (std::string_view leg : kLegHosts)
+    b.connect(body + ".lean.posture", std::string(leg) + ".servo.posture", {.broadcast = true});
+
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);
     b.connect(body + ".speed.M", {leg + ".oscillator.M", leg + ".support.M"}, {.broadcast = true});

@@ -54,6 +54,7 @@ bool LegIo::has_targets(const behavior::Context& ctx) const noexcept {
 BodyIo::BodyIo(const behavior::Network& net)
     : pitch_(net.sensor(names::kBodyPitch)),
       roll_(net.sensor(names::kBodyRoll)),
+      spine_pos_(net.sensor(names::kBodySpinePos)),
       gait_(net.sensor(names::kBodyGait)),
       direction_(net.sensor(names::kBodyDirection)),
       turn_(net.sensor(names::kBodyTurn)),
@@ -71,6 +72,7 @@ std::span<const behavior::SensorInput> BodyIo::with_commands(const BodyReadings&
   std::size_t n = 0;
   inputs_[n++] = {pitch_, to_value(r.pitch, units::kAngle)};
   inputs_[n++] = {roll_, to_value(r.roll, units::kAngle)};
+  inputs_[n++] = {spine_pos_, to_value(r.spine, units::kAngle)};
   if (m) inputs_[n++] = {gait_, static_cast<behavior::Value>(*m)};
   if (direction) inputs_[n++] = {direction_, static_cast<behavior::Value>(*direction < 0 ? -1 : 1)};
   if (turn) inputs_[n++] = {turn_, to_value(*turn, units::kTurn)};

@@ -296,11 +296,16 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
   return t;
 }
 
-// Leg servo (Genghis's Beta Pos / Alpha Pos): foot targets to joint targets.
+// Leg servo (Genghis's Beta Pos / Alpha Pos): foot targets to joint targets. The body's
+// posture message (body_agents.cpp, make_lean) is the pitch of the hips' frame relative
+// to the ground, positive nose down: the ground then lies higher ahead in that frame, so
+// the foot is raised by its fore/aft position (hip plus stride offset) times the tangent.
+// Without a posture message the offset is zero.
 std::shared_ptr<bl::AfsmType> make_servo(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("servo");
   const bl::InPort x = t->input("x", {.allow_multiple_drivers = true});
   const bl::InPort height = t->input("height", {.allow_multiple_drivers = true});
+  const bl::InPort posture = t->input("posture");
   const bl::OutPort lift = t->output("lift");
   const bl::OutPort swing = t->output("swing");
   const bl::OutPort ext = t->output("ext");
@@ -309,7 +314,9 @@ std::shared_ptr<bl::AfsmType> make_servo(const ControllerParams& p) {
   const ControllerParams params = p;
   t->whenever(When::always(), [=](Api& api) {
     const double fx = api.read(x) * units::kPosition;
-    const double fh = api.read(height) * units::kPosition;
+    const double foot_x = params.model.hip_position(api.param(leg)).x + fx;
+    const double fh =
+        api.read(height) * units::kPosition + foot_x * std::tan(api.read(posture) * units::kAngle);
     const model::LegJoints q =
         model::lifted_joints(params.model, api.param(leg), fx, params.model.clearance, fh);
     api.output(lift, to_value(q.lift, units::kAngle));

@@ -80,7 +80,7 @@ class DistributedControllers {
       if (node == md::kBodyNode) {
         const ph::BodySensors& b = physics.body_sensors();
         const ctl::BodyCommandOut out =
-            body_.step(t, {b.pitch, b.roll}, {due.stages, due.direction, due.turn}, inbox);
+            body_.step(t, {b.pitch, b.roll, b.spine}, {due.stages, due.direction, due.turn}, inbox);
         physics.accept_body({out.spine_target, out.spine_max_velocity, out.spine_max_force},
                             out.stages);
       } else {
@@ -121,7 +121,7 @@ class CentralisedController {
     std::size_t n = 0;
     const ph::BodySensors& b = physics.body_sensors();
     for (const auto& in :
-         body_io_.with_commands({b.pitch, b.roll}, due.stages, due.direction, due.turn))
+         body_io_.with_commands({b.pitch, b.roll, b.spine}, due.stages, due.direction, due.turn))
       sensors_[n++] = in;
     for (std::size_t i = 0; i < leg_io_.size(); ++i) {
       for (const auto& in : leg_io_[i]->sensors(readings(physics.leg_sensors(static_cast<int>(i)))))

@@ -1,8 +1,7 @@
-// The body agents (paper §6.2, figure 7; steering; spine levelling), each driven through
-// the body's built network: commands and body attitude as sensor inputs, the legs'
-// reports as bus messages, and what the body broadcasts read from its transmit list.
+// The body agents (paper §6.2, figure 7; steering), each driven through the body's built
+// network: commands as sensor inputs, the legs' reports as bus messages, and what the body
+// broadcasts read from its transmit list. The posture agents: test_posture.cpp.
 #include <cmath>
-#include <numbers>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -176,38 +175,4 @@ TEST(Steering, DirectionAndTurnAreBroadcastOnChange) {
       }
     }
   }
-}
-
-// ---- spine_level -----------------------------------------------------------------------
-
-TEST(SpineLevel, IntegratesPitchBeyondTheDeadBand) {
-  hc::ControllerParams p;
-  Rig r = body_rig(p);
-  const double deg = std::numbers::pi / 180.0;
-  r.hold_sensor(hc::names::kBodyPitch, angle(1.5 * deg));  // inside the 2° dead band
-  r.run_to(1.0);
-  EXPECT_EQ(r.value(hc::names::kBodySpine), 0);
-  // Nose down (positive pitch) raises the nose with a positive spine, at 0.5 rad/s per rad
-  // of pitch beyond the dead band.
-  r.hold_sensor(hc::names::kBodyPitch, angle(12.0 * deg));
-  hb::Value last = r.value(hc::names::kBodySpine);
-  for (int k = 0; k < 100; ++k) {
-    r.step();
-    EXPECT_GT(r.value(hc::names::kBodySpine), last) << "t=" << r.t();
-    last = r.value(hc::names::kBodySpine);
-  }
-  const double expected = 0.5 * 1.0 * 10.0 * deg;  // one second at 10° beyond the band
-  // Each tick's target is a 16-bit message: the rounding moves it by up to half a count a tick.
-  EXPECT_NEAR(last * hc::units::kAngle, expected, 50 * hc::units::kAngle);
-  // It holds where it is once the body is level again.
-  r.hold_sensor(hc::names::kBodyPitch, angle(-1.0 * deg));
-  r.run_to(3.0);
-  EXPECT_EQ(r.value(hc::names::kBodySpine), last);
-  // Nose up: back and past zero, and never beyond 0.6 of the joint's range.
-  r.hold_sensor(hc::names::kBodyPitch, angle(-20.0 * deg));
-  r.run_to(60.0);
-  EXPECT_EQ(r.value(hc::names::kBodySpine), angle(-0.6 * p.model.spine.max));
-  r.hold_sensor(hc::names::kBodyPitch, angle(20.0 * deg));
-  r.run_to(120.0);
-  EXPECT_EQ(r.value(hc::names::kBodySpine), angle(0.6 * p.model.spine.max));
 }

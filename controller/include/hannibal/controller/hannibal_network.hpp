@@ -32,6 +32,8 @@ inline constexpr double kAnkle = 1e-6;  // m per count: ankle pad compression
 inline constexpr double kTurn = 1e-3;   // turn command per count (-1000..1000)
 }  // namespace units
 
+inline constexpr double kDegree = 3.14159265358979323846 / 180.0;  // rad
+
 // Saturating conversion of a physical value to a message.
 behavior::Value to_value(double x, double lsb) noexcept;
 
@@ -50,6 +52,26 @@ struct ControllerParams {
   double hold_period_s = 0.05;
   // The step agent pushes a foot this far below the nominal stance looking for ground.
   double step_search_depth_m = 0.03;
+
+  // Posture on slopes (paper §2.2, §2.3, §7, figure 17). Angles in rad, pitch in REP 103
+  // (positive = nose down). The spine agent keeps the legs vertical: it turns the spine
+  // (and, through the posture message, the legs with it) by legs_vertical_gain_per_s rad
+  // per second per rad of the legs' pitch in the world beyond the dead band.
+  double legs_vertical_gain_per_s = 1.5;
+  double legs_vertical_dead_band = 0.5 * kDegree;
+  // The lean agent (figure 17): the ground's pitch under the body, low-passed over
+  // slope_filter_s, starts a lean when the slope reaches lean_onset (5°: no lean below)
+  // and ends it when the slope falls under lean_release (the hysteresis that stops it
+  // chattering at the threshold). It leans forward (nose down relative to the slope) on
+  // an incline and back on a decline, by these angles, reached at lean_rate_per_s.
+  double slope_filter_s = 1.0;
+  double lean_onset = 5.0 * kDegree;
+  double lean_release = 4.0 * kDegree;
+  double lean_forward = 4.0 * kDegree;
+  double lean_back = 4.0 * kDegree;
+  double lean_rate_per_s = 4.0 * kDegree;
+  // The posture message (spine + lean) is resent only when it moved by this much.
+  double posture_step = 0.1 * kDegree;
 };
 
 // Names used to talk to a built network (sensors and actuators of each host).
@@ -65,8 +87,9 @@ inline constexpr std::string_view kBodyDirection = "body.direction_cmd";  // +1 
 inline constexpr std::string_view kBodyTurn = "body.turn_cmd";            // units::kTurn
 inline constexpr std::string_view kBodyPitch = "body.pitch";              // units::kAngle
 inline constexpr std::string_view kBodyRoll = "body.roll";
-inline constexpr std::string_view kBodySpine = "body.spine_cmd";  // actuator, units::kAngle
-inline constexpr std::string_view kBodyStages = "body.stages";    // actuator: M in force
+inline constexpr std::string_view kBodySpinePos = "body.spine_pos";  // spine pot, units::kAngle
+inline constexpr std::string_view kBodySpine = "body.spine_cmd";     // actuator, units::kAngle
+inline constexpr std::string_view kBodyStages = "body.stages";       // actuator: M in force
 }  // namespace names
 
 // Stages per period for the three gaits of figure 9 and the re-initialisation table of

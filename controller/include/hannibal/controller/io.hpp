@@ -62,7 +62,8 @@ class LegIo {
 };
 
 struct BodyReadings {
-  double pitch = 0.0, roll = 0.0;
+  double pitch = 0.0, roll = 0.0;  // inclinometer, rad
+  double spine = 0.0;              // spine potentiometer, rad
 };
 
 class BodyIo {
@@ -77,8 +78,8 @@ class BodyIo {
   int stages(const behavior::Context& ctx) const noexcept;
 
  private:
-  std::array<behavior::SensorInput, 5> inputs_{};
-  behavior::SensorId pitch_, roll_, gait_, direction_, turn_;
+  std::array<behavior::SensorInput, 6> inputs_{};
+  behavior::SensorId pitch_, roll_, spine_pos_, gait_, direction_, turn_;
   behavior::RegisterId spine_, stages_;
 };
 

@@ -199,8 +199,7 @@ TEST(Servo, PostureRaisesEachFootByItsForeAftPositionTimesTheTangent) {
     r.bus(kPosture, angle(tilt));
     r.step();
     r.step();
-    const double foot_x =
-        p.model.hip_position(i).x + r.value(servo + "x") * hc::units::kPosition;
+    const double foot_x = p.model.hip_position(i).x + r.value(servo + "x") * hc::units::kPosition;
     q = joints(foot_x * std::tan(angle(tilt) * hc::units::kAngle));
     EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "lift_cmd")), angle(q.lift)) << leg;
     EXPECT_EQ(r.value(hc::names::leg_actuator(leg, "swing_cmd")), angle(q.swing)) << leg;

@@ -44,11 +44,12 @@ endforeach()
 # of gait_test.cpp must be in exactly one group.
 hannibal_add_test(gait_test SOURCES gait_test.cpp DEPS hannibal::launcher NO_DISCOVERY)
 target_compile_definitions(gait_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/gait_runs"
-  HANNIBAL_BIN="$<TARGET_FILE:hannibal>")
+  HANNIBAL_BIN="$<TARGET_FILE:hannibal>" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
 add_dependencies(gait_test hannibal physics_server bus_emulator body_process leg_process)
 set(gait_group_filters
   tripod "Gaits/*/tripod" ripple "Gaits/*/ripple" slow_wave "Gaits/*/slow_wave" speed "GaitSpeed.*"
-  transitions "GaitTransitions.*" steering "Steering.*" stand "Stand.*" hosting "Hosting.*")
+  transitions "GaitTransitions.*" steering "Steering.*" stand "Stand.*" hosting "Hosting.*"
+  slopes.tripod "Slopes/*_tripod" slopes.ripple "Slopes/*_ripple")
 hannibal_cluster_properties(one_cluster 1)
 foreach(gait tripod ripple slow_wave)
   list(APPEND gait_group_filters cluster.${gait} "Cluster/*/${gait}")

@@ -10,10 +10,12 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +25,7 @@
 
 #include "hannibal/cluster/spawn.hpp"
 #include "hannibal/launcher/analysis.hpp"
+#include "hannibal/scenario/parse.hpp"
 
 using namespace hannibal;
 using launcher::Table;
@@ -380,3 +383,103 @@ INSTANTIATE_TEST_SUITE_P(Cluster, GaitOnTheCluster,
                          ::testing::Values(GaitCase{"tripod", 4, 5.0}, GaitCase{"ripple", 6, 7.5},
                                            GaitCase{"slow_wave", 12, 14.5}),
                          [](const auto& p) { return std::string(p.param.gait); });
+
+// ---- figure 17: slopes -------------------------------------------------------------------
+
+namespace {
+
+// A figure-17 slope row: the shipped scenario (tripod, flat ground, the slope, flat beyond),
+// walked as shipped and again with the ripple gait (half the speed: twice the duration).
+struct SlopeCase {
+  const char* scenario;
+  const char* gait;
+  int lean;  // +1 forward (nose down relative to the slope), -1 back, 0 none
+};
+
+std::string slope_yaml(const SlopeCase& c) {
+  std::ifstream in(std::string(HANNIBAL_SCENARIOS) + "/" + c.scenario + ".yaml");
+  std::string yaml;
+  bool gait_seen = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("name:", 0) == 0) continue;  // run() names the run
+    if (std::string(c.gait) != "tripod") {
+      if (line == "gait: tripod") {
+        line = std::string("gait: ") + c.gait;
+        gait_seen = true;
+      }
+      if (line == "duration_s: 30") line = "duration_s: 60";
+    }
+    yaml += line + "\n";
+  }
+  EXPECT_TRUE(gait_seen || std::string(c.gait) == "tripod") << c.scenario << ": no tripod line";
+  return yaml;
+}
+
+class Slopes : public ::testing::TestWithParam<SlopeCase> {};
+
+}  // namespace
+
+// Traversed without a fall; the legs (the hips' frame: body pitch + spine angle) vertical on
+// the flat ground before, on the slope and on the flat ground beyond; on the slope the body
+// pitched by the lean of figure 17 relative to the ground, nose down on an incline (at
+// least 2°), nose up on a decline, and not at all (under 1°) below 5°.
+TEST_P(Slopes, TraversedWithTheLeanOfFigure17AndTheLegsVertical) {
+  const SlopeCase& c = GetParam();
+  const std::string name = std::string("slope_") + c.scenario + "_" + c.gait;
+  const GaitRun r = run(slope_yaml(c), name);
+  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
+  ASSERT_EQ(s.terrain.size(), 1U);
+  const scenario::TerrainFeature& slope = s.terrain[0];
+  ASSERT_EQ(slope.type, scenario::TerrainType::slope);
+  const double deg = 180.0 / std::numbers::pi;
+  const double ground_deg = -slope.angle_deg;  // REP 103: a rising ground is nose up
+  const double x0 = slope.x;
+  const double x1 = slope.x + slope.length;
+  // Every foot is within 0.2 m of the body centre along x; a lean takes a second or two
+  // to settle after the front feet reach the slope.
+  const std::size_t t = r.tel.index("t"), x = r.tel.index("x"), pitch = r.tel.index("pitch"),
+                    spine = r.tel.index("spine");
+  double lean_sum = 0.0;
+  int on_slope = 0, planar = 0;
+  double worst_legs = 0.0, worst_legs_anywhere = 0.0;
+  for (const auto& row : r.tel.rows) {
+    if (row[t] < 1.0) continue;
+    const double legs = std::abs(row[pitch] + row[spine]) * deg;
+    worst_legs_anywhere = std::max(worst_legs_anywhere, legs);
+    const bool before = row[x] < x0 - 0.25;
+    const bool on = row[x] > x0 + 0.4 && row[x] < x1 - 0.25;
+    const bool beyond = row[x] > x1 + 0.3;
+    if (!(before || on || beyond)) continue;
+    ++planar;
+    worst_legs = std::max(worst_legs, legs);
+    if (on) {
+      lean_sum += row[pitch] * deg - ground_deg;
+      ++on_slope;
+    }
+  }
+  ASSERT_GT(on_slope, 200) << "at least 2 s on the slope";
+  const double lean = lean_sum / on_slope;
+  std::printf(
+      "%s: lean %.2f deg relative to the %.0f deg slope; legs within %.2f deg of "
+      "vertical off the slope's edges, %.2f deg anywhere\n",
+      name.c_str(), lean, slope.angle_deg, worst_legs, worst_legs_anywhere);
+  if (c.lean > 0) {
+    EXPECT_GE(lean, 2.0) << "forward lean on the incline";
+  } else if (c.lean < 0) {
+    EXPECT_LE(lean, -2.0) << "backward lean on the decline";
+  } else {
+    EXPECT_LT(std::abs(lean), 1.0) << "no lean below 5 deg";
+  }
+  EXPECT_LT(worst_legs, 3.0) << "legs vertical (" << planar << " rows)";
+  const launcher::Motion mo = launcher::motion(r.tel);
+  EXPECT_FALSE(mo.fell);
+  EXPECT_GT(r.tel.rows.back()[x], x1 + 0.3) << "traversed: on the ground beyond the slope";
+  EXPECT_TRUE(r.summary.value("passed", false)) << "the scenario's own expectations";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Slopes, Slopes,
+    ::testing::Values(SlopeCase{"incline_10", "tripod", 1}, SlopeCase{"decline_15", "tripod", -1},
+                      SlopeCase{"slope_3", "tripod", 0}, SlopeCase{"incline_10", "ripple", 1},
+                      SlopeCase{"decline_15", "ripple", -1}, SlopeCase{"slope_3", "ripple", 0}),
+    [](const auto& p) { return std::string(p.param.scenario) + "_" + p.param.gait; });

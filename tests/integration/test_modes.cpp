@@ -22,25 +22,34 @@ void expect_same_file(const fs::path& cluster, const fs::path& inproc) {
 }
 
 // Cluster and in-process runs are the same bytes in both lockstep settings (the actuation
-// delay of the pipelined lockstep lives in the shared tick loop and physics stage).
-class ClusterMatchesInProcess : public ::testing::TestWithParam<int> {};
+// delay of the pipelined lockstep lives in the shared tick loop and physics stage), and on
+// a slope, where the spine agent acts on the spine pot that crosses DDS in the body's
+// sensor frame.
+struct MatchCase {
+  int delay;
+  const char* scenario;
+  int duration_s;
+};
+class ClusterMatchesInProcess : public ::testing::TestWithParam<MatchCase> {};
 
 TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
   const fs::path dir = test_dir();
   const fs::path cluster = dir / "cluster";
   const fs::path inproc = dir / "in_process";
-  const std::string file = scenario("flat_tripod.yaml").string();
-  const std::string delay = std::to_string(GetParam());
-  const Result rc = run_hannibal({"launch", file, "--duration", "6", "--out", cluster.string(),
+  const MatchCase& c = GetParam();
+  const std::string file = scenario(std::string(c.scenario) + ".yaml").string();
+  const std::string delay = std::to_string(c.delay);
+  const std::string duration = std::to_string(c.duration_s);
+  const Result rc = run_hannibal({"launch", file, "--duration", duration, "--out", cluster.string(),
                                   "--no-plots", "--no-progress", "--actuation-delay-ticks", delay},
                                  dir / "cluster", 90s);
-  const Result ri = run_hannibal(
-      {"launch", file, "--duration", "6", "--out", inproc.string(), "--no-plots", "--no-progress",
-       "--in-process", "--hosting", "distributed", "--actuation-delay-ticks", delay},
-      dir / "in_process", 90s);
+  const Result ri = run_hannibal({"launch", file, "--duration", duration, "--out", inproc.string(),
+                                  "--no-plots", "--no-progress", "--in-process", "--hosting",
+                                  "distributed", "--actuation-delay-ticks", delay},
+                                 dir / "in_process", 90s);
   ASSERT_FALSE(rc.timed_out) << rc.transcript();
   ASSERT_FALSE(ri.timed_out) << ri.transcript();
-  // flat_tripod expects 1 m over its full 20 s, so 6 s fails its checks (exit 1) both ways.
+  // Both scenarios expect more distance than these few seconds cover: exit 1 both ways.
   EXPECT_TRUE(rc.exit_code == 0 || rc.exit_code == 1) << rc.transcript();
   EXPECT_EQ(ri.exit_code, rc.exit_code) << ri.transcript();
 
@@ -49,18 +58,28 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
   ASSERT_TRUE(sc.is_object() && si.is_object());
   EXPECT_EQ(sc.value("complete", false), true) << sc.dump(2);
   EXPECT_EQ(si.value("complete", false), true) << si.dump(2);
-  EXPECT_NEAR(si.value("sim_time_s", 0.0), 6.0, 1e-9);
+  EXPECT_NEAR(si.value("sim_time_s", 0.0), c.duration_s, 1e-9);
   ASSERT_TRUE(si.contains("in_process")) << si.dump(2);
   EXPECT_EQ(si["in_process"].value("hosting", ""), "distributed");
 
-  EXPECT_EQ(read_csv(cluster / "telemetry.csv").rows.size(), 601u);
+  EXPECT_EQ(read_csv(cluster / "telemetry.csv").rows.size(),
+            static_cast<std::size_t>(c.duration_s * 100 + 1));
   expect_same_file(cluster / "telemetry.csv", inproc / "telemetry.csv");
   expect_same_file(cluster / "bus.csv", inproc / "bus.csv");
   EXPECT_NEAR(si.value("distance_m", 0.0), sc.value("distance_m", 1.0), 1e-12);
 }
 
-INSTANTIATE_TEST_SUITE_P(ActuationDelay, ClusterMatchesInProcess, ::testing::Values(0, 1),
-                         [](const auto& p) { return "delay" + std::to_string(p.param); });
+// incline_10: the front feet reach the slope after about 4 s, the body pitches from 5 s.
+INSTANTIATE_TEST_SUITE_P(ActuationDelay, ClusterMatchesInProcess,
+                         ::testing::Values(MatchCase{0, "flat_tripod", 6},
+                                           MatchCase{1, "flat_tripod", 6},
+                                           MatchCase{1, "incline_10", 10}),
+                         [](const auto& p) {
+                           const std::string name = "delay" + std::to_string(p.param.delay);
+                           return std::string(p.param.scenario) == "flat_tripod"
+                                      ? name
+                                      : name + "_" + p.param.scenario;
+                         });
 
 TEST(LaunchModes, InProcessCentralisedWalks) {
   const fs::path dir = test_dir();

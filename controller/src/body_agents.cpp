@@ -147,8 +147,9 @@ std::shared_ptr<bl::AfsmType> make_spine_level(const ControllerParams& p) {
 // slope; a decline leans it back. The posture message to every leg is the pitch of the
 // hips' frame relative to the ground, spine angle plus lean: each servo raises its foot by
 // its fore/aft position times its tangent, which turns the legs with the spine and pitches
-// the body by the lean. Sent when it moved by posture_step (and again each second while it
-// differs from zero, for a message the bus lost); nothing on flat ground.
+// the body by the lean. Sent when it moved by posture_step, and again each second while it
+// or the last one sent is that far from zero (a message the bus lost); on flat ground,
+// where the spine stays within a step of zero, nothing.
 std::shared_ptr<bl::AfsmType> make_lean(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("lean");
   const bl::InPort pitch = t->input("pitch");
@@ -188,7 +189,8 @@ std::shared_ptr<bl::AfsmType> make_lean(const ControllerParams& p) {
         std::clamp<std::int32_t>(api.read(spine) + api.var(lean), -32768, 32767);
     const std::int32_t now = to_ms(api.now());
     const bool moved = std::abs(value - api.var(sent)) >= step;
-    const bool refresh = (value != 0 || api.var(sent) != 0) && now - api.var(sent_ms) >= 1000;
+    const bool refresh = std::max(std::abs(value), std::abs(api.var(sent))) >= step &&
+                         now - api.var(sent_ms) >= 1000;
     if (!moved && !refresh) return;
     api.set_var(sent, value);
     api.set_var(sent_ms, now);

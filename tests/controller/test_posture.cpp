@@ -5,6 +5,7 @@
 // negative pitch of the ground.
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -60,15 +61,15 @@ TEST(SpineLevel, TurnsTheSpineAgainstTheLegsPitchInTheWorld) {
   // at legs_vertical_gain_per_s per rad beyond the dead band, every tick.
   r.hold_sensor(hc::names::kBodySpinePos, 0);
   hb::Value last = r.value(hc::names::kBodySpine);
-  for (int k = 0; k < 100; ++k) {
+  for (int k = 0; k < 50; ++k) {
     r.step();
     EXPECT_GT(r.value(hc::names::kBodySpine), last) << "t=" << r.t();
     last = r.value(hc::names::kBodySpine);
   }
   const double beyond = (10.0 * kDeg) - p.legs_vertical_dead_band;
   // Each tick's target is a 16-bit message: the rounding moves it by up to half a count a tick.
-  EXPECT_NEAR(last * hc::units::kAngle, p.legs_vertical_gain_per_s * 1.0 * beyond,
-              50 * hc::units::kAngle);
+  EXPECT_NEAR(last * hc::units::kAngle, p.legs_vertical_gain_per_s * 0.5 * beyond,
+              25 * hc::units::kAngle);
   // Legs vertical again (the pot now reads what the body pitch needs): it holds.
   r.hold_sensor(hc::names::kBodySpinePos, angle(10.0 * kDeg));
   r.run_to(3.0);
@@ -118,6 +119,26 @@ TEST(Lean, LeansForwardOnAnInclineAndBackOnADecline) {
   }
 }
 
+TEST(Lean, ResendsThePostureEachSecondWhileLeaning) {
+  hc::ControllerParams p;
+  Rig r = body_rig(p);
+  auto hold_ground = [&](double ground, double until) {
+    std::vector<double> at;
+    while (r.t() < until - 1e-9) {
+      r.step();
+      if (r.sent(kPosture)) at.push_back(r.t());
+      attitude(r, ground, r.var("body.lean.lean") * hc::units::kAngle);
+    }
+    return at;
+  };
+  hold_ground(-10.0 * kDeg, 8.0);
+  ASSERT_EQ(r.var("body.lean.state"), 1);
+  // Settled: the same posture again once a second (a message the bus lost is replaced).
+  const std::vector<double> at = hold_ground(-10.0 * kDeg, 12.0);
+  ASSERT_EQ(at.size(), 4U);
+  for (std::size_t k = 1; k < at.size(); ++k) EXPECT_NEAR(at[k] - at[k - 1], 1.0, 1e-9);
+}
+
 TEST(Lean, ReachesTheLeanAtItsRate) {
   hc::ControllerParams p;
   Rig r = body_rig(p);
@@ -155,8 +176,8 @@ TEST(Lean, BroadcastsSpinePlusLean) {
   hc::ControllerParams p;
   Rig r = body_rig(p);
   // The body 10° nose up and the legs 2° nose up: the spine agent keeps turning the spine
-  // (at 2.25°/s), the lean agent leans forward (4° at 4°/s), and the posture message to
-  // the legs follows their sum in steps of posture_step.
+  // (1.5° beyond the dead band, times its gain), the lean agent leans forward, and the
+  // posture message to the legs follows their sum in steps of posture_step.
   r.hold_sensor(hc::names::kBodyPitch, angle(-10.0 * kDeg));
   r.hold_sensor(hc::names::kBodySpinePos, angle(8.0 * kDeg));
   int messages = 0;
@@ -168,10 +189,14 @@ TEST(Lean, BroadcastsSpinePlusLean) {
       EXPECT_EQ(*v, r.value(hc::names::kBodySpine) + r.var("body.lean.lean")) << "t=" << r.t();
     }
   }
-  // About 6.75° of spine and 4° of lean in 0.1° steps: about a hundred messages in 300
-  // ticks.
-  EXPECT_GT(messages, 60);
-  EXPECT_LT(messages, 150);
+  // Each message moves the legs by at least posture_step and by at most that plus one
+  // tick's movement.
+  const double spine_rate = p.legs_vertical_gain_per_s * (2.0 * kDeg - p.legs_vertical_dead_band);
+  const double moved = spine_rate * 3.0 + p.lean_forward;
+  const double per_tick = (spine_rate + p.lean_rate_per_s) * p.tick_s;
+  ASSERT_LT(moved / p.posture_step, 250.0) << "fewer messages than ticks, or this says nothing";
+  EXPECT_LE(messages, moved / p.posture_step + 1);
+  EXPECT_GE(messages, moved / (p.posture_step + per_tick) - 1);
   EXPECT_NEAR(lean_deg(r), p.lean_forward / kDeg, 0.01);
 }
 

@@ -57,7 +57,7 @@ struct ControllerParams {
   // (positive = nose down). The spine agent keeps the legs vertical: it turns the spine
   // (and, through the posture message, the legs with it) by legs_vertical_gain_per_s rad
   // per second per rad of the legs' pitch in the world beyond the dead band.
-  double legs_vertical_gain_per_s = 1.5;
+  double legs_vertical_gain_per_s = 3.0;
   double legs_vertical_dead_band = 0.5 * kDegree;
   // The lean agent (figure 17): the ground's pitch under the body, low-passed over
   // slope_filter_s, starts a lean when the slope reaches lean_onset (5°: no lean below)

@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hannibal/cluster/spawn.hpp"
+#include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/launcher/analysis.hpp"
 #include "hannibal/scenario/parse.hpp"
 
@@ -475,6 +476,19 @@ TEST_P(Slopes, TraversedWithTheLeanOfFigure17AndTheLegsVertical) {
   EXPECT_FALSE(mo.fell);
   EXPECT_GT(r.tel.rows.back()[x], x1 + 0.3) << "traversed: on the ground beyond the slope";
   EXPECT_TRUE(r.summary.value("passed", false)) << "the scenario's own expectations";
+
+  // The posture message crossed the bus: broadcast by the body, delivered.
+  const auto posture =
+      controller::build_for_host({}, controller::kBodyHost).find_bus_port("body.lean.posture");
+  ASSERT_TRUE(posture);
+  const Table bus = launcher::read_csv(run_base() / name / "bus.csv");
+  const std::size_t wire = bus.index("wire");
+  int delivered = 0;
+  for (const auto& row : bus.rows) {
+    if (row[wire] == static_cast<double>(*posture)) ++delivered;
+  }
+  std::printf("%s: %d posture messages on the bus\n", name.c_str(), delivered);
+  EXPECT_GE(delivered, 10) << "the spine and the lean reach the legs over the bus";
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -6,6 +6,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "hannibal/cluster/controller_params.hpp"
 #include "hannibal/cluster/lockstep_client.hpp"
 #include "hannibal/cluster/process_main.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
@@ -26,10 +27,7 @@ int main(int argc, char** argv) {
        .name = "body",
        .controller = true},
       [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
-        ctl::ControllerParams params;
-        params.stage_s = s.controller.stage_s;
-        params.tick_s = s.controller.tick_ms / 1000.0;
-        params.stride_m = s.controller.stride_m;
+        const ctl::ControllerParams params = cl::controller_params(s);
         ctl::BodyNode controller(params);
         const std::size_t afsms = controller.network().afsm_count();
         spdlog::info("body: {} AFSMs, {} bus ports", afsms, controller.network().bus_port_count());

@@ -4,6 +4,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "hannibal/cluster/controller_params.hpp"
 #include "hannibal/cluster/lockstep_client.hpp"
 #include "hannibal/cluster/process_main.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
@@ -25,10 +26,7 @@ int main(int argc, char** argv) {
        .controller = true,
        .leg = true},
       [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
-        ctl::ControllerParams params;
-        params.stage_s = s.controller.stage_s;
-        params.tick_s = s.controller.tick_ms / 1000.0;
-        params.stride_m = s.controller.stride_m;
+        const ctl::ControllerParams params = cl::controller_params(s);
         ctl::LegNode controller(params, a.leg);
         const std::uint8_t node = controller.node();
         const std::size_t afsms = controller.network().afsm_count();

@@ -32,8 +32,8 @@ inline double now_s(const behavior::Api& api) {
 
 // The foot's height above its nominal stance (m), from the joint pots (the P1 position of
 // figures 12 and 13): positive = higher, the leg frame (level legs).
-double foot_height(const model::RobotModel& m, int leg, behavior::Value lift,
-                   behavior::Value swing, behavior::Value ext);
+double foot_height(const model::RobotModel& m, int leg, behavior::Value lift, behavior::Value swing,
+                   behavior::Value ext);
 
 // Leg agents (leg_agents.cpp), one instance of each per leg.
 std::shared_ptr<behavior::AfsmType> make_stage_clock(const ControllerParams& p);

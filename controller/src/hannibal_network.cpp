@@ -102,6 +102,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(leg + ".oscillator.hello", body + ".speed.rejoin");
     b.connect(names::leg_sensor(leg, "ankle"), leg + ".ground_contact.ankle");
     b.connect(names::leg_sensor(leg, "load"), leg + ".ground_contact.load");
+    b.connect(names::leg_sensor(leg, "hforce"), leg + ".ground_contact.hforce");
     b.connect(leg + ".ground_contact.contact", leg + ".step.contact");
     for (std::string_view joint : {"lift_pos", "swing_pos", "ext_pos"}) {
       b.connect(names::leg_sensor(leg, joint), leg + ".step." + std::string(joint));
@@ -129,14 +130,16 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(names::leg_sensor(leg, "hforce"), leg + ".swing_collision.hforce");
     b.connect(names::leg_sensor(leg, "load"), leg + ".swing_collision.load");
     for (std::string_view joint : {"lift_pos", "swing_pos", "ext_pos"}) {
-      b.connect(names::leg_sensor(leg, joint),
-                {leg + ".step_high." + std::string(joint), leg + ".step_in_hole." + std::string(joint)});
+      b.connect(names::leg_sensor(leg, joint), {leg + ".step_high." + std::string(joint),
+                                                leg + ".step_in_hole." + std::string(joint)});
     }
     b.connect(leg + ".swing_collision.collision", leg + ".step_high.collision");
     b.connect(leg + ".swing.arrived", leg + ".step_high.arrived");
     // Extend-elbow: step-high's height overrides the walking agents' while it is active.
     b.suppressor(leg + ".extend_elbow", leg + ".servo.height", bl::seconds(0.03));
     b.connect(leg + ".step_high.height", leg + ".extend_elbow");
+    b.suppressor(leg + ".back_off", leg + ".servo.x", bl::seconds(0.03));
+    b.connect(leg + ".step_high.x", leg + ".back_off");
     b.connect(leg + ".lift_body.raise",
               {leg + ".step.raise", leg + ".lift.raise", leg + ".support.raise",
                leg + ".step_high.raise", leg + ".step_in_hole.raise"});
@@ -212,7 +215,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(body + ".speed.M", leg + ".oscillator.M", {.broadcast = true});
     b.connect(body + ".direction.out",
               {leg + ".swing.direction", leg + ".support.direction",
-               leg + ".swing_collision.direction"},
+               leg + ".swing_collision.direction", leg + ".step_high.direction"},
               {.broadcast = true});
     b.connect(body + ".turn.out", {leg + ".swing.turn", leg + ".support.turn"},
               {.broadcast = true});

@@ -1,7 +1,6 @@
 // The leg agents of Hannibal's network (paper §6.1, figures 4, 5, 8, 9, 12).
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <memory>
 
 #include "agents.hpp"
@@ -155,21 +154,27 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
   return t;
 }
 
-// Ground-contact virtual sensor (figure 12): ankle displacement or vertical load.
+// Ground-contact virtual sensor (figure 12): ankle displacement or vertical load, with the
+// foot loaded more from below than from the side (a foot pressed against an obstacle's
+// face compresses its ankle too, but stands on nothing).
 std::shared_ptr<bl::AfsmType> make_ground_contact(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("ground_contact");
   const bl::InPort ankle = t->input("ankle");
   const bl::InPort load = t->input("load");
+  const bl::InPort hforce = t->input("hforce");
   const bl::OutPort contact = t->output("contact");
   const bl::VarId state = t->variable("contact", -1);
   const Value ankle_on = to_value(p.contact_ankle_m, units::kAnkle);
   const Value ankle_off = to_value(p.contact_ankle_m / 2.0, units::kAnkle);
   const Value load_on = to_value(p.contact_load_n, units::kLoad);
   const Value load_off = to_value(p.contact_load_n / 2.0, units::kLoad);
+  const double p_side = p.contact_side_ratio;
   t->whenever(When::any_received(), [=](Api& api) {
     const bool was = api.var(state) == 1;
-    const bool on = was ? (api.read(ankle) > ankle_off || api.read(load) > load_off)
-                        : (api.read(ankle) > ankle_on || api.read(load) > load_on);
+    const bool from_below = api.read(load) >= p_side * std::abs(api.read(hforce));
+    const bool pressed = was ? (api.read(ankle) > ankle_off || api.read(load) > load_off)
+                             : (api.read(ankle) > ankle_on || api.read(load) > load_on);
+    const bool on = pressed && from_below;
     if (api.var(state) < 0 || on != was) {
       api.set_var(state, on ? 1 : 0);
       api.output(contact, on ? 1 : 0);
@@ -204,8 +209,8 @@ std::shared_ptr<bl::AfsmType> make_lift(const ControllerParams& p) {
 }
 
 // Swing agent (figure 4): stages 1 and 2 swing the foot from where it was to the AEP
-// (shifted by the find-foothold agent's search offset, figure 13). It reports the foot at
-// its target once (figure 14: that ends step-high).
+// (shifted by the find-foothold agent's search offset, figure 13). It reports whether the
+// foot is at its target (figure 14: that ends step-high).
 std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("swing");
   const StageTracker st = add_stage_tracker(*t, p);
@@ -231,7 +236,10 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
     const std::int32_t begin =
         api.var(st.entered_ms) - (c == 2 ? to_ms(bl::seconds(params.stage_s)) : 0);
     api.set_var(t_start, begin);
-    api.set_var(reported, 0);
+    if (api.var(reported) != 0) {
+      api.set_var(reported, 0);
+      api.output(arrived, 0);
+    }
   });
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.var(st.value);
@@ -240,12 +248,19 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
     const double target = aep(params, api.param(side), api.read(direction), api.read(turn)) +
                           dir * api.read(search) * units::kPosition;
     const double x0 = api.var(x_start) * units::kPosition;
-    const double u =
-        (now_s(api) - ms_to_s(api.var(t_start))) / (params.swing_stages * params.stage_s);
+    // A search (figure 13) lifts the foot out of the hole before it swings: moved at once,
+    // it would catch the hole's edge.
+    const double wait = api.read(search) != 0 ? params.search_lift_first_s : 0.0;
+    const double u = (now_s(api) - ms_to_s(api.var(t_start)) - wait) /
+                     (params.swing_stages * params.stage_s - wait);
     api.output(x_out, to_value(x0 + (target - x0) * smoothstep(u), units::kPosition));
-    if (u >= 1.0 && api.var(reported) == 0) {
-      api.set_var(reported, 1);
-      api.output(arrived, 1);
+    // At the target: the swing pot says the foot is there (a foot stopped by an obstacle
+    // is not, however late it is). Sent on change.
+    const double at = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
+    const bool there = u >= 1.0 && std::abs(at - target) < params.arrived_tolerance_m;
+    if (there != (api.var(reported) != 0)) {
+      api.set_var(reported, there ? 1 : 0);
+      api.output(arrived, there ? 1 : 0);
     }
   });
   return t;
@@ -287,13 +302,13 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
     const double top =
         ground + lifted_height(api.var(frozen) * units::kPosition, params.model.step_height);
     const double lower_from = params.step_lower_from * params.stage_s;
-    const double touch_at = params.stage_s - params.touchdown_lead_s;
+    const double touch_at = params.stage_s - params.touchdown_lead_s - params.actuation_delay_s;
     const double approach_from = touch_at - params.approach_s;
     double h = top;
     if (since >= touch_at) {
       // Past the nominal ground: keep reaching down (a hole, a lower step).
-      h = ground - std::min(params.step_search_depth_m,
-                            params.search_speed_m_s * (since - touch_at));
+      h = ground -
+          std::min(params.step_search_depth_m, params.search_speed_m_s * (since - touch_at));
     } else if (since >= approach_from) {
       // The last few millimetres slowly, so that the foot lands without bouncing.
       h = ground + params.approach_m * (touch_at - since) / params.approach_s;
@@ -317,9 +332,7 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
     api.output(height, to_value(h, units::kPosition));
     // Just before a boundary of the common clock: no support yet means everyone holds.
     const Ns to_boundary = stage - api.now().count() % stage;
-    if (api.var(is_frozen) == 0 && to_boundary <= lead) { api.output(hold, 1);
-      std::fprintf(stderr, "DBG t=%.2f leg %d HOLD touching %d since %.3f h %.4f meas %.4f\n", now_s(api), api.param(leg), touching, since, h,
-      foot_height(params.model, api.param(leg), api.read(lift_pos), api.read(swing_pos), api.read(ext_pos))); }
+    if (api.var(is_frozen) == 0 && to_boundary <= lead) api.output(hold, 1);
   });
   return t;
 }

@@ -2,10 +2,10 @@
 // and step-in-hole virtual sensors, step-high, lift-body and find-foothold.
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <memory>
 
 #include "agents.hpp"
+#include "hannibal/model/kinematics.hpp"
 
 namespace hannibal::controller::agents {
 
@@ -40,7 +40,7 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
   const bl::OutPort collision = t->output("collision");
   const bl::VarId state = t->variable("collision", 0);
   const bl::VarId above = t->variable("ticks_above", 0);
-  const bl::ParamId dbg_leg = t->param("leg", 0);
+  t->param("leg", 0);  // which leg, for the DOT export and the tests
   t->every_tick();
   const double on_n = p.collision_force_n;
   t->whenever(When::always(), [=](Api& api) {
@@ -55,10 +55,9 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
       on = on || api.var(above) >= 2;  // two ticks: not a single jolt
     } else {
       api.set_var(above, 0);
-      if (push < on_n / 2.0) on = false;
+      if (push < on_n / 2.0 || push <= 2.0 * std::abs(api.read(load) * units::kLoad)) on = false;
     }
     if (on != (api.var(state) != 0)) {
-      std::fprintf(stderr, "DBG t=%.2f leg %d clock %d collision %d push %.2f load %.2f\n", now_s(api), api.param(dbg_leg), api.read(clock), on, push, api.read(load)*units::kLoad);
       api.set_var(state, on ? 1 : 0);
       api.output(collision, on ? 1 : 0);
     }
@@ -67,8 +66,9 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
 }
 
 // Step-high agent (figure 14): on a swing collision it raises the foot as high as the leg
-// goes (extend-elbow) and keeps it there until the swing agent reports the foot at its
-// target; then the step agent steps down (onto the obstacle or beyond it). While the foot
+// goes (extend-elbow) and keeps it there until the foot is up, no longer collides and the
+// swing agent reports it at its target; then the step agent steps down (onto the
+// obstacle or beyond it). While the foot
 // still collides above a small obstacle's height it recruits the lift-body agents.
 std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("step_high");
@@ -79,39 +79,54 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
   const bl::InPort swing_pos = t->input("swing_pos");
   const bl::InPort ext_pos = t->input("ext_pos");
   const bl::InPort raise = t->input("raise");
+  const bl::InPort direction = t->input("direction");
   const bl::OutPort height = t->output("height");
+  const bl::OutPort x_out = t->output("x");
   const bl::OutPort recruit = t->output("recruit");
   const bl::OutPort active_out = t->output("active");
   const bl::VarId active = t->variable("active", 0);
   const bl::VarId last_recruit_ms = t->variable("last_recruit_ms", -1000000);
+  const bl::VarId x_hold = t->variable("x_hold", 0);
   const bl::ParamId leg = t->param("leg", 0);
   t->every_tick();
   const ControllerParams params = p;
   t->whenever(When::always(), [=](Api& api) {
     const bool was = api.var(active) != 0;
     bool on = was;
-    if (!recovering(api.read(clock)) || (api.received(arrived) && api.read(arrived) != 0)) {
+    const double raised = foot_height(params.model, api.param(leg), api.read(lift_pos),
+                                      api.read(swing_pos), api.read(ext_pos));
+    if (!recovering(api.read(clock))) {
       on = false;
     } else if (api.read(collision) != 0) {
       on = true;
+    } else if (was && api.read(arrived) != 0 &&
+               raised > params.high_step_height_m - params.arrived_tolerance_m) {
+      on = false;  // up, clear of the obstacle and at the target: step down
     }
     if (on != was) {
       api.set_var(active, on ? 1 : 0);
       api.output(active_out, on ? 1 : 0);
+      if (on) {
+        // Back off the obstacle's face: a foot pressed against it cannot slide up it.
+        const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
+        const double x = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
+        api.set_var(x_hold, to_value(x - dir * params.step_high_retract_m, units::kPosition));
+      }
     }
     if (!on) return;
     api.output(height, to_value(params.high_step_height_m, units::kPosition));
+    // Held back until the foot is up, then the swing carries it on over the obstacle.
+    if (raised < params.high_step_height_m - params.arrived_tolerance_m) {
+      api.output(x_out, static_cast<Value>(api.var(x_hold)));
+    }
     if (api.read(collision) == 0) return;
     // Still colliding with the foot above a small obstacle: a medium one; the body must
     // rise. One request every recruit period keeps the lift-body agents active.
-    const double foot = foot_height(params.model, api.param(leg), api.read(lift_pos),
-                                    api.read(swing_pos), api.read(ext_pos)) +
-                        api.read(raise) * units::kPosition;
+    const double foot = raised + api.read(raise) * units::kPosition;
     const std::int32_t now = to_ms(api.now());
     if (foot > params.small_obstacle_m &&
         now - api.var(last_recruit_ms) >= to_ms(bl::seconds(params.recruit_period_s))) {
       api.set_var(last_recruit_ms, now);
-      std::fprintf(stderr, "DBG t=%.2f recruit foot %.3f\n", now_s(api), foot);
       api.output(recruit, 1);
     }
   });
@@ -172,7 +187,6 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
       on = foot < -params.hole_depth_m;
     }
     if (on != (api.var(state) != 0)) {
-      std::fprintf(stderr, "DBG t=%.2f leg %d hole %d\n", now_s(api), api.param(leg), on);
       api.set_var(state, on ? 1 : 0);
       api.output(hole, on ? 1 : 0);
     }

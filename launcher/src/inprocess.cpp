@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "hannibal/bus_emulator/bus_stage.hpp"
+#include "hannibal/cluster/controller_params.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/lockstep/server.hpp"
 #include "hannibal/model/node.hpp"
@@ -161,10 +162,7 @@ class CentralisedController {
 InProcessResult run_inprocess(const scenario::Scenario& s, const InProcessOptions& o) {
   InProcessResult result;
   const auto wall0 = Clock::now();
-  ctl::ControllerParams params;
-  params.stage_s = s.controller.stage_s;
-  params.tick_s = s.controller.tick_ms / 1000.0;
-  params.stride_m = s.controller.stride_m;
+  const ctl::ControllerParams params = cluster::controller_params(s);
   if (!o.out_dir.empty()) std::filesystem::create_directories(o.out_dir);
 
   // The same stages and tick loop as the physics and bus processes, without DDS: each

@@ -147,10 +147,11 @@ inline std::size_t leg_index(std::string_view leg) {
 // nominal stance (the foot's height depends on those two joints only).
 inline void hold_foot_height(Rig& r, std::string_view leg, double height) {
   const auto& m = r.params().model;
-  const hannibal::model::LegJoints q = hannibal::model::lifted_joints(
-      m, static_cast<int>(leg_index(leg)), 0.0, m.clearance, height);
+  const hannibal::model::LegJoints q =
+      hannibal::model::lifted_joints(m, static_cast<int>(leg_index(leg)), 0.0, m.clearance, height);
   r.hold_sensor(hc::names::leg_sensor(leg, "lift_pos"), angle(q.lift));
-  r.hold_sensor(hc::names::leg_sensor(leg, "ext_pos"), hc::to_value(q.extension, hc::units::kExtension));
+  r.hold_sensor(hc::names::leg_sensor(leg, "ext_pos"),
+                hc::to_value(q.extension, hc::units::kExtension));
 }
 
 // One leg's network with its foot on the ground (a load well above the contact threshold).

@@ -349,16 +349,18 @@ TEST(Step, LowersTheFootInStageTwoAndSearchesBelow) {
   // It holds the height while the swing goes on, then lowers, arriving at the nominal ground
   // the touch-down lead before the end of the stage (figure 17's touch-down at the AEP).
   const double lower_from = p.step_lower_from * p.stage_s;
-  const double touch_s = p.stage_s - p.touchdown_lead_s;
+  // (earlier by the actuation delay, so that the foot, not the command, arrives then).
+  const double touch_s = p.stage_s - p.touchdown_lead_s - p.actuation_delay_s;
   r.run_to(0.6 + lower_from);
   EXPECT_NEAR(r.value("L3.servo.height"), pos(p.model.step_height), 1) << "held while swinging";
   hb::Value last = r.value("L3.servo.height");
-  while (r.t() < 0.6 + touch_s - 1e-9) {
+  while (r.t() < 0.6 + touch_s - p.tick_s - 1e-9) {
     r.step();
     EXPECT_LE(r.value("L3.servo.height"), last) << "t=" << r.t();
     last = r.value("L3.servo.height");
   }
-  EXPECT_NEAR(last, 0, 1) << "at the nominal ground the touch-down lead before the boundary";
+  EXPECT_NEAR(last, pos(p.approach_m * p.tick_s / p.approach_s), 1)
+      << "a tick above the nominal ground, approaching slowly";
   r.run_to(1.19);
   EXPECT_LT(r.value("L3.servo.height"), 0) << "past the nominal ground: reaching down";
   r.run_to(0.6 + touch_s + 0.5 * p.stage_s + 0.3);
@@ -411,8 +413,7 @@ TEST(Step, FirstTouchLatchesTheHeight) {
   r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));  // a high step: ground now
   r.step();
   const hb::Value latched = r.value("L1.servo.height");
-  EXPECT_EQ(latched, 0)
-      << "a touch near the nominal ground latches the foot at the nominal ground";
+  EXPECT_EQ(latched, 0) << "a touch near the nominal ground latches the foot at the nominal ground";
   // The load flickers off and on again once the nominal stroke would be below the ground.
   r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(0.0));
   for (r.step(); r.t() < 1.2 - 1e-9; r.step()) {

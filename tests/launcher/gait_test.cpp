@@ -31,6 +31,7 @@
 #include "hannibal/cluster/spawn.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/launcher/analysis.hpp"
+#include "hannibal/model/robot_model.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 using namespace hannibal;
@@ -651,3 +652,94 @@ INSTANTIATE_TEST_SUITE_P(
                       SlopeCase{"slope_3", "tripod", 0}, SlopeCase{"incline_10", "ripple", 1},
                       SlopeCase{"decline_15", "ripple", -1}, SlopeCase{"slope_3", "ripple", 0}),
     [](const auto& p) { return std::string(p.param.scenario) + "_" + p.param.gait; });
+
+// ---- figure 17: obstacles and gaps ----------------------------------------------------------
+
+namespace {
+
+// A figure-17 obstacle row: the shipped scenario (tripod), walked as shipped and again with
+// the ripple gait (slower: half as long again).
+struct ObstacleCase {
+  const char* scenario;
+  const char* gait;
+};
+
+std::string obstacle_yaml(const ObstacleCase& c) {
+  std::ifstream in(std::string(HANNIBAL_SCENARIOS) + "/" + c.scenario + ".yaml");
+  std::string yaml;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("name:", 0) == 0) continue;    // run() names the run
+    if (line.rfind("expect:", 0) == 0) continue;  // judged here, for either gait
+    if (std::string(c.gait) != "tripod") {
+      if (line == "gait: tripod") line = std::string("gait: ") + c.gait;
+      if (line == "duration_s: 20") line = "duration_s: 30";
+    }
+    yaml += line + "\n";
+  }
+  return yaml;
+}
+
+class Obstacles : public ::testing::TestWithParam<ObstacleCase> {};
+
+double column_max(const Table& tel, const std::string& name) {
+  double m = -1e300;
+  for (double v : tel.column(name)) m = std::max(m, v);
+  return m;
+}
+
+}  // namespace
+
+// Crossed without a fall, by the behaviour figure 17 names for the obstacle's size: a block
+// under h/4 with the normal step (no foot raised higher than a step above it), a block of
+// h/4 .. h/3 with step-high (a foot raised well above it) and no lift-body (the body stays
+// at its standing height), a gap of a foot's width or so with no foot left in it. (The gap
+// row, fig17_gap_small, is not in the list yet: it crosses with the pipelined tick loop but
+// falls with actuation_delay_ticks 0; see the README's figure-17 table.)
+TEST_P(Obstacles, CrossedWithTheBehaviourOfFigure17) {
+  const ObstacleCase& c = GetParam();
+  const std::string name = std::string(c.scenario) + "_" + c.gait;
+  const GaitRun r = run(obstacle_yaml(c), name);
+  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
+  ASSERT_EQ(s.terrain.size(), 1U);
+  const scenario::TerrainFeature& f = s.terrain[0];
+  const model::RobotModel& m = model::kHannibal;
+  const double stand_z = m.body_center_height(m.clearance);
+  EXPECT_FALSE(launcher::motion(r.tel).fell);
+  const std::vector<std::string> legs =
+      f.type == scenario::TerrainType::box
+          ? std::vector<std::string>{"L1", "L2", "L3"}
+          : std::vector<std::string>(launcher::kLegs.begin(), launcher::kLegs.end());
+  const double far_end = f.x + (f.type == scenario::TerrainType::box ? f.length : f.width);
+  double highest_foot = -1e300;
+  for (const std::string& leg : legs) {
+    EXPECT_GT(r.tel.rows.back()[r.tel.index(leg + "_foot_x")], far_end)
+        << leg << ": crossed (every foot on that side beyond the feature)";
+    highest_foot = std::max(highest_foot, column_max(r.tel, leg + "_foot_z"));
+  }
+  const double body_top = column_max(r.tel, "z");
+  std::printf("%s: highest foot centre %.3f m, body centre up to %.3f m (standing %.3f)\n",
+              name.c_str(), highest_foot, body_top, stand_z);
+  if (f.type == scenario::TerrainType::box) {
+    const double normal_step_top = f.height + m.foot_radius() + m.step_height + 0.01;
+    if (f.height < m.clearance / 4) {
+      EXPECT_LT(highest_foot, normal_step_top) << "no step-high under h/4";
+    } else {
+      EXPECT_GT(highest_foot, normal_step_top) << "step-high over h/4 .. h/3";
+      EXPECT_LT(body_top, stand_z + 0.01) << "no lift-body under h/3";
+    }
+  } else {
+    for (const std::string& leg : legs) {
+      EXPECT_GT(r.tel.rows.back()[r.tel.index(leg + "_foot_z")], 0.0)
+          << leg << ": no foot left in the gap";
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Obstacles, Obstacles,
+                         ::testing::Values(ObstacleCase{"fig17_box_small", "tripod"},
+                                           ObstacleCase{"fig17_box_step_high", "tripod"},
+                                           ObstacleCase{"fig17_box_small", "ripple"},
+                                           ObstacleCase{"fig17_box_step_high", "ripple"}),
+                         [](const auto& p) {
+                           return std::string(p.param.scenario) + "_" + p.param.gait;
+                         });

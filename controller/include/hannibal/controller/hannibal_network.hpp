@@ -39,12 +39,17 @@ behavior::Value to_value(double x, double lsb) noexcept;
 
 struct ControllerParams {
   model::RobotModel model = model::kHannibal;
-  double stage_s = 0.6;    // oscillator clock stage (paper §6.1)
-  double tick_s = 0.01;    // control tick
+  double stage_s = 0.6;  // oscillator clock stage (paper §6.1)
+  double tick_s = 0.01;  // control tick
+  // How long after a tick its command acts (lockstep.actuation_delay_ticks · tick).
+  double actuation_delay_s = 0.01;
   double stride_m = 0.10;  // |PEP - AEP|
   // Ground-contact virtual sensor thresholds (figure 12: ankle, vertical force).
   double contact_ankle_m = 0.0004;
   double contact_load_n = 1.0;
+  // ... and the vertical load at least this fraction of the horizontal force (a foot
+  // pressed against an obstacle's face is loaded from the side).
+  double contact_side_ratio = 0.25;
   // The step agent decides this long before a stage boundary whether the other legs must
   // hold (the hold message has to cross the bus before the boundary).
   double hold_lead_s = 0.02;
@@ -55,6 +60,8 @@ struct ControllerParams {
   // The swing reaches the AEP this many stages after stage 1 starts, before the step agent
   // lowers the foot (a foot lowered while it still swings catches small obstacles).
   double swing_stages = 1.5;
+  // The swing is at its target when the swing pot is this close to it.
+  double arrived_tolerance_m = 0.008;
   // The step agent's profile (fraction of stage 2 when lowering starts; how long before the
   // end of stage 2 the foot reaches the nominal ground).
   double step_lower_from = 0.5;
@@ -69,15 +76,17 @@ struct ControllerParams {
   double flat_ground_tolerance_m = 0.008;
   double foothold_preload_m = 0.002;
   // Rough terrain (§7.1, figures 13, 14, 17), h = model.clearance = 0.10 m.
-  double collision_force_n = 1.5;     // swing collision: horizontal force against the swing
-  double high_step_height_m = 0.07;   // step-high: the foot as high as the leg takes it
-  double small_obstacle_m = 0.033;    // h/3: colliding above this recruits lift-body
-  double recruit_period_s = 0.1;      // a colliding step-high re-sends its request this often
-  double lift_body_m = 0.03;          // lift-body raises the body this much
-  double lift_body_rate_m_s = 0.15;   // how fast
-  double lift_body_hold_s = 1.5;      // and keeps it up this long after the last request
-  double hole_depth_m = 0.025;        // h/4 below the expected ground: step-in-hole
+  double collision_force_n = 1.5;         // swing collision: horizontal force against the swing
+  double high_step_height_m = 0.07;       // step-high: the foot as high as the leg takes it
+  double step_high_retract_m = 0.015;     // step-high first backs the foot off the obstacle
+  double small_obstacle_m = 0.033;        // h/3: colliding above this recruits lift-body
+  double recruit_period_s = 0.1;          // a colliding step-high re-sends its request this often
+  double lift_body_m = 0.03;              // lift-body raises the body this much
+  double lift_body_rate_m_s = 0.15;       // how fast
+  double lift_body_hold_s = 1.5;          // and keeps it up this long after the last request
+  double hole_depth_m = 0.025;            // h/4 below the expected ground: step-in-hole
   double foothold_search_step_m = 0.035;  // find-foothold moves the target this far, then 2x
+  double search_lift_first_s = 0.25;      // and lifts the foot this long before it swings
 
   // Posture on slopes (paper §2.2, §2.3, §7, figure 17). Angles in rad, pitch in REP 103
   // (positive = nose down). The spine agent keeps the legs vertical: it turns the spine

@@ -1,0 +1,16 @@
+#include "hannibal/cluster/controller_params.hpp"
+
+namespace hannibal::cluster {
+
+controller::ControllerParams controller_params(const scenario::Scenario& s) {
+  controller::ControllerParams p;
+  p.stage_s = s.controller.stage_s;
+  p.tick_s = s.controller.tick_ms / 1000.0;
+  p.stride_m = s.controller.stride_m;
+  // A pipelined tick loop acts on a command one tick later; the step agent lowers the foot
+  // that much earlier so that it still lands at the AEP.
+  p.actuation_delay_s = s.lockstep.actuation_delay_ticks * p.tick_s;
+  return p;
+}
+
+}  // namespace hannibal::cluster

@@ -1,0 +1,155 @@
+// The rough-terrain agents of figures 12–14 (controller/src/rough_terrain_agents.cpp),
+// each driven through one leg's built network: the swing-collision and step-in-hole
+// virtual sensors, step-high, lift-body and find-foothold.
+#include <string>
+#include <string_view>
+
+#include <gtest/gtest.h>
+
+#include "rig.hpp"
+
+namespace {
+
+using namespace ctl_test;
+
+constexpr std::string_view kM = "body.speed.M";
+
+// Sets `leg`'s clock through another leg's coupling agent (a re-init message).
+void reinit(Rig& r, std::string_view leg, int clock) {
+  r.bus(std::string(leg == "L3" ? "L2" : "L3") + ".coupling_agent." + std::string(leg) + "clock",
+        static_cast<hb::Value>(clock));
+}
+
+// A leg walking the tripod, put into stage 1 of its recovery at t = 0.6.
+Rig recovering_leg(std::string_view leg, const hc::ControllerParams& p) {
+  Rig r = leg_rig(leg, p);
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, leg, 4);
+  r.run_to(after_boundary(0.6) + 0.1);
+  EXPECT_EQ(r.value(std::string(leg) + ".clock"), 1);
+  r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(0.0));  // the foot is up
+  return r;
+}
+
+hb::Value force(double n) {
+  return hc::to_value(n, hc::units::kLoad);
+}
+
+}  // namespace
+
+TEST(SwingCollision, AFootPushedBackWhileSwingingCollidesOnlyInRecovery) {
+  hc::ControllerParams p;
+  Rig r = recovering_leg("L1", p);
+  EXPECT_EQ(r.value("L1.step_high.collision"), 0);
+  // One tick of a jolt is not a collision; two are.
+  r.hold_sensor(hc::names::leg_sensor("L1", "hforce"), force(-3.0 * p.collision_force_n));
+  r.step();
+  EXPECT_EQ(r.value("L1.step_high.collision"), 0) << "one tick";
+  r.step();
+  r.step();
+  EXPECT_EQ(r.value("L1.step_high.collision"), 1) << "two ticks against the swing";
+  // A foot loaded from below as much as from the side is on the ground, not colliding.
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(3.0 * p.collision_force_n));
+  r.step();
+  r.step();
+  EXPECT_EQ(r.value("L1.step_high.collision"), 0) << "loaded from below";
+  // A push forward (with the swing) is not an obstacle either.
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(0.0));
+  r.hold_sensor(hc::names::leg_sensor("L1", "hforce"), force(3.0 * p.collision_force_n));
+  r.step();
+  r.step();
+  r.step();
+  EXPECT_EQ(r.value("L1.step_high.collision"), 0) << "pushed with the swing";
+}
+
+TEST(StepHigh, RaisesTheFootBacksItOffAndRecruitsLiftBodyAboveASmallObstacle) {
+  hc::ControllerParams p;
+  Rig r = recovering_leg("L2", p);
+  const hb::Value x_before = r.value("L2.servo.x");
+  r.hold_sensor(hc::names::leg_sensor("L2", "hforce"), force(-3.0 * p.collision_force_n));
+  r.run_to(r.t() + 0.05);
+  EXPECT_EQ(r.value("L2.servo.height"), pos(p.high_step_height_m)) << "extend-elbow";
+  EXPECT_LT(r.value("L2.servo.x"), x_before) << "backed off the obstacle's face";
+  // Low on the obstacle's face: a small obstacle, no help needed.
+  bool recruited = false;
+  for (int i = 0; i < 20; ++i) {
+    r.step();
+    recruited = recruited || r.sent("L2.step_high.recruit").has_value();
+  }
+  EXPECT_FALSE(recruited) << "colliding below h/3";
+  // Still colliding with the foot above h/3: a medium obstacle; the body must rise.
+  hold_foot_height(r, "L2", p.small_obstacle_m + 0.01);
+  for (int i = 0; i < 20 && !recruited; ++i) {
+    r.step();
+    if (r.sent("L2.step_high.recruit")) {
+      recruited = true;
+      EXPECT_EQ(r.sent_to("L2.step_high.recruit"), hb::kBroadcast);
+    }
+  }
+  EXPECT_TRUE(recruited) << "colliding above h/3";
+  // Up, clear and at its target: step-high lets the step agent step down.
+  r.hold_sensor(hc::names::leg_sensor("L2", "hforce"), 0);
+  hold_foot_height(r, "L2", p.high_step_height_m);
+  r.hold_sensor(hc::names::leg_sensor("L2", "swing_pos"),
+                angle(hannibal::model::swing_for_offset(p.model, p.stride_m / 2)));
+  r.run_to(0.6 + p.swing_stages * p.stage_s + 0.05);
+  ASSERT_EQ(r.value("L2.clock"), 2);
+  EXPECT_LT(r.value("L2.servo.height"), pos(p.high_step_height_m)) << "stepping down";
+}
+
+TEST(LiftBody, ARecruitRaisesTheStanceAndTheBodyComesDownAfterTheHold) {
+  hc::ControllerParams p;
+  Rig r = leg_rig("R2", p);
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "R2", 3);  // supporting
+  r.run_to(0.3);
+  const hb::Value stance = r.value("R2.servo.height");
+  r.bus("L1.step_high.recruit", 1);
+  r.run_to(r.t() + p.lift_body_m / p.lift_body_rate_m_s + 0.05);
+  EXPECT_EQ(r.value("R2.support.raise"), pos(p.lift_body_m)) << "up at its rate";
+  EXPECT_EQ(r.value("R2.servo.height"), stance - pos(p.lift_body_m))
+      << "the supporting foot pushes down, the body rises";
+  r.run_to(0.3 + p.lift_body_hold_s + p.lift_body_m / p.lift_body_rate_m_s + 0.1);
+  EXPECT_EQ(r.value("R2.support.raise"), 0) << "down again without requests";
+}
+
+TEST(FindFoothold, AFootInAHoleRepeatsItsRecoveryWhileTheOthersWait) {
+  hc::ControllerParams p;
+  Rig r = leg_rig("L3", p);
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "L3", 1);
+  r.hold_sensor(hc::names::leg_sensor("L3", "load"), load(0.0));
+  r.run_to(after_boundary(0.6));
+  ASSERT_EQ(r.value("L3.clock"), 2);
+  // Deep below the expected ground and unloaded: step-in-hole.
+  hold_foot_height(r, "L3", -p.hole_depth_m - 0.005);
+  r.run_to(0.6 + 0.5 * p.stage_s);
+  EXPECT_EQ(r.value("L3.find_foothold.hole"), 1);
+  EXPECT_EQ(r.value("L3.swing.offset"), pos(p.foothold_search_step_m)) << "forward first";
+  // The other legs are held over the boundary; this leg's recovery starts again.
+  bool held_others = false;
+  while (r.t() < 1.2 - 1e-9) {
+    r.step();
+    held_others = held_others || r.sent("L3.find_foothold.hold").has_value();
+  }
+  EXPECT_TRUE(held_others);
+  r.run_to(after_boundary(1.2) + p.tick_s);
+  EXPECT_EQ(r.value("L3.clock"), 1) << "the recovery again, to the new target";
+  // The foot finds ground at the end of the new step: the search ends.
+  hold_foot_height(r, "L3", 0.0);
+  r.run_to(1.8 + 0.5 * p.stage_s);
+  ASSERT_EQ(r.value("L3.clock"), 2);
+  r.hold_sensor(hc::names::leg_sensor("L3", "load"), load(5.0));
+  r.run_to(2.4 - 0.05);
+  bool holds = false;
+  while (r.t() < 2.4 - 1e-9) {
+    r.step();
+    holds = holds || r.sent("L3.find_foothold.hold").has_value();
+  }
+  EXPECT_FALSE(holds) << "found: the others go on";
+  r.run_to(after_boundary(2.4) + p.tick_s);
+  EXPECT_EQ(r.value("L3.clock"), 3);
+}

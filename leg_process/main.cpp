@@ -4,11 +4,11 @@
 
 #include <spdlog/spdlog.h>
 
-#include "hannibal/cluster/controller_params.hpp"
 #include "hannibal/cluster/lockstep_client.hpp"
 #include "hannibal/cluster/process_main.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/node.hpp"
+#include "hannibal/controller/params.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 namespace {
@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
        .controller = true,
        .leg = true},
       [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
-        const ctl::ControllerParams params = cl::controller_params(s);
+        const ctl::ControllerParams params = ctl::controller_params(s);
         ctl::LegNode controller(params, a.leg);
         const std::uint8_t node = controller.node();
         const std::size_t afsms = controller.network().afsm_count();

@@ -2,7 +2,7 @@
 # from x = 0.5 m over 1.0 m, then flat ground below). The spine keeps the legs vertical and
 # the body leans back (nose up relative to the slope) while on it.
 name: decline_15
-duration_s: 30
+duration_s: 40
 gait: tripod
 terrain:
   - {type: slope, x: 0.5, length: 1.0, angle_deg: -15}

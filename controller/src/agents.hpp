@@ -30,10 +30,13 @@ inline double now_s(const behavior::Api& api) {
   return static_cast<double>(api.now().count()) * 1e-9;
 }
 
-// The foot's height above its nominal stance (m), from the joint pots (the P1 position of
-// figures 12 and 13): positive = higher, the leg frame (level legs).
+// How much higher the servo puts a foot at `offset` along its stride for the body's
+// posture message (the hips' frame pitched nose down by it: the ground lies higher ahead).
+double posture_rise(const model::RobotModel& m, int leg, double offset, behavior::Value posture);
+// The foot's height above its nominal stance under that posture (m), from the joint pots
+// (the P1 position of figures 12 and 13): positive = higher.
 double foot_height(const model::RobotModel& m, int leg, behavior::Value lift, behavior::Value swing,
-                   behavior::Value ext);
+                   behavior::Value ext, behavior::Value posture);
 
 // Leg agents (leg_agents.cpp), one instance of each per leg.
 std::shared_ptr<behavior::AfsmType> make_stage_clock(const ControllerParams& p);

@@ -208,7 +208,10 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   b.connect(std::string(names::kBodyPitch), body + ".lean.pitch");
   b.connect(body + ".spine_level.spine", body + ".lean.spine");
   for (std::string_view leg : kLegHosts)
-    b.connect(body + ".lean.posture", std::string(leg) + ".servo.posture", {.broadcast = true});
+    b.connect(body + ".lean.posture",
+              {std::string(leg) + ".servo.posture", std::string(leg) + ".step.posture",
+               std::string(leg) + ".step_high.posture", std::string(leg) + ".step_in_hole.posture"},
+              {.broadcast = true});
 
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);

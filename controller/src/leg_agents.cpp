@@ -65,11 +65,17 @@ StageTracker add_stage_tracker(bl::AfsmType& t, const ControllerParams& p) {
 
 }  // namespace
 
-double foot_height(const model::RobotModel& m, int leg, Value lift, Value swing, Value ext) {
+double posture_rise(const model::RobotModel& m, int leg, double offset, Value posture) {
+  return (m.hip_position(leg).x + offset) * std::tan(posture * units::kAngle);
+}
+
+double foot_height(const model::RobotModel& m, int leg, Value lift, Value swing, Value ext,
+                   Value posture) {
   const model::LegJoints q{lift * units::kAngle, swing * units::kAngle, ext * units::kExtension};
   const double offset = model::offset_for_swing(m, q.swing);
   return model::forward_kinematics(m, leg, q).z -
-         model::stance_foot_position(m, leg, offset, m.clearance).z;
+         model::stance_foot_position(m, leg, offset, m.clearance).z -
+         posture_rise(m, leg, offset, posture);
 }
 
 // ---- leg AFSM types -------------------------------------------------------------------
@@ -282,6 +288,7 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   const bl::InPort swing_pos = t->input("swing_pos");
   const bl::InPort ext_pos = t->input("ext_pos");
   const bl::InPort raise = t->input("raise");
+  const bl::InPort posture = t->input("posture");
   const bl::OutPort height = t->output("height");
   const bl::OutPort hold = t->output("hold");
   const bl::OutPort foothold = t->output("foothold");
@@ -298,15 +305,19 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
     if (api.var(st.value) != 2) return;
     const bool touching = api.read(contact) != 0;
     const double since = now_s(api) - ms_to_s(api.var(st.entered_ms));
-    const double ground = -api.read(raise) * units::kPosition;  // nominal ground, body raised
-    const double top =
-        ground + lifted_height(api.var(frozen) * units::kPosition, params.model.step_height);
+    // Heights are commanded relative to the nominal stance, lowered by a raised body. The
+    // ground is expected where the last foothold was if that was lower (stepping down a
+    // decline, the next foothold is lower too), else at the nominal ground.
+    const double lowered = -api.read(raise) * units::kPosition;
+    const double last = api.var(frozen) * units::kPosition;
+    const double ground = lowered + std::min(0.0, last);
+    const double top = lowered + lifted_height(last, params.model.step_height);
     const double lower_from = params.step_lower_from * params.stage_s;
     const double touch_at = params.stage_s - params.touchdown_lead_s - params.actuation_delay_s;
     const double approach_from = touch_at - params.approach_s;
     double h = top;
     if (since >= touch_at) {
-      // Past the nominal ground: keep reaching down (a hole, a lower step).
+      // Past the expected ground: keep reaching down (a hole, a lower step).
       h = ground -
           std::min(params.step_search_depth_m, params.search_speed_m_s * (since - touch_at));
     } else if (since >= approach_from) {
@@ -317,18 +328,19 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
       h = top + (ground + params.approach_m - top) * smoothstep(u);
     }
     if (touching && since > 0.3 * params.stage_s && api.var(is_frozen) == 0) {
-      const double measured = foot_height(params.model, api.param(leg), api.read(lift_pos),
-                                          api.read(swing_pos), api.read(ext_pos));
-      // Within the flat-ground tolerance the foothold is the nominal ground (the body's
+      const double measured =
+          foot_height(params.model, api.param(leg), api.read(lift_pos), api.read(swing_pos),
+                      api.read(ext_pos), api.read(posture));
+      // Within the flat-ground tolerance the foothold is the expected ground (the body's
       // own sag must not ratchet the stance height); beyond it, where the foot is.
       const double landed = std::abs(measured - ground) < params.flat_ground_tolerance_m
                                 ? ground
                                 : measured - params.foothold_preload_m;
       api.set_var(is_frozen, 1);
-      api.set_var(frozen, to_value(landed + api.read(raise) * units::kPosition, units::kPosition));
+      api.set_var(frozen, to_value(landed - lowered, units::kPosition));
       api.output(foothold, static_cast<Value>(api.var(frozen)));
     }
-    if (api.var(is_frozen) != 0) h = api.var(frozen) * units::kPosition + ground;
+    if (api.var(is_frozen) != 0) h = api.var(frozen) * units::kPosition + lowered;
     api.output(height, to_value(h, units::kPosition));
     // Just before a boundary of the common clock: no support yet means everyone holds.
     const Ns to_boundary = stage - api.now().count() % stage;
@@ -390,8 +402,17 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
     const double u =
         std::clamp((now_s(api) - ms_to_s(api.var(st.entered_ms))) / params.stage_s, 0.0, 1.0);
     api.output(x_out, to_value(x0 + (x1 - x0) * u, units::kPosition));
-    // The foot stays on the foothold it found; lift-body raises the body above it.
-    api.output(height, static_cast<Value>(api.read(foothold) - api.read(raise)));
+    // The foot stays on a foothold higher than the nominal ground (a stone, a step up); on
+    // a lower one (a step down, a decline) the leg shortens to the nominal stance over
+    // the support phase, so that the body comes down with the ground. Lift-body raises
+    // the body above either.
+    double stance = api.read(foothold) * units::kPosition;
+    const int m = api.read(m_in);
+    if (stance < 0.0 && m > 2 && c >= 3) {
+      const double progress = std::clamp(((c - 3) + u) / (m - 2), 0.0, 1.0);
+      stance *= 1.0 - progress;
+    }
+    api.output(height, to_value(stance - api.read(raise) * units::kPosition, units::kPosition));
   });
   return t;
 }
@@ -414,9 +435,8 @@ std::shared_ptr<bl::AfsmType> make_servo(const ControllerParams& p) {
   const ControllerParams params = p;
   t->whenever(When::always(), [=](Api& api) {
     const double fx = api.read(x) * units::kPosition;
-    const double foot_x = params.model.hip_position(api.param(leg)).x + fx;
-    const double fh =
-        api.read(height) * units::kPosition + foot_x * std::tan(api.read(posture) * units::kAngle);
+    const double fh = api.read(height) * units::kPosition +
+                      posture_rise(params.model, api.param(leg), fx, api.read(posture));
     const model::LegJoints q =
         model::lifted_joints(params.model, api.param(leg), fx, params.model.clearance, fh);
     api.output(lift, to_value(q.lift, units::kAngle));

@@ -79,6 +79,7 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
   const bl::InPort swing_pos = t->input("swing_pos");
   const bl::InPort ext_pos = t->input("ext_pos");
   const bl::InPort raise = t->input("raise");
+  const bl::InPort posture = t->input("posture");
   const bl::InPort direction = t->input("direction");
   const bl::OutPort height = t->output("height");
   const bl::OutPort x_out = t->output("x");
@@ -94,7 +95,7 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
     const bool was = api.var(active) != 0;
     bool on = was;
     const double raised = foot_height(params.model, api.param(leg), api.read(lift_pos),
-                                      api.read(swing_pos), api.read(ext_pos));
+                                      api.read(swing_pos), api.read(ext_pos), api.read(posture));
     if (!recovering(api.read(clock))) {
       on = false;
     } else if (api.read(collision) != 0) {
@@ -164,7 +165,8 @@ std::shared_ptr<bl::AfsmType> make_lift_body(const ControllerParams& p) {
 }
 
 // Step-in-hole virtual sensor (figure 13): the stepping foot has gone a quarter of the body
-// height below the ground it expected (P1, from the joint pots) and bears no load.
+// height below the ground it expected (P1, from the joint pots) and bears no load, and
+// stays so while the step agent reaches further down.
 std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("step_in_hole");
   const bl::InPort clock = t->input("clock", {.type = "clock"});
@@ -173,19 +175,25 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
   const bl::InPort swing_pos = t->input("swing_pos");
   const bl::InPort ext_pos = t->input("ext_pos");
   const bl::InPort raise = t->input("raise");
+  const bl::InPort posture = t->input("posture");
   const bl::OutPort hole = t->output("hole");
   const bl::VarId state = t->variable("hole", 0);
+  const bl::VarId below = t->variable("ticks_below", 0);
   const bl::ParamId leg = t->param("leg", 0);
   t->every_tick();
   const ControllerParams params = p;
+  const auto confirm = static_cast<std::int32_t>(std::lround(p.hole_confirm_s / p.tick_s));
   t->whenever(When::always(), [=](Api& api) {
-    bool on = false;
+    bool deep = false;
     if (api.read(clock) == 2 && api.read(contact) == 0) {
       const double foot = foot_height(params.model, api.param(leg), api.read(lift_pos),
-                                      api.read(swing_pos), api.read(ext_pos)) +
+                                      api.read(swing_pos), api.read(ext_pos), api.read(posture)) +
                           api.read(raise) * units::kPosition;
-      on = foot < -params.hole_depth_m;
+      deep = foot < -params.hole_depth_m;
     }
+    // Deep for a while: the step agent, still reaching down, found no lower ground.
+    api.set_var(below, deep ? api.var(below) + 1 : 0);
+    const bool on = deep && api.var(below) >= confirm;
     if (on != (api.var(state) != 0)) {
       api.set_var(state, on ? 1 : 0);
       api.output(hole, on ? 1 : 0);

@@ -6,8 +6,8 @@
 #include <memory>
 
 #include "hannibal/bus_emulator/bus_stage.hpp"
-#include "hannibal/cluster/controller_params.hpp"
 #include "hannibal/controller/node.hpp"
+#include "hannibal/controller/params.hpp"
 #include "hannibal/lockstep/server.hpp"
 #include "hannibal/model/node.hpp"
 #include "hannibal/physics_server/physics_stage.hpp"
@@ -162,7 +162,7 @@ class CentralisedController {
 InProcessResult run_inprocess(const scenario::Scenario& s, const InProcessOptions& o) {
   InProcessResult result;
   const auto wall0 = Clock::now();
-  const ctl::ControllerParams params = cluster::controller_params(s);
+  const ctl::ControllerParams params = ctl::controller_params(s);
   if (!o.out_dir.empty()) std::filesystem::create_directories(o.out_dir);
 
   // The same stages and tick loop as the physics and bus processes, without DDS: each

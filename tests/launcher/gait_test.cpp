@@ -563,7 +563,9 @@ std::string slope_yaml(const SlopeCase& c) {
         line = std::string("gait: ") + c.gait;
         gait_seen = true;
       }
-      if (line == "duration_s: 30") line = "duration_s: 60";
+      if (line.rfind("duration_s: ", 0) == 0) {
+        line = "duration_s: " + std::to_string(2 * std::stoi(line.substr(12)));
+      }
     }
     yaml += line + "\n";
   }

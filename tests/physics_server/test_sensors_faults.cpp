@@ -105,9 +105,10 @@ TEST(Faults, SensorStuckBiasNoiseDeadAndClear) {
   ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::joint_angle,
                                  hs::SensorFaultKind::stuck));
   const hm::LegJoints frozen = w.leg_sensors(2).angle;
-  ASSERT_EQ(
-      w.set_leg_command(2, hp::full_power_command(robot(), hm::lifted_joints(robot(), 2, 0.0))),
-      hp::CommandStatus::accepted);
+  ASSERT_EQ(w.set_leg_command(
+                2, hp::full_power_command(
+                       robot(), hm::lifted_joints(robot(), 2, 0.0, robot().clearance, 0.05))),
+            hp::CommandStatus::accepted);
   run(w, 0.5);
   EXPECT_EQ(w.leg_sensors(2).angle, frozen);
   EXPECT_GT(w.joint_positions(2).lift, frozen.lift + 0.1);  // the joint itself moved

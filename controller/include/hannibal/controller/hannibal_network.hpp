@@ -56,7 +56,7 @@ struct ControllerParams {
   // How long one hold message inhibits an oscillator's advance.
   double hold_period_s = 0.05;
   // The step agent pushes a foot this far below the nominal stance looking for ground.
-  double step_search_depth_m = 0.03;
+  double step_search_depth_m = 0.05;
   // The swing reaches the AEP this many stages after stage 1 starts, before the step agent
   // lowers the foot (a foot lowered while it still swings catches small obstacles).
   double swing_stages = 1.5;
@@ -85,6 +85,7 @@ struct ControllerParams {
   double lift_body_rate_m_s = 0.15;       // how fast
   double lift_body_hold_s = 1.5;          // and keeps it up this long after the last request
   double hole_depth_m = 0.025;            // h/4 below the expected ground: step-in-hole
+  double hole_confirm_s = 0.15;           // ... for this long (a lower step is found sooner)
   double foothold_search_step_m = 0.035;  // find-foothold moves the target this far, then 2x
   double search_lift_first_s = 0.25;      // and lifts the foot this long before it swings
 

@@ -5,8 +5,8 @@
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
-namespace hannibal::cluster {
+namespace hannibal::controller {
 
-controller::ControllerParams controller_params(const scenario::Scenario& s);
+ControllerParams controller_params(const scenario::Scenario& s);
 
-}  // namespace hannibal::cluster
+}  // namespace hannibal::controller

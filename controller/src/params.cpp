@@ -1,9 +1,9 @@
-#include "hannibal/cluster/controller_params.hpp"
+#include "hannibal/controller/params.hpp"
 
-namespace hannibal::cluster {
+namespace hannibal::controller {
 
-controller::ControllerParams controller_params(const scenario::Scenario& s) {
-  controller::ControllerParams p;
+ControllerParams controller_params(const scenario::Scenario& s) {
+  ControllerParams p;
   p.stage_s = s.controller.stage_s;
   p.tick_s = s.controller.tick_ms / 1000.0;
   p.stride_m = s.controller.stride_m;
@@ -13,4 +13,4 @@ controller::ControllerParams controller_params(const scenario::Scenario& s) {
   return p;
 }
 
-}  // namespace hannibal::cluster
+}  // namespace hannibal::controller

@@ -691,12 +691,11 @@ double column_max(const Table& tel, const std::string& name) {
 
 }  // namespace
 
-// Crossed without a fall, by the behaviour figure 17 names for the obstacle's size: a block
-// under h/4 with the normal step (no foot raised higher than a step above it), a block of
-// h/4 .. h/3 with step-high (a foot raised well above it) and no lift-body (the body stays
-// at its standing height), a gap of a foot's width or so with no foot left in it. (The gap
-// row, fig17_gap_small, is not in the list yet: it crosses with the pipelined tick loop but
-// falls with actuation_delay_ticks 0; see the README's figure-17 table.)
+// Crossed without a fall, by the behaviour figure 17 names for the obstacle's size, judged
+// from what the feet and the body did: a block under h/4 with the normal step (no foot
+// raised above a step height as it nears the block's face), a block of h/4 .. h/3 with
+// step-high (a foot raised higher there) and no lift-body (the body stays at its standing
+// height), a block of h/3 .. 5h/6 with step-high and lift-body (the body raised).
 TEST_P(Obstacles, CrossedWithTheBehaviourOfFigure17) {
   const ObstacleCase& c = GetParam();
   const std::string name = std::string(c.scenario) + "_" + c.gait;
@@ -704,44 +703,48 @@ TEST_P(Obstacles, CrossedWithTheBehaviourOfFigure17) {
   const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
   ASSERT_EQ(s.terrain.size(), 1U);
   const scenario::TerrainFeature& f = s.terrain[0];
+  ASSERT_EQ(f.type, scenario::TerrainType::box);
   const model::RobotModel& m = model::kHannibal;
   const double stand_z = m.body_center_height(m.clearance);
   EXPECT_FALSE(launcher::motion(r.tel).fell);
-  const std::vector<std::string> legs =
-      f.type == scenario::TerrainType::box
-          ? std::vector<std::string>{"L1", "L2", "L3"}
-          : std::vector<std::string>(launcher::kLegs.begin(), launcher::kLegs.end());
-  const double far_end = f.x + (f.type == scenario::TerrainType::box ? f.length : f.width);
-  double highest_foot = -1e300;
-  for (const std::string& leg : legs) {
+  const double far_end = f.x + f.length;
+  // The highest a left foot's centre was within 5 cm in front of the block's face.
+  double approach_top = -1e300;
+  for (const std::string leg : {"L1", "L2", "L3"}) {
     EXPECT_GT(r.tel.rows.back()[r.tel.index(leg + "_foot_x")], far_end)
-        << leg << ": crossed (every foot on that side beyond the feature)";
-    highest_foot = std::max(highest_foot, column_max(r.tel, leg + "_foot_z"));
+        << leg << ": crossed (every left foot beyond the block)";
+    const std::size_t fx = r.tel.index(leg + "_foot_x");
+    const std::size_t fz = r.tel.index(leg + "_foot_z");
+    for (const auto& row : r.tel.rows) {
+      if (row[fx] > f.x - 0.05 && row[fx] < f.x) approach_top = std::max(approach_top, row[fz]);
+    }
   }
   const double body_top = column_max(r.tel, "z");
-  std::printf("%s: highest foot centre %.3f m, body centre up to %.3f m (standing %.3f)\n",
-              name.c_str(), highest_foot, body_top, stand_z);
-  if (f.type == scenario::TerrainType::box) {
-    const double normal_step_top = f.height + m.foot_radius() + m.step_height + 0.01;
-    if (f.height < m.clearance / 4) {
-      EXPECT_LT(highest_foot, normal_step_top) << "no step-high under h/4";
-    } else {
-      EXPECT_GT(highest_foot, normal_step_top) << "step-high over h/4 .. h/3";
-      EXPECT_LT(body_top, stand_z + 0.01) << "no lift-body under h/3";
-    }
+  std::printf(
+      "%s: highest foot centre before the face %.3f m, body centre up to %.3f m "
+      "(standing %.3f)\n",
+      name.c_str(), approach_top, body_top, stand_z);
+  const double normal_step_top = m.foot_radius() + m.step_height + 0.005;
+  const double h = m.clearance;
+  if (f.height < h / 4) {
+    EXPECT_LT(approach_top, normal_step_top) << "the normal step, no step-high, under h/4";
   } else {
-    for (const std::string& leg : legs) {
-      EXPECT_GT(r.tel.rows.back()[r.tel.index(leg + "_foot_z")], 0.0)
-          << leg << ": no foot left in the gap";
-    }
+    EXPECT_GT(approach_top, normal_step_top + 0.01) << "step-high from h/4";
+  }
+  if (f.height < h / 3) {
+    EXPECT_LT(body_top, stand_z + 0.01) << "no lift-body under h/3";
+  } else {
+    EXPECT_GT(body_top, stand_z + 0.02) << "lift-body from h/3";
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Obstacles, Obstacles,
                          ::testing::Values(ObstacleCase{"fig17_box_small", "tripod"},
                                            ObstacleCase{"fig17_box_step_high", "tripod"},
+                                           ObstacleCase{"fig17_box_medium", "tripod"},
                                            ObstacleCase{"fig17_box_small", "ripple"},
-                                           ObstacleCase{"fig17_box_step_high", "ripple"}),
+                                           ObstacleCase{"fig17_box_step_high", "ripple"},
+                                           ObstacleCase{"fig17_box_medium", "ripple"}),
                          [](const auto& p) {
                            return std::string(p.param.scenario) + "_" + p.param.gait;
                          });

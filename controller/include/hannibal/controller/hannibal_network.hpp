@@ -77,11 +77,11 @@ struct ControllerParams {
   double foothold_preload_m = 0.002;
   // Rough terrain (§7.1, figures 13, 14, 17), h = model.clearance = 0.10 m.
   double collision_force_n = 1.5;         // swing collision: horizontal force against the swing
-  double high_step_height_m = 0.07;       // step-high: the foot as high as the leg takes it
+  double high_step_height_m = 0.045;      // step-high: the foot up to just over h/3 (figure 17)
   double step_high_retract_m = 0.015;     // step-high first backs the foot off the obstacle
-  double small_obstacle_m = 0.033;        // h/3: colliding above this recruits lift-body
+  double small_obstacle_m = 0.036;        // h/3 and a margin: colliding above it recruits lift-body
   double recruit_period_s = 0.1;          // a colliding step-high re-sends its request this often
-  double lift_body_m = 0.03;              // lift-body raises the body this much
+  double lift_body_m = 0.04;              // lift-body raises the body this much (to 5h/6 with it)
   double lift_body_rate_m_s = 0.15;       // how fast
   double lift_body_hold_s = 1.5;          // and keeps it up this long after the last request
   double hole_depth_m = 0.025;            // h/4 below the expected ground: step-in-hole

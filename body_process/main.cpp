@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
               cmd.spine_max_velocity = out.spine_max_velocity;
               cmd.spine_max_force = out.spine_max_force;
               cmd.stages_per_period = static_cast<std::int16_t>(out.stages);
+              cmd.behaviours = out.behaviours;
               for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
             });
         spdlog::info("body: {} steps, {} rule faults", lockstep.steps(), controller.faults());

@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
               }
               cmd.clock = static_cast<std::int16_t>(out.clock);
               cmd.recovery = out.recovery;
+              cmd.behaviours = out.behaviours;
               for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
             });
         spdlog::info("leg {}: {} steps, {} rule faults", a.leg, lockstep.steps(),

@@ -125,7 +125,8 @@ class PhysicsProcess final : public cl::ServerProcess {
               cmd.max_velocity[j] = c.max_velocity[j];
               cmd.max_force[j] = c.max_force[j];
             }
-            stage_.accept_leg(node, cmd, {.clock = c.clock, .recovery = c.recovery});
+            stage_.accept_leg(
+                node, cmd, {.clock = c.clock, .recovery = c.recovery, .behaviours = c.behaviours});
           });
     }
     body_command_reader_.take([&](const hannibal_msg_BodyCommand& c, const dds_sample_info_t&) {
@@ -133,7 +134,7 @@ class PhysicsProcess final : public cl::ServerProcess {
       if (!counts(c.tick, md::kBodyNode)) return;
       barrier.arrive(md::kBodyNode, k);
       stage_.accept_body({c.spine_target, c.spine_max_velocity, c.spine_max_force},
-                         c.stages_per_period);
+                         c.stages_per_period, c.behaviours);
     });
   }
 

@@ -155,6 +155,7 @@ std::shared_ptr<bl::AfsmType> make_lean(const ControllerParams& p) {
   const bl::InPort pitch = t->input("pitch");
   const bl::InPort spine = t->input("spine");
   const bl::OutPort posture = t->output("posture");
+  const bl::OutPort leaning = t->output("leaning");
   // The slope estimate keeps kSlopeScale times the message resolution, so that the
   // low-pass filter's small steps are not rounded away.
   static constexpr std::int32_t kSlopeScale = 64;
@@ -181,6 +182,7 @@ std::shared_ptr<bl::AfsmType> make_lean(const ControllerParams& p) {
     if (s == 0 && g <= -onset) s = 1;
     if (s == 0 && g >= onset) s = -1;
     if ((s > 0 && g > -release) || (s < 0 && g < release)) s = 0;
+    if (s != api.var(state)) api.output(leaning, s != 0 ? 1 : 0);
     api.set_var(state, s);
     const std::int32_t wanted = s > 0 ? forward : (s < 0 ? back : 0);
     const std::int32_t l = api.var(lean);

@@ -34,6 +34,9 @@ std::string leg_sensor(std::string_view leg, std::string_view what) {
 std::string leg_actuator(std::string_view leg, std::string_view what) {
   return std::string(leg) + "." + std::string(what);
 }
+std::string behaviour_actuator(std::string_view host, std::string_view behaviour) {
+  return std::string(host) + "." + std::string(behaviour) + "_active";
+}
 }  // namespace names
 
 behavior::NetworkBuilder describe_network(const ControllerParams& p) {
@@ -148,6 +151,12 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(leg + ".step_in_hole.hole", leg + ".find_foothold.hole");
     b.connect(leg + ".find_foothold.reinit", leg + ".oscillator.reinit");
     b.connect(leg + ".find_foothold.offset", {leg + ".swing.offset", leg + ".support.offset"});
+    // Which behaviours are active, for the telemetry (behaviour_events).
+    for (std::string_view what : names::kLegBehaviours)
+      b.actuator(names::behaviour_actuator(leg, what), {.host = leg});
+    b.connect(leg + ".step.holding", names::behaviour_actuator(leg, "hold"));
+    for (const char* agent : {"find_foothold", "step_high", "lift_body"})
+      b.connect(leg + "." + agent + ".active", names::behaviour_actuator(leg, agent));
 
     b.connect(leg + ".servo.lift", names::leg_actuator(leg, "lift_cmd"));
     b.connect(leg + ".servo.swing", names::leg_actuator(leg, "swing_cmd"));
@@ -204,6 +213,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   // the hips' frame pitch to every leg's servo.
   b.sensor(std::string(names::kBodySpinePos), {.host = body});
   b.afsm(body + ".lean", agents::make_lean(p), on_body("rough_terrain"));
+  b.actuator(names::behaviour_actuator(body, "lean"), {.host = body});
+  b.connect(body + ".lean.leaning", names::behaviour_actuator(body, "lean"));
   b.connect(std::string(names::kBodySpinePos), body + ".spine_level.spine_pos");
   b.connect(std::string(names::kBodyPitch), body + ".lean.pitch");
   b.connect(body + ".spine_level.spine", body + ".lean.spine");

@@ -21,6 +21,9 @@ LegIo::LegIo(const behavior::Network& net, std::string_view leg)
       swing_(net.reg(names::leg_actuator(leg, "swing_cmd"))),
       ext_(net.reg(names::leg_actuator(leg, "ext_cmd"))),
       clock_(net.reg(names::leg_actuator(leg, "clock"))) {
+  for (std::size_t i = 0; i < names::kLegBehaviours.size(); ++i) {
+    behaviours_[i] = net.reg(names::behaviour_actuator(leg, names::kLegBehaviours[i]));
+  }
   for (std::size_t i = 0; i < names::kLegSensors.size(); ++i) {
     inputs_[i].sensor = net.sensor(names::leg_sensor(leg, names::kLegSensors[i]));
   }
@@ -44,6 +47,9 @@ LegTargets LegIo::targets(const behavior::Context& ctx) const noexcept {
   t.extension = ctx.value(ext_) * units::kExtension;
   t.clock = ctx.value(clock_);
   t.recovery = t.clock == 1 || t.clock == 2;
+  for (std::size_t i = 0; i < behaviours_.size(); ++i) {
+    if (ctx.value(behaviours_[i]) != 0) t.behaviours |= static_cast<std::uint16_t>(1U << i);
+  }
   return t;
 }
 
@@ -59,7 +65,11 @@ BodyIo::BodyIo(const behavior::Network& net)
       direction_(net.sensor(names::kBodyDirection)),
       turn_(net.sensor(names::kBodyTurn)),
       spine_(net.reg(names::kBodySpine)),
-      stages_(net.reg(names::kBodyStages)) {}
+      stages_(net.reg(names::kBodyStages)) {
+  for (std::size_t i = 0; i < names::kBodyBehaviours.size(); ++i) {
+    behaviours_[i] = net.reg(names::behaviour_actuator(kBodyHost, names::kBodyBehaviours[i]));
+  }
+}
 
 std::span<const behavior::SensorInput> BodyIo::sensors(const BodyReadings& r) noexcept {
   return with_commands(r, std::nullopt, std::nullopt, std::nullopt);
@@ -84,6 +94,15 @@ double BodyIo::spine_target(const behavior::Context& ctx) const noexcept {
 }
 int BodyIo::stages(const behavior::Context& ctx) const noexcept {
   return ctx.value(stages_);
+}
+std::uint16_t BodyIo::behaviours(const behavior::Context& ctx) const noexcept {
+  std::uint16_t mask = 0;
+  for (std::size_t i = 0; i < behaviours_.size(); ++i) {
+    if (ctx.value(behaviours_[i]) != 0) {
+      mask |= static_cast<std::uint16_t>(1U << (names::kLegBehaviours.size() + i));
+    }
+  }
+  return mask;
 }
 
 }  // namespace hannibal::controller

@@ -292,7 +292,9 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   const bl::OutPort height = t->output("height");
   const bl::OutPort hold = t->output("hold");
   const bl::OutPort foothold = t->output("foothold");
+  const bl::OutPort holding = t->output("holding");
   const bl::VarId frozen = t->variable("frozen_height", 0);
+  const bl::VarId held = t->variable("holding", 0);
   const bl::VarId is_frozen = t->variable("is_frozen", 0);
   const bl::ParamId leg = t->param("leg", 0);
   t->every_tick();
@@ -300,7 +302,13 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   const Ns stage = ns(p.stage_s);
   const Ns lead = ns(p.hold_lead_s);
   // The frozen height stays the last foothold until the next touch: the lift started from it.
-  t->whenever(When::received(st.clock), [=](Api& api) { api.set_var(is_frozen, 0); });
+  t->whenever(When::received(st.clock), [=](Api& api) {
+    api.set_var(is_frozen, 0);
+    if (api.var(held) != 0) {
+      api.set_var(held, 0);
+      api.output(holding, 0);
+    }
+  });
   t->whenever(When::always(), [=](Api& api) {
     if (api.var(st.value) != 2) return;
     const bool touching = api.read(contact) != 0;
@@ -344,7 +352,14 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
     api.output(height, to_value(h, units::kPosition));
     // Just before a boundary of the common clock: no support yet means everyone holds.
     const Ns to_boundary = stage - api.now().count() % stage;
-    if (api.var(is_frozen) == 0 && to_boundary <= lead) api.output(hold, 1);
+    const bool holds = api.var(is_frozen) == 0 && to_boundary <= lead;
+    if (holds) api.output(hold, 1);
+    // Holding from the first hold until the foot has support (for the telemetry).
+    const bool now_holding = api.var(is_frozen) == 0 && (holds || api.var(held) != 0);
+    if (now_holding != (api.var(held) != 0)) {
+      api.set_var(held, now_holding ? 1 : 0);
+      api.output(holding, now_holding ? 1 : 0);
+    }
   });
   return t;
 }

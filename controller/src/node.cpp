@@ -60,6 +60,7 @@ LegCommandOut LegNode::step(double sim_time, const LegReadings& r,
   }
   out.clock = t.clock;
   out.recovery = t.recovery;
+  out.behaviours = t.behaviours;
   return out;
 }
 
@@ -74,6 +75,7 @@ BodyCommandOut BodyNode::step(double sim_time, const BodyReadings& r, const Body
   out.spine_max_velocity = params_.model.spine.max_velocity;
   out.spine_max_force = params_.model.spine.max_force;
   out.stages = io_.stages(ctx_);
+  out.behaviours = io_.behaviours(ctx_);
   return out;
 }
 

@@ -135,6 +135,31 @@ std::vector<double> recovery_onsets(const Table& tel, const std::string& leg, do
   return out;
 }
 
+BehaviourActivity behaviour_activity(const Table& tel, unsigned bit) {
+  BehaviourActivity a;
+  const std::size_t ti = tel.index("t");
+  std::vector<std::string> hosts(kLegs.begin(), kLegs.end());
+  hosts.emplace_back("body");
+  for (const std::string& host : hosts) {
+    const auto c = tel.find(host + "_behaviours");
+    if (!c) continue;
+    bool was = false;
+    double last_t = 0.0;
+    int edges = 0;
+    for (const auto& r : tel.rows) {
+      const auto mask = static_cast<unsigned>(r[*c]);
+      const bool on = std::isfinite(r[*c]) && ((mask >> bit) & 1U) != 0;
+      if (on && !was) ++edges;
+      if (on) a.active_s += r[ti] - last_t;
+      last_t = r[ti];
+      was = on;
+    }
+    a.activations += edges;
+    if (edges > 0) a.activations_by_host[host] = edges;
+  }
+  return a;
+}
+
 double mean_phase_lag(const std::vector<double>& a, const std::vector<double>& b, double period) {
   if (a.empty() || b.empty() || period <= 0) return std::numeric_limits<double>::quiet_NaN();
   // Circular mean of (b_next - a) / period, so lags near 0 and 1 average correctly.

@@ -83,12 +83,14 @@ class DistributedControllers {
         const ctl::BodyCommandOut out =
             body_.step(t, {b.pitch, b.roll, b.spine}, {due.stages, due.direction, due.turn}, inbox);
         physics.accept_body({out.spine_target, out.spine_max_velocity, out.spine_max_force},
-                            out.stages);
+                            out.stages, out.behaviours);
       } else {
         const int leg = static_cast<int>(n) - 1;
         ctl::LegNode& l = *legs_[static_cast<std::size_t>(leg)];
         const ctl::LegCommandOut out = l.step(t, readings(physics.leg_sensors(leg)), inbox);
-        physics.accept_leg(node, leg_command(out), {.clock = out.clock, .recovery = out.recovery});
+        physics.accept_leg(
+            node, leg_command(out),
+            {.clock = out.clock, .recovery = out.recovery, .behaviours = out.behaviours});
       }
     }
     for (std::size_t n = 0; n < md::kNodeCount; ++n) {
@@ -133,7 +135,7 @@ class CentralisedController {
               {.bus = {}, .sensors = {sensors_.data(), n}});
     const md::RobotModel& m = params_.model;
     physics.accept_body({body_io_.spine_target(ctx_), m.spine.max_velocity, m.spine.max_force},
-                        body_io_.stages(ctx_));
+                        body_io_.stages(ctx_), body_io_.behaviours(ctx_));
     for (std::size_t i = 0; i < leg_io_.size(); ++i) {
       const ctl::LegTargets lt = leg_io_[i]->targets(ctx_);
       ph::LegCommand cmd;
@@ -144,7 +146,7 @@ class CentralisedController {
         cmd.max_force[j] = m.limits(j).max_force;
       }
       physics.accept_leg(md::leg_node(static_cast<int>(i)), cmd,
-                         {.clock = lt.clock, .recovery = lt.recovery});
+                         {.clock = lt.clock, .recovery = lt.recovery, .behaviours = lt.behaviours});
     }
   }
 

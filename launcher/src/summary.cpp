@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "hannibal/cluster/spawn.hpp"
+#include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/launcher/launch.hpp"
 
 namespace hannibal::launcher {
@@ -162,6 +163,14 @@ nlohmann::json build_summary(const RunFacts& f) {
     j["duty_factor"] = duty;
     j["duty_factor_phase"] = phase;
     j["duty_factor_window_s"] = {from, to};
+    nlohmann::json events = nlohmann::json::object();
+    for (std::size_t b = 0; b < controller::kBehaviours.size(); ++b) {
+      const BehaviourActivity a = behaviour_activity(*tel, static_cast<unsigned>(b));
+      events[std::string(controller::kBehaviours[b])] = {{"activations", a.activations},
+                                                         {"active_s", a.active_s},
+                                                         {"hosts", a.activations_by_host}};
+    }
+    j["behaviour_events"] = events;
   } else {
     j["distance_m"] = 0.0;
     j["lateral_m"] = 0.0;

@@ -70,14 +70,17 @@ CommandStatus PhysicsStage::accept_leg(model::NodeId node, const LegCommand& cmd
   const auto i = static_cast<std::size_t>(*leg);
   controllers_.clock[i] = report.clock;
   controllers_.recovery[i] = report.recovery;
+  controllers_.behaviours[i] = report.behaviours;
   if (actuation_delay_ticks_ == 0) return apply_leg(node, cmd);
   pending_.leg[i] = cmd;  // checked when it takes effect, at the next step
   pending_.has_leg[i] = true;
   return CommandStatus::accepted;
 }
 
-CommandStatus PhysicsStage::accept_body(const BodyCommand& cmd, int stages_per_period) noexcept {
+CommandStatus PhysicsStage::accept_body(const BodyCommand& cmd, int stages_per_period,
+                                        unsigned behaviours) noexcept {
   controllers_.stages = stages_per_period;
+  controllers_.body_behaviours = behaviours;
   if (actuation_delay_ticks_ == 0) return apply_body(cmd);
   pending_.body = cmd;
   pending_.has_body = true;

@@ -29,7 +29,10 @@ TelemetryCsv::TelemetryCsv(const std::filesystem::path& path)
     for (const char* joint : {"_lift", "_swing", "_ext"})
       header.append(",").append(leg).append(joint);
   }
-  header += ",spine\n";
+  header += ",spine";
+  for (std::string_view leg : model::kLegNames)
+    header.append(",").append(leg).append("_behaviours");
+  header += ",body_behaviours\n";
   std::fputs(header.c_str(), file_);
 }
 
@@ -51,7 +54,9 @@ void TelemetryCsv::write(double t, const Telemetry& tel, const ControllerState& 
                  q[static_cast<std::size_t>(model::Joint::swing)],
                  q[static_cast<std::size_t>(model::Joint::extension)]);
   }
-  std::fprintf(file_, ",%.9g\n", tel.spine);
+  std::fprintf(file_, ",%.9g", tel.spine);
+  for (unsigned b : c.behaviours) std::fprintf(file_, ",%u", b);
+  std::fprintf(file_, ",%u\n", c.body_behaviours);
   if (++rows_ % 100 == 0) std::fflush(file_);
 }
 

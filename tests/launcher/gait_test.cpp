@@ -736,6 +736,20 @@ TEST_P(Obstacles, CrossedWithTheBehaviourOfFigure17) {
   } else {
     EXPECT_GT(body_top, stand_z + 0.02) << "lift-body from h/3";
   }
+  // The same from the controllers' side: the behaviours the summary counts.
+  const nlohmann::json& events = r.summary.at("behaviour_events");
+  const int step_high = events.at("step_high").at("activations").get<int>();
+  const int lift_body = events.at("lift_body").at("activations").get<int>();
+  if (f.height < h / 4) {
+    EXPECT_EQ(step_high, 0) << events.dump();
+  } else {
+    EXPECT_GT(step_high, 0) << events.dump();
+  }
+  if (f.height < h / 3) {
+    EXPECT_EQ(lift_body, 0) << events.dump();
+  } else {
+    EXPECT_GT(lift_body, 0) << events.dump();
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Obstacles, Obstacles,

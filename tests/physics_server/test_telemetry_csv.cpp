@@ -79,6 +79,8 @@ std::vector<std::string> contract_columns() {
     for (const char* s : {"_lift", "_swing", "_ext"}) c.push_back(leg(i) + s);
   }
   c.emplace_back("spine");
+  for (int i = 0; i < hm::kNumLegs; ++i) c.push_back(leg(i) + "_behaviours");
+  c.emplace_back("body_behaviours");
   return c;
 }
 

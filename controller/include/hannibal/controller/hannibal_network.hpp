@@ -114,6 +114,8 @@ struct ControllerParams {
 namespace names {
 std::string leg_sensor(std::string_view leg, std::string_view what);    // "L1.ankle"
 std::string leg_actuator(std::string_view leg, std::string_view what);  // "L1.lift_cmd"
+// The actuator that says a behaviour is active on a host: "L1.step_high_active".
+std::string behaviour_actuator(std::string_view host, std::string_view behaviour);
 inline constexpr std::array<std::string_view, 6> kLegSensors = {"lift_pos", "swing_pos", "ext_pos",
                                                                 "load",     "hforce",    "ankle"};
 inline constexpr std::array<std::string_view, 5> kLegActuators = {"lift_cmd", "swing_cmd",
@@ -126,7 +128,17 @@ inline constexpr std::string_view kBodyRoll = "body.roll";
 inline constexpr std::string_view kBodySpinePos = "body.spine_pos";  // spine pot, units::kAngle
 inline constexpr std::string_view kBodySpine = "body.spine_cmd";     // actuator, units::kAngle
 inline constexpr std::string_view kBodyStages = "body.stages";       // actuator: M in force
+// Actuators that say a behaviour is active (non-zero), for the telemetry (behaviour_events):
+// a leg's four, then the body's; bit i of a host's behaviours mask is kBehaviours[i].
+inline constexpr std::array<std::string_view, 4> kLegBehaviours = {"hold", "find_foothold",
+                                                                   "step_high", "lift_body"};
+inline constexpr std::array<std::string_view, 1> kBodyBehaviours = {"lean"};
 }  // namespace names
+
+// The behaviours whose activity the telemetry records (names::kLegBehaviours, then
+// names::kBodyBehaviours), in bit order of the behaviours masks.
+inline constexpr std::array<std::string_view, 5> kBehaviours = {"hold", "find_foothold",
+                                                                "step_high", "lift_body", "lean"};
 
 // Stages per period for the three gaits of figure 9 and the re-initialisation table of
 // the coupling agents, indexed by leg (L1 L2 L3 R1 R2 R3), relative to L3 = 1.

@@ -45,7 +45,8 @@ struct LegReadings {
 struct LegTargets {
   double lift = 0.0, swing = 0.0, extension = 0.0;
   int clock = 0;
-  bool recovery = false;  // clock 1 or 2: the recovery phase is excited (figure 10)
+  bool recovery = false;         // clock 1 or 2: the recovery phase is excited (figure 10)
+  std::uint16_t behaviours = 0;  // bit i: kBehaviours[i] active (names::kLegBehaviours)
 };
 
 class LegIo {
@@ -59,6 +60,7 @@ class LegIo {
  private:
   std::array<behavior::SensorInput, 6> inputs_{};
   behavior::RegisterId lift_, swing_, ext_, clock_;
+  std::array<behavior::RegisterId, names::kLegBehaviours.size()> behaviours_{};
 };
 
 struct BodyReadings {
@@ -76,11 +78,14 @@ class BodyIo {
                                                        std::optional<double> turn) noexcept;
   double spine_target(const behavior::Context& ctx) const noexcept;
   int stages(const behavior::Context& ctx) const noexcept;
+  // The body's active behaviours, as bits of kBehaviours (after the legs' four).
+  std::uint16_t behaviours(const behavior::Context& ctx) const noexcept;
 
  private:
   std::array<behavior::SensorInput, 6> inputs_{};
   behavior::SensorId pitch_, roll_, spine_pos_, gait_, direction_, turn_;
   behavior::RegisterId spine_, stages_;
+  std::array<behavior::RegisterId, names::kBodyBehaviours.size()> behaviours_{};
 };
 
 }  // namespace hannibal::controller

@@ -66,6 +66,7 @@ struct LegCommandOut {
   std::array<double, 3> max_force{};
   int clock = 0;
   bool recovery = false;
+  std::uint16_t behaviours = 0;  // active behaviours, bits of kBehaviours
 };
 
 class LegNode : public HostNode {
@@ -83,6 +84,7 @@ struct BodyCommandOut {
   double spine_max_velocity = 0.0;
   double spine_max_force = 0.0;
   int stages = 0;
+  std::uint16_t behaviours = 0;  // active behaviours, bits of kBehaviours
 };
 
 struct BodyCommands {

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -57,6 +58,16 @@ std::vector<double> recovery_onsets(const Table& telemetry, const std::string& l
 // Mean phase of b's onsets after a's onsets, as a fraction of `period` in [0, 1):
 // 0.5 means 180 degrees out of phase. NaN when there are too few onsets.
 double mean_phase_lag(const std::vector<double>& a, const std::vector<double>& b, double period);
+
+// How often and how long a behaviour was active, from the telemetry's behaviours masks
+// (`<leg>_behaviours`, `body_behaviours`; bit `bit`): activations count each host's
+// rising edges, active_s sums each host's active rows (one tick each).
+struct BehaviourActivity {
+  int activations = 0;
+  double active_s = 0.0;
+  std::map<std::string, int> activations_by_host;
+};
+BehaviourActivity behaviour_activity(const Table& telemetry, unsigned bit);
 
 struct Motion {
   double distance_m = 0.0;  // displacement along the start heading (+x)

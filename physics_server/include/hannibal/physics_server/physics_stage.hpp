@@ -21,8 +21,9 @@ namespace hannibal::physics {
 
 // What a leg's controller reports beside its servo command, for the telemetry row.
 struct LegReport {
-  int clock = 0;          // oscillator clock 1..M (0 while standing)
-  bool recovery = false;  // recovery phase excited (figure 10 waveform)
+  int clock = 0;            // oscillator clock 1..M (0 while standing)
+  bool recovery = false;    // recovery phase excited (figure 10 waveform)
+  unsigned behaviours = 0;  // the controller's active behaviours (a bit mask, logged as is)
 };
 
 class PhysicsStage final : public lockstep::Stage {
@@ -43,7 +44,8 @@ class PhysicsStage final : public lockstep::Stage {
   // Inputs of the current tick.
   CommandStatus accept_leg(model::NodeId node, const LegCommand& cmd,
                            const LegReport& report) noexcept;
-  CommandStatus accept_body(const BodyCommand& cmd, int stages_per_period) noexcept;
+  CommandStatus accept_body(const BodyCommand& cmd, int stages_per_period,
+                            unsigned behaviours = 0) noexcept;
 
   double distance() const noexcept { return last_x_; }
   // Closes telemetry and writes physics_stats.json (with the tick lateness of a realtime run).

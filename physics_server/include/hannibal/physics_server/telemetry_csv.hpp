@@ -19,6 +19,8 @@ struct ControllerState {
   std::array<bool, model::kNumLegs> recovery{};
   int stages = 0;
   unsigned present_mask = 0;
+  std::array<unsigned, model::kNumLegs> behaviours{};  // each leg's active behaviours (mask)
+  unsigned body_behaviours = 0;
 };
 
 class TelemetryCsv {

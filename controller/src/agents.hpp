@@ -61,6 +61,7 @@ std::shared_ptr<behavior::AfsmType> make_speed();
 std::shared_ptr<behavior::AfsmType> make_activate_phasing(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_broadcast_agent(const std::string& name);
 std::shared_ptr<behavior::AfsmType> make_spine_level(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_backup(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_lean(const ControllerParams& p);
 
 }  // namespace hannibal::controller::agents

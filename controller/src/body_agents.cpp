@@ -201,4 +201,49 @@ std::shared_ptr<bl::AfsmType> make_lean(const ControllerParams& p) {
   return t;
 }
 
+// Broadcast backup agent (figure 15): on an avoid-obstacle message from a leg (its side,
+// +1 left, -1 right) it walks the robot backwards for a number of stages, turning away
+// from the obstacle's side, through the direction and turn agents (suppressing the
+// commanded values), then restores the commanded direction and turn.
+std::shared_ptr<bl::AfsmType> make_backup(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("backup");
+  const bl::InPort avoid = t->input("avoid", {.allow_multiple_drivers = true});
+  const bl::InPort direction_cmd = t->input("direction_cmd");
+  const bl::InPort turn_cmd = t->input("turn_cmd");
+  const bl::OutPort direction = t->output("direction");
+  const bl::OutPort turn = t->output("turn");
+  const bl::OutPort active_out = t->output("active");
+  const bl::VarId until_ms = t->variable("until_ms", -1);
+  const bl::VarId away = t->variable("turn", 0);
+  const bl::VarId commanded_direction = t->variable("commanded_direction", 1);
+  const bl::VarId commanded_turn = t->variable("commanded_turn", 0);
+  t->every_tick();
+  const std::int32_t duration_ms = to_ms(bl::seconds(p.backup_stages * p.stage_s));
+  const Value turn_away = to_value(p.backup_turn, units::kTurn);
+  t->whenever(When::always(), [=](Api& api) {
+    if (api.received(direction_cmd)) api.set_var(commanded_direction, api.read(direction_cmd));
+    if (api.received(turn_cmd)) api.set_var(commanded_turn, api.read(turn_cmd));
+    const std::int32_t now = to_ms(api.now());
+    const bool active = api.var(until_ms) >= 0;
+    if (!active && api.received(avoid) && api.read(avoid) != 0) {
+      api.set_var(until_ms, now + duration_ms);
+      // Backing up with a positive turn swings the nose to the right (the left stride is
+      // the shorter one): away from an obstacle met on the left.
+      api.set_var(away, api.read(avoid) > 0 ? turn_away : static_cast<Value>(-turn_away));
+      api.output(active_out, 1);
+    }
+    if (api.var(until_ms) < 0) return;
+    if (now >= api.var(until_ms)) {
+      api.set_var(until_ms, -1);
+      api.output(direction, static_cast<Value>(api.var(commanded_direction)));
+      api.output(turn, static_cast<Value>(api.var(commanded_turn)));
+      api.output(active_out, 0);
+      return;
+    }
+    api.output(direction, -1);
+    api.output(turn, static_cast<Value>(api.var(away)));
+  });
+  return t;
+}
+
 }  // namespace hannibal::controller::agents

@@ -122,7 +122,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.afsm(leg + ".swing_collision", swing_collision,
            on_leg("rough_terrain", {{"leg", static_cast<std::int32_t>(i)}}));
     b.afsm(leg + ".step_high", step_high,
-           on_leg("rough_terrain", {{"leg", static_cast<std::int32_t>(i)}}));
+           on_leg("rough_terrain", {{"leg", static_cast<std::int32_t>(i)}, {"side", side}}));
     b.afsm(leg + ".lift_body", lift_body, on_leg("rough_terrain"));
     b.afsm(leg + ".step_in_hole", step_in_hole,
            on_leg("rough_terrain", {{"leg", static_cast<std::int32_t>(i)}}));
@@ -151,6 +151,10 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(leg + ".step_in_hole.hole", leg + ".find_foothold.hole");
     b.connect(leg + ".find_foothold.reinit", leg + ".oscillator.reinit");
     b.connect(leg + ".find_foothold.offset", {leg + ".swing.offset", leg + ".support.offset"});
+    // Figure 15/16: a leg blocked by a large obstacle alerts the backup agent, unless a leg
+    // is still searching for a foothold (the inhibitor, fed by every find-foothold's hold).
+    b.inhibitor(leg + ".stability_first", leg + ".step_high.avoid", bl::seconds(p.hold_period_s));
+    b.connect(leg + ".step_high.avoid", body + ".backup.avoid");
     // Which behaviours are active, for the telemetry (behaviour_events).
     for (std::string_view what : names::kLegBehaviours)
       b.actuator(names::behaviour_actuator(leg, what), {.host = leg});
@@ -174,12 +178,15 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
       b.connect(leg + ".coupling_agent." + std::string(other) + "clock",
                 std::string(other) + ".oscillator.reinit");
     }
-    // A searching leg holds the others (figure 13); a colliding one recruits every leg's
-    // lift-body agent (figure 14).
+    // A searching leg holds the others (figure 13), and, stability first (figure 16), every
+    // leg's avoid-obstacle message until it has a foothold; a colliding one recruits every
+    // leg's lift-body agent (figure 14).
     for (std::string_view other : kLegHosts) {
       if (other != leg) {
         b.connect(leg + ".find_foothold.hold", std::string(other) + ".hold", {.broadcast = true});
       }
+      b.connect(leg + ".find_foothold.hold", std::string(other) + ".stability_first",
+                {.broadcast = true});
       b.connect(leg + ".step_high.recruit", std::string(other) + ".lift_body.request",
                 {.broadcast = true});
     }
@@ -214,6 +221,16 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   b.sensor(std::string(names::kBodySpinePos), {.host = body});
   b.afsm(body + ".lean", agents::make_lean(p), on_body("rough_terrain"));
   b.actuator(names::behaviour_actuator(body, "lean"), {.host = body});
+  // The broadcast backup agent (figure 15) sits before the direction and turn agents.
+  b.afsm(body + ".backup", agents::make_backup(p), on_body("rough_terrain"));
+  b.connect(std::string(names::kBodyDirection), body + ".backup.direction_cmd");
+  b.connect(std::string(names::kBodyTurn), body + ".backup.turn_cmd");
+  b.suppressor(body + ".backup_direction", body + ".direction.command", bl::seconds(0.03));
+  b.suppressor(body + ".backup_turn", body + ".turn.command", bl::seconds(0.03));
+  b.connect(body + ".backup.direction", body + ".backup_direction");
+  b.connect(body + ".backup.turn", body + ".backup_turn");
+  b.actuator(names::behaviour_actuator(body, "backup"), {.host = body});
+  b.connect(body + ".backup.active", names::behaviour_actuator(body, "backup"));
   b.connect(body + ".lean.leaning", names::behaviour_actuator(body, "lean"));
   b.connect(std::string(names::kBodySpinePos), body + ".spine_level.spine_pos");
   b.connect(std::string(names::kBodyPitch), body + ".lean.pitch");

@@ -84,19 +84,48 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
   const bl::OutPort height = t->output("height");
   const bl::OutPort x_out = t->output("x");
   const bl::OutPort recruit = t->output("recruit");
+  const bl::OutPort avoid = t->output("avoid");
   const bl::OutPort active_out = t->output("active");
   const bl::VarId active = t->variable("active", 0);
   const bl::VarId last_recruit_ms = t->variable("last_recruit_ms", -1000000);
   const bl::VarId x_hold = t->variable("x_hold", 0);
+  const bl::VarId blocked_ms = t->variable("blocked_ms", -1);
+  const bl::VarId gave_up = t->variable("gave_up", 0);
+  const bl::VarId avoiding = t->variable("avoiding", 0);
+  const bl::VarId stage_seen = t->variable("stage_index", -1);
   const bl::ParamId leg = t->param("leg", 0);
+  const bl::ParamId side = t->param("side", 1);
   t->every_tick();
   const ControllerParams params = p;
+  const Ns stage = ns(p.stage_s);
   t->whenever(When::always(), [=](Api& api) {
     const bool was = api.var(active) != 0;
     bool on = was;
     const double raised = foot_height(params.model, api.param(leg), api.read(lift_pos),
                                       api.read(swing_pos), api.read(ext_pos), api.read(posture));
-    if (!recovering(api.read(clock))) {
+    const std::int32_t now_ms = to_ms(api.now());
+    // Too large (figure 15): still colliding with the foot as high as it goes and the body
+    // raised. The leg gives up this step (the foot comes down in front of the obstacle) and
+    // alerts the body's backup agent, once a stage until the robot walks backwards.
+    const bool at_top = raised > params.high_step_height_m - params.arrived_tolerance_m &&
+                        api.read(raise) * units::kPosition > 0.8 * params.lift_body_m;
+    if (was && api.read(collision) != 0 && at_top) {
+      if (api.var(blocked_ms) < 0) api.set_var(blocked_ms, now_ms);
+      if (now_ms - api.var(blocked_ms) >= to_ms(bl::seconds(params.avoid_after_s))) {
+        api.set_var(gave_up, 1);
+        api.set_var(avoiding, 1);
+      }
+    } else {
+      api.set_var(blocked_ms, -1);
+    }
+    if (!recovering(api.read(clock))) api.set_var(gave_up, 0);
+    if (api.read(direction) < 0) api.set_var(avoiding, 0);  // backing up: heard
+    const std::int32_t idx = stage_index(api, stage);
+    if (api.var(avoiding) != 0 && idx != api.var(stage_seen)) {
+      api.output(avoid, static_cast<Value>(api.param(side)));
+    }
+    api.set_var(stage_seen, idx);
+    if (!recovering(api.read(clock)) || api.var(gave_up) != 0) {
       on = false;
     } else if (api.read(collision) != 0) {
       on = true;

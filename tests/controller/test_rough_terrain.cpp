@@ -153,3 +153,36 @@ TEST(FindFoothold, AFootInAHoleRepeatsItsRecoveryWhileTheOthersWait) {
   r.run_to(after_boundary(2.4) + p.tick_s);
   EXPECT_EQ(r.value("L3.clock"), 3);
 }
+
+// Figure 15: a leg's avoid-obstacle message makes the body walk backwards, turning away from
+// the obstacle's side, for backup_stages stages; then the commanded direction and turn
+// come back.
+TEST(Backup, AnAvoidMessageBacksTheRobotAwayAndThenResumes) {
+  hc::ControllerParams p;
+  Rig r(hc::build_for_host(p, hc::kBodyHost), p);
+  r.sensor_once(hc::names::kBodyDirection, 1);
+  r.sensor_once(hc::names::kBodyTurn, 0);
+  r.step();
+  EXPECT_EQ(r.sent("body.direction.out"), hb::Value{1});
+  r.run_to(1.0);
+  r.bus("L1.step_high.avoid", 1);  // an obstacle on the left
+  r.step();
+  r.step();
+  EXPECT_EQ(r.value("body.backup_active"), 1);
+  EXPECT_EQ(r.value("body.direction.command"), -1) << "backwards";
+  EXPECT_EQ(r.value("body.turn.command"), hc::to_value(p.backup_turn, hc::units::kTurn))
+      << "nose to the right, away from the left";
+  // Later avoid messages while backing up change nothing.
+  r.bus("R1.step_high.avoid", -1);
+  r.run_to(1.0 + 0.5 * p.backup_stages * p.stage_s);
+  EXPECT_EQ(r.value("body.turn.command"), hc::to_value(p.backup_turn, hc::units::kTurn));
+  r.run_to(1.0 + p.backup_stages * p.stage_s + 0.1);
+  EXPECT_EQ(r.value("body.backup_active"), 0);
+  EXPECT_EQ(r.value("body.direction.command"), 1) << "the commanded direction again";
+  EXPECT_EQ(r.value("body.turn.command"), 0);
+  // An obstacle on the right turns the other way.
+  r.bus("R2.step_high.avoid", -1);
+  r.step();
+  r.step();
+  EXPECT_EQ(r.value("body.turn.command"), -hc::to_value(p.backup_turn, hc::units::kTurn));
+}

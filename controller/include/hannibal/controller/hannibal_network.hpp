@@ -76,16 +76,19 @@ struct ControllerParams {
   double flat_ground_tolerance_m = 0.008;
   double foothold_preload_m = 0.002;
   // Rough terrain (§7.1, figures 13, 14, 17), h = model.clearance = 0.10 m.
-  double collision_force_n = 1.5;         // swing collision: horizontal force against the swing
-  double high_step_height_m = 0.045;      // step-high: the foot up to just over h/3 (figure 17)
-  double step_high_retract_m = 0.015;     // step-high first backs the foot off the obstacle
-  double small_obstacle_m = 0.036;        // h/3 and a margin: colliding above it recruits lift-body
-  double recruit_period_s = 0.1;          // a colliding step-high re-sends its request this often
-  double lift_body_m = 0.04;              // lift-body raises the body this much (to 5h/6 with it)
-  double lift_body_rate_m_s = 0.15;       // how fast
-  double lift_body_hold_s = 1.5;          // and keeps it up this long after the last request
-  double hole_depth_m = 0.025;            // h/4 below the expected ground: step-in-hole
-  double hole_confirm_s = 0.15;           // ... for this long (a lower step is found sooner)
+  double collision_force_n = 1.5;      // swing collision: horizontal force against the swing
+  double high_step_height_m = 0.045;   // step-high: the foot up to just over h/3 (figure 17)
+  double step_high_retract_m = 0.015;  // step-high first backs the foot off the obstacle
+  double small_obstacle_m = 0.036;     // h/3 and a margin: colliding above it recruits lift-body
+  double recruit_period_s = 0.1;       // a colliding step-high re-sends its request this often
+  double lift_body_m = 0.04;           // lift-body raises the body this much (to 5h/6 with it)
+  double lift_body_rate_m_s = 0.15;    // how fast
+  double lift_body_hold_s = 1.5;       // and keeps it up this long after the last request
+  double avoid_after_s = 0.2;    // step-high blocked at its top this long: too large (figure 15)
+  double backup_stages = 8;      // the backup agent walks backwards this many stages
+  double backup_turn = 0.5;      // turning away this sharply (turn command units)
+  double hole_depth_m = 0.025;   // h/4 below the expected ground: step-in-hole
+  double hole_confirm_s = 0.15;  // ... for this long (a lower step is found sooner)
   double foothold_search_step_m = 0.035;  // find-foothold moves the target this far, then 2x
   double search_lift_first_s = 0.25;      // and lifts the foot this long before it swings
 
@@ -132,13 +135,13 @@ inline constexpr std::string_view kBodyStages = "body.stages";       // actuator
 // a leg's four, then the body's; bit i of a host's behaviours mask is kBehaviours[i].
 inline constexpr std::array<std::string_view, 4> kLegBehaviours = {"hold", "find_foothold",
                                                                    "step_high", "lift_body"};
-inline constexpr std::array<std::string_view, 1> kBodyBehaviours = {"lean"};
+inline constexpr std::array<std::string_view, 2> kBodyBehaviours = {"lean", "backup"};
 }  // namespace names
 
 // The behaviours whose activity the telemetry records (names::kLegBehaviours, then
 // names::kBodyBehaviours), in bit order of the behaviours masks.
-inline constexpr std::array<std::string_view, 5> kBehaviours = {"hold", "find_foothold",
-                                                                "step_high", "lift_body", "lean"};
+inline constexpr std::array<std::string_view, 6> kBehaviours = {
+    "hold", "find_foothold", "step_high", "lift_body", "lean", "backup"};
 
 // Stages per period for the three gaits of figure 9 and the re-initialisation table of
 // the coupling agents, indexed by leg (L1 L2 L3 R1 R2 R3), relative to L3 = 1.

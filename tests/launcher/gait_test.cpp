@@ -749,6 +749,18 @@ TEST_P(Obstacles, CrossedWithTheBehaviourOfFigure17) {
     EXPECT_EQ(lift_body, 0) << events.dump();
   } else {
     EXPECT_GT(lift_body, 0) << events.dump();
+    // The recruitment crossed the bus (figure 14): a left leg's step-high to every leg.
+    const Table bus = launcher::read_csv(run_base() / name / "bus.csv");
+    int recruits = 0;
+    for (const std::string leg : {"L1", "L2", "L3"}) {
+      const auto port =
+          controller::build_for_host({}, leg).find_bus_port(leg + ".step_high.recruit");
+      ASSERT_TRUE(port) << leg;
+      for (const auto& row : bus.rows) {
+        if (row[bus.index("wire")] == static_cast<double>(*port)) ++recruits;
+      }
+    }
+    EXPECT_GT(recruits, 0) << "lift-body recruits in bus.csv";
   }
 }
 

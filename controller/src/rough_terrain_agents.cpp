@@ -125,13 +125,13 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
       api.output(avoid, static_cast<Value>(api.param(side)));
     }
     api.set_var(stage_seen, idx);
-    if (!recovering(api.read(clock)) || api.var(gave_up) != 0) {
+    // Up, clear of the obstacle and at the target: step down.
+    const bool done = was && api.read(collision) == 0 && api.read(arrived) != 0 &&
+                      raised > params.high_step_height_m - params.arrived_tolerance_m;
+    if (!recovering(api.read(clock)) || api.var(gave_up) != 0 || done) {
       on = false;
     } else if (api.read(collision) != 0) {
       on = true;
-    } else if (was && api.read(arrived) != 0 &&
-               raised > params.high_step_height_m - params.arrived_tolerance_m) {
-      on = false;  // up, clear of the obstacle and at the target: step down
     }
     if (on != was) {
       api.set_var(active, on ? 1 : 0);

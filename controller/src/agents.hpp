@@ -1,6 +1,7 @@
-// Internal to controller/: the AFSM types of Hannibal's network (paper §6), split into the
-// leg agents (leg_agents.cpp) and the body agents (body_agents.cpp), and the time helpers
-// they share. describe_network (hannibal_network.cpp) instantiates and wires them.
+// Internal to controller/: the AFSM types of Hannibal's network (paper §6, §7), split into
+// the leg agents (leg_agents.cpp), the legs' rough-terrain agents (rough_terrain_agents.cpp)
+// and the body agents (body_agents.cpp), and the helpers they share. describe_network
+// (hannibal_network.cpp) instantiates and wires them.
 #pragma once
 
 #include <cmath>

@@ -202,7 +202,8 @@ std::shared_ptr<bl::AfsmType> make_lean(const ControllerParams& p) {
 }
 
 // Broadcast backup agent (figure 15): on an avoid-obstacle message from a leg (its side,
-// +1 left, -1 right) it walks the robot backwards for a number of stages, turning away
+// +1 left, -1 right) it walks the robot back (against the commanded direction) for a
+// number of stages, turning away
 // from the obstacle's side, through the direction and turn agents (suppressing the
 // commanded values), then restores the commanded direction and turn.
 std::shared_ptr<bl::AfsmType> make_backup(const ControllerParams& p) {
@@ -240,7 +241,7 @@ std::shared_ptr<bl::AfsmType> make_backup(const ControllerParams& p) {
       api.output(active_out, 0);
       return;
     }
-    api.output(direction, -1);
+    api.output(direction, static_cast<Value>(api.var(commanded_direction) < 0 ? 1 : -1));
     api.output(turn, static_cast<Value>(api.var(away)));
   });
   return t;

@@ -110,7 +110,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     for (std::string_view joint : {"lift_pos", "swing_pos", "ext_pos"}) {
       b.connect(names::leg_sensor(leg, joint), leg + ".step." + std::string(joint));
     }
-    b.connect(leg + ".step.foothold", {leg + ".lift.foothold", leg + ".support.foothold"});
+    b.connect(leg + ".step.foothold",
+              {leg + ".lift.foothold", leg + ".support.foothold", leg + ".step_in_hole.foothold"});
     b.connect(names::leg_sensor(leg, "swing_pos"),
               {leg + ".swing.swing_pos", leg + ".support.swing_pos"});
     b.connect(leg + ".swing.x", leg + ".servo.x");

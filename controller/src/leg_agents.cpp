@@ -204,7 +204,9 @@ std::shared_ptr<bl::AfsmType> make_lift(const ControllerParams& p) {
     if (api.var(st.value) != 1) return;
     const double u = (now_s(api) - ms_to_s(api.var(st.entered_ms))) / rise_s;
     // Heights are commanded relative to the nominal stance, so a raised body lowers them.
-    const double from = api.read(foothold) * units::kPosition;
+    // From where the support left the foot: on a higher foothold, or back at the nominal
+    // stance after a lower one (the support agent shortens the leg to it).
+    const double from = std::max(0.0, api.read(foothold) * units::kPosition);
     const double to = lifted_height(from, step);
     // Ease out: the foot leaves the ground at once when the stage starts (§6.1).
     const double e = 1.0 - std::pow(1.0 - std::clamp(u, 0.0, 1.0), 2.0);

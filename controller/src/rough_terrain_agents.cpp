@@ -91,7 +91,7 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
   const bl::VarId x_hold = t->variable("x_hold", 0);
   const bl::VarId blocked_ms = t->variable("blocked_ms", -1);
   const bl::VarId gave_up = t->variable("gave_up", 0);
-  const bl::VarId avoiding = t->variable("avoiding", 0);
+  const bl::VarId avoiding = t->variable("avoiding", 0);  // the direction it walked, or 0
   const bl::VarId stage_seen = t->variable("stage_index", -1);
   const bl::ParamId leg = t->param("leg", 0);
   const bl::ParamId side = t->param("side", 1);
@@ -113,13 +113,15 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
       if (api.var(blocked_ms) < 0) api.set_var(blocked_ms, now_ms);
       if (now_ms - api.var(blocked_ms) >= to_ms(bl::seconds(params.avoid_after_s))) {
         api.set_var(gave_up, 1);
-        api.set_var(avoiding, 1);
+        if (api.var(avoiding) == 0) api.set_var(avoiding, api.read(direction) < 0 ? -1 : 1);
       }
     } else {
       api.set_var(blocked_ms, -1);
     }
     if (!recovering(api.read(clock))) api.set_var(gave_up, 0);
-    if (api.read(direction) < 0) api.set_var(avoiding, 0);  // backing up: heard
+    // The robot turned back from the direction it walked into the obstacle: heard.
+    const int walking = api.read(direction) < 0 ? -1 : 1;
+    if (api.var(avoiding) != 0 && walking != api.var(avoiding)) api.set_var(avoiding, 0);
     const std::int32_t idx = stage_index(api, stage);
     if (api.var(avoiding) != 0 && idx != api.var(stage_seen)) {
       api.output(avoid, static_cast<Value>(api.param(side)));
@@ -205,6 +207,7 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
   const bl::InPort ext_pos = t->input("ext_pos");
   const bl::InPort raise = t->input("raise");
   const bl::InPort posture = t->input("posture");
+  const bl::InPort foothold = t->input("foothold");
   const bl::OutPort hole = t->output("hole");
   const bl::VarId state = t->variable("hole", 0);
   const bl::VarId below = t->variable("ticks_below", 0);
@@ -218,7 +221,9 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
       const double foot = foot_height(params.model, api.param(leg), api.read(lift_pos),
                                       api.read(swing_pos), api.read(ext_pos), api.read(posture)) +
                           api.read(raise) * units::kPosition;
-      deep = foot < -params.hole_depth_m;
+      // The step agent expects the ground at the last foothold if that was lower.
+      const double expected = std::min(0.0, api.read(foothold) * units::kPosition);
+      deep = foot < expected - params.hole_depth_m;
     }
     // Deep for a while: the step agent, still reaching down, found no lower ground.
     api.set_var(below, deep ? api.var(below) + 1 : 0);

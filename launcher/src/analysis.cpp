@@ -147,8 +147,8 @@ BehaviourActivity behaviour_activity(const Table& tel, unsigned bit) {
     double last_t = 0.0;
     int edges = 0;
     for (const auto& r : tel.rows) {
-      const auto mask = static_cast<unsigned>(r[*c]);
-      const bool on = std::isfinite(r[*c]) && ((mask >> bit) & 1U) != 0;
+      const bool valid = std::isfinite(r[*c]) && r[*c] >= 0.0 && r[*c] < 65536.0;
+      const bool on = valid && ((static_cast<unsigned>(r[*c]) >> bit) & 1U) != 0;
       if (on && !was) ++edges;
       if (on) a.active_s += r[ti] - last_t;
       last_t = r[ti];

@@ -182,6 +182,12 @@ nlohmann::json build_summary(const RunFacts& f) {
     for (const std::string& leg : kLegs) duty[leg] = nullptr;
     j["duty_factor"] = duty;
     j["duty_factor_phase"] = duty;
+    nlohmann::json events = nlohmann::json::object();
+    for (std::string_view b : controller::kBehaviours) {
+      events[std::string(b)] = {
+          {"activations", 0}, {"active_s", 0.0}, {"hosts", nlohmann::json::object()}};
+    }
+    j["behaviour_events"] = events;
   }
   j["sim_time_s"] = sim_time;
   j["wall_time_s"] = f.wall_time_s;

@@ -452,6 +452,34 @@ TEST(Step, AFootOnAStoneStaysOnTheStone) {
       << "the next lift is a step height above the stone";
 }
 
+// A step down (a decline, off a stone): the foot stands where it found ground, the leg
+// shortens back to the nominal stance over the support phase (the body comes down with the
+// ground), and the next lift starts from there, never below the ground.
+TEST(Step, AFootThatSteppedDownComesBackToTheNominalStance) {
+  hc::ControllerParams p;
+  Rig r(hc::build_for_host(p, "L1"), p);
+  const double down = -0.03;
+  hold_foot_height(r, "L1", 0.02);
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "L1", 1);
+  r.run_to(0.6 + 0.98 * p.stage_s);
+  hold_foot_height(r, "L1", down);  // it finds ground 3 cm low
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));
+  r.step();
+  EXPECT_NEAR(r.value("L1.servo.height"), pos(down - p.foothold_preload_m), 2);
+  r.run_to(after_boundary(1.8) + p.tick_s);
+  ASSERT_EQ(r.value("L1.clock"), 3);
+  const hb::Value early = r.value("L1.servo.height");
+  EXPECT_LT(early, pos(down / 2)) << "still low as the support starts";
+  r.run_to(2.4 + 0.6 - 2 * p.tick_s);
+  ASSERT_EQ(r.value("L1.clock"), 4);
+  EXPECT_NEAR(r.value("L1.servo.height"), 0, pos(0.001)) << "back at the nominal stance";
+  r.run_to(after_boundary(3.0) + p.tick_s);
+  ASSERT_EQ(r.value("L1.clock"), 1);
+  EXPECT_GE(r.value("L1.servo.height"), 0) << "the lift starts at the stance, not below";
+}
+
 // Figure 12 on the whole robot: one recovering leg without ground holds all six.
 TEST(Step, OneFootWithoutGroundHoldsTheRobot) {
   hc::ControllerParams p;

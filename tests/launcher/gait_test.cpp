@@ -669,15 +669,24 @@ struct ObstacleCase {
 std::string obstacle_yaml(const ObstacleCase& c) {
   std::ifstream in(std::string(HANNIBAL_SCENARIOS) + "/" + c.scenario + ".yaml");
   std::string yaml;
+  int swapped = 0;
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("name:", 0) == 0) continue;    // run() names the run
     if (line.rfind("expect:", 0) == 0) continue;  // judged here, for either gait
     if (std::string(c.gait) != "tripod") {
-      if (line == "gait: tripod") line = std::string("gait: ") + c.gait;
-      if (line == "duration_s: 20") line = "duration_s: 30";
+      if (line == "gait: tripod") {
+        line = std::string("gait: ") + c.gait;
+        ++swapped;
+      }
+      if (line == "duration_s: 20") {
+        line = "duration_s: 30";
+        ++swapped;
+      }
     }
     yaml += line + "\n";
   }
+  EXPECT_TRUE(std::string(c.gait) == "tripod" || swapped == 2)
+      << c.scenario << ": no 'gait: tripod' / 'duration_s: 20' line to change";
   return yaml;
 }
 
@@ -710,15 +719,20 @@ TEST_P(Obstacles, CrossedWithTheBehaviourOfFigure17) {
   const double far_end = f.x + f.length;
   // The highest a left foot's centre was within 5 cm in front of the block's face.
   double approach_top = -1e300;
+  int approach_rows = 0;
   for (const std::string leg : {"L1", "L2", "L3"}) {
     EXPECT_GT(r.tel.rows.back()[r.tel.index(leg + "_foot_x")], far_end)
         << leg << ": crossed (every left foot beyond the block)";
     const std::size_t fx = r.tel.index(leg + "_foot_x");
     const std::size_t fz = r.tel.index(leg + "_foot_z");
     for (const auto& row : r.tel.rows) {
-      if (row[fx] > f.x - 0.05 && row[fx] < f.x) approach_top = std::max(approach_top, row[fz]);
+      if (row[fx] > f.x - 0.05 && row[fx] < f.x) {
+        approach_top = std::max(approach_top, row[fz]);
+        ++approach_rows;
+      }
     }
   }
+  ASSERT_GT(approach_rows, 10) << "the left feet came up to the block";
   const double body_top = column_max(r.tel, "z");
   std::printf(
       "%s: highest foot centre before the face %.3f m, body centre up to %.3f m "

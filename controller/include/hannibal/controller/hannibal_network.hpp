@@ -142,6 +142,12 @@ inline constexpr std::array<std::string_view, 2> kBodyBehaviours = {"lean", "bac
 // names::kBodyBehaviours), in bit order of the behaviours masks.
 inline constexpr std::array<std::string_view, 6> kBehaviours = {
     "hold", "find_foothold", "step_high", "lift_body", "lean", "backup"};
+static_assert(kBehaviours.size() == names::kLegBehaviours.size() + names::kBodyBehaviours.size() &&
+                  kBehaviours[0] == names::kLegBehaviours[0] &&
+                  kBehaviours[3] == names::kLegBehaviours[3] &&
+                  kBehaviours[4] == names::kBodyBehaviours[0] &&
+                  kBehaviours[5] == names::kBodyBehaviours[1],
+              "kBehaviours is the legs' behaviours, then the body's");
 
 // Stages per period for the three gaits of figure 9 and the re-initialisation table of
 // the coupling agents, indexed by leg (L1 L2 L3 R1 R2 R3), relative to L3 = 1.

@@ -3,7 +3,8 @@
 // <leg>_contact (foot on the ground, from physics); then M (stages per period in force)
 // and present_mask (bit n set when controller node n answered this tick; 0 body, 1..6
 // legs); then per leg <leg>_foot_x/_y/_z (foot sphere centre, world frame), per leg
-// <leg>_lift/_swing/_ext (measured joint positions: rad, rad, m) and spine (rad).
+// <leg>_lift/_swing/_ext (measured joint positions: rad, rad, m) and spine (rad); then per
+// leg <leg>_behaviours and body_behaviours (the active behaviours, a bit mask).
 #pragma once
 
 #include <array>

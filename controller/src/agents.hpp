@@ -39,6 +39,20 @@ double posture_rise(const model::RobotModel& m, int leg, double offset, behavior
 double foot_height(const model::RobotModel& m, int leg, behavior::Value lift, behavior::Value swing,
                    behavior::Value ext, behavior::Value posture);
 
+// The common clock's grid (§6.1): every leg's stages start at multiples of the stage.
+// The index of the stage `now` is in, and whether it is within `lead` of its end (when a
+// leg that must hold the others sends its hold, so that it crosses the bus in time).
+inline std::int32_t stage_index(const behavior::Api& api, Ns stage) {
+  return static_cast<std::int32_t>(api.now().count() / stage);
+}
+inline bool in_hold_window(const behavior::Api& api, Ns stage, Ns lead) {
+  return stage - api.now().count() % stage <= lead;
+}
+// Clock 1 or 2: the recovery phase is excited (figure 10).
+inline bool in_recovery(int clock) {
+  return clock == 1 || clock == 2;
+}
+
 // Leg agents (leg_agents.cpp), one instance of each per leg.
 std::shared_ptr<behavior::AfsmType> make_stage_clock(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_oscillator();

@@ -2,6 +2,8 @@
 
 #include <string>
 
+#include "agents.hpp"
+
 namespace hannibal::controller {
 
 HostMap::HostMap(const behavior::Network& net) {
@@ -46,7 +48,7 @@ LegTargets LegIo::targets(const behavior::Context& ctx) const noexcept {
   t.swing = ctx.value(swing_) * units::kAngle;
   t.extension = ctx.value(ext_) * units::kExtension;
   t.clock = ctx.value(clock_);
-  t.recovery = t.clock == 1 || t.clock == 2;
+  t.recovery = agents::in_recovery(t.clock);
   for (std::size_t i = 0; i < behaviours_.size(); ++i) {
     if (ctx.value(behaviours_[i]) != 0) t.behaviours |= static_cast<std::uint16_t>(1U << i);
   }

@@ -89,7 +89,7 @@ std::shared_ptr<bl::AfsmType> make_stage_clock(const ControllerParams& p) {
   const Ns stage = ns(p.stage_s);
   t->every_tick();
   t->whenever(When::always(), [=](Api& api) {
-    const auto idx = static_cast<std::int32_t>(api.now().count() / stage);
+    const std::int32_t idx = stage_index(api, stage);
     if (idx != api.var(last)) {
       if (api.var(last) >= 0) api.output(advance, 1);
       api.set_var(last, idx);
@@ -251,7 +251,7 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
   });
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.var(st.value);
-    if (c != 1 && c != 2) return;
+    if (!in_recovery(c)) return;
     const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
     const double target = aep(params, api.param(side), api.read(direction), api.read(turn)) +
                           dir * api.read(search) * units::kPosition;
@@ -353,8 +353,7 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
     if (api.var(is_frozen) != 0) h = api.var(frozen) * units::kPosition + lowered;
     api.output(height, to_value(h, units::kPosition));
     // Just before a boundary of the common clock: no support yet means everyone holds.
-    const Ns to_boundary = stage - api.now().count() % stage;
-    const bool holds = api.var(is_frozen) == 0 && to_boundary <= lead;
+    const bool holds = api.var(is_frozen) == 0 && in_hold_window(api, stage, lead);
     if (holds) api.output(hold, 1);
     // Holding from the first hold until the foot has support (for the telemetry).
     const bool now_holding = api.var(is_frozen) == 0 && (holds || api.var(held) != 0);
@@ -413,7 +412,7 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
   });
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.var(st.value);
-    if (c == 1 || c == 2) return;
+    if (in_recovery(c)) return;
     const double x0 = api.var(x_start) * units::kPosition;
     const double x1 = api.var(x_end) * units::kPosition;
     const double u =

@@ -14,19 +14,6 @@ using bl::Api;
 using bl::Value;
 using bl::When;
 
-namespace {
-
-bool recovering(int clock) {
-  return clock == 1 || clock == 2;
-}
-
-// The stage index of the common clock at `now` (every leg shares the grid).
-std::int32_t stage_index(const Api& api, Ns stage) {
-  return static_cast<std::int32_t>(api.now().count() / stage);
-}
-
-}  // namespace
-
 // Swing-collision virtual sensor (figure 14): while the leg recovers, the horizontal strain
 // gauge feels the foot pushed back against its swing (an obstacle in the way), harder than
 // the vertical one feels it pushed up (a foot brushing the ground as it lifts or lands is
@@ -47,7 +34,7 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
     const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
     const double push = -dir * api.read(hforce) * units::kLoad;  // against the swing
     bool on = api.var(state) != 0;
-    if (!recovering(api.read(clock))) {
+    if (!in_recovery(api.read(clock))) {
       on = false;
       api.set_var(above, 0);
     } else if (push > on_n && push > 2.0 * std::abs(api.read(load) * units::kLoad)) {
@@ -68,8 +55,8 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
 // Step-high agent (figure 14): on a swing collision it raises the foot as high as the leg
 // goes (extend-elbow) and keeps it there until the foot is up, no longer collides and the
 // swing agent reports it at its target; then the step agent steps down (onto the
-// obstacle or beyond it). While the foot
-// still collides above a small obstacle's height it recruits the lift-body agents.
+// obstacle or beyond it). While the foot still collides above a small obstacle's height it
+// recruits the lift-body agents.
 std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("step_high");
   const bl::InPort clock = t->input("clock", {.type = "clock"});
@@ -118,7 +105,7 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
     } else {
       api.set_var(blocked_ms, -1);
     }
-    if (!recovering(api.read(clock))) api.set_var(gave_up, 0);
+    if (!in_recovery(api.read(clock))) api.set_var(gave_up, 0);
     // The robot turned back from the direction it walked into the obstacle: heard.
     const int walking = api.read(direction) < 0 ? -1 : 1;
     if (api.var(avoiding) != 0 && walking != api.var(avoiding)) api.set_var(avoiding, 0);
@@ -130,7 +117,7 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
     // Up, clear of the obstacle and at the target: step down.
     const bool done = was && api.read(collision) == 0 && api.read(arrived) != 0 &&
                       raised > params.high_step_height_m - params.arrived_tolerance_m;
-    if (!recovering(api.read(clock)) || api.var(gave_up) != 0 || done) {
+    if (!in_recovery(api.read(clock)) || api.var(gave_up) != 0 || done) {
       on = false;
     } else if (api.read(collision) != 0) {
       on = true;
@@ -282,7 +269,7 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
       api.output(active_out, 0);
     }
     // The shifted target is for the search only: the next normal step goes to the AEP.
-    if (api.var(active) == 0 && api.var(shifted) != 0 && !recovering(api.read(clock)) &&
+    if (api.var(active) == 0 && api.var(shifted) != 0 && !in_recovery(api.read(clock)) &&
         api.read(clock) != 3) {
       api.set_var(shifted, 0);
       api.output(offset, 0);
@@ -292,8 +279,7 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
       api.set_var(pending, 0);
       api.output(reinit, 1);
     }
-    const Ns to_boundary = stage - api.now().count() % stage;
-    if (to_boundary <= lead) api.output(hold, 1);
+    if (in_hold_window(api, stage, lead)) api.output(hold, 1);
   });
   return t;
 }

@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
         sc::CommandTimeline timeline(s);
         const int rc =
             lockstep.run([&](const hannibal_msg_BodySensorFrame& f, const cl::TickContext& tick,
-                             hannibal_msg_BodyCommand& cmd, cl::TransmitList& tx) {
+                             hannibal_msg_BodyCommand& cmd, hannibal_msg_ControllerReport& report,
+                             cl::TransmitList& tx) {
               const sc::TimelineStep due = timeline.advance_to(f.sim_time);
               const ctl::BodyCommandOut out = controller.step(
                   f.sim_time, {f.pitch, f.roll, f.spine}, {due.stages, due.direction, due.turn},
@@ -56,8 +57,8 @@ int main(int argc, char** argv) {
               cmd.spine_target = out.spine_target;
               cmd.spine_max_velocity = out.spine_max_velocity;
               cmd.spine_max_force = out.spine_max_force;
-              cmd.stages_per_period = static_cast<std::int16_t>(out.stages);
-              cmd.behaviours = out.behaviours;
+              report.stages_per_period = static_cast<std::int16_t>(out.stages);
+              report.behaviours = out.behaviours;
               for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
             });
         spdlog::info("body: {} steps, {} rule faults", lockstep.steps(), controller.faults());

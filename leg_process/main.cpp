@@ -47,7 +47,8 @@ int main(int argc, char** argv) {
 
         const int rc =
             lockstep.run([&](const hannibal_msg_LegSensorFrame& f, const cl::TickContext& tick,
-                             hannibal_msg_LegCommand& cmd, cl::TransmitList& tx) {
+                             hannibal_msg_LegCommand& cmd, hannibal_msg_ControllerReport& report,
+                             cl::TransmitList& tx) {
               const ctl::LegReadings r{f.joint_angle[0], f.joint_angle[1],   f.joint_angle[2],
                                        f.load_vertical,  f.force_horizontal, f.ankle};
               const ctl::LegCommandOut out =
@@ -58,9 +59,9 @@ int main(int argc, char** argv) {
                 cmd.max_velocity[j] = out.max_velocity[j];
                 cmd.max_force[j] = out.max_force[j];
               }
-              cmd.clock = static_cast<std::int16_t>(out.clock);
-              cmd.recovery = out.recovery;
-              cmd.behaviours = out.behaviours;
+              report.clock = static_cast<std::int16_t>(out.clock);
+              report.recovery = out.recovery;
+              report.behaviours = out.behaviours;
               for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
             });
         spdlog::info("leg {}: {} steps, {} rule faults", a.leg, lockstep.steps(),

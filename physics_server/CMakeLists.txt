@@ -3,7 +3,7 @@
 
 hannibal_add_library(physics_server
   SOURCES src/physics_stage.cpp src/world.cpp src/world_build.cpp src/terrain.cpp src/sensors.cpp src/scripted_gait.cpp
-          src/telemetry_csv.cpp
+          src/telemetry_csv.cpp src/telemetry_rows.cpp
   DEPS hannibal::model hannibal::lockstep
   PRIVATE_DEPS PkgConfig::BULLET spdlog::spdlog nlohmann_json::nlohmann_json)
 # Bullet's headers are not warning-clean: include them as system headers.

@@ -1,7 +1,8 @@
 // physics_server: the world of the cluster, the physics stage of the one tick loop over
 // DDS. Per tick k it publishes one sensor frame per node, waits for the seven commands of
-// tick k (lockstep) or for the wall clock (realtime), records the telemetry row of tick k,
-// applies the commands and steps (lockstep/server.hpp, physics_server/physics_stage.hpp).
+// tick k (lockstep) or for the wall clock (realtime), takes the controllers' reports,
+// records the telemetry row of tick k, applies the commands and steps (lockstep/server.hpp,
+// physics_server/physics_stage.hpp).
 #include <array>
 #include <chrono>
 #include <memory>
@@ -53,6 +54,14 @@ class PhysicsProcess final : public cl::ServerProcess {
       attach(l.command_reader->condition());
     }
     attach(body_command_reader_.condition());
+    for (std::size_t n = 0; n < md::kNodeCount; ++n) {
+      Reports& r = reports_[n];
+      r.topic = std::make_unique<tp::Topic<hannibal_msg_ControllerReport>>(
+          participant(), cl::topics::report(static_cast<md::NodeId>(n)), tp::qos::lockstep());
+      r.reader = std::make_unique<tp::Reader<hannibal_msg_ControllerReport>>(
+          participant(), *r.topic, tp::qos::lockstep());
+      attach(r.reader->condition());
+    }
   }
 
   int run(const sc::Scenario& s) {
@@ -60,6 +69,9 @@ class PhysicsProcess final : public cl::ServerProcess {
       for (const LegStreams& l : legs_) {
         if (l.sensor_writer->matched_readers() == 0 || l.command_reader->matched_writers() == 0)
           return false;
+      }
+      for (const Reports& r : reports_) {
+        if (r.reader->matched_writers() == 0) return false;
       }
       return body_sensor_writer_.matched_readers() > 0 &&
              body_command_reader_.matched_writers() > 0;
@@ -109,6 +121,7 @@ class PhysicsProcess final : public cl::ServerProcess {
   // node are applied; a node the scenario has taken away does not act, even if its last
   // sample arrives after the kill (so a fault run is the same whatever the timing).
   void receive(std::uint32_t k, ls::TickBarrier& barrier, bool realtime) noexcept override {
+    take_reports();  // before the commands that name them
     const auto counts = [&](std::uint32_t tick, md::NodeId node) {
       return (tick == k || (realtime && tick < k)) && barrier.expected(node);
     };
@@ -125,16 +138,14 @@ class PhysicsProcess final : public cl::ServerProcess {
               cmd.max_velocity[j] = c.max_velocity[j];
               cmd.max_force[j] = c.max_force[j];
             }
-            stage_.accept_leg(
-                node, cmd, {.clock = c.clock, .recovery = c.recovery, .behaviours = c.behaviours});
+            stage_.accept_leg(node, cmd, c.report_tick);
           });
     }
     body_command_reader_.take([&](const hannibal_msg_BodyCommand& c, const dds_sample_info_t&) {
       if (refused_.refuse(cl::check_command(c, ticks_), "body command")) return;
       if (!counts(c.tick, md::kBodyNode)) return;
       barrier.arrive(md::kBodyNode, k);
-      stage_.accept_body({c.spine_target, c.spine_max_velocity, c.spine_max_force},
-                         c.stages_per_period, c.behaviours);
+      stage_.accept_body({c.spine_target, c.spine_max_velocity, c.spine_max_force}, c.report_tick);
     });
   }
 
@@ -150,6 +161,36 @@ class PhysicsProcess final : public cl::ServerProcess {
     std::unique_ptr<tp::Reader<hannibal_msg_LegCommand>> command_reader;
   };
 
+  struct Reports {
+    std::unique_ptr<tp::Topic<hannibal_msg_ControllerReport>> topic;
+    std::unique_ptr<tp::Reader<hannibal_msg_ControllerReport>> reader;
+  };
+
+  void take_reports() noexcept {
+    for (std::size_t n = 0; n < md::kNodeCount; ++n) {
+      const auto node = static_cast<md::NodeId>(n);
+      reports_[n].reader->take(
+          [&](const hannibal_msg_ControllerReport& r, const dds_sample_info_t&) {
+            if (refused_.refuse(cl::check_report(r, node, ticks_), "report")) return;
+            stage_.accept_report(node, {.tick = r.tick,
+                                        .clock = r.clock,
+                                        .recovery = r.recovery,
+                                        .stages = r.stages_per_period,
+                                        .behaviours = r.behaviours});
+          });
+    }
+  }
+
+  // The last rows wait for reports still on their way (bounded: a dead node never sends).
+  void wait_for_reports() {
+    const auto until = Clock::now() + std::chrono::seconds(2);
+    while (stage_.rows_waiting() > 0 && Clock::now() < until && !interrupted()) {
+      take_reports();
+      if (stage_.rows_waiting() == 0) break;
+      wait(std::chrono::milliseconds(50));
+    }
+  }
+
   template <typename Writer, typename Sample>
   static void write(Writer& w, const Sample& s, std::uint32_t k) noexcept {
     const dds_return_t rc = w.write(s);
@@ -162,6 +203,7 @@ class PhysicsProcess final : public cl::ServerProcess {
   }
 
   int finish(bool complete, double wall_s) {
+    wait_for_reports();
     stage_.finish(complete, wall_s, server_.deadline_misses(), {},
                   realtime_ ? std::optional(server_.lateness()) : std::nullopt);
     const ph::World& w = stage_.world();
@@ -186,6 +228,8 @@ class PhysicsProcess final : public cl::ServerProcess {
         for (auto& l : legs_)
           l.command_reader->take([](const hannibal_msg_LegCommand&, const dds_sample_info_t&) {});
         body_command_reader_.take([](const hannibal_msg_BodyCommand&, const dds_sample_info_t&) {});
+        for (auto& r : reports_)
+          r.reader->take([](const hannibal_msg_ControllerReport&, const dds_sample_info_t&) {});
       });
     }
     return 0;
@@ -197,6 +241,7 @@ class PhysicsProcess final : public cl::ServerProcess {
   cl::RefusedSamples refused_;  // command samples that failed their check
   bool realtime_;
   std::array<LegStreams, md::kNumLegs> legs_;
+  std::array<Reports, md::kNodeCount> reports_;
   tp::Topic<hannibal_msg_BodySensorFrame> body_sensor_topic_;
   tp::Writer<hannibal_msg_BodySensorFrame> body_sensor_writer_;
   tp::Topic<hannibal_msg_BodyCommand> body_command_topic_;

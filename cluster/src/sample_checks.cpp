@@ -140,8 +140,7 @@ SampleFault check_command(const hannibal_msg_LegCommand& c, model::NodeId node,
   if (!tick_ok(c.tick, ticks)) return SampleFault::bad_tick;
   if (!all_finite(c.target, 3) || !all_finite(c.max_velocity, 3) || !all_finite(c.max_force, 3))
     return SampleFault::not_finite;
-  if (c.clock < 0 || c.clock > kMaxClock || !bool_byte_ok(c.recovery))
-    return SampleFault::out_of_range;
+  if (c.report_tick > c.tick) return SampleFault::bad_tick;
   return SampleFault::none;
 }
 
@@ -150,7 +149,17 @@ SampleFault check_command(const hannibal_msg_BodyCommand& c, const TickRange& ti
   if (!std::isfinite(c.spine_target) || !std::isfinite(c.spine_max_velocity) ||
       !std::isfinite(c.spine_max_force))
     return SampleFault::not_finite;
-  if (c.stages_per_period < 0 || c.stages_per_period > kMaxClock) return SampleFault::out_of_range;
+  if (c.report_tick > c.tick) return SampleFault::bad_tick;
+  return SampleFault::none;
+}
+
+SampleFault check_report(const hannibal_msg_ControllerReport& r, model::NodeId node,
+                         const TickRange& ticks) noexcept {
+  if (r.node != node || !model::is_node(node)) return SampleFault::wrong_node;
+  if (!tick_ok(r.tick, ticks)) return SampleFault::bad_tick;
+  if (r.clock < 0 || r.clock > kMaxClock || !bool_byte_ok(r.recovery) || r.stages_per_period < 0 ||
+      r.stages_per_period > kMaxClock)
+    return SampleFault::out_of_range;
   return SampleFault::none;
 }
 

@@ -20,6 +20,9 @@ std::string leg_command(model::NodeId leg_node) {
 std::string body_command() {
   return named("command", model::kBodyNode);
 }
+std::string report(model::NodeId node) {
+  return named("report", node);
+}
 std::string bus_transmit(model::NodeId node) {
   return named("bus_tx", node);
 }

@@ -82,15 +82,18 @@ class DistributedControllers {
         const ph::BodySensors& b = physics.body_sensors();
         const ctl::BodyCommandOut out =
             body_.step(t, {b.pitch, b.roll, b.spine}, {due.stages, due.direction, due.turn}, inbox);
-        physics.accept_body({out.spine_target, out.spine_max_velocity, out.spine_max_force},
-                            out.stages, out.behaviours);
+        physics.accept_report(node,
+                              {.tick = k, .stages = out.stages, .behaviours = out.behaviours});
+        physics.accept_body({out.spine_target, out.spine_max_velocity, out.spine_max_force}, k);
       } else {
         const int leg = static_cast<int>(n) - 1;
         ctl::LegNode& l = *legs_[static_cast<std::size_t>(leg)];
         const ctl::LegCommandOut out = l.step(t, readings(physics.leg_sensors(leg)), inbox);
-        physics.accept_leg(
-            node, leg_command(out),
-            {.clock = out.clock, .recovery = out.recovery, .behaviours = out.behaviours});
+        physics.accept_report(node, {.tick = k,
+                                     .clock = out.clock,
+                                     .recovery = out.recovery,
+                                     .behaviours = out.behaviours});
+        physics.accept_leg(node, leg_command(out), k);
       }
     }
     for (std::size_t n = 0; n < md::kNodeCount; ++n) {
@@ -98,7 +101,6 @@ class DistributedControllers {
       const auto node = static_cast<md::NodeId>(n);
       bus.accept(node, t, node == md::kBodyNode ? body_.transmit() : legs_[n - 1]->transmit());
     }
-    (void)k;
   }
 
  private:
@@ -120,7 +122,8 @@ class CentralisedController {
   }
   std::size_t afsm_count() const { return net_.afsm_count(); }
 
-  void step(double t, const scenario::TimelineStep& due, ph::PhysicsStage& physics) {
+  void step(std::uint32_t k, double t, const scenario::TimelineStep& due,
+            ph::PhysicsStage& physics) {
     std::size_t n = 0;
     const ph::BodySensors& b = physics.body_sensors();
     for (const auto& in :
@@ -134,8 +137,10 @@ class CentralisedController {
     net_.step(ctx_, dt.count() > 0 ? dt : behavior::Duration::zero(),
               {.bus = {}, .sensors = {sensors_.data(), n}});
     const md::RobotModel& m = params_.model;
-    physics.accept_body({body_io_.spine_target(ctx_), m.spine.max_velocity, m.spine.max_force},
-                        body_io_.stages(ctx_), body_io_.behaviours(ctx_));
+    physics.accept_report(
+        md::kBodyNode,
+        {.tick = k, .stages = body_io_.stages(ctx_), .behaviours = body_io_.behaviours(ctx_)});
+    physics.accept_body({body_io_.spine_target(ctx_), m.spine.max_velocity, m.spine.max_force}, k);
     for (std::size_t i = 0; i < leg_io_.size(); ++i) {
       const ctl::LegTargets lt = leg_io_[i]->targets(ctx_);
       ph::LegCommand cmd;
@@ -145,8 +150,11 @@ class CentralisedController {
         cmd.max_velocity[j] = m.limits(j).max_velocity;
         cmd.max_force[j] = m.limits(j).max_force;
       }
-      physics.accept_leg(md::leg_node(static_cast<int>(i)), cmd,
-                         {.clock = lt.clock, .recovery = lt.recovery, .behaviours = lt.behaviours});
+      const md::NodeId node = md::leg_node(static_cast<int>(i));
+      physics.accept_report(
+          node,
+          {.tick = k, .clock = lt.clock, .recovery = lt.recovery, .behaviours = lt.behaviours});
+      physics.accept_leg(node, cmd, k);
     }
   }
 
@@ -207,7 +215,7 @@ InProcessResult run_inprocess(const scenario::Scenario& s, const InProcessOption
       }
       nodes->step(k, t, roll.expected, due, physics, *bus);
     } else {
-      central->step(t, due, physics);
+      central->step(k, t, due, physics);
     }
     result.controller_s += seconds_since(c0);
     if (bus_server) {

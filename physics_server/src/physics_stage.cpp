@@ -14,7 +14,9 @@ PhysicsStage::PhysicsStage(const scenario::Scenario& s, std::filesystem::path ru
       actuation_delay_ticks_(s.lockstep.actuation_delay_ticks) {}
 
 void PhysicsStage::open_files() {
-  if (!run_dir_.empty()) telemetry_ = std::make_unique<TelemetryCsv>(run_dir_ / "telemetry.csv");
+  if (run_dir_.empty()) return;
+  telemetry_ = std::make_unique<TelemetryCsv>(run_dir_ / "telemetry.csv");
+  rows_ = TelemetryRows(telemetry_.get());
 }
 
 bool PhysicsStage::owns(const scenario::Fault& f) const noexcept {
@@ -63,24 +65,25 @@ void PhysicsStage::apply_presence(const lockstep::NodeSet& present) noexcept {
     world_.set_node_absent(static_cast<model::NodeId>(n), !present[n]);
 }
 
+void PhysicsStage::accept_report(model::NodeId node, const ControllerReport& report) noexcept {
+  rows_.report(node, report);
+}
+
 CommandStatus PhysicsStage::accept_leg(model::NodeId node, const LegCommand& cmd,
-                                       const LegReport& report) noexcept {
+                                       std::uint32_t report_tick) noexcept {
   const auto leg = model::leg_index(node);
   if (!leg) return CommandStatus::bad_node;
   const auto i = static_cast<std::size_t>(*leg);
-  controllers_.clock[i] = report.clock;
-  controllers_.recovery[i] = report.recovery;
-  controllers_.behaviours[i] = report.behaviours;
+  rows_.command(node, report_tick);
   if (actuation_delay_ticks_ == 0) return apply_leg(node, cmd);
   pending_.leg[i] = cmd;  // checked when it takes effect, at the next step
   pending_.has_leg[i] = true;
   return CommandStatus::accepted;
 }
 
-CommandStatus PhysicsStage::accept_body(const BodyCommand& cmd, int stages_per_period,
-                                        unsigned behaviours) noexcept {
-  controllers_.stages = stages_per_period;
-  controllers_.body_behaviours = behaviours;
+CommandStatus PhysicsStage::accept_body(const BodyCommand& cmd,
+                                        std::uint32_t report_tick) noexcept {
+  rows_.command(model::kBodyNode, report_tick);
   if (actuation_delay_ticks_ == 0) return apply_body(cmd);
   pending_.body = cmd;
   pending_.has_body = true;
@@ -104,8 +107,7 @@ void PhysicsStage::overlap_tick(std::uint32_t /*k*/, double /*t*/, bool last) no
 
 void PhysicsStage::record(double t, const Telemetry& tel,
                           const lockstep::NodeSet& present) noexcept {
-  controllers_.present_mask = static_cast<unsigned>(present.to_ulong());
-  if (telemetry_) telemetry_->write(t, tel, controllers_);
+  rows_.row(t, tel, static_cast<unsigned>(present.to_ulong()));
   last_x_ = tel.x;
 }
 
@@ -125,6 +127,11 @@ void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeS
 void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_misses,
                           std::string_view hosting,
                           const std::optional<lockstep::TickLateness>& lateness) {
+  rows_.flush_all();
+  const std::uint64_t rows_incomplete = rows_.incomplete_rows();
+  if (rows_incomplete > 0)
+    spdlog::warn("{} telemetry rows written without their controllers' reports", rows_incomplete);
+  rows_ = TelemetryRows(nullptr);
   telemetry_.reset();
   if (run_dir_.empty()) return;
   nlohmann::json stats = {{"complete", complete},
@@ -133,7 +140,8 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
                           {"sim_time_s", world_.sim_time()},
                           {"wall_time_s", wall_s},
                           {"deadline_misses", deadline_misses},
-                          {"rejected_commands", world_.rejected_commands()}};
+                          {"rejected_commands", world_.rejected_commands()},
+                          {"incomplete_telemetry_rows", rows_incomplete}};
   if (!hosting.empty()) stats["hosting"] = hosting;
   if (lateness) {
     const auto us = [](const lockstep::LatenessSummary& l) {

@@ -103,29 +103,51 @@ TEST(SampleChecks, DeliveredFramesComeFromANodeToTheReceiver) {
   EXPECT_EQ(why, SampleFault::bad_status);
 }
 
-TEST(SampleChecks, CommandsAndTheirTelemetryReport) {
+TEST(SampleChecks, CommandsNameAReportNoLaterThanThemselves) {
   hannibal_msg_LegCommand c{};
   c.node = 4;
   c.tick = 10;
-  c.clock = 3;
+  c.report_tick = 7;
   EXPECT_EQ(cl::check_command(c, 4, kTicks), SampleFault::none);
   EXPECT_EQ(cl::check_command(c, 5, kTicks), SampleFault::wrong_node);
   c.max_force[2] = kNaN;
   EXPECT_EQ(cl::check_command(c, 4, kTicks), SampleFault::not_finite);
   c.max_force[2] = 1.0;
-  c.clock = -1;
-  EXPECT_EQ(cl::check_command(c, 4, kTicks), SampleFault::out_of_range);
-  c.clock = 1;
-  const unsigned char two = 2;  // a wire boolean that is neither 0 nor 1
-  std::memcpy(&c.recovery, &two, 1);
-  EXPECT_EQ(cl::check_command(c, 4, kTicks), SampleFault::out_of_range);
+  c.report_tick = 11;  // a report from the future
+  EXPECT_EQ(cl::check_command(c, 4, kTicks), SampleFault::bad_tick);
 
   hannibal_msg_BodyCommand b{};
   b.tick = 2000;
-  b.stages_per_period = 4;
+  b.report_tick = 2000;
   EXPECT_EQ(cl::check_command(b, kTicks), SampleFault::none);
+  b.report_tick = 2001;
+  EXPECT_EQ(cl::check_command(b, kTicks), SampleFault::bad_tick);
   b.tick = 2001;
   EXPECT_EQ(cl::check_command(b, kTicks), SampleFault::bad_tick);
+}
+
+TEST(SampleChecks, ReportKeyTickAndRanges) {
+  hannibal_msg_ControllerReport r{};
+  r.node = 4;
+  r.tick = 10;
+  r.clock = 3;
+  EXPECT_EQ(cl::check_report(r, 4, kTicks), SampleFault::none);
+  EXPECT_EQ(cl::check_report(r, 5, kTicks), SampleFault::wrong_node);
+  r.tick = 2001;
+  EXPECT_EQ(cl::check_report(r, 4, kTicks), SampleFault::bad_tick);
+  r.tick = 10;
+  r.clock = -1;
+  EXPECT_EQ(cl::check_report(r, 4, kTicks), SampleFault::out_of_range);
+  r.clock = 1;
+  const unsigned char two = 2;  // a wire boolean that is neither 0 nor 1
+  std::memcpy(&r.recovery, &two, 1);
+  EXPECT_EQ(cl::check_report(r, 4, kTicks), SampleFault::out_of_range);
+  r.recovery = false;
+  r.node = 0;
+  r.stages_per_period = cl::kMaxClock + 1;
+  EXPECT_EQ(cl::check_report(r, 0, kTicks), SampleFault::out_of_range);
+  r.stages_per_period = 4;
+  EXPECT_EQ(cl::check_report(r, 0, kTicks), SampleFault::none);
 }
 
 TEST(SampleChecks, TransmitBatchKeyAndTick) {

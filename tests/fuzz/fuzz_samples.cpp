@@ -146,9 +146,7 @@ void commands(FuzzedDataProvider& in, const cl::TickRange& r) {
           !std::isfinite(c.max_force[j]))
         broken("a command that is not finite");
     }
-    unsigned char recovery = 0;
-    std::memcpy(&recovery, &c.recovery, 1);
-    if (c.clock < 0 || c.clock > cl::kMaxClock || recovery > 1) broken("a report out of range");
+    if (c.report_tick > c.tick) broken("a command naming a later report");
   }
   auto b = raw<hannibal_msg_BodyCommand>(in);
   if (cl::check_command(b, r) == SampleFault::none) {
@@ -156,6 +154,18 @@ void commands(FuzzedDataProvider& in, const cl::TickRange& r) {
     if (!std::isfinite(b.spine_target) || !std::isfinite(b.spine_max_velocity) ||
         !std::isfinite(b.spine_max_force))
       broken("a body command that is not finite");
+    if (b.report_tick > b.tick) broken("a body command naming a later report");
+  }
+  auto rep = raw<hannibal_msg_ControllerReport>(in);
+  const auto reporter = in.ConsumeIntegralInRange<std::uint8_t>(0, 8);
+  if (cl::check_report(rep, reporter, r) == SampleFault::none) {
+    if (rep.node != reporter || !md::is_node(reporter)) broken("a report from another node");
+    tick_within(rep.tick, r, "a report after the run");
+    unsigned char recovery = 0;
+    std::memcpy(&recovery, &rep.recovery, 1);
+    if (rep.clock < 0 || rep.clock > cl::kMaxClock || recovery > 1 || rep.stages_per_period < 0 ||
+        rep.stages_per_period > cl::kMaxClock)
+      broken("a report out of range");
   }
   hannibal_msg_BusTransmitBatch t{};
   t.node = in.ConsumeIntegralInRange<std::uint8_t>(0, 8);

@@ -110,8 +110,7 @@ TEST(Transport, TypedWriteTakeInOneProcess) {
   cmd.node = 2;
   cmd.tick = 77;
   cmd.target[1] = 0.25;
-  cmd.clock = 3;
-  cmd.recovery = true;
+  cmd.report_tick = 70;
   ASSERT_GE(writer.write(cmd), 0);
   WaitSet waitset(participant);
   waitset.attach(reader.condition(), 9);
@@ -124,8 +123,7 @@ TEST(Transport, TypedWriteTakeInOneProcess) {
     EXPECT_EQ(s.node, 2);
     EXPECT_EQ(s.tick, 77u);
     EXPECT_DOUBLE_EQ(s.target[1], 0.25);
-    EXPECT_EQ(s.clock, 3);
-    EXPECT_TRUE(s.recovery);
+    EXPECT_EQ(s.report_tick, 70u);
   });
   EXPECT_EQ(n, 1);
   // Nothing left: the wait times out.

@@ -1,7 +1,9 @@
 // The controller side of the lockstep barrier (docs/architecture.md, "One tick"), shared by the leg
 // and body processes: per tick k, wait for this node's sensor frame k and bus delivery batch k,
 // step the controller once, publish exactly one command and one transmit batch for tick k
-// (empty batches too). In realtime mode the same loop simply runs on arrival.
+// (empty batches too), and before them a ControllerReport if the controller's telemetry state
+// changed (the command names the newest report). In realtime mode the same loop simply runs on
+// arrival.
 //
 // Robustness rules, so that a late-joining, restarted or resumed node fits in:
 // - frames older than --start-tick are ignored (a restarted node rejoins at a known tick);
@@ -70,9 +72,12 @@ struct LockstepNodeConfig {
 template <typename Sensor, typename Command>
 class LockstepNode {
  public:
-  // step(const Sensor&, const TickContext&, Command& out, TransmitList& out) -> void;
-  // it must be noexcept and allocation-free.
-  using StepFn = std::function<void(const Sensor&, const TickContext&, Command&, TransmitList&)>;
+  // step(const Sensor&, const TickContext&, Command& out, Report& out, TransmitList& out) -> void
+  // fills the command's servo values and the report's state (not their keys or ticks); it must
+  // be noexcept and allocation-free.
+  using Report = hannibal_msg_ControllerReport;
+  using StepFn =
+      std::function<void(const Sensor&, const TickContext&, Command&, Report&, TransmitList&)>;
 
   LockstepNode(const transport::Participant& participant, transport::ShutdownSignal& shutdown,
                LockstepNodeConfig config)
@@ -81,6 +86,7 @@ class LockstepNode {
         shutdown_(shutdown),
         sensor_topic_(participant, config_.sensor_topic, transport::qos::lockstep()),
         command_topic_(participant, config_.command_topic, transport::qos::lockstep()),
+        report_topic_(participant, topics::report(config_.node), transport::qos::lockstep()),
         tx_topic_(participant, topics::bus_transmit(config_.node), transport::qos::lockstep()),
         rx_topic_(participant, topics::bus_delivery(config_.node), transport::qos::lockstep()),
         control_topic_(participant, topics::control(), transport::qos::control()),
@@ -88,6 +94,7 @@ class LockstepNode {
         rx_reader_(participant, rx_topic_, transport::qos::lockstep()),
         control_reader_(participant, control_topic_, transport::qos::control()),
         command_writer_(participant, command_topic_, transport::qos::lockstep()),
+        report_writer_(participant, report_topic_, transport::qos::lockstep()),
         tx_writer_(participant, tx_topic_, transport::qos::lockstep()),
         status_(participant, config_.node),
         stop_(participant),
@@ -98,6 +105,7 @@ class LockstepNode {
     waitset_.attach(control_reader_.condition(), kControl);
     waitset_.attach(stop_.handle(), kStop);
     tx_sample_.node = config_.node;
+    report_.node = config_.node;
     tx_sample_.frames._buffer = tx_frames_.data();
     tx_sample_.frames._maximum = static_cast<std::uint32_t>(tx_frames_.size());
     tx_sample_.frames._release = false;
@@ -110,15 +118,18 @@ class LockstepNode {
     const bool matched = transport::wait_until(
         [&] {
           return sensor_reader_.matched_writers() > 0 && rx_reader_.matched_writers() > 0 &&
-                 command_writer_.matched_readers() > 0 && tx_writer_.matched_readers() > 0;
+                 command_writer_.matched_readers() > 0 && tx_writer_.matched_readers() > 0 &&
+                 report_writer_.matched_readers() > 0;
         },
         config_.discovery_timeout, [&] { return shutdown_.requested(); });
     if (!matched) {
       if (shutdown_.requested()) return 0;
       spdlog::error(
-          "discovery timed out: sensors {} deliveries {} command readers {} tx readers {}",
+          "discovery timed out: sensors {} deliveries {} command readers {} tx readers {} report "
+          "readers {}",
           sensor_reader_.matched_writers(), rx_reader_.matched_writers(),
-          command_writer_.matched_readers(), tx_writer_.matched_readers());
+          command_writer_.matched_readers(), tx_writer_.matched_readers(),
+          report_writer_.matched_readers());
       return 1;
     }
     status_.publish(hannibal_msg_HEALTH_READY, 0.0);
@@ -172,6 +183,11 @@ class LockstepNode {
     bool valid = false;
     Sensor sample{};
   };
+
+  static bool same_state(const Report& a, const Report& b) noexcept {
+    return a.clock == b.clock && a.recovery == b.recovery &&
+           a.stages_per_period == b.stages_per_period && a.behaviours == b.behaviours;
+  }
 
   TickRange tick_range() const noexcept { return {config_.last_tick, config_.tick_s}; }
   void store_sensor(const Sensor& s) noexcept {
@@ -234,8 +250,18 @@ class LockstepNode {
     ctx.messages = d.messages.data();
     ctx.message_count = d.count;
     tx_.clear();
-    step(s.sample, ctx, command_, tx_);
+    Report state = report_;
+    step(s.sample, ctx, command_, state, tx_);
+    // The report goes first: physics writes row k once it holds the report command k names.
+    dds_return_t rc0 = DDS_RETCODE_OK;
+    if (!have_stepped_ || !same_state(state, report_)) {
+      report_ = state;
+      report_.node = config_.node;
+      report_.tick = tick;
+      rc0 = report_writer_.write(report_);
+    }
     command_.tick = tick;
+    command_.report_tick = report_.tick;
     tx_sample_.tick = tick;
     tx_sample_.sim_time = s.sample.sim_time;
     tx_sample_.frames._length = static_cast<std::uint32_t>(tx_.count);
@@ -251,8 +277,9 @@ class LockstepNode {
     }
     const dds_return_t rc1 = command_writer_.write(command_);
     const dds_return_t rc2 = tx_writer_.write(tx_sample_);
-    if (rc1 < 0 || rc2 < 0)
-      spdlog::warn("tick {}: write failed: {} / {}", tick, transport::dds_error_text(rc1),
+    if (rc0 < 0 || rc1 < 0 || rc2 < 0)
+      spdlog::warn("tick {}: write failed: report {} / command {} / transmit {}", tick,
+                   transport::dds_error_text(rc0), transport::dds_error_text(rc1),
                    transport::dds_error_text(rc2));
     have_stepped_ = true;
     last_tick_ = tick;
@@ -270,6 +297,7 @@ class LockstepNode {
   transport::ShutdownSignal& shutdown_;
   transport::Topic<Sensor> sensor_topic_;
   transport::Topic<Command> command_topic_;
+  transport::Topic<Report> report_topic_;
   transport::Topic<hannibal_msg_BusTransmitBatch> tx_topic_;
   transport::Topic<hannibal_msg_BusDeliveryBatch> rx_topic_;
   transport::Topic<hannibal_msg_RunControl> control_topic_;
@@ -277,6 +305,7 @@ class LockstepNode {
   transport::Reader<hannibal_msg_BusDeliveryBatch> rx_reader_;
   transport::Reader<hannibal_msg_RunControl> control_reader_;
   transport::Writer<Command> command_writer_;
+  transport::Writer<Report> report_writer_;
   transport::Writer<hannibal_msg_BusTransmitBatch> tx_writer_;
   StatusPublisher status_;
   transport::GuardCondition stop_;
@@ -285,6 +314,7 @@ class LockstepNode {
   std::array<SensorSlot, kSlots> sensors_{};
   std::array<DeliverySlot, kSlots> deliveries_{};
   Command command_{};
+  Report report_{};  // the last report written
   TransmitList tx_;
   std::array<hannibal_msg_BusFrame, hannibal_msg_MAX_FRAMES_PER_BATCH> tx_frames_{};
   hannibal_msg_BusTransmitBatch tx_sample_{};

@@ -67,12 +67,17 @@ std::optional<model::BusFrame> delivered_frame(const hannibal_msg_BusFrame& f,
                                                model::NodeId receiver, SampleFault& why) noexcept;
 
 // Commands from a controller to physics: its own key, a tick of the run, finite servo
-// values (their ranges are the World's to check: it counts what it refuses), and the
-// telemetry report in range (clock 0..kMaxClock, stages 0..kMaxClock, recovery 0 or 1).
-inline constexpr int kMaxClock = 64;
+// values (their ranges are the World's to check: it counts what it refuses), and a report
+// tick no later than the command's.
 SampleFault check_command(const hannibal_msg_LegCommand& c, model::NodeId node,
                           const TickRange& ticks) noexcept;
 SampleFault check_command(const hannibal_msg_BodyCommand& c, const TickRange& ticks) noexcept;
+
+// A controller's telemetry report: its own key, a tick of the run, values in range (clock
+// 0..kMaxClock, stages 0..kMaxClock, recovery 0 or 1).
+inline constexpr int kMaxClock = 64;
+SampleFault check_report(const hannibal_msg_ControllerReport& r, model::NodeId node,
+                         const TickRange& ticks) noexcept;
 
 // A transmit batch from `sender` to the bus: its key and a tick of the run (the frames are
 // the bus model's to check).

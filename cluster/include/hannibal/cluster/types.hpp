@@ -22,6 +22,7 @@ HANNIBAL_TOPIC_TYPE(hannibal_msg_LegSensorFrame)
 HANNIBAL_TOPIC_TYPE(hannibal_msg_BodySensorFrame)
 HANNIBAL_TOPIC_TYPE(hannibal_msg_LegCommand)
 HANNIBAL_TOPIC_TYPE(hannibal_msg_BodyCommand)
+HANNIBAL_TOPIC_TYPE(hannibal_msg_ControllerReport)
 HANNIBAL_TOPIC_TYPE(hannibal_msg_BusTransmitBatch)
 HANNIBAL_TOPIC_TYPE(hannibal_msg_BusDeliveryBatch)
 HANNIBAL_TOPIC_TYPE(hannibal_msg_RunControl)
@@ -37,6 +38,7 @@ std::string leg_sensors(model::NodeId leg_node);  // "hannibal_sensors_L1"
 std::string body_sensors();                       // "hannibal_sensors_body"
 std::string leg_command(model::NodeId leg_node);  // "hannibal_command_L1"
 std::string body_command();
+std::string report(model::NodeId node);        // "hannibal_report_L1", "hannibal_report_body"
 std::string bus_transmit(model::NodeId node);  // "hannibal_bus_tx_L1"
 std::string bus_delivery(model::NodeId node);  // "hannibal_bus_rx_L1"
 inline std::string control() {

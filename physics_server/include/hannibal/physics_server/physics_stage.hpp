@@ -1,6 +1,7 @@
 // Physics as a stage of the one tick loop (lockstep/server.hpp): per tick k it offers the
 // sensor frames of tick k, takes the seven commands of tick k, records the telemetry row of
-// tick k, and steps the world to t(k+1). With `lockstep.actuation_delay_ticks` 0 that step
+// tick k (joined with the controllers' reports, telemetry_rows.hpp), and steps the world to
+// t(k+1). With `lockstep.actuation_delay_ticks` 0 that step
 // is driven by the commands of tick k, so it waits for them (end_tick); with 1 it is driven
 // by those of tick k-1 and runs while the nodes compute (overlap_tick). The physics process
 // runs it over DDS, the in-process mode directly; both therefore compute the same bytes.
@@ -14,17 +15,11 @@
 #include "hannibal/lockstep/server.hpp"
 #include "hannibal/model/node.hpp"
 #include "hannibal/physics_server/telemetry_csv.hpp"
+#include "hannibal/physics_server/telemetry_rows.hpp"
 #include "hannibal/physics_server/world.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::physics {
-
-// What a leg's controller reports beside its servo command, for the telemetry row.
-struct LegReport {
-  int clock = 0;            // oscillator clock 1..M (0 while standing)
-  bool recovery = false;    // recovery phase excited (figure 10 waveform)
-  unsigned behaviours = 0;  // the controller's active behaviours (a bit mask, logged as is)
-};
 
 class PhysicsStage final : public lockstep::Stage {
  public:
@@ -41,11 +36,14 @@ class PhysicsStage final : public lockstep::Stage {
     return leg_sensors_[static_cast<std::size_t>(leg)];
   }
   const BodySensors& body_sensors() const noexcept { return body_sensors_; }
-  // Inputs of the current tick.
+  // Inputs of the current tick: each node's command, naming its newest report.
   CommandStatus accept_leg(model::NodeId node, const LegCommand& cmd,
-                           const LegReport& report) noexcept;
-  CommandStatus accept_body(const BodyCommand& cmd, int stages_per_period,
-                            unsigned behaviours = 0) noexcept;
+                           std::uint32_t report_tick) noexcept;
+  CommandStatus accept_body(const BodyCommand& cmd, std::uint32_t report_tick) noexcept;
+  // A controller's report, whenever it arrives (in the node's writing order).
+  void accept_report(model::NodeId node, const ControllerReport& report) noexcept;
+  // Telemetry rows still waiting for a report.
+  std::size_t rows_waiting() const noexcept { return rows_.waiting(); }
 
   double distance() const noexcept { return last_x_; }
   // Closes telemetry and writes physics_stats.json (with the tick lateness of a realtime run).
@@ -81,9 +79,9 @@ class PhysicsStage final : public lockstep::Stage {
   std::filesystem::path run_dir_;
   double tick_s_;
   std::unique_ptr<TelemetryCsv> telemetry_;
+  TelemetryRows rows_{nullptr};
   std::array<LegSensors, model::kNumLegs> leg_sensors_{};
   BodySensors body_sensors_{};
-  ControllerState controllers_;
   int actuation_delay_ticks_;
   Pending pending_;
   Telemetry tick_telemetry_{};  // the state at t(k), taken before the overlapped step

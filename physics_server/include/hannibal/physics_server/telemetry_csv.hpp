@@ -24,15 +24,23 @@ struct ControllerState {
   unsigned body_behaviours = 0;
 };
 
-class TelemetryCsv {
+// Where finished telemetry rows go.
+class RowSink {
+ public:
+  RowSink() = default;
+  RowSink(const RowSink&) = delete;
+  RowSink& operator=(const RowSink&) = delete;
+  virtual ~RowSink() = default;
+  virtual void write(double t, const Telemetry& tel, const ControllerState& c) noexcept = 0;
+};
+
+class TelemetryCsv final : public RowSink {
  public:
   // Creates (truncates) the file and writes the header; throws std::runtime_error.
   explicit TelemetryCsv(const std::filesystem::path& path);
-  TelemetryCsv(const TelemetryCsv&) = delete;
-  TelemetryCsv& operator=(const TelemetryCsv&) = delete;
-  ~TelemetryCsv();
+  ~TelemetryCsv() override;
   // One row; flushed every `flush_every` rows so a crash loses little.
-  void write(double t, const Telemetry& tel, const ControllerState& c) noexcept;
+  void write(double t, const Telemetry& tel, const ControllerState& c) noexcept override;
   void flush() noexcept;
 
  private:

@@ -20,7 +20,8 @@ struct Written {
 
 class Recorder final : public hp::RowSink {
  public:
-  void write(double t, const hp::Telemetry& /*tel*/, const hp::ControllerState& c) noexcept override {
+  void write(double t, const hp::Telemetry& /*tel*/,
+             const hp::ControllerState& c) noexcept override {
     rows.push_back({t, c});
   }
   std::vector<Written> rows;
@@ -117,7 +118,7 @@ TEST(TelemetryRows, ARestartedNodeRejoinsWithItsNewReports) {
   hp::TelemetryRows rows(&out);
   rows.report(kL1, leg_report(0, 2));
   tick(rows, 0, {{kL1, 0}});
-  tick(rows, 1, {});  // killed
+  tick(rows, 1, {});          // killed
   tick(rows, 2, {{kL1, 2}});  // the restarted process's first report is of tick 2
   EXPECT_EQ(out.rows.size(), 2u);
   rows.report(kL1, leg_report(2, 1));

@@ -24,7 +24,9 @@ void expect_same_file(const fs::path& cluster, const fs::path& inproc) {
 // Cluster and in-process runs are the same bytes in both lockstep settings (the actuation
 // delay of the pipelined lockstep lives in the shared tick loop and physics stage), and on
 // a slope, where the spine agent acts on the spine pot that crosses DDS in the body's
-// sensor frame.
+// sensor frame, and at a figure-17 block, where step-high recruits the other legs' lift-body
+// agents over the bus and every behaviour's state reaches the telemetry on its own report
+// topic.
 struct MatchCase {
   int delay;
   const char* scenario;
@@ -67,13 +69,21 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
   expect_same_file(cluster / "telemetry.csv", inproc / "telemetry.csv");
   expect_same_file(cluster / "bus.csv", inproc / "bus.csv");
   EXPECT_NEAR(si.value("distance_m", 0.0), sc.value("distance_m", 1.0), 1e-12);
+  if (std::string(c.scenario).rfind("fig17_", 0) == 0) {
+    const json& events = sc.at("behaviour_events");
+    EXPECT_GT(events.at("step_high").at("activations").get<int>(), 0) << events.dump();
+    EXPECT_GT(events.at("lift_body").at("activations").get<int>(), 0) << events.dump();
+    EXPECT_EQ(events, si.at("behaviour_events"));
+  }
 }
 
 // incline_10: the front feet reach the slope after about 4 s, the body pitches from 5 s.
+// fig17_box_medium: L1 hits the block at 5.2 s and recruits lift-body at 5.4 s.
 INSTANTIATE_TEST_SUITE_P(ActuationDelay, ClusterMatchesInProcess,
                          ::testing::Values(MatchCase{0, "flat_tripod", 6},
                                            MatchCase{1, "flat_tripod", 6},
-                                           MatchCase{1, "incline_10", 10}),
+                                           MatchCase{1, "incline_10", 10},
+                                           MatchCase{1, "fig17_box_medium", 8}),
                          [](const auto& p) {
                            const std::string name = "delay" + std::to_string(p.param.delay);
                            return std::string(p.param.scenario) == "flat_tripod"

@@ -79,17 +79,14 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
 
 // incline_10: the front feet reach the slope after about 4 s, the body pitches from 5 s.
 // fig17_box_medium: L1 hits the block at 5.2 s and recruits lift-body at 5.4 s.
-INSTANTIATE_TEST_SUITE_P(ActuationDelay, ClusterMatchesInProcess,
-                         ::testing::Values(MatchCase{0, "flat_tripod", 6},
-                                           MatchCase{1, "flat_tripod", 6},
-                                           MatchCase{1, "incline_10", 10},
-                                           MatchCase{1, "fig17_box_medium", 8}),
-                         [](const auto& p) {
-                           const std::string name = "delay" + std::to_string(p.param.delay);
-                           return std::string(p.param.scenario) == "flat_tripod"
-                                      ? name
-                                      : name + "_" + p.param.scenario;
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    ActuationDelay, ClusterMatchesInProcess,
+    ::testing::Values(MatchCase{0, "flat_tripod", 6}, MatchCase{1, "flat_tripod", 6},
+                      MatchCase{1, "incline_10", 10}, MatchCase{1, "fig17_box_medium", 8}),
+    [](const auto& p) {
+      const std::string name = "delay" + std::to_string(p.param.delay);
+      return std::string(p.param.scenario) == "flat_tripod" ? name : name + "_" + p.param.scenario;
+    });
 
 TEST(LaunchModes, InProcessCentralisedWalks) {
   const fs::path dir = test_dir();

@@ -51,7 +51,8 @@ set(gait_group_filters
   transitions "GaitTransitions.*" transitions.speeding_up "SpeedingUp/EveryTransition.*"
   transitions.slowing_down "SlowingDown/EveryTransition.*" steering "Steering.*" stand "Stand.*"
   hosting "Hosting.*" slopes.tripod "Slopes/*_tripod" slopes.ripple "Slopes/*_ripple"
-  obstacles.tripod "Obstacles/*_tripod" obstacles.ripple "Obstacles/*_ripple")
+  obstacles.tripod "Obstacles/*_tripod" obstacles.ripple "Obstacles/*_ripple"
+  rough_course "RoughCourse.*")
 hannibal_cluster_properties(one_cluster 1)
 foreach(gait tripod ripple slow_wave)
   list(APPEND gait_group_filters cluster.${gait} "Cluster/*/${gait}")

@@ -788,3 +788,28 @@ INSTANTIATE_TEST_SUITE_P(Obstacles, Obstacles,
                          [](const auto& p) {
                            return std::string(p.param.scenario) + "_" + p.param.gait;
                          });
+
+// ---- the obstacle course -----------------------------------------------------------------
+
+// rough_course.yaml as shipped: within its duration every foot is past the end of its last
+// feature, without a fall, and on the way the behaviours it strings together showed
+// (step-high at the 3 cm block, the lean on the ridge).
+TEST(RoughCourse, ReachesTheEndWithinItsDurationWithoutAFall) {
+  const GaitRun r = run(obstacle_yaml({"rough_course", "tripod"}), "rough_course");
+  const scenario::Scenario s =
+      scenario::load_scenario(run_base() / "rough_course" / "scenario.yaml");
+  ASSERT_GE(s.terrain.size(), 4U);
+  double end = 0.0;
+  for (const scenario::TerrainFeature& f : s.terrain)
+    end = std::max(end, f.x + (f.type == scenario::TerrainType::gap ? f.width : f.length));
+  EXPECT_FALSE(launcher::motion(r.tel).fell);
+  ASSERT_FALSE(r.tel.rows.empty());
+  EXPECT_NEAR(r.tel.rows.back()[r.tel.index("t")], s.duration_s, 1e-6);
+  for (const std::string& leg : launcher::kLegs) {
+    EXPECT_GT(r.tel.rows.back()[r.tel.index(leg + "_foot_x")], end)
+        << leg << ": past the course's end at x = " << end << " m";
+  }
+  const nlohmann::json& events = r.summary.at("behaviour_events");
+  EXPECT_GT(events.at("step_high").at("activations").get<int>(), 0) << events.dump();
+  EXPECT_GT(events.at("lean").at("activations").get<int>(), 0) << events.dump();
+}

@@ -186,3 +186,69 @@ TEST(Backup, AnAvoidMessageBacksTheRobotAwayAndThenResumes) {
   r.step();
   EXPECT_EQ(r.value("body.turn.command"), -hc::to_value(p.backup_turn, hc::units::kTurn));
 }
+
+namespace {
+
+// A recovering L1 colliding with a wall: high on its face (recruiting lift-body, its own
+// included, so the body is raised) and still colliding with the foot as high as it goes.
+Rig blocked_at_the_top(const hc::ControllerParams& p) {
+  Rig r = recovering_leg("L1", p);
+  r.hold_sensor(hc::names::leg_sensor("L1", "hforce"), force(-3.0 * p.collision_force_n));
+  hold_foot_height(r, "L1", p.small_obstacle_m + 0.01);
+  r.run_to(r.t() + p.lift_body_m / p.lift_body_rate_m_s + 0.05);
+  EXPECT_EQ(r.value("L1.step_high.raise"), pos(p.lift_body_m)) << "the body is up";
+  hold_foot_height(r, "L1", p.high_step_height_m);  // and the foot as high as it goes
+  return r;
+}
+
+// Runs until `until`, returning the avoid-obstacle messages L1 sent (and when).
+std::vector<std::pair<double, hb::Value>> avoids_until(Rig& r, double until) {
+  std::vector<std::pair<double, hb::Value>> sent;
+  while (r.t() < until - 1e-9) {
+    r.step();
+    if (const auto v = r.sent("L1.step_high.avoid")) sent.emplace_back(r.t(), *v);
+  }
+  return sent;
+}
+
+}  // namespace
+
+// Figure 15: a leg blocked with its foot at the top and the body raised gives the step up
+// (step-high lets go) and sends avoid-obstacle to the body, its side in the value, once a
+// stage until the robot walks the other way.
+TEST(StepHigh, BlockedAtTheTopGivesUpAndAsksTheBodyToBackUp) {
+  hc::ControllerParams p;
+  Rig r = blocked_at_the_top(p);
+  const double t0 = r.t();
+  const auto early = avoids_until(r, t0 + 0.5 * p.avoid_after_s);
+  EXPECT_TRUE(early.empty()) << "not before avoid_after_s at the top";
+  EXPECT_EQ(r.value("L1.step_high_active"), 1);
+  const auto sent = avoids_until(r, t0 + p.avoid_after_s + 2.0 * p.stage_s + 0.05);
+  ASSERT_FALSE(sent.empty()) << "blocked at the top: too large";
+  EXPECT_LE(sent.front().first, t0 + p.avoid_after_s + 0.05);
+  for (const auto& [t, side] : sent) EXPECT_EQ(side, 1) << "the left side, at t=" << t;
+  EXPECT_GE(sent.size(), 2U) << "repeated while the robot still walks forward";
+  EXPECT_LE(sent.size(), 4U) << "once a stage, not every tick";
+  EXPECT_EQ(r.value("L1.step_high_active"), 0) << "gave this step up";
+  // The body backs up: the direction broadcast turns negative, and the alerts stop.
+  r.bus("body.direction.out", -1);
+  r.step();
+  EXPECT_TRUE(avoids_until(r, r.t() + 2.0 * p.stage_s).empty()) << "heard: walking back";
+}
+
+// Figure 16, stability first: while another leg's find-foothold holds the robot, this
+// leg's avoid-obstacle is inhibited; once the foothold is found, it goes out.
+TEST(StepHigh, AvoidWaitsWhileAnotherLegSearchesForAFoothold) {
+  hc::ControllerParams p;
+  Rig r = blocked_at_the_top(p);
+  const double searching_until = r.t() + p.avoid_after_s + 2.0 * p.stage_s;
+  bool sent_while_searching = false;
+  while (r.t() < searching_until - 1e-9) {
+    r.bus("L3.find_foothold.hold", 1);  // L3 is searching (sent every tick, as it does)
+    r.step();
+    sent_while_searching = sent_while_searching || r.sent("L1.step_high.avoid").has_value();
+  }
+  EXPECT_FALSE(sent_while_searching) << "find-foothold inhibits avoid-obstacle";
+  const auto after = avoids_until(r, r.t() + 1.5 * p.stage_s);
+  EXPECT_FALSE(after.empty()) << "the foothold found, the alert goes out";
+}

@@ -31,6 +31,9 @@ inline double now_s(const behavior::Api& api) {
   return static_cast<double>(api.now().count()) * 1e-9;
 }
 
+// Anterior extreme position of a leg for the current direction and turn (m along x from
+// the foot's neutral point; side +1 left, -1 right). Backward walking swaps AEP and PEP.
+double aep(const ControllerParams& p, int side, behavior::Value direction, behavior::Value turn);
 // How much higher the servo puts a foot at `offset` along its stride for the body's
 // posture message (the hips' frame pitched nose down by it: the ground lies higher ahead).
 double posture_rise(const model::RobotModel& m, int leg, double offset, behavior::Value posture);
@@ -64,12 +67,13 @@ std::shared_ptr<behavior::AfsmType> make_support(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_servo(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_coupling();
 
-// Rough-terrain leg agents (rough_terrain_agents.cpp), figures 12–14.
+// Rough-terrain leg agents (rough_terrain_agents.cpp), figures 12–15.
 std::shared_ptr<behavior::AfsmType> make_swing_collision(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_step_high(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_lift_body(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_step_in_hole(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_find_foothold(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_cliff(const ControllerParams& p);
 
 // Body agents (body_agents.cpp).
 std::shared_ptr<behavior::AfsmType> make_speed();

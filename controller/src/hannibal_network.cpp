@@ -55,6 +55,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   const auto lift_body = agents::make_lift_body(p);
   const auto step_in_hole = agents::make_step_in_hole(p);
   const auto find_foothold = agents::make_find_foothold(p);
+  const auto cliff = agents::make_cliff(p);
 
   const std::string body(kBodyHost);
 
@@ -113,7 +114,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(leg + ".step.foothold",
               {leg + ".lift.foothold", leg + ".support.foothold", leg + ".step_in_hole.foothold"});
     b.connect(names::leg_sensor(leg, "swing_pos"),
-              {leg + ".swing.swing_pos", leg + ".support.swing_pos"});
+              {leg + ".swing.swing_pos", leg + ".support.swing_pos", leg + ".cliff.swing_pos"});
     b.connect(leg + ".swing.x", leg + ".servo.x");
     b.connect(leg + ".support.x", leg + ".servo.x");
     b.connect(leg + ".lift.height", leg + ".servo.height");
@@ -128,9 +129,11 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.afsm(leg + ".step_in_hole", step_in_hole,
            on_leg("rough_terrain", {{"leg", static_cast<std::int32_t>(i)}}));
     b.afsm(leg + ".find_foothold", find_foothold, on_leg("rough_terrain"));
+    b.afsm(leg + ".cliff", cliff,
+           on_leg("rough_terrain", {{"leg", static_cast<std::int32_t>(i)}, {"side", side}}));
     b.connect(leg + ".oscillator.clock",
               {leg + ".swing_collision.clock", leg + ".step_high.clock",
-               leg + ".step_in_hole.clock", leg + ".find_foothold.clock"});
+               leg + ".step_in_hole.clock", leg + ".find_foothold.clock", leg + ".cliff.clock"});
     b.connect(names::leg_sensor(leg, "hforce"), leg + ".swing_collision.hforce");
     b.connect(names::leg_sensor(leg, "load"), leg + ".swing_collision.load");
     for (std::string_view joint : {"lift_pos", "swing_pos", "ext_pos"}) {
@@ -147,15 +150,25 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(leg + ".lift_body.raise",
               {leg + ".step.raise", leg + ".lift.raise", leg + ".support.raise",
                leg + ".step_high.raise", leg + ".step_in_hole.raise"});
-    b.connect(leg + ".ground_contact.contact",
-              {leg + ".step_in_hole.contact", leg + ".find_foothold.contact"});
+    b.connect(leg + ".ground_contact.contact", leg + ".step_in_hole.contact");
     b.connect(leg + ".step_in_hole.hole", leg + ".find_foothold.hole");
     b.connect(leg + ".find_foothold.reinit", leg + ".oscillator.reinit");
     b.connect(leg + ".find_foothold.offset", {leg + ".swing.offset", leg + ".support.offset"});
+    // Figure 17's cliff: a foothold a drop below is none; a target without one is a miss;
+    // the cliff sensor sends the leg back to where it stood. The wires into find-foothold
+    // are delayed a tick: they close loops (find-foothold re-inits the oscillator that
+    // clocks the step and the cliff sensor), and the leg's other loops stay as they were.
+    b.connect(leg + ".step.foothold", leg + ".find_foothold.foothold", {.delayed = true});
+    b.connect(leg + ".find_foothold.missed", leg + ".cliff.missed");
+    b.connect(leg + ".cliff.retreat", leg + ".find_foothold.retreat", {.delayed = true});
+    b.connect(leg + ".find_foothold.hold_own", leg + ".hold", {.delayed = true});
     // Figure 15/16: a leg blocked by a large obstacle alerts the backup agent, unless a leg
     // is still searching for a foothold (the inhibitor, fed by every find-foothold's hold).
     b.inhibitor(leg + ".stability_first", leg + ".step_high.avoid", bl::seconds(p.hold_period_s));
     b.connect(leg + ".step_high.avoid", body + ".backup.avoid");
+    // ... and so does a leg over a cliff (figure 17), with the same priority.
+    b.inhibitor(leg + ".cliff_stability_first", leg + ".cliff.avoid", bl::seconds(p.hold_period_s));
+    b.connect(leg + ".cliff.avoid", body + ".backup.avoid");
     // Which behaviours are active, for the telemetry (behaviour_events).
     for (std::string_view what : names::kLegBehaviours)
       b.actuator(names::behaviour_actuator(leg, what), {.host = leg});
@@ -186,8 +199,10 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
       if (other != leg) {
         b.connect(leg + ".find_foothold.hold", std::string(other) + ".hold", {.broadcast = true});
       }
-      b.connect(leg + ".find_foothold.hold", std::string(other) + ".stability_first",
-                {.broadcast = true});
+      b.connect(
+          leg + ".find_foothold.hold",
+          {std::string(other) + ".stability_first", std::string(other) + ".cliff_stability_first"},
+          {.broadcast = true});
       b.connect(leg + ".step_high.recruit", std::string(other) + ".lift_body.request",
                 {.broadcast = true});
     }
@@ -245,11 +260,12 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);
     b.connect(body + ".speed.M", leg + ".oscillator.M", {.broadcast = true});
-    b.connect(body + ".direction.out",
-              {leg + ".swing.direction", leg + ".support.direction",
-               leg + ".swing_collision.direction", leg + ".step_high.direction"},
-              {.broadcast = true});
-    b.connect(body + ".turn.out", {leg + ".swing.turn", leg + ".support.turn"},
+    b.connect(
+        body + ".direction.out",
+        {leg + ".swing.direction", leg + ".support.direction", leg + ".swing_collision.direction",
+         leg + ".step_high.direction", leg + ".cliff.direction"},
+        {.broadcast = true});
+    b.connect(body + ".turn.out", {leg + ".swing.turn", leg + ".support.turn", leg + ".cliff.turn"},
               {.broadcast = true});
     b.connect(body + ".activate_phasing.activate_" + leg, leg + ".coupling_agent.newM");
   }

@@ -22,13 +22,6 @@ double side_factor(int side, double turn) {
   return turn < 0 ? 1.0 + 2.0 * turn : 1.0;
 }
 
-// Anterior extreme position of a leg for the current direction and turn (m along x from
-// the foot's neutral point). Backward walking swaps AEP and PEP.
-double aep(const ControllerParams& p, int side, Value direction, Value turn) {
-  const double dir = direction < 0 ? -1.0 : 1.0;
-  return dir * side_factor(side, turn * units::kTurn) * p.stride_m / 2.0;
-}
-
 // How high the lift agent raises a foot that stood on `foothold` (m above the nominal
 // ground): a step height above it, and never less than a step height above the nominal
 // ground (a foot that stood in a dip).
@@ -64,6 +57,11 @@ StageTracker add_stage_tracker(bl::AfsmType& t, const ControllerParams& p) {
 }
 
 }  // namespace
+
+double aep(const ControllerParams& p, int side, Value direction, Value turn) {
+  const double dir = direction < 0 ? -1.0 : 1.0;
+  return dir * side_factor(side, turn * units::kTurn) * p.stride_m / 2.0;
+}
 
 double posture_rise(const model::RobotModel& m, int leg, double offset, Value posture) {
   return (m.hip_position(leg).x + offset) * std::tan(posture * units::kAngle);
@@ -381,9 +379,21 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
   const bl::OutPort height = t->output("height");
   const bl::VarId x_start = t->variable("x_start", 0);
   const bl::VarId x_end = t->variable("x_end", 0);
+  // The direction and turn the swing placed the foot for, and the direction of the current
+  // stroke. A foot strokes only in the direction it was placed for: after a reversal (the
+  // backup agent, figure 15) it stands until its next recovery. Its tripod mates stand at
+  // the new PEP and cannot stroke; a foot stroking alone would only slide.
+  const bl::VarId swung_direction = t->variable("swung_direction", 0);
+  const bl::VarId swung_turn = t->variable("swung_turn", 0);
+  const bl::VarId stroke_direction = t->variable("stroke_direction", 0);
+  const bl::VarId standing = t->variable("standing", 0);
   const bl::ParamId side = t->param("side", 1);
   t->every_tick();
   const ControllerParams params = p;
+  // Two directions known (0: none received yet) and opposite.
+  auto reversed = [](std::int32_t a, std::int32_t b) {
+    return a != 0 && b != 0 && (a < 0) != (b < 0);
+  };
   t->whenever(When::received(st.clock), [=](Api& api) {
     const int c = api.var(st.value);
     const int prev = api.var(st.previous);
@@ -391,15 +401,18 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
     const double measured =
         model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
     double x0 = measured;
+    if (in_recovery(c)) api.set_var(standing, 0);
     if (c >= 3 && prev == c - 1 && prev >= 3) {
       x0 = api.var(x_end) * units::kPosition;  // continue the power stroke where it was
     } else if (c == 3 && prev == 2) {
-      const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
-      x0 = aep(params, api.param(side), api.read(direction), api.read(turn)) +
-           dir * api.read(search) * units::kPosition;  // where find-foothold put it
+      const Value swung = static_cast<Value>(api.var(swung_direction));
+      const double dir = swung < 0 ? -1.0 : 1.0;
+      x0 = aep(params, api.param(side), swung, static_cast<Value>(api.var(swung_turn))) +
+           dir * api.read(search) * units::kPosition;  // where the swing and find-foothold put it
+      if (reversed(swung, api.read(direction))) api.set_var(standing, 1);
     }
     double x1 = x0;
-    if (c >= 3 && m > 2) {
+    if (c >= 3 && m > 2 && api.var(standing) == 0) {
       const double a = aep(params, api.param(side), api.read(direction), api.read(turn));
       const double pep = -a;
       const double increment = 2.0 * a / (m - 2);  // S/(M-2), signed towards the PEP
@@ -409,14 +422,29 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
     }
     api.set_var(x_start, to_value(x0, units::kPosition));
     api.set_var(x_end, to_value(x1, units::kPosition));
+    api.set_var(stroke_direction, api.read(direction));
   });
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.var(st.value);
-    if (in_recovery(c)) return;
-    const double x0 = api.var(x_start) * units::kPosition;
-    const double x1 = api.var(x_end) * units::kPosition;
+    if (in_recovery(c)) {
+      api.set_var(swung_direction, api.read(direction));
+      api.set_var(swung_turn, api.read(turn));
+      return;
+    }
     const double u =
         std::clamp((now_s(api) - ms_to_s(api.var(st.entered_ms))) / params.stage_s, 0.0, 1.0);
+    if (c >= 3 && reversed(api.var(stroke_direction), api.read(direction))) {
+      // Reversed mid-stroke: the foot stands where it is.
+      const double x0 = api.var(x_start) * units::kPosition;
+      const Value here =
+          to_value(x0 + (api.var(x_end) * units::kPosition - x0) * u, units::kPosition);
+      api.set_var(x_start, here);
+      api.set_var(x_end, here);
+      api.set_var(standing, 1);
+      api.set_var(stroke_direction, api.read(direction));
+    }
+    const double x0 = api.var(x_start) * units::kPosition;
+    const double x1 = api.var(x_end) * units::kPosition;
     api.output(x_out, to_value(x0 + (x1 - x0) * u, units::kPosition));
     // The foot stays on a foothold higher than the nominal ground (a stone, a step up); on
     // a lower one (a step down, a decline) the leg shortens to the nominal stance over

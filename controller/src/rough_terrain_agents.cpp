@@ -1,5 +1,5 @@
-// The rough-terrain agents of each leg (paper §7.1, figures 12–14): the swing-collision
-// and step-in-hole virtual sensors, step-high, lift-body and find-foothold.
+// The rough-terrain agents of each leg (paper §7.1, figures 12–15, 17): the swing-collision,
+// step-in-hole and cliff virtual sensors, step-high, lift-body and find-foothold.
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -13,6 +13,39 @@ namespace bl = hannibal::behavior;
 using bl::Api;
 using bl::Value;
 using bl::When;
+
+namespace {
+
+// Figure 15's alert: a leg that meets a hazard it cannot pass tells the body's backup agent
+// (avoid-obstacle, its side), once a stage until the robot walks the other way.
+struct AvoidAlert {
+  bl::VarId avoiding;  // the direction the robot walked into the hazard, or 0
+  bl::VarId stage_seen;
+};
+
+AvoidAlert add_avoid_alert(bl::AfsmType& t) {
+  return {t.variable("avoiding", 0), t.variable("stage_index", -1)};
+}
+
+void raise_alert(Api& api, const AvoidAlert& a, Value direction) {
+  if (api.var(a.avoiding) == 0) api.set_var(a.avoiding, direction < 0 ? -1 : 1);
+}
+
+// Called every tick: sends the alert at each new stage while it is raised; the robot
+// walking the other way (the backup agent heard it) ends it. Returns whether it is raised.
+bool keep_alerting(Api& api, const AvoidAlert& a, Value direction, bl::OutPort avoid, int side,
+                   Ns stage) {
+  const int walking = direction < 0 ? -1 : 1;
+  if (api.var(a.avoiding) != 0 && walking != api.var(a.avoiding)) api.set_var(a.avoiding, 0);
+  const std::int32_t idx = stage_index(api, stage);
+  if (api.var(a.avoiding) != 0 && idx != api.var(a.stage_seen)) {
+    api.output(avoid, static_cast<Value>(side));
+  }
+  api.set_var(a.stage_seen, idx);
+  return api.var(a.avoiding) != 0;
+}
+
+}  // namespace
 
 // Swing-collision virtual sensor (figure 14): while the leg recovers, the horizontal strain
 // gauge feels the foot pushed back against its swing (an obstacle in the way), harder than
@@ -78,8 +111,7 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
   const bl::VarId x_hold = t->variable("x_hold", 0);
   const bl::VarId blocked_ms = t->variable("blocked_ms", -1);
   const bl::VarId gave_up = t->variable("gave_up", 0);
-  const bl::VarId avoiding = t->variable("avoiding", 0);  // the direction it walked, or 0
-  const bl::VarId stage_seen = t->variable("stage_index", -1);
+  const AvoidAlert alert = add_avoid_alert(*t);
   const bl::ParamId leg = t->param("leg", 0);
   const bl::ParamId side = t->param("side", 1);
   t->every_tick();
@@ -100,20 +132,13 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
       if (api.var(blocked_ms) < 0) api.set_var(blocked_ms, now_ms);
       if (now_ms - api.var(blocked_ms) >= to_ms(bl::seconds(params.avoid_after_s))) {
         api.set_var(gave_up, 1);
-        if (api.var(avoiding) == 0) api.set_var(avoiding, api.read(direction) < 0 ? -1 : 1);
+        raise_alert(api, alert, api.read(direction));
       }
     } else {
       api.set_var(blocked_ms, -1);
     }
     if (!in_recovery(api.read(clock))) api.set_var(gave_up, 0);
-    // The robot turned back from the direction it walked into the obstacle: heard.
-    const int walking = api.read(direction) < 0 ? -1 : 1;
-    if (api.var(avoiding) != 0 && walking != api.var(avoiding)) api.set_var(avoiding, 0);
-    const std::int32_t idx = stage_index(api, stage);
-    if (api.var(avoiding) != 0 && idx != api.var(stage_seen)) {
-      api.output(avoid, static_cast<Value>(api.param(side)));
-    }
-    api.set_var(stage_seen, idx);
+    keep_alerting(api, alert, api.read(direction), avoid, api.param(side), stage);
     // Up, clear of the obstacle and at the target: step down.
     const bool done = was && api.read(collision) == 0 && api.read(arrived) != 0 &&
                       raised > params.high_step_height_m - params.arrived_tolerance_m;
@@ -226,46 +251,80 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
 // Find-foothold agent (figure 13): on step-in-hole it makes the leg's oscillator repeat
 // the recovery (a re-init to clock 1 at the next stage boundary) with a new target along
 // the stride (forward, back, further forward, further back), and meanwhile holds the other
-// legs' oscillators, as the step agent does. Ground contact ends the search.
+// legs' oscillators, as the step agent does. A foothold ends the search; one latched a drop
+// of h/4 or more below the ground the step expected (a foot wedged in a crevice, the ground
+// below a cliff: figure 17) is none, and the search goes on as from a hole. Each target
+// without a foothold is reported (*missed*, its offset) to the cliff sensor, whose
+// *retreat* (a target offset: where the foot last stood) ends the pattern: one more step,
+// back there, so that the leg is not left dangling.
 std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("find_foothold");
   const bl::InPort hole = t->input("hole");
-  const bl::InPort contact = t->input("contact");
   const bl::InPort clock = t->input("clock", {.type = "clock"});
+  const bl::InPort foothold = t->input("foothold");
+  const bl::InPort retreat = t->input("retreat");
   const bl::OutPort reinit = t->output("reinit", {.type = "clock"});
   const bl::OutPort offset = t->output("offset");
   const bl::OutPort hold = t->output("hold");
+  const bl::OutPort hold_own = t->output("hold_own");
+  const bl::OutPort missed = t->output("missed");
   const bl::OutPort active_out = t->output("active");
   const bl::VarId active = t->variable("active", 0);
   const bl::VarId attempt = t->variable("attempt", 0);
   const bl::VarId pending = t->variable("pending_reinit", 0);
   const bl::VarId last_stage = t->variable("stage_index", -1);
   const bl::VarId shifted = t->variable("offset", 0);
+  const bl::VarId retreating = t->variable("retreating", 0);
+  const bl::VarId ground = t->variable("ground", 0);  // the last foothold that was one
   t->every_tick();
   const ControllerParams params = p;
   const Ns stage = ns(p.stage_s);
   const Ns lead = ns(p.hold_lead_s);
+  auto start = [=](Api& api) {
+    api.set_var(pending, 1);
+    if (api.var(active) == 0) {
+      api.set_var(active, 1);
+      api.output(active_out, 1);
+    }
+  };
   t->whenever(When::always(), [=](Api& api) {
     const std::int32_t idx = stage_index(api, stage);
     const bool boundary = idx != api.var(last_stage);
     api.set_var(last_stage, idx);
-    if (api.received(hole) && api.read(hole) != 0) {
+    bool miss = api.received(hole) && api.read(hole) != 0;
+    bool found = false;
+    if (api.received(foothold)) {
+      // The step expects the ground at the last foothold if that was lower (a decline).
+      const double expected = std::min(0.0, api.var(ground) * units::kPosition);
+      const bool low = api.read(foothold) * units::kPosition < expected - params.cliff_depth_m;
+      if (low && api.var(retreating) == 0) {
+        miss = true;
+      } else {
+        api.set_var(ground, api.read(foothold));
+        found = api.var(active) != 0;
+      }
+    }
+    if (api.received(retreat)) {
+      api.set_var(retreating, 1);
+      api.set_var(shifted, api.read(retreat));
+      start(api);
+    } else if (miss && api.var(retreating) != 0) {
+      start(api);  // no ground where it stood: the same step again
+    } else if (miss) {
+      api.output(missed, static_cast<Value>(api.var(shifted)));
       // Forward, back, further forward, further back, then round again.
       const int n = api.var(attempt) % 4;
       const double step = (n < 2 ? 1.0 : 2.0) * params.foothold_search_step_m;
       const double x = (n % 2 == 0) ? step : -step;
       api.set_var(attempt, api.var(attempt) + 1);
-      api.set_var(pending, 1);
       api.set_var(shifted, to_value(x, units::kPosition));
-      api.output(offset, static_cast<Value>(api.var(shifted)));
-      if (api.var(active) == 0) {
-        api.set_var(active, 1);
-        api.output(active_out, 1);
-      }
+      start(api);
     }
-    if (api.var(active) != 0 && api.read(contact) != 0 && api.read(clock) == 2) {
+    if (found) {
       api.set_var(active, 0);
       api.set_var(attempt, 0);
+      api.set_var(retreating, 0);
+      api.set_var(pending, 0);
       api.output(active_out, 0);
     }
     // The shifted target is for the search only: the next normal step goes to the AEP.
@@ -275,11 +334,76 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
       api.output(offset, 0);
     }
     if (api.var(active) == 0) return;
+    // The new target with the new recovery: moved while the foot is still down, the foot
+    // would catch the hole's edge.
     if (boundary && api.var(pending) != 0) {
       api.set_var(pending, 0);
+      api.output(offset, static_cast<Value>(api.var(shifted)));
       api.output(reinit, 1);
     }
-    if (in_hold_window(api, stage, lead)) api.output(hold, 1);
+    if (in_hold_window(api, stage, lead)) {
+      api.output(hold, 1);
+      // A foot that stands (too low) has support, so its step agent does not hold its own
+      // oscillator: the re-init must not be followed by the boundary's advance.
+      if (api.var(pending) != 0) api.output(hold_own, 1);
+    }
+  });
+  return t;
+}
+
+// Cliff virtual sensor (figures 15, 17: a drop of h/4 or more; search for a foothold, back
+// up and turn away): find-foothold's farthest forward target (cliff_reach_m ahead of the
+// AEP) found no foothold either (no ground, or ground a drop below): nothing within the
+// leg's reach ahead. A crevice is not a cliff: the search finds ground ahead first. The
+// leg then steps back to where its foot last stood (the *retreat* offset to
+// find-foothold, which holds the robot meanwhile) and alerts the body's backup agent
+// (avoid-obstacle, its side) once a stage until the robot walks backwards; the
+// `<leg>.cliff_stability_first` inhibitor keeps the alert back while any leg searches, this
+// one's retreat included (figure 16).
+std::shared_ptr<bl::AfsmType> make_cliff(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("cliff");
+  const bl::InPort clock = t->input("clock", {.type = "clock"});
+  const bl::InPort missed = t->input("missed");
+  const bl::InPort swing_pos = t->input("swing_pos");
+  const bl::InPort direction = t->input("direction");
+  const bl::InPort turn = t->input("turn");
+  const bl::OutPort retreat = t->output("retreat");
+  const bl::OutPort avoid = t->output("avoid");
+  const bl::OutPort active_out = t->output("active");
+  const bl::VarId cliff = t->variable("cliff", 0);
+  const bl::VarId previous = t->variable("previous_clock", 0);
+  const bl::VarId lift_x = t->variable("lift_x", 0);  // where the foot last stood
+  const AvoidAlert alert = add_avoid_alert(*t);
+  const bl::ParamId side = t->param("side", 1);
+  t->param("leg", 0);  // which leg, for the DOT export and the tests
+  t->every_tick();
+  const ControllerParams params = p;
+  const Ns stage = ns(p.stage_s);
+  const Value reach = to_value(p.cliff_reach_m, units::kPosition);
+  t->whenever(When::always(), [=](Api& api) {
+    if (api.received(clock)) {
+      // A recovery that starts from the support (not a search's repeat): the foot stood here.
+      if (api.read(clock) == 1 && !in_recovery(api.var(previous))) {
+        const double x = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
+        api.set_var(lift_x, to_value(x, units::kPosition));
+      }
+      api.set_var(previous, api.read(clock));
+    }
+    if (api.received(missed) && api.read(missed) >= reach && api.var(cliff) == 0) {
+      api.set_var(cliff, 1);
+      api.output(active_out, 1);
+      raise_alert(api, alert, api.read(direction));
+      const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
+      const double back = api.var(lift_x) * units::kPosition -
+                          aep(params, api.param(side), api.read(direction), api.read(turn));
+      api.output(retreat, to_value(dir * back, units::kPosition));
+    }
+    const bool alerting =
+        keep_alerting(api, alert, api.read(direction), avoid, api.param(side), stage);
+    if (api.var(cliff) != 0 && !alerting) {
+      api.set_var(cliff, 0);
+      api.output(active_out, 0);
+    }
   });
   return t;
 }

@@ -55,16 +55,21 @@ std::string case_name(std::string_view leg, int direction, double turn) {
 // every other test here relies on. Two are the walking network's (the coupling agent's
 // own clock, the common clock's advance); three are the rough-terrain layer's (find-foothold
 // re-initialises its own oscillator, a step-in-hole restarts the search, step-high's
-// recruit raises the body it measures against).
+// recruit raises the body it measures against); and three are explicit, the wires into
+// find-foothold and the hold inhibitor of figure 17's cliff (the step's foothold, the cliff
+// sensor's retreat, find-foothold's hold of its own oscillator).
 TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
   for (std::string_view leg : hc::kLegHosts) {
     const hb::Network net = hc::build_for_host({}, leg);
     const std::string l(leg);
     EXPECT_EQ(
         net.delayed_connections(),
-        (std::vector<std::string>{l + ".oscillator.clock -> " + l + ".coupling_agent.own_clock",
+        (std::vector<std::string>{l + ".cliff.retreat -> " + l + ".find_foothold.retreat",
+                                  l + ".find_foothold.hold_own -> " + l + ".hold",
+                                  l + ".oscillator.clock -> " + l + ".coupling_agent.own_clock",
                                   l + ".oscillator.clock -> " + l + ".find_foothold.clock",
                                   l + ".stage_clock.advance -> " + l + ".oscillator.advance",
+                                  l + ".step.foothold -> " + l + ".find_foothold.foothold",
                                   l + ".step_high.recruit -> " + l + ".lift_body.request",
                                   l + ".step_in_hole.hole -> " + l + ".find_foothold.hole"}))
         << leg;
@@ -452,19 +457,20 @@ TEST(Step, AFootOnAStoneStaysOnTheStone) {
       << "the next lift is a step height above the stone";
 }
 
-// A step down (a decline, off a stone): the foot stands where it found ground, the leg
-// shortens back to the nominal stance over the support phase (the body comes down with the
-// ground), and the next lift starts from there, never below the ground.
+// A step down (a decline, off a stone; within h/4, deeper is no foothold: figure 17's
+// cliff, FindFoothold.*): the foot stands where it found ground, the leg shortens back to
+// the nominal stance over the support phase (the body comes down with the ground), and the
+// next lift starts from there, never below the ground.
 TEST(Step, AFootThatSteppedDownComesBackToTheNominalStance) {
   hc::ControllerParams p;
   Rig r(hc::build_for_host(p, "L1"), p);
-  const double down = -0.03;
+  const double down = -0.02;
   hold_foot_height(r, "L1", 0.02);
   r.bus(kM, 4);
   r.step();
   reinit(r, "L1", 1);
   r.run_to(0.6 + 0.98 * p.stage_s);
-  hold_foot_height(r, "L1", down);  // it finds ground 3 cm low
+  hold_foot_height(r, "L1", down);  // it finds ground 2 cm low
   r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));
   r.step();
   EXPECT_NEAR(r.value("L1.servo.height"), pos(down - p.foothold_preload_m), 2);

@@ -1,8 +1,10 @@
 // The rough-terrain agents of figures 12–14 (controller/src/rough_terrain_agents.cpp),
 // each driven through one leg's built network: the swing-collision and step-in-hole
 // virtual sensors, step-high, lift-body and find-foothold.
+#include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -128,7 +130,7 @@ TEST(FindFoothold, AFootInAHoleRepeatsItsRecoveryWhileTheOthersWait) {
   hold_foot_height(r, "L3", -p.hole_depth_m - 0.005);
   r.run_to(0.6 + 0.5 * p.stage_s);
   EXPECT_EQ(r.value("L3.find_foothold.hole"), 1);
-  EXPECT_EQ(r.value("L3.swing.offset"), pos(p.foothold_search_step_m)) << "forward first";
+  EXPECT_EQ(r.value("L3.swing.offset"), 0) << "the new target with the new recovery";
   // The other legs are held over the boundary; this leg's recovery starts again.
   bool held_others = false;
   while (r.t() < 1.2 - 1e-9) {
@@ -138,6 +140,7 @@ TEST(FindFoothold, AFootInAHoleRepeatsItsRecoveryWhileTheOthersWait) {
   EXPECT_TRUE(held_others);
   r.run_to(after_boundary(1.2) + p.tick_s);
   EXPECT_EQ(r.value("L3.clock"), 1) << "the recovery again, to the new target";
+  EXPECT_EQ(r.value("L3.swing.offset"), pos(p.foothold_search_step_m)) << "forward first";
   // The foot finds ground at the end of the new step: the search ends.
   hold_foot_height(r, "L3", 0.0);
   r.run_to(1.8 + 0.5 * p.stage_s);
@@ -185,4 +188,145 @@ TEST(Backup, AnAvoidMessageBacksTheRobotAwayAndThenResumes) {
   r.step();
   r.step();
   EXPECT_EQ(r.value("body.turn.command"), -hc::to_value(p.backup_turn, hc::units::kTurn));
+}
+
+namespace {
+
+// A leg of the tripod that lifted off at its PEP at t = 0.6 and swung to its AEP: at
+// t = 1.2 + `into_stage2` in stage 2, its foot in the air.
+Rig stepping_leg(std::string_view leg, const hc::ControllerParams& p, double into_stage2) {
+  Rig r = leg_rig(leg, p);
+  const std::string swing = hc::names::leg_sensor(leg, "swing_pos");
+  r.hold_sensor(swing, angle(hannibal::model::swing_for_offset(p.model, -p.stride_m / 2)));
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, leg, 4);
+  r.run_to(after_boundary(0.6) + p.tick_s);
+  EXPECT_EQ(r.value(std::string(leg) + ".clock"), 1);
+  r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(0.0));
+  hold_foot_height(r, leg, p.model.step_height);
+  r.hold_sensor(swing, angle(hannibal::model::swing_for_offset(p.model, p.stride_m / 2)));
+  r.run_to(1.2 + into_stage2);
+  EXPECT_EQ(r.value(std::string(leg) + ".clock"), 2);
+  return r;
+}
+
+// Whether `wire` is sent on any tick until `until_s`.
+bool sent_until(Rig& r, std::string_view wire, double until_s) {
+  bool sent = false;
+  while (r.t() < until_s - 1e-9) {
+    r.step();
+    sent = sent || r.sent(wire).has_value();
+  }
+  return sent;
+}
+
+}  // namespace
+
+// A foothold a drop of h/4 or more below the ground the step expected (a foot wedged in a
+// crevice, the ground below a cliff) is none: find-foothold searches on, as from a hole,
+// and re-inits the leg although its foot stands (it holds its own oscillator too).
+TEST(FindFoothold, AFootholdADropBelowIsNoneTheSearchGoesOn) {
+  hc::ControllerParams p;
+  Rig r = stepping_leg("R1", p, 0.5 * p.stage_s);
+  hold_foot_height(r, "R1", -p.cliff_depth_m - 0.01);
+  r.hold_sensor(hc::names::leg_sensor("R1", "load"), load(5.0));
+  r.run_to(r.t() + 3 * p.tick_s);
+  EXPECT_EQ(r.var("R1.find_foothold.active"), 1);
+  bool held = false;
+  while (r.t() < 1.8 - 1e-9) {
+    r.step();
+    held = held || r.sent("R1.find_foothold.hold").has_value();
+  }
+  EXPECT_TRUE(held) << "the others wait";
+  r.run_to(after_boundary(1.8) + p.tick_s);
+  EXPECT_EQ(r.value("R1.clock"), 1) << "the search's next step";
+  EXPECT_EQ(r.value("R1.swing.offset"), pos(p.foothold_search_step_m)) << "forward first";
+  r.run_to(1.8 + 0.5 * p.stage_s);
+  EXPECT_EQ(r.value("R1.clock"), 1) << "no advance: its own oscillator is held";
+  EXPECT_EQ(r.var("R1.cliff.cliff"), 0) << "a crevice or a cliff: not known yet";
+}
+
+// A lower step within h/4 (a decline, a stone's far side) is a foothold: no search.
+TEST(FindFoothold, ALowerFootholdWithinAQuarterOfTheBodyHeightIsOne) {
+  hc::ControllerParams p;
+  Rig r = stepping_leg("L1", p, 0.5 * p.stage_s);
+  hold_foot_height(r, "L1", -p.cliff_depth_m + 0.008);
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));
+  EXPECT_FALSE(sent_until(r, "L1.find_foothold.hold", 3.0 + 2 * p.tick_s));
+  EXPECT_EQ(r.var("L1.find_foothold.active"), 0);
+  EXPECT_EQ(r.var("L1.cliff.cliff"), 0);
+  EXPECT_EQ(r.value("L1.swing.offset"), 0);
+}
+
+// Figure 17's cliff row. find-foothold searches forward, back, further forward; a crevice
+// has ground ahead (the search finds it: no cliff). When the farthest forward target has
+// no foothold either (here: ground a drop below), nothing is within the leg's reach ahead:
+// a cliff. The leg steps back to where its foot stood, holding the others meanwhile, and
+// only then (stability first, figure 16) alerts the backup agent, its side, once a stage
+// until the robot walks backwards.
+TEST(Cliff, NoFootholdAtTheFarthestForwardTargetIsACliffACreviceIsNot) {
+  hc::ControllerParams p;
+  for (const bool crevice : {true, false}) {
+    SCOPED_TRACE(crevice ? "crevice" : "cliff");
+    Rig r = stepping_leg("L2", p, p.tick_s);
+    // The targets, in search steps from the AEP: the crevice has ground at the first
+    // forward one; the cliff none up to the farthest forward one, where the ground is low.
+    const std::vector<double> targets =
+        crevice ? std::vector<double>{0.0, 1.0} : std::vector<double>{0.0, 1.0, -1.0, 2.0};
+    double boundary = 1.8;  // the end of the stage in which the foot is down
+    for (std::size_t i = 0; i < targets.size(); ++i) {
+      const double target = targets[i];
+      EXPECT_EQ(r.value("L2.swing.offset"), pos(target * p.foothold_search_step_m));
+      const bool last = i + 1 == targets.size();
+      if (crevice && last) {
+        hold_foot_height(r, "L2", 0.0);
+        r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(5.0));
+        EXPECT_FALSE(sent_until(r, "L2.cliff.avoid", boundary + 3 * p.stage_s));
+        EXPECT_EQ(r.var("L2.cliff.cliff"), 0) << "ground ahead: a crevice";
+        EXPECT_EQ(r.var("L2.find_foothold.active"), 0) << "found";
+        break;
+      }
+      if (last) {
+        hold_foot_height(r, "L2", -p.cliff_depth_m - 0.01);
+        r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(5.0));
+      } else {
+        hold_foot_height(r, "L2", -p.hole_depth_m - 0.005);
+      }
+      r.run_to(boundary - 0.1);
+      EXPECT_EQ(r.var("L2.find_foothold.active"), 1) << target;
+      EXPECT_EQ(r.var("L2.cliff.cliff"), last ? 1 : 0) << target;
+      // The next step: up again, then down into stage 2.
+      r.run_to(after_boundary(boundary) + p.tick_s);
+      ASSERT_EQ(r.value("L2.clock"), 1);
+      r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(0.0));
+      hold_foot_height(r, "L2", p.model.step_height);
+      boundary += p.stage_s;
+      r.run_to(after_boundary(boundary) + p.tick_s);
+      ASSERT_EQ(r.value("L2.clock"), 2);
+      boundary += p.stage_s;
+    }
+    if (crevice) continue;
+    // Back where it lifted off: the PEP, a stride behind the AEP. No alert while it steps.
+    EXPECT_EQ(r.value("L2.swing.offset"), pos(-p.stride_m)) << "back where it stood";
+    EXPECT_EQ(r.var("L2.find_foothold.active"), 1);
+    hold_foot_height(r, "L2", 0.0);
+    r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(5.0));
+    EXPECT_FALSE(sent_until(r, "L2.cliff.avoid", boundary - 0.1)) << "stability first";
+    EXPECT_EQ(r.var("L2.find_foothold.active"), 0) << "standing where it stood";
+    std::optional<hb::Value> avoid;
+    while (r.t() < boundary + 2 * p.tick_s - 1e-9 && !avoid) {
+      r.step();
+      avoid = r.sent("L2.cliff.avoid");
+      if (avoid) {
+        EXPECT_EQ(r.sent_to("L2.cliff.avoid"), r.net().find_host("body"));
+      }
+    }
+    EXPECT_EQ(avoid, hb::Value{1}) << "avoid-obstacle, left side";
+    EXPECT_TRUE(sent_until(r, "L2.cliff.avoid", boundary + p.stage_s + 2 * p.tick_s))
+        << "once a stage";
+    r.bus("body.direction.out", -1);
+    EXPECT_FALSE(sent_until(r, "L2.cliff.avoid", boundary + 3 * p.stage_s)) << "heard";
+    EXPECT_EQ(r.var("L2.cliff.cliff"), 0);
+  }
 }

@@ -605,6 +605,34 @@ TEST(Support, NeverPastThePep) {
   EXPECT_EQ(r.value("R2.servo.x"), pos(pep));
 }
 
+// A reversal (the backup agent, figure 15) mid-stroke: the foot stands where it is until its
+// next recovery (its tripod mates stand at the new PEP: stroking alone, it would slide),
+// and strokes the new way once placed for it.
+TEST(Support, AReversalStandsTheFootUntilItsNextRecovery) {
+  hc::ControllerParams p;
+  Rig r = leg_rig("L1", p);
+  const double increment = p.stride_m / 4;  // M = 6
+  r.bus(kM, 6);
+  r.bus(kDirection, 1);
+  r.step();
+  reinit(r, "L1", 2);
+  r.run_to(0.6 + 0.3);
+  ASSERT_EQ(r.value("L1.clock"), 3);
+  EXPECT_NEAR(r.value("L1.servo.x"), pos(p.stride_m / 2 - increment / 2), 1) << "forward";
+  r.bus(kDirection, -1);
+  r.step();
+  const hb::Value stood = r.value("L1.servo.x");
+  EXPECT_NEAR(stood, pos(p.stride_m / 2 - increment / 2), 5) << "a tick on";
+  while (r.t() < 3.0 - 1e-9) {
+    r.step();
+    EXPECT_EQ(r.value("L1.servo.x"), stood) << "t=" << r.t();
+  }
+  // Placed for backward walking (at its AEP, behind), it strokes forward, towards the PEP.
+  r.run_to(after_boundary(4.2) + 0.3);
+  ASSERT_EQ(r.value("L1.clock"), 3);
+  EXPECT_NEAR(r.value("L1.servo.x"), pos(-p.stride_m / 2 + increment / 2), 5) << "backward";
+}
+
 // ---- servo -----------------------------------------------------------------------------
 
 TEST(Servo, FootTargetsToJointTargets) {

@@ -778,6 +778,70 @@ TEST_P(Obstacles, CrossedWithTheBehaviourOfFigure17) {
   }
 }
 
+// Figure 17's cliff row (a 5 cm drop, over h/4): the robot stops, backs up turning away from
+// the side of the leg that found the cliff, and never walks off the edge: no fall, the
+// body's centre stays well before the edge and never sinks; the cliff sensor's
+// avoid-obstacle crossed the bus and the backup agent ran.
+class Cliffs : public ::testing::TestWithParam<ObstacleCase> {};
+
+TEST_P(Cliffs, StopsBacksUpAndTurnsAwayNeverFallsOff) {
+  const ObstacleCase& c = GetParam();
+  const std::string name = std::string(c.scenario) + "_" + c.gait;
+  const GaitRun r = run(obstacle_yaml(c), name);
+  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
+  ASSERT_EQ(s.terrain.size(), 1U);
+  const scenario::TerrainFeature& f = s.terrain[0];
+  ASSERT_EQ(f.type, scenario::TerrainType::cliff);
+  const model::RobotModel& m = model::kHannibal;
+  const double stand_z = m.body_center_height(m.clearance);
+  EXPECT_FALSE(launcher::motion(r.tel).fell);
+  const double body_front = column_max(r.tel, "x");
+  double body_low = 1e300;
+  for (double z : r.tel.column("z")) body_low = std::min(body_low, z);
+  // The avoid-obstacle messages of the legs' cliff sensors, in bus.csv: the first one's
+  // value is the side of the leg that found the cliff (+1 left, -1 right).
+  const Table bus = launcher::read_csv(run_base() / name / "bus.csv");
+  int alerts = 0;
+  double side = 0.0;
+  double first_t = 1e300;
+  for (std::string_view leg : controller::kLegHosts) {
+    const std::string wire = std::string(leg) + ".cliff.avoid";
+    const auto port = controller::build_for_host({}, leg).find_bus_port(wire);
+    ASSERT_TRUE(port) << wire;
+    for (const auto& row : bus.rows) {
+      if (row[bus.index("wire")] != static_cast<double>(*port)) continue;
+      ++alerts;
+      if (row[bus.index("t_queued")] < first_t) {
+        first_t = row[bus.index("t_queued")];
+        // The 16-bit message as bus.csv writes it, unsigned.
+        const double v = row[bus.index("value")];
+        side = v >= 32768.0 ? v - 65536.0 : v;
+      }
+    }
+  }
+  const double yaw_deg = r.tel.rows.back()[r.tel.index("yaw")] * 180.0 / std::numbers::pi;
+  const nlohmann::json& events = r.summary.at("behaviour_events");
+  std::printf(
+      "%s: body centre up to x %.3f m (edge %.2f), lowest %.3f m (standing %.3f); %d cliff "
+      "alerts, first from side %+.0f; heading %+.1f deg; backups %d\n",
+      name.c_str(), body_front, f.x, body_low, stand_z, alerts, side, yaw_deg,
+      events.at("backup").at("activations").get<int>());
+  EXPECT_LT(body_front, f.x - 0.05) << "stopped before the edge";
+  EXPECT_GT(body_low, stand_z - 0.01) << "the body never went down the cliff";
+  EXPECT_GT(alerts, 0) << "the cliff sensor alerted the body over the bus";
+  EXPECT_GT(events.at("find_foothold").at("activations").get<int>(), 0) << events.dump();
+  EXPECT_GT(events.at("backup").at("activations").get<int>(), 0) << events.dump();
+  // Backing up turns the nose away from the side that found the cliff.
+  EXPECT_GT(-side * yaw_deg, 10.0) << "turned away";
+}
+
+INSTANTIATE_TEST_SUITE_P(Obstacles, Cliffs,
+                         ::testing::Values(ObstacleCase{"fig17_cliff", "tripod"},
+                                           ObstacleCase{"fig17_cliff", "ripple"}),
+                         [](const auto& p) {
+                           return std::string(p.param.scenario) + "_" + p.param.gait;
+                         });
+
 INSTANTIATE_TEST_SUITE_P(Obstacles, Obstacles,
                          ::testing::Values(ObstacleCase{"fig17_box_small", "tripod"},
                                            ObstacleCase{"fig17_box_step_high", "tripod"},

@@ -6,6 +6,8 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -65,13 +67,12 @@ class BusProcess final : public cl::ServerProcess {
   }
 
   int run(const sc::Scenario& s) {
-    const bool matched = wait_for_peers([&] {
-      for (const Streams& st : nodes_) {
-        if (st.tx_reader->matched_writers() == 0 || st.rx_writer->matched_readers() == 0)
-          return false;
-      }
-      return true;
-    });
+    std::vector<tp::MatchTarget> peers;
+    for (const Streams& st : nodes_) {
+      peers.push_back(tp::match_target(*st.tx_reader));
+      peers.push_back(tp::match_target(*st.rx_writer));
+    }
+    const bool matched = wait_for_peers(std::move(peers));
     if (!matched) return interrupted() ? 0 : 1;
     stage_.open_files();
     status().publish(hannibal_msg_HEALTH_READY, 0.0);

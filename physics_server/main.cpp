@@ -6,6 +6,8 @@
 #include <chrono>
 #include <memory>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -56,14 +58,14 @@ class PhysicsProcess final : public cl::ServerProcess {
   }
 
   int run(const sc::Scenario& s) {
-    const bool matched = wait_for_peers([&] {
-      for (const LegStreams& l : legs_) {
-        if (l.sensor_writer->matched_readers() == 0 || l.command_reader->matched_writers() == 0)
-          return false;
-      }
-      return body_sensor_writer_.matched_readers() > 0 &&
-             body_command_reader_.matched_writers() > 0;
-    });
+    std::vector<tp::MatchTarget> peers;
+    for (const LegStreams& l : legs_) {
+      peers.push_back(tp::match_target(*l.sensor_writer));
+      peers.push_back(tp::match_target(*l.command_reader));
+    }
+    peers.push_back(tp::match_target(body_sensor_writer_));
+    peers.push_back(tp::match_target(body_command_reader_));
+    const bool matched = wait_for_peers(std::move(peers));
     if (!matched) return interrupted() ? 0 : 1;
     stage_.open_files();
     status().publish(hannibal_msg_HEALTH_READY, 0.0);

@@ -48,12 +48,12 @@ void ServerProcess::attach(dds_entity_t condition) {
   waitset_.attach(condition, kWake);
 }
 
-bool ServerProcess::wait_for_peers(const std::function<bool()>& matched) {
-  const bool ok =
-      transport::wait_until([&] { return matched() && control_reader_.matched_writers() > 0; },
-                            std::chrono::seconds(30), [&] { return shutdown_.requested(); });
-  if (!ok && !shutdown_.requested()) spdlog::error("discovery timed out");
-  return ok;
+bool ServerProcess::wait_for_peers(std::vector<transport::MatchTarget> peers) {
+  peers.push_back(transport::match_target(control_reader_));
+  const transport::MatchWait result =
+      transport::wait_for_matches(participant_, peers, std::chrono::seconds(30), stop_.handle());
+  if (result == transport::MatchWait::timed_out) spdlog::error("discovery timed out");
+  return result == transport::MatchWait::matched;
 }
 
 void ServerProcess::wait(std::chrono::microseconds timeout) noexcept {

@@ -2,10 +2,10 @@
 
 #include <unistd.h>
 
+#include <array>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <thread>
 
 #include <CLI/CLI.hpp>
 
@@ -63,16 +63,22 @@ int inject_command(std::uint32_t domain, const std::string& fault_text) {
                                                   transport::qos::control());
   transport::Writer<hannibal_msg_RunControl> writer(participant, topic, transport::qos::control());
   // Physics and the bus must both hear it: wait for at least two matched readers.
-  if (!transport::wait_until([&] { return writer.matched_readers() >= 2; },
-                             std::chrono::seconds(10))) {
+  const std::array peers{transport::match_target(writer, 2)};
+  if (transport::wait_for_matches(participant, peers, std::chrono::seconds(10)) !=
+      transport::MatchWait::matched) {
     std::cerr << "hannibal inject: no running cluster on domain " << domain << "\n";
     return kExitExpectationsFailed;
   }
   for (auto& c : samples) {
     transport::check(writer.write(c), "dds_write control");
   }
-  // Let reliable delivery finish before the participant goes.
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // Reliable delivery must finish before the participant goes.
+  const dds_return_t acked = writer.wait_for_acks(DDS_SECS(5));
+  if (acked < 0) {
+    std::cerr << "hannibal inject: control samples not acknowledged on domain " << domain << ": "
+              << transport::dds_error_text(acked) << "\n";
+    return kExitExpectationsFailed;
+  }
   std::cout << "injected " << samples.size() << " control sample(s) on domain " << domain << "\n";
   return kExitOk;
 }

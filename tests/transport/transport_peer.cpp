@@ -1,13 +1,14 @@
 // Test peer: on --domain D, echoes every RunControl sample from topic "ping" to "pong"
 // until it has echoed --count samples or --timeout seconds pass. Exit 0 when all echoed.
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <thread>
 
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/transport/dds.hpp"
+#include "hannibal/transport/process.hpp"
 #include "hannibal/transport/signals.hpp"
 
 using namespace hannibal::transport;
@@ -36,13 +37,12 @@ int main(int argc, char** argv) {
     waitset.attach(reader.condition(), 1);
     waitset.attach(stop.handle(), 2);
     long echoed = 0;
-    const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    const auto timeout = std::chrono::duration_cast<std::chrono::milliseconds>(
+        std::chrono::duration<double>(timeout_s));
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
     // Volatile samples written before the pong reader is matched would go nowhere.
-    while (writer.matched_readers() == 0 && !shutdown.requested() &&
-           std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
+    const std::array peers{match_target(writer)};
+    wait_for_matches(participant, peers, timeout, stop.handle());
     while (echoed < count && !shutdown.requested() && std::chrono::steady_clock::now() < deadline) {
       std::array<dds_attach_t, 4> fired{};
       check(waitset.wait(fired, DDS_MSECS(100)), "dds_waitset_wait");
@@ -58,8 +58,8 @@ int main(int argc, char** argv) {
             "dds_take ping");
       check(write_rc, "dds_write pong");
     }
-    // Give the last pongs time to be acknowledged before the participant goes.
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    // The last pongs must be acknowledged before the participant goes.
+    check(writer.wait_for_acks(DDS_SECS(5)), "dds_wait_for_acks pong");
     std::printf("echoed %ld\n", echoed);
     return echoed == count ? 0 : 1;
   } catch (const std::exception& e) {

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstring>
 #include <future>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -14,6 +15,7 @@
 #include "hannibal/transport/config.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/error.hpp"
+#include "hannibal/transport/process.hpp"
 
 using namespace hannibal::transport;
 
@@ -52,11 +54,9 @@ ExchangeResult exchange(std::uint32_t domain, std::int32_t tag, std::uint32_t co
   Writer<hannibal_msg_RunControl> writer(participant, ping, qos::reliable_keep_all());
   Reader<hannibal_msg_RunControl> reader(participant, pong, qos::reliable_keep_all());
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while ((writer.matched_readers() == 0 || reader.matched_writers() == 0) &&
-         std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  if (writer.matched_readers() == 0) return result;
+  const std::array peers{match_target(writer), match_target(reader)};
+  if (wait_for_matches(participant, peers, std::chrono::seconds(20)) != MatchWait::matched)
+    return result;
   for (std::uint32_t i = 0; i < count; ++i) {
     hannibal_msg_RunControl s{};
     s.ivalue2 = static_cast<std::int32_t>(i);  // the sample's number
@@ -145,6 +145,63 @@ TEST(Transport, GuardConditionWakesWaitSet) {
   std::array<dds_attach_t, 2> fired{};
   EXPECT_EQ(waitset.wait(fired, DDS_SECS(5)), 1);
   EXPECT_EQ(fired[0], 5);
+  t.join();
+}
+
+TEST(Transport, WaitForMatchesBlocksUntilEveryCountIsReached) {
+  const DomainLease lease = test_domain(6);
+  Participant participant(lease.id());
+  Topic<hannibal_msg_RunControl> topic(participant, "match", qos::control());
+  Writer<hannibal_msg_RunControl> writer(participant, topic, qos::control());
+  Reader<hannibal_msg_RunControl> first(participant, topic, qos::control());
+  std::uint32_t mask_before = 0;
+  ASSERT_GE(dds_get_status_mask(writer.handle(), &mask_before), 0);
+  // The second reader comes later: the wait must last until it is matched.
+  std::optional<Reader<hannibal_msg_RunControl>> second;
+  std::thread late([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(80));
+    second.emplace(participant, topic, qos::control());
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::array peers{match_target(writer, 2), match_target(first)};
+  EXPECT_EQ(wait_for_matches(participant, peers, std::chrono::seconds(10)), MatchWait::matched);
+  const auto waited = std::chrono::steady_clock::now() - t0;
+  late.join();
+  EXPECT_GE(waited, std::chrono::milliseconds(80));
+  EXPECT_LT(waited, std::chrono::seconds(10));
+  EXPECT_EQ(writer.matched_readers(), 2u);
+  std::uint32_t mask_after = 0;
+  ASSERT_GE(dds_get_status_mask(writer.handle(), &mask_after), 0);
+  EXPECT_EQ(mask_after, mask_before) << "the writer's status mask was not restored";
+}
+
+TEST(Transport, WaitForMatchesTimesOutWithoutPeers) {
+  const DomainLease lease = test_domain(7);
+  Participant participant(lease.id());
+  Topic<hannibal_msg_RunControl> topic(participant, "nobody", qos::control());
+  Writer<hannibal_msg_RunControl> writer(participant, topic, qos::control());
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::array peers{match_target(writer)};
+  EXPECT_EQ(wait_for_matches(participant, peers, std::chrono::milliseconds(150)),
+            MatchWait::timed_out);
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(150));
+}
+
+TEST(Transport, WaitForMatchesEndsWhenTheAbortGuardTriggers) {
+  const DomainLease lease = test_domain(8);
+  Participant participant(lease.id());
+  Topic<hannibal_msg_RunControl> topic(participant, "nobody", qos::control());
+  Reader<hannibal_msg_RunControl> reader(participant, topic, qos::control());
+  GuardCondition stop(participant);
+  std::thread t([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    stop.trigger();
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::array peers{match_target(reader)};
+  EXPECT_EQ(wait_for_matches(participant, peers, std::chrono::seconds(10), stop.handle()),
+            MatchWait::aborted);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
   t.join();
 }
 

@@ -107,12 +107,12 @@ class LockstepNode {
 
   // Returns the process exit code: 0 after STOP or a signal, 1 if discovery failed.
   int run(const StepFn& step) {
-    const bool matched = transport::wait_until(
-        [&] {
-          return sensor_reader_.matched_writers() > 0 && rx_reader_.matched_writers() > 0 &&
-                 command_writer_.matched_readers() > 0 && tx_writer_.matched_readers() > 0;
-        },
-        config_.discovery_timeout, [&] { return shutdown_.requested(); });
+    const std::array peers{
+        transport::match_target(sensor_reader_), transport::match_target(rx_reader_),
+        transport::match_target(command_writer_), transport::match_target(tx_writer_)};
+    const bool matched =
+        transport::wait_for_matches(participant_, peers, config_.discovery_timeout,
+                                    stop_.handle()) == transport::MatchWait::matched;
     if (!matched) {
       if (shutdown_.requested()) return 0;
       spdlog::error(

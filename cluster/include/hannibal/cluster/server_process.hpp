@@ -13,6 +13,7 @@
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/lockstep/server.hpp"
 #include "hannibal/transport/dds.hpp"
+#include "hannibal/transport/process.hpp"
 #include "hannibal/transport/signals.hpp"
 
 namespace hannibal::cluster {
@@ -27,8 +28,9 @@ class ServerProcess : public lockstep::ServerPort {
   // Wakes the waitset when `condition` (a reader's) triggers.
   void attach(dds_entity_t condition);
 
-  // Polls until `matched` holds and the launcher's control writer is matched (30 s).
-  bool wait_for_peers(const std::function<bool()>& matched);
+  // Blocks until every one of `peers` and the launcher's control writer is matched (30 s);
+  // false on a timeout or a signal.
+  bool wait_for_peers(std::vector<transport::MatchTarget> peers);
   // Blocks until START (true) or STOP/a signal (false); run-time faults that come before
   // START go to the server.
   bool wait_for_start(lockstep::LockstepServer& server);

@@ -73,6 +73,11 @@ class Writer {
           "publication_matched " + topic_name_);
     return st.current_count;
   }
+  // Blocks until every matched reader has acknowledged all that was written, or `timeout`
+  // (DDS_RETCODE_TIMEOUT): before a participant goes whose last samples must arrive.
+  dds_return_t wait_for_acks(dds_duration_t timeout) const noexcept {
+    return dds_wait_for_acks(entity_.handle(), timeout);
+  }
   dds_entity_t handle() const noexcept { return entity_.handle(); }
 
  private:

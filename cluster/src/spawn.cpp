@@ -1,23 +1,33 @@
 #include "hannibal/cluster/spawn.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
+#include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <stdexcept>
-#include <thread>
+#include <string>
+#include <vector>
 
 namespace hannibal::cluster {
 
 namespace {
 
-// What the child reports through the error pipe when it cannot exec: the step and errno.
+constexpr std::size_t kChildStackBytes = 64 * 1024;
+
+// The step at which the child failed when it cannot exec.
 enum class ChildStep : int { stdout_file, stderr_file, working_dir, exec };
 
 const char* describe(ChildStep step) {
@@ -30,11 +40,72 @@ const char* describe(ChildStep step) {
   return "?";
 }
 
-// Child side, after fork: only async-signal-safe calls until exec.
-[[noreturn]] void fail(int pipe_fd, ChildStep step) {
-  const std::array<int, 2> report{static_cast<int>(step), errno};
-  (void)!write(pipe_fd, report.data(), sizeof report);
+// What the child needs, prepared by the parent before the clone: the child runs in the
+// parent's memory (CLONE_VM) and must not allocate.
+struct ChildPlan {
+  char* const* argv = nullptr;
+  const char* out_path = nullptr;  // nullptr: inherit
+  const char* err_path = nullptr;
+  const char* dir = nullptr;
+  bool shared_file = false;
+  int file_flags = 0;
+  bool own_process_group = false;
+  int parent_death_signal = 0;
+  pid_t parent = 0;
+  // Written by the child when it cannot exec; read by the parent once it resumes.
+  int failed_step = -1;
+  int failed_errno = 0;
+};
+
+// Child side, after the clone: only async-signal-safe calls until exec.
+[[noreturn]] void fail(ChildPlan& plan, ChildStep step) {
+  plan.failed_errno = errno;
+  plan.failed_step = static_cast<int>(step);
   _exit(127);
+}
+
+int run_child(void* arg) {
+  ChildPlan& plan = *static_cast<ChildPlan*>(arg);
+  // Signals arrive blocked (the parent blocked them all around the clone): no handler of the
+  // parent's may run on its memory, so every handler goes back to the default first.
+  for (int signo = 1; signo < NSIG; ++signo) {
+    struct sigaction action {};
+    if (sigaction(signo, nullptr, &action) == 0 && action.sa_handler != SIG_DFL &&
+        action.sa_handler != SIG_IGN) {
+      action.sa_handler = SIG_DFL;
+      action.sa_flags = 0;
+      sigaction(signo, &action, nullptr);
+    }
+  }
+  if (plan.own_process_group) setpgid(0, 0);
+  if (plan.parent_death_signal != 0) {
+    prctl(PR_SET_PDEATHSIG, plan.parent_death_signal);
+    if (getppid() != plan.parent) _exit(127);  // the parent died before prctl took effect
+  }
+  if (plan.out_path != nullptr) {
+    const int fd = open(plan.out_path, plan.file_flags, 0644);
+    if (fd < 0) fail(plan, ChildStep::stdout_file);
+    dup2(fd, STDOUT_FILENO);
+    if (plan.shared_file) dup2(fd, STDERR_FILENO);
+    close(fd);
+  }
+  if (plan.err_path != nullptr && !plan.shared_file) {
+    const int fd = open(plan.err_path, plan.file_flags, 0644);
+    if (fd < 0) fail(plan, ChildStep::stderr_file);
+    dup2(fd, STDERR_FILENO);
+    close(fd);
+  }
+  const int devnull = open("/dev/null", O_RDONLY);
+  if (devnull >= 0) {
+    dup2(devnull, STDIN_FILENO);
+    close(devnull);
+  }
+  if (plan.dir != nullptr && chdir(plan.dir) != 0) fail(plan, ChildStep::working_dir);
+  sigset_t none;
+  sigemptyset(&none);
+  sigprocmask(SIG_SETMASK, &none, nullptr);
+  execv(plan.argv[0], plan.argv);
+  fail(plan, ChildStep::exec);
 }
 
 ExitStatus decode(int status, const rusage& usage) {
@@ -49,7 +120,7 @@ ExitStatus decode(int status, const rusage& usage) {
 
 pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>& args,
             const SpawnOptions& options) {
-  // Everything the child needs is prepared before fork: it must not allocate.
+  // Everything the child needs is prepared before the clone: it must not allocate.
   std::vector<std::string> argv_storage;
   argv_storage.reserve(args.size() + 1);
   argv_storage.push_back(program.string());
@@ -61,65 +132,38 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
   const std::string out_path = options.stdout_file.string();
   const std::string err_path = options.stderr_file.string();
   const std::string dir = options.working_dir.string();
-  const bool shared_file = !out_path.empty() && out_path == err_path;
-  const int file_flags = O_WRONLY | O_CREAT | (options.append ? O_APPEND : O_TRUNC);
-  const pid_t parent = getpid();
+  ChildPlan plan;
+  plan.argv = argv.data();
+  plan.out_path = out_path.empty() ? nullptr : out_path.c_str();
+  plan.err_path = err_path.empty() ? nullptr : err_path.c_str();
+  plan.dir = dir.empty() ? nullptr : dir.c_str();
+  plan.shared_file = !out_path.empty() && out_path == err_path;
+  plan.file_flags = O_WRONLY | O_CREAT | (options.append ? O_APPEND : O_TRUNC);
+  plan.own_process_group = options.own_process_group;
+  plan.parent_death_signal = options.parent_death_signal;
+  plan.parent = getpid();
+  std::vector<std::byte> stack(kChildStackBytes);
 
-  // Error pipe: the child reports there why it could not exec; close-on-exec closes it on success.
-  int pipe_fds[2];
-  if (pipe2(pipe_fds, O_CLOEXEC) != 0)
-    throw std::runtime_error(std::string("pipe2: ") + std::strerror(errno));
-  const pid_t pid = fork();
-  if (pid < 0) {
-    const int err = errno;
-    close(pipe_fds[0]);
-    close(pipe_fds[1]);
-    throw std::runtime_error("fork for " + program.string() + ": " + std::strerror(err));
-  }
-  if (pid == 0) {
-    if (options.own_process_group) setpgid(0, 0);
-    if (options.parent_death_signal != 0) {
-      prctl(PR_SET_PDEATHSIG, options.parent_death_signal);
-      if (getppid() != parent) _exit(127);  // the parent died before prctl took effect
-    }
-    sigset_t none;
-    sigemptyset(&none);
-    sigprocmask(SIG_SETMASK, &none, nullptr);
-    if (!out_path.empty()) {
-      const int fd = open(out_path.c_str(), file_flags, 0644);
-      if (fd < 0) fail(pipe_fds[1], ChildStep::stdout_file);
-      dup2(fd, STDOUT_FILENO);
-      if (shared_file) dup2(fd, STDERR_FILENO);
-      close(fd);
-    }
-    if (!err_path.empty() && !shared_file) {
-      const int fd = open(err_path.c_str(), file_flags, 0644);
-      if (fd < 0) fail(pipe_fds[1], ChildStep::stderr_file);
-      dup2(fd, STDERR_FILENO);
-      close(fd);
-    }
-    const int devnull = open("/dev/null", O_RDONLY);
-    if (devnull >= 0) {
-      dup2(devnull, STDIN_FILENO);
-      close(devnull);
-    }
-    if (!dir.empty() && chdir(dir.c_str()) != 0) fail(pipe_fds[1], ChildStep::working_dir);
-    execv(argv[0], argv.data());
-    fail(pipe_fds[1], ChildStep::exec);
-  }
+  // vfork semantics (as posix_spawn): the child shares the parent's memory until it execs
+  // and this thread waits until then, so no page table is copied; fork() of the launcher,
+  // with Cyclone's threads and heaps, cost milliseconds per child. All signals are blocked
+  // around it so that none is handled on the shared memory.
+  sigset_t all;
+  sigset_t previous;
+  sigfillset(&all);
+  pthread_sigmask(SIG_SETMASK, &all, &previous);
+  const pid_t pid =
+      clone(run_child, stack.data() + stack.size(), CLONE_VM | CLONE_VFORK | SIGCHLD, &plan);
+  const int clone_errno = errno;
+  pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+  if (pid < 0)
+    throw std::runtime_error("clone for " + program.string() + ": " + std::strerror(clone_errno));
   if (options.own_process_group)
     setpgid(pid, pid);  // also from the parent, so the group exists before it is signalled
-  close(pipe_fds[1]);
-  std::array<int, 2> report{};
-  ssize_t n = 0;
-  do {
-    n = read(pipe_fds[0], report.data(), sizeof report);
-  } while (n < 0 && errno == EINTR);
-  close(pipe_fds[0]);
-  if (n == static_cast<ssize_t>(sizeof report)) {
+  if (plan.failed_step >= 0) {
     wait_exit(pid);
-    throw std::runtime_error(std::string(describe(static_cast<ChildStep>(report[0]))) + " for " +
-                             program.string() + ": " + std::strerror(report[1]));
+    throw std::runtime_error(std::string(describe(static_cast<ChildStep>(plan.failed_step))) +
+                             " for " + program.string() + ": " + std::strerror(plan.failed_errno));
   }
   return pid;
 }
@@ -148,13 +192,43 @@ long own_peak_rss_kb() noexcept {
   return getrusage(RUSAGE_SELF, &usage) == 0 ? usage.ru_maxrss : 0;
 }
 
-std::optional<ExitStatus> wait_exit_for(pid_t pid, std::chrono::milliseconds limit) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
+int open_pidfd(pid_t pid) {
+  // The syscall itself: glibc 2.36's <sys/pidfd.h> declares pidfd_open without C linkage.
+  const auto fd = static_cast<int>(syscall(SYS_pidfd_open, pid, 0));  // always close-on-exec
+  if (fd < 0)
+    throw std::runtime_error("pidfd_open " + std::to_string(pid) + ": " + std::strerror(errno));
+  return fd;
+}
+
+bool wait_for_any_exit(std::span<const int> pidfds, std::chrono::milliseconds timeout) {
+  std::vector<pollfd> fds;
+  fds.reserve(pidfds.size());
+  for (const int fd : pidfds) fds.push_back({.fd = fd, .events = POLLIN, .revents = 0});
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
-    if (std::optional<ExitStatus> status = poll_exit(pid)) return status;
-    if (std::chrono::steady_clock::now() > deadline) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const auto left =
+        std::chrono::ceil<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const int n =
+        poll(fds.data(), fds.size(), static_cast<int>(std::max<std::int64_t>(left.count(), 0)));
+    if (n > 0) return true;
+    if (n == 0) return false;
+    if (errno != EINTR)
+      throw std::runtime_error(std::string("poll on pidfds: ") + std::strerror(errno));
   }
+}
+
+std::optional<ExitStatus> wait_exit_for(pid_t pid, std::chrono::milliseconds limit) {
+  const int pidfd = open_pidfd(pid);
+  const std::array fds{pidfd};
+  bool ended = false;
+  try {
+    ended = wait_for_any_exit(fds, limit);
+  } catch (...) {
+    close(pidfd);
+    throw;
+  }
+  close(pidfd);
+  if (ended) return wait_exit(pid);
   ::kill(pid, SIGKILL);
   wait_exit(pid);
   return std::nullopt;

@@ -180,8 +180,8 @@ void Run::apply_faults(double sim_time) {
         if (supervisor_->running(f.target)) {
           supervisor_->signal(f.target, SIGKILL, "restart at t=" + std::to_string(f.t));
           while (supervisor_->running(f.target)) {
+            supervisor_->wait_for_exit(std::chrono::milliseconds(100));
             supervisor_->reap();
-            usleep(1000);
           }
         }
         const auto tick =
@@ -253,11 +253,14 @@ void Run::finish_children() {
   // Ask everyone to stop, then make sure they did.
   hannibal_msg_RunControl stop{};
   stop.kind = hannibal_msg_CONTROL_STOP;
-  control_writer_->write(stop);
+  if (const dds_return_t rc = control_writer_->write(stop); rc < 0)
+    spdlog::warn("STOP not sent: {}", tp::dds_error_text(rc));
+  // Woken by each child's end (its pidfd), not by a timer.
   const auto deadline = Clock::now() + std::chrono::seconds(complete_ ? 5 : 0);
-  while (supervisor_->any_running() && Clock::now() < deadline) {
-    supervisor_->reap();
-    usleep(10000);
+  for (supervisor_->reap(); supervisor_->any_running() && Clock::now() < deadline;
+       supervisor_->reap()) {
+    supervisor_->wait_for_exit(
+        std::chrono::ceil<std::chrono::milliseconds>(deadline - Clock::now()));
   }
   supervisor_->stop_all(std::chrono::milliseconds(3000));
 }

@@ -1,19 +1,23 @@
 #include "hannibal/launcher/supervisor.hpp"
 
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <stdexcept>
-#include <thread>
+#include <vector>
 
 #include "hannibal/cluster/spawn.hpp"
 
 namespace hannibal::launcher {
 
 using cluster::ExitStatus;
+using cluster::open_pidfd;
 using cluster::poll_exit;
 using cluster::spawn;
 using cluster::SpawnOptions;
+using cluster::wait_exit;
+using cluster::wait_for_any_exit;
 
 Supervisor::Supervisor(std::filesystem::path log_dir) : log_dir_(std::move(log_dir)) {
   std::filesystem::create_directories(log_dir_);
@@ -21,6 +25,7 @@ Supervisor::Supervisor(std::filesystem::path log_dir) : log_dir_(std::move(log_d
 
 Supervisor::~Supervisor() {
   if (any_running()) stop_all(std::chrono::milliseconds(2000));
+  for (const auto& [name, fd] : pidfds_) ::close(fd);
 }
 
 pid_t Supervisor::start(const ChildSpec& spec) {
@@ -38,6 +43,16 @@ pid_t Supervisor::start(const ChildSpec& spec) {
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(spec.name + ": " + e.what());
   }
+  int pidfd = -1;
+  try {
+    pidfd = open_pidfd(pid);
+  } catch (const std::runtime_error& e) {
+    ::kill(-pid, SIGKILL);
+    wait_exit(pid);
+    throw std::runtime_error(spec.name + ": " + e.what());
+  }
+  if (auto old = pidfds_.find(spec.name); old != pidfds_.end()) ::close(old->second);
+  pidfds_[spec.name] = pidfd;
   auto [it, inserted] = records_.try_emplace(spec.name);
   ChildRecord& rec = it->second;
   if (inserted) order_.push_back(spec.name);
@@ -88,9 +103,22 @@ std::vector<std::string> Supervisor::reap() {
                              : "exited with code " + std::to_string(status->exit_code));
     // Anything the child left in its group goes with it.
     ::kill(-rec.pid, SIGKILL);
+    if (auto fd = pidfds_.find(name); fd != pidfds_.end()) {
+      ::close(fd->second);
+      pidfds_.erase(fd);
+    }
     exited.push_back(name);
   }
   return exited;
+}
+
+bool Supervisor::wait_for_exit(std::chrono::milliseconds timeout) const {
+  std::vector<int> fds;
+  for (const auto& [name, rec] : records_) {
+    if (!rec.running) continue;
+    if (auto fd = pidfds_.find(name); fd != pidfds_.end()) fds.push_back(fd->second);
+  }
+  return !fds.empty() && wait_for_any_exit(fds, timeout);
 }
 
 void Supervisor::stop_all(std::chrono::milliseconds grace) {
@@ -100,10 +128,10 @@ void Supervisor::stop_all(std::chrono::milliseconds grace) {
       ::kill(-rec.pid, SIGTERM);
     }
   }
-  const auto deadline = std::chrono::steady_clock::now() + grace;
-  while (any_running() && std::chrono::steady_clock::now() < deadline) {
-    reap();
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + grace;
+  for (reap(); any_running() && Clock::now() < deadline; reap()) {
+    wait_for_exit(std::chrono::ceil<std::chrono::milliseconds>(deadline - Clock::now()));
   }
   for (auto& [name, rec] : records_) {
     if (rec.running) {
@@ -111,10 +139,8 @@ void Supervisor::stop_all(std::chrono::milliseconds grace) {
       ::kill(-rec.pid, SIGKILL);
     }
   }
-  while (any_running()) {
-    reap();
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
+  // SIGKILL cannot be refused: each wait ends with a child's end.
+  for (reap(); any_running(); reap()) wait_for_exit(std::chrono::seconds(1));
 }
 
 bool Supervisor::any_running() const {

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,12 @@ struct ExitStatus {
 
 // Reaps the child if it has ended (non-blocking).
 std::optional<ExitStatus> poll_exit(pid_t pid);
+// A pidfd for the child `pid` (close-on-exec; readable once the child has ended, until it is
+// reaped), so that its end is waited for without polling. Throws std::runtime_error.
+int open_pidfd(pid_t pid);
+// Blocks until one of `pidfds` is readable (its child has ended) or `timeout` passes; true if
+// one is. Reaps nothing (poll_exit does). Throws std::runtime_error when poll() fails.
+bool wait_for_any_exit(std::span<const int> pidfds, std::chrono::milliseconds timeout);
 // Waits for the child to end and reaps it.
 ExitStatus wait_exit(pid_t pid);
 // Waits at most `limit` for the child to end; past it the child is SIGKILLed, reaped, and

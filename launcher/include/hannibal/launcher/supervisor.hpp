@@ -48,6 +48,9 @@ class Supervisor {
   bool signal(const std::string& name, int signo, const std::string& why = {});
   // Reaps every exited child without blocking; returns the names that exited.
   std::vector<std::string> reap();
+  // Blocks until a running child has ended (reap() then reaps it) or `timeout` passes; true
+  // if one has. Waits on the children's pidfds: no polling.
+  bool wait_for_exit(std::chrono::milliseconds timeout) const;
   // SIGTERM to every running child, up to `grace` for them to exit, then SIGKILL; reaps all.
   void stop_all(std::chrono::milliseconds grace);
   bool any_running() const;
@@ -58,6 +61,7 @@ class Supervisor {
  private:
   std::filesystem::path log_dir_;
   std::map<std::string, ChildRecord> records_;
+  std::map<std::string, int> pidfds_;  // of the running children, closed when reaped
   std::vector<std::string> order_;
 };
 

@@ -25,7 +25,7 @@ namespace hannibal::cluster {
 
 namespace {
 
-constexpr std::size_t kChildStackBytes = 64 * 1024;
+constexpr std::size_t kChildStackBytes = std::size_t{64} * 1024;
 
 // The step at which the child failed when it cannot exec.
 enum class ChildStep : int { stdout_file, stderr_file, working_dir, exec };

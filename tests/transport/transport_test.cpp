@@ -97,6 +97,8 @@ TEST(Transport, ConfigIsLoopbackUnicastOnly) {
   EXPECT_NE(xml.find("name=\"lo\""), std::string::npos);
   EXPECT_NE(xml.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos);
   EXPECT_NE(xml.find("<Peer address=\"127.0.0.1\"/>"), std::string::npos);
+  // Shutdown does not wait Cyclone's default second for acks that come late.
+  EXPECT_NE(xml.find("<WriterLingerDuration>20ms</WriterLingerDuration>"), std::string::npos);
 }
 
 TEST(Transport, TypedWriteTakeInOneProcess) {

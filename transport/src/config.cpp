@@ -25,6 +25,10 @@ std::string cyclone_config_xml(std::uint32_t domain_id, const NetworkOptions& op
          std::to_string(options.max_participants) +
          "</MaxAutoParticipantIndex><Peers><Peer address=\"" + options.peer +
          "\"/></Peers></Discovery>";
+  // A deleted writer waits for its readers' acks at most this long (Cyclone's default is 1 s,
+  // and without a heartbeat due the acks come only after 100 ms): what must arrive before a
+  // participant goes is waited for explicitly (dds_wait_for_acks, or held until STOP).
+  xml += "<Internal><WriterLingerDuration>20ms</WriterLingerDuration></Internal>";
   xml += "<Tracing><Verbosity>none</Verbosity></Tracing>";
   xml += "</Domain></CycloneDDS>";
   return xml;

@@ -33,27 +33,16 @@ class PhysicsProcess final : public cl::ServerProcess {
   PhysicsProcess(const sc::Scenario& s, std::uint32_t domain, std::filesystem::path run_dir,
                  tp::ShutdownSignal& sig)
       : ServerProcess(domain, hannibal_msg_NODE_PHYSICS, sig),
-        stage_(s, std::move(run_dir)),
-        server_(s, stage_),
         ticks_(cl::tick_range(s)),
         realtime_(s.mode == sc::Mode::realtime),
+        legs_(leg_streams(participant())),
         body_sensor_topic_(participant(), cl::topics::body_sensors(), tp::qos::lockstep()),
         body_sensor_writer_(participant(), body_sensor_topic_, tp::qos::lockstep()),
         body_command_topic_(participant(), cl::topics::body_command(), tp::qos::lockstep()),
-        body_command_reader_(participant(), body_command_topic_, tp::qos::lockstep()) {
-    for (int leg = 0; leg < md::kNumLegs; ++leg) {
-      const md::NodeId node = md::leg_node(leg);
-      auto& l = legs_[static_cast<std::size_t>(leg)];
-      l.sensor_topic = std::make_unique<tp::Topic<hannibal_msg_LegSensorFrame>>(
-          participant(), cl::topics::leg_sensors(node), tp::qos::lockstep());
-      l.sensor_writer = std::make_unique<tp::Writer<hannibal_msg_LegSensorFrame>>(
-          participant(), *l.sensor_topic, tp::qos::lockstep());
-      l.command_topic = std::make_unique<tp::Topic<hannibal_msg_LegCommand>>(
-          participant(), cl::topics::leg_command(node), tp::qos::lockstep());
-      l.command_reader = std::make_unique<tp::Reader<hannibal_msg_LegCommand>>(
-          participant(), *l.command_topic, tp::qos::lockstep());
-      attach(l.command_reader->condition());
-    }
+        body_command_reader_(participant(), body_command_topic_, tp::qos::lockstep()),
+        stage_(s, std::move(run_dir)),
+        server_(s, stage_) {
+    for (const LegStreams& l : legs_) attach(l.command_reader->condition());
     attach(body_command_reader_.condition());
   }
 
@@ -152,6 +141,25 @@ class PhysicsProcess final : public cl::ServerProcess {
     std::unique_ptr<tp::Reader<hannibal_msg_LegCommand>> command_reader;
   };
 
+  // The endpoints come before the world (members in this order), so that discovery runs
+  // while Bullet builds it.
+  static std::array<LegStreams, md::kNumLegs> leg_streams(const tp::Participant& p) {
+    std::array<LegStreams, md::kNumLegs> legs;
+    for (int leg = 0; leg < md::kNumLegs; ++leg) {
+      const md::NodeId node = md::leg_node(leg);
+      LegStreams& l = legs[static_cast<std::size_t>(leg)];
+      l.sensor_topic = std::make_unique<tp::Topic<hannibal_msg_LegSensorFrame>>(
+          p, cl::topics::leg_sensors(node), tp::qos::lockstep());
+      l.sensor_writer = std::make_unique<tp::Writer<hannibal_msg_LegSensorFrame>>(
+          p, *l.sensor_topic, tp::qos::lockstep());
+      l.command_topic = std::make_unique<tp::Topic<hannibal_msg_LegCommand>>(
+          p, cl::topics::leg_command(node), tp::qos::lockstep());
+      l.command_reader = std::make_unique<tp::Reader<hannibal_msg_LegCommand>>(p, *l.command_topic,
+                                                                               tp::qos::lockstep());
+    }
+    return legs;
+  }
+
   template <typename Writer, typename Sample>
   static void write(Writer& w, const Sample& s, std::uint32_t k) noexcept {
     const dds_return_t rc = w.write(s);
@@ -193,8 +201,6 @@ class PhysicsProcess final : public cl::ServerProcess {
     return 0;
   }
 
-  ph::PhysicsStage stage_;
-  ls::LockstepServer server_;
   cl::TickRange ticks_;
   cl::RefusedSamples refused_;  // command samples that failed their check
   bool realtime_;
@@ -203,6 +209,8 @@ class PhysicsProcess final : public cl::ServerProcess {
   tp::Writer<hannibal_msg_BodySensorFrame> body_sensor_writer_;
   tp::Topic<hannibal_msg_BodyCommand> body_command_topic_;
   tp::Reader<hannibal_msg_BodyCommand> body_command_reader_;
+  ph::PhysicsStage stage_;  // after the endpoints: see leg_streams()
+  ls::LockstepServer server_;
 };
 
 }  // namespace

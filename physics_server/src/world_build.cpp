@@ -12,6 +12,7 @@ namespace {
 constexpr double kMinInertia = 1e-6;          // kg·m², keeps tiny links well conditioned
 constexpr double kLimitMarginAngular = 0.05;  // rad: range constraint active this close to an end
 constexpr double kLimitMarginLinear = 0.005;  // m
+constexpr int kCollisionPoolSize = 512;       // contact manifolds, collision algorithms
 
 btVector3 box_inertia(double m, double lx, double ly, double lz) {
   return {std::max(kMinInertia, m * (ly * ly + lz * lz) / 12.0),
@@ -40,7 +41,13 @@ World::Impl::Impl(const model::RobotModel& m, const scenario::PhysicsConfig& c,
       // at every step (exactly position_gain at 1 ms), at most the whole error in one step.
       servo_gain(std::min(1.0, o.position_gain * (dt / kServoGainStep))),
       sensors(m, c.sensor_noise, o.noise, seed) {
-  collision_config = std::make_unique<btDefaultCollisionConfiguration>();
+  // Bullet's default pools hold 4096 contact manifolds and 4096 collision algorithms (some
+  // megabytes, all touched at start-up); the robot and its terrain use far fewer, and past a
+  // pool Bullet allocates from the heap, so this only makes the start cheaper.
+  btDefaultCollisionConstructionInfo pools;
+  pools.m_defaultMaxPersistentManifoldPoolSize = kCollisionPoolSize;
+  pools.m_defaultMaxCollisionAlgorithmPoolSize = kCollisionPoolSize;
+  collision_config = std::make_unique<btDefaultCollisionConfiguration>(pools);
   dispatcher = std::make_unique<btCollisionDispatcher>(collision_config.get());
   broadphase = std::make_unique<btDbvtBroadphase>();
   solver = std::make_unique<btMultiBodyConstraintSolver>();

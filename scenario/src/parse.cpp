@@ -1,6 +1,7 @@
 #include "hannibal/scenario/parse.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -625,11 +626,16 @@ Scenario load_scenario(const std::filesystem::path& path) {
     throw ScenarioError(file, 0, 0, "", "is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError(file, 0, 0, "", "cannot read the file");
-  // Read one byte past the limit, never more: the path may be a pipe or /dev/zero.
-  std::string text(detail::kMaxInputBytes + 1, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  // Read one byte past the limit, never more: the path may be a pipe or /dev/zero. In
+  // chunks, so that a small file does not cost a zeroed megabyte (every process loads it).
+  std::string text;
+  std::array<char, 16 * 1024> chunk{};
+  while (text.size() <= detail::kMaxInputBytes && in) {
+    const std::size_t want = std::min(chunk.size(), detail::kMaxInputBytes + 1 - text.size());
+    in.read(chunk.data(), static_cast<std::streamsize>(want));
+    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+  }
   if (in.bad()) throw ScenarioError(file, 0, 0, "", "cannot read the file");
-  text.resize(static_cast<std::size_t>(in.gcount()));
   return parse_scenario(text, file);
 }
 

@@ -629,7 +629,7 @@ Scenario load_scenario(const std::filesystem::path& path) {
   // Read one byte past the limit, never more: the path may be a pipe or /dev/zero. In
   // chunks, so that a small file does not cost a zeroed megabyte (every process loads it).
   std::string text;
-  std::array<char, 16 * 1024> chunk{};
+  std::array<char, std::size_t{16} * 1024> chunk{};
   while (text.size() <= detail::kMaxInputBytes && in) {
     const std::size_t want = std::min(chunk.size(), detail::kMaxInputBytes + 1 - text.size());
     in.read(chunk.data(), static_cast<std::streamsize>(want));

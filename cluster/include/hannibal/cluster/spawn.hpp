@@ -32,8 +32,8 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
 struct ExitStatus {
   int exit_code = -1;   // its exit code, or -1 if a signal ended it
   int term_signal = 0;  // the signal that ended it, 0 if it exited
-  // Its peak resident set in KiB (wait4's ru_maxrss). It includes what the child had at
-  // fork, before exec: the launcher's few MiB of private pages.
+  // Its peak resident set in KiB (wait4's ru_maxrss). Linux counts in it the memory the
+  // child had before exec, the spawning process's (shared until exec): a few MiB.
   long peak_rss_kb = 0;
   // The shell's convention: the exit code, or 128 + signal.
   int code() const noexcept { return term_signal != 0 ? 128 + term_signal : exit_code; }

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 
@@ -79,6 +80,10 @@ int inject_command(std::uint32_t domain, const std::string& fault_text) {
               << transport::dds_error_text(acked) << "\n";
     return kExitExpectationsFailed;
   }
+  // The two matched readers need not be physics and the bus (every controller reads the
+  // control topic too): one that matches later still gets the samples from this writer's
+  // transient-local history, as long as the writer exists. Keep it a while (as before).
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   std::cout << "injected " << samples.size() << " control sample(s) on domain " << domain << "\n";
   return kExitOk;
 }

@@ -7,6 +7,8 @@
 #include <chrono>
 #include <memory>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -32,50 +34,31 @@ class PhysicsProcess final : public cl::ServerProcess {
   PhysicsProcess(const sc::Scenario& s, std::uint32_t domain, std::filesystem::path run_dir,
                  tp::ShutdownSignal& sig)
       : ServerProcess(domain, hannibal_msg_NODE_PHYSICS, sig),
-        stage_(s, std::move(run_dir)),
-        server_(s, stage_),
         ticks_(cl::tick_range(s)),
         realtime_(s.mode == sc::Mode::realtime),
+        legs_(leg_streams(participant())),
         body_sensor_topic_(participant(), cl::topics::body_sensors(), tp::qos::lockstep()),
         body_sensor_writer_(participant(), body_sensor_topic_, tp::qos::lockstep()),
         body_command_topic_(participant(), cl::topics::body_command(), tp::qos::lockstep()),
-        body_command_reader_(participant(), body_command_topic_, tp::qos::lockstep()) {
-    for (int leg = 0; leg < md::kNumLegs; ++leg) {
-      const md::NodeId node = md::leg_node(leg);
-      auto& l = legs_[static_cast<std::size_t>(leg)];
-      l.sensor_topic = std::make_unique<tp::Topic<hannibal_msg_LegSensorFrame>>(
-          participant(), cl::topics::leg_sensors(node), tp::qos::lockstep());
-      l.sensor_writer = std::make_unique<tp::Writer<hannibal_msg_LegSensorFrame>>(
-          participant(), *l.sensor_topic, tp::qos::lockstep());
-      l.command_topic = std::make_unique<tp::Topic<hannibal_msg_LegCommand>>(
-          participant(), cl::topics::leg_command(node), tp::qos::lockstep());
-      l.command_reader = std::make_unique<tp::Reader<hannibal_msg_LegCommand>>(
-          participant(), *l.command_topic, tp::qos::lockstep());
-      attach(l.command_reader->condition());
-    }
+        body_command_reader_(participant(), body_command_topic_, tp::qos::lockstep()),
+        reports_(report_streams(participant())),
+        stage_(s, std::move(run_dir)),
+        server_(s, stage_) {
+    for (const LegStreams& l : legs_) attach(l.command_reader->condition());
     attach(body_command_reader_.condition());
-    for (std::size_t n = 0; n < md::kNodeCount; ++n) {
-      Reports& r = reports_[n];
-      r.topic = std::make_unique<tp::Topic<hannibal_msg_ControllerReport>>(
-          participant(), cl::topics::report(static_cast<md::NodeId>(n)), tp::qos::lockstep());
-      r.reader = std::make_unique<tp::Reader<hannibal_msg_ControllerReport>>(
-          participant(), *r.topic, tp::qos::lockstep());
-      attach(r.reader->condition());
-    }
+    for (const Reports& r : reports_) attach(r.reader->condition());
   }
 
   int run(const sc::Scenario& s) {
-    const bool matched = wait_for_peers([&] {
-      for (const LegStreams& l : legs_) {
-        if (l.sensor_writer->matched_readers() == 0 || l.command_reader->matched_writers() == 0)
-          return false;
-      }
-      for (const Reports& r : reports_) {
-        if (r.reader->matched_writers() == 0) return false;
-      }
-      return body_sensor_writer_.matched_readers() > 0 &&
-             body_command_reader_.matched_writers() > 0;
-    });
+    std::vector<tp::MatchTarget> peers;
+    for (const LegStreams& l : legs_) {
+      peers.push_back(tp::match_target(*l.sensor_writer));
+      peers.push_back(tp::match_target(*l.command_reader));
+    }
+    peers.push_back(tp::match_target(body_sensor_writer_));
+    peers.push_back(tp::match_target(body_command_reader_));
+    for (const Reports& r : reports_) peers.push_back(tp::match_target(*r.reader));
+    const bool matched = wait_for_peers(std::move(peers));
     if (!matched) return interrupted() ? 0 : 1;
     stage_.open_files();
     status().publish(hannibal_msg_HEALTH_READY, 0.0);
@@ -154,6 +137,11 @@ class PhysicsProcess final : public cl::ServerProcess {
   }
 
  private:
+  struct Reports {
+    std::unique_ptr<tp::Topic<hannibal_msg_ControllerReport>> topic;
+    std::unique_ptr<tp::Reader<hannibal_msg_ControllerReport>> reader;
+  };
+
   struct LegStreams {
     std::unique_ptr<tp::Topic<hannibal_msg_LegSensorFrame>> sensor_topic;
     std::unique_ptr<tp::Writer<hannibal_msg_LegSensorFrame>> sensor_writer;
@@ -161,10 +149,36 @@ class PhysicsProcess final : public cl::ServerProcess {
     std::unique_ptr<tp::Reader<hannibal_msg_LegCommand>> command_reader;
   };
 
-  struct Reports {
-    std::unique_ptr<tp::Topic<hannibal_msg_ControllerReport>> topic;
-    std::unique_ptr<tp::Reader<hannibal_msg_ControllerReport>> reader;
-  };
+  // The endpoints come before the world (members in this order), so that discovery runs
+  // while Bullet builds it.
+  static std::array<LegStreams, md::kNumLegs> leg_streams(const tp::Participant& p) {
+    std::array<LegStreams, md::kNumLegs> legs;
+    for (int leg = 0; leg < md::kNumLegs; ++leg) {
+      const md::NodeId node = md::leg_node(leg);
+      LegStreams& l = legs[static_cast<std::size_t>(leg)];
+      l.sensor_topic = std::make_unique<tp::Topic<hannibal_msg_LegSensorFrame>>(
+          p, cl::topics::leg_sensors(node), tp::qos::lockstep());
+      l.sensor_writer = std::make_unique<tp::Writer<hannibal_msg_LegSensorFrame>>(
+          p, *l.sensor_topic, tp::qos::lockstep());
+      l.command_topic = std::make_unique<tp::Topic<hannibal_msg_LegCommand>>(
+          p, cl::topics::leg_command(node), tp::qos::lockstep());
+      l.command_reader = std::make_unique<tp::Reader<hannibal_msg_LegCommand>>(p, *l.command_topic,
+                                                                               tp::qos::lockstep());
+    }
+    return legs;
+  }
+
+  static std::array<Reports, md::kNodeCount> report_streams(const tp::Participant& p) {
+    std::array<Reports, md::kNodeCount> reports;
+    for (std::size_t n = 0; n < md::kNodeCount; ++n) {
+      Reports& r = reports[n];
+      r.topic = std::make_unique<tp::Topic<hannibal_msg_ControllerReport>>(
+          p, cl::topics::report(static_cast<md::NodeId>(n)), tp::qos::lockstep());
+      r.reader = std::make_unique<tp::Reader<hannibal_msg_ControllerReport>>(p, *r.topic,
+                                                                              tp::qos::lockstep());
+    }
+    return reports;
+  }
 
   void take_reports() noexcept {
     for (std::size_t n = 0; n < md::kNodeCount; ++n) {
@@ -235,17 +249,17 @@ class PhysicsProcess final : public cl::ServerProcess {
     return 0;
   }
 
-  ph::PhysicsStage stage_;
-  ls::LockstepServer server_;
   cl::TickRange ticks_;
   cl::RefusedSamples refused_;  // command samples that failed their check
   bool realtime_;
   std::array<LegStreams, md::kNumLegs> legs_;
-  std::array<Reports, md::kNodeCount> reports_;
   tp::Topic<hannibal_msg_BodySensorFrame> body_sensor_topic_;
   tp::Writer<hannibal_msg_BodySensorFrame> body_sensor_writer_;
   tp::Topic<hannibal_msg_BodyCommand> body_command_topic_;
   tp::Reader<hannibal_msg_BodyCommand> body_command_reader_;
+  std::array<Reports, md::kNodeCount> reports_;
+  ph::PhysicsStage stage_;  // after the endpoints: see leg_streams()
+  ls::LockstepServer server_;
 };
 
 }  // namespace

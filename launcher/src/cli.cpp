@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <array>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -63,15 +64,25 @@ int inject_command(std::uint32_t domain, const std::string& fault_text) {
                                                   transport::qos::control());
   transport::Writer<hannibal_msg_RunControl> writer(participant, topic, transport::qos::control());
   // Physics and the bus must both hear it: wait for at least two matched readers.
-  if (!transport::wait_until([&] { return writer.matched_readers() >= 2; },
-                             std::chrono::seconds(10))) {
+  const std::array peers{transport::match_target(writer, 2)};
+  if (transport::wait_for_matches(participant, peers, std::chrono::seconds(10)) !=
+      transport::MatchWait::matched) {
     std::cerr << "hannibal inject: no running cluster on domain " << domain << "\n";
     return kExitExpectationsFailed;
   }
   for (auto& c : samples) {
     transport::check(writer.write(c), "dds_write control");
   }
-  // Let reliable delivery finish before the participant goes.
+  // Reliable delivery must finish before the participant goes.
+  const dds_return_t acked = writer.wait_for_acks(DDS_SECS(5));
+  if (acked < 0) {
+    std::cerr << "hannibal inject: control samples not acknowledged on domain " << domain << ": "
+              << transport::dds_error_text(acked) << "\n";
+    return kExitExpectationsFailed;
+  }
+  // The two matched readers need not be physics and the bus (every controller reads the
+  // control topic too): one that matches later still gets the samples from this writer's
+  // transient-local history, as long as the writer exists. Keep it a while (as before).
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   std::cout << "injected " << samples.size() << " control sample(s) on domain " << domain << "\n";
   return kExitOk;

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -31,8 +32,8 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
 struct ExitStatus {
   int exit_code = -1;   // its exit code, or -1 if a signal ended it
   int term_signal = 0;  // the signal that ended it, 0 if it exited
-  // Its peak resident set in KiB (wait4's ru_maxrss). It includes what the child had at
-  // fork, before exec: the launcher's few MiB of private pages.
+  // Its peak resident set in KiB (wait4's ru_maxrss). Linux counts in it the memory the
+  // child had before exec, the spawning process's (shared until exec): a few MiB.
   long peak_rss_kb = 0;
   // The shell's convention: the exit code, or 128 + signal.
   int code() const noexcept { return term_signal != 0 ? 128 + term_signal : exit_code; }
@@ -40,6 +41,12 @@ struct ExitStatus {
 
 // Reaps the child if it has ended (non-blocking).
 std::optional<ExitStatus> poll_exit(pid_t pid);
+// A pidfd for the child `pid` (close-on-exec; readable once the child has ended, until it is
+// reaped), so that its end is waited for without polling. Throws std::runtime_error.
+int open_pidfd(pid_t pid);
+// Blocks until one of `pidfds` is readable (its child has ended) or `timeout` passes; true if
+// one is. Reaps nothing (poll_exit does). Throws std::runtime_error when poll() fails.
+bool wait_for_any_exit(std::span<const int> pidfds, std::chrono::milliseconds timeout);
 // Waits for the child to end and reaps it.
 ExitStatus wait_exit(pid_t pid);
 // Waits at most `limit` for the child to end; past it the child is SIGKILLed, reaped, and

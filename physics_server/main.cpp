@@ -175,7 +175,7 @@ class PhysicsProcess final : public cl::ServerProcess {
       r.topic = std::make_unique<tp::Topic<hannibal_msg_ControllerReport>>(
           p, cl::topics::report(static_cast<md::NodeId>(n)), tp::qos::lockstep());
       r.reader = std::make_unique<tp::Reader<hannibal_msg_ControllerReport>>(p, *r.topic,
-                                                                              tp::qos::lockstep());
+                                                                             tp::qos::lockstep());
     }
     return reports;
   }

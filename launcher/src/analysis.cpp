@@ -224,4 +224,48 @@ Motion motion(const Table& tel, double t_from, double t_to) {
   return m;
 }
 
+std::pair<double, double> steady_window(const scenario::Scenario& s, double sim_end) {
+  const int m = scenario::stages_per_period(s.gait);
+  const double period = m * s.controller.stage_s;
+  double t_to = sim_end;
+  for (const auto& c : s.commands) {
+    if (c.gait || c.direction) {
+      t_to = std::min(t_to, c.t);
+      break;
+    }
+  }
+  // Whole periods only, so that every leg's recovery is counted as often as its support.
+  const double t_from = std::min(2.0 * period, t_to);
+  if (period <= 0.0 || t_to - t_from < period) return {t_from, t_to};
+  return {t_from, t_from + std::floor((t_to - t_from) / period + 1e-9) * period};
+}
+
+double predicted_distance_m(const scenario::Scenario& s, double t_from, double t_to) {
+  const int m = scenario::stages_per_period(s.gait);
+  if (m <= 2) return std::numeric_limits<double>::quiet_NaN();
+  return s.controller.stride_m * (t_to - t_from) / ((m - 2) * s.controller.stage_s);
+}
+
+double stall_s(const Table& tel, double stage_s, double t_from, double t_to) {
+  const std::size_t ti = tel.index("t");
+  std::vector<std::size_t> legs;
+  for (const std::string& leg : kLegs) legs.push_back(tel.index(leg + "_recovery"));
+  double longest = 0.0;
+  double start = std::numeric_limits<double>::quiet_NaN();
+  double last = 0.0;
+  for (const auto& r : tel.rows) {
+    if (r[ti] < t_from || r[ti] >= t_to) continue;
+    const bool all_support =
+        std::all_of(legs.begin(), legs.end(), [&r](std::size_t c) { return r[c] < 0.5; });
+    if (all_support && std::isnan(start)) start = r[ti];
+    if (!all_support && !std::isnan(start)) {
+      longest = std::max(longest, r[ti] - start);
+      start = std::numeric_limits<double>::quiet_NaN();
+    }
+    last = r[ti];
+  }
+  if (!std::isnan(start)) longest = std::max(longest, last - start);
+  return longest > stage_s ? longest : 0.0;
+}
+
 }  // namespace hannibal::launcher

@@ -13,6 +13,7 @@
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/launcher/launch.hpp"
+#include "hannibal/launcher/sweep.hpp"
 #include "hannibal/scenario/parse.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/process.hpp"
@@ -173,6 +174,28 @@ int run_cli(int argc, char** argv) {
                    "\"{t: 0, sensor: {leg: L1, kind: stuck, channel: ankle}}\" (t = 0: at once)")
       ->required();
 
+  SweepOptions sweep_options;
+  std::string sweep_out;
+  int sweep_jobs = 0;
+  bool sweep_no_progress = false;
+  CLI::App* sweep = app.add_subcommand(
+      "sweep", "Run an experiment: the grid of a scenario's axes x seeds, tabulated and plotted");
+  sweep->add_option("EXPERIMENT", sweep_options.experiment_file, "experiment YAML file")
+      ->required();
+  auto* sweep_out_opt = sweep->add_option(
+      "--out", sweep_out, "output directory (default runs/<experiment>-<timestamp>)");
+  auto* sweep_jobs_opt =
+      sweep
+          ->add_option("--jobs", sweep_jobs,
+                       "runs at a time (default: one per core in-process, one per two cores "
+                       "on the cluster)")
+          ->check(CLI::Range(1, 64));
+  sweep->add_flag("--in-process", sweep_options.in_process,
+                  "run each point with hannibal launch --in-process (no DDS)");
+  sweep->add_flag("--resume", sweep_options.resume,
+                  "keep the runs already complete with the same resolved scenario");
+  sweep->add_flag("--no-progress", sweep_no_progress, "a line per finished run, no progress bar");
+
   std::string report_dir;
   CLI::App* report =
       app.add_subcommand("report", "Draw the gait diagram and bus utilisation of a run (PNG)");
@@ -199,6 +222,13 @@ int run_cli(int argc, char** argv) {
     launch_options.hosting = hosting == "centralised" ? Hosting::centralised : Hosting::distributed;
     if (launch_options.bin_dir.empty()) launch_options.bin_dir = own_bin_dir();
     return launch(launch_options);
+  }
+  if (sweep->parsed()) {
+    if (*sweep_out_opt) sweep_options.out = sweep_out;
+    if (*sweep_jobs_opt) sweep_options.jobs = sweep_jobs;
+    sweep_options.progress = !sweep_no_progress && isatty(STDOUT_FILENO) != 0;
+    sweep_options.hannibal = own_bin_dir() / "hannibal";
+    return run_sweep(sweep_options);
   }
   if (afsms->parsed()) return afsm_command(dot_file);
   if (inject->parsed()) return inject_command(inject_domain, inject_fault);

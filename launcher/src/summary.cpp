@@ -29,24 +29,6 @@ nlohmann::json number_or_null(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
 
-// The steady part of the initial gait: from two periods after the start to the first
-// command that changes the gait (or the end), in whole periods.
-std::pair<double, double> steady_window(const scenario::Scenario& s, double sim_end) {
-  const int m = scenario::stages_per_period(s.gait);
-  const double period = m * s.controller.stage_s;
-  double t_to = sim_end;
-  for (const auto& c : s.commands) {
-    if (c.gait || c.direction) {
-      t_to = std::min(t_to, c.t);
-      break;
-    }
-  }
-  // Whole periods only, so that every leg's recovery is counted as often as its support.
-  const double t_from = std::min(2.0 * period, t_to);
-  if (period <= 0.0 || t_to - t_from < period) return {t_from, t_to};
-  return {t_from, t_from + std::floor((t_to - t_from) / period + 1e-9) * period};
-}
-
 }  // namespace
 
 nlohmann::json evaluate_checks(const scenario::Scenario& s, const nlohmann::json& summary,

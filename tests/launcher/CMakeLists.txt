@@ -92,3 +92,14 @@ hannibal_discover_tests(inject_test CLUSTERS 1 LABELS launcher TIMEOUT 300)
 target_compile_definitions(inject_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/inject_runs"
   HANNIBAL_BIN="$<TARGET_FILE:hannibal>" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
 add_dependencies(inject_test hannibal physics_server bus_emulator body_process leg_process)
+
+# `hannibal sweep`: experiment files, resume, aggregation; whole sweeps in-process and one
+# on the cluster (a cluster test: its runs take a domain lease each, one at a time).
+hannibal_add_test(sweep_test SOURCES sweep_test.cpp DEPS hannibal::launcher NO_DISCOVERY)
+target_compile_definitions(sweep_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/sweep_runs"
+  HANNIBAL_BIN="$<TARGET_FILE:hannibal>" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
+add_dependencies(sweep_test hannibal physics_server bus_emulator body_process leg_process)
+hannibal_discover_tests(sweep_test FILTER "-SweepCluster.*" LABELS launcher TIMEOUT 300
+  TEST_PREFIX "launcher.")
+hannibal_discover_tests(sweep_test FILTER "SweepCluster.*" CLUSTERS 1 LABELS launcher TIMEOUT 300
+  TEST_PREFIX "launcher.")

@@ -164,10 +164,11 @@ std::pair<double, double> steady_window(const GaitCase& c) {
   return {t0, t0 + n * period_of(c)};
 }
 
-// The supporting legs move the body one stride S = 0.10 m every M-2 stages: each leg moves S
-// backwards over its M-2 support stages, and all supporting legs move together.
+// The stride's prediction (launcher analysis) for the gait with the default controller.
 double predicted_distance(const GaitCase& c, double t0, double t1) {
-  return 0.10 * (t1 - t0) / ((c.m - 2) * kStage);
+  scenario::Scenario s;
+  s.gait = scenario::gait_from_string(c.gait).value();
+  return launcher::predicted_distance_m(s, t0, t1);
 }
 
 class GaitProperties : public ::testing::TestWithParam<GaitCase> {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "hannibal/model/node.hpp"
+#include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::launcher {
 
@@ -80,5 +81,19 @@ struct Motion {
 };
 // Body motion over the rows with t in [t_from, t_to].
 Motion motion(const Table& telemetry, double t_from = 0.0, double t_to = 1e300);
+
+// The steady part of the initial gait: from two periods after the start to the first
+// command that changes the gait or the direction (or `sim_end`), in whole periods.
+std::pair<double, double> steady_window(const scenario::Scenario& s, double sim_end);
+
+// How far the stride moves the body over [t_from, t_to] in the scenario's initial gait: one
+// stride S every M-2 stages (each supporting leg moves S backwards over its M-2 support
+// stages, all together). NaN for a gait without a period (stand).
+double predicted_distance_m(const scenario::Scenario& s, double t_from, double t_to);
+
+// The longest stretch within [t_from, t_to) in which every leg's `<leg>_recovery` flag is 0
+// (all legs in support), in s, when it is longer than `stage_s`; 0 otherwise. A walking
+// gait always has a leg in recovery, so such a stretch is the oscillator stalling.
+double stall_s(const Table& telemetry, double stage_s, double t_from, double t_to);
 
 }  // namespace hannibal::launcher

@@ -1,0 +1,421 @@
+// `hannibal sweep`: experiment files (grid, ranges, errors with file:line:column), resume,
+// aggregation, and whole sweeps in-process and on the cluster.
+#include "hannibal/launcher/sweep.hpp"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "hannibal/cluster/spawn.hpp"
+#include "hannibal/launcher/analysis.hpp"
+#include "hannibal/scenario/parse.hpp"
+
+namespace hl = hannibal::launcher;
+using hannibal::scenario::ScenarioError;
+
+namespace {
+
+const std::filesystem::path kOut = std::filesystem::path(HANNIBAL_TEST_OUT);
+
+hl::Experiment parse(const std::string& text) {
+  return hl::parse_experiment(text, "exp.yaml", HANNIBAL_SCENARIOS);
+}
+
+// The error's position and message, or a failure when the text parses.
+ScenarioError parse_error(const std::string& text) {
+  try {
+    (void)parse(text);
+  } catch (const ScenarioError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "accepted:\n" << text;
+  return ScenarioError("", 0, 0, "", "");
+}
+
+std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> lines_of(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+// `hannibal ARGS...` with its output in `log`; -1 if it had to be killed after `limit`.
+int run_hannibal(const std::vector<std::string>& args, const std::filesystem::path& log,
+                 std::chrono::seconds limit) {
+  hannibal::cluster::SpawnOptions options;
+  options.stdout_file = options.stderr_file = log;
+  options.parent_death_signal = SIGTERM;
+  const pid_t pid = hannibal::cluster::spawn(HANNIBAL_BIN, args, options);
+  const auto status = hannibal::cluster::wait_exit_for(pid, limit);
+  return status ? status->code() : -1;
+}
+
+// Processes whose command line mentions `text` (a sweep's output directory).
+std::vector<std::string> processes_mentioning(const std::string& text) {
+  std::vector<std::string> found;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string pid = entry.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmd = read_file(entry.path() / "cmdline");
+    std::replace(cmd.begin(), cmd.end(), '\0', ' ');
+    if (cmd.find(text) != std::string::npos && std::to_string(getpid()) != pid)
+      found.push_back(pid + ": " + cmd);
+  }
+  return found;
+}
+
+const char* kInlineBase = R"(base:
+  name: tiny
+  duration_s: 3
+  gait: tripod
+)";
+
+}  // namespace
+
+// ---- experiment files ----------------------------------------------------------------------
+
+TEST(SweepExperiment, TheGridIsTheProductOfTheAxesTimesTheSeeds) {
+  const hl::Experiment e = parse(std::string(kInlineBase) + R"(name: grid
+axes:
+  bus.latency_ms: [0, 10, 50]
+  gait: [tripod, ripple]
+seeds: [3, 7]
+metrics: [stall_s, bus_utilization_peak]
+)");
+  EXPECT_EQ(e.name, "grid");
+  ASSERT_EQ(e.axes.size(), 2u);
+  EXPECT_EQ(e.axes[0].key_path, "bus.latency_ms");
+  EXPECT_EQ(e.points.size(), 6u);
+  EXPECT_EQ(e.runs.size(), 12u);
+  EXPECT_EQ(e.seeds, (std::vector<std::uint64_t>{3, 7}));
+  EXPECT_EQ(e.metrics, (std::vector<std::string>{"stall_s", "bus_utilization_peak"}));
+  // First axis slowest; readable, unique names.
+  EXPECT_EQ(e.points[0].name, "latency_ms-0_gait-tripod");
+  EXPECT_EQ(e.points[1].name, "latency_ms-0_gait-ripple");
+  EXPECT_EQ(e.points[5].name, "latency_ms-50_gait-ripple");
+  EXPECT_EQ(e.runs[11].name, "latency_ms-50_gait-ripple-s7");
+  std::set<std::string> names;
+  for (const auto& r : e.runs) names.insert(r.name);
+  EXPECT_EQ(names.size(), e.runs.size());
+  // Each run's scenario is resolved through the scenario parser, with its values and seed.
+  const auto s = hannibal::scenario::parse_scenario(e.runs[11].scenario_yaml, "run.yaml");
+  EXPECT_DOUBLE_EQ(s.bus.latency_ms, 50.0);
+  EXPECT_EQ(s.gait, hannibal::scenario::Gait::ripple);
+  EXPECT_EQ(s.seed, 7u);
+  EXPECT_DOUBLE_EQ(s.duration_s, 3.0);
+}
+
+TEST(SweepExperiment, SeedCountsAreOneToN) {
+  const hl::Experiment e = parse(std::string(kInlineBase) + "seeds: 3\n");
+  EXPECT_EQ(e.seeds, (std::vector<std::uint64_t>{1, 2, 3}));
+  EXPECT_EQ(e.points.size(), 1u);
+  EXPECT_EQ(e.runs.size(), 3u);
+}
+
+TEST(SweepExperiment, RangesAreLinearOrLogarithmic) {
+  const auto lin = hl::range_values(0, 300, 4, false);
+  ASSERT_EQ(lin.size(), 4u);
+  EXPECT_DOUBLE_EQ(lin[1], 100.0);
+  EXPECT_DOUBLE_EQ(lin[3], 300.0);
+  const auto log = hl::range_values(5000, 100000, 3, true);
+  ASSERT_EQ(log.size(), 3u);
+  EXPECT_NEAR(log[1], std::sqrt(5000.0 * 100000.0), 1e-6);
+  EXPECT_DOUBLE_EQ(log[2], 100000.0);
+  const hl::Experiment e = parse(std::string(kInlineBase) + R"(axes:
+  bus.bitrate_bps: {range: {from: 10000, to: 100000, steps: 2, scale: log}}
+  bus.loss: {from: 0, to: 0.5, steps: 6}
+)");
+  ASSERT_EQ(e.axes.size(), 2u);
+  EXPECT_TRUE(e.axes[0].log_scale);
+  EXPECT_EQ(e.axes[0].values.size(), 2u);
+  EXPECT_EQ(e.axes[1].values.size(), 6u);
+  EXPECT_EQ(e.axes[1].values[5].text, "0.5");
+  EXPECT_EQ(e.runs.size(), 12u);
+}
+
+TEST(SweepExperiment, ABaseFileIsRelativeToTheExperiment) {
+  const hl::Experiment e = parse("base: flat_ripple.yaml\naxes: {bus.latency_ms: [0, 20]}\n");
+  const auto s = hannibal::scenario::parse_scenario(e.runs[1].scenario_yaml, "run.yaml");
+  EXPECT_EQ(s.gait, hannibal::scenario::Gait::ripple);
+  EXPECT_DOUBLE_EQ(s.bus.latency_ms, 20.0);
+}
+
+TEST(SweepExperiment, ErrorsNameTheExperimentFileLineAndColumn) {
+  struct Case {
+    std::string text;
+    int line;
+    int column;
+    std::string says;
+  };
+  const std::string b = kInlineBase;
+  const std::vector<Case> cases = {
+      {b + "metrics: [distance_m, speed]\n", 5, 23, "unknown metric 'speed'"},
+      {b + "axes:\n  bus.latency_mss: [0, 10]\n", 6, 3, "unknown key"},
+      {b + "axes:\n  bus.loss: [0, 0.5, 2]\n", 6, 22, "bus.loss"},
+      {b + "axes:\n  gait: [tripod, canter]\n", 6, 18, "expected one of"},
+      {b + "axes:\n  gait.speed: [1]\n", 6, 3, "not a mapping"},
+      {b + "axes:\n  bus.loss: {from: 0, to: 1, steps: 0}\n", 6, 37, "integer in [1, 1000]"},
+      {b + "axes:\n  bus.latency_ms: {from: 0, to: 10, steps: 3, scale: log}\n", 6, 19,
+       "log range"},
+      {b + "axes:\n  bus.loss: []\n", 6, 13, "at least one value"},
+      {b + "seeds: 0\n", 5, 8, "seeds"},
+      {b + "seeds: [1, 1]\n", 5, 12, "listed twice"},
+      {b + "colour: red\n", 5, 1, "unknown key"},
+      {"base: no_such_file.yaml\n", 1, 7, "cannot read"},
+      {"base:\n  duration_s: -1\n", 2, 15, "duration_s"},
+      {b + "set: {bus.loss: 3}\n", 5, 17, "bus.loss"},
+  };
+  for (const Case& c : cases) {
+    const ScenarioError e = parse_error(c.text);
+    EXPECT_EQ(e.line(), c.line) << e.what() << "\n" << c.text;
+    EXPECT_EQ(e.column(), c.column) << e.what() << "\n" << c.text;
+    EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("exp.yaml:"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SweepExperiment, AnErrorInABaseFilePointsIntoIt) {
+  const auto dir = kOut / "base_file_error";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "bad_base.yaml") << "name: b\nbus:\n  loss: 7\n";
+  std::ofstream(dir / "exp.yaml") << "base: bad_base.yaml\n";
+  try {
+    (void)hl::load_experiment(dir / "exp.yaml");
+    FAIL() << "accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad_base.yaml:3:9"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SweepExperiment, MetricNamesIncludeEveryBehaviour) {
+  EXPECT_TRUE(hl::is_metric("behaviour_events.step_high.activations"));
+  EXPECT_TRUE(hl::is_metric("behaviour_events.lean.active_s"));
+  EXPECT_FALSE(hl::is_metric("behaviour_events.fly.activations"));
+  EXPECT_FALSE(hl::is_metric("behaviour_events.lean"));
+  for (const std::string& m : hl::metric_names()) EXPECT_TRUE(hl::is_metric(m)) << m;
+}
+
+// ---- resume and aggregation ----------------------------------------------------------------
+
+TEST(SweepResume, OnlyACompleteRunWithTheSameResolvedScenarioIsKept) {
+  const auto dir = kOut / "resume_unit";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const hl::Experiment e = parse(std::string(kInlineBase) + "axes: {bus.loss: [0, 0.1]}\n");
+  const std::string& yaml = e.runs[0].scenario_yaml;
+  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml)) << "empty directory";
+  std::ofstream(dir / "scenario.yaml") << yaml;
+  std::ofstream(dir / "summary.json") << R"({"complete": false})";
+  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml)) << "incomplete run";
+  std::ofstream(dir / "summary.json") << R"({"complete": true})";
+  EXPECT_TRUE(hl::run_dir_is_complete(dir, yaml));
+  EXPECT_FALSE(hl::run_dir_is_complete(dir, e.runs[1].scenario_yaml)) << "another point";
+  std::ofstream(dir / "summary.json") << R"({"complete": tr)";
+  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml)) << "truncated summary";
+  EXPECT_NE(hl::scenario_hash(e.runs[0].scenario_yaml), hl::scenario_hash(e.runs[1].scenario_yaml));
+}
+
+TEST(SweepAggregate, MedianMinMaxIgnoreMissingValues) {
+  const double nan = std::nan("");
+  const hl::Aggregate odd = hl::aggregate({3.0, 1.0, nan, 2.0});
+  EXPECT_EQ(odd.n, 3u);
+  EXPECT_DOUBLE_EQ(odd.median, 2.0);
+  EXPECT_DOUBLE_EQ(odd.min, 1.0);
+  EXPECT_DOUBLE_EQ(odd.max, 3.0);
+  const hl::Aggregate even = hl::aggregate({4.0, 1.0, 2.0, 10.0});
+  EXPECT_DOUBLE_EQ(even.median, 3.0);
+  EXPECT_DOUBLE_EQ(even.max, 10.0);
+  const hl::Aggregate none = hl::aggregate({nan});
+  EXPECT_EQ(none.n, 0u);
+  EXPECT_TRUE(std::isnan(none.median));
+}
+
+TEST(SweepMetrics, AStallIsEveryLegInSupportForLongerThanAStage) {
+  hl::Table t;
+  t.columns = {"t"};
+  for (const std::string& leg : hl::kLegs) t.columns.push_back(leg + "_recovery");
+  // 0..1 s: L1 recovering; 1..2.5 s: nobody (a 1.5 s stall); 2.5..3 s: R3; 3..3.5 s: nobody.
+  for (int i = 0; i < 300; ++i) {
+    const double time = i * 0.01;
+    std::vector<double> row(t.columns.size(), 0.0);
+    row[0] = time;
+    if (time < 1.0) row[1] = 1.0;
+    if (time >= 2.5) row[6] = 1.0;
+    t.rows.push_back(row);
+  }
+  for (int i = 300; i < 350; ++i) {
+    std::vector<double> row(t.columns.size(), 0.0);
+    row[0] = i * 0.01;
+    t.rows.push_back(row);
+  }
+  EXPECT_NEAR(hl::stall_s(t, 0.6, 0.0, 10.0), 1.5, 0.011);
+  EXPECT_DOUBLE_EQ(hl::stall_s(t, 2.0, 0.0, 10.0), 0.0) << "shorter than the stage";
+  EXPECT_NEAR(hl::stall_s(t, 0.3, 2.6, 10.0), 0.49, 0.011) << "only within the window";
+}
+
+// ---- whole sweeps --------------------------------------------------------------------------
+
+TEST(SweepInProcess, A2x2SweepWritesRunDirectoriesResultsAndPlotsAndResumes) {
+  const auto dir = kOut / "inprocess";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "exp.yaml") << std::string(kInlineBase) + R"(name: two_by_two
+axes:
+  bus.latency_ms: [0, 40]
+  gait: [tripod, ripple]
+metrics: [stall_s, bus_utilization, bus_utilization_peak, latency_p99_us, real_time_factor,
+          behaviour_events.hold.activations]
+)";
+  const auto out = dir / "out";
+  const int rc = run_hannibal(
+      {"sweep", (dir / "exp.yaml").string(), "--out", out.string(), "--in-process", "--jobs", "2"},
+      dir / "sweep.log", std::chrono::seconds(240));
+  ASSERT_EQ(rc, 0) << read_file(dir / "sweep.log");
+  const auto csv = lines_of(out / "results.csv");
+  ASSERT_EQ(csv.size(), 1u + 4u) << read_file(out / "results.csv");
+  EXPECT_EQ(csv[0],
+            "run,bus.latency_ms,gait,seed,complete,passed,distance_m,distance_ratio,fell,stall_s,"
+            "bus_utilization,bus_utilization_peak,latency_p99_us,real_time_factor,"
+            "behaviour_events.hold.activations");
+  const hl::Table table = hl::read_csv(out / "results.csv");
+  for (const auto& row : table.rows) {
+    EXPECT_EQ(row[table.index("complete")], 1.0);
+    EXPECT_GT(row[table.index("distance_m")], 0.0);
+    EXPECT_TRUE(std::isfinite(row[table.index("distance_ratio")]));
+    EXPECT_GT(row[table.index("bus_utilization_peak")], 0.0);
+    EXPECT_GE(row[table.index("bus_utilization_peak")], row[table.index("bus_utilization")]);
+  }
+  for (const char* run : {"latency_ms-0_gait-tripod-s1", "latency_ms-0_gait-ripple-s1",
+                          "latency_ms-40_gait-tripod-s1", "latency_ms-40_gait-ripple-s1"}) {
+    for (const char* file : {"summary.json", "telemetry.csv", "bus.csv", "scenario.yaml"})
+      EXPECT_TRUE(std::filesystem::exists(out / "runs" / run / file)) << run << "/" << file;
+  }
+  // The 40 ms bus delays the coupling messages by 40 ms: the latency shows in the table.
+  EXPECT_GT(table.rows[2][table.index("latency_p99_us")],
+            table.rows[0][table.index("latency_p99_us")]);
+  const std::string md = read_file(out / "results.md");
+  EXPECT_NE(md.find("| bus.latency_ms | gait | runs | passed |"), std::string::npos) << md;
+  EXPECT_EQ(std::count(md.begin(), md.end(), '\n'), 4 + 2 + 4) << md;
+  if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
+    EXPECT_TRUE(std::filesystem::exists(out / "plots" / "distance_ratio_vs_bus.latency_ms.png"));
+  }
+
+  // --resume keeps every complete run: nothing is run again, the results are the same.
+  const auto mtime = std::filesystem::last_write_time(out / "runs" / "latency_ms-0_gait-tripod-s1" /
+                                                      "summary.json");
+  const int rc2 = run_hannibal(
+      {"sweep", (dir / "exp.yaml").string(), "--out", out.string(), "--in-process", "--resume"},
+      dir / "resume.log", std::chrono::seconds(120));
+  ASSERT_EQ(rc2, 0) << read_file(dir / "resume.log");
+  EXPECT_NE(read_file(dir / "resume.log").find("4 already complete"), std::string::npos)
+      << read_file(dir / "resume.log");
+  EXPECT_EQ(mtime, std::filesystem::last_write_time(out / "runs" / "latency_ms-0_gait-tripod-s1" /
+                                                    "summary.json"));
+  EXPECT_EQ(lines_of(out / "results.csv"), csv);
+  // Without --resume an existing sweep is not overwritten.
+  EXPECT_EQ(run_hannibal({"sweep", (dir / "exp.yaml").string(), "--out", out.string()},
+                         dir / "again.log", std::chrono::seconds(60)),
+            2);
+}
+
+TEST(SweepInProcess, ABadExperimentExits2BeforeAnythingRuns) {
+  const auto dir = kOut / "bad";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "exp.yaml") << std::string(kInlineBase) + "axes:\n  bus.loss: [0, 1.5]\n";
+  EXPECT_EQ(run_hannibal({"sweep", (dir / "exp.yaml").string(), "--out", (dir / "out").string(),
+                          "--in-process"},
+                         dir / "sweep.log", std::chrono::seconds(60)),
+            2);
+  EXPECT_NE(read_file(dir / "sweep.log").find("exp.yaml:6:17: key 'bus.loss'"), std::string::npos)
+      << read_file(dir / "sweep.log");
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
+
+TEST(SweepInProcess, SigintStopsEveryRunAndResumeCompletesTheSweep) {
+  const auto dir = kOut / "interrupt";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "exp.yaml") << R"(base: {duration_s: 4, gait: tripod}
+axes: {bus.latency_ms: [0, 10, 20, 30]}
+)";
+  const auto out = dir / "out";
+  hannibal::cluster::SpawnOptions options;
+  options.stdout_file = options.stderr_file = dir / "sweep.log";
+  options.parent_death_signal = SIGTERM;
+  const pid_t sweep = hannibal::cluster::spawn(
+      HANNIBAL_BIN,
+      {"sweep", (dir / "exp.yaml").string(), "--out", out.string(), "--in-process", "--jobs", "1"},
+      options);
+  // Interrupt once the first run is complete, while the second is running.
+  const auto first = out / "runs" / "latency_ms-0-s1" / "summary.json";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!std::filesystem::exists(first) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(std::filesystem::exists(first)) << read_file(dir / "sweep.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  kill(sweep, SIGINT);
+  const auto status = hannibal::cluster::wait_exit_for(sweep, std::chrono::seconds(30));
+  ASSERT_TRUE(status.has_value()) << "the sweep did not stop";
+  EXPECT_EQ(status->code(), 1) << read_file(dir / "sweep.log");
+  EXPECT_NE(read_file(dir / "sweep.log").find("interrupted"), std::string::npos);
+  EXPECT_TRUE(processes_mentioning(out.string()).empty())
+      << "orphans: " << processes_mentioning(out.string()).front();
+  EXPECT_LT(hl::read_csv(out / "results.csv").size() + 0, 5u);
+
+  const int rc = run_hannibal(
+      {"sweep", (dir / "exp.yaml").string(), "--out", out.string(), "--in-process", "--resume"},
+      dir / "resume.log", std::chrono::seconds(180));
+  ASSERT_EQ(rc, 0) << read_file(dir / "resume.log");
+  EXPECT_NE(read_file(dir / "resume.log").find("already complete"), std::string::npos);
+  const hl::Table table = hl::read_csv(out / "results.csv");
+  ASSERT_EQ(table.size(), 4u);
+  for (const auto& row : table.rows) EXPECT_EQ(row[table.index("complete")], 1.0);
+}
+
+TEST(SweepCluster, A1x2SweepOnTheClusterCompletesEveryRun) {
+  const auto dir = kOut / "cluster";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "exp.yaml") << R"(base: {duration_s: 3, gait: tripod}
+axes:
+  gait: [tripod]
+  bus.latency_ms: [0, 30]
+metrics: [bus_utilization, deadline_misses]
+)";
+  const auto out = dir / "out";
+  const int rc = run_hannibal(
+      {"sweep", (dir / "exp.yaml").string(), "--out", out.string(), "--jobs", "1", "--no-progress"},
+      dir / "sweep.log", std::chrono::seconds(280));
+  ASSERT_EQ(rc, 0) << read_file(dir / "sweep.log");
+  const hl::Table table = hl::read_csv(out / "results.csv");
+  ASSERT_EQ(table.size(), 2u);
+  for (const auto& row : table.rows) {
+    EXPECT_EQ(row[table.index("complete")], 1.0);
+    EXPECT_GT(row[table.index("distance_m")], 0.0);
+    EXPECT_GT(row[table.index("bus_utilization")], 0.0);
+  }
+  for (const char* run : {"gait-tripod_latency_ms-0-s1", "gait-tripod_latency_ms-30-s1"}) {
+    const std::string summary = read_file(out / "runs" / run / "summary.json");
+    EXPECT_NE(summary.find("\"domain_id\""), std::string::npos) << run;
+    EXPECT_EQ(summary.find("\"in_process\""), std::string::npos) << run << ": not on the cluster";
+  }
+}

@@ -9,7 +9,7 @@ set:
   duration_s: 30          # slow wave: two periods of start-up, two measured
   expect: {no_fall: true}  # the base's tripod distance and duty checks do not fit every gait
 axes:
-  bus.latency_ms: [0, 20, 50, 100, 150, 200, 300]
+  bus.latency_ms: [0, 20, 50, 100, 140, 150, 200, 300]
   gait: [tripod, ripple, slow_wave]
 seeds: 1
 metrics: [distance_ratio, fell, stall_s, max_abs_roll_deg, max_abs_pitch_deg, bus_utilization,

@@ -249,6 +249,7 @@ double predicted_distance_m(const scenario::Scenario& s, double t_from, double t
 double stall_s(const Table& tel, double stage_s, double t_from, double t_to) {
   const std::size_t ti = tel.index("t");
   std::vector<std::size_t> legs;
+  legs.reserve(kLegs.size());
   for (const std::string& leg : kLegs) legs.push_back(tel.index(leg + "_recovery"));
   double longest = 0.0;
   double start = std::numeric_limits<double>::quiet_NaN();
@@ -265,7 +266,9 @@ double stall_s(const Table& tel, double stage_s, double t_from, double t_to) {
     last = r[ti];
   }
   if (!std::isnan(start)) longest = std::max(longest, last - start);
-  return longest > stage_s ? longest : 0.0;
+  // Rows are a tick apart: a stretch of exactly one stage can measure a hair over it.
+  const double tick = tel.size() >= 2 ? tel.rows[1][ti] - tel.rows[0][ti] : 0.0;
+  return longest > stage_s + 0.5 * tick ? longest : 0.0;
 }
 
 }  // namespace hannibal::launcher

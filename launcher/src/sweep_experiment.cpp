@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <ranges>
 #include <set>
 #include <sstream>
 
@@ -129,7 +130,7 @@ struct Setting {
 
 // Sets `path` in the mapping `root`, creating mappings on the way; a scalar or a list in the
 // way is an error at the setting.
-void apply(YAML::Node root, const Setting& s) {
+void apply(const YAML::Node& root, const Setting& s) {
   const std::vector<std::string> segs = split_path(s.key_path);
   YAML::Node node;
   node.reset(root);
@@ -182,8 +183,8 @@ YAML::Node locate(const YAML::Node& root, const std::string& key) {
 
 class Builder {
  public:
-  Builder(std::string file, YAML::Node base, std::string base_file)
-      : file_(std::move(file)), base_(std::move(base)), base_file_(std::move(base_file)) {}
+  Builder(const YAML::Node& base, std::string base_file)
+      : base_(base), base_file_(std::move(base_file)) {}
 
   // The resolved scenario of the base with the settings; scenario errors are reported at
   // the setting they concern, or in the base.
@@ -197,17 +198,16 @@ class Builder {
     } catch (const ScenarioError& e) {
       const std::string suffix = context.empty() ? "" : " (" + context + ")";
       // The last setting wins, as in apply().
-      for (auto s = settings.rbegin(); s != settings.rend(); ++s) {
-        if (!covers(s->key_path, e.key())) continue;
+      for (const Setting& s : std::views::reverse(settings)) {
+        if (!covers(s.key_path, e.key())) continue;
         const bool unknown_key = e.problem().starts_with("unknown key");
-        fail(unknown_key ? s->key_at : s->at, e.key(), e.problem() + suffix);
+        fail(unknown_key ? s.key_at : s.at, e.key(), e.problem() + suffix);
       }
       fail(where(base_file_, locate(base_, e.key())), e.key(), e.problem() + suffix);
     }
   }
 
  private:
-  std::string file_;
   YAML::Node base_;
   std::string base_file_;
 };
@@ -296,9 +296,9 @@ const std::vector<std::string>& metric_names() {
 bool is_metric(std::string_view name) {
   const auto& names = metric_names();
   if (std::find(names.begin(), names.end(), name) != names.end()) return true;
-  constexpr std::string_view prefix = "behaviour_events.";
-  if (!name.starts_with(prefix)) return false;
-  const std::string_view rest = name.substr(prefix.size());
+  constexpr std::string_view kPrefix = "behaviour_events.";
+  if (!name.starts_with(kPrefix)) return false;
+  const std::string_view rest = name.substr(kPrefix.size());
   for (std::string_view b : controller::kBehaviours) {
     if (rest.starts_with(b) && rest.size() > b.size() && rest[b.size()] == '.') {
       const std::string_view field = rest.substr(b.size() + 1);
@@ -354,7 +354,7 @@ Experiment parse_experiment(std::string_view yaml_text, const std::string& file_
   } else {
     fail(where(file, base), "base", "expected a file name or a mapping, got " + text_of(base));
   }
-  const Builder builder(file, base_node, base_file);
+  const Builder builder(base_node, base_file);
 
   std::vector<Setting> fixed;
   if (auto s = root["set"]) {

@@ -206,7 +206,7 @@ std::vector<std::filesystem::path> draw_plots(const Experiment& e,
       const auto png = dir / (stem + ".png");
       std::ofstream gp(dir / (stem + ".gp"));
       gp << "set terminal pngcairo size 800,500 font 'sans,10' noenhanced\nset output "
-         << gnuplot_quote(png) << "\nset key top right\nset grid\nset xlabel '" << x.key_path
+         << gnuplot_quote(png) << "\nset key below\nset grid\nset xlabel '" << x.key_path
          << "'\nset ylabel '" << metric << " (median over seeds)'\nset title '" << e.name << ": "
          << metric << " vs " << x.key_path << "'\n";
       if (x.log_scale) gp << "set logscale x\n";

@@ -83,9 +83,9 @@ struct Running {
 
 }  // namespace
 
-std::string scenario_hash(std::string_view text) {
+std::string scenario_hash(std::string_view resolved_yaml) {
   std::uint64_t h = 14695981039346656037ULL;
-  for (const char c : text) {
+  for (const char c : resolved_yaml) {
     h ^= static_cast<unsigned char>(c);
     h *= 1099511628211ULL;
   }

@@ -269,6 +269,7 @@ TEST(SweepMetrics, AStallIsEveryLegInSupportForLongerThanAStage) {
   EXPECT_NEAR(hl::stall_s(t, 0.6, 0.0, 10.0), 1.5, 0.011);
   EXPECT_DOUBLE_EQ(hl::stall_s(t, 2.0, 0.0, 10.0), 0.0) << "shorter than the stage";
   EXPECT_NEAR(hl::stall_s(t, 0.3, 2.6, 10.0), 0.49, 0.011) << "only within the window";
+  EXPECT_DOUBLE_EQ(hl::stall_s(t, 1.5, 0.0, 10.0), 0.0) << "exactly one stage is no stall";
 }
 
 // ---- whole sweeps --------------------------------------------------------------------------

@@ -92,7 +92,8 @@ std::pair<double, double> steady_window(const scenario::Scenario& s, double sim_
 double predicted_distance_m(const scenario::Scenario& s, double t_from, double t_to);
 
 // The longest stretch within [t_from, t_to) in which every leg's `<leg>_recovery` flag is 0
-// (all legs in support), in s, when it is longer than `stage_s`; 0 otherwise. A walking
+// (all legs in support), in s, when it is longer than `stage_s` (by more than half a row
+// interval); 0 otherwise. A walking
 // gait always has a leg in recovery, so such a stretch is the oscillator stalling.
 double stall_s(const Table& telemetry, double stage_s, double t_from, double t_to);
 

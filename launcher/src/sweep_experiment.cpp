@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <ranges>
 #include <set>
 #include <sstream>
 
@@ -198,7 +197,8 @@ class Builder {
     } catch (const ScenarioError& e) {
       const std::string suffix = context.empty() ? "" : " (" + context + ")";
       // The last setting wins, as in apply().
-      for (const Setting& s : std::views::reverse(settings)) {
+      for (std::size_t i = settings.size(); i-- > 0;) {
+        const Setting& s = settings[i];
         if (!covers(s.key_path, e.key())) continue;
         const bool unknown_key = e.problem().starts_with("unknown key");
         fail(unknown_key ? s.key_at : s.at, e.key(), e.problem() + suffix);

@@ -114,9 +114,9 @@ struct SweepOptions {
   std::filesystem::path hannibal;  // the `hannibal` executable to run for each point
 };
 
-// In-process runs are one thread each: one per core. A cluster run is nine processes in
-// lockstep that keep about two cores busy; more than one per two cores makes them miss
-// their wake-ups and starve each other.
+// In-process runs are one thread each: one per core. A cluster run keeps about a core
+// busy, but its nine processes wake one another every tick; two runs on two cores make
+// every wake-up wait for a core and starve each other: one per two cores.
 int default_jobs(bool in_process);
 
 // Runs the sweep; returns 0 when every run completed (whatever its verdict), 1 when a run

@@ -11,6 +11,7 @@
 #include <deque>
 #include <fstream>
 #include <iostream>
+#include <stdexcept>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -194,8 +195,14 @@ int run_sweep(const SweepOptions& o) {
       spawn_options.stdout_file = spawn_options.stderr_file = log;
       spawn_options.own_process_group = true;
       spawn_options.parent_death_signal = SIGTERM;
-      const pid_t pid = cluster::spawn(o.hannibal, args, spawn_options);
-      running.push_back({i, pid, Clock::now()});
+      try {
+        running.push_back({i, cluster::spawn(o.hannibal, args, spawn_options), Clock::now()});
+      } catch (const std::runtime_error& err) {
+        // Counted as an incomplete run; the others go on.
+        std::fprintf(stderr, "\n[sweep] %s: %s\n", r.name.c_str(), err.what());
+        ++done;
+        ++incomplete;
+      }
     }
     for (auto it = running.begin(); it != running.end();) {
       const auto status = cluster::poll_exit(it->pid);

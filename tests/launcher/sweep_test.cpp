@@ -380,7 +380,12 @@ axes: {bus.latency_ms: [0, 10, 20, 30]}
   EXPECT_NE(read_file(dir / "sweep.log").find("interrupted"), std::string::npos);
   EXPECT_TRUE(processes_mentioning(out.string()).empty())
       << "orphans: " << processes_mentioning(out.string()).front();
-  EXPECT_LT(hl::read_csv(out / "results.csv").size() + 0, 5u);
+  // The results so far: every run listed, the interrupted and unstarted ones incomplete.
+  const hl::Table partial = hl::read_csv(out / "results.csv");
+  ASSERT_EQ(partial.size(), 4u);
+  const auto complete = partial.column("complete");
+  EXPECT_EQ(complete[0], 1.0);
+  EXPECT_LT(std::count(complete.begin(), complete.end(), 1.0), 4);
 
   const int rc = run_hannibal(
       {"sweep", (dir / "exp.yaml").string(), "--out", out.string(), "--in-process", "--resume"},

@@ -170,32 +170,44 @@ std::vector<std::filesystem::path> draw_plots(const Experiment& e,
     for (std::size_t ax = 0; ax < e.axes.size(); ++ax) {
       const Axis& x = e.axes[ax];
       if (x.values.size() < 2 || (any_numeric && !numeric(x))) continue;
-      std::optional<std::size_t> line_axis;
+      // One line per combination of the other axes' values (per value of the second axis
+      // when there are two), each a mixed-radix index over those axes.
+      std::vector<std::size_t> others;
+      std::size_t lines = 1;
       for (std::size_t k = 0; k < e.axes.size(); ++k) {
-        if (k != ax) {
-          line_axis = k;
-          break;
-        }
+        if (k == ax) continue;
+        others.push_back(k);
+        lines *= e.axes[k].values.size();
       }
-      // The line axis: the first other axis, a non-numeric one (gait, hosting) preferred.
-      for (std::size_t k = 0; k < e.axes.size(); ++k) {
-        if (k != ax && !numeric(e.axes[k])) {
-          line_axis = k;
-          break;
+      auto combination = [&](std::size_t l) {
+        std::vector<std::size_t> idx(e.axes.size(), 0);
+        for (std::size_t j = others.size(); j-- > 0;) {
+          idx[others[j]] = l % e.axes[others[j]].values.size();
+          l /= e.axes[others[j]].values.size();
         }
-      }
-      const std::size_t lines = line_axis ? e.axes[*line_axis].values.size() : 1;
+        return idx;
+      };
+      auto line_title = [&](std::size_t l) {
+        const auto idx = combination(l);
+        std::string t;
+        for (std::size_t k : others)
+          t += (t.empty() ? "" : ", ") + e.axes[k].key_path + "=" + e.axes[k].values[idx[k]].text;
+        return t.empty() ? metric : t;
+      };
       const bool x_numeric = numeric(x);
       const std::string stem = metric + "_vs_" + x.key_path;
       const auto data = dir / (stem + ".dat");
       {
         std::ofstream d(data);
         for (std::size_t l = 0; l < lines; ++l) {
-          d << "# " << (line_axis ? e.axes[*line_axis].values[l].text : "all") << "\n";
+          d << "# " << line_title(l) << "\n";
+          const auto idx = combination(l);
           for (std::size_t v = 0; v < x.values.size(); ++v) {
             const Aggregate a = aggregate(values_of(e, metrics, metric, [&](const SweepRun& r) {
               const Point& p = e.points[r.point];
-              return p.value_index[ax] == v && (!line_axis || p.value_index[*line_axis] == l);
+              if (p.value_index[ax] != v) return false;
+              return std::all_of(others.begin(), others.end(),
+                                 [&](std::size_t k) { return p.value_index[k] == idx[k]; });
             }));
             d << (x_numeric ? x.values[v].text : "\"" + x.values[v].text + "\"") << " "
               << (a.n > 0 ? fmt(a.median) : "NaN") << "\n";
@@ -213,9 +225,7 @@ std::vector<std::filesystem::path> draw_plots(const Experiment& e,
       if (!x_numeric) gp << "set offsets 0.3, 0.3, 0, 0\n";
       gp << "plot ";
       for (std::size_t l = 0; l < lines; ++l) {
-        const std::string title =
-            line_axis ? e.axes[*line_axis].key_path + "=" + e.axes[*line_axis].values[l].text
-                      : metric;
+        const std::string title = line_title(l);
         gp << (l ? ", \\\n     " : "") << gnuplot_quote(data) << " index " << l << " using "
            << (x_numeric ? "1:2" : "0:2:xtic(1)") << " with linespoints lw 1.5 pt 7 title '"
            << title << "'";

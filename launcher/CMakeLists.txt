@@ -4,7 +4,4 @@ hannibal_add_library(launcher
   DEPS hannibal::scenario hannibal::cluster hannibal::controller hannibal::physics_server hannibal::bus_emulator
        nlohmann_json::nlohmann_json
   PRIVATE_DEPS CLI11::CLI11 spdlog::spdlog yaml-cpp)
-# The experiment file is read with scenario's untrusted-YAML reader (the same checks and
-# file:line:column errors as scenarios); it is scenario's internal header.
-target_include_directories(hannibal_launcher PRIVATE ${PROJECT_SOURCE_DIR}/scenario/src)
 hannibal_add_executable(hannibal SOURCES main.cpp DEPS hannibal::launcher)

@@ -1,4 +1,5 @@
 hannibal_add_library(scenario
   SOURCES src/scenario.cpp src/parse.cpp src/yaml_input.cpp src/validate.cpp src/emit.cpp
-  DEPS hannibal::model
-  PRIVATE_DEPS yaml-cpp)
+  DEPS hannibal::model yaml-cpp)
+# yaml-cpp is public: yaml_input.hpp (the untrusted-YAML reader) is shared with the
+# experiment files of `hannibal sweep`.

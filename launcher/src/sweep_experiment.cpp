@@ -12,7 +12,7 @@
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/launcher/sweep.hpp"
 #include "hannibal/scenario/parse.hpp"
-#include "yaml_input.hpp"  // scenario's untrusted-YAML reader: the same checks as scenarios
+#include "hannibal/scenario/yaml_input.hpp"  // the same untrusted-YAML checks as scenarios
 
 namespace hannibal::launcher {
 

@@ -13,7 +13,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "hannibal/scenario/validate.hpp"
-#include "yaml_input.hpp"
+#include "hannibal/scenario/yaml_input.hpp"
 
 namespace hannibal::scenario {
 

@@ -1,4 +1,4 @@
-#include "yaml_input.hpp"
+#include "hannibal/scenario/yaml_input.hpp"
 
 #include <optional>
 #include <set>

@@ -195,12 +195,23 @@ class PhysicsProcess final : public cl::ServerProcess {
     }
   }
 
+  // After the run: commands nobody counts any more (taken, so the waitset blocks again).
+  void drain_commands() noexcept {
+    for (auto& l : legs_)
+      l.command_reader->take([](const hannibal_msg_LegCommand&, const dds_sample_info_t&) {});
+    body_command_reader_.take([](const hannibal_msg_BodyCommand&, const dds_sample_info_t&) {});
+  }
+
   // The last rows wait for reports still on their way (bounded: a dead node never sends).
   void wait_for_reports() {
     const auto until = Clock::now() + std::chrono::seconds(2);
+    std::vector<sc::Fault> ignored;  // run-time faults after the last tick
     while (stage_.rows_waiting() > 0 && Clock::now() < until && !interrupted()) {
       take_reports();
       if (stage_.rows_waiting() == 0) break;
+      drain_commands();
+      if (poll_control(ignored)) break;  // STOP or a signal
+      ignored.clear();
       wait(std::chrono::milliseconds(50));
     }
   }
@@ -239,9 +250,7 @@ class PhysicsProcess final : public cl::ServerProcess {
     // Hold the participant until the launcher has seen DONE and says STOP (bounded).
     if (complete) {
       hold_until_stop(std::chrono::seconds(5), [&] {
-        for (auto& l : legs_)
-          l.command_reader->take([](const hannibal_msg_LegCommand&, const dds_sample_info_t&) {});
-        body_command_reader_.take([](const hannibal_msg_BodyCommand&, const dds_sample_info_t&) {});
+        drain_commands();
         for (auto& r : reports_)
           r.reader->take([](const hannibal_msg_ControllerReport&, const dds_sample_info_t&) {});
       });

@@ -28,10 +28,11 @@ namespace {
 constexpr std::size_t kChildStackBytes = std::size_t{64} * 1024;
 
 // The step at which the child failed when it cannot exec.
-enum class ChildStep : int { stdout_file, stderr_file, working_dir, exec };
+enum class ChildStep : int { parent_gone, stdout_file, stderr_file, working_dir, exec };
 
 const char* describe(ChildStep step) {
   switch (step) {
+    case ChildStep::parent_gone: return "the parent died before the child started";
     case ChildStep::stdout_file: return "open stdout file";
     case ChildStep::stderr_file: return "open stderr file";
     case ChildStep::working_dir: return "chdir";
@@ -80,7 +81,10 @@ int run_child(void* arg) {
   if (plan.own_process_group) setpgid(0, 0);
   if (plan.parent_death_signal != 0) {
     prctl(PR_SET_PDEATHSIG, plan.parent_death_signal);
-    if (getppid() != plan.parent) _exit(127);  // the parent died before prctl took effect
+    if (getppid() != plan.parent) {  // the parent died before prctl took effect
+      errno = ESRCH;
+      fail(plan, ChildStep::parent_gone);
+    }
   }
   if (plan.out_path != nullptr) {
     const int fd = open(plan.out_path, plan.file_flags, 0644);
@@ -158,8 +162,8 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
   pthread_sigmask(SIG_SETMASK, &previous, nullptr);
   if (pid < 0)
     throw std::runtime_error("clone for " + program.string() + ": " + std::strerror(clone_errno));
-  if (options.own_process_group)
-    setpgid(pid, pid);  // also from the parent, so the group exists before it is signalled
+  // With CLONE_VFORK the parent resumes only once the child has exec'd or exited, so its own
+  // setpgid(0, 0) has run: the group exists before anyone can signal it.
   if (plan.failed_step >= 0) {
     wait_exit(pid);
     throw std::runtime_error(std::string(describe(static_cast<ChildStep>(plan.failed_step))) +

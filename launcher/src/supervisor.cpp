@@ -1,11 +1,14 @@
 #include "hannibal/launcher/supervisor.hpp"
 
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <stdexcept>
 #include <vector>
+
+#include <spdlog/spdlog.h>
 
 #include "hannibal/cluster/spawn.hpp"
 
@@ -24,7 +27,18 @@ Supervisor::Supervisor(std::filesystem::path log_dir) : log_dir_(std::move(log_d
 }
 
 Supervisor::~Supervisor() {
-  if (any_running()) stop_all(std::chrono::milliseconds(2000));
+  try {
+    if (any_running()) stop_all(std::chrono::milliseconds(2000));
+  } catch (const std::exception& e) {
+    // A destructor must not throw: SIGKILL every group left and reap them blocking.
+    spdlog::error("stopping the children: {}; killing them", e.what());
+    for (auto& [name, rec] : records_) {
+      if (!rec.running) continue;
+      ::kill(-rec.pid, SIGKILL);
+      ::waitpid(rec.pid, nullptr, 0);
+      rec.running = false;
+    }
+  }
   for (const auto& [name, fd] : pidfds_) ::close(fd);
 }
 

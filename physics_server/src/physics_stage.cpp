@@ -129,8 +129,12 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
                           const std::optional<lockstep::TickLateness>& lateness) {
   rows_.flush_all();
   const std::uint64_t rows_incomplete = rows_.incomplete_rows();
-  if (rows_incomplete > 0)
-    spdlog::warn("{} telemetry rows written without their controllers' reports", rows_incomplete);
+  const std::uint64_t reports_overflowed = rows_.overflowed_reports();
+  if (rows_incomplete > 0 || reports_overflowed > 0)
+    spdlog::warn(
+        "{} telemetry rows written without their controllers' reports, {} reports applied out "
+        "of turn (a full queue)",
+        rows_incomplete, reports_overflowed);
   rows_ = TelemetryRows(nullptr);
   telemetry_.reset();
   if (run_dir_.empty()) return;
@@ -141,7 +145,8 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
                           {"wall_time_s", wall_s},
                           {"deadline_misses", deadline_misses},
                           {"rejected_commands", world_.rejected_commands()},
-                          {"incomplete_telemetry_rows", rows_incomplete}};
+                          {"incomplete_telemetry_rows", rows_incomplete},
+                          {"overflowed_telemetry_reports", reports_overflowed}};
   if (!hosting.empty()) stats["hosting"] = hosting;
   if (lateness) {
     const auto us = [](const lockstep::LatenessSummary& l) {

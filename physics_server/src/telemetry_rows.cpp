@@ -11,6 +11,7 @@ void TelemetryRows::report(model::NodeId node, const ControllerReport& r) noexce
   NodeReports& n = nodes_[node];
   if (n.count == n.queue.size()) {
     n.current = n.queue[n.head];  // out of turn, but nothing is lost for later rows
+    n.current_tick = n.current.tick;
     n.head = (n.head + 1) % n.queue.size();
     --n.count;
     ++overflowed_;
@@ -36,7 +37,7 @@ void TelemetryRows::row(double t, const Telemetry& tel, unsigned present_mask) n
   write_complete();
 }
 
-bool TelemetryRows::complete(const Row& row) const noexcept {
+bool TelemetryRows::ready(const Row& row) const noexcept {
   for (std::size_t n = 0; n < model::kNodeCount; ++n) {
     if (row.needs[n] != kNone && nodes_[n].newest < row.needs[n]) return false;
   }
@@ -45,7 +46,7 @@ bool TelemetryRows::complete(const Row& row) const noexcept {
 
 void TelemetryRows::write_oldest() noexcept {
   const Row& row = rows_[head_];
-  if (!complete(row)) ++incomplete_;
+  bool exact = true;
   ControllerState c;
   for (std::size_t i = 0; i < model::kNodeCount; ++i) {
     NodeReports& n = nodes_[i];
@@ -53,9 +54,11 @@ void TelemetryRows::write_oldest() noexcept {
     while (n.count > 0 && row.needs[i] != kNone &&
            static_cast<std::int64_t>(n.queue[n.head].tick) <= row.needs[i]) {
       n.current = n.queue[n.head];
+      n.current_tick = n.current.tick;
       n.head = (n.head + 1) % n.queue.size();
       --n.count;
     }
+    if (row.needs[i] != kNone && n.current_tick != row.needs[i]) exact = false;
     const auto node = static_cast<model::NodeId>(i);
     if (const auto leg = model::leg_index(node)) {
       const auto l = static_cast<std::size_t>(*leg);
@@ -67,6 +70,7 @@ void TelemetryRows::write_oldest() noexcept {
       c.body_behaviours = n.current.behaviours;
     }
   }
+  if (!exact) ++incomplete_;
   c.present_mask = row.present_mask;
   if (out_ != nullptr) out_->write(row.t, row.tel, c);
   head_ = (head_ + 1) % rows_.size();
@@ -74,16 +78,13 @@ void TelemetryRows::write_oldest() noexcept {
 }
 
 void TelemetryRows::write_complete() noexcept {
-  while (count_ > 0 && complete(rows_[head_])) write_oldest();
+  while (count_ > 0 && ready(rows_[head_])) write_oldest();
 }
 
 std::size_t TelemetryRows::flush_all() noexcept {
-  std::size_t incomplete = 0;
-  while (count_ > 0) {
-    if (!complete(rows_[head_])) ++incomplete;
-    write_oldest();
-  }
-  return incomplete;
+  const std::uint64_t before = incomplete_;
+  while (count_ > 0) write_oldest();
+  return static_cast<std::size_t>(incomplete_ - before);
 }
 
 }  // namespace hannibal::physics

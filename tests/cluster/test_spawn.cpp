@@ -1,8 +1,10 @@
 // cluster/spawn.hpp: starting a child, seeing its end without polling, reaping it.
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
+#include <cerrno>
 #include <chrono>
 #include <fstream>
 #include <iterator>
@@ -59,7 +61,10 @@ TEST(Spawn, WaitExitForKillsAChildPastItsLimit) {
   const auto t0 = Clock::now();
   EXPECT_FALSE(cl::wait_exit_for(pid, std::chrono::milliseconds(100)).has_value());
   EXPECT_LT(Clock::now() - t0, std::chrono::seconds(5));
-  EXPECT_FALSE(cl::poll_exit(pid).has_value()) << "the child was not reaped";
+  // Killed and reaped: the pid is no child of ours any more.
+  errno = 0;
+  EXPECT_EQ(::waitpid(pid, nullptr, WNOHANG), -1);
+  EXPECT_EQ(errno, ECHILD) << "the child was not reaped";
 }
 
 TEST(Spawn, AFailedExecIsReportedWithItsCause) {

@@ -139,3 +139,31 @@ TEST(TelemetryRows, AMissingReportNeitherBlocksForeverNorLosesRows) {
   EXPECT_EQ(rows.incomplete_rows(), n + 10);
   for (std::size_t i = 1; i < out.rows.size(); ++i) EXPECT_GT(out.rows[i].t, out.rows[i - 1].t);
 }
+
+TEST(TelemetryRows, AReportThatNeverCameIsCountedOnceALaterOneDid) {
+  Recorder out;
+  hp::TelemetryRows rows(&out);
+  rows.report(kL1, leg_report(0, 1));
+  tick(rows, 0, {{kL1, 0}});
+  tick(rows, 1, {{kL1, 1}});  // its report of tick 1 is lost
+  EXPECT_EQ(out.rows.size(), 1u);
+  rows.report(kL1, leg_report(2, 3));
+  tick(rows, 2, {{kL1, 2}});
+  ASSERT_EQ(out.rows.size(), 3u) << "a later report: the lost one will never come";
+  EXPECT_EQ(out.rows[1].c.clock[0], 1) << "the last report at or before the one named";
+  EXPECT_EQ(out.rows[2].c.clock[0], 3);
+  EXPECT_EQ(rows.incomplete_rows(), 1u) << "row 1 went out without its report";
+}
+
+TEST(TelemetryRows, AFullReportQueueAppliesTheOldestAndCountsIt) {
+  Recorder out;
+  hp::TelemetryRows rows(&out);
+  const auto n = static_cast<std::uint32_t>(hp::TelemetryRows::kMaxWaitingRows);
+  for (std::uint32_t k = 0; k < n + 5; ++k)
+    rows.report(kL1, leg_report(k, static_cast<int>(k % 7)));
+  EXPECT_EQ(rows.overflowed_reports(), 5u);
+  tick(rows, n + 4, {{kL1, n + 4}});
+  ASSERT_EQ(out.rows.size(), 1u);
+  EXPECT_EQ(out.rows[0].c.clock[0], static_cast<int>((n + 4) % 7));
+  EXPECT_EQ(rows.incomplete_rows(), 0u);
+}

@@ -42,7 +42,11 @@ int main(int argc, char** argv) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     // Volatile samples written before the pong reader is matched would go nowhere.
     const std::array peers{match_target(writer)};
-    wait_for_matches(participant, peers, timeout, stop.handle());
+    if (wait_for_matches(participant, peers, timeout, stop.handle()) != MatchWait::matched) {
+      std::fprintf(stderr, "transport_peer: the pong reader did not match within %.1f s\n",
+                   timeout_s);
+      return 1;
+    }
     while (echoed < count && !shutdown.requested() && std::chrono::steady_clock::now() < deadline) {
       std::array<dds_attach_t, 4> fired{};
       check(waitset.wait(fired, DDS_MSECS(100)), "dds_waitset_wait");

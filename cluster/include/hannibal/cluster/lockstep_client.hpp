@@ -233,9 +233,15 @@ class LockstepNode {
     DeliverySlot& d = deliveries_[tick % kSlots];
     if (have_stepped_ && tick <= last_tick_) {
       if (tick == last_tick_) {
-        // physics or bus is waiting for us and re-sent the tick: our outputs were lost.
-        command_writer_.write(command_);
-        tx_writer_.write(tx_sample_);
+        // physics or bus is waiting for us and re-sent the tick: our outputs were lost, the
+        // report the command names perhaps too (a duplicate report is harmless).
+        const dds_return_t rc0 = report_writer_.write(report_);
+        const dds_return_t rc1 = command_writer_.write(command_);
+        const dds_return_t rc2 = tx_writer_.write(tx_sample_);
+        if (rc0 < 0 || rc1 < 0 || rc2 < 0)
+          spdlog::warn("tick {}: re-send failed: report {} / command {} / transmit {}", tick,
+                       transport::dds_error_text(rc0), transport::dds_error_text(rc1),
+                       transport::dds_error_text(rc2));
         ++resends_;
       }
       s.valid = false;
@@ -255,10 +261,13 @@ class LockstepNode {
     // The report goes first: physics writes row k once it holds the report command k names.
     dds_return_t rc0 = DDS_RETCODE_OK;
     if (!have_stepped_ || !same_state(state, report_)) {
+      const Report previous = report_;
       report_ = state;
       report_.node = config_.node;
       report_.tick = tick;
       rc0 = report_writer_.write(report_);
+      // Not written: the command names the last report physics can get; retried next tick.
+      if (rc0 < 0) report_ = previous;
     }
     command_.tick = tick;
     command_.report_tick = report_.tick;

@@ -46,7 +46,8 @@ class TelemetryRows {
   // At the end of the run: writes the waiting rows with the reports at hand; returns how
   // many were incomplete.
   std::size_t flush_all() noexcept;
-  // Rows written incomplete so far (a full queue, or the end of the run).
+  // Rows written without the exact report their node's command named (a full queue, the end
+  // of the run, or a report that never came while later ones did).
   std::uint64_t incomplete_rows() const noexcept { return incomplete_; }
   // Reports that arrived when the node's queue was full (applied at once, out of turn).
   std::uint64_t overflowed_reports() const noexcept { return overflowed_; }
@@ -64,12 +65,14 @@ class TelemetryRows {
     std::vector<ControllerReport> queue;  // a ring of kMaxWaitingRows
     std::size_t head = 0;
     std::size_t count = 0;
-    std::int64_t newest = kNone;  // tick of the newest report received
-    std::int64_t named = kNone;   // tick named by the node's last counted command
-    ControllerReport current{};   // what the last written row showed
+    std::int64_t newest = kNone;        // tick of the newest report received
+    std::int64_t named = kNone;         // tick named by the node's last counted command
+    ControllerReport current{};         // what the last written row showed
+    std::int64_t current_tick = kNone;  // its tick (kNone: no report applied yet)
   };
 
-  bool complete(const Row& row) const noexcept;
+  // Every report the row needs has arrived, or a later one from its node (then it never will).
+  bool ready(const Row& row) const noexcept;
   void write_oldest() noexcept;
   void write_complete() noexcept;
 

@@ -56,6 +56,18 @@ inline bool in_recovery(int clock) {
   return clock == 1 || clock == 2;
 }
 
+// Find-foothold's search pattern (figure 13): the target's shift from the AEP at each
+// attempt (forward, back, further forward, further back, then round again), and the
+// farthest forward of them (the cliff sensor's reach: nothing there, nothing ahead).
+inline double search_offset(const ControllerParams& p, int attempt) {
+  const int n = attempt % 4;
+  const double step = (n < 2 ? 1.0 : 2.0) * p.foothold_search_step_m;
+  return n % 2 == 0 ? step : -step;
+}
+inline double farthest_search_offset(const ControllerParams& p) {
+  return 2.0 * p.foothold_search_step_m;
+}
+
 // Leg agents (leg_agents.cpp), one instance of each per leg.
 std::shared_ptr<behavior::AfsmType> make_stage_clock(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_oscillator();

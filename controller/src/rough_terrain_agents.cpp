@@ -296,7 +296,7 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
     if (api.received(foothold)) {
       // The step expects the ground at the last foothold if that was lower (a decline).
       const double expected = std::min(0.0, api.var(ground) * units::kPosition);
-      const bool low = api.read(foothold) * units::kPosition < expected - params.cliff_depth_m;
+      const bool low = api.read(foothold) * units::kPosition < expected - params.hole_depth_m;
       if (low && api.var(retreating) == 0) {
         miss = true;
       } else {
@@ -312,10 +312,7 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
       start(api);  // no ground where it stood: the same step again
     } else if (miss) {
       api.output(missed, static_cast<Value>(api.var(shifted)));
-      // Forward, back, further forward, further back, then round again.
-      const int n = api.var(attempt) % 4;
-      const double step = (n < 2 ? 1.0 : 2.0) * params.foothold_search_step_m;
-      const double x = (n % 2 == 0) ? step : -step;
+      const double x = search_offset(params, api.var(attempt));
       api.set_var(attempt, api.var(attempt) + 1);
       api.set_var(shifted, to_value(x, units::kPosition));
       start(api);
@@ -352,8 +349,8 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
 }
 
 // Cliff virtual sensor (figures 15, 17: a drop of h/4 or more; search for a foothold, back
-// up and turn away): find-foothold's farthest forward target (cliff_reach_m ahead of the
-// AEP) found no foothold either (no ground, or ground a drop below): nothing within the
+// up and turn away): find-foothold's farthest forward target (farthest_search_offset ahead
+// of the AEP) found no foothold either (no ground, or ground a drop below): nothing within the
 // leg's reach ahead. A crevice is not a cliff: the search finds ground ahead first. The
 // leg then steps back to where its foot last stood (the *retreat* offset to
 // find-foothold, which holds the robot meanwhile) and alerts the body's backup agent
@@ -379,7 +376,7 @@ std::shared_ptr<bl::AfsmType> make_cliff(const ControllerParams& p) {
   t->every_tick();
   const ControllerParams params = p;
   const Ns stage = ns(p.stage_s);
-  const Value reach = to_value(p.cliff_reach_m, units::kPosition);
+  const Value reach = to_value(farthest_search_offset(p), units::kPosition);
   t->whenever(When::always(), [=](Api& api) {
     if (api.received(clock)) {
       // A recovery that starts from the support (not a search's repeat): the foot stood here.

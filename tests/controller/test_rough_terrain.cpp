@@ -291,7 +291,7 @@ TEST(StepHigh, AvoidWaitsWhileAnotherLegSearchesForAFoothold) {
 TEST(FindFoothold, AFootholdADropBelowIsNoneTheSearchGoesOn) {
   hc::ControllerParams p;
   Rig r = stepping_leg("R1", p, 0.5 * p.stage_s);
-  hold_foot_height(r, "R1", -p.cliff_depth_m - 0.01);
+  hold_foot_height(r, "R1", -p.hole_depth_m - 0.01);
   r.hold_sensor(hc::names::leg_sensor("R1", "load"), load(5.0));
   r.run_to(r.t() + 3 * p.tick_s);
   EXPECT_EQ(r.var("R1.find_foothold.active"), 1);
@@ -313,7 +313,7 @@ TEST(FindFoothold, AFootholdADropBelowIsNoneTheSearchGoesOn) {
 TEST(FindFoothold, ALowerFootholdWithinAQuarterOfTheBodyHeightIsOne) {
   hc::ControllerParams p;
   Rig r = stepping_leg("L1", p, 0.5 * p.stage_s);
-  hold_foot_height(r, "L1", -p.cliff_depth_m + 0.008);
+  hold_foot_height(r, "L1", -p.hole_depth_m + 0.008);
   r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));
   EXPECT_FALSE(sent_until(r, "L1.find_foothold.hold", 3.0 + 2 * p.tick_s));
   EXPECT_EQ(r.var("L1.find_foothold.active"), 0);
@@ -350,7 +350,7 @@ TEST(Cliff, NoFootholdAtTheFarthestForwardTargetIsACliffACreviceIsNot) {
         break;
       }
       if (last) {
-        hold_foot_height(r, "L2", -p.cliff_depth_m - 0.01);
+        hold_foot_height(r, "L2", -p.hole_depth_m - 0.01);
         r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(5.0));
       } else {
         hold_foot_height(r, "L2", -p.hole_depth_m - 0.005);

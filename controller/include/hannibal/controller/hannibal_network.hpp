@@ -84,19 +84,15 @@ struct ControllerParams {
   double lift_body_m = 0.04;           // lift-body raises the body this much (to 5h/6 with it)
   double lift_body_rate_m_s = 0.15;    // how fast
   double lift_body_hold_s = 1.5;       // and keeps it up this long after the last request
-  double avoid_after_s = 0.2;    // step-high blocked at its top this long: too large (figure 15)
-  double backup_stages = 8;      // the backup agent walks backwards this many stages
-  double backup_turn = 0.5;      // turning away this sharply (turn command units)
-  double hole_depth_m = 0.025;   // h/4 below the expected ground: step-in-hole
-  double hole_confirm_s = 0.15;  // ... for this long (a lower step is found sooner)
+  double avoid_after_s = 0.2;  // step-high blocked at its top this long: too large (figure 15)
+  double backup_stages = 8;    // the backup agent walks backwards this many stages
+  double backup_turn = 0.5;    // turning away this sharply (turn command units)
+  // h/4 below the expected ground: step-in-hole, and a foothold found that deep is none
+  // (find-foothold searches on; at the farthest target, a cliff).
+  double hole_depth_m = 0.025;
+  double hole_confirm_s = 0.15;           // ... for this long (a lower step is found sooner)
   double foothold_search_step_m = 0.035;  // find-foothold moves the target this far, then 2x
   double search_lift_first_s = 0.25;      // and lifts the foot this long before it swings
-  // Cliff virtual sensor (figure 17: a drop of h/4 or more; back up and turn away): a
-  // foothold found this far below the ground the step expected, or no ground with the
-  // search target this far ahead of the AEP (find-foothold's farthest forward target,
-  // 2 x foothold_search_step_m: nothing within the leg's reach).
-  double cliff_depth_m = 0.025;
-  double cliff_reach_m = 0.07;
 
   // Posture on slopes (paper §2.2, §2.3, §7, figure 17). Angles in rad, pitch in REP 103
   // (positive = nose down). The spine agent keeps the legs vertical: it turns the spine

@@ -95,12 +95,13 @@ std::string format_number(double v) {
   return buf;
 }
 
-// A file-name-safe form of a value: letters, digits, '.', '+' and '-' kept, the rest '_'.
+// A file-name-safe form of a value that is also a valid scenario name: letters, digits, '.'
+// and '-' kept, the rest '_'.
 std::string sanitized(const std::string& text) {
   std::string out;
   for (char c : text) {
     const bool keep = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                      c == '.' || c == '+' || c == '-';
+                      c == '.' || c == '-';
     out += keep ? c : '_';
   }
   return out.substr(0, 40);
@@ -220,6 +221,18 @@ std::string read_text(const std::filesystem::path& path, const Where& from) {
   return ss.str();
 }
 
+// A key path a point may set: dotted scenario keys, and not the two the sweep sets itself.
+void check_key_path(const std::string& file, const std::string& section, const YAML::Node& key) {
+  const std::string path = key.Scalar();
+  if (path.empty() || path.front() == '.' || path.back() == '.' ||
+      path.find("..") != std::string::npos) {
+    fail(where(file, key), section,
+         "expected a scenario key path such as bus.latency_ms, got '" + path + "'");
+  }
+  if (path == "seed") fail(where(file, key), section + ".seed", "the sweep sets it: use 'seeds:'");
+  if (path == "name") fail(where(file, key), section + ".name", "the sweep sets it: use 'name:'");
+}
+
 Axis parse_axis(const std::string& file, const std::string& key_path, const YAML::Node& key,
                 const YAML::Node& spec) {
   Axis a;
@@ -227,10 +240,7 @@ Axis parse_axis(const std::string& file, const std::string& key_path, const YAML
   const Where at = where(file, key);
   a.line = at.line;
   a.column = at.column;
-  if (key_path.empty() || key_path.front() == '.' || key_path.back() == '.' ||
-      key_path.find("..") != std::string::npos) {
-    fail(at, "axes", "expected a scenario key path such as bus.latency_ms, got '" + key_path + "'");
-  }
+  check_key_path(file, "axes", key);
   const std::string k = "axes." + key_path;
   if (spec.IsSequence()) {
     if (spec.size() == 0) fail(where(file, spec), k, "expected at least one value");
@@ -330,7 +340,7 @@ Experiment parse_experiment(std::string_view yaml_text, const std::string& file_
 
   Experiment e;
   e.file = file;
-  e.name = std::filesystem::path(file).stem().string();
+  e.name = sanitized(std::filesystem::path(file).stem().string());
   if (auto n = root["name"]) {
     if (!n.IsScalar() || n.Scalar().empty())
       fail(where(file, n), "name", "expected a non-empty string, got " + text_of(n));
@@ -360,6 +370,7 @@ Experiment parse_experiment(std::string_view yaml_text, const std::string& file_
   if (auto s = root["set"]) {
     if (!s.IsMap()) fail(where(file, s), "set", "expected a mapping, got " + text_of(s));
     for (const auto& kv : s) {
+      check_key_path(file, "set", kv.first);
       fixed.push_back({kv.first.Scalar(),
                        kv.second.IsScalar() ? kv.second.Scalar() : flow_text(kv.second),
                        kv.second.IsScalar(), where(file, kv.second), where(file, kv.first)});

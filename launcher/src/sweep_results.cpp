@@ -110,7 +110,8 @@ std::vector<double> values_of(const Experiment& e, const std::vector<RunMetrics>
                               const std::function<bool(const SweepRun&)>& select) {
   std::vector<double> out;
   for (std::size_t i = 0; i < e.runs.size(); ++i) {
-    if (!select(e.runs[i])) continue;
+    // An incomplete run (crashed, stopped) has partial figures: never in a median or a plot.
+    if (!select(e.runs[i]) || !metrics[i].complete) continue;
     const auto v = metrics[i].values.find(metric);
     out.push_back(v == metrics[i].values.end() ? kNaN : v->second);
   }
@@ -122,7 +123,8 @@ void write_markdown(const Experiment& e, const std::vector<RunMetrics>& metrics,
   std::ofstream out(path);
   const auto cols = metric_columns(e);
   out << "# " << e.name << "\n\nPer point: median over " << e.seeds.size()
-      << " seed(s), (min–max) when they differ. `passed`: runs whose expectations held.\n\n|";
+      << " seed(s), (min–max) when they differ, of the complete runs only (an incomplete run "
+         "is in results.csv, not here). `passed`: runs whose expectations held.\n\n|";
   for (const Axis& a : e.axes) out << " " << a.key_path << " |";
   out << " runs | passed |";
   for (const std::string& c : cols) out << " " << c << " |";
@@ -260,8 +262,13 @@ RunMetrics read_run_metrics(const std::filesystem::path& run_dir) {
   const nlohmann::json summary = read_json(run_dir / "summary.json");
   if (!summary.is_object()) return m;
   m.present = true;
-  m.complete = summary.value("complete", false);
-  m.passed = summary.value("passed", false);
+  // A flag that is not a boolean (a hand-edited or truncated summary) counts as false.
+  const auto flag = [&](const char* key) {
+    const auto it = summary.find(key);
+    return it != summary.end() && it->is_boolean() && it->get<bool>();
+  };
+  m.complete = flag("complete");
+  m.passed = flag("passed");
   for (const char* key : {"distance_m", "fell", "max_abs_roll_deg", "max_abs_pitch_deg",
                           "heading_change_deg", "deadline_misses", "real_time_factor"}) {
     m.values[key] = at(summary, std::string("/") + key);

@@ -13,6 +13,7 @@
 #include <iostream>
 #include <stdexcept>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -115,7 +116,21 @@ int default_jobs(bool in_process) {
   return in_process ? cores : std::max(1, cores / 2);
 }
 
+namespace {
+int run_sweep_checked(const SweepOptions& o);
+}  // namespace
+
 int run_sweep(const SweepOptions& o) {
+  try {
+    return run_sweep_checked(o);
+  } catch (const std::exception& err) {  // e.g. an --out that cannot be written
+    std::cerr << "hannibal sweep: " << err.what() << "\n";
+    return 1;
+  }
+}
+
+namespace {
+int run_sweep_checked(const SweepOptions& o) {
   Experiment e;
   try {
     e = load_experiment(o.experiment_file);
@@ -231,9 +246,23 @@ int run_sweep(const SweepOptions& o) {
   if (interrupted) {
     std::printf("\n[sweep] %s: stopping %zu run(s)\n", strsignal(g_stop_signal), running.size());
     for (const Running& r : running) kill(-r.pid, SIGTERM);
-    for (const Running& r : running) {
-      // Bounded: past the grace the whole group is SIGKILLed and reaped.
-      if (!cluster::wait_exit_for(r.pid, std::chrono::seconds(10))) kill(-r.pid, SIGKILL);
+    // One grace for all of them; then every group still there is SIGKILLed (while its leader
+    // is unreaped, so the group id cannot have been reused) and reaped.
+    const auto grace_end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    std::vector<bool> reaped(running.size(), false);
+    const auto all_reaped = [&] {
+      return std::all_of(reaped.begin(), reaped.end(), [](bool b) { return b; });
+    };
+    while (!all_reaped() && std::chrono::steady_clock::now() < grace_end) {
+      for (std::size_t i = 0; i < running.size(); ++i) {
+        if (!reaped[i] && cluster::poll_exit(running[i].pid)) reaped[i] = true;
+      }
+      if (!all_reaped()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    for (std::size_t i = 0; i < running.size(); ++i) {
+      if (reaped[i]) continue;
+      kill(-running[i].pid, SIGKILL);
+      cluster::wait_exit(running[i].pid);
     }
     running.clear();
   }
@@ -258,5 +287,6 @@ int run_sweep(const SweepOptions& o) {
     std::cout << "[sweep] interrupted: run again with --resume --out " << out.string() << "\n";
   return all_complete && !interrupted ? kExitOk : kExitExpectationsFailed;
 }
+}  // namespace
 
 }  // namespace hannibal::launcher

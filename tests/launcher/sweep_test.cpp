@@ -182,6 +182,11 @@ TEST(SweepExperiment, ErrorsNameTheExperimentFileLineAndColumn) {
       {"base: no_such_file.yaml\n", 1, 7, "cannot read"},
       {"base:\n  duration_s: -1\n", 2, 15, "duration_s"},
       {b + "set: {bus.loss: 3}\n", 5, 17, "bus.loss"},
+      // The sweep sets seed and name itself: an axis or a fixed value for them would be
+      // silently overridden.
+      {b + "axes:\n  seed: [1, 2]\n", 6, 3, "use 'seeds:'"},
+      {b + "set: {name: x}\n", 5, 7, "use 'name:'"},
+      {b + "set: {bus..loss: 0.1}\n", 5, 7, "key path"},
   };
   for (const Case& c : cases) {
     const ScenarioError e = parse_error(c.text);
@@ -189,6 +194,17 @@ TEST(SweepExperiment, ErrorsNameTheExperimentFileLineAndColumn) {
     EXPECT_EQ(e.column(), c.column) << e.what() << "\n" << c.text;
     EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("exp.yaml:"), std::string::npos) << e.what();
+  }
+}
+
+// Point and run names are valid scenario names whatever the values and the file's name.
+TEST(SweepExperiment, RunNamesAreValidScenarioNames) {
+  const hl::Experiment e =
+      parse(std::string(kInlineBase) + "name: a+b c\naxes:\n  bus.bitrate_bps: [1e+5, 2e+4]\n");
+  ASSERT_EQ(e.runs.size(), 2u);
+  for (const auto& r : e.runs) {
+    EXPECT_EQ(r.name.find('+'), std::string::npos) << r.name;
+    EXPECT_NO_THROW(hannibal::scenario::parse_scenario(r.scenario_yaml, "run.yaml")) << r.name;
   }
 }
 
@@ -378,6 +394,9 @@ axes: {bus.latency_ms: [0, 10, 20, 30]}
   ASSERT_TRUE(status.has_value()) << "the sweep did not stop";
   EXPECT_EQ(status->code(), 1) << read_file(dir / "sweep.log");
   EXPECT_NE(read_file(dir / "sweep.log").find("interrupted"), std::string::npos);
+  // The sweep stopped its running child itself (not only the child's parent-death signal).
+  EXPECT_NE(read_file(dir / "sweep.log").find("stopping 1 run(s)"), std::string::npos)
+      << read_file(dir / "sweep.log");
   EXPECT_TRUE(processes_mentioning(out.string()).empty())
       << "orphans: " << processes_mentioning(out.string()).front();
   // The results so far: every run listed, the interrupted and unstarted ones incomplete.

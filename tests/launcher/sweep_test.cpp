@@ -371,7 +371,8 @@ TEST(SweepInProcess, SigintStopsEveryRunAndResumeCompletesTheSweep) {
   const auto dir = kOut / "interrupt";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  std::ofstream(dir / "exp.yaml") << R"(base: {duration_s: 4, gait: tripod}
+  // Runs long enough (about 0.6 s each) that one is surely running when the signal comes.
+  std::ofstream(dir / "exp.yaml") << R"(base: {duration_s: 12, gait: tripod}
 axes: {bus.latency_ms: [0, 10, 20, 30]}
 )";
   const auto out = dir / "out";

@@ -223,7 +223,7 @@ std::string read_text(const std::filesystem::path& path, const Where& from) {
 
 // A key path a point may set: dotted scenario keys, and not the two the sweep sets itself.
 void check_key_path(const std::string& file, const std::string& section, const YAML::Node& key) {
-  const std::string path = key.Scalar();
+  const std::string& path = key.Scalar();
   if (path.empty() || path.front() == '.' || path.back() == '.' ||
       path.find("..") != std::string::npos) {
     fail(where(file, key), section,

@@ -13,15 +13,6 @@ namespace hannibal::launcher {
 
 namespace {
 
-std::string timestamp() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  localtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", &tm);
-  return buf;
-}
-
 // runs/latest points at the newest run made under runs/ (relative link, so the tree can move).
 void update_latest(const std::filesystem::path& run_dir) {
   const std::filesystem::path link = run_dir.parent_path() / "latest";
@@ -122,6 +113,25 @@ int close_run_dir(const LaunchOptions& options, const RunFacts& facts,
   }
   print_report(summary, facts, plots);
   return summary["passed"].get<bool>() ? kExitOk : kExitExpectationsFailed;
+}
+
+std::string timestamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", &tm);
+  return buf;
+}
+
+nlohmann::json read_json(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception&) {
+    return nullptr;
+  }
 }
 
 }  // namespace hannibal::launcher

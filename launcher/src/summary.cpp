@@ -5,20 +5,11 @@
 #include "hannibal/cluster/spawn.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/launcher/launch.hpp"
+#include "hannibal/launcher/run_dir.hpp"
 
 namespace hannibal::launcher {
 
 namespace {
-
-nlohmann::json read_json(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) return nullptr;
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception&) {
-    return nullptr;
-  }
-}
 
 double json_number(const nlohmann::json& j) {
   return j.is_number() ? j.get<double>() : std::numeric_limits<double>::quiet_NaN();

@@ -13,6 +13,7 @@
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/launcher/analysis.hpp"
 #include "hannibal/launcher/gnuplot.hpp"
+#include "hannibal/launcher/run_dir.hpp"
 #include "hannibal/launcher/sweep.hpp"
 #include "hannibal/scenario/parse.hpp"
 
@@ -21,16 +22,6 @@ namespace hannibal::launcher {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-nlohmann::json read_json(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) return nullptr;
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception&) {
-    return nullptr;
-  }
-}
 
 // The number at a JSON pointer (a bool reads 0/1), NaN if absent or null.
 double at(const nlohmann::json& j, const std::string& pointer) {

@@ -19,6 +19,7 @@
 
 #include "hannibal/cluster/spawn.hpp"
 #include "hannibal/launcher/cli.hpp"
+#include "hannibal/launcher/run_dir.hpp"
 #include "hannibal/launcher/sweep.hpp"
 #include "hannibal/scenario/parse.hpp"
 
@@ -56,15 +57,6 @@ class StopSignals {
   struct sigaction old_int_ {};
   struct sigaction old_term_ {};
 };
-
-std::string timestamp() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  localtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", &tm);
-  return buf;
-}
 
 std::string duration_text(double s) {
   char buf[32];

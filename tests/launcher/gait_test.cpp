@@ -22,6 +22,7 @@
 #include <optional>
 #include <ostream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -693,6 +694,17 @@ std::string obstacle_yaml(const ObstacleCase& c) {
 
 class Obstacles : public ::testing::TestWithParam<ObstacleCase> {};
 
+// A figure-17 row's scenario has one terrain feature, of the row's type (a fatal failure,
+// and an exception ending the test, otherwise).
+const scenario::TerrainFeature& only_feature(const scenario::Scenario& s,
+                                             scenario::TerrainType type) {
+  if (s.terrain.size() != 1 || s.terrain[0].type != type) {
+    ADD_FAILURE() << s.name << ": expected exactly one terrain feature of the row's type";
+    throw std::runtime_error("not a figure-17 row");
+  }
+  return s.terrain[0];
+}
+
 double column_max(const Table& tel, const std::string& name) {
   double m = -1e300;
   for (double v : tel.column(name)) m = std::max(m, v);
@@ -711,9 +723,7 @@ TEST_P(Obstacles, CrossedWithTheBehaviourOfFigure17) {
   const std::string name = std::string(c.scenario) + "_" + c.gait;
   const GaitRun r = run(obstacle_yaml(c), name);
   const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
-  ASSERT_EQ(s.terrain.size(), 1U);
-  const scenario::TerrainFeature& f = s.terrain[0];
-  ASSERT_EQ(f.type, scenario::TerrainType::box);
+  const scenario::TerrainFeature& f = only_feature(s, scenario::TerrainType::box);
   const model::RobotModel& m = model::kHannibal;
   const double stand_z = m.body_center_height(m.clearance);
   EXPECT_FALSE(launcher::motion(r.tel).fell);
@@ -790,9 +800,7 @@ TEST_P(Cliffs, StopsBacksUpAndTurnsAwayNeverFallsOff) {
   const std::string name = std::string(c.scenario) + "_" + c.gait;
   const GaitRun r = run(obstacle_yaml(c), name);
   const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
-  ASSERT_EQ(s.terrain.size(), 1U);
-  const scenario::TerrainFeature& f = s.terrain[0];
-  ASSERT_EQ(f.type, scenario::TerrainType::cliff);
+  const scenario::TerrainFeature& f = only_feature(s, scenario::TerrainType::cliff);
   const model::RobotModel& m = model::kHannibal;
   const double stand_z = m.body_center_height(m.clearance);
   EXPECT_FALSE(launcher::motion(r.tel).fell);

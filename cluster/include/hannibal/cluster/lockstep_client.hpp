@@ -184,6 +184,14 @@ class LockstepNode {
     Sensor sample{};
   };
 
+  static void warn_if_failed(std::uint32_t tick, const char* what, dds_return_t report,
+                             dds_return_t command, dds_return_t transmit) noexcept {
+    if (report < 0 || command < 0 || transmit < 0)
+      spdlog::warn("tick {}: {} failed: report {} / command {} / transmit {}", tick, what,
+                   transport::dds_error_text(report), transport::dds_error_text(command),
+                   transport::dds_error_text(transmit));
+  }
+
   static bool same_state(const Report& a, const Report& b) noexcept {
     return a.clock == b.clock && a.recovery == b.recovery &&
            a.stages_per_period == b.stages_per_period && a.behaviours == b.behaviours;
@@ -238,10 +246,7 @@ class LockstepNode {
         const dds_return_t rc0 = report_writer_.write(report_);
         const dds_return_t rc1 = command_writer_.write(command_);
         const dds_return_t rc2 = tx_writer_.write(tx_sample_);
-        if (rc0 < 0 || rc1 < 0 || rc2 < 0)
-          spdlog::warn("tick {}: re-send failed: report {} / command {} / transmit {}", tick,
-                       transport::dds_error_text(rc0), transport::dds_error_text(rc1),
-                       transport::dds_error_text(rc2));
+        warn_if_failed(tick, "re-send", rc0, rc1, rc2);
         ++resends_;
       }
       s.valid = false;
@@ -286,10 +291,7 @@ class LockstepNode {
     }
     const dds_return_t rc1 = command_writer_.write(command_);
     const dds_return_t rc2 = tx_writer_.write(tx_sample_);
-    if (rc0 < 0 || rc1 < 0 || rc2 < 0)
-      spdlog::warn("tick {}: write failed: report {} / command {} / transmit {}", tick,
-                   transport::dds_error_text(rc0), transport::dds_error_text(rc1),
-                   transport::dds_error_text(rc2));
+    warn_if_failed(tick, "write", rc0, rc1, rc2);
     have_stepped_ = true;
     last_tick_ = tick;
     last_sim_time_ = s.sample.sim_time;

@@ -24,4 +24,10 @@ std::filesystem::path open_run_dir(const LaunchOptions& options, const scenario:
 int close_run_dir(const LaunchOptions& options, const RunFacts& facts,
                   const std::function<void(nlohmann::json&)>& amend = {});
 
+// A run file read back: null if it is missing or not JSON (a process died before writing it).
+nlohmann::json read_json(const std::filesystem::path& path);
+
+// Local time as YYYYmmdd-HHMMSS, for default run and sweep directory names.
+std::string timestamp();
+
 }  // namespace hannibal::launcher

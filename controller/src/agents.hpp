@@ -37,6 +37,9 @@ double aep(const ControllerParams& p, int side, behavior::Value direction, behav
 // How much higher the servo puts a foot at `offset` along its stride for the body's
 // posture message (the hips' frame pitched nose down by it: the ground lies higher ahead).
 double posture_rise(const model::RobotModel& m, int leg, double offset, behavior::Value posture);
+// How much higher the servo puts a foot for the roll-level agent's correction (the hips'
+// frame rolled by it: the left side, +y, higher for a positive correction).
+double roll_rise(const model::RobotModel& m, int leg, behavior::Value roll);
 // The foot's height above its nominal stance under that posture (m), from the joint pots
 // (the P1 position of figures 12 and 13): positive = higher.
 double foot_height(const model::RobotModel& m, int leg, behavior::Value lift, behavior::Value swing,
@@ -87,6 +90,12 @@ std::shared_ptr<behavior::AfsmType> make_step_in_hole(const ControllerParams& p)
 std::shared_ptr<behavior::AfsmType> make_find_foothold(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_cliff(const ControllerParams& p);
 
+// Fault tolerance (fault_agents.cpp): each leg's failure recognition, every host's peer
+// watch, and the gait the body walks with legs out (M; the peer watch's status bits).
+std::shared_ptr<behavior::AfsmType> make_failure_recognition(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_peer_watch(const ControllerParams& p);
+int five_legged_stages(int commanded, behavior::Value legs_out) noexcept;
+
 // Body agents (body_agents.cpp).
 std::shared_ptr<behavior::AfsmType> make_speed();
 std::shared_ptr<behavior::AfsmType> make_activate_phasing(const ControllerParams& p);
@@ -94,5 +103,6 @@ std::shared_ptr<behavior::AfsmType> make_broadcast_agent(const std::string& name
 std::shared_ptr<behavior::AfsmType> make_spine_level(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_backup(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_lean(const ControllerParams& p);
+std::shared_ptr<behavior::AfsmType> make_roll_level(const ControllerParams& p);
 
 }  // namespace hannibal::controller::agents

@@ -16,16 +16,25 @@ using bl::When;
 // ---- body AFSM types -----------------------------------------------------------------
 
 // Speed agent (figure 7): broadcasts M to every oscillator when the gait command changes.
+// With a leg out (the peer watch's status) it walks at least the five-legged gait's M
+// (fault_agents.cpp), and the commanded gait again when the leg is back.
 std::shared_ptr<bl::AfsmType> make_speed() {
   auto t = std::make_shared<bl::AfsmType>("speed");
   const bl::InPort gait = t->input("gait");
   const bl::InPort rejoin = t->input("rejoin", {.allow_multiple_drivers = true});
+  const bl::InPort legs_out = t->input("legs_out");
   const bl::OutPort m = t->output("M");
   const bl::OutPort new_m = t->output("newM");
+  const bl::OutPort five_legged = t->output("five_legged");
   const bl::VarId current = t->variable("M", -1);
+  const bl::VarId commanded = t->variable("commanded", -1);
   const bl::VarId started_ms = t->variable("started_ms", -1);
-  t->whenever(When::received(gait), [=](Api& api) {
-    const Value v = api.read(gait);
+  t->whenever(When::any_received(), [=](Api& api) {
+    if (!api.received(gait) && !api.received(legs_out)) return;
+    if (api.received(gait)) api.set_var(commanded, api.read(gait));
+    if (api.var(commanded) < 0) return;  // no gait yet
+    const Value v = static_cast<Value>(five_legged_stages(api.var(commanded), api.read(legs_out)));
+    if (api.received(legs_out)) api.output(five_legged, v != api.var(commanded) ? 1 : 0);
     if (v == api.var(current)) return;
     api.set_var(current, v);
     if (api.var(started_ms) < 0) api.set_var(started_ms, to_ms(api.now()));
@@ -197,6 +206,46 @@ std::shared_ptr<bl::AfsmType> make_lean(const ControllerParams& p) {
     api.set_var(sent, value);
     api.set_var(sent_ms, now);
     api.output(posture, static_cast<Value>(value));
+  });
+  return t;
+}
+
+// Roll-level agent (fault tolerance): while the robot walks with a lame leg lifted clear
+// (the peer watch's status, and no leg lost: a lost leg may stand on the ground, and the
+// body is lifted over it instead), the corner without it sags. The agent integrates the body's roll
+// beyond a dead band into a roll correction, broadcast to every leg: each servo lowers its
+// foot by its sideways position times the correction's tangent, so the legs on the low
+// side lengthen and the body comes level. Sent when it moved by posture_step; when every
+// leg is back it returns to zero within about half a second.
+std::shared_ptr<bl::AfsmType> make_roll_level(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("roll_level");
+  const bl::InPort roll = t->input("roll");
+  const bl::InPort legs_out = t->input("legs_out");
+  const bl::OutPort correction = t->output("correction");
+  const bl::VarId target = t->variable("target", 0);  // units::kAngle
+  const bl::VarId sent = t->variable("sent", 0);
+  t->every_tick();
+  const double dead_band = p.roll_level_dead_band;
+  const double step = p.roll_level_gain_per_s * p.tick_s;
+  const double limit = p.roll_level_max;
+  const auto resend = std::max<std::int32_t>(1, to_value(p.posture_step, units::kAngle));
+  t->whenever(When::always(), [=](Api& api) {
+    const double now = api.var(target) * units::kAngle;
+    double next = 0.0;
+    const Value out = api.read(legs_out);
+    if ((out & 0x3f) == 0 && (out >> 6) != 0) {
+      const double r = api.read(roll) * units::kAngle;
+      const double err = std::abs(r) < dead_band ? 0.0 : r - std::copysign(dead_band, r);
+      next = std::clamp(now + step * err, -limit, limit);
+    } else {
+      next = now - std::clamp(now, -step * limit, step * limit);
+    }
+    api.set_var(target, to_value(next, units::kAngle));
+    if (std::abs(api.var(target) - api.var(sent)) < resend &&
+        !(api.var(target) == 0 && api.var(sent) != 0))
+      return;
+    api.set_var(sent, api.var(target));
+    api.output(correction, static_cast<Value>(api.var(target)));
   });
   return t;
 }

@@ -56,6 +56,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   const auto step_in_hole = agents::make_step_in_hole(p);
   const auto find_foothold = agents::make_find_foothold(p);
   const auto cliff = agents::make_cliff(p);
+  const auto failure_recognition = agents::make_failure_recognition(p);
+  const auto peer_watch = agents::make_peer_watch(p);
 
   const std::string body(kBodyHost);
 
@@ -103,7 +105,12 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
               {leg + ".coupling_agent.own_clock", names::leg_actuator(leg, "clock")});
     b.connect(leg + ".oscillator.stages", leg + ".support.M");
     b.connect(leg + ".oscillator.stage1", body + ".activate_phasing.stage1_" + leg);
-    b.connect(leg + ".oscillator.hello", body + ".speed.rejoin");
+    b.connect(leg + ".oscillator.hello", body + ".speed.rejoin", {.broadcast = true});
+    b.connect(leg + ".oscillator.hello", body + ".peer_watch.hello_" + leg, {.broadcast = true});
+    for (std::string_view other : kLegHosts) {
+      b.connect(leg + ".oscillator.hello", std::string(other) + ".peer_watch.hello_" + leg,
+                {.broadcast = true});
+    }
     b.connect(names::leg_sensor(leg, "ankle"), leg + ".ground_contact.ankle");
     b.connect(names::leg_sensor(leg, "load"), leg + ".ground_contact.load");
     b.connect(names::leg_sensor(leg, "hforce"), leg + ".ground_contact.hforce");
@@ -176,9 +183,50 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     for (const char* agent : {"find_foothold", "step_high", "lift_body"})
       b.connect(leg + "." + agent + ".active", names::behaviour_actuator(leg, agent));
 
-    b.connect(leg + ".servo.lift", names::leg_actuator(leg, "lift_cmd"));
-    b.connect(leg + ".servo.swing", names::leg_actuator(leg, "swing_cmd"));
-    b.connect(leg + ".servo.ext", names::leg_actuator(leg, "ext_cmd"));
+    // Fault tolerance: the leg's failure recognition and its peer watch. The servo's
+    // targets reach the recognition a tick later (the lame pose suppresses them: a loop).
+    b.afsm(leg + ".failure_recognition", failure_recognition,
+           on_leg("fault_tolerance", {{"leg", static_cast<std::int32_t>(i)}}));
+    b.afsm(leg + ".peer_watch", peer_watch, on_leg("fault_tolerance"));
+    b.connect(leg + ".oscillator.clock", leg + ".failure_recognition.clock");
+    for (std::string_view sensor : {"lift_pos", "swing_pos", "ext_pos", "ankle", "load"}) {
+      b.connect(names::leg_sensor(leg, sensor),
+                leg + ".failure_recognition." + std::string(sensor));
+    }
+    b.connect(leg + ".failure_recognition.mask", leg + ".ground_contact.mask");
+    for (std::string_view joint : {"lift", "swing", "ext"}) {
+      const std::string actuator = names::leg_actuator(leg, std::string(joint) + "_cmd");
+      b.connect(leg + ".servo." + std::string(joint), actuator);
+      b.connect(leg + ".servo." + std::string(joint),
+                leg + ".failure_recognition." + std::string(joint) + "_cmd", {.delayed = true});
+      // A lame leg's pose overrides the walking targets.
+      b.suppressor(leg + ".lame_" + std::string(joint), actuator, bl::seconds(0.03));
+      b.connect(leg + ".failure_recognition." + std::string(joint),
+                leg + ".lame_" + std::string(joint));
+    }
+    // ... and it neither holds nor recruits the others.
+    for (const char* out : {".step.hold", ".find_foothold.hold", ".step_high.recruit",
+                            ".step_high.avoid", ".cliff.avoid"}) {
+      std::string inhibitor = leg + ".lame_quiet" + out;
+      std::replace(inhibitor.begin() + static_cast<std::ptrdiff_t>(leg.size()) + 1,
+                   inhibitor.end(), '.', '_');
+      b.inhibitor(inhibitor, leg + out, bl::seconds(0.03));
+      b.connect(leg + ".failure_recognition.quiet", inhibitor);
+    }
+    b.connect(leg + ".failure_recognition.lame_active", names::behaviour_actuator(leg, "lame"));
+    b.connect(leg + ".failure_recognition.masked_active",
+              names::behaviour_actuator(leg, "masked"));
+    b.connect(leg + ".peer_watch.lost_active", names::behaviour_actuator(leg, "peer_lost"));
+    b.connect(leg + ".peer_watch.raise_body", leg + ".lift_body.request");
+  }
+  // Every leg's heartbeat reaches every peer watch (one broadcast message a stage).
+  for (std::string_view leg : kLegHosts) {
+    const std::string from = std::string(leg) + ".failure_recognition.heartbeat";
+    b.connect(from, body + ".peer_watch.heartbeat_" + std::string(leg), {.broadcast = true});
+    for (std::string_view other : kLegHosts) {
+      b.connect(from, std::string(other) + ".peer_watch.heartbeat_" + std::string(leg),
+                {.broadcast = true});
+    }
   }
   // Inter-leg wires: every step agent can hold every oscillator (one broadcast message),
   // every coupling agent re-initialises every oscillator.
@@ -225,6 +273,19 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   b.afsm(body + ".turn", agents::make_broadcast_agent("turn"), on_body("steering"));
   b.afsm(body + ".spine_level", agents::make_spine_level(p), on_body("posture"));
   b.connect(std::string(names::kBodyGait), body + ".speed.gait");
+  // The body's peer watch tells the speed agent which legs are out (five-legged gait).
+  b.afsm(body + ".peer_watch", peer_watch, on_body("fault_tolerance"));
+  b.connect(body + ".peer_watch.status", {body + ".speed.legs_out", body + ".roll_level.legs_out"});
+  b.connect(body + ".speed.M", body + ".peer_watch.M");
+  b.actuator(names::behaviour_actuator(body, "peer_lost"), {.host = body});
+  b.actuator(names::behaviour_actuator(body, "five_legged"), {.host = body});
+  b.connect(body + ".peer_watch.lost_active", names::behaviour_actuator(body, "peer_lost"));
+  b.connect(body + ".speed.five_legged", names::behaviour_actuator(body, "five_legged"));
+  b.afsm(body + ".roll_level", agents::make_roll_level(p), on_body("fault_tolerance"));
+  b.connect(std::string(names::kBodyRoll), body + ".roll_level.roll");
+  for (std::string_view leg : kLegHosts)
+    b.connect(body + ".roll_level.correction", std::string(leg) + ".servo.roll",
+              {.broadcast = true});
   b.connect(std::string(names::kBodyDirection), body + ".direction.command");
   b.connect(std::string(names::kBodyTurn), body + ".turn.command");
   b.connect(std::string(names::kBodyPitch), body + ".spine_level.pitch");
@@ -259,7 +320,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
 
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);
-    b.connect(body + ".speed.M", leg + ".oscillator.M", {.broadcast = true});
+    b.connect(body + ".speed.M", {leg + ".oscillator.M", leg + ".peer_watch.M"},
+              {.broadcast = true});
     b.connect(
         body + ".direction.out",
         {leg + ".swing.direction", leg + ".support.direction", leg + ".swing_collision.direction",

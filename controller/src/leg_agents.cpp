@@ -67,6 +67,12 @@ double posture_rise(const model::RobotModel& m, int leg, double offset, Value po
   return (m.hip_position(leg).x + offset) * std::tan(posture * units::kAngle);
 }
 
+double roll_rise(const model::RobotModel& m, int leg, Value roll) {
+  if (roll == 0) return 0.0;
+  const double y = m.hip_position(leg).y + model::side_sign(leg) * m.foot_reach;
+  return y * std::tan(roll * units::kAngle);
+}
+
 double foot_height(const model::RobotModel& m, int leg, Value lift, Value swing, Value ext,
                    Value posture) {
   const model::LegJoints q{lift * units::kAngle, swing * units::kAngle, ext * units::kExtension};
@@ -160,12 +166,14 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
 
 // Ground-contact virtual sensor (figure 12): ankle displacement or vertical load, with the
 // foot loaded more from below than from the side (a foot pressed against an obstacle's
-// face compresses its ankle too, but stands on nothing).
+// face compresses its ankle too, but stands on nothing). A sensor the failure recognition
+// has masked is not used.
 std::shared_ptr<bl::AfsmType> make_ground_contact(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("ground_contact");
   const bl::InPort ankle = t->input("ankle");
   const bl::InPort load = t->input("load");
   const bl::InPort hforce = t->input("hforce");
+  const bl::InPort mask = t->input("mask");  // failure recognition: 1 ankle masked, 2 load
   const bl::OutPort contact = t->output("contact");
   const bl::VarId state = t->variable("contact", -1);
   const Value ankle_on = to_value(p.contact_ankle_m, units::kAnkle);
@@ -176,8 +184,12 @@ std::shared_ptr<bl::AfsmType> make_ground_contact(const ControllerParams& p) {
   t->whenever(When::any_received(), [=](Api& api) {
     const bool was = api.var(state) == 1;
     const bool from_below = api.read(load) >= p_side * std::abs(api.read(hforce));
-    const bool pressed = was ? (api.read(ankle) > ankle_off || api.read(load) > load_off)
-                             : (api.read(ankle) > ankle_on || api.read(load) > load_on);
+    const Value m = api.read(mask);
+    const bool ankle_pressed =
+        (m & 1) == 0 && (was ? api.read(ankle) > ankle_off : api.read(ankle) > ankle_on);
+    const bool load_pressed =
+        (m & 2) == 0 && (was ? api.read(load) > load_off : api.read(load) > load_on);
+    const bool pressed = ankle_pressed || load_pressed;
     const bool on = pressed && from_below;
     if (api.var(state) < 0 || on != was) {
       api.set_var(state, on ? 1 : 0);
@@ -471,6 +483,7 @@ std::shared_ptr<bl::AfsmType> make_servo(const ControllerParams& p) {
   const bl::InPort x = t->input("x", {.allow_multiple_drivers = true});
   const bl::InPort height = t->input("height", {.allow_multiple_drivers = true});
   const bl::InPort posture = t->input("posture");
+  const bl::InPort roll = t->input("roll");  // the roll-level agent's correction
   const bl::OutPort lift = t->output("lift");
   const bl::OutPort swing = t->output("swing");
   const bl::OutPort ext = t->output("ext");
@@ -480,7 +493,8 @@ std::shared_ptr<bl::AfsmType> make_servo(const ControllerParams& p) {
   t->whenever(When::always(), [=](Api& api) {
     const double fx = api.read(x) * units::kPosition;
     const double fh = api.read(height) * units::kPosition +
-                      posture_rise(params.model, api.param(leg), fx, api.read(posture));
+                      posture_rise(params.model, api.param(leg), fx, api.read(posture)) +
+                      roll_rise(params.model, api.param(leg), api.read(roll));
     const model::LegJoints q =
         model::lifted_joints(params.model, api.param(leg), fx, params.model.clearance, fh);
     api.output(lift, to_value(q.lift, units::kAngle));

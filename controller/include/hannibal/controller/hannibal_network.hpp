@@ -113,6 +113,37 @@ struct ControllerParams {
   double lean_rate_per_s = 4.0 * kDegree;
   // The posture message (spine + lean) is resent only when it moved by this much.
   double posture_step = 0.1 * kDegree;
+
+  // Failure recognition, on each leg's own host (paper §2.3, §3: complementary sensors and
+  // failure recognition). A joint whose pot stays further than joint_error_* from its
+  // command for failure_persist_s in a row while the leg walks (locked, limp, or a stuck
+  // pot) makes the leg lame; a lame leg whose joints follow within half that for
+  // recover_s rejoins. Measured on the shipped scenarios, a healthy joint is off by more
+  // than these for at most 0.2 s (lift), 0.37 s (swing: a foot stopped by an obstacle)
+  // and 0.3 s (extension) in a row; a lift locked mid-walk, for about 1 s.
+  double joint_error_lift = 0.02;        // rad
+  double joint_error_swing = 0.2;        // rad
+  double joint_error_extension = 0.015;  // m
+  double failure_persist_s = 0.5;
+  double recover_s = 1.0;
+  // The ankle and the F1 load sensor each say whether the foot is loaded; where they
+  // disagree, the phase (support: on the ground; stage 1 after lift-off: in the air) is
+  // the third vote. A sensor outvoted for this long (a leaky count) is masked, and the
+  // ground-contact sensor uses its complement alone.
+  double sensor_persist_s = 1.0;
+  // A lame leg is held lifted clear this far above its nominal stance at its neutral point,
+  // its extension drawn in fully.
+  double lame_lift_m = 0.05;
+  // With a leg out the body is levelled in roll: the roll beyond the dead band is
+  // integrated at this gain into a correction of at most roll_level_max.
+  double roll_level_dead_band = 1.0 * kDegree;
+  double roll_level_gain_per_s = 2.0;
+  double roll_level_max = 12.0 * kDegree;
+  // A peer is lost when some other leg has sent this many heartbeats (one a stage, 0.6 s)
+  // since the peer's last, and it has not spoken for lost_grace_s after that: two stages
+  // and the grace after it fell silent.
+  int lost_after_messages = 3;
+  double lost_grace_s = 0.3;
 };
 
 // Names used to talk to a built network (sensors and actuators of each host).
@@ -134,22 +165,34 @@ inline constexpr std::string_view kBodySpinePos = "body.spine_pos";  // spine po
 inline constexpr std::string_view kBodySpine = "body.spine_cmd";     // actuator, units::kAngle
 inline constexpr std::string_view kBodyStages = "body.stages";       // actuator: M in force
 // Actuators that say a behaviour is active (non-zero), for the telemetry (behaviour_events):
-// a leg's four, then the body's; bit i of a host's behaviours mask is kBehaviours[i].
-inline constexpr std::array<std::string_view, 4> kLegBehaviours = {"hold", "find_foothold",
-                                                                   "step_high", "lift_body"};
-inline constexpr std::array<std::string_view, 2> kBodyBehaviours = {"lean", "backup"};
+// a leg's, then the body's (peer_lost is on both).
+inline constexpr std::array<std::string_view, 7> kLegBehaviours = {
+    "hold", "find_foothold", "step_high", "lift_body", "lame", "masked", "peer_lost"};
+inline constexpr std::array<std::string_view, 4> kBodyBehaviours = {"lean", "backup", "peer_lost",
+                                                                    "five_legged"};
 }  // namespace names
 
-// The behaviours whose activity the telemetry records (names::kLegBehaviours, then
-// names::kBodyBehaviours), in bit order of the behaviours masks.
-inline constexpr std::array<std::string_view, 6> kBehaviours = {
-    "hold", "find_foothold", "step_high", "lift_body", "lean", "backup"};
-static_assert(kBehaviours.size() == names::kLegBehaviours.size() + names::kBodyBehaviours.size() &&
-                  kBehaviours[0] == names::kLegBehaviours[0] &&
-                  kBehaviours[3] == names::kLegBehaviours[3] &&
-                  kBehaviours[4] == names::kBodyBehaviours[0] &&
-                  kBehaviours[5] == names::kBodyBehaviours[1],
-              "kBehaviours is the legs' behaviours, then the body's");
+// The behaviours whose activity the telemetry records, in bit order of the behaviours
+// masks (bit i: kBehaviours[i]). New behaviours take new bits at the end, so the masks of
+// older runs keep their meaning.
+inline constexpr std::array<std::string_view, 10> kBehaviours = {
+    "hold", "find_foothold", "step_high", "lift_body", "lean",
+    "backup", "lame", "masked", "peer_lost", "five_legged"};
+// The bit of a behaviour in the masks; kBehaviours.size() for an unknown name.
+constexpr std::size_t behaviour_bit(std::string_view name) noexcept {
+  for (std::size_t i = 0; i < kBehaviours.size(); ++i)
+    if (kBehaviours[i] == name) return i;
+  return kBehaviours.size();
+}
+constexpr bool every_behaviour_has_a_bit() noexcept {
+  for (std::string_view b : names::kLegBehaviours)
+    if (behaviour_bit(b) >= kBehaviours.size()) return false;
+  for (std::string_view b : names::kBodyBehaviours)
+    if (behaviour_bit(b) >= kBehaviours.size()) return false;
+  return true;
+}
+static_assert(every_behaviour_has_a_bit() && kBehaviours.size() <= 16,
+              "every leg and body behaviour has a bit of the 16-bit behaviours mask");
 
 // Stages per period for the three gaits of figure 9 and the re-initialisation table of
 // the coupling agents, indexed by leg (L1 L2 L3 R1 R2 R3), relative to L3 = 1.

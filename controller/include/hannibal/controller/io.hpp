@@ -46,7 +46,7 @@ struct LegTargets {
   double lift = 0.0, swing = 0.0, extension = 0.0;
   int clock = 0;
   bool recovery = false;         // clock 1 or 2: the recovery phase is excited (figure 10)
-  std::uint16_t behaviours = 0;  // bit i: kBehaviours[i] active (names::kLegBehaviours)
+  std::uint16_t behaviours = 0;  // bit i: kBehaviours[i] active (behaviour_bit)
 };
 
 class LegIo {
@@ -78,7 +78,7 @@ class BodyIo {
                                                        std::optional<double> turn) noexcept;
   double spine_target(const behavior::Context& ctx) const noexcept;
   int stages(const behavior::Context& ctx) const noexcept;
-  // The body's active behaviours, as bits of kBehaviours (after the legs' four).
+  // The body's active behaviours, as bits of kBehaviours (behaviour_bit).
   std::uint16_t behaviours(const behavior::Context& ctx) const noexcept;
 
  private:

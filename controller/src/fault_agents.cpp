@@ -1,0 +1,259 @@
+// Fault tolerance (paper §2.3, §3: complementary sensors and failure recognition; §6: a
+// broken leg is compensated): each leg recognises its own failures on its own host, every
+// host notices a peer that has gone quiet on the bus, and the body walks a slower gait
+// while a leg is out.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "agents.hpp"
+#include "hannibal/model/kinematics.hpp"
+
+namespace hannibal::controller::agents {
+
+namespace bl = hannibal::behavior;
+using bl::Api;
+using bl::Value;
+using bl::When;
+
+namespace {
+
+std::int32_t ticks(const ControllerParams& p, double s) {
+  return std::max<std::int32_t>(1, static_cast<std::int32_t>(std::lround(s / p.tick_s)));
+}
+
+// The slowest gait a robot with a leg out walks at least (kGaits: M per gait).
+constexpr int kRippleStages = 6;
+constexpr int kSlowWaveStages = 12;
+static_assert(kGaits[0].m == kSlowWaveStages && kGaits[1].m == kRippleStages);
+
+}  // namespace
+
+int five_legged_stages(int commanded, Value legs_out) noexcept {
+  if (commanded <= 0) return commanded;
+  const int lost = legs_out & 0x3f;
+  const int lame = (legs_out >> 6) & 0x3f;
+  // A lost leg holds whatever pose it had (it may drag on the ground): the slow wave, one
+  // leg in the air at a time. A lame leg is lifted clear: the ripple's speed is enough.
+  if (lost != 0) return std::max(commanded, kSlowWaveStages);
+  if (lame != 0) return std::max(commanded, kRippleStages);
+  return commanded;
+}
+
+// Failure recognition of one leg. Its actuators against their commands: a joint whose pot
+// stays far from the command it was sent (a locked or limp joint, a stuck pot) while the
+// leg walks makes the leg lame. A lame leg holds itself lifted clear at its neutral point
+// (suppressing the servo's joint targets) and keeps its step and rough-terrain agents from
+// holding or recruiting the others. It rejoins when its joints follow that pose again.
+// Its heartbeat, at every stage boundary of the common clock (§6.1: the same sim-time
+// grid on every leg, held or not, walking or standing) and when it turns lame or
+// recovers, tells every host that it is there and whether it is lame (2) or not (1). Its contact sensors against each
+// other: the ankle and the F1 load sensor should agree; where they do not, the phase is the
+// third vote, and a sensor outvoted long enough is masked for the ground-contact sensor.
+std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("failure_recognition");
+  const bl::InPort clock = t->input("clock", {.type = "clock"});
+  const std::array<bl::InPort, 3> pos = {t->input("lift_pos"), t->input("swing_pos"),
+                                         t->input("ext_pos")};
+  const std::array<bl::InPort, 3> cmd = {t->input("lift_cmd"), t->input("swing_cmd"),
+                                         t->input("ext_cmd")};
+  const bl::InPort ankle = t->input("ankle");
+  const bl::InPort load = t->input("load");
+  const bl::OutPort heartbeat = t->output("heartbeat");
+  const bl::OutPort mask_out = t->output("mask");
+  const std::array<bl::OutPort, 3> pose = {t->output("lift"), t->output("swing"),
+                                           t->output("ext")};
+  const bl::OutPort quiet = t->output("quiet");
+  const bl::OutPort lame_active = t->output("lame_active");
+  const bl::OutPort masked_active = t->output("masked_active");
+  const bl::VarId lame = t->variable("lame", 0);
+  const std::array<bl::VarId, 3> bad_ticks = {t->variable("lift_bad_ticks", 0),
+                                               t->variable("swing_bad_ticks", 0),
+                                               t->variable("ext_bad_ticks", 0)};
+  const bl::VarId good_ticks = t->variable("good_ticks", 0);
+  const bl::VarId mask = t->variable("mask", 0);  // bit 0: ankle masked, bit 1: load
+  const bl::VarId ankle_votes = t->variable("ankle_votes", 0);
+  const bl::VarId load_votes = t->variable("load_votes", 0);
+  const bl::VarId last_clock = t->variable("last_clock", 0);
+  const bl::VarId entered_ms = t->variable("entered_ms", 0);
+  const bl::VarId last_stage = t->variable("last_stage", -1);
+  const bl::ParamId leg = t->param("leg", 0);
+  t->every_tick();
+  const ControllerParams params = p;
+  const Ns stage = ns(p.stage_s);
+  const std::int32_t persist = ticks(p, p.failure_persist_s);
+  const std::int32_t recover = ticks(p, p.recover_s);
+  // A disagreement adds 4 votes, an agreement in a known phase takes one away: a dead
+  // sensor disagrees only while the foot is loaded (half the tripod's period) and still
+  // gets there; the brief disagreements of every touch-down and lift-off do not.
+  const std::int32_t votes_to_mask = 4 * ticks(p, p.sensor_persist_s);
+  const std::array<double, 3> lsb = {units::kAngle, units::kAngle, units::kExtension};
+  const std::array<double, 3> limit = {p.joint_error_lift, p.joint_error_swing,
+                                       p.joint_error_extension};
+  const Value ankle_on = to_value(2.0 * p.contact_ankle_m, units::kAnkle);
+  const Value load_on = to_value(2.0 * p.contact_load_n, units::kLoad);
+  t->whenever(When::always(), [=](Api& api) {
+    const int c = api.read(clock);
+    const std::int32_t now = to_ms(api.now());
+    const bool is_lame = api.var(lame) != 0;
+    if (c != api.var(last_clock)) {
+      api.set_var(last_clock, c);
+      api.set_var(entered_ms, now);
+    }
+    const std::int32_t stage_now = stage_index(api, stage);
+    if (stage_now != api.var(last_stage)) {
+      api.set_var(last_stage, stage_now);
+      api.output(heartbeat, is_lame ? 2 : 1);
+    }
+    // Actuators: how far the worst joint is from what it was sent, in units of its limit.
+    // The lame pose: the foot lifted clear by the lift joint and the leg drawn in fully, so
+    // that it clears the ground whichever joint failed (a locked lift still draws it up).
+    model::LegJoints lifted = model::lifted_joints(params.model, api.param(leg), 0.0,
+                                                   params.model.clearance, params.lame_lift_m);
+    lifted.extension = params.model.extension.min;
+    // Each joint's ticks in a row further than its limit from its command while walking;
+    // while lame, how far the worst is from the lame pose.
+    double worst = 0.0;
+    bool failed = false;
+    for (std::size_t j = 0; j < 3; ++j) {
+      const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];
+      const double error = std::abs(api.read(pos[j]) * lsb[j] - target) / limit[j];
+      worst = std::max(worst, error);
+      api.set_var(bad_ticks[j], c > 0 && error > 1.0 ? api.var(bad_ticks[j]) + 1 : 0);
+      failed = failed || api.var(bad_ticks[j]) >= persist;
+    }
+    if (!is_lame) {
+      if (failed) {
+        api.set_var(lame, 1);
+        api.set_var(good_ticks, 0);
+        api.output(heartbeat, 2);
+        api.output(lame_active, 1);
+      }
+    } else {
+      api.set_var(good_ticks, worst < 0.5 ? api.var(good_ticks) + 1 : 0);
+      if (api.var(good_ticks) >= recover) {
+        api.set_var(lame, 0);
+        for (const bl::VarId v : bad_ticks) api.set_var(v, 0);
+        api.output(heartbeat, 1);
+        api.output(lame_active, 0);
+      }
+    }
+    if (api.var(lame) != 0) {
+      api.output(pose[0], to_value(lifted.lift, units::kAngle));
+      api.output(pose[1], to_value(lifted.swing, units::kAngle));
+      api.output(pose[2], to_value(lifted.extension, units::kExtension));
+      api.output(quiet, 1);
+    }
+    // Contact sensors: the phase says where the foot should be (support: loaded; stage 1
+    // after half the stage: in the air), -1 when it cannot say.
+    const double since_s = ms_to_s(now - api.var(entered_ms));
+    const int expected = c >= 3 ? 1 : (c == 1 && since_s > 0.5 * params.stage_s ? 0 : -1);
+    if (expected < 0 || api.var(mask) != 0) return;
+    const bool ankle_loaded = api.read(ankle) > ankle_on;
+    const bool load_loaded = api.read(load) > load_on;
+    if (ankle_loaded != load_loaded) {
+      const bl::VarId outvoted = (ankle_loaded == (expected == 1)) ? load_votes : ankle_votes;
+      api.set_var(outvoted, api.var(outvoted) + 4);
+    } else {
+      api.set_var(ankle_votes, std::max(0, api.var(ankle_votes) - 1));
+      api.set_var(load_votes, std::max(0, api.var(load_votes) - 1));
+    }
+    const int masked = api.var(ankle_votes) >= votes_to_mask  ? 1
+                       : api.var(load_votes) >= votes_to_mask ? 2
+                                                              : 0;
+    if (masked != 0) {
+      api.set_var(mask, masked);
+      api.output(mask_out, static_cast<Value>(masked));
+      api.output(masked_active, 1);
+    }
+  });
+  return t;
+}
+
+// Peer watch, on every host: which legs are out. Every leg sends a heartbeat at each stage
+// boundary of the common clock (failure recognition); a leg is lost when some other leg has
+// sent lost_after_messages of them since its last, and it still has not spoken
+// lost_grace_s later (a message that crossed the bus a tick late is not a loss). Counted
+// per pair, so message order within a tick does not matter; a new M restarts the counts
+// but not the verdicts. A lost leg is back with its next heartbeat or its hello (a restarted process).
+// Sends `status` on change: bits 0..5 lost legs, 6..11 lame legs; and, while a leg is
+// lost, recruits its host's lift-body agent.
+std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("peer_watch");
+  std::array<bl::InPort, 6> beat{};
+  std::array<bl::InPort, 6> hello{};
+  for (std::size_t i = 0; i < 6; ++i) {
+    beat[i] = t->input("heartbeat_" + std::string(kLegHosts[i]));
+    hello[i] = t->input("hello_" + std::string(kLegHosts[i]));
+  }
+  const bl::InPort m_in = t->input("M");
+  const bl::OutPort status = t->output("status");
+  const bl::OutPort lost_active = t->output("lost_active");
+  const bl::OutPort raise_body = t->output("raise_body");
+  // since[j][k]: heartbeats from leg k since leg j's last.
+  std::array<std::array<bl::VarId, 6>, 6> since{};
+  std::array<bl::VarId, 6> overdue_ms{};
+  for (std::size_t j = 0; j < 6; ++j) {
+    for (std::size_t k = 0; k < 6; ++k)
+      since[j][k] = t->variable(
+          "since_" + std::string(kLegHosts[j]) + "_" + std::string(kLegHosts[k]), 0);
+    overdue_ms[j] = t->variable("overdue_ms_" + std::string(kLegHosts[j]), -1);
+  }
+  const bl::VarId lost = t->variable("lost", 0);
+  const bl::VarId lame = t->variable("lame", 0);
+  const bl::VarId sent = t->variable("status", 0);
+  const bl::VarId last_m = t->variable("M", 0);
+  t->every_tick();
+  const std::int32_t lost_after = std::max(2, p.lost_after_messages);
+  const std::int32_t grace_ms = to_ms(bl::seconds(p.lost_grace_s));
+  t->whenever(When::always(), [=](Api& api) {
+    const std::int32_t now = to_ms(api.now());
+    if (api.received(m_in) && api.read(m_in) != api.var(last_m)) {
+      api.set_var(last_m, api.read(m_in));
+      for (std::size_t j = 0; j < 6; ++j) {
+        for (std::size_t k = 0; k < 6; ++k) api.set_var(since[j][k], 0);
+        api.set_var(overdue_ms[j], -1);
+      }
+    }
+    int lost_mask = api.var(lost);
+    int lame_mask = api.var(lame);
+    // A leg's own message first: the heartbeats of one tick count once for each other.
+    for (std::size_t j = 0; j < 6; ++j) {
+      const int bit = 1 << j;
+      if (api.received(beat[j])) {
+        lame_mask = api.read(beat[j]) == 2 ? (lame_mask | bit) : (lame_mask & ~bit);
+      } else if (!api.received(hello[j])) {
+        continue;
+      }
+      for (std::size_t k = 0; k < 6; ++k) api.set_var(since[j][k], 0);
+      api.set_var(overdue_ms[j], -1);
+      lost_mask &= ~bit;
+    }
+    for (std::size_t j = 0; j < 6; ++j) {
+      for (std::size_t k = 0; k < 6; ++k) {
+        if (k == j || !api.received(beat[k])) continue;
+        api.set_var(since[j][k], std::min(api.var(since[j][k]) + 1, lost_after));
+        if (api.var(since[j][k]) >= lost_after && api.var(overdue_ms[j]) < 0)
+          api.set_var(overdue_ms[j], now);
+      }
+      if (api.var(overdue_ms[j]) >= 0 && now - api.var(overdue_ms[j]) >= grace_ms)
+        lost_mask |= 1 << j;
+    }
+    // A lost leg's lameness is forgotten: back, its heartbeat says again.
+    lame_mask &= ~lost_mask;
+    api.set_var(lost, lost_mask);
+    api.set_var(lame, lame_mask);
+    // A lost leg holds whatever pose it had: the body is lifted so that its foot clears
+    // the ground rather than dragging (the lift-body agent, figure 14, recruited).
+    if (lost_mask != 0) api.output(raise_body, 1);
+    const int now_status = lost_mask | (lame_mask << 6);
+    if (now_status == api.var(sent)) return;
+    const bool any_lost = lost_mask != 0;
+    if (any_lost != ((api.var(sent) & 0x3f) != 0)) api.output(lost_active, any_lost ? 1 : 0);
+    api.set_var(sent, now_status);
+    api.output(status, static_cast<Value>(now_status));
+  });
+  return t;
+}
+
+}  // namespace hannibal::controller::agents

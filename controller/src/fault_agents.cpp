@@ -47,9 +47,10 @@ int five_legged_stages(int commanded, Value legs_out) noexcept {
 // holding or recruiting the others. It rejoins when its joints follow that pose again.
 // Its heartbeat, at every stage boundary of the common clock (§6.1: the same sim-time
 // grid on every leg, held or not, walking or standing) and when it turns lame or
-// recovers, tells every host that it is there and whether it is lame (2) or not (1). Its contact sensors against each
-// other: the ankle and the F1 load sensor should agree; where they do not, the phase is the
-// third vote, and a sensor outvoted long enough is masked for the ground-contact sensor.
+// recovers, tells every host that it is there and whether it is lame (2) or not (1). Its contact
+// sensors against each other: the ankle and the F1 load sensor should agree; where they do not, the
+// phase is the third vote, and a sensor outvoted long enough is masked for the ground-contact
+// sensor.
 std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("failure_recognition");
   const bl::InPort clock = t->input("clock", {.type = "clock"});
@@ -61,15 +62,14 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const bl::InPort load = t->input("load");
   const bl::OutPort heartbeat = t->output("heartbeat");
   const bl::OutPort mask_out = t->output("mask");
-  const std::array<bl::OutPort, 3> pose = {t->output("lift"), t->output("swing"),
-                                           t->output("ext")};
+  const std::array<bl::OutPort, 3> pose = {t->output("lift"), t->output("swing"), t->output("ext")};
   const bl::OutPort quiet = t->output("quiet");
   const bl::OutPort lame_active = t->output("lame_active");
   const bl::OutPort masked_active = t->output("masked_active");
   const bl::VarId lame = t->variable("lame", 0);
   const std::array<bl::VarId, 3> bad_ticks = {t->variable("lift_bad_ticks", 0),
-                                               t->variable("swing_bad_ticks", 0),
-                                               t->variable("ext_bad_ticks", 0)};
+                                              t->variable("swing_bad_ticks", 0),
+                                              t->variable("ext_bad_ticks", 0)};
   const bl::VarId good_ticks = t->variable("good_ticks", 0);
   const bl::VarId mask = t->variable("mask", 0);  // bit 0: ankle masked, bit 1: load
   const bl::VarId ankle_votes = t->variable("ankle_votes", 0);
@@ -119,7 +119,8 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];
       const double error = std::abs(api.read(pos[j]) * lsb[j] - target) / limit[j];
       worst = std::max(worst, error);
-      api.set_var(bad_ticks[j], c > 0 && error > 1.0 ? api.var(bad_ticks[j]) + 1 : 0);
+      const bool bad = params.fault_tolerance && c > 0 && error > 1.0;
+      api.set_var(bad_ticks[j], bad ? api.var(bad_ticks[j]) + 1 : 0);
       failed = failed || api.var(bad_ticks[j]) >= persist;
     }
     if (!is_lame) {
@@ -148,7 +149,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     // after half the stage: in the air), -1 when it cannot say.
     const double since_s = ms_to_s(now - api.var(entered_ms));
     const int expected = c >= 3 ? 1 : (c == 1 && since_s > 0.5 * params.stage_s ? 0 : -1);
-    if (expected < 0 || api.var(mask) != 0) return;
+    if (!params.fault_tolerance || expected < 0 || api.var(mask) != 0) return;
     const bool ankle_loaded = api.read(ankle) > ankle_on;
     const bool load_loaded = api.read(load) > load_on;
     if (ankle_loaded != load_loaded) {
@@ -175,8 +176,8 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
 // sent lost_after_messages of them since its last, and it still has not spoken
 // lost_grace_s later (a message that crossed the bus a tick late is not a loss). Counted
 // per pair, so message order within a tick does not matter; a new M restarts the counts
-// but not the verdicts. A lost leg is back with its next heartbeat or its hello (a restarted process).
-// Sends `status` on change: bits 0..5 lost legs, 6..11 lame legs; and, while a leg is
+// but not the verdicts. A lost leg is back with its next heartbeat or its hello (a restarted
+// process). Sends `status` on change: bits 0..5 lost legs, 6..11 lame legs; and, while a leg is
 // lost, recruits its host's lift-body agent.
 std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("peer_watch");
@@ -195,8 +196,8 @@ std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
   std::array<bl::VarId, 6> overdue_ms{};
   for (std::size_t j = 0; j < 6; ++j) {
     for (std::size_t k = 0; k < 6; ++k)
-      since[j][k] = t->variable(
-          "since_" + std::string(kLegHosts[j]) + "_" + std::string(kLegHosts[k]), 0);
+      since[j][k] =
+          t->variable("since_" + std::string(kLegHosts[j]) + "_" + std::string(kLegHosts[k]), 0);
     overdue_ms[j] = t->variable("overdue_ms_" + std::string(kLegHosts[j]), -1);
   }
   const bl::VarId lost = t->variable("lost", 0);
@@ -206,6 +207,7 @@ std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
   t->every_tick();
   const std::int32_t lost_after = std::max(2, p.lost_after_messages);
   const std::int32_t grace_ms = to_ms(bl::seconds(p.lost_grace_s));
+  const bool enabled = p.fault_tolerance;
   t->whenever(When::always(), [=](Api& api) {
     const std::int32_t now = to_ms(api.now());
     if (api.received(m_in) && api.read(m_in) != api.var(last_m)) {
@@ -236,7 +238,7 @@ std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
         if (api.var(since[j][k]) >= lost_after && api.var(overdue_ms[j]) < 0)
           api.set_var(overdue_ms[j], now);
       }
-      if (api.var(overdue_ms[j]) >= 0 && now - api.var(overdue_ms[j]) >= grace_ms)
+      if (enabled && api.var(overdue_ms[j]) >= 0 && now - api.var(overdue_ms[j]) >= grace_ms)
         lost_mask |= 1 << j;
     }
     // A lost leg's lameness is forgotten: back, its heartbeat says again.

@@ -208,14 +208,13 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     for (const char* out : {".step.hold", ".find_foothold.hold", ".step_high.recruit",
                             ".step_high.avoid", ".cliff.avoid"}) {
       std::string inhibitor = leg + ".lame_quiet" + out;
-      std::replace(inhibitor.begin() + static_cast<std::ptrdiff_t>(leg.size()) + 1,
-                   inhibitor.end(), '.', '_');
+      std::replace(inhibitor.begin() + static_cast<std::ptrdiff_t>(leg.size()) + 1, inhibitor.end(),
+                   '.', '_');
       b.inhibitor(inhibitor, leg + out, bl::seconds(0.03));
       b.connect(leg + ".failure_recognition.quiet", inhibitor);
     }
     b.connect(leg + ".failure_recognition.lame_active", names::behaviour_actuator(leg, "lame"));
-    b.connect(leg + ".failure_recognition.masked_active",
-              names::behaviour_actuator(leg, "masked"));
+    b.connect(leg + ".failure_recognition.masked_active", names::behaviour_actuator(leg, "masked"));
     b.connect(leg + ".peer_watch.lost_active", names::behaviour_actuator(leg, "peer_lost"));
     b.connect(leg + ".peer_watch.raise_body", leg + ".lift_body.request");
   }

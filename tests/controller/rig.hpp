@@ -25,9 +25,18 @@ namespace ctl_test {
 namespace hb = hannibal::behavior;
 namespace hc = hannibal::controller;
 
+// The parameters of a rig: the rigs hold the joint pots by hand and often run one leg
+// alone, so failure recognition and the peer watch's verdicts are off (they are tested
+// with them on, tests/controller/test_fault_agents.cpp).
+inline hc::ControllerParams rig_params() {
+  hc::ControllerParams p;
+  p.fault_tolerance = false;
+  return p;
+}
+
 class Rig {
  public:
-  explicit Rig(hb::Network net, const hc::ControllerParams& params = {})
+  explicit Rig(hb::Network net, const hc::ControllerParams& params = rig_params())
       : params_(params), net_(std::move(net)), ctx_(net_.make_context()) {}
 
   const hb::Network& net() const { return net_; }
@@ -118,7 +127,7 @@ class Rig {
 // The oscillators change on the tick after a boundary of the common clock: the wire
 // stage_clock.advance -> oscillator.advance closes the loop advance -> clock -> step.hold ->
 // hold inhibitor on advance, so the builder delays it by one tick (see Wiring.*).
-inline double after_boundary(double boundary_s, const hc::ControllerParams& p = {}) {
+inline double after_boundary(double boundary_s, const hc::ControllerParams& p = rig_params()) {
   return boundary_s + p.tick_s;
 }
 
@@ -155,7 +164,7 @@ inline void hold_foot_height(Rig& r, std::string_view leg, double height) {
 }
 
 // One leg's network with its foot on the ground (a load well above the contact threshold).
-inline Rig leg_rig(std::string_view leg, const hc::ControllerParams& p = {}) {
+inline Rig leg_rig(std::string_view leg, const hc::ControllerParams& p = rig_params()) {
   Rig r(hc::build_for_host(p, leg), p);
   r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(10.0));
   hold_foot_height(r, leg, 0.0);
@@ -163,7 +172,7 @@ inline Rig leg_rig(std::string_view leg, const hc::ControllerParams& p = {}) {
 }
 
 // The whole robot on one processor, every foot on the ground.
-inline Rig robot_rig(const hc::ControllerParams& p = {}) {
+inline Rig robot_rig(const hc::ControllerParams& p = rig_params()) {
   Rig r(hc::build_centralised(p), p);
   for (std::string_view leg : hc::kLegHosts) {
     r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(10.0));

@@ -124,7 +124,7 @@ TEST(ActivatePhasing, PicksTheMostPosteriorLegInStageOne) {
 }
 
 TEST(ActivatePhasing, WaitsForALegToEnterStageOne) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = body_rig(p);
   r.sensor_once(hc::names::kBodyGait, 4);
   r.step();

@@ -57,7 +57,11 @@ std::string case_name(std::string_view leg, int direction, double turn) {
 // re-initialises its own oscillator, a step-in-hole restarts the search, step-high's
 // recruit raises the body it measures against); and three are explicit, the wires into
 // find-foothold and the hold inhibitor of figure 17's cliff (the step's foothold, the cliff
-// sensor's retreat, find-foothold's hold of its own oscillator).
+// sensor's retreat, find-foothold's hold of its own oscillator). The fault-tolerance layer
+// adds five: its failure recognition reads the clock (its quiet inhibits the step's hold,
+// which holds that clock), the servo's three targets explicitly (the lame pose suppresses
+// them), and the peer watch's lift-body recruit (the heartbeats it counts come from the
+// recognition, which reads the servo the raise moves).
 TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
   for (std::string_view leg : hc::kLegHosts) {
     const hb::Network net = hc::build_for_host({}, leg);
@@ -67,7 +71,12 @@ TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
         (std::vector<std::string>{l + ".cliff.retreat -> " + l + ".find_foothold.retreat",
                                   l + ".find_foothold.hold_own -> " + l + ".hold",
                                   l + ".oscillator.clock -> " + l + ".coupling_agent.own_clock",
+                                  l + ".oscillator.clock -> " + l + ".failure_recognition.clock",
                                   l + ".oscillator.clock -> " + l + ".find_foothold.clock",
+                                  l + ".peer_watch.raise_body -> " + l + ".lift_body.request",
+                                  l + ".servo.lift -> " + l + ".failure_recognition.lift_cmd",
+                                  l + ".servo.swing -> " + l + ".failure_recognition.swing_cmd",
+                                  l + ".servo.ext -> " + l + ".failure_recognition.ext_cmd",
                                   l + ".stage_clock.advance -> " + l + ".oscillator.advance",
                                   l + ".step.foothold -> " + l + ".find_foothold.foothold",
                                   l + ".step_high.recruit -> " + l + ".lift_body.request",
@@ -78,7 +87,7 @@ TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
 
 TEST(StageClock, AdvancesAtEveryMultipleOfTheStage) {
   for (double stage : {0.6, 0.3}) {
-    hc::ControllerParams p;
+    hc::ControllerParams p = rig_params();
     p.stage_s = stage;
     Rig r = leg_rig("L2", p);
     const std::vector<double> at = advances(r, "L2", 4 * stage + 0.05);
@@ -101,7 +110,7 @@ TEST(StageClock, HoldInhibitsOneBoundary) {
 }
 
 TEST(StageClock, HoldLastsHoldPeriod) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = leg_rig("L1", p);
   // A hold at 0.6 - hold_period_s no longer covers the boundary; one a tick later does.
   r.run_to(0.6 - p.hold_period_s - p.tick_s);
@@ -216,7 +225,7 @@ TEST(Oscillator, AReinitOnAnAdvanceTickWins) {
 // ---- ground_contact --------------------------------------------------------------------
 
 TEST(GroundContact, AnkleOrLoadWithHysteresis) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r(hc::build_for_host(p, "R1"), p);
   const std::string ankle_s = hc::names::leg_sensor("R1", "ankle");
   const std::string load_s = hc::names::leg_sensor("R1", "load");
@@ -252,7 +261,7 @@ TEST(GroundContact, AnkleOrLoadWithHysteresis) {
 // ---- lift ------------------------------------------------------------------------------
 
 TEST(Lift, RaisesTheFootInStageOne) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = leg_rig("L2", p);
   r.bus(kM, 6);
   r.step();
@@ -297,7 +306,7 @@ class Swing : public ::testing::TestWithParam<SwingCase> {};
 
 TEST_P(Swing, CarriesTheFootToTheAepInStagesOneAndTwo) {
   const SwingCase c = GetParam();
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = leg_rig(c.leg, p);
   const double aep = c.aep_in_half_strides * p.stride_m / 2;
   const double x0 = -0.8 * aep + 0.01;  // where the power stroke left the foot
@@ -341,7 +350,7 @@ INSTANTIATE_TEST_SUITE_P(
 // ---- step ------------------------------------------------------------------------------
 
 TEST(Step, LowersTheFootInStageTwoAndSearchesBelow) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r(hc::build_for_host(p, "L3"), p);  // no ground under this foot
   hold_foot_height(r, "L3", 0.0);
   r.bus(kM, 6);
@@ -374,7 +383,7 @@ TEST(Step, LowersTheFootInStageTwoAndSearchesBelow) {
 }
 
 TEST(Step, HoldsEveryLegWhileTheFootFindsNoGround) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r(hc::build_for_host(p, "R3"), p);
   r.bus(kM, 6);
   r.step();
@@ -406,7 +415,7 @@ TEST(Step, HoldsEveryLegWhileTheFootFindsNoGround) {
 }
 
 TEST(Step, FirstTouchLatchesTheHeight) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r(hc::build_for_host(p, "L1"), p);
   hold_foot_height(r, "L1", 0.003);  // within the flat-ground tolerance
   r.bus(kM, 4);
@@ -433,7 +442,7 @@ TEST(Step, FirstTouchLatchesTheHeight) {
 // Figure 17's small obstacle: a foot that lands on something higher stands on it through
 // the support phase and lifts from it; it is never driven back down to the nominal ground.
 TEST(Step, AFootOnAStoneStaysOnTheStone) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r(hc::build_for_host(p, "L1"), p);
   const double stone = 0.015;
   hold_foot_height(r, "L1", stone + 0.02);  // in the air above the stone
@@ -462,7 +471,7 @@ TEST(Step, AFootOnAStoneStaysOnTheStone) {
 // the nominal stance over the support phase (the body comes down with the ground), and the
 // next lift starts from there, never below the ground.
 TEST(Step, AFootThatSteppedDownComesBackToTheNominalStance) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r(hc::build_for_host(p, "L1"), p);
   const double down = -0.02;
   hold_foot_height(r, "L1", 0.02);
@@ -488,7 +497,7 @@ TEST(Step, AFootThatSteppedDownComesBackToTheNominalStance) {
 
 // Figure 12 on the whole robot: one recovering leg without ground holds all six.
 TEST(Step, OneFootWithoutGroundHoldsTheRobot) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = robot_rig(p);
   r.hold_sensor(hc::names::leg_sensor("R3", "load"), load(0.0));
   r.sensor_once(hc::names::kBodyGait, 4);
@@ -528,7 +537,7 @@ class Support : public ::testing::TestWithParam<SupportCase> {};
 
 TEST_P(Support, MovesSOverMMinusTwoPerStageToThePep) {
   const SupportCase c = GetParam();
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = leg_rig(c.leg, p);
   const double aep = c.aep_in_half_strides * p.stride_m / 2;
   const double increment = 2 * aep / (c.m - 2);  // S/(M-2) towards the PEP
@@ -567,7 +576,7 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 TEST(Support, StandingLegHoldsWhereItIs) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = leg_rig("L1", p);
   r.hold_sensor(hc::names::leg_sensor("L1", "swing_pos"),
                 angle(hannibal::model::swing_for_offset(p.model, 0.02)));
@@ -588,7 +597,7 @@ TEST(Support, StandingLegHoldsWhereItIs) {
 }
 
 TEST(Support, NeverPastThePep) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = leg_rig("R2", p);
   const double pep = -p.stride_m / 2;
   // A re-init late in the stroke (a gait change) with the foot already near the PEP.
@@ -609,7 +618,7 @@ TEST(Support, NeverPastThePep) {
 // next recovery (its tripod mates stand at the new PEP: stroking alone, it would slide),
 // and strokes the new way once placed for it.
 TEST(Support, AReversalStandsTheFootUntilItsNextRecovery) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = leg_rig("L1", p);
   const double increment = p.stride_m / 4;  // M = 6
   r.bus(kM, 6);
@@ -636,7 +645,7 @@ TEST(Support, AReversalStandsTheFootUntilItsNextRecovery) {
 // ---- servo -----------------------------------------------------------------------------
 
 TEST(Servo, FootTargetsToJointTargets) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   for (std::string_view leg : {"L1", "R2"}) {
     Rig r = leg_rig(leg, p);
     r.bus(kM, 6);
@@ -705,7 +714,7 @@ namespace {
 // The network with a probe wire into one leg's coupling behaviour, so that a test can send
 // it received activation.
 Rig coupling_probe_rig(std::string_view leg) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   hb::NetworkBuilder b = hc::describe_network(p);
   b.sensor("probe.activation", {.host = std::string(leg)});
   b.connect("probe.activation", std::string(leg) + ".coupling");

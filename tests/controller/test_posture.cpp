@@ -49,7 +49,7 @@ std::optional<hb::Value> last_posture(Rig& r, double until_s) {
 // ---- spine_level -----------------------------------------------------------------------
 
 TEST(SpineLevel, TurnsTheSpineAgainstTheLegsPitchInTheWorld) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = body_rig(p);
   // The legs' pitch is body pitch + spine pot: 10° nose up and the spine at +9.7° leaves
   // them 0.3° off vertical, inside the dead band, so the spine does not move.
@@ -86,7 +86,7 @@ TEST(SpineLevel, TurnsTheSpineAgainstTheLegsPitchInTheWorld) {
 // ---- lean ------------------------------------------------------------------------------
 
 TEST(Lean, NoLeanBelowTheOnsetAndNothingSentOnFlatGround) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   for (double ground : {0.0, -4.5 * kDeg, 4.5 * kDeg}) {
     Rig r = body_rig(p);
     attitude(r, ground);
@@ -97,7 +97,7 @@ TEST(Lean, NoLeanBelowTheOnsetAndNothingSentOnFlatGround) {
 }
 
 TEST(Lean, LeansForwardOnAnInclineAndBackOnADecline) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   struct Case {
     double ground;
     double lean;
@@ -120,7 +120,7 @@ TEST(Lean, LeansForwardOnAnInclineAndBackOnADecline) {
 }
 
 TEST(Lean, ResendsThePostureEachSecondWhileLeaning) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = body_rig(p);
   auto hold_ground = [&](double ground, double until) {
     std::vector<double> at;
@@ -140,7 +140,7 @@ TEST(Lean, ResendsThePostureEachSecondWhileLeaning) {
 }
 
 TEST(Lean, ReachesTheLeanAtItsRate) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = body_rig(p);
   attitude(r, -10.0 * kDeg);
   while (r.var("body.lean.state") == 0 && r.t() < 5.0) r.step();
@@ -152,7 +152,7 @@ TEST(Lean, ReachesTheLeanAtItsRate) {
 }
 
 TEST(Lean, HysteresisBetweenReleaseAndOnset) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = body_rig(p);
   auto hold_ground = [&](double ground, double until) {
     while (r.t() < until) {
@@ -173,7 +173,7 @@ TEST(Lean, HysteresisBetweenReleaseAndOnset) {
 }
 
 TEST(Lean, BroadcastsSpinePlusLean) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = body_rig(p);
   // The body 10° nose up and the legs 2° nose up: the spine agent keeps turning the spine
   // (1.5° beyond the dead band, times its gain), the lean agent leans forward, and the
@@ -203,7 +203,7 @@ TEST(Lean, BroadcastsSpinePlusLean) {
 // ---- servo -----------------------------------------------------------------------------
 
 TEST(Servo, PostureRaisesEachFootByItsForeAftPositionTimesTheTangent) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   const double tilt = 8.0 * kDeg;
   for (std::string_view leg : hc::kLegHosts) {
     const int i = static_cast<int>(leg_index(leg));

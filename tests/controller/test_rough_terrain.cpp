@@ -41,7 +41,7 @@ hb::Value force(double n) {
 }  // namespace
 
 TEST(SwingCollision, AFootPushedBackWhileSwingingCollidesOnlyInRecovery) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = recovering_leg("L1", p);
   EXPECT_EQ(r.value("L1.step_high.collision"), 0);
   // One tick of a jolt is not a collision; two are.
@@ -66,7 +66,7 @@ TEST(SwingCollision, AFootPushedBackWhileSwingingCollidesOnlyInRecovery) {
 }
 
 TEST(StepHigh, RaisesTheFootBacksItOffAndRecruitsLiftBodyAboveASmallObstacle) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = recovering_leg("L2", p);
   const hb::Value x_before = r.value("L2.servo.x");
   r.hold_sensor(hc::names::leg_sensor("L2", "hforce"), force(-3.0 * p.collision_force_n));
@@ -101,7 +101,7 @@ TEST(StepHigh, RaisesTheFootBacksItOffAndRecruitsLiftBodyAboveASmallObstacle) {
 }
 
 TEST(LiftBody, ARecruitRaisesTheStanceAndTheBodyComesDownAfterTheHold) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = leg_rig("R2", p);
   r.bus(kM, 4);
   r.step();
@@ -118,7 +118,7 @@ TEST(LiftBody, ARecruitRaisesTheStanceAndTheBodyComesDownAfterTheHold) {
 }
 
 TEST(FindFoothold, AFootInAHoleRepeatsItsRecoveryWhileTheOthersWait) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = leg_rig("L3", p);
   r.bus(kM, 4);
   r.step();
@@ -161,7 +161,7 @@ TEST(FindFoothold, AFootInAHoleRepeatsItsRecoveryWhileTheOthersWait) {
 // the obstacle's side, for backup_stages stages; then the commanded direction and turn
 // come back.
 TEST(Backup, AnAvoidMessageBacksTheRobotAwayAndThenResumes) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r(hc::build_for_host(p, hc::kBodyHost), p);
   r.sensor_once(hc::names::kBodyDirection, 1);
   r.sensor_once(hc::names::kBodyTurn, 0);
@@ -249,7 +249,7 @@ bool sent_until(Rig& r, std::string_view wire, double until_s) {
 // (step-high lets go) and sends avoid-obstacle to the body, its side in the value, once a
 // stage until the robot walks the other way.
 TEST(StepHigh, BlockedAtTheTopGivesUpAndAsksTheBodyToBackUp) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = blocked_at_the_top(p);
   const double t0 = r.t();
   const auto early = avoids_until(r, t0 + 0.5 * p.avoid_after_s);
@@ -271,7 +271,7 @@ TEST(StepHigh, BlockedAtTheTopGivesUpAndAsksTheBodyToBackUp) {
 // Figure 16, stability first: while another leg's find-foothold holds the robot, this
 // leg's avoid-obstacle is inhibited; once the foothold is found, it goes out.
 TEST(StepHigh, AvoidWaitsWhileAnotherLegSearchesForAFoothold) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = blocked_at_the_top(p);
   const double searching_until = r.t() + p.avoid_after_s + 2.0 * p.stage_s;
   bool sent_while_searching = false;
@@ -289,7 +289,7 @@ TEST(StepHigh, AvoidWaitsWhileAnotherLegSearchesForAFoothold) {
 // crevice, the ground below a cliff) is none: find-foothold searches on, as from a hole,
 // and re-inits the leg although its foot stands (it holds its own oscillator too).
 TEST(FindFoothold, AFootholdADropBelowIsNoneTheSearchGoesOn) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = stepping_leg("R1", p, 0.5 * p.stage_s);
   hold_foot_height(r, "R1", -p.hole_depth_m - 0.01);
   r.hold_sensor(hc::names::leg_sensor("R1", "load"), load(5.0));
@@ -311,7 +311,7 @@ TEST(FindFoothold, AFootholdADropBelowIsNoneTheSearchGoesOn) {
 
 // A lower step within h/4 (a decline, a stone's far side) is a foothold: no search.
 TEST(FindFoothold, ALowerFootholdWithinAQuarterOfTheBodyHeightIsOne) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   Rig r = stepping_leg("L1", p, 0.5 * p.stage_s);
   hold_foot_height(r, "L1", -p.hole_depth_m + 0.008);
   r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));
@@ -328,7 +328,7 @@ TEST(FindFoothold, ALowerFootholdWithinAQuarterOfTheBodyHeightIsOne) {
 // only then (stability first, figure 16) alerts the backup agent, its side, once a stage
 // until the robot walks backwards.
 TEST(Cliff, NoFootholdAtTheFarthestForwardTargetIsACliffACreviceIsNot) {
-  hc::ControllerParams p;
+  hc::ControllerParams p = rig_params();
   for (const bool crevice : {true, false}) {
     SCOPED_TRACE(crevice ? "crevice" : "cliff");
     Rig r = stepping_leg("L2", p, p.tick_s);

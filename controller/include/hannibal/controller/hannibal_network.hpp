@@ -114,6 +114,10 @@ struct ControllerParams {
   // The posture message (spine + lean) is resent only when it moved by this much.
   double posture_step = 0.1 * kDegree;
 
+  // Fault tolerance on (failure recognition, the peer watch's verdicts). Off only in the
+  // controller unit tests' rigs, which hold the joint pots by hand (a leg whose joints
+  // never follow its commands is lame) and often run one leg alone (its peers are silent).
+  bool fault_tolerance = true;
   // Failure recognition, on each leg's own host (paper §2.3, §3: complementary sensors and
   // failure recognition). A joint whose pot stays further than joint_error_* from its
   // command for failure_persist_s in a row while the leg walks (locked, limp, or a stuck
@@ -176,8 +180,8 @@ inline constexpr std::array<std::string_view, 4> kBodyBehaviours = {"lean", "bac
 // masks (bit i: kBehaviours[i]). New behaviours take new bits at the end, so the masks of
 // older runs keep their meaning.
 inline constexpr std::array<std::string_view, 10> kBehaviours = {
-    "hold", "find_foothold", "step_high", "lift_body", "lean",
-    "backup", "lame", "masked", "peer_lost", "five_legged"};
+    "hold",   "find_foothold", "step_high", "lift_body", "lean",
+    "backup", "lame",          "masked",    "peer_lost", "five_legged"};
 // The bit of a behaviour in the masks; kBehaviours.size() for an unknown name.
 constexpr std::size_t behaviour_bit(std::string_view name) noexcept {
   for (std::size_t i = 0; i < kBehaviours.size(); ++i)

@@ -120,7 +120,7 @@ class BusProcess final : public cl::ServerProcess {
               barrier.arrive(n, b.tick);
               return;
             }
-            if (b.tick != k || barrier.has_arrived(n) || !barrier.expected(n))
+            if (b.tick != k || barrier.has_arrived(n) || !barrier.accepts(n))
               return;  // stale, a resend, or away
             barrier.arrive(n, k);
             submit(node, t, b);

@@ -101,12 +101,12 @@ class PhysicsProcess final : public cl::ServerProcess {
   }
 
   // Commands of tick k (realtime: of tick k or before; the newest wins) from an expected
-  // node are applied; a node the scenario has taken away does not act, even if its last
+  // node, or one welcome back after an unannounced absence, are applied; a node the scenario has taken away does not act, even if its last
   // sample arrives after the kill (so a fault run is the same whatever the timing).
   void receive(std::uint32_t k, ls::TickBarrier& barrier, bool realtime) noexcept override {
     take_reports();  // before the commands that name them
     const auto counts = [&](std::uint32_t tick, md::NodeId node) {
-      return (tick == k || (realtime && tick < k)) && barrier.expected(node);
+      return (tick == k || (realtime && tick < k)) && barrier.accepts(node);
     };
     for (int leg = 0; leg < md::kNumLegs; ++leg) {
       const md::NodeId node = md::leg_node(leg);
@@ -230,7 +230,8 @@ class PhysicsProcess final : public cl::ServerProcess {
   int finish(bool complete, double wall_s) {
     wait_for_reports();
     stage_.finish(complete, wall_s, server_.deadline_misses(), {},
-                  realtime_ ? std::optional(server_.lateness()) : std::nullopt);
+                  realtime_ ? std::optional(server_.lateness()) : std::nullopt,
+                  server_.departures());
     const ph::World& w = stage_.world();
     publish_status(static_cast<std::uint32_t>(w.ticks()),
                    complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED);

@@ -11,6 +11,10 @@ namespace hannibal::bus {
 TraceCsvFile::TraceCsvFile(const std::filesystem::path& path)
     : file_(std::fopen(path.c_str(), "w")) {
   if (file_ == nullptr) throw std::runtime_error("cannot write " + path.string());
+  // Unbuffered: drain() writes whole rows in one write(), so a process killed at any moment
+  // leaves whole rows only (a stdio buffer would be written out where it fills).
+  if (std::setvbuf(file_, nullptr, _IONBF, 0) != 0)
+    throw std::runtime_error("cannot unbuffer " + path.string());
   std::fprintf(file_, "%.*s\n", static_cast<int>(kTraceCsvHeader.size()), kTraceCsvHeader.data());
 }
 

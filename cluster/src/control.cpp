@@ -141,4 +141,24 @@ std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {
   return std::nullopt;
 }
 
+hannibal_msg_RunControl node_exited_control(model::NodeId node, std::string_view detail,
+                                            double wall_time) {
+  hannibal_msg_RunControl c{};
+  c.kind = hannibal_msg_CONTROL_NODE_EXITED;
+  c.target = node;
+  c.fvalue = wall_time;
+  set_text(c, detail);
+  return c;
+}
+
+std::optional<lockstep::NodeExit> node_exit(const hannibal_msg_RunControl& c) {
+  if (kind_of(c) != hannibal_msg_CONTROL_NODE_EXITED || !model::is_node(c.target) ||
+      !std::isfinite(c.fvalue))
+    return std::nullopt;
+  const std::size_t len = strnlen(c.text, sizeof c.text);
+  if (len == sizeof c.text) return std::nullopt;
+  return lockstep::NodeExit{
+      .node = c.target, .detail = std::string(c.text, len), .wall_time = c.fvalue};
+}
+
 }  // namespace hannibal::cluster

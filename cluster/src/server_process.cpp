@@ -82,8 +82,15 @@ bool ServerProcess::poll_control(std::vector<scenario::Fault>& runtime_faults) {
     }
     if (auto f = physics_fault(c)) runtime_faults.push_back(*f);
     if (auto f = bus_fault(c)) runtime_faults.push_back(*f);
+    if (auto e = node_exit(c)) exits_.push_back(std::move(*e));
   });
   return stopped_ || shutdown_.requested();
+}
+
+void ServerProcess::take_exits(std::vector<lockstep::NodeExit>& exits) {
+  exits.insert(exits.end(), std::make_move_iterator(exits_.begin()),
+               std::make_move_iterator(exits_.end()));
+  exits_.clear();
 }
 
 bool ServerProcess::wait_for_start(lockstep::LockstepServer& server) {

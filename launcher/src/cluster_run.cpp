@@ -12,6 +12,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "hannibal/cluster/control.hpp"
 #include "hannibal/cluster/sample_checks.hpp"
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/launcher/cli.hpp"
@@ -57,6 +58,7 @@ class Run {
   void apply_faults(double sim_time);
   void print_progress(bool force);
   void finish_children();
+  void announce_exit(const std::string& name, const ChildRecord& r);
   int write_results();
 
   std::vector<std::string> common_args(const std::string& process) const;
@@ -84,6 +86,7 @@ class Run {
   bool physics_done_ = false;
   bool complete_ = false;
   std::string incomplete_reason_;
+  std::string unannounced_exit_;  // the first controller that ended outside the scenario
   nlohmann::json afsm_count_ = nlohmann::json::object();
 };
 
@@ -194,6 +197,27 @@ void Run::apply_faults(double sim_time) {
   }
 }
 
+// A controller ended without the scenario ending it: physics and the bus stop waiting for
+// it at once (they would otherwise wait lockstep.deadline_ms), and the run is not the one
+// the scenario describes, so it is incomplete.
+void Run::announce_exit(const std::string& name, const ChildRecord& r) {
+  const auto node = model::node_from_name(name);
+  if (!node || !model::is_node(*node)) return;
+  double sim = 0;
+  if (auto it = status_.find(hannibal_msg_NODE_PHYSICS); it != status_.end())
+    sim = it->second.sim_time;
+  const double now = std::chrono::duration<double>(
+                         std::chrono::system_clock::now().time_since_epoch()).count();
+  const std::string how = r.term_signal != 0 ? "killed by signal " + std::to_string(r.term_signal)
+                                             : "exited with code " + std::to_string(r.exit_code);
+  const hannibal_msg_RunControl c = hannibal::cluster::node_exited_control(*node, how, now);
+  if (const dds_return_t rc = control_writer_->write(c); rc < 0)
+    spdlog::warn("{}'s exit not announced: {}", name, tp::dds_error_text(rc));
+  spdlog::warn("{} {} unannounced near t={:.2f}; announced to physics and the bus", name, how, sim);
+  if (unannounced_exit_.empty())
+    unannounced_exit_ = name + " " + how + " near t=" + std::to_string(sim) + " s (not a scenario fault)";
+}
+
 void Run::print_progress(bool force) {
   const auto now = Clock::now();
   if (!force && now - last_progress_ < std::chrono::seconds(1)) return;
@@ -217,7 +241,8 @@ void Run::print_progress(bool force) {
 void Run::loop() {
   for (;;) {
     std::array<dds_attach_t, 4> fired{};
-    waitset_->wait(fired, DDS_MSECS(50));
+    // A child's end is seen by its pidfd on the next wake-up: at most this late.
+    waitset_->wait(fired, DDS_MSECS(20));
     if (shutdown_->requested()) {
       incomplete_reason_ = "interrupted by signal " + std::to_string(shutdown_->signal_number());
       std::cout << "[hannibal] interrupted: stopping the cluster" << std::endl;
@@ -232,8 +257,10 @@ void Run::loop() {
       const ChildRecord& r = supervisor_->records().at(name);
       spdlog::info("{} {}", name, r.events.back());
       if (name == "physics" && r.exit_code == 0 && physics_done_) continue;
-      if (!r.killed_by_fault)
+      if (!r.killed_by_fault) {
         std::cout << "[hannibal] " << name << " " << r.events.back() << std::endl;
+        if (!r.spec.required) announce_exit(name, r);
+      }
       if (r.spec.required) {
         if (!(physics_done_ && r.exit_code == 0)) {
           incomplete_reason_ = name + " " + r.events.back();
@@ -243,7 +270,8 @@ void Run::loop() {
     }
     print_progress(false);
     if (physics_done_) {
-      complete_ = true;
+      complete_ = unannounced_exit_.empty();
+      if (!complete_) incomplete_reason_ = unannounced_exit_;
       return;
     }
   }

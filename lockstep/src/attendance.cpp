@@ -18,6 +18,7 @@ Attendance::Roll Attendance::begin(double t) {
     }
     was_away_[n] = away;
     if (!away && !deadline_absent_[n]) roll.expected.set(n);
+    if (!away && deadline_absent_[n]) roll.welcome.set(n);
   }
   return roll;
 }
@@ -26,7 +27,11 @@ std::uint64_t Attendance::settle(const NodeSet& arrived, const NodeSet& missing,
                                  double t) {
   std::uint64_t misses = 0;
   for (std::size_t n = 0; n < model::kNodeCount; ++n) {
-    if (arrived[n]) deadline_absent_.reset(n);
+    if (arrived[n] && deadline_absent_[n]) {
+      deadline_absent_.reset(n);
+      spdlog::warn("tick {} (t={:.2f}): {} answered again; present", tick, t,
+                   model::node_name(static_cast<model::NodeId>(n)));
+    }
     if (!missing[n]) continue;
     deadline_absent_.set(n);
     ++misses;

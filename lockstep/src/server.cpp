@@ -50,11 +50,46 @@ void LockstepServer::apply_due(double t) {
   }
 }
 
+namespace {
+double epoch_seconds() noexcept {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
+
+void LockstepServer::node_exited(const NodeExit& exit) {
+  if (!model::is_node(exit.node)) return;
+  Departure d{.node = exit.node,
+              .tick = current_tick_,
+              .t = 0.0,
+              .how = "process exited: " + exit.detail,
+              .waited_ms = 0.0,
+              .wall_time = epoch_seconds(),
+              .exit_wall_time = exit.wall_time};
+  if (in_tick_) {
+    if (barrier_.expected(exit.node) && !barrier_.has_arrived(exit.node)) {
+      barrier_.excuse(exit.node);  // the barrier stops waiting for it now
+      d.waited_ms = std::chrono::duration<double, std::milli>(Clock::now() - wait_started_).count();
+    } else {
+      ++d.tick;  // it answered this tick (or was not expected): absent from the next
+    }
+  }
+  d.t = t_of(d.tick);
+  attendance_.lose(exit.node);
+  spdlog::warn("{} ({}) {}: absent from tick {} (t={:.2f}), detected after {:.1f} ms of waiting",
+               model::node_name(exit.node), model::process_name(exit.node), d.how, d.tick, d.t,
+               d.waited_ms);
+  departures_.push_back(std::move(d));
+}
+
 Attendance::Roll LockstepServer::begin_tick(std::uint32_t k) {
   const double t = t_of(k);
   apply_due(t);
   const Attendance::Roll roll = attendance_.begin(t);
-  barrier_.begin(k, roll.expected);
+  barrier_.begin(k, roll.expected, roll.welcome);
+  current_tick_ = k;
+  in_tick_ = true;
+  wait_started_ = Clock::now();
   stage_.begin_tick(k, t, roll.expected);
   return roll;
 }
@@ -71,7 +106,22 @@ void LockstepServer::end_tick(std::uint32_t k, const NodeSet& arrived, const Nod
     deadline_misses_ += missing.count();
   } else {
     deadline_misses_ += attendance_.settle(arrived, missing, k, t);
+    if (missing.any()) {
+      const double waited =
+          std::chrono::duration<double, std::milli>(Clock::now() - wait_started_).count();
+      for (std::size_t n = 0; n < model::kNodeCount; ++n) {
+        if (!missing[n]) continue;
+        departures_.push_back({.node = static_cast<model::NodeId>(n),
+                               .tick = k,
+                               .t = t,
+                               .how = "deadline",
+                               .waited_ms = waited,
+                               .wall_time = epoch_seconds()});
+      }
+    }
   }
+  in_tick_ = false;
+  current_tick_ = k + 1;
   stage_.end_tick(k, t, arrived, k >= total_ticks_);
 }
 
@@ -79,12 +129,16 @@ bool LockstepServer::poll(ServerPort& port) {
   incoming_.clear();
   if (port.poll_control(incoming_)) stopped_ = true;
   for (const scenario::Fault& f : incoming_) add_fault(f);
+  exits_.clear();
+  port.take_exits(exits_);
+  for (const NodeExit& e : exits_) node_exited(e);
   return stopped_;
 }
 
 LockstepServer::Wait LockstepServer::wait_for_barrier(ServerPort& port, std::uint32_t k,
                                                       const NodeSet& rejoining) {
   const auto started = Clock::now();
+  wait_started_ = started;
   auto last_resend = started;
   port.receive(k, barrier_, false);
   while (!barrier_.complete()) {

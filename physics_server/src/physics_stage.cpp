@@ -126,7 +126,8 @@ void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeS
 
 void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_misses,
                           std::string_view hosting,
-                          const std::optional<lockstep::TickLateness>& lateness) {
+                          const std::optional<lockstep::TickLateness>& lateness,
+                          std::span<const lockstep::Departure> departures) {
   rows_.flush_all();
   const std::uint64_t rows_incomplete = rows_.incomplete_rows();
   const std::uint64_t reports_overflowed = rows_.overflowed_reports();
@@ -148,6 +149,20 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
                           {"incomplete_telemetry_rows", rows_incomplete},
                           {"overflowed_telemetry_reports", reports_overflowed}};
   if (!hosting.empty()) stats["hosting"] = hosting;
+  nlohmann::json left = nlohmann::json::array();
+  for (const lockstep::Departure& d : departures) {
+    nlohmann::json j = {{"node", model::node_name(d.node)},
+                        {"process", model::process_name(d.node)},
+                        {"tick", d.tick},
+                        {"t", d.t},
+                        {"how", d.how},
+                        {"waited_ms", d.waited_ms},
+                        {"wall_time", d.wall_time}};
+    // From the launcher's reaping of the process to physics' marking it absent.
+    if (d.exit_wall_time > 0) j["announce_latency_ms"] = 1000.0 * (d.wall_time - d.exit_wall_time);
+    left.push_back(std::move(j));
+  }
+  stats["departures"] = std::move(left);
   if (lateness) {
     const auto us = [](const lockstep::LatenessSummary& l) {
       return nlohmann::json{

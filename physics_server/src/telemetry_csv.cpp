@@ -5,9 +5,17 @@
 
 namespace hannibal::physics {
 
+namespace {
+constexpr std::size_t kBufferBytes = std::size_t{1} << 20;  // 100 rows are about 130 KiB
+}  // namespace
+
 TelemetryCsv::TelemetryCsv(const std::filesystem::path& path)
     : file_(std::fopen(path.c_str(), "w")) {
   if (file_ == nullptr) throw std::runtime_error("cannot write " + path.string());
+  // Larger than the 100 rows between flushes, so that stdio never writes part of a row:
+  // a process killed at any moment leaves whole rows only.
+  if (std::setvbuf(file_, nullptr, _IOFBF, kBufferBytes) != 0)
+    throw std::runtime_error("cannot buffer " + path.string());
   std::string header = "t,x,y,z,roll,pitch,yaw";
   for (std::string_view leg : model::kLegNames) {
     const std::string l(leg);

@@ -52,10 +52,15 @@ struct RecordingStage final : ls::Stage {
   std::uint32_t progress_every() const noexcept override { return 2; }
 };
 
-// Every expected node answers at once, except those in `silent` (never) and `late` (after
-// the first resend).
+// Every expected node answers at once, except those in `silent` (from tick `silent_from`;
+// from tick `back_at` on again if also in `back`) and `late` (after the first resend). A node welcome
+// back answers as an expected one does. `exits` are announced once tick `exit_at` is sent.
 struct ScriptedPort final : ls::ServerPort {
-  ls::NodeSet silent, late;
+  ls::NodeSet silent, late, back;
+  std::uint32_t back_at = UINT32_MAX;
+  std::uint32_t silent_from = 0;
+  std::vector<ls::NodeExit> exits;
+  std::uint32_t exit_at = UINT32_MAX;
   std::vector<std::pair<std::uint32_t, ls::NodeSet>> sends;
   std::vector<std::uint32_t> progress_ticks;
   std::vector<sc::Fault> inject;
@@ -70,9 +75,15 @@ struct ScriptedPort final : ls::ServerPort {
   }
   void receive(std::uint32_t k, ls::TickBarrier& b, bool /*realtime*/) noexcept override {
     for (std::size_t n = 0; n < 7; ++n) {
-      if (!b.expected(n) || silent[n] || (late[n] && sends_this_tick < 2)) continue;
+      const bool quiet = silent[n] && k >= silent_from && !(back[n] && k >= back_at);
+      if (!b.accepts(n) || quiet || (late[n] && sends_this_tick < 2)) continue;
       b.arrive(n, k);
     }
+  }
+  void take_exits(std::vector<ls::NodeExit>& out) override {
+    if (sends.empty() || current < exit_at) return;
+    out.insert(out.end(), exits.begin(), exits.end());
+    exits.clear();
   }
   void wait(std::chrono::microseconds t) noexcept override {
     std::this_thread::sleep_for(
@@ -172,6 +183,64 @@ TEST(LockstepServer, SilentNodeMissesTheDeadlineAndIsAbsentUntilItAnswers) {
   EXPECT_TRUE(stage.expected[0][3]);
   EXPECT_FALSE(stage.present[0][3]);
   for (std::size_t k = 1; k < stage.expected.size(); ++k) EXPECT_FALSE(stage.expected[k][3]) << k;
+}
+
+TEST(LockstepServer, NodeDeclaredAbsentIsPresentAgainWhenItAnswers) {
+  const sc::Scenario s = scenario("lockstep: {deadline_ms: 50}\n", "0.1");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  port.silent.set(2);  // L2 stops answering (a SIGSTOP), then answers again from tick 4
+  port.back.set(2);
+  port.back_at = 4;
+  ASSERT_TRUE(server.run(port));
+  EXPECT_EQ(server.deadline_misses(), 1U);
+  ASSERT_EQ(server.departures().size(), 1U);
+  EXPECT_EQ(server.departures()[0].how, "deadline");
+  EXPECT_EQ(server.departures()[0].tick, 0U);
+  EXPECT_GE(server.departures()[0].waited_ms, 50.0);
+  for (std::size_t k = 1; k < 4; ++k) {
+    EXPECT_FALSE(stage.expected[k][2]) << k;  // not waited for while away
+    EXPECT_FALSE(stage.present[k][2]) << k;
+  }
+  EXPECT_TRUE(stage.present[4][2]) << "present again at the tick it answered";
+  for (std::size_t k = 5; k < stage.expected.size(); ++k) {
+    EXPECT_TRUE(stage.expected[k][2]) << k;  // and waited for again
+    EXPECT_TRUE(stage.present[k][2]) << k;
+  }
+}
+
+TEST(LockstepServer, AnnouncedExitStopsTheWaitAtOnce) {
+  const sc::Scenario s = scenario("", "0.1");  // the default 2 s deadline
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  const std::size_t r2 = 5;
+  port.silent.set(r2);  // answers ticks 0..2, then dead; announced while tick 3 is waited for
+  port.silent_from = 3;
+  port.exit_at = 3;
+  port.exits.push_back({.node = static_cast<std::uint8_t>(r2),
+                        .detail = "killed by signal 9",
+                        .wall_time = 1.0});
+  const auto started = std::chrono::steady_clock::now();
+  ASSERT_TRUE(server.run(port));
+  EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::milliseconds(1500))
+      << "the barrier waited for the deadline instead";
+  EXPECT_EQ(server.deadline_misses(), 0U);
+  ASSERT_EQ(server.departures().size(), 1U);
+  const ls::Departure& d = server.departures()[0];
+  EXPECT_EQ(d.node, r2);
+  EXPECT_EQ(d.tick, 3U);
+  EXPECT_NEAR(d.t, 0.03, 1e-12);
+  EXPECT_EQ(d.how, "process exited: killed by signal 9");
+  EXPECT_DOUBLE_EQ(d.exit_wall_time, 1.0);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_TRUE(stage.present[k][r2]) << k;
+  for (std::size_t k = 3; k < stage.present.size(); ++k) {
+    EXPECT_FALSE(stage.present[k][r2]) << k;
+    if (k > 3) {
+      EXPECT_FALSE(stage.expected[k][r2]) << k;
+    }
+  }
 }
 
 TEST(LockstepServer, LateNodeGetsTheTicksOutputsAgain) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hannibal.h"
+#include "hannibal/lockstep/server.hpp"
 #include "hannibal/model/node.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
@@ -25,5 +26,11 @@ std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c);
 
 // A bus knob or partition sample as the scenario fault the bus applies; nullopt otherwise.
 std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c);
+
+// The launcher's announcement that a controller's process ended without the scenario
+// ending it, and back; nullopt for any other or an invalid sample.
+hannibal_msg_RunControl node_exited_control(model::NodeId node, std::string_view detail,
+                                            double wall_time);
+std::optional<lockstep::NodeExit> node_exit(const hannibal_msg_RunControl& c);
 
 }  // namespace hannibal::cluster

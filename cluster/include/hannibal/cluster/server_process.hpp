@@ -44,6 +44,7 @@ class ServerProcess : public lockstep::ServerPort {
   // START's origin if it carried a valid one, else the time START arrived.
   lockstep::RealtimeClock::time_point realtime_origin() const noexcept override { return origin_; }
   bool poll_control(std::vector<scenario::Fault>& runtime_faults) override;
+  void take_exits(std::vector<lockstep::NodeExit>& exits) override;
 
  private:
   transport::ShutdownSignal& shutdown_;
@@ -53,6 +54,7 @@ class ServerProcess : public lockstep::ServerPort {
   StatusPublisher status_;
   transport::GuardCondition stop_;
   transport::WaitSet waitset_;
+  std::vector<lockstep::NodeExit> exits_;  // received, not yet taken
   bool stopped_ = false;
   bool started_ = false;
   lockstep::RealtimeClock::time_point origin_;

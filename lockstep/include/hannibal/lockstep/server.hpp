@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "hannibal/lockstep/attendance.hpp"
@@ -43,6 +44,14 @@ class Stage {
 // on (dds_time(), CLOCK_REALTIME), so a deadline reaches the waitset unconverted.
 using RealtimeClock = std::chrono::system_clock;
 
+// The launcher saw a controller's process end without the scenario ending it
+// (CONTROL_NODE_EXITED on the control topic).
+struct NodeExit {
+  model::NodeId node = 0;
+  std::string detail;      // "killed by signal 9", "exited with code 1"
+  double wall_time = 0.0;  // when the launcher reaped it, seconds since the epoch
+};
+
 // How a server reaches its seven nodes (DDS in the cluster).
 class ServerPort {
  public:
@@ -62,6 +71,8 @@ class ServerPort {
   virtual void wait_until(RealtimeClock::time_point deadline) noexcept = 0;
   // Takes control samples: appends run-time faults; true once STOP or a signal came.
   virtual bool poll_control(std::vector<scenario::Fault>& runtime_faults) = 0;
+  // Takes the process exits that poll_control received (default: none arrive).
+  virtual void take_exits(std::vector<NodeExit>& /*exits*/) {}
   // Reports that tick k has been reached (the launcher applies process faults by it).
   virtual void progress(std::uint32_t k) noexcept = 0;
   // Realtime: the wall time of tick 0, one for every server of the run so that physics and
@@ -82,6 +93,8 @@ class LockstepServer {
   std::uint32_t total_ticks() const noexcept { return total_ticks_; }
   double t_of(std::uint32_t k) const noexcept { return static_cast<double>(k) * tick_s_; }
   std::uint64_t deadline_misses() const noexcept { return deadline_misses_; }
+  // Every controller that left unannounced (deadline or process exit), in order.
+  const std::vector<Departure>& departures() const noexcept { return departures_; }
   // Realtime: how late each tick started against its scheduled wall time, and how late the
   // loop woke for each tick's deadline.
   TickLateness lateness() const noexcept {
@@ -100,6 +113,9 @@ class LockstepServer {
 
   // A fault that arrived at run time (`hannibal inject`); applied at its time t.
   void add_fault(const scenario::Fault& fault);
+  // A controller's process ended: absent from now on (from the tick being waited for, if
+  // it has not answered it yet), recorded as a departure.
+  void node_exited(const NodeExit& exit);
 
   // The whole run over `port`, in the scenario's mode. False if stopped before the end.
   bool run(ServerPort& port);
@@ -124,6 +140,11 @@ class LockstepServer {
   std::size_t next_scheduled_ = 0;
   std::vector<scenario::Fault> runtime_;
   std::vector<scenario::Fault> incoming_;
+  std::vector<NodeExit> exits_;
+  std::vector<Departure> departures_;
+  std::uint32_t current_tick_ = 0;  // the tick begun last, or the next one between ticks
+  bool in_tick_ = false;            // between begin_tick and end_tick
+  std::chrono::steady_clock::time_point wait_started_;  // of the current tick's barrier
   std::uint64_t deadline_misses_ = 0;
   LatenessStats start_lateness_;
   LatenessStats wake_lateness_;

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <span>
 
 #include "hannibal/lockstep/server.hpp"
 #include "hannibal/model/node.hpp"
@@ -47,9 +48,11 @@ class PhysicsStage final : public lockstep::Stage {
 
   double distance() const noexcept { return last_x_; }
   // Closes telemetry and writes physics_stats.json (with the tick lateness of a realtime run).
+  // `departures`: the controllers that left unannounced (lockstep::LockstepServer).
   void finish(bool complete, double wall_s, std::uint64_t deadline_misses,
               std::string_view hosting = {},
-              const std::optional<lockstep::TickLateness>& lateness = std::nullopt);
+              const std::optional<lockstep::TickLateness>& lateness = std::nullopt,
+              std::span<const lockstep::Departure> departures = {});
 
   bool owns(const scenario::Fault& fault) const noexcept override;
   bool apply(const scenario::Fault& fault) noexcept override;

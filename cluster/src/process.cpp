@@ -27,7 +27,8 @@ std::shared_ptr<spdlog::logger> make_process_logger(const std::string& name,
   auto logger = std::make_shared<spdlog::logger>(name, sinks.begin(), sinks.end());
   logger->set_level(spdlog::level::debug);
   logger->set_pattern("%Y-%m-%dT%H:%M:%S.%e [%n] %^%l%$ %v");
-  logger->flush_on(spdlog::level::warn);
+  // A handful of info lines per run: each written at once, so a killed process leaves them.
+  logger->flush_on(spdlog::level::info);
   spdlog::set_default_logger(logger);
   spdlog::flush_every(std::chrono::seconds(1));
   return logger;

@@ -10,11 +10,12 @@ constexpr std::size_t kBufferBytes = std::size_t{1} << 20;  // 100 rows are abou
 }  // namespace
 
 TelemetryCsv::TelemetryCsv(const std::filesystem::path& path)
-    : file_(std::fopen(path.c_str(), "w")) {
+    : buffer_(std::make_unique<char[]>(kBufferBytes)), file_(std::fopen(path.c_str(), "w")) {
   if (file_ == nullptr) throw std::runtime_error("cannot write " + path.string());
   // Larger than the 100 rows between flushes, so that stdio never writes part of a row:
-  // a process killed at any moment leaves whole rows only.
-  if (std::setvbuf(file_, nullptr, _IOFBF, kBufferBytes) != 0)
+  // a process killed at any moment leaves whole rows only. (glibc ignores the size unless
+  // it is given the buffer.)
+  if (std::setvbuf(file_, buffer_.get(), _IOFBF, kBufferBytes) != 0)
     throw std::runtime_error("cannot buffer " + path.string());
   std::string header = "t,x,y,z,roll,pitch,yaw";
   for (std::string_view leg : model::kLegNames) {

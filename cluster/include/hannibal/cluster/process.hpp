@@ -14,7 +14,7 @@
 namespace hannibal::cluster {
 
 // One logger per process: everything to <run_dir>/logs/<name>.log (flushed every second
-// and on warnings), warnings and errors also to stderr. Registered as spdlog's default.
+// and on every info line or worse: a killed process loses no such line), warnings and errors also to stderr. Registered as spdlog's default.
 std::shared_ptr<spdlog::logger> make_process_logger(const std::string& name,
                                                     const std::filesystem::path& run_dir);
 

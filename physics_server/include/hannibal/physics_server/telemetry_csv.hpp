@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 
 #include "hannibal/physics_server/world.hpp"
 
@@ -44,6 +45,7 @@ class TelemetryCsv final : public RowSink {
   void flush() noexcept;
 
  private:
+  std::unique_ptr<char[]> buffer_;  // stdio's, outlives file_ (closed in the destructor)
   std::FILE* file_ = nullptr;
   std::uint64_t rows_ = 0;
 };

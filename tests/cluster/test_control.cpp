@@ -116,6 +116,31 @@ TEST(Control, OutOfRangeSamplesAreRejected) {
   EXPECT_FALSE(cl::bus_fault(c));
 }
 
+TEST(Control, NodeExitedRoundTripAndOnlyForAControllerNode) {
+  const hannibal_msg_RunControl c = cl::node_exited_control(5, "killed by signal 9", 1.25e9);
+  const auto e = cl::node_exit(c);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->node, 5);
+  EXPECT_EQ(e->detail, "killed by signal 9");
+  EXPECT_DOUBLE_EQ(e->wall_time, 1.25e9);
+  // Not a fault of physics or the bus.
+  EXPECT_FALSE(cl::physics_fault(c));
+  EXPECT_FALSE(cl::bus_fault(c));
+
+  hannibal_msg_RunControl bad = c;
+  bad.target = 7;  // physics' status key, not a controller
+  EXPECT_FALSE(cl::node_exit(bad));
+  bad = c;
+  bad.fvalue = std::nan("");
+  EXPECT_FALSE(cl::node_exit(bad));
+  bad = c;
+  std::memset(bad.text, 'x', sizeof bad.text);  // not terminated
+  EXPECT_FALSE(cl::node_exit(bad));
+  bad = c;
+  bad.kind = hannibal_msg_CONTROL_PARTITION;
+  EXPECT_FALSE(cl::node_exit(bad));
+}
+
 TEST(Topics, OnePerNodeAndStream) {
   EXPECT_EQ(cl::topics::leg_sensors(1), "hannibal_sensors_L1");
   EXPECT_EQ(cl::topics::body_sensors(), "hannibal_sensors_body");

@@ -188,6 +188,10 @@ void control(FuzzedDataProvider& in) {
   std::memcpy(c.text, buffer.data(), sizeof c.text);
   (void)cl::physics_fault(c);
   (void)cl::bus_fault(c);
+  if (const auto e = cl::node_exit(c)) {
+    if (!md::is_node(e->node) || !std::isfinite(e->wall_time) || e->detail.size() >= sizeof c.text)
+      broken("a node exit for no controller, at no time, or with an unterminated text");
+  }
   const auto status = raw<hannibal_msg_Status>(in);
   if (const auto health = cl::health_of(status)) {
     if (*health != hannibal_msg_HEALTH_READY && *health != hannibal_msg_HEALTH_RUNNING &&

@@ -20,6 +20,7 @@ Attendance::Roll Attendance::begin(double t) {
     if (!away && !deadline_absent_[n]) roll.expected.set(n);
     if (!away && deadline_absent_[n]) roll.welcome.set(n);
   }
+  welcome_ = roll.welcome;
   return roll;
 }
 
@@ -27,7 +28,9 @@ std::uint64_t Attendance::settle(const NodeSet& arrived, const NodeSet& missing,
                                  double t) {
   std::uint64_t misses = 0;
   for (std::size_t n = 0; n < model::kNodeCount; ++n) {
-    if (arrived[n] && deadline_absent_[n]) {
+    // Back only if it was absent when the tick began: a node lost during this tick after it
+    // had answered stays lost.
+    if (arrived[n] && welcome_[n]) {
       deadline_absent_.reset(n);
       spdlog::warn("tick {} (t={:.2f}): {} answered again; present", tick, t,
                    model::node_name(static_cast<model::NodeId>(n)));

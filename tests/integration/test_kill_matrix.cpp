@@ -29,6 +29,11 @@ std::string when_name(When w) {
   return "?";
 }
 
+// gtest prints a parameter in the test's description (and ctest's name): readably.
+void PrintTo(const KillCase& c, std::ostream* os) {
+  *os << c.process << " " << when_name(c.when);
+}
+
 std::string case_name(const ::testing::TestParamInfo<KillCase>& info) {
   return info.param.process + "_" + when_name(info.param.when);
 }

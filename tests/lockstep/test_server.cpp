@@ -243,6 +243,28 @@ TEST(LockstepServer, AnnouncedExitStopsTheWaitAtOnce) {
   }
 }
 
+TEST(LockstepServer, ExitAnnouncedAfterTheNodeAnsweredCountsFromTheNextTick) {
+  const sc::Scenario s = scenario("");  // 6 ticks, the default 2 s deadline
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  const std::size_t l1 = 1;
+  port.late.set(4);      // R1 keeps every barrier waiting until a resend, so polls happen
+  port.silent.set(l1);   // L1 answers ticks 0..2, then is dead
+  port.silent_from = 3;
+  port.exit_at = 2;      // announced while tick 2 is still waited for, after L1 answered it
+  port.exits.push_back({.node = static_cast<std::uint8_t>(l1), .detail = "killed by signal 9"});
+  ASSERT_TRUE(server.run(port));
+  EXPECT_EQ(server.deadline_misses(), 0U) << "waited for after its exit";
+  ASSERT_EQ(server.departures().size(), 1U);
+  EXPECT_EQ(server.departures()[0].tick, 3U);
+  EXPECT_TRUE(stage.present[2][l1]);
+  for (std::size_t k = 3; k < stage.present.size(); ++k) {
+    EXPECT_FALSE(stage.expected[k][l1]) << k;
+    EXPECT_FALSE(stage.present[k][l1]) << k;
+  }
+}
+
 TEST(LockstepServer, LateNodeGetsTheTicksOutputsAgain) {
   const sc::Scenario s = scenario("", "0.01");
   RecordingStage stage;

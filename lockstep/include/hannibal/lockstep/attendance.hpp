@@ -39,6 +39,7 @@ class Attendance {
  private:
   std::vector<scenario::AbsenceWindow> windows_;
   NodeSet deadline_absent_;
+  NodeSet welcome_;  // this tick's roll.welcome: only their arrival brings them back
   NodeSet was_away_;
 };
 

@@ -101,8 +101,9 @@ class PhysicsProcess final : public cl::ServerProcess {
   }
 
   // Commands of tick k (realtime: of tick k or before; the newest wins) from an expected
-  // node, or one welcome back after an unannounced absence, are applied; a node the scenario has taken away does not act, even if its last
-  // sample arrives after the kill (so a fault run is the same whatever the timing).
+  // node, or one welcome back after an unannounced absence, are applied; a node the
+  // scenario has taken away does not act, even if its last sample arrives after the kill
+  // (so a fault run is the same whatever the timing).
   void receive(std::uint32_t k, ls::TickBarrier& barrier, bool realtime) noexcept override {
     take_reports();  // before the commands that name them
     const auto counts = [&](std::uint32_t tick, md::NodeId node) {

@@ -176,7 +176,12 @@ void Run::apply_faults(double sim_time) {
         break;
       case scenario::FaultAction::resume:
         std::cout << "[hannibal] t=" << sim_time << " s: resume " << f.target << std::endl;
-        supervisor_->signal(f.target, SIGCONT, "fault resume at t=" + std::to_string(f.t));
+        if (!supervisor_->signal(f.target, SIGCONT, "fault resume at t=" + std::to_string(f.t))) {
+          // It died while paused: physics and the bus, back to waiting for it at this tick
+          // (for as long as a rejoining node), hear again that nothing will answer.
+          if (auto it = supervisor_->records().find(f.target); it != supervisor_->records().end())
+            announce_exit(f.target, it->second);
+        }
         break;
       case scenario::FaultAction::restart: {
         std::cout << "[hannibal] t=" << sim_time << " s: restart " << f.target << std::endl;
@@ -206,8 +211,8 @@ void Run::announce_exit(const std::string& name, const ChildRecord& r) {
   double sim = 0;
   if (auto it = status_.find(hannibal_msg_NODE_PHYSICS); it != status_.end())
     sim = it->second.sim_time;
-  const double now = std::chrono::duration<double>(
-                         std::chrono::system_clock::now().time_since_epoch()).count();
+  const double now =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   const std::string how = r.term_signal != 0 ? "killed by signal " + std::to_string(r.term_signal)
                                              : "exited with code " + std::to_string(r.exit_code);
   const hannibal_msg_RunControl c = hannibal::cluster::node_exited_control(*node, how, now);
@@ -215,7 +220,7 @@ void Run::announce_exit(const std::string& name, const ChildRecord& r) {
     spdlog::warn("{}'s exit not announced: {}", name, tp::dds_error_text(rc));
   spdlog::warn("{} {} unannounced near t={:.2f}; announced to physics and the bus", name, how, sim);
   if (unannounced_exit_.empty())
-    unannounced_exit_ = name + " " + how + " near t=" + std::to_string(sim) + " s (not a scenario fault)";
+    unannounced_exit_ = fmt::format("{} {} near t={:.2f} s (not a scenario fault)", name, how, sim);
 }
 
 void Run::print_progress(bool force) {

@@ -184,9 +184,8 @@ nlohmann::json build_summary(const RunFacts& f) {
   j["deadline_misses"] = physics.is_object() ? physics.value("deadline_misses", 0) : 0;
   if (physics.is_object()) j["physics"] = physics;
   // Controllers that left unannounced (physics' view: when and how it stopped waiting).
-  j["departures"] = physics.is_object() && physics.contains("departures")
-                        ? physics["departures"]
-                        : nlohmann::json::array();
+  j["departures"] = physics.is_object() && physics.contains("departures") ? physics["departures"]
+                                                                          : nlohmann::json::array();
 
   nlohmann::json processes = nlohmann::json::array();
   long processes_rss_kb = 0;

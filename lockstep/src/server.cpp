@@ -52,8 +52,7 @@ void LockstepServer::apply_due(double t) {
 
 namespace {
 double epoch_seconds() noexcept {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 }  // namespace
 

@@ -80,8 +80,7 @@ class LineCounter {
 };
 
 double epoch_now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 // Every row has the header's columns, the file ends with a whole row, and (with column `t`
@@ -112,15 +111,16 @@ TEST_P(KillMatrix, LauncherReturnsCleanAndSaysWhy) {
   const KillCase& c = GetParam();
   const fs::path dir = test_dir();
   const fs::path run = dir / "run";
-  Child launcher =
-      spawn_hannibal({"launch", test_scenario("kill_matrix.yaml").string(), "--out", run.string(),
-                      "--no-plots", "--no-progress"},
-                     dir / "launch");
+  Child launcher = spawn_hannibal({"launch", test_scenario("kill_matrix.yaml").string(), "--out",
+                                   run.string(), "--no-plots", "--no-progress"},
+                                  dir / "launch");
 
   // Kill when the moment comes: the process exists (start-up), or physics has flushed the
   // telemetry rows of [0, 1 s) (mid-run) or of [0, 4 s) of 5 (near the end); it flushes
   // every 100 rows.
-  const std::size_t rows_before = c.when == When::mid_run ? 100 : c.when == When::near_end ? 400 : 0;
+  const std::size_t rows_before = c.when == When::mid_run    ? 100
+                                  : c.when == When::near_end ? 400
+                                                             : 0;
   LineCounter telemetry(run / "telemetry.csv");
   std::optional<pid_t> target;
   double killed_at = 0;
@@ -207,8 +207,9 @@ TEST_P(KillMatrix, LauncherReturnsCleanAndSaysWhy) {
   EXPECT_EQ(present(tick - 1), 1) << "present until its departure tick";
   EXPECT_EQ(s.value("deadline_misses", -1), 0);
   const double latency_ms = 1000.0 * (d.value("wall_time", 0.0) - killed_at);
-  std::cout << c.process << " killed " << when_name(c.when) << ": absent from t=" << d.value("t", 0.0)
-            << " s, " << latency_ms << " ms after the kill (the launcher announced it "
+  std::cout << c.process << " killed " << when_name(c.when)
+            << ": absent from t=" << d.value("t", 0.0) << " s, " << latency_ms
+            << " ms after the kill (the launcher announced it "
             << d.value("announce_latency_ms", -1.0) << " ms before)\n";
   RecordProperty("detection_latency_ms", std::to_string(latency_ms));
   EXPECT_LT(latency_ms, 1000.0) << "detected by the deadline, not by the announcement";
@@ -227,10 +228,9 @@ INSTANTIATE_TEST_SUITE_P(All, KillMatrix, ::testing::ValuesIn(all_cases()), case
 TEST(StoppedController, IsAbsentThenRejoinsAndTheRunCompletes) {
   const fs::path dir = test_dir();
   const fs::path run = dir / "run";
-  Child launcher =
-      spawn_hannibal({"launch", test_scenario("kill_matrix.yaml").string(), "--out", run.string(),
-                      "--duration", "20", "--no-plots", "--no-progress"},
-                     dir / "launch");
+  Child launcher = spawn_hannibal({"launch", test_scenario("kill_matrix.yaml").string(), "--out",
+                                   run.string(), "--duration", "20", "--no-plots", "--no-progress"},
+                                  dir / "launch");
   LineCounter telemetry(run / "telemetry.csv");
   std::optional<pid_t> target;
   const bool stopped = eventually(
@@ -270,8 +270,45 @@ TEST(StoppedController, IsAbsentThenRejoinsAndTheRunCompletes) {
   while (back < tel.rows.size() && l2(back) == 0) ++back;
   ASSERT_LT(back, tel.rows.size()) << "L2 never rejoined";
   for (std::size_t i = back; i < tel.rows.size(); ++i) ASSERT_EQ(l2(i), 1) << "row " << i;
-  std::cout << "leg_L2 stopped: absent from t=" << tel.number(absent_from, "t") << " s, back at t="
-            << tel.number(back, "t") << " s\n";
+  std::cout << "leg_L2 stopped: absent from t=" << tel.number(absent_from, "t")
+            << " s, back at t=" << tel.number(back, "t") << " s\n";
+}
+
+// Killed from outside while the scenario has it paused: at the resume nothing answers, and
+// physics must not wait the 30 s a rejoining node gets.
+TEST(StoppedController, KilledWhilePausedIsNotWaitedForAtTheResume) {
+  const fs::path dir = test_dir();
+  const fs::path run = dir / "run";
+  Child launcher = spawn_hannibal({"launch", test_scenario("pause_leg.yaml").string(), "--out",
+                                   run.string(), "--no-plots", "--no-progress"},
+                                  dir / "launch");
+  LineCounter telemetry(run / "telemetry.csv");
+  std::optional<pid_t> target;
+  const bool killed = eventually(
+      [&] {
+        if (telemetry.count() < 201) return false;  // t = 2 s: paused since t = 1 s
+        target = pid_of(run, "leg_L3");
+        return target && ::kill(*target, SIGKILL) == 0;
+      },
+      30s);
+  const Result r = wait_child(launcher, 60s);
+  ASSERT_TRUE(killed) << r.transcript();
+  ASSERT_FALSE(r.timed_out) << r.transcript();
+  EXPECT_LT(r.wall_s, 15.0) << "waited for the dead leg at its resume\n" << r.transcript();
+  EXPECT_EQ(r.exit_code, 1) << r.transcript();
+  EXPECT_TRUE(processes_using(run).empty()) << describe(processes_using(run));
+  const json s = read_json(run / "summary.json");
+  ASSERT_TRUE(s.is_object()) << r.transcript();
+  EXPECT_FALSE(s.value("complete", true));
+  EXPECT_NE(s.value("incomplete_reason", std::string()).find("leg_L3"), std::string::npos);
+  EXPECT_EQ(s.value("deadline_misses", -1), 0) << s["departures"].dump();
+  const Csv tel = whole_rows(run / "telemetry.csv", "t", 0.01);
+  ASSERT_EQ(tel.rows.size(), 501U);
+  const auto l3 = [&](std::size_t row) {
+    return (static_cast<long>(tel.number(row, "present_mask")) >> 3) & 1;
+  };
+  EXPECT_EQ(l3(50), 1);
+  for (std::size_t i = 100; i < tel.rows.size(); ++i) ASSERT_EQ(l3(i), 0) << "row " << i;
 }
 
 }  // namespace

@@ -53,8 +53,8 @@ struct RecordingStage final : ls::Stage {
 };
 
 // Every expected node answers at once, except those in `silent` (from tick `silent_from`;
-// from tick `back_at` on again if also in `back`) and `late` (after the first resend). A node welcome
-// back answers as an expected one does. `exits` are announced once tick `exit_at` is sent.
+// from tick `back_at` on again if also in `back`) and `late` (after the first resend). A node
+// welcome back answers as an expected one does. `exits` are announced once tick `exit_at` is sent.
 struct ScriptedPort final : ls::ServerPort {
   ls::NodeSet silent, late, back;
   std::uint32_t back_at = UINT32_MAX;
@@ -219,9 +219,8 @@ TEST(LockstepServer, AnnouncedExitStopsTheWaitAtOnce) {
   port.silent.set(r2);  // answers ticks 0..2, then dead; announced while tick 3 is waited for
   port.silent_from = 3;
   port.exit_at = 3;
-  port.exits.push_back({.node = static_cast<std::uint8_t>(r2),
-                        .detail = "killed by signal 9",
-                        .wall_time = 1.0});
+  port.exits.push_back(
+      {.node = static_cast<std::uint8_t>(r2), .detail = "killed by signal 9", .wall_time = 1.0});
   const auto started = std::chrono::steady_clock::now();
   ASSERT_TRUE(server.run(port));
   EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::milliseconds(1500))
@@ -249,10 +248,10 @@ TEST(LockstepServer, ExitAnnouncedAfterTheNodeAnsweredCountsFromTheNextTick) {
   ls::LockstepServer server(s, stage);
   ScriptedPort port;
   const std::size_t l1 = 1;
-  port.late.set(4);      // R1 keeps every barrier waiting until a resend, so polls happen
-  port.silent.set(l1);   // L1 answers ticks 0..2, then is dead
+  port.late.set(4);     // R1 keeps every barrier waiting until a resend, so polls happen
+  port.silent.set(l1);  // L1 answers ticks 0..2, then is dead
   port.silent_from = 3;
-  port.exit_at = 2;      // announced while tick 2 is still waited for, after L1 answered it
+  port.exit_at = 2;  // announced while tick 2 is still waited for, after L1 answered it
   port.exits.push_back({.node = static_cast<std::uint8_t>(l1), .detail = "killed by signal 9"});
   ASSERT_TRUE(server.run(port));
   EXPECT_EQ(server.deadline_misses(), 0U) << "waited for after its exit";

@@ -13,8 +13,9 @@
 
 namespace hannibal::cluster {
 
-// One logger per process: everything to <run_dir>/logs/<name>.log (flushed every second
-// and on every info line or worse: a killed process loses no such line), warnings and errors also to stderr. Registered as spdlog's default.
+// One logger per process: everything to <run_dir>/logs/<name>.log (flushed every second,
+// and at once from info up: a killed process loses none of those lines), warnings and
+// errors also to stderr. Registered as spdlog's default.
 std::shared_ptr<spdlog::logger> make_process_logger(const std::string& name,
                                                     const std::filesystem::path& run_dir);
 

@@ -92,11 +92,11 @@ class TickBarrier {
 // deadline, or its process's end announced by the launcher (CONTROL_NODE_EXITED).
 struct Departure {
   model::NodeId node = 0;
-  std::uint32_t tick = 0;  // the first tick it is absent for
-  double t = 0.0;          // sim time of that tick
-  std::string how;         // "deadline", or "process exited: <the launcher's words>"
-  double waited_ms = 0.0;  // how long the barrier of that tick had waited for it
-  double wall_time = 0.0;  // when it was declared absent, seconds since the epoch
+  std::uint32_t tick = 0;       // the first tick it is absent for
+  double t = 0.0;               // sim time of that tick
+  std::string how;              // "deadline", or "process exited: <the launcher's words>"
+  double waited_ms = 0.0;       // how long the barrier of that tick had waited for it
+  double wall_time = 0.0;       // when it was declared absent, seconds since the epoch
   double exit_wall_time = 0.0;  // process exit: when the launcher reaped it (else 0)
 };
 

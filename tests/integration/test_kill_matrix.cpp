@@ -90,7 +90,7 @@ Csv whole_rows(const fs::path& path, const std::string& t_column, double dt) {
   const std::string text = read_file(path);
   if (text.empty()) return {};
   EXPECT_EQ(text.back(), '\n') << path << " ends in a partial row";
-  const Csv csv = read_csv(path);
+  Csv csv = read_csv(path);
   for (std::size_t i = 0; i < csv.rows.size(); ++i) {
     EXPECT_EQ(csv.rows[i].size(), csv.header.size()) << path << " row " << i;
     if (dt > 0) {

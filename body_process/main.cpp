@@ -1,8 +1,12 @@
-// body_process: the body's processor. Hosts the body's part of the behaviour network
-// (speed, activate-phasing, direction, turn, spine levelling) and plays the scenario's
-// command timeline into it at exact sim times.
+// body_process: the body's processor. Distributed hosting: hosts the body's part of the
+// behaviour network (speed, activate-phasing, direction, turn, spine levelling); centralised:
+// the master, the whole network (controller/satellite.hpp). Either way it plays the
+// scenario's command timeline into it at exact sim times.
 #include <array>
 #include <cmath>
+#include <optional>
+#include <span>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -11,6 +15,7 @@
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/controller/params.hpp"
+#include "hannibal/controller/satellite.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 namespace {
@@ -28,9 +33,25 @@ int main(int argc, char** argv) {
        .controller = true},
       [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
         const ctl::ControllerParams params = ctl::controller_params(s);
-        ctl::BodyNode controller(params);
-        const std::size_t afsms = controller.network().afsm_count();
-        spdlog::info("body: {} AFSMs, {} bus ports", afsms, controller.network().bus_port_count());
+        const bool master = s.hosting == sc::Hosting::centralised;
+        // Distributed: the body's part of the network. Centralised: the master, the whole
+        // network, reporting every leg's state too.
+        std::optional<ctl::BodyNode> controller;
+        std::optional<ctl::CentralMaster> central;
+        std::vector<hannibal::model::NodeId> hosted;
+        if (master) {
+          central.emplace(params, ctl::satellite_schedule(params, s.satellite_period_ms / 1000.0,
+                                                          s.bus.bitrate_bps));
+          for (int leg = 0; leg < hannibal::model::kNumLegs; ++leg)
+            hosted.push_back(hannibal::model::leg_node(leg));
+        } else {
+          controller.emplace(params);
+        }
+        const hannibal::behavior::Network& net =
+            master ? central->network() : controller->network();
+        const std::size_t afsms = net.afsm_count();
+        spdlog::info("body ({}): {} AFSMs, {} bus ports", master ? "master" : "distributed", afsms,
+                     net.bus_port_count());
 
         tp::Participant participant(a.domain);
         cl::LockstepNode<hannibal_msg_BodySensorFrame, hannibal_msg_BodyCommand> lockstep(
@@ -41,7 +62,8 @@ int main(int argc, char** argv) {
              .tick_s = params.tick_s,
              .last_tick = sc::last_tick(s),
              .start_tick = a.start_tick,
-             .discovery_timeout = std::chrono::seconds(30)});
+             .discovery_timeout = std::chrono::seconds(30),
+             .hosted_reports = hosted});
         lockstep.status_sample().afsm_count = static_cast<std::uint16_t>(afsms);
 
         // A restarted body replays the timeline up to now, so it knows the gait in force.
@@ -51,17 +73,32 @@ int main(int argc, char** argv) {
                              hannibal_msg_BodyCommand& cmd, hannibal_msg_ControllerReport& report,
                              cl::TransmitList& tx) {
               const sc::TimelineStep due = timeline.advance_to(f.sim_time);
-              const ctl::BodyCommandOut out = controller.step(
-                  f.sim_time, {f.pitch, f.roll, f.spine}, {due.stages, due.direction, due.turn},
-                  {tick.messages, tick.message_count});
+              const ctl::BodyReadings readings{f.pitch, f.roll, f.spine};
+              const ctl::BodyCommands commands{due.stages, due.direction, due.turn};
+              const std::span<const ctl::BusFrame> inbox{tick.messages, tick.message_count};
+              const ctl::BodyCommandOut out =
+                  master ? central->step(tick.tick, f.sim_time, readings, commands, inbox)
+                         : controller->step(f.sim_time, readings, commands, inbox);
               cmd.spine_target = out.spine_target;
               cmd.spine_max_velocity = out.spine_max_velocity;
               cmd.spine_max_force = out.spine_max_force;
               report.stages_per_period = static_cast<std::int16_t>(out.stages);
               report.behaviours = out.behaviours;
-              for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
+              if (master) {
+                for (int leg = 0; leg < hannibal::model::kNumLegs; ++leg) {
+                  const ctl::LegTargets st = central->leg_state(leg);
+                  hannibal_msg_ControllerReport& r =
+                      lockstep.hosted_report(static_cast<std::size_t>(leg));
+                  r.clock = static_cast<std::int16_t>(st.clock);
+                  r.recovery = st.recovery;
+                  r.behaviours = st.behaviours;
+                }
+              }
+              for (const ctl::BusFrame& m : master ? central->transmit() : controller->transmit())
+                tx.push(m);
             });
-        spdlog::info("body: {} steps, {} rule faults", lockstep.steps(), controller.faults());
+        spdlog::info("body: {} steps, {} rule faults", lockstep.steps(),
+                     master ? central->faults() : controller->faults());
         return rc;
       });
 }

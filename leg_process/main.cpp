@@ -1,6 +1,10 @@
-// leg_process --leg L1 .. R3: one leg's satellite processor. Hosts only that leg's part of
-// Hannibal's behaviour network; every wire to another leg or the body crosses the bus.
+// leg_process --leg L1 .. R3: one leg's processor. Distributed hosting: hosts only that leg's
+// part of Hannibal's behaviour network; every wire to another leg or the body crosses the
+// bus. Centralised: a satellite (controller/satellite.hpp) that sends its readings to the
+// master and servos to the targets the master sends back, both over the bus.
 #include <array>
+#include <optional>
+#include <span>
 
 #include <spdlog/spdlog.h>
 
@@ -9,6 +13,7 @@
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/controller/params.hpp"
+#include "hannibal/controller/satellite.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 namespace {
@@ -27,11 +32,23 @@ int main(int argc, char** argv) {
        .leg = true},
       [](const cl::ProcessArgs& a, const sc::Scenario& s, tp::ShutdownSignal& shutdown) {
         const ctl::ControllerParams params = ctl::controller_params(s);
-        ctl::LegNode controller(params, a.leg);
-        const std::uint8_t node = controller.node();
-        const std::size_t afsms = controller.network().afsm_count();
-        spdlog::info("leg {}: {} AFSMs, {} bus ports, start tick {}", a.leg, afsms,
-                     controller.network().bus_port_count(), a.start_tick);
+        const bool satellite = s.hosting == sc::Hosting::centralised;
+        // Distributed: the leg's part of the network. Centralised: only the satellite (its
+        // readings to the master, the master's targets to the servos).
+        std::optional<ctl::LegNode> controller;
+        std::optional<ctl::LegSatellite> sat;
+        if (satellite) {
+          sat.emplace(params, a.leg,
+                      ctl::satellite_schedule(params, s.satellite_period_ms / 1000.0,
+                                              s.bus.bitrate_bps));
+        } else {
+          controller.emplace(params, a.leg);
+        }
+        const std::uint8_t node = satellite ? sat->node() : controller->node();
+        const std::size_t afsms = satellite ? 0 : controller->network().afsm_count();
+        spdlog::info("leg {} ({}): {} AFSMs, {} bus ports, start tick {}", a.leg,
+                     satellite ? "satellite" : "distributed", afsms,
+                     satellite ? 0 : controller->network().bus_port_count(), a.start_tick);
 
         tp::Participant participant(a.domain);
         cl::LockstepNode<hannibal_msg_LegSensorFrame, hannibal_msg_LegCommand> lockstep(
@@ -42,7 +59,9 @@ int main(int argc, char** argv) {
              .tick_s = params.tick_s,
              .last_tick = sc::last_tick(s),
              .start_tick = a.start_tick,
-             .discovery_timeout = std::chrono::seconds(30)});
+             .discovery_timeout = std::chrono::seconds(30),
+             .own_report = !satellite,
+             .hosted_reports = {}});
         lockstep.status_sample().afsm_count = static_cast<std::uint16_t>(afsms);
 
         const int rc =
@@ -51,8 +70,9 @@ int main(int argc, char** argv) {
                              cl::TransmitList& tx) {
               const ctl::LegReadings r{f.joint_angle[0], f.joint_angle[1],   f.joint_angle[2],
                                        f.load_vertical,  f.force_horizontal, f.ankle};
-              const ctl::LegCommandOut out =
-                  controller.step(f.sim_time, r, {tick.messages, tick.message_count});
+              const std::span<const ctl::BusFrame> inbox{tick.messages, tick.message_count};
+              const ctl::LegCommandOut out = satellite ? sat->step(tick.tick, r, inbox)
+                                                       : controller->step(f.sim_time, r, inbox);
               cmd.node = node;
               for (std::size_t j = 0; j < 3; ++j) {
                 cmd.target[j] = out.target[j];
@@ -62,10 +82,12 @@ int main(int argc, char** argv) {
               report.clock = static_cast<std::int16_t>(out.clock);
               report.recovery = out.recovery;
               report.behaviours = out.behaviours;
-              for (const ctl::BusFrame& m : controller.transmit()) tx.push(m);
+              for (const ctl::BusFrame& m : satellite ? sat->transmit() : controller->transmit())
+                tx.push(m);
             });
-        spdlog::info("leg {}: {} steps, {} rule faults", a.leg, lockstep.steps(),
-                     controller.faults());
+        spdlog::info("leg {}: {} steps, {} rule faults, {} NACKs", a.leg, lockstep.steps(),
+                     satellite ? 0 : controller->faults(),
+                     satellite ? sat->nacks() : controller->nacks());
         return rc;
       });
 }

@@ -183,6 +183,7 @@ struct BusModel::Impl {
   Nanos window_ns = 0;
   Nanos budget_ns = 0;
   Nanos node_budget_ns = 0;  // bus guardian: one node's share of budget_ns
+  bool guardian_on = false;
   Nanos latency_ns = 0;
   Nanos jitter_ns = 0;
   std::size_t queue_limit = 0;
@@ -199,6 +200,7 @@ struct BusModel::Impl {
   Nanos last_start = 0;
   Nanos last_end = 0;
   NodeId last_src = 0;
+  std::uint16_t last_wire = 0;
 
   std::vector<Inbound> inbox;  // min-heap on (t_queued, frame): queued in the future
   std::array<std::size_t, kNodeCount> inbox_count{};
@@ -214,6 +216,7 @@ struct BusModel::Impl {
   Stats st;  // counters; derived fields are filled into `cache` by stats()
   Nanos busy_total = 0;
   std::array<Nanos, kNodeCount> node_busy{};
+  std::array<Nanos, model::kMessageClassCount> class_busy{};
   std::vector<SecondBusy> seconds;
   double max_window_duty = 0.0;
   detail::LatencyHistogram lat, dlat;
@@ -259,9 +262,10 @@ struct BusModel::Impl {
                      static_cast<Nanos>(std::floor(cfg.duty_cap * static_cast<double>(window_ns))));
       }
     }
+    guardian_on = duty_on && cfg.node_duty_share > 0.0 && cfg.node_duty_share < 1.0;
     node_budget_ns = std::max(
         frame_ns,
-        static_cast<Nanos>(std::floor(opt.node_duty_share * static_cast<double>(budget_ns))));
+        static_cast<Nanos>(std::floor(cfg.node_duty_share * static_cast<double>(budget_ns))));
     latency_ns = std::llround(cfg.latency_ms * 1e6);
     jitter_ns = std::llround(cfg.jitter_ms * 1e6);
     queue_limit = static_cast<std::size_t>(cfg.queue_limit);
@@ -356,6 +360,7 @@ struct BusModel::Impl {
     }
     ++st.submitted;
     ++st.nodes[src].submitted;
+    ++cls(m.wire).submitted;
     const std::uint64_t frame = next_frame++;
     if (tq <= now) {
       admit(src, tq, frame, m);
@@ -383,6 +388,7 @@ struct BusModel::Impl {
     r.status = why;
     record(r);
     count_drop(src, why);
+    ++cls(m.wire).dropped;
   }
 
   // The message enters src's transmit queue at max(tq, now).
@@ -407,8 +413,7 @@ struct BusModel::Impl {
     return duty_on ? hist.threshold(budget_ns, frame_ns, window_ns) : kMinStart;
   }
   Nanos guardian_threshold(std::size_t n) const noexcept {
-    return (duty_on && opt.node_duty_share < 1.0)
-               ? node_hist[n].threshold(node_budget_ns, frame_ns, window_ns)
+    return guardian_on ? node_hist[n].threshold(node_budget_ns, frame_ns, window_ns)
                : kMinStart;
   }
 
@@ -485,12 +490,18 @@ struct BusModel::Impl {
         ++st.nodes[nu].arbitration_losses;
       }
       const auto bu = static_cast<std::size_t>(best);
-      const bool deferred = s > std::max({queues[bu].front().ready, free_at, now});
-      commit(static_cast<NodeId>(best), s, deferred);
+      const Nanos unguarded = std::max({queues[bu].front().ready, free_at, now});
+      const bool deferred = s > unguarded;
+      const bool guarded = s > std::max(unguarded, duty_threshold());
+      commit(static_cast<NodeId>(best), s, deferred, guarded);
     }
   }
 
-  void commit(NodeId n, Nanos s, bool deferred) {
+  ClassStats& cls(std::uint16_t wire) noexcept {
+    return st.classes[static_cast<std::size_t>(model::message_class(wire))];
+  }
+
+  void commit(NodeId n, Nanos s, bool deferred, bool guarded) {
     const Queued qf = queues[n].front();
     queues[n].pop_front();
     const Message& m = qf.msg;
@@ -522,12 +533,24 @@ struct BusModel::Impl {
     last_start = s;
     last_end = e;
     last_src = n;
+    last_wire = m.wire;
     st.bits += static_cast<std::uint64_t>(bits);
     ++st.frames;
     auto& ns = st.nodes[n];
     ++ns.frames;
     ns.bits += static_cast<std::uint64_t>(bits);
-    if (deferred) ++st.duty_deferrals;
+    ClassStats& cs = cls(m.wire);
+    ++cs.frames;
+    cs.bits += static_cast<std::uint64_t>(bits);
+    class_busy[static_cast<std::size_t>(model::message_class(m.wire))] += dur;
+    if (deferred) {
+      ++st.duty_deferrals;
+      ++cs.duty_deferrals;
+    }
+    if (guarded) {
+      ++st.guardian_deferrals;
+      ++cs.guardian_deferrals;
+    }
     if (duty_on) {
       max_window_duty =
           std::max(max_window_duty, static_cast<double>(hist.busy_after(e - window_ns)) /
@@ -681,6 +704,16 @@ struct BusModel::Impl {
       ns.utilization = now > 0 ? static_cast<double>(b) / static_cast<double>(now) : 0.0;
       ns.queue_depth = queues[iu].size();
     }
+    for (std::size_t c = 0; c < model::kMessageClassCount; ++c) {
+      // The frame still on the bus is not yet busy time (as for the totals).
+      Nanos b = class_busy[c];
+      if (any_frame && overflow > 0 &&
+          static_cast<std::size_t>(model::message_class(last_wire)) == c)
+        b -= overflow;
+      cache.classes[c].busy_s = to_seconds(b);
+      cache.classes[c].utilization =
+          now > 0 ? static_cast<double>(b) / static_cast<double>(now) : 0.0;
+    }
     cache.latency = lat.summary();
     cache.delivery_latency = dlat.summary();
     cache.dropped = st.lost + st.corrupt_detected + st.dropped_queue + st.dropped_partition +
@@ -713,10 +746,6 @@ struct BusModel::Impl {
 
 BusModel::BusModel(const scenario::BusConfig& config, Options options) {
   if (auto err = validate(config); !err.empty()) throw std::invalid_argument(err);
-  if (!(options.node_duty_share > 0.0 && options.node_duty_share <= 1.0)) {
-    throw std::invalid_argument(
-        knob_error("Options::node_duty_share", options.node_duty_share, "(0, 1]"));
-  }
   impl_ = std::make_unique<Impl>(config, options);
 }
 BusModel::~BusModel() = default;
@@ -727,6 +756,8 @@ std::string BusModel::validate(const scenario::BusConfig& c) {
   if (!in_range(c.bitrate_bps, 10.0, 1e8))
     return knob_error("bitrate_bps", c.bitrate_bps, "10..1e8");
   if (!(c.duty_cap > 0.0 && c.duty_cap <= 1.0)) return knob_error("duty_cap", c.duty_cap, "(0, 1]");
+  if (!in_range(c.node_duty_share, 0.0, 1.0))
+    return knob_error("node_duty_share", c.node_duty_share, "[0, 1]");
   if (!(c.duty_window_ms > 0.0 && c.duty_window_ms <= 3.6e6)) {
     return knob_error("duty_window_ms", c.duty_window_ms, "(0, 3.6e6]");
   }

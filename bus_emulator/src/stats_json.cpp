@@ -29,6 +29,18 @@ void to_json(nlohmann::json& j, const NodeStats& s) {
                      {"max_queue_depth", s.max_queue_depth}};
 }
 
+void to_json(nlohmann::json& j, const ClassStats& s) {
+  j = nlohmann::json{{"submitted", s.submitted},
+                     {"frames", s.frames},
+                     {"bits", s.bits},
+                     {"busy_s", s.busy_s},
+                     {"utilization", s.utilization},
+                     {"duty_deferrals", s.duty_deferrals},
+                     {"guardian_deferrals", s.guardian_deferrals},
+                     {"guardian_deferrals", s.guardian_deferrals},
+                     {"dropped", s.dropped}};
+}
+
 void to_json(nlohmann::json& j, const UtilizationSample& s) {
   nlohmann::json nodes = nlohmann::json::object();
   for (std::size_t i = 0; i < s.per_node.size(); ++i) {
@@ -41,6 +53,10 @@ void to_json(nlohmann::json& j, const Stats& s) {
   nlohmann::json nodes = nlohmann::json::object();
   for (std::size_t i = 0; i < s.nodes.size(); ++i) {
     nodes[std::string(node_name(static_cast<NodeId>(i)))] = s.nodes[i];
+  }
+  nlohmann::json classes = nlohmann::json::object();
+  for (std::size_t i = 0; i < s.classes.size(); ++i) {
+    classes[std::string(model::to_string(static_cast<model::MessageClass>(i)))] = s.classes[i];
   }
   j = nlohmann::json{{"sim_time_s", s.sim_time_s},
                      {"busy_s", s.busy_s},
@@ -72,6 +88,7 @@ void to_json(nlohmann::json& j, const Stats& s) {
                      {"latency_us", s.latency},
                      {"delivery_latency_us", s.delivery_latency},
                      {"nodes", std::move(nodes)},
+                     {"classes", std::move(classes)},
                      {"per_second", s.per_second}};
 }
 

@@ -31,22 +31,44 @@ LegIo::LegIo(const behavior::Network& net, std::string_view leg)
   }
 }
 
-std::span<const behavior::SensorInput> LegIo::sensors(const LegReadings& r) noexcept {
+LegSensorValues sensor_values(const LegReadings& r) noexcept {
   // Same order as names::kLegSensors.
-  inputs_[0].value = to_value(r.lift, units::kAngle);
-  inputs_[1].value = to_value(r.swing, units::kAngle);
-  inputs_[2].value = to_value(r.extension, units::kExtension);
-  inputs_[3].value = to_value(r.load, units::kLoad);
-  inputs_[4].value = to_value(r.horizontal_force, units::kLoad);
-  inputs_[5].value = to_value(r.ankle, units::kAnkle);
+  return {to_value(r.lift, units::kAngle),      to_value(r.swing, units::kAngle),
+          to_value(r.extension, units::kExtension), to_value(r.load, units::kLoad),
+          to_value(r.horizontal_force, units::kLoad), to_value(r.ankle, units::kAnkle)};
+}
+
+std::array<double, 3> joint_targets(const LegTargetValues& v) noexcept {
+  return {v[0] * units::kAngle, v[1] * units::kAngle, v[2] * units::kExtension};
+}
+
+std::span<const behavior::SensorInput> LegIo::sensors(const LegReadings& r) noexcept {
+  const LegSensorValues v = sensor_values(r);
+  for (std::size_t i = 0; i < v.size(); ++i) inputs_[i].value = v[i];
   return inputs_;
+}
+
+std::span<const behavior::SensorInput> LegIo::sensors(const LegSensorValues& v,
+                                                      unsigned mask) noexcept {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if ((mask & (1U << i)) == 0) continue;
+    masked_[n] = {inputs_[i].sensor, v[i]};
+    ++n;
+  }
+  return {masked_.data(), n};
+}
+
+LegTargetValues LegIo::target_values(const behavior::Context& ctx) const noexcept {
+  return {ctx.value(lift_), ctx.value(swing_), ctx.value(ext_)};
 }
 
 LegTargets LegIo::targets(const behavior::Context& ctx) const noexcept {
   LegTargets t;
-  t.lift = ctx.value(lift_) * units::kAngle;
-  t.swing = ctx.value(swing_) * units::kAngle;
-  t.extension = ctx.value(ext_) * units::kExtension;
+  const std::array<double, 3> j = joint_targets(target_values(ctx));
+  t.lift = j[0];
+  t.swing = j[1];
+  t.extension = j[2];
   t.clock = ctx.value(clock_);
   t.recovery = agents::in_recovery(t.clock);
   for (std::size_t i = 0; i < behaviours_.size(); ++i) {

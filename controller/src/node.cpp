@@ -11,9 +11,12 @@ HostNode::HostNode(const ControllerParams& params, std::string host)
       net_(build_for_host(params, host_)),
       ctx_(net_.make_context()),
       hosts_(net_) {
-  if (net_.bus_port_count() > 256) {
+  if (net_.bus_port_count() > model::kFirstSatelliteWire) {
     throw bl::WiringError("the network has " + std::to_string(net_.bus_port_count()) +
-                          " bus ports; an I2C frame carries a one-byte wire id (at most 256)");
+                          " bus ports; an I2C frame carries a one-byte wire id, and ids from " +
+                          std::to_string(model::kFirstSatelliteWire) +
+                          " are the satellites' (at most " +
+                          std::to_string(model::kFirstSatelliteWire) + ")");
   }
 }
 

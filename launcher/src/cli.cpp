@@ -156,13 +156,15 @@ int run_cli(int argc, char** argv) {
   launch_cmd->add_flag("--no-progress", no_progress, "no progress line");
   launch_cmd->add_flag("--no-plots", no_plots, "do not draw plots at the end");
   bool in_process = false;
-  std::string hosting = "distributed";
+  std::string hosting;
   launch_cmd->add_flag("--in-process", in_process,
                        "run physics, bus and controllers in this process (no DDS)");
-  launch_cmd
-      ->add_option("--hosting", hosting,
-                   "in-process: distributed (7 networks over the bus model) or centralised")
-      ->check(CLI::IsMember({"distributed", "centralised"}));
+  auto* hosting_opt =
+      launch_cmd
+          ->add_option("--hosting", hosting,
+                       "distributed (7 networks over the bus) or centralised (the network on "
+                       "the body, the legs satellites over the bus; overrides hosting)")
+          ->check(CLI::IsMember({"distributed", "centralised"}));
   launch_cmd->add_option("--bin-dir", launch_options.bin_dir,
                          "where the process executables are (default: beside hannibal)");
 
@@ -230,7 +232,7 @@ int run_cli(int argc, char** argv) {
     launch_options.progress = !no_progress;
     launch_options.plots = !no_plots;
     launch_options.in_process = in_process;
-    launch_options.hosting = hosting == "centralised" ? Hosting::centralised : Hosting::distributed;
+    if (*hosting_opt) launch_options.hosting = scenario::hosting_from_string(hosting);
     if (launch_options.bin_dir.empty()) launch_options.bin_dir = own_bin_dir();
     return launch(launch_options);
   }

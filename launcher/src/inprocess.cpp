@@ -8,6 +8,7 @@
 #include "hannibal/bus_emulator/bus_stage.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/controller/params.hpp"
+#include "hannibal/controller/satellite.hpp"
 #include "hannibal/lockstep/server.hpp"
 #include "hannibal/model/node.hpp"
 #include "hannibal/physics_server/physics_stage.hpp"
@@ -108,63 +109,69 @@ class DistributedControllers {
   std::array<std::unique_ptr<ctl::LegNode>, md::kNumLegs> legs_;
 };
 
-// One network for all hosts, as on the real Hannibal: cross-host wires are delivered
-// within the tick and never touch the bus.
-class CentralisedController {
+// The centralised hosting, as on the real Hannibal (§2.4): the master (the body's node)
+// runs the whole network and the six legs are satellites; readings and targets cross the
+// bus, each node fed what its cluster process would receive.
+class CentralisedControllers {
  public:
-  explicit CentralisedController(const ctl::ControllerParams& params)
-      : params_(params),
-        net_(ctl::build_centralised(params, behavior::CrossHostWires::immediate)),
-        ctx_(net_.make_context()),
-        body_io_(net_) {
-    for (std::size_t i = 0; i < leg_io_.size(); ++i)
-      leg_io_[i] = std::make_unique<ctl::LegIo>(net_, md::kLegNames[i]);
-  }
-  std::size_t afsm_count() const { return net_.afsm_count(); }
-
-  void step(std::uint32_t k, double t, const scenario::TimelineStep& due,
-            ph::PhysicsStage& physics) {
-    std::size_t n = 0;
-    const ph::BodySensors& b = physics.body_sensors();
-    for (const auto& in :
-         body_io_.with_commands({b.pitch, b.roll, b.spine}, due.stages, due.direction, due.turn))
-      sensors_[n++] = in;
-    for (std::size_t i = 0; i < leg_io_.size(); ++i) {
-      for (const auto& in : leg_io_[i]->sensors(readings(physics.leg_sensors(static_cast<int>(i)))))
-        sensors_[n++] = in;
+  CentralisedControllers(const ctl::ControllerParams& params, const scenario::Scenario& s)
+      : master_(params, schedule(params, s)) {
+    for (int i = 0; i < md::kNumLegs; ++i) {
+      legs_[static_cast<std::size_t>(i)] = std::make_unique<ctl::LegSatellite>(
+          params, md::kLegNames[static_cast<std::size_t>(i)], schedule(params, s));
     }
-    const behavior::Duration dt = behavior::seconds(t) - ctx_.time();
-    net_.step(ctx_, dt.count() > 0 ? dt : behavior::Duration::zero(),
-              {.bus = {}, .sensors = {sensors_.data(), n}});
-    const md::RobotModel& m = params_.model;
-    physics.accept_report(
-        md::kBodyNode,
-        {.tick = k, .stages = body_io_.stages(ctx_), .behaviours = body_io_.behaviours(ctx_)});
-    physics.accept_body({body_io_.spine_target(ctx_), m.spine.max_velocity, m.spine.max_force}, k);
-    for (std::size_t i = 0; i < leg_io_.size(); ++i) {
-      const ctl::LegTargets lt = leg_io_[i]->targets(ctx_);
-      ph::LegCommand cmd;
-      cmd.target = leg_io_[i]->has_targets(ctx_) ? md::LegJoints{lt.lift, lt.swing, lt.extension}
-                                                 : physics.leg_sensors(static_cast<int>(i)).angle;
-      for (std::size_t j = 0; j < 3; ++j) {
-        cmd.max_velocity[j] = m.limits(j).max_velocity;
-        cmd.max_force[j] = m.limits(j).max_force;
+  }
+  std::size_t afsm_count() const { return master_.network().afsm_count(); }
+  void reset(md::NodeId node) {
+    if (node == md::kBodyNode)
+      master_.reset();
+    else
+      legs_[static_cast<std::size_t>(node - 1)]->reset();
+  }
+
+  void step(std::uint32_t k, double t, const lockstep::NodeSet& expected,
+            const scenario::TimelineStep& due, ph::PhysicsStage& physics, bus::BusStage& bus) {
+    for (std::size_t n = 0; n < md::kNodeCount; ++n) {
+      if (!expected[n]) continue;
+      const auto node = static_cast<md::NodeId>(n);
+      const std::span<const md::BusFrame> inbox = bus.deliveries(node);
+      if (node == md::kBodyNode) {
+        const ph::BodySensors& b = physics.body_sensors();
+        const ctl::BodyCommandOut out = master_.step(
+            k, t, {b.pitch, b.roll, b.spine}, {due.stages, due.direction, due.turn}, inbox);
+        // The master reports every host's state, every tick (the cluster's body process
+        // writes the legs' report topics; their commands name tick k).
+        physics.accept_report(node,
+                              {.tick = k, .stages = out.stages, .behaviours = out.behaviours});
+        for (int leg = 0; leg < md::kNumLegs; ++leg) {
+          const ctl::LegTargets st = master_.leg_state(leg);
+          physics.accept_report(md::leg_node(leg), {.tick = k,
+                                                    .clock = st.clock,
+                                                    .recovery = st.recovery,
+                                                    .behaviours = st.behaviours});
+        }
+        physics.accept_body({out.spine_target, out.spine_max_velocity, out.spine_max_force}, k);
+      } else {
+        const int leg = static_cast<int>(n) - 1;
+        const ctl::LegCommandOut out =
+            legs_[static_cast<std::size_t>(leg)]->step(k, readings(physics.leg_sensors(leg)), inbox);
+        physics.accept_leg(node, leg_command(out), k);
       }
-      const md::NodeId node = md::leg_node(static_cast<int>(i));
-      physics.accept_report(
-          node,
-          {.tick = k, .clock = lt.clock, .recovery = lt.recovery, .behaviours = lt.behaviours});
-      physics.accept_leg(node, cmd, k);
+    }
+    for (std::size_t n = 0; n < md::kNodeCount; ++n) {
+      if (!expected[n]) continue;
+      const auto node = static_cast<md::NodeId>(n);
+      bus.accept(node, t, node == md::kBodyNode ? master_.transmit() : legs_[n - 1]->transmit());
     }
   }
 
  private:
-  ctl::ControllerParams params_;
-  behavior::Network net_;
-  behavior::Context ctx_;
-  ctl::BodyIo body_io_;
-  std::array<std::unique_ptr<ctl::LegIo>, md::kNumLegs> leg_io_;
-  std::array<behavior::SensorInput, 64> sensors_{};
+  static ctl::SatelliteSchedule schedule(const ctl::ControllerParams& params,
+                                         const scenario::Scenario& s) {
+    return ctl::satellite_schedule(params, s.satellite_period_ms / 1000.0, s.bus.bitrate_bps);
+  }
+  ctl::CentralMaster master_;
+  std::array<std::unique_ptr<ctl::LegSatellite>, md::kNumLegs> legs_;
 };
 
 }  // namespace
@@ -180,19 +187,17 @@ InProcessResult run_inprocess(const scenario::Scenario& s, const InProcessOption
   ph::PhysicsStage physics(s, o.out_dir);
   lockstep::LockstepServer physics_server(s, physics);
   physics.open_files();
-  const bool distributed = o.hosting == Hosting::distributed;
-  std::unique_ptr<bus::BusStage> bus;
-  std::unique_ptr<lockstep::LockstepServer> bus_server;
+  const bool distributed = s.hosting == scenario::Hosting::distributed;
+  bus::BusStage bus(s, o.out_dir);
+  lockstep::LockstepServer bus_server(s, bus);
+  bus.open_files();
   std::unique_ptr<DistributedControllers> nodes;
-  std::unique_ptr<CentralisedController> central;
+  std::unique_ptr<CentralisedControllers> central;
   if (distributed) {
-    bus = std::make_unique<bus::BusStage>(s, o.out_dir);
-    bus_server = std::make_unique<lockstep::LockstepServer>(s, *bus);
-    bus->open_files();
     nodes = std::make_unique<DistributedControllers>(params);
     result.afsm_count = nodes->afsm_count();
   } else {
-    central = std::make_unique<CentralisedController>(params);
+    central = std::make_unique<CentralisedControllers>(params, s);
     result.afsm_count = central->afsm_count();
   }
 
@@ -201,28 +206,29 @@ InProcessResult run_inprocess(const scenario::Scenario& s, const InProcessOption
   for (std::uint32_t k = 0; k <= physics_server.total_ticks(); ++k) {
     const double t = physics_server.t_of(k);
     const lockstep::Attendance::Roll roll = physics_server.begin_tick(k);
-    if (bus_server) bus_server->begin_tick(k);
+    bus_server.begin_tick(k);
     const auto p0 = Clock::now();
     physics_server.overlap_tick(k);  // the step of a pipelined lockstep (actuation delay 1)
-    if (bus_server) bus_server->overlap_tick(k);
+    bus_server.overlap_tick(k);
     result.physics_s += seconds_since(p0);
     const auto c0 = Clock::now();
     const scenario::TimelineStep due = timeline.advance_to(t);
-    if (distributed) {
-      for (std::size_t n = 0; n < md::kNodeCount; ++n) {
-        const auto node = static_cast<md::NodeId>(n);
-        if (roll.rejoining[n] && restarted_at(s, node, t, params.tick_s)) nodes->reset(node);
-      }
-      nodes->step(k, t, roll.expected, due, physics, *bus);
-    } else {
-      central->step(k, t, due, physics);
+    for (std::size_t n = 0; n < md::kNodeCount; ++n) {
+      const auto node = static_cast<md::NodeId>(n);
+      if (!roll.rejoining[n] || !restarted_at(s, node, t, params.tick_s)) continue;
+      if (distributed)
+        nodes->reset(node);
+      else
+        central->reset(node);
     }
+    if (distributed)
+      nodes->step(k, t, roll.expected, due, physics, bus);
+    else
+      central->step(k, t, roll.expected, due, physics, bus);
     result.controller_s += seconds_since(c0);
-    if (bus_server) {
-      const auto b0 = Clock::now();
-      bus_server->end_tick(k, roll.expected, none);
-      result.bus_s += seconds_since(b0);
-    }
+    const auto b0 = Clock::now();
+    bus_server.end_tick(k, roll.expected, none);
+    result.bus_s += seconds_since(b0);
     const auto p1 = Clock::now();
     physics_server.end_tick(k, roll.expected, none);
     result.physics_s += seconds_since(p1);
@@ -230,9 +236,9 @@ InProcessResult run_inprocess(const scenario::Scenario& s, const InProcessOption
   result.ticks = physics.world().ticks();
   result.sim_time_s = physics.world().sim_time();
   result.wall_time_s = seconds_since(wall0);
-  if (bus) result.bus_frames = bus->model().stats().frames;
-  if (bus) bus->finish(true, {{"deadline_misses", 0}});
-  physics.finish(true, result.wall_time_s, 0, distributed ? "distributed" : "centralised");
+  result.bus_frames = bus.model().stats().frames;
+  bus.finish(true, {{"deadline_misses", 0}});
+  physics.finish(true, result.wall_time_s, 0, scenario::to_string(s.hosting));
   return result;
 }
 

@@ -20,13 +20,13 @@ int launch_in_process(const LaunchOptions& options, const scenario::Scenario& s)
   RunFacts facts;
   facts.scenario = &s;
   facts.run_dir = open_run_dir(options, s);
-  const char* hosting = options.hosting == Hosting::distributed ? "distributed" : "centralised";
+  const std::string hosting(scenario::to_string(s.hosting));
   std::cout << "[hannibal] " << s.name << ": in-process (" << hosting << "), run directory "
             << facts.run_dir.string() << std::endl;
   const auto t0 = Clock::now();
   InProcessResult r;
   try {
-    r = run_inprocess(s, {.hosting = options.hosting, .out_dir = facts.run_dir});
+    r = run_inprocess(s, {.out_dir = facts.run_dir});
     facts.complete = true;
   } catch (const std::exception& e) {
     facts.incomplete_reason = e.what();
@@ -57,6 +57,7 @@ int launch(const LaunchOptions& options) {
   if (options.actuation_delay_ticks)
     s.lockstep.actuation_delay_ticks = *options.actuation_delay_ticks;
   if (options.realtime_priority) s.lockstep.realtime_priority = *options.realtime_priority;
+  if (options.hosting) s.hosting = *options.hosting;
   if (options.duration_s) {
     s.duration_s = *options.duration_s;
     for (const auto& c : s.commands) {

@@ -105,6 +105,7 @@ nlohmann::json build_summary(const RunFacts& f) {
   j["scenario"] = s.name;
   j["seed"] = s.seed;
   j["mode"] = std::string(scenario::to_string(s.mode));
+  j["hosting"] = std::string(scenario::to_string(s.hosting));
   j["complete"] = f.complete;
   if (!f.complete) j["incomplete_reason"] = f.incomplete_reason;
   j["domain_id"] = f.domain_id;

@@ -23,6 +23,8 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::Key << "gait" << YAML::Value << std::string(to_string(s.gait));
   out << YAML::Key << "direction" << YAML::Value << std::string(to_string(s.direction));
   out << YAML::Key << "turn" << YAML::Value << s.turn;
+  out << YAML::Key << "hosting" << YAML::Value << std::string(to_string(s.hosting));
+  out << YAML::Key << "satellite_period_ms" << YAML::Value << s.satellite_period_ms;
 
   out << YAML::Key << "commands" << YAML::Value << YAML::BeginSeq;
   for (const Command& c : s.commands) {
@@ -90,6 +92,7 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::Key << "duplication" << YAML::Value << b.duplication;
   out << YAML::Key << "partition" << YAML::Value << YAML::Flow << b.partition;
   out << YAML::Key << "queue_limit" << YAML::Value << b.queue_limit;
+  out << YAML::Key << "node_duty_share" << YAML::Value << b.node_duty_share;
   out << YAML::EndMap;
 
   out << YAML::Key << "physics" << YAML::Value << YAML::BeginMap;

@@ -193,13 +193,16 @@ void parse_bus(const Reader& r, const YAML::Node& node, const std::string& p, Bu
   r.expect_map(node, p);
   r.only_keys(node, p,
               {"bitrate_bps", "duty_cap", "duty_window_ms", "latency_ms", "jitter_ms", "loss",
-               "burst", "corruption", "duplication", "partition", "queue_limit"});
+               "burst", "corruption", "duplication", "partition", "queue_limit",
+               "node_duty_share"});
   for (const BusKnob& k : kBusKnobs) {
     const std::string name(k.name);
     if (auto n = node[name]) bus.*k.config = r.knob(n, p + "." + name, k);
   }
   if (auto n = node["duty_window_ms"])
     bus.duty_window_ms = r.number(n, p + ".duty_window_ms", 0.1, 10000.0);
+  if (auto n = node["node_duty_share"])
+    bus.node_duty_share = r.number(n, p + ".node_duty_share", 0.0, 1.0);
   if (auto n = node["queue_limit"])
     bus.queue_limit = static_cast<int>(r.integer(n, p + ".queue_limit", 1, 100000));
   if (auto n = node["burst"]) {
@@ -488,8 +491,9 @@ Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file
   }
   r.expect_map(root, "");
   r.only_keys(root, "",
-              {"name", "duration_s", "seed", "mode", "gait", "direction", "turn", "commands",
-               "terrain", "bus", "physics", "controller", "lockstep", "faults", "expect"});
+              {"name", "duration_s", "seed", "mode", "gait", "direction", "turn", "hosting",
+               "satellite_period_ms", "commands", "terrain", "bus", "physics", "controller",
+               "lockstep", "faults", "expect"});
   if (auto n = root["name"]) {
     s.name = r.string(n, "name");
     const bool ok = std::all_of(s.name.begin(), s.name.end(), [](char c) {
@@ -509,6 +513,10 @@ Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file
   if (auto n = root["direction"])
     s.direction = r.choice(n, "direction", &direction_from_string, "forward, backward");
   if (auto n = root["turn"]) s.turn = r.number(n, "turn", -1.0, 1.0);
+  if (auto n = root["hosting"])
+    s.hosting = r.choice(n, "hosting", &hosting_from_string, "distributed, centralised");
+  if (auto n = root["satellite_period_ms"])
+    s.satellite_period_ms = r.number(n, "satellite_period_ms", 1.0, 10000.0);
   if (auto n = root["bus"]) parse_bus(r, n, "bus", s.bus);
   if (auto n = root["physics"]) {
     r.expect_map(n, "physics");
@@ -561,6 +569,13 @@ Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file
       r.fail(at, "physics.step_ms",
              "expected a divisor of controller.tick_ms (" + Reader::fmt(s.controller.tick_ms) +
                  " ms), got " + Reader::fmt(s.physics.step_ms));
+    }
+    const double period_ticks = s.satellite_period_ms / s.controller.tick_ms;
+    if (std::abs(period_ticks - std::round(period_ticks)) > 1e-6 || period_ticks < 0.5) {
+      const YAML::Node at = root["satellite_period_ms"] ? root["satellite_period_ms"] : root;
+      r.fail(at, "satellite_period_ms",
+             "expected a whole number of control ticks (" + Reader::fmt(s.controller.tick_ms) +
+                 " ms), got " + Reader::fmt(s.satellite_period_ms));
     }
     const double stage_ticks = s.controller.stage_s * 1000.0 / s.controller.tick_ms;
     if (std::abs(stage_ticks - std::round(stage_ticks)) > 1e-6) {

@@ -20,6 +20,15 @@ std::string_view to_string(Direction d) noexcept {
   return d == Direction::forward ? "forward" : "backward";
 }
 
+std::string_view to_string(Hosting h) noexcept {
+  return h == Hosting::distributed ? "distributed" : "centralised";
+}
+std::optional<Hosting> hosting_from_string(std::string_view s) noexcept {
+  if (s == "distributed") return Hosting::distributed;
+  if (s == "centralised") return Hosting::centralised;
+  return std::nullopt;
+}
+
 std::optional<Mode> mode_from_string(std::string_view s) noexcept {
   if (s == "lockstep") return Mode::lockstep;
   if (s == "realtime") return Mode::realtime;

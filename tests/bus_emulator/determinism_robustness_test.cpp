@@ -134,7 +134,9 @@ FloodRun flood_run(bool flood) {
   // R3 floods R2 (destination 0x15) with 64 messages every tick. The body talks to L1
   // (0x11, higher priority) once a tick; L1 talks to R3 (0x16, lower priority) once a tick.
   FloodRun r;
-  r.bus = std::make_unique<BusModel>();  // defaults: 30 % duty cap, queue 64, guardian 0.5
+  scenario::BusConfig guarded;  // defaults (30 % duty cap, queue 64) and the guardian at 0.5
+  guarded.node_duty_share = 0.5;
+  r.bus = std::make_unique<BusModel>(guarded);
   BusModel& bus = *r.bus;
   const std::vector<Message> storm(64, Message{kR2, 9, 9});
   std::uint64_t frames_before = 0;
@@ -179,7 +181,7 @@ TEST(BusRobustness, FloodDegradesOnlyItsOwnAndLowerPriorityTraffic) {
 TEST(BusRobustness, WithoutTheGuardianAFloodStallsHigherPriorityTraffic) {
   // The reason for the guardian: the flood burns the whole duty budget early in each window,
   // and the body's messages then wait for the window to slide.
-  BusModel bus({}, {.seed = 1, .node_duty_share = 1.0});
+  BusModel bus({}, {.seed = 1});  // the guardian is off by default
   const std::vector<Message> storm(64, Message{kR2, 9, 9});
   Nanos worst = 0;
   for (int k = 0; k < 100; ++k) {

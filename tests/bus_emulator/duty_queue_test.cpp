@@ -33,7 +33,7 @@ TEST_P(BusDutyCap, HoldsInEveryWindowAndIsReached) {
   cfg.duty_cap = cap;
   cfg.duty_window_ms = window_ms;
   cfg.queue_limit = 100000;
-  BusModel bus(cfg, {.seed = 1, .node_duty_share = 1.0});
+  BusModel bus(cfg, {.seed = 1});  // the guardian is off by default
   // Every node floods from t = 0; also traffic arriving later in bursts.
   for (int n = 0; n < kNodeCount; ++n) {
     std::vector<Message> batch(400, Message{static_cast<NodeId>((n + 1) % kNodeCount), 1, 1});
@@ -92,7 +92,8 @@ TEST(BusDutyCapEdge, WindowTooShortForOneFrameIsWidenedNotStalled) {
 TEST(BusGuardian, OneNodeGetsAtMostItsShareOfTheBudget) {
   scenario::BusConfig cfg;
   cfg.queue_limit = 100000;
-  BusModel bus(cfg, {.seed = 1, .node_duty_share = 0.5});
+  cfg.node_duty_share = 0.5;
+  BusModel bus(cfg, {.seed = 1});
   std::vector<Message> batch(2000, Message{kL1, 1, 1});
   bus.submit(kR3, 0.0, batch);
   bus.advance_to(3.0);

@@ -98,7 +98,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   hannibal::scenario::BusConfig config = config_from(in);
   hannibal::bus::Options options;
   options.seed = in.ConsumeIntegral<std::uint64_t>();
-  options.node_duty_share = in.ConsumeFloatingPointInRange(0.01, 1.0);
+  config.node_duty_share = in.ConsumeFloatingPointInRange(0.0, 1.0);
   options.trace = in.ConsumeBool();
   options.max_trace_records = in.ConsumeIntegralInRange<std::size_t>(0, 512);
   const bool valid = BusModel::validate(config).empty();

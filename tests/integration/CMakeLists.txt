@@ -7,7 +7,7 @@ hannibal_add_test(integration_test
           test_modes.cpp
   DEPS hannibal::cluster hannibal::model nlohmann_json::nlohmann_json
   NO_DISCOVERY)
-set(one_cluster "LaunchDefault.*:LaunchFaults.*:LaunchInterrupt.*:*ClusterMatchesInProcess.*:LaunchModes.RealtimeIsPacedToWallClock")
+set(one_cluster "LaunchDefault.*:LaunchFaults.*:LaunchInterrupt.*:*ClusterMatchesInProcess.*:LaunchModes.RealtimeIsPacedToWallClock:LaunchCentralised.*")
 set(two_clusters "LaunchIsolation.*")
 hannibal_discover_tests(integration_test FILTER ${one_cluster} CLUSTERS 1 LABELS integration TIMEOUT 300)
 hannibal_discover_tests(integration_test FILTER ${two_clusters} CLUSTERS 2 LABELS integration TIMEOUT 300)

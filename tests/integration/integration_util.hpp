@@ -125,6 +125,12 @@ struct Csv {
     const double v = std::strtod(s.c_str(), &end);
     return (end == s.c_str() || *end != '\0') ? std::nan("") : v;
   }
+  // Text of a column in a row ("" if absent).
+  std::string text(std::size_t row, const std::string& column) const {
+    const std::ptrdiff_t i = index(column);
+    if (i < 0 || row >= rows.size() || static_cast<std::size_t>(i) >= rows[row].size()) return {};
+    return rows[row][static_cast<std::size_t>(i)];
+  }
 };
 
 inline Csv read_csv(const fs::path& path) {

@@ -1,5 +1,7 @@
 // The other ways to run: in-process (distributed hosting must match the cluster byte for
 // byte; centralised hosting must walk) and realtime (paced to the wall clock).
+#include <map>
+
 #include "integration_util.hpp"
 
 namespace hannibal::integration {
@@ -27,10 +29,13 @@ void expect_same_file(const fs::path& cluster, const fs::path& inproc) {
 // sensor frame, and at a figure-17 block, where step-high recruits the other legs' lift-body
 // agents over the bus and every behaviour's state reaches the telemetry on its own report
 // topic.
+// The centralised hosting too: the satellites' readings and the master's targets cross the
+// bus model in both modes, and the master's reports of every leg reach the telemetry.
 struct MatchCase {
   int delay;
   const char* scenario;
   int duration_s;
+  const char* hosting = "distributed";
 };
 class ClusterMatchesInProcess : public ::testing::TestWithParam<MatchCase> {};
 
@@ -42,12 +47,13 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
   const std::string file = scenario(std::string(c.scenario) + ".yaml").string();
   const std::string delay = std::to_string(c.delay);
   const std::string duration = std::to_string(c.duration_s);
-  const Result rc = run_hannibal({"launch", file, "--duration", duration, "--out", cluster.string(),
-                                  "--no-plots", "--no-progress", "--actuation-delay-ticks", delay},
-                                 dir / "cluster", 90s);
+  const Result rc = run_hannibal(
+      {"launch", file, "--duration", duration, "--out", cluster.string(), "--no-plots",
+       "--no-progress", "--hosting", c.hosting, "--actuation-delay-ticks", delay},
+      dir / "cluster", 90s);
   const Result ri = run_hannibal({"launch", file, "--duration", duration, "--out", inproc.string(),
                                   "--no-plots", "--no-progress", "--in-process", "--hosting",
-                                  "distributed", "--actuation-delay-ticks", delay},
+                                  c.hosting, "--actuation-delay-ticks", delay},
                                  dir / "in_process", 90s);
   ASSERT_FALSE(rc.timed_out) << rc.transcript();
   ASSERT_FALSE(ri.timed_out) << ri.transcript();
@@ -62,7 +68,9 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
   EXPECT_EQ(si.value("complete", false), true) << si.dump(2);
   EXPECT_NEAR(si.value("sim_time_s", 0.0), c.duration_s, 1e-9);
   ASSERT_TRUE(si.contains("in_process")) << si.dump(2);
-  EXPECT_EQ(si["in_process"].value("hosting", ""), "distributed");
+  EXPECT_EQ(si["in_process"].value("hosting", ""), c.hosting);
+  EXPECT_EQ(sc.value("hosting", ""), c.hosting);
+  EXPECT_EQ(si.value("hosting", ""), c.hosting);
 
   EXPECT_EQ(read_csv(cluster / "telemetry.csv").rows.size(),
             static_cast<std::size_t>(c.duration_s * 100 + 1));
@@ -82,11 +90,67 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
 INSTANTIATE_TEST_SUITE_P(
     ActuationDelay, ClusterMatchesInProcess,
     ::testing::Values(MatchCase{0, "flat_tripod", 6}, MatchCase{1, "flat_tripod", 6},
-                      MatchCase{1, "incline_10", 10}, MatchCase{1, "fig17_box_medium", 8}),
+                      MatchCase{1, "incline_10", 10}, MatchCase{1, "fig17_box_medium", 8},
+                      MatchCase{1, "flat_tripod", 6, "centralised"},
+                      MatchCase{0, "flat_tripod", 6, "centralised"}),
     [](const auto& p) {
-      const std::string name = "delay" + std::to_string(p.param.delay);
-      return std::string(p.param.scenario) == "flat_tripod" ? name : name + "_" + p.param.scenario;
+      std::string name = "delay" + std::to_string(p.param.delay);
+      if (std::string(p.param.scenario) != "flat_tripod") name += "_" + std::string(p.param.scenario);
+      if (std::string(p.param.hosting) != "distributed") name += "_" + std::string(p.param.hosting);
+      return name;
     });
+
+// Hannibal's own topology on the cluster (paper §2.4): the network on the master (the body
+// process), the legs satellites exchanging readings and targets with it every 100 ms over
+// the bus. The paper's bus was busy 30 % of the time; ours carries 6 legs x (6 readings + 3
+// targets) frames of 47 bits every 100 ms, 25.4 % at 100 kbit/s (docs/contracts.md §7.5).
+TEST(LaunchCentralised, BusCarriesTheSatelliteTrafficAndTheRobotWalks) {
+  const fs::path dir = test_dir();
+  const fs::path run = dir / "run";
+  const Result r = run_hannibal({"launch", scenario("flat_tripod.yaml").string(), "--hosting",
+                                 "centralised", "--out", run.string(), "--no-plots", "--no-progress"},
+                                dir / "launch", 120s);
+  ASSERT_FALSE(r.timed_out) << r.transcript();
+  const json s = read_json(run / "summary.json");
+  ASSERT_TRUE(s.is_object()) << r.transcript();
+  EXPECT_EQ(s.value("complete", false), true) << s.dump(2);
+  EXPECT_EQ(s.value("hosting", ""), "centralised");
+  // flat_tripod's own expectations (min_distance_m 1.0, no fall, tilt, duty factor) hold.
+  EXPECT_EQ(r.exit_code, 0) << s.at("checks").dump(2);
+  EXPECT_GE(s.value("distance_m", 0.0), 1.0);
+
+  const json bus = read_json(run / "bus_stats.json");
+  const double u = bus.value("utilization", 0.0);
+  EXPECT_GE(u, 0.25) << bus.dump(2);
+  EXPECT_LE(u, 0.35) << bus.dump(2);
+  const json& classes = bus.at("classes");
+  EXPECT_EQ(classes.at("inter_leg").value("frames", -1), 0) << classes.dump(2);
+  EXPECT_GT(classes.at("sensor").value("frames", 0), 0);
+  EXPECT_GT(classes.at("command").value("frames", 0), 0);
+  EXPECT_NEAR(classes.at("sensor").value("utilization", 0.0) +
+                  classes.at("command").value("utilization", 0.0),
+              u, 1e-9);
+
+  // Sensor frames at 10 Hz per satellite: per leg, six readings queued together every 0.1 s.
+  const Csv trace = read_csv(run / "bus.csv");
+  for (std::string_view leg : kLegs) {
+    std::map<std::string, int> per_instant;
+    for (std::size_t i = 0; i < trace.rows.size(); ++i) {
+      if (trace.text(i, "src") != std::string(leg) || trace.text(i, "dst") != "body") continue;
+      const int wire = std::stoi(trace.text(i, "wire"));
+      if (wire < 0xE0 || wire >= 0xE6) continue;
+      EXPECT_EQ(trace.text(i, "status"), "delivered");
+      ++per_instant[trace.text(i, "t_queued")];
+    }
+    EXPECT_EQ(per_instant.size(), 201u) << leg;  // t = 0, 0.1, ..., 20.0
+    for (const auto& [t, frames] : per_instant) EXPECT_EQ(frames, 6) << leg << " at " << t;
+    if (per_instant.size() > 1) {
+      const double first = std::stod(per_instant.begin()->first);
+      const double last = std::stod(per_instant.rbegin()->first);
+      EXPECT_NEAR((last - first) / static_cast<double>(per_instant.size() - 1), 0.1, 1e-9) << leg;
+    }
+  }
+}
 
 TEST(LaunchModes, InProcessCentralisedWalks) {
   const fs::path dir = test_dir();

@@ -32,10 +32,6 @@ namespace hannibal::bus {
 
 struct Options {
   std::uint64_t seed = 1;  // all faults derive from it
-  // Bus guardian: while the duty cap is on (< 1), one node may use at most this share of
-  // the duty budget in any duty window, so that a babbling node cannot use up the budget
-  // that higher-priority nodes need. 1 turns the guardian off.
-  double node_duty_share = 0.5;
   bool trace = true;                          // keep FrameRecords for bus.csv
   std::size_t trace_reserve = 0;              // rows to reserve up front
   std::size_t max_trace_records = 4'000'000;  // beyond this, rows are counted, not kept

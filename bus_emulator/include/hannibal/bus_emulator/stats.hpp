@@ -36,6 +36,18 @@ struct NodeStats {
   std::size_t max_queue_depth = 0;
 };
 
+// The traffic of one message class (model::MessageClass: inter-leg, sensor, command).
+struct ClassStats {
+  std::uint64_t submitted = 0;  // well-formed messages offered
+  std::uint64_t frames = 0;     // frames on the bus
+  std::uint64_t bits = 0;
+  double busy_s = 0.0;
+  double utilization = 0.0;  // busy_s / sim_time_s
+  std::uint64_t duty_deferrals = 0;
+  std::uint64_t guardian_deferrals = 0;
+  std::uint64_t dropped = 0;  // never reached the bus: queue full, partitioned, absent sender
+};
+
 // Bus utilisation during one sim second [t_s, t_s + 1) (the last one may be partial: it is
 // then the share of the elapsed part).
 struct UtilizationSample {
@@ -69,6 +81,9 @@ struct Stats {
   std::uint64_t dropped = 0;
   std::uint64_t arbitration_losses = 0;
   std::uint64_t duty_deferrals = 0;    // frames whose start the duty cap delayed
+  // Of those, frames the bus guardian delayed (their node had used its share of the window,
+  // BusConfig::node_duty_share).
+  std::uint64_t guardian_deferrals = 0;
   std::uint64_t late_submissions = 0;  // queued before "now": scheduled from now
   std::uint64_t bad_times = 0;  // advance_to with NaN/inf, going backwards or past kMaxTimeNs
   std::uint64_t rejected_configs = 0;  // apply() calls refused
@@ -77,6 +92,7 @@ struct Stats {
   LatencySummary latency;           // t_end - t_queued of every frame on the bus
   LatencySummary delivery_latency;  // t_deliver - t_queued of every data delivery
   std::array<NodeStats, kNodeCount> nodes{};
+  std::array<ClassStats, model::kMessageClassCount> classes{};  // by model::MessageClass
   std::vector<UtilizationSample> per_second;
 };
 

@@ -10,6 +10,11 @@
 // - a tick seen again (physics or bus re-sent it while waiting) re-sends the cached outputs;
 // - after a gap (the process was paused), the newest complete tick is stepped with the
 //   elapsed time as dt.
+//
+// The centralised hosting (controller/satellite.hpp): the master also writes the report of
+// every node whose state it holds (`hosted_reports`, every tick, before its command), and a
+// satellite writes none (`own_report` false): its command names the tick itself, whose
+// report the master writes.
 #pragma once
 
 #include <array>
@@ -17,8 +22,10 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -67,6 +74,8 @@ struct LockstepNodeConfig {
   std::uint32_t last_tick = 0;  // the run's last tick: a sample of a later one is refused
   std::uint32_t start_tick = 0;
   std::chrono::milliseconds discovery_timeout{30000};
+  bool own_report = true;                     // false: a satellite, its master reports for it
+  std::vector<model::NodeId> hosted_reports;  // nodes this one reports for (the master)
 };
 
 template <typename Sensor, typename Command>
@@ -109,16 +118,23 @@ class LockstepNode {
     tx_sample_.frames._buffer = tx_frames_.data();
     tx_sample_.frames._maximum = static_cast<std::uint32_t>(tx_frames_.size());
     tx_sample_.frames._release = false;
+    for (const model::NodeId n : config_.hosted_reports) {
+      hosted_.push_back(std::make_unique<Hosted>(participant, n));
+    }
   }
 
   hannibal_msg_Status& status_sample() noexcept { return status_.sample(); }
+  // The report of the i-th of `hosted_reports`, filled by the step (state only: not its keys
+  // or tick); written every tick.
+  Report& hosted_report(std::size_t i) noexcept { return hosted_[i]->report; }
 
   // Returns the process exit code: 0 after STOP or a signal, 1 if discovery failed.
   int run(const StepFn& step) {
-    const std::array peers{
+    std::vector peers{
         transport::match_target(sensor_reader_), transport::match_target(rx_reader_),
         transport::match_target(command_writer_), transport::match_target(tx_writer_),
         transport::match_target(report_writer_)};
+    for (const auto& h : hosted_) peers.push_back(transport::match_target(h->writer));
     const bool matched =
         transport::wait_for_matches(participant_, peers, config_.discovery_timeout,
                                     stop_.handle()) == transport::MatchWait::matched;
@@ -183,6 +199,30 @@ class LockstepNode {
     bool valid = false;
     Sensor sample{};
   };
+  struct Hosted {
+    Hosted(const transport::Participant& p, model::NodeId node)
+        : topic(p, topics::report(node), transport::qos::lockstep()),
+          writer(p, topic, transport::qos::lockstep()) {
+      report.node = node;
+    }
+    transport::Topic<Report> topic;
+    transport::Writer<Report> writer;
+    Report report{};
+  };
+
+  // The hosted reports of the tick just stepped (or re-sent); false if one failed.
+  bool write_hosted() noexcept {
+    bool ok = true;
+    for (const auto& h : hosted_) {
+      const dds_return_t rc = h->writer.write(h->report);
+      if (rc < 0) {
+        ok = false;
+        spdlog::warn("tick {}: hosted report of {} failed: {}", h->report.tick,
+                     model::node_name(h->report.node), transport::dds_error_text(rc));
+      }
+    }
+    return ok;
+  }
 
   static void warn_if_failed(std::uint32_t tick, const char* what, dds_return_t report,
                              dds_return_t command, dds_return_t transmit) noexcept {
@@ -243,7 +283,8 @@ class LockstepNode {
       if (tick == last_tick_) {
         // physics or bus is waiting for us and re-sent the tick: our outputs were lost, the
         // report the command names perhaps too (a duplicate report is harmless).
-        const dds_return_t rc0 = report_writer_.write(report_);
+        write_hosted();
+        const dds_return_t rc0 = config_.own_report ? report_writer_.write(report_) : 0;
         const dds_return_t rc1 = command_writer_.write(command_);
         const dds_return_t rc2 = tx_writer_.write(tx_sample_);
         warn_if_failed(tick, "re-send", rc0, rc1, rc2);
@@ -265,7 +306,9 @@ class LockstepNode {
     step(s.sample, ctx, command_, state, tx_);
     // The report goes first: physics writes row k once it holds the report command k names.
     dds_return_t rc0 = DDS_RETCODE_OK;
-    if (!have_stepped_ || !same_state(state, report_)) {
+    for (const auto& h : hosted_) h->report.tick = tick;
+    write_hosted();
+    if (config_.own_report && (!have_stepped_ || !same_state(state, report_))) {
       const Report previous = report_;
       report_ = state;
       report_.node = config_.node;
@@ -275,7 +318,7 @@ class LockstepNode {
       if (rc0 < 0) report_ = previous;
     }
     command_.tick = tick;
-    command_.report_tick = report_.tick;
+    command_.report_tick = config_.own_report ? report_.tick : tick;
     tx_sample_.tick = tick;
     tx_sample_.sim_time = s.sample.sim_time;
     tx_sample_.frames._length = static_cast<std::uint32_t>(tx_.count);
@@ -322,6 +365,7 @@ class LockstepNode {
   transport::GuardCondition stop_;
   transport::WaitSet waitset_;
 
+  std::vector<std::unique_ptr<Hosted>> hosted_;
   std::array<SensorSlot, kSlots> sensors_{};
   std::array<DeliverySlot, kSlots> deliveries_{};
   Command command_{};

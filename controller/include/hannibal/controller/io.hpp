@@ -49,16 +49,30 @@ struct LegTargets {
   std::uint16_t behaviours = 0;  // bit i: kBehaviours[i] active (names::kLegBehaviours)
 };
 
+// A leg's readings on their sensors' 16-bit grids, in the order of names::kLegSensors: what
+// the network reads, and what a satellite sends its master (model/bus_frame.hpp kSensorWire).
+using LegSensorValues = std::array<behavior::Value, 6>;
+LegSensorValues sensor_values(const LegReadings& r) noexcept;
+// The servo's joint targets (lift, swing, extension) as register values, what a master sends
+// its satellite (model/bus_frame.hpp kTargetWire), and back in rad, rad, m.
+using LegTargetValues = std::array<behavior::Value, 3>;
+std::array<double, 3> joint_targets(const LegTargetValues& v) noexcept;
+
 class LegIo {
  public:
   LegIo(const behavior::Network& net, std::string_view leg);
   std::span<const behavior::SensorInput> sensors(const LegReadings& r) noexcept;
+  // The channels whose bit is set in `mask` (bit i: names::kLegSensors[i]), with these values.
+  std::span<const behavior::SensorInput> sensors(const LegSensorValues& v,
+                                                 unsigned mask) noexcept;
+  LegTargetValues target_values(const behavior::Context& ctx) const noexcept;
   LegTargets targets(const behavior::Context& ctx) const noexcept;
   // True before the servo has produced its first targets.
   bool has_targets(const behavior::Context& ctx) const noexcept;
 
  private:
   std::array<behavior::SensorInput, 6> inputs_{};
+  std::array<behavior::SensorInput, 6> masked_{};
   behavior::RegisterId lift_, swing_, ext_, clock_;
   std::array<behavior::RegisterId, names::kLegBehaviours.size()> behaviours_{};
 };

@@ -3,8 +3,10 @@
 // path for tests. Two hostings of the same behaviour code:
 //   distributed  — seven networks (body, L1..R3) whose wires cross the I²C bus model,
 //                  exactly the data flow of the cluster (same telemetry, bit for bit);
-//   centralised  — one network on one processor, as on the real Hannibal: cross-host
-//                  wires are delivered within the tick and never touch the bus.
+//   centralised  — one network on the master (the body), as on the real Hannibal, with
+//                  the six legs as satellites that exchange readings and targets with it
+//                  over the bus model (controller/satellite.hpp), as in the cluster.
+// The hosting is the scenario's (`hosting`).
 #pragma once
 
 #include <cstdint>
@@ -17,10 +19,7 @@
 
 namespace hannibal::launcher {
 
-enum class Hosting { distributed, centralised };
-
 struct InProcessOptions {
-  Hosting hosting = Hosting::distributed;
   // Where to write telemetry.csv, bus.csv, bus_stats.json, bus_utilization.csv and
   // physics_stats.json (the run directory's files); empty = write nothing.
   std::filesystem::path out_dir;

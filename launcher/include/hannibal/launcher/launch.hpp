@@ -30,7 +30,7 @@ struct LaunchOptions {
   double startup_timeout_s = 60.0;           // all processes ready and matched
   // Run everything in this process (no DDS): the performance baseline and a fast path.
   bool in_process = false;
-  Hosting hosting = Hosting::distributed;
+  std::optional<scenario::Hosting> hosting;  // overrides the scenario's hosting
   // Overrides the scenario's lockstep.realtime_priority.
   std::optional<int> realtime_priority;
 };

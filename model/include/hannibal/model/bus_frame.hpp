@@ -40,6 +40,33 @@ struct BusFrame {
   friend bool operator==(const BusFrame&, const BusFrame&) = default;
 };
 
-inline constexpr std::size_t kMaxFramesPerTick = 64;  // per node and tick, each way
+inline constexpr std::size_t kMaxFramesPerTick = 64;
+
+// ---- Wire ids (one byte on the wire; docs/contracts.md §7.5) ----------------------------
+// 0 .. kFirstSatelliteWire-1: the behaviour network's bus ports (inter-leg messages of the
+// distributed hosting; controller::HostNode refuses a network with more ports).
+// The centralised hosting's satellite traffic (paper §2.4) has fixed ids above them:
+//   sensor  0xE0 + channel: a leg satellite's reading to the master, channel in the order
+//           of controller::names::kLegSensors (lift, swing, extension, load,
+//           horizontal_force, ankle), the value on that sensor's 16-bit grid;
+//   command 0xF0 + joint: the master's position target to a leg satellite, joint 0 lift,
+//           1 swing, 2 extension, the value on the angle/extension grid of the servo targets.
+inline constexpr std::uint16_t kFirstSatelliteWire = 0xE0;
+inline constexpr std::uint16_t kSensorWire = 0xE0;
+inline constexpr std::uint16_t kSensorChannels = 6;
+inline constexpr std::uint16_t kTargetWire = 0xF0;
+inline constexpr std::uint16_t kTargetJoints = 3;
+
+// What a frame carries, by its wire id: the split of bus_stats.json's `classes`.
+enum class MessageClass : std::uint8_t { inter_leg, sensor, command };
+inline constexpr std::size_t kMessageClassCount = 3;
+constexpr MessageClass message_class(std::uint16_t wire) noexcept {
+  if (wire >= kSensorWire && wire < kSensorWire + kSensorChannels) return MessageClass::sensor;
+  if (wire >= kTargetWire && wire < kTargetWire + kTargetJoints) return MessageClass::command;
+  return MessageClass::inter_leg;
+}
+constexpr std::string_view to_string(MessageClass c) noexcept {
+  return c == MessageClass::sensor ? "sensor" : c == MessageClass::command ? "command" : "inter_leg";
+}  // per node and tick, each way
 
 }  // namespace hannibal::model

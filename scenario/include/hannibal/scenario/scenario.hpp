@@ -18,10 +18,17 @@ namespace hannibal::scenario {
 enum class Mode { lockstep, realtime };
 enum class Gait { stand, slow_wave, ripple, tripod };
 enum class Direction { forward, backward };
+// Where the behaviour network runs (paper §2.4): distributed, one part per leg and body
+// process, talking over the bus; or centralised, the whole network on the master (the body
+// process, 0x10) with each leg process a satellite that exchanges its sensor readings and
+// servo targets with the master over the bus every satellite period.
+enum class Hosting { distributed, centralised };
 
 std::string_view to_string(Mode m) noexcept;
 std::string_view to_string(Gait g) noexcept;
 std::string_view to_string(Direction d) noexcept;
+std::string_view to_string(Hosting h) noexcept;
+std::optional<Hosting> hosting_from_string(std::string_view s) noexcept;
 std::optional<Mode> mode_from_string(std::string_view s) noexcept;
 std::optional<Gait> gait_from_string(std::string_view s) noexcept;
 std::optional<Direction> direction_from_string(std::string_view s) noexcept;
@@ -90,6 +97,10 @@ struct BusConfig {
   double duplication = 0.0;            // per-frame probability of a second delivery
   std::vector<std::string> partition;  // process names cut off from the bus
   int queue_limit = 64;                // frames per node transmit queue
+  // Bus guardian: while the duty cap is on (< 1), one node may use at most this share of
+  // the duty budget in any duty window (the rest of its frames wait), so that a babbling
+  // node cannot use up the budget the others need. 0 turns it off.
+  double node_duty_share = 0.0;
 };
 
 struct PhysicsConfig {
@@ -225,6 +236,8 @@ struct Scenario {
   Gait gait = Gait::tripod;
   Direction direction = Direction::forward;
   double turn = 0.0;
+  Hosting hosting = Hosting::distributed;
+  double satellite_period_ms = 100.0;  // centralised: sensor/target exchange period (§2.4)
   std::vector<Command> commands;
   std::vector<TerrainFeature> terrain;
   BusConfig bus;
@@ -238,6 +251,12 @@ struct Scenario {
 // The run's last tick: ticks 0..last_tick(s) of controller.tick_ms each.
 inline std::uint32_t last_tick(const Scenario& s) noexcept {
   return static_cast<std::uint32_t>(std::llround(s.duration_s / (s.controller.tick_ms / 1000.0)));
+}
+
+// Centralised hosting: control ticks per satellite period (a whole number, checked by the
+// parser).
+inline std::uint32_t satellite_period_ticks(const Scenario& s) noexcept {
+  return static_cast<std::uint32_t>(std::llround(s.satellite_period_ms / s.controller.tick_ms));
 }
 
 // The command timeline as the body plays it: the initial gait, direction and turn at the

@@ -1,0 +1,97 @@
+// The centralised hosting, as Hannibal was built (paper §2.4): the whole behaviour network
+// runs on the master (the body's node, address 0x10), and each leg's processor is a
+// satellite that, every satellite period, sends its six sensor readings to the master over
+// the bus (one 16-bit value per frame) and servos its joints locally to the latest targets
+// the master sent back. Wire ids and the frame count: model/bus_frame.hpp,
+// docs/contracts.md §7.5. The leg and body processes and the in-process mode step these
+// classes, so the cluster and in-process runs put the same frames on the bus.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "hannibal/behavior/behavior.hpp"
+#include "hannibal/controller/hannibal_network.hpp"
+#include "hannibal/controller/io.hpp"
+#include "hannibal/controller/node.hpp"
+#include "hannibal/model/bus_frame.hpp"
+
+namespace hannibal::controller {
+
+// When the two halves of the exchange go on the bus, in ticks of the period (tick % period).
+struct SatelliteSchedule {
+  std::uint32_t period_ticks = 10;
+  // The master sends its targets this many ticks after the satellites sent their readings:
+  // when, at the scenario's bit rate, all of the readings have arrived (at most period - 1).
+  std::uint32_t target_offset_ticks = 2;
+  bool sensors_due(std::uint32_t tick) const noexcept { return tick % period_ticks == 0; }
+  bool targets_due(std::uint32_t tick) const noexcept {
+    return tick % period_ticks == target_offset_ticks;
+  }
+};
+// The schedule of a scenario: its satellite period, and the offset its bit rate needs for the
+// six satellites' readings (6 x 6 frames of model's 47 bits), rounded up to whole ticks.
+SatelliteSchedule satellite_schedule(const ControllerParams& params, double satellite_period_s,
+                                     double bitrate_bps) noexcept;
+
+// A leg satellite: sensors out every period, targets in, a servo command every tick.
+class LegSatellite {
+ public:
+  LegSatellite(const ControllerParams& params, std::string_view leg, SatelliteSchedule schedule);
+  void reset() noexcept;  // a restarted process knows no targets
+  std::uint8_t node() const noexcept { return node_; }
+  // The command for physics (the latest targets, or the joints where they are before the
+  // first arrives); clock, recovery and behaviours are the master's (left 0).
+  LegCommandOut step(std::uint32_t tick, const LegReadings& readings,
+                     std::span<const BusFrame> delivered) noexcept;
+  std::span<const BusFrame> transmit() const noexcept { return {tx_.data(), tx_count_}; }
+  std::uint64_t nacks() const noexcept { return nacks_; }
+
+ private:
+  ControllerParams params_;
+  std::uint8_t node_;
+  SatelliteSchedule schedule_;
+  LegTargetValues targets_{};
+  LegTargetValues previous_{};
+  std::array<std::uint32_t, 3> arrived_{};  // the tick each joint's target came
+  std::array<bool, 3> have_target_{};
+  std::array<BusFrame, model::kSensorChannels> tx_{};
+  std::size_t tx_count_ = 0;
+  std::uint64_t nacks_ = 0;
+};
+
+// The master: the whole network (cross-host wires within the tick), the body's sensors and
+// spine locally, the legs' sensors as the satellites last sent them.
+class CentralMaster {
+ public:
+  CentralMaster(const ControllerParams& params, SatelliteSchedule schedule);
+  void reset() noexcept;
+  const behavior::Network& network() const noexcept { return net_; }
+  BodyCommandOut step(std::uint32_t tick, double sim_time, const BodyReadings& readings,
+                      const BodyCommands& commands, std::span<const BusFrame> delivered) noexcept;
+  // A leg's state after the last step, for its telemetry report.
+  LegTargets leg_state(int leg) const noexcept;
+  std::span<const BusFrame> transmit() const noexcept { return {tx_.data(), tx_count_}; }
+  std::uint64_t faults() const noexcept { return faults_; }
+  std::uint64_t nacks() const noexcept { return nacks_; }
+
+ private:
+  ControllerParams params_;
+  SatelliteSchedule schedule_;
+  behavior::Network net_;
+  behavior::Context ctx_;
+  BodyIo body_io_;
+  std::array<LegIo, model::kNumLegs> leg_io_;
+  std::array<LegSensorValues, model::kNumLegs> readings_{};
+  std::array<unsigned, model::kNumLegs> received_{};  // bit i: channel i has arrived once
+  std::array<behavior::SensorInput, 64> inputs_{};
+  std::array<BusFrame, model::kNumLegs * model::kTargetJoints> tx_{};
+  std::size_t tx_count_ = 0;
+  std::uint64_t faults_ = 0;
+  std::uint64_t nacks_ = 0;
+};
+
+}  // namespace hannibal::controller

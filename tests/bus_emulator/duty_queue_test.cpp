@@ -1,5 +1,7 @@
 // Duty cap over every window, the bus guardian, and queue limits.
 #include <cmath>
+#include <memory>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -103,6 +105,70 @@ TEST(BusGuardian, OneNodeGetsAtMostItsShareOfTheBudget) {
     ASSERT_LE(busy_in(frames, f.t_end - window, f.t_end), 15 * kMs);
   }
   EXPECT_NEAR(bus.stats().utilization, 0.15, 0.01);
+}
+
+// bus.node_duty_share (0 = off): the share of each duty window's budget one node may use;
+// the frames beyond it wait for the window to slide, and are counted.
+TEST(BusGuardian, ShareIsAScenarioKnobAndDeferralsAreCounted) {
+  const auto flood = [](double share) {
+    scenario::BusConfig cfg;
+    cfg.queue_limit = 100000;
+    cfg.node_duty_share = share;
+    auto bus = std::make_unique<BusModel>(cfg, Options{.seed = 1});
+    bus->submit(kR3, 0.0, std::vector<Message>(2000, Message{kL1, 1, 1}));
+    // A second node's sparse traffic: one frame every 50 ms.
+    for (int k = 0; k < 60; ++k) {
+      bus->submit(kL2, 0.05 * k, Message{kR1, 2, static_cast<std::uint16_t>(k)});
+    }
+    bus->advance_to(3.0);
+    return bus;
+  };
+  const auto off = flood(0.0);
+  const auto guarded = flood(0.2);
+  // Off: the flood takes the whole duty cap; nothing is held back by a guardian.
+  EXPECT_NEAR(off->stats().utilization, 0.30, 0.01);
+  EXPECT_EQ(off->stats().guardian_deferrals, 0u);
+  EXPECT_GT(off->stats().duty_deferrals, 0u);
+  // 0.2: R3 gets 20 % of the 30 ms budget, 6 ms in every 100 ms window.
+  const auto frames = bus_frames(*guarded);
+  std::vector<FrameRecord> r3;
+  for (const auto& f : frames) {
+    if (f.src == kR3) r3.push_back(f);
+  }
+  for (const auto& f : r3) ASSERT_LE(busy_in(r3, f.t_end - 100 * kMs, f.t_end), 6 * kMs);
+  EXPECT_NEAR(guarded->stats().nodes[kR3].utilization, 0.06, 0.005);
+  const Stats& st = guarded->stats();
+  // The flood's queue waits once per window (its next frames then follow back to back):
+  // about 30 deferrals in 3 s.
+  EXPECT_GE(st.guardian_deferrals, 25u);
+  EXPECT_LE(st.guardian_deferrals, 31u);
+  EXPECT_LE(st.guardian_deferrals, st.duty_deferrals);
+  EXPECT_EQ(st.classes[static_cast<std::size_t>(model::MessageClass::inter_leg)].guardian_deferrals,
+            st.guardian_deferrals);
+  // The other node is not held back by R3's guardian: all its frames were sent.
+  EXPECT_EQ(st.nodes[kR1].received, 60u);
+  // Out of range is a configuration error naming the knob.
+  scenario::BusConfig bad;
+  bad.node_duty_share = 1.5;
+  EXPECT_NE(BusModel::validate(bad).find("node_duty_share"), std::string::npos);
+}
+
+TEST(BusStats, TrafficIsSplitPerMessageClass) {
+  BusModel bus;
+  bus.submit(kL1, 0.0, Message{kBody, model::kSensorWire, 7});
+  bus.submit(kL1, 0.0, Message{kBody, model::kSensorWire + 5, 7});
+  bus.submit(kBody, 0.0, Message{kL1, model::kTargetWire + 2, 9});
+  bus.submit(kL2, 0.0, Message{kBroadcast, 17, 1});
+  bus.advance_to(0.1);
+  const Stats& st = bus.stats();
+  const auto& c = st.classes;
+  EXPECT_EQ(c[static_cast<std::size_t>(model::MessageClass::sensor)].frames, 2u);
+  EXPECT_EQ(c[static_cast<std::size_t>(model::MessageClass::command)].frames, 1u);
+  EXPECT_EQ(c[static_cast<std::size_t>(model::MessageClass::inter_leg)].frames, 1u);
+  double sum = 0;
+  for (const ClassStats& cs : c) sum += cs.utilization;
+  EXPECT_NEAR(sum, st.utilization, 1e-12);
+  EXPECT_NEAR(c[static_cast<std::size_t>(model::MessageClass::sensor)].busy_s, 2 * 470e-6, 1e-9);
 }
 
 TEST(BusQueue, LimitDropsExactlyTheOverflow) {

@@ -184,7 +184,11 @@ TEST(LaunchModes, InProcessCentralisedWalks) {
   EXPECT_EQ(rss.value("processes", -1), 0) << rss.dump();
   EXPECT_EQ(rss.value("total", 0), rss.value("launcher", -1)) << rss.dump();
   EXPECT_NEAR(s.value("sim_time_s", 0.0), 6.0, 1e-9);
-  EXPECT_GT(s.value("distance_m", 0.0), 0.3) << s.dump(2);
+  // The satellites' 10 Hz loop walks about 2/3 of the distributed distance (0.29 m of
+  // 0.43 m in these 6 s; gait_test Hosting.*): more than 0.2 m is walking, not standing.
+  EXPECT_GT(s.value("distance_m", 0.0), 0.2) << s.dump(2);
+  EXPECT_EQ(s.value("hosting", ""), "centralised");
+  EXPECT_GT(s["bus"].value("utilization", 0.0), 0.25) << "readings and targets cross the bus";
   EXPECT_EQ(s.value("fell", true), false);
   const Csv tel = read_csv(run / "telemetry.csv");
   EXPECT_EQ(tel.rows.size(), 601u);

@@ -488,25 +488,51 @@ TEST(Stand, AllLegsSupportAndTheBodyStaysPut) {
   }
 }
 
+// The same behaviour code in both hostings, and the centralised one closes its loop over
+// the bus as Hannibal did (§2.4): every 100 ms the satellites' readings go up and the
+// master's targets come down, which the distributed hosting never sends.
 TEST(Hosting, CentralisedAndDistributedRunTheSameBehaviourCode) {
-  const std::string yaml = "gait: ripple\nduration_s: 12\n";
+  const std::string yaml = "gait: tripod\nduration_s: 20\n";
   const GaitRun d = run(yaml, "hosting_distributed", Where::in_process);
   const GaitRun c = run(yaml, "hosting_centralised", Where::centralised);
   ASSERT_TRUE(d.summary.is_object() && c.summary.is_object());
   EXPECT_EQ(d.summary["in_process"].value("hosting", ""), "distributed");
   EXPECT_EQ(c.summary["in_process"].value("hosting", ""), "centralised");
+  EXPECT_EQ(c.summary.value("hosting", ""), "centralised");
   const int afsms = d.summary["afsm_count"].value("total", 0);
   EXPECT_GT(afsms, 0);
   EXPECT_EQ(afsms, c.summary["afsm_count"].value("total", -1));
-  EXPECT_GT(d.summary["bus"].value("frames", 0), 0) << "distributed wires cross the bus";
-  EXPECT_EQ(c.summary["bus"].value("frames", -1), 0) << "centralised wires never touch the bus";
-  // Same gait either way: the bus only delays inter-leg messages by a tick or two.
+  // Distributed: only the network's inter-leg messages, about 0.1 % of the bus.
+  const nlohmann::json& dc = d.summary["bus"]["classes"];
+  EXPECT_GT(dc["inter_leg"].value("frames", 0), 0) << "distributed wires cross the bus";
+  EXPECT_EQ(dc["sensor"].value("frames", -1), 0);
+  EXPECT_EQ(dc["command"].value("frames", -1), 0);
+  EXPECT_LT(d.summary["bus"].value("utilization", 1.0), 0.02);
+  // Centralised: no inter-leg messages (the wires are inside the master), the exchange uses
+  // 54 frames of 47 bits every 100 ms: 25.4 % at 100 kbit/s.
+  const nlohmann::json& cc = c.summary["bus"]["classes"];
+  EXPECT_EQ(cc["inter_leg"].value("frames", -1), 0);
+  EXPECT_GT(cc["sensor"].value("frames", 0), 7000);   // 6 legs x 6 readings x 200 periods
+  EXPECT_GT(cc["command"].value("frames", 0), 3500);  // 6 legs x 3 targets x 200 periods
+  const double u = c.summary["bus"].value("utilization", 0.0);
+  EXPECT_GE(u, 0.25);
+  EXPECT_LE(u, 0.35);
+  EXPECT_EQ(c.summary["bus"].value("duty_deferrals", -1), 0) << "25.4 % fits the 30 % cap";
+  // The same tripod, slower: a foot's touch-down reaches the master up to a period late, so
+  // the legs stand longer (duty factor 0.60-0.65 instead of 0.50, both lockstep settings)
+  // and the robot covers about 2/3 of the distributed distance (1.00 of 1.48 m with delay 1,
+  // 1.02 of 1.58 m with delay 0).
+  // Bounds with a margin of about 0.05 around what was measured.
+  const double dd = launcher::motion(d.tel).distance_m;
+  const double cd = launcher::motion(c.tel).distance_m;
+  EXPECT_GT(cd, 0.6 * dd) << cd << " of " << dd;
+  EXPECT_LT(cd, dd);
+  EXPECT_FALSE(c.summary.value("fell", true));
   for (const std::string& leg : launcher::kLegs) {
-    EXPECT_NEAR(launcher::duty_factor(d.tel, leg, 7.2, 10.8),
-                launcher::duty_factor(c.tel, leg, 7.2, 10.8), 0.02)
-        << leg;
+    const double df = launcher::duty_factor(c.tel, leg, 2.4, 19.2);
+    EXPECT_GT(df, 0.55) << leg;
+    EXPECT_LT(df, 0.72) << leg;
   }
-  EXPECT_NEAR(launcher::motion(d.tel).distance_m, launcher::motion(c.tel).distance_m, 0.05);
 }
 
 // One short run of each gait on the real cluster (nine processes over DDS): the gait's

@@ -2,7 +2,8 @@
 # before it breaks down (distance/prediction < 0.8, a stall, or a fall). The legs' step
 # agents, the coupling between neighbours and the body's lean all cross the bus, so every
 # message arrives latency_ms late, plus a random jitter of up to jitter_ms. Flat ground,
-# the distributed hosting (7 networks over the bus). On 2 cores: `hannibal sweep experiments/latency_budget.yaml --in-process`.
+# both hostings (distributed: the inter-leg messages late; centralised: the satellites'
+# readings and the master's targets late). On 2 cores: `hannibal sweep experiments/latency_budget.yaml --in-process`.
 name: latency_budget
 base: ../scenarios/flat_tripod.yaml
 set:
@@ -12,6 +13,7 @@ axes:
   bus.latency_ms: [0, 20, 50, 100, 120, 140, 150, 200, 300]
   bus.jitter_ms: [0, 20]
   gait: [tripod, ripple, slow_wave]
+  hosting: [distributed, centralised]
 seeds: 1
 metrics: [distance_ratio, fell, stall_s, max_abs_roll_deg, max_abs_pitch_deg, bus_utilization,
           bus_utilization_peak, latency_p99_us, real_time_factor]

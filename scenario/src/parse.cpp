@@ -570,6 +570,12 @@ Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file
              "expected a divisor of controller.tick_ms (" + Reader::fmt(s.controller.tick_ms) +
                  " ms), got " + Reader::fmt(s.physics.step_ms));
     }
+    // Likewise the satellite period: without the key, the default rounded to whole ticks.
+    if (!root["satellite_period_ms"]) {
+      s.satellite_period_ms =
+          std::max(1.0, std::round(s.satellite_period_ms / s.controller.tick_ms)) *
+          s.controller.tick_ms;
+    }
     const double period_ticks = s.satellite_period_ms / s.controller.tick_ms;
     if (std::abs(period_ticks - std::round(period_ticks)) > 1e-6 || period_ticks < 0.5) {
       const YAML::Node at = root["satellite_period_ms"] ? root["satellite_period_ms"] : root;

@@ -106,6 +106,30 @@ TEST(Scenario, ResolvedYamlRoundTrips) {
   EXPECT_NE(yaml.find("stage_s: 0.6"), std::string::npos) << yaml;
 }
 
+TEST(Scenario, HostingSatellitePeriodAndGuardianShare) {
+  const Scenario d = parse_scenario("name: x\n", "x.yaml");
+  EXPECT_EQ(d.hosting, Hosting::distributed);
+  EXPECT_DOUBLE_EQ(d.satellite_period_ms, 100.0);
+  EXPECT_EQ(satellite_period_ticks(d), 10u);
+  EXPECT_DOUBLE_EQ(d.bus.node_duty_share, 0.0) << "the guardian is off by default";
+  EXPECT_DOUBLE_EQ(parse_scenario("controller: {tick_ms: 6}\n", "x.yaml").satellite_period_ms,
+                   102.0)
+      << "without the key, the default period is rounded to whole ticks";
+  const Scenario c = parse_scenario(
+      "hosting: centralised\nsatellite_period_ms: 50\nbus: {node_duty_share: 0.5}\n", "x.yaml");
+  EXPECT_EQ(c.hosting, Hosting::centralised);
+  EXPECT_EQ(satellite_period_ticks(c), 5u);
+  EXPECT_DOUBLE_EQ(c.bus.node_duty_share, 0.5);
+  const Scenario again = parse_scenario(to_yaml(c), "resolved.yaml");
+  EXPECT_EQ(again.hosting, Hosting::centralised);
+  EXPECT_DOUBLE_EQ(again.satellite_period_ms, 50.0);
+  EXPECT_DOUBLE_EQ(again.bus.node_duty_share, 0.5);
+  expect_error("hosting: central\n", 1, "hosting", "distributed, centralised");
+  expect_error("satellite_period_ms: 105\n", 1, "satellite_period_ms",
+               "expected a whole number of control ticks (10 ms), got 105");
+  expect_error("bus: {node_duty_share: 1.5}\n", 1, "bus.node_duty_share", "got '1.5'");
+}
+
 TEST(Scenario, RealtimePriorityIsOffByDefaultAndRoundTrips) {
   EXPECT_EQ(parse_scenario("name: x\n", "x.yaml").lockstep.realtime_priority, 0);
   const Scenario s =

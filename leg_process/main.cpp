@@ -38,9 +38,9 @@ int main(int argc, char** argv) {
         std::optional<ctl::LegNode> controller;
         std::optional<ctl::LegSatellite> sat;
         if (satellite) {
-          sat.emplace(params, a.leg,
-                      ctl::satellite_schedule(params, s.satellite_period_ms / 1000.0,
-                                              s.bus.bitrate_bps));
+          sat.emplace(
+              params, a.leg,
+              ctl::satellite_schedule(params, s.satellite_period_ms / 1000.0, s.bus.bitrate_bps));
         } else {
           controller.emplace(params, a.leg);
         }

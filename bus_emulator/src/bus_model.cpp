@@ -413,8 +413,7 @@ struct BusModel::Impl {
     return duty_on ? hist.threshold(budget_ns, frame_ns, window_ns) : kMinStart;
   }
   Nanos guardian_threshold(std::size_t n) const noexcept {
-    return guardian_on ? node_hist[n].threshold(node_budget_ns, frame_ns, window_ns)
-               : kMinStart;
+    return guardian_on ? node_hist[n].threshold(node_budget_ns, frame_ns, window_ns) : kMinStart;
   }
 
   // Earliest start of each node's head frame; kNever for an empty queue. Returns the min.

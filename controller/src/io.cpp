@@ -33,9 +33,12 @@ LegIo::LegIo(const behavior::Network& net, std::string_view leg)
 
 LegSensorValues sensor_values(const LegReadings& r) noexcept {
   // Same order as names::kLegSensors.
-  return {to_value(r.lift, units::kAngle),      to_value(r.swing, units::kAngle),
-          to_value(r.extension, units::kExtension), to_value(r.load, units::kLoad),
-          to_value(r.horizontal_force, units::kLoad), to_value(r.ankle, units::kAnkle)};
+  return {to_value(r.lift, units::kAngle),
+          to_value(r.swing, units::kAngle),
+          to_value(r.extension, units::kExtension),
+          to_value(r.load, units::kLoad),
+          to_value(r.horizontal_force, units::kLoad),
+          to_value(r.ankle, units::kAnkle)};
 }
 
 std::array<double, 3> joint_targets(const LegTargetValues& v) noexcept {

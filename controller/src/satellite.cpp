@@ -66,9 +66,8 @@ LegCommandOut LegSatellite::step(std::uint32_t tick, const LegReadings& r,
   const std::array<double, 3> before = joint_targets(previous_);
   const std::array<double, 3> here{r.lift, r.swing, r.extension};
   for (std::size_t j = 0; j < 3; ++j) {
-    const double ahead =
-        std::min(1.0, static_cast<double>(tick - arrived_[j]) /
-                          static_cast<double>(schedule_.period_ticks));
+    const double ahead = std::min(
+        1.0, static_cast<double>(tick - arrived_[j]) / static_cast<double>(schedule_.period_ticks));
     out.target[j] = have_target_[j] ? target[j] + (target[j] - before[j]) * ahead : here[j];
     out.max_velocity[j] = params_.model.limits(j).max_velocity;
     out.max_force[j] = params_.model.limits(j).max_force;

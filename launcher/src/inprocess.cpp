@@ -137,24 +137,23 @@ class CentralisedControllers {
       const std::span<const md::BusFrame> inbox = bus.deliveries(node);
       if (node == md::kBodyNode) {
         const ph::BodySensors& b = physics.body_sensors();
-        const ctl::BodyCommandOut out = master_.step(
-            k, t, {b.pitch, b.roll, b.spine}, {due.stages, due.direction, due.turn}, inbox);
+        const ctl::BodyCommandOut out = master_.step(k, t, {b.pitch, b.roll, b.spine},
+                                                     {due.stages, due.direction, due.turn}, inbox);
         // The master reports every host's state, every tick (the cluster's body process
         // writes the legs' report topics; their commands name tick k).
         physics.accept_report(node,
                               {.tick = k, .stages = out.stages, .behaviours = out.behaviours});
         for (int leg = 0; leg < md::kNumLegs; ++leg) {
           const ctl::LegTargets st = master_.leg_state(leg);
-          physics.accept_report(md::leg_node(leg), {.tick = k,
-                                                    .clock = st.clock,
-                                                    .recovery = st.recovery,
-                                                    .behaviours = st.behaviours});
+          physics.accept_report(
+              md::leg_node(leg),
+              {.tick = k, .clock = st.clock, .recovery = st.recovery, .behaviours = st.behaviours});
         }
         physics.accept_body({out.spine_target, out.spine_max_velocity, out.spine_max_force}, k);
       } else {
         const int leg = static_cast<int>(n) - 1;
-        const ctl::LegCommandOut out =
-            legs_[static_cast<std::size_t>(leg)]->step(k, readings(physics.leg_sensors(leg)), inbox);
+        const ctl::LegCommandOut out = legs_[static_cast<std::size_t>(leg)]->step(
+            k, readings(physics.leg_sensors(leg)), inbox);
         physics.accept_leg(node, leg_command(out), k);
       }
     }

@@ -191,10 +191,10 @@ bool divides(double step_ms, double tick_ms) {
 
 void parse_bus(const Reader& r, const YAML::Node& node, const std::string& p, BusConfig& bus) {
   r.expect_map(node, p);
-  r.only_keys(node, p,
-              {"bitrate_bps", "duty_cap", "duty_window_ms", "latency_ms", "jitter_ms", "loss",
-               "burst", "corruption", "duplication", "partition", "queue_limit",
-               "node_duty_share"});
+  r.only_keys(
+      node, p,
+      {"bitrate_bps", "duty_cap", "duty_window_ms", "latency_ms", "jitter_ms", "loss", "burst",
+       "corruption", "duplication", "partition", "queue_limit", "node_duty_share"});
   for (const BusKnob& k : kBusKnobs) {
     const std::string name(k.name);
     if (auto n = node[name]) bus.*k.config = r.knob(n, p + "." + name, k);

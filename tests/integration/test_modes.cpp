@@ -47,14 +47,14 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
   const std::string file = scenario(std::string(c.scenario) + ".yaml").string();
   const std::string delay = std::to_string(c.delay);
   const std::string duration = std::to_string(c.duration_s);
-  const Result rc = run_hannibal(
-      {"launch", file, "--duration", duration, "--out", cluster.string(), "--no-plots",
-       "--no-progress", "--hosting", c.hosting, "--actuation-delay-ticks", delay},
-      dir / "cluster", 90s);
-  const Result ri = run_hannibal({"launch", file, "--duration", duration, "--out", inproc.string(),
-                                  "--no-plots", "--no-progress", "--in-process", "--hosting",
-                                  c.hosting, "--actuation-delay-ticks", delay},
-                                 dir / "in_process", 90s);
+  const Result rc =
+      run_hannibal({"launch", file, "--duration", duration, "--out", cluster.string(), "--no-plots",
+                    "--no-progress", "--hosting", c.hosting, "--actuation-delay-ticks", delay},
+                   dir / "cluster", 90s);
+  const Result ri = run_hannibal(
+      {"launch", file, "--duration", duration, "--out", inproc.string(), "--no-plots",
+       "--no-progress", "--in-process", "--hosting", c.hosting, "--actuation-delay-ticks", delay},
+      dir / "in_process", 90s);
   ASSERT_FALSE(rc.timed_out) << rc.transcript();
   ASSERT_FALSE(ri.timed_out) << ri.transcript();
   // Both scenarios expect more distance than these few seconds cover: exit 1 both ways.
@@ -87,18 +87,21 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
 
 // incline_10: the front feet reach the slope after about 4 s, the body pitches from 5 s.
 // fig17_box_medium: L1 hits the block at 5.2 s and recruits lift-body at 5.4 s.
-INSTANTIATE_TEST_SUITE_P(
-    ActuationDelay, ClusterMatchesInProcess,
-    ::testing::Values(MatchCase{0, "flat_tripod", 6}, MatchCase{1, "flat_tripod", 6},
-                      MatchCase{1, "incline_10", 10}, MatchCase{1, "fig17_box_medium", 8},
-                      MatchCase{1, "flat_tripod", 6, "centralised"},
-                      MatchCase{0, "flat_tripod", 6, "centralised"}),
-    [](const auto& p) {
-      std::string name = "delay" + std::to_string(p.param.delay);
-      if (std::string(p.param.scenario) != "flat_tripod") name += "_" + std::string(p.param.scenario);
-      if (std::string(p.param.hosting) != "distributed") name += "_" + std::string(p.param.hosting);
-      return name;
-    });
+INSTANTIATE_TEST_SUITE_P(ActuationDelay, ClusterMatchesInProcess,
+                         ::testing::Values(MatchCase{0, "flat_tripod", 6},
+                                           MatchCase{1, "flat_tripod", 6},
+                                           MatchCase{1, "incline_10", 10},
+                                           MatchCase{1, "fig17_box_medium", 8},
+                                           MatchCase{1, "flat_tripod", 6, "centralised"},
+                                           MatchCase{0, "flat_tripod", 6, "centralised"}),
+                         [](const auto& p) {
+                           std::string name = "delay" + std::to_string(p.param.delay);
+                           if (std::string(p.param.scenario) != "flat_tripod")
+                             name += "_" + std::string(p.param.scenario);
+                           if (std::string(p.param.hosting) != "distributed")
+                             name += "_" + std::string(p.param.hosting);
+                           return name;
+                         });
 
 // Hannibal's own topology on the cluster (paper §2.4): the network on the master (the body
 // process), the legs satellites exchanging readings and targets with it every 100 ms over
@@ -107,9 +110,10 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(LaunchCentralised, BusCarriesTheSatelliteTrafficAndTheRobotWalks) {
   const fs::path dir = test_dir();
   const fs::path run = dir / "run";
-  const Result r = run_hannibal({"launch", scenario("flat_tripod.yaml").string(), "--hosting",
-                                 "centralised", "--out", run.string(), "--no-plots", "--no-progress"},
-                                dir / "launch", 120s);
+  const Result r =
+      run_hannibal({"launch", scenario("flat_tripod.yaml").string(), "--hosting", "centralised",
+                    "--out", run.string(), "--no-plots", "--no-progress"},
+                   dir / "launch", 120s);
   ASSERT_FALSE(r.timed_out) << r.transcript();
   const json s = read_json(run / "summary.json");
   ASSERT_TRUE(s.is_object()) << r.transcript();

@@ -31,7 +31,7 @@
 namespace hannibal::bus {
 
 struct Options {
-  std::uint64_t seed = 1;  // all faults derive from it
+  std::uint64_t seed = 1;                     // all faults derive from it
   bool trace = true;                          // keep FrameRecords for bus.csv
   std::size_t trace_reserve = 0;              // rows to reserve up front
   std::size_t max_trace_records = 4'000'000;  // beyond this, rows are counted, not kept

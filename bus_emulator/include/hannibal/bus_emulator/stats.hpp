@@ -80,7 +80,7 @@ struct Stats {
   // lost + corrupt_detected + dropped_queue + dropped_partition + dropped_absent + rejected.
   std::uint64_t dropped = 0;
   std::uint64_t arbitration_losses = 0;
-  std::uint64_t duty_deferrals = 0;    // frames whose start the duty cap delayed
+  std::uint64_t duty_deferrals = 0;  // frames whose start the duty cap delayed
   // Of those, frames the bus guardian delayed (their node had used its share of the window,
   // BusConfig::node_duty_share).
   std::uint64_t guardian_deferrals = 0;

@@ -130,10 +130,9 @@ class LockstepNode {
 
   // Returns the process exit code: 0 after STOP or a signal, 1 if discovery failed.
   int run(const StepFn& step) {
-    std::vector peers{
-        transport::match_target(sensor_reader_), transport::match_target(rx_reader_),
-        transport::match_target(command_writer_), transport::match_target(tx_writer_),
-        transport::match_target(report_writer_)};
+    std::vector peers{transport::match_target(sensor_reader_), transport::match_target(rx_reader_),
+                      transport::match_target(command_writer_), transport::match_target(tx_writer_),
+                      transport::match_target(report_writer_)};
     for (const auto& h : hosted_) peers.push_back(transport::match_target(h->writer));
     const bool matched =
         transport::wait_for_matches(participant_, peers, config_.discovery_timeout,

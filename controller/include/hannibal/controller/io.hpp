@@ -63,8 +63,7 @@ class LegIo {
   LegIo(const behavior::Network& net, std::string_view leg);
   std::span<const behavior::SensorInput> sensors(const LegReadings& r) noexcept;
   // The channels whose bit is set in `mask` (bit i: names::kLegSensors[i]), with these values.
-  std::span<const behavior::SensorInput> sensors(const LegSensorValues& v,
-                                                 unsigned mask) noexcept;
+  std::span<const behavior::SensorInput> sensors(const LegSensorValues& v, unsigned mask) noexcept;
   LegTargetValues target_values(const behavior::Context& ctx) const noexcept;
   LegTargets targets(const behavior::Context& ctx) const noexcept;
   // True before the servo has produced its first targets.

@@ -66,7 +66,9 @@ constexpr MessageClass message_class(std::uint16_t wire) noexcept {
   return MessageClass::inter_leg;
 }
 constexpr std::string_view to_string(MessageClass c) noexcept {
-  return c == MessageClass::sensor ? "sensor" : c == MessageClass::command ? "command" : "inter_leg";
+  return c == MessageClass::sensor    ? "sensor"
+         : c == MessageClass::command ? "command"
+                                      : "inter_leg";
 }  // per node and tick, each way
 
 }  // namespace hannibal::model

@@ -11,8 +11,6 @@ namespace md = hannibal::model;
 
 namespace {
 
-constexpr int kFrameBits = 47;  // one I²C write of four payload bytes (bus_emulator/types.hpp)
-
 template <std::size_t... I>
 std::array<LegIo, md::kNumLegs> leg_ios(const bl::Network& net, std::index_sequence<I...>) {
   return {LegIo(net, md::kLegNames[I])...};
@@ -26,7 +24,7 @@ SatelliteSchedule satellite_schedule(const ControllerParams& params, double sate
   s.period_ticks = std::max<std::uint32_t>(
       1, static_cast<std::uint32_t>(std::llround(satellite_period_s / params.tick_s)));
   const double readings_s =
-      static_cast<double>(md::kNumLegs * md::kSensorChannels * kFrameBits) / bitrate_bps;
+      static_cast<double>(md::kNumLegs * md::kSensorChannels * kSatelliteFrameBits) / bitrate_bps;
   const auto offset = static_cast<std::uint32_t>(std::ceil(readings_s / params.tick_s - 1e-9));
   s.target_offset_ticks = std::min(offset, s.period_ticks - 1);
   return s;

@@ -20,6 +20,8 @@ namespace {
 namespace ctl = hannibal::controller;
 namespace ph = hannibal::physics;
 namespace md = hannibal::model;
+static_assert(ctl::kSatelliteFrameBits == bus::kFrameBits,
+              "the satellites' schedule counts the bus model's frame");
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) {

@@ -3,7 +3,7 @@
 # the bus frame status.
 hannibal_add_test(test_controller
   SOURCES test_gaits.cpp test_leg_agents.cpp test_body_agents.cpp test_node_bus.cpp
-    test_posture.cpp test_rough_terrain.cpp
+    test_posture.cpp test_rough_terrain.cpp test_satellite.cpp
   DEPS hannibal::controller
   LABELS controller
   TEST_PREFIX "controller.")

@@ -21,6 +21,11 @@
 
 namespace hannibal::controller {
 
+// Bits of one frame on the wire, for the schedule (the frame format's home is the bus model,
+// bus_emulator/types.hpp kFrameBits, above this layer; the in-process mode, which links
+// both, checks at compile time that they agree).
+inline constexpr int kSatelliteFrameBits = 47;
+
 // When the two halves of the exchange go on the bus, in ticks of the period (tick % period).
 struct SatelliteSchedule {
   std::uint32_t period_ticks = 10;

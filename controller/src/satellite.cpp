@@ -12,7 +12,8 @@ namespace md = hannibal::model;
 namespace {
 
 template <std::size_t... I>
-std::array<LegIo, md::kNumLegs> leg_ios(const bl::Network& net, std::index_sequence<I...>) {
+std::array<LegIo, md::kNumLegs> leg_ios(const bl::Network& net,
+                                        std::index_sequence<I...> /*legs*/) {
   return {LegIo(net, md::kLegNames[I])...};
 }
 

@@ -93,7 +93,7 @@ class CentralMaster {
   std::array<LegSensorValues, model::kNumLegs> readings_{};
   std::array<unsigned, model::kNumLegs> received_{};  // bit i: channel i has arrived once
   std::array<behavior::SensorInput, 64> inputs_{};
-  std::array<BusFrame, model::kNumLegs * model::kTargetJoints> tx_{};
+  std::array<BusFrame, static_cast<std::size_t>(model::kNumLegs) * model::kTargetJoints> tx_{};
   std::size_t tx_count_ = 0;
   std::uint64_t faults_ = 0;
   std::uint64_t nacks_ = 0;

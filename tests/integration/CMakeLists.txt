@@ -7,7 +7,7 @@ hannibal_add_test(integration_test
           test_modes.cpp test_kill_matrix.cpp
   DEPS hannibal::cluster hannibal::model nlohmann_json::nlohmann_json
   NO_DISCOVERY)
-set(one_cluster "LaunchDefault.*:LaunchFaults.*:LaunchInterrupt.*:*ClusterMatchesInProcess.*:LaunchModes.RealtimeIsPacedToWallClock")
+set(one_cluster "LaunchDefault.*:LaunchFaults.*:LaunchInterrupt.*:*ClusterMatchesInProcess.*:LaunchModes.RealtimeIsPacedToWallClock:LaunchCentralised.*")
 set(two_clusters "LaunchIsolation.*")
 # The kill matrix (test_kill_matrix.cpp): one cluster per case, each killed by the test.
 set(kill_matrix "All/KillMatrix.*:StoppedController.*")

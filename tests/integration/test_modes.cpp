@@ -1,5 +1,7 @@
 // The other ways to run: in-process (distributed hosting must match the cluster byte for
 // byte; centralised hosting must walk) and realtime (paced to the wall clock).
+#include <map>
+
 #include "integration_util.hpp"
 
 namespace hannibal::integration {
@@ -27,10 +29,13 @@ void expect_same_file(const fs::path& cluster, const fs::path& inproc) {
 // sensor frame, and at a figure-17 block, where step-high recruits the other legs' lift-body
 // agents over the bus and every behaviour's state reaches the telemetry on its own report
 // topic.
+// The centralised hosting too: the satellites' readings and the master's targets cross the
+// bus model in both modes, and the master's reports of every leg reach the telemetry.
 struct MatchCase {
   int delay;
   const char* scenario;
   int duration_s;
+  const char* hosting = "distributed";
 };
 class ClusterMatchesInProcess : public ::testing::TestWithParam<MatchCase> {};
 
@@ -42,13 +47,14 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
   const std::string file = scenario(std::string(c.scenario) + ".yaml").string();
   const std::string delay = std::to_string(c.delay);
   const std::string duration = std::to_string(c.duration_s);
-  const Result rc = run_hannibal({"launch", file, "--duration", duration, "--out", cluster.string(),
-                                  "--no-plots", "--no-progress", "--actuation-delay-ticks", delay},
-                                 dir / "cluster", 90s);
-  const Result ri = run_hannibal({"launch", file, "--duration", duration, "--out", inproc.string(),
-                                  "--no-plots", "--no-progress", "--in-process", "--hosting",
-                                  "distributed", "--actuation-delay-ticks", delay},
-                                 dir / "in_process", 90s);
+  const Result rc =
+      run_hannibal({"launch", file, "--duration", duration, "--out", cluster.string(), "--no-plots",
+                    "--no-progress", "--hosting", c.hosting, "--actuation-delay-ticks", delay},
+                   dir / "cluster", 90s);
+  const Result ri = run_hannibal(
+      {"launch", file, "--duration", duration, "--out", inproc.string(), "--no-plots",
+       "--no-progress", "--in-process", "--hosting", c.hosting, "--actuation-delay-ticks", delay},
+      dir / "in_process", 90s);
   ASSERT_FALSE(rc.timed_out) << rc.transcript();
   ASSERT_FALSE(ri.timed_out) << ri.transcript();
   // Both scenarios expect more distance than these few seconds cover: exit 1 both ways.
@@ -62,7 +68,9 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
   EXPECT_EQ(si.value("complete", false), true) << si.dump(2);
   EXPECT_NEAR(si.value("sim_time_s", 0.0), c.duration_s, 1e-9);
   ASSERT_TRUE(si.contains("in_process")) << si.dump(2);
-  EXPECT_EQ(si["in_process"].value("hosting", ""), "distributed");
+  EXPECT_EQ(si["in_process"].value("hosting", ""), c.hosting);
+  EXPECT_EQ(sc.value("hosting", ""), c.hosting);
+  EXPECT_EQ(si.value("hosting", ""), c.hosting);
 
   EXPECT_EQ(read_csv(cluster / "telemetry.csv").rows.size(),
             static_cast<std::size_t>(c.duration_s * 100 + 1));
@@ -79,14 +87,87 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
 
 // incline_10: the front feet reach the slope after about 4 s, the body pitches from 5 s.
 // fig17_box_medium: L1 hits the block at 5.2 s and recruits lift-body at 5.4 s.
-INSTANTIATE_TEST_SUITE_P(
-    ActuationDelay, ClusterMatchesInProcess,
-    ::testing::Values(MatchCase{0, "flat_tripod", 6}, MatchCase{1, "flat_tripod", 6},
-                      MatchCase{1, "incline_10", 10}, MatchCase{1, "fig17_box_medium", 8}),
-    [](const auto& p) {
-      const std::string name = "delay" + std::to_string(p.param.delay);
-      return std::string(p.param.scenario) == "flat_tripod" ? name : name + "_" + p.param.scenario;
-    });
+INSTANTIATE_TEST_SUITE_P(ActuationDelay, ClusterMatchesInProcess,
+                         ::testing::Values(MatchCase{0, "flat_tripod", 6},
+                                           MatchCase{1, "flat_tripod", 6},
+                                           MatchCase{1, "incline_10", 10},
+                                           MatchCase{1, "fig17_box_medium", 8},
+                                           MatchCase{1, "flat_tripod", 6, "centralised"},
+                                           MatchCase{0, "flat_tripod", 6, "centralised"}),
+                         [](const auto& p) {
+                           std::string name = "delay" + std::to_string(p.param.delay);
+                           if (std::string(p.param.scenario) != "flat_tripod")
+                             name += "_" + std::string(p.param.scenario);
+                           if (std::string(p.param.hosting) != "distributed")
+                             name += "_" + std::string(p.param.hosting);
+                           return name;
+                         });
+
+// Hannibal's own topology on the cluster (paper §2.4): the network on the master (the body
+// process), the legs satellites exchanging readings and targets with it every 100 ms over
+// the bus. The paper's bus was busy 30 % of the time; ours carries 6 legs x (6 readings + 3
+// targets) frames of 47 bits every 100 ms, 25.4 % at 100 kbit/s (docs/contracts.md §7.5).
+TEST(LaunchCentralised, BusCarriesTheSatelliteTrafficAndTheRobotWalks) {
+  const fs::path dir = test_dir();
+  const fs::path run = dir / "run";
+  const Result r =
+      run_hannibal({"launch", scenario("flat_tripod.yaml").string(), "--hosting", "centralised",
+                    "--out", run.string(), "--no-plots", "--no-progress"},
+                   dir / "launch", 120s);
+  ASSERT_FALSE(r.timed_out) << r.transcript();
+  const json s = read_json(run / "summary.json");
+  ASSERT_TRUE(s.is_object()) << r.transcript();
+  EXPECT_EQ(s.value("complete", false), true) << s.dump(2);
+  EXPECT_EQ(s.value("hosting", ""), "centralised");
+  // flat_tripod's distance, fall and tilt expectations hold (1.005 m: the 10 Hz loop walks
+  // 0.68 of the distributed 1.48 m). Its duty factor does not: a foot's touch-down reaches
+  // the master up to a period late, so every leg stands 0.60-0.65 of the time, not 0.5.
+  EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.transcript();
+  for (const json& check : s.at("checks")) {
+    const std::string name = check.value("name", "");
+    if (name == "min_distance_m" || name == "no_fall" || name == "max_abs_roll_deg" ||
+        name == "max_abs_pitch_deg" || name == "run_complete") {
+      EXPECT_TRUE(check.value("passed", false)) << check.dump();
+    }
+  }
+  EXPECT_GE(s.value("distance_m", 0.0), 1.0);
+
+  const json bus = read_json(run / "bus_stats.json");
+  const double u = bus.value("utilization", 0.0);
+  EXPECT_GE(u, 0.25) << bus.dump(2);
+  EXPECT_LE(u, 0.35) << bus.dump(2);
+  const json& classes = bus.at("classes");
+  EXPECT_EQ(classes.at("inter_leg").value("frames", -1), 0) << classes.dump(2);
+  EXPECT_GT(classes.at("sensor").value("frames", 0), 0);
+  EXPECT_GT(classes.at("command").value("frames", 0), 0);
+  EXPECT_NEAR(classes.at("sensor").value("utilization", 0.0) +
+                  classes.at("command").value("utilization", 0.0),
+              u, 1e-9);
+
+  // Sensor frames at 10 Hz per satellite: per leg, six readings queued together every 0.1 s
+  // (t = 0, 0.1, ..., 20.0; of the last tick's only those that ended within the run are traced).
+  const Csv trace = read_csv(run / "bus.csv");
+  for (std::string_view leg : kLegs) {
+    std::map<double, int> per_instant;
+    for (std::size_t i = 0; i < trace.rows.size(); ++i) {
+      if (trace.text(i, "src") != std::string(leg) || trace.text(i, "dst") != "body") continue;
+      const int wire = std::stoi(trace.text(i, "wire"));
+      if (wire < 0xE0 || wire >= 0xE6) continue;
+      EXPECT_EQ(trace.text(i, "status"), "delivered");
+      ++per_instant[trace.number(i, "t_queued")];
+    }
+    EXPECT_GE(per_instant.size(), 200u) << leg;
+    EXPECT_LE(per_instant.size(), 201u) << leg;
+    double previous = -0.1;
+    for (const auto& [t, frames] : per_instant) {
+      if (t < 19.95) {
+        EXPECT_EQ(frames, 6) << leg << " at " << t;
+      }
+      EXPECT_NEAR(t - previous, 0.1, 1e-9) << leg << " at " << t;
+      previous = t;
+    }
+  }
+}
 
 TEST(LaunchModes, InProcessCentralisedWalks) {
   const fs::path dir = test_dir();
@@ -107,7 +188,11 @@ TEST(LaunchModes, InProcessCentralisedWalks) {
   EXPECT_EQ(rss.value("processes", -1), 0) << rss.dump();
   EXPECT_EQ(rss.value("total", 0), rss.value("launcher", -1)) << rss.dump();
   EXPECT_NEAR(s.value("sim_time_s", 0.0), 6.0, 1e-9);
-  EXPECT_GT(s.value("distance_m", 0.0), 0.3) << s.dump(2);
+  // The satellites' 10 Hz loop walks about 2/3 of the distributed distance (0.29 m of
+  // 0.43 m in these 6 s; gait_test Hosting.*): more than 0.2 m is walking, not standing.
+  EXPECT_GT(s.value("distance_m", 0.0), 0.2) << s.dump(2);
+  EXPECT_EQ(s.value("hosting", ""), "centralised");
+  EXPECT_GT(s["bus"].value("utilization", 0.0), 0.25) << "readings and targets cross the bus";
   EXPECT_EQ(s.value("fell", true), false);
   const Csv tel = read_csv(run / "telemetry.csv");
   EXPECT_EQ(tel.rows.size(), 601u);

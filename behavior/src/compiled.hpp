@@ -290,6 +290,9 @@ class Runtime {
  private:
   void deliver(const Dest& d, Value v, std::uint32_t wire) noexcept;
   void emit(std::uint32_t out, Value v) noexcept;
+  void propagate(const OutInfo& o, const OutSide* side, Value v) noexcept;
+  bool pass_wire_fault(std::uint32_t out, Value& v) noexcept;
+  void inject_wire_faults() noexcept;
   void run_afsm(const NodeRt& af) noexcept;
   void eval_gate(std::uint32_t g) noexcept;
   void run_prefetching(std::uint64_t* wake_words) noexcept;
@@ -316,6 +319,7 @@ class Runtime {
   std::int64_t now_ = 0;
   std::uint32_t tick_ = 0;
   bool tracing_ = false;
+  bool faulted_ = false;  ///< a wire fault is in force: emissions look for theirs
 };
 
 }  // namespace hannibal::behavior::detail

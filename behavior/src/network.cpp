@@ -225,6 +225,15 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
       }
     }
   }
+  if (faulted_) [[unlikely]] {
+    if (!pass_wire_fault(out, v)) return;
+  }
+  propagate(o, side, v);
+}
+
+// What a message on a source reaches once past its inhibitors (and its wire's fault).
+[[gnu::always_inline]] inline void Runtime::propagate(const OutInfo& o, const OutSide* side,
+                                                      Value v) noexcept {
   for (std::uint32_t i = o.dest_begin; i < o.dest_end; ++i) deliver(c_.dests[i], v, o.wire);
   if (side == nullptr) return;
   for (std::uint32_t i = side->tx_begin; i < side->tx_end; ++i) {
@@ -236,6 +245,65 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
     x_.tx_[x_.tx_count_++] = BusMessage{t.port, v, t.src, t.dst};
     ++rep_.counters.transmitted;
     trace(TraceEvent::Kind::transmitted, o.wire, 4, t.dst, v);
+  }
+}
+
+// --- wire faults ----------------------------------------------------------------------
+
+namespace {
+// splitmix64: a small, fast, well-mixed stream; the same seed gives the same noise.
+std::uint64_t next_random(std::uint64_t& state) noexcept {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31U);
+}
+Value saturate(std::int32_t v) noexcept {
+  return static_cast<Value>(std::clamp<std::int32_t>(v, std::numeric_limits<Value>::min(),
+                                                     std::numeric_limits<Value>::max()));
+}
+}  // namespace
+
+// False when the message goes no further now (cut, stuck, held by a delay); noise changes v.
+[[gnu::noinline]] bool Runtime::pass_wire_fault(std::uint32_t out, Value& v) noexcept {
+  for (std::uint32_t i = 0; i < x_.wire_fault_count_; ++i) {
+    WireFaultSlot& f = x_.wire_faults_[i];
+    if (f.out != out) continue;
+    switch (f.fault.kind) {
+      case WireFaultKind::cut:
+      case WireFaultKind::stuck: return false;
+      case WireFaultKind::noise: {
+        const auto span = static_cast<std::uint64_t>(2 * std::int32_t{f.fault.value} + 1);
+        const auto offset = static_cast<std::int32_t>(next_random(f.rng) % span) - f.fault.value;
+        v = saturate(std::int32_t{v} + offset);
+        return true;
+      }
+      case WireFaultKind::delay: {
+        const std::uint32_t due = tick_ + f.fault.delay_ticks;
+        const std::size_t at = due % WireFaultSlot::kRing;
+        f.held_value[at] = v;  // the last message of a tick wins, as on a delayed wire
+        f.held_tick[at] = due;
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+// At the start of a tick: what stuck wires carry and what delays release.
+void Runtime::inject_wire_faults() noexcept {
+  for (std::uint32_t i = 0; i < x_.wire_fault_count_; ++i) {
+    WireFaultSlot& f = x_.wire_faults_[i];
+    const OutInfo& o = c_.outs[f.out];
+    const OutSide* side = o.side != 0 ? &c_.out_side[f.out] : nullptr;
+    if (f.fault.kind == WireFaultKind::stuck) {
+      propagate(o, side, f.fault.value);
+    } else if (f.fault.kind == WireFaultKind::delay) {
+      const std::size_t at = tick_ % WireFaultSlot::kRing;
+      if (f.held_tick[at] != tick_) continue;
+      f.held_tick[at] = 0;
+      propagate(o, side, f.held_value[at]);
+    }
   }
 }
 
@@ -445,6 +513,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   tick_ = x_.tick_;
   x_.tx_count_ = 0;
   tracing_ = !x_.trace_.empty();
+  faulted_ = x_.wire_fault_count_ != 0;
 
   // 1. messages on delayed wires written during the previous tick
   const std::uint32_t npend = x_.pend_count_;
@@ -457,6 +526,10 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
     x_.pend_val_[slot] = 0;
     deliver(c_.delay_dests[slot], v, c_.delay_wire[slot]);
   }
+
+  // 1b. what faulted wires carry now (stuck values, delayed messages)
+  if (faulted_) [[unlikely]]
+    inject_wire_faults();
 
   // 2. bus messages
   for (const BusMessage& m : in.bus) {
@@ -574,7 +647,50 @@ Context Network::make_context(const ContextOptions& opts) const {
   x.tx_.assign(c.tx_capacity, BusMessage{});
   x.tx_count_ = 0;
   x.trace_.assign(opts.trace_capacity, TraceEvent{});
+  x.wire_faults_.assign(kMaxWireFaults, detail::WireFaultSlot{});
+  x.wire_fault_count_ = 0;
   return x;
+}
+
+Network::WireFaultResult Network::set_wire_fault(Context& ctx, WireId wire,
+                                                 const WireFault& fault) const noexcept {
+  if (!impl_ || ctx.network_serial_ != impl_->serial || wire.index >= impl_->out_of_wire.size())
+    return WireFaultResult::invalid;
+  const bool value_ok =
+      (fault.kind == WireFaultKind::cut || fault.kind == WireFaultKind::stuck) ||
+      (fault.kind == WireFaultKind::noise && fault.value > 0) ||
+      (fault.kind == WireFaultKind::delay && fault.delay_ticks >= 1 &&
+       fault.delay_ticks <= kMaxWireDelayTicks);
+  if (!value_ok) return WireFaultResult::invalid;
+  const std::uint32_t out = impl_->out_of_wire[wire.index];
+  if (out == detail::kNone) return WireFaultResult::not_local;
+  std::uint32_t i = 0;
+  while (i < ctx.wire_fault_count_ && ctx.wire_faults_[i].wire != wire.index) ++i;
+  if (i == ctx.wire_fault_count_) {
+    if (i >= ctx.wire_faults_.size()) return WireFaultResult::full;
+    ++ctx.wire_fault_count_;
+  }
+  detail::WireFaultSlot& slot = ctx.wire_faults_[i];
+  slot.wire = wire.index;
+  slot.out = out;
+  slot.fault = fault;
+  slot.rng = fault.seed;
+  slot.held_value.fill(0);
+  slot.held_tick.fill(0);
+  return WireFaultResult::applied;
+}
+
+bool Network::clear_wire_fault(Context& ctx, WireId wire) const noexcept {
+  if (!impl_ || ctx.network_serial_ != impl_->serial) return false;
+  for (std::uint32_t i = 0; i < ctx.wire_fault_count_; ++i) {
+    if (ctx.wire_faults_[i].wire != wire.index) continue;
+    // keep the others in the order they were set (the order stuck values are injected in)
+    for (std::uint32_t j = i + 1; j < ctx.wire_fault_count_; ++j)
+      ctx.wire_faults_[j - 1] = ctx.wire_faults_[j];
+    ctx.wire_faults_[--ctx.wire_fault_count_] = detail::WireFaultSlot{};
+    return true;
+  }
+  return false;
 }
 
 std::vector<TraceEvent> Context::trace() const {
@@ -598,7 +714,9 @@ bool Context::operator==(const Context& o) const {
          gate_rise_ == o.gate_rise_ && gate_last_above_ == o.gate_last_above_ && wake_ == o.wake_ &&
          pend_val_ == o.pend_val_ && pend_flag_ == o.pend_flag_ && pend_count_ == o.pend_count_ &&
          prefix_eq(pend_list_, o.pend_list_, pend_count_) && tx_count_ == o.tx_count_ &&
-         tx_.size() == o.tx_.size() && prefix_eq(tx_, o.tx_, tx_count_) && totals_ == o.totals_;
+         tx_.size() == o.tx_.size() && prefix_eq(tx_, o.tx_, tx_count_) && totals_ == o.totals_ &&
+         wire_fault_count_ == o.wire_fault_count_ &&
+         prefix_eq(wire_faults_, o.wire_faults_, wire_fault_count_);
 }
 
 }  // namespace hannibal::behavior

@@ -87,6 +87,10 @@ std::optional<BusPortId> Network::find_bus_port(std::string_view wire) const {
   if (!w || impl_->wire_port[*w] == kNone) return std::nullopt;
   return static_cast<BusPortId>(impl_->wire_port[*w]);
 }
+std::optional<WireId> Network::find_wire(std::string_view source) const {
+  if (auto w = lookup(impl_->lookup().wire, source)) return WireId{*w};
+  return std::nullopt;
+}
 std::optional<HostId> Network::find_host(std::string_view name) const {
   if (auto i = lookup(impl_->host_index, name)) return static_cast<HostId>(*i);
   return std::nullopt;

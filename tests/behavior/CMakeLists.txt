@@ -1,5 +1,5 @@
 hannibal_add_test(test_behavior
-  SOURCES test_primitives.cpp test_genghis.cpp test_partition.cpp test_network.cpp test_wiring_errors.cpp
+  SOURCES test_primitives.cpp test_genghis.cpp test_partition.cpp test_network.cpp test_wiring_errors.cpp test_wire_faults.cpp
   DEPS hannibal::behavior
   LABELS behavior)
 # Its own executable: it replaces the global operator new to count allocations.

@@ -99,8 +99,16 @@ TEST(Alloc, DistributedStepsWithoutAllocating) {
   std::vector<hb::SensorInput> beta{{leg.sensor("L1/beta_sensor"), 0}};
   const auto reg = leg.reg("L1/beta_motor");
   std::uint64_t carried = 0;
+  // wire faults set and cleared while it runs (one of each kind on the leg's own wires)
+  const hb::WireId beta_wire = leg.find_wire("L1/beta_sensor").value();
   const auto before = g_allocs.load();
   for (std::uint32_t k = 1; k <= 1000; ++k) {
+    if (k % 100 == 50) {
+      const auto kind = static_cast<hb::WireFaultKind>(1 + (k / 100) % 4);
+      leg.set_wire_fault(lctx, beta_wire,
+                         {.kind = kind, .value = 3, .delay_ticks = 5, .seed = k});
+    }
+    if (k % 100 == 90) leg.clear_wire_fault(lctx, beta_wire);
     const std::span<const hb::SensorInput> body_in =
         k == 1 ? std::span<const hb::SensorInput>(enable) : std::span<const hb::SensorInput>{};
     body.step(bctx, 0.01, {to_body, body_in});

@@ -102,6 +102,8 @@ class Context {
   [[nodiscard]] std::int32_t activation(BehaviorId b) const { return gate_level_[b.index]; }
 
   [[nodiscard]] const Counters& totals() const { return totals_; }
+  /// Wire faults in force (Network::set_wire_fault).
+  [[nodiscard]] std::size_t wire_fault_count() const { return wire_fault_count_; }
 
   /// The trace ring buffer, oldest first (copies; not for use inside a control loop).
   [[nodiscard]] std::vector<TraceEvent> trace() const;
@@ -150,6 +152,10 @@ class Context {
   detail::BigVector<BusMessage> tx_;
   std::uint32_t tx_count_ = 0;
   Counters totals_{};
+  // wire faults: kMaxWireFaults slots, the first wire_fault_count_ in force; the tick
+  // looks at them only while one is
+  detail::BigVector<detail::WireFaultSlot> wire_faults_;
+  std::uint32_t wire_fault_count_ = 0;
   // trace
   std::vector<TraceEvent> trace_;
   std::size_t trace_head_ = 0;
@@ -183,6 +189,21 @@ class Network {
   /// Bus port of the wire whose source is `wire` ("afsm.port" or sensor).
   [[nodiscard]] std::optional<BusPortId> find_bus_port(std::string_view wire) const;
   [[nodiscard]] std::optional<HostId> find_host(std::string_view name) const;
+  /// The wire whose source is `source` ("afsm.port" or a sensor), local or not.
+  [[nodiscard]] std::optional<WireId> find_wire(std::string_view source) const;
+
+  // --- wire faults ----------------------------------------------------------------
+  enum class WireFaultResult : std::uint8_t {
+    applied,
+    not_local,  ///< the wire's source runs on another host (its network applies it)
+    full,       ///< kMaxWireFaults wires are faulted already
+    invalid,    ///< unknown wire, or a value out of range (noise amplitude <= 0, delay)
+  };
+  /// Puts a fault on the wire (replacing the one it had) from the next step on: on every
+  /// message its source sends from then, wherever it goes. Noexcept, allocation-free.
+  WireFaultResult set_wire_fault(Context& ctx, WireId wire, const WireFault& fault) const noexcept;
+  /// Removes the wire's fault (messages a delay still held are lost); false if it had none.
+  bool clear_wire_fault(Context& ctx, WireId wire) const noexcept;
 
   [[nodiscard]] RegisterId reg(std::string_view name) const;       ///< throws std::out_of_range
   [[nodiscard]] SensorId sensor(std::string_view name) const;      ///< throws std::out_of_range

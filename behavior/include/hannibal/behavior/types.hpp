@@ -1,6 +1,7 @@
 // Basic vocabulary of the subsumption runtime: message values, time, ids, bus messages.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <compare>
@@ -106,6 +107,42 @@ struct TimerSlot {
   friend bool operator==(const TimerSlot& a, const TimerSlot& b) {
     return a.deadline == b.deadline && a.fired == b.fired;
   }
+};
+}  // namespace detail
+
+/// A fault on a wire (Network::set_wire_fault): it sits between the wire's source (after
+/// its inhibitors) and all its destinations, local and across the bus.
+enum class WireFaultKind : std::uint8_t {
+  cut = 1,  ///< every message is lost
+  stuck,    ///< the wire carries `value` every tick; the source's messages are lost
+  noise,    ///< every message gets a uniform integer in [-value, value] added (saturating)
+  delay,    ///< every message arrives `delay_ticks` ticks later, at the start of that tick
+};
+/// Longest delay of a `delay` wire fault, in ticks, and how many wires may be faulted at
+/// once in one context (the fault state is preallocated: setting one allocates nothing).
+inline constexpr std::uint16_t kMaxWireDelayTicks = 100;
+inline constexpr std::size_t kMaxWireFaults = 8;
+struct WireFault {
+  WireFaultKind kind = WireFaultKind::cut;
+  Value value = 0;               ///< stuck: the value; noise: the amplitude (> 0)
+  std::uint16_t delay_ticks = 0;  ///< delay: 1 .. kMaxWireDelayTicks
+  std::uint64_t seed = 0;         ///< noise: seeds the fault's random stream
+  friend bool operator==(const WireFault&, const WireFault&) = default;
+};
+
+namespace detail {
+/// One active wire fault of a Context: the fault, its source, the noise stream, and the
+/// messages a delay holds (a ring by arrival tick; tick 0 = empty, no step is tick 0).
+struct WireFaultSlot {
+  static constexpr std::size_t kRing = 128;
+  static_assert(kRing > kMaxWireDelayTicks);
+  std::uint32_t wire = std::numeric_limits<std::uint32_t>::max();
+  std::uint32_t out = std::numeric_limits<std::uint32_t>::max();  ///< local source
+  WireFault fault{};
+  std::uint64_t rng = 0;
+  std::array<Value, kRing> held_value{};
+  std::array<std::uint32_t, kRing> held_tick{};
+  friend bool operator==(const WireFaultSlot&, const WireFaultSlot&) = default;
 };
 }  // namespace detail
 

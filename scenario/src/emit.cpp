@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "hannibal/scenario/parse.hpp"
+#include "hannibal/scenario/validate.hpp"
 
 namespace hannibal::scenario {
 
@@ -151,6 +152,15 @@ std::string to_yaml(const Scenario& s) {
         out << YAML::EndMap;
         break;
       }
+      case FaultAction::wire:
+        out << YAML::Key << "wire" << YAML::Value;
+        flow_map_begin(out);
+        out << YAML::Key << "name" << YAML::Value << f.target << YAML::Key << "kind"
+            << YAML::Value << std::string(to_string(f.wire_kind));
+        if (wire_value_range(f.wire_kind).takes_value)
+          out << YAML::Key << "value" << YAML::Value << static_cast<long long>(f.value);
+        out << YAML::EndMap;
+        break;
     }
     out << YAML::EndMap;
   }

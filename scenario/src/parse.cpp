@@ -33,7 +33,12 @@ namespace {
 // error can say where it is.
 class Reader {
  public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
+  explicit Reader(std::string file, const WireNameCheck* known_wire = nullptr)
+      : file_(std::move(file)), known_wire_(known_wire) {}
+  // Whether the network has the wire (true when the caller gave no check).
+  bool known_wire(std::string_view name) const {
+    return known_wire_ == nullptr || !*known_wire_ || (*known_wire_)(name);
+  }
 
   [[noreturn]] void fail(const YAML::Node& node, const std::string& key,
                          const std::string& problem) const {
@@ -145,6 +150,7 @@ class Reader {
 
  private:
   std::string file_;
+  const WireNameCheck* known_wire_;
 };
 
 std::optional<SensorFaultKind> sensor_kind_from(std::string_view s) {
@@ -156,6 +162,13 @@ std::optional<SensorFaultKind> sensor_kind_from(std::string_view s) {
 }
 std::optional<JointFaultKind> joint_kind_from(std::string_view s) {
   for (auto k : {JointFaultKind::locked, JointFaultKind::limp, JointFaultKind::clear}) {
+    if (s == to_string(k)) return k;
+  }
+  return std::nullopt;
+}
+std::optional<WireFaultKind> wire_kind_from(std::string_view s) {
+  for (auto k : {WireFaultKind::cut, WireFaultKind::stuck, WireFaultKind::noise,
+                 WireFaultKind::delay, WireFaultKind::clear}) {
     if (s == to_string(k)) return k;
   }
   return std::nullopt;
@@ -343,8 +356,7 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
   if (actions != 1) {
     r.fail(node, p,
            "expected exactly one action besides t: kill, restart, pause, resume, partition, heal, "
-           "sensor, "
-           "joint or bus");
+           "sensor, joint, bus or wire");
   }
   for (const auto& kv : node) {
     const std::string& k = r.key_of(kv.first, p);
@@ -413,10 +425,41 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
         if (auto m = n[name]) f.*knob.fault = r.knob(m, key + "." + name, knob);
       }
       if (n.size() == 0) r.fail(n, key, "expected at least one bus knob");
+    } else if (k == "wire") {
+      f.action = FaultAction::wire;
+      const YAML::Node& n = kv.second;
+      r.expect_map(n, key);
+      r.only_keys(n, key, {"name", "kind", "value"});
+      if (!n["name"]) r.fail(n, key + ".name", "missing: expected <host>.<afsm>.<port>");
+      f.target = r.string(n["name"], key + ".name");
+      if (std::string problem = wire_name_problem(detail::shown(f.target)); !problem.empty())
+        r.fail(n["name"], key + ".name", problem);
+      if (!r.known_wire(f.target)) {
+        r.fail(n["name"], key + ".name",
+               "no wire '" + detail::shown(f.target) +
+                   "' in the network (hannibal afsms --wires lists them)");
+      }
+      if (!n["kind"])
+        r.fail(n, key + ".kind", "missing: expected cut, stuck, noise, delay or clear");
+      f.wire_kind = r.choice(n["kind"], key + ".kind", &wire_kind_from,
+                             "cut, stuck, noise, delay, clear");
+      const WireValueRange range = wire_value_range(f.wire_kind);
+      if (auto m = n["value"]) {
+        if (!range.takes_value) {
+          r.fail(m, key + ".value",
+                 "a '" + std::string(to_string(f.wire_kind)) + "' wire fault takes no value");
+        }
+        f.value = static_cast<double>(r.integer(m, key + ".value", range.lo, range.hi));
+      } else if (range.takes_value) {
+        r.fail(n, key + ".value",
+               "missing: a '" + std::string(to_string(f.wire_kind)) +
+                   "' wire fault needs an integer value in [" + std::to_string(range.lo) + ", " +
+                   std::to_string(range.hi) + "]");
+      }
     } else {
       r.fail(kv.first, key,
              "unknown key; expected one of: t, kill, restart, pause, resume, partition, heal, "
-             "sensor, joint, bus");
+             "sensor, joint, bus, wire");
     }
   }
   return f;
@@ -475,8 +518,9 @@ auto guarded(const std::string& file_name, F&& parse) -> decltype(parse()) {
   }
 }
 
-Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file_name) {
-  const Reader r(file_name);
+Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file_name,
+                             const WireNameCheck& known_wire) {
+  const Reader r(file_name, &known_wire);
   const YAML::Node root = detail::load_untrusted(yaml_text, file_name);
   Scenario s;
   s.source_file = file_name;
@@ -603,13 +647,15 @@ Scenario parse_scenario_tree(std::string_view yaml_text, const std::string& file
 
 }  // namespace
 
-Scenario parse_scenario(std::string_view yaml_text, const std::string& file_name) {
-  return guarded(file_name, [&] { return parse_scenario_tree(yaml_text, file_name); });
+Scenario parse_scenario(std::string_view yaml_text, const std::string& file_name,
+                        const WireNameCheck& known_wire) {
+  return guarded(file_name, [&] { return parse_scenario_tree(yaml_text, file_name, known_wire); });
 }
 
-Fault parse_fault_text(std::string_view yaml_text, const std::string& source_name) {
+Fault parse_fault_text(std::string_view yaml_text, const std::string& source_name,
+                       const WireNameCheck& known_wire) {
   return guarded(source_name, [&] {
-    const Reader r(source_name);
+    const Reader r(source_name, &known_wire);
     const YAML::Node root = detail::load_untrusted(yaml_text, source_name);
     if (!root || root.IsNull()) {
       detail::fail_at(source_name, start_of(root), "",
@@ -619,7 +665,7 @@ Fault parse_fault_text(std::string_view yaml_text, const std::string& source_nam
   });
 }
 
-Scenario load_scenario(const std::filesystem::path& path) {
+Scenario load_scenario(const std::filesystem::path& path, const WireNameCheck& known_wire) {
   const std::string file = path.string();
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
@@ -636,7 +682,7 @@ Scenario load_scenario(const std::filesystem::path& path) {
     text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
   }
   if (in.bad()) throw ScenarioError(file, 0, 0, "", "cannot read the file");
-  return parse_scenario(text, file);
+  return parse_scenario(text, file, known_wire);
 }
 
 }  // namespace hannibal::scenario

@@ -74,6 +74,7 @@ std::string_view to_string(FaultAction a) noexcept {
     case FaultAction::bus: return "bus";
     case FaultAction::partition: return "partition";
     case FaultAction::heal: return "heal";
+    case FaultAction::wire: return "wire";
   }
   return "?";
 }
@@ -92,6 +93,16 @@ std::string_view to_string(JointFaultKind k) noexcept {
     case JointFaultKind::locked: return "locked";
     case JointFaultKind::limp: return "limp";
     case JointFaultKind::clear: return "clear";
+  }
+  return "?";
+}
+std::string_view to_string(WireFaultKind k) noexcept {
+  switch (k) {
+    case WireFaultKind::cut: return "cut";
+    case WireFaultKind::stuck: return "stuck";
+    case WireFaultKind::noise: return "noise";
+    case WireFaultKind::delay: return "delay";
+    case WireFaultKind::clear: return "clear";
   }
   return "?";
 }

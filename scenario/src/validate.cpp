@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cctype>
 #include <sstream>
 
 namespace hannibal::scenario {
@@ -80,6 +81,59 @@ std::optional<JointId> joint_from(int value) noexcept {
   return static_cast<JointId>(value);
 }
 
+std::optional<WireFaultKind> wire_fault_kind_from(int value) noexcept {
+  if (value < 0 || value > static_cast<int>(WireFaultKind::clear)) return std::nullopt;
+  return static_cast<WireFaultKind>(value);
+}
+
+std::string wire_name_problem(std::string_view name) {
+  const auto part_ok = [](std::string_view p) {
+    return !p.empty() && std::all_of(p.begin(), p.end(), [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
+    });
+  };
+  const std::size_t a = name.find('.');
+  const std::size_t b = a == std::string_view::npos ? a : name.find('.', a + 1);
+  const bool shaped = b != std::string_view::npos && name.find('.', b + 1) == std::string_view::npos &&
+                      part_ok(name.substr(a + 1, b - a - 1)) && part_ok(name.substr(b + 1));
+  if (!shaped) {
+    return "expected a wire name <host>.<afsm>.<port> (hannibal afsms --wires lists them), got '" +
+           std::string(name) + "'";
+  }
+  if (!is_leg_or_body(name.substr(0, a)))
+    return "the host of a wire is body or L1 .. R3, got '" + std::string(name.substr(0, a)) + "'";
+  return {};
+}
+
+std::string_view wire_host(std::string_view name) noexcept {
+  return name.substr(0, name.find('.'));
+}
+
+WireValueRange wire_value_range(WireFaultKind kind) noexcept {
+  switch (kind) {
+    case WireFaultKind::stuck: return {-32768, 32767, true};
+    case WireFaultKind::noise: return {1, 32767, true};
+    case WireFaultKind::delay: return {1, kMaxWireDelayTicks, true};
+    case WireFaultKind::cut:
+    case WireFaultKind::clear: break;
+  }
+  return {};
+}
+
+std::string wire_value_problem(WireFaultKind kind, double value) {
+  const WireValueRange r = wire_value_range(kind);
+  if (!r.takes_value) {
+    return value == 0.0 ? ""
+                        : "a '" + std::string(to_string(kind)) + "' wire fault takes no value";
+  }
+  if (!std::isfinite(value) || value != std::floor(value) || value < static_cast<double>(r.lo) ||
+      value > static_cast<double>(r.hi)) {
+    return "expected an integer in [" + std::to_string(r.lo) + ", " + std::to_string(r.hi) +
+           "] for a '" + std::string(to_string(kind)) + "' wire fault, got " + number_text(value);
+  }
+  return {};
+}
+
 std::string check_fault(const Fault& f, double max_t) {
   if (!(std::isfinite(f.t) && f.t >= 0.0 && f.t <= max_t)) {
     return "t: expected a number in [0, " + number_text(max_t) + "], got " + number_text(f.t);
@@ -129,6 +183,13 @@ std::string check_fault(const Fault& f, double max_t) {
         }
       }
       return any ? "" : "expected at least one bus knob";
+    }
+    case FaultAction::wire: {
+      if (std::string p = wire_name_problem(f.target); !p.empty()) return "name: " + p;
+      if (!wire_fault_kind_from(static_cast<int>(f.wire_kind)))
+        return "kind: no wire fault kind " + std::to_string(static_cast<int>(f.wire_kind));
+      if (std::string p = wire_value_problem(f.wire_kind, f.value); !p.empty()) return "value: " + p;
+      return {};
     }
   }
   return "action: no fault action " + std::to_string(static_cast<int>(f.action));

@@ -320,3 +320,69 @@ TEST(Scenario, ShippedScenariosAllParse) {
   EXPECT_GE(count, 1);
   EXPECT_TRUE(hills) << "scenarios/hills.yaml walks over a hills feature";
 }
+
+TEST(Scenario, WireFaultsParseAndRoundTrip) {
+  const Scenario s = parse_scenario(
+      "faults:\n  - {t: 1, wire: {name: L2.step.hold, kind: cut}}\n"
+      "  - {t: 2, wire: {name: body.speed.M, kind: stuck, value: -3}}\n"
+      "  - {t: 3, wire: {name: R1.lift.foothold, kind: noise, value: 40}}\n"
+      "  - {t: 4, wire: {name: L3.step.hold, kind: delay, value: 5}}\n"
+      "  - {t: 5, wire: {name: L2.step.hold, kind: clear}}\n",
+      "w.yaml");
+  ASSERT_EQ(s.faults.size(), 5u);
+  EXPECT_EQ(s.faults[0].action, FaultAction::wire);
+  EXPECT_EQ(s.faults[0].target, "L2.step.hold");
+  EXPECT_EQ(s.faults[0].wire_kind, WireFaultKind::cut);
+  EXPECT_DOUBLE_EQ(s.faults[1].value, -3);
+  EXPECT_EQ(s.faults[2].wire_kind, WireFaultKind::noise);
+  EXPECT_DOUBLE_EQ(s.faults[3].value, 5);
+  EXPECT_EQ(s.faults[4].wire_kind, WireFaultKind::clear);
+  const Scenario back = parse_scenario(to_yaml(s), "w.yaml");
+  EXPECT_EQ(to_yaml(back), to_yaml(s));
+  ASSERT_EQ(back.faults.size(), 5u);
+  EXPECT_EQ(back.faults[3].wire_kind, WireFaultKind::delay);
+  EXPECT_DOUBLE_EQ(back.faults[3].value, 5);
+}
+
+TEST(Scenario, BadWireFaultsNameTheirKey) {
+  const std::string head = "faults:\n  - {t: 1, wire: ";
+  expect_error(head + "{name: L2.step, kind: cut}}\n", 2, "faults[0].wire.name", "<host>.<afsm>.<port>");
+  expect_error(head + "{name: X9.step.hold, kind: cut}}\n", 2, "faults[0].wire.name", "'X9'");
+  expect_error(head + "{kind: cut}}\n", 2, "faults[0].wire.name", "missing");
+  expect_error(head + "{name: L2.step.hold, kind: bent}}\n", 2, "faults[0].wire.kind",
+               "cut, stuck, noise, delay, clear");
+  expect_error(head + "{name: L2.step.hold, kind: cut, value: 3}}\n", 2, "faults[0].wire.value",
+               "takes no value");
+  expect_error(head + "{name: L2.step.hold, kind: stuck}}\n", 2, "faults[0].wire.value",
+               "missing");
+  expect_error(head + "{name: L2.step.hold, kind: stuck, value: 40000}}\n", 2,
+               "faults[0].wire.value", "[-32768, 32767]");
+  expect_error(head + "{name: L2.step.hold, kind: noise, value: 0}}\n", 2,
+               "faults[0].wire.value", "[1, 32767]");
+  expect_error(head + "{name: L2.step.hold, kind: delay, value: 101}}\n", 2,
+               "faults[0].wire.value", "[1, 100]");
+  expect_error(head + "{name: L2.step.hold, kind: delay, value: 1.5}}\n", 2,
+               "faults[0].wire.value", "integer");
+  expect_error(head + "{name: L2.step.hold, kind: cut, what: 1}}\n", 2, "faults[0].wire.what",
+               "unknown key");
+}
+
+TEST(Scenario, WireNamesAreCheckedAgainstTheGivenNetwork) {
+  const WireNameCheck only_hold = [](std::string_view n) { return n == "L2.step.hold"; };
+  const std::string text = "faults:\n  - {t: 1, wire: {name: L2.step.hodl, kind: cut}}\n";
+  EXPECT_NO_THROW(parse_scenario(text, "bad.yaml")) << "without a check only the form counts";
+  try {
+    parse_scenario(text, "bad.yaml", only_hold);
+    ADD_FAILURE() << "accepted a wire the network does not have";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_EQ(e.column(), 25) << e.what();  // the name
+    EXPECT_EQ(e.key(), "faults[0].wire.name");
+    EXPECT_NE(std::string(e.what()).find("no wire 'L2.step.hodl'"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(parse_scenario("faults:\n  - {t: 1, wire: {name: L2.step.hold, kind: cut}}\n",
+                                 "ok.yaml", only_hold));
+  EXPECT_THROW(parse_fault_text("{t: 1, wire: {name: L1.step.hold, kind: cut}}", "<fault>",
+                                only_hold),
+               ScenarioError);
+}

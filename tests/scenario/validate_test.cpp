@@ -18,7 +18,10 @@ TEST(Validate, AcceptsWhatTheParserProduces) {
                            "{t: 0, sensor: {leg: L1, kind: stuck, channel: ankle, value: -3}}",
                            "{t: 4, sensor: {leg: body, kind: clear, channel: spine}}",
                            "{t: 5, joint: {leg: body, joint: spine, kind: limp}}",
-                           "{t: 3600, bus: {loss: 1, duty_cap: 1, bitrate_bps: 1000}}"}) {
+                           "{t: 3600, bus: {loss: 1, duty_cap: 1, bitrate_bps: 1000}}",
+                           "{t: 1, wire: {name: L2.step.hold, kind: cut}}",
+                           "{t: 1, wire: {name: body.speed.M, kind: stuck, value: -32768}}",
+                           "{t: 1, wire: {name: R3.step.hold, kind: delay, value: 100}}"}) {
     EXPECT_EQ(check_fault(parse_fault_text(text, "<fault>")), "") << text;
   }
 }
@@ -60,6 +63,29 @@ TEST(Validate, RejectsValuesNoParseProduces) {
   Fault a = parse_fault_text("{t: 1, kill: body}", "<fault>");
   a.action = static_cast<FaultAction>(42);
   EXPECT_NE(check_fault(a).find("no fault action 42"), std::string::npos);
+}
+
+TEST(Validate, WireFaultsFromElsewhere) {
+  Fault w = parse_fault_text("{t: 1, wire: {name: L2.step.hold, kind: noise, value: 9}}", "<f>");
+  EXPECT_EQ(check_fault(w), "");
+  w.value = 0.5;
+  EXPECT_NE(check_fault(w).find("value: expected an integer in [1, 32767]"), std::string::npos)
+      << check_fault(w);
+  w.value = 9;
+  w.wire_kind = static_cast<WireFaultKind>(9);
+  EXPECT_NE(check_fault(w).find("no wire fault kind 9"), std::string::npos);
+  w.wire_kind = WireFaultKind::cut;
+  EXPECT_NE(check_fault(w).find("takes no value"), std::string::npos);
+  w.value = 0;
+  EXPECT_EQ(check_fault(w), "");
+  for (const char* bad : {"L2.step", "L2.step.hold.x", "L2..hold", "Q1.step.hold", "L2.st ep.hold",
+                          ""}) {
+    w.target = bad;
+    EXPECT_NE(check_fault(w).find("name: "), std::string::npos) << bad;
+  }
+  EXPECT_EQ(wire_host("L2.step.hold"), "L2");
+  EXPECT_EQ(wire_fault_kind_from(4), WireFaultKind::clear);
+  EXPECT_FALSE(wire_fault_kind_from(5));
 }
 
 TEST(Validate, EnumsFromWireIntegers) {

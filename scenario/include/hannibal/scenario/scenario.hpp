@@ -133,14 +133,17 @@ enum class FaultAction {
   bus,        // change bus knobs at run time
   partition,  // cut a node off the bus
   heal,       // end a partition
+  wire,       // a fault on a behaviour wire (the controller that runs the wire's source)
 };
 std::string_view to_string(FaultAction a) noexcept;
 
 enum class SensorFaultKind { stuck, noise, bias, dead, clear };
 enum class JointFaultKind { locked, limp, clear };
+enum class WireFaultKind { cut, stuck, noise, delay, clear };
 enum class JointId { lift, swing, extension, spine };
 std::string_view to_string(SensorFaultKind k) noexcept;
 std::string_view to_string(JointFaultKind k) noexcept;
+std::string_view to_string(WireFaultKind k) noexcept;
 std::string_view to_string(JointId j) noexcept;
 
 // The sensor channels a sensor fault names (Fault::channel). joint_angle and
@@ -170,11 +173,15 @@ struct Fault {
   double t = 0.0;
   FaultAction action = FaultAction::kill;
   std::string target;  // process name (kill/restart/pause/resume/partition/heal),
-                       // leg name "L1".."R3" or "body" (sensor/joint)
+                       // leg name "L1".."R3" or "body" (sensor/joint),
+                       // wire name "<host>.<afsm>.<port>" (wire)
   // sensor faults
   SensorFaultKind sensor_kind = SensorFaultKind::stuck;
   std::string channel = "all";  // a SensorChannel name (sensor_channel_from_string)
-  double value = 0.0;           // stuck value, bias, or noise sigma
+  double value = 0.0;           // stuck value, bias, or noise sigma; wire: the stuck value,
+                                // the noise amplitude or the delay in ticks (0 for cut, clear)
+  // wire faults
+  WireFaultKind wire_kind = WireFaultKind::cut;
   // joint faults
   JointFaultKind joint_kind = JointFaultKind::locked;
   JointId joint = JointId::lift;

@@ -38,6 +38,26 @@ std::optional<JointId> joint_from(int value) noexcept;
 
 inline constexpr double kMaxSensorFaultValue = 1e6;  // |stuck value, bias, noise sigma|
 
+// Wire faults. A wire is named after its source, an AFSM's output: "<host>.<afsm>.<port>"
+// with host body or L1 .. R3 (`hannibal afsms --wires` lists them). Values are integers:
+// stuck [-32768, 32767] (a message is a 16-bit integer), noise amplitude [1, 32767], delay
+// [1, kMaxWireDelayTicks] ticks; cut and clear take none.
+inline constexpr int kMaxWireDelayTicks = 100;  // = behavior::kMaxWireDelayTicks (checked there)
+std::optional<WireFaultKind> wire_fault_kind_from(int value) noexcept;
+// "" if `name` has the form of a wire name, else why not (whether the network has that
+// wire is the controller's to say: the parser's WireNameCheck).
+std::string wire_name_problem(std::string_view name);
+// The host a well-formed wire name starts with ("L2" of "L2.step.hold").
+std::string_view wire_host(std::string_view name) noexcept;
+// The integer range the kind's value must lie in ("" = it takes no value).
+struct WireValueRange {
+  long long lo = 0, hi = 0;
+  bool takes_value = false;
+};
+WireValueRange wire_value_range(WireFaultKind kind) noexcept;
+// "" if `value` suits the kind (an integer in its range, 0 for cut and clear).
+std::string wire_value_problem(WireFaultKind kind, double value);
+
 // "" if `f` is a fault the parser would have produced (t in [0, max_t], enums named,
 // targets, channels and joints that fit the action, bus knobs in range, at least one
 // knob for a bus fault), else what is wrong with it, naming the value.

@@ -4,6 +4,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "hannibal/cluster/control.hpp"
 #include "hannibal/cluster/lockstep_client.hpp"
 #include "hannibal/cluster/process_main.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
@@ -44,6 +45,16 @@ int main(int argc, char** argv) {
              .start_tick = a.start_tick,
              .discovery_timeout = std::chrono::seconds(30)});
         lockstep.status_sample().afsm_count = static_cast<std::uint16_t>(afsms);
+        // Wire faults sent at run time (hannibal inject) for the wires this host runs.
+        lockstep.on_control([&](const hannibal_msg_RunControl& c) {
+          const auto f = cl::wire_fault(c);
+          if (!f || c.target != controller.node()) return;
+          if (controller.add_wire_fault(*f))
+            spdlog::info("run-time wire fault {} on {} at t={:.3f} received",
+                         sc::to_string(f->wire_kind), f->target, f->t);
+          else
+            spdlog::warn("run-time wire fault on {}: this host runs no such wire", f->target);
+        });
 
         const int rc =
             lockstep.run([&](const hannibal_msg_LegSensorFrame& f, const cl::TickContext& tick,
@@ -66,6 +77,11 @@ int main(int argc, char** argv) {
             });
         spdlog::info("leg {}: {} steps, {} rule faults", a.leg, lockstep.steps(),
                      controller.faults());
+        for (const ctl::AppliedWireFault& w : controller.wire_faults().applied())
+          spdlog::info("{}", ctl::describe(w));
+        if (controller.wire_faults().refused() > 0)
+          spdlog::warn("{} wire faults not applied (at most {} at once)",
+                       controller.wire_faults().refused(), hannibal::behavior::kMaxWireFaults);
         return rc;
       });
 }

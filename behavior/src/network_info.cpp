@@ -91,6 +91,9 @@ std::optional<WireId> Network::find_wire(std::string_view source) const {
   if (auto w = lookup(impl_->lookup().wire, source)) return WireId{*w};
   return std::nullopt;
 }
+bool Network::runs_source_of(WireId wire) const {
+  return wire.index < impl_->out_of_wire.size() && impl_->out_of_wire[wire.index] != kNone;
+}
 std::optional<HostId> Network::find_host(std::string_view name) const {
   if (auto i = lookup(impl_->host_index, name)) return static_cast<HostId>(*i);
   return std::nullopt;

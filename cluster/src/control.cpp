@@ -74,6 +74,19 @@ std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& f) {
       out.push_back(c);
       break;
     }
+    case A::wire: {
+      hannibal_msg_RunControl c{};
+      c.kind = hannibal_msg_CONTROL_WIRE_FAULT;
+      c.t = f.t;
+      c.target = node_of_target(scenario::wire_host(f.target)).value_or(model::kBroadcastNode);
+      c.ivalue = static_cast<std::int32_t>(f.wire_kind);
+      c.fvalue = f.value;
+      if (f.target.size() >= sizeof c.text)
+        throw std::invalid_argument("wire name '" + f.target + "' is too long for a control sample");
+      set_text(c, f.target);
+      out.push_back(c);
+      break;
+    }
     default:
       throw std::invalid_argument(std::string("a '") + std::string(scenario::to_string(f.action)) +
                                   "' fault is the launcher's (use the scenario's faults list)");
@@ -116,6 +129,23 @@ std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c) {
     f.joint_kind = *kind;
     f.joint = *joint;
   }
+  return checked(std::move(f));
+}
+
+std::optional<scenario::Fault> wire_fault(const hannibal_msg_RunControl& c) {
+  if (kind_of(c) != hannibal_msg_CONTROL_WIRE_FAULT || !valid_time(c.t)) return std::nullopt;
+  const auto kind = scenario::wire_fault_kind_from(c.ivalue);
+  const std::size_t len = strnlen(c.text, sizeof c.text);
+  if (!kind || len == sizeof c.text) return std::nullopt;
+  scenario::Fault f;
+  f.t = c.t;
+  f.action = scenario::FaultAction::wire;
+  f.target = std::string(c.text, len);
+  f.wire_kind = *kind;
+  f.value = c.fvalue;
+  // the node it is addressed to is the wire's host
+  if (node_of_target(scenario::wire_host(f.target)) != std::optional<model::NodeId>(c.target))
+    return std::nullopt;
   return checked(std::move(f));
 }
 

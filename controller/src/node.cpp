@@ -10,7 +10,8 @@ HostNode::HostNode(const ControllerParams& params, std::string host)
       node_(model::node_from_name(host_).value_or(kBroadcastNode)),
       net_(build_for_host(params, host_)),
       ctx_(net_.make_context()),
-      hosts_(net_) {
+      hosts_(net_),
+      wire_faults_(net_, params_.wire_faults, params_.seed) {
   if (net_.bus_port_count() > 256) {
     throw bl::WiringError("the network has " + std::to_string(net_.bus_port_count()) +
                           " bus ports; an I2C frame carries a one-byte wire id (at most 256)");
@@ -29,6 +30,7 @@ void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
     inbox_[n++] = bl::BusMessage{m.wire, static_cast<bl::Value>(m.value), hosts_.host(m.src),
                                  hosts_.host(m.dst)};
   }
+  wire_faults_.apply_due(net_, ctx_, sim_time);
   const bl::Duration dt = bl::seconds(sim_time) - ctx_.time();
   const bl::StepReport rep = net_.step(ctx_, dt.count() > 0 ? dt : bl::Duration::zero(),
                                        {.bus = {inbox_.data(), n}, .sensors = sensors});

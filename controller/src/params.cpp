@@ -10,6 +10,10 @@ ControllerParams controller_params(const scenario::Scenario& s) {
   // A pipelined tick loop acts on a command one tick later; the step agent lowers the foot
   // that much earlier so that it still lands at the AEP.
   p.actuation_delay_s = s.lockstep.actuation_delay_ticks * p.tick_s;
+  for (const scenario::Fault& f : s.faults) {
+    if (f.action == scenario::FaultAction::wire) p.wire_faults.push_back(f);
+  }
+  p.seed = s.seed;
   return p;
 }
 

@@ -13,6 +13,7 @@
 #include "hannibal/cluster/control.hpp"
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
+#include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/launcher/launch.hpp"
 #include "hannibal/launcher/sweep.hpp"
 #include "hannibal/scenario/parse.hpp"
@@ -22,7 +23,12 @@
 namespace hannibal::launcher {
 
 namespace {
-int afsm_command(const std::string& dot_file) {
+int afsm_command(const std::string& dot_file, bool wires) {
+  if (wires) {
+    // the names a wire fault may give, one a line (a script reads them as they are)
+    for (const std::string& w : controller::wire_names()) std::cout << w << "\n";
+    return kExitOk;
+  }
   const controller::ControllerParams params;
   const behavior::Network net = controller::build_centralised(params);
   std::cout << "AFSMs of Hannibal's network (centralised build: every host)\n\nper layer:\n";
@@ -48,7 +54,7 @@ int afsm_command(const std::string& dot_file) {
 int inject_command(std::uint32_t domain, const std::string& fault_text) {
   scenario::Fault fault;
   try {
-    fault = scenario::parse_fault_text(fault_text, "<fault>");
+    fault = scenario::parse_fault_text(fault_text, "<fault>", controller::has_wire);
   } catch (const scenario::ScenarioError& e) {
     std::cerr << "hannibal inject: " << e.what() << "\n";
     return kExitBadInput;
@@ -91,7 +97,7 @@ int inject_command(std::uint32_t domain, const std::string& fault_text) {
 
 int check_command(const std::string& file) {
   try {
-    const scenario::Scenario s = scenario::load_scenario(file);
+    const scenario::Scenario s = scenario::load_scenario(file, controller::has_wire);
     std::cout << scenario::to_yaml(s);
     return kExitOk;
   } catch (const scenario::ScenarioError& e) {
@@ -170,6 +176,9 @@ int run_cli(int argc, char** argv) {
       "afsms", "AFSM counts of the behaviour network per host and layer (cf. figure 18)");
   std::string dot_file;
   afsms->add_option("--dot", dot_file, "also write the wiring as Graphviz DOT to this file");
+  bool list_wires = false;
+  afsms->add_flag("--wires", list_wires,
+                  "list the wires a wire fault may name, <host>.<afsm>.<port>, one a line");
 
   CLI::App* inject =
       app.add_subcommand("inject", "Inject a physics or bus fault into a running cluster");
@@ -241,7 +250,7 @@ int run_cli(int argc, char** argv) {
     sweep_options.hannibal = own_bin_dir() / "hannibal";
     return run_sweep(sweep_options);
   }
-  if (afsms->parsed()) return afsm_command(dot_file);
+  if (afsms->parsed()) return afsm_command(dot_file, list_wires);
   if (inject->parsed()) return inject_command(inject_domain, inject_fault);
   if (report->parsed()) {
     try {

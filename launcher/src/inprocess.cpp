@@ -116,6 +116,7 @@ class CentralisedController {
       : params_(params),
         net_(ctl::build_centralised(params, behavior::CrossHostWires::immediate)),
         ctx_(net_.make_context()),
+        wire_faults_(net_, params.wire_faults, params.seed),
         body_io_(net_) {
     for (std::size_t i = 0; i < leg_io_.size(); ++i)
       leg_io_[i] = std::make_unique<ctl::LegIo>(net_, md::kLegNames[i]);
@@ -133,6 +134,7 @@ class CentralisedController {
       for (const auto& in : leg_io_[i]->sensors(readings(physics.leg_sensors(static_cast<int>(i)))))
         sensors_[n++] = in;
     }
+    wire_faults_.apply_due(net_, ctx_, t);
     const behavior::Duration dt = behavior::seconds(t) - ctx_.time();
     net_.step(ctx_, dt.count() > 0 ? dt : behavior::Duration::zero(),
               {.bus = {}, .sensors = {sensors_.data(), n}});
@@ -162,6 +164,7 @@ class CentralisedController {
   ctl::ControllerParams params_;
   behavior::Network net_;
   behavior::Context ctx_;
+  ctl::WireFaultSchedule wire_faults_;
   ctl::BodyIo body_io_;
   std::array<std::unique_ptr<ctl::LegIo>, md::kNumLegs> leg_io_;
   std::array<behavior::SensorInput, 64> sensors_{};

@@ -8,6 +8,7 @@
 #include "hannibal/launcher/cli.hpp"
 #include "hannibal/launcher/cluster_run.hpp"
 #include "hannibal/launcher/run_dir.hpp"
+#include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 namespace hannibal::launcher {
@@ -47,7 +48,7 @@ int launch_in_process(const LaunchOptions& options, const scenario::Scenario& s)
 int launch(const LaunchOptions& options) {
   scenario::Scenario s;
   try {
-    s = scenario::load_scenario(options.scenario_file);
+    s = scenario::load_scenario(options.scenario_file, controller::has_wire);
   } catch (const scenario::ScenarioError& e) {
     std::cerr << "hannibal launch: " << e.what() << "\n";
     return kExitBadInput;

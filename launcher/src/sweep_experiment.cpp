@@ -10,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "hannibal/controller/hannibal_network.hpp"
+#include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/launcher/sweep.hpp"
 #include "hannibal/scenario/parse.hpp"
 #include "hannibal/scenario/yaml_input.hpp"  // the same untrusted-YAML checks as scenarios
@@ -194,7 +195,8 @@ class Builder {
     YAML::Emitter em;
     em << node;
     try {
-      return scenario::to_yaml(scenario::parse_scenario(em.c_str(), base_file_));
+      return scenario::to_yaml(
+          scenario::parse_scenario(em.c_str(), base_file_, controller::has_wire));
     } catch (const ScenarioError& e) {
       const std::string suffix = context.empty() ? "" : " (" + context + ")";
       // The last setting wins, as in apply().
@@ -357,7 +359,7 @@ Experiment parse_experiment(std::string_view yaml_text, const std::string& file_
     if (p.is_relative()) p = dir / p;
     base_file = p.lexically_normal().string();
     const std::string text = read_text(p, where(file, base));
-    (void)scenario::parse_scenario(text, base_file);
+    (void)scenario::parse_scenario(text, base_file, controller::has_wire);
     base_node.reset(scenario::detail::load_untrusted(text, base_file));
   } else if (base.IsMap()) {
     base_node.reset(base);

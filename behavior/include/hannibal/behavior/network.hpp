@@ -191,6 +191,8 @@ class Network {
   [[nodiscard]] std::optional<HostId> find_host(std::string_view name) const;
   /// The wire whose source is `source` ("afsm.port" or a sensor), local or not.
   [[nodiscard]] std::optional<WireId> find_wire(std::string_view source) const;
+  /// Whether this network runs the wire's source: only there can the wire be faulted.
+  [[nodiscard]] bool runs_source_of(WireId wire) const;
 
   // --- wire faults ----------------------------------------------------------------
   enum class WireFaultResult : std::uint8_t {

@@ -1,6 +1,7 @@
 // Run-time fault injection over the control topic: a scenario fault as RunControl samples
 // and back. Physics applies sensor and joint faults, the bus applies bus knobs and
-// partitions, each at the sample's sim time t (lockstep) or at once if t has passed.
+// partitions, the controller owning a wire's host its wire faults, each at the sample's
+// sim time t (lockstep) or at once if t has passed.
 #pragma once
 
 #include <optional>
@@ -17,11 +18,15 @@ std::optional<model::NodeId> node_of_target(std::string_view target) noexcept;
 
 // The control samples that carry `fault` (several for a bus fault with several knobs).
 // Throws std::invalid_argument for faults that are the launcher's (kill, restart, pause,
-// resume) rather than physics' or the bus's.
+// resume) rather than physics', the bus's or a controller's.
 std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& fault);
 
 // A sensor or joint fault sample as the scenario fault physics applies; nullopt otherwise.
 std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c);
+
+// A wire fault sample as the scenario fault the controller owning the wire's host
+// applies; nullopt otherwise (another kind, or values no scenario could hold).
+std::optional<scenario::Fault> wire_fault(const hannibal_msg_RunControl& c);
 
 // A bus knob or partition sample as the scenario fault the bus applies; nullopt otherwise.
 std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c);

@@ -113,6 +113,11 @@ class LockstepNode {
 
   hannibal_msg_Status& status_sample() noexcept { return status_.sample(); }
 
+  // Called with every control sample other than STOP (run-time faults for this node),
+  // between steps: a fault for a later tick is in place before that tick is stepped.
+  using ControlFn = std::function<void(const hannibal_msg_RunControl&)>;
+  void on_control(ControlFn fn) { on_control_ = std::move(fn); }
+
   // Returns the process exit code: 0 after STOP or a signal, 1 if discovery failed.
   int run(const StepFn& step) {
     const std::array peers{
@@ -145,7 +150,10 @@ class LockstepNode {
       }
       if (shutdown_.requested()) break;
       control_reader_.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
-        if (c.kind == hannibal_msg_CONTROL_STOP) stopping_ = true;
+        if (c.kind == hannibal_msg_CONTROL_STOP)
+          stopping_ = true;
+        else if (on_control_)
+          on_control_(c);
       });
       sensor_reader_.take([&](const Sensor& s, const dds_sample_info_t&) { store_sensor(s); });
       rx_reader_.take([&](const hannibal_msg_BusDeliveryBatch& b, const dds_sample_info_t&) {
@@ -167,6 +175,7 @@ class LockstepNode {
   std::uint64_t steps() const noexcept { return steps_; }
 
  private:
+  ControlFn on_control_;
   static constexpr dds_attach_t kSensor = 1;
   static constexpr dds_attach_t kDelivery = 2;
   static constexpr dds_attach_t kControl = 3;

@@ -10,10 +10,12 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "hannibal/behavior/behavior.hpp"
 #include "hannibal/model/node.hpp"
 #include "hannibal/model/robot_model.hpp"
+#include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::controller {
 
@@ -113,6 +115,11 @@ struct ControllerParams {
   double lean_rate_per_s = 4.0 * kDegree;
   // The posture message (spine + lean) is resent only when it moved by this much.
   double posture_step = 0.1 * kDegree;
+
+  // Faults on behaviour wires (the scenario's `wire` faults; wire_faults.hpp): each host
+  // applies those on the wires whose source it runs. Their noise derives from `seed`.
+  std::vector<scenario::Fault> wire_faults{};
+  std::uint64_t seed = 1;
 };
 
 // Names used to talk to a built network (sensors and actuators of each host).

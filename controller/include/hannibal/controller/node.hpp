@@ -12,6 +12,7 @@
 #include "hannibal/behavior/behavior.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/io.hpp"
+#include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/model/bus_frame.hpp"
 
 namespace hannibal::controller {
@@ -25,8 +26,16 @@ class HostNode {
  public:
   // Builds the network of `host` ("body", "L1".."R3"); throws behavior::WiringError.
   HostNode(const ControllerParams& params, std::string host);
-  // Forgets all state (a restarted process starts from scratch).
-  void reset() { ctx_ = net_.make_context(); }
+  // Forgets all state (a restarted process starts from scratch); the wire faults whose
+  // time has come apply again at the next step, as in a restarted process.
+  void reset() {
+    ctx_ = net_.make_context();
+    wire_faults_.rewind();
+  }
+  // A wire fault sent at run time (the control topic); false if this host does not run
+  // the wire's source (the host that does applies it).
+  bool add_wire_fault(const scenario::Fault& f) { return wire_faults_.add(net_, f); }
+  const WireFaultSchedule& wire_faults() const noexcept { return wire_faults_; }
 
   const behavior::Network& network() const noexcept { return net_; }
   const behavior::Context& context() const noexcept { return ctx_; }
@@ -51,6 +60,7 @@ class HostNode {
   behavior::Network net_;
   behavior::Context ctx_;
   HostMap hosts_;
+  WireFaultSchedule wire_faults_;
 
  private:
   std::array<behavior::BusMessage, kMaxMessagesPerTick> inbox_{};

@@ -4,8 +4,10 @@
 
 #include "hannibal/cluster/spawn.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
+#include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/launcher/launch.hpp"
 #include "hannibal/launcher/run_dir.hpp"
+#include "hannibal/scenario/validate.hpp"
 
 namespace hannibal::launcher {
 
@@ -99,6 +101,23 @@ nlohmann::json evaluate_checks(const scenario::Scenario& s, const nlohmann::json
   return checks;
 }
 
+namespace {
+// The scenario's wire faults as the hosts apply them (controller::applied_wire_faults).
+nlohmann::json wire_faults_json(const scenario::Scenario& s) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const controller::AppliedWireFault& a : controller::applied_wire_faults(s)) {
+    nlohmann::json w = {{"t", a.fault.t},
+                        {"applied_t", a.applied_t},
+                        {"wire", a.fault.target},
+                        {"host", std::string(scenario::wire_host(a.fault.target))},
+                        {"kind", std::string(scenario::to_string(a.fault.wire_kind))}};
+    if (scenario::wire_value_range(a.fault.wire_kind).takes_value) w["value"] = a.fault.value;
+    out.push_back(std::move(w));
+  }
+  return out;
+}
+}  // namespace
+
 nlohmann::json build_summary(const RunFacts& f) {
   const scenario::Scenario& s = *f.scenario;
   nlohmann::json j;
@@ -109,6 +128,7 @@ nlohmann::json build_summary(const RunFacts& f) {
   if (!f.complete) j["incomplete_reason"] = f.incomplete_reason;
   j["domain_id"] = f.domain_id;
   j["run_dir"] = f.run_dir.string();
+  j["wire_faults"] = wire_faults_json(s);
 
   // Telemetry: what physics recorded up to the last flushed tick.
   std::optional<Table> tel;

@@ -31,6 +31,7 @@ struct MatchCase {
   int delay;
   const char* scenario;
   int duration_s;
+  bool test_scenario = false;  // in tests/integration/scenarios, not scenarios/
 };
 class ClusterMatchesInProcess : public ::testing::TestWithParam<MatchCase> {};
 
@@ -39,7 +40,8 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
   const fs::path cluster = dir / "cluster";
   const fs::path inproc = dir / "in_process";
   const MatchCase& c = GetParam();
-  const std::string file = scenario(std::string(c.scenario) + ".yaml").string();
+  const std::string name = std::string(c.scenario) + ".yaml";
+  const std::string file = (c.test_scenario ? test_scenario(name) : scenario(name)).string();
   const std::string delay = std::to_string(c.delay);
   const std::string duration = std::to_string(c.duration_s);
   const Result rc = run_hannibal({"launch", file, "--duration", duration, "--out", cluster.string(),
@@ -75,6 +77,19 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
     EXPECT_GT(events.at("lift_body").at("activations").get<int>(), 0) << events.dump();
     EXPECT_EQ(events, si.at("behaviour_events"));
   }
+  if (c.test_scenario) {
+    // the faults were applied where they belong, at their ticks (the processes' logs)
+    const std::string l1 = read_file(cluster / "logs" / "leg_L1.log");
+    EXPECT_NE(l1.find("t=1.000000: wire fault noise on L1.servo.lift (value 300) applied"),
+              std::string::npos)
+        << l1;
+    EXPECT_NE(read_file(cluster / "logs" / "leg_L2.log")
+                  .find("t=4.200000: wire fault stuck on L2.step.hold (value 1) applied"),
+              std::string::npos);
+    EXPECT_EQ(read_file(cluster / "logs" / "leg_L3.log").find("wire fault"), std::string::npos);
+    EXPECT_EQ(sc.at("wire_faults"), si.at("wire_faults"));
+    EXPECT_EQ(sc.at("wire_faults").size(), 5U) << sc.dump(2);
+  }
 }
 
 // incline_10: the front feet reach the slope after about 4 s, the body pitches from 5 s.
@@ -82,7 +97,8 @@ TEST_P(ClusterMatchesInProcess, TelemetryAndBusTrace) {
 INSTANTIATE_TEST_SUITE_P(
     ActuationDelay, ClusterMatchesInProcess,
     ::testing::Values(MatchCase{0, "flat_tripod", 6}, MatchCase{1, "flat_tripod", 6},
-                      MatchCase{1, "incline_10", 10}, MatchCase{1, "fig17_box_medium", 8}),
+                      MatchCase{1, "incline_10", 10}, MatchCase{1, "fig17_box_medium", 8},
+                      MatchCase{1, "wire_faults_6s", 6, true}),
     [](const auto& p) {
       const std::string name = "delay" + std::to_string(p.param.delay);
       return std::string(p.param.scenario) == "flat_tripod" ? name : name + "_" + p.param.scenario;

@@ -87,6 +87,14 @@ foreach(setting default delay0)
     FIXTURES_REQUIRED "${prefix}_tripod_run;${prefix}_ripple_run;${prefix}_slow_wave_run")
 endforeach()
 
+# Faults on behaviour wires (the missed hold of L2's cut hold wire, a delay within and past
+# the hold's lead, a stuck hold): in the default lockstep setting only, whose rough-course
+# run has the lone L2 hold the tests look for (the wire-fault machinery does not depend on
+# the setting).
+add_test(NAME gait.wire_faults COMMAND gait_test --gtest_filter=WireFaults.*)
+set_tests_properties(gait.wire_faults PROPERTIES TIMEOUT 300 LABELS "launcher;gait"
+  ENVIRONMENT "HANNIBAL_TEST_ACTUATION_DELAY=" FAIL_REGULAR_EXPRESSION "\\[  PASSED  \\] 0 tests")
+
 hannibal_add_test(inject_test SOURCES inject_test.cpp DEPS hannibal::launcher NO_DISCOVERY)
 hannibal_discover_tests(inject_test CLUSTERS 1 LABELS launcher TIMEOUT 300)
 target_compile_definitions(inject_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/inject_runs"

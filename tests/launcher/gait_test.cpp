@@ -886,3 +886,134 @@ TEST(RoughCourse, ReachesTheEndWithinItsDurationWithoutAFall) {
   EXPECT_GT(events.at("step_high").at("activations").get<int>(), 0) << events.dump();
   EXPECT_GT(events.at("lean").at("activations").get<int>(), 0) << events.dump();
 }
+
+// ---- faults on behaviour wires ---------------------------------------------------------
+
+namespace {
+
+// Ticks (row indices) where `leg`'s hold behaviour (its step agent asking every oscillator
+// to hold) rises while no other leg holds within 30 ms: the holds only that leg's wire
+// carries.
+std::vector<std::size_t> lone_holds(const Table& tel, const std::string& leg) {
+  const auto holding = [&](std::size_t row, const std::string& l) {
+    return (static_cast<int>(tel.rows[row][tel.index(l + "_behaviours")]) & 1) != 0;
+  };
+  std::vector<std::size_t> out;
+  for (std::size_t i = 1; i + 3 < tel.size(); ++i) {
+    if (!holding(i, leg) || holding(i - 1, leg)) continue;
+    bool alone = true;
+    for (std::size_t k = i - std::min<std::size_t>(i, 3); k <= i + 3; ++k) {
+      for (const std::string& other : launcher::kLegs)
+        alone = alone && (other == leg || !holding(k, other));
+    }
+    if (alone) out.push_back(i);
+  }
+  return out;
+}
+
+// Whether any leg's oscillator stage changes in the rows (from, to] (sim times).
+bool stage_changes(const Table& tel, double from, double to) {
+  const std::size_t t = tel.index("t");
+  for (std::size_t i = 1; i < tel.size(); ++i) {
+    if (tel.rows[i][t] <= from || tel.rows[i][t] > to + 1e-9) continue;
+    for (const std::string& leg : launcher::kLegs) {
+      if (tel.rows[i][tel.index(leg + "_phase")] != tel.rows[i - 1][tel.index(leg + "_phase")])
+        return true;
+    }
+  }
+  return false;
+}
+
+double next_boundary(double t) {
+  return std::ceil(t / kStage - 1e-9) * kStage;
+}
+
+std::string rough_course_yaml(double duration, const std::string& faults) {
+  std::string yaml = obstacle_yaml({"rough_course", "tripod"});
+  const std::size_t at = yaml.find("duration_s:");
+  yaml.replace(at, yaml.find('\n', at) - at, "duration_s: " + std::to_string(duration));
+  return yaml + (faults.empty() ? "" : "faults:\n" + faults);
+}
+
+// The fault-free rough-course run up to a little after L2's first lone hold (at 30 s in the
+// default setting: the earlier ones coincide with another leg's), and that hold.
+struct LoneHold {
+  GaitRun base;
+  double t = 0.0;         // sim time L2's hold rises
+  double boundary = 0.0;  // the stage boundary it holds
+};
+const LoneHold& l2_lone_hold() {
+  static const LoneHold h = [] {
+    LoneHold r;
+    r.base = run(rough_course_yaml(31, ""), "wire_base");
+    const auto holds = lone_holds(r.base.tel, "L2");
+    if (!holds.empty()) {
+      r.t = r.base.tel.rows[holds.front()][r.base.tel.index("t")];
+      r.boundary = next_boundary(r.t);
+    }
+    return r;
+  }();
+  return h;
+}
+
+std::string l2_hold_fault(double t, const std::string& kind_and_value) {
+  return "  - {t: " + std::to_string(t) + ", wire: {name: L2.step.hold, " + kind_and_value +
+         "}}\n";
+}
+
+}  // namespace
+
+// L2.step.hold is the wire on which L2's step agent holds every oscillator (its own too)
+// while its foot looks for the ground (figure 12). On the rough course that hold delays a
+// stage boundary; with the wire cut the step agent still asks (its behaviour is active)
+// but the boundary passes on time: a missed hold, and the only difference from the
+// fault-free run until then.
+TEST(WireFaults, CuttingL2sHoldWireMissesItsHold) {
+  const LoneHold& h = l2_lone_hold();
+  ASSERT_GT(h.t, 0.0) << "L2 never held alone on the rough course";
+  ASSERT_LT(h.boundary - h.t, 0.05) << "a hold just before a boundary (hold_lead_s)";
+  EXPECT_FALSE(stage_changes(h.base.tel, h.boundary, h.boundary + 0.05))
+      << "fault-free: the boundary at " << h.boundary << " s is held";
+  EXPECT_TRUE(stage_changes(h.base.tel, h.boundary, h.boundary + kStage + 0.02))
+      << "the clocks go on at the next boundary";
+
+  const GaitRun cut = run(rough_course_yaml(31, l2_hold_fault(0, "kind: cut")), "wire_cut");
+  ASSERT_EQ(cut.tel.size(), h.base.tel.size());
+  const std::size_t t = cut.tel.index("t");
+  for (std::size_t i = 0; i < cut.tel.size() && cut.tel.rows[i][t] <= h.boundary + 1e-9; ++i)
+    ASSERT_EQ(cut.tel.rows[i], h.base.tel.rows[i]) << "rows differ at t = " << cut.tel.rows[i][t];
+  EXPECT_TRUE(stage_changes(cut.tel, h.boundary, h.boundary + 0.01 + 1e-9))
+      << "cut: every oscillator advances at " << h.boundary << " s";
+  EXPECT_EQ(cut.summary.at("wire_faults").size(), 1U) << cut.summary.dump(2);
+  EXPECT_EQ(cut.summary.at("wire_faults")[0].value("wire", ""), "L2.step.hold");
+}
+
+// A delay of one tick is within the step agent's lead (the hold is sent hold_lead_s = 20 ms
+// before the boundary): the boundary is still held. Five ticks are not: it is missed. Both
+// from a little before the hold, so that the runs are the same until then.
+TEST(WireFaults, DelayingL2sHoldPastTheBoundaryMissesIt) {
+  const LoneHold& h = l2_lone_hold();
+  ASSERT_GT(h.t, 0.0);
+  const double from = h.t - 0.3;
+  const GaitRun d1 = run(rough_course_yaml(31, l2_hold_fault(from, "kind: delay, value: 1")),
+                         "wire_delay1");
+  const GaitRun d5 = run(rough_course_yaml(31, l2_hold_fault(from, "kind: delay, value: 5")),
+                         "wire_delay5");
+  EXPECT_FALSE(stage_changes(d1.tel, h.boundary, h.boundary + 0.05)) << "1 tick late: held";
+  EXPECT_TRUE(stage_changes(d5.tel, h.boundary, h.boundary + 0.01 + 1e-9)) << "5 ticks: missed";
+}
+
+// Stuck, the wire carries a hold every tick: every oscillator stops where it is (L2's at
+// once, the others' one bus hop later) and the robot stops walking (fault-free, it goes on).
+TEST(WireFaults, AStuckHoldWireStopsEveryClock) {
+  const std::string flat = walk_yaml("tripod", 6);
+  const GaitRun base = run(flat, "wire_flat_base");
+  const GaitRun stuck =
+      run(flat + "faults:\n" + l2_hold_fault(3, "kind: stuck, value: 1"), "wire_flat_stuck");
+  EXPECT_TRUE(stage_changes(base.tel, 3.0, 6.0));
+  EXPECT_FALSE(stage_changes(stuck.tel, 3.02, 6.0));
+  EXPECT_TRUE(stage_changes(stuck.tel, 0.0, 3.0));
+  const double walked = launcher::motion(base.tel, 3.5, 6.0).distance_m;
+  EXPECT_GT(walked, 0.15);
+  EXPECT_LT(launcher::motion(stuck.tel, 3.5, 6.0).distance_m, 0.1 * walked);
+}

@@ -53,6 +53,38 @@ TEST(Control, JointFaultRoundTrip) {
   EXPECT_EQ(back->joint, sc::JointId::spine);
 }
 
+TEST(Control, WireFaultRoundTripGoesToTheWiresHost) {
+  sc::Fault f = fault(sc::FaultAction::wire, "R2.step.hold");
+  f.wire_kind = sc::WireFaultKind::delay;
+  f.value = 7;
+  const auto samples = cl::to_control(f);
+  ASSERT_EQ(samples.size(), 1U);
+  EXPECT_EQ(samples[0].kind, hannibal_msg_CONTROL_WIRE_FAULT);
+  EXPECT_EQ(samples[0].target, 5) << "R2's node";
+  const auto back = cl::wire_fault(samples[0]);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->action, sc::FaultAction::wire);
+  EXPECT_EQ(back->target, "R2.step.hold");
+  EXPECT_EQ(back->wire_kind, sc::WireFaultKind::delay);
+  EXPECT_DOUBLE_EQ(back->value, 7);
+  EXPECT_DOUBLE_EQ(back->t, 1.5);
+  EXPECT_FALSE(cl::physics_fault(samples[0]));
+  EXPECT_FALSE(cl::bus_fault(samples[0]));
+  // values no scenario holds, and a sample addressed to another node, are refused
+  auto bad = samples[0];
+  bad.fvalue = 101;
+  EXPECT_FALSE(cl::wire_fault(bad));
+  bad = samples[0];
+  bad.ivalue = 9;
+  EXPECT_FALSE(cl::wire_fault(bad));
+  bad = samples[0];
+  bad.target = 1;
+  EXPECT_FALSE(cl::wire_fault(bad));
+  bad = samples[0];
+  std::memcpy(bad.text, "R2.step", 8);
+  EXPECT_FALSE(cl::wire_fault(bad));
+}
+
 TEST(Control, BusFaultOneSamplePerKnob) {
   sc::Fault f = fault(sc::FaultAction::bus, "");
   f.bus_loss = 0.3;

@@ -289,12 +289,21 @@ class Runtime {
 
  private:
   void deliver(const Dest& d, Value v, std::uint32_t wire) noexcept;
+  // Faulted: a wire fault is in force, emissions look for theirs. The tick picks one of the
+  // two instances once, so a tick without wire faults runs no check for them at all.
+  template <bool Faulted>
   void emit(std::uint32_t out, Value v) noexcept;
   void propagate(const OutInfo& o, const OutSide* side, Value v) noexcept;
   bool pass_wire_fault(std::uint32_t out, Value& v) noexcept;
   void inject_wire_faults() noexcept;
+  template <bool Faulted>
   void run_afsm(const NodeRt& af) noexcept;
+  template <bool Faulted>
+  void run_nodes(std::uint64_t* wake_words) noexcept;
+  template <bool Faulted>
+  void inject_sensors(std::span<const SensorInput> in) noexcept;
   void eval_gate(std::uint32_t g) noexcept;
+  template <bool Faulted>
   void run_prefetching(std::uint64_t* wake_words) noexcept;
   void prefetch_dest(const Dest& d) noexcept;
   void prefetch_pending(std::uint32_t i, std::uint32_t n) noexcept;
@@ -319,7 +328,6 @@ class Runtime {
   std::int64_t now_ = 0;
   std::uint32_t tick_ = 0;
   bool tracing_ = false;
-  bool faulted_ = false;  ///< a wire fault is in force: emissions look for theirs
 };
 
 }  // namespace hannibal::behavior::detail

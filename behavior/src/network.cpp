@@ -212,6 +212,7 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
   }
 }
 
+template <bool Faulted>
 [[gnu::always_inline]] inline void Runtime::emit(std::uint32_t out, Value v) noexcept {
   const OutInfo& o = c_.outs[out];
   if (o.wire == kNone) return;
@@ -225,7 +226,7 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
       }
     }
   }
-  if (faulted_) [[unlikely]] {
+  if constexpr (Faulted) {
     if (!pass_wire_fault(out, v)) return;
   }
   propagate(o, side, v);
@@ -309,6 +310,7 @@ void Runtime::inject_wire_faults() noexcept {
 
 // --- nodes ----------------------------------------------------------------------------
 
+template <bool Faulted>
 void Runtime::run_afsm(const NodeRt& af) noexcept {
   const std::uint32_t a = af.index;
   if (af.gate_mode != 0 && (af.gate_mode == 2 || x_.gate_active_[af.gate] == 0)) return;
@@ -361,7 +363,7 @@ void Runtime::run_afsm(const NodeRt& af) noexcept {
   while (mask != 0) {
     const auto i = static_cast<std::uint32_t>(std::countr_zero(mask));
     mask &= mask - 1;
-    emit(af.out_base + i, api.out_val_[i]);
+    emit<Faulted>(af.out_base + i, api.out_val_[i]);
   }
 }
 
@@ -438,6 +440,7 @@ void Runtime::prefetch_sensor(std::span<const SensorInput> in, std::size_t i) no
   }
 }
 
+template <bool Faulted>
 void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
   // Large networks: the same pass with two look-ahead
   // cursors over the wake bits prefetch the nodes that will run next (far ahead: the node
@@ -497,7 +500,40 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
       }
       const NodeRt& n = nodes[rank];
       if (n.kind == 0)
-        run_afsm(n);
+        run_afsm<Faulted>(n);
+      else
+        eval_gate(n.index);
+    }
+  }
+}
+
+template <bool Faulted>
+void Runtime::inject_sensors(std::span<const SensorInput> in) noexcept {
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    if (c_.prefetch) prefetch_sensor(in, i);
+    const SensorInput& s = in[i];
+    if (s.sensor.index >= c_.sensor_out.size() || c_.sensor_out[s.sensor.index] == kNone) {
+      ++rep_.counters.ignored_sensors;
+      continue;
+    }
+    emit<Faulted>(c_.sensor_out[s.sensor.index], s.value);
+  }
+}
+
+template <bool Faulted>
+void Runtime::run_nodes(std::uint64_t* wake_words) noexcept {
+  if (c_.prefetch) {
+    run_prefetching<Faulted>(wake_words);
+    return;
+  }
+  for (std::uint32_t w = 0; w < c_.n_words; ++w) {
+    std::uint64_t bits = 0;
+    while ((bits = wake_words[w]) != 0) {
+      const auto b = static_cast<std::uint32_t>(std::countr_zero(bits));
+      wake_words[w] = bits & (bits - 1);
+      const NodeRt& n = c_.nodes[(w << 6) | b];
+      if (n.kind == 0)
+        run_afsm<Faulted>(n);
       else
         eval_gate(n.index);
     }
@@ -513,7 +549,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   tick_ = x_.tick_;
   x_.tx_count_ = 0;
   tracing_ = !x_.trace_.empty();
-  faulted_ = x_.wire_fault_count_ != 0;
+  const bool faulted = x_.wire_fault_count_ != 0;
 
   // 1. messages on delayed wires written during the previous tick
   const std::uint32_t npend = x_.pend_count_;
@@ -528,7 +564,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   }
 
   // 1b. what faulted wires carry now (stuck values, delayed messages)
-  if (faulted_) [[unlikely]]
+  if (faulted) [[unlikely]]
     inject_wire_faults();
 
   // 2. bus messages
@@ -547,15 +583,10 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   }
 
   // 3. sensors
-  for (std::size_t i = 0; i < in.sensors.size(); ++i) {
-    if (c_.prefetch) prefetch_sensor(in.sensors, i);
-    const SensorInput& s = in.sensors[i];
-    if (s.sensor.index >= c_.sensor_out.size() || c_.sensor_out[s.sensor.index] == kNone) {
-      ++rep_.counters.ignored_sensors;
-      continue;
-    }
-    emit(c_.sensor_out[s.sensor.index], s.value);
-  }
+  if (faulted) [[unlikely]]
+    inject_sensors<true>(in.sensors);
+  else
+    inject_sensors<false>(in.sensors);
 
   // 4. timers
   expire_timers(before);
@@ -566,22 +597,10 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   for (std::uint32_t w = 0; w < c_.n_words; ++w) wake_words[w] |= always[w];
 
   // 6. run in rank order; runs only wake higher ranks, so one pass suffices
-  if (!c_.prefetch) {
-    for (std::uint32_t w = 0; w < c_.n_words; ++w) {
-      std::uint64_t bits = 0;
-      while ((bits = wake_words[w]) != 0) {
-        const auto b = static_cast<std::uint32_t>(std::countr_zero(bits));
-        wake_words[w] = bits & (bits - 1);
-        const NodeRt& n = c_.nodes[(w << 6) | b];
-        if (n.kind == 0)
-          run_afsm(n);
-        else
-          eval_gate(n.index);
-      }
-    }
-  } else {
-    run_prefetching(wake_words);
-  }
+  if (faulted) [[unlikely]]
+    run_nodes<true>(wake_words);
+  else
+    run_nodes<false>(wake_words);
 
   Counters& t = x_.totals_;
   const Counters& r = rep_.counters;
@@ -656,11 +675,10 @@ Network::WireFaultResult Network::set_wire_fault(Context& ctx, WireId wire,
                                                  const WireFault& fault) const noexcept {
   if (!impl_ || ctx.network_serial_ != impl_->serial || wire.index >= impl_->out_of_wire.size())
     return WireFaultResult::invalid;
-  const bool value_ok =
-      (fault.kind == WireFaultKind::cut || fault.kind == WireFaultKind::stuck) ||
-      (fault.kind == WireFaultKind::noise && fault.value > 0) ||
-      (fault.kind == WireFaultKind::delay && fault.delay_ticks >= 1 &&
-       fault.delay_ticks <= kMaxWireDelayTicks);
+  const bool value_ok = (fault.kind == WireFaultKind::cut || fault.kind == WireFaultKind::stuck) ||
+                        (fault.kind == WireFaultKind::noise && fault.value > 0) ||
+                        (fault.kind == WireFaultKind::delay && fault.delay_ticks >= 1 &&
+                         fault.delay_ticks <= kMaxWireDelayTicks);
   if (!value_ok) return WireFaultResult::invalid;
   const std::uint32_t out = impl_->out_of_wire[wire.index];
   if (out == detail::kNone) return WireFaultResult::not_local;

@@ -82,7 +82,8 @@ std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& f) {
       c.ivalue = static_cast<std::int32_t>(f.wire_kind);
       c.fvalue = f.value;
       if (f.target.size() >= sizeof c.text)
-        throw std::invalid_argument("wire name '" + f.target + "' is too long for a control sample");
+        throw std::invalid_argument("wire name '" + f.target +
+                                    "' is too long for a control sample");
       set_text(c, f.target);
       out.push_back(c);
       break;

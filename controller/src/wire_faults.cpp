@@ -98,8 +98,7 @@ std::optional<WireFaultSchedule::Entry> WireFaultSchedule::entry(const bl::Netwo
 }
 
 WireFaultSchedule::WireFaultSchedule(const bl::Network& net,
-                                     const std::vector<scenario::Fault>& faults,
-                                     std::uint64_t seed)
+                                     const std::vector<scenario::Fault>& faults, std::uint64_t seed)
     : seed_(seed) {
   for (const scenario::Fault& f : faults) {
     if (auto e = entry(net, f)) entries_.push_back(std::move(*e));
@@ -113,9 +112,9 @@ bool WireFaultSchedule::add(const bl::Network& net, const scenario::Fault& fault
   auto e = entry(net, fault);
   if (!e) return false;
   // after those already applied: a fault whose time has passed applies at the next step
-  const auto pos = std::upper_bound(
-      entries_.begin() + static_cast<std::ptrdiff_t>(next_), entries_.end(), e->fault.t,
-      [](double t, const Entry& x) { return t < x.fault.t; });
+  const auto pos =
+      std::upper_bound(entries_.begin() + static_cast<std::ptrdiff_t>(next_), entries_.end(),
+                       e->fault.t, [](double t, const Entry& x) { return t < x.fault.t; });
   entries_.insert(pos, std::move(*e));
   applied_.reserve(entries_.size());
   return true;

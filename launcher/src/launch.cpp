@@ -5,10 +5,10 @@
 #include <chrono>
 #include <iostream>
 
+#include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/launcher/cli.hpp"
 #include "hannibal/launcher/cluster_run.hpp"
 #include "hannibal/launcher/run_dir.hpp"
-#include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 namespace hannibal::launcher {

@@ -155,8 +155,8 @@ std::string to_yaml(const Scenario& s) {
       case FaultAction::wire:
         out << YAML::Key << "wire" << YAML::Value;
         flow_map_begin(out);
-        out << YAML::Key << "name" << YAML::Value << f.target << YAML::Key << "kind"
-            << YAML::Value << std::string(to_string(f.wire_kind));
+        out << YAML::Key << "name" << YAML::Value << f.target << YAML::Key << "kind" << YAML::Value
+            << std::string(to_string(f.wire_kind));
         if (wire_value_range(f.wire_kind).takes_value)
           out << YAML::Key << "value" << YAML::Value << static_cast<long long>(f.value);
         out << YAML::EndMap;

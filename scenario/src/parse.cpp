@@ -441,8 +441,8 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       }
       if (!n["kind"])
         r.fail(n, key + ".kind", "missing: expected cut, stuck, noise, delay or clear");
-      f.wire_kind = r.choice(n["kind"], key + ".kind", &wire_kind_from,
-                             "cut, stuck, noise, delay, clear");
+      f.wire_kind =
+          r.choice(n["kind"], key + ".kind", &wire_kind_from, "cut, stuck, noise, delay, clear");
       const WireValueRange range = wire_value_range(f.wire_kind);
       if (auto m = n["value"]) {
         if (!range.takes_value) {

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <array>
-#include <cmath>
 #include <cctype>
+#include <cmath>
 #include <sstream>
 
 namespace hannibal::scenario {
@@ -94,7 +94,8 @@ std::string wire_name_problem(std::string_view name) {
   };
   const std::size_t a = name.find('.');
   const std::size_t b = a == std::string_view::npos ? a : name.find('.', a + 1);
-  const bool shaped = b != std::string_view::npos && name.find('.', b + 1) == std::string_view::npos &&
+  const bool shaped = b != std::string_view::npos &&
+                      name.find('.', b + 1) == std::string_view::npos &&
                       part_ok(name.substr(a + 1, b - a - 1)) && part_ok(name.substr(b + 1));
   if (!shaped) {
     return "expected a wire name <host>.<afsm>.<port> (hannibal afsms --wires lists them), got '" +
@@ -123,8 +124,7 @@ WireValueRange wire_value_range(WireFaultKind kind) noexcept {
 std::string wire_value_problem(WireFaultKind kind, double value) {
   const WireValueRange r = wire_value_range(kind);
   if (!r.takes_value) {
-    return value == 0.0 ? ""
-                        : "a '" + std::string(to_string(kind)) + "' wire fault takes no value";
+    return value == 0.0 ? "" : "a '" + std::string(to_string(kind)) + "' wire fault takes no value";
   }
   if (!std::isfinite(value) || value != std::floor(value) || value < static_cast<double>(r.lo) ||
       value > static_cast<double>(r.hi)) {
@@ -188,7 +188,8 @@ std::string check_fault(const Fault& f, double max_t) {
       if (std::string p = wire_name_problem(f.target); !p.empty()) return "name: " + p;
       if (!wire_fault_kind_from(static_cast<int>(f.wire_kind)))
         return "kind: no wire fault kind " + std::to_string(static_cast<int>(f.wire_kind));
-      if (std::string p = wire_value_problem(f.wire_kind, f.value); !p.empty()) return "value: " + p;
+      if (std::string p = wire_value_problem(f.wire_kind, f.value); !p.empty())
+        return "value: " + p;
       return {};
     }
   }

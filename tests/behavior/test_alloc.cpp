@@ -105,8 +105,7 @@ TEST(Alloc, DistributedStepsWithoutAllocating) {
   for (std::uint32_t k = 1; k <= 1000; ++k) {
     if (k % 100 == 50) {
       const auto kind = static_cast<hb::WireFaultKind>(1 + (k / 100) % 4);
-      leg.set_wire_fault(lctx, beta_wire,
-                         {.kind = kind, .value = 3, .delay_ticks = 5, .seed = k});
+      leg.set_wire_fault(lctx, beta_wire, {.kind = kind, .value = 3, .delay_ticks = 5, .seed = k});
     }
     if (k % 100 == 90) leg.clear_wire_fault(lctx, beta_wire);
     const std::span<const hb::SensorInput> body_in =

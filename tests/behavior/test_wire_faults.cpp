@@ -90,9 +90,8 @@ TEST(WireFault, CutLosesEveryMessageUntilCleared) {
 TEST(WireFault, StuckCarriesTheValueEveryTickWhateverTheSource) {
   const Net n = centralised();
   auto ctx = n.net.make_context();
-  ASSERT_EQ(
-      n.net.set_wire_fault(ctx, n.wire, {.kind = hb::WireFaultKind::stuck, .value = -300}),
-      hb::Network::WireFaultResult::applied);
+  ASSERT_EQ(n.net.set_wire_fault(ctx, n.wire, {.kind = hb::WireFaultKind::stuck, .value = -300}),
+            hb::Network::WireFaultResult::applied);
   EXPECT_EQ(tick(n.net, ctx, std::nullopt), std::optional<hb::Value>(-300));
   EXPECT_EQ(tick(n.net, ctx, 7), std::optional<hb::Value>(-300));
   EXPECT_EQ(tick(n.net, ctx, std::nullopt), std::optional<hb::Value>(-300));
@@ -136,18 +135,18 @@ TEST(WireFault, DelayDeliversEachMessageThatManyTicksLater) {
   const Net n = centralised();
   auto ctx = n.net.make_context();
   constexpr std::uint16_t kDelay = 3;
-  ASSERT_EQ(n.net.set_wire_fault(ctx, n.wire,
-                                 {.kind = hb::WireFaultKind::delay, .delay_ticks = kDelay}),
-            hb::Network::WireFaultResult::applied);
+  ASSERT_EQ(
+      n.net.set_wire_fault(ctx, n.wire, {.kind = hb::WireFaultKind::delay, .delay_ticks = kDelay}),
+      hb::Network::WireFaultResult::applied);
   // sent at ticks 1, 2 and 5; each arrives kDelay ticks later, and only then
-  const std::vector<std::optional<hb::Value>> sent = {10, 20, std::nullopt, std::nullopt, 50,
-                                                      std::nullopt, std::nullopt, std::nullopt,
-                                                      std::nullopt};
+  const std::vector<std::optional<hb::Value>> sent = {10,           20,           std::nullopt,
+                                                      std::nullopt, 50,           std::nullopt,
+                                                      std::nullopt, std::nullopt, std::nullopt};
   std::vector<std::optional<hb::Value>> got;
   for (const auto& s : sent) got.push_back(tick(n.net, ctx, s));
-  const std::vector<std::optional<hb::Value>> expected = {
-      std::nullopt, std::nullopt, std::nullopt, 10, 20, std::nullopt, std::nullopt, 50,
-      std::nullopt};
+  const std::vector<std::optional<hb::Value>> expected = {std::nullopt, std::nullopt, std::nullopt,
+                                                          10,           20,           std::nullopt,
+                                                          std::nullopt, 50,           std::nullopt};
   EXPECT_EQ(got, expected);
   EXPECT_EQ(ctx.value(n.net.reg("act_b")), 50);
   // clearing drops what the delay still holds

@@ -957,8 +957,7 @@ const LoneHold& l2_lone_hold() {
 }
 
 std::string l2_hold_fault(double t, const std::string& kind_and_value) {
-  return "  - {t: " + std::to_string(t) + ", wire: {name: L2.step.hold, " + kind_and_value +
-         "}}\n";
+  return "  - {t: " + std::to_string(t) + ", wire: {name: L2.step.hold, " + kind_and_value + "}}\n";
 }
 
 }  // namespace
@@ -995,10 +994,10 @@ TEST(WireFaults, DelayingL2sHoldPastTheBoundaryMissesIt) {
   const LoneHold& h = l2_lone_hold();
   ASSERT_GT(h.t, 0.0);
   const double from = h.t - 0.3;
-  const GaitRun d1 = run(rough_course_yaml(31, l2_hold_fault(from, "kind: delay, value: 1")),
-                         "wire_delay1");
-  const GaitRun d5 = run(rough_course_yaml(31, l2_hold_fault(from, "kind: delay, value: 5")),
-                         "wire_delay5");
+  const GaitRun d1 =
+      run(rough_course_yaml(31, l2_hold_fault(from, "kind: delay, value: 1")), "wire_delay1");
+  const GaitRun d5 =
+      run(rough_course_yaml(31, l2_hold_fault(from, "kind: delay, value: 5")), "wire_delay5");
   EXPECT_FALSE(stage_changes(d1.tel, h.boundary, h.boundary + 0.05)) << "1 tick late: held";
   EXPECT_TRUE(stage_changes(d5.tel, h.boundary, h.boundary + 0.01 + 1e-9)) << "5 ticks: missed";
 }

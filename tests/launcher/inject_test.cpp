@@ -63,9 +63,17 @@ TEST(Inject, BusAndJointFaultsReachARunningClusterAndApplyAtTheirSimTime) {
                                             "{t: 20, joint: {leg: R2, joint: lift, kind: limp}}"},
                                            base / "inject2.log"),
                             std::chrono::seconds(60));
+  // A wire fault goes to the controller that runs the wire (L2's process), which applies it
+  // at t: a hold on every tick stops L2's oscillator at once.
+  const int rc3 =
+      wait_exit(spawn_hannibal({"inject", "--domain", std::to_string(domain),
+                                "{t: 20, wire: {name: L2.step.hold, kind: stuck, value: 1}}"},
+                               base / "inject3.log"),
+                std::chrono::seconds(60));
   const int rc = wait_exit(launcher, std::chrono::seconds(240));
   ASSERT_EQ(rc1, 0) << read_file(base / "inject1.log");
   ASSERT_EQ(rc2, 0) << read_file(base / "inject2.log");
+  ASSERT_EQ(rc3, 0) << read_file(base / "inject3.log");
   EXPECT_TRUE(rc == 0 || rc == 1) << "launcher: " << rc << " (-1: killed after 240 s)";
   // The bus lost nothing before t = 20 and everything after.
   const hannibal::launcher::Table trace = hannibal::launcher::read_csv(run_dir / "bus.csv");
@@ -90,4 +98,17 @@ TEST(Inject, BusAndJointFaultsReachARunningClusterAndApplyAtTheirSimTime) {
   const std::string physics_log = read_file(run_dir / "logs" / "physics.log");
   EXPECT_NE(physics_log.find("t=20.000: run-time joint fault on R2 applied"), std::string::npos)
       << physics_log;
+  const std::string l2_log = read_file(run_dir / "logs" / "leg_L2.log");
+  EXPECT_NE(l2_log.find("t=20.000000: wire fault stuck on L2.step.hold (value 1) applied"),
+            std::string::npos)
+      << l2_log;
+  EXPECT_EQ(read_file(run_dir / "logs" / "leg_L1.log").find("wire fault stuck"), std::string::npos);
+  const hannibal::launcher::Table tel = hannibal::launcher::read_csv(run_dir / "telemetry.csv");
+  int l2_changes_before = 0, l2_changes_after = 0;
+  for (std::size_t i = 1; i < tel.size(); ++i) {
+    if (tel.rows[i][tel.index("L2_phase")] == tel.rows[i - 1][tel.index("L2_phase")]) continue;
+    (tel.rows[i][tel.index("t")] <= 20.0 + 1e-9 ? l2_changes_before : l2_changes_after) += 1;
+  }
+  EXPECT_GT(l2_changes_before, 10);
+  EXPECT_EQ(l2_changes_after, 0) << "L2's clock held from t = 20 s";
 }

@@ -346,23 +346,23 @@ TEST(Scenario, WireFaultsParseAndRoundTrip) {
 
 TEST(Scenario, BadWireFaultsNameTheirKey) {
   const std::string head = "faults:\n  - {t: 1, wire: ";
-  expect_error(head + "{name: L2.step, kind: cut}}\n", 2, "faults[0].wire.name", "<host>.<afsm>.<port>");
+  expect_error(head + "{name: L2.step, kind: cut}}\n", 2, "faults[0].wire.name",
+               "<host>.<afsm>.<port>");
   expect_error(head + "{name: X9.step.hold, kind: cut}}\n", 2, "faults[0].wire.name", "'X9'");
   expect_error(head + "{kind: cut}}\n", 2, "faults[0].wire.name", "missing");
   expect_error(head + "{name: L2.step.hold, kind: bent}}\n", 2, "faults[0].wire.kind",
                "cut, stuck, noise, delay, clear");
   expect_error(head + "{name: L2.step.hold, kind: cut, value: 3}}\n", 2, "faults[0].wire.value",
                "takes no value");
-  expect_error(head + "{name: L2.step.hold, kind: stuck}}\n", 2, "faults[0].wire.value",
-               "missing");
+  expect_error(head + "{name: L2.step.hold, kind: stuck}}\n", 2, "faults[0].wire.value", "missing");
   expect_error(head + "{name: L2.step.hold, kind: stuck, value: 40000}}\n", 2,
                "faults[0].wire.value", "[-32768, 32767]");
-  expect_error(head + "{name: L2.step.hold, kind: noise, value: 0}}\n", 2,
-               "faults[0].wire.value", "[1, 32767]");
-  expect_error(head + "{name: L2.step.hold, kind: delay, value: 101}}\n", 2,
-               "faults[0].wire.value", "[1, 100]");
-  expect_error(head + "{name: L2.step.hold, kind: delay, value: 1.5}}\n", 2,
-               "faults[0].wire.value", "integer");
+  expect_error(head + "{name: L2.step.hold, kind: noise, value: 0}}\n", 2, "faults[0].wire.value",
+               "[1, 32767]");
+  expect_error(head + "{name: L2.step.hold, kind: delay, value: 101}}\n", 2, "faults[0].wire.value",
+               "[1, 100]");
+  expect_error(head + "{name: L2.step.hold, kind: delay, value: 1.5}}\n", 2, "faults[0].wire.value",
+               "integer");
   expect_error(head + "{name: L2.step.hold, kind: cut, what: 1}}\n", 2, "faults[0].wire.what",
                "unknown key");
 }
@@ -382,7 +382,7 @@ TEST(Scenario, WireNamesAreCheckedAgainstTheGivenNetwork) {
   }
   EXPECT_NO_THROW(parse_scenario("faults:\n  - {t: 1, wire: {name: L2.step.hold, kind: cut}}\n",
                                  "ok.yaml", only_hold));
-  EXPECT_THROW(parse_fault_text("{t: 1, wire: {name: L1.step.hold, kind: cut}}", "<fault>",
-                                only_hold),
-               ScenarioError);
+  EXPECT_THROW(
+      parse_fault_text("{t: 1, wire: {name: L1.step.hold, kind: cut}}", "<fault>", only_hold),
+      ScenarioError);
 }

@@ -78,8 +78,8 @@ TEST(Validate, WireFaultsFromElsewhere) {
   EXPECT_NE(check_fault(w).find("takes no value"), std::string::npos);
   w.value = 0;
   EXPECT_EQ(check_fault(w), "");
-  for (const char* bad : {"L2.step", "L2.step.hold.x", "L2..hold", "Q1.step.hold", "L2.st ep.hold",
-                          ""}) {
+  for (const char* bad :
+       {"L2.step", "L2.step.hold.x", "L2..hold", "Q1.step.hold", "L2.st ep.hold", ""}) {
     w.target = bad;
     EXPECT_NE(check_fault(w).find("name: "), std::string::npos) << bad;
   }

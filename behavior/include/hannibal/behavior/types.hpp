@@ -124,7 +124,7 @@ inline constexpr std::uint16_t kMaxWireDelayTicks = 100;
 inline constexpr std::size_t kMaxWireFaults = 8;
 struct WireFault {
   WireFaultKind kind = WireFaultKind::cut;
-  Value value = 0;               ///< stuck: the value; noise: the amplitude (> 0)
+  Value value = 0;                ///< stuck: the value; noise: the amplitude (> 0)
   std::uint16_t delay_ticks = 0;  ///< delay: 1 .. kMaxWireDelayTicks
   std::uint64_t seed = 0;         ///< noise: seeds the fault's random stream
   friend bool operator==(const WireFault&, const WireFault&) = default;

@@ -10,6 +10,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "hannibal/cluster/control.hpp"
 #include "hannibal/cluster/lockstep_client.hpp"
 #include "hannibal/cluster/process_main.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
@@ -65,6 +66,17 @@ int main(int argc, char** argv) {
              .discovery_timeout = std::chrono::seconds(30),
              .hosted_reports = hosted});
         lockstep.status_sample().afsm_count = static_cast<std::uint16_t>(afsms);
+        // Wire faults sent at run time (hannibal inject) for the wires this host runs.
+        lockstep.on_control([&](const hannibal_msg_RunControl& c) {
+          const auto f = cl::wire_fault(c);
+          // The master runs every host's wires.
+          if (!f || (!master && c.target != controller->node())) return;
+          if (master ? central->add_wire_fault(*f) : controller->add_wire_fault(*f))
+            spdlog::info("run-time wire fault {} on {} at t={:.3f} received",
+                         sc::to_string(f->wire_kind), f->target, f->t);
+          else
+            spdlog::warn("run-time wire fault on {}: this host runs no such wire", f->target);
+        });
 
         // A restarted body replays the timeline up to now, so it knows the gait in force.
         sc::CommandTimeline timeline(s);
@@ -99,6 +111,13 @@ int main(int argc, char** argv) {
             });
         spdlog::info("body: {} steps, {} rule faults", lockstep.steps(),
                      master ? central->faults() : controller->faults());
+        const ctl::WireFaultSchedule& wire_faults =
+            master ? central->wire_faults() : controller->wire_faults();
+        for (const ctl::AppliedWireFault& w : wire_faults.applied())
+          spdlog::info("{}", ctl::describe(w));
+        if (wire_faults.refused() > 0)
+          spdlog::warn("{} wire faults not applied (at most {} at once)", wire_faults.refused(),
+                       hannibal::behavior::kMaxWireFaults);
         return rc;
       });
 }

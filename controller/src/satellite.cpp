@@ -88,11 +88,13 @@ CentralMaster::CentralMaster(const ControllerParams& params, SatelliteSchedule s
       schedule_(schedule),
       net_(build_centralised(params, bl::CrossHostWires::immediate)),
       ctx_(net_.make_context()),
+      wire_faults_(net_, params_.wire_faults, params_.seed),
       body_io_(net_),
       leg_io_(leg_ios(net_, std::make_index_sequence<md::kNumLegs>{})) {}
 
 void CentralMaster::reset() noexcept {
   ctx_ = net_.make_context();
+  wire_faults_.rewind();
   readings_ = {};
   received_ = {};
 }
@@ -121,6 +123,7 @@ BodyCommandOut CentralMaster::step(std::uint32_t tick, double sim_time, const Bo
     for (const bl::SensorInput& in : leg_io_[i].sensors(readings_[i], received_[i]))
       inputs_[n++] = in;
   }
+  wire_faults_.apply_due(net_, ctx_, sim_time);
   const bl::Duration dt = bl::seconds(sim_time) - ctx_.time();
   const bl::StepReport rep = net_.step(ctx_, dt.count() > 0 ? dt : bl::Duration::zero(),
                                        {.bus = {}, .sensors = {inputs_.data(), n}});

@@ -10,10 +10,12 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "hannibal/behavior/behavior.hpp"
 #include "hannibal/model/node.hpp"
 #include "hannibal/model/robot_model.hpp"
+#include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::controller {
 
@@ -148,6 +150,10 @@ struct ControllerParams {
   // and the grace after it fell silent.
   int lost_after_messages = 3;
   double lost_grace_s = 0.3;
+  // Faults on behaviour wires (the scenario's `wire` faults; wire_faults.hpp): each host
+  // applies those on the wires whose source it runs. Their noise derives from `seed`.
+  std::vector<scenario::Fault> wire_faults{};
+  std::uint64_t seed = 1;
 };
 
 // Names used to talk to a built network (sensors and actuators of each host).

@@ -16,6 +16,7 @@
 #include "hannibal/behavior/behavior.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/io.hpp"
+#include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/model/bus_frame.hpp"
 
@@ -82,12 +83,16 @@ class CentralMaster {
   std::span<const BusFrame> transmit() const noexcept { return {tx_.data(), tx_count_}; }
   std::uint64_t faults() const noexcept { return faults_; }
   std::uint64_t nacks() const noexcept { return nacks_; }
+  // Faults on behaviour wires: the master runs every wire (wire_faults.hpp).
+  bool add_wire_fault(const scenario::Fault& f) { return wire_faults_.add(net_, f); }
+  const WireFaultSchedule& wire_faults() const noexcept { return wire_faults_; }
 
  private:
   ControllerParams params_;
   SatelliteSchedule schedule_;
   behavior::Network net_;
   behavior::Context ctx_;
+  WireFaultSchedule wire_faults_;
   BodyIo body_io_;
   std::array<LegIo, model::kNumLegs> leg_io_;
   std::array<LegSensorValues, model::kNumLegs> readings_{};

@@ -60,6 +60,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
                                          t->input("ext_cmd")};
   const bl::InPort ankle = t->input("ankle");
   const bl::InPort load = t->input("load");
+  const bl::InPort hforce = t->input("hforce");
   const bl::OutPort heartbeat = t->output("heartbeat");
   const bl::OutPort mask_out = t->output("mask");
   const std::array<bl::OutPort, 3> pose = {t->output("lift"), t->output("swing"), t->output("ext")};
@@ -92,6 +93,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
                                        p.joint_error_extension};
   const Value ankle_on = to_value(2.0 * p.contact_ankle_m, units::kAnkle);
   const Value load_on = to_value(2.0 * p.contact_load_n, units::kLoad);
+  const Value pushed_from_side = to_value(p.collision_force_n, units::kLoad);
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.read(clock);
     const std::int32_t now = to_ms(api.now());
@@ -115,10 +117,14 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     // while lame, how far the worst is from the lame pose.
     double worst = 0.0;
     bool failed = false;
+    const bool pushed = std::abs(api.read(hforce)) > pushed_from_side;
     for (std::size_t j = 0; j < 3; ++j) {
       const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];
       const double error = std::abs(api.read(pos[j]) * lsb[j] - target) / limit[j];
       worst = std::max(worst, error);
+      // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
+      // error: the count waits, neither growing nor starting again.
+      if (pushed) continue;
       const bool bad = params.fault_tolerance && c > 0 && error > 1.0;
       api.set_var(bad_ticks[j], bad ? api.var(bad_ticks[j]) + 1 : 0);
       failed = failed || api.var(bad_ticks[j]) >= persist;

@@ -189,7 +189,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
            on_leg("fault_tolerance", {{"leg", static_cast<std::int32_t>(i)}}));
     b.afsm(leg + ".peer_watch", peer_watch, on_leg("fault_tolerance"));
     b.connect(leg + ".oscillator.clock", leg + ".failure_recognition.clock");
-    for (std::string_view sensor : {"lift_pos", "swing_pos", "ext_pos", "ankle", "load"}) {
+    for (std::string_view sensor :
+         {"lift_pos", "swing_pos", "ext_pos", "ankle", "load", "hforce"}) {
       b.connect(names::leg_sensor(leg, sensor),
                 leg + ".failure_recognition." + std::string(sensor));
     }

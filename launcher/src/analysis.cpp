@@ -160,6 +160,39 @@ BehaviourActivity behaviour_activity(const Table& tel, unsigned bit) {
   return a;
 }
 
+namespace {
+bool bit_set(double mask, unsigned bit) {
+  const bool valid = std::isfinite(mask) && mask >= 0.0 && mask < 65536.0;
+  return valid && ((static_cast<unsigned>(mask) >> bit) & 1U) != 0;
+}
+}  // namespace
+
+std::optional<double> first_active(const Table& tel, const std::string& host, unsigned bit,
+                                   double from) {
+  const auto c = tel.find(host + "_behaviours");
+  if (!c) return std::nullopt;
+  const std::size_t ti = tel.index("t");
+  for (const auto& r : tel.rows) {
+    if (r[ti] >= from - 1e-9 && bit_set(r[*c], bit)) return r[ti];
+  }
+  return std::nullopt;
+}
+
+std::optional<double> first_clear(const Table& tel, unsigned bit, double from) {
+  std::vector<std::size_t> columns;
+  for (const std::string& leg : kLegs)
+    if (const auto c = tel.find(leg + "_behaviours")) columns.push_back(*c);
+  if (const auto c = tel.find("body_behaviours")) columns.push_back(*c);
+  const std::size_t ti = tel.index("t");
+  for (const auto& r : tel.rows) {
+    if (r[ti] < from - 1e-9) continue;
+    bool any = false;
+    for (const std::size_t c : columns) any = any || bit_set(r[c], bit);
+    if (!any) return r[ti];
+  }
+  return std::nullopt;
+}
+
 double mean_phase_lag(const std::vector<double>& a, const std::vector<double>& b, double period) {
   if (a.empty() || b.empty() || period <= 0) return std::numeric_limits<double>::quiet_NaN();
   // Circular mean of (b_next - a) / period, so lags near 0 and 1 average correctly.

@@ -116,6 +116,72 @@ nlohmann::json wire_faults_json(const scenario::Scenario& s) {
   }
   return out;
 }
+
+// What the network made of each injected fault (the issue's `faults` section), from the
+// behaviours masks: a sensor or joint fault on a leg is recognised when that leg turns
+// lame or masks a sensor; a leg process killed or paused, when its peers declare it lost
+// (by whom: the hosts whose peer_lost bit rose); a restart or resume, when no host has a
+// leg lost any more. Other faults (bus, partition, wire) are not recognised by the network.
+nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
+  using scenario::FaultAction;
+  const auto bit = [](std::string_view b) {
+    return static_cast<unsigned>(controller::behaviour_bit(b));
+  };
+  std::vector<std::string> hosts(kLegs.begin(), kLegs.end());
+  hosts.emplace_back("body");
+  nlohmann::json out = nlohmann::json::array();
+  for (const scenario::Fault& fault : s.faults) {
+    nlohmann::json e = {{"t", fault.t},
+                        {"action", std::string(scenario::to_string(fault.action))},
+                        {"target", fault.target}};
+    if (fault.action == FaultAction::sensor) {
+      e["kind"] = std::string(scenario::to_string(fault.sensor_kind));
+      e["channel"] = fault.channel;
+    } else if (fault.action == FaultAction::joint) {
+      e["kind"] = std::string(scenario::to_string(fault.joint_kind));
+      e["joint"] = std::string(scenario::to_string(fault.joint));
+    }
+    nlohmann::json by = nlohmann::json::array();
+    std::optional<double> at;
+    std::string response;
+    const bool leg_process = fault.target.rfind("leg_", 0) == 0;
+    const std::string leg = leg_process ? fault.target.substr(4) : fault.target;
+    if (tel != nullptr &&
+        (fault.action == FaultAction::sensor || fault.action == FaultAction::joint) &&
+        leg != "body") {
+      const auto lame = first_active(*tel, leg, bit("lame"), fault.t);
+      const auto masked = first_active(*tel, leg, bit("masked"), fault.t);
+      if (lame && (!masked || *lame <= *masked)) {
+        at = lame;
+        response = "lame: lifted clear, the body walks the five-legged gait";
+      } else if (masked) {
+        at = masked;
+        response = "sensor masked: ground contact from its complement";
+      }
+      if (at) by.push_back(leg);
+    } else if (tel != nullptr && leg_process &&
+               (fault.action == FaultAction::kill || fault.action == FaultAction::pause)) {
+      for (const std::string& h : hosts) {
+        if (h == leg) continue;
+        const auto lost = first_active(*tel, h, bit("peer_lost"), fault.t);
+        if (!lost || *lost > fault.t + 10.0) continue;
+        by.push_back(h);
+        at = at ? std::min(*at, *lost) : *lost;
+      }
+      if (at) response = "lost: the body is lifted and walks the slow wave";
+    } else if (tel != nullptr && leg_process &&
+               (fault.action == FaultAction::restart || fault.action == FaultAction::resume)) {
+      at = first_clear(*tel, bit("peer_lost"), fault.t);
+      if (at) response = "rejoined: the commanded gait again";
+    }
+    e["recognised_t"] = at ? nlohmann::json(*at) : nlohmann::json(nullptr);
+    e["latency_s"] = at ? nlohmann::json(*at - fault.t) : nlohmann::json(nullptr);
+    e["recognised_by"] = by;
+    e["response"] = response;
+    out.push_back(std::move(e));
+  }
+  return out;
+}
 }  // namespace
 
 nlohmann::json build_summary(const RunFacts& f) {
@@ -165,7 +231,9 @@ nlohmann::json build_summary(const RunFacts& f) {
                                                          {"hosts", a.activations_by_host}};
     }
     j["behaviour_events"] = events;
+    j["faults"] = faults_json(s, &*tel);
   } else {
+    j["faults"] = faults_json(s, nullptr);
     j["distance_m"] = 0.0;
     j["lateral_m"] = 0.0;
     j["heading_change_deg"] = 0.0;

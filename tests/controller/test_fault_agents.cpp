@@ -182,8 +182,8 @@ TEST(FailureRecognition, AJointThatDoesNotFollowMakesTheLegLameUntilItFollowsAga
   EXPECT_EQ(r.var("L2.failure_recognition.lame"), 1);
   // Lame: the actuators hold the lame pose, lifted clear and drawn in.
   const auto& m = p.model;
-  hannibal::model::LegJoints pose = hannibal::model::lifted_joints(m, 1, 0.0, m.clearance,
-                                                                   p.lame_lift_m);
+  hannibal::model::LegJoints pose =
+      hannibal::model::lifted_joints(m, 1, 0.0, m.clearance, p.lame_lift_m);
   pose.extension = m.extension.min;
   r.step();
   EXPECT_EQ(r.value("L2.lift_cmd"), angle(pose.lift));

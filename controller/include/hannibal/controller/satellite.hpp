@@ -16,8 +16,8 @@
 #include "hannibal/behavior/behavior.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/io.hpp"
-#include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/controller/node.hpp"
+#include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/model/bus_frame.hpp"
 
 namespace hannibal::controller {

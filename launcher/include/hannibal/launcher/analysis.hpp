@@ -69,6 +69,12 @@ struct BehaviourActivity {
   std::map<std::string, int> activations_by_host;
 };
 BehaviourActivity behaviour_activity(const Table& telemetry, unsigned bit);
+// The first sim time at or after `from` when `host`'s behaviour bit `bit` is set ("L1" ..
+// "R3", "body"); nullopt if it never is (or the column is missing).
+std::optional<double> first_active(const Table& telemetry, const std::string& host, unsigned bit,
+                                   double from);
+// The first sim time at or after `from` when no host has bit `bit` set.
+std::optional<double> first_clear(const Table& telemetry, unsigned bit, double from);
 
 struct Motion {
   double distance_m = 0.0;  // displacement along the start heading (+x)

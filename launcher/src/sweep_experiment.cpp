@@ -301,7 +301,8 @@ const std::vector<std::string>& metric_names() {
                                                  "dropped",
                                                  "lost",
                                                  "deadline_misses",
-                                                 "real_time_factor"};
+                                                 "real_time_factor",
+                                                 "fault_latency_s"};
   return names;
 }
 

@@ -265,6 +265,8 @@ RunMetrics read_run_metrics(const std::filesystem::path& run_dir) {
     m.values[key] = at(summary, std::string("/") + key);
   }
   m.values["bus_utilization"] = at(summary, "/bus/utilization");
+  // How long the network took to recognise the first fault (missing: never, or no fault).
+  m.values["fault_latency_s"] = at(summary, "/faults/0/latency_s");
   m.values["duty_deferrals"] = at(summary, "/bus/duty_deferrals");
   m.values["dropped"] = at(summary, "/bus/dropped");
   m.values["lost"] = at(summary, "/bus/lost");

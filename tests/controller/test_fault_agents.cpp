@@ -58,12 +58,13 @@ TEST(PeerWatch, ALegSilentForTwoStagesIsLostAndTheBodyWalksTheSlowWave) {
   EXPECT_FALSE(b.five_legged());
   EXPECT_FALSE(b.peer_lost());
   // R2's last heartbeat was for the boundary at 2.4 (counted once with the others' of that
-  // boundary); the others' third is for the one two stages later, at 3.6, and the verdict
-  // lost_grace_s after that.
+  // boundary); the others' lost_after_messages-th is for the one that many stages less one
+  // later, and the verdict lost_grace_s after that.
   b.silent.insert("R2");
-  b.run_to(3.6 + b.p.lost_grace_s - 0.05);
-  EXPECT_FALSE(b.peer_lost()) << "lost before two stages and the grace had passed";
-  b.run_to(3.6 + b.p.lost_grace_s + 0.05);
+  const double overdue = 2.4 + (b.p.lost_after_messages - 1) * b.p.stage_s;
+  b.run_to(overdue + b.p.lost_grace_s - 0.05);
+  EXPECT_FALSE(b.peer_lost()) << "lost before its heartbeats were overdue and the grace passed";
+  b.run_to(overdue + b.p.lost_grace_s + 0.05);
   EXPECT_TRUE(b.peer_lost());
   EXPECT_TRUE(b.five_legged());
   EXPECT_EQ(b.stages(), 12) << "a lost leg: the slow wave";

@@ -146,9 +146,11 @@ struct ControllerParams {
   double roll_level_gain_per_s = 2.0;
   double roll_level_max = 12.0 * kDegree;
   // A peer is lost when some other leg has sent this many heartbeats (one a stage, 0.6 s)
-  // since the peer's last, and it has not spoken for lost_grace_s after that: two stages
-  // and the grace after it fell silent.
-  int lost_after_messages = 3;
+  // since the peer's last, and it has not spoken for lost_grace_s after that: four stages
+  // and the grace after it fell silent. Fewer would detect sooner, but a lossy bus drops
+  // a leg's heartbeats several in a row (30 % loss: with three, 17 false losses in 20 s;
+  // with five, 5).
+  int lost_after_messages = 5;
   double lost_grace_s = 0.3;
   // Faults on behaviour wires (the scenario's `wire` faults; wire_faults.hpp): each host
   // applies those on the wires whose source it runs. Their noise derives from `seed`.

@@ -962,7 +962,9 @@ std::string rough_course_yaml(double duration, const std::string& faults) {
 }
 
 // The fault-free rough-course run up to a little after L2's first lone hold (at 30 s in the
-// default setting: the earlier ones coincide with another leg's), and that hold.
+// default setting: the earlier ones coincide with another leg's), and that hold. (GaitRun's
+// json: clang-tidy cannot prove its noexcept move does not throw, as for GaitRun.)
+// NOLINTNEXTLINE(bugprone-exception-escape)
 struct LoneHold {
   GaitRun base;
   double t = 0.0;         // sim time L2's hold rises

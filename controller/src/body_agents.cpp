@@ -29,12 +29,17 @@ std::shared_ptr<bl::AfsmType> make_speed() {
   const bl::VarId current = t->variable("M", -1);
   const bl::VarId commanded = t->variable("commanded", -1);
   const bl::VarId started_ms = t->variable("started_ms", -1);
+  const bl::VarId slowed = t->variable("five_legged", 0);
   t->whenever(When::any_received(), [=](Api& api) {
     if (!api.received(gait) && !api.received(legs_out)) return;
     if (api.received(gait)) api.set_var(commanded, api.read(gait));
     if (api.var(commanded) < 0) return;  // no gait yet
     const Value v = static_cast<Value>(five_legged_stages(api.var(commanded), api.read(legs_out)));
-    if (api.received(legs_out)) api.output(five_legged, v != api.var(commanded) ? 1 : 0);
+    const int is_slowed = v != api.var(commanded) ? 1 : 0;
+    if (is_slowed != api.var(slowed)) {
+      api.set_var(slowed, is_slowed);
+      api.output(five_legged, static_cast<Value>(is_slowed));
+    }
     if (v == api.var(current)) return;
     api.set_var(current, v);
     if (api.var(started_ms) < 0) api.set_var(started_ms, to_ms(api.now()));
@@ -213,9 +218,9 @@ std::shared_ptr<bl::AfsmType> make_lean(const ControllerParams& p) {
 // Roll-level agent (fault tolerance): while the robot walks with a lame leg lifted clear
 // (the peer watch's status, and no leg lost: a lost leg may stand on the ground, and the
 // body is lifted over it instead), the corner without it sags. The agent integrates the body's roll
-// beyond a dead band into a roll correction, broadcast to every leg: each servo lowers its
-// foot by its sideways position times the correction's tangent, so the legs on the low
-// side lengthen and the body comes level. Sent when it moved by posture_step; when every
+// beyond a dead band into a roll correction, broadcast to every leg: each servo raises its
+// foot by its sideways position times the correction's tangent (roll_rise), so the legs
+// on the low side lengthen and the body comes level. Sent when it moved by posture_step; when every
 // leg is back it returns to zero within about half a second.
 std::shared_ptr<bl::AfsmType> make_roll_level(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("roll_level");

@@ -102,10 +102,11 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       api.set_var(last_clock, c);
       api.set_var(entered_ms, now);
     }
+    // From the first boundary on (at t = 0 the hellos say every leg is there).
     const std::int32_t stage_now = stage_index(api, stage);
     if (stage_now != api.var(last_stage)) {
+      if (api.var(last_stage) >= 0) api.output(heartbeat, is_lame ? 2 : 1);
       api.set_var(last_stage, stage_now);
-      api.output(heartbeat, is_lame ? 2 : 1);
     }
     // Actuators: how far the worst joint is from what it was sent, in units of its limit.
     // The lame pose: the foot lifted clear by the lift joint and the leg drawn in fully, so

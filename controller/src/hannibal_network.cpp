@@ -206,12 +206,12 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
                 leg + ".lame_" + std::string(joint));
     }
     // ... and it neither holds nor recruits the others.
-    for (const char* out : {".step.hold", ".find_foothold.hold", ".step_high.recruit",
-                            ".step_high.avoid", ".cliff.avoid"}) {
-      std::string inhibitor = leg + ".lame_quiet" + out;
-      std::replace(inhibitor.begin() + static_cast<std::ptrdiff_t>(leg.size()) + 1, inhibitor.end(),
-                   '.', '_');
-      b.inhibitor(inhibitor, leg + out, bl::seconds(0.03));
+    for (const char* out : {"step.hold", "find_foothold.hold", "step_high.recruit",
+                            "step_high.avoid", "cliff.avoid"}) {
+      std::string name = out;
+      std::replace(name.begin(), name.end(), '.', '_');
+      const std::string inhibitor = leg + ".lame_quiet_" + name;
+      b.inhibitor(inhibitor, leg + "." + out, bl::seconds(0.03));
       b.connect(leg + ".failure_recognition.quiet", inhibitor);
     }
     b.connect(leg + ".failure_recognition.lame_active", names::behaviour_actuator(leg, "lame"));

@@ -76,7 +76,7 @@ LegTargets LegIo::targets(const behavior::Context& ctx) const noexcept {
   t.recovery = agents::in_recovery(t.clock);
   for (std::size_t i = 0; i < behaviours_.size(); ++i) {
     if (ctx.value(behaviours_[i]) != 0) {
-      t.behaviours |= static_cast<std::uint16_t>(1U << behaviour_bit(names::kLegBehaviours[i]));
+      t.behaviours |= kLegBehaviourMasks[i];
     }
   }
   return t;
@@ -128,7 +128,7 @@ std::uint16_t BodyIo::behaviours(const behavior::Context& ctx) const noexcept {
   std::uint16_t mask = 0;
   for (std::size_t i = 0; i < behaviours_.size(); ++i) {
     if (ctx.value(behaviours_[i]) != 0) {
-      mask |= static_cast<std::uint16_t>(1U << behaviour_bit(names::kBodyBehaviours[i]));
+      mask |= kBodyBehaviourMasks[i];
     }
   }
   return mask;

@@ -183,8 +183,9 @@ std::shared_ptr<bl::AfsmType> make_ground_contact(const ControllerParams& p) {
   const double p_side = p.contact_side_ratio;
   t->whenever(When::any_received(), [=](Api& api) {
     const bool was = api.var(state) == 1;
-    const bool from_below = api.read(load) >= p_side * std::abs(api.read(hforce));
     const Value m = api.read(mask);
+    // A masked load sensor cannot say where the load comes from either.
+    const bool from_below = (m & 2) != 0 || api.read(load) >= p_side * std::abs(api.read(hforce));
     const bool ankle_pressed =
         (m & 1) == 0 && (was ? api.read(ankle) > ankle_off : api.read(ankle) > ankle_on);
     const bool load_pressed =

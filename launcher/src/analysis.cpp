@@ -135,6 +135,13 @@ std::vector<double> recovery_onsets(const Table& tel, const std::string& leg, do
   return out;
 }
 
+namespace {
+bool bit_set(double mask, unsigned bit) {
+  const bool valid = std::isfinite(mask) && mask >= 0.0 && mask < 65536.0;
+  return valid && ((static_cast<unsigned>(mask) >> bit) & 1U) != 0;
+}
+}  // namespace
+
 BehaviourActivity behaviour_activity(const Table& tel, unsigned bit) {
   BehaviourActivity a;
   const std::size_t ti = tel.index("t");
@@ -147,8 +154,7 @@ BehaviourActivity behaviour_activity(const Table& tel, unsigned bit) {
     double last_t = 0.0;
     int edges = 0;
     for (const auto& r : tel.rows) {
-      const bool valid = std::isfinite(r[*c]) && r[*c] >= 0.0 && r[*c] < 65536.0;
-      const bool on = valid && ((static_cast<unsigned>(r[*c]) >> bit) & 1U) != 0;
+      const bool on = bit_set(r[*c], bit);
       if (on && !was) ++edges;
       if (on) a.active_s += r[ti] - last_t;
       last_t = r[ti];
@@ -159,13 +165,6 @@ BehaviourActivity behaviour_activity(const Table& tel, unsigned bit) {
   }
   return a;
 }
-
-namespace {
-bool bit_set(double mask, unsigned bit) {
-  const bool valid = std::isfinite(mask) && mask >= 0.0 && mask < 65536.0;
-  return valid && ((static_cast<unsigned>(mask) >> bit) & 1U) != 0;
-}
-}  // namespace
 
 std::optional<double> first_active(const Table& tel, const std::string& host, unsigned bit,
                                    double from) {

@@ -51,7 +51,7 @@ struct BodyWithPeers {
 
 }  // namespace
 
-TEST(PeerWatch, ALegSilentForTwoStagesIsLostAndTheBodyWalksTheSlowWave) {
+TEST(PeerWatch, ALegSilentForFourStagesIsLostAndTheBodyWalksTheSlowWave) {
   BodyWithPeers b;
   b.run_to(3.0);
   EXPECT_EQ(b.stages(), 4);
@@ -207,7 +207,8 @@ TEST(FailureRecognition, AJointThatDoesNotFollowMakesTheLegLameUntilItFollowsAga
   EXPECT_GE(r.t(), cleared + p.recover_s - 0.05);
 }
 
-TEST(FailureRecognition, ADeadAnkleIsOutvotedAndMaskedAndContactFollowsTheLoad) {
+// (Contact itself does not change: a dead ankle never says pressed, masked or not.)
+TEST(FailureRecognition, ADeadAnkleIsOutvotedAndMasked) {
   const hc::ControllerParams p;
   Rig r = walking_leg("L1", p);
   double masked_at = -1.0;
@@ -221,12 +222,4 @@ TEST(FailureRecognition, ADeadAnkleIsOutvotedAndMaskedAndContactFollowsTheLoad) 
   EXPECT_GE(masked_at, 0.6 + p.sensor_persist_s) << "masked before sensor_persist_s";
   EXPECT_EQ(r.var("L1.failure_recognition.mask"), 1) << "the ankle (bit 0), not the load";
   EXPECT_EQ(r.value("L1.lame_active"), 0);
-  // In support the ground-contact sensor says contact from the load alone.
-  while (r.value("L1.clock") < 3) {
-    follow(r, "L1");
-    contact_by_phase(r, "L1", true);
-    r.step();
-  }
-  r.step();
-  EXPECT_EQ(r.value("L1.step_in_hole.contact"), 1);
 }

@@ -205,6 +205,17 @@ constexpr bool every_behaviour_has_a_bit() noexcept {
 }
 static_assert(every_behaviour_has_a_bit() && kBehaviours.size() <= 16,
               "every leg and body behaviour has a bit of the 16-bit behaviours mask");
+// The mask bit of each of a host's behaviours (names::kLegBehaviours, kBodyBehaviours).
+template <std::size_t N>
+constexpr std::array<std::uint16_t, N> behaviour_masks(
+    const std::array<std::string_view, N>& behaviours) noexcept {
+  std::array<std::uint16_t, N> masks{};
+  for (std::size_t i = 0; i < N; ++i)
+    masks[i] = static_cast<std::uint16_t>(1U << behaviour_bit(behaviours[i]));
+  return masks;
+}
+inline constexpr auto kLegBehaviourMasks = behaviour_masks(names::kLegBehaviours);
+inline constexpr auto kBodyBehaviourMasks = behaviour_masks(names::kBodyBehaviours);
 
 // Stages per period for the three gaits of figure 9 and the re-initialisation table of
 // the coupling agents, indexed by leg (L1 L2 L3 R1 R2 R3), relative to L3 = 1.

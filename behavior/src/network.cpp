@@ -274,7 +274,7 @@ Value saturate(std::int32_t v) noexcept {
       case WireFaultKind::cut:
       case WireFaultKind::stuck: return false;
       case WireFaultKind::noise: {
-        const auto span = static_cast<std::uint64_t>(2 * std::int32_t{f.fault.value} + 1);
+        const auto span = static_cast<std::uint64_t>(2 * std::int64_t{f.fault.value} + 1);
         const auto offset = static_cast<std::int32_t>(next_random(f.rng) % span) - f.fault.value;
         v = saturate(std::int32_t{v} + offset);
         return true;

@@ -108,6 +108,7 @@ TEST(WireFault, NoiseIsBoundedDeterministicAndSeeded) {
     n.net.set_wire_fault(ctx, n.wire,
                          {.kind = hb::WireFaultKind::noise, .value = 20, .seed = seed});
     std::vector<hb::Value> got;
+    got.reserve(200);
     for (int k = 0; k < 200; ++k) got.push_back(tick(n.net, ctx, 1000).value_or(-1));
     return got;
   };
@@ -143,6 +144,7 @@ TEST(WireFault, DelayDeliversEachMessageThatManyTicksLater) {
                                                       std::nullopt, 50,           std::nullopt,
                                                       std::nullopt, std::nullopt, std::nullopt};
   std::vector<std::optional<hb::Value>> got;
+  got.reserve(sent.size());
   for (const auto& s : sent) got.push_back(tick(n.net, ctx, s));
   const std::vector<std::optional<hb::Value>> expected = {std::nullopt, std::nullopt, std::nullopt,
                                                           10,           20,           std::nullopt,

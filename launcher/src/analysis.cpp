@@ -227,6 +227,8 @@ Motion motion(const Table& tel, double t_from, double t_to) {
   double y0 = 0;
   double z0 = 0;
   double prev_yaw = 0;
+  double prev_x = 0;
+  double prev_y = 0;
   double heading = 0;
   m.min_z = std::numeric_limits<double>::infinity();
   for (const auto& r : tel.rows) {
@@ -236,6 +238,8 @@ Motion motion(const Table& tel, double t_from, double t_to) {
       y0 = r[yi];
       z0 = r[zi];
       prev_yaw = r[wi];
+      prev_x = x0;
+      prev_y = y0;
       first = false;
     }
     double dyaw = r[wi] - prev_yaw;
@@ -243,6 +247,9 @@ Motion motion(const Table& tel, double t_from, double t_to) {
     while (dyaw < -std::numbers::pi) dyaw += 2 * std::numbers::pi;
     heading += dyaw;
     prev_yaw = r[wi];
+    m.travel_m += (r[xi] - prev_x) * std::cos(r[wi]) + (r[yi] - prev_y) * std::sin(r[wi]);
+    prev_x = r[xi];
+    prev_y = r[yi];
     m.distance_m = r[xi] - x0;
     m.lateral_m = r[yi] - y0;
     m.max_abs_roll_deg = std::max(m.max_abs_roll_deg, std::abs(r[ri]) * rad2deg);
@@ -275,7 +282,8 @@ std::pair<double, double> steady_window(const scenario::Scenario& s, double sim_
 double predicted_distance_m(const scenario::Scenario& s, double t_from, double t_to) {
   const int m = scenario::stages_per_period(s.gait);
   if (m <= 2) return std::numeric_limits<double>::quiet_NaN();
-  return s.controller.stride_m * (t_to - t_from) / ((m - 2) * s.controller.stage_s);
+  const double centre_share = 1.0 - std::abs(s.turn);
+  return centre_share * s.controller.stride_m * (t_to - t_from) / ((m - 2) * s.controller.stage_s);
 }
 
 double stall_s(const Table& tel, double stage_s, double t_from, double t_to) {

@@ -217,6 +217,13 @@ int run_cli(int argc, char** argv) {
   sweep->add_flag("--resume", sweep_options.resume,
                   "keep the runs already complete with the same resolved scenario");
   sweep->add_flag("--no-progress", sweep_no_progress, "a line per finished run, no progress bar");
+  double sweep_run_timeout = 0.0;
+  auto* sweep_run_timeout_opt =
+      sweep
+          ->add_option("--run-timeout", sweep_run_timeout,
+                       "wall seconds one run may take before it is stopped and counted "
+                       "incomplete (default: 60 + 2 x its realtime duration)")
+          ->check(CLI::PositiveNumber);
 
   std::string report_dir;
   CLI::App* report =
@@ -248,6 +255,7 @@ int run_cli(int argc, char** argv) {
   if (sweep->parsed()) {
     if (*sweep_out_opt) sweep_options.out = sweep_out;
     if (*sweep_jobs_opt) sweep_options.jobs = sweep_jobs;
+    if (*sweep_run_timeout_opt) sweep_options.run_timeout_s = sweep_run_timeout;
     sweep_options.progress = !sweep_no_progress && isatty(STDOUT_FILENO) != 0;
     sweep_options.hannibal = own_bin_dir() / "hannibal";
     return run_sweep(sweep_options);

@@ -304,9 +304,18 @@ RunMetrics read_run_metrics(const std::filesystem::path& run_dir) {
         from = 0.0;
         to = t_end;
       }
-      const double predicted = predicted_distance_m(s, from, to);
+      // The prediction holds for the initial turn only: stop at the first turn command.
+      double ratio_to = to;
+      for (const scenario::Command& c : s.commands) {
+        if (c.turn && c.t > from) {
+          ratio_to = std::min(ratio_to, c.t);
+          break;
+        }
+      }
+      const double predicted = predicted_distance_m(s, from, ratio_to);
+      const double sense = s.direction == scenario::Direction::backward ? -1.0 : 1.0;
       m.values["distance_ratio"] =
-          predicted > 0 ? motion(tel, from, to).distance_m / predicted : kNaN;
+          predicted > 0 ? sense * motion(tel, from, ratio_to).travel_m / predicted : kNaN;
       m.values["stall_s"] = stall_s(tel, s.controller.stage_s, from, to);
     }
   } catch (const std::exception&) {

@@ -73,6 +73,9 @@ struct Running {
   std::size_t run = 0;
   pid_t pid = -1;
   Clock::time_point started;
+  Clock::time_point deadline;   // run_wall_limit_s after the start
+  bool timed_out = false;       // stopped at its deadline
+  Clock::time_point kill_at{};  // SIGKILL if still there (set with the SIGTERM)
 };
 
 }  // namespace
@@ -88,19 +91,33 @@ std::string scenario_hash(std::string_view resolved_yaml) {
   return buf;
 }
 
-bool run_dir_is_complete(const std::filesystem::path& run_dir, std::string_view resolved_yaml) {
+bool run_dir_is_complete(const std::filesystem::path& run_dir, std::string_view resolved_yaml,
+                         bool in_process) {
   std::ifstream summary_in(run_dir / "summary.json");
   std::ifstream scenario_in(run_dir / "scenario.yaml", std::ios::binary);
   if (!summary_in || !scenario_in) return false;
   try {
     const nlohmann::json summary = nlohmann::json::parse(summary_in);
     if (!summary.value("complete", false)) return false;
+    // Only an in-process run's summary has the `in_process` timings.
+    if (summary.contains("in_process") != in_process) return false;
   } catch (const nlohmann::json::exception&) {
     return false;
   }
   const std::string text((std::istreambuf_iterator<char>(scenario_in)),
                          std::istreambuf_iterator<char>());
   return scenario_hash(text) == scenario_hash(resolved_yaml);
+}
+
+double run_wall_limit_s(const scenario::Scenario& s, std::optional<double> run_timeout_s) {
+  if (run_timeout_s) return *run_timeout_s;
+  // Lockstep runs take a fraction of their sim time; realtime ones the sim time over the
+  // factor. Twice that plus a minute covers start-up, a loaded machine and the 2 s
+  // barrier waits of fault runs, and still stops a hung run.
+  const double realtime_s = s.mode == scenario::Mode::realtime
+                                ? s.duration_s / std::max(s.lockstep.realtime_factor, 1e-3)
+                                : s.duration_s;
+  return 60.0 + 2.0 * realtime_s;
 }
 
 int default_jobs(bool in_process) {
@@ -147,7 +164,7 @@ int run_sweep_checked(const SweepOptions& o) {
   for (std::size_t i = 0; i < e.runs.size(); ++i) {
     const SweepRun& r = e.runs[i];
     const auto dir = out / "runs" / r.name;
-    if (o.resume && run_dir_is_complete(dir, r.scenario_yaml)) {
+    if (o.resume && run_dir_is_complete(dir, r.scenario_yaml, o.in_process)) {
       ++skipped;
       continue;
     }
@@ -203,7 +220,11 @@ int run_sweep_checked(const SweepOptions& o) {
       spawn_options.own_process_group = true;
       spawn_options.parent_death_signal = SIGTERM;
       try {
-        running.push_back({i, cluster::spawn(o.hannibal, args, spawn_options), Clock::now()});
+        const auto limit = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+            run_wall_limit_s(scenario::parse_scenario(r.scenario_yaml, r.name), o.run_timeout_s)));
+        const auto now = Clock::now();
+        running.push_back(
+            {i, cluster::spawn(o.hannibal, args, spawn_options), now, now + limit, false, {}});
       } catch (const std::runtime_error& err) {
         // Counted as an incomplete run; the others go on.
         std::fprintf(stderr, "\n[sweep] %s: %s\n", r.name.c_str(), err.what());
@@ -214,13 +235,26 @@ int run_sweep_checked(const SweepOptions& o) {
     for (auto it = running.begin(); it != running.end();) {
       const auto status = cluster::poll_exit(it->pid);
       if (!status) {
+        // A hung run must not hold the sweep: SIGTERM its group at the deadline (the
+        // launcher then stops its cluster and writes what it has), SIGKILL 10 s later.
+        const auto now = Clock::now();
+        if (!it->timed_out && now >= it->deadline) {
+          it->timed_out = true;
+          it->kill_at = now + std::chrono::seconds(10);
+          kill(-it->pid, SIGTERM);
+          std::fprintf(stderr, "\n[sweep] %s: over its wall limit, stopping it\n",
+                       e.runs[it->run].name.c_str());
+        } else if (it->timed_out && now >= it->kill_at) {
+          kill(-it->pid, SIGKILL);
+          it->kill_at = Clock::time_point::max();
+        }
         ++it;
         continue;
       }
       wall_sum += std::chrono::duration<double>(Clock::now() - it->started).count();
       ++done;
       const RunMetrics m = read_run_metrics(out / "runs" / e.runs[it->run].name);
-      if (!m.complete) {
+      if (!m.complete || it->timed_out) {
         ++incomplete;
         if (!o.progress)
           std::printf("[sweep] %s incomplete (exit %d), see logs/%s.log\n",

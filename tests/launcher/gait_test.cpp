@@ -473,6 +473,17 @@ TEST(Steering, PositiveTurnTurnsLeftNegativeTurnsRight) {
   const GaitRun right = run("gait: tripod\nduration_s: 12\nturn: -0.5\n", "turn_right");
   EXPECT_GT(launcher::motion(left.tel).heading_change_deg, 20.0);
   EXPECT_LT(launcher::motion(right.tel).heading_change_deg, -20.0);
+  // Along the arc the centre travels its share of the stride (1 - |turn|): the turn comes
+  // from the inner side's shorter steps, not from the body slipping.
+  const auto [t0, t1] = steady_window(GaitCase{"tripod", 4, 12.0});
+  scenario::Scenario s;
+  s.turn = 0.5;
+  for (const GaitRun* r : {&left, &right}) {
+    const double ratio =
+        launcher::motion(r->tel, t0, t1).travel_m / launcher::predicted_distance_m(s, t0, t1);
+    EXPECT_GT(ratio, 0.85);
+    EXPECT_LT(ratio, 1.05);
+  }
 }
 
 TEST(Steering, BackwardWalkingMovesTheBodyBackward) {
@@ -480,6 +491,11 @@ TEST(Steering, BackwardWalkingMovesTheBodyBackward) {
   const launcher::Motion mo = launcher::motion(r.tel);
   EXPECT_LT(mo.distance_m, -0.5);
   EXPECT_LT(std::abs(mo.heading_change_deg), 10.0);
+  const auto [t0, t1] = steady_window(GaitCase{"tripod", 4, 12.0});
+  const double ratio = -launcher::motion(r.tel, t0, t1).travel_m /
+                       predicted_distance(GaitCase{"tripod", 4, 12.0}, t0, t1);
+  EXPECT_GT(ratio, 0.85) << "a stride backwards moves the body as far as one forwards";
+  EXPECT_LT(ratio, 1.05);
 }
 
 TEST(Stand, AllLegsSupportAndTheBodyStaysPut) {

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -237,15 +239,19 @@ TEST(SweepResume, OnlyACompleteRunWithTheSameResolvedScenarioIsKept) {
   std::filesystem::create_directories(dir);
   const hl::Experiment e = parse(std::string(kInlineBase) + "axes: {bus.loss: [0, 0.1]}\n");
   const std::string& yaml = e.runs[0].scenario_yaml;
-  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml)) << "empty directory";
+  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml, true)) << "empty directory";
   std::ofstream(dir / "scenario.yaml") << yaml;
-  std::ofstream(dir / "summary.json") << R"({"complete": false})";
-  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml)) << "incomplete run";
+  std::ofstream(dir / "summary.json") << R"({"complete": false, "in_process": {}})";
+  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml, true)) << "incomplete run";
+  std::ofstream(dir / "summary.json") << R"({"complete": true, "in_process": {}})";
+  EXPECT_TRUE(hl::run_dir_is_complete(dir, yaml, true));
+  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml, false)) << "ran in-process, cluster asked";
+  EXPECT_FALSE(hl::run_dir_is_complete(dir, e.runs[1].scenario_yaml, true)) << "another point";
   std::ofstream(dir / "summary.json") << R"({"complete": true})";
-  EXPECT_TRUE(hl::run_dir_is_complete(dir, yaml));
-  EXPECT_FALSE(hl::run_dir_is_complete(dir, e.runs[1].scenario_yaml)) << "another point";
+  EXPECT_TRUE(hl::run_dir_is_complete(dir, yaml, false)) << "a cluster run";
+  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml, true)) << "a cluster run, in-process asked";
   std::ofstream(dir / "summary.json") << R"({"complete": tr)";
-  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml)) << "truncated summary";
+  EXPECT_FALSE(hl::run_dir_is_complete(dir, yaml, true)) << "truncated summary";
   EXPECT_NE(hl::scenario_hash(e.runs[0].scenario_yaml), hl::scenario_hash(e.runs[1].scenario_yaml));
 }
 
@@ -286,6 +292,45 @@ TEST(SweepMetrics, AStallIsEveryLegInSupportForLongerThanAStage) {
   EXPECT_DOUBLE_EQ(hl::stall_s(t, 2.0, 0.0, 10.0), 0.0) << "shorter than the stage";
   EXPECT_NEAR(hl::stall_s(t, 0.3, 2.6, 10.0), 0.49, 0.011) << "only within the window";
   EXPECT_DOUBLE_EQ(hl::stall_s(t, 1.5, 0.0, 10.0), 0.0) << "exactly one stage is no stall";
+}
+
+TEST(SweepMetrics, TravelFollowsTheBodysHeadingOnATurnAndIsNegativeBackwards) {
+  hl::Table t;
+  t.columns = {"t", "x", "y", "z", "roll", "pitch", "yaw"};
+  // A quarter circle of radius 2 m, heading along the tangent: the arc is pi m long while
+  // the displacement along the start heading is only 2 m.
+  constexpr int kRows = 500;
+  for (int i = 0; i <= kRows; ++i) {
+    const double a = (std::numbers::pi / 2.0) * i / kRows;
+    t.rows.push_back({i * 0.01, 2.0 * std::sin(a), 2.0 - 2.0 * std::cos(a), 0.1, 0.0, 0.0, a});
+  }
+  const hl::Motion forward = hl::motion(t);
+  EXPECT_NEAR(forward.travel_m, std::numbers::pi, 1e-3);
+  EXPECT_NEAR(forward.distance_m, 2.0, 1e-9);
+  // The same path driven backwards (heading pointing away from the motion).
+  for (auto& row : t.rows) row[6] += std::numbers::pi;
+  EXPECT_NEAR(hl::motion(t).travel_m, -std::numbers::pi, 1e-3);
+}
+
+TEST(SweepMetrics, ThePredictionScalesWithTheCentresShareOfATurningStride) {
+  hannibal::scenario::Scenario s;
+  s.gait = hannibal::scenario::Gait::tripod;
+  const double straight = hl::predicted_distance_m(s, 0.0, 10.0);
+  EXPECT_GT(straight, 0.0);
+  s.turn = 0.5;  // the left stride is halved, the right one whole
+  EXPECT_NEAR(hl::predicted_distance_m(s, 0.0, 10.0), 0.5 * straight, 1e-12);
+  s.turn = -1.0;  // turning on the spot
+  EXPECT_NEAR(hl::predicted_distance_m(s, 0.0, 10.0), 0.0, 1e-12);
+}
+
+TEST(SweepRunLimit, AHungRunIsStoppedAfterAGenerousWallLimit) {
+  hannibal::scenario::Scenario s;
+  s.duration_s = 20.0;
+  EXPECT_DOUBLE_EQ(hl::run_wall_limit_s(s, std::nullopt), 100.0);
+  s.mode = hannibal::scenario::Mode::realtime;
+  s.lockstep.realtime_factor = 0.5;  // 40 s on the wall
+  EXPECT_DOUBLE_EQ(hl::run_wall_limit_s(s, std::nullopt), 140.0);
+  EXPECT_DOUBLE_EQ(hl::run_wall_limit_s(s, 7.5), 7.5) << "--run-timeout wins";
 }
 
 // ---- whole sweeps --------------------------------------------------------------------------
@@ -365,6 +410,29 @@ TEST(SweepInProcess, ABadExperimentExits2BeforeAnythingRuns) {
   EXPECT_NE(read_file(dir / "sweep.log").find("exp.yaml:6:17: key 'bus.loss'"), std::string::npos)
       << read_file(dir / "sweep.log");
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
+
+TEST(SweepInProcess, ARunOverItsWallLimitIsStoppedAndCountedIncomplete) {
+  const auto dir = kOut / "run_timeout";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  // 300 s of sim time takes about 20 s in-process; the limit stops it after 1 s.
+  std::ofstream(dir / "exp.yaml") << "base: {duration_s: 300, gait: tripod}\n";
+  const auto out = dir / "out";
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_hannibal({"sweep", (dir / "exp.yaml").string(), "--out", out.string(),
+                          "--in-process", "--no-progress", "--run-timeout", "1"},
+                         dir / "sweep.log", std::chrono::seconds(60)),
+            1)
+      << read_file(dir / "sweep.log");
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(15));
+  EXPECT_NE(read_file(dir / "sweep.log").find("over its wall limit"), std::string::npos)
+      << read_file(dir / "sweep.log");
+  const hl::Table results = hl::read_csv(out / "results.csv");
+  ASSERT_EQ(results.size(), 1u);
+  EXPECT_DOUBLE_EQ(results.column("complete").front(), 0.0);
+  EXPECT_TRUE(processes_mentioning(out.string()).empty())
+      << "orphans: " << processes_mentioning(out.string()).front();
 }
 
 TEST(SweepInProcess, SigintStopsEveryRunAndResumeCompletesTheSweep) {

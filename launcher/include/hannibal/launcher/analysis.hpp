@@ -78,6 +78,9 @@ std::optional<double> first_clear(const Table& telemetry, unsigned bit, double f
 
 struct Motion {
   double distance_m = 0.0;  // displacement along the start heading (+x)
+  // Travel along the body's own heading, summed row by row (forward positive): the arc
+  // length of a turn, negative walking backwards; about distance_m when walking straight.
+  double travel_m = 0.0;
   double lateral_m = 0.0;
   double heading_change_deg = 0.0;  // unwrapped, positive = left (counter-clockwise)
   double max_abs_roll_deg = 0.0;
@@ -94,7 +97,8 @@ std::pair<double, double> steady_window(const scenario::Scenario& s, double sim_
 
 // How far the stride moves the body over [t_from, t_to] in the scenario's initial gait: one
 // stride S every M-2 stages (each supporting leg moves S backwards over its M-2 support
-// stages, all together). NaN for a gait without a period (stand).
+// stages, all together), times the centre's share of it under the initial turn (the inner
+// side's stride shrinks by 2|turn|: 1 - |turn|). NaN for a gait without a period (stand).
 double predicted_distance_m(const scenario::Scenario& s, double t_from, double t_to);
 
 // The longest stretch within [t_from, t_to) in which every leg's `<leg>_recovery` flag is 0

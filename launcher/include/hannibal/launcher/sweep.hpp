@@ -13,6 +13,8 @@
 #include <string_view>
 #include <vector>
 
+#include "hannibal/scenario/scenario.hpp"
+
 namespace hannibal::launcher {
 
 // One value of an axis: its text as written into the scenario, and where it came from in
@@ -75,9 +77,15 @@ std::vector<double> range_values(double from, double to, int steps, bool log_sca
 
 // A short content hash (16 hex digits, FNV-1a 64) of a resolved scenario's text.
 std::string scenario_hash(std::string_view resolved_yaml);
-// A run directory a resumed sweep may keep: its summary says complete and its
+// A run directory a resumed sweep may keep: its summary says complete, it ran in the mode
+// asked for (in-process or on the cluster: their timings and bus statistics differ) and its
 // scenario.yaml hashes like `resolved_yaml`.
-bool run_dir_is_complete(const std::filesystem::path& run_dir, std::string_view resolved_yaml);
+bool run_dir_is_complete(const std::filesystem::path& run_dir, std::string_view resolved_yaml,
+                         bool in_process);
+
+// How long one run may take on the wall before the sweep stops it (counted incomplete):
+// `run_timeout_s` when given, else generous for the slowest mode, realtime at its factor.
+double run_wall_limit_s(const scenario::Scenario& s, std::optional<double> run_timeout_s);
 
 // Median, min and max of the finite values (NaN when there are none).
 struct Aggregate {
@@ -111,6 +119,7 @@ struct SweepOptions {
   bool in_process = false;
   bool resume = false;
   bool progress = true;
+  std::optional<double> run_timeout_s;  // default: run_wall_limit_s's own
   std::filesystem::path hannibal;  // the `hannibal` executable to run for each point
 };
 

@@ -287,7 +287,12 @@ RunMetrics read_run_metrics(const std::filesystem::path& run_dir) {
   try {
     const Table u = read_csv(run_dir / "bus_utilization.csv");
     if (u.size() > 0) {
-      const auto col = u.column("utilization");
+      auto col = u.column("utilization");
+      // The last row is the run's tail, often one tick long: its busy share says nothing of
+      // a second's load (one centralised burst made it 1). Whole seconds only.
+      const double sim_end = at(summary, "/sim_time_s");
+      const double tail_s = sim_end - u.column("t").back();
+      if (col.size() > 1 && !(tail_s >= 1.0 - 1e-9)) col.pop_back();
       m.values["bus_utilization_peak"] = *std::max_element(col.begin(), col.end());
     }
   } catch (const std::exception&) {

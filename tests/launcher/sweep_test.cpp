@@ -323,6 +323,19 @@ TEST(SweepMetrics, ThePredictionScalesWithTheCentresShareOfATurningStride) {
   EXPECT_NEAR(hl::predicted_distance_m(s, 0.0, 10.0), 0.0, 1e-12);
 }
 
+TEST(SweepMetrics, TheBusPeakIsTheBusiestWholeSecond) {
+  const auto dir = kOut / "peak_unit";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "bus_utilization.csv") << "t,utilization\n0,0.2\n1,0.3\n2,0.25\n3,1\n";
+  // The run ended 10 ms into its fourth second: one burst filled that tail.
+  std::ofstream(dir / "summary.json") << R"({"complete": true, "sim_time_s": 3.01})";
+  EXPECT_DOUBLE_EQ(hl::read_run_metrics(dir).values.at("bus_utilization_peak"), 0.3);
+  std::ofstream(dir / "summary.json") << R"({"complete": true, "sim_time_s": 4.0})";
+  EXPECT_DOUBLE_EQ(hl::read_run_metrics(dir).values.at("bus_utilization_peak"), 1.0)
+      << "a whole fourth second counts";
+}
+
 TEST(SweepRunLimit, AHungRunIsStoppedAfterAGenerousWallLimit) {
   hannibal::scenario::Scenario s;
   s.duration_s = 20.0;

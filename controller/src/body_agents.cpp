@@ -48,7 +48,8 @@ std::shared_ptr<bl::AfsmType> make_speed() {
   });
   // A leg that starts later than the body (a restarted leg process) gets M again, and the
   // activate-phasing agent re-phases every leg so that it joins the running gait. The
-  // hellos of the first tick, when every leg starts, are not news.
+  // hellos of the first tick, when every leg starts, are not news. The activate-phasing
+  // agent asks here too when a start was lost on the bus.
   t->whenever(When::received(rejoin), [=](Api& api) {
     if (api.received(gait) || api.var(current) <= 0 || api.var(started_ms) < 0) return;
     if (to_ms(api.now()) - api.var(started_ms) < 100) return;
@@ -60,6 +61,12 @@ std::shared_ptr<bl::AfsmType> make_speed() {
 
 // Activate-phasing agent (figure 7): on a new M, finds the most posterior leg in stage 1
 // and activates its coupling agent (from standing, L3's).
+// A start can be lost on the bus (the one M broadcast or the one activation frame: the
+// robot then stood for the whole run). So after a start from standing the agent waits one
+// period of the new gait for any leg's stage-1 report; with none it asks the speed agent
+// (`restart`, into its `rejoin`) to send M again and starts over from standing. The first
+// report disarms it: a walking robot whose clocks are held (rough terrain) is not
+// restarted, and a start that gets through costs nothing.
 std::shared_ptr<bl::AfsmType> make_activate_phasing(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("activate_phasing");
   const bl::InPort new_m = t->input("newM");
@@ -71,8 +78,11 @@ std::shared_ptr<bl::AfsmType> make_activate_phasing(const ControllerParams& p) {
     activate[i] = t->output("activate_" + std::string(kLegHosts[i]));
     seen[i] = t->variable("stage1_ms_" + std::string(kLegHosts[i]), -1000000);
   }
+  const bl::OutPort restart = t->output("restart");
   const bl::VarId pending = t->variable("pending", 0);
   const bl::VarId walking = t->variable("walking", 0);
+  const bl::VarId start_ms = t->variable("start_ms", -1);  // -1: no start awaits a report
+  const bl::VarId start_m = t->variable("start_M", 0);
   t->every_tick();
   const std::int32_t stage_ms = to_ms(bl::seconds(p.stage_s));
   // Most posterior first: rear, middle, front; left before right on a tie.
@@ -80,19 +90,32 @@ std::shared_ptr<bl::AfsmType> make_activate_phasing(const ControllerParams& p) {
   t->whenever(When::always(), [=](Api& api) {
     const std::int32_t now = to_ms(api.now());
     for (std::size_t i = 0; i < 6; ++i) {
-      if (api.received(stage1[i])) api.set_var(seen[i], now);
+      if (api.received(stage1[i])) {
+        api.set_var(seen[i], now);
+        api.set_var(start_ms, -1);
+      }
     }
     if (api.received(new_m)) {
       const int m = api.read(new_m);
       if (m <= 0) {
         api.set_var(pending, 0);
         api.set_var(walking, 0);
+        api.set_var(start_ms, -1);
       } else if (api.var(walking) == 0) {
         api.output(activate[2], static_cast<Value>(m));  // from standing: L3 leads
         api.set_var(walking, 1);
+        api.set_var(start_ms, now);
+        api.set_var(start_m, m);
       } else {
         api.set_var(pending, m);
       }
+    }
+    if (api.var(start_ms) >= 0 && now - api.var(start_ms) >= api.var(start_m) * stage_ms) {
+      api.set_var(start_ms, -1);
+      api.set_var(walking, 0);
+      api.set_var(pending, 0);
+      api.output(restart, 1);
+      return;
     }
     if (api.var(pending) <= 0) return;
     for (std::size_t i : kPosterior) {

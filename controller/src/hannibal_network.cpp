@@ -292,6 +292,9 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   b.connect(body + ".spine_level.spine", std::string(names::kBodySpine));
   b.connect(body + ".speed.newM",
             {body + ".activate_phasing.newM", std::string(names::kBodyStages)});
+  // Delayed: the restart closes a loop (speed -> newM -> activate_phasing), and cutting it
+  // here keeps newM within the tick.
+  b.connect(body + ".activate_phasing.restart", body + ".speed.rejoin", {.delayed = true});
   // Posture on slopes (§2.2, §2.3, figure 17): the spine agent keeps the legs vertical
   // from the inclinometer and the spine pot; the lean agent adds the lean and broadcasts
   // the hips' frame pitch to every leg's servo.

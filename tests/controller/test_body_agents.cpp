@@ -2,7 +2,9 @@
 // network: commands as sensor inputs, the legs' reports as bus messages, and what the body
 // broadcasts read from its transmit list. The posture agents: test_posture.cpp.
 #include <cmath>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -143,6 +145,61 @@ TEST(ActivatePhasing, WaitsForALegToEnterStageOne) {
   r.bus(stage1("L3"), 1);
   r.step();
   EXPECT_TRUE(activated(r).empty()) << "one activation per new M";
+}
+
+namespace {
+// The ticks (sim time) up to `to` at which the body broadcast M, and at which it
+// activated L3's coupling agent.
+struct Starts {
+  std::vector<double> m_sent;
+  std::vector<double> l3_activated;
+};
+Starts starts_until(Rig& r, double to, const std::function<void(Rig&)>& each_tick = {}) {
+  Starts s;
+  while (r.t() < to - 1e-9) {
+    if (each_tick) each_tick(r);
+    r.step();
+    if (r.sent("body.speed.M")) s.m_sent.push_back(r.t());
+    if (r.sent(activate("L3"))) s.l3_activated.push_back(r.t());
+  }
+  return s;
+}
+}  // namespace
+
+TEST(ActivatePhasing, AStartLostOnTheBusIsSentAgainAfterOnePeriodWithoutAReport) {
+  hc::ControllerParams p = rig_params();
+  Rig r = body_rig(p);
+  r.sensor_once(hc::names::kBodyGait, 4);
+  // No leg reports stage 1 (the M broadcast or L3's activation was lost): the start is
+  // repeated every period of the gait (4 stages), M and L3's activation together.
+  const Starts lost = starts_until(r, 8.0);
+  ASSERT_EQ(lost.m_sent.size(), 4u);
+  ASSERT_EQ(lost.l3_activated.size(), 4u);
+  for (std::size_t i = 1; i < lost.m_sent.size(); ++i) {
+    EXPECT_NEAR(lost.m_sent[i] - lost.m_sent[i - 1], 4 * p.stage_s, 0.025) << i;
+    EXPECT_NEAR(lost.l3_activated[i], lost.m_sent[i], 1e-9) << "with the activation";
+  }
+  // A report disarms it: then nothing is repeated, however long the clocks are held.
+  r.bus(stage1("L3"), 1);
+  const Starts walking = starts_until(r, 20.0);
+  EXPECT_TRUE(walking.m_sent.empty());
+  EXPECT_TRUE(walking.l3_activated.empty());
+}
+
+TEST(ActivatePhasing, AStartThatGetsThroughIsNeverRepeated) {
+  hc::ControllerParams p = rig_params();
+  Rig r = body_rig(p);
+  r.sensor_once(hc::names::kBodyGait, 6);
+  r.step();
+  r.run_to(0.1);
+  r.bus(stage1("L3"), 1);  // L3 started its first recovery
+  EXPECT_TRUE(starts_until(r, 15.0).m_sent.empty());
+  // A gait change is not a start from standing: no repeat either when the legs are slow
+  // to report (held clocks).
+  r.sensor_once(hc::names::kBodyGait, 4);
+  const Starts change = starts_until(r, 30.0);
+  EXPECT_EQ(change.m_sent.size(), 1u) << "the change itself only";
+  EXPECT_TRUE(change.l3_activated.empty());
 }
 
 // ---- direction and turn ----------------------------------------------------------------

@@ -1162,6 +1162,30 @@ TEST(FaultTolerance, ALostLegIsNoticedOverTheBusAndRejoinsWhenRestarted) {
   EXPECT_EQ(m_at(r.tel, 12.0 + 2 * kTripodPeriod), 4.0) << "six legs, the tripod again";
 }
 
+// A start lost on the bus (with this seed the burst loss swallows L3's activation frame
+// at t = 0; the robot used to stand for the whole run): the body repeats the start after a
+// period without a stage-1 report, and the robot walks.
+TEST(FaultTolerance, AStartLostOnTheBusIsRepeatedAndTheRobotWalks) {
+  const std::string name = "fault_lost_start";
+  const GaitRun r =
+      run("gait: tripod\nduration_s: 10\nseed: 2\nbus: {burst: {p_enter: 0.02, p_exit: 1}}\n",
+          name);
+  std::ifstream bus(run_base() / name / "bus.csv");
+  std::vector<std::string> body_frames_at_start;
+  for (std::string line; std::getline(bus, line);) {
+    if (line.rfind("0.000000000,", 0) == 0 && line.find(",body,") != std::string::npos)
+      body_frames_at_start.push_back(line);
+  }
+  ASSERT_FALSE(body_frames_at_start.empty());
+  const bool start_lost =
+      std::any_of(body_frames_at_start.begin(), body_frames_at_start.end(),
+                  [](const std::string& l) { return l.ends_with(",lost"); });
+  ASSERT_TRUE(start_lost) << "the premise: a frame of the body's start is lost";
+  // 0.0002 m before the repeat; about 0.5 m now (a period late, 1.2 m fault-free).
+  EXPECT_GT(r.summary.value("distance_m", 0.0), 0.3);
+  EXPECT_LT(first_active_or(r.tel, "L1", "peer_lost", 0.0), 0.0) << "no leg declared lost";
+}
+
 // A dead ankle sensor: outvoted by the F1 load sensor and the phase, masked; walking does
 // not change.
 TEST(FaultTolerance, ADeadAnkleIsMaskedAndWalkingGoesOn) {

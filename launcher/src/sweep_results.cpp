@@ -317,10 +317,13 @@ RunMetrics read_run_metrics(const std::filesystem::path& run_dir) {
           break;
         }
       }
+      // Progress along the commanded path: the start heading when walking straight (a
+      // robot that veers makes less of it), the arc of a turn (travel along the heading).
       const double predicted = predicted_distance_m(s, from, ratio_to);
       const double sense = s.direction == scenario::Direction::backward ? -1.0 : 1.0;
-      m.values["distance_ratio"] =
-          predicted > 0 ? sense * motion(tel, from, ratio_to).travel_m / predicted : kNaN;
+      const Motion mo = motion(tel, from, ratio_to);
+      const double progress = s.turn == 0.0 ? mo.distance_m : mo.travel_m;
+      m.values["distance_ratio"] = predicted > 0 ? sense * progress / predicted : kNaN;
       m.values["stall_s"] = stall_s(tel, s.controller.stage_s, from, to);
     }
   } catch (const std::exception&) {

@@ -79,7 +79,7 @@ std::optional<double> first_clear(const Table& telemetry, unsigned bit, double f
 struct Motion {
   double distance_m = 0.0;  // displacement along the start heading (+x)
   // Travel along the body's own heading, summed row by row (forward positive): the arc
-  // length of a turn, negative walking backwards; about distance_m when walking straight.
+  // length of a turn, negative walking backwards.
   double travel_m = 0.0;
   double lateral_m = 0.0;
   double heading_change_deg = 0.0;  // unwrapped, positive = left (counter-clockwise)

@@ -220,8 +220,9 @@ int run_sweep_checked(const SweepOptions& o) {
       spawn_options.own_process_group = true;
       spawn_options.parent_death_signal = SIGTERM;
       try {
-        const auto limit = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-            run_wall_limit_s(scenario::parse_scenario(r.scenario_yaml, r.name), o.run_timeout_s)));
+        const auto limit = std::chrono::duration_cast<Clock::duration>(
+            std::chrono::duration<double>(run_wall_limit_s(
+                scenario::parse_scenario(r.scenario_yaml, r.name), o.run_timeout_s)));
         const auto now = Clock::now();
         running.push_back(
             {i, cluster::spawn(o.hannibal, args, spawn_options), now, now + limit, false, {}});

@@ -1167,9 +1167,8 @@ TEST(FaultTolerance, ALostLegIsNoticedOverTheBusAndRejoinsWhenRestarted) {
 // period without a stage-1 report, and the robot walks.
 TEST(FaultTolerance, AStartLostOnTheBusIsRepeatedAndTheRobotWalks) {
   const std::string name = "fault_lost_start";
-  const GaitRun r =
-      run("gait: tripod\nduration_s: 10\nseed: 2\nbus: {burst: {p_enter: 0.02, p_exit: 1}}\n",
-          name);
+  const GaitRun r = run(
+      "gait: tripod\nduration_s: 10\nseed: 2\nbus: {burst: {p_enter: 0.02, p_exit: 1}}\n", name);
   std::ifstream bus(run_base() / name / "bus.csv");
   std::vector<std::string> body_frames_at_start;
   for (std::string line; std::getline(bus, line);) {
@@ -1177,9 +1176,8 @@ TEST(FaultTolerance, AStartLostOnTheBusIsRepeatedAndTheRobotWalks) {
       body_frames_at_start.push_back(line);
   }
   ASSERT_FALSE(body_frames_at_start.empty());
-  const bool start_lost =
-      std::any_of(body_frames_at_start.begin(), body_frames_at_start.end(),
-                  [](const std::string& l) { return l.ends_with(",lost"); });
+  const bool start_lost = std::any_of(body_frames_at_start.begin(), body_frames_at_start.end(),
+                                      [](const std::string& l) { return l.ends_with(",lost"); });
   ASSERT_TRUE(start_lost) << "the premise: a frame of the body's start is lost";
   // 0.0002 m before the repeat; about 0.5 m now (a period late, 1.2 m fault-free).
   EXPECT_GT(r.summary.value("distance_m", 0.0), 0.3);

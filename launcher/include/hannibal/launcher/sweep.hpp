@@ -120,7 +120,7 @@ struct SweepOptions {
   bool resume = false;
   bool progress = true;
   std::optional<double> run_timeout_s;  // default: run_wall_limit_s's own
-  std::filesystem::path hannibal;  // the `hannibal` executable to run for each point
+  std::filesystem::path hannibal;       // the `hannibal` executable to run for each point
 };
 
 // In-process runs are one thread each: one per core. A cluster run keeps about a core

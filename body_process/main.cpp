@@ -4,6 +4,7 @@
 // scenario's command timeline into it at exact sim times.
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <optional>
 #include <span>
 #include <vector>
@@ -11,12 +12,14 @@
 #include <spdlog/spdlog.h>
 
 #include "hannibal/cluster/control.hpp"
+#include "hannibal/cluster/drive.hpp"
 #include "hannibal/cluster/lockstep_client.hpp"
 #include "hannibal/cluster/process_main.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/node.hpp"
 #include "hannibal/controller/params.hpp"
 #include "hannibal/controller/satellite.hpp"
+#include "hannibal/scenario/commands_csv.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 namespace {
@@ -78,13 +81,28 @@ int main(int argc, char** argv) {
             spdlog::warn("run-time wire fault on {}: this host runs no such wire", f->target);
         });
 
-        // A restarted body replays the timeline up to now, so it knows the gait in force.
-        sc::CommandTimeline timeline(s);
+        // Drive commands (hannibal drive, the viewer): applied at the next tick, after the
+        // timeline, and recorded in commands.csv. A restarted body replays the timeline up to
+        // now, with the drive commands its predecessor applied, so it knows the gait in force.
+        const std::filesystem::path record = std::filesystem::path(a.run_dir) /
+                                             std::string(sc::kCommandsCsvFile);
+        const sc::Scenario played =
+            a.start_tick > 0 ? sc::with_recorded_commands(s, sc::read_commands_csv(record)) : s;
+        cl::DriveInbox drive(record);
+        tp::Topic<hannibal_msg_RunControl> drive_topic(participant, cl::topics::drive(),
+                                                       tp::qos::reliable_keep_all());
+        tp::Reader<hannibal_msg_RunControl> drive_reader(participant, drive_topic,
+                                                         tp::qos::reliable_keep_all());
+        sc::CommandTimeline timeline(played);
         const int rc =
             lockstep.run([&](const hannibal_msg_BodySensorFrame& f, const cl::TickContext& tick,
                              hannibal_msg_BodyCommand& cmd, hannibal_msg_ControllerReport& report,
                              cl::TransmitList& tx) {
-              const sc::TimelineStep due = timeline.advance_to(f.sim_time);
+              drive_reader.take([&](const hannibal_msg_RunControl& c, const dds_sample_info_t&) {
+                drive.receive(c);
+              });
+              sc::TimelineStep due = timeline.advance_to(f.sim_time);
+              drive.apply(tick.tick, f.sim_time, due);
               const ctl::BodyReadings readings{f.pitch, f.roll, f.spine};
               const ctl::BodyCommands commands{due.stages, due.direction, due.turn};
               const std::span<const ctl::BusFrame> inbox{tick.messages, tick.message_count};
@@ -109,6 +127,9 @@ int main(int argc, char** argv) {
               for (const ctl::BusFrame& m : master ? central->transmit() : controller->transmit())
                 tx.push(m);
             });
+        spdlog::info("body: {} drive settings applied, {} refused{}", drive.applied(),
+                     drive.refused(),
+                     drive.record_failures() > 0 ? " (commands.csv: rows not written)" : "");
         spdlog::info("body: {} steps, {} rule faults", lockstep.steps(),
                      master ? central->faults() : controller->faults());
         const ctl::WireFaultSchedule& wire_faults =

@@ -3,6 +3,6 @@
 # RunControl conversion, the status heartbeat, and the one way to start and reap a process.
 hannibal_add_library(cluster
   SOURCES src/types.cpp src/process.cpp src/process_main.cpp src/control.cpp src/realtime.cpp src/server_process.cpp src/spawn.cpp
-          src/sample_checks.cpp
+          src/sample_checks.cpp src/drive.cpp
   DEPS hannibal::transport hannibal::idl hannibal::lockstep hannibal::scenario hannibal::model spdlog::spdlog
   PRIVATE_DEPS CLI11::CLI11)

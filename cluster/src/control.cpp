@@ -1,6 +1,7 @@
 #include "hannibal/cluster/control.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -9,6 +10,105 @@
 #include "hannibal/scenario/validate.hpp"
 
 namespace hannibal::cluster {
+
+DriveRequestError::DriveRequestError(std::string key, std::string value,
+                                     const std::string& problem)
+    : std::invalid_argument(problem), key_(std::move(key)), value_(std::move(value)) {}
+
+namespace {
+constexpr std::size_t kMaxDriveRequest = 4096;
+
+std::string quoted(std::string_view v) {
+  std::string out = "'";
+  for (const char ch : v.substr(0, 64)) out += (ch >= 0x20 && ch < 0x7f) ? ch : '?';
+  if (v.size() > 64) out += "...";
+  return out + "'";
+}
+
+[[noreturn]] void refuse(std::string_view key, std::string_view value, const std::string& what) {
+  throw DriveRequestError(std::string(key), std::string(value),
+                          "key '" + std::string(key) + "': expected " + what + ", got " +
+                              quoted(value));
+}
+
+// Whitespace-separated items: newlines between the viewer's lines, spaces on a command line.
+std::vector<std::string_view> drive_items(std::string_view text) {
+  std::vector<std::string_view> items;
+  std::size_t i = 0;
+  auto space = [](char ch) { return ch == ' ' || ch == '\t' || ch == '\n' || ch == '\r'; };
+  while (i < text.size()) {
+    while (i < text.size() && space(text[i])) ++i;
+    const std::size_t from = i;
+    while (i < text.size() && !space(text[i])) ++i;
+    if (i > from) items.push_back(text.substr(from, i - from));
+  }
+  return items;
+}
+}  // namespace
+
+scenario::Command parse_drive_request(std::string_view text) {
+  if (text.size() > kMaxDriveRequest)
+    throw DriveRequestError("", "", "a request of " + std::to_string(text.size()) +
+                                        " bytes: expected at most " +
+                                        std::to_string(kMaxDriveRequest));
+  const std::vector<std::string_view> items = drive_items(text);
+  if (items.empty())
+    throw DriveRequestError("", "",
+                            "an empty request: expected key=value items, keys gait, turn, "
+                            "direction (e.g. gait=ripple turn=0.5)");
+  scenario::Command c;
+  for (const std::string_view item : items) {
+    const std::size_t eq = item.find('=');
+    if (eq == std::string_view::npos)
+      throw DriveRequestError(std::string(item), "",
+                              quoted(item) + " is not key=value (keys gait, turn, direction)");
+    const std::string_view key = item.substr(0, eq);
+    const std::string_view value = item.substr(eq + 1);
+    if (key == "gait") {
+      if (c.gait) refuse(key, value, "one gait (the key is given twice)");
+      c.gait = scenario::gait_from_string(value);
+      if (!c.gait) refuse(key, value, "stand, slow_wave, ripple or tripod");
+    } else if (key == "direction") {
+      if (c.direction) refuse(key, value, "one direction (the key is given twice)");
+      c.direction = scenario::direction_from_string(value);
+      if (!c.direction) refuse(key, value, "forward or backward");
+    } else if (key == "turn") {
+      if (c.turn) refuse(key, value, "one turn (the key is given twice)");
+      double turn = 0.0;
+      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), turn);
+      if (value.empty() || ec != std::errc{} || end != value.data() + value.size() ||
+          !std::isfinite(turn) || std::abs(turn) > 1.0)
+        refuse(key, value, "a number in [-1, 1] (positive turns left)");
+      c.turn = scenario::round_to_yaml_precision(turn);
+    } else {
+      throw DriveRequestError(std::string(key), std::string(value),
+                              "unknown key " + quoted(key) + ": expected gait, turn or direction");
+    }
+  }
+  return c;
+}
+
+std::vector<hannibal_msg_RunControl> to_control(const scenario::Command& drive,
+                                                std::string_view source) {
+  if (!is_drive_source(source))
+    throw std::invalid_argument("drive sender name " + quoted(source) +
+                                ": expected 1 to 31 of a-z, 0-9, '_', '-'");
+  std::vector<hannibal_msg_RunControl> out;
+  auto sample = [&](hannibal_msg_ControlKind kind) -> hannibal_msg_RunControl& {
+    hannibal_msg_RunControl c{};
+    c.kind = kind;
+    c.t = 0.0;  // at the body's next tick
+    c.target = model::kBodyNode;
+    std::memcpy(c.text, source.data(), source.size());
+    c.text[source.size()] = '\0';
+    return out.emplace_back(c);
+  };
+  if (drive.gait) sample(hannibal_msg_CONTROL_GAIT).ivalue = static_cast<std::int32_t>(*drive.gait);
+  if (drive.turn) sample(hannibal_msg_CONTROL_TURN).fvalue = *drive.turn;
+  if (drive.direction)
+    sample(hannibal_msg_CONTROL_DIRECTION).ivalue = static_cast<std::int32_t>(*drive.direction);
+  return out;
+}
 
 std::optional<model::NodeId> node_of_target(std::string_view target) noexcept {
   const auto n = model::node_from_name(target);

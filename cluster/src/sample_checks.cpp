@@ -1,5 +1,6 @@
 #include "hannibal/cluster/sample_checks.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <initializer_list>
@@ -7,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "hannibal/model/sensor_scale.hpp"
+#include "hannibal/scenario/validate.hpp"
 
 namespace hannibal::cluster {
 
@@ -61,6 +63,9 @@ std::string_view to_string(SampleFault f) noexcept {
     case SampleFault::out_of_range: return "out_of_range";
     case SampleFault::bad_status: return "bad_status";
     case SampleFault::bad_address: return "bad_address";
+    case SampleFault::bad_kind: return "bad_kind";
+    case SampleFault::bad_time: return "bad_time";
+    case SampleFault::bad_source: return "bad_source";
   }
   return "unknown";
 }
@@ -169,6 +174,52 @@ SampleFault check_transmit_batch(const hannibal_msg_BusTransmitBatch& b, model::
   if (!tick_ok(b.tick, ticks) || !sim_time_ok(b.tick, b.sim_time, ticks))
     return SampleFault::bad_tick;
   return SampleFault::none;
+}
+
+bool is_drive_source(std::string_view source) noexcept {
+  if (source.empty() || source.size() > kMaxDriveSource) return false;
+  return std::all_of(source.begin(), source.end(), [](char ch) {
+    return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '-';
+  });
+}
+
+std::optional<DriveSetting> drive_setting(const hannibal_msg_RunControl& c,
+                                          SampleFault& why) noexcept {
+  auto refused = [&why](SampleFault f) {
+    why = f;
+    return std::optional<DriveSetting>{};
+  };
+  why = SampleFault::none;
+  // The kind as its integer: an enum loaded outside its range is undefined behaviour.
+  std::int32_t kind = 0;
+  static_assert(sizeof kind == sizeof c.kind);
+  std::memcpy(&kind, &c.kind, sizeof kind);
+  if (kind != hannibal_msg_CONTROL_GAIT && kind != hannibal_msg_CONTROL_TURN &&
+      kind != hannibal_msg_CONTROL_DIRECTION)
+    return refused(SampleFault::bad_kind);
+  if (c.target != model::kBodyNode) return refused(SampleFault::wrong_node);
+  if (c.t != 0.0) return refused(SampleFault::bad_time);  // NaN too
+  const std::size_t len = strnlen(c.text, sizeof c.text);
+  const std::string_view source(c.text, len);
+  if (len == sizeof c.text || !is_drive_source(source)) return refused(SampleFault::bad_source);
+  DriveSetting d;
+  std::memcpy(d.source.data(), source.data(), source.size());
+  switch (kind) {
+    case hannibal_msg_CONTROL_GAIT:
+      d.change.gait = scenario::gait_from(c.ivalue);
+      if (!d.change.gait) return refused(SampleFault::out_of_range);
+      break;
+    case hannibal_msg_CONTROL_DIRECTION:
+      d.change.direction = scenario::direction_from(c.ivalue);
+      if (!d.change.direction) return refused(SampleFault::out_of_range);
+      break;
+    default:
+      if (!std::isfinite(c.fvalue)) return refused(SampleFault::not_finite);
+      if (std::abs(c.fvalue) > 1.0) return refused(SampleFault::out_of_range);
+      d.change.turn = scenario::round_to_yaml_precision(c.fvalue);
+      break;
+  }
+  return d;
 }
 
 std::optional<hannibal_msg_Health> health_of(const hannibal_msg_Status& s) noexcept {

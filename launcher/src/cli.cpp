@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -14,6 +15,7 @@
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/wire_faults.hpp"
+#include "hannibal/launcher/drive.hpp"
 #include "hannibal/launcher/launch.hpp"
 #include "hannibal/launcher/sweep.hpp"
 #include "hannibal/scenario/parse.hpp"
@@ -196,6 +198,21 @@ int run_cli(int argc, char** argv) {
                    "\"{t: 0, sensor: {leg: L1, kind: stuck, channel: ankle}}\" (t = 0: at once)")
       ->required();
 
+  CLI::App* drive = app.add_subcommand(
+      "drive", "Drive the robot of a running cluster: gait, turn, direction (keys, or --send)");
+  std::uint32_t drive_domain = 0;
+  std::vector<std::string> drive_sends;
+  double drive_wait_s = 10.0;
+  drive
+      ->add_option("--domain", drive_domain,
+                   "the run's DDS domain (printed by launch, in summary.json)")
+      ->required();
+  drive->add_option("--send", drive_sends,
+                    "send key=value and exit (repeatable: one command): gait=stand|slow_wave|"
+                    "ripple|tripod, turn=-1..1 (positive left), direction=forward|backward");
+  drive->add_option("--wait", drive_wait_s, "seconds to wait for the run's body (default 10)")
+      ->check(CLI::Range(0.1, 600.0));
+
   SweepOptions sweep_options;
   std::string sweep_out;
   int sweep_jobs = 0;
@@ -254,6 +271,9 @@ int run_cli(int argc, char** argv) {
   }
   if (afsms->parsed()) return afsm_command(dot_file, list_wires);
   if (inject->parsed()) return inject_command(inject_domain, inject_fault);
+  if (drive->parsed())
+    return drive_command(drive_domain, drive_sends,
+                         std::chrono::milliseconds(std::llround(drive_wait_s * 1000.0)));
   if (report->parsed()) {
     try {
       for (const auto& p : draw_report(report_dir)) std::cout << p.string() << "\n";

@@ -5,8 +5,10 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "hannibal/launcher/cli.hpp"
+#include "hannibal/scenario/commands_csv.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 namespace hannibal::launcher {
@@ -95,8 +97,27 @@ std::filesystem::path open_run_dir(const LaunchOptions& o, const scenario::Scena
   return dir;
 }
 
-int close_run_dir(const LaunchOptions& options, const RunFacts& facts,
+int close_run_dir(const LaunchOptions& options, const RunFacts& run_facts,
                   const std::function<void(nlohmann::json&)>& amend) {
+  // A driven run: scenario.yaml gets the drive commands at the ticks the body applied them,
+  // so that it replays the run; the summary is the replay's too (its steady window ends at
+  // the first gait or direction command).
+  RunFacts facts = run_facts;
+  std::optional<scenario::Scenario> driven;
+  const std::filesystem::path record = facts.run_dir / std::string(scenario::kCommandsCsvFile);
+  std::size_t skipped = 0;
+  const std::vector<scenario::RecordedCommand> rows = scenario::read_commands_csv(record, &skipped);
+  if (skipped > 0)
+    std::cout << "[hannibal] " << record.string() << ": " << skipped
+              << " row(s) not understood, left out of scenario.yaml\n";
+  if (!rows.empty() && facts.scenario) {
+    driven = scenario::with_recorded_commands(*facts.scenario, rows);
+    facts.scenario = &*driven;
+    std::ofstream(facts.run_dir / "scenario.yaml") << scenario::to_yaml(*driven);
+    std::cout << "[hannibal] " << rows.size()
+              << " drive command(s) recorded: scenario.yaml replays them\n";
+  }
+  if (!std::filesystem::exists(record)) std::ofstream(record) << scenario::kCommandsCsvHeader;
   nlohmann::json summary = build_summary(facts);
   if (amend) amend(summary);
   std::ofstream(facts.run_dir / "summary.json") << summary.dump(2) << "\n";

@@ -15,7 +15,7 @@ void flow_map_begin(YAML::Emitter& out) {
 
 std::string to_yaml(const Scenario& s) {
   YAML::Emitter out;
-  out.SetDoublePrecision(10);
+  out.SetDoublePrecision(kYamlDoublePrecision);
   out << YAML::BeginMap;
   out << YAML::Key << "name" << YAML::Value << s.name;
   out << YAML::Key << "duration_s" << YAML::Value << s.duration_s;

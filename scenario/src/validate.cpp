@@ -4,6 +4,8 @@
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
 namespace hannibal::scenario {
@@ -75,6 +77,20 @@ std::optional<SensorFaultKind> sensor_fault_kind_from(int value) noexcept {
 std::optional<JointFaultKind> joint_fault_kind_from(int value) noexcept {
   if (value < 0 || value > static_cast<int>(JointFaultKind::clear)) return std::nullopt;
   return static_cast<JointFaultKind>(value);
+}
+std::optional<Gait> gait_from(int value) noexcept {
+  if (value < 0 || value > static_cast<int>(Gait::tripod)) return std::nullopt;
+  return static_cast<Gait>(value);
+}
+std::optional<Direction> direction_from(int value) noexcept {
+  if (value < 0 || value > static_cast<int>(Direction::backward)) return std::nullopt;
+  return static_cast<Direction>(value);
+}
+double round_to_yaml_precision(double value) noexcept {
+  if (!std::isfinite(value)) return value;
+  std::array<char, 64> text{};
+  std::snprintf(text.data(), text.size(), "%.*g", kYamlDoublePrecision, value);
+  return std::strtod(text.data(), nullptr);
 }
 std::optional<JointId> joint_from(int value) noexcept {
   if (value < 0 || value > static_cast<int>(JointId::spine)) return std::nullopt;

@@ -111,3 +111,26 @@ hannibal_discover_tests(sweep_test FILTER "-SweepCluster.*" LABELS launcher TIME
   TEST_PREFIX "launcher.")
 hannibal_discover_tests(sweep_test FILTER "SweepCluster.*" CLUSTERS 1 LABELS launcher TIMEOUT 300
   TEST_PREFIX "launcher.")
+
+# `hannibal drive`: commands into a running cluster (realtime: M and heading follow them;
+# lockstep: the driven run replays from its scenario.yaml to the same bytes).
+hannibal_add_test(drive_test SOURCES drive_test.cpp DEPS hannibal::launcher NO_DISCOVERY)
+hannibal_discover_tests(drive_test CLUSTERS 1 LABELS launcher TIMEOUT 300 TEST_PREFIX "launcher.")
+target_compile_definitions(drive_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/drive_runs"
+  HANNIBAL_BIN="$<TARGET_FILE:hannibal>" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
+add_dependencies(drive_test hannibal physics_server bus_emulator body_process leg_process)
+
+# `hannibal drive` checks its --send items before it touches DDS: exit 2, naming the key.
+foreach(case IN ITEMS "bad_key|speed=3|unknown key 'speed': expected gait, turn or direction"
+                      "bad_gait|gait=gallop|key 'gait': expected stand, slow_wave, ripple or tripod, got 'gallop'"
+                      "turn_out_of_range|turn=1.5|key 'turn': expected a number in [-1, 1]"
+                      "not_key_value|ripple|'ripple' is not key=value")
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 item)
+  list(GET parts 2 text)
+  add_test(NAME launcher.drive_rejects.${name} COMMAND ${CMAKE_COMMAND}
+    -DCMD=$<TARGET_FILE:hannibal> -DSUBCOMMAND=drive -DOPTION=--domain=0 "-DARG=--send=${item}"
+    -DEXPECT_RC=2 "-DEXPECT_TEXT=${text}" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+  set_tests_properties(launcher.drive_rejects.${name} PROPERTIES LABELS launcher TIMEOUT 30)
+endforeach()

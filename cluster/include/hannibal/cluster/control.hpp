@@ -5,14 +5,46 @@
 #pragma once
 
 #include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "hannibal.h"
+#include "hannibal/cluster/sample_checks.hpp"
 #include "hannibal/lockstep/server.hpp"
 #include "hannibal/model/node.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::cluster {
+
+// ---- Driving (hannibal drive, the viewer's POST /api/control): docs/contracts.md §7.6 ----
+
+// A drive request refused before anything was sent: the key, the value and what was
+// expected (`hannibal drive` exits 2 with it, the viewer answers with it).
+class DriveRequestError : public std::invalid_argument {
+ public:
+  DriveRequestError(std::string key, std::string value, const std::string& problem);
+  const std::string& key() const noexcept { return key_; }
+  const std::string& value() const noexcept { return value_; }
+
+ private:
+  std::string key_;
+  std::string value_;
+};
+
+// Parses a drive request: `key=value` items, one a line (or separated by spaces), keys
+// `gait` (stand, slow_wave, ripple, tripod), `turn` (a number in [-1, 1], positive = left)
+// and `direction` (forward, backward), each at most once. Returns the change as a scenario
+// command (its t unused), the turn rounded to the digits scenario.yaml keeps. Throws
+// DriveRequestError for an empty request, an item without '=', an unknown key, a repeated
+// key or a bad value.
+scenario::Command parse_drive_request(std::string_view text);
+
+// The drive samples of a change (one per key that is set), from `source` (checked by
+// is_drive_source; throws std::invalid_argument otherwise).
+std::vector<hannibal_msg_RunControl> to_control(const scenario::Command& drive,
+                                                std::string_view source);
 
 // Node id of a fault target ("body", "L1".."R3", or "leg_L1".."leg_R3"), if any.
 std::optional<model::NodeId> node_of_target(std::string_view target) noexcept;

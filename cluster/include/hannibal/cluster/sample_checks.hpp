@@ -5,6 +5,8 @@
 // Everything here is noexcept and allocation-free (it runs per sample).
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string_view>
@@ -24,6 +26,9 @@ enum class SampleFault : std::uint8_t {
   out_of_range,  // outside the channel's 16-bit grid or the field's range
   bad_status,    // a frame status outside the enum, or one a receiver never gets
   bad_address,   // a frame from a non-node, or to someone other than the receiver
+  bad_kind,      // a control kind this reader does not take
+  bad_time,      // a control time other than the one the kind takes
+  bad_source,    // a drive sample without a sender name (is_drive_source)
 };
 std::string_view to_string(SampleFault f) noexcept;
 
@@ -83,6 +88,23 @@ SampleFault check_report(const hannibal_msg_ControllerReport& r, model::NodeId n
 // the bus model's to check).
 SampleFault check_transmit_batch(const hannibal_msg_BusTransmitBatch& b, model::NodeId sender,
                                  const TickRange& ticks) noexcept;
+
+// Sender names of drive samples (the source column of commands.csv): 1..31 of a-z, 0-9,
+// '_', '-'.
+inline constexpr std::size_t kMaxDriveSource = 31;
+bool is_drive_source(std::string_view source) noexcept;
+
+// A drive sample (hannibal drive, the viewer) as the change the body applies: one of
+// CONTROL_GAIT, CONTROL_TURN, CONTROL_DIRECTION, addressed to the body, t 0, a gait or
+// direction that names one, a finite turn in [-1, 1] (returned rounded to the digits
+// scenario.yaml keeps, so that the run replays from it), and a sender name in `text`.
+struct DriveSetting {
+  scenario::Command change;  // exactly one field set; t unused
+  std::array<char, kMaxDriveSource + 1> source{};
+  std::string_view source_name() const noexcept { return source.data(); }
+};
+std::optional<DriveSetting> drive_setting(const hannibal_msg_RunControl& c,
+                                          SampleFault& why) noexcept;
 
 // A status heartbeat's health; nullopt for a value outside the enum (and for a node id that
 // is neither a controller, physics nor the bus).

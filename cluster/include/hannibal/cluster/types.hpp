@@ -47,6 +47,11 @@ inline std::string control() {
 inline std::string status() {
   return "hannibal_status";
 }
+// Drive commands (hannibal drive, the viewer) to the body alone: its own topic, so that the
+// body's acknowledgement is the one a sender waits for and a restarted body gets no history.
+inline std::string drive() {
+  return "hannibal_drive";
+}
 }  // namespace topics
 
 }  // namespace hannibal::cluster

@@ -35,6 +35,14 @@ std::string joint_problem(std::string_view target, JointId joint);
 std::optional<SensorFaultKind> sensor_fault_kind_from(int value) noexcept;
 std::optional<JointFaultKind> joint_fault_kind_from(int value) noexcept;
 std::optional<JointId> joint_from(int value) noexcept;
+std::optional<Gait> gait_from(int value) noexcept;
+std::optional<Direction> direction_from(int value) noexcept;
+
+// Significant digits of every number in a written scenario (scenario.yaml): a value that
+// must come back bit for bit from it (a recorded drive command's turn) is rounded to them
+// first. The nearest double to a decimal of 10 digits prints as those digits again.
+inline constexpr int kYamlDoublePrecision = 10;
+double round_to_yaml_precision(double value) noexcept;
 
 inline constexpr double kMaxSensorFaultValue = 1e6;  // |stuck value, bias, noise sigma|
 

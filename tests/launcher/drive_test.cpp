@@ -143,8 +143,9 @@ TEST(Drive, RealtimeGaitAndTurnReachTheBodyAndShowInTelemetry) {
   ASSERT_LT(at_turn + 100, tel.size());
   const double yaw_at_turn = tel.rows[at_turn][yi];
   const double yaw_end = tel.rows.back()[yi];
-  EXPECT_GT(yaw_end - yaw_at_turn, 0.05) << "yaw " << yaw_at_turn << " -> " << yaw_end;
-  EXPECT_LT(std::abs(yaw_at_turn - tel.rows[row_at(tel, t_turn - 3.0)][yi]), 0.05);
+  EXPECT_GT(yaw_end - yaw_at_turn, 0.15) << "yaw " << yaw_at_turn << " -> " << yaw_end;
+  // before it the robot did not turn left (the gait change may yaw it a little either way)
+  EXPECT_LT(yaw_at_turn - tel.rows[row_at(tel, 1.0)][yi], 0.05);
 
   // scenario.yaml now has the two commands at the ticks they took effect
   const sc::Scenario replay = sc::load_scenario(run_dir / "scenario.yaml");

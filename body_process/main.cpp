@@ -84,8 +84,8 @@ int main(int argc, char** argv) {
         // Drive commands (hannibal drive, the viewer): applied at the next tick, after the
         // timeline, and recorded in commands.csv. A restarted body replays the timeline up to
         // now, with the drive commands its predecessor applied, so it knows the gait in force.
-        const std::filesystem::path record = std::filesystem::path(a.run_dir) /
-                                             std::string(sc::kCommandsCsvFile);
+        const std::filesystem::path record =
+            std::filesystem::path(a.run_dir) / std::string(sc::kCommandsCsvFile);
         const sc::Scenario played =
             a.start_tick > 0 ? sc::with_recorded_commands(s, sc::read_commands_csv(record)) : s;
         cl::DriveInbox drive(record);

@@ -11,8 +11,7 @@
 
 namespace hannibal::cluster {
 
-DriveRequestError::DriveRequestError(std::string key, std::string value,
-                                     const std::string& problem)
+DriveRequestError::DriveRequestError(std::string key, std::string value, const std::string& problem)
     : std::invalid_argument(problem), key_(std::move(key)), value_(std::move(value)) {}
 
 namespace {
@@ -26,9 +25,9 @@ std::string quoted(std::string_view v) {
 }
 
 [[noreturn]] void refuse(std::string_view key, std::string_view value, const std::string& what) {
-  throw DriveRequestError(std::string(key), std::string(value),
-                          "key '" + std::string(key) + "': expected " + what + ", got " +
-                              quoted(value));
+  throw DriveRequestError(
+      std::string(key), std::string(value),
+      "key '" + std::string(key) + "': expected " + what + ", got " + quoted(value));
 }
 
 // Whitespace-separated items: newlines between the viewer's lines, spaces on a command line.
@@ -48,9 +47,9 @@ std::vector<std::string_view> drive_items(std::string_view text) {
 
 scenario::Command parse_drive_request(std::string_view text) {
   if (text.size() > kMaxDriveRequest)
-    throw DriveRequestError("", "", "a request of " + std::to_string(text.size()) +
-                                        " bytes: expected at most " +
-                                        std::to_string(kMaxDriveRequest));
+    throw DriveRequestError("", "",
+                            "a request of " + std::to_string(text.size()) +
+                                " bytes: expected at most " + std::to_string(kMaxDriveRequest));
   const std::vector<std::string_view> items = drive_items(text);
   if (items.empty())
     throw DriveRequestError("", "",

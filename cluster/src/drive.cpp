@@ -16,11 +16,11 @@
 
 namespace hannibal::cluster {
 
-DriveInbox::DriveInbox(const std::filesystem::path& record) {
-  fd_ = ::open(record.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+DriveInbox::DriveInbox(const std::filesystem::path& record)
+    : fd_(::open(record.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644)) {
   if (fd_ < 0)
     throw std::system_error(errno, std::generic_category(), "cannot open " + record.string());
-  struct stat st{};
+  struct stat st {};
   if (::fstat(fd_, &st) == 0 && st.st_size == 0) {
     const std::string_view h = scenario::kCommandsCsvHeader;
     if (::write(fd_, h.data(), h.size()) != static_cast<ssize_t>(h.size())) ++record_failures_;
@@ -97,8 +97,7 @@ DrivePublisher::DrivePublisher(std::uint32_t domain, std::string source)
 
 bool DrivePublisher::wait_for_body(std::chrono::milliseconds timeout) {
   const std::array peers{transport::match_target(writer_, 1)};
-  return transport::wait_for_matches(participant_, peers, timeout) ==
-         transport::MatchWait::matched;
+  return transport::wait_for_matches(participant_, peers, timeout) == transport::MatchWait::matched;
 }
 
 std::string DrivePublisher::send(const scenario::Command& change,
@@ -112,11 +111,11 @@ std::string DrivePublisher::send(const scenario::Command& change,
     const dds_return_t rc = writer_.write(c);
     if (rc < 0) return "drive sample not written: " + transport::dds_error_text(rc);
   }
-  const dds_return_t acked =
-      writer_.wait_for_acks(std::chrono::duration_cast<std::chrono::nanoseconds>(ack_timeout).count());
+  const dds_return_t acked = writer_.wait_for_acks(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(ack_timeout).count());
   if (acked < 0)
-    return "drive command not acknowledged by the body on DDS domain " +
-           std::to_string(domain()) + ": " + transport::dds_error_text(acked);
+    return "drive command not acknowledged by the body on DDS domain " + std::to_string(domain()) +
+           ": " + transport::dds_error_text(acked);
   return {};
 }
 

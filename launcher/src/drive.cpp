@@ -73,8 +73,8 @@ std::string request_of_key(char key, int& turn_tenths) {
   auto turn = [&](int delta) {
     turn_tenths = std::clamp(turn_tenths + delta, -10, 10);
     const int tenths = std::abs(turn_tenths);
-    return std::string("turn=") + (turn_tenths < 0 ? "-" : "") + std::to_string(tenths / 10) +
-           "." + std::to_string(tenths % 10);
+    return std::string("turn=") + (turn_tenths < 0 ? "-" : "") + std::to_string(tenths / 10) + "." +
+           std::to_string(tenths % 10);
   };
   switch (key) {
     case '1': return "gait=tripod";
@@ -98,7 +98,7 @@ std::string request_of_key(char key, int& turn_tenths) {
 }
 
 int interactive(cluster::DrivePublisher& publisher) {
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) sigaction(sig, &sa, nullptr);
@@ -116,8 +116,7 @@ int interactive(cluster::DrivePublisher& publisher) {
         continue;
       }
       const std::string error = cluster::drive_request(publisher, request);
-      std::cout << "[drive] " << request << (error.empty() ? ": sent" : ": " + error)
-                << std::endl;
+      std::cout << "[drive] " << request << (error.empty() ? ": sent" : ": " + error) << std::endl;
     }
   } else {
     // stdin is a pipe or a file: one request a line

@@ -112,8 +112,9 @@ Scenario with_recorded_commands(Scenario s, const std::vector<RecordedCommand>& 
     // slack). t(k) as scenario.yaml prints it normally lands there; a tick whose time needs
     // more digits than the file keeps gets the middle of the tick before it instead.
     const double written = round_to_yaml_precision(t);
-    c.t = std::abs(written - t) <= 1e-10 ? written
-                                         : round_to_yaml_precision(t - (r.tick > 0 ? tick_s / 2 : 0));
+    c.t = std::abs(written - t) <= 1e-10
+              ? written
+              : round_to_yaml_precision(t - (r.tick > 0 ? tick_s / 2 : 0));
     c.t = std::min(c.t, s.duration_s);
     c.line = 0;
     s.commands.push_back(c);

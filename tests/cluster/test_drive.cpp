@@ -52,8 +52,9 @@ TEST(DriveRequest, BadRequestsNameKeyValueAndWhatWasExpected) {
   EXPECT_EQ(refusal("speed=3"), "unknown key 'speed': expected gait, turn or direction");
   EXPECT_EQ(refusal("gait=gallop"),
             "key 'gait': expected stand, slow_wave, ripple or tripod, got 'gallop'");
-  EXPECT_EQ(refusal("turn=1.5"), "key 'turn': expected a number in [-1, 1] (positive turns left), "
-                                 "got '1.5'");
+  EXPECT_EQ(refusal("turn=1.5"),
+            "key 'turn': expected a number in [-1, 1] (positive turns left), "
+            "got '1.5'");
   EXPECT_NE(refusal("turn=nan").find("got 'nan'"), std::string::npos);
   EXPECT_NE(refusal("turn=1e999").find("got '1e999'"), std::string::npos);
   EXPECT_NE(refusal("turn=").find("key 'turn'"), std::string::npos);
@@ -186,8 +187,8 @@ TEST(DriveInbox, AppliesAtTheNextTickOverTheTimelineAndRecordsIt) {
     EXPECT_FALSE(inbox.apply(9, 0.09, next));
     EXPECT_FALSE(next.stages);
   }
-  EXPECT_EQ(read_file(record), std::string(sc::kCommandsCsvHeader) +
-                                   "0.08,8,stand,0.5,,drive+viewer\n");
+  EXPECT_EQ(read_file(record),
+            std::string(sc::kCommandsCsvHeader) + "0.08,8,stand,0.5,,drive+viewer\n");
   {
     // a restarted body appends, under the one header
     cl::DriveInbox inbox(record);

@@ -192,6 +192,16 @@ void control(FuzzedDataProvider& in) {
     if (!md::is_node(e->node) || !std::isfinite(e->wall_time) || e->detail.size() >= sizeof c.text)
       broken("a node exit for no controller, at no time, or with an unterminated text");
   }
+  SampleFault why = SampleFault::none;
+  if (const auto d = cl::drive_setting(c, why)) {
+    const int set =
+        (d->change.gait ? 1 : 0) + (d->change.turn ? 1 : 0) + (d->change.direction ? 1 : 0);
+    if (set != 1 || (d->change.turn && !(std::abs(*d->change.turn) <= 1.0)) ||
+        !cl::is_drive_source(d->source_name()))
+      broken("a drive setting with other than one change, a turn out of range or no sender");
+  } else if (why == SampleFault::none) {
+    broken("a drive sample refused without a reason");
+  }
   const auto status = raw<hannibal_msg_Status>(in);
   if (const auto health = cl::health_of(status)) {
     if (*health != hannibal_msg_HEALTH_READY && *health != hannibal_msg_HEALTH_RUNNING &&

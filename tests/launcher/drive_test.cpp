@@ -73,7 +73,7 @@ struct Drive {
 Drive drive(std::uint32_t domain, const std::vector<std::string>& sends, const fs::path& log) {
   std::vector<std::string> args{"drive", "--domain", std::to_string(domain)};
   for (const std::string& s : sends) {
-    args.push_back("--send");
+    args.emplace_back("--send");
     args.push_back(s);
   }
   const int rc = wait_exit(spawn_hannibal(args, log), 60s);
@@ -81,7 +81,7 @@ Drive drive(std::uint32_t domain, const std::vector<std::string>& sends, const f
 }
 
 fs::path fresh(const std::string& name) {
-  const fs::path base = fs::path(HANNIBAL_TEST_OUT) / name;
+  fs::path base = fs::path(HANNIBAL_TEST_OUT) / name;
   fs::remove_all(base);
   fs::create_directories(base);
   return base;
@@ -101,11 +101,11 @@ TEST(Drive, RealtimeGaitAndTurnReachTheBodyAndShowInTelemetry) {
   const hannibal::transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) * 37u);
   const std::uint32_t domain = lease.id();
   const fs::path run_dir = base / "run";
-  const pid_t launcher = spawn_hannibal(
-      {"launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--mode", "realtime",
-       "--duration", "14", "--domain", std::to_string(domain), "--out", run_dir.string(),
-       "--no-plots", "--no-progress"},
-      base / "launch.log");
+  const pid_t launcher =
+      spawn_hannibal({"launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--mode",
+                      "realtime", "--duration", "14", "--domain", std::to_string(domain), "--out",
+                      run_dir.string(), "--no-plots", "--no-progress"},
+                     base / "launch.log");
   ASSERT_TRUE(wait_for_sim_time(run_dir, 2.5, 60s)) << read_file(base / "launch.log");
   const Drive gait = drive(domain, {"gait=ripple"}, base / "drive_gait.log");
   ASSERT_TRUE(wait_for_sim_time(run_dir, 5.5, 60s)) << read_file(base / "launch.log");
@@ -160,11 +160,11 @@ TEST(Drive, ADrivenLockstepRunReplaysFromItsScenarioToTheSameBytes) {
   const hannibal::transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) * 41u);
   const std::uint32_t domain = lease.id();
   const fs::path run_dir = base / "run";
-  const pid_t launcher = spawn_hannibal(
-      {"launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--duration", "12",
-       "--domain", std::to_string(domain), "--out", run_dir.string(), "--no-plots",
-       "--no-progress"},
-      base / "launch.log");
+  const pid_t launcher =
+      spawn_hannibal({"launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--duration",
+                      "12", "--domain", std::to_string(domain), "--out", run_dir.string(),
+                      "--no-plots", "--no-progress"},
+                     base / "launch.log");
   ASSERT_TRUE(wait_for_sim_time(run_dir, 2.0, 60s)) << read_file(base / "launch.log");
   const Drive first = drive(domain, {"gait=ripple", "turn=0.3"}, base / "drive1.log");
   ASSERT_TRUE(wait_for_sim_time(run_dir, 5.0, 60s)) << read_file(base / "launch.log");
@@ -185,8 +185,8 @@ TEST(Drive, ADrivenLockstepRunReplaysFromItsScenarioToTheSameBytes) {
   const hannibal::transport::DomainLease replay_lease(static_cast<std::uint64_t>(getpid()) * 43u);
   for (const bool in_process : {false, true}) {
     const fs::path replay = base / (in_process ? "replay_inprocess" : "replay_cluster");
-    std::vector<std::string> args{"launch", scenario.string(), "--out", replay.string(),
-                                  "--no-plots", "--no-progress"};
+    std::vector<std::string> args{"launch",        scenario.string(), "--out",
+                                  replay.string(), "--no-plots",      "--no-progress"};
     if (in_process)
       args.emplace_back("--in-process");
     else
@@ -202,17 +202,55 @@ TEST(Drive, ADrivenLockstepRunReplaysFromItsScenarioToTheSameBytes) {
   }
 }
 
+// A body killed and restarted by the scenario comes back with the gait that was driven
+// before (it plays commands.csv into its timeline), and the run still replays.
+TEST(Drive, ARestartedBodyKeepsWhatWasDrivenAndTheRunReplays) {
+  const fs::path base = fresh("restart");
+  const fs::path scenario = base / "drive_restart.yaml";
+  std::ofstream(scenario) << "name: drive_restart\nduration_s: 11\ngait: tripod\n"
+                             "faults: [{t: 6, kill: body}, {t: 7, restart: body}]\n";
+  const hannibal::transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) * 53u);
+  const fs::path run_dir = base / "run";
+  const pid_t launcher =
+      spawn_hannibal({"launch", scenario.string(), "--domain", std::to_string(lease.id()), "--out",
+                      run_dir.string(), "--no-plots", "--no-progress"},
+                     base / "launch.log");
+  ASSERT_TRUE(wait_for_sim_time(run_dir, 1.5, 60s)) << read_file(base / "launch.log");
+  const Drive d = drive(lease.id(), {"gait=ripple"}, base / "drive.log");
+  const int rc = wait_exit(launcher, 120s);
+  ASSERT_EQ(d.rc, 0) << d.log;
+  ASSERT_TRUE(rc == 0 || rc == 1) << read_file(base / "launch.log");
+  const auto commands = sc::read_commands_csv(run_dir / "commands.csv");
+  ASSERT_EQ(commands.size(), 1u) << read_file(run_dir / "commands.csv");
+  ASSERT_LT(commands[0].t, 6.0) << "driven before the kill";
+  const hannibal::launcher::Table tel = hannibal::launcher::read_csv(run_dir / "telemetry.csv");
+  ASSERT_GT(tel.size(), 1000u);
+  EXPECT_EQ(tel.rows[row_at(tel, 5.5)][tel.index("M")], 6);
+  EXPECT_EQ(tel.rows[row_at(tel, 10.0)][tel.index("M")], 6) << "ripple after the restart too";
+  EXPECT_NE(read_file(run_dir / "logs" / "body.log").find("drive command applied"),
+            std::string::npos);
+
+  const fs::path replay = base / "replay";
+  const int replay_rc = wait_exit(
+      spawn_hannibal({"launch", (run_dir / "scenario.yaml").string(), "--out", replay.string(),
+                      "--domain", std::to_string(lease.id()), "--no-plots", "--no-progress"},
+                     base / "replay.log"),
+      120s);
+  ASSERT_TRUE(replay_rc == 0 || replay_rc == 1) << read_file(base / "replay.log");
+  EXPECT_TRUE(read_file(replay / "telemetry.csv") == read_file(run_dir / "telemetry.csv"));
+}
+
 TEST(Drive, NoRunOnTheDomainIsAClearError) {
   const fs::path base = fresh("no_run");
   const hannibal::transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) * 47u);
-  const int rc = wait_exit(
-      spawn_hannibal({"drive", "--domain", std::to_string(lease.id()), "--send", "gait=ripple",
-                      "--wait", "1"},
-                     base / "drive.log"),
-      30s);
+  const int rc = wait_exit(spawn_hannibal({"drive", "--domain", std::to_string(lease.id()),
+                                           "--send", "gait=ripple", "--wait", "1"},
+                                          base / "drive.log"),
+                           30s);
   EXPECT_EQ(rc, 1);
-  EXPECT_NE(read_file(base / "drive.log").find("no run on DDS domain " + std::to_string(lease.id())),
-            std::string::npos)
+  EXPECT_NE(
+      read_file(base / "drive.log").find("no run on DDS domain " + std::to_string(lease.id())),
+      std::string::npos)
       << read_file(base / "drive.log");
 }
 

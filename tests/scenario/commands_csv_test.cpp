@@ -1,6 +1,10 @@
 // commands.csv (scenario/commands_csv.hpp): the rows the body writes read back, and a
 // recorded command folded into scenario.yaml lands on the tick it was applied at, through
 // the file's number formatting and the timeline's comparison.
+#include "hannibal/scenario/commands_csv.hpp"
+
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -8,11 +12,8 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include <gtest/gtest.h>
 
-#include "hannibal/scenario/commands_csv.hpp"
 #include "hannibal/scenario/parse.hpp"
 #include "hannibal/scenario/validate.hpp"
 
@@ -22,7 +23,8 @@ namespace sc = hannibal::scenario;
 namespace fs = std::filesystem;
 
 fs::path temp_file(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("hannibal_commands_csv_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("hannibal_commands_csv_" + std::to_string(getpid()));
   fs::create_directories(dir);
   return dir / name;
 }

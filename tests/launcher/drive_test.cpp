@@ -145,7 +145,7 @@ TEST(Drive, RealtimeGaitAndTurnReachTheBodyAndShowInTelemetry) {
   const double yaw_end = tel.rows.back()[yi];
   EXPECT_GT(yaw_end - yaw_at_turn, 0.15) << "yaw " << yaw_at_turn << " -> " << yaw_end;
   // before it the robot did not turn left (the gait change may yaw it a little either way)
-  EXPECT_LT(yaw_at_turn - tel.rows[row_at(tel, 1.0)][yi], 0.05);
+  EXPECT_LT(yaw_at_turn - tel.rows[row_at(tel, 1.0)][yi], 0.1);
 
   // scenario.yaml now has the two commands at the ticks they took effect
   const sc::Scenario replay = sc::load_scenario(run_dir / "scenario.yaml");

@@ -206,7 +206,8 @@ int run_cli(int argc, char** argv) {
   drive
       ->add_option("--domain", drive_domain,
                    "the run's DDS domain (printed by launch, in summary.json)")
-      ->required();
+      ->required()
+      ->check(CLI::Range(0u, 230u));
   drive->add_option("--send", drive_sends,
                     "send key=value and exit (repeatable: one command): gait=stand|slow_wave|"
                     "ripple|tripod, turn=-1..1 (positive left), direction=forward|backward");

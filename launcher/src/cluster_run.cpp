@@ -84,6 +84,10 @@ class Run {
   double shutdown_s_ = 0.0;
   Clock::time_point last_progress_;
   bool physics_done_ = false;
+  Clock::time_point physics_done_at_{};
+  // The bus traces the last tick after physics has stepped it: STOP waits for its DONE too
+  // (bounded), or its bus.csv could miss the last tick under load.
+  bool bus_done_ = false;
   bool complete_ = false;
   std::string incomplete_reason_;
   std::string unannounced_exit_;  // the first controller that ended outside the scenario
@@ -123,8 +127,12 @@ void Run::handle_status() {
       const std::string name(model::process_name(st.node));
       if (!name.empty()) afsm_count_[name] = st.afsm_count;
     }
-    if (st.node == hannibal_msg_NODE_PHYSICS && st.health == hannibal_msg_HEALTH_DONE)
+    if (st.node == hannibal_msg_NODE_PHYSICS && st.health == hannibal_msg_HEALTH_DONE &&
+        !physics_done_) {
       physics_done_ = true;
+      physics_done_at_ = Clock::now();
+    }
+    if (st.node == hannibal_msg_NODE_BUS && st.health == hannibal_msg_HEALTH_DONE) bus_done_ = true;
   });
 }
 
@@ -274,6 +282,10 @@ void Run::loop() {
       }
     }
     print_progress(false);
+    if (physics_done_ && !bus_done_) {
+      if (Clock::now() - physics_done_at_ < std::chrono::seconds(2)) continue;
+      spdlog::warn("the bus did not report DONE within 2 s of physics; stopping anyway");
+    }
     if (physics_done_) {
       complete_ = unannounced_exit_.empty();
       if (!complete_) incomplete_reason_ = unannounced_exit_;

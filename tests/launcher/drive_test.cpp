@@ -195,13 +195,11 @@ TEST(Drive, ADrivenLockstepRunReplaysFromItsScenarioToTheSameBytes) {
     ASSERT_TRUE(replay_rc == 0 || replay_rc == 1) << read_file(base / "replay.log");
     EXPECT_TRUE(read_file(replay / "telemetry.csv") == telemetry)
         << (in_process ? "in-process" : "cluster") << " replay differs from the driven run";
-    // The bus trace too, when the driven run's bus finished its last tick: the launcher
-    // stops the cluster on physics' DONE, and under load the bus may not have traced the
-    // last tick yet (bus_stats.json "complete": false; not a matter of driving).
-    if (read_file(run_dir / "bus_stats.json").find("\"complete\": true") != std::string::npos) {
-      EXPECT_TRUE(read_file(replay / "bus.csv") == read_file(run_dir / "bus.csv"))
-          << (in_process ? "in-process" : "cluster") << " replay's bus trace differs";
-    }
+    // The bus trace too (the launcher's STOP waits for the bus's DONE, so the driven run's
+    // bus has traced its last tick).
+    EXPECT_NE(read_file(run_dir / "bus_stats.json").find("\"complete\": true"), std::string::npos);
+    EXPECT_TRUE(read_file(replay / "bus.csv") == read_file(run_dir / "bus.csv"))
+        << (in_process ? "in-process" : "cluster") << " replay's bus trace differs";
     EXPECT_TRUE(sc::read_commands_csv(replay / "commands.csv").empty());
     EXPECT_EQ(read_file(replay / "scenario.yaml"), read_file(scenario));
   }

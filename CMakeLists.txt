@@ -28,14 +28,15 @@ include(HannibalDependencies)
 # Dependencies point downward only (docs/architecture.md): idl, behavior, model at the
 # bottom; transport (pure DDS), scenario and controller above them; lockstep (the one tick
 # loop, no DDS) above scenario; the physics and bus stages above lockstep; cluster (Hannibal
-# over DDS) above transport and lockstep; the four processes above those; launcher on top.
+# over DDS) above transport and lockstep; the four processes above those; the viewer (the
+# web page of a run directory) above the stages; launcher on top.
 add_subdirectory(idl)
 add_subdirectory(behavior)
 add_subdirectory(model)
 add_subdirectory(scenario)
 add_subdirectory(transport)
 add_subdirectory(lockstep)
-foreach(dir controller physics_server bus_emulator cluster leg_process body_process launcher)
+foreach(dir controller physics_server bus_emulator cluster leg_process body_process viewer launcher)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

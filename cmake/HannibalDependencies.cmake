@@ -16,3 +16,5 @@ if(BUILD_TESTING)
   include(GoogleTest)
 endif()
 find_package(benchmark QUIET)
+# The viewer's HTTP server (libcpp-httplib-dev: the compiled library and its flags).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "hannibal/cluster/control.hpp"
+#include "hannibal/cluster/spawn.hpp"
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/wire_faults.hpp"
@@ -19,6 +20,7 @@
 #include "hannibal/scenario/parse.hpp"
 #include "hannibal/transport/dds.hpp"
 #include "hannibal/transport/process.hpp"
+#include "hannibal/viewer/server.hpp"
 
 namespace hannibal::launcher {
 
@@ -93,6 +95,20 @@ int inject_command(std::uint32_t domain, const std::string& fault_text) {
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   std::cout << "injected " << samples.size() << " control sample(s) on domain " << domain << "\n";
   return kExitOk;
+}
+
+// --open: the desktop's browser (xdg-open), else Debian's chromium; not waited for.
+void open_browser(const std::string& url) {
+  for (const char* program : {"/usr/bin/xdg-open", "/usr/bin/chromium"}) {
+    if (access(program, X_OK) != 0) continue;
+    try {
+      cluster::spawn(program, {url});
+      return;
+    } catch (const std::runtime_error& e) {
+      std::cerr << "hannibal view: " << e.what() << "\n";
+    }
+  }
+  std::cerr << "hannibal view: no xdg-open or chromium to open " << url << "\n";
 }
 
 int check_command(const std::string& file) {
@@ -223,6 +239,17 @@ int run_cli(int argc, char** argv) {
       app.add_subcommand("report", "Draw the gait diagram and bus utilisation of a run (PNG)");
   report->add_option("RUN_DIR", report_dir, "run directory")->required();
 
+  viewer::ViewCommand view_options;
+  bool view_open = false;
+  CLI::App* view = app.add_subcommand(
+      "view", "Replay a run directory in the browser: serve the web viewer on 127.0.0.1");
+  view->add_option("RUN_DIR", view_options.server.run_dir, "run directory")->required();
+  view->add_option("--port", view_options.server.port, "TCP port (default 0: a free one)")
+      ->check(CLI::Range(0, 65535));
+  view->add_option("--bind", view_options.server.bind,
+                   "address to listen on (default 127.0.0.1; anything else exposes the run)");
+  view->add_flag("--open", view_open, "open the page with xdg-open (or chromium)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -251,6 +278,11 @@ int run_cli(int argc, char** argv) {
     sweep_options.progress = !sweep_no_progress && isatty(STDOUT_FILENO) != 0;
     sweep_options.hannibal = own_bin_dir() / "hannibal";
     return run_sweep(sweep_options);
+  }
+  if (view->parsed()) {
+    view_options.server.web_root = viewer::default_web_root(own_bin_dir());
+    if (view_open) view_options.on_listening = open_browser;
+    return viewer::run_view_command(view_options);
   }
   if (afsms->parsed()) return afsm_command(dot_file, list_wires);
   if (inject->parsed()) return inject_command(inject_domain, inject_fault);

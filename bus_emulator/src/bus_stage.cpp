@@ -75,7 +75,13 @@ void BusStage::end_tick(std::uint32_t k, double /*t*/, const lockstep::NodeSet& 
   for (const Delivery& d : model_.advance_to(static_cast<double>(k + 1) * tick_s_)) {
     if (d.to < kNodeCount) pending_[d.to].push_back(d);
   }
-  if (trace_ && k % progress_every() == 0) trace_->drain(model_);
+  if (trace_) {
+    const auto now = std::chrono::steady_clock::now();
+    if (k % progress_every() == 0 || now - last_drain_ >= lockstep::kRunFileFlushInterval) {
+      trace_->drain(model_);
+      last_drain_ = now;
+    }
+  }
 }
 
 void BusStage::finish(bool complete, nlohmann::json extra) {

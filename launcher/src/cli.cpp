@@ -189,6 +189,19 @@ int run_cli(int argc, char** argv) {
           ->check(CLI::IsMember({"distributed", "centralised"}));
   launch_cmd->add_option("--bin-dir", launch_options.bin_dir,
                          "where the process executables are (default: beside hannibal)");
+  bool launch_view = false;
+  LaunchOptions::View launch_view_options;
+  auto* view_flag = launch_cmd->add_flag(
+      "--view", launch_view, "serve the web viewer of the run while it goes (URL printed first)");
+  launch_cmd
+      ->add_option("--port", launch_view_options.port,
+                   "--view: TCP port of the viewer (default 0: a free one)")
+      ->check(CLI::Range(0, 65535))
+      ->needs(view_flag);
+  launch_cmd
+      ->add_option("--bind", launch_view_options.bind,
+                   "--view: address to listen on (default 127.0.0.1)")
+      ->needs(view_flag);
 
   CLI::App* afsms = app.add_subcommand(
       "afsms", "AFSM counts of the behaviour network per host and layer (cf. figure 18)");
@@ -270,6 +283,10 @@ int run_cli(int argc, char** argv) {
     launch_options.in_process = in_process;
     if (*hosting_opt) launch_options.hosting = scenario::hosting_from_string(hosting);
     if (launch_options.bin_dir.empty()) launch_options.bin_dir = own_bin_dir();
+    if (launch_view) {
+      launch_view_options.web_root = viewer::default_web_root(own_bin_dir());
+      launch_options.view = launch_view_options;
+    }
     return launch(launch_options);
   }
   if (sweep->parsed()) {

@@ -1,15 +1,21 @@
 #include "hannibal/launcher/launch.hpp"
 
+#include <pthread.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <iostream>
+#include <memory>
+#include <thread>
 
 #include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/launcher/cli.hpp"
 #include "hannibal/launcher/cluster_run.hpp"
 #include "hannibal/launcher/run_dir.hpp"
 #include "hannibal/scenario/parse.hpp"
+#include "hannibal/viewer/run_data.hpp"
+#include "hannibal/viewer/server.hpp"
 
 namespace hannibal::launcher {
 
@@ -43,9 +49,66 @@ int launch_in_process(const LaunchOptions& options, const scenario::Scenario& s)
   });
 }
 
+// --view: the page of the run directory, served while the run goes. Started by
+// open_run_dir's hook, once scenario.yaml is there; the URL is the run's first output.
+class LiveView {
+ public:
+  explicit LiveView(const LaunchOptions::View& v) : view_(v) {}
+  void start(const std::filesystem::path& run_dir) {
+    viewer::ViewServerOptions o;
+    o.run_dir = run_dir;
+    o.live = true;
+    o.port = view_.port;
+    o.bind = view_.bind;
+    o.web_root = view_.web_root;
+    try {
+      server_ = std::make_unique<viewer::ViewServer>(std::move(o));
+      std::cout << "[hannibal] viewer: " << server_->url() << std::endl;
+    } catch (const std::exception& e) {
+      std::cerr << "hannibal launch: no viewer: " << e.what() << "\n";
+    }
+  }
+  // After the run: on a terminal the page stays until Ctrl-C; otherwise a moment, so that
+  // open pages hear that the run ended.
+  void linger() {
+    if (!server_) return;
+    if (isatty(STDOUT_FILENO) == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(600));
+      return;
+    }
+    sigset_t stop;
+    sigemptyset(&stop);
+    sigaddset(&stop, SIGINT);
+    sigaddset(&stop, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &stop, nullptr);
+    std::cout << "[hannibal] the run is over; the viewer stays at " << server_->url()
+              << " (Ctrl-C stops it)" << std::endl;
+    int signal_number = 0;
+    sigwait(&stop, &signal_number);
+  }
+
+ private:
+  LaunchOptions::View view_;
+  std::unique_ptr<viewer::ViewServer> server_;
+};
+
+int launch_checked(const LaunchOptions& options);
+
 }  // namespace
 
-int launch(const LaunchOptions& options) {
+int launch(const LaunchOptions& given) {
+  if (!given.view) return launch_checked(given);
+  LiveView view(*given.view);
+  LaunchOptions options = given;
+  options.on_run_dir = [&view](const std::filesystem::path& dir) { view.start(dir); };
+  const int rc = launch_checked(options);
+  view.linger();
+  return rc;
+}
+
+namespace {
+// Everything but the viewer: the scenario with the options applied, then the run.
+int launch_checked(const LaunchOptions& options) {
   scenario::Scenario s;
   try {
     s = scenario::load_scenario(options.scenario_file, controller::has_wire);
@@ -80,5 +143,6 @@ int launch(const LaunchOptions& options) {
   }
   return run_cluster(options, std::move(s));
 }
+}  // namespace
 
 }  // namespace hannibal::launcher

@@ -92,6 +92,7 @@ std::filesystem::path open_run_dir(const LaunchOptions& o, const scenario::Scena
   dir = std::filesystem::absolute(dir);
   std::ofstream(dir / "scenario.yaml") << scenario::to_yaml(s);
   if (!o.out) update_latest(dir);
+  if (o.on_run_dir) o.on_run_dir(dir);
   return dir;
 }
 

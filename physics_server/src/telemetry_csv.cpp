@@ -66,11 +66,16 @@ void TelemetryCsv::write(double t, const Telemetry& tel, const ControllerState& 
   std::fprintf(file_, ",%.9g", tel.spine);
   for (unsigned b : c.behaviours) std::fprintf(file_, ",%u", b);
   std::fprintf(file_, ",%u\n", c.body_behaviours);
-  if (++rows_ % 100 == 0) std::fflush(file_);
+  const auto now = std::chrono::steady_clock::now();
+  if (++rows_ % 100 == 0 || now - last_flush_ >= lockstep::kRunFileFlushInterval) {
+    std::fflush(file_);
+    last_flush_ = now;
+  }
 }
 
 void TelemetryCsv::flush() noexcept {
   std::fflush(file_);
+  last_flush_ = std::chrono::steady_clock::now();
 }
 
 }  // namespace hannibal::physics

@@ -149,16 +149,17 @@ std::string attribute(const std::string& body_tag, const std::string& name) {
 }  // namespace
 
 TEST(Browser, ReplayPageLoadsEveryTickAndDrawsTheRobot) {
-  if (access(kChromium, X_OK) != 0) GTEST_SKIP() << "chromium is not installed (" << kChromium << ")";
+  if (access(kChromium, X_OK) != 0)
+    GTEST_SKIP() << "chromium is not installed (" << kChromium << ")";
   const fs::path work = fs::path(HANNIBAL_TEST_OUT) / ("browser_" + std::to_string(getpid()));
   fs::remove_all(work);
   fs::create_directories(work);
   const fs::path run = work / "run";
 
   // A 2 s walk: 201 ticks.
-  const pid_t launch = spawn(HANNIBAL_BIN, {"launch", HANNIBAL_VIEWER_TESTS "/short_walk.yaml",
-                                            "--in-process", "--out", run.string(), "--no-plots",
-                                            "--no-progress"},
+  const pid_t launch = spawn(HANNIBAL_BIN,
+                             {"launch", HANNIBAL_VIEWER_TESTS "/short_walk.yaml", "--in-process",
+                              "--out", run.string(), "--no-plots", "--no-progress"},
                              to_log(work / "launch.log", work / "launch.log"));
   const auto launched = wait_exit_for(launch, std::chrono::seconds(60));
   ASSERT_TRUE(launched) << "hannibal launch did not end";
@@ -207,6 +208,7 @@ TEST(Browser, ReplayPageLoadsEveryTickAndDrawsTheRobot) {
   EXPECT_EQ(img->width, 1280);
   EXPECT_EQ(img->height, 800);
   // The 3D view is the top left (below the header, left of the side panel).
-  EXPECT_GT(luminance_variance(*img, 20, 60, 900, 400), 50.0) << "the 3D view of the screenshot is blank";
+  EXPECT_GT(luminance_variance(*img, 20, 60, 900, 400), 50.0)
+      << "the 3D view of the screenshot is blank";
   if (!HasFailure()) fs::remove_all(work);  // kept for a look when something failed
 }

@@ -1,4 +1,5 @@
 // The viewer's data model, endpoints and security, on small run directories written here.
+#include <httplib.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -9,7 +10,6 @@
 #include <thread>
 
 #include <gtest/gtest.h>
-#include <httplib.h>
 #include <nlohmann/json.hpp>
 
 #include "hannibal/viewer/run_data.hpp"
@@ -33,8 +33,9 @@ struct RunDir {
     dir = fs::temp_directory_path() / ("viewer_test_" + name + "_" + std::to_string(getpid()));
     fs::remove_all(dir);
     fs::create_directories(dir);
-    write(dir / "scenario.yaml", "name: tiny\nduration_s: 1\nterrain:\n  - {type: box, x: 0.5, y: 0, "
-                                 "length: 0.2, width: 0.3, height: 0.02}\n");
+    write(dir / "scenario.yaml",
+          "name: tiny\nduration_s: 1\nterrain:\n  - {type: box, x: 0.5, y: 0, "
+          "length: 0.2, width: 0.3, height: 0.02}\n");
     if (telemetry) {
       std::string t = "t,x,L1_contact\n";
       for (int k = 0; k < ticks; ++k)
@@ -103,7 +104,8 @@ TEST(RunData, OutOfRangeRequestsNameTheBound) {
     (void)data.telemetry_json(0, 51);
     FAIL() << "to past the end was served";
   } catch (const RangeError& e) {
-    EXPECT_NE(std::string(e.what()).find("to=51 is past the last row (50 ticks)"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("to=51 is past the last row (50 ticks)"),
+              std::string::npos)
         << e.what();
   }
   EXPECT_THROW((void)data.telemetry_json(20, 10), RangeError);
@@ -144,7 +146,8 @@ TEST(RunData, BadRunDirectoriesSayWhatIsMissing) {
     const RunData data(run.dir);
     FAIL();
   } catch (const RunDirError& e) {
-    EXPECT_NE(std::string(e.what()).find("telemetry.csv is missing"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("telemetry.csv is missing"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find(run.dir.string()), std::string::npos);
   }
   EXPECT_NO_THROW(RunData(run.dir, true));  // live: the files come later
@@ -174,9 +177,9 @@ TEST(StaticFiles, StayInsideTheirRoot) {
   fs::create_symlink(run.dir, root / "updir");
   EXPECT_EQ(resolve_static(root, ""), fs::canonical(root / "index.html"));
   EXPECT_EQ(resolve_static(root, "sub/a.js"), fs::canonical(root / "sub" / "a.js"));
-  for (const char* bad : {"../secret.txt", "sub/../../secret.txt", "./index.html", "/etc/passwd",
-                          "sub//a.js", "out.txt", "updir/secret.txt", "sub\\a.js", "missing.js",
-                          "sub"}) {
+  for (const char* bad :
+       {"../secret.txt", "sub/../../secret.txt", "./index.html", "/etc/passwd", "sub//a.js",
+        "out.txt", "updir/secret.txt", "sub\\a.js", "missing.js", "sub"}) {
     EXPECT_EQ(resolve_static(root, bad), std::nullopt) << bad;
   }
 }
@@ -207,7 +210,8 @@ TEST(ViewServer, EveryApiRequestNeedsTheToken) {
   auto post_missing = c.Post("/api/control", "gait=ripple\n", "text/plain");
   ASSERT_TRUE(post_missing);
   EXPECT_EQ(post_missing->status, 401);
-  auto post_wrong = c.Post("/api/control", {{"X-Hannibal-Token", "x"}}, "gait=ripple\n", "text/plain");
+  auto post_wrong =
+      c.Post("/api/control", {{"X-Hannibal-Token", "x"}}, "gait=ripple\n", "text/plain");
   ASSERT_TRUE(post_wrong);
   EXPECT_EQ(post_wrong->status, 403);
   auto replay = c.Post("/api/control", with_token(server), "gait=ripple\n", "text/plain");
@@ -266,8 +270,8 @@ TEST(ViewServer, DataEndpointsAnswerRangesAndRefuseBadOnes) {
   // The box of the scenario is among the physics world's boxes, its top 0.02 m up.
   bool found = false;
   for (const json& b : t["boxes"]) {
-    found = found || (b["feature"] == 0 &&
-                      std::abs(b["center"][2].get<double>() + b["half"][2].get<double>() - 0.02) < 1e-9);
+    found = found || (b["feature"] == 0 && std::abs(b["center"][2].get<double>() +
+                                                    b["half"][2].get<double>() - 0.02) < 1e-9);
   }
   EXPECT_TRUE(found) << t.dump();
   auto summary = c.Get("/api/summary", h);

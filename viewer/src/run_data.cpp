@@ -74,8 +74,8 @@ std::vector<std::string_view> split(std::string_view line, char sep) {
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = line.find(sep, start);
-    out.push_back(line.substr(start, comma == std::string_view::npos ? std::string_view::npos
-                                                                     : comma - start));
+    out.push_back(line.substr(
+        start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
     if (comma == std::string_view::npos) break;
     start = comma + 1;
   }
@@ -138,7 +138,8 @@ bool CsvIndex::refresh() {
   std::string pending;  // the start of a line that continues in the next chunk
   std::uint64_t pos = scanned_;
   while (pos < size) {
-    in.read(chunk.data(), static_cast<std::streamsize>(std::min<std::uint64_t>(kReadChunk, size - pos)));
+    in.read(chunk.data(),
+            static_cast<std::streamsize>(std::min<std::uint64_t>(kReadChunk, size - pos)));
     const auto got = static_cast<std::size_t>(in.gcount());
     if (got == 0) break;
     std::size_t start = 0;
@@ -270,8 +271,8 @@ std::size_t RunData::bus_frames() const {
 }
 
 bool RunData::finished() const {
-  std::error_code ec;
-  return fs::is_regular_file(dir_ / "summary.json", ec);
+  // The launcher writes summary.json last; until it parses whole, the run is not over.
+  return json::parse(read_file(dir_ / "summary.json"), nullptr, false).is_object();
 }
 
 bool RunData::complete() const {
@@ -317,8 +318,8 @@ std::string RunData::meta_json() const {
   }
   // The geometry the page draws with: legs are straight (swing and lift at the hip, then
   // the prismatic extension), so hip → foot centre is the whole leg.
-  j["robot"] = {{"body_length", m.body_length}, {"body_width", m.body_width},
-                {"body_height", m.body_height}, {"hips", hips},
+  j["robot"] = {{"body_length", m.body_length},   {"body_width", m.body_width},
+                {"body_height", m.body_height},   {"hips", hips},
                 {"foot_radius", m.foot_radius()}, {"thigh_radius", m.thigh_radius},
                 {"shank_radius", m.shank_radius}, {"thigh_length", m.thigh_length}};
   json commands = json::array();
@@ -344,10 +345,11 @@ std::string RunData::meta_json() const {
       case scenario::FaultAction::wire:
         text += " " + std::string(scenario::to_string(f.wire_kind));
         break;
-      default:
-        break;
+      default: break;
     }
-    faults.push_back({{"t", f.t}, {"action", scenario::to_string(f.action)}, {"target", f.target},
+    faults.push_back({{"t", f.t},
+                      {"action", scenario::to_string(f.action)},
+                      {"target", f.target},
                       {"text", text}});
   }
   j["faults"] = faults;
@@ -360,8 +362,8 @@ std::string RunData::telemetry_json(std::size_t from, std::size_t to) const {
     const std::lock_guard lock(mutex_);
     const std::size_t n = telemetry_.rows();
     if (from > to)
-      throw RangeError("telemetry: from=" + std::to_string(from) + " is after to=" +
-                       std::to_string(to));
+      throw RangeError("telemetry: from=" + std::to_string(from) +
+                       " is after to=" + std::to_string(to));
     if (to > n)
       throw RangeError("telemetry: to=" + std::to_string(to) + " is past the last row (" +
                        std::to_string(n) + " ticks)");
@@ -370,8 +372,8 @@ std::string RunData::telemetry_json(std::size_t from, std::size_t to) const {
                        std::to_string(kMaxTelemetryRowsPerRequest) + " per request");
     lines = telemetry_.read_rows(from, to);
   }
-  std::string out = "{\"from\":" + std::to_string(from) + ",\"to\":" + std::to_string(to) +
-                    ",\"rows\":[";
+  std::string out =
+      "{\"from\":" + std::to_string(from) + ",\"to\":" + std::to_string(to) + ",\"rows\":[";
   out.reserve(out.size() + lines.size() * 700);
   for (std::size_t i = 0; i < lines.size(); ++i) {
     if (i > 0) out += ',';
@@ -410,15 +412,14 @@ std::string RunData::bus_json(double t0, double t1) const {
       const std::vector<std::string> candidates = bus_->read_rows(lo, hi);
       for (std::size_t i = lo; i < hi && i - lo < candidates.size(); ++i) {
         const BusIndex::Frame& f = frames[i];
-        const bool meets = std::isfinite(f.t_start)
-                               ? (f.t_end >= t0 && f.t_start <= t1)
-                               : (f.t_queued >= t0 && f.t_queued <= t1);
+        const bool meets = std::isfinite(f.t_start) ? (f.t_end >= t0 && f.t_start <= t1)
+                                                    : (f.t_queued >= t0 && f.t_queued <= t1);
         if (meets) lines.push_back(candidates[i - lo]);
       }
     }
   }
-  std::string out = "{\"t0\":" + format_double(t0) + ",\"t1\":" + format_double(t1) +
-                    ",\"frames\":[";
+  std::string out =
+      "{\"t0\":" + format_double(t0) + ",\"t1\":" + format_double(t1) + ",\"frames\":[";
   for (std::size_t i = 0; i < lines.size(); ++i) {
     if (i > 0) out += ',';
     out += csv_line_to_json(lines[i], true);
@@ -475,10 +476,9 @@ std::string RunData::utilization_json() const {
       if (!std::isfinite(f.t_start) || !std::isfinite(f.t_end) || f.t_end <= f.t_start ||
           f.t_start < 0 || f.t_end > scenario::kMaxDurationS + 1)
         continue;
-      for (auto s = static_cast<std::size_t>(f.t_start);
-           static_cast<double>(s) < f.t_end; ++s) {
-        const double overlap =
-            std::min(f.t_end, static_cast<double>(s + 1)) - std::max(f.t_start, static_cast<double>(s));
+      for (auto s = static_cast<std::size_t>(f.t_start); static_cast<double>(s) < f.t_end; ++s) {
+        const double overlap = std::min(f.t_end, static_cast<double>(s + 1)) -
+                               std::max(f.t_start, static_cast<double>(s));
         if (overlap <= 0) continue;
         if (busy.size() <= s) busy.resize(s + 1, {});
         busy[s][0] += overlap;
@@ -518,8 +518,14 @@ std::string RunData::terrain_json() const {
     for (const physics::TerrainHeightfield& h : terrain.heightfields()) {
       json z = json::array();
       for (double v : h.z) z.push_back(std::round(v * 1e5) / 1e5);
-      fields.push_back({{"x0", h.x0}, {"y0", h.y0}, {"dx", h.dx}, {"dy", h.dy}, {"nx", h.nx},
-                        {"ny", h.ny}, {"z", z}, {"feature", h.feature}});
+      fields.push_back({{"x0", h.x0},
+                        {"y0", h.y0},
+                        {"dx", h.dx},
+                        {"dy", h.dy},
+                        {"nx", h.nx},
+                        {"ny", h.ny},
+                        {"z", z},
+                        {"feature", h.feature}});
     }
     j["boxes"] = boxes;
     j["heightfields"] = fields;

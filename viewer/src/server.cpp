@@ -1,5 +1,6 @@
 #include "hannibal/viewer/server.hpp"
 
+#include <httplib.h>
 #include <pthread.h>
 #include <signal.h>
 #include <sys/random.h>
@@ -14,7 +15,6 @@
 #include <stdexcept>
 #include <thread>
 
-#include <httplib.h>
 #include <nlohmann/json.hpp>
 
 #include "hannibal/viewer/run_data.hpp"
@@ -27,7 +27,7 @@ namespace {
 
 constexpr std::size_t kMaxControlBody = 4096;
 constexpr auto kStreamPoll = std::chrono::milliseconds(200);
-constexpr int kStreamHeartbeatPolls = 10;    // a comment every 2 s: notices a gone client
+constexpr int kStreamHeartbeatPolls = 10;  // a comment every 2 s: notices a gone client
 constexpr std::size_t kStreamRowsPerEvent = 500;
 constexpr std::string_view kTokenHeader = "X-Hannibal-Token";
 
@@ -46,7 +46,8 @@ bool same_token(std::string_view a, std::string_view b) noexcept {
   if (a.size() != b.size()) return false;
   unsigned char diff = 0;
   for (std::size_t i = 0; i < a.size(); ++i)
-    diff |= static_cast<unsigned char>(static_cast<unsigned char>(a[i]) ^ static_cast<unsigned char>(b[i]));
+    diff |= static_cast<unsigned char>(static_cast<unsigned char>(a[i]) ^
+                                       static_cast<unsigned char>(b[i]));
   return diff == 0;
 }
 
@@ -119,8 +120,7 @@ struct ViewServer::Impl {
   std::atomic<bool> stopping{false};
   int port = 0;
 
-  explicit Impl(ViewServerOptions o)
-      : options(std::move(o)), data(options.run_dir, options.live) {
+  explicit Impl(ViewServerOptions o) : options(std::move(o)), data(options.run_dir, options.live) {
     if (options.token.empty()) options.token = random_token();
     routes();
     http.set_keep_alive_timeout(2);
@@ -174,9 +174,9 @@ struct ViewServer::Impl {
     return [this, f = std::forward<F>(f)](const httplib::Request& req, httplib::Response& res) {
       res.set_header("Cache-Control", "no-store");
       if (const int status = check_token(req); status != 0) {
-        json_error(res, status,
-                   status == 401 ? "missing token (X-Hannibal-Token header or ?token=)"
-                                 : "wrong token");
+        json_error(
+            res, status,
+            status == 401 ? "missing token (X-Hannibal-Token header or ?token=)" : "wrong token");
         return;
       }
       try {
@@ -203,7 +203,9 @@ struct ViewServer::Impl {
 
   void routes() {
     http.Get("/api/meta", api([this](const httplib::Request&, httplib::Response& res) {
-               json_ok(res, data.meta_json());
+               nlohmann::json meta = nlohmann::json::parse(data.meta_json());
+               meta["control"] = static_cast<bool>(options.control);
+               json_ok(res, meta.dump());
              }));
     http.Get("/api/telemetry", api([this](const httplib::Request& req, httplib::Response& res) {
                json_ok(res, data.telemetry_json(parse_count(req, "from"), parse_count(req, "to")));
@@ -225,7 +227,9 @@ struct ViewServer::Impl {
              }));
     http.Post("/api/control", api([this](const httplib::Request& req, httplib::Response& res) {
                 if (!options.control) {
-                  json_error(res, 409, "replay: no live run to drive");
+                  json_error(res, 409,
+                             options.live ? "this run takes no control requests"
+                                          : "replay: no live run to drive");
                   return;
                 }
                 const std::string refused = options.control(req.body);

@@ -25,8 +25,8 @@ int run_view_command(const ViewCommand& command) {
   int rc = kExitOk;
   try {
     ViewServer server(command.server);
-    std::cout << "[hannibal] viewer of " << command.server.run_dir.string() << ": "
-              << server.url() << "\n[hannibal] Ctrl-C stops it" << std::endl;
+    std::cout << "[hannibal] viewer of " << command.server.run_dir.string() << ": " << server.url()
+              << "\n[hannibal] Ctrl-C stops it" << std::endl;
     if (command.on_listening) command.on_listening(server.url());
     int signal_number = 0;
     sigwait(&stop_signals, &signal_number);

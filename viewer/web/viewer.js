@@ -37,7 +37,7 @@ const state = {
   pending: new Set(),
   tick: 0, time: 0, playing: false, speed: 1, follow: true, followLive: true,
   events: [],        // behaviour rising edges {t, host, name}
-  eventsUpTo: new Map(), // chunk -> done
+  eventKeys: new Set(),
   summary: null, utilization: null,
   busCache: new Map(), // whole second -> {frames, at, final}
   finished: false, loadedAll: false, firstRender: false,
@@ -127,7 +127,10 @@ function scanEvents(from, to) {
       const rising = cur & ~prev;
       if (!rising) continue;
       for (let b = 0; b < state.meta.behaviours.length; b++) {
-        if (rising & (1 << b)) state.events.push({ t: k * state.dt, k, host, name: state.meta.behaviours[b] });
+        const key = k + ':' + host + ':' + b;  // rows may come twice (a stream reconnects)
+        if (!(rising & (1 << b)) || state.eventKeys.has(key)) continue;
+        state.eventKeys.add(key);
+        state.events.push({ t: k * state.dt, k, host, name: state.meta.behaviours[b] });
       }
     }
   }
@@ -554,10 +557,12 @@ function showReadout(k) {
 // --- controls (a live run only) -------------------------------------------------------------
 function initControls() {
   const live = state.meta.live && !state.finished;
+  const drivable = live && state.meta.control;
   const panel = $('controls');
-  panel.classList.toggle('disabled', !live);
-  for (const el of panel.querySelectorAll('button, input')) el.disabled = !live;
-  $('control-state').textContent = live ? 'sends to the running cluster' : 'replay: nothing to drive';
+  panel.classList.toggle('disabled', !drivable);
+  for (const el of panel.querySelectorAll('button, input')) el.disabled = !drivable;
+  $('control-state').textContent = drivable ? 'sends to the running cluster'
+    : (live ? 'this run takes no control requests' : 'replay: nothing to drive');
   const send = async (line) => {
     try {
       await api('/api/control', { method: 'POST', body: line + '\n', headers: { 'Content-Type': 'text/plain' } });
@@ -655,6 +660,7 @@ function startStream() {
     state.ticks = Math.max(state.ticks, r.to);
     storeRows(r.from, r.rows);
     document.body.dataset.ticks = String(state.ticks);
+    $('load-state').textContent = `${state.ticks} ticks`;
   });
   es.addEventListener('frames', () => { /* the bus lanes re-read their current seconds */ });
   es.addEventListener('status', (e) => {
@@ -662,7 +668,7 @@ function startStream() {
     if (s.finished && !state.finished) finish();
   });
   es.addEventListener('end', () => { es.close(); if (!state.finished) finish(); });
-  es.onerror = () => { $('load-state').textContent = 'stream interrupted; retrying'; };
+  es.onerror = () => { if (!state.finished) $('load-state').textContent = 'stream: reconnecting'; };
 }
 
 async function finish() {

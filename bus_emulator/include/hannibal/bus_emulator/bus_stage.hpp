@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <deque>
 #include <filesystem>
 #include <memory>
@@ -60,6 +61,9 @@ class BusStage final : public lockstep::Stage {
   std::array<std::array<model::BusFrame, model::kMaxFramesPerTick>, kNodeCount> batches_{};
   std::array<std::size_t, kNodeCount> batch_len_{};
   std::uint64_t deferred_batches_ = 0;
+  // bus.csv is written every progress_every() ticks or lockstep::kRunFileFlushInterval of
+  // wall time, whichever comes first (the live viewer reads it as it grows).
+  std::chrono::steady_clock::time_point last_drain_ = std::chrono::steady_clock::now();
 };
 
 }  // namespace hannibal::bus

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -33,6 +34,15 @@ struct LaunchOptions {
   std::optional<scenario::Hosting> hosting;  // overrides the scenario's hosting
   // Overrides the scenario's lockstep.realtime_priority.
   std::optional<int> realtime_priority;
+  // --view: serve the web viewer of the run directory while the run goes (viewer/).
+  struct View {
+    int port = 0;  // 0: a free one
+    std::string bind = "127.0.0.1";
+    std::filesystem::path web_root;  // the page (viewer::default_web_root)
+  };
+  std::optional<View> view;
+  // Called by open_run_dir once the directory and its scenario.yaml exist.
+  std::function<void(const std::filesystem::path&)> on_run_dir;
 };
 
 // Runs everything; returns the contract's exit code (0 passed, 1 failed/incomplete, 2 bad input).

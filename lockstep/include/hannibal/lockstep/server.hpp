@@ -40,6 +40,11 @@ class Stage {
   virtual std::uint32_t progress_every() const noexcept = 0;
 };
 
+// The longest wall time a stage keeps finished rows of its run files (telemetry.csv,
+// bus.csv) before writing them out, so that a reader of the growing files (the live viewer)
+// is at most this far behind, in realtime runs too. The bytes do not depend on it.
+inline constexpr std::chrono::milliseconds kRunFileFlushInterval{250};
+
 // The clock of the realtime schedule: the one Cyclone's absolute waitset deadlines are
 // on (dds_time(), CLOCK_REALTIME), so a deadline reaches the waitset unconverted.
 using RealtimeClock = std::chrono::system_clock;

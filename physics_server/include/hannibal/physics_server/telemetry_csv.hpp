@@ -8,10 +8,12 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 
+#include "hannibal/lockstep/server.hpp"
 #include "hannibal/physics_server/world.hpp"
 
 namespace hannibal::physics {
@@ -40,7 +42,10 @@ class TelemetryCsv final : public RowSink {
   // Creates (truncates) the file and writes the header; throws std::runtime_error.
   explicit TelemetryCsv(const std::filesystem::path& path);
   ~TelemetryCsv() override;
-  // One row; flushed every `flush_every` rows so a crash loses little.
+  // One row; flushed every 100 rows (a sim second) or once a quarter second of wall time has
+  // passed since the last flush (lockstep::kRunFileFlushInterval), whichever comes first, so that a
+  // crash loses little and a reader of the growing file (the live viewer) is at most that far
+  // behind in realtime.
   void write(double t, const Telemetry& tel, const ControllerState& c) noexcept override;
   void flush() noexcept;
 
@@ -48,6 +53,7 @@ class TelemetryCsv final : public RowSink {
   std::unique_ptr<char[]> buffer_;  // stdio's, outlives file_ (closed in the destructor)
   std::FILE* file_ = nullptr;
   std::uint64_t rows_ = 0;
+  std::chrono::steady_clock::time_point last_flush_ = std::chrono::steady_clock::now();
 };
 
 }  // namespace hannibal::physics

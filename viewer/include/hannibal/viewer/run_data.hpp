@@ -84,7 +84,7 @@ class RunData {
   std::size_t bus_frames() const;
   // summary.json exists and says "complete": true (a live run: once the launcher wrote it).
   bool complete() const;
-  // summary.json has been written (the run is over, complete or not).
+  // summary.json has been written whole (the run is over, complete or not).
   bool finished() const;
 
   // The JSON documents of the endpoints (docs/contracts.md §9).

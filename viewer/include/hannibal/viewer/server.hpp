@@ -27,7 +27,7 @@ using ControlSink = std::function<std::string(std::string_view request)>;
 struct ViewServerOptions {
   std::filesystem::path run_dir;
   std::string bind = "127.0.0.1";
-  int port = 0;  // 0: a free one
+  int port = 0;                    // 0: a free one
   std::filesystem::path web_root;  // the page (default_web_root); required
   std::filesystem::path three_root = kThreeJsRoot;
   bool live = false;    // the run is going on: re-read the files, stream new rows

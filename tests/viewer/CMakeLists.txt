@@ -20,3 +20,26 @@ set_tests_properties(viewer.browser PROPERTIES LABELS "viewer;browser" TIMEOUT 2
 # `hannibal launch --in-process --view`: the stream to the end, the bytes unchanged.
 add_test(NAME viewer.live COMMAND viewer_browser_test --gtest_filter=LiveView.*)
 set_tests_properties(viewer.live PROPERTIES LABELS viewer TIMEOUT 120)
+
+# `hannibal view` on what is not a run directory: exit 2 (bad input), the path and what is
+# missing on stderr, no server started.
+set(expect_exit ${CMAKE_SOURCE_DIR}/tests/launcher/expect_exit.cmake)
+foreach(case IN ITEMS "no_such_dir|${CMAKE_CURRENT_BINARY_DIR}/no_such_run|no_such_run: not a run directory (no such directory)"
+                      "no_scenario|${CMAKE_CURRENT_SOURCE_DIR}|: not a run directory: scenario.yaml is missing")
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 dir)
+  list(GET parts 2 text)
+  add_test(NAME viewer.cli.bad_run_dir.${name} COMMAND ${CMAKE_COMMAND}
+    -DCMD=$<TARGET_FILE:hannibal> -DSUBCOMMAND=view -DARG=${dir} -DEXPECT_RC=2
+    "-DEXPECT_TEXT=${text}" -P ${expect_exit})
+  set_tests_properties(viewer.cli.bad_run_dir.${name} PROPERTIES LABELS viewer TIMEOUT 30)
+endforeach()
+# The telemetry is what the page needs most: a directory with a scenario but no telemetry.
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/no_telemetry_run)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/no_telemetry_run/scenario.yaml "name: empty\n")
+add_test(NAME viewer.cli.bad_run_dir.no_telemetry COMMAND ${CMAKE_COMMAND}
+  -DCMD=$<TARGET_FILE:hannibal> -DSUBCOMMAND=view -DARG=${CMAKE_CURRENT_BINARY_DIR}/no_telemetry_run
+  -DEXPECT_RC=2 "-DEXPECT_TEXT=no_telemetry_run: not a run directory: telemetry.csv is missing"
+  -P ${expect_exit})
+set_tests_properties(viewer.cli.bad_run_dir.no_telemetry PROPERTIES LABELS viewer TIMEOUT 30)

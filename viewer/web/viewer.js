@@ -190,7 +190,8 @@ function buildTerrain(t) {
     for (let j = 0; j < h.ny; j++) {
       for (let i = 0; i < h.nx; i++) {
         const o = (j * h.nx + i) * 3;
-        pos[o] = h.x0 + i * h.dx; pos[o + 1] = h.y0 + j * h.dy; pos[o + 2] = h.z[j * h.nx + i];
+        // 1 mm up, drawn only: the tapered edges would otherwise flicker with the ground
+        pos[o] = h.x0 + i * h.dx; pos[o + 1] = h.y0 + j * h.dy; pos[o + 2] = h.z[j * h.nx + i] + 0.001;
       }
     }
     const idx = [];
@@ -351,7 +352,7 @@ function drawGait() {
   const g = c.getContext('2d');
   const W = c.width, H = c.height;
   g.clearRect(0, 0, W, H);
-  const left = 46, top = 20, rowH = (H - top - 6) / 7;
+  const left = 46, top = 30, rowH = (H - top - 6) / 7;
   const [t0, t1] = gaitWindow();
   const X = (t) => left + (t - t0) / (t1 - t0) * (W - left - 4);
   const legs = state.meta.legs;
@@ -387,12 +388,23 @@ function drawGait() {
     const x = X(t);
     g.strokeStyle = colour; g.globalAlpha = 0.6;
     g.beginPath(); g.moveTo(x, top - 4); g.lineTo(x, H); g.stroke();
-    g.globalAlpha = 1; g.fillStyle = colour; g.fillText(label, x + 3, 8);
+    g.globalAlpha = 1; g.fillStyle = colour; g.fillText(label, x + 3, 21);
   };
   for (const cmd of state.meta.commands) {
     marker(cmd.t, '#64b5f6', [cmd.gait, cmd.direction, cmd.turn !== undefined ? 'turn ' + cmd.turn : ''].filter(Boolean).join(' '));
   }
   for (const f of state.meta.faults) marker(f.t, '#ef5350', f.text);
+  // legend, right to left
+  let lx = W - 4;
+  const legend = (text, colour, h) => {
+    lx -= g.measureText(text).width;
+    g.fillStyle = '#9fb3c8'; g.fillText(text, lx, 8);
+    if (colour) { lx -= 18; g.fillStyle = colour; g.fillRect(lx, 8 - h / 2, 14, h); }
+    lx -= 14;
+  };
+  legend('◆ a behaviour became active', null, 0);
+  legend('recovery phase', '#ffa726', 4);
+  legend('foot on the ground', '#5f7d95', 7);
   // the cursor
   g.strokeStyle = '#fff'; g.lineWidth = 1.5;
   g.beginPath(); g.moveTo(X(state.time), top - 6); g.lineTo(X(state.time), H); g.stroke();
@@ -602,6 +614,14 @@ function initTimeline() {
       if (t !== null) seekTick(t / state.dt);
     });
   };
+  $('gait').addEventListener('mousemove', (e) => {
+    const r = $('gait').getBoundingClientRect();
+    const [t0, t1] = gaitWindow();
+    const x = (e.clientX - r.left) * ($('gait').width / r.width);
+    const t = t0 + (x - 46) / ($('gait').width - 50) * (t1 - t0);
+    const near = state.events.filter((ev) => Math.abs(ev.t - t) < (t1 - t0) / 200);
+    $('gait').title = near.map((ev) => `${ev.t.toFixed(2)} s ${ev.host}: ${ev.name}`).join('\n');
+  });
   clickSeek('gait', (x) => { const [t0, t1] = gaitWindow(); const W = $('gait').width; return x < 46 ? null : t0 + (x - 46) / (W - 50) * (t1 - t0); });
   clickSeek('bus', (x) => { const w = parseFloat($('bus-window').value); const W = $('bus').width; return x < 46 ? null : state.time - w / 2 + (x - 46) / (W - 50) * w; });
   document.addEventListener('keydown', (e) => {
@@ -713,7 +733,9 @@ async function main() {
     if (c === 0) { seekTick(0); draw(); }
   }
   if (state.ticks > KEEP_ALL_TICKS) ensureAround(0);
-  seekTick(meta.live && !state.finished ? state.ticks - 1 : 0);
+  // ?t=<s> opens the replay at that time (the README's screenshot)
+  const startT = parseFloat(new URLSearchParams(location.search).get('t'));
+  seekTick(meta.live && !state.finished ? state.ticks - 1 : (isNaN(startT) ? 0 : startT / state.dt));
   draw();
   document.body.dataset.ticks = String(state.ticks);
   document.body.dataset.canvasVariance = canvasVariance().toFixed(1);

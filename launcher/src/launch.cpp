@@ -61,6 +61,7 @@ class LiveView {
     o.port = view_.port;
     o.bind = view_.bind;
     o.web_root = view_.web_root;
+    o.control = view_.control;
     try {
       server_ = std::make_unique<viewer::ViewServer>(std::move(o));
       std::cout << "[hannibal] viewer: " << server_->url() << std::endl;
@@ -96,12 +97,12 @@ int launch_checked(const LaunchOptions& options);
 
 }  // namespace
 
-int launch(const LaunchOptions& given) {
-  if (!given.view) return launch_checked(given);
-  LiveView view(*given.view);
-  LaunchOptions options = given;
-  options.on_run_dir = [&view](const std::filesystem::path& dir) { view.start(dir); };
-  const int rc = launch_checked(options);
+int launch(const LaunchOptions& options) {
+  if (!options.view) return launch_checked(options);
+  LiveView view(*options.view);
+  LaunchOptions with_view = options;
+  with_view.on_run_dir = [&view](const std::filesystem::path& dir) { view.start(dir); };
+  const int rc = launch_checked(with_view);
   view.linger();
   return rc;
 }

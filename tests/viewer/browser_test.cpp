@@ -80,7 +80,7 @@ std::optional<Image> decode_png(const std::string& file) {
     at += 12 + len;
   }
   if (img.width <= 0 || img.height <= 0) return std::nullopt;
-  const auto stride = static_cast<std::size_t>(img.width * img.channels);
+  const auto stride = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.channels);
   std::vector<std::uint8_t> raw((stride + 1) * static_cast<std::size_t>(img.height));
   uLongf raw_len = raw.size();
   if (uncompress(raw.data(), &raw_len, reinterpret_cast<const Bytef*>(idat.data()), idat.size()) !=

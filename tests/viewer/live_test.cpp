@@ -1,5 +1,6 @@
 // `hannibal launch --view`: the page's stream follows a running (in-process) run to its end,
 // and the run's files are the bytes of the same run without the viewer.
+#include <httplib.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -11,7 +12,6 @@
 #include <thread>
 
 #include <gtest/gtest.h>
-#include <httplib.h>
 #include <nlohmann/json.hpp>
 
 #include "hannibal/cluster/spawn.hpp"
@@ -42,9 +42,9 @@ TEST(LiveView, StreamFollowsTheRunAndTheFilesStayTheSame) {
   const fs::path work = fs::path(HANNIBAL_TEST_OUT) / ("live_" + std::to_string(getpid()));
   fs::remove_all(work);
   fs::create_directories(work);
-  const std::vector<std::string> common = {"launch", HANNIBAL_VIEWER_TESTS "/short_walk.yaml",
-                                           "--in-process", "--duration", "20", "--no-plots",
-                                           "--no-progress"};
+  const std::string scenario = std::string(HANNIBAL_VIEWER_TESTS) + "/short_walk.yaml";
+  const std::vector<std::string> common = {"launch", scenario,     "--in-process", "--duration",
+                                           "20",     "--no-plots", "--no-progress"};
   std::vector<std::string> plain = common;
   plain.insert(plain.end(), {"--out", (work / "plain").string()});
   std::vector<std::string> viewed = common;
@@ -77,7 +77,8 @@ TEST(LiveView, StreamFollowsTheRunAndTheFilesStayTheSame) {
   std::size_t pos = 0;
   while ((pos = events.find("event: rows\ndata: ", pos)) != std::string::npos) {
     pos += 18;
-    const nlohmann::json e = nlohmann::json::parse(events.substr(pos, events.find('\n', pos) - pos));
+    const nlohmann::json e =
+        nlohmann::json::parse(events.substr(pos, events.find('\n', pos) - pos));
     EXPECT_EQ(e["from"].get<std::size_t>(), rows);
     rows += e["rows"].size();
   }

@@ -28,7 +28,7 @@ async function api(path, options = {}) {
 
 // --- telemetry: chunks of rows, each a Float64Array (NaN for null) ------------------------
 const CHUNK = 1000;           // ticks per request
-const KEEP_ALL_TICKS = 120000; // up to this many ticks every row is kept; beyond, a cache
+const KEEP_ALL_TICKS = 60000;  // up to this many ticks (10 min) every row is kept; beyond, a cache
 const MAX_CHUNKS = 150;
 
 const state = {

@@ -7,6 +7,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -39,6 +40,9 @@ struct LaunchOptions {
     int port = 0;  // 0: a free one
     std::string bind = "127.0.0.1";
     std::filesystem::path web_root;  // the page (viewer::default_web_root)
+    // Where the page's drive requests go (viewer::ControlSink: "" accepted, else why not);
+    // none: the page's controls are off and requests get 409.
+    std::function<std::string(std::string_view request)> control;
   };
   std::optional<View> view;
   // Called by open_run_dir once the directory and its scenario.yaml exist.

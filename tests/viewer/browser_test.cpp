@@ -157,10 +157,11 @@ TEST(Browser, ReplayPageLoadsEveryTickAndDrawsTheRobot) {
   const fs::path run = work / "run";
 
   // A 2 s walk: 201 ticks.
-  const pid_t launch = spawn(HANNIBAL_BIN,
-                             {"launch", HANNIBAL_VIEWER_TESTS "/short_walk.yaml", "--in-process",
-                              "--out", run.string(), "--no-plots", "--no-progress"},
-                             to_log(work / "launch.log", work / "launch.log"));
+  const std::string scenario = std::string(HANNIBAL_VIEWER_TESTS) + "/short_walk.yaml";
+  const pid_t launch = spawn(
+      HANNIBAL_BIN,
+      {"launch", scenario, "--in-process", "--out", run.string(), "--no-plots", "--no-progress"},
+      to_log(work / "launch.log", work / "launch.log"));
   const auto launched = wait_exit_for(launch, std::chrono::seconds(60));
   ASSERT_TRUE(launched) << "hannibal launch did not end";
   ASSERT_EQ(launched->exit_code, 0) << slurp(work / "launch.log");

@@ -707,7 +707,13 @@ async function finish() {
 async function main() {
   initScene();
   busLegend();
-  const meta = await api('/api/meta');
+  let meta = await api('/api/meta');
+  // a live run opened before physics wrote telemetry.csv's header: wait for the columns
+  while (meta.live && !meta.finished && meta.columns.length === 0) {
+    $('load-state').textContent = 'waiting for the run to start';
+    await new Promise((resolve) => setTimeout(resolve, 300));
+    meta = await api('/api/meta');
+  }
   state.meta = meta;
   state.dt = meta.dt;
   state.ticks = meta.ticks;

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -121,6 +122,10 @@ struct ViewServer::Impl {
   int port = 0;
 
   explicit Impl(ViewServerOptions o) : options(std::move(o)), data(options.run_dir, options.live) {
+    std::error_code ec;
+    if (!fs::is_regular_file(options.web_root / "index.html", ec))
+      throw std::runtime_error("the viewer's page is missing: no " +
+                               (options.web_root / "index.html").string() + " (build the project)");
     if (options.token.empty()) options.token = random_token();
     routes();
     http.set_keep_alive_timeout(2);

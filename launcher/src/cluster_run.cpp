@@ -341,6 +341,7 @@ int Run::execute() {
   }
   std::cout << "[hannibal] " << scenario_.name << ": run directory " << run_dir_.string()
             << ", DDS domain " << domain_ << std::endl;
+  if (options_.on_domain) options_.on_domain(domain_);
 
   for (const scenario::Fault& f : scenario_.faults) {
     using A = scenario::FaultAction;

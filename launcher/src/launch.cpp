@@ -7,8 +7,14 @@
 #include <chrono>
 #include <iostream>
 #include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
 #include <thread>
 
+#include <spdlog/spdlog.h>
+
+#include "hannibal/cluster/drive.hpp"
 #include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/launcher/cli.hpp"
 #include "hannibal/launcher/cluster_run.hpp"
@@ -97,11 +103,51 @@ int launch_checked(const LaunchOptions& options);
 
 }  // namespace
 
+namespace {
+// The page's drive controls: requests go to the body over DDS (cluster/drive.hpp) once the
+// run has its domain. An in-process run has no body process to drive.
+class ViewerDrive {
+ public:
+  explicit ViewerDrive(bool in_process) : in_process_(in_process) {}
+  void connect(std::uint32_t domain) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    try {
+      publisher_ = std::make_unique<cluster::DrivePublisher>(domain, "viewer");
+    } catch (const std::exception& e) {
+      spdlog::warn("the viewer cannot drive: {}", e.what());
+    }
+  }
+  std::string send(std::string_view request) {
+    cluster::DrivePublisher* publisher = nullptr;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      publisher = publisher_.get();  // set once, kept until the end
+    }
+    if (publisher == nullptr) {
+      return in_process_ ? "driving needs a cluster run: this one runs in-process"
+                         : "the run has no DDS domain yet";
+    }
+    return cluster::drive_request(*publisher, request);
+  }
+
+ private:
+  const bool in_process_;
+  std::mutex mutex_;
+  std::unique_ptr<cluster::DrivePublisher> publisher_;
+};
+}  // namespace
+
 int launch(const LaunchOptions& options) {
   if (!options.view) return launch_checked(options);
-  LiveView view(*options.view);
+  LaunchOptions::View view_options = *options.view;
+  const auto drive = std::make_shared<ViewerDrive>(options.in_process);
+  if (!view_options.control) {
+    view_options.control = [drive](std::string_view request) { return drive->send(request); };
+  }
+  LiveView view(view_options);
   LaunchOptions with_view = options;
   with_view.on_run_dir = [&view](const std::filesystem::path& dir) { view.start(dir); };
+  with_view.on_domain = [drive](std::uint32_t domain) { drive->connect(domain); };
   const int rc = launch_checked(with_view);
   view.linger();
   return rc;

@@ -47,6 +47,8 @@ struct LaunchOptions {
   std::optional<View> view;
   // Called by open_run_dir once the directory and its scenario.yaml exist.
   std::function<void(const std::filesystem::path&)> on_run_dir;
+  // Called by a cluster run once it has its DDS domain, before any process starts.
+  std::function<void(std::uint32_t domain)> on_domain;
 };
 
 // Runs everything; returns the contract's exit code (0 passed, 1 failed/incomplete, 2 bad input).

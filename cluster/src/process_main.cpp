@@ -6,6 +6,7 @@
 #include "hannibal/cluster/process.hpp"
 #include "hannibal/cluster/realtime.hpp"
 #include "hannibal/scenario/parse.hpp"
+#include "hannibal/transport/config.hpp"
 
 namespace hannibal::cluster {
 
@@ -17,6 +18,12 @@ int run_process_main(int argc, char** argv, const ProcessSpec& spec, const Proce
   app.add_option("--domain", args.domain, "DDS domain id")->required();
   app.add_option("--scenario", args.scenario_file, "resolved scenario file")->required();
   app.add_option("--run-dir", args.run_dir, "run directory")->required();
+  // Placed on a remote host by an agent (launcher/agent.hpp): the interface and peers of
+  // the run's network; loopback when absent.
+  std::string interface_name;
+  std::string peers;
+  app.add_option("--interface", interface_name, "network interface: a name or an IPv4 address");
+  app.add_option("--peers", peers, "unicast discovery peers, comma-separated IPv4 addresses");
   if (spec.controller) {
     app.add_option("--start-tick", args.start_tick,
                    "ignore ticks before this one (a restart rejoins here)");
@@ -35,6 +42,13 @@ int run_process_main(int argc, char** argv, const ProcessSpec& spec, const Proce
   const std::string name = spec.leg ? "leg_" + args.leg : spec.name;
   try {
     make_process_logger(name, args.run_dir);
+    if (!interface_name.empty() || !peers.empty()) {
+      transport::NetworkOptions network;
+      if (!interface_name.empty()) network.interface_name = interface_name;
+      if (!peers.empty()) network.peers = transport::split_peers(peers);
+      transport::set_process_network(network);
+      spdlog::info("network: interface {}, peers {}", network.interface_name, peers);
+    }
     const scenario::Scenario s = scenario::load_scenario(args.scenario_file);
     // Before the body creates the participant, so that Cyclone's threads inherit it.
     if (s.mode == scenario::Mode::realtime && s.lockstep.realtime_priority > 0)

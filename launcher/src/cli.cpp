@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <thread>
@@ -14,6 +15,7 @@
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
 #include "hannibal/controller/wire_faults.hpp"
+#include "hannibal/launcher/agent.hpp"
 #include "hannibal/launcher/launch.hpp"
 #include "hannibal/launcher/sweep.hpp"
 #include "hannibal/scenario/parse.hpp"
@@ -173,6 +175,35 @@ int run_cli(int argc, char** argv) {
           ->check(CLI::IsMember({"distributed", "centralised"}));
   launch_cmd->add_option("--bin-dir", launch_options.bin_dir,
                          "where the process executables are (default: beside hannibal)");
+  std::string hosts_file;
+  auto* hosts_opt = launch_cmd->add_option(
+      "--hosts", hosts_file,
+      "placement file: the processes on the agents of several hosts (README, Multi-host)");
+
+  AgentOptions agent_options;
+  std::string agent_interface = "lo";
+  std::string agent_peers = "127.0.0.1";
+  std::string agent_work_dir;
+  CLI::App* agent_cmd = app.add_subcommand(
+      "agent", "Run the processes of multi-host runs on this host for launchers with the token");
+  agent_cmd->add_option("--name", agent_options.name, "the agent's name in placement files")
+      ->check([](const std::string& n) {
+        const bool ok = !n.empty() && n.size() <= 32 &&
+                        n.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                            "0123456789_-") == std::string::npos;
+        return ok ? std::string() : "1..32 letters, digits, '_' or '-'";
+      });
+  agent_cmd->add_option("--interface", agent_interface,
+                        "network interface, a name or an IPv4 address (default lo)");
+  agent_cmd->add_option("--peers", agent_peers,
+                        "discovery peers: the launchers' and other agents' IPv4 addresses, "
+                        "comma-separated (default 127.0.0.1)");
+  agent_cmd->add_option("--token-file", agent_options.token_file,
+                        "the shared token (mode 0600; default ~/.config/hannibal/token)");
+  agent_cmd->add_option("--domain", agent_options.domain, "the agents' DDS domain (default 0)")
+      ->check(CLI::Range(0U, transport::kMaxDomainId - 1));
+  agent_cmd->add_option("--work-dir", agent_work_dir,
+                        "sessions' run files until returned (default /tmp/hannibal-agent-NAME)");
 
   CLI::App* afsms = app.add_subcommand(
       "afsms", "AFSM counts of the behaviour network per host and layer (cf. figure 18)");
@@ -243,7 +274,27 @@ int run_cli(int argc, char** argv) {
     launch_options.in_process = in_process;
     if (*hosting_opt) launch_options.hosting = scenario::hosting_from_string(hosting);
     if (launch_options.bin_dir.empty()) launch_options.bin_dir = own_bin_dir();
+    if (*hosts_opt) launch_options.hosts_file = hosts_file;
     return launch(launch_options);
+  }
+  if (agent_cmd->parsed()) {
+    if (agent_options.name.empty()) {
+      char host[256] = {};
+      ::gethostname(host, sizeof host - 1);
+      agent_options.name = host;
+    }
+    agent_options.network.interface_name = agent_interface;
+    agent_options.network.peers = transport::split_peers(agent_peers);
+    if (agent_options.token_file.empty()) {
+      const char* home = std::getenv("HOME");
+      agent_options.token_file =
+          std::filesystem::path(home != nullptr ? home : "/") / ".config/hannibal/token";
+    }
+    agent_options.work_dir = agent_work_dir.empty()
+                                 ? std::filesystem::path("/tmp/hannibal-agent-" + agent_options.name)
+                                 : std::filesystem::path(agent_work_dir);
+    agent_options.bin_dir = own_bin_dir();  // never another: the agent runs its own binaries
+    return run_agent(agent_options);
   }
   if (sweep->parsed()) {
     if (*sweep_out_opt) sweep_options.out = sweep_out;

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <sstream>
 
 #include <spdlog/spdlog.h>
 
@@ -16,6 +17,7 @@
 #include "hannibal/cluster/sample_checks.hpp"
 #include "hannibal/cluster/types.hpp"
 #include "hannibal/launcher/cli.hpp"
+#include "hannibal/launcher/remote.hpp"
 #include "hannibal/launcher/run_dir.hpp"
 #include "hannibal/model/node.hpp"
 #include "hannibal/transport/dds.hpp"
@@ -46,7 +48,8 @@ struct ProcessFault {
 
 class Run {
  public:
-  Run(const LaunchOptions& o, scenario::Scenario s) : options_(o), scenario_(std::move(s)) {}
+  Run(const LaunchOptions& o, scenario::Scenario s, const HostsFile* hosts)
+      : options_(o), scenario_(std::move(s)), hosts_(hosts) {}
 
   int execute();
 
@@ -63,8 +66,11 @@ class Run {
 
   std::vector<std::string> common_args(const std::string& process) const;
 
+  bool start_supervisor();
+
   const LaunchOptions& options_;
   scenario::Scenario scenario_;
+  const HostsFile* hosts_;  // a multi-host run's placement, or nullptr
   std::filesystem::path run_dir_;
   std::uint32_t domain_ = 0;
   std::unique_ptr<tp::DomainLease> lease_;
@@ -76,7 +82,9 @@ class Run {
   std::unique_ptr<tp::Writer<hannibal_msg_RunControl>> control_writer_;
   std::unique_ptr<tp::GuardCondition> stop_guard_;
   std::unique_ptr<tp::WaitSet> waitset_;
-  std::unique_ptr<Supervisor> supervisor_;
+  std::unique_ptr<tp::Participant> agent_participant_;  // multi-host: the agents' domain
+  RemoteSupervisor* remote_ = nullptr;                  // supervisor_, in a multi-host run
+  std::unique_ptr<ProcessSupervisor> supervisor_;
   std::map<int, hannibal_msg_Status> status_;  // by status_key()
   std::vector<ProcessFault> faults_;
   Clock::time_point started_;
@@ -102,13 +110,11 @@ std::vector<std::string> Run::common_args(const std::string& process) const {
 }
 
 void Run::start_children() {
-  const std::map<std::string, std::string> programs = {
-      {"physics", "physics_server"}, {"bus", "bus_emulator"}, {"body", "body_process"}};
   for (std::string_view name : scenario::kProcessNames) {
     const std::string n(name);
     ChildSpec spec;
     spec.name = n;
-    spec.program = options_.bin_dir / (programs.count(n) ? programs.at(n) : "leg_process");
+    spec.program = options_.bin_dir / std::string(program_of(n));
     spec.args = common_args(n);
     spec.required = n == "physics" || n == "bus";
     supervisor_->start(spec);
@@ -141,6 +147,7 @@ bool Run::wait_ready() {
     for (const std::string& name : supervisor_->reap()) {
       incomplete_reason_ =
           name + " exited during start-up (" + supervisor_->records().at(name).events.back() + ")";
+      if (!supervisor_->failure().empty()) incomplete_reason_ = supervisor_->failure();
       return false;
     }
     int ready = 0;
@@ -258,7 +265,15 @@ void Run::loop() {
     if (auto it = status_.find(hannibal_msg_NODE_PHYSICS); it != status_.end())
       sim = it->second.sim_time;
     apply_faults(sim);
-    for (const std::string& name : supervisor_->reap()) {
+    const std::vector<std::string> exited = supervisor_->reap();
+    // A host lost (multi-host): the run is not the scenario's any more and cannot wait for
+    // the processes it took along.
+    if (const std::string failure = supervisor_->failure(); !failure.empty()) {
+      std::cout << "[hannibal] " << failure << ": stopping the cluster" << std::endl;
+      incomplete_reason_ = failure;
+      return;
+    }
+    for (const std::string& name : exited) {
       const ChildRecord& r = supervisor_->records().at(name);
       spdlog::info("{} {}", name, r.events.back());
       if (name == "physics" && r.exit_code == 0 && physics_done_) continue;
@@ -309,12 +324,37 @@ int Run::write_results() {
   facts.complete = complete_;
   facts.incomplete_reason = incomplete_reason_;
   facts.supervisor = supervisor_.get();
+  if (remote_ != nullptr) facts.hosts = remote_->hosts_json();
   facts.afsm_count = afsm_count_;
   for (std::string_view name : scenario::kProcessNames) {
     const auto log = run_dir_ / "logs" / (std::string(name) + ".log");
     if (!std::filesystem::exists(log)) std::ofstream(log).flush();
   }
   return close_run_dir(options_, facts);
+}
+
+bool Run::start_supervisor() {
+  if (hosts_ == nullptr) {
+    supervisor_ = std::make_unique<Supervisor>(run_dir_ / "logs");
+    return true;
+  }
+  std::ifstream in(run_dir_ / "scenario.yaml", std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  agent_participant_ = std::make_unique<tp::Participant>(hosts_->agent_domain);
+  auto remote = std::make_unique<RemoteSupervisor>(*agent_participant_, *hosts_, domain_,
+                                                   text.str(), run_dir_);
+  remote_ = remote.get();
+  supervisor_ = std::move(remote);
+  try {
+    remote_->connect(std::chrono::seconds(15));
+  } catch (const std::exception& e) {
+    incomplete_reason_ = e.what();
+    return false;
+  }
+  std::cout << "[hannibal] " << hosts_->agents.size() << " agents answered on agent domain "
+            << hosts_->agent_domain << std::endl;
+  return true;
 }
 
 int Run::execute() {
@@ -338,6 +378,8 @@ int Run::execute() {
     }
   }
 
+  // A multi-host run's participants bind to the launcher's address on the hosts' network.
+  if (hosts_ != nullptr) tp::set_process_network(hosts_->launcher_network());
   participant_ = std::make_unique<tp::Participant>(domain_);
   status_topic_ = std::make_unique<tp::Topic<hannibal_msg_Status>>(
       *participant_, hannibal::cluster::topics::status(), tp::qos::status());
@@ -353,9 +395,13 @@ int Run::execute() {
   waitset_->attach(status_reader_->condition(), 1);
   waitset_->attach(stop_guard_->handle(), 2);
 
-  supervisor_ = std::make_unique<Supervisor>(run_dir_ / "logs");
   started_ = Clock::now();
   last_progress_ = started_;
+  if (!start_supervisor()) {
+    std::cerr << "hannibal launch: " << incomplete_reason_ << "\n";
+    write_results();
+    return kExitExpectationsFailed;
+  }
   try {
     start_children();
   } catch (const std::exception& e) {
@@ -392,8 +438,8 @@ int Run::execute() {
 
 }  // namespace
 
-int run_cluster(const LaunchOptions& options, scenario::Scenario s) {
-  Run run(options, std::move(s));
+int run_cluster(const LaunchOptions& options, scenario::Scenario s, const HostsFile* hosts) {
+  Run run(options, std::move(s), hosts);
   return run.execute();
 }
 

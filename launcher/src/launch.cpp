@@ -70,6 +70,19 @@ int launch(const LaunchOptions& options) {
       }
     }
   }
+  std::optional<HostsFile> hosts;
+  if (options.hosts_file) {
+    if (options.in_process) {
+      std::cerr << "hannibal launch: --hosts and --in-process exclude each other\n";
+      return kExitBadInput;
+    }
+    try {
+      hosts = load_hosts(*options.hosts_file);
+    } catch (const scenario::ScenarioError& e) {
+      std::cerr << "hannibal launch: " << e.what() << "\n";
+      return kExitBadInput;
+    }
+  }
   if (options.in_process) return launch_in_process(options, s);
   for (const char* program : {"physics_server", "bus_emulator", "body_process", "leg_process"}) {
     if (access((options.bin_dir / program).c_str(), X_OK) != 0) {
@@ -78,7 +91,7 @@ int launch(const LaunchOptions& options) {
       return kExitBadInput;
     }
   }
-  return run_cluster(options, std::move(s));
+  return run_cluster(options, std::move(s), hosts ? &*hosts : nullptr);
 }
 
 }  // namespace hannibal::launcher

@@ -293,6 +293,7 @@ nlohmann::json build_summary(const RunFacts& f) {
     }
   }
   j["processes"] = processes;
+  if (!f.hosts.is_null()) j["hosts"] = f.hosts;
   // The sum of peaks bounds what the run held at once (the peaks need not coincide). The
   // launcher is this process: in the in-process mode it is the whole simulation.
   const long launcher_rss_kb = cluster::own_peak_rss_kb();

@@ -126,7 +126,7 @@ std::vector<std::string> Supervisor::reap() {
   return exited;
 }
 
-bool Supervisor::wait_for_exit(std::chrono::milliseconds timeout) const {
+bool Supervisor::wait_for_exit(std::chrono::milliseconds timeout) {
   std::vector<int> fds;
   for (const auto& [name, rec] : records_) {
     if (!rec.running) continue;

@@ -101,6 +101,52 @@ TEST(Transport, ConfigIsLoopbackUnicastOnly) {
   EXPECT_NE(xml.find("<WriterLingerDuration>20ms</WriterLingerDuration>"), std::string::npos);
 }
 
+TEST(Transport, DefaultConfigBytesUnchanged) {
+  // The loopback default is what every single-host run has used: byte for byte.
+  EXPECT_EQ(cyclone_config_xml(42),
+            "<CycloneDDS><Domain id=\"42\"><General><Interfaces><NetworkInterface name=\"lo\"/>"
+            "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
+            "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>24"
+            "</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>"
+            "<Internal><WriterLingerDuration>20ms</WriterLingerDuration></Internal><Tracing>"
+            "<Verbosity>none</Verbosity></Tracing></Domain></CycloneDDS>");
+  EXPECT_EQ(process_network(), NetworkOptions{});
+}
+
+TEST(Transport, ConfigWithInterfaceAddressAndPeers) {
+  NetworkOptions options;
+  options.interface_name = "10.213.0.2";
+  options.peers = {"10.213.0.1", "10.213.0.2", "10.213.0.3"};
+  const std::string xml = cyclone_config_xml(7, options);
+  EXPECT_NE(xml.find("<NetworkInterface address=\"10.213.0.2\"/>"), std::string::npos) << xml;
+  EXPECT_NE(xml.find("<Peers><Peer address=\"10.213.0.1\"/><Peer address=\"10.213.0.2\"/>"
+                     "<Peer address=\"10.213.0.3\"/></Peers>"),
+            std::string::npos)
+      << xml;
+  options.interface_name = "veth0";
+  EXPECT_NE(cyclone_config_xml(7, options).find("<NetworkInterface name=\"veth0\"/>"),
+            std::string::npos);
+  EXPECT_NO_THROW(validate(options));
+}
+
+TEST(Transport, NetworkOptionsValidated) {
+  NetworkOptions bad_peer;
+  bad_peer.peers = {"10.0.0.1", "host\"/><x"};
+  EXPECT_THROW(validate(bad_peer), std::invalid_argument);
+  NetworkOptions bad_interface;
+  bad_interface.interface_name = "lo\"/>";
+  EXPECT_THROW(validate(bad_interface), std::invalid_argument);
+  NetworkOptions no_peer;
+  no_peer.peers.clear();
+  EXPECT_THROW(validate(no_peer), std::invalid_argument);
+  EXPECT_THROW(set_process_network(no_peer), std::invalid_argument);
+  EXPECT_EQ(split_peers("10.0.0.1,10.0.0.2"), (std::vector<std::string>{"10.0.0.1", "10.0.0.2"}));
+  EXPECT_EQ(join_peers({"10.0.0.1", "10.0.0.2"}), "10.0.0.1,10.0.0.2");
+  EXPECT_TRUE(split_peers("").empty());
+  EXPECT_FALSE(is_ipv4_address("10.0.0"));
+  EXPECT_TRUE(is_ipv4_address("10.213.4.1"));
+}
+
 TEST(Transport, TypedWriteTakeInOneProcess) {
   const DomainLease lease = test_domain(1);
   Participant participant(lease.id());

@@ -8,6 +8,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -19,12 +21,14 @@ std::string cyclone_config_xml(std::uint32_t domain_id, const NetworkOptions& op
   // one host never reach the network and each domain id is its own world.
   std::string xml;
   xml += "<CycloneDDS><Domain id=\"" + std::to_string(domain_id) + "\">";
-  xml += "<General><Interfaces><NetworkInterface name=\"" + options.interface_name +
-         "\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>";
+  // An interface given by address binds to whichever interface holds it.
+  const char* by = is_ipv4_address(options.interface_name) ? "address" : "name";
+  xml += std::string("<General><Interfaces><NetworkInterface ") + by + "=\"" +
+         options.interface_name + "\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>";
   xml += "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>" +
-         std::to_string(options.max_participants) +
-         "</MaxAutoParticipantIndex><Peers><Peer address=\"" + options.peer +
-         "\"/></Peers></Discovery>";
+         std::to_string(options.max_participants) + "</MaxAutoParticipantIndex><Peers>";
+  for (const std::string& peer : options.peers) xml += "<Peer address=\"" + peer + "\"/>";
+  xml += "</Peers></Discovery>";
   // A deleted writer waits for its readers' acks at most this long (Cyclone's default is 1 s,
   // and without a heartbeat due the acks come only after 100 ms): what must arrive before a
   // participant goes is waited for explicitly (dds_wait_for_acks, or held until STOP).
@@ -32,6 +36,64 @@ std::string cyclone_config_xml(std::uint32_t domain_id, const NetworkOptions& op
   xml += "<Tracing><Verbosity>none</Verbosity></Tracing>";
   xml += "</Domain></CycloneDDS>";
   return xml;
+}
+
+bool is_ipv4_address(const std::string& text) {
+  in_addr parsed{};
+  return !text.empty() && ::inet_pton(AF_INET, text.c_str(), &parsed) == 1;
+}
+
+void validate(const NetworkOptions& options) {
+  const std::string& name = options.interface_name;
+  const bool name_ok = !name.empty() && name.size() <= 64 &&
+                       std::all_of(name.begin(), name.end(), [](char c) {
+                         return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '.' ||
+                                c == '-' || c == '_' || c == ':';
+                       });
+  if (!name_ok)
+    throw std::invalid_argument("network interface '" + name +
+                                "': expected an interface name or an IPv4 address");
+  if (options.peers.empty()) throw std::invalid_argument("network: no discovery peer");
+  for (const std::string& peer : options.peers) {
+    if (!is_ipv4_address(peer))
+      throw std::invalid_argument("network peer '" + peer + "': expected an IPv4 address");
+  }
+  if (options.max_participants < 1 || options.max_participants > 120)
+    throw std::invalid_argument("network max_participants " +
+                                std::to_string(options.max_participants) + ": expected 1..120");
+}
+
+std::vector<std::string> split_peers(const std::string& text) {
+  std::vector<std::string> peers;
+  std::size_t from = 0;
+  while (from <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', from), text.size());
+    if (comma > from) peers.push_back(text.substr(from, comma - from));
+    from = comma + 1;
+  }
+  return peers;
+}
+
+std::string join_peers(const std::vector<std::string>& peers) {
+  std::string text;
+  for (const std::string& peer : peers) text += (text.empty() ? "" : ",") + peer;
+  return text;
+}
+
+namespace {
+NetworkOptions& mutable_process_network() {
+  static NetworkOptions options;
+  return options;
+}
+}  // namespace
+
+const NetworkOptions& process_network() noexcept {
+  return mutable_process_network();
+}
+
+void set_process_network(const NetworkOptions& options) {
+  validate(options);
+  mutable_process_network() = options;
 }
 
 namespace {

@@ -33,6 +33,8 @@ struct LaunchOptions {
   std::optional<scenario::Hosting> hosting;  // overrides the scenario's hosting
   // Overrides the scenario's lockstep.realtime_priority.
   std::optional<int> realtime_priority;
+  // A multi-host run: the placement file (hosts.hpp); without it every process runs here.
+  std::optional<std::filesystem::path> hosts_file;
 };
 
 // Runs everything; returns the contract's exit code (0 passed, 1 failed/incomplete, 2 bad input).
@@ -48,7 +50,8 @@ struct RunFacts {
   double shutdown_s = 0.0;  // cluster: end of the run to the last child reaped
   bool complete = false;
   std::string incomplete_reason;
-  const Supervisor* supervisor = nullptr;
+  const ProcessSupervisor* supervisor = nullptr;
+  nlohmann::json hosts;  // multi-host runs: the agents, their processes, a host lost
   nlohmann::json afsm_count = nlohmann::json::object();
 };
 

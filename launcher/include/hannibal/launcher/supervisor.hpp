@@ -33,30 +33,53 @@ struct ChildRecord {
   std::vector<std::string> events;  // "started pid 123", "killed by signal 9 (fault)", ...
 };
 
-class Supervisor {
+// What a cluster run needs of whoever runs its nine processes: the Supervisor below on this
+// host, or RemoteSupervisor (remote.hpp) through the agents of a multi-host run.
+class ProcessSupervisor {
+ public:
+  ProcessSupervisor() = default;
+  ProcessSupervisor(const ProcessSupervisor&) = delete;
+  ProcessSupervisor& operator=(const ProcessSupervisor&) = delete;
+  virtual ~ProcessSupervisor() = default;
+
+  virtual pid_t start(const ChildSpec& spec) = 0;
+  virtual pid_t restart(const std::string& name, const std::vector<std::string>& extra_args) = 0;
+  virtual bool signal(const std::string& name, int signo, const std::string& why) = 0;
+  virtual std::vector<std::string> reap() = 0;
+  virtual bool wait_for_exit(std::chrono::milliseconds timeout) = 0;
+  virtual void stop_all(std::chrono::milliseconds grace) = 0;
+  virtual bool any_running() const = 0;
+  virtual bool running(const std::string& name) const = 0;
+  virtual const std::map<std::string, ChildRecord>& records() const = 0;
+  virtual std::vector<std::string> order() const = 0;
+  // Why the run cannot go on although no process of it reported an end (a host lost), or
+  // empty.
+  virtual std::string failure() const { return {}; }
+};
+
+class Supervisor final : public ProcessSupervisor {
  public:
   explicit Supervisor(std::filesystem::path log_dir);
-  Supervisor(const Supervisor&) = delete;
-  Supervisor& operator=(const Supervisor&) = delete;
-  ~Supervisor();  // stops whatever is still running
+  ~Supervisor() override;  // stops whatever is still running
 
   // Starts a child (or restarts one of the same name). Throws std::runtime_error when
   // fork or exec fails. stdout/stderr go to <log_dir>/<name>.log (appended).
-  pid_t start(const ChildSpec& spec);
-  pid_t restart(const std::string& name, const std::vector<std::string>& extra_args);
+  pid_t start(const ChildSpec& spec) override;
+  pid_t restart(const std::string& name, const std::vector<std::string>& extra_args) override;
   // Sends `signo` to the child's process group; false if it is not running.
-  bool signal(const std::string& name, int signo, const std::string& why = {});
+  bool signal(const std::string& name, int signo, const std::string& why) override;
+  bool signal(const std::string& name, int signo) { return signal(name, signo, {}); }
   // Reaps every exited child without blocking; returns the names that exited.
-  std::vector<std::string> reap();
+  std::vector<std::string> reap() override;
   // Blocks until a running child has ended (reap() then reaps it) or `timeout` passes; true
   // if one has. Waits on the children's pidfds: no polling.
-  bool wait_for_exit(std::chrono::milliseconds timeout) const;
+  bool wait_for_exit(std::chrono::milliseconds timeout) override;
   // SIGTERM to every running child, up to `grace` for them to exit, then SIGKILL; reaps all.
-  void stop_all(std::chrono::milliseconds grace);
-  bool any_running() const;
-  bool running(const std::string& name) const;
-  const std::map<std::string, ChildRecord>& records() const noexcept { return records_; }
-  std::vector<std::string> order() const { return order_; }
+  void stop_all(std::chrono::milliseconds grace) override;
+  bool any_running() const override;
+  bool running(const std::string& name) const override;
+  const std::map<std::string, ChildRecord>& records() const noexcept override { return records_; }
+  std::vector<std::string> order() const override { return order_; }
 
  private:
   std::filesystem::path log_dir_;

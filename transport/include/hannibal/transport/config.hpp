@@ -3,17 +3,38 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace hannibal::transport {
 
 struct NetworkOptions {
-  std::string interface_name = "lo";  // bind to loopback only by default
-  std::string peer = "127.0.0.1";     // unicast discovery peer (no multicast)
-  int max_participants = 24;          // participant indices probed by unicast discovery
+  // The interface to bind to: a name ("lo", "eth0") or an IPv4 address of this host.
+  std::string interface_name = "lo";  // loopback only by default
+  std::vector<std::string> peers = {"127.0.0.1"};  // unicast discovery peers (no multicast)
+  int max_participants = 24;  // participant indices probed by unicast discovery, per peer
+  bool operator==(const NetworkOptions&) const = default;
 };
 
 // Cyclone XML for one domain with the given options.
 std::string cyclone_config_xml(std::uint32_t domain_id, const NetworkOptions& options = {});
+
+// True for a dotted IPv4 address ("10.213.0.1"), the form peers and interface addresses take.
+bool is_ipv4_address(const std::string& text);
+
+// Throws std::invalid_argument naming the value when the interface is empty or holds
+// anything but letters, digits, '.', '-', '_', ':' (it goes into XML), or a peer is not an
+// IPv4 address, or there is no peer.
+void validate(const NetworkOptions& options);
+
+// "10.0.0.1,10.0.0.2" <-> {"10.0.0.1", "10.0.0.2"} (the --peers argument of the processes).
+std::vector<std::string> split_peers(const std::string& text);
+std::string join_peers(const std::vector<std::string>& peers);
+
+// The network a participant uses when none is given: loopback, unless the process set
+// another once at start-up (a cluster process placed on a remote host, from --interface
+// and --peers). Cyclone configures a domain once per process, so this is process-wide.
+const NetworkOptions& process_network() noexcept;
+void set_process_network(const NetworkOptions& options);  // validates; before any participant
 
 // Highest domain id whose port range (7400 + 250·id) stays below 65536.
 inline constexpr std::uint32_t kMaxDomainId = 230;

@@ -21,11 +21,13 @@ namespace hannibal::transport {
 template <typename T>
 struct TopicTraits;
 
-// A participant on its own domain, created with the generated loopback configuration.
-// Several participants of one process may share a domain (reference-counted).
+// A participant on its own domain, created with the generated configuration: the process's
+// network (process_network(), loopback unless set) or the one given. Several participants of
+// one process may share a domain (reference-counted; the first one's network configures it).
 class Participant {
  public:
-  explicit Participant(std::uint32_t domain_id, const NetworkOptions& options = {});
+  explicit Participant(std::uint32_t domain_id) : Participant(domain_id, process_network()) {}
+  Participant(std::uint32_t domain_id, const NetworkOptions& options);
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
   Participant(Participant&&) noexcept = default;

@@ -226,7 +226,10 @@ void Agent::send_files(std::uint64_t id, const Session& s) {
 
 void Agent::end_session(std::uint64_t id, std::chrono::milliseconds grace) {
   auto it = sessions_.find(id);
-  if (it == sessions_.end()) return;
+  if (it == sessions_.end()) {  // nothing started (all refused) or already ended
+    event(id, 0, hannibal_agent_EVENT_FILES_DONE, "", "");
+    return;
+  }
   Session& s = it->second;
   s.supervisor->stop_all(grace);
   for (const auto& [name, rec] : s.supervisor->records()) {

@@ -115,7 +115,11 @@ void RemoteSupervisor::pump() {
   endpoints_->event_reader.take([&](const hannibal_agent_Event& e, const dds_sample_info_t&) {
     if (e.session != session_ || agents_.count(e.agent) == 0) return;
     const std::string agent = e.agent;
-    if (e.kind == hannibal_agent_EVENT_FILES_DONE) {
+    // No files to wait for: all sent, or the END itself refused (a wrong token).
+    if (e.kind == hannibal_agent_EVENT_FILES_DONE ||
+        (e.kind == hannibal_agent_EVENT_REJECTED && e.process[0] == '\0')) {
+      if (e.kind == hannibal_agent_EVENT_REJECTED)
+        spdlog::error("agent {} refused to end the session: {}", agent, e.text);
       agents_[agent].files_done = true;
       return;
     }

@@ -175,8 +175,7 @@ HostsFile load_hosts(const std::filesystem::path& path) {
       for (std::string_view n : scenario::kProcessNames) list += (list.empty() ? "" : ", ") + std::string(n);
       fail(file, kv.first, key, "unknown process; expected one of: " + list);
     }
-    // Duplicate keys are refused by load_untrusted; this is the same process twice.
-    if (h.placement.count(process) != 0) fail(file, kv.first, key, "placed twice");
+    // A process placed twice is a duplicate key, which load_untrusted refuses.
     const std::string agent = scalar(file, kv.second, key);
     if (agent_names.count(agent) == 0)
       fail(file, kv.second, key, "unknown agent '" + detail::shown(agent) + "'");

@@ -111,3 +111,6 @@ hannibal_discover_tests(sweep_test FILTER "-SweepCluster.*" LABELS launcher TIME
   TEST_PREFIX "launcher.")
 hannibal_discover_tests(sweep_test FILTER "SweepCluster.*" CLUSTERS 1 LABELS launcher TIMEOUT 300
   TEST_PREFIX "launcher.")
+
+# The placement file of multi-host runs (hosts.hpp): parsing and every error.
+hannibal_add_test(hosts_test SOURCES hosts_test.cpp DEPS hannibal::launcher LABELS launcher)

@@ -420,6 +420,62 @@ TEST(MultihostLoopback, AgentRefusesAnOpenTokenFile) {
   EXPECT_NE(r.err.find("mode 0644"), std::string::npos) << r.err;
 }
 
+// The slowdown of a multi-host run (README, Multi-host): wall time of the default scenario
+// on one host and on three namespaces at each link delay, the median of a few runs. Not a
+// ctest entry (minutes): multihost_test --gtest_also_run_disabled_tests
+// --gtest_filter=*Slowdown*; HANNIBAL_SLOWDOWN_RUNS sets the runs per point (default 3).
+TEST(MultihostMeasure, DISABLED_Slowdown) {
+  const fs::path dir = test_dir();
+  const char* runs_env = std::getenv("HANNIBAL_SLOWDOWN_RUNS");
+  const int runs = runs_env != nullptr ? std::atoi(runs_env) : 3;
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  auto wall_of = [](const fs::path& run) {
+    return read_json(run / "summary.json").value("wall_time_s", 0.0);
+  };
+  const std::vector<std::string> common = {"launch", scenario("default.yaml").string(),
+                                           "--no-plots", "--no-progress"};
+  std::vector<double> single;
+  for (int i = 0; i < runs; ++i) {
+    std::vector<std::string> a = common;
+    const fs::path out = dir / ("single_" + std::to_string(i));
+    a.insert(a.end(), {"--out", out.string()});
+    ASSERT_TRUE(run_hannibal(a, out, std::chrono::seconds(300)).exited());
+    single.push_back(wall_of(out));
+  }
+  std::ostringstream table;
+  table << "| link delay | wall time (median of " << runs << ") | vs one host |\n|---|---|---|\n";
+  table << "| one host (loopback) | " << median(single) << " s | 1.00 |\n";
+  for (const double delay : {0.0, 2.0, 10.0}) {
+    const fs::path point = dir / ("delay_" + std::to_string(static_cast<int>(delay)));
+    fs::create_directories(point);
+    NetnsLab lab(point);
+    std::string why;
+    if (!lab.create(delay, &why)) GTEST_SKIP() << kSkipMessage << " (" << why << ")";
+    const transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) + 3);
+    const fs::path token = write_token(point);
+    write_hosts(point / "hosts.yaml", lease.id(), token);
+    Agents agents(lab, point, lease.id(), token);
+    std::vector<double> walls;
+    for (int i = 0; i < runs; ++i) {
+      std::vector<std::string> a = common;
+      const fs::path out = point / ("run_" + std::to_string(i));
+      a.insert(a.end(), {"--out", out.string(), "--hosts", (point / "hosts.yaml").string()});
+      Child c = launch_in(lab, 'a', a, out);
+      const Result r = wait_child(c, std::chrono::seconds(600));
+      ASSERT_FALSE(r.timed_out) << r.transcript();
+      EXPECT_TRUE(read_file(out / "telemetry.csv") == read_file(dir / "single_0" / "telemetry.csv"));
+      walls.push_back(wall_of(out));
+    }
+    table << "| " << delay << " ms (" << lab.delay_by().substr(0, 8) << ") | " << median(walls)
+          << " s | " << median(walls) / median(single) << " |\n";
+  }
+  std::cout << table.str();
+  write_file(dir / "slowdown.md", table.str());
+}
+
 // The ctest cleanup fixture: namespaces of test processes that are gone (killed by a
 // timeout before their destructors ran) are removed.
 TEST(MultihostCleanup, StaleNamespaces) {

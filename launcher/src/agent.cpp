@@ -156,9 +156,11 @@ void Agent::spawn(const hannibal_agent_Request& r) {
   ChildSpec spec;
   spec.name = process;
   spec.program = options_.bin_dir / std::string(program);
-  spec.args = {"--domain",  std::to_string(r.domain), "--scenario",  scenario_file.string(),
-               "--run-dir", s.dir.string(),           "--interface", network.interface_name,
-               "--peers",   tp::join_peers(network.peers)};
+  spec.args = {"--domain",    std::to_string(r.domain),
+               "--scenario",  scenario_file.string(),
+               "--run-dir",   s.dir.string(),
+               "--interface", network.interface_name,
+               "--peers",     tp::join_peers(network.peers)};
   if (process.rfind("leg_", 0) == 0) {
     spec.args.emplace_back("--leg");
     spec.args.push_back(process.substr(4));
@@ -294,12 +296,12 @@ int Agent::run() {
     std::array<dds_attach_t, 4> fired{};
     waitset.wait(fired, DDS_MSECS(20));
     heartbeat();
-    endpoints_->heartbeat_reader.take([&](const hannibal_agent_Heartbeat& h,
-                                          const dds_sample_info_t&) {
-      if (h.role != hannibal_agent_ROLE_LAUNCHER) return;
-      if (auto it = sessions_.find(h.session); it != sessions_.end())
-        it->second.last_heard = Clock::now();
-    });
+    endpoints_->heartbeat_reader.take(
+        [&](const hannibal_agent_Heartbeat& h, const dds_sample_info_t&) {
+          if (h.role != hannibal_agent_ROLE_LAUNCHER) return;
+          if (auto it = sessions_.find(h.session); it != sessions_.end())
+            it->second.last_heard = Clock::now();
+        });
     std::vector<hannibal_agent_Request> requests;
     std::vector<std::string> scenarios;  // the loaned strings go back before we act
     endpoints_->request_reader.take([&](const hannibal_agent_Request& r, const dds_sample_info_t&) {

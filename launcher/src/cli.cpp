@@ -189,8 +189,9 @@ int run_cli(int argc, char** argv) {
   agent_cmd->add_option("--name", agent_options.name, "the agent's name in placement files")
       ->check([](const std::string& n) {
         const bool ok = !n.empty() && n.size() <= 32 &&
-                        n.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
-                                            "0123456789_-") == std::string::npos;
+                        n.find_first_not_of(
+                            "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                            "0123456789_-") == std::string::npos;
         return ok ? std::string() : "1..32 letters, digits, '_' or '-'";
       });
   agent_cmd->add_option("--interface", agent_interface,
@@ -290,9 +291,9 @@ int run_cli(int argc, char** argv) {
       agent_options.token_file =
           std::filesystem::path(home != nullptr ? home : "/") / ".config/hannibal/token";
     }
-    agent_options.work_dir = agent_work_dir.empty()
-                                 ? std::filesystem::path("/tmp/hannibal-agent-" + agent_options.name)
-                                 : std::filesystem::path(agent_work_dir);
+    agent_options.work_dir =
+        agent_work_dir.empty() ? std::filesystem::path("/tmp/hannibal-agent-" + agent_options.name)
+                               : std::filesystem::path(agent_work_dir);
     agent_options.bin_dir = own_bin_dir();  // never another: the agent runs its own binaries
     return run_agent(agent_options);
   }

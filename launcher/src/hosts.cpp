@@ -52,10 +52,9 @@ std::string address(const std::string& file, const YAML::Node& node, const std::
 }
 
 bool valid_name(const std::string& name) {
-  return !name.empty() && name.size() <= 32 &&
-         std::all_of(name.begin(), name.end(), [](char c) {
-           return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-';
-         });
+  return !name.empty() && name.size() <= 32 && std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-';
+  });
 }
 
 std::filesystem::path expand_home(const std::string& path) {
@@ -172,7 +171,8 @@ HostsFile load_hosts(const std::filesystem::path& path) {
     const std::string key = "placement." + process;
     if (program_of(process).empty()) {
       std::string list;
-      for (std::string_view n : scenario::kProcessNames) list += (list.empty() ? "" : ", ") + std::string(n);
+      for (std::string_view n : scenario::kProcessNames)
+        list += (list.empty() ? "" : ", ") + std::string(n);
       fail(file, kv.first, key, "unknown process; expected one of: " + list);
     }
     // A process placed twice is a duplicate key, which load_untrusted refuses.
@@ -183,7 +183,8 @@ HostsFile load_hosts(const std::filesystem::path& path) {
   }
   std::string missing;
   for (std::string_view n : scenario::kProcessNames) {
-    if (h.placement.count(std::string(n)) == 0) missing += (missing.empty() ? "" : ", ") + std::string(n);
+    if (h.placement.count(std::string(n)) == 0)
+      missing += (missing.empty() ? "" : ", ") + std::string(n);
   }
   if (!missing.empty()) fail(file, placement, "placement", "not placed: " + missing);
   const YAML::Node token = root["token_file"];

@@ -104,14 +104,14 @@ void RemoteSupervisor::pump() {
     if (const dds_return_t rc = endpoints_->heartbeat_writer.write(h); rc < 0)
       spdlog::warn("launcher heartbeat not sent: {}", tp::dds_error_text(rc));
   }
-  endpoints_->heartbeat_reader.take([&](const hannibal_agent_Heartbeat& h,
-                                        const dds_sample_info_t& info) {
-    if (h.role != hannibal_agent_ROLE_AGENT || info.instance_state != DDS_IST_ALIVE) return;
-    auto it = agents_.find(h.name);
-    if (it == agents_.end()) return;
-    it->second.heard = true;
-    it->second.last_heard = Clock::now();
-  });
+  endpoints_->heartbeat_reader.take(
+      [&](const hannibal_agent_Heartbeat& h, const dds_sample_info_t& info) {
+        if (h.role != hannibal_agent_ROLE_AGENT || info.instance_state != DDS_IST_ALIVE) return;
+        auto it = agents_.find(h.name);
+        if (it == agents_.end()) return;
+        it->second.heard = true;
+        it->second.last_heard = Clock::now();
+      });
   endpoints_->event_reader.take([&](const hannibal_agent_Event& e, const dds_sample_info_t&) {
     if (e.session != session_ || agents_.count(e.agent) == 0) return;
     const std::string agent = e.agent;
@@ -261,12 +261,13 @@ bool RemoteSupervisor::wait_for_exit(std::chrono::milliseconds timeout) {
   for (;;) {
     pump();
     if (!ended_.empty()) return true;
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
     if (left.count() <= 0 || !any_running()) return false;
     std::array<dds_attach_t, 4> fired{};
     // Bounded by the heartbeat period: a silent agent is noticed by time, not by a sample.
-    waitset_->wait(fired, DDS_MSECS(std::min<std::int64_t>(left.count(),
-                                                           kAgentHeartbeatPeriod.count())));
+    waitset_->wait(fired,
+                   DDS_MSECS(std::min<std::int64_t>(left.count(), kAgentHeartbeatPeriod.count())));
   }
 }
 
@@ -283,7 +284,8 @@ void RemoteSupervisor::stop_all(std::chrono::milliseconds grace) {
   for (;;) {
     pump();
     bool waiting = false;
-    for (const auto& [name, a] : agents_) waiting = waiting || (a.ended && !a.lost && !a.files_done);
+    for (const auto& [name, a] : agents_)
+      waiting = waiting || (a.ended && !a.lost && !a.files_done);
     if (!waiting || Clock::now() >= deadline) break;
     std::array<dds_attach_t, 4> fired{};
     waitset_->wait(fired, DDS_MSECS(kAgentHeartbeatPeriod.count()));
@@ -319,12 +321,9 @@ nlohmann::json RemoteSupervisor::hosts_json() const {
     for (const auto& [process, agent] : hosts_.placement) {
       if (agent == host.name) processes.push_back(process);
     }
-    agents[host.name] = {{"address", host.address},
-                         {"processes", processes},
-                         {"lost", a.lost},
-                         {"files_returned", a.files},
-                         {"bytes_returned", a.bytes},
-                         {"files_complete", a.files_done}};
+    agents[host.name] = {
+        {"address", host.address},   {"processes", processes},    {"lost", a.lost},
+        {"files_returned", a.files}, {"bytes_returned", a.bytes}, {"files_complete", a.files_done}};
   }
   return {{"session", fmt::format("{:016x}", session_)},
           {"launcher", hosts_.launcher_address},

@@ -1,5 +1,7 @@
 // The placement file of `hannibal launch --hosts` (launcher/hosts.hpp): a good file parsed,
 // and every kind of mistake refused with file:line naming the key.
+#include "hannibal/launcher/hosts.hpp"
+
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -9,7 +11,6 @@
 
 #include <gtest/gtest.h>
 
-#include "hannibal/launcher/hosts.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 namespace hannibal::launcher {

@@ -3,9 +3,6 @@
 // sent out of every other port `delay_ms` later. Ports are interfaces of the namespace it
 // runs in. Usage: delay_hub DELAY_MS IFACE... (runs until SIGTERM/SIGINT).
 #include <arpa/inet.h>
-#include <linux/if_ether.h>
-#include <linux/if_packet.h>
-#include <net/if.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -21,6 +18,10 @@
 #include <deque>
 #include <utility>
 #include <vector>
+
+#include <linux/if_ether.h>
+#include <linux/if_packet.h>
+#include <net/if.h>
 
 namespace {
 
@@ -96,8 +97,8 @@ int main(int argc, char** argv) {
     // Microsecond timeouts (ppoll): poll's milliseconds would add up to 1 ms per frame.
     long long wait_ns = 100'000'000;
     if (!queue.empty()) {
-      const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(queue.front().due -
-                                                                            Clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::nanoseconds>(queue.front().due - Clock::now());
       wait_ns = std::max<long long>(0, left.count());
     }
     const timespec timeout{.tv_sec = wait_ns / 1'000'000'000, .tv_nsec = wait_ns % 1'000'000'000};

@@ -51,8 +51,8 @@ fs::path tc_bin() {
 // Runs a tool to its end (bounded), with its output in `output`; returns its exit code.
 int run_tool(const fs::path& program, const std::vector<std::string>& args,
              std::string* output = nullptr) {
-  const fs::path out = fs::temp_directory_path() /
-                       ("hannibal-multihost-" + std::to_string(getpid()) + ".out");
+  const fs::path out =
+      fs::temp_directory_path() / ("hannibal-multihost-" + std::to_string(getpid()) + ".out");
   cluster::SpawnOptions options;
   options.stdout_file = options.stderr_file = out;
   options.parent_death_signal = SIGKILL;
@@ -128,10 +128,11 @@ class NetnsLab {
     if (delay_ms > 0 && !tc_bin().empty()) {
       bool netem = true;
       for (const char host : kHosts) {
-        netem = netem && run_tool(ip_, {"netns", "exec", ns(host), tc_bin().string(), "qdisc",
-                                        "add", "dev", "eth0", "root", "netem", "delay",
-                                        std::to_string(delay_ms) + "ms"},
-                                  &out) == 0;
+        netem =
+            netem && run_tool(ip_,
+                              {"netns", "exec", ns(host), tc_bin().string(), "qdisc", "add", "dev",
+                               "eth0", "root", "netem", "delay", std::to_string(delay_ms) + "ms"},
+                              &out) == 0;
       }
       if (netem) hub_delay_ms = 0;
       delay_by_ = netem ? "tc netem" : "the hub (no tc netem in this kernel: " + out + ")";
@@ -156,7 +157,9 @@ class NetnsLab {
     return found;
   }
 
-  void link_down(char host) const { run_tool(ip_, {"-n", ns(host), "link", "set", "eth0", "down"}); }
+  void link_down(char host) const {
+    run_tool(ip_, {"-n", ns(host), "link", "set", "eth0", "down"});
+  }
   const fs::path& ip() const { return ip_; }
   const std::string& delay_by() const { return delay_by_; }
 
@@ -177,18 +180,19 @@ fs::path write_token(const fs::path& dir) {
 }
 
 void write_hosts(const fs::path& file, std::uint32_t agent_domain, const fs::path& token) {
-  write_file(file, "agents:\n"
-                   "  a: {address: 10.213.0.1}\n"
-                   "  b: {address: 10.213.0.2}\n"
-                   "  c: {address: 10.213.0.3}\n"
-                   "launcher: {address: 10.213.0.1}\n"
-                   "agent_domain: " +
-                       std::to_string(agent_domain) +
-                       "\n"
-                       "placement: {physics: a, bus: a, body: b, leg_L1: b, leg_L2: b, leg_L3: b,\n"
-                       "            leg_R1: c, leg_R2: c, leg_R3: c}\n"
-                       "token_file: " +
-                       token.string() + "\n");
+  write_file(file,
+             "agents:\n"
+             "  a: {address: 10.213.0.1}\n"
+             "  b: {address: 10.213.0.2}\n"
+             "  c: {address: 10.213.0.3}\n"
+             "launcher: {address: 10.213.0.1}\n"
+             "agent_domain: " +
+                 std::to_string(agent_domain) +
+                 "\n"
+                 "placement: {physics: a, bus: a, body: b, leg_L1: b, leg_L2: b, leg_L3: b,\n"
+                 "            leg_R1: c, leg_R2: c, leg_R3: c}\n"
+                 "token_file: " +
+                 token.string() + "\n");
 }
 
 // One agent per namespace, stopped (SIGTERM, then SIGKILL) when the test ends.
@@ -201,10 +205,11 @@ class Agents {
       options.stdout_file = options.stderr_file = dir / (std::string("agent_") + host + ".log");
       options.parent_death_signal = SIGTERM;
       pids_[host] = cluster::spawn(
-          lab.ip(), {"netns", "exec", lab.ns(host), hannibal_bin().string(), "agent", "--name",
-                     std::string(1, host), "--interface", address_of(host), "--peers", all_peers(),
-                     "--token-file", token.string(), "--domain", std::to_string(domain),
-                     "--work-dir", (dir / (std::string("agent_") + host)).string()},
+          lab.ip(),
+          {"netns", "exec", lab.ns(host), hannibal_bin().string(), "agent", "--name",
+           std::string(1, host), "--interface", address_of(host), "--peers", all_peers(),
+           "--token-file", token.string(), "--domain", std::to_string(domain), "--work-dir",
+           (dir / (std::string("agent_") + host)).string()},
           options);
     }
   }
@@ -278,20 +283,21 @@ class Multihost : public ::testing::Test {
 };
 
 TEST_F(Multihost, ThreeHostsMatchOneHost) {
-  const std::vector<std::string> common = {"launch", scenario("default.yaml").string(),
-                                           "--duration", "5", "--no-plots", "--no-progress"};
+  const std::vector<std::string> common = {"launch",     scenario("default.yaml").string(),
+                                           "--duration", "5",
+                                           "--no-plots", "--no-progress"};
   auto with = [&](std::vector<std::string> extra) {
     std::vector<std::string> a = common;
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   };
-  const Result single =
-      run_hannibal(with({"--out", (dir_ / "single").string()}), dir_ / "single", std::chrono::seconds(120));
+  const Result single = run_hannibal(with({"--out", (dir_ / "single").string()}), dir_ / "single",
+                                     std::chrono::seconds(120));
   ASSERT_TRUE(single.exited()) << single.transcript();
-  Child c = launch_in(*lab_, 'a',
-                      with({"--out", (dir_ / "multi").string(), "--hosts",
-                            (dir_ / "hosts.yaml").string()}),
-                      dir_ / "multi");
+  Child c = launch_in(
+      *lab_, 'a',
+      with({"--out", (dir_ / "multi").string(), "--hosts", (dir_ / "hosts.yaml").string()}),
+      dir_ / "multi");
   const Result multi = wait_child(c, std::chrono::seconds(180));
   ASSERT_FALSE(multi.timed_out) << multi.transcript();
   EXPECT_EQ(multi.exit_code, single.exit_code) << multi.transcript();
@@ -335,7 +341,9 @@ void expect_lost_host_ends_run(Multihost& t, const fs::path& dir, const NetnsLab
                        (dir / "multi").string(), "--hosts", (dir / "hosts.yaml").string()},
                       dir / "multi");
   ASSERT_TRUE(eventually(
-      [&] { return read_file(c.stdout_path).find("processes ready; starting") != std::string::npos; },
+      [&] {
+        return read_file(c.stdout_path).find("processes ready; starting") != std::string::npos;
+      },
       std::chrono::seconds(60)))
       << read_file(c.stdout_path) << read_file(c.stderr_path);
   std::this_thread::sleep_for(std::chrono::seconds(2));
@@ -387,21 +395,24 @@ TEST(MultihostLoopback, WrongTokenIsRefusedAndLogged) {
   ::chmod(bad.c_str(), 0600);
   write_file(dir / "hosts.yaml",
              "agents: {a: {address: 127.0.0.1}}\nlauncher: {address: 127.0.0.1}\n"
-             "agent_domain: " + std::to_string(lease.id()) +
+             "agent_domain: " +
+                 std::to_string(lease.id()) +
                  "\nplacement: {physics: a, bus: a, body: a, leg_L1: a, leg_L2: a, leg_L3: a, "
-                 "leg_R1: a, leg_R2: a, leg_R3: a}\ntoken_file: " + bad.string() + "\n");
+                 "leg_R1: a, leg_R2: a, leg_R3: a}\ntoken_file: " +
+                 bad.string() + "\n");
   Child agent = spawn_hannibal({"agent", "--name", "a", "--token-file", good.string(), "--domain",
                                 std::to_string(lease.id()), "--work-dir", (dir / "agent").string()},
                                dir / "agent");
-  const Result r = run_hannibal({"launch", scenario("default.yaml").string(), "--duration", "1",
-                                 "--no-plots", "--no-progress", "--out", (dir / "run").string(),
-                                 "--hosts", (dir / "hosts.yaml").string()},
-                                dir / "run", std::chrono::seconds(60));
+  const Result r = run_hannibal(
+      {"launch", scenario("default.yaml").string(), "--duration", "1", "--no-plots",
+       "--no-progress", "--out", (dir / "run").string(), "--hosts", (dir / "hosts.yaml").string()},
+      dir / "run", std::chrono::seconds(60));
   ::kill(agent.pid, SIGTERM);
   const Result agent_result = wait_child(agent, std::chrono::seconds(10));
   EXPECT_EQ(r.exit_code, 1) << r.transcript();
   const json summary = read_json(dir / "run" / "summary.json");
-  EXPECT_NE(summary.value("incomplete_reason", "").find("wrong or missing token"), std::string::npos)
+  EXPECT_NE(summary.value("incomplete_reason", "").find("wrong or missing token"),
+            std::string::npos)
       << summary.dump(2);
   EXPECT_NE(agent_result.out.find("rejected: wrong or missing token"), std::string::npos)
       << agent_result.transcript();
@@ -466,7 +477,8 @@ TEST(MultihostMeasure, DISABLED_Slowdown) {
       Child c = launch_in(lab, 'a', a, out);
       const Result r = wait_child(c, std::chrono::seconds(600));
       ASSERT_FALSE(r.timed_out) << r.transcript();
-      EXPECT_TRUE(read_file(out / "telemetry.csv") == read_file(dir / "single_0" / "telemetry.csv"));
+      EXPECT_TRUE(read_file(out / "telemetry.csv") ==
+                  read_file(dir / "single_0" / "telemetry.csv"));
       walls.push_back(wall_of(out));
     }
     table << "| " << delay << " ms (" << lab.delay_by().substr(0, 8) << ") | " << median(walls)

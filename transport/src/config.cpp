@@ -24,7 +24,8 @@ std::string cyclone_config_xml(std::uint32_t domain_id, const NetworkOptions& op
   // An interface given by address binds to whichever interface holds it.
   const char* by = is_ipv4_address(options.interface_name) ? "address" : "name";
   xml += std::string("<General><Interfaces><NetworkInterface ") + by + "=\"" +
-         options.interface_name + "\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>";
+         options.interface_name +
+         "\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>";
   xml += "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>" +
          std::to_string(options.max_participants) + "</MaxAutoParticipantIndex><Peers>";
   for (const std::string& peer : options.peers) xml += "<Peer address=\"" + peer + "\"/>";
@@ -45,11 +46,11 @@ bool is_ipv4_address(const std::string& text) {
 
 void validate(const NetworkOptions& options) {
   const std::string& name = options.interface_name;
-  const bool name_ok = !name.empty() && name.size() <= 64 &&
-                       std::all_of(name.begin(), name.end(), [](char c) {
-                         return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '.' ||
-                                c == '-' || c == '_' || c == ':';
-                       });
+  const bool name_ok =
+      !name.empty() && name.size() <= 64 && std::all_of(name.begin(), name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '.' || c == '-' ||
+               c == '_' || c == ':';
+      });
   if (!name_ok)
     throw std::invalid_argument("network interface '" + name +
                                 "': expected an interface name or an IPv4 address");

@@ -24,9 +24,9 @@ struct AgentOptions {
   std::string name;
   transport::NetworkOptions network;  // its interface and discovery peers
   std::filesystem::path token_file;
-  std::uint32_t domain = 0;           // the agents' domain
-  std::filesystem::path bin_dir;      // its own install directory: the only programs it runs
-  std::filesystem::path work_dir;     // one directory per session below it
+  std::uint32_t domain = 0;        // the agents' domain
+  std::filesystem::path bin_dir;   // its own install directory: the only programs it runs
+  std::filesystem::path work_dir;  // one directory per session below it
 };
 
 // Runs until SIGINT/SIGTERM; returns 0, or 2 for bad options (a bad token file among them).

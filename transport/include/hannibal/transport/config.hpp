@@ -9,7 +9,7 @@ namespace hannibal::transport {
 
 struct NetworkOptions {
   // The interface to bind to: a name ("lo", "eth0") or an IPv4 address of this host.
-  std::string interface_name = "lo";  // loopback only by default
+  std::string interface_name = "lo";               // loopback only by default
   std::vector<std::string> peers = {"127.0.0.1"};  // unicast discovery peers (no multicast)
   int max_participants = 24;  // participant indices probed by unicast discovery, per peer
   bool operator==(const NetworkOptions&) const = default;

@@ -198,8 +198,7 @@ void write_hosts(const fs::path& file, std::uint32_t agent_domain, const fs::pat
 // One agent per namespace, stopped (SIGTERM, then SIGKILL) when the test ends.
 class Agents {
  public:
-  Agents(const NetnsLab& lab, const fs::path& dir, std::uint32_t domain, const fs::path& token)
-      : lab_(lab) {
+  Agents(const NetnsLab& lab, const fs::path& dir, std::uint32_t domain, const fs::path& token) {
     for (const char host : kHosts) {
       cluster::SpawnOptions options;
       options.stdout_file = options.stderr_file = dir / (std::string("agent_") + host + ".log");
@@ -228,7 +227,6 @@ class Agents {
   }
 
  private:
-  const NetnsLab& lab_;
   std::map<char, pid_t> pids_;
 };
 
@@ -332,9 +330,8 @@ TEST_F(Multihost, ThreeHostsMatchOneHost) {
 
 // The third host goes away mid-run (its agent killed, or its link down): the run ends,
 // incomplete, with the host named, and nothing is left running in any namespace.
-void expect_lost_host_ends_run(Multihost& t, const fs::path& dir, const NetnsLab& lab,
+void expect_lost_host_ends_run(const fs::path& dir, const NetnsLab& lab,
                                const std::function<void()>& lose_c) {
-  (void)t;
   Child c = launch_in(lab, 'a',
                       {"launch", scenario("default.yaml").string(), "--mode", "realtime",
                        "--duration", "30", "--no-plots", "--no-progress", "--out",
@@ -371,14 +368,14 @@ void expect_lost_host_ends_run(Multihost& t, const fs::path& dir, const NetnsLab
 }
 
 TEST_F(Multihost, AgentKilledEndsTheRunNamingTheHost) {
-  expect_lost_host_ends_run(*this, dir_, *lab_, [&] { agents_->kill('c'); });
+  expect_lost_host_ends_run(dir_, *lab_, [&] { agents_->kill('c'); });
   // Its processes died with it (parent-death signal).
   EXPECT_TRUE(eventually([&] { return lab_->pids('c').empty(); }, std::chrono::seconds(5)))
       << describe(lab_->pids('c'));
 }
 
 TEST_F(Multihost, LinkDownEndsTheRunNamingTheHost) {
-  expect_lost_host_ends_run(*this, dir_, *lab_, [&] { lab_->link_down('c'); });
+  expect_lost_host_ends_run(dir_, *lab_, [&] { lab_->link_down('c'); });
   // The agent cut off hears its launcher no more and stops its processes; only it is left.
   EXPECT_TRUE(eventually([&] { return lab_->pids('c').size() == 1; }, std::chrono::seconds(10)))
       << describe(lab_->pids('c'));

@@ -27,7 +27,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 namespace tp = hannibal::transport;
-namespace at = hannibal::cluster::agent_topics;
 
 constexpr std::size_t kMaxScenarioBytes = std::size_t{1} << 20;
 

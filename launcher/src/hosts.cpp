@@ -45,7 +45,7 @@ void only_keys(const std::string& file, const YAML::Node& node, const std::strin
 }
 
 std::string address(const std::string& file, const YAML::Node& node, const std::string& key) {
-  const std::string a = scalar(file, node, key);
+  std::string a = scalar(file, node, key);
   if (!transport::is_ipv4_address(a))
     fail(file, node, key, "expected an IPv4 address, got '" + detail::shown(a) + "'");
   return a;
@@ -126,9 +126,9 @@ std::string read_token_file(const std::filesystem::path& file) {
   return token;
 }
 
-HostsFile load_hosts(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  std::ifstream in(path, std::ios::binary);
+HostsFile load_hosts(const std::filesystem::path& hosts_file) {
+  const std::string file = hosts_file.string();
+  std::ifstream in(hosts_file, std::ios::binary);
   if (!in) throw scenario::ScenarioError(file, 0, 0, "", "cannot open the file");
   std::stringstream ss;
   ss << in.rdbuf();
@@ -189,7 +189,7 @@ HostsFile load_hosts(const std::filesystem::path& path) {
   if (!missing.empty()) fail(file, placement, "placement", "not placed: " + missing);
   const YAML::Node token = root["token_file"];
   h.token_file = expand_home(scalar(file, token, "token_file"));
-  if (h.token_file.is_relative()) h.token_file = path.parent_path() / h.token_file;
+  if (h.token_file.is_relative()) h.token_file = hosts_file.parent_path() / h.token_file;
   try {
     h.token = read_token_file(h.token_file);
   } catch (const std::runtime_error& e) {

@@ -30,7 +30,7 @@ class HostsFileTest : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   fs::path write(const std::string& text) {
-    const fs::path p = dir_ / "hosts.yaml";
+    fs::path p = dir_ / "hosts.yaml";
     std::ofstream(p) << text;
     return p;
   }

@@ -34,7 +34,7 @@ void on_signal(int /*signo*/) {
 
 struct Frame {
   Clock::time_point due;
-  std::size_t in_port;
+  std::size_t in_port = 0;
   std::vector<unsigned char> bytes;
 };
 
@@ -90,6 +90,7 @@ int main(int argc, char** argv) {
   ::sigaction(SIGTERM, &action, nullptr);
   ::sigaction(SIGINT, &action, nullptr);
   std::vector<pollfd> fds;
+  fds.reserve(ports.size());
   for (const int fd : ports) fds.push_back({.fd = fd, .events = POLLIN, .revents = 0});
   std::deque<Frame> queue;  // one delay for all: arrival order is due order
   std::vector<unsigned char> buffer(65536);

@@ -173,7 +173,7 @@ class NetnsLab {
 };
 
 fs::path write_token(const fs::path& dir) {
-  const fs::path token = dir / "token";
+  fs::path token = dir / "token";
   write_file(token, "multihost-test-token-0123456789abcdef\n");
   ::chmod(token.c_str(), 0600);
   return token;

@@ -36,7 +36,7 @@ struct HostsFile {
 // for: unknown keys, an unknown process, an unknown agent, a process placed twice or not
 // at all, an address that is not IPv4, and a token file that cannot be read or is open to
 // anyone but its owner.
-HostsFile load_hosts(const std::filesystem::path& file);
+HostsFile load_hosts(const std::filesystem::path& hosts_file);
 
 // The token in `file` (surrounding whitespace dropped): throws std::runtime_error naming the
 // file when it is missing, not a regular file, readable or writable by group or others

@@ -248,12 +248,31 @@ Child launch_in(const NetnsLab& lab, char host, const std::vector<std::string>& 
 
 constexpr const char* kSkipMessage = "network namespaces cannot be created here";
 
+// Whether this process may create a network namespace: one is added and deleted again.
+bool namespaces_available(std::string* why) {
+  const fs::path ip = ip_bin();
+  if (ip.empty()) {
+    *why = "no ip command (iproute2)";
+    return false;
+  }
+  const std::string probe = kNamespacePrefix + std::to_string(getpid()) + "probe";
+  std::string out;
+  if (run_tool(ip, {"netns", "add", probe}, &out) != 0) {
+    *why = "ip netns add: " + out;
+    return false;
+  }
+  run_tool(ip, {"netns", "delete", probe});
+  return true;
+}
+
 class Multihost : public ::testing::Test {
  protected:
   void SetUp() override {
+    std::string why;
+    // Before anything else (the run directory too): a user without CAP_NET_ADMIN skips here.
+    if (!namespaces_available(&why)) GTEST_SKIP() << kSkipMessage << " (" << why << ")";
     dir_ = test_dir();
     lab_ = std::make_unique<NetnsLab>(dir_);
-    std::string why;
     if (!lab_->create(kLinkDelayMs, &why)) GTEST_SKIP() << kSkipMessage << " (" << why << ")";
     std::cout << "link delay " << kLinkDelayMs << " ms by " << lab_->delay_by() << std::endl;
     agent_lease_ = std::make_unique<transport::DomainLease>(static_cast<std::uint64_t>(getpid()));
@@ -461,7 +480,7 @@ TEST(MultihostMeasure, DISABLED_Slowdown) {
     fs::create_directories(point);
     NetnsLab lab(point);
     std::string why;
-    if (!lab.create(delay, &why)) GTEST_SKIP() << kSkipMessage << " (" << why << ")";
+    if (!namespaces_available(&why) || !lab.create(delay, &why)) GTEST_SKIP() << kSkipMessage << " (" << why << ")";
     const transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) + 3);
     const fs::path token = write_token(point);
     write_hosts(point / "hosts.yaml", lease.id(), token);

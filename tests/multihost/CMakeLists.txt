@@ -12,7 +12,8 @@ target_compile_definitions(multihost_test PRIVATE
   HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios"
   HANNIBAL_TEST_RUNS="${CMAKE_CURRENT_BINARY_DIR}/runs")
 add_dependencies(multihost_test hannibal delay_hub physics_server bus_emulator body_process leg_process)
-foreach(test Multihost.ThreeHostsMatchOneHost Multihost.AgentKilledEndsTheRunNamingTheHost
+foreach(test Multihost.ThreeHostsMatchOneHost Multihost.ProcessFaultsOnARemoteHostMatchOneHost
+        Multihost.AgentKilledEndsTheRunNamingTheHost
         Multihost.LinkDownEndsTheRunNamingTheHost MultihostLoopback.WrongTokenIsRefusedAndLogged
         MultihostLoopback.AgentRefusesAnOpenTokenFile)
   add_test(NAME multihost.${test} COMMAND multihost_test --gtest_filter=${test})

@@ -347,6 +347,38 @@ TEST_F(Multihost, ThreeHostsMatchOneHost) {
   }
 }
 
+// The scenario's process faults go through the agents (a SIGKILL request, a restart with
+// --start-tick): leg_R2 killed at 5 s and restarted at 10 s on host c, the same bytes as
+// on one host.
+TEST_F(Multihost, ProcessFaultsOnARemoteHostMatchOneHost) {
+  const std::vector<std::string> common = {"launch", scenario("kill_leg.yaml").string(),
+                                           "--no-plots", "--no-progress"};
+  std::vector<std::string> single_args = common;
+  single_args.insert(single_args.end(), {"--out", (dir_ / "single").string()});
+  const Result single = run_hannibal(single_args, dir_ / "single", std::chrono::seconds(120));
+  ASSERT_TRUE(single.exited()) << single.transcript();
+  std::vector<std::string> multi_args = common;
+  multi_args.insert(multi_args.end(), {"--out", (dir_ / "multi").string(), "--hosts",
+                                       (dir_ / "hosts.yaml").string()});
+  Child c = launch_in(*lab_, 'a', multi_args, dir_ / "multi");
+  const Result multi = wait_child(c, std::chrono::seconds(180));
+  ASSERT_FALSE(multi.timed_out) << multi.transcript();
+  EXPECT_EQ(multi.exit_code, single.exit_code) << multi.transcript();
+  const json summary = read_json(dir_ / "multi" / "summary.json");
+  EXPECT_TRUE(summary.value("complete", false)) << summary.dump(2);
+  const json r2 = process_entry(summary, "leg_R2");
+  EXPECT_EQ(r2.value("restarts", 0), 1) << r2.dump();
+  EXPECT_TRUE(r2.value("killed_by_fault", false) ||
+              joined_events(r2).find("fault") != std::string::npos)
+      << r2.dump();
+  EXPECT_TRUE(read_file(dir_ / "multi" / "telemetry.csv") ==
+              read_file(dir_ / "single" / "telemetry.csv"))
+      << "telemetry differs from the single-host run";
+  // Both starts of leg_R2 wrote to its log (appended on host c, returned once).
+  const std::string log = read_file(dir_ / "multi" / "logs" / "leg_R2.log");
+  EXPECT_NE(log.find("start tick 1000"), std::string::npos) << log;
+}
+
 // The third host goes away mid-run (its agent killed, or its link down): the run ends,
 // incomplete, with the host named, and nothing is left running in any namespace.
 void expect_lost_host_ends_run(const fs::path& dir, const NetnsLab& lab,
@@ -480,7 +512,8 @@ TEST(MultihostMeasure, DISABLED_Slowdown) {
     fs::create_directories(point);
     NetnsLab lab(point);
     std::string why;
-    if (!namespaces_available(&why) || !lab.create(delay, &why)) GTEST_SKIP() << kSkipMessage << " (" << why << ")";
+    if (!namespaces_available(&why) || !lab.create(delay, &why))
+      GTEST_SKIP() << kSkipMessage << " (" << why << ")";
     const transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) + 3);
     const fs::path token = write_token(point);
     write_hosts(point / "hosts.yaml", lease.id(), token);

@@ -314,6 +314,16 @@ bool RemoteSupervisor::running(const std::string& name) const {
 }
 
 nlohmann::json RemoteSupervisor::hosts_json() const {
+  // Realtime: physics counts, per controller, the ticks whose command came after the
+  // deadline (physics_stats.json); summed here over each host's controllers.
+  nlohmann::json late_by_process;
+  try {
+    std::ifstream in(run_dir_ / "physics_stats.json");
+    if (in)
+      late_by_process = nlohmann::json::parse(in).value("late_ticks_by_process", nlohmann::json());
+  } catch (const nlohmann::json::exception&) {
+    late_by_process = nullptr;  // a truncated file: no lateness per host
+  }
   nlohmann::json agents = nlohmann::json::object();
   for (const AgentHost& host : hosts_.agents) {
     const AgentState& a = agents_.at(host.name);
@@ -324,6 +334,11 @@ nlohmann::json RemoteSupervisor::hosts_json() const {
     agents[host.name] = {
         {"address", host.address},   {"processes", processes},    {"lost", a.lost},
         {"files_returned", a.files}, {"bytes_returned", a.bytes}, {"files_complete", a.files_done}};
+    if (late_by_process.is_object()) {
+      std::uint64_t late = 0;
+      for (const auto& p : processes) late += late_by_process.value(p.get<std::string>(), 0ULL);
+      agents[host.name]["late_ticks"] = late;
+    }
   }
   return {{"session", fmt::format("{:016x}", session_)},
           {"launcher", hosts_.launcher_address},

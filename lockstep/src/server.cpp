@@ -103,6 +103,9 @@ void LockstepServer::end_tick(std::uint32_t k, const NodeSet& arrived, const Nod
   if (realtime) {
     // Realtime has no barrier: a late node is counted, and absent for this tick only.
     deadline_misses_ += missing.count();
+    for (std::size_t n = 0; n < model::kNodeCount; ++n) {
+      if (missing[n]) ++late_by_node_[n];
+    }
   } else {
     deadline_misses_ += attendance_.settle(arrived, missing, k, t);
     if (missing.any()) {

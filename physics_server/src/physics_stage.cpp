@@ -170,6 +170,12 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
     };
     stats["tick_lateness_us"] = us(lateness->start);
     stats["wake_lateness_us"] = us(lateness->wake);
+    nlohmann::json late = nlohmann::json::object();
+    for (std::size_t n = 0; n < model::kNodeCount; ++n) {
+      late[std::string(model::process_name(static_cast<model::NodeId>(n)))] =
+          lateness->late_by_node[n];
+    }
+    stats["late_ticks_by_process"] = std::move(late);
   }
   std::ofstream(run_dir_ / "physics_stats.json") << stats.dump(2) << "\n";
 }

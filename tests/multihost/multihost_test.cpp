@@ -411,6 +411,11 @@ void expect_lost_host_ends_run(const fs::path& dir, const NetnsLab& lab,
   EXPECT_EQ(summary["hosts"]["lost"], "c") << summary["hosts"].dump(2);
   EXPECT_TRUE(summary["hosts"]["agents"]["a"].value("files_complete", false));
   EXPECT_TRUE(summary["hosts"]["agents"]["b"].value("files_complete", false));
+  // Realtime: the ticks each host's commands came late, the lost host's for 2 s at least
+  // (every tick from the loss until it was declared lost, three controllers).
+  const json& agents = summary["hosts"]["agents"];
+  EXPECT_GT(agents["c"].value("late_ticks", 0), 3 * 100) << agents.dump(2);
+  EXPECT_TRUE(agents["a"].contains("late_ticks")) << agents.dump(2);
   // The hosts still there returned their processes' logs.
   for (const char* process : {"physics", "bus", "body", "leg_L1"}) {
     EXPECT_NE(read_file(dir / "multi" / "logs" / (std::string(process) + ".log")).size(), 0U)

@@ -8,6 +8,8 @@
 #include <chrono>
 #include <cstdint>
 
+#include "hannibal/model/node.hpp"
+
 namespace hannibal::lockstep {
 
 struct LatenessSummary {
@@ -24,6 +26,9 @@ struct TickLateness {
   LatenessSummary start;  // tick start vs its scheduled time: the wake-up plus the work of
                           // closing the previous tick (physics steps the world then)
   LatenessSummary wake;   // how late the loop woke after each tick's deadline
+  // Per node id (model/node.hpp): the ticks whose input came after the deadline, so that a
+  // multi-host run can say which host was late.
+  std::array<std::uint64_t, model::kNodeCount> late_by_node{};
 };
 
 class LatenessStats {

@@ -98,7 +98,9 @@ class LockstepServer {
   // Realtime: how late each tick started against its scheduled wall time, and how late the
   // loop woke for each tick's deadline.
   TickLateness lateness() const noexcept {
-    return {.start = start_lateness_.summary(), .wake = wake_lateness_.summary()};
+    return {.start = start_lateness_.summary(),
+            .wake = wake_lateness_.summary(),
+            .late_by_node = late_by_node_};
   }
 
   // The two halves of tick k, for a caller that hands the stage its inputs itself (the
@@ -146,6 +148,7 @@ class LockstepServer {
   bool in_tick_ = false;            // between begin_tick and end_tick
   std::chrono::steady_clock::time_point wait_started_;  // of the current tick's barrier
   std::uint64_t deadline_misses_ = 0;
+  std::array<std::uint64_t, model::kNodeCount> late_by_node_{};  // realtime
   LatenessStats start_lateness_;
   LatenessStats wake_lateness_;
   bool stopped_ = false;

@@ -134,3 +134,6 @@ foreach(case IN ITEMS "bad_key|speed=3|unknown key 'speed': expected gait, turn 
     -DEXPECT_RC=2 "-DEXPECT_TEXT=${text}" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
   set_tests_properties(launcher.drive_rejects.${name} PROPERTIES LABELS launcher TIMEOUT 30)
 endforeach()
+
+# The placement file of multi-host runs (hosts.hpp): parsing and every error.
+hannibal_add_test(hosts_test SOURCES hosts_test.cpp DEPS hannibal::launcher LABELS launcher)

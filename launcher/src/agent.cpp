@@ -1,14 +1,18 @@
 #include "hannibal/launcher/agent.hpp"
 
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <array>
+#include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <spdlog/spdlog.h>
@@ -115,7 +119,7 @@ void Agent::spawn(const hannibal_agent_Request& r) {
   // Everything of the command line is built here; the request only picks among the nine.
   std::string problem;
   if (program.empty()) problem = "unknown process '" + process + "'";
-  if (problem.empty() && r.domain >= tp::kMaxDomainId)
+  if (problem.empty() && r.domain > tp::kMaxDomainId)
     problem = "domain " + std::to_string(r.domain) + " out of range";
   tp::NetworkOptions network = options_.network;
   network.peers = tp::split_peers(r.peers);
@@ -192,8 +196,11 @@ void Agent::send_files(std::uint64_t id, const Session& s) {
   std::vector<char> buffer(kFileChunkBytes);
   std::size_t files = 0;
   std::size_t bytes = 0;
-  for (const auto& entry : std::filesystem::recursive_directory_iterator(s.dir)) {
-    if (!entry.is_regular_file()) continue;
+  std::error_code walk_error;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(s.dir, walk_error)) {
+    // Only the session's own regular files: a symlink planted there is never followed.
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(entry.symlink_status(ec)) || ec) continue;
     const std::string rel = entry.path().lexically_relative(s.dir).string();
     if (rel == "scenario.yaml") continue;  // the launcher's own copy is the original
     std::ifstream in(entry.path(), std::ios::binary);
@@ -238,6 +245,11 @@ void Agent::end_session(std::uint64_t id, std::chrono::milliseconds grace) {
           &rec);
   }
   send_files(id, s);
+  // FILES_DONE travels on another writer, and DDS does not order samples across writers:
+  // the chunks are acknowledged first, or the launcher could stop before the last ones.
+  if (const dds_return_t rc = endpoints_->file_writer.wait_for_acks(DDS_SECS(10)); rc < 0)
+    spdlog::warn("session {:016x}: file chunks not all acknowledged: {}", id,
+                 tp::dds_error_text(rc));
   event(id, 0, hannibal_agent_EVENT_FILES_DONE, "", "");
   std::error_code ec;
   std::filesystem::remove_all(s.dir, ec);
@@ -285,7 +297,6 @@ int Agent::run() {
   waitset.attach(endpoints_->request_reader.condition(), 1);
   waitset.attach(endpoints_->heartbeat_reader.condition(), 2);
   waitset.attach(stop.handle(), 3);
-  std::filesystem::create_directories(options_.work_dir);
   spdlog::info("agent {}: domain {}, interface {}, peers {}, programs from {}", options_.name,
                options_.domain, options_.network.interface_name,
                tp::join_peers(options_.network.peers), options_.bin_dir.string());
@@ -327,6 +338,28 @@ int Agent::run() {
   return 0;
 }
 
+// The sessions' directory holds scenarios the agent's processes run and the files it sends
+// back: it must be this user's own, and nobody else's to write in. A path another user
+// created first (a fixed name under /tmp) or a symlink is refused, never followed.
+void make_private_work_dir(const std::filesystem::path& dir) {
+  if (dir.has_parent_path()) std::filesystem::create_directories(dir.parent_path());
+  if (mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST)
+    throw std::runtime_error("work directory " + dir.string() + ": " + std::strerror(errno));
+  struct stat st {};
+  if (lstat(dir.c_str(), &st) != 0)
+    throw std::runtime_error("work directory " + dir.string() + ": " + std::strerror(errno));
+  if (!S_ISDIR(st.st_mode))
+    throw std::runtime_error("work directory " + dir.string() +
+                             ": not a directory (a symlink is not followed)");
+  if (st.st_uid != geteuid())
+    throw std::runtime_error("work directory " + dir.string() + ": owned by uid " +
+                             std::to_string(st.st_uid) + ", not this user (" +
+                             std::to_string(geteuid()) + ")");
+  if ((st.st_mode & 0077U) != 0 && chmod(dir.c_str(), 0700) != 0)
+    throw std::runtime_error("work directory " + dir.string() +
+                             ": cannot make it mode 0700: " + std::strerror(errno));
+}
+
 }  // namespace
 
 int run_agent(const AgentOptions& options) {
@@ -334,6 +367,7 @@ int run_agent(const AgentOptions& options) {
   try {
     tp::validate(options.network);
     token = read_token_file(options.token_file);
+    make_private_work_dir(options.work_dir);
   } catch (const std::exception& e) {
     std::cerr << "hannibal agent: " << e.what() << "\n";
     return kExitBadInput;
@@ -345,8 +379,14 @@ int run_agent(const AgentOptions& options) {
       return kExitBadInput;
     }
   }
-  Agent agent(options, std::move(token));
-  return agent.run();
+  try {
+    Agent agent(options, std::move(token));
+    return agent.run();
+  } catch (const std::exception& e) {  // e.g. no such interface: DDS cannot bind it
+    spdlog::error("agent {}: {}", options.name, e.what());
+    std::cerr << "hannibal agent: " << e.what() << "\n";
+    return kExitExpectationsFailed;
+  }
 }
 
 }  // namespace hannibal::launcher

@@ -381,7 +381,6 @@ int Run::execute() {
   }
   std::cout << "[hannibal] " << scenario_.name << ": run directory " << run_dir_.string()
             << ", DDS domain " << domain_ << std::endl;
-  if (options_.on_domain) options_.on_domain(domain_);
 
   for (const scenario::Fault& f : scenario_.faults) {
     using A = scenario::FaultAction;
@@ -394,6 +393,9 @@ int Run::execute() {
   // A multi-host run's participants bind to the launcher's address on the hosts' network.
   if (hosts_ != nullptr) tp::set_process_network(hosts_->launcher_network());
   participant_ = std::make_unique<tp::Participant>(domain_);
+  // After the run's own participant: the first one configures the domain in this process
+  // (interface and peers), and a hook's participant must not bind it to loopback first.
+  if (options_.on_domain) options_.on_domain(domain_);
   status_topic_ = std::make_unique<tp::Topic<hannibal_msg_Status>>(
       *participant_, hannibal::cluster::topics::status(), tp::qos::status());
   status_reader_ = std::make_unique<tp::Reader<hannibal_msg_Status>>(*participant_, *status_topic_,

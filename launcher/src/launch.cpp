@@ -121,6 +121,7 @@ class ViewerDrive {
     cluster::DrivePublisher* publisher = nullptr;
     {
       const std::lock_guard<std::mutex> lock(mutex_);
+      if (over_) return "the run is over: nothing to drive";
       publisher = publisher_.get();  // set once, kept until the end
     }
     if (publisher == nullptr) {
@@ -129,9 +130,16 @@ class ViewerDrive {
     }
     return cluster::drive_request(*publisher, request);
   }
+  // The run is over and its domain lease gone: a later run may take the domain, and a page
+  // left open must not drive that one.
+  void disconnect() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    over_ = true;
+  }
 
  private:
   const bool in_process_;
+  bool over_ = false;
   std::mutex mutex_;
   std::unique_ptr<cluster::DrivePublisher> publisher_;
 };
@@ -149,6 +157,7 @@ int launch(const LaunchOptions& options) {
   with_view.on_run_dir = [&view](const std::filesystem::path& dir) { view.start(dir); };
   with_view.on_domain = [drive](std::uint32_t domain) { drive->connect(domain); };
   const int rc = launch_checked(with_view);
+  drive->disconnect();
   view.linger();
   return rc;
 }

@@ -12,7 +12,7 @@ hannibal_add_test(viewer_browser_test SOURCES browser_test.cpp live_test.cpp
   DEPS hannibal::cluster ZLIB::ZLIB PkgConfig::HTTPLIB nlohmann_json::nlohmann_json NO_DISCOVERY)
 target_compile_definitions(viewer_browser_test PRIVATE
   HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}" HANNIBAL_BIN="$<TARGET_FILE:hannibal>"
-  HANNIBAL_VIEWER_TESTS="${CMAKE_CURRENT_SOURCE_DIR}")
+  HANNIBAL_VIEWER_TESTS="${CMAKE_CURRENT_SOURCE_DIR}" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
 add_dependencies(viewer_browser_test hannibal hannibal_viewer_web)
 add_test(NAME viewer.browser COMMAND viewer_browser_test --gtest_filter=Browser.*)
 set_tests_properties(viewer.browser PROPERTIES LABELS "viewer;browser" TIMEOUT 240 PROCESSORS 2
@@ -20,6 +20,11 @@ set_tests_properties(viewer.browser PROPERTIES LABELS "viewer;browser" TIMEOUT 2
 # `hannibal launch --in-process --view`: the stream to the end, the bytes unchanged.
 add_test(NAME viewer.live COMMAND viewer_browser_test --gtest_filter=LiveView.*)
 set_tests_properties(viewer.live PROPERTIES LABELS viewer TIMEOUT 120)
+# The page's controls: a realtime cluster run driven through POST /api/control, and an
+# in-process run that refuses it.
+add_test(NAME viewer.live_drive COMMAND viewer_browser_test --gtest_filter=LiveDrive.*)
+hannibal_cluster_properties(live_drive_cluster 1)
+set_tests_properties(viewer.live_drive PROPERTIES LABELS viewer TIMEOUT 180 ${live_drive_cluster})
 
 # `hannibal view` on what is not a run directory: exit 2 (bad input), the path and what is
 # missing on stderr, no server started.

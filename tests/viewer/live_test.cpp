@@ -3,13 +3,17 @@
 #include <httplib.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -93,5 +97,106 @@ TEST(LiveView, StreamFollowsTheRunAndTheFilesStayTheSame) {
     EXPECT_FALSE(a.empty()) << file;
     EXPECT_TRUE(a == slurp(work / "viewed" / file)) << file << " differs with --view";
   }
+  if (!HasFailure()) fs::remove_all(work);
+}
+
+namespace {
+
+// Waits for `hannibal launch --view`'s URL in its log; {port, token}, or empty on time-out.
+std::optional<std::pair<int, std::string>> viewer_url(const fs::path& log_file) {
+  const std::regex url_re(R"(http://127\.0\.0\.1:([0-9]+)/\?token=([0-9a-f]{32}))");
+  for (int i = 0; i < 1000; ++i) {
+    const std::string log = slurp(log_file);
+    std::smatch m;
+    if (std::regex_search(log, m, url_re)) return std::make_pair(std::stoi(m[1].str()), m[2].str());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return std::nullopt;
+}
+
+// The column `name` of the telemetry row at or after sim time t.
+double telemetry_at(const fs::path& telemetry, const std::string& name, double t) {
+  std::istringstream in(slurp(telemetry));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  for (std::istringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+  const auto col = std::find(header.begin(), header.end(), name) - header.begin();
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    for (std::istringstream r(line); std::getline(r, line, ',');) cells.push_back(line);
+    if (std::stod(cells[0]) >= t - 1e-9) return std::stod(cells.at(static_cast<std::size_t>(col)));
+  }
+  return -1.0;
+}
+
+}  // namespace
+
+// The page's controls on a cluster run: POST /api/control reaches the body over DDS, which
+// applies it at its next tick and records it (source "viewer"); bad requests and requests
+// without the token are refused and never applied.
+TEST(LiveDrive, TheViewersControlsDriveAClusterRun) {
+  const fs::path work = fs::path(HANNIBAL_TEST_OUT) / ("live_drive_" + std::to_string(getpid()));
+  fs::remove_all(work);
+  fs::create_directories(work);
+  const pid_t run = spawn(
+      HANNIBAL_BIN,
+      {"launch", std::string(HANNIBAL_SCENARIOS) + "/drive.yaml", "--duration", "8", "--no-plots",
+       "--no-progress", "--out", (work / "run").string(), "--view", "--port", "0"},
+      to_log(work / "run.log"));
+  const auto url = viewer_url(work / "run.log");
+  ASSERT_TRUE(url) << slurp(work / "run.log");
+  httplib::Client client("127.0.0.1", url->first);
+  client.set_read_timeout(std::chrono::seconds(30));
+  // Wait for the run to start walking time (the body must be there to acknowledge).
+  for (int i = 0; i < 300 && slurp(work / "run.log").find("starting") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto no_token = client.Post("/api/control", "gait=ripple", "text/plain");
+  ASSERT_TRUE(no_token);
+  EXPECT_EQ(no_token->status, 401);
+  const std::string with_token = "/api/control?token=" + url->second;
+  const auto bad = client.Post(with_token, "turn=3", "text/plain");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 400);
+  EXPECT_NE(bad->body.find("key 'turn'"), std::string::npos) << bad->body;
+  const auto good = client.Post(with_token, "gait=ripple", "text/plain");
+  ASSERT_TRUE(good);
+  EXPECT_EQ(good->status, 200) << good->body;
+  const auto ended = wait_exit_for(run, std::chrono::seconds(60));
+  ASSERT_TRUE(ended) << slurp(work / "run.log");
+  // One applied command, the viewer's, and M follows it within a stage (0.6 s).
+  const std::string commands = slurp(work / "run" / "commands.csv");
+  std::istringstream rows(commands);
+  std::string header;
+  std::string row;
+  std::getline(rows, header);
+  ASSERT_TRUE(std::getline(rows, row)) << commands;
+  EXPECT_NE(row.find(",ripple,"), std::string::npos) << row;
+  EXPECT_NE(row.find(",viewer"), std::string::npos) << row;
+  EXPECT_FALSE(std::getline(rows, row)) << "the refused requests were not applied: " << commands;
+  const double applied_t = std::stod(commands.substr(header.size() + 1));
+  EXPECT_EQ(telemetry_at(work / "run" / "telemetry.csv", "M", applied_t + 0.6), 6.0);
+  if (!HasFailure()) fs::remove_all(work);
+}
+
+// An in-process run has no body process to drive: the controls answer why.
+TEST(LiveDrive, AnInProcessRunRefusesDriving) {
+  const fs::path work = fs::path(HANNIBAL_TEST_OUT) / ("live_drive_ip_" + std::to_string(getpid()));
+  fs::remove_all(work);
+  fs::create_directories(work);
+  const pid_t run = spawn(HANNIBAL_BIN,
+                          {"launch", std::string(HANNIBAL_VIEWER_TESTS) + "/short_walk.yaml",
+                           "--in-process", "--duration", "60", "--no-plots", "--no-progress",
+                           "--out", (work / "run").string(), "--view", "--port", "0"},
+                          to_log(work / "run.log"));
+  const auto url = viewer_url(work / "run.log");
+  ASSERT_TRUE(url) << slurp(work / "run.log");
+  httplib::Client client("127.0.0.1", url->first);
+  const auto res = client.Post("/api/control?token=" + url->second, "gait=ripple", "text/plain");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 400);
+  EXPECT_NE(res->body.find("in-process"), std::string::npos) << res->body;
+  ASSERT_TRUE(wait_exit_for(run, std::chrono::seconds(60)));
   if (!HasFailure()) fs::remove_all(work);
 }

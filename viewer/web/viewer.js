@@ -516,7 +516,7 @@ function busLegend() {
 
 // --- side panel --------------------------------------------------------------------------
 function escapeHtml(s) {
-  return String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
+  return String(s).replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' }[c]));
 }
 
 function showSummary() {
@@ -538,8 +538,8 @@ function showSummary() {
     `<li class="${c.passed ? 'pass' : 'fail'}" title="${escapeHtml(c.detail || '')}">${escapeHtml(c.name)}: ${escapeHtml(c.detail || '')}</li>`).join('') : '';
   const faults = s && s.faults ? s.faults : m.faults;
   $('faults').innerHTML = faults.length ? faults.map((f) => {
-    const rec = f.recognised_t === undefined ? '' : (f.recognised_t === null ? ', not recognised' : `, recognised at ${f.recognised_t.toFixed(2)} s`);
-    return `<li>t=${f.t} s ${escapeHtml(f.text || (f.action + ' ' + f.target))}${rec}</li>`;
+    const rec = f.recognised_t === undefined ? '' : (f.recognised_t === null ? ', not recognised' : `, recognised at ${Number(f.recognised_t).toFixed(2)} s`);
+    return `<li>t=${escapeHtml(f.t)} s ${escapeHtml(f.text || (f.action + ' ' + f.target))}${rec}</li>`;
   }).join('') : '<li>none</li>';
   const state_ = $('run-state');
   if (m.live && !state.finished) { state_.textContent = 'live'; state_.className = 'badge live'; }

@@ -225,6 +225,7 @@ void Agent::send_files(std::uint64_t id, const Session& s) {
       }
       offset += n;
       bytes += n;
+      heartbeat();  // a long transfer must not look like a dead host
       if (c.last) break;
     }
     ++files;

@@ -165,7 +165,7 @@ void RemoteSupervisor::pump() {
   for (auto& [name, a] : agents_) {
     if (!a.heard || a.lost || a.files_done) continue;
     const auto silent = Clock::now() - a.last_heard;
-    if (silent <= kAgentPeerTimeout) continue;
+    if (silent <= (a.ended ? kAgentEndingTimeout : kAgentPeerTimeout)) continue;
     a.lost = true;
     const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(silent).count();
     const std::string why = fmt::format("host {} ({}) lost: its agent silent for {} ms", name,

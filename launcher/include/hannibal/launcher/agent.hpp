@@ -18,6 +18,9 @@ namespace hannibal::launcher {
 // Heartbeats every kHeartbeatPeriod both ways; a peer silent for kPeerTimeout is gone.
 inline constexpr std::chrono::milliseconds kAgentHeartbeatPeriod{200};
 inline constexpr std::chrono::milliseconds kAgentPeerTimeout{2000};
+// Once asked to end, an agent stops its processes (up to their grace, at most 10 s) and
+// sends the files back before it may fall silent: it is lost only after this long.
+inline constexpr std::chrono::milliseconds kAgentEndingTimeout{20000};
 inline constexpr std::size_t kFileChunkBytes = 65536;
 
 struct AgentOptions {

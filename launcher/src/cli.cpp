@@ -377,7 +377,7 @@ int run_cli(int argc, char** argv) {
   if (view->parsed()) {
     view_options.server.web_root = viewer::default_web_root(own_bin_dir());
     if (view_open) view_options.on_listening = open_browser;
-    return viewer::run_view_command(view_options);
+    return viewer::run_view_command(view_options) ? kExitOk : kExitBadInput;
   }
   if (afsms->parsed()) return afsm_command(dot_file, list_wires);
   if (inject->parsed()) return inject_command(inject_domain, inject_fault);

@@ -8,12 +8,7 @@
 
 namespace hannibal::viewer {
 
-namespace {
-constexpr int kExitOk = 0;  // docs/contracts.md §3 (the launcher's cli.hpp is above us)
-constexpr int kExitBadInput = 2;
-}  // namespace
-
-int run_view_command(const ViewCommand& command) {
+bool run_view_command(const ViewCommand& command) {
   // SIGINT and SIGTERM are taken with sigwait below, so they are blocked before any
   // thread starts (the server's threads inherit the mask and never see them).
   sigset_t stop_signals;
@@ -22,7 +17,7 @@ int run_view_command(const ViewCommand& command) {
   sigaddset(&stop_signals, SIGTERM);
   sigset_t previous;
   pthread_sigmask(SIG_BLOCK, &stop_signals, &previous);
-  int rc = kExitOk;
+  bool served = true;
   try {
     ViewServer server(command.server);
     std::cout << "[hannibal] viewer of " << command.server.run_dir.string() << ": " << server.url()
@@ -34,13 +29,13 @@ int run_view_command(const ViewCommand& command) {
     std::cout << "[hannibal] viewer stopped (signal " << signal_number << ")" << std::endl;
   } catch (const RunDirError& e) {
     std::cerr << "hannibal view: " << e.what() << "\n";
-    rc = kExitBadInput;
+    served = false;
   } catch (const std::runtime_error& e) {
     std::cerr << "hannibal view: " << e.what() << "\n";
-    rc = kExitBadInput;
+    served = false;
   }
   pthread_sigmask(SIG_SETMASK, &previous, nullptr);
-  return rc;
+  return served;
 }
 
 }  // namespace hannibal::viewer

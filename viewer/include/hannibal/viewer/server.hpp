@@ -68,6 +68,8 @@ struct ViewCommand {
   ViewServerOptions server;
   std::function<void(const std::string& url)> on_listening;
 };
-int run_view_command(const ViewCommand& command);
+// Serves until SIGINT/SIGTERM: true. False when the run directory or the address is bad
+// input (the message printed); the launcher maps both to its exit codes.
+bool run_view_command(const ViewCommand& command);
 
 }  // namespace hannibal::viewer

@@ -11,12 +11,19 @@ bool Attendance::away_by_schedule(model::NodeId node, double t) const {
 Attendance::Roll Attendance::begin(double t) {
   Roll roll;
   for (std::size_t n = 0; n < model::kNodeCount; ++n) {
-    const bool away = away_by_schedule(static_cast<model::NodeId>(n), t);
-    if (!away && was_away_[n]) {
+    const scenario::AbsenceWindow* window =
+        scenario::away_window(windows_, model::process_name(static_cast<model::NodeId>(n)), t);
+    const bool away = window != nullptr;
+    // Back from a window: waited for with the long deadline, unless its process died during
+    // a pause (the launcher announced it; a resume brings nothing back, and the
+    // announcement may reach physics and the bus on either side of this tick).
+    if (!away && was_away_[n] && (away_restarts_[n] || !exited_[n])) {
       roll.rejoining.set(n);
       deadline_absent_.reset(n);
+      exited_.reset(n);
     }
     was_away_[n] = away;
+    away_restarts_[n] = away && window->restart;
     if (!away && !deadline_absent_[n]) roll.expected.set(n);
     if (!away && deadline_absent_[n]) roll.welcome.set(n);
   }
@@ -32,6 +39,7 @@ std::uint64_t Attendance::settle(const NodeSet& arrived, const NodeSet& missing,
     // had answered stays lost.
     if (arrived[n] && welcome_[n]) {
       deadline_absent_.reset(n);
+      exited_.reset(n);
       spdlog::warn("tick {} (t={:.2f}): {} answered again; present", tick, t,
                    model::node_name(static_cast<model::NodeId>(n)));
     }

@@ -173,7 +173,7 @@ std::vector<AbsenceWindow> absence_windows(const Scenario& s) {
     if (f.action != FaultAction::kill && f.action != FaultAction::pause) continue;
     const FaultAction back =
         f.action == FaultAction::kill ? FaultAction::restart : FaultAction::resume;
-    AbsenceWindow w{f.target, f.t, 1e300};
+    AbsenceWindow w{f.target, f.t, 1e300, f.action == FaultAction::kill};
     for (const Fault& g : s.faults) {
       if (g.action == back && g.target == f.target && g.t >= f.t) {
         w.to = g.t;
@@ -185,13 +185,18 @@ std::vector<AbsenceWindow> absence_windows(const Scenario& s) {
   return out;
 }
 
-bool is_away(const std::vector<AbsenceWindow>& windows, std::string_view process,
-             double t) noexcept {
+const AbsenceWindow* away_window(const std::vector<AbsenceWindow>& windows,
+                                 std::string_view process, double t) noexcept {
   constexpr double kEps = 1e-9;  // fault times are compared at tick times
   for (const AbsenceWindow& w : windows) {
-    if (w.process == process && t + kEps >= w.from && t + kEps < w.to) return true;
+    if (w.process == process && t + kEps >= w.from && t + kEps < w.to) return &w;
   }
-  return false;
+  return nullptr;
+}
+
+bool is_away(const std::vector<AbsenceWindow>& windows, std::string_view process,
+             double t) noexcept {
+  return away_window(windows, process, t) != nullptr;
 }
 
 }  // namespace hannibal::scenario

@@ -342,4 +342,40 @@ TEST(Attendance, RejoiningNodeIsReported) {
   EXPECT_TRUE(back.rejoining[0]);
 }
 
+// Its process died while paused (announced before the resume tick, as it reaches the bus
+// when the bus is behind physics): the resume brings nothing back, so it is not waited for.
+TEST(Attendance, ProcessLostWhilePausedIsNotWaitedForAtTheResume) {
+  const sc::Scenario s =
+      scenario("faults:\n  - {t: 0.01, pause: body}\n  - {t: 0.03, resume: body}\n");
+  ls::Attendance a(sc::absence_windows(s));
+  EXPECT_TRUE(a.begin(0.0).expected[0]);
+  EXPECT_FALSE(a.begin(0.01).expected[0]);
+  a.lose(0);
+  EXPECT_FALSE(a.begin(0.02).expected[0]);
+  a.lose(0);  // the launcher announces it again at the resume
+  const ls::Attendance::Roll back = a.begin(0.03);
+  EXPECT_FALSE(back.expected[0]);
+  EXPECT_FALSE(back.rejoining[0]);
+  EXPECT_TRUE(back.welcome[0]);
+  // If it answers after all, it is present again.
+  ls::NodeSet arrived;
+  arrived.set(0);
+  EXPECT_EQ(a.settle(arrived, {}, 3, 0.03), 0U);
+  EXPECT_TRUE(a.begin(0.04).expected[0]);
+}
+
+// Killed and restarted by the scenario: the restart is a new process, waited for.
+TEST(Attendance, ProcessLostBeforeARestartIsWaitedForAtTheRestart) {
+  const sc::Scenario s =
+      scenario("faults:\n  - {t: 0.01, kill: body}\n  - {t: 0.03, restart: body}\n");
+  ls::Attendance a(sc::absence_windows(s));
+  EXPECT_TRUE(a.begin(0.0).expected[0]);
+  EXPECT_FALSE(a.begin(0.01).expected[0]);
+  a.lose(0);
+  EXPECT_FALSE(a.begin(0.02).expected[0]);
+  const ls::Attendance::Roll back = a.begin(0.03);
+  EXPECT_TRUE(back.expected[0]);
+  EXPECT_TRUE(back.rejoining[0]);
+}
+
 }  // namespace

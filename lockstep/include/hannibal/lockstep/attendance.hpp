@@ -28,8 +28,12 @@ class Attendance {
   };
   Roll begin(double t);
   // The node's process is gone (its death announced on the control topic): absent from
-  // now on, until it answers again or the scenario brings it back (restart).
-  void lose(model::NodeId node) noexcept { deadline_absent_.set(node); }
+  // now on, until it answers again or the scenario brings it back with a new process
+  // (restart). A resume does not: a process that died while paused stays absent.
+  void lose(model::NodeId node) noexcept {
+    deadline_absent_.set(node);
+    exited_.set(node);
+  }
   // After the wait: who answered is present; who did not is declared absent (and logged).
   // Returns the number of deadline misses.
   std::uint64_t settle(const NodeSet& arrived, const NodeSet& missing, std::uint32_t tick,
@@ -41,6 +45,8 @@ class Attendance {
   NodeSet deadline_absent_;
   NodeSet welcome_;  // this tick's roll.welcome: only their arrival brings them back
   NodeSet was_away_;
+  NodeSet exited_;          // lost by an announced process exit, not yet answered again
+  NodeSet away_restarts_;  // away in a window that ends with a new process
 };
 
 // The barrier of one tick: which nodes have delivered their input for tick k, and which

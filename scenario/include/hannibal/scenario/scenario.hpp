@@ -291,9 +291,13 @@ struct AbsenceWindow {
   std::string process;  // body, leg_L1 .. leg_R3
   double from = 0.0;
   double to = 1e300;  // restart/resume time, or never
+  bool restart = false;  // ends with a new process (kill .. restart), not a resume
 };
 std::vector<AbsenceWindow> absence_windows(const Scenario& s);
 bool is_away(const std::vector<AbsenceWindow>& windows, std::string_view process,
              double t) noexcept;
+// The window that has `process` away at t, or nullptr.
+const AbsenceWindow* away_window(const std::vector<AbsenceWindow>& windows,
+                                 std::string_view process, double t) noexcept;
 
 }  // namespace hannibal::scenario

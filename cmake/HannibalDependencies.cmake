@@ -8,6 +8,8 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+# HMAC-SHA256 of the agents' domain samples (launcher/agent_auth.hpp).
+find_package(OpenSSL REQUIRED)
 # Bullet has no CMake package in Debian; the double-precision build is used so that
 # the 1 kHz multibody integration keeps its accuracy over long runs.
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)

@@ -7,10 +7,13 @@
 #include <array>
 #include <cerrno>
 #include <cstring>
+#include <deque>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <random>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -18,6 +21,7 @@
 #include <spdlog/spdlog.h>
 
 #include "hannibal/cluster/agent_types.hpp"
+#include "hannibal/launcher/agent_auth.hpp"
 #include "hannibal/launcher/agent_wire.hpp"
 #include "hannibal/launcher/cli.hpp"
 #include "hannibal/launcher/hosts.hpp"
@@ -39,21 +43,22 @@ bool allowed_signal(long signo) {
   return signo == SIGKILL || signo == SIGSTOP || signo == SIGCONT || signo == SIGTERM;
 }
 
-// Compares without an early exit, so the time taken says nothing of the token.
-bool same_token(const std::string& expected, const char* given) {
-  const std::size_t n = std::strlen(given);
-  unsigned diff = n == expected.size() ? 0U : 1U;
-  for (std::size_t i = 0; i < expected.size(); ++i) {
-    const char g = i < n ? given[i] : '\0';
-    diff |= static_cast<unsigned>(static_cast<unsigned char>(expected[i]) ^
-                                  static_cast<unsigned char>(g));
-  }
-  return diff == 0;
+// This run of the agent: requests name it, so a restarted agent is not replayed what the
+// launcher's durable writer still holds for its earlier run.
+std::uint64_t new_incarnation() {
+  std::random_device device;
+  const std::uint64_t high = device();
+  const std::uint64_t low = device();
+  return (high << 32U) ^ low ^ 1U;  // never 0 (a launcher's heartbeat)
 }
+
+// The sessions that ended, remembered so that a late or replayed request cannot reopen one.
+constexpr std::size_t kEndedSessionsKept = 4096;
 
 class Agent {
  public:
-  Agent(const AgentOptions& o, std::string token) : options_(o), token_(std::move(token)) {}
+  Agent(const AgentOptions& o, std::string token)
+      : options_(o), token_(std::move(token)), incarnation_(new_incarnation()) {}
   int run();
 
  private:
@@ -61,9 +66,13 @@ class Agent {
     std::filesystem::path dir;
     std::unique_ptr<Supervisor> supervisor;
     Clock::time_point last_heard;
+    std::uint32_t last_request = 0;         // request ids only grow: an older one is a replay
+    std::uint32_t last_launcher_count = 0;  // likewise the launcher's heartbeat count
   };
 
   void handle_request(const hannibal_agent_Request& r);
+  bool authentic(const hannibal_agent_Request& r);
+  void launcher_heartbeat(const hannibal_agent_Heartbeat& h);
   void spawn(const hannibal_agent_Request& r);
   void end_session(std::uint64_t id, std::chrono::milliseconds grace);
   void send_files(std::uint64_t id, const Session& s);
@@ -76,7 +85,11 @@ class Agent {
   std::string token_;
   std::unique_ptr<tp::Participant> participant_;
   std::unique_ptr<AgentEndpoints> endpoints_;
+  std::uint64_t incarnation_;
   std::map<std::uint64_t, Session> sessions_;
+  std::set<std::uint64_t> ended_;
+  std::deque<std::uint64_t> ended_order_;
+  std::set<std::string> warned_;  // launchers whose heartbeats did not verify, logged once
   std::uint32_t sequence_ = 0;
   Clock::time_point next_heartbeat_;
 };
@@ -96,6 +109,7 @@ void Agent::event(std::uint64_t session, std::uint32_t request, hannibal_agent_E
     e.term_signal = r->term_signal;
     e.peak_rss_kb = r->peak_rss_kb;
   }
+  sign(e, token_);
   if (const dds_return_t rc = endpoints_->event_writer.write(e); rc < 0)
     spdlog::error("event for {} not sent: {}", process, tp::dds_error_text(rc));
 }
@@ -109,6 +123,8 @@ void Agent::heartbeat() {
   h.role = hannibal_agent_ROLE_AGENT;
   copy_text(h.address, options_.network.interface_name);
   h.count = ++sequence_;
+  h.incarnation = incarnation_;
+  sign(h, token_);
   if (const dds_return_t rc = endpoints_->heartbeat_writer.write(h); rc < 0)
     spdlog::warn("heartbeat not sent: {}", tp::dds_error_text(rc));
 }
@@ -148,6 +164,7 @@ void Agent::spawn(const hannibal_agent_Request& r) {
     std::filesystem::create_directories(s.dir / "logs");
     s.supervisor = std::make_unique<Supervisor>(s.dir / "logs");
     s.last_heard = Clock::now();
+    s.last_request = r.request_id;
     // Once per session, before its first process: the others read it while later ones start.
     std::ofstream(s.dir / "scenario.yaml", std::ios::binary)
         .write(r.scenario, static_cast<std::streamsize>(scenario_bytes));
@@ -218,6 +235,7 @@ void Agent::send_files(std::uint64_t id, const Session& s) {
       c.data._length = static_cast<std::uint32_t>(n);
       c.data._maximum = static_cast<std::uint32_t>(buffer.size());
       c.data._release = false;
+      sign(c, token_);
       // Reliable keep-all: blocks while the launcher's reader is behind.
       if (const dds_return_t rc = endpoints_->file_writer.write(c); rc < 0) {
         spdlog::error("session {:016x}: {} not sent: {}", id, rel, tp::dds_error_text(rc));
@@ -255,18 +273,62 @@ void Agent::end_session(std::uint64_t id, std::chrono::milliseconds grace) {
   std::error_code ec;
   std::filesystem::remove_all(s.dir, ec);
   sessions_.erase(it);
+  ended_.insert(id);
+  ended_order_.push_back(id);
+  if (ended_order_.size() > kEndedSessionsKept) {
+    ended_.erase(ended_order_.front());
+    ended_order_.pop_front();
+  }
   spdlog::info("session {:016x}: ended", id);
+}
+
+// Written by a launcher holding the token, for this run of the agent, and not seen before.
+bool Agent::authentic(const hannibal_agent_Request& r) {
+  if (!verify(r, token_)) {
+    spdlog::warn(
+        "session {:016x}: request {} ({}) rejected: wrong or missing token (its MAC "
+        "does not verify)",
+        r.session, r.request_id, r.process);
+    event(r.session, r.request_id, hannibal_agent_EVENT_REJECTED, r.process,
+          "wrong or missing token");
+    return false;
+  }
+  if (r.incarnation != incarnation_) {
+    // The durable request history of a launcher that spoke to an earlier run of this agent.
+    spdlog::info("session {:016x}: request {} for an earlier run of this agent; ignored", r.session,
+                 r.request_id);
+    return false;
+  }
+  auto it = sessions_.find(r.session);
+  const bool replayed = it != sessions_.end() && r.request_id <= it->second.last_request;
+  if (replayed || ended_.count(r.session) != 0) {
+    if (r.kind == hannibal_agent_REQUEST_END && !replayed) return true;  // ends it again: no-op
+    const std::string why = replayed ? "replayed request" : "session already ended";
+    spdlog::warn("session {:016x}: request {} ({}) rejected: {}", r.session, r.request_id,
+                 r.process, why);
+    event(r.session, r.request_id, hannibal_agent_EVENT_REJECTED, r.process, why);
+    return false;
+  }
+  if (it != sessions_.end()) it->second.last_request = r.request_id;
+  return true;
+}
+
+void Agent::launcher_heartbeat(const hannibal_agent_Heartbeat& h) {
+  if (!verify(h, token_)) {
+    if (warned_.insert(h.name).second)
+      spdlog::warn("heartbeat of {} rejected: wrong or missing token (its MAC does not verify)",
+                   h.name);
+    return;
+  }
+  auto it = sessions_.find(h.session);
+  if (it == sessions_.end() || h.count <= it->second.last_launcher_count) return;
+  it->second.last_launcher_count = h.count;
+  it->second.last_heard = Clock::now();
 }
 
 void Agent::handle_request(const hannibal_agent_Request& r) {
   if (options_.name != r.agent) return;  // for another agent
-  if (!same_token(token_, r.token)) {
-    spdlog::warn("session {:016x}: request {} ({}) rejected: wrong or missing token", r.session,
-                 r.request_id, r.process);
-    event(r.session, r.request_id, hannibal_agent_EVENT_REJECTED, r.process,
-          "wrong or missing token");
-    return;
-  }
+  if (!authentic(r)) return;
   switch (r.kind) {
     case hannibal_agent_REQUEST_SPAWN: spawn(r); break;
     case hannibal_agent_REQUEST_SIGNAL: {
@@ -309,9 +371,7 @@ int Agent::run() {
     heartbeat();
     endpoints_->heartbeat_reader.take(
         [&](const hannibal_agent_Heartbeat& h, const dds_sample_info_t&) {
-          if (h.role != hannibal_agent_ROLE_LAUNCHER) return;
-          if (auto it = sessions_.find(h.session); it != sessions_.end())
-            it->second.last_heard = Clock::now();
+          if (h.role == hannibal_agent_ROLE_LAUNCHER) launcher_heartbeat(h);
         });
     std::vector<hannibal_agent_Request> requests;
     std::vector<std::string> scenarios;  // the loaned strings go back before we act

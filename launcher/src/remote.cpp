@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "hannibal/launcher/agent.hpp"
+#include "hannibal/launcher/agent_auth.hpp"
 #include "hannibal/launcher/agent_wire.hpp"
 
 namespace hannibal::launcher {
@@ -69,7 +70,7 @@ void RemoteSupervisor::send(hannibal_agent_RequestKind kind, const std::string& 
   r.session = session_;
   r.request_id = next_request_++;
   copy_text(r.agent, agent);
-  copy_text(r.token, hosts_.token);
+  r.incarnation = agents_.at(agent).incarnation;
   r.kind = kind;
   copy_text(r.process, process);
   r.domain = run_domain_;
@@ -79,6 +80,7 @@ void RemoteSupervisor::send(hannibal_agent_RequestKind kind, const std::string& 
   copy_text(r.peers, tp::join_peers(hosts_.peers()));
   std::string empty;
   r.scenario = kind == hannibal_agent_REQUEST_SPAWN ? scenario_text_.data() : empty.data();
+  sign(r, hosts_.token);
   tp::check(endpoints_->request_writer.write(r), "agent request to " + agent);
 }
 
@@ -91,6 +93,122 @@ void RemoteSupervisor::mark_ended(ChildRecord& r, int exit_code, int term_signal
   ended_.push_back(r.spec.name);
 }
 
+void RemoteSupervisor::lose_agent(const std::string& name, const std::string& why) {
+  AgentState& a = agents_.at(name);
+  if (a.lost) return;
+  a.lost = true;
+  spdlog::error("{}", why);
+  if (failure_.empty()) {
+    failure_ = why;
+    lost_agent_ = name;
+  }
+  for (auto& [process, r] : records_) {
+    if (r.running && hosts_.placement.at(process) == name)
+      mark_ended(r, -1, 0, "lost with host " + name);
+  }
+}
+
+void RemoteSupervisor::agent_heartbeat(const hannibal_agent_Heartbeat& h) {
+  auto it = agents_.find(h.name);
+  if (it == agents_.end()) return;
+  AgentState& a = it->second;
+  if (!verify(h, hosts_.token)) {
+    if (!a.unverified)
+      spdlog::error(
+          "agent {}: heartbeat does not verify with this token (wrong or missing "
+          "token); ignored",
+          h.name);
+    a.unverified = true;
+    return;
+  }
+  if (a.heard && h.incarnation != a.incarnation) {
+    // A new run of the agent knows nothing of this session: its processes are gone.
+    lose_agent(h.name, fmt::format("host {} ({}) lost: its agent restarted", h.name,
+                                   hosts_.agent(h.name).address));
+    return;
+  }
+  if (a.heard && h.count <= a.last_count) return;  // replayed
+  a.heard = true;
+  a.incarnation = h.incarnation;
+  a.last_count = h.count;
+  a.last_heard = Clock::now();
+}
+
+void RemoteSupervisor::agent_event(const hannibal_agent_Event& e) {
+  if (e.session != session_ || agents_.count(e.agent) == 0) return;
+  const std::string agent = e.agent;
+  if (!verify(e, hosts_.token)) {
+    // An agent with another token signs its refusal with that token: the refusal of a
+    // request of ours is believed (it ends the run, which anyone on the network could do
+    // by dropping packets), nothing else is.
+    if (e.kind != hannibal_agent_EVENT_REJECTED || e.request_id == 0 ||
+        e.request_id >= next_request_) {
+      spdlog::error("agent {}: an event that does not verify with this token; ignored", agent);
+      return;
+    }
+    spdlog::error(
+        "agent {} refused request {} and its reply does not verify: wrong or missing "
+        "token",
+        agent, e.request_id);
+    agents_[agent].files_done = true;  // it will send nothing we could believe
+    auto it = records_.find(e.process);
+    if (it != records_.end() && it->second.running)
+      mark_ended(it->second, -1, 0, "refused by agent " + agent + ": wrong or missing token");
+    return;
+  }
+  // No files to wait for: all sent, or the END itself refused.
+  if (e.kind == hannibal_agent_EVENT_FILES_DONE ||
+      (e.kind == hannibal_agent_EVENT_REJECTED && e.process[0] == '\0')) {
+    if (e.kind == hannibal_agent_EVENT_REJECTED)
+      spdlog::error("agent {} refused to end the session: {}", agent, e.text);
+    agents_[agent].files_done = true;
+    return;
+  }
+  auto it = records_.find(e.process);
+  if (it == records_.end() || hosts_.placement.at(e.process) != agent) return;
+  ChildRecord& r = it->second;
+  switch (e.kind) {
+    case hannibal_agent_EVENT_REJECTED:
+      spdlog::error("agent {} refused a request for {}: {}", agent, e.process, e.text);
+      if (r.running) mark_ended(r, -1, 0, "refused by agent " + agent + ": " + e.text);
+      break;
+    case hannibal_agent_EVENT_STARTED:
+      r.pid = static_cast<pid_t>(e.pid);
+      r.events.push_back(std::string(e.text) + " on " + agent);
+      break;
+    case hannibal_agent_EVENT_EXITED:
+      r.peak_rss_kb = std::max(r.peak_rss_kb, static_cast<long>(e.peak_rss_kb));
+      // An agent reports every process again when its session ends.
+      if (r.running && e.pid == r.pid)
+        mark_ended(r, static_cast<int>(e.exit_code), static_cast<int>(e.term_signal), e.text);
+      break;
+    default: break;
+  }
+}
+
+void RemoteSupervisor::file_chunk(const hannibal_agent_FileChunk& c) {
+  if (c.session != session_) return;
+  auto it = agents_.find(c.agent);
+  if (it == agents_.end()) return;
+  if (!verify(c, hosts_.token)) {
+    spdlog::error("agent {}: a chunk of '{}' does not verify with this token; ignored", c.agent,
+                  c.path);
+    return;
+  }
+  const std::filesystem::path rel(c.path);
+  if (!safe_relative(rel)) {
+    spdlog::error("agent {} sent a file outside the run directory: '{}'; ignored", c.agent, c.path);
+    return;
+  }
+  const auto target = run_dir_ / rel;
+  std::filesystem::create_directories(target.parent_path());
+  std::ofstream out(target, std::ios::binary | (c.offset == 0 ? std::ios::trunc : std::ios::app));
+  out.write(reinterpret_cast<const char*>(c.data._buffer),
+            static_cast<std::streamsize>(c.data._length));
+  it->second.bytes += c.data._length;
+  if (c.last) ++it->second.files;
+}
+
 void RemoteSupervisor::pump() {
   const auto now = Clock::now();
   if (now >= next_heartbeat_) {
@@ -101,96 +219,48 @@ void RemoteSupervisor::pump() {
     h.session = session_;
     copy_text(h.address, hosts_.launcher_address);
     h.count = ++sequence_;
+    sign(h, hosts_.token);
     if (const dds_return_t rc = endpoints_->heartbeat_writer.write(h); rc < 0)
       spdlog::warn("launcher heartbeat not sent: {}", tp::dds_error_text(rc));
   }
   endpoints_->heartbeat_reader.take(
       [&](const hannibal_agent_Heartbeat& h, const dds_sample_info_t& info) {
-        if (h.role != hannibal_agent_ROLE_AGENT || info.instance_state != DDS_IST_ALIVE) return;
-        auto it = agents_.find(h.name);
-        if (it == agents_.end()) return;
-        it->second.heard = true;
-        it->second.last_heard = Clock::now();
+        if (h.role == hannibal_agent_ROLE_AGENT && info.instance_state == DDS_IST_ALIVE)
+          agent_heartbeat(h);
       });
-  endpoints_->event_reader.take([&](const hannibal_agent_Event& e, const dds_sample_info_t&) {
-    if (e.session != session_ || agents_.count(e.agent) == 0) return;
-    const std::string agent = e.agent;
-    // No files to wait for: all sent, or the END itself refused (a wrong token).
-    if (e.kind == hannibal_agent_EVENT_FILES_DONE ||
-        (e.kind == hannibal_agent_EVENT_REJECTED && e.process[0] == '\0')) {
-      if (e.kind == hannibal_agent_EVENT_REJECTED)
-        spdlog::error("agent {} refused to end the session: {}", agent, e.text);
-      agents_[agent].files_done = true;
-      return;
-    }
-    auto it = records_.find(e.process);
-    if (it == records_.end() || hosts_.placement.at(e.process) != agent) return;
-    ChildRecord& r = it->second;
-    switch (e.kind) {
-      case hannibal_agent_EVENT_REJECTED:
-        spdlog::error("agent {} refused a request for {}: {}", agent, e.process, e.text);
-        if (r.running) mark_ended(r, -1, 0, "refused by agent " + agent + ": " + e.text);
-        break;
-      case hannibal_agent_EVENT_STARTED:
-        r.pid = static_cast<pid_t>(e.pid);
-        r.events.push_back(std::string(e.text) + " on " + agent);
-        break;
-      case hannibal_agent_EVENT_EXITED:
-        r.peak_rss_kb = std::max(r.peak_rss_kb, static_cast<long>(e.peak_rss_kb));
-        // An agent reports every process again when its session ends.
-        if (r.running && e.pid == r.pid)
-          mark_ended(r, static_cast<int>(e.exit_code), static_cast<int>(e.term_signal), e.text);
-        break;
-      default: break;
-    }
-  });
-  endpoints_->file_reader.take([&](const hannibal_agent_FileChunk& c, const dds_sample_info_t&) {
-    if (c.session != session_) return;
-    auto it = agents_.find(c.agent);
-    if (it == agents_.end()) return;
-    const std::filesystem::path rel(c.path);
-    if (!safe_relative(rel)) {
-      spdlog::error("agent {} sent a file outside the run directory: '{}'; ignored", c.agent,
-                    c.path);
-      return;
-    }
-    const auto target = run_dir_ / rel;
-    std::filesystem::create_directories(target.parent_path());
-    std::ofstream out(target, std::ios::binary | (c.offset == 0 ? std::ios::trunc : std::ios::app));
-    out.write(reinterpret_cast<const char*>(c.data._buffer),
-              static_cast<std::streamsize>(c.data._length));
-    it->second.bytes += c.data._length;
-    if (c.last) ++it->second.files;
-  });
+  endpoints_->event_reader.take(
+      [&](const hannibal_agent_Event& e, const dds_sample_info_t&) { agent_event(e); });
+  endpoints_->file_reader.take(
+      [&](const hannibal_agent_FileChunk& c, const dds_sample_info_t&) { file_chunk(c); });
   for (auto& [name, a] : agents_) {
     if (!a.heard || a.lost || a.files_done) continue;
     const auto silent = Clock::now() - a.last_heard;
     if (silent <= (a.ended ? kAgentEndingTimeout : kAgentPeerTimeout)) continue;
-    a.lost = true;
     const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(silent).count();
-    const std::string why = fmt::format("host {} ({}) lost: its agent silent for {} ms", name,
-                                        hosts_.agent(name).address, ms);
-    spdlog::error("{}", why);
-    if (failure_.empty()) {
-      failure_ = why;
-      lost_agent_ = name;
-    }
-    for (auto& [process, r] : records_) {
-      if (r.running && hosts_.placement.at(process) == name)
-        mark_ended(r, -1, 0, "lost with host " + name);
-    }
+    lose_agent(name, fmt::format("host {} ({}) lost: its agent silent for {} ms", name,
+                                 hosts_.agent(name).address, ms));
   }
 }
 
 void RemoteSupervisor::connect(std::chrono::milliseconds timeout) {
-  const auto deadline = Clock::now() + timeout;
+  const auto started = Clock::now();
+  const auto deadline = started + timeout;
   for (;;) {
     pump();
     std::string missing;
+    std::string unverified;
     for (const auto& [name, a] : agents_) {
-      if (!a.heard) missing += " " + name + " (" + hosts_.agent(name).address + ")";
+      if (a.heard) continue;
+      (a.unverified ? unverified : missing) += " " + name + " (" + hosts_.agent(name).address + ")";
     }
-    if (missing.empty()) break;
+    if (missing.empty() && unverified.empty()) break;
+    // Only agents with another token answered: no later heartbeat will verify either.
+    const bool hopeless = missing.empty() && Clock::now() - started > std::chrono::seconds(1);
+    if ((hopeless || Clock::now() >= deadline) && !unverified.empty())
+      throw std::runtime_error("agent(s)" + unverified +
+                               " answer, but their heartbeats do not verify: wrong or missing "
+                               "token (" +
+                               hosts_.token_file.string() + ")");
     if (Clock::now() >= deadline)
       throw std::runtime_error("no heartbeat from agent(s):" + missing + " on agent domain " +
                                std::to_string(hosts_.agent_domain));

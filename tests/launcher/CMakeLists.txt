@@ -137,3 +137,14 @@ endforeach()
 
 # The placement file of multi-host runs (hosts.hpp): parsing and every error.
 hannibal_add_test(hosts_test SOURCES hosts_test.cpp DEPS hannibal::launcher LABELS launcher)
+
+# The HMAC of the agents' domain samples (agent_auth.hpp): every field counts, the token too.
+hannibal_add_test(agent_auth_test SOURCES agent_auth_test.cpp DEPS hannibal::launcher LABELS launcher)
+
+# A host agent against a hand-made launcher on loopback (agent_test.cpp): forged, replayed
+# and late requests refused, a restarted agent not replayed its earlier run's requests.
+hannibal_add_test(agent_test SOURCES agent_test.cpp DEPS hannibal::launcher NO_DISCOVERY)
+hannibal_discover_tests(agent_test CLUSTERS 1 LABELS launcher TIMEOUT 120 TEST_PREFIX "launcher.")
+target_compile_definitions(agent_test PRIVATE HANNIBAL_TEST_RUNS="${CMAKE_CURRENT_BINARY_DIR}/agent_runs"
+  HANNIBAL_BIN="$<TARGET_FILE:hannibal>" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
+add_dependencies(agent_test hannibal physics_server bus_emulator body_process leg_process)

@@ -58,8 +58,11 @@ class RemoteSupervisor final : public ProcessSupervisor {
     std::chrono::steady_clock::time_point last_heard{};
     bool heard = false;
     bool lost = false;
-    bool ended = false;       // END sent
-    bool files_done = false;  // every file received
+    bool ended = false;             // END sent
+    bool files_done = false;        // every file received
+    bool unverified = false;        // heard, but its samples do not verify with our token
+    std::uint64_t incarnation = 0;  // its run, from its first heartbeat: requests name it
+    std::uint32_t last_count = 0;   // heartbeat counts only grow: an older one is a replay
     std::size_t files = 0;
     std::size_t bytes = 0;
   };
@@ -69,6 +72,10 @@ class RemoteSupervisor final : public ProcessSupervisor {
   void send(hannibal_agent_RequestKind kind, const std::string& agent, const std::string& process,
             std::uint32_t start_tick, int signo, std::uint32_t grace_ms);
   void mark_ended(ChildRecord& r, int exit_code, int term_signal, const std::string& what);
+  void lose_agent(const std::string& name, const std::string& why);
+  void agent_heartbeat(const hannibal_agent_Heartbeat& h);
+  void agent_event(const hannibal_agent_Event& e);
+  void file_chunk(const hannibal_agent_FileChunk& c);
 
   HostsFile hosts_;
   std::uint32_t run_domain_;

@@ -45,7 +45,7 @@ class Attendance {
   NodeSet deadline_absent_;
   NodeSet welcome_;  // this tick's roll.welcome: only their arrival brings them back
   NodeSet was_away_;
-  NodeSet exited_;          // lost by an announced process exit, not yet answered again
+  NodeSet exited_;         // lost by an announced process exit, not yet answered again
   NodeSet away_restarts_;  // away in a window that ends with a new process
 };
 

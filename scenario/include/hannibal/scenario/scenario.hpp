@@ -290,7 +290,7 @@ class CommandTimeline {
 struct AbsenceWindow {
   std::string process;  // body, leg_L1 .. leg_R3
   double from = 0.0;
-  double to = 1e300;  // restart/resume time, or never
+  double to = 1e300;     // restart/resume time, or never
   bool restart = false;  // ends with a new process (kill .. restart), not a resume
 };
 std::vector<AbsenceWindow> absence_windows(const Scenario& s);

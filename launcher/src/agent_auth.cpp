@@ -1,14 +1,14 @@
 #include "hannibal/launcher/agent_auth.hpp"
 
-#include <openssl/crypto.h>
-#include <openssl/evp.h>
-#include <openssl/hmac.h>
-
 #include <array>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>
+
+#include <openssl/crypto.h>
+#include <openssl/evp.h>
+#include <openssl/hmac.h>
 
 namespace hannibal::launcher {
 
@@ -116,10 +116,18 @@ bool verify_sample(const Sample& s, std::string_view token) {
 
 }  // namespace
 
-void sign(hannibal_agent_Heartbeat& h, std::string_view token) { sign_sample(h, token); }
-void sign(hannibal_agent_Request& r, std::string_view token) { sign_sample(r, token); }
-void sign(hannibal_agent_Event& e, std::string_view token) { sign_sample(e, token); }
-void sign(hannibal_agent_FileChunk& c, std::string_view token) { sign_sample(c, token); }
+void sign(hannibal_agent_Heartbeat& h, std::string_view token) {
+  sign_sample(h, token);
+}
+void sign(hannibal_agent_Request& r, std::string_view token) {
+  sign_sample(r, token);
+}
+void sign(hannibal_agent_Event& e, std::string_view token) {
+  sign_sample(e, token);
+}
+void sign(hannibal_agent_FileChunk& c, std::string_view token) {
+  sign_sample(c, token);
+}
 
 bool verify(const hannibal_agent_Heartbeat& h, std::string_view token) {
   return verify_sample(h, token);

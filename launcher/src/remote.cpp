@@ -387,12 +387,17 @@ nlohmann::json RemoteSupervisor::hosts_json() const {
   // Realtime: physics counts, per controller, the ticks whose command came after the
   // deadline (physics_stats.json); summed here over each host's controllers.
   nlohmann::json late_by_process;
+  nlohmann::json response_by_process;
   try {
     std::ifstream in(run_dir_ / "physics_stats.json");
-    if (in)
-      late_by_process = nlohmann::json::parse(in).value("late_ticks_by_process", nlohmann::json());
+    if (in) {
+      const nlohmann::json stats = nlohmann::json::parse(in);
+      late_by_process = stats.value("late_ticks_by_process", nlohmann::json());
+      response_by_process = stats.value("response_us_by_process", nlohmann::json());
+    }
   } catch (const nlohmann::json::exception&) {
     late_by_process = nullptr;  // a truncated file: no lateness per host
+    response_by_process = nullptr;
   }
   nlohmann::json agents = nlohmann::json::object();
   for (const AgentHost& host : hosts_.agents) {
@@ -408,6 +413,23 @@ nlohmann::json RemoteSupervisor::hosts_json() const {
       std::uint64_t late = 0;
       for (const auto& p : processes) late += late_by_process.value(p.get<std::string>(), 0ULL);
       agents[host.name]["late_ticks"] = late;
+    }
+    // The slowest of the host's controllers: its round trip from physics' send of a tick to
+    // the command's arrival, against the tick's deadline.
+    if (response_by_process.is_object()) {
+      std::uint64_t p50 = 0;
+      std::uint64_t p99 = 0;
+      std::uint64_t max = 0;
+      bool any = false;
+      for (const auto& p : processes) {
+        const nlohmann::json r = response_by_process.value(p.get<std::string>(), nlohmann::json());
+        if (!r.is_object() || r.value("ticks", 0ULL) == 0) continue;
+        any = true;
+        p50 = std::max<std::uint64_t>(p50, r.value("p50", 0ULL));
+        p99 = std::max<std::uint64_t>(p99, r.value("p99", 0ULL));
+        max = std::max<std::uint64_t>(max, r.value("max", 0ULL));
+      }
+      if (any) agents[host.name]["response_us"] = {{"p50", p50}, {"p99", p99}, {"max", max}};
     }
   }
   return {{"session", fmt::format("{:016x}", session_)},

@@ -161,6 +161,16 @@ LockstepServer::Wait LockstepServer::wait_for_barrier(ServerPort& port, std::uin
   return Wait::complete;
 }
 
+void LockstepServer::record_responses(const NodeSet& before,
+                                      RealtimeClock::time_point sent) noexcept {
+  const NodeSet now_arrived = barrier_.arrived() & ~before;
+  if (now_arrived.none()) return;
+  const auto response = RealtimeClock::now() - sent;
+  for (std::size_t n = 0; n < model::kNodeCount; ++n) {
+    if (now_arrived[n]) (*response_by_node_)[n].record(response);
+  }
+}
+
 bool LockstepServer::run(ServerPort& port) {
   return mode_ == scenario::Mode::lockstep ? run_lockstep(port) : run_realtime(port);
 }
@@ -198,13 +208,16 @@ bool LockstepServer::run_realtime(ServerPort& port) {
     if (poll(port)) return false;
     begin_tick(k);
     port.send(k, NodeSet().set());
+    const auto sent = RealtimeClock::now();
     overlap_tick(k);
     const auto tick_end = scheduled(k + 1);
     // Inputs are taken once more after the deadline: a loop that woke late must not count
     // as late the commands that were waiting for it.
     for (;;) {
       const bool due = RealtimeClock::now() >= tick_end;
+      const NodeSet before = barrier_.arrived();
       port.receive(k, barrier_, true);
+      record_responses(before, sent);
       if (due) break;
       port.wait_until(tick_end);
       if (poll(port)) return false;

@@ -176,6 +176,12 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
           lateness->late_by_node[n];
     }
     stats["late_ticks_by_process"] = std::move(late);
+    nlohmann::json response = nlohmann::json::object();
+    for (std::size_t n = 0; n < model::kNodeCount; ++n) {
+      response[std::string(model::process_name(static_cast<model::NodeId>(n)))] =
+          us(lateness->response_by_node[n]);
+    }
+    stats["response_us_by_process"] = std::move(response);
   }
   std::ofstream(run_dir_ / "physics_stats.json") << stats.dump(2) << "\n";
 }

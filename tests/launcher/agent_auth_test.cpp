@@ -2,14 +2,14 @@
 // its token only, and a change to any field, or the token, makes it fail.
 #include "hannibal/launcher/agent_auth.hpp"
 
-#include <gtest/gtest.h>
-
 #include <array>
 #include <cstdint>
 #include <cstring>
 #include <functional>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "hannibal/launcher/agent_wire.hpp"
 

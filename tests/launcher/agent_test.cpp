@@ -56,10 +56,10 @@ class AgentProtocol : public ::testing::Test {
   }
 
   void start_agent() {
-    agent_ = spawn_hannibal({"agent", "--name", "a", "--token-file", token_file_.string(),
-                             "--domain", std::to_string(lease_->id()), "--work-dir",
-                             (dir_ / "work").string()},
-                            dir_ / ("agent" + std::to_string(++agent_runs_)));
+    agent_ =
+        spawn_hannibal({"agent", "--name", "a", "--token-file", token_file_.string(), "--domain",
+                        std::to_string(lease_->id()), "--work-dir", (dir_ / "work").string()},
+                       dir_ / ("agent" + std::to_string(++agent_runs_)));
   }
   Result stop_agent() {
     ::kill(agent_.pid, SIGTERM);
@@ -75,8 +75,7 @@ class AgentProtocol : public ::testing::Test {
               [&](const hannibal_agent_Heartbeat& h, const dds_sample_info_t& info) {
                 if (info.instance_state != DDS_IST_ALIVE || h.role != hannibal_agent_ROLE_AGENT)
                   return;
-                if (launcher::verify(h, kToken) && h.incarnation != not_this)
-                  found = h.incarnation;
+                if (launcher::verify(h, kToken) && h.incarnation != not_this) found = h.incarnation;
               });
           return found != 0;
         },
@@ -100,9 +99,7 @@ class AgentProtocol : public ::testing::Test {
     r.scenario = scenario_.data();
     return r;
   }
-  void send(const hannibal_agent_Request& r) {
-    ASSERT_GE(endpoints_->request_writer.write(r), 0);
-  }
+  void send(const hannibal_agent_Request& r) { ASSERT_GE(endpoints_->request_writer.write(r), 0); }
 
   // Takes events until one matches (every event must verify with the token).
   std::optional<SeenEvent> wait_event(const std::function<bool(const SeenEvent&)>& match,
@@ -110,14 +107,14 @@ class AgentProtocol : public ::testing::Test {
     std::optional<SeenEvent> hit;
     eventually(
         [&] {
-          endpoints_->event_reader.take([&](const hannibal_agent_Event& e,
-                                            const dds_sample_info_t& info) {
-            if (!info.valid_data) return;
-            EXPECT_TRUE(launcher::verify(e, kToken)) << "an agent event that does not verify";
-            SeenEvent s{e.session, e.request_id, e.kind, e.process, e.text, e.pid};
-            seen_.push_back(s);
-            if (!hit && match(s)) hit = s;
-          });
+          endpoints_->event_reader.take(
+              [&](const hannibal_agent_Event& e, const dds_sample_info_t& info) {
+                if (!info.valid_data) return;
+                EXPECT_TRUE(launcher::verify(e, kToken)) << "an agent event that does not verify";
+                SeenEvent s{e.session, e.request_id, e.kind, e.process, e.text, e.pid};
+                seen_.push_back(s);
+                if (!hit && match(s)) hit = s;
+              });
           return hit.has_value();
         },
         limit);
@@ -143,8 +140,8 @@ TEST_F(AgentProtocol, ForgedReplayedAndLateRequestsAreRefused) {
   hannibal_agent_Request forged = request(0x100, 1, hannibal_agent_REQUEST_SPAWN, incarnation);
   launcher::sign(forged, "not-the-agents-token-0123456789");
   send(forged);
-  auto refused = wait_event([](const SeenEvent& e) { return e.session == 0x100; },
-                            std::chrono::seconds(10));
+  auto refused =
+      wait_event([](const SeenEvent& e) { return e.session == 0x100; }, std::chrono::seconds(10));
   ASSERT_TRUE(refused.has_value());
   EXPECT_EQ(refused->kind, hannibal_agent_EVENT_REJECTED);
   EXPECT_EQ(refused->text, "wrong or missing token");
@@ -153,9 +150,8 @@ TEST_F(AgentProtocol, ForgedReplayedAndLateRequestsAreRefused) {
   hannibal_agent_Request spawn = request(0x200, 1, hannibal_agent_REQUEST_SPAWN, incarnation);
   launcher::sign(spawn, kToken);
   send(spawn);
-  auto started = wait_event(
-      [](const SeenEvent& e) { return e.session == 0x200 && e.request == 1; },
-      std::chrono::seconds(10));
+  auto started = wait_event([](const SeenEvent& e) { return e.session == 0x200 && e.request == 1; },
+                            std::chrono::seconds(10));
   ASSERT_TRUE(started.has_value());
   EXPECT_EQ(started->kind, hannibal_agent_EVENT_STARTED) << started->text;
   EXPECT_GT(started->pid, 0);
@@ -184,9 +180,9 @@ TEST_F(AgentProtocol, ForgedReplayedAndLateRequestsAreRefused) {
   hannibal_agent_Request late = request(0x200, 3, hannibal_agent_REQUEST_SPAWN, incarnation);
   launcher::sign(late, kToken);
   send(late);
-  auto reopened = wait_event(
-      [](const SeenEvent& e) { return e.session == 0x200 && e.request == 3; },
-      std::chrono::seconds(10));
+  auto reopened =
+      wait_event([](const SeenEvent& e) { return e.session == 0x200 && e.request == 3; },
+                 std::chrono::seconds(10));
   ASSERT_TRUE(reopened.has_value());
   EXPECT_EQ(reopened->kind, hannibal_agent_EVENT_REJECTED);
   EXPECT_EQ(reopened->text, "session already ended");

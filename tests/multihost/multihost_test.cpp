@@ -416,6 +416,15 @@ void expect_lost_host_ends_run(const fs::path& dir, const NetnsLab& lab,
   const json& agents = summary["hosts"]["agents"];
   EXPECT_GT(agents["c"].value("late_ticks", 0), 3 * 100) << agents.dump(2);
   EXPECT_TRUE(agents["a"].contains("late_ticks")) << agents.dump(2);
+  // And how long the round trip to each host's controllers took: at least the link delay
+  // there and back (physics is on a, which has no controller).
+  EXPECT_FALSE(agents["a"].contains("response_us")) << agents.dump(2);
+  EXPECT_GE(agents["b"].value("response_us", json::object()).value("p50", 0),
+            static_cast<int>(2 * 1000 * kLinkDelayMs))
+      << agents.dump(2);
+  EXPECT_LE(agents["b"].value("response_us", json::object()).value("p50", 0),
+            agents["b"].value("response_us", json::object()).value("max", -1))
+      << agents.dump(2);
   // The hosts still there returned their processes' logs.
   for (const char* process : {"physics", "bus", "body", "leg_L1"}) {
     EXPECT_NE(read_file(dir / "multi" / "logs" / (std::string(process) + ".log")).size(), 0U)

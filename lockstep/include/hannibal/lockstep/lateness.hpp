@@ -29,6 +29,10 @@ struct TickLateness {
   // Per node id (model/node.hpp): the ticks whose input came after the deadline, so that a
   // multi-host run can say which host was late.
   std::array<std::uint64_t, model::kNodeCount> late_by_node{};
+  // Per node id: from this server sending tick k's outputs to that node's input for tick k
+  // arriving (as the loop saw it; late inputs count too), so a multi-host run can say how
+  // far each host's round trip is from the deadline.
+  std::array<LatenessSummary, model::kNodeCount> response_by_node{};
 };
 
 class LatenessStats {

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -103,9 +104,12 @@ class LockstepServer {
   // Realtime: how late each tick started against its scheduled wall time, and how late the
   // loop woke for each tick's deadline.
   TickLateness lateness() const noexcept {
-    return {.start = start_lateness_.summary(),
-            .wake = wake_lateness_.summary(),
-            .late_by_node = late_by_node_};
+    TickLateness l{.start = start_lateness_.summary(),
+                   .wake = wake_lateness_.summary(),
+                   .late_by_node = late_by_node_};
+    for (std::size_t n = 0; n < model::kNodeCount; ++n)
+      l.response_by_node[n] = (*response_by_node_)[n].summary();
+    return l;
   }
 
   // The two halves of tick k, for a caller that hands the stage its inputs itself (the
@@ -134,6 +138,8 @@ class LockstepServer {
   Wait wait_for_barrier(ServerPort& port, std::uint32_t k, const NodeSet& rejoining);
   bool poll(ServerPort& port);
   void apply_due(double t);
+  // Realtime: the inputs that arrived in the last receive, timed from the tick's send.
+  void record_responses(const NodeSet& before, RealtimeClock::time_point sent) noexcept;
 
   Stage& stage_;
   scenario::Mode mode_;
@@ -156,6 +162,9 @@ class LockstepServer {
   std::array<std::uint64_t, model::kNodeCount> late_by_node_{};  // realtime
   LatenessStats start_lateness_;
   LatenessStats wake_lateness_;
+  // 96 KiB each: on the heap, allocated once.
+  std::unique_ptr<std::array<LatenessStats, model::kNodeCount>> response_by_node_ =
+      std::make_unique<std::array<LatenessStats, model::kNodeCount>>();
   bool stopped_ = false;
 };
 

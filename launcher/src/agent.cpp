@@ -367,18 +367,21 @@ int Agent::run() {
             << options_.network.interface_name << ", domain " << options_.domain << std::endl;
   while (!shutdown.requested()) {
     std::array<dds_attach_t, 4> fired{};
-    waitset.wait(fired, DDS_MSECS(20));
+    tp::check(waitset.wait(fired, DDS_MSECS(20)), "agent waitset");
     heartbeat();
-    endpoints_->heartbeat_reader.take(
-        [&](const hannibal_agent_Heartbeat& h, const dds_sample_info_t&) {
-          if (h.role == hannibal_agent_ROLE_LAUNCHER) launcher_heartbeat(h);
-        });
+    tp::check(endpoints_->heartbeat_reader.take(
+                  [&](const hannibal_agent_Heartbeat& h, const dds_sample_info_t&) {
+                    if (h.role == hannibal_agent_ROLE_LAUNCHER) launcher_heartbeat(h);
+                  }),
+              "agent heartbeats");
     std::vector<hannibal_agent_Request> requests;
     std::vector<std::string> scenarios;  // the loaned strings go back before we act
-    endpoints_->request_reader.take([&](const hannibal_agent_Request& r, const dds_sample_info_t&) {
-      requests.push_back(r);
-      scenarios.emplace_back(r.scenario != nullptr ? r.scenario : "");
-    });
+    tp::check(endpoints_->request_reader.take(
+                  [&](const hannibal_agent_Request& r, const dds_sample_info_t&) {
+                    requests.push_back(r);
+                    scenarios.emplace_back(r.scenario != nullptr ? r.scenario : "");
+                  }),
+              "agent requests");
     for (std::size_t i = 0; i < requests.size(); ++i) {
       requests[i].scenario = scenarios[i].data();
       handle_request(requests[i]);

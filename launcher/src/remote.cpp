@@ -223,15 +223,18 @@ void RemoteSupervisor::pump() {
     if (const dds_return_t rc = endpoints_->heartbeat_writer.write(h); rc < 0)
       spdlog::warn("launcher heartbeat not sent: {}", tp::dds_error_text(rc));
   }
-  endpoints_->heartbeat_reader.take(
-      [&](const hannibal_agent_Heartbeat& h, const dds_sample_info_t& info) {
-        if (h.role == hannibal_agent_ROLE_AGENT && info.instance_state == DDS_IST_ALIVE)
-          agent_heartbeat(h);
-      });
-  endpoints_->event_reader.take(
-      [&](const hannibal_agent_Event& e, const dds_sample_info_t&) { agent_event(e); });
-  endpoints_->file_reader.take(
-      [&](const hannibal_agent_FileChunk& c, const dds_sample_info_t&) { file_chunk(c); });
+  tp::check(endpoints_->heartbeat_reader.take(
+                [&](const hannibal_agent_Heartbeat& h, const dds_sample_info_t& info) {
+                  if (h.role == hannibal_agent_ROLE_AGENT && info.instance_state == DDS_IST_ALIVE)
+                    agent_heartbeat(h);
+                }),
+            "agent heartbeats");
+  tp::check(endpoints_->event_reader.take(
+                [&](const hannibal_agent_Event& e, const dds_sample_info_t&) { agent_event(e); }),
+            "agent events");
+  tp::check(endpoints_->file_reader.take([&](const hannibal_agent_FileChunk& c,
+                                             const dds_sample_info_t&) { file_chunk(c); }),
+            "agent file chunks");
   for (auto& [name, a] : agents_) {
     if (!a.heard || a.lost || a.files_done) continue;
     const auto silent = Clock::now() - a.last_heard;
@@ -265,7 +268,7 @@ void RemoteSupervisor::connect(std::chrono::milliseconds timeout) {
       throw std::runtime_error("no heartbeat from agent(s):" + missing + " on agent domain " +
                                std::to_string(hosts_.agent_domain));
     std::array<dds_attach_t, 4> fired{};
-    waitset_->wait(fired, DDS_MSECS(50));
+    tp::check(waitset_->wait(fired, DDS_MSECS(50)), "agents' waitset");
   }
   // The agents read requests reliably and transient-local: nothing is lost if a reader
   // matches a little later than the heartbeat.
@@ -336,8 +339,9 @@ bool RemoteSupervisor::wait_for_exit(std::chrono::milliseconds timeout) {
     if (left.count() <= 0 || !any_running()) return false;
     std::array<dds_attach_t, 4> fired{};
     // Bounded by the heartbeat period: a silent agent is noticed by time, not by a sample.
-    waitset_->wait(fired,
-                   DDS_MSECS(std::min<std::int64_t>(left.count(), kAgentHeartbeatPeriod.count())));
+    tp::check(waitset_->wait(fired, DDS_MSECS(std::min<std::int64_t>(
+                                        left.count(), kAgentHeartbeatPeriod.count()))),
+              "agents' waitset");
   }
 }
 
@@ -358,7 +362,7 @@ void RemoteSupervisor::stop_all(std::chrono::milliseconds grace) {
       waiting = waiting || (a.ended && !a.lost && !a.files_done);
     if (!waiting || Clock::now() >= deadline) break;
     std::array<dds_attach_t, 4> fired{};
-    waitset_->wait(fired, DDS_MSECS(kAgentHeartbeatPeriod.count()));
+    tp::check(waitset_->wait(fired, DDS_MSECS(kAgentHeartbeatPeriod.count())), "agents' waitset");
   }
   for (auto& [name, r] : records_) {
     if (r.running) mark_ended(r, -1, 0, "no end reported by agent " + hosts_.placement.at(name));

@@ -1,5 +1,6 @@
 #include "hannibal/launcher/cli.hpp"
 
+#include <arpa/inet.h>
 #include <unistd.h>
 
 #include <array>
@@ -11,6 +12,7 @@
 #include <thread>
 
 #include <CLI/CLI.hpp>
+#include <net/if.h>
 
 #include "hannibal/cluster/control.hpp"
 #include "hannibal/cluster/spawn.hpp"
@@ -114,6 +116,43 @@ void open_browser(const std::string& url) {
   }
   std::cerr << "hannibal view: no xdg-open or chromium to open " << url << "\n";
 }
+
+// --interface/--peers of a command that joins a run's domain from outside (inject, drive):
+// a multi-host run's domain is not on loopback.
+struct JoinNetwork {
+  std::string interface_name;
+  std::string peers;
+  void add_to(CLI::App* command) {
+    command->add_option("--interface", interface_name,
+                        "network interface of a multi-host run, a name or an IPv4 address "
+                        "(default lo)");
+    command->add_option("--peers", peers,
+                        "discovery peers of a multi-host run: the hosts' IPv4 addresses, "
+                        "comma-separated (default 127.0.0.1)");
+  }
+  // False, with the reason on stderr, if the options are not a usable network.
+  bool apply(std::string_view command) const {
+    if (interface_name.empty() && peers.empty()) return true;
+    transport::NetworkOptions network = transport::process_network();
+    if (!interface_name.empty()) network.interface_name = interface_name;
+    if (!peers.empty()) network.peers = transport::split_peers(peers);
+    in_addr ignored{};
+    if (!interface_name.empty() && inet_pton(AF_INET, interface_name.c_str(), &ignored) != 1 &&
+        if_nametoindex(interface_name.c_str()) == 0) {
+      std::cerr << "hannibal " << command << ": --interface '" << interface_name
+                << "': no such network interface here (expected a name from `ip link` or an "
+                   "IPv4 address of this host)\n";
+      return false;
+    }
+    try {
+      transport::set_process_network(network);
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "hannibal " << command << ": " << e.what() << "\n";
+      return false;
+    }
+    return true;
+  }
+};
 
 int check_command(const std::string& file) {
   try {
@@ -258,6 +297,8 @@ int run_cli(int argc, char** argv) {
                    "one scenario fault entry, e.g. \"{t: 5, bus: {loss: 0.2}}\" or "
                    "\"{t: 0, sensor: {leg: L1, kind: stuck, channel: ankle}}\" (t = 0: at once)")
       ->required();
+  JoinNetwork inject_network;
+  inject_network.add_to(inject);
 
   CLI::App* drive = app.add_subcommand(
       "drive", "Drive the robot of a running cluster: gait, turn, direction (keys, or --send)");
@@ -274,6 +315,8 @@ int run_cli(int argc, char** argv) {
                     "ripple|tripod, turn=-1..1 (positive left), direction=forward|backward");
   drive->add_option("--wait", drive_wait_s, "seconds to wait for the run's body (default 10)")
       ->check(CLI::Range(0.1, 600.0));
+  JoinNetwork drive_network;
+  drive_network.add_to(drive);
 
   SweepOptions sweep_options;
   std::string sweep_out;
@@ -380,10 +423,22 @@ int run_cli(int argc, char** argv) {
     return viewer::run_view_command(view_options) ? kExitOk : kExitBadInput;
   }
   if (afsms->parsed()) return afsm_command(dot_file, list_wires);
-  if (inject->parsed()) return inject_command(inject_domain, inject_fault);
-  if (drive->parsed())
-    return drive_command(drive_domain, drive_sends,
-                         std::chrono::milliseconds(std::llround(drive_wait_s * 1000.0)));
+  // Joining a run's domain from outside: a domain DDS cannot create (an interface without
+  // that address, say) is an error message, not an abort.
+  try {
+    if (inject->parsed()) {
+      if (!inject_network.apply("inject")) return kExitBadInput;
+      return inject_command(inject_domain, inject_fault);
+    }
+    if (drive->parsed()) {
+      if (!drive_network.apply("drive")) return kExitBadInput;
+      return drive_command(drive_domain, drive_sends,
+                           std::chrono::milliseconds(std::llround(drive_wait_s * 1000.0)));
+    }
+  } catch (const transport::DdsError& e) {
+    std::cerr << "hannibal " << (inject->parsed() ? "inject" : "drive") << ": " << e.what() << "\n";
+    return kExitExpectationsFailed;
+  }
   if (report->parsed()) {
     try {
       for (const auto& p : draw_report(report_dir)) std::cout << p.string() << "\n";

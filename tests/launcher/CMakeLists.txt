@@ -135,6 +135,24 @@ foreach(case IN ITEMS "bad_key|speed=3|unknown key 'speed': expected gait, turn 
   set_tests_properties(launcher.drive_rejects.${name} PROPERTIES LABELS launcher TIMEOUT 30)
 endforeach()
 
+# The network of a multi-host run (`--interface`, `--peers` of drive and inject): checked
+# before DDS is touched, exit 2 naming the option.
+foreach(case IN ITEMS "drive|bad_peer|--peers=1.2.3|--send=gait=ripple|network peer '1.2.3': expected an IPv4 address"
+                      "drive|no_interface|--interface=nosuch0|--send=gait=ripple|--interface 'nosuch0': no such network interface"
+                      "inject|bad_peer|--peers=10.0.0.1,x|{t: 0, bus: {loss: 0.1}}|network peer 'x': expected an IPv4 address")
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 command)
+  list(GET parts 1 name)
+  list(GET parts 2 option)
+  list(GET parts 3 arg)
+  list(GET parts 4 text)
+  add_test(NAME launcher.${command}_network_rejects.${name} COMMAND ${CMAKE_COMMAND}
+    -DCMD=$<TARGET_FILE:hannibal> -DSUBCOMMAND=${command} -DOPTION=--domain=0 -DOPTION2=${option}
+    "-DARG=${arg}" -DEXPECT_RC=2 "-DEXPECT_TEXT=${text}"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+  set_tests_properties(launcher.${command}_network_rejects.${name} PROPERTIES LABELS launcher TIMEOUT 30)
+endforeach()
+
 # The placement file of multi-host runs (hosts.hpp): parsing and every error.
 hannibal_add_test(hosts_test SOURCES hosts_test.cpp DEPS hannibal::launcher LABELS launcher)
 

@@ -70,8 +70,10 @@ struct Drive {
   int rc;
   std::string log;
 };
-Drive drive(std::uint32_t domain, const std::vector<std::string>& sends, const fs::path& log) {
+Drive drive(std::uint32_t domain, const std::vector<std::string>& sends, const fs::path& log,
+            const std::vector<std::string>& network = {}) {
   std::vector<std::string> args{"drive", "--domain", std::to_string(domain)};
+  args.insert(args.end(), network.begin(), network.end());
   for (const std::string& s : sends) {
     args.emplace_back("--send");
     args.push_back(s);
@@ -109,7 +111,9 @@ TEST(Drive, RealtimeGaitAndTurnReachTheBodyAndShowInTelemetry) {
   ASSERT_TRUE(wait_for_sim_time(run_dir, 2.5, 60s)) << read_file(base / "launch.log");
   const Drive gait = drive(domain, {"gait=ripple"}, base / "drive_gait.log");
   ASSERT_TRUE(wait_for_sim_time(run_dir, 5.5, 60s)) << read_file(base / "launch.log");
-  const Drive turn = drive(domain, {"turn=0.5"}, base / "drive_turn.log");
+  // The network options of a multi-host run, here naming loopback itself.
+  const Drive turn = drive(domain, {"turn=0.5"}, base / "drive_turn.log",
+                           {"--interface", "lo", "--peers", "127.0.0.1"});
   const int rc = wait_exit(launcher, 120s);
   ASSERT_EQ(gait.rc, 0) << gait.log;
   ASSERT_EQ(turn.rc, 0) << turn.log;

@@ -31,17 +31,9 @@ std::string scalar(const std::string& file, const YAML::Node& node, const std::s
 }
 
 void only_keys(const std::string& file, const YAML::Node& node, const std::string& prefix,
-               const std::set<std::string>& allowed) {
+               std::initializer_list<std::string_view> allowed) {
   if (!node.IsMap()) fail(file, node, prefix, "expected a mapping");
-  for (const auto& kv : node) {
-    const std::string k = kv.first.Scalar();
-    if (allowed.count(k) == 0) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      fail(file, kv.first, prefix.empty() ? k : prefix + "." + k,
-           "unknown key; expected one of: " + list);
-    }
-  }
+  detail::only_keys(file, node, prefix, allowed);
 }
 
 std::string address(const std::string& file, const YAML::Node& node, const std::string& key) {

@@ -53,17 +53,6 @@ std::string join(const std::vector<std::string>& names) {
   return out;
 }
 
-void only_keys(const std::string& file, const YAML::Node& node, const std::string& prefix,
-               const std::vector<std::string>& allowed) {
-  for (const auto& kv : node) {
-    const std::string k = kv.first.Scalar();
-    if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
-      fail(where(file, kv.first), prefix.empty() ? k : prefix + "." + k,
-           "unknown key; expected one of: " + join(allowed));
-    }
-  }
-}
-
 double number(const std::string& file, const YAML::Node& node, const std::string& key) {
   double v = 0.0;
   if (!node.IsScalar() || !YAML::convert<double>::decode(node, v) || !std::isfinite(v))
@@ -258,12 +247,12 @@ Axis parse_axis(const std::string& file, const std::string& key_path, const YAML
   }
   YAML::Node range = spec;
   if (spec["range"]) {
-    only_keys(file, spec, k, {"range"});
+    scenario::detail::only_keys(file, spec, k, {"range"});
     range = spec["range"];
     if (!range.IsMap())
       fail(where(file, range), k + ".range", "expected a mapping, got " + text_of(range));
   }
-  only_keys(file, range, k, {"from", "to", "steps", "scale"});
+  scenario::detail::only_keys(file, range, k, {"from", "to", "steps", "scale"});
   for (const char* need : {"from", "to", "steps"}) {
     if (!range[need]) fail(where(file, range), k, std::string("a range needs '") + need + "'");
   }
@@ -339,7 +328,8 @@ Experiment parse_experiment(std::string_view yaml_text, const std::string& file_
   const YAML::Node root = scenario::detail::load_untrusted(yaml_text, file);
   if (!root.IsDefined() || root.IsNull()) throw ScenarioError(file, 1, 1, "", "empty experiment");
   if (!root.IsMap()) fail(where(file, root), "", "expected a mapping, got " + text_of(root));
-  only_keys(file, root, "", {"name", "description", "base", "set", "axes", "seeds", "metrics"});
+  scenario::detail::only_keys(file, root, "",
+                              {"name", "description", "base", "set", "axes", "seeds", "metrics"});
 
   Experiment e;
   e.file = file;

@@ -65,16 +65,8 @@ class Reader {
 
   // Rejects keys that are not in `allowed`, naming the allowed ones.
   void only_keys(const YAML::Node& node, const std::string& prefix,
-                 std::initializer_list<const char*> allowed) const {
-    for (const auto& kv : node) {
-      const std::string& k = key_of(kv.first, prefix);
-      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; })) {
-        std::string list;
-        for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-        fail(kv.first, prefix.empty() ? k : prefix + "." + k,
-             "unknown key; expected one of: " + list);
-      }
-    }
+                 std::initializer_list<std::string_view> allowed) const {
+    detail::only_keys(file_, node, prefix, allowed);
   }
 
   double number(const YAML::Node& node, const std::string& key, double lo, double hi) const {

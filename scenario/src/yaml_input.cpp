@@ -1,5 +1,6 @@
 #include "hannibal/scenario/yaml_input.hpp"
 
+#include <algorithm>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -23,6 +24,20 @@ void fail_at(const std::string& file, const YAML::Mark& mark, const std::string&
   const int line = mark.line >= 0 ? mark.line + 1 : 0;
   const int column = mark.column >= 0 ? mark.column + 1 : 0;
   throw ScenarioError(file, line, column, key, problem);
+}
+
+void only_keys(const std::string& file, const YAML::Node& node, const std::string& prefix,
+               std::initializer_list<std::string_view> allowed) {
+  for (const auto& kv : node) {
+    if (!kv.first.IsScalar())
+      fail_at(file, kv.first.Mark(), prefix, "expected a key (a plain name)");
+    const std::string& k = kv.first.Scalar();
+    if (std::find(allowed.begin(), allowed.end(), std::string_view(k)) != allowed.end()) continue;
+    std::string list;
+    for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+    fail_at(file, kv.first.Mark(), prefix.empty() ? k : prefix + "." + k,
+            "unknown key; expected one of: " + list);
+  }
 }
 
 namespace {

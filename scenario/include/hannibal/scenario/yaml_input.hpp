@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
@@ -36,5 +37,10 @@ std::string shown(std::string_view text);
 
 [[noreturn]] void fail_at(const std::string& file, const YAML::Mark& mark, const std::string& key,
                           const std::string& problem);
+
+// Rejects a key of the mapping `node` that is not in `allowed` (at `prefix.key`, naming the
+// allowed ones in their order): the one check of unknown keys for every input file.
+void only_keys(const std::string& file, const YAML::Node& node, const std::string& prefix,
+               std::initializer_list<std::string_view> allowed);
 
 }  // namespace hannibal::scenario::detail

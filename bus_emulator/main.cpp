@@ -156,8 +156,11 @@ class BusProcess final : public cl::ServerProcess {
   }
 
   int finish(bool complete) {
-    stage_.finish(complete, {{"deadline_misses", server_.deadline_misses()},
-                             {"refused_batches", refused_.count()}});
+    stage_.finish(
+        complete,
+        {{"deadline_misses", server_.deadline_misses()},
+         {"refused_batches", refused_.count()},
+         {"injected_faults", hannibal::lockstep::injected_faults_json(server_.injected_faults())}});
     const bus::Stats& st = stage_.model().stats();
     spdlog::info(
         "{}: {} frames, utilisation {:.4f}, {} NACKed, {} dropped, latency p50 {:.0f} us p99 "

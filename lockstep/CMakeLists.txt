@@ -3,5 +3,5 @@
 # over DDS (cluster/), the in-process mode over direct calls.
 hannibal_add_library(lockstep
   SOURCES src/attendance.cpp src/lateness.cpp src/server.cpp
-  DEPS hannibal::scenario hannibal::model
+  DEPS hannibal::scenario hannibal::model nlohmann_json::nlohmann_json
   PRIVATE_DEPS spdlog::spdlog)

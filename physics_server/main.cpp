@@ -232,7 +232,7 @@ class PhysicsProcess final : public cl::ServerProcess {
     wait_for_reports();
     stage_.finish(complete, wall_s, server_.deadline_misses(), {},
                   realtime_ ? std::optional(server_.lateness()) : std::nullopt,
-                  server_.departures());
+                  server_.departures(), server_.injected_faults());
     const ph::World& w = stage_.world();
     publish_status(static_cast<std::uint32_t>(w.ticks()),
                    complete ? hannibal_msg_HEALTH_DONE : hannibal_msg_HEALTH_FAILED);

@@ -98,6 +98,51 @@ std::filesystem::path open_run_dir(const LaunchOptions& o, const scenario::Scena
   return dir;
 }
 
+namespace {
+
+struct InjectedRecord {
+  std::vector<scenario::RecordedFault> replayable;  // applied, in a form the parser accepts
+  nlohmann::json json = nlohmann::json::array();    // all, with the stage that took them
+};
+
+// The `injected_faults` of physics_stats.json and bus_stats.json (a missing or torn file
+// has none; an entry that does not parse is reported and left out of the replay).
+InjectedRecord read_injected_faults(const std::filesystem::path& run_dir) {
+  InjectedRecord out;
+  for (const auto& [file, stage] :
+       {std::pair{"physics_stats.json", "physics"}, std::pair{"bus_stats.json", "bus"}}) {
+    nlohmann::json stats;
+    try {
+      std::ifstream in(run_dir / file);
+      if (!in) continue;
+      stats = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception&) {
+      continue;
+    }
+    const nlohmann::json list = stats.value("injected_faults", nlohmann::json::array());
+    if (!list.is_array()) continue;
+    for (const nlohmann::json& entry : list) {
+      if (!entry.is_object()) continue;
+      nlohmann::json row = entry;
+      row["stage"] = stage;
+      out.json.push_back(row);
+      if (!entry.value("applied", false)) continue;
+      try {
+        scenario::RecordedFault r;
+        r.fault = scenario::parse_fault_text(entry.value("fault", std::string()),
+                                             std::string(file) + " injected_faults");
+        r.tick = entry.value("tick", 0U);
+        out.replayable.push_back(r);
+      } catch (const scenario::ScenarioError& e) {
+        std::cout << "[hannibal] an injected fault left out of scenario.yaml: " << e.what() << "\n";
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 int close_run_dir(const LaunchOptions& options, const RunFacts& run_facts,
                   const std::function<void(nlohmann::json&)>& amend) {
   // A driven run: scenario.yaml gets the drive commands at the ticks the body applied them,
@@ -119,7 +164,19 @@ int close_run_dir(const LaunchOptions& options, const RunFacts& run_facts,
               << " drive command(s) recorded: scenario.yaml replays them\n";
   }
   if (!std::filesystem::exists(record)) std::ofstream(record) << scenario::kCommandsCsvHeader;
+  // Faults injected at run time (`hannibal inject`): physics and the bus say which they
+  // applied at which tick; scenario.yaml gets them there, so that it replays the run.
+  const InjectedRecord injected = read_injected_faults(facts.run_dir);
+  std::optional<scenario::Scenario> with_faults;
+  if (!injected.replayable.empty() && facts.scenario) {
+    with_faults = scenario::with_injected_faults(*facts.scenario, injected.replayable);
+    facts.scenario = &*with_faults;
+    std::ofstream(facts.run_dir / "scenario.yaml") << scenario::to_yaml(*with_faults);
+    std::cout << "[hannibal] " << injected.replayable.size()
+              << " injected fault(s) recorded: scenario.yaml replays them\n";
+  }
   nlohmann::json summary = build_summary(facts);
+  summary["injected_faults"] = injected.json;
   if (amend) amend(summary);
   std::ofstream(facts.run_dir / "summary.json") << summary.dump(2) << "\n";
   for (const char* file : {"telemetry.csv", "bus.csv"}) {

@@ -4,6 +4,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "hannibal/scenario/parse.hpp"
+
 namespace hannibal::lockstep {
 
 namespace {
@@ -24,6 +26,17 @@ LockstepServer::LockstepServer(const scenario::Scenario& s, Stage& stage)
   }
 }
 
+nlohmann::json injected_faults_json(std::span<const InjectedFault> faults) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const InjectedFault& f : faults) {
+    out.push_back({{"tick", f.tick},
+                   {"t", f.fault.t},
+                   {"fault", scenario::to_yaml(f.fault)},
+                   {"applied", f.applied}});
+  }
+  return out;
+}
+
 void LockstepServer::add_fault(const scenario::Fault& fault) {
   if (!stage_.owns(fault)) return;
   spdlog::info("run-time {} fault for {} at t={:.3f} received", scenario::to_string(fault.action),
@@ -31,7 +44,7 @@ void LockstepServer::add_fault(const scenario::Fault& fault) {
   runtime_.push_back(fault);
 }
 
-void LockstepServer::apply_due(double t) {
+void LockstepServer::apply_due(std::uint32_t k, double t) {
   while (next_scheduled_ < scheduled_.size() && scheduled_[next_scheduled_].t <= t + kTimeEps) {
     const scenario::Fault& f = scheduled_[next_scheduled_++];
     const bool ok = stage_.apply(f);
@@ -46,6 +59,8 @@ void LockstepServer::apply_due(double t) {
     const bool ok = stage_.apply(*it);
     spdlog::info("t={:.3f}: run-time {} fault on {} {}", t, scenario::to_string(it->action),
                  it->target, ok ? "applied" : "NOT applied");
+    InjectedFault& record = injected_.emplace_back(InjectedFault{*it, k, ok});
+    record.fault.t = t;
     it = runtime_.erase(it);
   }
 }
@@ -83,7 +98,7 @@ void LockstepServer::node_exited(const NodeExit& exit) {
 
 Attendance::Roll LockstepServer::begin_tick(std::uint32_t k) {
   const double t = t_of(k);
-  apply_due(t);
+  apply_due(k, t);
   const Attendance::Roll roll = attendance_.begin(t);
   barrier_.begin(k, roll.expected, roll.welcome);
   current_tick_ = k;

@@ -127,7 +127,8 @@ void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeS
 void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_misses,
                           std::string_view hosting,
                           const std::optional<lockstep::TickLateness>& lateness,
-                          std::span<const lockstep::Departure> departures) {
+                          std::span<const lockstep::Departure> departures,
+                          std::span<const lockstep::InjectedFault> injected) {
   rows_.flush_all();
   const std::uint64_t rows_incomplete = rows_.incomplete_rows();
   const std::uint64_t reports_overflowed = rows_.overflowed_reports();
@@ -163,6 +164,7 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
     left.push_back(std::move(j));
   }
   stats["departures"] = std::move(left);
+  stats["injected_faults"] = lockstep::injected_faults_json(injected);
   if (lateness) {
     const auto us = [](const lockstep::LatenessSummary& l) {
       return nlohmann::json{

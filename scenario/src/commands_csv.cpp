@@ -101,21 +101,39 @@ std::vector<RecordedCommand> read_commands_csv(const std::filesystem::path& file
   return rows;
 }
 
-Scenario with_recorded_commands(Scenario s, const std::vector<RecordedCommand>& rows) {
+double replay_time(const Scenario& s, std::uint32_t tick) {
   const double tick_s = s.controller.tick_ms / 1000.0;
+  const double t = static_cast<double>(tick) * tick_s;  // the tick loop's t(k)
+  // An input applies at the first tick with t(k) >= t (1e-9 of slack). t(k) as scenario.yaml
+  // prints it normally lands there; a tick whose time needs more digits than the file keeps
+  // gets the middle of the tick before it instead.
+  const double written = round_to_yaml_precision(t);
+  const double at = std::abs(written - t) <= 1e-10
+                        ? written
+                        : round_to_yaml_precision(t - (tick > 0 ? tick_s / 2 : 0));
+  return std::min(at, s.duration_s);
+}
+
+Scenario with_injected_faults(Scenario s, const std::vector<RecordedFault>& faults) {
+  const std::uint32_t last = last_tick(s);
+  for (const RecordedFault& r : faults) {
+    if (r.tick > last) continue;
+    Fault f = r.fault;
+    f.t = replay_time(s, r.tick);
+    f.line = 0;
+    s.faults.push_back(f);
+  }
+  std::stable_sort(s.faults.begin(), s.faults.end(),
+                   [](const Fault& a, const Fault& b) { return a.t < b.t; });
+  return s;
+}
+
+Scenario with_recorded_commands(Scenario s, const std::vector<RecordedCommand>& rows) {
   const std::uint32_t last = last_tick(s);
   for (const RecordedCommand& r : rows) {
     if (r.tick > last) continue;
     Command c = r.change;
-    const double t = static_cast<double>(r.tick) * tick_s;  // the tick loop's t(k)
-    // The body applies a command at the first tick with t(k) >= t (CommandTimeline, 1e-9 of
-    // slack). t(k) as scenario.yaml prints it normally lands there; a tick whose time needs
-    // more digits than the file keeps gets the middle of the tick before it instead.
-    const double written = round_to_yaml_precision(t);
-    c.t = std::abs(written - t) <= 1e-10
-              ? written
-              : round_to_yaml_precision(t - (r.tick > 0 ? tick_s / 2 : 0));
-    c.t = std::min(c.t, s.duration_s);
+    c.t = replay_time(s, r.tick);
     c.line = 0;
     s.commands.push_back(c);
   }

@@ -11,7 +11,63 @@ namespace {
 void flow_map_begin(YAML::Emitter& out) {
   out << YAML::Flow << YAML::BeginMap;
 }
+void emit_fault(YAML::Emitter& out, const Fault& f) {
+  flow_map_begin(out);
+  out << YAML::Key << "t" << YAML::Value << f.t;
+  switch (f.action) {
+    case FaultAction::kill:
+    case FaultAction::restart:
+    case FaultAction::pause:
+    case FaultAction::resume:
+    case FaultAction::partition:
+    case FaultAction::heal:
+      out << YAML::Key << std::string(to_string(f.action)) << YAML::Value << f.target;
+      break;
+    case FaultAction::sensor:
+      out << YAML::Key << "sensor" << YAML::Value;
+      flow_map_begin(out);
+      out << YAML::Key << "leg" << YAML::Value << f.target << YAML::Key << "kind" << YAML::Value
+          << std::string(to_string(f.sensor_kind)) << YAML::Key << "channel" << YAML::Value
+          << f.channel << YAML::Key << "value" << YAML::Value << f.value << YAML::EndMap;
+      break;
+    case FaultAction::joint:
+      out << YAML::Key << "joint" << YAML::Value;
+      flow_map_begin(out);
+      out << YAML::Key << "leg" << YAML::Value << f.target << YAML::Key << "joint" << YAML::Value
+          << std::string(to_string(f.joint)) << YAML::Key << "kind" << YAML::Value
+          << std::string(to_string(f.joint_kind)) << YAML::EndMap;
+      break;
+    case FaultAction::bus: {
+      out << YAML::Key << "bus" << YAML::Value;
+      flow_map_begin(out);
+      for (const BusKnob& k : kBusKnobs) {
+        if (const auto& v = f.*k.fault)
+          out << YAML::Key << std::string(k.name) << YAML::Value << *v;
+      }
+      out << YAML::EndMap;
+      break;
+    }
+    case FaultAction::wire:
+      out << YAML::Key << "wire" << YAML::Value;
+      flow_map_begin(out);
+      out << YAML::Key << "name" << YAML::Value << f.target << YAML::Key << "kind" << YAML::Value
+          << std::string(to_string(f.wire_kind));
+      if (wire_value_range(f.wire_kind).takes_value)
+        out << YAML::Key << "value" << YAML::Value << static_cast<long long>(f.value);
+      out << YAML::EndMap;
+      break;
+  }
+  out << YAML::EndMap;
+}
+
 }  // namespace
+
+std::string to_yaml(const Fault& f) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(kYamlDoublePrecision);
+  emit_fault(out, f);
+  return out.c_str();
+}
 
 std::string to_yaml(const Scenario& s) {
   YAML::Emitter out;
@@ -119,54 +175,7 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::EndMap;
 
   out << YAML::Key << "faults" << YAML::Value << YAML::BeginSeq;
-  for (const Fault& f : s.faults) {
-    flow_map_begin(out);
-    out << YAML::Key << "t" << YAML::Value << f.t;
-    switch (f.action) {
-      case FaultAction::kill:
-      case FaultAction::restart:
-      case FaultAction::pause:
-      case FaultAction::resume:
-      case FaultAction::partition:
-      case FaultAction::heal:
-        out << YAML::Key << std::string(to_string(f.action)) << YAML::Value << f.target;
-        break;
-      case FaultAction::sensor:
-        out << YAML::Key << "sensor" << YAML::Value;
-        flow_map_begin(out);
-        out << YAML::Key << "leg" << YAML::Value << f.target << YAML::Key << "kind" << YAML::Value
-            << std::string(to_string(f.sensor_kind)) << YAML::Key << "channel" << YAML::Value
-            << f.channel << YAML::Key << "value" << YAML::Value << f.value << YAML::EndMap;
-        break;
-      case FaultAction::joint:
-        out << YAML::Key << "joint" << YAML::Value;
-        flow_map_begin(out);
-        out << YAML::Key << "leg" << YAML::Value << f.target << YAML::Key << "joint" << YAML::Value
-            << std::string(to_string(f.joint)) << YAML::Key << "kind" << YAML::Value
-            << std::string(to_string(f.joint_kind)) << YAML::EndMap;
-        break;
-      case FaultAction::bus: {
-        out << YAML::Key << "bus" << YAML::Value;
-        flow_map_begin(out);
-        for (const BusKnob& k : kBusKnobs) {
-          if (const auto& v = f.*k.fault)
-            out << YAML::Key << std::string(k.name) << YAML::Value << *v;
-        }
-        out << YAML::EndMap;
-        break;
-      }
-      case FaultAction::wire:
-        out << YAML::Key << "wire" << YAML::Value;
-        flow_map_begin(out);
-        out << YAML::Key << "name" << YAML::Value << f.target << YAML::Key << "kind" << YAML::Value
-            << std::string(to_string(f.wire_kind));
-        if (wire_value_range(f.wire_kind).takes_value)
-          out << YAML::Key << "value" << YAML::Value << static_cast<long long>(f.value);
-        out << YAML::EndMap;
-        break;
-    }
-    out << YAML::EndMap;
-  }
+  for (const Fault& f : s.faults) emit_fault(out, f);
   out << YAML::EndSeq;
 
   const Expect& e = s.expect;

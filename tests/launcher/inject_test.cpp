@@ -3,14 +3,18 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "hannibal/cluster/spawn.hpp"
 #include "hannibal/launcher/analysis.hpp"
@@ -111,4 +115,71 @@ TEST(Inject, BusAndJointFaultsReachARunningClusterAndApplyAtTheirSimTime) {
   }
   EXPECT_GT(l2_changes_before, 10);
   EXPECT_EQ(l2_changes_after, 0) << "L2's clock held from t = 20 s";
+}
+
+// Faults injected "at once" (t: 0) land on whatever tick the run has reached: physics and the
+// bus record the tick, the run's scenario.yaml gets them there, and launching that file
+// (in-process here) gives the run's telemetry and bus trace to the byte.
+TEST(Inject, InjectedFaultsAreRecordedAndTheRunsScenarioReplaysThem) {
+  const std::filesystem::path base = std::filesystem::path(HANNIBAL_TEST_OUT) / "inject_replay";
+  std::filesystem::remove_all(base);
+  std::filesystem::create_directories(base);
+  const hannibal::transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) * 43u);
+  const std::uint32_t domain = lease.id();
+  const std::filesystem::path run_dir = base / "run";
+  const pid_t launcher = spawn_hannibal(
+      {"launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--duration", "20",
+       "--domain", std::to_string(domain), "--out", run_dir.string(), "--no-plots"},
+      base / "launch.log");
+  const int rc1 = wait_exit(
+      spawn_hannibal({"inject", "--domain", std::to_string(domain), "{t: 0, bus: {loss: 0.4}}"},
+                     base / "inject1.log"),
+      std::chrono::seconds(60));
+  // The second once the run is 3 s in (telemetry is flushed every 0.25 s of wall time).
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < until) {
+    const std::string tel = read_file(run_dir / "telemetry.csv");
+    if (std::count(tel.begin(), tel.end(), '\n') > 300) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const int rc2 = wait_exit(spawn_hannibal({"inject", "--domain", std::to_string(domain),
+                                            "{t: 0, joint: {leg: R2, joint: lift, kind: limp}}"},
+                                           base / "inject2.log"),
+                            std::chrono::seconds(60));
+  const int rc = wait_exit(launcher, std::chrono::seconds(240));
+  ASSERT_EQ(rc1, 0) << read_file(base / "inject1.log");
+  ASSERT_EQ(rc2, 0) << read_file(base / "inject2.log");
+  ASSERT_TRUE(rc == 0 || rc == 1) << read_file(base / "launch.log");
+
+  const nlohmann::json summary = nlohmann::json::parse(read_file(run_dir / "summary.json"));
+  const nlohmann::json& injected = summary["injected_faults"];
+  ASSERT_TRUE(injected.is_array()) << summary.dump(2);
+  ASSERT_EQ(injected.size(), 2U) << injected.dump(2);
+  std::map<std::string, nlohmann::json> by_stage;
+  for (const nlohmann::json& f : injected) by_stage[f.value("stage", "")] = f;
+  ASSERT_EQ(by_stage.count("bus"), 1U) << injected.dump(2);
+  ASSERT_EQ(by_stage.count("physics"), 1U) << injected.dump(2);
+  for (const auto& [stage, f] : by_stage) {
+    EXPECT_TRUE(f.value("applied", false)) << f.dump();
+    EXPECT_NEAR(f.value("t", -1.0), 0.01 * f.value("tick", 0), 1e-9) << f.dump();
+  }
+  // "At once": on the tick the run had reached.
+  EXPECT_GE(by_stage["physics"].value("tick", 0), 300) << injected.dump(2);
+  const std::string scenario_yaml = read_file(run_dir / "scenario.yaml");
+  EXPECT_NE(scenario_yaml.find("bus: {loss: 0.4}"), std::string::npos) << scenario_yaml;
+  EXPECT_NE(scenario_yaml.find("joint: {leg: R2, joint: lift, kind: limp}"), std::string::npos)
+      << scenario_yaml;
+
+  const std::filesystem::path replay = base / "replay";
+  const int replay_rc =
+      wait_exit(spawn_hannibal({"launch", (run_dir / "scenario.yaml").string(), "--in-process",
+                                "--no-plots", "--no-progress", "--out", replay.string()},
+                               base / "replay.log"),
+                std::chrono::seconds(120));
+  ASSERT_TRUE(replay_rc == 0 || replay_rc == 1) << read_file(base / "replay.log");
+  for (const char* file : {"telemetry.csv", "bus.csv"}) {
+    const std::string original = read_file(run_dir / file);
+    ASSERT_FALSE(original.empty()) << file;
+    EXPECT_TRUE(original == read_file(replay / file)) << file << " differs in the replay";
+  }
 }

@@ -147,3 +147,33 @@ TEST(CommandsCsv, TurnsRoundToWhatScenarioYamlKeeps) {
 }
 
 }  // namespace
+
+// An injected fault recorded at tick k goes into scenario.yaml where a stage applies it at
+// tick k again (its first tick with t(k) >= t - 1e-9), after the scenario's own faults of
+// that time; one after the run is left out. Its entry text reads back as the same fault.
+TEST(InjectedFaults, ARecordedFaultReplaysAtItsTickAfterTheScenariosOwn) {
+  sc::Scenario s = sc::parse_scenario(
+      "controller: {tick_ms: 7, stage_s: 0.42}\nsatellite_period_ms: 70\n"
+      "faults: [{t: 2.1, bus: {loss: 0.1}}]\n",
+      "x");
+  const sc::Fault injected =
+      sc::parse_fault_text("{t: 0, joint: {leg: R2, joint: lift, kind: limp}}", "<fault>");
+  const sc::Fault back = sc::parse_fault_text(sc::to_yaml(injected), "<again>");
+  EXPECT_EQ(back.action, sc::FaultAction::joint);
+  EXPECT_EQ(back.target, "R2");
+  EXPECT_EQ(back.joint_kind, sc::JointFaultKind::limp);
+  const sc::Fault bus = sc::parse_fault_text("{t: 0, bus: {loss: 0.4, latency_ms: 20}}", "<b>");
+  EXPECT_EQ(sc::to_yaml(bus), "{t: 0, bus: {loss: 0.4, latency_ms: 20}}");
+
+  const double tick_s = 0.007;
+  const std::vector<sc::RecordedFault> recorded = {{injected, 300}, {injected, 12345678}};
+  const sc::Scenario replay =
+      sc::parse_scenario(sc::to_yaml(sc::with_injected_faults(s, recorded)), "replay");
+  ASSERT_EQ(replay.faults.size(), 2U);
+  EXPECT_EQ(replay.faults[0].action, sc::FaultAction::bus);  // t = 2.1 = t(300): first
+  EXPECT_EQ(replay.faults[1].action, sc::FaultAction::joint);
+  const double t = replay.faults[1].t;
+  std::uint32_t first = 0;
+  while (static_cast<double>(first) * tick_s < t - 1e-9) ++first;
+  EXPECT_EQ(first, 300U) << "t " << t;
+}

@@ -8,8 +8,11 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "hannibal/lockstep/attendance.hpp"
 #include "hannibal/lockstep/lateness.hpp"
@@ -92,6 +95,17 @@ struct ServerLimits {
   std::chrono::milliseconds resend_every{100};       // re-send the tick's outputs to the missing
 };
 
+// A run-time fault (`hannibal inject`) as a stage applied it, t set to the tick it took
+// effect at: as a scenario fault it replays the run (the launcher writes it into the run's
+// scenario.yaml).
+struct InjectedFault {
+  scenario::Fault fault;
+  std::uint32_t tick = 0;
+  bool applied = false;  // the stage accepted it
+};
+// For the stage's statistics file: [{tick, t, fault (its scenario entry), applied}].
+nlohmann::json injected_faults_json(std::span<const InjectedFault> faults);
+
 class LockstepServer {
  public:
   LockstepServer(const scenario::Scenario& s, Stage& stage);
@@ -124,6 +138,8 @@ class LockstepServer {
 
   // A fault that arrived at run time (`hannibal inject`); applied at its time t.
   void add_fault(const scenario::Fault& fault);
+  // The run-time faults this stage applied, in order (InjectedFault).
+  const std::vector<InjectedFault>& injected_faults() const noexcept { return injected_; }
   // A controller's process ended: absent from now on (from the tick being waited for, if
   // it has not answered it yet), recorded as a departure.
   void node_exited(const NodeExit& exit);
@@ -137,7 +153,7 @@ class LockstepServer {
   bool run_realtime(ServerPort& port);
   Wait wait_for_barrier(ServerPort& port, std::uint32_t k, const NodeSet& rejoining);
   bool poll(ServerPort& port);
-  void apply_due(double t);
+  void apply_due(std::uint32_t k, double t);
   // Realtime: the inputs that arrived in the last receive, timed from the tick's send.
   void record_responses(const NodeSet& before, RealtimeClock::time_point sent) noexcept;
 
@@ -152,6 +168,7 @@ class LockstepServer {
   std::vector<scenario::Fault> scheduled_;  // the scenario's faults of this stage, by time
   std::size_t next_scheduled_ = 0;
   std::vector<scenario::Fault> runtime_;
+  std::vector<InjectedFault> injected_;
   std::vector<scenario::Fault> incoming_;
   std::vector<NodeExit> exits_;
   std::vector<Departure> departures_;

@@ -48,11 +48,13 @@ class PhysicsStage final : public lockstep::Stage {
 
   double distance() const noexcept { return last_x_; }
   // Closes telemetry and writes physics_stats.json (with the tick lateness of a realtime run).
-  // `departures`: the controllers that left unannounced (lockstep::LockstepServer).
+  // `departures`: the controllers that left unannounced; `injected`: the run-time faults
+  // physics applied (both from lockstep::LockstepServer).
   void finish(bool complete, double wall_s, std::uint64_t deadline_misses,
               std::string_view hosting = {},
               const std::optional<lockstep::TickLateness>& lateness = std::nullopt,
-              std::span<const lockstep::Departure> departures = {});
+              std::span<const lockstep::Departure> departures = {},
+              std::span<const lockstep::InjectedFault> injected = {});
 
   bool owns(const scenario::Fault& fault) const noexcept override;
   bool apply(const scenario::Fault& fault) noexcept override;

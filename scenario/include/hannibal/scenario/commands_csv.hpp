@@ -43,4 +43,19 @@ std::vector<RecordedCommand> read_commands_csv(const std::filesystem::path& file
 // the drive commands of the tick). Rows after the scenario's last tick are left out.
 Scenario with_recorded_commands(Scenario s, const std::vector<RecordedCommand>& rows);
 
+// The sim time at which scenario.yaml puts an input recorded at `tick`, so that a replay
+// applies it at that tick again: t(k) as the file prints it, or the middle of the tick
+// before when t(k) needs more digits than the file keeps.
+double replay_time(const Scenario& s, std::uint32_t tick);
+
+// A run-time fault (`hannibal inject`) as physics or the bus applied it.
+struct RecordedFault {
+  Fault fault;
+  std::uint32_t tick = 0;
+};
+// `s` with the injected faults added to its `faults` at their ticks' sim times, after the
+// scenario's own faults of the same time (a stage applies those first). Faults after the
+// scenario's last tick are left out.
+Scenario with_injected_faults(Scenario s, const std::vector<RecordedFault>& faults);
+
 }  // namespace hannibal::scenario

@@ -50,5 +50,8 @@ Fault parse_fault_text(std::string_view yaml_text, const std::string& source_nam
 Scenario load_scenario(const std::filesystem::path& path, const WireNameCheck& known_wire = {});
 // The resolved scenario, every default filled in, as YAML that parse_scenario accepts.
 std::string to_yaml(const Scenario& scenario);
+// One fault as its scenario entry in flow style (`{t: 5, bus: {loss: 0.3}}`), which
+// parse_fault_text reads back.
+std::string to_yaml(const Fault& fault);
 
 }  // namespace hannibal::scenario

@@ -179,13 +179,16 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
 }
 
 // Peer watch, on every host: which legs are out. Every leg sends a heartbeat at each stage
-// boundary of the common clock (failure recognition); a leg is lost when some other leg has
-// sent lost_after_messages of them since its last, and it still has not spoken
-// lost_grace_s later (a message that crossed the bus a tick late is not a loss). Counted
-// per pair, so message order within a tick does not matter; a new M restarts the counts
-// but not the verdicts. A lost leg is back with its next heartbeat or its hello (a restarted
-// process). Sends `status` on change: bits 0..5 lost legs, 6..11 lame legs; and, while a leg is
-// lost, recruits its host's lift-body agent.
+// boundary of the common clock (failure recognition); a leg is lost when some other leg's
+// heartbeats crossed the bus lost_after_messages times since its last, and it still has not
+// spoken lost_grace_s later (a message that crossed the bus a tick late is not a loss).
+// Only heartbeats that crossed the bus are evidence: a leg's own reaches its peer watch on
+// its own host whatever the bus does, and counting it took a live leg for lost whenever a
+// loss burst blanked the bus for four stages (a 10-frame burst is more than a stage's
+// traffic). Counted per pair, so message order within a tick does not matter; a new M
+// restarts the counts but not the verdicts. A lost leg is back with its next heartbeat or
+// its hello (a restarted process). Sends `status` on change: bits 0..5 lost legs, 6..11
+// lame legs; and, while a leg is lost, recruits its host's lift-body agent.
 std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("peer_watch");
   std::array<bl::InPort, 6> beat{};
@@ -211,6 +214,7 @@ std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
   const bl::VarId lame = t->variable("lame", 0);
   const bl::VarId sent = t->variable("status", 0);
   const bl::VarId last_m = t->variable("M", 0);
+  const bl::ParamId own_leg = t->param("own_leg", -1);  // the host's leg; -1 on the body
   t->every_tick();
   const std::int32_t lost_after = std::max(2, p.lost_after_messages);
   const std::int32_t grace_ms = to_ms(bl::seconds(p.lost_grace_s));
@@ -238,9 +242,10 @@ std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
       api.set_var(overdue_ms[j], -1);
       lost_mask &= ~bit;
     }
+    const std::int32_t own = api.param(own_leg);
     for (std::size_t j = 0; j < 6; ++j) {
       for (std::size_t k = 0; k < 6; ++k) {
-        if (k == j || !api.received(beat[k])) continue;
+        if (k == j || static_cast<std::int32_t>(k) == own || !api.received(beat[k])) continue;
         api.set_var(since[j][k], std::min(api.var(since[j][k]) + 1, lost_after));
         if (api.var(since[j][k]) >= lost_after && api.var(overdue_ms[j]) < 0)
           api.set_var(overdue_ms[j], now);

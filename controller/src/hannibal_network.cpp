@@ -187,7 +187,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     // targets reach the recognition a tick later (the lame pose suppresses them: a loop).
     b.afsm(leg + ".failure_recognition", failure_recognition,
            on_leg("fault_tolerance", {{"leg", static_cast<std::int32_t>(i)}}));
-    b.afsm(leg + ".peer_watch", peer_watch, on_leg("fault_tolerance"));
+    b.afsm(leg + ".peer_watch", peer_watch,
+           on_leg("fault_tolerance", {{"own_leg", static_cast<std::int32_t>(i)}}));
     b.connect(leg + ".oscillator.clock", leg + ".failure_recognition.clock");
     for (std::string_view sensor :
          {"lift_pos", "swing_pos", "ext_pos", "ankle", "load", "hforce"}) {

@@ -157,6 +157,32 @@ void contact_by_phase(Rig& r, std::string_view leg, bool ankle_dead) {
 
 }  // namespace
 
+// A leg's own heartbeats reach its own peer watch whatever the bus does: they are no
+// evidence that the bus carried its peers'. Alone on a bus that delivers nothing (a loss
+// burst that blanks it), the leg takes no peer for lost; once the bus carries one peer's
+// heartbeats, the peers silent on it are lost after lost_after_messages of them.
+TEST(PeerWatch, ALegsOwnHeartbeatsAreNoEvidenceAgainstItsPeers) {
+  const hc::ControllerParams p;
+  Rig r = walking_leg("L2", p);
+  const auto walk_to = [&](double until_s, bool r1_beats) {
+    while (r.t() < until_s - 1e-9) {
+      const double next = r.t() + p.tick_s;
+      const double k = std::round(next / p.stage_s);
+      if (r1_beats && std::abs(next - k * p.stage_s - p.tick_s) < 1e-6)
+        r.bus("R1.failure_recognition.heartbeat", 1);
+      follow(r, "L2");
+      contact_by_phase(r, "L2", false);
+      r.step();
+    }
+  };
+  walk_to(6.0, false);
+  EXPECT_EQ(r.var("L2.peer_watch.lost"), 0) << "its own heartbeats counted against its peers";
+  EXPECT_EQ(r.value("L2.peer_lost_active"), 0);
+  walk_to(6.0 + p.lost_after_messages * p.stage_s + p.lost_grace_s + 0.05, true);
+  EXPECT_EQ(r.var("L2.peer_watch.lost"), 0b110101) << "every peer but R1 (bit 3), not L2 itself";
+  EXPECT_EQ(r.value("L2.peer_lost_active"), 1);
+}
+
 TEST(FailureRecognition, ALegWhoseJointsFollowIsNeverLame) {
   const hc::ControllerParams p;
   Rig r = walking_leg("L2", p);

@@ -1184,6 +1184,26 @@ TEST(FaultTolerance, AStartLostOnTheBusIsRepeatedAndTheRobotWalks) {
   EXPECT_LT(first_active_or(r.tel, "L1", "peer_lost", 0.0), 0.0) << "no leg declared lost";
 }
 
+// A loss burst is not a lost leg: with this seed the bursts (10 frames on average, more
+// than a stage's traffic of this quiet bus) blank the bus for over four stages (from 17.4 s
+// to 20.3 s, 53 frames in a row lost); every leg is alive, and no host may declare one lost.
+TEST(FaultTolerance, ALossBurstIsNotALostLeg) {
+  const std::string name = "fault_burst_not_lost";
+  const GaitRun r = run(
+      "gait: tripod\nduration_s: 30\nseed: 1\nbus: {burst: {p_enter: 0.02, p_exit: 0.1}}\n", name);
+  std::ifstream bus(run_base() / name / "bus.csv");
+  int lost_in_a_row = 0;
+  int longest = 0;
+  for (std::string line; std::getline(bus, line);) {
+    lost_in_a_row = line.ends_with(",lost") ? lost_in_a_row + 1 : 0;
+    longest = std::max(longest, lost_in_a_row);
+  }
+  ASSERT_GE(longest, 4 * 6) << "the premise: a burst longer than four stages' heartbeats";
+  for (const char* host : {"L1", "L2", "L3", "R1", "R2", "R3", "body"})
+    EXPECT_LT(first_active_or(r.tel, host, "peer_lost", 0.0), 0.0)
+        << host << " declared a leg lost";
+}
+
 // A dead ankle sensor: outvoted by the F1 load sensor and the phase, masked; walking does
 // not change.
 TEST(FaultTolerance, ADeadAnkleIsMaskedAndWalkingGoesOn) {

@@ -145,8 +145,9 @@ struct ControllerParams {
   double roll_level_dead_band = 1.0 * kDegree;
   double roll_level_gain_per_s = 2.0;
   double roll_level_max = 12.0 * kDegree;
-  // A peer is lost when some other leg has sent this many heartbeats (one a stage, 0.6 s)
-  // since the peer's last, and it has not spoken for lost_grace_s after that: four stages
+  // A peer is lost when this many of some other leg's heartbeats (one a stage, 0.6 s) have
+  // crossed the bus since the peer's last (a host's own do not count: they never cross
+  // it), and it has not spoken for lost_grace_s after that: four stages
   // and the grace after it fell silent. Fewer would detect sooner, but a lossy bus drops
   // a leg's heartbeats several in a row (30 % loss: with three, 17 false losses in 20 s;
   // with five, 5).

@@ -95,6 +95,8 @@ std::shared_ptr<behavior::AfsmType> make_cliff(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_failure_recognition(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_peer_watch(const ControllerParams& p);
 int five_legged_stages(int commanded, behavior::Value legs_out) noexcept;
+// The one leg out (lost or lame) in a peer watch's status, 0..5; -1 for none or several.
+int the_leg_out(behavior::Value legs_out) noexcept;
 
 // Body agents (body_agents.cpp).
 std::shared_ptr<behavior::AfsmType> make_speed();

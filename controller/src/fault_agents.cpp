@@ -3,6 +3,7 @@
 // host notices a peer that has gone quiet on the bus, and the body walks a slower gait
 // while a leg is out.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <memory>
 
@@ -22,22 +23,31 @@ std::int32_t ticks(const ControllerParams& p, double s) {
   return std::max<std::int32_t>(1, static_cast<std::int32_t>(std::lround(s / p.tick_s)));
 }
 
-// The slowest gait a robot with a leg out walks at least (kGaits: M per gait).
+// The slowest gait a robot with legs out walks at least (kGaits: M per gait).
 constexpr int kRippleStages = 6;
 constexpr int kSlowWaveStages = 12;
 static_assert(kGaits[0].m == kSlowWaveStages && kGaits[1].m == kRippleStages);
 
 }  // namespace
 
+int the_leg_out(Value legs_out) noexcept {
+  const unsigned out =
+      (static_cast<unsigned>(legs_out) | (static_cast<unsigned>(legs_out) >> 6)) & 0x3fU;
+  if (out == 0 || (out & (out - 1)) != 0) return -1;
+  return std::countr_zero(out);
+}
+
 int five_legged_stages(int commanded, Value legs_out) noexcept {
   if (commanded <= 0) return commanded;
   const int lost = legs_out & 0x3f;
   const int lame = (legs_out >> 6) & 0x3f;
+  if (lost == 0 && lame == 0) return commanded;
   // A lost leg holds whatever pose it had (it may drag on the ground): the slow wave, one
-  // leg in the air at a time. A lame leg is lifted clear: the ripple's speed is enough.
+  // leg in the air at a time. One lame leg is lifted clear: the five-legged gait (kFiveLegged,
+  // two legs in the air at a time, S per three stages). More than one: the ripple.
   if (lost != 0) return std::max(commanded, kSlowWaveStages);
-  if (lame != 0) return std::max(commanded, kRippleStages);
-  return commanded;
+  if (the_leg_out(legs_out) >= 0) return std::max(commanded, kFiveLeggedStages);
+  return std::max(commanded, kRippleStages);
 }
 
 // Failure recognition of one leg. Its actuators against their commands: a joint whose pot

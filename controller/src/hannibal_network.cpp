@@ -16,13 +16,17 @@ behavior::Value to_value(double x, double lsb) noexcept {
   return static_cast<Value>(std::clamp(c, -32768.0, 32767.0));
 }
 
-int coupled_clock(int m, int ref, int ref_clock, int leg) noexcept {
-  for (const GaitTable& g : kGaits) {
-    if (g.m != m) continue;
+int coupled_clock(int m, int ref, int ref_clock, int leg, int out) noexcept {
+  const auto relative = [&](const std::array<int, 6>& clock) {
     const int rc = std::clamp(ref_clock, 1, m);
-    const int offset =
-        g.clock[static_cast<std::size_t>(leg)] - g.clock[static_cast<std::size_t>(ref)];
+    const int offset = clock[static_cast<std::size_t>(leg)] - clock[static_cast<std::size_t>(ref)];
     return ((offset + rc - 1) % m + m) % m + 1;
+  };
+  if (m == kFiveLeggedStages) {
+    return out >= 0 && out < 6 ? relative(kFiveLegged[static_cast<std::size_t>(out)]) : 0;
+  }
+  for (const GaitTable& g : kGaits) {
+    if (g.m == m) return relative(g.clock);
   }
   return 0;
 }
@@ -218,6 +222,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(leg + ".failure_recognition.masked_active", names::behaviour_actuator(leg, "masked"));
     b.connect(leg + ".peer_watch.lost_active", names::behaviour_actuator(leg, "peer_lost"));
     b.connect(leg + ".peer_watch.raise_body", leg + ".lift_body.request");
+    // Which leg is out picks the five-legged gait's coupling table.
+    b.connect(leg + ".peer_watch.status", leg + ".coupling_agent.legs_out");
   }
   // Every leg's heartbeat reaches every peer watch (one broadcast message a stage).
   for (std::string_view leg : kLegHosts) {

@@ -97,7 +97,7 @@ TEST(PeerWatch, EveryLegBeatingIsNeverALossEvenAfterAGaitChange) {
   EXPECT_EQ(b.stages(), 4);
 }
 
-TEST(PeerWatch, ALameLegSaysSoAndTheBodyWalksTheRippleLevelInRoll) {
+TEST(PeerWatch, ALameLegSaysSoAndTheBodyWalksTheFiveLeggedGaitLevelInRoll) {
   BodyWithPeers b;
   b.run_to(2.0);
   b.lame_leg = "L2";
@@ -106,7 +106,7 @@ TEST(PeerWatch, ALameLegSaysSoAndTheBodyWalksTheRippleLevelInRoll) {
   b.run_to(2.7);
   EXPECT_TRUE(b.five_legged());
   EXPECT_FALSE(b.peer_lost());
-  EXPECT_EQ(b.stages(), 6) << "a lame leg lifted clear: the ripple";
+  EXPECT_EQ(b.stages(), hc::kFiveLeggedStages) << "a lame leg lifted clear: five legs, M = 5";
   EXPECT_EQ(b.r.var("body.peer_watch.lame"), 1 << 1) << "L2 is bit 1";
   // The roll-level agent turns the correction the way of the roll (the low side's legs
   // lengthen), up to its limit.

@@ -109,6 +109,39 @@ TEST(Figure9, CoupledClockIsRelativeToTheReferenceLeg) {
   EXPECT_EQ(hc::coupled_clock(6, 2, 9, 2), 6);
 }
 
+// The five-legged gait: with the leg out left aside, each table gives the other five
+// every clock 1..M once (two legs in the air at every stage), and coupled_clock keeps its
+// offsets from whichever leg is the reference, the leg out included (it may be the one
+// activated). Without a leg out there is no such gait.
+TEST(FiveLegged, EveryStageHasTwoLegsInTheAirAndTheCoupledClockKeepsTheTable) {
+  const int m = hc::kFiveLeggedStages;
+  for (std::size_t out = 0; out < 6; ++out) {
+    const std::array<int, 6>& table = hc::kFiveLegged[out];
+    const auto at = [&](int leg) { return table[static_cast<std::size_t>(leg)]; };
+    std::array<int, hc::kFiveLeggedStages + 1> count{};
+    for (std::size_t leg = 0; leg < 6; ++leg) {
+      if (leg == out) continue;
+      ASSERT_GE(table[leg], 1);
+      ASSERT_LE(table[leg], m);
+      ++count[static_cast<std::size_t>(table[leg])];
+    }
+    for (int c = 1; c <= m; ++c)
+      EXPECT_EQ(count[static_cast<std::size_t>(c)], 1) << "out " << out << " clock " << c;
+    for (int ref = 0; ref < 6; ++ref) {
+      for (int ref_clock = 1; ref_clock <= m; ++ref_clock) {
+        for (int leg = 0; leg < 6; ++leg) {
+          const int c = hc::coupled_clock(m, ref, ref_clock, leg, static_cast<int>(out));
+          EXPECT_EQ(mod(c - ref_clock, m), mod(at(leg) - at(ref), m))
+              << "out " << out << " ref " << ref << " at " << ref_clock << " leg " << leg;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(hc::coupled_clock(m, 2, 1, 0), 0);
+  EXPECT_EQ(hc::coupled_clock(m, 2, 1, 0, 6), 0);
+  EXPECT_EQ(hc::coupled_clock(4, 2, 1, 1, 1), 3) << "the other gaits do not look at the leg out";
+}
+
 // The whole network started from standing: L3 leads, every leg runs through 1..M one stage
 // each, keeps the table's offsets, and supports (M-2)/M of the time.
 class GaitRun : public ::testing::TestWithParam<int> {};

@@ -1103,10 +1103,10 @@ TEST(FaultTolerance, AFaultFreeWalkRecognisesNothing) {
 }
 
 // A lift joint locked mid-walk: L2 notices its joint does not follow within 2 s, declares
-// itself lame and holds itself lifted clear, and the body walks the ripple on five legs,
-// levelled in roll: no fall, straight on. The issue asks for half the fault-free distance;
-// the ripple's speed is S per 4 stages against the tripod's S per 2, so half is its
-// ceiling, and the lame leg's slot costs more: 0.35 is what the five legs keep.
+// itself lame and holds itself lifted clear, and the body walks the five-legged gait (M = 5,
+// S per three stages: two thirds of the tripod's speed), levelled in roll: no fall,
+// straight on, and at least half the fault-free distance over the 10 s after the fault
+// (0.58 measured; the ripple it replaced kept 0.35).
 TEST(FaultTolerance, ALockedLiftJointIsRecognisedAndTheRobotWalksOnFiveLegs) {
   const GaitRun& free = gait_run("tripod", 16);
   const GaitRun r =
@@ -1116,7 +1116,8 @@ TEST(FaultTolerance, ALockedLiftJointIsRecognisedAndTheRobotWalksOnFiveLegs) {
   ASSERT_GT(lame, kFaultAt) << "never recognised";
   EXPECT_LE(lame, kFaultAt + 2.0);
   EXPECT_GT(first_active_or(r.tel, "body", "five_legged", lame), 0.0);
-  EXPECT_EQ(m_at(r.tel, 15.0), 6.0) << "the ripple on five legs";
+  EXPECT_EQ(m_at(r.tel, 15.0), static_cast<double>(controller::kFiveLeggedStages))
+      << "the five-legged gait";
   // Lifted clear: L2's foot is off the ground from a second after.
   const std::size_t c = r.tel.index("L2_contact");
   int on_ground = 0;
@@ -1129,7 +1130,7 @@ TEST(FaultTolerance, ALockedLiftJointIsRecognisedAndTheRobotWalksOnFiveLegs) {
   EXPECT_LT(on_ground, rows / 20) << "L2 drags";
   const launcher::Motion after = launcher::motion(r.tel, kFaultAt, kFaultAt + 10.0);
   const launcher::Motion fault_free = launcher::motion(free.tel, kFaultAt, kFaultAt + 10.0);
-  EXPECT_GE(after.distance_m, 0.35 * fault_free.distance_m);
+  EXPECT_GE(after.distance_m, 0.5 * fault_free.distance_m);
   EXPECT_LT(std::abs(after.heading_change_deg), 15.0);
   EXPECT_FALSE(r.summary.value("fell", true));
   EXPECT_LT(r.summary.value("max_abs_roll_deg", 90.0), 6.0) << "levelled in roll";

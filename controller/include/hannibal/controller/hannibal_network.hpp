@@ -228,8 +228,27 @@ inline constexpr std::array<GaitTable, 3> kGaits = {{
     {6, {3, 5, 1, 6, 2, 4}},    // ripple
     {4, {1, 3, 1, 3, 1, 3}},    // tripod
 }};
+// The five-legged gait (fault tolerance, the speed agent's M with one leg lame): the
+// recovery still takes two stages, so with five legs and M = 5 two are in the air at a
+// time and each strokes S per three stages, two thirds of the tripod's speed (the ripple:
+// half). The three feet on the ground are never a stable triangle in every stage with a
+// leg missing (two of them hold the centre of mass on a diagonal), so the order of the
+// five is the one whose worst support polygon leaves the centre of mass least outside it
+// over a period (2.5 cm for a middle leg out, 3.3 cm for a corner; the ripple on the same
+// five: 2.8 cm and 4.9 cm). Clocks relative to each other, indexed by the leg out and then
+// by leg (L1 L2 L3 R1 R2 R3); the leg out, lifted clear, keeps step with the leg across.
+inline constexpr int kFiveLeggedStages = 5;
+inline constexpr std::array<std::array<int, 6>, 6> kFiveLegged = {{
+    {3, 1, 4, 3, 5, 2},  // L1 out
+    {1, 5, 4, 3, 5, 2},  // L2 out
+    {1, 4, 2, 3, 5, 2},  // L3 out
+    {1, 3, 5, 1, 4, 2},  // R1 out
+    {1, 3, 5, 4, 3, 2},  // R2 out
+    {1, 3, 5, 4, 2, 5},  // R3 out
+}};
 // Clock value for leg `leg` when leg `ref` is at `ref_clock` in gait `m`; 0 for an unknown m.
-int coupled_clock(int m, int ref, int ref_clock, int leg) noexcept;
+// The five-legged gait needs the leg out (`out`, 0..5; -1 without one: no such gait).
+int coupled_clock(int m, int ref, int ref_clock, int leg, int out = -1) noexcept;
 
 // The whole description. Throws behavior::WiringError on a bad description.
 behavior::NetworkBuilder describe_network(const ControllerParams& params);

@@ -49,11 +49,13 @@ std::uint64_t new_incarnation() {
   std::random_device device;
   const std::uint64_t high = device();
   const std::uint64_t low = device();
-  return (high << 32U) ^ low ^ 1U;  // never 0 (a launcher's heartbeat)
+  return ((high << 32U) ^ low) | 1U;  // never 0 (a launcher's heartbeat)
 }
 
 // The sessions that ended, remembered so that a late or replayed request cannot reopen one.
 constexpr std::size_t kEndedSessionsKept = 4096;
+// Launcher names whose unverifiable heartbeats were logged (once each, up to this many).
+constexpr std::size_t kWarnedLaunchersKept = 64;
 
 class Agent {
  public:
@@ -73,6 +75,7 @@ class Agent {
   void handle_request(const hannibal_agent_Request& r);
   bool authentic(const hannibal_agent_Request& r);
   void launcher_heartbeat(const hannibal_agent_Heartbeat& h);
+  void remember_ended(std::uint64_t id);
   void spawn(const hannibal_agent_Request& r);
   void end_session(std::uint64_t id, std::chrono::milliseconds grace);
   void send_files(std::uint64_t id, const Session& s);
@@ -254,6 +257,7 @@ void Agent::send_files(std::uint64_t id, const Session& s) {
 void Agent::end_session(std::uint64_t id, std::chrono::milliseconds grace) {
   auto it = sessions_.find(id);
   if (it == sessions_.end()) {  // nothing started (all refused) or already ended
+    remember_ended(id);
     event(id, 0, hannibal_agent_EVENT_FILES_DONE, "", "");
     return;
   }
@@ -273,24 +277,19 @@ void Agent::end_session(std::uint64_t id, std::chrono::milliseconds grace) {
   std::error_code ec;
   std::filesystem::remove_all(s.dir, ec);
   sessions_.erase(it);
-  ended_.insert(id);
-  ended_order_.push_back(id);
-  if (ended_order_.size() > kEndedSessionsKept) {
-    ended_.erase(ended_order_.front());
-    ended_order_.pop_front();
-  }
+  remember_ended(id);
   spdlog::info("session {:016x}: ended", id);
 }
 
 // Written by a launcher holding the token, for this run of the agent, and not seen before.
+// What fails here is logged and not answered: a signed answer would echo fields that
+// whoever sent the request chose, for the launcher to believe.
 bool Agent::authentic(const hannibal_agent_Request& r) {
   if (!verify(r, token_)) {
     spdlog::warn(
         "session {:016x}: request {} ({}) rejected: wrong or missing token (its MAC "
-        "does not verify)",
+        "does not verify); not answered",
         r.session, r.request_id, r.process);
-    event(r.session, r.request_id, hannibal_agent_EVENT_REJECTED, r.process,
-          "wrong or missing token");
     return false;
   }
   if (r.incarnation != incarnation_) {
@@ -300,22 +299,36 @@ bool Agent::authentic(const hannibal_agent_Request& r) {
     return false;
   }
   auto it = sessions_.find(r.session);
-  const bool replayed = it != sessions_.end() && r.request_id <= it->second.last_request;
-  if (replayed || ended_.count(r.session) != 0) {
-    if (r.kind == hannibal_agent_REQUEST_END && !replayed) return true;  // ends it again: no-op
-    const std::string why = replayed ? "replayed request" : "session already ended";
-    spdlog::warn("session {:016x}: request {} ({}) rejected: {}", r.session, r.request_id,
-                 r.process, why);
-    event(r.session, r.request_id, hannibal_agent_EVENT_REJECTED, r.process, why);
+  if (it != sessions_.end() && r.request_id <= it->second.last_request) {
+    spdlog::warn("session {:016x}: request {} ({}) rejected: replayed request; not answered",
+                 r.session, r.request_id, r.process);
+    return false;
+  }
+  if (ended_.count(r.session) != 0) {
+    if (r.kind == hannibal_agent_REQUEST_END) return true;  // ends it again: FILES_DONE
+    // The launcher's own late request (its MAC verified): the answer names that request.
+    spdlog::warn("session {:016x}: request {} ({}) rejected: session already ended", r.session,
+                 r.request_id, r.process);
+    event(r.session, r.request_id, hannibal_agent_EVENT_REJECTED, r.process,
+          "session already ended");
     return false;
   }
   if (it != sessions_.end()) it->second.last_request = r.request_id;
   return true;
 }
 
+void Agent::remember_ended(std::uint64_t id) {
+  if (!ended_.insert(id).second) return;
+  ended_order_.push_back(id);
+  if (ended_order_.size() > kEndedSessionsKept) {
+    ended_.erase(ended_order_.front());
+    ended_order_.pop_front();
+  }
+}
+
 void Agent::launcher_heartbeat(const hannibal_agent_Heartbeat& h) {
   if (!verify(h, token_)) {
-    if (warned_.insert(h.name).second)
+    if (warned_.size() < kWarnedLaunchersKept && warned_.insert(h.name).second)
       spdlog::warn("heartbeat of {} rejected: wrong or missing token (its MAC does not verify)",
                    h.name);
     return;

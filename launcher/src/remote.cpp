@@ -24,7 +24,7 @@ std::uint64_t new_session_id() {
   std::random_device device;
   const std::uint64_t high = device();
   const std::uint64_t low = device();
-  return (high << 32U) ^ low ^ 1U;  // never 0 (an agent's own heartbeat)
+  return ((high << 32U) ^ low) | 1U;  // never 0 (an agent's own heartbeat)
 }
 
 // A path an agent may write into the run directory: relative, without "..", not empty.
@@ -69,6 +69,7 @@ void RemoteSupervisor::send(hannibal_agent_RequestKind kind, const std::string& 
   hannibal_agent_Request r{};
   r.session = session_;
   r.request_id = next_request_++;
+  if (kind == hannibal_agent_REQUEST_SPAWN) last_spawn_[process] = r.request_id;
   copy_text(r.agent, agent);
   r.incarnation = agents_.at(agent).incarnation;
   r.kind = kind;
@@ -121,12 +122,9 @@ void RemoteSupervisor::agent_heartbeat(const hannibal_agent_Heartbeat& h) {
     a.unverified = true;
     return;
   }
-  if (a.heard && h.incarnation != a.incarnation) {
-    // A new run of the agent knows nothing of this session: its processes are gone.
-    lose_agent(h.name, fmt::format("host {} ({}) lost: its agent restarted", h.name,
-                                   hosts_.agent(h.name).address));
-    return;
-  }
+  // Another run of the agent (restarted, or an old heartbeat replayed) knows nothing of
+  // this session: not heard, so a restart ends in the silence timeout of the run we knew.
+  if (a.heard && h.incarnation != a.incarnation) return;
   if (a.heard && h.count <= a.last_count) return;  // replayed
   a.heard = true;
   a.incarnation = h.incarnation;
@@ -138,35 +136,22 @@ void RemoteSupervisor::agent_event(const hannibal_agent_Event& e) {
   if (e.session != session_ || agents_.count(e.agent) == 0) return;
   const std::string agent = e.agent;
   if (!verify(e, hosts_.token)) {
-    // An agent with another token signs its refusal with that token: the refusal of a
-    // request of ours is believed (it ends the run, which anyone on the network could do
-    // by dropping packets), nothing else is.
-    if (e.kind != hannibal_agent_EVENT_REJECTED || e.request_id == 0 ||
-        e.request_id >= next_request_) {
-      spdlog::error("agent {}: an event that does not verify with this token; ignored", agent);
-      return;
-    }
-    spdlog::error(
-        "agent {} refused request {} and its reply does not verify: wrong or missing "
-        "token",
-        agent, e.request_id);
-    agents_[agent].files_done = true;  // it will send nothing we could believe
-    auto it = records_.find(e.process);
-    if (it != records_.end() && it->second.running)
-      mark_ended(it->second, -1, 0, "refused by agent " + agent + ": wrong or missing token");
+    spdlog::error("agent {}: an event that does not verify with this token; ignored", agent);
     return;
   }
-  // No files to wait for: all sent, or the END itself refused.
-  if (e.kind == hannibal_agent_EVENT_FILES_DONE ||
-      (e.kind == hannibal_agent_EVENT_REJECTED && e.process[0] == '\0')) {
-    if (e.kind == hannibal_agent_EVENT_REJECTED)
-      spdlog::error("agent {} refused to end the session: {}", agent, e.text);
-    agents_[agent].files_done = true;
+  // Every file sent: an answer to our END, never before it.
+  if (e.kind == hannibal_agent_EVENT_FILES_DONE) {
+    if (agents_[agent].ended) agents_[agent].files_done = true;
     return;
   }
   auto it = records_.find(e.process);
   if (it == records_.end() || hosts_.placement.at(e.process) != agent) return;
   ChildRecord& r = it->second;
+  // A refusal or a start answers the process's latest spawn or a later request of ours,
+  // nothing older (a replayed answer) and nothing we did not send.
+  if ((e.kind == hannibal_agent_EVENT_REJECTED || e.kind == hannibal_agent_EVENT_STARTED) &&
+      (e.request_id < last_spawn_[e.process] || e.request_id >= next_request_))
+    return;
   switch (e.kind) {
     case hannibal_agent_EVENT_REJECTED:
       spdlog::error("agent {} refused a request for {}: {}", agent, e.process, e.text);
@@ -200,11 +185,20 @@ void RemoteSupervisor::file_chunk(const hannibal_agent_FileChunk& c) {
     spdlog::error("agent {} sent a file outside the run directory: '{}'; ignored", c.agent, c.path);
     return;
   }
+  // In order, once: a chunk that does not continue its file (a replay) is dropped.
+  FileProgress& progress = received_[std::string(c.agent) + "/" + rel.string()];
+  if (progress.complete || c.offset != progress.bytes) {
+    spdlog::warn("agent {}: chunk of '{}' at {} does not continue it (at {}); ignored", c.agent,
+                 c.path, c.offset, progress.bytes);
+    return;
+  }
   const auto target = run_dir_ / rel;
   std::filesystem::create_directories(target.parent_path());
   std::ofstream out(target, std::ios::binary | (c.offset == 0 ? std::ios::trunc : std::ios::app));
   out.write(reinterpret_cast<const char*>(c.data._buffer),
             static_cast<std::streamsize>(c.data._length));
+  progress.bytes += c.data._length;
+  progress.complete = c.last;
   it->second.bytes += c.data._length;
   if (c.last) ++it->second.files;
 }

@@ -126,14 +126,14 @@ InjectedRecord read_injected_faults(const std::filesystem::path& run_dir) {
       nlohmann::json row = entry;
       row["stage"] = stage;
       out.json.push_back(row);
-      if (!entry.value("applied", false)) continue;
       try {
+        if (!entry.value("applied", false)) continue;
         scenario::RecordedFault r;
         r.fault = scenario::parse_fault_text(entry.value("fault", std::string()),
                                              std::string(file) + " injected_faults");
         r.tick = entry.value("tick", 0U);
         out.replayable.push_back(r);
-      } catch (const scenario::ScenarioError& e) {
+      } catch (const std::exception& e) {  // ScenarioError, or a mistyped entry
         std::cout << "[hannibal] an injected fault left out of scenario.yaml: " << e.what() << "\n";
       }
     }

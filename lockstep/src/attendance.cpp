@@ -11,9 +11,7 @@ bool Attendance::away_by_schedule(model::NodeId node, double t) const {
 Attendance::Roll Attendance::begin(double t) {
   Roll roll;
   for (std::size_t n = 0; n < model::kNodeCount; ++n) {
-    const scenario::AbsenceWindow* window =
-        scenario::away_window(windows_, model::process_name(static_cast<model::NodeId>(n)), t);
-    const bool away = window != nullptr;
+    const bool away = away_by_schedule(static_cast<model::NodeId>(n), t);
     // Back from a window: waited for with the long deadline, unless its process died during
     // a pause (the launcher announced it; a resume brings nothing back, and the
     // announcement may reach physics and the bus on either side of this tick).
@@ -23,7 +21,16 @@ Attendance::Roll Attendance::begin(double t) {
       exited_.reset(n);
     }
     was_away_[n] = away;
-    away_restarts_[n] = away && window->restart;
+    // Overlapping windows (a kill .. restart inside a pause .. resume): a restart during the
+    // stretch away brings a new process.
+    constexpr double kEps = 1e-9;  // as scenario::away_window
+    bool restarts = false;
+    for (const scenario::AbsenceWindow& w : windows_) {
+      if (w.restart && w.process == model::process_name(static_cast<model::NodeId>(n)) &&
+          t + kEps >= w.from && t + kEps < w.to)
+        restarts = true;
+    }
+    away_restarts_[n] = away && (away_restarts_[n] || restarts);
     if (!away && !deadline_absent_[n]) roll.expected.set(n);
     if (!away && deadline_absent_[n]) roll.welcome.set(n);
   }

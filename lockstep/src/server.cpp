@@ -222,8 +222,8 @@ bool LockstepServer::run_realtime(ServerPort& port) {
     start_lateness_.record(RealtimeClock::now() - scheduled(k));
     if (poll(port)) return false;
     begin_tick(k);
-    port.send(k, NodeSet().set());
     const auto sent = RealtimeClock::now();
+    port.send(k, NodeSet().set());
     overlap_tick(k);
     const auto tick_end = scheduled(k + 1);
     // Inputs are taken once more after the deadline: a loop that woke late must not count

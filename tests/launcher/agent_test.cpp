@@ -136,15 +136,11 @@ TEST_F(AgentProtocol, ForgedReplayedAndLateRequestsAreRefused) {
   const std::uint64_t incarnation = heartbeat_incarnation();
   ASSERT_NE(incarnation, 0U);
 
-  // Signed with another token: refused and logged, nothing started.
+  // Signed with another token: refused and logged, not answered (a signed answer would
+  // echo what the forger chose), nothing started.
   hannibal_agent_Request forged = request(0x100, 1, hannibal_agent_REQUEST_SPAWN, incarnation);
   launcher::sign(forged, "not-the-agents-token-0123456789");
   send(forged);
-  auto refused =
-      wait_event([](const SeenEvent& e) { return e.session == 0x100; }, std::chrono::seconds(10));
-  ASSERT_TRUE(refused.has_value());
-  EXPECT_EQ(refused->kind, hannibal_agent_EVENT_REJECTED);
-  EXPECT_EQ(refused->text, "wrong or missing token");
 
   // A genuine spawn starts the bus ...
   hannibal_agent_Request spawn = request(0x200, 1, hannibal_agent_REQUEST_SPAWN, incarnation);
@@ -156,15 +152,8 @@ TEST_F(AgentProtocol, ForgedReplayedAndLateRequestsAreRefused) {
   EXPECT_EQ(started->kind, hannibal_agent_EVENT_STARTED) << started->text;
   EXPECT_GT(started->pid, 0);
 
-  // ... and the same sample written again (a replay) is refused.
+  // ... and the same sample written again (a replay) is refused, not answered.
   send(spawn);
-  auto replay = wait_event(
-      [](const SeenEvent& e) {
-        return e.session == 0x200 && e.request == 1 && e.kind == hannibal_agent_EVENT_REJECTED;
-      },
-      std::chrono::seconds(10));
-  ASSERT_TRUE(replay.has_value());
-  EXPECT_EQ(replay->text, "replayed request");
 
   hannibal_agent_Request end = request(0x200, 2, hannibal_agent_REQUEST_END, incarnation);
   launcher::sign(end, kToken);
@@ -187,6 +176,13 @@ TEST_F(AgentProtocol, ForgedReplayedAndLateRequestsAreRefused) {
   EXPECT_EQ(reopened->kind, hannibal_agent_EVENT_REJECTED);
   EXPECT_EQ(reopened->text, "session already ended");
 
+  // Nothing answered the forged request or the replay (answers to them would have come
+  // before the ended session's, from the same writer).
+  for (const SeenEvent& e : seen_) {
+    EXPECT_NE(e.session, 0x100U) << "answered a forged request: " << e.text;
+    EXPECT_FALSE(e.session == 0x200 && e.request == 1 && e.kind == hannibal_agent_EVENT_REJECTED)
+        << "answered a replay: " << e.text;
+  }
   const Result r = stop_agent();
   EXPECT_EQ(r.exit_code, 0) << r.transcript();
   EXPECT_NE(r.out.find("rejected: wrong or missing token"), std::string::npos) << r.transcript();

@@ -91,6 +91,12 @@ class RemoteSupervisor final : public ProcessSupervisor {
   std::string failure_;
   std::string lost_agent_;
   std::uint32_t next_request_ = 1;
+  std::map<std::string, std::uint32_t> last_spawn_;  // per process: the id of its latest SPAWN
+  struct FileProgress {
+    std::uint64_t bytes = 0;
+    bool complete = false;
+  };
+  std::map<std::string, FileProgress> received_;  // per agent and path
   std::uint32_t sequence_ = 0;
   Clock::time_point next_heartbeat_{};
 };

@@ -114,31 +114,35 @@ double replay_time(const Scenario& s, std::uint32_t tick) {
   return std::min(at, s.duration_s);
 }
 
-Scenario with_injected_faults(Scenario s, const std::vector<RecordedFault>& faults) {
+namespace {
+
+// Adds each recorded input (`what` picks it out of its row) to `timeline` at its tick's
+// replay time, after the scenario's own inputs of that time; rows after the last tick are
+// left out.
+template <typename Row, typename Input, typename What>
+void add_at_ticks(const Scenario& s, const std::vector<Row>& rows, std::vector<Input>& timeline,
+                  What what) {
   const std::uint32_t last = last_tick(s);
-  for (const RecordedFault& r : faults) {
+  for (const Row& r : rows) {
     if (r.tick > last) continue;
-    Fault f = r.fault;
-    f.t = replay_time(s, r.tick);
-    f.line = 0;
-    s.faults.push_back(f);
+    Input input = what(r);
+    input.t = replay_time(s, r.tick);
+    input.line = 0;
+    timeline.push_back(input);
   }
-  std::stable_sort(s.faults.begin(), s.faults.end(),
-                   [](const Fault& a, const Fault& b) { return a.t < b.t; });
+  std::stable_sort(timeline.begin(), timeline.end(),
+                   [](const Input& x, const Input& y) { return x.t < y.t; });
+}
+
+}  // namespace
+
+Scenario with_injected_faults(Scenario s, const std::vector<RecordedFault>& faults) {
+  add_at_ticks(s, faults, s.faults, [](const RecordedFault& r) { return r.fault; });
   return s;
 }
 
 Scenario with_recorded_commands(Scenario s, const std::vector<RecordedCommand>& rows) {
-  const std::uint32_t last = last_tick(s);
-  for (const RecordedCommand& r : rows) {
-    if (r.tick > last) continue;
-    Command c = r.change;
-    c.t = replay_time(s, r.tick);
-    c.line = 0;
-    s.commands.push_back(c);
-  }
-  std::stable_sort(s.commands.begin(), s.commands.end(),
-                   [](const Command& a, const Command& b) { return a.t < b.t; });
+  add_at_ticks(s, rows, s.commands, [](const RecordedCommand& r) { return r.change; });
   return s;
 }
 

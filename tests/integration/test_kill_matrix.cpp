@@ -228,8 +228,11 @@ INSTANTIATE_TEST_SUITE_P(All, KillMatrix, ::testing::ValuesIn(all_cases()), case
 TEST(StoppedController, IsAbsentThenRejoinsAndTheRunCompletes) {
   const fs::path dir = test_dir();
   const fs::path run = dir / "run";
+  // 40 sim s: stopped at t = 2 for 3 s of wall time, of which physics waits 2 s; the other
+  // 1 s at full speed without L2 must leave the run time to hear L2 again, however fast
+  // the machine (20 s were done 0.6 s after the SIGCONT on an idle CI machine).
   Child launcher = spawn_hannibal({"launch", test_scenario("kill_matrix.yaml").string(), "--out",
-                                   run.string(), "--duration", "20", "--no-plots", "--no-progress"},
+                                   run.string(), "--duration", "40", "--no-plots", "--no-progress"},
                                   dir / "launch");
   LineCounter telemetry(run / "telemetry.csv");
   std::optional<pid_t> target;
@@ -258,7 +261,7 @@ TEST(StoppedController, IsAbsentThenRejoinsAndTheRunCompletes) {
   EXPECT_EQ(s["departures"][0].value("how", std::string()), "deadline");
 
   const Csv tel = whole_rows(run / "telemetry.csv", "t", 0.01);
-  ASSERT_EQ(tel.rows.size(), 2001U);
+  ASSERT_EQ(tel.rows.size(), 4001U);
   const auto l2 = [&](std::size_t row) {
     return (static_cast<long>(tel.number(row, "present_mask")) >> 2) & 1;
   };

@@ -226,5 +226,51 @@ TEST_F(AgentProtocol, ARestartedAgentIgnoresWhatItsEarlierRunWasAsked) {
   agent_.pid = -1;
 }
 
+// The heartbeat reader keeps every sample until it is taken (contracts §7.5): heartbeats
+// forged under an agent's name, written after its real one and before the launcher takes,
+// do not push the real one out (a keep-last-1 reader kept only the last forged sample).
+TEST(AgentHeartbeats, ForgedOnesUnderAnAgentsNameDoNotHideTheRealOne) {
+  const tp::DomainLease lease(static_cast<std::uint64_t>(getpid()) + 13);
+  const tp::Participant agent_side(lease.id());
+  const tp::Participant forger_side(lease.id());
+  const tp::Participant launcher_side(lease.id());
+  launcher::AgentTopics agent(agent_side);
+  launcher::AgentTopics forger(forger_side);
+  launcher::AgentTopics launcher(launcher_side);
+  ASSERT_TRUE(eventually([&] { return launcher.heartbeat_reader.matched_writers() >= 3; },
+                         std::chrono::seconds(10)));
+  ASSERT_TRUE(eventually(
+      [&] {
+        return agent.heartbeat_writer.matched_readers() >= 3 &&
+               forger.heartbeat_writer.matched_readers() >= 3;
+      },
+      std::chrono::seconds(10)));
+  hannibal_agent_Heartbeat real{};
+  copy_text(real.name, "a");
+  real.role = hannibal_agent_ROLE_AGENT;
+  real.incarnation = 7;
+  real.count = 1;
+  launcher::sign(real, kToken);
+  ASSERT_EQ(agent.heartbeat_writer.write(real), DDS_RETCODE_OK);
+  ASSERT_EQ(agent.heartbeat_writer.wait_for_acks(DDS_SECS(5)), DDS_RETCODE_OK);
+  constexpr int kForged = 8;
+  for (int i = 0; i < kForged; ++i) {
+    hannibal_agent_Heartbeat forged = real;
+    forged.count = static_cast<std::uint32_t>(2 + i);
+    launcher::sign(forged, "not-the-token");
+    ASSERT_EQ(forger.heartbeat_writer.write(forged), DDS_RETCODE_OK);
+  }
+  ASSERT_EQ(forger.heartbeat_writer.wait_for_acks(DDS_SECS(5)), DDS_RETCODE_OK);
+  int verified = 0;
+  int rejected = 0;
+  ASSERT_GE(launcher.heartbeat_reader.take(
+                [&](const hannibal_agent_Heartbeat& h, const dds_sample_info_t&) {
+                  (launcher::verify(h, kToken) ? verified : rejected) += 1;
+                }),
+            0);
+  EXPECT_EQ(verified, 1) << "the real heartbeat was pushed out by " << rejected << " forged ones";
+  EXPECT_EQ(rejected, kForged);
+}
+
 }  // namespace
 }  // namespace hannibal::integration

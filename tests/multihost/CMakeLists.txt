@@ -14,7 +14,8 @@ target_compile_definitions(multihost_test PRIVATE
 add_dependencies(multihost_test hannibal delay_hub physics_server bus_emulator body_process leg_process)
 foreach(test Multihost.ThreeHostsMatchOneHost Multihost.ProcessFaultsOnARemoteHostMatchOneHost
         Multihost.AgentKilledEndsTheRunNamingTheHost
-        Multihost.LinkDownEndsTheRunNamingTheHost MultihostLoopback.WrongTokenIsRefusedAndLogged
+        Multihost.LinkDownEndsTheRunNamingTheHost Multihost.DriveAndInjectFromAnotherHostReachTheRun
+        MultihostLoopback.WrongTokenIsRefusedAndLogged
         MultihostLoopback.AgentRefusesAnOpenTokenFile)
   add_test(NAME multihost.${test} COMMAND multihost_test --gtest_filter=${test})
   set_tests_properties(multihost.${test} PROPERTIES

@@ -446,6 +446,72 @@ TEST_F(Multihost, LinkDownEndsTheRunNamingTheHost) {
       << describe(lab_->pids('c'));
 }
 
+// `hannibal drive` and `hannibal inject` from a host that has neither physics nor the body
+// reach a multi-host run with that host's --interface and --peers (without them they
+// look on its loopback and find no run). The turn is applied by the body on host b and
+// recorded, the injected bus fault by the bus on host a.
+TEST_F(Multihost, DriveAndInjectFromAnotherHostReachTheRun) {
+  const transport::DomainLease run_lease(static_cast<std::uint64_t>(getpid()) + 5);
+  const std::string domain = std::to_string(run_lease.id());
+  const fs::path run = dir_ / "multi";
+  Child c = launch_in(*lab_, 'a',
+                      {"launch", scenario("default.yaml").string(), "--mode", "realtime",
+                       "--duration", "14", "--domain", domain, "--no-plots", "--no-progress",
+                       "--out", run.string(), "--hosts", (dir_ / "hosts.yaml").string()},
+                      dir_ / "multi");
+  ASSERT_TRUE(eventually(
+      [&] {
+        return read_file(c.stdout_path).find("processes ready; starting") != std::string::npos;
+      },
+      std::chrono::seconds(60)))
+      << read_file(c.stdout_path) << read_file(c.stderr_path);
+  const auto from_c = [&](std::vector<std::string> args, std::string* out) {
+    args.insert(args.begin(), {"netns", "exec", lab_->ns('c'), hannibal_bin().string()});
+    return run_tool(lab_->ip(), args, out);
+  };
+  const std::vector<std::string> network = {"--interface", address_of('c'), "--peers", all_peers()};
+  std::string lonely;
+  const int lonely_rc =
+      from_c({"drive", "--domain", domain, "--wait", "1", "--send", "turn=0.5"}, &lonely);
+  std::vector<std::string> drive = {"drive", "--domain", domain, "--send", "turn=0.5"};
+  drive.insert(drive.end(), network.begin(), network.end());
+  std::string drove;
+  const int drive_rc = from_c(drive, &drove);
+  std::vector<std::string> inject = {"inject", "--domain", domain, "{t: 0, bus: {loss: 0.05}}"};
+  inject.insert(inject.end(), network.begin(), network.end());
+  std::string injected;
+  const int inject_rc = from_c(inject, &injected);
+  const Result r = wait_child(c, std::chrono::seconds(120));
+  ASSERT_FALSE(r.timed_out) << r.transcript();
+  EXPECT_EQ(lonely_rc, 1) << lonely;
+  EXPECT_NE(lonely.find("no run on DDS domain"), std::string::npos) << lonely;
+  ASSERT_EQ(drive_rc, 0) << drove;
+  ASSERT_EQ(inject_rc, 0) << injected;
+  const json summary = read_json(run / "summary.json");
+  EXPECT_TRUE(summary.value("complete", false)) << summary.dump(2);
+
+  // The turn: in commands.csv (written on host b, returned), and the robot turned left.
+  const Csv commands = read_csv(run / "commands.csv");
+  ASSERT_EQ(commands.rows.size(), 1U) << read_file(run / "commands.csv");
+  EXPECT_EQ(commands.text(0, "source"), "drive");
+  const double t_turn = commands.number(0, "t");
+  EXPECT_GT(t_turn, 1.0);
+  const Csv tel = read_csv(run / "telemetry.csv");
+  ASSERT_EQ(tel.rows.size(), 1401U);
+  const auto row = static_cast<std::size_t>(std::llround(t_turn / 0.01));
+  ASSERT_LT(row + 300, tel.rows.size()) << "the turn came too late to be seen: t = " << t_turn;
+  EXPECT_GT(tel.number(tel.rows.size() - 1, "yaw") - tel.number(row, "yaw"), 0.1)
+      << "turned from t = " << t_turn;
+
+  // The bus fault: applied by the bus, at a tick of the run, and in scenario.yaml.
+  const json& faults = summary["injected_faults"];
+  ASSERT_TRUE(faults.is_array()) << summary.dump(2);
+  ASSERT_EQ(faults.size(), 1U) << faults.dump(2);
+  EXPECT_EQ(faults[0].value("stage", ""), "bus") << faults.dump(2);
+  EXPECT_TRUE(faults[0].value("applied", false)) << faults.dump(2);
+  EXPECT_NE(read_file(run / "scenario.yaml").find("bus: {loss: 0.05}"), std::string::npos);
+}
+
 // Not a namespace test: an agent on loopback refuses a launcher with the wrong token, and
 // says so in its log.
 TEST(MultihostLoopback, WrongTokenIsRefusedAndLogged) {

@@ -14,6 +14,9 @@ Qos::~Qos() {
 }
 
 namespace qos {
+namespace {
+constexpr std::int32_t kStatusSamplesKept = 4096;  // a few seconds of a flood, a few kB each
+}  // namespace
 Qos lockstep(std::int32_t depth) {
   Qos q;
   dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
@@ -26,6 +29,14 @@ Qos status() {
   dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
   dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+  return q;
+}
+Qos status_every_sample() {
+  Qos q;
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
+  dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_resource_limits(q.get(), kStatusSamplesKept, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
   return q;
 }
 Qos control() {

@@ -20,7 +20,9 @@ void copy_text(char (&destination)[N], std::string_view text) noexcept {
   destination[n] = '\0';
 }
 
-// The topics and the heartbeats, which both sides write and read.
+// The topics and the heartbeats, which both sides write and read. The heartbeat reader keeps
+// every sample until it is taken: each is verified, and a forged one under an agent's name
+// must not take the place of the real one (keep-last 1 per name would let it).
 struct AgentTopics {
   explicit AgentTopics(const transport::Participant& p)
       : heartbeat_topic(p, cluster::agent_topics::heartbeat(), transport::qos::status()),
@@ -28,7 +30,7 @@ struct AgentTopics {
         event_topic(p, cluster::agent_topics::event(), transport::qos::control()),
         file_topic(p, cluster::agent_topics::file(), transport::qos::reliable_keep_all()),
         heartbeat_writer(p, heartbeat_topic, transport::qos::status()),
-        heartbeat_reader(p, heartbeat_topic, transport::qos::status()) {}
+        heartbeat_reader(p, heartbeat_topic, transport::qos::status_every_sample()) {}
 
   transport::Topic<hannibal_agent_Heartbeat> heartbeat_topic;
   transport::Topic<hannibal_agent_Request> request_topic;

@@ -203,6 +203,7 @@ struct Compiled {
   std::vector<std::string> wire_names;     ///< every wire of the description
   std::vector<std::uint32_t> wire_port;    ///< wire -> bus port or kNone
   std::vector<std::uint32_t> port_wire;    ///< bus port -> wire
+  std::vector<std::uint8_t> port_resend;   ///< bus port -> 1: resent when not acknowledged
   std::vector<std::uint32_t> out_of_wire;  ///< wire -> local source or kNone
   std::uint32_t n_afsm_outs = 0;           ///< sources [0, n) are AFSM outputs, then local sensors
   std::vector<std::uint32_t>

@@ -94,6 +94,7 @@ struct TmpDest {
 struct TmpWire {
   std::uint32_t src = 0;  // global source
   bool broadcast = false;
+  bool resend_unacknowledged = false;
   std::vector<TmpDest> dests;
 };
 

@@ -357,6 +357,9 @@ void Compiler::emit_wires() {
     c.host_index.emplace(hosts_[h], static_cast<std::uint32_t>(h));
   c.wire_port = wire_port_;
   c.port_wire = port_wire_;
+  c.port_resend.assign(port_wire_.size(), 0);
+  for (std::size_t p = 0; p < port_wire_.size(); ++p)
+    c.port_resend[p] = wires_[port_wire_[p]].resend_unacknowledged ? 1 : 0;
   c.port_dest_begin.assign(port_wire_.size(), 0);
   c.port_dest_end.assign(port_wire_.size(), 0);
   c.out_of_wire.assign(wires_.size(), kNone);

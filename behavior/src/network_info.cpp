@@ -157,6 +157,9 @@ std::vector<HostId> Network::local_hosts() const {
 std::size_t Network::bus_port_count() const {
   return impl_->port_wire.size();
 }
+bool Network::resends_unacknowledged(BusPortId p) const noexcept {
+  return p < impl_->port_resend.size() && impl_->port_resend[p] != 0;
+}
 std::size_t Network::afsm_count() const {
   return impl_->afsms.size();
 }

@@ -328,6 +328,7 @@ void Compiler::resolve_wires() {
     std::uint32_t src;
     TmpDest dest;
     bool broadcast;
+    bool resend_unacknowledged;
   };
   std::vector<Flat> conns;
   conns.reserve(d_.conns.size());
@@ -358,7 +359,7 @@ void Compiler::resolve_wires() {
       throw WiringError("wire " + q(cd.from) + " activates behaviour " + q(cd.to) +
                         ", which has no AFSMs");
     conns.push_back(Flat{from.idx, TmpDest{to.k, to.idx, cd.opts.delayed, std::string_view(cd.to)},
-                         cd.opts.broadcast});
+                         cd.opts.broadcast, cd.opts.resend_unacknowledged});
   }
   // Order-independent layout: wires by source index (sources are numbered by sorted AFSM
   // name and port, then sorted sensor name), destinations by target name.
@@ -377,6 +378,7 @@ void Compiler::resolve_wires() {
         throw WiringError("duplicate connection " + q(src_name(w.src)) + " -> " +
                           q(conns[j].dest.name));
       w.broadcast = w.broadcast || conns[j].broadcast;
+      w.resend_unacknowledged = w.resend_unacknowledged || conns[j].resend_unacknowledged;
       w.dests.push_back(conns[j].dest);
       ++j;
     }

@@ -611,6 +611,12 @@ struct BusModel::Impl {
       rec.status = FrameStatus::lost;
       ++st.lost;
       if (burst_lost) ++st.lost_burst;
+      // No receiver acknowledged the data: the sender sees the missing ACK at the frame's end.
+      ++ns.nacked;
+      d.t_deliver = e;
+      d.to = n;
+      d.status = FrameStatus::nacked;
+      push_delivery(d);
       record(rec);
       return;
     }

@@ -226,14 +226,14 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     // Which leg is out picks the five-legged gait's coupling table.
     b.connect(leg + ".peer_watch.status", leg + ".coupling_agent.legs_out");
   }
-  // Every leg's heartbeat reaches every peer watch (one broadcast message a stage).
+  // Every leg's heartbeat reaches every peer watch (one broadcast message a stage). The
+  // peer watch counts heartbeats, so one the bus lost is sent again (its sender sees no ACK).
+  constexpr bl::WireOptions kHeartbeat{.broadcast = true, .resend_unacknowledged = true};
   for (std::string_view leg : kLegHosts) {
     const std::string from = std::string(leg) + ".failure_recognition.heartbeat";
-    b.connect(from, body + ".peer_watch.heartbeat_" + std::string(leg), {.broadcast = true});
-    for (std::string_view other : kLegHosts) {
-      b.connect(from, std::string(other) + ".peer_watch.heartbeat_" + std::string(leg),
-                {.broadcast = true});
-    }
+    b.connect(from, body + ".peer_watch.heartbeat_" + std::string(leg), kHeartbeat);
+    for (std::string_view other : kLegHosts)
+      b.connect(from, std::string(other) + ".peer_watch.heartbeat_" + std::string(leg), kHeartbeat);
   }
   // Inter-leg wires: every step agent can hold every oscillator (one broadcast message),
   // every coupling agent re-initialises every oscillator.

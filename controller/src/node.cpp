@@ -24,10 +24,15 @@ HostNode::HostNode(const ControllerParams& params, std::string host)
 void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
                     std::span<const bl::SensorInput> sensors) noexcept {
   std::size_t n = 0;
+  unacknowledged_count_ = 0;
   for (const BusFrame& m : delivered) {
     if (n == inbox_.size()) break;
     if (!model::carries_data(m.status)) {
-      nacks_ += m.status == model::FrameStatus::nacked ? 1 : 0;
+      if (m.status != model::FrameStatus::nacked) continue;
+      ++nacks_;
+      if (m.src == node_ && net_.resends_unacknowledged(m.wire) &&
+          unacknowledged_count_ < unacknowledged_.size())
+        unacknowledged_[unacknowledged_count_++] = m;
       continue;
     }
     inbox_[n++] = bl::BusMessage{m.wire, static_cast<bl::Value>(m.value), hosts_.host(m.src),
@@ -43,7 +48,24 @@ void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
     if (tx_count_ == tx_.size()) break;
     tx_[tx_count_++] = BusFrame{node_, hosts_.node(m.dst), m.port,
                                 static_cast<std::uint16_t>(m.value), model::FrameStatus::queued};
+    if (m.port < resends_.size()) resends_[m.port] = 0;
   }
+  // After the network's own messages; a wire it sent anew this step has superseded the
+  // unacknowledged message (its count was reset just now, and the old value is stale).
+  for (std::size_t i = 0; i < unacknowledged_count_ && tx_count_ < tx_.size(); ++i) {
+    const BusFrame& m = unacknowledged_[i];
+    if (m.wire >= resends_.size() || resends_[m.wire] >= kMaxResends) continue;
+    if (sent_anew(m.wire)) continue;
+    ++resends_[m.wire];
+    ++resent_;
+    tx_[tx_count_++] = BusFrame{node_, m.dst, m.wire, m.value, model::FrameStatus::queued};
+  }
+}
+
+bool HostNode::sent_anew(std::uint16_t wire) const noexcept {
+  for (std::size_t i = 0; i < tx_count_; ++i)
+    if (tx_[i].wire == wire && tx_[i].status == model::FrameStatus::queued) return true;
+  return false;
 }
 
 LegNode::LegNode(const ControllerParams& params, const std::string& leg)

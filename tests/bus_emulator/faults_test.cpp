@@ -1,4 +1,5 @@
 // Seeded link faults: loss, burst loss, corruption, duplication, NACK, partition, absence.
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <map>
@@ -29,7 +30,13 @@ TEST(BusLoss, RandomLossWithinBinomialBounds) {
       const auto d = send_and_drain(bus, kL1, kR1, n);
       const auto& st = bus.stats();
       EXPECT_EQ(st.frames, static_cast<std::uint64_t>(n));  // lost frames still use the bus
-      EXPECT_EQ(st.lost + d.size(), static_cast<std::uint64_t>(n));
+      // Each lost frame goes back to its sender as a NACK (nobody acknowledged the data).
+      const auto nacks = static_cast<std::uint64_t>(std::count_if(
+          d.begin(), d.end(), [](const Delivery& x) { return x.status == FrameStatus::nacked; }));
+      EXPECT_EQ(nacks, st.lost);
+      EXPECT_EQ(st.lost + (d.size() - nacks), static_cast<std::uint64_t>(n));
+      EXPECT_EQ(st.nodes[kL1].nacked, st.lost);
+      EXPECT_EQ(st.nacked, 0u);  // every address was there
       expect_binomial(st.lost, n, p, "lost");
       EXPECT_EQ(st.lost_burst, 0u);
     }
@@ -162,6 +169,28 @@ TEST(BusNack, AbsentNodeIsNackedAndSenderTold) {
   ASSERT_EQ(d2.size(), 1u);
   EXPECT_EQ(d2[0].status, FrameStatus::delivered);
   EXPECT_EQ(d2[0].to, kL2);
+}
+
+// A frame the bus lost reached nobody, so nobody acknowledged its data: the sender is told
+// at the frame's end, after the whole frame's time on the bus (not the address only).
+TEST(BusNack, ALostFrameIsNackedToItsSenderAtItsEnd) {
+  auto cfg = open_bus();
+  cfg.loss = 1.0;
+  BusModel bus(cfg, {.seed = 3});
+  bus.submit(kL1, 0.001, Message{kBroadcast, 7, 9});
+  const auto d = collect(bus.advance_to(0.01));
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].status, FrameStatus::nacked);
+  EXPECT_EQ(d[0].to, kL1);
+  EXPECT_EQ(d[0].src, kL1);
+  EXPECT_EQ(d[0].dst, kBroadcast);
+  EXPECT_EQ(d[0].wire, 7);
+  EXPECT_EQ(d[0].value, 9);
+  EXPECT_EQ(d[0].t_deliver, d[0].t_end);
+  EXPECT_EQ(d[0].t_end - d[0].t_start, bus.frame_duration_ns());
+  EXPECT_EQ(bus.stats().lost, 1u);
+  EXPECT_EQ(bus.stats().nacked, 0u);
+  EXPECT_EQ(bus.stats().nodes[kL1].nacked, 1u);
 }
 
 TEST(BusNack, BroadcastReachesPresentNodesAndIsNackedOnlyIfNobodyListens) {

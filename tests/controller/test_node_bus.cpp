@@ -1,5 +1,6 @@
 // A host's controller and the bus frame status: only frames that carry data reach the
 // network; a NACK (the bus handing an unacknowledged frame back to its sender) never does.
+#include <map>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -68,6 +69,56 @@ TEST(NodeBus, NackedFramesAreNotDeliveredAsData) {
   std::uint64_t nacks = 0;
   EXPECT_EQ(ticks_running(p, traffic, md::FrameStatus::nacked, nacks), 0);
   EXPECT_EQ(nacks, sent);
+}
+
+// Leg L3 walking on the body's traffic; with `nack_own`, every frame it sends comes back
+// NACKed the next tick (the bus lost them all). Frames it sent, per bus port.
+std::map<std::uint16_t, int> frames_by_port(const ctl::ControllerParams& p,
+                                            const std::vector<std::vector<md::BusFrame>>& traffic,
+                                            bool nack_own, std::uint64_t& resent) {
+  ctl::LegNode leg(p, "L3");
+  std::map<std::uint16_t, int> sent;
+  std::vector<md::BusFrame> lost;
+  for (std::size_t k = 0; k < traffic.size(); ++k) {
+    std::vector<md::BusFrame> in = traffic[k];
+    for (md::BusFrame& f : in) f.status = md::FrameStatus::delivered;
+    in.insert(in.end(), lost.begin(), lost.end());
+    leg.step(static_cast<double>(k) * p.tick_s, kStanding, in);
+    lost.clear();
+    for (md::BusFrame f : leg.transmit()) {
+      ++sent[f.wire];
+      f.status = md::FrameStatus::nacked;
+      if (nack_own) lost.push_back(f);
+    }
+  }
+  resent = leg.resent();
+  return sent;
+}
+
+// A heartbeat the bus lost is sent again (the peer watch counts heartbeats), at most
+// kMaxResends times; the other wires carry values the next message supersedes, and are not.
+TEST(NodeBus, ALostHeartbeatIsSentAgainTheOthersAreNot) {
+  const ctl::ControllerParams p;
+  const auto traffic = body_traffic(p, 600);
+  std::uint64_t resent_clean = 0;
+  std::uint64_t resent = 0;
+  const auto clean = frames_by_port(p, traffic, false, resent_clean);
+  const auto lossy = frames_by_port(p, traffic, true, resent);
+  const ctl::LegNode probe(p, "L3");
+  const auto heartbeat = probe.network().find_bus_port("L3.failure_recognition.heartbeat");
+  ASSERT_TRUE(heartbeat.has_value());
+  EXPECT_TRUE(probe.network().resends_unacknowledged(*heartbeat));
+  ASSERT_GT(clean.count(*heartbeat), 0U) << "no heartbeat in 6 s";
+  const int beats = clean.at(*heartbeat);
+  EXPECT_EQ(resent_clean, 0U);
+  EXPECT_EQ(lossy.at(*heartbeat), beats * (1 + ctl::kMaxResends));
+  EXPECT_EQ(resent, static_cast<std::uint64_t>(beats) * ctl::kMaxResends);
+  for (const auto& [port, count] : clean) {
+    if (port == *heartbeat) continue;
+    EXPECT_FALSE(probe.network().resends_unacknowledged(port))
+        << probe.network().bus_port_name(port);
+    EXPECT_EQ(lossy.at(port), count) << probe.network().bus_port_name(port);
+  }
 }
 
 TEST(NodeBus, CorruptedAndDuplicateFramesAreStillData) {

@@ -65,6 +65,10 @@ struct WireOptions {
   /// When the wire reaches other hosts, send one broadcast bus message instead of one
   /// message per receiving host.
   bool broadcast = false;
+  /// When a bus message of this wire is not acknowledged (lost on the bus), its sender
+  /// sends it again, as an I2C master does after a NACK: for messages that count
+  /// (heartbeats), not for values that the next message supersedes.
+  bool resend_unacknowledged = false;
 };
 
 /// How wires between two hosts that are both in the network being built are carried.

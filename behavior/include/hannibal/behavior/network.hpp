@@ -226,6 +226,9 @@ class Network {
       const;  ///< every host of the description, id order
   [[nodiscard]] std::vector<HostId> local_hosts() const;  ///< hosts this network runs
   [[nodiscard]] std::size_t bus_port_count() const;
+  /// Whether the sender resends the port's messages that the bus did not acknowledge
+  /// (WireOptions::resend_unacknowledged); false for a port that does not exist.
+  [[nodiscard]] bool resends_unacknowledged(BusPortId p) const noexcept;
 
   // --- introspection -------------------------------------------------------------
   [[nodiscard]] std::size_t afsm_count() const;

@@ -21,6 +21,10 @@ namespace hannibal::controller {
 // port.
 using model::BusFrame;
 inline constexpr std::size_t kMaxMessagesPerTick = model::kMaxFramesPerTick;
+// How many times a host resends a message the bus did not acknowledge, on the wires that
+// ask for it (behavior::WireOptions::resend_unacknowledged), before it gives up until its
+// network sends that wire again.
+inline constexpr std::uint8_t kMaxResends = 3;
 
 class HostNode {
  public:
@@ -31,6 +35,7 @@ class HostNode {
   void reset() {
     ctx_ = net_.make_context();
     wire_faults_.rewind();
+    resends_.fill(0);
   }
   // A wire fault sent at run time (the control topic); false if this host does not run
   // the wire's source (the host that does applies it).
@@ -46,6 +51,8 @@ class HostNode {
   std::uint64_t faults() const noexcept { return faults_; }
   // Frames the bus handed back because nobody acknowledged them (never seen as data).
   std::uint64_t nacks() const noexcept { return nacks_; }
+  // Of those, the ones sent again (their wire asks for it, kMaxResends at most).
+  std::uint64_t resent() const noexcept { return resent_; }
 
  protected:
   // Steps the network to `sim_time` (its clock follows sim time exactly) with the given
@@ -64,10 +71,18 @@ class HostNode {
 
  private:
   std::array<behavior::BusMessage, kMaxMessagesPerTick> inbox_{};
+  bool sent_anew(std::uint16_t wire) const noexcept;
+
   std::array<BusFrame, kMaxMessagesPerTick> tx_{};
   std::size_t tx_count_ = 0;
+  // This step's NACKed frames of wires that are resent, and per bus port how often its
+  // current message has been resent.
+  std::array<BusFrame, kMaxMessagesPerTick> unacknowledged_{};
+  std::size_t unacknowledged_count_ = 0;
+  std::array<std::uint8_t, model::kFirstSatelliteWire> resends_{};
   std::uint64_t faults_ = 0;
   std::uint64_t nacks_ = 0;
+  std::uint64_t resent_ = 0;
 };
 
 struct LegCommandOut {

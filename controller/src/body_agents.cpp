@@ -17,7 +17,11 @@ using bl::When;
 
 // Speed agent (figure 7): broadcasts M to every oscillator when the gait command changes.
 // With a leg out (the peer watch's status) it walks at least the five-legged gait's M
-// (fault_agents.cpp), and the commanded gait again when the leg is back.
+// (fault_agents.cpp), and the commanded gait again when the leg is back. Its `newM`, to the
+// activate-phasing agent and on to a coupling agent, carries the leg out with M (the
+// activation, encode_gait_activation): the five-legged table is the body's choice, made in
+// the same tick as M. A leg out that changes while M stays 5 is a new activation (the legs
+// re-phase to the new table) but no new M for the oscillators.
 std::shared_ptr<bl::AfsmType> make_speed() {
   auto t = std::make_shared<bl::AfsmType>("speed");
   const bl::InPort gait = t->input("gait");
@@ -27,6 +31,7 @@ std::shared_ptr<bl::AfsmType> make_speed() {
   const bl::OutPort new_m = t->output("newM");
   const bl::OutPort five_legged = t->output("five_legged");
   const bl::VarId current = t->variable("M", -1);
+  const bl::VarId current_activation = t->variable("activation", -1);
   const bl::VarId commanded = t->variable("commanded", -1);
   const bl::VarId started_ms = t->variable("started_ms", -1);
   const bl::VarId slowed = t->variable("five_legged", 0);
@@ -34,17 +39,23 @@ std::shared_ptr<bl::AfsmType> make_speed() {
     if (!api.received(gait) && !api.received(legs_out)) return;
     if (api.received(gait)) api.set_var(commanded, api.read(gait));
     if (api.var(commanded) < 0) return;  // no gait yet
-    const Value v = static_cast<Value>(five_legged_stages(api.var(commanded), api.read(legs_out)));
+    const int stages = five_legged_stages(api.var(commanded), api.read(legs_out));
+    const Value v = static_cast<Value>(stages);
     const int is_slowed = v != api.var(commanded) ? 1 : 0;
     if (is_slowed != api.var(slowed)) {
       api.set_var(slowed, is_slowed);
       api.output(five_legged, static_cast<Value>(is_slowed));
     }
-    if (v == api.var(current)) return;
-    api.set_var(current, v);
-    if (api.var(started_ms) < 0) api.set_var(started_ms, to_ms(api.now()));
-    api.output(m, v);
-    api.output(new_m, v);
+    const Value activation = encode_gait_activation(stages, the_leg_out(api.read(legs_out)));
+    if (v == api.var(current) && activation == api.var(current_activation)) return;
+    // The same M with another leg out re-phases the legs but sends the oscillators no M.
+    if (v != api.var(current)) {
+      api.set_var(current, v);
+      if (api.var(started_ms) < 0) api.set_var(started_ms, to_ms(api.now()));
+      api.output(m, v);
+    }
+    api.set_var(current_activation, activation);
+    api.output(new_m, activation);
   });
   // A leg that starts later than the body (a restarted leg process) gets M again, and the
   // activate-phasing agent re-phases every leg so that it joins the running gait. The
@@ -54,7 +65,7 @@ std::shared_ptr<bl::AfsmType> make_speed() {
     if (api.received(gait) || api.var(current) <= 0 || api.var(started_ms) < 0) return;
     if (to_ms(api.now()) - api.var(started_ms) < 100) return;
     api.output(m, static_cast<Value>(api.var(current)));
-    api.output(new_m, static_cast<Value>(api.var(current)));
+    api.output(new_m, static_cast<Value>(api.var(current_activation)));
   });
   return t;
 }
@@ -79,7 +90,7 @@ std::shared_ptr<bl::AfsmType> make_activate_phasing(const ControllerParams& p) {
     seen[i] = t->variable("stage1_ms_" + std::string(kLegHosts[i]), -1000000);
   }
   const bl::OutPort restart = t->output("restart");
-  const bl::VarId pending = t->variable("pending", 0);
+  const bl::VarId pending = t->variable("pending", 0);  // an activation awaiting a stage-1 leg
   const bl::VarId walking = t->variable("walking", 0);
   const bl::VarId start_ms = t->variable("start_ms", -1);  // -1: no start awaits a report
   const bl::VarId start_m = t->variable("start_M", 0);
@@ -96,18 +107,20 @@ std::shared_ptr<bl::AfsmType> make_activate_phasing(const ControllerParams& p) {
       }
     }
     if (api.received(new_m)) {
-      const int m = api.read(new_m);
+      // The activation goes on to a coupling agent as it came: M with the leg out.
+      const Value activation = api.read(new_m);
+      const int m = decode_gait_activation(activation).m;
       if (m <= 0) {
         api.set_var(pending, 0);
         api.set_var(walking, 0);
         api.set_var(start_ms, -1);
       } else if (api.var(walking) == 0) {
-        api.output(activate[2], static_cast<Value>(m));  // from standing: L3 leads
+        api.output(activate[2], activation);  // from standing: L3 leads
         api.set_var(walking, 1);
         api.set_var(start_ms, now);
         api.set_var(start_m, m);
       } else {
-        api.set_var(pending, m);
+        api.set_var(pending, activation);
       }
     }
     if (api.var(start_ms) >= 0 && now - api.var(start_ms) >= api.var(start_m) * stage_ms) {

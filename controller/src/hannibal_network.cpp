@@ -223,8 +223,6 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(leg + ".failure_recognition.masked_active", names::behaviour_actuator(leg, "masked"));
     b.connect(leg + ".peer_watch.lost_active", names::behaviour_actuator(leg, "peer_lost"));
     b.connect(leg + ".peer_watch.raise_body", leg + ".lift_body.request");
-    // Which leg is out picks the five-legged gait's coupling table.
-    b.connect(leg + ".peer_watch.status", leg + ".coupling_agent.legs_out");
   }
   // Every leg's heartbeat reaches every peer watch (one broadcast message a stage).
   for (std::string_view leg : kLegHosts) {
@@ -297,8 +295,9 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   b.connect(std::string(names::kBodyTurn), body + ".turn.command");
   b.connect(std::string(names::kBodyPitch), body + ".spine_level.pitch");
   b.connect(body + ".spine_level.spine", std::string(names::kBodySpine));
-  b.connect(body + ".speed.newM",
-            {body + ".activate_phasing.newM", std::string(names::kBodyStages)});
+  // M in force to the telemetry; the activation (M with the leg out) to activate-phasing.
+  b.connect(body + ".speed.M", std::string(names::kBodyStages));
+  b.connect(body + ".speed.newM", body + ".activate_phasing.newM");
   // Delayed: the restart closes a loop (speed -> newM -> activate_phasing), and cutting it
   // here keeps newM within the tick.
   b.connect(body + ".activate_phasing.restart", body + ".speed.rejoin", {.delayed = true});

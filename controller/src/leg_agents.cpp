@@ -506,22 +506,22 @@ std::shared_ptr<bl::AfsmType> make_servo(const ControllerParams& p) {
 }
 
 // Coupling agent (figures 8, 9): re-phases every leg's oscillator relative to its own. The
-// five-legged gait's table depends on the leg out, which its host's peer watch knows.
+// activation carries the five-legged gait's leg out with M (encode_gait_activation): the
+// table is the one the body chose M by, not what this leg's host has heard of its peers.
 std::shared_ptr<bl::AfsmType> make_coupling() {
   auto t = std::make_shared<bl::AfsmType>("coupling");
   const bl::InPort new_m = t->input("newM");
   const bl::InPort own_clock = t->input("own_clock", {.type = "clock"});
-  const bl::InPort legs_out = t->input("legs_out");
   std::array<bl::OutPort, 6> outs{};
   for (std::size_t i = 0; i < 6; ++i)
     outs[i] = t->output(std::string(kLegHosts[i]) + "clock", {.type = "clock"});
   const bl::ParamId leg = t->param("leg", 0);
   t->whenever(When::received(new_m), [=](Api& api) {
-    const int m = api.read(new_m);
+    const GaitActivation activation = decode_gait_activation(api.read(new_m));
     const int ref = api.param(leg);
-    const int out = the_leg_out(api.read(legs_out));
     for (std::size_t i = 0; i < 6; ++i) {
-      const int c = coupled_clock(m, ref, api.read(own_clock), static_cast<int>(i), out);
+      const int c = coupled_clock(activation.m, ref, api.read(own_clock), static_cast<int>(i),
+                                  activation.out);
       if (c > 0) api.output(outs[i], static_cast<Value>(c));
     }
   });

@@ -1,6 +1,7 @@
 // Fault tolerance (controller/src/fault_agents.cpp), driven through built networks with it
 // on: the peer watch and the five-legged gait on the body's host, and one leg's failure
 // recognition (joints that do not follow, a contact sensor outvoted).
+#include <array>
 #include <cmath>
 #include <set>
 #include <string>
@@ -121,6 +122,122 @@ TEST(PeerWatch, ALameLegSaysSoAndTheBodyWalksTheFiveLeggedGaitLevelInRoll) {
   EXPECT_FALSE(b.five_legged());
   EXPECT_EQ(b.stages(), 4);
   EXPECT_EQ(b.r.var("body.roll_level.target"), 0);
+}
+
+// ---- the five-legged table travels with the body's activation ---------------------------
+
+namespace {
+
+constexpr std::size_t kL2 = 1;
+constexpr std::size_t kR1 = 3;
+
+// The clocks a coupling agent sent on its last tick, by leg (0: none): over the bus to the
+// other legs, to its own oscillator's re-init on its host.
+std::array<int, 6> coupled_clocks(const Rig& r, std::string_view leg) {
+  std::array<int, 6> c{};
+  for (std::size_t i = 0; i < 6; ++i) {
+    const std::string other(hc::kLegHosts[i]);
+    if (other == leg) {
+      const std::string reinit = other + ".oscillator.reinit";
+      c[i] = r.received(reinit) ? r.value(reinit) : 0;
+      continue;
+    }
+    const auto v = r.sent(std::string(leg) + ".coupling_agent." + other + "clock");
+    c[i] = v ? *v : 0;
+  }
+  return c;
+}
+
+// Every leg's clock re-initialised, with the offsets of kFiveLegged[out] from `ref`'s.
+void expect_five_legged_table(const std::array<int, 6>& clocks, std::size_t ref, std::size_t out) {
+  const int m = hc::kFiveLeggedStages;
+  const auto& table = hc::kFiveLegged[out];
+  for (std::size_t i = 0; i < 6; ++i) {
+    ASSERT_GT(clocks[i], 0) << "no re-init of " << hc::kLegHosts[i];
+    EXPECT_EQ(((clocks[i] - clocks[ref]) % m + m) % m, ((table[i] - table[ref]) % m + m) % m)
+        << hc::kLegHosts[i] << " with " << hc::kLegHosts[out] << " out";
+  }
+}
+
+// The body walking the tripod whose activate-phasing agent has heard L3 in stage 1 (so
+// that it does not restart the start), until `until_s`.
+BodyWithPeers walking_body(double until_s) {
+  BodyWithPeers b;
+  b.run_to(0.6);
+  b.r.bus("L3.oscillator.stage1", 1);
+  b.run_to(until_s);
+  return b;
+}
+
+// Steps the body until its activate-phasing agent activates `leg`'s coupling agent, which
+// has just reported stage 1; the activation sent.
+hb::Value activation_after_stage1(BodyWithPeers& b, std::string_view leg) {
+  b.r.bus(std::string(leg) + ".oscillator.stage1", 1);
+  b.r.step();
+  const auto v = b.r.sent("body.activate_phasing.activate_" + std::string(leg));
+  EXPECT_TRUE(v.has_value()) << leg << " in stage 1 was not activated";
+  return v.value_or(0);
+}
+
+}  // namespace
+
+// The body decides M = 5 because L2 is lame, and the leg out goes with M in the activation:
+// R3's host, which never heard L2's lame heartbeat (lost on its way there, say), still
+// re-phases every leg with kFiveLegged[L2] in the tick the activation reaches it. (Taken
+// from R3's own peer watch, as before, there was no leg out and no re-phasing at all.)
+TEST(FiveLeggedGait, ALegThatHasNotHeardTheLameBitStillPicksTheBodysTable) {
+  BodyWithPeers b = walking_body(2.0);
+  ASSERT_EQ(b.stages(), 4);
+  b.lame_leg = "L2";
+  b.beat_value = 2;
+  b.run_to(2.45);  // L2's lame heartbeat at the boundary at 2.4 s
+  ASSERT_EQ(b.stages(), hc::kFiveLeggedStages);
+  const hb::Value activation = activation_after_stage1(b, "R3");
+  EXPECT_EQ(hc::decode_gait_activation(activation),
+            (hc::GaitActivation{hc::kFiveLeggedStages, static_cast<int>(kL2)}));
+
+  Rig leg = leg_rig("R3");
+  leg.bus("body.speed.M", 4);
+  leg.run_to(b.r.t());
+  ASSERT_EQ(leg.var("R3.peer_watch.lame"), 0) << "the premise: R3 has not heard L2 is lame";
+  leg.bus("body.activate_phasing.activate_R3", activation);
+  leg.step();
+  expect_five_legged_table(coupled_clocks(leg, "R3"), leg_index("R3"), kL2);
+}
+
+// L2 recovers as R1 turns lame (their heartbeats at the same boundary): M stays 5, so the
+// oscillators get no new M, but the body sends a new activation with R1 out, and the legs
+// re-phase to kFiveLegged[R1] — also on a host that still has L2 for the leg out.
+TEST(FiveLeggedGait, ANewLegOutWhileMStaysFiveRephasesTheLegs) {
+  BodyWithPeers b = walking_body(2.0);
+  b.lame_leg = "L2";
+  b.beat_value = 2;
+  b.run_to(2.45);
+  ASSERT_EQ(hc::decode_gait_activation(activation_after_stage1(b, "R3")).out,
+            static_cast<int>(kL2));
+  b.run_to(3.3);
+  b.lame_leg = "R1";  // from the boundary at 3.6 s: L2 beats 1, R1 beats 2
+  int m_sent = 0;
+  while (b.r.t() < 3.65 - 1e-9) {
+    b.run_to(b.r.t() + b.p.tick_s);
+    if (b.r.sent("body.speed.M")) ++m_sent;
+  }
+  ASSERT_EQ(b.r.var("body.peer_watch.lame"), 1 << kR1) << "the premise: R1 is the leg out now";
+  EXPECT_EQ(b.stages(), hc::kFiveLeggedStages);
+  EXPECT_EQ(m_sent, 0) << "the same M: nothing new for the oscillators";
+  const hb::Value activation = activation_after_stage1(b, "L1");
+  EXPECT_EQ(hc::decode_gait_activation(activation),
+            (hc::GaitActivation{hc::kFiveLeggedStages, static_cast<int>(kR1)}));
+
+  Rig leg = leg_rig("L1");
+  leg.bus("body.speed.M", 4);
+  leg.run_to(2.45);
+  leg.bus("L2.failure_recognition.heartbeat", 2);  // L1's host heard L2 lame, not R1
+  leg.run_to(b.r.t());
+  ASSERT_EQ(leg.var("L1.peer_watch.lame"), 1 << kL2);
+  leg.bus("body.activate_phasing.activate_L1", activation);
+  leg.step();
+  expect_five_legged_table(coupled_clocks(leg, "L1"), leg_index("L1"), kR1);
 }
 
 namespace {

@@ -142,6 +142,31 @@ TEST(FiveLegged, EveryStageHasTwoLegsInTheAirAndTheCoupledClockKeepsTheTable) {
   EXPECT_EQ(hc::coupled_clock(4, 2, 1, 1, 1), 3) << "the other gaits do not look at the leg out";
 }
 
+// The activation frame carries the leg out with M = 5 in one 16-bit message; every other
+// gait's activation is M alone, the value it had before. A value the body cannot send (a
+// flipped bit) activates nothing.
+TEST(FiveLegged, TheActivationCarriesTheLegOutWithMInOneMessage) {
+  for (const hc::GaitTable& g : hc::kGaits) {
+    EXPECT_EQ(hc::encode_gait_activation(g.m, -1), g.m);
+    EXPECT_EQ(hc::encode_gait_activation(g.m, 2), g.m) << "only M = 5 has a leg out";
+    EXPECT_EQ(hc::decode_gait_activation(static_cast<hb::Value>(g.m)),
+              (hc::GaitActivation{g.m, -1}));
+  }
+  for (int out = 0; out < 6; ++out) {
+    const hb::Value v = hc::encode_gait_activation(hc::kFiveLeggedStages, out);
+    EXPECT_GT(v, 0);
+    EXPECT_EQ(hc::decode_gait_activation(v), (hc::GaitActivation{hc::kFiveLeggedStages, out}));
+  }
+  EXPECT_EQ(hc::encode_gait_activation(0, -1), 0);
+  EXPECT_EQ(hc::decode_gait_activation(0).m, 0) << "stand";
+  EXPECT_EQ(hc::decode_gait_activation(hc::kFiveLeggedStages).m, 0) << "M = 5 without a leg out";
+  EXPECT_EQ(hc::decode_gait_activation(4 | (2 << hc::kActivationOutShift)).m, 0)
+      << "a leg out with the tripod";
+  EXPECT_EQ(hc::decode_gait_activation(5 | (7 << hc::kActivationOutShift)).m, 0) << "no leg 6";
+  EXPECT_EQ(hc::decode_gait_activation(static_cast<hb::Value>(4 | 0x4000)).m, 0);
+  EXPECT_EQ(hc::decode_gait_activation(-4).m, 0);
+}
+
 // The whole network started from standing: L3 leads, every leg runs through 1..M one stage
 // each, keeps the table's offsets, and supports (M-2)/M of the time.
 class GaitRun : public ::testing::TestWithParam<int> {};

@@ -6,6 +6,7 @@
 // real Hannibal, one processor), used by the in-process mode and by tests.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -250,6 +251,38 @@ inline constexpr std::array<std::array<int, 6>, 6> kFiveLegged = {{
 // Clock value for leg `leg` when leg `ref` is at `ref_clock` in gait `m`; 0 for an unknown m.
 // The five-legged gait needs the leg out (`out`, 0..5; -1 without one: no such gait).
 int coupled_clock(int m, int ref, int ref_clock, int leg, int out = -1) noexcept;
+
+// The activation of a coupling agent (the body's speed agent -> activate-phasing agent ->
+// one leg's coupling agent, one 16-bit bus frame): M in bits 0..7 and, with the
+// five-legged gait, the leg out + 1 in bits 8..10. The body chooses M = 5 because a leg is
+// out, so the leg out travels with it: every leg re-phases with the table the body chose,
+// whatever its own host has heard so far. For the other gaits the value is M alone, as it
+// was before the leg out travelled with it.
+struct GaitActivation {
+  int m = 0;     // stages per period; 0: none (stand, or not an activation)
+  int out = -1;  // the leg out (0..5) of the five-legged gait; -1 otherwise
+  friend constexpr bool operator==(const GaitActivation&, const GaitActivation&) = default;
+};
+inline constexpr int kActivationOutShift = 8;
+static_assert(kGaits[0].m < (1 << kActivationOutShift),
+              "the largest M (the slow wave's) fits "
+              "the activation's low byte");
+static_assert((6 << kActivationOutShift) + kFiveLeggedStages <= 0x7fff,
+              "and the leg out the rest of the positive 16-bit message");
+constexpr behavior::Value encode_gait_activation(int m, int out) noexcept {
+  const int out_code = m == kFiveLeggedStages && out >= 0 && out < 6 ? out + 1 : 0;
+  return static_cast<behavior::Value>(std::max(m, 0) | (out_code << kActivationOutShift));
+}
+// Strict: a value that encode_gait_activation cannot give (a flipped bit: a leg out with
+// another gait, a five-legged gait without one, stray high bits) is no activation (m = 0),
+// so a corrupted frame re-phases nothing, as an unknown M never did.
+constexpr GaitActivation decode_gait_activation(behavior::Value v) noexcept {
+  if (v <= 0) return {};
+  const int m = v & ((1 << kActivationOutShift) - 1);
+  const int out_code = v >> kActivationOutShift;
+  if (out_code > 6 || (out_code != 0) != (m == kFiveLeggedStages)) return {};
+  return {m, out_code - 1};
+}
 
 // The whole description. Throws behavior::WiringError on a bad description.
 behavior::NetworkBuilder describe_network(const ControllerParams& params);

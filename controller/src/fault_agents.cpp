@@ -198,7 +198,8 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
 // traffic). Counted per pair, so message order within a tick does not matter; a new M
 // restarts the counts but not the verdicts. A lost leg is back with its next heartbeat or
 // its hello (a restarted process). Sends `status` on change: bits 0..5 lost legs, 6..11
-// lame legs; and, while a leg is lost, recruits its host's lift-body agent.
+// lame legs (read on the body only: the speed agent sends the leg out to the legs with M);
+// and, while a leg is lost, recruits its host's lift-body agent.
 std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("peer_watch");
   std::array<bl::InPort, 6> beat{};

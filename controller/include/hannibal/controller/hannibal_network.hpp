@@ -256,8 +256,7 @@ int coupled_clock(int m, int ref, int ref_clock, int leg, int out = -1) noexcept
 // one leg's coupling agent, one 16-bit bus frame): M in bits 0..7 and, with the
 // five-legged gait, the leg out + 1 in bits 8..10. The body chooses M = 5 because a leg is
 // out, so the leg out travels with it: every leg re-phases with the table the body chose,
-// whatever its own host has heard so far. For the other gaits the value is M alone, as it
-// was before the leg out travelled with it.
+// whatever its own host has heard so far. For the other gaits the value is M alone.
 struct GaitActivation {
   int m = 0;     // stages per period; 0: none (stand, or not an activation)
   int out = -1;  // the leg out (0..5) of the five-legged gait; -1 otherwise
@@ -265,8 +264,7 @@ struct GaitActivation {
 };
 inline constexpr int kActivationOutShift = 8;
 static_assert(kGaits[0].m < (1 << kActivationOutShift),
-              "the largest M (the slow wave's) fits "
-              "the activation's low byte");
+              "the largest M (the slow wave's) fits the activation's low byte");
 static_assert((6 << kActivationOutShift) + kFiveLeggedStages <= 0x7fff,
               "and the leg out the rest of the positive 16-bit message");
 constexpr behavior::Value encode_gait_activation(int m, int out) noexcept {

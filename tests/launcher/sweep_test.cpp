@@ -223,6 +223,26 @@ TEST(SweepExperiment, AnErrorInABaseFilePointsIntoIt) {
   }
 }
 
+// The experiment files the project ships (experiments/*.yaml) load: every run's scenario
+// is valid and the name is the file's, so `hannibal sweep` on any of them starts.
+TEST(SweepExperiment, EveryShippedExperimentLoads) {
+  const std::filesystem::path dir =
+      std::filesystem::path(HANNIBAL_SCENARIOS) / ".." / "experiments";
+  std::size_t files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++files;
+    try {
+      const hl::Experiment e = hl::load_experiment(entry.path());
+      EXPECT_EQ(e.name, entry.path().stem().string());
+      EXPECT_FALSE(e.runs.empty()) << entry.path();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << entry.path() << ": " << e.what();
+    }
+  }
+  EXPECT_GE(files, 8U) << "experiments/ has the shipped experiment files";
+}
+
 TEST(SweepExperiment, MetricNamesIncludeEveryBehaviour) {
   EXPECT_TRUE(hl::is_metric("behaviour_events.step_high.activations"));
   EXPECT_TRUE(hl::is_metric("behaviour_events.lean.active_s"));

@@ -19,6 +19,7 @@ HostNode::HostNode(const ControllerParams& params, std::string host)
                           " are the satellites' (at most " +
                           std::to_string(model::kFirstSatelliteWire) + ")");
   }
+  resends_.fill(kMaxResends);  // nothing sent yet, so nothing to resend
 }
 
 void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
@@ -48,14 +49,18 @@ void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
     if (tx_count_ == tx_.size()) break;
     tx_[tx_count_++] = BusFrame{node_, hosts_.node(m.dst), m.port,
                                 static_cast<std::uint16_t>(m.value), model::FrameStatus::queued};
-    if (m.port < resends_.size()) resends_[m.port] = 0;
+    if (m.port < resends_.size()) {
+      resends_[m.port] = 0;
+      last_sent_[m.port] = tx_[tx_count_ - 1];
+    }
   }
   // After the network's own messages; a wire it sent anew this step has superseded the
   // unacknowledged message (its count was reset just now, and the old value is stale).
   for (std::size_t i = 0; i < unacknowledged_count_ && tx_count_ < tx_.size(); ++i) {
     const BusFrame& m = unacknowledged_[i];
     if (m.wire >= resends_.size() || resends_[m.wire] >= kMaxResends) continue;
-    if (sent_anew(m.wire)) continue;
+    const BusFrame& last = last_sent_[m.wire];
+    if (last.value != m.value || last.dst != m.dst || sent_anew(m.wire)) continue;
     ++resends_[m.wire];
     ++resent_;
     tx_[tx_count_++] = BusFrame{node_, m.dst, m.wire, m.value, model::FrameStatus::queued};

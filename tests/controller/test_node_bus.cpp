@@ -121,6 +121,44 @@ TEST(NodeBus, ALostHeartbeatIsSentAgainTheOthersAreNot) {
   }
 }
 
+// Only the message a wire sent last is resent: a NACK of a message the host never sent on
+// it (an older one that waited on the bus, or a forged one) puts nothing on the bus.
+TEST(NodeBus, OnlyTheLastMessageSentOnAWireIsResent) {
+  const ctl::ControllerParams p;
+  const auto traffic = body_traffic(p, 600);
+  ctl::LegNode leg(p, "L3");
+  const auto port = leg.network().find_bus_port("L3.failure_recognition.heartbeat");
+  ASSERT_TRUE(port.has_value());
+  const auto nack = [&](std::uint16_t value) {
+    return md::BusFrame{leg.node(), md::kBroadcastNode, *port, value, md::FrameStatus::nacked};
+  };
+  const auto heartbeats_sent = [&] {
+    int n = 0;
+    for (const md::BusFrame& f : leg.transmit()) n += f.wire == *port ? 1 : 0;
+    return n;
+  };
+  std::size_t k = 0;
+  const auto step = [&](std::vector<md::BusFrame> extra) {
+    std::vector<md::BusFrame> in = traffic[k];
+    for (md::BusFrame& f : in) f.status = md::FrameStatus::delivered;
+    in.insert(in.end(), extra.begin(), extra.end());
+    leg.step(static_cast<double>(k) * p.tick_s, kStanding, in);
+    ++k;
+  };
+  step({nack(1)});  // before any heartbeat of its own
+  EXPECT_EQ(heartbeats_sent(), 0);
+  std::uint16_t sent = 0;
+  while (k < traffic.size() && heartbeats_sent() == 0) step({});
+  ASSERT_LT(k, traffic.size()) << "no heartbeat in 6 s";
+  for (const md::BusFrame& f : leg.transmit())
+    if (f.wire == *port) sent = f.value;
+  step({nack(static_cast<std::uint16_t>(sent + 1))});  // not the value it sent
+  EXPECT_EQ(heartbeats_sent(), 0);
+  step({nack(sent)});
+  EXPECT_EQ(heartbeats_sent(), 1);
+  EXPECT_EQ(leg.resent(), 1U);
+}
+
 TEST(NodeBus, CorruptedAndDuplicateFramesAreStillData) {
   EXPECT_TRUE(md::carries_data(md::FrameStatus::corrupted));
   EXPECT_TRUE(md::carries_data(md::FrameStatus::duplicate));

@@ -76,7 +76,8 @@ struct Stats {
   std::uint64_t dropped_partition = 0;
   std::uint64_t dropped_absent = 0;
   std::uint64_t rejected = 0;
-  // Messages that never reached their receiver and were not NACKed:
+  // Messages that never reached their receiver, other than those nobody was there to
+  // acknowledge (nacked); lost frames are in it, though their senders get a NACK:
   // lost + corrupt_detected + dropped_queue + dropped_partition + dropped_absent + rejected.
   std::uint64_t dropped = 0;
   std::uint64_t arbitration_losses = 0;

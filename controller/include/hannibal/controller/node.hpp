@@ -35,7 +35,7 @@ class HostNode {
   void reset() {
     ctx_ = net_.make_context();
     wire_faults_.rewind();
-    resends_.fill(0);
+    resends_.fill(kMaxResends);  // nothing to resend until the network sends again
   }
   // A wire fault sent at run time (the control topic); false if this host does not run
   // the wire's source (the host that does applies it).
@@ -75,11 +75,13 @@ class HostNode {
 
   std::array<BusFrame, kMaxMessagesPerTick> tx_{};
   std::size_t tx_count_ = 0;
-  // This step's NACKed frames of wires that are resent, and per bus port how often its
-  // current message has been resent.
+  // This step's NACKed frames of wires that are resent; per bus port the message the
+  // network sent last on it (only that one is resent: a NACK of an older message that
+  // waited on the bus, or one that names another value, is not) and how often it was.
   std::array<BusFrame, kMaxMessagesPerTick> unacknowledged_{};
   std::size_t unacknowledged_count_ = 0;
   std::array<std::uint8_t, model::kFirstSatelliteWire> resends_{};
+  std::array<BusFrame, model::kFirstSatelliteWire> last_sent_{};
   std::uint64_t faults_ = 0;
   std::uint64_t nacks_ = 0;
   std::uint64_t resent_ = 0;

@@ -10,6 +10,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
+# Release is RelWithDebInfo without the debug information (CI builds it, a quarter faster):
+# -O2, since GCC 12 at -O3 reports a false -Wrestrict inside std::string (an error with
+# -Werror).
+string(REPLACE "-O3" "-O2" CMAKE_CXX_FLAGS_RELEASE "${CMAKE_CXX_FLAGS_RELEASE}")
+string(REPLACE "-O3" "-O2" CMAKE_C_FLAGS_RELEASE "${CMAKE_C_FLAGS_RELEASE}")
 
 option(HANNIBAL_WERROR "Treat warnings as errors" OFF)
 set(HANNIBAL_SANITIZE "" CACHE STRING "Sanitizer: address, undefined, thread or empty")

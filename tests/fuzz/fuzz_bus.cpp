@@ -88,11 +88,12 @@ void check_deliveries(const BusModel& bus, std::span<const Delivery> out, Nanos 
     if (d.t_deliver < last) broken("deliveries out of order");
     if (!hannibal::bus::is_node(d.to)) broken("delivery to a node that does not exist");
     // A NACK (nobody acknowledged the address, or a lost frame's data) goes back to its
-    // sender at the frame's end; data never goes back to it.
+    // sender at the frame's end; data never goes back to it (unless a flipped source bit
+    // names the receiver: the receiver cannot tell).
     if (d.status == hannibal::bus::FrameStatus::nacked) {
       if (d.to != d.src) broken("a NACK delivered to another node than its sender");
       if (d.t_deliver != d.t_end) broken("a NACK delivered after the frame's end");
-    } else if (d.to == d.src) {
+    } else if (d.to == d.src && !d.corrupted) {
       broken("data delivered to its own sender");
     }
     last = d.t_deliver;

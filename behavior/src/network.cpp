@@ -711,6 +711,14 @@ bool Network::clear_wire_fault(Context& ctx, WireId wire) const noexcept {
   return false;
 }
 
+bool Network::bus_port_faulted(const Context& ctx, BusPortId p) const noexcept {
+  if (!impl_ || ctx.network_serial_ != impl_->serial || p >= impl_->port_wire.size()) return false;
+  const std::uint32_t wire = impl_->port_wire[p];
+  for (std::uint32_t i = 0; i < ctx.wire_fault_count_; ++i)
+    if (ctx.wire_faults_[i].wire == wire) return true;
+  return false;
+}
+
 std::vector<TraceEvent> Context::trace() const {
   std::vector<TraceEvent> out;
   if (trace_.empty()) return out;

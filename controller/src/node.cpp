@@ -61,6 +61,9 @@ void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
     if (m.wire >= resends_.size() || resends_[m.wire] >= kMaxResends) continue;
     const BusFrame& last = last_sent_[m.wire];
     if (last.value != m.value || last.dst != m.dst || sent_anew(m.wire)) continue;
+    // A fault on the wire governs every message on it from its onset (a cut wire sends
+    // nothing), so a message sent before the fault is not sent again past it.
+    if (net_.bus_port_faulted(ctx_, m.wire)) continue;
     ++resends_[m.wire];
     ++resent_;
     tx_[tx_count_++] = BusFrame{node_, m.dst, m.wire, m.value, model::FrameStatus::queued};
@@ -69,7 +72,7 @@ void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
 
 bool HostNode::sent_anew(std::uint16_t wire) const noexcept {
   for (std::size_t i = 0; i < tx_count_; ++i)
-    if (tx_[i].wire == wire && tx_[i].status == model::FrameStatus::queued) return true;
+    if (tx_[i].wire == wire) return true;
   return false;
 }
 

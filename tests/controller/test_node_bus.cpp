@@ -159,6 +159,42 @@ TEST(NodeBus, OnlyTheLastMessageSentOnAWireIsResent) {
   EXPECT_EQ(leg.resent(), 1U);
 }
 
+// A fault on a wire governs every message on it from its onset: a heartbeat sent before a
+// cut, and lost, is not sent again past the cut.
+TEST(NodeBus, AMessageLostBeforeItsWireIsCutIsNotResent) {
+  const ctl::ControllerParams p;
+  const auto traffic = body_traffic(p, 600);
+  ctl::LegNode leg(p, "L3");
+  const auto port = leg.network().find_bus_port("L3.failure_recognition.heartbeat");
+  ASSERT_TRUE(port.has_value());
+  const auto heartbeat = [&]() -> std::optional<md::BusFrame> {
+    for (const md::BusFrame& f : leg.transmit())
+      if (f.wire == *port) return f;
+    return std::nullopt;
+  };
+  std::size_t k = 0;
+  const auto step = [&](std::vector<md::BusFrame> extra) {
+    std::vector<md::BusFrame> in = traffic[k];
+    for (md::BusFrame& f : in) f.status = md::FrameStatus::delivered;
+    in.insert(in.end(), extra.begin(), extra.end());
+    leg.step(static_cast<double>(k) * p.tick_s, kStanding, in);
+    ++k;
+  };
+  while (k < traffic.size() && !heartbeat()) step({});
+  ASSERT_LT(k, traffic.size()) << "no heartbeat in 6 s";
+  md::BusFrame lost = *heartbeat();
+  lost.status = md::FrameStatus::nacked;
+  hannibal::scenario::Fault cut;
+  cut.t = static_cast<double>(k) * p.tick_s;
+  cut.action = hannibal::scenario::FaultAction::wire;
+  cut.target = "L3.failure_recognition.heartbeat";
+  cut.wire_kind = hannibal::scenario::WireFaultKind::cut;
+  ASSERT_TRUE(leg.add_wire_fault(cut));
+  step({lost});
+  EXPECT_FALSE(heartbeat().has_value()) << "resent past the cut";
+  EXPECT_EQ(leg.resent(), 0U);
+}
+
 TEST(NodeBus, CorruptedAndDuplicateFramesAreStillData) {
   EXPECT_TRUE(md::carries_data(md::FrameStatus::corrupted));
   EXPECT_TRUE(md::carries_data(md::FrameStatus::duplicate));

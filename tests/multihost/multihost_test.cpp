@@ -379,6 +379,18 @@ TEST_F(Multihost, ProcessFaultsOnARemoteHostMatchOneHost) {
   EXPECT_NE(log.find("start tick 1000"), std::string::npos) << log;
 }
 
+// Whether the launcher `c` got its processes ready and started the run within 60 s.
+::testing::AssertionResult started(const Child& c) {
+  if (eventually(
+          [&] {
+            return read_file(c.stdout_path).find("processes ready; starting") != std::string::npos;
+          },
+          std::chrono::seconds(60)))
+    return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "not started in 60 s:\n"
+                                       << read_file(c.stdout_path) << read_file(c.stderr_path);
+}
+
 // The third host goes away mid-run (its agent killed, or its link down): the run ends,
 // incomplete, with the host named, and nothing is left running in any namespace.
 void expect_lost_host_ends_run(const fs::path& dir, const NetnsLab& lab,
@@ -388,12 +400,7 @@ void expect_lost_host_ends_run(const fs::path& dir, const NetnsLab& lab,
                        "--duration", "30", "--no-plots", "--no-progress", "--out",
                        (dir / "multi").string(), "--hosts", (dir / "hosts.yaml").string()},
                       dir / "multi");
-  ASSERT_TRUE(eventually(
-      [&] {
-        return read_file(c.stdout_path).find("processes ready; starting") != std::string::npos;
-      },
-      std::chrono::seconds(60)))
-      << read_file(c.stdout_path) << read_file(c.stderr_path);
+  ASSERT_TRUE(started(c));
   std::this_thread::sleep_for(std::chrono::seconds(2));
   lose_c();
   const auto lost_at = Clock::now();
@@ -459,12 +466,7 @@ TEST_F(Multihost, DriveAndInjectFromAnotherHostReachTheRun) {
                        "--duration", "14", "--domain", domain, "--no-plots", "--no-progress",
                        "--out", run.string(), "--hosts", (dir_ / "hosts.yaml").string()},
                       dir_ / "multi");
-  ASSERT_TRUE(eventually(
-      [&] {
-        return read_file(c.stdout_path).find("processes ready; starting") != std::string::npos;
-      },
-      std::chrono::seconds(60)))
-      << read_file(c.stdout_path) << read_file(c.stderr_path);
+  ASSERT_TRUE(started(c));
   const auto from_c = [&](std::vector<std::string> args, std::string* out) {
     args.insert(args.begin(), {"netns", "exec", lab_->ns('c'), hannibal_bin().string()});
     return run_tool(lab_->ip(), args, out);
@@ -495,11 +497,14 @@ TEST_F(Multihost, DriveAndInjectFromAnotherHostReachTheRun) {
   ASSERT_EQ(commands.rows.size(), 1U) << read_file(run / "commands.csv");
   EXPECT_EQ(commands.text(0, "source"), "drive");
   const double t_turn = commands.number(0, "t");
-  EXPECT_GT(t_turn, 1.0);
   const Csv tel = read_csv(run / "telemetry.csv");
   ASSERT_EQ(tel.rows.size(), 1401U);
   const auto row = static_cast<std::size_t>(std::llround(t_turn / 0.01));
+  ASSERT_GE(row, 100U) << "a turn before the robot walked: t = " << t_turn;
   ASSERT_LT(row + 300, tel.rows.size()) << "the turn came too late to be seen: t = " << t_turn;
+  // Straight before the turn (the second before it), turning after it.
+  EXPECT_LT(std::abs(tel.number(row, "yaw") - tel.number(row - 100, "yaw")), 0.02)
+      << "turning before t = " << t_turn;
   EXPECT_GT(tel.number(tel.rows.size() - 1, "yaw") - tel.number(row, "yaw"), 0.1)
       << "turned from t = " << t_turn;
 

@@ -206,6 +206,8 @@ class Network {
   WireFaultResult set_wire_fault(Context& ctx, WireId wire, const WireFault& fault) const noexcept;
   /// Removes the wire's fault (messages a delay still held are lost); false if it had none.
   bool clear_wire_fault(Context& ctx, WireId wire) const noexcept;
+  /// Whether the wire of bus port `p` has a fault in force in `ctx`.
+  [[nodiscard]] bool bus_port_faulted(const Context& ctx, BusPortId p) const noexcept;
 
   [[nodiscard]] RegisterId reg(std::string_view name) const;       ///< throws std::out_of_range
   [[nodiscard]] SensorId sensor(std::string_view name) const;      ///< throws std::out_of_range

@@ -31,8 +31,9 @@ Qos status();
 // A reader of status samples that other writers may write under the same key (the agents'
 // heartbeats, keyed by name): keep-all, so that a sample of one writer cannot push out
 // another's before it is taken (a forged heartbeat must not hide the real one), reliable and
-// transient-local to match status() writers. Bounded: at the limit a flood waits at its
-// writer instead of growing the reader.
+// transient-local to match status() writers. Bounded: at the limit the reader refuses new
+// samples (a status() writer keeps only its newest one until the reader has room) instead
+// of growing.
 Qos status_every_sample();
 // Run control from the launcher: reliable, keep-all, transient-local so that a process
 // that starts (or restarts) late still sees the commands already issued.

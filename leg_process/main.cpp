@@ -97,12 +97,18 @@ int main(int argc, char** argv) {
               for (const ctl::BusFrame& m : satellite ? sat->transmit() : controller->transmit())
                 tx.push(m);
             });
-        spdlog::info("leg {}: {} steps, {} rule faults, {} NACKs", a.leg, lockstep.steps(),
-                     satellite ? 0 : controller->faults(),
-                     satellite ? sat->nacks() : controller->nacks());
+        spdlog::info("leg {}: {} steps, {} rule faults, {} NACKs, {} resent", a.leg,
+                     lockstep.steps(), satellite ? 0 : controller->faults(),
+                     satellite ? sat->nacks() : controller->nacks(),
+                     satellite ? 0 : controller->resent());
         if (!satellite) {
           for (const ctl::AppliedWireFault& w : controller->wire_faults().applied())
             spdlog::info("{}", ctl::describe(w));
+          if (!cl::write_controller_stats(a.run_dir, hannibal::model::process_name(node),
+                                          controller->wire_faults().injected(params.tick_s)))
+            spdlog::warn(
+                "{}: not written",
+                cl::controller_stats_path(a.run_dir, hannibal::model::process_name(node)).string());
           if (controller->wire_faults().refused() > 0)
             spdlog::warn("{} wire faults not applied (at most {} at once)",
                          controller->wire_faults().refused(), hannibal::behavior::kMaxWireFaults);

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 
@@ -247,6 +248,23 @@ std::optional<scenario::Fault> wire_fault(const hannibal_msg_RunControl& c) {
   if (node_of_target(scenario::wire_host(f.target)) != std::optional<model::NodeId>(c.target))
     return std::nullopt;
   return checked(std::move(f));
+}
+
+std::filesystem::path controller_stats_path(const std::filesystem::path& run_dir,
+                                            std::string_view process) {
+  return run_dir / (std::string(process) + "_stats.json");
+}
+
+bool write_controller_stats(const std::filesystem::path& run_dir, std::string_view process,
+                            std::span<const scenario::RecordedFault> applied) {
+  std::vector<lockstep::InjectedFault> injected;
+  for (const scenario::RecordedFault& r : applied)
+    injected.push_back({.fault = r.fault, .tick = r.tick, .applied = true});
+  std::ofstream out(controller_stats_path(run_dir, process));
+  out << nlohmann::json{{"injected_faults", lockstep::injected_faults_json(injected)}}.dump(2)
+      << "\n";
+  out.flush();
+  return static_cast<bool>(out);
 }
 
 std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {

@@ -111,6 +111,7 @@ WireFaultSchedule::WireFaultSchedule(const bl::Network& net,
 bool WireFaultSchedule::add(const bl::Network& net, const scenario::Fault& fault) {
   auto e = entry(net, fault);
   if (!e) return false;
+  e->at_run_time = true;
   // after those already applied: a fault whose time has passed applies at the next step
   const auto pos =
       std::upper_bound(entries_.begin() + static_cast<std::ptrdiff_t>(next_), entries_.end(),
@@ -138,7 +139,19 @@ void WireFaultSchedule::apply_due(const bl::Network& net, bl::Context& ctx,
 std::vector<AppliedWireFault> WireFaultSchedule::applied() const {
   std::vector<AppliedWireFault> out;
   out.reserve(applied_.size());
-  for (const Applied& a : applied_) out.push_back({entries_[a.entry].fault, a.t});
+  for (const Applied& a : applied_)
+    out.push_back({entries_[a.entry].fault, a.t, entries_[a.entry].at_run_time});
+  return out;
+}
+
+std::vector<scenario::RecordedFault> WireFaultSchedule::injected(double tick_s) const {
+  std::vector<scenario::RecordedFault> out;
+  for (const Applied& a : applied_) {
+    if (!entries_[a.entry].at_run_time) continue;
+    scenario::Fault f = entries_[a.entry].fault;
+    f.t = a.t;  // when it took effect, as physics and the bus record theirs
+    out.push_back({std::move(f), static_cast<std::uint32_t>(std::llround(a.t / tick_s))});
+  }
   return out;
 }
 

@@ -6,8 +6,13 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
+#include "hannibal/cluster/control.hpp"
 #include "hannibal/launcher/cli.hpp"
+#include "hannibal/model/node.hpp"
 #include "hannibal/scenario/commands_csv.hpp"
 #include "hannibal/scenario/parse.hpp"
 
@@ -105,12 +110,18 @@ struct InjectedRecord {
   nlohmann::json json = nlohmann::json::array();    // all, with the stage that took them
 };
 
-// The `injected_faults` of physics_stats.json and bus_stats.json (a missing or torn file
-// has none; an entry that does not parse is reported and left out of the replay).
+// The `injected_faults` of physics_stats.json, bus_stats.json and the controllers'
+// <process>_stats.json (their wire faults; a missing or torn file has none; an entry that
+// does not parse is reported and left out of the replay).
 InjectedRecord read_injected_faults(const std::filesystem::path& run_dir) {
   InjectedRecord out;
-  for (const auto& [file, stage] :
-       {std::pair{"physics_stats.json", "physics"}, std::pair{"bus_stats.json", "bus"}}) {
+  std::vector<std::pair<std::string, std::string>> files = {{"physics_stats.json", "physics"},
+                                                            {"bus_stats.json", "bus"}};
+  for (model::NodeId n = 0; n < model::kNodeCount; ++n) {
+    const std::string process(model::process_name(n));
+    files.emplace_back(cluster::controller_stats_path({}, process).string(), process);
+  }
+  for (const auto& [file, stage] : files) {
     nlohmann::json stats;
     try {
       std::ifstream in(run_dir / file);
@@ -130,7 +141,7 @@ InjectedRecord read_injected_faults(const std::filesystem::path& run_dir) {
         if (!entry.value("applied", false)) continue;
         scenario::RecordedFault r;
         r.fault = scenario::parse_fault_text(entry.value("fault", std::string()),
-                                             std::string(file) + " injected_faults");
+                                             file + " injected_faults");
         r.tick = entry.value("tick", 0U);
         out.replayable.push_back(r);
       } catch (const std::exception& e) {  // ScenarioError, or a mistyped entry

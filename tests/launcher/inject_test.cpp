@@ -117,9 +117,10 @@ TEST(Inject, BusAndJointFaultsReachARunningClusterAndApplyAtTheirSimTime) {
   EXPECT_EQ(l2_changes_after, 0) << "L2's clock held from t = 20 s";
 }
 
-// Faults injected "at once" (t: 0) land on whatever tick the run has reached: physics and the
-// bus record the tick, the run's scenario.yaml gets them there, and launching that file
-// (in-process here) gives the run's telemetry and bus trace to the byte.
+// Faults injected "at once" (t: 0) land on whatever tick the run has reached: physics, the
+// bus and the controller that runs a faulted wire record the tick, the run's scenario.yaml
+// gets them there, and launching that file (in-process here) gives the run's telemetry and
+// bus trace to the byte.
 TEST(Inject, InjectedFaultsAreRecordedAndTheRunsScenarioReplaysThem) {
   const std::filesystem::path base = std::filesystem::path(HANNIBAL_TEST_OUT) / "inject_replay";
   std::filesystem::remove_all(base);
@@ -146,19 +147,30 @@ TEST(Inject, InjectedFaultsAreRecordedAndTheRunsScenarioReplaysThem) {
                                             "{t: 0, joint: {leg: R2, joint: lift, kind: limp}}"},
                                            base / "inject2.log"),
                             std::chrono::seconds(60));
+  // A wire fault, applied by L2's controller: its clock is held from then on, so a replay
+  // that applied it at another tick would differ.
+  const int rc3 =
+      wait_exit(spawn_hannibal({"inject", "--domain", std::to_string(domain),
+                                "{t: 0, wire: {name: L2.step.hold, kind: stuck, value: 1}}"},
+                               base / "inject3.log"),
+                std::chrono::seconds(60));
   const int rc = wait_exit(launcher, std::chrono::seconds(240));
   ASSERT_EQ(rc1, 0) << read_file(base / "inject1.log");
   ASSERT_EQ(rc2, 0) << read_file(base / "inject2.log");
+  ASSERT_EQ(rc3, 0) << read_file(base / "inject3.log");
   ASSERT_TRUE(rc == 0 || rc == 1) << read_file(base / "launch.log");
 
   const nlohmann::json summary = nlohmann::json::parse(read_file(run_dir / "summary.json"));
   const nlohmann::json& injected = summary["injected_faults"];
   ASSERT_TRUE(injected.is_array()) << summary.dump(2);
-  ASSERT_EQ(injected.size(), 2U) << injected.dump(2);
+  ASSERT_EQ(injected.size(), 3U) << injected.dump(2);
   std::map<std::string, nlohmann::json> by_stage;
   for (const nlohmann::json& f : injected) by_stage[f.value("stage", "")] = f;
   ASSERT_EQ(by_stage.count("bus"), 1U) << injected.dump(2);
   ASSERT_EQ(by_stage.count("physics"), 1U) << injected.dump(2);
+  ASSERT_EQ(by_stage.count("leg_L2"), 1U) << injected.dump(2);
+  EXPECT_GE(by_stage["leg_L2"].value("tick", 0), by_stage["physics"].value("tick", 0))
+      << injected.dump(2);
   for (const auto& [stage, f] : by_stage) {
     EXPECT_TRUE(f.value("applied", false)) << f.dump();
     EXPECT_NEAR(f.value("t", -1.0), 0.01 * f.value("tick", 0), 1e-9) << f.dump();
@@ -168,6 +180,9 @@ TEST(Inject, InjectedFaultsAreRecordedAndTheRunsScenarioReplaysThem) {
   const std::string scenario_yaml = read_file(run_dir / "scenario.yaml");
   EXPECT_NE(scenario_yaml.find("bus: {loss: 0.4}"), std::string::npos) << scenario_yaml;
   EXPECT_NE(scenario_yaml.find("joint: {leg: R2, joint: lift, kind: limp}"), std::string::npos)
+      << scenario_yaml;
+  EXPECT_NE(scenario_yaml.find("wire: {name: L2.step.hold, kind: stuck, value: 1}"),
+            std::string::npos)
       << scenario_yaml;
 
   const std::filesystem::path replay = base / "replay";

@@ -4,7 +4,9 @@
 // sim time t (lockstep) or at once if t has passed.
 #pragma once
 
+#include <filesystem>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -14,6 +16,7 @@
 #include "hannibal/cluster/sample_checks.hpp"
 #include "hannibal/lockstep/server.hpp"
 #include "hannibal/model/node.hpp"
+#include "hannibal/scenario/commands_csv.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::cluster {
@@ -60,6 +63,16 @@ std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c);
 // A wire fault sample as the scenario fault the controller owning the wire's host
 // applies; nullopt otherwise (another kind, or values no scenario could hold).
 std::optional<scenario::Fault> wire_fault(const hannibal_msg_RunControl& c);
+
+// A controller process's statistics file in the run directory, "<process>_stats.json"
+// (leg_L2_stats.json, body_stats.json): the wire faults it was sent at run time and applied,
+// {"injected_faults": [...]} in the form of physics' and the bus's, so that the launcher
+// records them in summary.json and the run's scenario.yaml replays them.
+std::filesystem::path controller_stats_path(const std::filesystem::path& run_dir,
+                                            std::string_view process);
+// Writes it; false (and nothing thrown) if the file cannot be written.
+bool write_controller_stats(const std::filesystem::path& run_dir, std::string_view process,
+                            std::span<const scenario::RecordedFault> applied);
 
 // A bus knob or partition sample as the scenario fault the bus applies; nullopt otherwise.
 std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "hannibal/behavior/behavior.hpp"
+#include "hannibal/scenario/commands_csv.hpp"
 #include "hannibal/scenario/scenario.hpp"
 
 namespace hannibal::controller {
@@ -31,7 +32,8 @@ behavior::WireFault to_wire_fault(const scenario::Fault& f, std::uint64_t scenar
 // A wire fault as applied: at the first tick whose time reached the fault's t.
 struct AppliedWireFault {
   scenario::Fault fault;
-  double applied_t = 0.0;  // sim time of the tick it took effect from
+  double applied_t = 0.0;    // sim time of the tick it took effect from
+  bool at_run_time = false;  // sent at run time (add), not in the scenario
 };
 
 // "t=5.000: wire fault cut on L2.step.hold applied" (for logs).
@@ -39,7 +41,8 @@ std::string describe(const AppliedWireFault& a);
 
 // The scenario's wire faults with the tick time each takes effect (the rule the hosts
 // apply them by: the first tick at or after t), for the run directory's records. Faults
-// sent with `hannibal inject` are not in the scenario and not in this list.
+// sent with `hannibal inject` are not in the scenario and not in this list: their hosts
+// record them (WireFaultSchedule::applied, at_run_time).
 std::vector<AppliedWireFault> applied_wire_faults(const scenario::Scenario& s);
 
 // The wire faults one network applies (those whose wire's source it runs), in time order.
@@ -58,6 +61,10 @@ class WireFaultSchedule {
   void rewind() noexcept;
   // What was applied so far, in order, and how many could not be (table full).
   std::vector<AppliedWireFault> applied() const;
+  // Of those, the ones sent at run time, at the tick each took effect from (tick_s the
+  // tick's length; t is that tick's time), for the run directory's record of injected
+  // faults.
+  std::vector<scenario::RecordedFault> injected(double tick_s) const;
   std::size_t refused() const noexcept { return refused_; }
 
  private:
@@ -65,6 +72,7 @@ class WireFaultSchedule {
     scenario::Fault fault;
     behavior::WireId wire;
     behavior::WireFault runtime;
+    bool at_run_time = false;
   };
   std::optional<Entry> entry(const behavior::Network& net, const scenario::Fault& f) const;
   std::vector<Entry> entries_;  // sorted by t (stable)

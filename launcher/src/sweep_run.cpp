@@ -291,6 +291,9 @@ int run_sweep_checked(const SweepOptions& o) {
       kill(-running[i].pid, SIGKILL);
       cluster::wait_exit(running[i].pid);
     }
+    // The runs stopped here end incomplete, as results.csv will say.
+    done += running.size();
+    incomplete += running.size();
     running.clear();
   }
   progress(true);

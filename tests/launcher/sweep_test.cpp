@@ -497,8 +497,12 @@ axes: {bus.latency_ms: [0, 10, 20, 30]}
   EXPECT_EQ(status->code(), 1) << read_file(dir / "sweep.log");
   EXPECT_NE(read_file(dir / "sweep.log").find("interrupted"), std::string::npos);
   // The sweep stopped its running child itself (not only the child's parent-death signal).
-  EXPECT_NE(read_file(dir / "sweep.log").find("stopping 1 run(s)"), std::string::npos)
-      << read_file(dir / "sweep.log");
+  const std::string log = read_file(dir / "sweep.log");
+  EXPECT_NE(log.find("stopping 1 run(s)"), std::string::npos) << log;
+  // The final progress line counts the run it stopped as incomplete.
+  const std::size_t stopping = log.find("stopping 1 run(s)");
+  ASSERT_NE(stopping, std::string::npos);
+  EXPECT_NE(log.find(" 1 incomplete, 0 running", stopping), std::string::npos) << log;
   EXPECT_TRUE(processes_mentioning(out.string()).empty())
       << "orphans: " << processes_mentioning(out.string()).front();
   // The results so far: every run listed, the interrupted and unstarted ones incomplete.

@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
         if (satellite) {
           sat.emplace(
               params, a.leg,
-              ctl::satellite_schedule(params, s.satellite_period_ms / 1000.0, s.bus.bitrate_bps));
+              ctl::satellite_schedule(params, s.satellite_period_ms / 1000.0, s.bus.bitrate_bps,
+                                      s.bus.duty_cap, s.bus.duty_window_ms / 1000.0));
         } else {
           controller.emplace(params, a.leg);
         }

@@ -13,6 +13,10 @@ ControllerParams controller_params(const scenario::Scenario& s) {
   for (const scenario::Fault& f : s.faults) {
     if (f.action == scenario::FaultAction::wire) p.wire_faults.push_back(f);
   }
+  // Centralised, the hold wires run inside the master (immediate, no bus to cross): the step
+  // agent decides at the last tick before the boundary, with the latest touch-downs its
+  // satellites sent.
+  if (s.hosting == scenario::Hosting::centralised) p.hold_lead_s = p.tick_s;
   p.seed = s.seed;
   return p;
 }

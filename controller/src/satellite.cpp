@@ -17,10 +17,18 @@ std::array<LegIo, md::kNumLegs> leg_ios(const bl::Network& net,
   return {LegIo(net, md::kLegNames[I])...};
 }
 
+// A joint's target register value in rad, rad, m (io.hpp joint_targets, one joint).
+double joint_target(std::size_t joint, bl::Value v) noexcept {
+  LegTargetValues values{};
+  values.at(joint) = v;
+  return joint_targets(values).at(joint);
+}
+
 }  // namespace
 
 SatelliteSchedule satellite_schedule(const ControllerParams& params, double satellite_period_s,
-                                     double bitrate_bps) noexcept {
+                                     double bitrate_bps, double duty_cap,
+                                     double duty_window_s) noexcept {
   SatelliteSchedule s;
   s.period_ticks = std::max<std::uint32_t>(
       1, static_cast<std::uint32_t>(std::llround(satellite_period_s / params.tick_s)));
@@ -28,6 +36,14 @@ SatelliteSchedule satellite_schedule(const ControllerParams& params, double sate
       static_cast<double>(md::kNumLegs * md::kSensorChannels * kSatelliteFrameBits) / bitrate_bps;
   const auto offset = static_cast<std::uint32_t>(std::ceil(readings_s / params.tick_s - 1e-9));
   s.target_offset_ticks = std::min(offset, s.period_ticks - 1);
+  const double period_s = static_cast<double>(s.period_ticks) * params.tick_s;
+  const double exchange_frames =
+      static_cast<double>(md::kNumLegs * (md::kSensorChannels + md::kTargetJoints)) *
+      std::max(1.0, duty_window_s / period_s);
+  const double touchdown_frames = static_cast<double>(md::kNumLegs / 2) *
+                                  static_cast<double>(LegSatellite::kContactChannels.size());
+  s.touchdown_frames = (exchange_frames + touchdown_frames) * kSatelliteFrameBits / bitrate_bps <=
+                       duty_cap * duty_window_s;
   return s;
 }
 
@@ -35,16 +51,39 @@ LegSatellite::LegSatellite(const ControllerParams& params, std::string_view leg,
                            SatelliteSchedule schedule)
     : params_(params),
       node_(md::node_from_name(leg).value_or(kBroadcastNode)),
-      schedule_(schedule) {}
+      schedule_(schedule),
+      ankle_on_(to_value(params.contact_ankle_m, units::kAnkle)),
+      ankle_off_(to_value(params.contact_ankle_m / 2.0, units::kAnkle)) {}
 
 void LegSatellite::reset() noexcept {
   have_target_ = {};
-  targets_ = {};
-  previous_ = {};
+  target_ = {};
+  step_ = {};
+  command_ = {};
+  stopped_ = {};
+  touching_ = false;
+  lifted_at_ = kNever;
+  event_sent_ = false;
 }
 
 LegCommandOut LegSatellite::step(std::uint32_t tick, const LegReadings& r,
                                  std::span<const BusFrame> delivered) noexcept {
+  // Local touch-down detection: the ankle, on the ground-contact sensor's threshold and
+  // hysteresis (the touch-down's frames carry the ankle, so the master's sensor sees it too),
+  // after the foot was off the ground for at least a period (a swing: a supporting foot's
+  // ankle that flickers as the load shifts is no touch-down).
+  const LegSensorValues v = sensor_values(r);
+  const bool was_touching = touching_;
+  const bl::Value ankle = v[kAnkleChannel];
+  touching_ = ankle > (was_touching ? ankle_off_ : ankle_on_);
+  if (was_touching && !touching_) lifted_at_ = tick;
+  const bool touched_down = touching_ && !was_touching && lifted_at_ != kNever &&
+                            tick - lifted_at_ >= schedule_.period_ticks;
+
+  const std::array<double, 3> here{r.lift, r.swing, r.extension};
+  for (std::size_t j = 0; j < 3; ++j) {
+    if (!have_target_[j]) command_[j] = here[j];
+  }
   for (const BusFrame& f : delivered) {
     if (!md::carries_data(f.status)) {
       nacks_ += f.status == md::FrameStatus::nacked ? 1 : 0;
@@ -52,29 +91,59 @@ LegCommandOut LegSatellite::step(std::uint32_t tick, const LegReadings& r,
     }
     if (f.src != md::kBodyNode || md::message_class(f.wire) != md::MessageClass::command) continue;
     const std::size_t j = f.wire - md::kTargetWire;
-    previous_[j] = have_target_[j] ? targets_[j] : static_cast<bl::Value>(f.value);
-    targets_[j] = static_cast<bl::Value>(f.value);
+    const double value = joint_target(j, static_cast<bl::Value>(f.value));
+    // The master computed it at the last tick its targets were due; along its last step, it
+    // expects the joint one period later at `goal`. The satellite ramps there from where it
+    // commands the joint now (no jump back when the last step was carried on too far).
+    const std::uint32_t sampled = schedule_.last_targets_tick(tick);
+    const double step = have_target_[j] ? value - target_[j] : 0.0;
+    target_[j] = value;
+    step_[j] = step;
+    from_[j] = command_[j];
+    from_tick_[j] = tick;
+    goal_tick_[j] = sampled + schedule_.period_ticks;
     have_target_[j] = true;
-    arrived_[j] = tick;
+    stopped_[j] = false;
   }
   LegCommandOut out;
-  // The local servo loop (§2.4): every tick towards the latest target, carried on along the
-  // master's last step for up to one period (the master's trajectory between its samples);
-  // a joint with no target yet holds where it is.
-  const std::array<double, 3> target = joint_targets(targets_);
-  const std::array<double, 3> before = joint_targets(previous_);
-  const std::array<double, 3> here{r.lift, r.swing, r.extension};
+  // The local servo loop (§2.4): every tick towards the master's trajectory, ramped to where
+  // its last step leads a period after it was computed and carried on along it until the next
+  // targets come (at most kMaxCarryPeriods); a joint with no target yet holds where it is. A
+  // foot that touches down stops where it is until the next targets: the master had not seen
+  // the touch-down when it sent them, and carrying them on would push the foot into the ground.
+  const double period = static_cast<double>(schedule_.period_ticks);
   for (std::size_t j = 0; j < 3; ++j) {
-    const double ahead = std::min(
-        1.0, static_cast<double>(tick - arrived_[j]) / static_cast<double>(schedule_.period_ticks));
-    out.target[j] = have_target_[j] ? target[j] + (target[j] - before[j]) * ahead : here[j];
+    if (touched_down) stopped_[j] = true;
+    if (have_target_[j] && !stopped_[j]) {
+      const double goal = target_[j] + step_[j];
+      if (tick < goal_tick_[j]) {
+        const double u = static_cast<double>(tick - from_tick_[j]) /
+                         static_cast<double>(goal_tick_[j] - from_tick_[j]);
+        command_[j] = from_[j] + (goal - from_[j]) * u;
+      } else {
+        const double beyond =
+            std::min(kMaxCarryPeriods - 1.0, static_cast<double>(tick - goal_tick_[j]) / period);
+        command_[j] = goal + step_[j] * beyond;
+      }
+    }
+    out.target[j] = command_[j];
     out.max_velocity[j] = params_.model.limits(j).max_velocity;
     out.max_force[j] = params_.model.limits(j).max_force;
   }
+
   tx_count_ = 0;
   if (schedule_.sensors_due(tick)) {
-    const LegSensorValues v = sensor_values(r);
+    event_sent_ = false;
     for (std::size_t i = 0; i < v.size(); ++i) {
+      tx_[tx_count_++] =
+          BusFrame{node_, md::kBodyNode, static_cast<std::uint16_t>(md::kSensorWire + i),
+                   static_cast<std::uint16_t>(v[i]), md::FrameStatus::queued};
+    }
+  } else if (touched_down && !event_sent_ && schedule_.touchdown_frames) {
+    // A touch-down between the periodic readings: the contact channels go at once (at most
+    // once a period), so that the master's step agent knows before the stage ends.
+    event_sent_ = true;
+    for (const std::size_t i : kContactChannels) {
       tx_[tx_count_++] =
           BusFrame{node_, md::kBodyNode, static_cast<std::uint16_t>(md::kSensorWire + i),
                    static_cast<std::uint16_t>(v[i]), md::FrameStatus::queued};

@@ -23,6 +23,10 @@ TEST(SatelliteSchedule, TargetsFollowTheReadingsByTheirTimeOnTheBus) {
   // Never later than the last tick of the period.
   EXPECT_EQ(ctl::satellite_schedule(p, 0.1, 5000).target_offset_ticks, 9u);
   EXPECT_EQ(ctl::satellite_schedule(p, 0.01, 100000).target_offset_ticks, 0u);
+  // A touch-down's three frames go between the periods only when they fit the duty cap with
+  // the exchange: (54 + 3 legs x 3) x 47 bits is 29.6 ms at 100 kbit/s, 34.8 ms at 85.
+  EXPECT_TRUE(ctl::satellite_schedule(p, 0.1, 100000, 0.30, 0.1).touchdown_frames);
+  EXPECT_FALSE(ctl::satellite_schedule(p, 0.1, 85000, 0.30, 0.1).touchdown_frames);
 }
 
 TEST(LegSatellite, SendsItsSixReadingsOncePerPeriodAndServosToTheLatestTargets) {
@@ -50,23 +54,29 @@ TEST(LegSatellite, SendsItsSixReadingsOncePerPeriodAndServosToTheLatestTargets) 
   }
   sat.step(10, kStanding, {});
   EXPECT_EQ(sat.transmit().size(), 6u);
-  // Two targets of the lift joint a period apart: the servo goes to the latest and carries
-  // the master's last step on, up to one period.
+  // Two targets of the lift joint a period apart (due at ticks 12 and 22, each arriving a
+  // tick later): the servo ramps from where it is to where the master's last step leads a
+  // period after the master computed it, then carries that step on, up to two periods.
   const auto lift = [&](std::int16_t value) {
     return md::BusFrame{md::kBodyNode, sat.node(), md::kTargetWire,
                         static_cast<std::uint16_t>(value), md::FrameStatus::delivered};
   };
+  const auto lift_rad = [](std::int16_t value) { return ctl::joint_targets({value, 0, 0})[0]; };
   const std::vector<md::BusFrame> first{lift(1000)};
   const std::vector<md::BusFrame> second{lift(2000)};
-  out = sat.step(12, kStanding, first);
-  EXPECT_DOUBLE_EQ(out.target[0], ctl::joint_targets({1000, 0, 0})[0]);
+  out = sat.step(13, kStanding, first);
+  EXPECT_DOUBLE_EQ(out.target[0], kStanding.lift) << "the ramp starts where the joint is";
   EXPECT_DOUBLE_EQ(out.target[1], kStanding.swing) << "no swing target yet: it holds";
-  out = sat.step(22, kStanding, second);
-  EXPECT_DOUBLE_EQ(out.target[0], ctl::joint_targets({2000, 0, 0})[0]);
-  out = sat.step(27, kStanding, {});
-  EXPECT_NEAR(out.target[0], ctl::joint_targets({2500, 0, 0})[0], 1e-12) << "half a period on";
-  out = sat.step(40, kStanding, {});
-  EXPECT_NEAR(out.target[0], ctl::joint_targets({3000, 0, 0})[0], 1e-12) << "at most a period";
+  out = sat.step(22, kStanding, {});
+  EXPECT_NEAR(out.target[0], lift_rad(1000), 1e-12) << "at the first target a period on";
+  out = sat.step(23, kStanding, second);
+  EXPECT_NEAR(out.target[0], lift_rad(1000), 1e-12) << "no jump when the next one comes";
+  out = sat.step(32, kStanding, {});
+  EXPECT_NEAR(out.target[0], lift_rad(3000), 1e-12) << "the last step, a period on";
+  out = sat.step(37, kStanding, {});
+  EXPECT_NEAR(out.target[0], lift_rad(3500), 1e-12) << "carried on";
+  out = sat.step(50, kStanding, {});
+  EXPECT_NEAR(out.target[0], lift_rad(4000), 1e-12) << "at most two periods";
   // A NACK or a frame from another leg is not a target.
   const std::vector<md::BusFrame> noise{
       {md::kBodyNode, sat.node(), md::kTargetWire + 1, 500, md::FrameStatus::nacked},
@@ -74,6 +84,51 @@ TEST(LegSatellite, SendsItsSixReadingsOncePerPeriodAndServosToTheLatestTargets) 
   out = sat.step(41, kStanding, noise);
   EXPECT_DOUBLE_EQ(out.target[1], kStanding.swing);
   EXPECT_EQ(sat.nacks(), 1u);
+}
+
+// A foot that lands between two periods (after a swing) sends its lift and extension pots
+// and its ankle at once, and stops where it landed until the next targets; a supporting
+// foot whose ankle flickers does not.
+TEST(LegSatellite, ATouchDownAfterASwingIsSentAtOnceAndStopsTheFoot) {
+  const ctl::ControllerParams p;
+  const ctl::SatelliteSchedule sched = ctl::satellite_schedule(p, 0.1, 100000);
+  ctl::LegSatellite sat(p, "R1", sched);
+  ctl::LegReadings air = kStanding;
+  air.ankle = 0.0;
+  air.load = 0.0;
+  const std::vector<md::BusFrame> lowering{
+      {md::kBodyNode, sat.node(), md::kTargetWire, 1000, md::FrameStatus::delivered}};
+  const std::vector<md::BusFrame> lower{
+      {md::kBodyNode, sat.node(), md::kTargetWire, 600, md::FrameStatus::delivered}};
+  // Standing, then a flicker of the ankle shorter than a period: no touch-down.
+  for (std::uint32_t k = 0; k < 3; ++k) sat.step(k, kStanding, {});
+  sat.step(3, air, lowering);
+  sat.step(4, kStanding, {});
+  EXPECT_TRUE(sat.transmit().empty()) << "off the ground for a tick only";
+  // A swing: off the ground from tick 5, targets lowering the foot.
+  for (std::uint32_t k = 5; k < 13; ++k) sat.step(k, air, {});
+  sat.step(13, air, lower);
+  const ctl::LegCommandOut before = sat.step(16, air, {});
+  ctl::LegSatellite in_the_air = sat;
+  const ctl::LegCommandOut landed = sat.step(17, kStanding, {});
+  ASSERT_EQ(sat.transmit().size(), ctl::LegSatellite::kContactChannels.size());
+  const ctl::LegSensorValues v = ctl::sensor_values(kStanding);
+  for (std::size_t i = 0; i < sat.transmit().size(); ++i) {
+    const md::BusFrame& f = sat.transmit()[i];
+    const std::size_t ch = ctl::LegSatellite::kContactChannels[i];
+    EXPECT_EQ(f.dst, md::kBodyNode);
+    EXPECT_EQ(f.wire, md::kSensorWire + ch);
+    EXPECT_EQ(static_cast<std::int16_t>(f.value), v[ch]);
+  }
+  EXPECT_DOUBLE_EQ(landed.target[0], before.target[0]) << "stopped where it landed";
+  EXPECT_LT(in_the_air.step(17, air, {}).target[0], before.target[0]) << "else still lowering";
+  const ctl::LegCommandOut later = sat.step(18, kStanding, {});
+  EXPECT_TRUE(sat.transmit().empty()) << "once";
+  EXPECT_DOUBLE_EQ(later.target[0], landed.target[0]) << "stopped where it landed";
+  // The next targets move it again.
+  const ctl::LegCommandOut next = sat.step(23, kStanding, lower);
+  const ctl::LegCommandOut on = sat.step(28, kStanding, {});
+  EXPECT_NE(on.target[0], next.target[0]);
 }
 
 TEST(CentralMaster, RunsTheWholeNetworkAndSendsEveryLegsTargetsAtItsOffset) {

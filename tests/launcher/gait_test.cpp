@@ -538,20 +538,20 @@ TEST(Hosting, CentralisedAndDistributedRunTheSameBehaviourCode) {
   EXPECT_GE(u, 0.25);
   EXPECT_LE(u, 0.35);
   EXPECT_EQ(c.summary["bus"].value("duty_deferrals", -1), 0) << "25.4 % fits the 30 % cap";
-  // The same tripod, slower: a foot's touch-down reaches the master up to a period late, so
-  // the legs stand longer (duty factor 0.60-0.65 instead of 0.50, both lockstep settings)
-  // and the robot covers about 2/3 of the distributed distance (1.00 of 1.48 m with delay 1,
-  // 1.02 of 1.58 m with delay 0).
-  // Bounds with a margin of about 0.05 around what was measured.
+  // The same tripod, nearly as well: the satellites play the master's trajectory between its
+  // targets and send a touch-down at once, so the step agent knows of it before the stage
+  // ends and does not hold the clock (before, every recovery held it a stage: duty factor
+  // from contact 0.60-0.65, 1.00 of 1.48 m). Measured with delay 1: 0.50-0.55, 1.50 of
+  // 1.56 m; the targets come two ticks after the stage starts, so the feet lift 20 ms later
+  // than the distributed ones.
   const double dd = launcher::motion(d.tel).distance_m;
   const double cd = launcher::motion(c.tel).distance_m;
-  EXPECT_GT(cd, 0.6 * dd) << cd << " of " << dd;
-  EXPECT_LT(cd, dd);
+  EXPECT_GT(cd, 0.9 * dd) << cd << " of " << dd;
+  EXPECT_LT(cd, 1.05 * dd);
   EXPECT_FALSE(c.summary.value("fell", true));
   for (const std::string& leg : launcher::kLegs) {
-    const double df = launcher::duty_factor(c.tel, leg, 2.4, 19.2);
-    EXPECT_GT(df, 0.55) << leg;
-    EXPECT_LT(df, 0.72) << leg;
+    EXPECT_NEAR(launcher::duty_factor(c.tel, leg, 2.4, 19.2), 0.5, 0.06) << leg;
+    EXPECT_DOUBLE_EQ(launcher::duty_factor_phase(c.tel, leg, 2.4, 19.2), 0.5) << leg << ": no hold";
   }
 }
 

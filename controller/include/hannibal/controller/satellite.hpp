@@ -33,19 +33,39 @@ struct SatelliteSchedule {
   // The master sends its targets this many ticks after the satellites sent their readings:
   // when, at the scenario's bit rate, all of the readings have arrived (at most period - 1).
   std::uint32_t target_offset_ticks = 2;
+  // Whether a touch-down's frames (LegSatellite::kContactChannels) go between the periods: only
+  // when they fit the duty cap with a period's exchange (half the legs landing at once).
+  bool touchdown_frames = true;
   bool sensors_due(std::uint32_t tick) const noexcept { return tick % period_ticks == 0; }
   bool targets_due(std::uint32_t tick) const noexcept {
     return tick % period_ticks == target_offset_ticks;
   }
+  // The last tick at or before `tick` at which the targets were due.
+  std::uint32_t last_targets_tick(std::uint32_t tick) const noexcept {
+    return tick - (tick + period_ticks - target_offset_ticks) % period_ticks;
+  }
 };
-// The schedule of a scenario: its satellite period, and the offset its bit rate needs for the
-// six satellites' readings (6 x 6 frames of model's 47 bits), rounded up to whole ticks.
+// The schedule of a scenario: its satellite period, the offset its bit rate needs for the
+// six satellites' readings (6 x 6 frames of model's 47 bits), rounded up to whole ticks, and
+// whether touch-downs fit the bus's duty cap (`duty_cap` of every `duty_window_s`).
 SatelliteSchedule satellite_schedule(const ControllerParams& params, double satellite_period_s,
-                                     double bitrate_bps) noexcept;
+                                     double bitrate_bps, double duty_cap = 1.0,
+                                     double duty_window_s = 0.1) noexcept;
 
 // A leg satellite: sensors out every period, targets in, a servo command every tick.
 class LegSatellite {
  public:
+  // The channels a touch-down sends between the periods (names::kLegSensors: the lift and
+  // extension pots, where the step agent measures the foothold, and the ankle, what the
+  // ground-contact sensor sees first). Three frames: with the three of a tripod landing at
+  // once, 54 + 9 frames in a 100 ms window at 100 kbit/s are 29.6 ms, under the 30 % cap.
+  static constexpr std::size_t kAnkleChannel = 5;
+  static constexpr std::array<std::size_t, 3> kContactChannels{0, 2, kAnkleChannel};
+  // The master's last step is carried on for at most this many periods after it was computed
+  // (the next targets come a period later; one lost, the joint stops a period on).
+  static constexpr double kMaxCarryPeriods = 2.0;
+  static constexpr std::uint32_t kNever = 0xFFFFFFFFU;
+
   LegSatellite(const ControllerParams& params, std::string_view leg, SatelliteSchedule schedule);
   void reset() noexcept;  // a restarted process knows no targets
   std::uint8_t node() const noexcept { return node_; }
@@ -60,10 +80,20 @@ class LegSatellite {
   ControllerParams params_;
   std::uint8_t node_;
   SatelliteSchedule schedule_;
-  LegTargetValues targets_{};
-  LegTargetValues previous_{};
-  std::array<std::uint32_t, 3> arrived_{};  // the tick each joint's target came
+  // Per joint (rad, rad, m): the latest target and the master's last step to it; the ramp
+  // from `from_` (at from_tick_) to target + step at goal_tick_; the command now.
+  std::array<double, 3> target_{};
+  std::array<double, 3> step_{};
+  std::array<double, 3> from_{};
+  std::array<std::uint32_t, 3> from_tick_{};
+  std::array<std::uint32_t, 3> goal_tick_{};
+  std::array<double, 3> command_{};
+  std::array<bool, 3> stopped_{};  // touched down since these targets came
   std::array<bool, 3> have_target_{};
+  behavior::Value ankle_on_, ankle_off_;
+  bool touching_ = false;
+  std::uint32_t lifted_at_ = kNever;  // the tick the ankle last left the ground
+  bool event_sent_ = false;           // a touch-down's readings went since the last period's
   std::array<BusFrame, model::kSensorChannels> tx_{};
   std::size_t tx_count_ = 0;
   std::uint64_t nacks_ = 0;

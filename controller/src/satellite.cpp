@@ -40,7 +40,9 @@ SatelliteSchedule satellite_schedule(const ControllerParams& params, double sate
   const double exchange_frames =
       static_cast<double>(md::kNumLegs * (md::kSensorChannels + md::kTargetJoints)) *
       std::max(1.0, duty_window_s / period_s);
-  const double touchdown_frames = static_cast<double>(md::kNumLegs / 2) *
+  // A tripod's three feet land together.
+  constexpr int kLandingAtOnce = md::kNumLegs / 2;
+  const double touchdown_frames = static_cast<double>(kLandingAtOnce) *
                                   static_cast<double>(LegSatellite::kContactChannels.size());
   s.touchdown_frames = (exchange_frames + touchdown_frames) * kSatelliteFrameBits / bitrate_bps <=
                        duty_cap * duty_window_s;

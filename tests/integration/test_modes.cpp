@@ -1,6 +1,7 @@
 // The other ways to run: in-process (distributed hosting must match the cluster byte for
 // byte; centralised hosting must walk) and realtime (paced to the wall clock).
 #include <map>
+#include <vector>
 
 #include "integration_util.hpp"
 
@@ -135,9 +136,9 @@ TEST(LaunchCentralised, BusCarriesTheSatelliteTrafficAndTheRobotWalks) {
   ASSERT_TRUE(s.is_object()) << r.transcript();
   EXPECT_EQ(s.value("complete", false), true) << s.dump(2);
   EXPECT_EQ(s.value("hosting", ""), "centralised");
-  // flat_tripod's distance, fall and tilt expectations hold (1.005 m: the 10 Hz loop walks
-  // 0.68 of the distributed 1.48 m). Its duty factor does not: a foot's touch-down reaches
-  // the master up to a period late, so every leg stands 0.60-0.65 of the time, not 0.5.
+  // flat_tripod's distance, fall and tilt expectations hold (1.50 m of the distributed
+  // 1.56). Its duty factor from contact is 0.50-0.55 (the middle legs, 0.01 over the check's
+  // bound: the targets come two ticks after a stage starts, so the feet lift 20 ms late).
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.transcript();
   for (const json& check : s.at("checks")) {
     const std::string name = check.value("name", "");
@@ -161,27 +162,44 @@ TEST(LaunchCentralised, BusCarriesTheSatelliteTrafficAndTheRobotWalks) {
               u, 1e-9);
 
   // Sensor frames at 10 Hz per satellite: per leg, six readings queued together every 0.1 s
-  // (t = 0, 0.1, ..., 20.0; of the last tick's only those that ended within the run are traced).
+  // (t = 0, 0.1, ..., 20.0; of the last tick's only those that ended within the run are
+  // traced); between them, a touch-down's three (lift and extension pots, ankle), at most
+  // one per period, one per step of the leg after start-up.
   const Csv trace = read_csv(run / "bus.csv");
   for (std::string_view leg : kLegs) {
-    std::map<double, int> per_instant;
+    std::map<double, std::vector<int>> per_instant;
     for (std::size_t i = 0; i < trace.rows.size(); ++i) {
       if (trace.text(i, "src") != std::string(leg) || trace.text(i, "dst") != "body") continue;
       const int wire = std::stoi(trace.text(i, "wire"));
       if (wire < 0xE0 || wire >= 0xE6) continue;
       EXPECT_EQ(trace.text(i, "status"), "delivered");
-      ++per_instant[trace.number(i, "t_queued")];
+      per_instant[trace.number(i, "t_queued")].push_back(wire);
     }
-    EXPECT_GE(per_instant.size(), 200u) << leg;
-    EXPECT_LE(per_instant.size(), 201u) << leg;
     double previous = -0.1;
-    for (const auto& [t, frames] : per_instant) {
-      if (t < 19.95) {
-        EXPECT_EQ(frames, 6) << leg << " at " << t;
+    int periods = 0;
+    int touchdowns = 0;
+    double last_touchdown = -1.0;
+    for (const auto& [t, wires] : per_instant) {
+      const bool periodic = std::abs(t - previous - 0.1) < 1e-9;
+      if (periodic) {
+        if (t < 19.95) EXPECT_EQ(wires.size(), 6u) << leg << " at " << t;
+        previous = t;
+        ++periods;
+        continue;
       }
-      EXPECT_NEAR(t - previous, 0.1, 1e-9) << leg << " at " << t;
-      previous = t;
+      ++touchdowns;
+      EXPECT_LT(t, previous + 0.1) << leg << " at " << t << ": a period was missed";
+      EXPECT_EQ(wires, (std::vector<int>{0xE0, 0xE2, 0xE5})) << leg << " at " << t;
+      EXPECT_GE(t - last_touchdown, 0.1 - 1e-9) << leg << " at " << t;
+      last_touchdown = t;
     }
+    EXPECT_GE(periods, 200) << leg;
+    EXPECT_LE(periods, 201) << leg;
+    // 20 s of tripod (a step every 2.4 s): 7 or 8 steps after the start-up's, and the front
+    // legs' ankles leave the ground for over a period in some supports (8-9 middle and
+    // rear, 14-15 front, measured).
+    EXPECT_GE(touchdowns, 6) << leg;
+    EXPECT_LE(touchdowns, 17) << leg;
   }
 }
 

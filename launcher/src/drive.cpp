@@ -19,10 +19,6 @@ namespace hannibal::launcher {
 
 namespace {
 
-constexpr const char* kHelp =
-    "keys: 1 tripod  2 ripple  3 slow wave  0/space stand  <-/-> or a/d turn +-0.1  "
-    "f forward  b backward  q quit";
-
 volatile std::sig_atomic_t g_signal = 0;
 termios g_saved{};
 bool g_raw = false;
@@ -68,33 +64,20 @@ std::optional<char> next_byte(int timeout_ms = -1) {
   return std::nullopt;
 }
 
-// The request a key stands for ("" = none); `turn_tenths` is the turn the keys steer.
-std::string request_of_key(char key, int& turn_tenths) {
-  auto turn = [&](int delta) {
-    turn_tenths = std::clamp(turn_tenths + delta, -10, 10);
-    const int tenths = std::abs(turn_tenths);
-    return std::string("turn=") + (turn_tenths < 0 ? "-" : "") + std::to_string(tenths / 10) + "." +
-           std::to_string(tenths % 10);
-  };
-  switch (key) {
-    case '1': return "gait=tripod";
-    case '2': return "gait=ripple";
-    case '3': return "gait=slow_wave";
-    case '0':
-    case ' ': return "gait=stand";
-    case 'a': return turn(+1);  // positive turns left
-    case 'd': return turn(-1);
-    case 'f': return "direction=forward";
-    case 'b': return "direction=backward";
-    case 0x1b: {  // an arrow: ESC [ C (right) or ESC [ D (left)
-      if (next_byte(50) != '[') return "";
-      const std::optional<char> arrow = next_byte(50);
-      if (arrow == 'D') return turn(+1);
-      if (arrow == 'C') return turn(-1);
-      return "";
+// The bytes of the next key: one character, or an arrow's escape sequence (ESC [ C/D);
+// nullopt at the end of input or a signal.
+std::optional<std::string> next_key() {
+  const std::optional<char> first = next_byte();
+  if (!first) return std::nullopt;
+  std::string key(1, *first);
+  if (*first == 0x1b) {
+    for (int i = 0; i < 2; ++i) {
+      const std::optional<char> more = next_byte(50);
+      if (!more) break;
+      key += *more;
     }
-    default: return "";
   }
+  return key;
 }
 
 int interactive(cluster::DrivePublisher& publisher) {
@@ -106,13 +89,14 @@ int interactive(cluster::DrivePublisher& publisher) {
   int rc = kExitOk;
   if (terminal) {
     RawTerminal raw;
-    std::cout << "[drive] domain " << publisher.domain() << ": " << kHelp << std::endl;
+    const std::string help = drive_help_line();
+    std::cout << "[drive] domain " << publisher.domain() << ": " << help << std::endl;
     int turn_tenths = 0;
-    while (const std::optional<char> key = next_byte()) {
-      if (*key == 'q' || *key == 0x03 || *key == 0x04) break;  // q, Ctrl-C, Ctrl-D
-      const std::string request = request_of_key(*key, turn_tenths);
+    while (const std::optional<std::string> key = next_key()) {
+      if (*key == kDriveQuitKey || *key == "\x03" || *key == "\x04") break;  // q, Ctrl-C, Ctrl-D
+      const std::string request = drive_request_of_key(*key, turn_tenths);
       if (request.empty()) {
-        std::cout << "[drive] " << kHelp << std::endl;
+        std::cout << "[drive] " << help << std::endl;
         continue;
       }
       const std::string error = cluster::drive_request(publisher, request);
@@ -137,6 +121,25 @@ int interactive(cluster::DrivePublisher& publisher) {
 }
 
 }  // namespace
+
+std::string drive_request_of_key(std::string_view bytes, int& turn_tenths) {
+  for (const DriveKey& k : kDriveKeys) {
+    if (bytes.empty() || (bytes != k.bytes[0] && bytes != k.bytes[1])) continue;
+    if (!k.request.empty()) return std::string(k.request);
+    turn_tenths = std::clamp(turn_tenths + k.turn_tenths, -10, 10);
+    const int tenths = std::abs(turn_tenths);
+    return std::string("turn=") + (turn_tenths < 0 ? "-" : "") + std::to_string(tenths / 10) + "." +
+           std::to_string(tenths % 10);
+  }
+  return "";
+}
+
+std::string drive_help_line() {
+  std::string line = "keys:";
+  for (const DriveKey& k : kDriveKeys)
+    line.append(" ").append(k.label).append(" ").append(k.what).append(" ");
+  return line.append(" ").append(kDriveQuitKey).append(" quit");
+}
 
 int drive_command(std::uint32_t domain, const std::vector<std::string>& sends,
                   std::chrono::milliseconds wait) {

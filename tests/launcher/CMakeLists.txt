@@ -120,6 +120,10 @@ target_compile_definitions(drive_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT
   HANNIBAL_BIN="$<TARGET_FILE:hannibal>" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
 add_dependencies(drive_test hannibal physics_server bus_emulator body_process leg_process)
 
+# `hannibal drive`'s keys and help line (no DDS).
+hannibal_add_test(drive_keys_test SOURCES drive_keys_test.cpp DEPS hannibal::launcher LABELS launcher
+  TEST_PREFIX "launcher.")
+
 # `hannibal drive` checks its --send items before it touches DDS: exit 2, naming the key.
 foreach(case IN ITEMS "bad_key|speed=3|unknown key 'speed': expected gait, turn or direction"
                       "bad_gait|gait=gallop|key 'gait': expected stand, slow_wave, ripple or tripod, got 'gallop'"

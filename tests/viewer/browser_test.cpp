@@ -6,7 +6,9 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -140,6 +142,47 @@ hannibal::cluster::SpawnOptions to_log(const fs::path& out, const fs::path& err)
   return o;
 }
 
+// The behaviour events the page should find: rising edges of the bits of every
+// `*_behaviours` column of telemetry.csv, from the second row on.
+int behaviour_events(const std::string& telemetry) {
+  std::istringstream in(telemetry);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::size_t> cols;
+  std::size_t i = 0;
+  for (std::istringstream h(line); std::getline(h, line, ','); ++i) {
+    if (line.size() > 11 && line.compare(line.size() - 11, 11, "_behaviours") == 0)
+      cols.push_back(i);
+  }
+  int events = 0;
+  std::vector<long> prev;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    for (std::istringstream r(line); std::getline(r, line, ',');) cells.push_back(line);
+    std::vector<long> cur;
+    cur.reserve(cols.size());
+    for (std::size_t c : cols) cur.push_back(std::stol(cells.at(c)));
+    for (std::size_t c = 0; c < cur.size() && !prev.empty(); ++c)
+      events += __builtin_popcountl(static_cast<unsigned long>(cur[c] & ~prev[c]));
+    prev = cur;
+  }
+  return events;
+}
+
+// How many duty windows of `window_s` from t = 0 reach the last bus time of bus.csv.
+std::size_t windows_with_bus_time(const std::string& bus, double window_s) {
+  std::istringstream in(bus);
+  std::string line;
+  std::getline(in, line);
+  double last = -1;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    for (std::istringstream r(line); std::getline(r, line, ',');) cells.push_back(line);
+    if (cells.size() > 2 && !cells[1].empty()) last = std::max(last, std::stod(cells[2]));
+  }
+  return last < 0 ? 0 : static_cast<std::size_t>(std::ceil(last / window_s - 1e-9));
+}
+
 std::string attribute(const std::string& body_tag, const std::string& name) {
   const std::regex re(name + "=\"([^\"]*)\"");
   std::smatch m;
@@ -156,7 +199,7 @@ TEST(Browser, ReplayPageLoadsEveryTickAndDrawsTheRobot) {
   fs::create_directories(work);
   const fs::path run = work / "run";
 
-  // A 2 s walk: 201 ticks.
+  // A 2 s walk: 201 ticks, a turn command at 1 s and a sensor fault at 1.5 s.
   const std::string scenario = std::string(HANNIBAL_VIEWER_TESTS) + "/short_walk.yaml";
   const pid_t launch = spawn(
       HANNIBAL_BIN,
@@ -200,6 +243,18 @@ TEST(Browser, ReplayPageLoadsEveryTickAndDrawsTheRobot) {
   EXPECT_EQ(attribute(tag, "data-loaded"), "1") << tag;
   EXPECT_EQ(attribute(tag, "data-ticks"), "201") << tag;
   EXPECT_EQ(attribute(tag, "data-errors"), "0") << tag << " " << attribute(tag, "data-last-error");
+  // The timeline's markers, as the page drew them: the scenario's command and fault, and
+  // every behaviour event of the telemetry (the page's count and the telemetry's agree).
+  EXPECT_EQ(attribute(tag, "data-command-markers"), "1") << tag;
+  EXPECT_EQ(attribute(tag, "data-fault-markers"), "1") << tag;
+  const int events = behaviour_events(slurp(run / "telemetry.csv"));
+  EXPECT_GT(events, 0) << "the run has no behaviour events to mark";
+  EXPECT_EQ(attribute(tag, "data-behaviour-events"), std::to_string(events)) << tag;
+  EXPECT_EQ(attribute(tag, "data-behaviour-markers"), std::to_string(events)) << tag;
+  // The bus bar: one bar per 100 ms duty window, up to the last window with bus time.
+  EXPECT_EQ(attribute(tag, "data-utilization-windows"),
+            std::to_string(windows_with_bus_time(slurp(run / "bus.csv"), 0.1)))
+      << tag;
   const std::string variance = attribute(tag, "data-canvas-variance");
   ASSERT_FALSE(variance.empty()) << tag;
   EXPECT_GT(std::stod(variance), 50.0) << "the 3D canvas looks blank: " << tag;

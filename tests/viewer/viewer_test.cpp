@@ -2,6 +2,8 @@
 #include <httplib.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -12,6 +14,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "hannibal/scenario/commands_csv.hpp"
+#include "hannibal/scenario/parse.hpp"
 #include "hannibal/viewer/run_data.hpp"
 #include "hannibal/viewer/server.hpp"
 #include "hannibal/viewer/static_files.hpp"
@@ -127,11 +131,150 @@ TEST(RunData, BusWindowHoldsTheFramesOnTheBusThen) {
   EXPECT_EQ(one[0][3], "L1");
   EXPECT_EQ(one[0][7], "nacked");
   EXPECT_TRUE(json::parse(data.bus_json(0.5, 0.6))["frames"].empty());
-  // Without bus_utilization.csv the utilisation is measured from the frames.
+}
+
+// The utilisation bar: per bus duty window (bus.duty_window_ms, aligned to t = 0), from
+// bus.csv's frames; a frame across a boundary counts in both windows by its part in each.
+TEST(RunData, UtilisationIsPerDutyWindow) {
+  const RunDir run("utilisation");
+  write(run.dir / "bus.csv",
+        "t_queued,t_start,t_end,src,dst,wire,value,status\n"
+        "0.000000000,0.000000000,0.000470000,body,all,84,1,delivered\n"
+        "0.010000000,0.010000000,0.010470000,L1,body,3,7,delivered\n"
+        "0.100000000,0.100000000,0.100470000,L1,L2,3,7,nacked\n"
+        "0.199000000,0.199900000,0.200100000,L2,L3,4,9,delivered\n"
+        "0.250000000,,,L2,L3,4,9,dropped_queue\n"
+        "0.300000000,0.300000000,0.300470000,R3,body,5,2,lost\n");
+  {
+    const RunData data(run.dir);
+    const json u = json::parse(data.utilization_json());
+    EXPECT_EQ(u["source"], "bus.csv");
+    EXPECT_DOUBLE_EQ(u["window_s"].get<double>(), 0.1);  // the default duty window, 100 ms
+    EXPECT_DOUBLE_EQ(u["duty_window_s"].get<double>(), 0.1);
+    EXPECT_DOUBLE_EQ(u["duty_cap"].get<double>(), 0.3);
+    EXPECT_EQ(u["max_window_duty"], nullptr);  // no summary.json yet
+    EXPECT_EQ(u["columns"][0], "t");
+    EXPECT_EQ(u["columns"][2], "body");
+    EXPECT_EQ(u["columns"][3], "L1");
+    const json& rows = u["rows"];
+    ASSERT_EQ(rows.size(), 4U) << rows;
+    const std::size_t body = 2, l1 = 3, l2 = 4, r3 = 8;
+    EXPECT_EQ(u["columns"][r3], "R3");
+    // [0, 0.1): the body's frame and L1's, 0.47 ms each
+    EXPECT_DOUBLE_EQ(rows[0][0].get<double>(), 0.0);
+    EXPECT_NEAR(rows[0][1].get<double>(), 2 * 0.00047 / 0.1, 1e-9);
+    EXPECT_NEAR(rows[0][body].get<double>(), 0.00047 / 0.1, 1e-9);
+    EXPECT_NEAR(rows[0][l1].get<double>(), 0.00047 / 0.1, 1e-9);
+    // [0.1, 0.2): L1's NACKed frame and the first 0.1 ms of L2's
+    EXPECT_DOUBLE_EQ(rows[1][0].get<double>(), 0.1);
+    EXPECT_NEAR(rows[1][1].get<double>(), (0.00047 + 0.0001) / 0.1, 1e-9);
+    EXPECT_NEAR(rows[1][l2].get<double>(), 0.0001 / 0.1, 1e-9);
+    // [0.2, 0.3): the rest of L2's frame; the dropped one never was on the bus
+    EXPECT_NEAR(rows[2][1].get<double>(), 0.0001 / 0.1, 1e-9);
+    EXPECT_NEAR(rows[2][l2].get<double>(), 0.0001 / 0.1, 1e-9);
+    EXPECT_NEAR(rows[3][1].get<double>(), 0.00047 / 0.1, 1e-9);
+    EXPECT_NEAR(rows[3][r3].get<double>(), 0.00047 / 0.1, 1e-9);
+    EXPECT_NEAR(rows[3][body].get<double>(), 0.0, 1e-12);
+  }
+  // The scenario's window decides, and the bus's own peak comes from summary.json.
+  write(run.dir / "scenario.yaml", "name: tiny\nduration_s: 1\nbus: {duty_window_ms: 50}\n");
+  write(run.dir / "summary.json", R"({"complete": true, "bus": {"max_window_duty": 0.125}})");
+  const RunData data(run.dir);
   const json u = json::parse(data.utilization_json());
-  EXPECT_EQ(u["source"], "bus.csv");
-  ASSERT_EQ(u["rows"].size(), 1U);
-  EXPECT_NEAR(u["rows"][0][1].get<double>(), 3 * 0.00047, 1e-12);
+  EXPECT_DOUBLE_EQ(u["window_s"].get<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(u["max_window_duty"].get<double>(), 0.125);
+  const json& rows = u["rows"];
+  ASSERT_EQ(rows.size(), 7U) << rows;  // [0.3, 0.35) is the last window with bus time
+  EXPECT_NEAR(rows[0][1].get<double>(), 2 * 0.00047 / 0.05, 1e-9);
+  EXPECT_NEAR(rows[1][1].get<double>(), 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(rows[2][0].get<double>(), 0.1);
+  EXPECT_NEAR(rows[3][1].get<double>(), 0.0001 / 0.05, 1e-9);
+  EXPECT_NEAR(rows[4][1].get<double>(), 0.0001 / 0.05, 1e-9);
+  EXPECT_NEAR(rows[6][1].get<double>(), 0.00047 / 0.05, 1e-9);
+}
+
+// The timeline's markers: commands (the scenario's, and the drive commands of commands.csv,
+// once each whether or not the launcher has folded them into scenario.yaml yet), faults,
+// and the behaviour bits the page finds its events in.
+TEST(RunData, MetaCarriesTheCommandFaultAndBehaviourMarkers) {
+  namespace sc = hannibal::scenario;
+  const RunDir run("markers", 80);
+  const sc::Scenario original = sc::parse_scenario(
+      "name: tiny\nduration_s: 1\ncommands:\n  - {t: 0.2, gait: ripple}\n"
+      "faults:\n  - {t: 0.3, sensor: {leg: L1, kind: dead, channel: ankle}}\n",
+      "tiny.yaml");
+  // The body's record of two drive commands: a turn from `hannibal drive` at tick 50 and a
+  // gait from the viewer at tick 70.
+  sc::RecordedCommand turn;
+  turn.tick = 50;
+  turn.t = 0.5;
+  turn.change.turn = 0.5;
+  turn.source = "drive";
+  sc::RecordedCommand gait;
+  gait.tick = 70;
+  gait.t = 0.7;
+  gait.change.gait = sc::Gait::tripod;
+  gait.source = "viewer";
+  std::string csv(sc::kCommandsCsvHeader);
+  for (const sc::RecordedCommand& r : {turn, gait}) {
+    std::array<char, 128> row{};
+    const std::size_t n =
+        sc::format_commands_row(row.data(), row.size(), r.tick, r.t, r.change, r.source);
+    ASSERT_GT(n, 0U);
+    csv.append(row.data(), n);
+  }
+  write(run.dir / "commands.csv", csv);
+  std::string telemetry = "t,x,L1_contact,L1_behaviours,body_behaviours\n";
+  for (int k = 0; k < 80; ++k)
+    telemetry += std::to_string(k / 100.0) + "," + std::to_string(k) + ",1," +
+                 (k >= 40 ? "2" : "0") + "," + (k >= 60 ? "1" : "0") + "\n";
+  write(run.dir / "telemetry.csv", telemetry);
+
+  const auto check = [&](const char* when) {
+    SCOPED_TRACE(when);
+    const RunData data(run.dir, true);
+    const json meta = json::parse(data.meta_json());
+    const json& commands = meta["commands"];
+    ASSERT_EQ(commands.size(), 3U) << commands;
+    EXPECT_DOUBLE_EQ(commands[0]["t"].get<double>(), 0.2);
+    EXPECT_EQ(commands[0]["gait"], "ripple");
+    EXPECT_EQ(commands[0]["source"], "scenario");
+    EXPECT_FALSE(commands[0].contains("tick"));
+    EXPECT_DOUBLE_EQ(commands[1]["t"].get<double>(), 0.5);
+    EXPECT_DOUBLE_EQ(commands[1]["turn"].get<double>(), 0.5);
+    EXPECT_FALSE(commands[1].contains("gait"));
+    EXPECT_EQ(commands[1]["source"], "drive");
+    EXPECT_EQ(commands[1]["tick"], 50);
+    EXPECT_DOUBLE_EQ(commands[2]["t"].get<double>(), 0.7);
+    EXPECT_EQ(commands[2]["gait"], "tripod");
+    EXPECT_EQ(commands[2]["source"], "viewer");
+    EXPECT_EQ(commands[2]["tick"], 70);
+    const json& faults = meta["faults"];
+    ASSERT_EQ(faults.size(), 1U) << faults;
+    EXPECT_DOUBLE_EQ(faults[0]["t"].get<double>(), 0.3);
+    EXPECT_EQ(faults[0]["action"], "sensor");
+    EXPECT_NE(faults[0]["target"].get<std::string>().find("L1"), std::string::npos) << faults[0];
+    EXPECT_NE(faults[0]["text"].get<std::string>().find("ankle dead"), std::string::npos)
+        << faults[0];
+    // Behaviour events are the rising edges of the *_behaviours bits (bit i is
+    // meta.behaviours[i]): find_foothold on L1 at tick 40, bit 0 on the body at tick 60.
+    EXPECT_EQ(meta["behaviours"][1], "find_foothold");
+    const auto col = [&](const std::string& name) {
+      const auto& c = meta["columns"];
+      return static_cast<std::size_t>(std::find(c.begin(), c.end(), name) - c.begin());
+    };
+    const json rows = json::parse(data.telemetry_json(39, 61))["rows"];
+    EXPECT_EQ(rows[0][col("L1_behaviours")], 0);
+    EXPECT_EQ(rows[1][col("L1_behaviours")], 2);
+    EXPECT_EQ(rows[20][col("body_behaviours")], 0);
+    EXPECT_EQ(rows[21][col("body_behaviours")], 1);
+  };
+  // A live run: scenario.yaml as launched, the drive commands in commands.csv only.
+  write(run.dir / "scenario.yaml", sc::to_yaml(original));
+  check("live: scenario.yaml as launched");
+  // The run is over: the launcher folded them into scenario.yaml (run_dir.cpp).
+  write(run.dir / "scenario.yaml", sc::to_yaml(sc::with_recorded_commands(original, {turn, gait})));
+  check("over: scenario.yaml replays the drive commands");
 }
 
 TEST(RunData, BadRunDirectoriesSayWhatIsMissing) {

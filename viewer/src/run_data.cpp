@@ -16,6 +16,7 @@
 #include "hannibal/model/node.hpp"
 #include "hannibal/model/robot_model.hpp"
 #include "hannibal/physics_server/terrain.hpp"
+#include "hannibal/scenario/commands_csv.hpp"
 #include "hannibal/scenario/parse.hpp"
 
 namespace hannibal::viewer {
@@ -96,6 +97,51 @@ std::string format_double(double v) {
   const auto [ptr, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
   if (ec != std::errc()) return "null";
   return {buf.data(), ptr};
+}
+
+// meta's "commands": the markers of the timeline (scenario.yaml and commands.csv).
+json commands_json(const scenario::Scenario& s, const fs::path& dir) {
+  // scenario.yaml's commands, and the drive commands of commands.csv: a finished driven
+  // run's scenario.yaml has them already (the launcher folds them in at replay_time of
+  // their tick), and a live one not yet; either way each is one marker, with its source.
+  const std::vector<scenario::RecordedCommand> recorded =
+      scenario::read_commands_csv(dir / std::string(scenario::kCommandsCsvFile));
+  std::vector<bool> matched(recorded.size(), false);
+  const auto entry = [](double t, const scenario::Command& c) {
+    json e = {{"t", t}};
+    if (c.gait) e["gait"] = scenario::to_string(*c.gait);
+    if (c.turn) e["turn"] = *c.turn;
+    if (c.direction) e["direction"] = scenario::to_string(*c.direction);
+    return e;
+  };
+  std::vector<json> out;
+  for (const scenario::Command& c : s.commands) {
+    json e = entry(c.t, c);
+    e["source"] = "scenario";
+    for (std::size_t i = 0; i < recorded.size(); ++i) {
+      const scenario::RecordedCommand& r = recorded[i];
+      if (matched[i] || r.change.gait != c.gait || r.change.turn != c.turn ||
+          r.change.direction != c.direction ||
+          std::abs(scenario::replay_time(s, r.tick) - c.t) > 1e-9)
+        continue;
+      matched[i] = true;
+      e["source"] = r.source;
+      e["tick"] = r.tick;
+      break;
+    }
+    out.push_back(std::move(e));
+  }
+  for (std::size_t i = 0; i < recorded.size(); ++i) {
+    if (matched[i]) continue;
+    json e = entry(recorded[i].t, recorded[i].change);
+    e["source"] = recorded[i].source;
+    e["tick"] = recorded[i].tick;
+    out.push_back(std::move(e));
+  }
+  std::stable_sort(out.begin(), out.end(), [](const json& a, const json& b) {
+    return a["t"].get<double>() < b["t"].get<double>();
+  });
+  return out;
 }
 
 }  // namespace
@@ -322,15 +368,7 @@ std::string RunData::meta_json() const {
                 {"body_height", m.body_height},   {"hips", hips},
                 {"foot_radius", m.foot_radius()}, {"thigh_radius", m.thigh_radius},
                 {"shank_radius", m.shank_radius}, {"thigh_length", m.thigh_length}};
-  json commands = json::array();
-  for (const scenario::Command& c : s.commands) {
-    json e = {{"t", c.t}};
-    if (c.gait) e["gait"] = scenario::to_string(*c.gait);
-    if (c.turn) e["turn"] = *c.turn;
-    if (c.direction) e["direction"] = scenario::to_string(*c.direction);
-    commands.push_back(e);
-  }
-  j["commands"] = commands;
+  j["commands"] = commands_json(s, dir_);
   json faults = json::array();
   for (const scenario::Fault& f : s.faults) {
     std::string text = std::string(scenario::to_string(f.action)) + " " + f.target;
@@ -449,47 +487,50 @@ std::string RunData::utilization_json() const {
   json columns = json::array({"t", "utilization"});
   for (std::string_view n : model::kNodeNames) columns.push_back(n);
   j["columns"] = columns;
-  const fs::path file = dir_ / "bus_utilization.csv";
-  std::error_code ec;
-  if (fs::is_regular_file(file, ec)) {
-    std::istringstream in(read_file(file));
-    std::string line;
-    std::getline(in, line);  // header
-    std::string rows = "[";
-    bool first = true;
-    while (std::getline(in, line)) {
-      if (line.empty()) continue;
-      if (!first) rows += ',';
-      first = false;
-      rows += csv_line_to_json(line, false);
-    }
-    rows += "]";
-    j["source"] = "bus_utilization.csv";
-    j["rows"] = json::parse(rows);
-    return j.dump();
-  }
-  // Measured from the frames so far: each second's share of bus time, per sending node.
+  // The windows the bus's duty cap is enforced over (bus.duty_window_ms), aligned to t = 0;
+  // widened to a whole multiple of it if a long run would have too many.
+  const double duty_window_s = scenario_.bus.duty_window_ms / 1000.0;
+  double window_s = duty_window_s;
+  const double span_s = std::max(scenario_.duration_s, 1.0) + 1.0;
+  if (span_s / window_s > static_cast<double>(kMaxUtilizationWindows))
+    window_s *= std::ceil(span_s / window_s / static_cast<double>(kMaxUtilizationWindows));
+  j["window_s"] = window_s;
+  j["duty_window_s"] = duty_window_s;
+  j["duty_cap"] = scenario_.bus.duty_cap;
+  // The busiest sliding duty window the bus itself measured (summary.json's bus
+  // max_window_duty, the sweep's bus_utilization_peak): the aligned windows here never
+  // exceed it. null until the run is over, or with the duty cap off.
+  const json summary = json::parse(read_file(dir_ / "summary.json"), nullptr, false);
+  const json* bus = summary.is_object() && summary.contains("bus") ? &summary["bus"] : nullptr;
+  j["max_window_duty"] = bus != nullptr && bus->is_object() && bus->contains("max_window_duty")
+                             ? (*bus)["max_window_duty"]
+                             : json(nullptr);
+  // Each window's share of bus time, total and per sending node, from bus.csv's frames so
+  // far (a frame is bus time from t_start to t_end; a frame across a boundary counts in
+  // both windows by its part in each).
   std::vector<std::array<double, model::kNodeCount + 1>> busy;
+  const auto max_windows = static_cast<std::size_t>(std::ceil(span_s / window_s));
   {
     const std::lock_guard lock(mutex_);
     for (const BusIndex::Frame& f : bus_->frames()) {
       if (!std::isfinite(f.t_start) || !std::isfinite(f.t_end) || f.t_end <= f.t_start ||
-          f.t_start < 0 || f.t_end > scenario::kMaxDurationS + 1)
+          f.t_start < 0)
         continue;
-      for (auto s = static_cast<std::size_t>(f.t_start); static_cast<double>(s) < f.t_end; ++s) {
-        const double overlap = std::min(f.t_end, static_cast<double>(s + 1)) -
-                               std::max(f.t_start, static_cast<double>(s));
+      for (auto w = static_cast<std::size_t>(std::floor(f.t_start / window_s));
+           w < max_windows && static_cast<double>(w) * window_s < f.t_end; ++w) {
+        const double lo = static_cast<double>(w) * window_s;
+        const double overlap = std::min(f.t_end, lo + window_s) - std::max(f.t_start, lo);
         if (overlap <= 0) continue;
-        if (busy.size() <= s) busy.resize(s + 1, {});
-        busy[s][0] += overlap;
-        if (f.src >= 0) busy[s][static_cast<std::size_t>(f.src) + 1] += overlap;
+        if (busy.size() <= w) busy.resize(w + 1, {});
+        busy[w][0] += overlap;
+        if (f.src >= 0) busy[w][static_cast<std::size_t>(f.src) + 1] += overlap;
       }
     }
   }
   json rows = json::array();
-  for (std::size_t s = 0; s < busy.size(); ++s) {
-    json r = json::array({static_cast<double>(s)});
-    for (double b : busy[s]) r.push_back(b);
+  for (std::size_t w = 0; w < busy.size(); ++w) {
+    json r = json::array({static_cast<double>(w) * window_s});
+    for (double b : busy[w]) r.push_back(b / window_s);
     rows.push_back(r);
   }
   j["source"] = "bus.csv";

@@ -382,18 +382,27 @@ function drawGait() {
     const x = X(e.t), y = top + row * rowH + rowH / 2;
     g.beginPath(); g.moveTo(x, y - 4); g.lineTo(x + 4, y); g.lineTo(x, y + 4); g.lineTo(x - 4, y); g.fill();
   }
-  // markers: scenario commands (blue) and faults (red) on the top strip
+  // markers: commands (blue: the scenario's and the driven ones of commands.csv) and
+  // faults (red) on the top strip; the DOM counts what was drawn (the browser test)
   const marker = (t, colour, label) => {
-    if (t < t0 || t > t1) return;
+    if (t < t0 || t > t1) return 0;
     const x = X(t);
     g.strokeStyle = colour; g.globalAlpha = 0.6;
     g.beginPath(); g.moveTo(x, top - 4); g.lineTo(x, H); g.stroke();
     g.globalAlpha = 1; g.fillStyle = colour; g.fillText(label, x + 3, 21);
+    return 1;
   };
+  let commandMarkers = 0, faultMarkers = 0, eventMarkers = 0;
   for (const cmd of state.meta.commands) {
-    marker(cmd.t, '#64b5f6', [cmd.gait, cmd.direction, cmd.turn !== undefined ? 'turn ' + cmd.turn : ''].filter(Boolean).join(' '));
+    const what = [cmd.gait, cmd.direction, cmd.turn !== undefined ? 'turn ' + cmd.turn : ''].filter(Boolean);
+    if (cmd.source && cmd.source !== 'scenario') what.push('(' + cmd.source + ')');
+    commandMarkers += marker(cmd.t, '#64b5f6', what.join(' '));
   }
-  for (const f of state.meta.faults) marker(f.t, '#ef5350', f.text);
+  for (const f of state.meta.faults) faultMarkers += marker(f.t, '#ef5350', f.text);
+  for (const e of state.events) if (e.t >= t0 && e.t <= t1) eventMarkers++;
+  document.body.dataset.commandMarkers = String(commandMarkers);
+  document.body.dataset.faultMarkers = String(faultMarkers);
+  document.body.dataset.behaviourMarkers = String(eventMarkers);
   // legend, right to left
   let lx = W - 4;
   const legend = (text, colour, h) => {
@@ -489,22 +498,33 @@ function drawBus() {
     }
     g.globalAlpha = 1;
   }
-  // utilisation per sim second (the bar under the lanes; the cursor's second highlighted)
+  // utilisation per bus duty window (the bar under the lanes; the cursor's window
+  // highlighted, the duty cap a line across it)
   const uy = H - utilH - 2;
   g.fillStyle = '#9fb3c8'; g.fillText('util', 6, uy + utilH / 2);
-  const rows = state.utilization ? state.utilization.rows : [];
-  const cur = Math.floor(state.time);
+  const util = state.utilization;
+  const rows = util ? util.rows : [];
+  const w = util && util.window_s > 0 ? util.window_s : 1;
+  const cap = util && util.duty_cap < 1 ? util.duty_cap : null;
+  const full = Math.max(0.35, cap === null ? 0 : cap * 1.15);
+  const cur = Math.floor(state.time / w);
   for (const r of rows) {
     const s = r[0];
-    if (s + 1 < t0 || s > t1) continue;
-    const x0 = Math.max(left, X(s)), x1 = Math.min(W - 4, X(s + 1));
-    const u = Math.min(1, r[1] || 0);
-    g.fillStyle = s === cur ? '#ffb74d' : '#607d8b';
-    g.fillRect(x0, uy + utilH * (1 - u / 0.35), Math.max(1, x1 - x0 - 1), utilH * u / 0.35);
+    if (s + w < t0 || s > t1) continue;
+    const x0 = Math.max(left, X(s)), x1 = Math.min(W - 4, X(s + w));
+    const u = Math.min(full, r[1] || 0);
+    g.fillStyle = Math.round(s / w) === cur ? '#ffb74d' : '#607d8b';
+    g.fillRect(x0, uy + utilH * (1 - u / full), Math.max(1, x1 - x0 - 1), utilH * u / full);
   }
-  const u = rows.find((r) => r[0] === cur);
+  if (cap !== null) {
+    g.strokeStyle = '#ef5350';
+    const yc = uy + utilH * (1 - cap / full);
+    g.beginPath(); g.moveTo(left, yc); g.lineTo(W - 4, yc); g.stroke();
+  }
+  const u = rows.find((r) => Math.round(r[0] / w) === cur);
+  const fmt = (t) => String(+t.toFixed(3));
   g.fillStyle = '#dde3ea';
-  g.fillText(u ? `${(u[1] * 100).toFixed(1)} % in [${cur}, ${cur + 1}) s` : '', W - 150, uy + utilH / 2);
+  g.fillText(u ? `${(u[1] * 100).toFixed(1)} % in [${fmt(cur * w)}, ${fmt((cur + 1) * w)}) s` : '', W - 170, uy + utilH / 2);
   g.strokeStyle = '#fff';
   g.beginPath(); g.moveTo(X(state.time), 0); g.lineTo(X(state.time), H); g.stroke();
 }
@@ -685,7 +705,16 @@ function startStream() {
   es.addEventListener('frames', () => { /* the bus lanes re-read their current seconds */ });
   es.addEventListener('status', (e) => {
     const s = JSON.parse(e.data);
-    if (s.finished && !state.finished) finish();
+    if (s.finished && !state.finished) { finish(); return; }
+    // at most once a second: the utilisation bar and the markers (drive commands) so far
+    const now = Date.now();
+    if (state.liveRefreshing || now - (state.liveRefreshed || 0) < 1000) return;
+    state.liveRefreshing = true;
+    Promise.all([api('/api/utilization'), api('/api/meta')]).then(([u, m]) => {
+      state.utilization = u;
+      state.meta.commands = m.commands;
+      state.meta.faults = m.faults;
+    }).catch(countError).finally(() => { state.liveRefreshing = false; state.liveRefreshed = Date.now(); });
   });
   es.addEventListener('end', () => { es.close(); if (!state.finished) finish(); });
   es.onerror = () => { if (!state.finished) $('load-state').textContent = 'stream: reconnecting'; };
@@ -697,7 +726,11 @@ async function finish() {
   try {
     state.summary = await api('/api/summary');
     state.utilization = await api('/api/utilization');
+    const m = await api('/api/meta');
+    state.meta.commands = m.commands;
+    state.meta.faults = m.faults;
   } catch (e) { countError(e); }
+  document.body.dataset.utilizationWindows = String(state.utilization ? state.utilization.rows.length : 0);
   showSummary();
   initControls();
   $('load-state').textContent = `${state.ticks} ticks`;
@@ -746,6 +779,7 @@ async function main() {
   document.body.dataset.ticks = String(state.ticks);
   document.body.dataset.canvasVariance = canvasVariance().toFixed(1);
   document.body.dataset.behaviourEvents = String(state.events.length);
+  document.body.dataset.utilizationWindows = String(state.utilization ? state.utilization.rows.length : 0);
   document.body.dataset.loaded = '1';
   $('load-state').textContent = `${state.ticks} ticks`;
   if (meta.live && !state.finished) startStream();

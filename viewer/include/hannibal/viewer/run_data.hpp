@@ -63,6 +63,7 @@ class CsvIndex {
 // Row limits of one request, so that a page cannot make the server read a whole hour.
 inline constexpr std::size_t kMaxTelemetryRowsPerRequest = 10000;
 inline constexpr double kMaxBusWindowS = 60.0;
+inline constexpr std::size_t kMaxUtilizationWindows = 100000;
 
 class RunData {
  public:
@@ -98,8 +99,10 @@ class RunData {
   std::string bus_json(double t0, double t1) const;
   // Frames [from, to) in file order, same row form (the live stream).
   std::string bus_rows_json(std::size_t from, std::size_t to) const;
-  // Per sim second: bus_utilization.csv when the bus has written it, otherwise measured
-  // from bus.csv so far. {"columns":[...],"rows":[[t,total,body,L1..R3],...]}.
+  // Per bus duty window (bus.duty_window_ms, aligned to t = 0), measured from bus.csv so
+  // far: {"columns":[...],"rows":[[t,total,body,L1..R3],...],"window_s","duty_window_s",
+  // "duty_cap","max_window_duty","source"}; each figure a share of the window's time.
+  // At most kMaxUtilizationWindows rows: a longer run gets whole multiples of the window.
   std::string utilization_json() const;
   // summary.json as written, or null.
   std::string summary_json() const;

@@ -253,8 +253,11 @@ void Run::print_progress(bool force) {
   }
   if (auto it = status_.find(hannibal_msg_NODE_BUS); it != status_.end())
     util = it->second.bus_utilization;
-  std::printf("[hannibal] t=%6.1f/%.1f s  rtf %5.2fx  distance %6.3f m  bus %5.2f %%\n", sim,
-              scenario_.duration_s, wall > 0 ? sim / wall : 0.0, distance, 100.0 * util);
+  // The figures first, so the line reads the same with a note after them (the viewer's URL).
+  const std::string note = options_.progress_note ? options_.progress_note() : std::string();
+  std::printf("[hannibal] t=%6.1f/%.1f s  rtf %5.2fx  distance %6.3f m  bus %5.2f %%%s%s\n", sim,
+              scenario_.duration_s, wall > 0 ? sim / wall : 0.0, distance, 100.0 * util,
+              note.empty() ? "" : "  ", note.c_str());
   std::fflush(stdout);
 }
 

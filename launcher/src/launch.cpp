@@ -75,6 +75,8 @@ class LiveView {
       std::cerr << "hannibal launch: no viewer: " << e.what() << "\n";
     }
   }
+  // "view <URL>" for the progress line; empty without a server.
+  std::string progress_note() const { return server_ ? "view " + server_->url() : std::string(); }
   // After the run: on a terminal the page stays until Ctrl-C; otherwise a moment, so that
   // open pages hear that the run ended.
   void linger() {
@@ -155,6 +157,7 @@ int launch(const LaunchOptions& options) {
   LiveView view(view_options);
   LaunchOptions with_view = options;
   with_view.on_run_dir = [&view](const std::filesystem::path& dir) { view.start(dir); };
+  with_view.progress_note = [&view] { return view.progress_note(); };
   with_view.on_domain = [drive](std::uint32_t domain) { drive->connect(domain); };
   const int rc = launch_checked(with_view);
   drive->disconnect();

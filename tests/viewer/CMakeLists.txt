@@ -9,17 +9,24 @@ target_compile_definitions(viewer_test PRIVATE
 # `hannibal view`, one browser. Skipped when chromium is not installed.
 find_package(ZLIB REQUIRED)
 hannibal_add_test(viewer_browser_test SOURCES browser_test.cpp live_test.cpp
-  DEPS hannibal::cluster ZLIB::ZLIB PkgConfig::HTTPLIB nlohmann_json::nlohmann_json NO_DISCOVERY)
+  DEPS hannibal::cluster hannibal::transport hannibal::viewer ZLIB::ZLIB PkgConfig::HTTPLIB
+       nlohmann_json::nlohmann_json NO_DISCOVERY)
 target_compile_definitions(viewer_browser_test PRIVATE
   HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}" HANNIBAL_BIN="$<TARGET_FILE:hannibal>"
   HANNIBAL_VIEWER_TESTS="${CMAKE_CURRENT_SOURCE_DIR}" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
-add_dependencies(viewer_browser_test hannibal hannibal_viewer_web)
+add_dependencies(viewer_browser_test hannibal hannibal_viewer_web physics_server bus_emulator
+  body_process leg_process)
 add_test(NAME viewer.browser COMMAND viewer_browser_test --gtest_filter=Browser.*)
 set_tests_properties(viewer.browser PROPERTIES LABELS "viewer;browser" TIMEOUT 240 PROCESSORS 2
   RESOURCE_LOCK chromium SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 # `hannibal launch --in-process --view`: the stream to the end, the bytes unchanged.
-add_test(NAME viewer.live COMMAND viewer_browser_test --gtest_filter=LiveView.*)
+add_test(NAME viewer.live COMMAND viewer_browser_test --gtest_filter=LiveView.StreamFollows*)
 set_tests_properties(viewer.live PROPERTIES LABELS viewer TIMEOUT 120)
+# `hannibal launch --view --mode realtime` on the cluster: the stream is telemetry.csv, and
+# the progress line shows the URL.
+add_test(NAME viewer.live_cluster COMMAND viewer_browser_test --gtest_filter=LiveView.ClusterRealtime*)
+hannibal_cluster_properties(live_cluster 1)
+set_tests_properties(viewer.live_cluster PROPERTIES LABELS viewer TIMEOUT 180 ${live_cluster})
 # The page's controls: a realtime cluster run driven through POST /api/control, and an
 # in-process run that refuses it.
 add_test(NAME viewer.live_drive COMMAND viewer_browser_test --gtest_filter=LiveDrive.*)

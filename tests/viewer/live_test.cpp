@@ -19,6 +19,8 @@
 #include <nlohmann/json.hpp>
 
 #include "hannibal/cluster/spawn.hpp"
+#include "hannibal/transport/config.hpp"
+#include "hannibal/viewer/run_data.hpp"
 
 namespace fs = std::filesystem;
 using hannibal::cluster::spawn;
@@ -131,6 +133,91 @@ double telemetry_at(const fs::path& telemetry, const std::string& name, double t
 }
 
 }  // namespace
+
+// The live stream of a cluster run in realtime mode (nine processes over DDS): it follows
+// the run to its `end`, its rows are telemetry.csv's rows and its frames bus.csv's, and
+// the launcher's progress line shows the viewer's URL (the first line too).
+TEST(LiveView, ClusterRealtimeStreamIsTheRunsTelemetry) {
+  const fs::path work = fs::path(HANNIBAL_TEST_OUT) / ("live_rt_" + std::to_string(getpid()));
+  fs::remove_all(work);
+  fs::create_directories(work);
+  const hannibal::transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) * 59U);
+  const pid_t run =
+      spawn(HANNIBAL_BIN,
+            {"launch", std::string(HANNIBAL_SCENARIOS) + "/default.yaml", "--view", "--port", "0",
+             "--mode", "realtime", "--duration", "3", "--no-plots", "--domain",
+             std::to_string(lease.id()), "--out", (work / "run").string()},
+            to_log(work / "run.log"));
+  const auto url = viewer_url(work / "run.log");
+  ASSERT_TRUE(url) << slurp(work / "run.log");
+  const std::string page =
+      "http://127.0.0.1:" + std::to_string(url->first) + "/?token=" + url->second;
+  EXPECT_EQ(slurp(work / "run.log").find("[hannibal] viewer: " + page), 0U)
+      << slurp(work / "run.log");
+  httplib::Client client("127.0.0.1", url->first);
+  client.set_read_timeout(std::chrono::seconds(30));
+  std::string events;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  auto res = client.Get("/api/stream?token=" + url->second, [&](const char* data, std::size_t n) {
+    events.append(data, n);
+    return std::chrono::steady_clock::now() < give_up;  // heartbeats would keep it open
+  });
+  const auto ended = wait_exit_for(run, std::chrono::seconds(90));
+  ASSERT_TRUE(ended) << slurp(work / "run.log");
+  ASSERT_TRUE(res) << "the stream broke off: " << events.substr(0, 500);
+  EXPECT_EQ(res->status, 200);
+  const std::string log = slurp(work / "run.log");
+  ASSERT_NE(events.find("event: end"), std::string::npos)
+      << events.substr(events.size() > 500 ? events.size() - 500 : 0);
+  EXPECT_NE(events.find("\"finished\":true"), std::string::npos);
+
+  // The progress line: its figures, then the URL.
+  std::size_t progress_lines = 0;
+  std::istringstream lines(log);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("[hannibal] t=", 0) != 0) continue;
+    ++progress_lines;
+    EXPECT_NE(line.find(" %  view " + page), std::string::npos) << line;
+  }
+  EXPECT_GE(progress_lines, 1U) << log;
+
+  // Every telemetry row, in order, as the file has it; every bus frame.
+  const auto payloads = [&](const std::string& name) {
+    std::vector<nlohmann::json> out;
+    const std::string head = "event: " + name + "\ndata: ";
+    for (std::size_t pos = 0; (pos = events.find(head, pos)) != std::string::npos;) {
+      pos += head.size();
+      out.push_back(nlohmann::json::parse(events.substr(pos, events.find('\n', pos) - pos)));
+    }
+    return out;
+  };
+  std::vector<nlohmann::json> rows;
+  for (const nlohmann::json& e : payloads("rows")) {
+    EXPECT_EQ(e["from"].get<std::size_t>(), rows.size());
+    for (const nlohmann::json& r : e["rows"]) rows.push_back(r);
+  }
+  std::istringstream telemetry(slurp(work / "run" / "telemetry.csv"));
+  std::string line;
+  std::getline(telemetry, line);  // the header
+  std::size_t n = 0;
+  while (std::getline(telemetry, line)) {
+    ASSERT_LT(n, rows.size()) << "the stream stopped at row " << n;
+    ASSERT_EQ(rows[n], nlohmann::json::parse(hannibal::viewer::csv_line_to_json(line, false)))
+        << "row " << n;
+    ++n;
+  }
+  EXPECT_EQ(n, rows.size());
+  EXPECT_GE(n, 290U);  // 3 s at 10 ms
+  std::size_t frames = 0;
+  for (const nlohmann::json& e : payloads("frames")) {
+    EXPECT_EQ(e["from"].get<std::size_t>(), frames);
+    frames += e["frames"].size();
+  }
+  const std::string bus = slurp(work / "run" / "bus.csv");
+  EXPECT_EQ(frames + 1, static_cast<std::size_t>(std::count(bus.begin(), bus.end(), '\n')));
+  EXPECT_GT(frames, 0U);
+  if (!HasFailure()) fs::remove_all(work);
+}
 
 // The page's controls on a cluster run: POST /api/control reaches the body over DDS, which
 // applies it at its next tick and records it (source "viewer"); bad requests and requests

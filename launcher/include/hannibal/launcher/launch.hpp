@@ -47,6 +47,8 @@ struct LaunchOptions {
   std::optional<View> view;
   // Called by open_run_dir once the directory and its scenario.yaml exist.
   std::function<void(const std::filesystem::path&)> on_run_dir;
+  // Appended to every progress line when it returns text (--view: the viewer's URL).
+  std::function<std::string()> progress_note;
   // Called by a cluster run once it has its DDS domain, before any process starts.
   std::function<void(std::uint32_t domain)> on_domain;
   // A multi-host run: the placement file (hosts.hpp); without it every process runs here.

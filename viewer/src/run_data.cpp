@@ -499,7 +499,8 @@ std::string RunData::utilization_json() const {
   j["duty_cap"] = scenario_.bus.duty_cap;
   // The busiest sliding duty window the bus itself measured (summary.json's bus
   // max_window_duty, the sweep's bus_utilization_peak): the aligned windows here never
-  // exceed it. null until the run is over, or with the duty cap off.
+  // exceed it while the cap is on. null until the run is over; 0 with the cap off (the bus
+  // measures it only then).
   const json summary = json::parse(read_file(dir_ / "summary.json"), nullptr, false);
   const json* bus = summary.is_object() && summary.contains("bus") ? &summary["bus"] : nullptr;
   j["max_window_duty"] = bus != nullptr && bus->is_object() && bus->contains("max_window_duty")

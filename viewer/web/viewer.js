@@ -524,7 +524,10 @@ function drawBus() {
   const u = rows.find((r) => Math.round(r[0] / w) === cur);
   const fmt = (t) => String(+t.toFixed(3));
   g.fillStyle = '#dde3ea';
-  g.fillText(u ? `${(u[1] * 100).toFixed(1)} % in [${fmt(cur * w)}, ${fmt((cur + 1) * w)}) s` : '', W - 170, uy + utilH / 2);
+  // and the bus's own busiest sliding window (summary.json), once the run is over
+  const peak = util && util.max_window_duty > 0 ? `, peak ${(util.max_window_duty * 100).toFixed(1)} %` : '';
+  const text = u ? `${(u[1] * 100).toFixed(1)} % in [${fmt(cur * w)}, ${fmt((cur + 1) * w)}) s${peak}` : '';
+  g.fillText(text, W - 8 - g.measureText(text).width, uy + utilH / 2);
   g.strokeStyle = '#fff';
   g.beginPath(); g.moveTo(X(state.time), 0); g.lineTo(X(state.time), H); g.stroke();
 }

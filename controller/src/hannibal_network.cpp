@@ -241,9 +241,11 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     holds.reserve(kLegHosts.size());
     for (std::string_view other : kLegHosts) holds.push_back(std::string(other) + ".hold");
     for (const auto& h : holds) b.connect(leg + ".step.hold", h, {.broadcast = true});
+    // A coupling agent re-phases the others once per activation: one the bus lost would
+    // leave that leg out of the gait until the next, so it is sent again.
     for (std::string_view other : kLegHosts) {
       b.connect(leg + ".coupling_agent." + std::string(other) + "clock",
-                std::string(other) + ".oscillator.reinit");
+                std::string(other) + ".oscillator.reinit", {.resend_unacknowledged = true});
     }
     // A searching leg holds the others (figure 13), and, stability first (figure 16), every
     // leg's avoid-obstacle message until it has a foothold; a colliding one recruits every
@@ -327,18 +329,22 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
                std::string(leg) + ".step_high.posture", std::string(leg) + ".step_in_hole.posture"},
               {.broadcast = true});
 
+  // The body's commands are sent only when they change (the start of a gait is one M and
+  // one activation), so one the bus lost would leave the legs on the old value until the
+  // next change: the body sends a lost one again, as it does not hear its ACK.
+  constexpr bl::WireOptions kCommand{.broadcast = true, .resend_unacknowledged = true};
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);
-    b.connect(body + ".speed.M", {leg + ".oscillator.M", leg + ".peer_watch.M"},
-              {.broadcast = true});
+    b.connect(body + ".speed.M", {leg + ".oscillator.M", leg + ".peer_watch.M"}, kCommand);
     b.connect(
         body + ".direction.out",
         {leg + ".swing.direction", leg + ".support.direction", leg + ".swing_collision.direction",
          leg + ".step_high.direction", leg + ".cliff.direction"},
-        {.broadcast = true});
+        kCommand);
     b.connect(body + ".turn.out", {leg + ".swing.turn", leg + ".support.turn", leg + ".cliff.turn"},
-              {.broadcast = true});
-    b.connect(body + ".activate_phasing.activate_" + leg, leg + ".coupling_agent.newM");
+              kCommand);
+    b.connect(body + ".activate_phasing.activate_" + leg, leg + ".coupling_agent.newM",
+              {.resend_unacknowledged = true});
   }
   return b;
 }

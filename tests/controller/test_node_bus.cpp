@@ -96,7 +96,8 @@ std::map<std::uint16_t, int> frames_by_port(const ctl::ControllerParams& p,
 }
 
 // A heartbeat the bus lost is sent again (the peer watch counts heartbeats), at most
-// kMaxResends times; the other wires carry values the next message supersedes, and are not.
+// kMaxResends times, and so are the coupling agent's re-phasings (once per activation); the
+// other wires carry values the next message supersedes, and are not.
 TEST(NodeBus, ALostHeartbeatIsSentAgainTheOthersAreNot) {
   const ctl::ControllerParams p;
   const auto traffic = body_traffic(p, 600);
@@ -112,13 +113,17 @@ TEST(NodeBus, ALostHeartbeatIsSentAgainTheOthersAreNot) {
   const int beats = clean.at(*heartbeat);
   EXPECT_EQ(resent_clean, 0U);
   EXPECT_EQ(lossy.at(*heartbeat), beats * (1 + ctl::kMaxResends));
-  EXPECT_EQ(resent, static_cast<std::uint64_t>(beats) * ctl::kMaxResends);
+  std::uint64_t coupling = 0;
   for (const auto& [port, count] : clean) {
     if (port == *heartbeat) continue;
-    EXPECT_FALSE(probe.network().resends_unacknowledged(port))
-        << probe.network().bus_port_name(port);
-    EXPECT_EQ(lossy.at(port), count) << probe.network().bus_port_name(port);
+    const std::string& name = probe.network().bus_port_name(port);
+    const bool rephasing = name.starts_with("L3.coupling_agent.");
+    EXPECT_EQ(probe.network().resends_unacknowledged(port), rephasing) << name;
+    EXPECT_EQ(lossy.at(port), count * (rephasing ? 1 + ctl::kMaxResends : 1)) << name;
+    if (rephasing) coupling += static_cast<std::uint64_t>(count);
   }
+  EXPECT_GT(coupling, 0U) << "L3 re-phased nobody";
+  EXPECT_EQ(resent, (static_cast<std::uint64_t>(beats) + coupling) * ctl::kMaxResends);
 }
 
 // Only the message a wire sent last is resent: a NACK of a message the host never sent on
@@ -157,6 +162,35 @@ TEST(NodeBus, OnlyTheLastMessageSentOnAWireIsResent) {
   step({nack(sent)});
   EXPECT_EQ(heartbeats_sent(), 1);
   EXPECT_EQ(leg.resent(), 1U);
+}
+
+// The start of a gait is one M broadcast and one activation, sent once: when the bus
+// loses them, the body sends them again (kMaxResends times at most), the same values.
+TEST(NodeBus, ALostGaitStartIsSentAgain) {
+  const ctl::ControllerParams p;
+  ctl::BodyNode body(p);
+  const auto m_port = body.network().find_bus_port("body.speed.M");
+  const auto activation = body.network().find_bus_port("body.activate_phasing.activate_L3");
+  ASSERT_TRUE(m_port.has_value());
+  ASSERT_TRUE(activation.has_value());
+  std::vector<md::BusFrame> lost;
+  std::map<std::uint16_t, std::vector<std::uint16_t>> sent;  // port -> values, in order
+  for (int k = 0; k < 200; ++k) {
+    body.step(k * p.tick_s, {0.0, 0.0},
+              {k == 0 ? std::optional<int>(4) : std::nullopt, std::nullopt, std::nullopt}, lost);
+    lost.clear();
+    for (md::BusFrame f : body.transmit()) {
+      sent[f.wire].push_back(f.value);
+      f.status = md::FrameStatus::nacked;
+      lost.push_back(f);
+    }
+  }
+  for (const std::uint16_t port : {*m_port, *activation}) {
+    ASSERT_EQ(sent[port].size(), 1U + ctl::kMaxResends) << body.network().bus_port_name(port);
+    for (const std::uint16_t v : sent[port])
+      EXPECT_EQ(v, sent[port].front()) << body.network().bus_port_name(port);
+  }
+  EXPECT_EQ(sent[*m_port].front(), 4);
 }
 
 // A fault on a wire governs every message on it from its onset: a heartbeat sent before a

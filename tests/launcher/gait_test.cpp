@@ -1164,8 +1164,9 @@ TEST(FaultTolerance, ALostLegIsNoticedOverTheBusAndRejoinsWhenRestarted) {
 }
 
 // A start lost on the bus (with this seed the burst loss swallows L3's activation frame
-// at t = 0; the robot used to stand for the whole run): the body repeats the start after a
-// period without a stage-1 report, and the robot walks.
+// at t = 0; the robot used to stand for the whole run): the body sends it again on the
+// bus's NACK (a tick later) and, were every copy lost, would repeat the start after a
+// period without a stage-1 report (controller.ActivatePhasing.AStartLost...); the robot walks.
 TEST(FaultTolerance, AStartLostOnTheBusIsRepeatedAndTheRobotWalks) {
   const std::string name = "fault_lost_start";
   const GaitRun r = run(
@@ -1180,7 +1181,7 @@ TEST(FaultTolerance, AStartLostOnTheBusIsRepeatedAndTheRobotWalks) {
   const bool start_lost = std::any_of(body_frames_at_start.begin(), body_frames_at_start.end(),
                                       [](const std::string& l) { return l.ends_with(",lost"); });
   ASSERT_TRUE(start_lost) << "the premise: a frame of the body's start is lost";
-  // 0.0002 m before the repeat; about 0.5 m now (a period late, 1.2 m fault-free).
+  // 0.0002 m before the repeat; 0.50 m with the repeat a period late; 0.75 m resent.
   EXPECT_GT(r.summary.value("distance_m", 0.0), 0.3);
   EXPECT_LT(first_active_or(r.tel, "L1", "peer_lost", 0.0), 0.0) << "no leg declared lost";
 }

@@ -67,7 +67,8 @@ struct WireOptions {
   bool broadcast = false;
   /// When a bus message of this wire is not acknowledged (lost on the bus), its sender
   /// sends it again, as an I2C master does after a NACK: for messages that count
-  /// (heartbeats), not for values that the next message supersedes.
+  /// (heartbeats) or that are sent only when they change (commands), not for values that
+  /// the next message soon supersedes.
   bool resend_unacknowledged = false;
 };
 

@@ -44,9 +44,7 @@ int main(int argc, char** argv) {
         std::optional<ctl::CentralMaster> central;
         std::vector<hannibal::model::NodeId> hosted;
         if (master) {
-          central.emplace(params, ctl::satellite_schedule(params, s.satellite_period_ms / 1000.0,
-                                                          s.bus.bitrate_bps, s.bus.duty_cap,
-                                                          s.bus.duty_window_ms / 1000.0));
+          central.emplace(params, ctl::satellite_schedule(params, s));
           for (int leg = 0; leg < hannibal::model::kNumLegs; ++leg)
             hosted.push_back(hannibal::model::leg_node(leg));
         } else {

@@ -39,10 +39,7 @@ int main(int argc, char** argv) {
         std::optional<ctl::LegNode> controller;
         std::optional<ctl::LegSatellite> sat;
         if (satellite) {
-          sat.emplace(
-              params, a.leg,
-              ctl::satellite_schedule(params, s.satellite_period_ms / 1000.0, s.bus.bitrate_bps,
-                                      s.bus.duty_cap, s.bus.duty_window_ms / 1000.0));
+          sat.emplace(params, a.leg, ctl::satellite_schedule(params, s));
         } else {
           controller.emplace(params, a.leg);
         }

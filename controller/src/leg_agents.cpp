@@ -177,9 +177,11 @@ std::shared_ptr<bl::AfsmType> make_ground_contact(const ControllerParams& p) {
   const bl::OutPort contact = t->output("contact");
   const bl::VarId state = t->variable("contact", -1);
   const Value ankle_on = to_value(p.contact_ankle_m, units::kAnkle);
-  const Value ankle_off = to_value(p.contact_ankle_m / 2.0, units::kAnkle);
+  const Value ankle_off =
+      to_value(p.contact_ankle_m * ControllerParams::kContactReleaseFraction, units::kAnkle);
   const Value load_on = to_value(p.contact_load_n, units::kLoad);
-  const Value load_off = to_value(p.contact_load_n / 2.0, units::kLoad);
+  const Value load_off =
+      to_value(p.contact_load_n * ControllerParams::kContactReleaseFraction, units::kLoad);
   const double p_side = p.contact_side_ratio;
   t->whenever(When::any_received(), [=](Api& api) {
     const bool was = api.var(state) == 1;

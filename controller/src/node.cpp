@@ -39,7 +39,12 @@ void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
     inbox_[n++] = bl::BusMessage{m.wire, static_cast<bl::Value>(m.value), hosts_.host(m.src),
                                  hosts_.host(m.dst)};
   }
-  wire_faults_.apply_due(net_, ctx_, sim_time);
+  if (wire_faults_.apply_due(net_, ctx_, sim_time) > 0) {
+    // A fault governs every message of its wire from its onset: what the wire sent before
+    // (a cut wire sends nothing, a stuck one another value) is not sent again past it.
+    for (std::size_t p = 0; p < resends_.size() && p < net_.bus_port_count(); ++p)
+      if (net_.bus_port_faulted(ctx_, static_cast<bl::BusPortId>(p))) resends_[p] = kMaxResends;
+  }
   const bl::Duration dt = bl::seconds(sim_time) - ctx_.time();
   const bl::StepReport rep = net_.step(ctx_, dt.count() > 0 ? dt : bl::Duration::zero(),
                                        {.bus = {inbox_.data(), n}, .sensors = sensors});
@@ -61,9 +66,6 @@ void HostNode::step(double sim_time, std::span<const BusFrame> delivered,
     if (m.wire >= resends_.size() || resends_[m.wire] >= kMaxResends) continue;
     const BusFrame& last = last_sent_[m.wire];
     if (last.value != m.value || last.dst != m.dst || sent_anew(m.wire)) continue;
-    // A fault on the wire governs every message on it from its onset (a cut wire sends
-    // nothing), so a message sent before the fault is not sent again past it.
-    if (net_.bus_port_faulted(ctx_, m.wire)) continue;
     ++resends_[m.wire];
     ++resent_;
     tx_[tx_count_++] = BusFrame{node_, m.dst, m.wire, m.value, model::FrameStatus::queued};

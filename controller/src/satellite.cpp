@@ -20,8 +20,8 @@ std::array<LegIo, md::kNumLegs> leg_ios(const bl::Network& net,
 // A joint's target register value in rad, rad, m (io.hpp joint_targets, one joint).
 double joint_target(std::size_t joint, bl::Value v) noexcept {
   LegTargetValues values{};
-  values.at(joint) = v;
-  return joint_targets(values).at(joint);
+  values[joint] = v;  // joint < 3: the wire's message class says so
+  return joint_targets(values)[joint];
 }
 
 }  // namespace
@@ -49,17 +49,25 @@ SatelliteSchedule satellite_schedule(const ControllerParams& params, double sate
   return s;
 }
 
+SatelliteSchedule satellite_schedule(const ControllerParams& params,
+                                     const scenario::Scenario& s) noexcept {
+  return satellite_schedule(params, s.satellite_period_ms / 1000.0, s.bus.bitrate_bps,
+                            s.bus.duty_cap, s.bus.duty_window_ms / 1000.0);
+}
+
 LegSatellite::LegSatellite(const ControllerParams& params, std::string_view leg,
                            SatelliteSchedule schedule)
     : params_(params),
       node_(md::node_from_name(leg).value_or(kBroadcastNode)),
       schedule_(schedule),
       ankle_on_(to_value(params.contact_ankle_m, units::kAnkle)),
-      ankle_off_(to_value(params.contact_ankle_m / 2.0, units::kAnkle)) {}
+      ankle_off_(to_value(params.contact_ankle_m * ControllerParams::kContactReleaseFraction,
+                          units::kAnkle)) {}
 
 void LegSatellite::reset() noexcept {
   have_target_ = {};
   target_ = {};
+  sampled_tick_ = {};
   step_ = {};
   command_ = {};
   stopped_ = {};
@@ -98,8 +106,13 @@ LegCommandOut LegSatellite::step(std::uint32_t tick, const LegReadings& r,
     // expects the joint one period later at `goal`. The satellite ramps there from where it
     // commands the joint now (no jump back when the last step was carried on too far).
     const std::uint32_t sampled = schedule_.last_targets_tick(tick);
-    const double step = have_target_[j] ? value - target_[j] : 0.0;
+    // Per period: after a lost target frame the last one is two periods old.
+    const double step = have_target_[j] && sampled > sampled_tick_[j]
+                            ? (value - target_[j]) * static_cast<double>(schedule_.period_ticks) /
+                                  static_cast<double>(sampled - sampled_tick_[j])
+                            : 0.0;
     target_[j] = value;
+    sampled_tick_[j] = sampled;
     step_[j] = step;
     from_[j] = command_[j];
     from_tick_[j] = tick;

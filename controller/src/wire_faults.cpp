@@ -121,8 +121,9 @@ bool WireFaultSchedule::add(const bl::Network& net, const scenario::Fault& fault
   return true;
 }
 
-void WireFaultSchedule::apply_due(const bl::Network& net, bl::Context& ctx,
-                                  double sim_time) noexcept {
+std::size_t WireFaultSchedule::apply_due(const bl::Network& net, bl::Context& ctx,
+                                         double sim_time) noexcept {
+  std::size_t applied = 0;
   while (next_ < entries_.size() && entries_[next_].fault.t <= sim_time + kTimeEps) {
     const Entry& e = entries_[next_++];
     if (e.fault.wire_kind == scenario::WireFaultKind::clear) {
@@ -132,8 +133,10 @@ void WireFaultSchedule::apply_due(const bl::Network& net, bl::Context& ctx,
       ++refused_;
       continue;
     }
+    ++applied;
     if (applied_.size() < applied_.capacity()) applied_.push_back({next_ - 1, sim_time});
   }
+  return applied;
 }
 
 std::vector<AppliedWireFault> WireFaultSchedule::applied() const {

@@ -64,18 +64,24 @@ std::optional<char> next_byte(int timeout_ms = -1) {
   return std::nullopt;
 }
 
-// The bytes of the next key: one character, or an arrow's escape sequence (ESC [ C/D);
-// nullopt at the end of input or a signal.
+// The bytes of the next key: one character, or a whole escape sequence (ESC [ ... up to its
+// final byte, 0x40-0x7E: an arrow is ESC [ C/D, F9 is ESC [ 2 0 ~), so that no part of a
+// sequence is read as a key of its own; nullopt at the end of input or a signal.
 std::optional<std::string> next_key() {
   const std::optional<char> first = next_byte();
   if (!first) return std::nullopt;
   std::string key(1, *first);
-  if (*first == 0x1b) {
-    for (int i = 0; i < 2; ++i) {
-      const std::optional<char> more = next_byte(50);
-      if (!more) break;
-      key += *more;
-    }
+  if (*first != 0x1b) return key;
+  const std::optional<char> second = next_byte(50);
+  if (!second) return key;
+  key += *second;
+  if (*second != '[' && *second != 'O') return key;
+  constexpr std::size_t kLongestSequence = 16;
+  while (key.size() < kLongestSequence) {
+    const std::optional<char> more = next_byte(50);
+    if (!more) break;
+    key += *more;
+    if (*more >= 0x40 && *more <= 0x7E) break;
   }
   return key;
 }

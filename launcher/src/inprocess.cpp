@@ -169,8 +169,7 @@ class CentralisedControllers {
  private:
   static ctl::SatelliteSchedule schedule(const ctl::ControllerParams& params,
                                          const scenario::Scenario& s) {
-    return ctl::satellite_schedule(params, s.satellite_period_ms / 1000.0, s.bus.bitrate_bps,
-                                   s.bus.duty_cap, s.bus.duty_window_ms / 1000.0);
+    return ctl::satellite_schedule(params, s);
   }
   ctl::CentralMaster master_;
   std::array<std::unique_ptr<ctl::LegSatellite>, md::kNumLegs> legs_;

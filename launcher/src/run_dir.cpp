@@ -97,6 +97,24 @@ std::filesystem::path open_run_dir(const LaunchOptions& o, const scenario::Scena
   }
   std::filesystem::create_directories(dir / "logs");
   dir = std::filesystem::absolute(dir);
+  // A directory given again (--out) keeps nothing of its last run: the summary and the
+  // replay are made from what the processes write, and a file this run does not write
+  // (commands.csv, a controller's stats) would otherwise be taken for this run's.
+  std::vector<std::filesystem::path> stale = {"telemetry.csv",
+                                              "bus.csv",
+                                              "bus_stats.json",
+                                              "bus_utilization.csv",
+                                              "physics_stats.json",
+                                              "summary.json",
+                                              std::string(scenario::kCommandsCsvFile)};
+  for (const std::string_view process : model::kProcessNames) {
+    stale.push_back(std::filesystem::path("logs") / (std::string(process) + ".log"));
+    stale.push_back(cluster::controller_stats_path({}, process));
+  }
+  for (const std::filesystem::path& file : stale) {
+    std::error_code ec;
+    std::filesystem::remove(dir / file, ec);  // absent: nothing to do
+  }
   std::ofstream(dir / "scenario.yaml") << scenario::to_yaml(s);
   if (!o.out) update_latest(dir);
   if (o.on_run_dir) o.on_run_dir(dir);

@@ -291,9 +291,17 @@ int run_sweep_checked(const SweepOptions& o) {
       kill(-running[i].pid, SIGKILL);
       cluster::wait_exit(running[i].pid);
     }
-    // The runs stopped here end incomplete, as results.csv will say.
-    done += running.size();
-    incomplete += running.size();
+    // The runs stopped here, counted as results.csv will have them (one may have finished
+    // within the grace).
+    for (const Running& r : running) {
+      const RunMetrics m = read_run_metrics(out / "runs" / e.runs[r.run].name);
+      ++done;
+      if (!m.complete) {
+        ++incomplete;
+      } else if (!m.passed) {
+        ++failed;
+      }
+    }
     running.clear();
   }
   progress(true);

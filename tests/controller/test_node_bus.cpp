@@ -194,39 +194,66 @@ TEST(NodeBus, ALostGaitStartIsSentAgain) {
 }
 
 // A fault on a wire governs every message on it from its onset: a heartbeat sent before a
-// cut, and lost, is not sent again past the cut.
+// cut, and lost, is not sent again past the cut (the same host without the cut resends
+// it); one sent under a fault that still lets messages through (noise) is resent.
 TEST(NodeBus, AMessageLostBeforeItsWireIsCutIsNotResent) {
   const ctl::ControllerParams p;
   const auto traffic = body_traffic(p, 600);
-  ctl::LegNode leg(p, "L3");
-  const auto port = leg.network().find_bus_port("L3.failure_recognition.heartbeat");
-  ASSERT_TRUE(port.has_value());
-  const auto heartbeat = [&]() -> std::optional<md::BusFrame> {
-    for (const md::BusFrame& f : leg.transmit())
-      if (f.wire == *port) return f;
-    return std::nullopt;
+  struct Rig {
+    ctl::LegNode leg;
+    std::uint16_t port;
+    std::size_t k = 0;
+    std::optional<md::BusFrame> heartbeat() const {
+      for (const md::BusFrame& f : leg.transmit())
+        if (f.wire == port) return f;
+      return std::nullopt;
+    }
   };
-  std::size_t k = 0;
-  const auto step = [&](std::vector<md::BusFrame> extra) {
-    std::vector<md::BusFrame> in = traffic[k];
+  const auto step = [&](Rig& r, std::vector<md::BusFrame> extra) {
+    std::vector<md::BusFrame> in = traffic[r.k];
     for (md::BusFrame& f : in) f.status = md::FrameStatus::delivered;
     in.insert(in.end(), extra.begin(), extra.end());
-    leg.step(static_cast<double>(k) * p.tick_s, kStanding, in);
-    ++k;
+    r.leg.step(static_cast<double>(r.k) * p.tick_s, kStanding, in);
+    ++r.k;
   };
-  while (k < traffic.size() && !heartbeat()) step({});
-  ASSERT_LT(k, traffic.size()) << "no heartbeat in 6 s";
-  md::BusFrame lost = *heartbeat();
+  const auto fault = [&](const Rig& r, hannibal::scenario::WireFaultKind kind) {
+    hannibal::scenario::Fault f;
+    f.t = static_cast<double>(r.k) * p.tick_s;
+    f.action = hannibal::scenario::FaultAction::wire;
+    f.target = "L3.failure_recognition.heartbeat";
+    f.wire_kind = kind;
+    f.value = kind == hannibal::scenario::WireFaultKind::noise ? 1.0 : 0.0;
+    return f;
+  };
+  const auto until_heartbeat = [&](Rig& r) {
+    while (r.k < traffic.size() && !r.heartbeat()) step(r, {});
+    return r.k < traffic.size();
+  };
+  const ctl::LegNode fresh(p, "L3");
+  const auto port = fresh.network().find_bus_port("L3.failure_recognition.heartbeat");
+  ASSERT_TRUE(port.has_value());
+
+  Rig cut{fresh, *port};
+  ASSERT_TRUE(until_heartbeat(cut)) << "no heartbeat in 6 s";
+  md::BusFrame lost = *cut.heartbeat();
   lost.status = md::FrameStatus::nacked;
-  hannibal::scenario::Fault cut;
-  cut.t = static_cast<double>(k) * p.tick_s;
-  cut.action = hannibal::scenario::FaultAction::wire;
-  cut.target = "L3.failure_recognition.heartbeat";
-  cut.wire_kind = hannibal::scenario::WireFaultKind::cut;
-  ASSERT_TRUE(leg.add_wire_fault(cut));
-  step({lost});
-  EXPECT_FALSE(heartbeat().has_value()) << "resent past the cut";
-  EXPECT_EQ(leg.resent(), 0U);
+  Rig control = cut;  // the same host, the same NACK, no fault
+  step(control, {lost});
+  EXPECT_TRUE(control.heartbeat().has_value()) << "the control: a lost heartbeat is resent";
+  EXPECT_EQ(control.leg.resent(), 1U);
+  ASSERT_TRUE(cut.leg.add_wire_fault(fault(cut, hannibal::scenario::WireFaultKind::cut)));
+  step(cut, {lost});
+  EXPECT_FALSE(cut.heartbeat().has_value()) << "resent past the cut";
+  EXPECT_EQ(cut.leg.resent(), 0U);
+
+  Rig noisy{fresh, *port};
+  ASSERT_TRUE(noisy.leg.add_wire_fault(fault(noisy, hannibal::scenario::WireFaultKind::noise)));
+  ASSERT_TRUE(until_heartbeat(noisy)) << "no heartbeat in 6 s under noise";
+  lost = *noisy.heartbeat();
+  lost.status = md::FrameStatus::nacked;
+  step(noisy, {lost});
+  EXPECT_TRUE(noisy.heartbeat().has_value()) << "a heartbeat sent under noise is resent";
+  EXPECT_EQ(noisy.leg.resent(), 1U);
 }
 
 TEST(NodeBus, CorruptedAndDuplicateFramesAreStillData) {

@@ -17,12 +17,12 @@ const ctl::LegReadings kStanding{0.1, -0.2, 0.15, 4.5, 0.0, 0.0005};
 TEST(SatelliteSchedule, TargetsFollowTheReadingsByTheirTimeOnTheBus) {
   const ctl::ControllerParams p;
   // 36 readings x 47 bits: 16.9 ms at 100 kbit/s -> 2 ticks; 33.8 ms at 50 kbit/s -> 4.
-  EXPECT_EQ(ctl::satellite_schedule(p, 0.1, 100000).period_ticks, 10u);
-  EXPECT_EQ(ctl::satellite_schedule(p, 0.1, 100000).target_offset_ticks, 2u);
-  EXPECT_EQ(ctl::satellite_schedule(p, 0.1, 50000).target_offset_ticks, 4u);
+  EXPECT_EQ(ctl::satellite_schedule(p, 0.1, 100000, 1.0, 0.1).period_ticks, 10u);
+  EXPECT_EQ(ctl::satellite_schedule(p, 0.1, 100000, 1.0, 0.1).target_offset_ticks, 2u);
+  EXPECT_EQ(ctl::satellite_schedule(p, 0.1, 50000, 1.0, 0.1).target_offset_ticks, 4u);
   // Never later than the last tick of the period.
-  EXPECT_EQ(ctl::satellite_schedule(p, 0.1, 5000).target_offset_ticks, 9u);
-  EXPECT_EQ(ctl::satellite_schedule(p, 0.01, 100000).target_offset_ticks, 0u);
+  EXPECT_EQ(ctl::satellite_schedule(p, 0.1, 5000, 1.0, 0.1).target_offset_ticks, 9u);
+  EXPECT_EQ(ctl::satellite_schedule(p, 0.01, 100000, 1.0, 0.1).target_offset_ticks, 0u);
   // A touch-down's three frames go between the periods only when they fit the duty cap with
   // the exchange: (54 + 3 legs x 3) x 47 bits is 29.6 ms at 100 kbit/s, 34.8 ms at 85.
   EXPECT_TRUE(ctl::satellite_schedule(p, 0.1, 100000, 0.30, 0.1).touchdown_frames);
@@ -31,7 +31,7 @@ TEST(SatelliteSchedule, TargetsFollowTheReadingsByTheirTimeOnTheBus) {
 
 TEST(LegSatellite, SendsItsSixReadingsOncePerPeriodAndServosToTheLatestTargets) {
   const ctl::ControllerParams p;
-  const ctl::SatelliteSchedule sched = ctl::satellite_schedule(p, 0.1, 100000);
+  const ctl::SatelliteSchedule sched = ctl::satellite_schedule(p, 0.1, 100000, 1.0, 0.1);
   ctl::LegSatellite sat(p, "L2", sched);
   ASSERT_EQ(sat.node(), md::node_of(md::Leg::L2));
   // Before any target: the joints hold where they are.
@@ -86,12 +86,33 @@ TEST(LegSatellite, SendsItsSixReadingsOncePerPeriodAndServosToTheLatestTargets) 
   EXPECT_EQ(sat.nacks(), 1u);
 }
 
+// A target frame the bus lost: the next one is two periods after the last, and the
+// master's step per period is half the difference (not all of it, which would send the
+// joint twice as far).
+TEST(LegSatellite, AfterALostTargetTheStepIsPerPeriod) {
+  const ctl::ControllerParams p;
+  const ctl::SatelliteSchedule sched = ctl::satellite_schedule(p, 0.1, 100000, 1.0, 0.1);
+  ctl::LegSatellite sat(p, "L2", sched);
+  const auto lift = [&](std::int16_t value) {
+    return std::vector<md::BusFrame>{{md::kBodyNode, sat.node(), md::kTargetWire,
+                                      static_cast<std::uint16_t>(value),
+                                      md::FrameStatus::delivered}};
+  };
+  const auto lift_rad = [](std::int16_t value) { return ctl::joint_targets({value, 0, 0})[0]; };
+  for (std::uint32_t k = 0; k < 13; ++k) sat.step(k, kStanding, {});
+  sat.step(13, kStanding, lift(1000));                                 // computed at tick 12
+  for (std::uint32_t k = 14; k < 33; ++k) sat.step(k, kStanding, {});  // tick 22's lost
+  sat.step(33, kStanding, lift(3000));  // computed at tick 32: 1000 a period
+  const ctl::LegCommandOut out = sat.step(42, kStanding, {});
+  EXPECT_NEAR(out.target[0], lift_rad(4000), 1e-12) << "a period after tick 32, one step on";
+}
+
 // A foot that lands between two periods (after a swing) sends its lift and extension pots
 // and its ankle at once, and stops where it landed until the next targets; a supporting
 // foot whose ankle flickers does not.
 TEST(LegSatellite, ATouchDownAfterASwingIsSentAtOnceAndStopsTheFoot) {
   const ctl::ControllerParams p;
-  const ctl::SatelliteSchedule sched = ctl::satellite_schedule(p, 0.1, 100000);
+  const ctl::SatelliteSchedule sched = ctl::satellite_schedule(p, 0.1, 100000, 1.0, 0.1);
   ctl::LegSatellite sat(p, "R1", sched);
   ctl::LegReadings air = kStanding;
   air.ankle = 0.0;
@@ -133,7 +154,7 @@ TEST(LegSatellite, ATouchDownAfterASwingIsSentAtOnceAndStopsTheFoot) {
 
 TEST(CentralMaster, RunsTheWholeNetworkAndSendsEveryLegsTargetsAtItsOffset) {
   const ctl::ControllerParams p;
-  const ctl::SatelliteSchedule sched = ctl::satellite_schedule(p, 0.1, 100000);
+  const ctl::SatelliteSchedule sched = ctl::satellite_schedule(p, 0.1, 100000, 1.0, 0.1);
   ctl::CentralMaster master(p, sched);
   std::vector<md::BusFrame> readings;
   for (int leg = 0; leg < md::kNumLegs; ++leg) {

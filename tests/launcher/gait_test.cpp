@@ -537,7 +537,7 @@ TEST(Hosting, CentralisedAndDistributedRunTheSameBehaviourCode) {
   const double u = c.summary["bus"].value("utilization", 0.0);
   EXPECT_GE(u, 0.25);
   EXPECT_LE(u, 0.35);
-  EXPECT_EQ(c.summary["bus"].value("duty_deferrals", -1), 0) << "25.4 % fits the 30 % cap";
+  EXPECT_EQ(c.summary["bus"].value("duty_deferrals", -1), 0) << "about 26 % fits the 30 % cap";
   // The same tripod, nearly as well: the satellites play the master's trajectory between its
   // targets and send a touch-down at once, so the step agent knows of it before the stage
   // ends and does not hold the clock (before, every recovery held it a stage: duty factor

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +19,7 @@
 
 #include "hannibal/cluster/spawn.hpp"
 #include "hannibal/launcher/analysis.hpp"
+#include "hannibal/scenario/commands_csv.hpp"
 #include "hannibal/transport/config.hpp"
 
 namespace {
@@ -198,3 +200,44 @@ TEST(Inject, InjectedFaultsAreRecordedAndTheRunsScenarioReplaysThem) {
     EXPECT_TRUE(original == read_file(replay / file)) << file << " differs in the replay";
   }
 }
+
+namespace {
+
+// A run directory given again with --out keeps no record of its last run: a controller's
+// stats file and a commands.csv it left are not taken for this run's (in-process, which
+// writes neither).
+TEST(Inject, AReusedRunDirectoryKeepsNoRecordOfItsLastRun) {
+  const std::filesystem::path base = std::filesystem::path(HANNIBAL_TEST_OUT) / "inject_reused";
+  std::filesystem::remove_all(base);
+  const std::filesystem::path run_dir = base / "run";
+  std::filesystem::create_directories(run_dir);
+  std::ofstream(run_dir / "leg_L2_stats.json")
+      << R"({"injected_faults": [{"tick": 50, "t": 0.5, "applied": true,)"
+      << R"( "fault": "{t: 0, wire: {name: L2.step.hold, kind: stuck, value: 1}}"}]})";
+  hannibal::scenario::Command ripple;
+  ripple.gait = hannibal::scenario::Gait::ripple;
+  std::array<char, 256> row{};
+  const std::size_t n =
+      hannibal::scenario::format_commands_row(row.data(), row.size(), 50, 0.5, ripple, "drive");
+  ASSERT_GT(n, 0U);
+  std::ofstream(run_dir / "commands.csv")
+      << hannibal::scenario::kCommandsCsvHeader << std::string_view(row.data(), n);
+  ASSERT_EQ(hannibal::scenario::read_commands_csv(run_dir / "commands.csv").size(), 1U)
+      << "the premise: the stale row is one the launcher would replay";
+
+  const int rc =
+      wait_exit(spawn_hannibal(
+                    {"launch", std::string(HANNIBAL_SCENARIOS) + "/flat_tripod.yaml", "--duration",
+                     "1", "--in-process", "--no-plots", "--no-progress", "--out", run_dir.string()},
+                    base / "launch.log"),
+                std::chrono::seconds(120));
+  ASSERT_TRUE(rc == 0 || rc == 1) << read_file(base / "launch.log");
+  const nlohmann::json summary = nlohmann::json::parse(read_file(run_dir / "summary.json"));
+  EXPECT_TRUE(summary["injected_faults"].empty()) << summary["injected_faults"].dump(2);
+  EXPECT_EQ(read_file(run_dir / "commands.csv"), hannibal::scenario::kCommandsCsvHeader);
+  const std::string scenario_yaml = read_file(run_dir / "scenario.yaml");
+  EXPECT_EQ(scenario_yaml.find("wire:"), std::string::npos) << scenario_yaml;
+  EXPECT_EQ(scenario_yaml.find("ripple"), std::string::npos) << scenario_yaml;
+}
+
+}  // namespace

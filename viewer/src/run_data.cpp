@@ -498,7 +498,7 @@ std::string RunData::utilization_json() const {
   j["duty_window_s"] = duty_window_s;
   j["duty_cap"] = scenario_.bus.duty_cap;
   // The busiest sliding duty window the bus itself measured (summary.json's bus
-  // max_window_duty, the sweep's bus_utilization_peak): the aligned windows here never
+  // max_window_duty, which the sweep's bus_utilization_peak falls back to): the windows here never
   // exceed it while the cap is on. null until the run is over; 0 with the cap off (the bus
   // measures it only then).
   const json summary = json::parse(read_file(dir_ / "summary.json"), nullptr, false);

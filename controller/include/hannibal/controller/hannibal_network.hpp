@@ -50,6 +50,8 @@ struct ControllerParams {
   // Ground-contact virtual sensor thresholds (figure 12: ankle, vertical force).
   double contact_ankle_m = 0.0004;
   double contact_load_n = 1.0;
+  // Contact is lost only below this fraction of a threshold (hysteresis against flicker).
+  static constexpr double kContactReleaseFraction = 0.5;
   // ... and the vertical load at least this fraction of the horizontal force (a foot
   // pressed against an obstacle's face is loaded from the side).
   double contact_side_ratio = 0.25;

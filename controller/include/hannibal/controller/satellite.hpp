@@ -47,10 +47,14 @@ struct SatelliteSchedule {
 };
 // The schedule of a scenario: its satellite period, the offset its bit rate needs for the
 // six satellites' readings (6 x 6 frames of model's 47 bits), rounded up to whole ticks, and
-// whether touch-downs fit the bus's duty cap (`duty_cap` of every `duty_window_s`).
+// whether touch-downs fit the bus's duty cap (`duty_cap` of every `duty_window_s`). Decided
+// once, at the start: a bit rate or duty cap changed by a fault at run time does not change it.
 SatelliteSchedule satellite_schedule(const ControllerParams& params, double satellite_period_s,
-                                     double bitrate_bps, double duty_cap = 1.0,
-                                     double duty_window_s = 0.1) noexcept;
+                                     double bitrate_bps, double duty_cap,
+                                     double duty_window_s) noexcept;
+// The same from the scenario's satellite period and bus (what every process uses).
+SatelliteSchedule satellite_schedule(const ControllerParams& params,
+                                     const scenario::Scenario& s) noexcept;
 
 // A leg satellite: sensors out every period, targets in, a servo command every tick.
 class LegSatellite {
@@ -80,9 +84,11 @@ class LegSatellite {
   ControllerParams params_;
   std::uint8_t node_;
   SatelliteSchedule schedule_;
-  // Per joint (rad, rad, m): the latest target and the master's last step to it; the ramp
-  // from `from_` (at from_tick_) to target + step at goal_tick_; the command now.
+  // Per joint (rad, rad, m): the latest target, the tick the master computed it at, and the
+  // master's step per period to it; the ramp from `from_` (at from_tick_) to target + step
+  // at goal_tick_; the command now.
   std::array<double, 3> target_{};
+  std::array<std::uint32_t, 3> sampled_tick_{};
   std::array<double, 3> step_{};
   std::array<double, 3> from_{};
   std::array<std::uint32_t, 3> from_tick_{};

@@ -55,8 +55,10 @@ class WireFaultSchedule {
   // A fault that came at run time (the control topic); false if `net` does not run its
   // wire. Applied at the first step at or after its t, at once if t has passed.
   bool add(const behavior::Network& net, const scenario::Fault& fault);
-  // Applies every fault due at `sim_time`, before the step of that tick.
-  void apply_due(const behavior::Network& net, behavior::Context& ctx, double sim_time) noexcept;
+  // Applies every fault due at `sim_time`, before the step of that tick; how many were
+  // applied (set, replaced or cleared).
+  std::size_t apply_due(const behavior::Network& net, behavior::Context& ctx,
+                        double sim_time) noexcept;
   // The context was made afresh (a restart): every fault applies again from the next step.
   void rewind() noexcept;
   // What was applied so far, in order, and how many could not be (table full).

@@ -11,11 +11,6 @@
 
 namespace hannibal::launcher {
 
-// With `sends` (key=value items, cluster::parse_drive_request): checks them, sends them as
-// one command, waits for the body's acknowledgement and returns 0; 2 if they are bad
-// (nothing sent), 1 if no run is on the domain within `wait` or the body does not
-// acknowledge. Without: the interactive terminal (keys, a help line; stdin not a terminal:
-// one request a line), until q, end of input or a signal.
 // The keys of the interactive terminal: the one table the key handling and the help line
 // are made from (README.md "Driving" documents them).
 struct DriveKey {
@@ -45,6 +40,11 @@ std::string drive_request_of_key(std::string_view bytes, int& turn_tenths);
 // "keys: 1 tripod  2 ripple ... q quit": every key of kDriveKeys, then the quit key.
 std::string drive_help_line();
 
+// With `sends` (key=value items, cluster::parse_drive_request): checks them, sends them as
+// one command, waits for the body's acknowledgement and returns 0; 2 if they are bad
+// (nothing sent), 1 if no run is on the domain within `wait` or the body does not
+// acknowledge. Without: the interactive terminal (keys, a help line; stdin not a terminal:
+// one request a line), until q, end of input or a signal.
 int drive_command(std::uint32_t domain, const std::vector<std::string>& sends,
                   std::chrono::milliseconds wait);
 

@@ -163,9 +163,15 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       api.output(quiet, 1);
     }
     // Contact sensors: the phase says where the foot should be (support: loaded; stage 1
-    // after half the stage: in the air), -1 when it cannot say.
+    // after half the stage: in the air; stage 2 held past its end, the clock waiting at the
+    // boundary for support: down on the ground), -1 when it cannot say. The held stage 2
+    // counts because a sensor that denies the foot its contact (a dead load sensor) keeps
+    // the leg there and would never be outvoted in support.
     const double since_s = ms_to_s(now - api.var(entered_ms));
-    const int expected = c >= 3 ? 1 : (c == 1 && since_s > 0.5 * params.stage_s ? 0 : -1);
+    const int expected = c >= 3                                     ? 1
+                         : c == 1 && since_s > 0.5 * params.stage_s ? 0
+                         : c == 2 && since_s > params.stage_s       ? 1
+                                                                    : -1;
     if (!params.fault_tolerance || expected < 0 || api.var(mask) != 0) return;
     const bool ankle_loaded = api.read(ankle) > ankle_on;
     const bool load_loaded = api.read(load) > load_on;

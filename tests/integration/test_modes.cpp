@@ -182,7 +182,9 @@ TEST(LaunchCentralised, BusCarriesTheSatelliteTrafficAndTheRobotWalks) {
     for (const auto& [t, wires] : per_instant) {
       const bool periodic = std::abs(t - previous - 0.1) < 1e-9;
       if (periodic) {
-        if (t < 19.95) EXPECT_EQ(wires.size(), 6u) << leg << " at " << t;
+        if (t < 19.95) {
+          EXPECT_EQ(wires.size(), 6u) << leg << " at " << t;
+        }
         previous = t;
         ++periods;
         continue;

@@ -1218,6 +1218,23 @@ TEST(FaultTolerance, ADeadAnkleIsMaskedAndWalkingGoesOn) {
   EXPECT_GE(r.summary.value("distance_m", 0.0), 0.95 * free.summary.value("distance_m", 0.0));
 }
 
+// A dead F1 load sensor: the ground contact sees no load from below, so L2's foot never
+// seems down and its step agent holds the clock at the end of its stage 2; there the
+// ankle (down) and the load (not) disagree, the phase (held for support) outvotes the
+// load, it is masked, and the walk goes on (it stood still before: 0.53 m in 16 s).
+TEST(FaultTolerance, ADeadLoadSensorIsMaskedAndWalkingGoesOn) {
+  const GaitRun& free = gait_run("tripod", 16);
+  const GaitRun r =
+      run(faulted_yaml(16, "  - {t: 5, sensor: {leg: L2, kind: dead, channel: load}}\n"),
+          "fault_dead_load_L2");
+  const double masked = first_active_or(r.tel, "L2", "masked", kFaultAt);
+  EXPECT_GT(masked, kFaultAt);
+  EXPECT_LE(masked, kFaultAt + 4.0);
+  EXPECT_LT(first_active_or(r.tel, "L2", "lame", 0.0), 0.0) << "masked, not lame";
+  EXPECT_FALSE(r.summary.value("fell", true));
+  EXPECT_GE(r.summary.value("distance_m", 0.0), 0.7 * free.summary.value("distance_m", 0.0));
+}
+
 // A stuck swing pot: the scenario's `joint_angle` channel sticks all three of the leg's
 // joint pots, so its joints seem not to follow, and the leg declares itself lame.
 TEST(FaultTolerance, AStuckPotMakesTheLegLame) {

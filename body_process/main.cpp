@@ -135,9 +135,9 @@ int main(int argc, char** argv) {
             master ? central->wire_faults() : controller->wire_faults();
         for (const ctl::AppliedWireFault& w : wire_faults.applied())
           spdlog::info("{}", ctl::describe(w));
-        const std::string_view process = hannibal::model::process_name(hannibal::model::kBodyNode);
-        if (!cl::write_controller_stats(a.run_dir, process, wire_faults.injected(params.tick_s)))
-          spdlog::warn("{}: not written", cl::controller_stats_path(a.run_dir, process).string());
+        cl::write_controller_stats(a.run_dir,
+                                   hannibal::model::process_name(hannibal::model::kBodyNode),
+                                   wire_faults.injected(params.tick_s));
         if (wire_faults.refused() > 0)
           spdlog::warn("{} wire faults not applied (at most {} at once)", wire_faults.refused(),
                        hannibal::behavior::kMaxWireFaults);

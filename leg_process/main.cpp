@@ -102,11 +102,8 @@ int main(int argc, char** argv) {
         if (!satellite) {
           for (const ctl::AppliedWireFault& w : controller->wire_faults().applied())
             spdlog::info("{}", ctl::describe(w));
-          if (!cl::write_controller_stats(a.run_dir, hannibal::model::process_name(node),
-                                          controller->wire_faults().injected(params.tick_s)))
-            spdlog::warn(
-                "{}: not written",
-                cl::controller_stats_path(a.run_dir, hannibal::model::process_name(node)).string());
+          cl::write_controller_stats(a.run_dir, hannibal::model::process_name(node),
+                                     controller->wire_faults().injected(params.tick_s));
           if (controller->wire_faults().refused() > 0)
             spdlog::warn("{} wire faults not applied (at most {} at once)",
                          controller->wire_faults().refused(), hannibal::behavior::kMaxWireFaults);

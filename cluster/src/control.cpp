@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <spdlog/spdlog.h>
+
 #include "hannibal/scenario/validate.hpp"
 
 namespace hannibal::cluster {
@@ -255,16 +257,17 @@ std::filesystem::path controller_stats_path(const std::filesystem::path& run_dir
   return run_dir / (std::string(process) + "_stats.json");
 }
 
-bool write_controller_stats(const std::filesystem::path& run_dir, std::string_view process,
+void write_controller_stats(const std::filesystem::path& run_dir, std::string_view process,
                             std::span<const scenario::RecordedFault> applied) {
   std::vector<lockstep::InjectedFault> injected;
   for (const scenario::RecordedFault& r : applied)
     injected.push_back({.fault = r.fault, .tick = r.tick, .applied = true});
-  std::ofstream out(controller_stats_path(run_dir, process));
+  const std::filesystem::path path = controller_stats_path(run_dir, process);
+  std::ofstream out(path);
   out << nlohmann::json{{"injected_faults", lockstep::injected_faults_json(injected)}}.dump(2)
       << "\n";
   out.flush();
-  return static_cast<bool>(out);
+  if (!out) spdlog::warn("{}: not written", path.string());
 }
 
 std::optional<scenario::Fault> bus_fault(const hannibal_msg_RunControl& c) {

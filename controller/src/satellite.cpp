@@ -147,22 +147,19 @@ LegCommandOut LegSatellite::step(std::uint32_t tick, const LegReadings& r,
   }
 
   tx_count_ = 0;
+  const auto send_reading = [&](std::size_t i) {
+    tx_[tx_count_++] =
+        BusFrame{node_, md::kBodyNode, static_cast<std::uint16_t>(md::kSensorWire + i),
+                 static_cast<std::uint16_t>(v[i]), md::FrameStatus::queued};
+  };
   if (schedule_.sensors_due(tick)) {
     event_sent_ = false;
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      tx_[tx_count_++] =
-          BusFrame{node_, md::kBodyNode, static_cast<std::uint16_t>(md::kSensorWire + i),
-                   static_cast<std::uint16_t>(v[i]), md::FrameStatus::queued};
-    }
+    for (std::size_t i = 0; i < v.size(); ++i) send_reading(i);
   } else if (touched_down && !event_sent_ && schedule_.touchdown_frames) {
     // A touch-down between the periodic readings: the contact channels go at once (at most
     // once a period), so that the master's step agent knows before the stage ends.
     event_sent_ = true;
-    for (const std::size_t i : kContactChannels) {
-      tx_[tx_count_++] =
-          BusFrame{node_, md::kBodyNode, static_cast<std::uint16_t>(md::kSensorWire + i),
-                   static_cast<std::uint16_t>(v[i]), md::FrameStatus::queued};
-    }
+    for (const std::size_t i : kContactChannels) send_reading(i);
   }
   return out;
 }

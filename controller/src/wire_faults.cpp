@@ -142,8 +142,7 @@ std::size_t WireFaultSchedule::apply_due(const bl::Network& net, bl::Context& ct
 std::vector<AppliedWireFault> WireFaultSchedule::applied() const {
   std::vector<AppliedWireFault> out;
   out.reserve(applied_.size());
-  for (const Applied& a : applied_)
-    out.push_back({entries_[a.entry].fault, a.t, entries_[a.entry].at_run_time});
+  for (const Applied& a : applied_) out.push_back({entries_[a.entry].fault, a.t});
   return out;
 }
 

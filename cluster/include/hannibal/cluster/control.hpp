@@ -70,8 +70,8 @@ std::optional<scenario::Fault> wire_fault(const hannibal_msg_RunControl& c);
 // records them in summary.json and the run's scenario.yaml replays them.
 std::filesystem::path controller_stats_path(const std::filesystem::path& run_dir,
                                             std::string_view process);
-// Writes it; false (and nothing thrown) if the file cannot be written.
-bool write_controller_stats(const std::filesystem::path& run_dir, std::string_view process,
+// Writes it; a file that cannot be written is a warning in the process's log, not an error.
+void write_controller_stats(const std::filesystem::path& run_dir, std::string_view process,
                             std::span<const scenario::RecordedFault> applied);
 
 // A bus knob or partition sample as the scenario fault the bus applies; nullopt otherwise.

@@ -32,8 +32,7 @@ behavior::WireFault to_wire_fault(const scenario::Fault& f, std::uint64_t scenar
 // A wire fault as applied: at the first tick whose time reached the fault's t.
 struct AppliedWireFault {
   scenario::Fault fault;
-  double applied_t = 0.0;    // sim time of the tick it took effect from
-  bool at_run_time = false;  // sent at run time (add), not in the scenario
+  double applied_t = 0.0;  // sim time of the tick it took effect from
 };
 
 // "t=5.000: wire fault cut on L2.step.hold applied" (for logs).
@@ -42,7 +41,7 @@ std::string describe(const AppliedWireFault& a);
 // The scenario's wire faults with the tick time each takes effect (the rule the hosts
 // apply them by: the first tick at or after t), for the run directory's records. Faults
 // sent with `hannibal inject` are not in the scenario and not in this list: their hosts
-// record them (WireFaultSchedule::applied, at_run_time).
+// record them (WireFaultSchedule::injected).
 std::vector<AppliedWireFault> applied_wire_faults(const scenario::Scenario& s);
 
 // The wire faults one network applies (those whose wire's source it runs), in time order.

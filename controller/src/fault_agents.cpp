@@ -60,7 +60,9 @@ int five_legged_stages(int commanded, Value legs_out) noexcept {
 // recovers, tells every host that it is there and whether it is lame (2) or not (1). Its contact
 // sensors against each other: the ankle and the F1 load sensor should agree; where they do not, the
 // phase is the third vote, and a sensor outvoted long enough is masked for the ground-contact
-// sensor.
+// sensor. Its joint pots against what a joint can do: a pot that keeps jumping further
+// between two readings than its joint can move (a noisy pot) is masked, its readers get
+// the joint's command in its place, and it no longer counts in the actuator check.
 std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("failure_recognition");
   const bl::InPort clock = t->input("clock", {.type = "clock"});
@@ -77,6 +79,9 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const bl::OutPort quiet = t->output("quiet");
   const bl::OutPort lame_active = t->output("lame_active");
   const bl::OutPort masked_active = t->output("masked_active");
+  // A masked pot's stand-in, every tick.
+  const std::array<bl::OutPort, 3> pot_in_place = {
+      t->output("lift_pot"), t->output("swing_pot"), t->output("ext_pot")};
   const bl::VarId lame = t->variable("lame", 0);
   const std::array<bl::VarId, 3> bad_ticks = {t->variable("lift_bad_ticks", 0),
                                               t->variable("swing_bad_ticks", 0),
@@ -88,6 +93,16 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const bl::VarId last_clock = t->variable("last_clock", 0);
   const bl::VarId entered_ms = t->variable("entered_ms", 0);
   const bl::VarId last_stage = t->variable("last_stage", -1);
+  const bl::VarId pot_mask = t->variable("pot_mask", 0);  // bit j: joint j's pot masked
+  const std::array<bl::VarId, 3> pot_votes = {t->variable("lift_pot_votes", 0),
+                                              t->variable("swing_pot_votes", 0),
+                                              t->variable("ext_pot_votes", 0)};
+  const std::array<bl::VarId, 3> pot_last = {
+      t->variable("lift_pot_last", 0), t->variable("swing_pot_last", 0),
+      t->variable("ext_pot_last", 0)};
+  const std::array<bl::VarId, 3> pot_moved_ms = {t->variable("lift_pot_moved_ms", -1),
+                                                 t->variable("swing_pot_moved_ms", -1),
+                                                 t->variable("ext_pot_moved_ms", -1)};
   const bl::ParamId leg = t->param("leg", 0);
   t->every_tick();
   const ControllerParams params = p;
@@ -101,6 +116,10 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const std::array<double, 3> lsb = {units::kAngle, units::kAngle, units::kExtension};
   const std::array<double, 3> limit = {p.joint_error_lift, p.joint_error_swing,
                                        p.joint_error_extension};
+  const std::int32_t pot_votes_to_mask = 4 * ticks(p, p.pot_persist_s);
+  const std::array<double, 3> pot_slack = {p.pot_slack_angle, p.pot_slack_angle,
+                                           p.pot_slack_extension};
+  const std::int32_t tick_ms = to_ms(bl::seconds(p.tick_s));
   const Value ankle_on = to_value(2.0 * p.contact_ankle_m, units::kAnkle);
   const Value load_on = to_value(2.0 * p.contact_load_n, units::kLoad);
   const Value pushed_from_side = to_value(p.collision_force_n, units::kLoad);
@@ -131,6 +150,11 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     const bool pushed = std::abs(api.read(hforce)) > pushed_from_side;
     for (std::size_t j = 0; j < 3; ++j) {
       const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];
+      if ((api.var(pot_mask) & (1 << j)) != 0) {
+        // Its stand-in: where the joint was sent. The pot itself is no evidence any more.
+        api.output(pot_in_place[j], to_value(target, lsb[j]));
+        continue;
+      }
       const double error = std::abs(api.read(pos[j]) * lsb[j] - target) / limit[j];
       worst = std::max(worst, error);
       // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
@@ -162,6 +186,26 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       api.output(pose[2], to_value(lifted.extension, units::kExtension));
       api.output(quiet, 1);
     }
+    // Pots: a reading further from the last than the joint can move since is a jump.
+    for (std::size_t j = 0; j < 3; ++j) {
+      if (!params.fault_tolerance || (api.var(pot_mask) & (1 << j)) != 0) continue;
+      const Value reading = api.read(pos[j]);
+      const bool first = api.var(pot_moved_ms[j]) < 0;
+      if (!first && reading == api.var(pot_last[j])) continue;
+      const double dt_s = ms_to_s(std::max(now - api.var(pot_moved_ms[j]), tick_ms));
+      const double moved = std::abs(reading - api.var(pot_last[j])) * lsb[j];
+      const double can_move =
+          params.pot_speed_margin * params.model.limits(j).max_velocity * dt_s + pot_slack[j];
+      api.set_var(pot_last[j], reading);
+      api.set_var(pot_moved_ms[j], now);
+      if (first) continue;
+      api.set_var(pot_votes[j],
+                  moved > can_move ? api.var(pot_votes[j]) + 4 : std::max(0, api.var(pot_votes[j]) - 1));
+      if (api.var(pot_votes[j]) < pot_votes_to_mask) continue;
+      api.set_var(pot_mask, api.var(pot_mask) | (1 << j));
+      api.set_var(bad_ticks[j], 0);
+      if (api.var(mask) == 0 && api.var(pot_mask) == (1 << j)) api.output(masked_active, 1);
+    }
     // Contact sensors: the phase says where the foot should be (support: loaded; stage 1
     // after half the stage: in the air; stage 2 held past its end, the clock waiting at the
     // boundary for support: down on the ground), -1 when it cannot say. The held stage 2
@@ -188,7 +232,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     if (masked != 0) {
       api.set_var(mask, masked);
       api.output(mask_out, static_cast<Value>(masked));
-      api.output(masked_active, 1);
+      if (api.var(pot_mask) == 0) api.output(masked_active, 1);
     }
   });
   return t;

@@ -43,6 +43,10 @@ std::string behaviour_actuator(std::string_view host, std::string_view behaviour
 }
 }  // namespace names
 
+namespace {
+constexpr std::array<std::string_view, 3> kPots = {"lift_pos", "swing_pos", "ext_pos"};
+}  // namespace
+
 behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   bl::NetworkBuilder b;
   const auto stage_clock = agents::make_stage_clock(p);
@@ -119,13 +123,22 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(names::leg_sensor(leg, "load"), leg + ".ground_contact.load");
     b.connect(names::leg_sensor(leg, "hforce"), leg + ".ground_contact.hforce");
     b.connect(leg + ".ground_contact.contact", leg + ".step.contact");
-    for (std::string_view joint : {"lift_pos", "swing_pos", "ext_pos"}) {
-      b.connect(names::leg_sensor(leg, joint), leg + ".step." + std::string(joint));
+    // The readers of the joint pots (failure recognition aside): while the recognition has a
+    // pot masked, they read its stand-in instead (fault tolerance, below).
+    const std::array<std::vector<std::string>, 3> pot_readers = {
+        std::vector<std::string>{leg + ".step.lift_pos", leg + ".step_high.lift_pos",
+                                 leg + ".step_in_hole.lift_pos"},
+        std::vector<std::string>{leg + ".step.swing_pos", leg + ".swing.swing_pos",
+                                 leg + ".support.swing_pos", leg + ".cliff.swing_pos",
+                                 leg + ".step_high.swing_pos", leg + ".step_in_hole.swing_pos"},
+        std::vector<std::string>{leg + ".step.ext_pos", leg + ".step_high.ext_pos",
+                                 leg + ".step_in_hole.ext_pos"}};
+    for (std::size_t j = 0; j < 3; ++j) {
+      for (const std::string& reader : pot_readers[j])
+        b.connect(names::leg_sensor(leg, kPots[j]), reader);
     }
     b.connect(leg + ".step.foothold",
               {leg + ".lift.foothold", leg + ".support.foothold", leg + ".step_in_hole.foothold"});
-    b.connect(names::leg_sensor(leg, "swing_pos"),
-              {leg + ".swing.swing_pos", leg + ".support.swing_pos", leg + ".cliff.swing_pos"});
     b.connect(leg + ".swing.x", leg + ".servo.x");
     b.connect(leg + ".support.x", leg + ".servo.x");
     b.connect(leg + ".lift.height", leg + ".servo.height");
@@ -147,10 +160,6 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
                leg + ".step_in_hole.clock", leg + ".find_foothold.clock", leg + ".cliff.clock"});
     b.connect(names::leg_sensor(leg, "hforce"), leg + ".swing_collision.hforce");
     b.connect(names::leg_sensor(leg, "load"), leg + ".swing_collision.load");
-    for (std::string_view joint : {"lift_pos", "swing_pos", "ext_pos"}) {
-      b.connect(names::leg_sensor(leg, joint), {leg + ".step_high." + std::string(joint),
-                                                leg + ".step_in_hole." + std::string(joint)});
-    }
     b.connect(leg + ".swing_collision.collision", leg + ".step_high.collision");
     b.connect(leg + ".swing.arrived", leg + ".step_high.arrived");
     // Extend-elbow: step-high's height overrides the walking agents' while it is active.
@@ -200,6 +209,19 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
                 leg + ".failure_recognition." + std::string(sensor));
     }
     b.connect(leg + ".failure_recognition.mask", leg + ".ground_contact.mask");
+    // A masked pot: the recognition's stand-in suppresses it at each reader, a tick late
+    // (the stand-in is the servo's command, which the readers' targets make: a loop).
+    for (std::size_t j = 0; j < 3; ++j) {
+      const std::string pot(kPots[j]);
+      const std::string joint = pot.substr(0, pot.find('_'));
+      for (const std::string& reader : pot_readers[j]) {
+        std::string name = reader;
+        std::replace(name.begin(), name.end(), '.', '_');
+        const std::string stand_in = leg + ".masked_" + name.substr(leg.size() + 1);
+        b.suppressor(stand_in, reader, bl::seconds(0.03));
+        b.connect(leg + ".failure_recognition." + joint + "_pot", stand_in, {.delayed = true});
+      }
+    }
     for (std::string_view joint : {"lift", "swing", "ext"}) {
       const std::string actuator = names::leg_actuator(leg, std::string(joint) + "_cmd");
       b.connect(leg + ".servo." + std::string(joint), actuator);

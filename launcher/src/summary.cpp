@@ -156,7 +156,9 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
         response = "lame: lifted clear, the body walks the five-legged gait";
       } else if (masked) {
         at = masked;
-        response = "sensor masked: ground contact from its complement";
+        response = fault.channel == "joint_angle"
+                       ? "pots masked: the joints' positions from their commands"
+                       : "sensor masked: ground contact from its complement";
       }
       if (at) by.push_back(leg);
     } else if (tel != nullptr && leg_process &&

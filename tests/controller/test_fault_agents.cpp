@@ -3,6 +3,7 @@
 // recognition (joints that do not follow, a contact sensor outvoted).
 #include <array>
 #include <cmath>
+#include <random>
 #include <set>
 #include <string>
 #include <string_view>
@@ -348,6 +349,45 @@ TEST(FailureRecognition, AJointThatDoesNotFollowMakesTheLegLameUntilItFollowsAga
   }
   EXPECT_EQ(r.value("L2.lame_active"), 0);
   EXPECT_GE(r.t(), cleared + p.recover_s - 0.05);
+}
+
+// Noisy pots: each reading jumps further from the last than its joint can move in a tick,
+// so the pots are masked (not the leg lame); masked, a pot is no evidence against its
+// joint: stuck far from the commands, it no longer makes the leg lame.
+TEST(FailureRecognition, NoisyPotsAreMaskedAndNoLongerCount) {
+  const hc::ControllerParams p;
+  Rig r = walking_leg("L2", p);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const std::string l = "L2";
+  double masked_at = -1.0;
+  while (r.t() < 4.0) {
+    r.hold_sensor(hc::names::leg_sensor(l, "lift_pos"),
+                  angle(r.value(l + ".lift_cmd") * hc::units::kAngle + 0.05 * noise(rng)));
+    r.hold_sensor(hc::names::leg_sensor(l, "swing_pos"),
+                  angle(r.value(l + ".swing_cmd") * hc::units::kAngle + 0.05 * noise(rng)));
+    r.hold_sensor(hc::names::leg_sensor(l, "ext_pos"),
+                  hc::to_value(r.value(l + ".ext_cmd") * hc::units::kExtension + 0.02 * noise(rng),
+                               hc::units::kExtension));
+    contact_by_phase(r, l, false);
+    r.step();
+    if (masked_at < 0 && r.value(l + ".masked_active") != 0) masked_at = r.t();
+  }
+  ASSERT_GT(masked_at, 0.0) << "noisy pots never masked";
+  EXPECT_GE(masked_at, 0.6 + 0.5 * p.pot_persist_s) << "masked before enough jumps";
+  EXPECT_LE(masked_at, 0.6 + 3.0 * p.pot_persist_s);
+  EXPECT_EQ(r.var("L2.failure_recognition.pot_mask"), 0b111);
+  EXPECT_EQ(r.value("L2.lame_active"), 0) << "masked, not lame";
+  // Now far from their commands for longer than failure_persist_s: still not lame.
+  r.hold_sensor(hc::names::leg_sensor(l, "lift_pos"), angle(0.5));
+  r.hold_sensor(hc::names::leg_sensor(l, "swing_pos"), angle(0.7));
+  r.hold_sensor(hc::names::leg_sensor(l, "ext_pos"), hc::to_value(0.22, hc::units::kExtension));
+  const double stuck = r.t();
+  while (r.t() < stuck + 4.0 * p.failure_persist_s) {
+    contact_by_phase(r, l, false);
+    r.step();
+  }
+  EXPECT_EQ(r.value("L2.lame_active"), 0) << "a masked pot counted in the actuator check";
 }
 
 // (Contact itself does not change: a dead ankle never says pressed, masked or not.)

@@ -1235,6 +1235,31 @@ TEST(FaultTolerance, ADeadLoadSensorIsMaskedAndWalkingGoesOn) {
   EXPECT_GE(r.summary.value("distance_m", 0.0), 0.7 * free.summary.value("distance_m", 0.0));
 }
 
+// Noisy pots (0.05 rad of noise on each reading, inside the joints' limits): the readings
+// jump further between two ticks than the joints can move, so R2 masks its pots and its
+// agents take the servo commands instead; walking does not change (before the mask the
+// robot covered 0.69 of the fault-free run and turned by up to 24 degrees).
+TEST(FaultTolerance, NoisyPotsAreMaskedAndWalkingGoesOn) {
+  const GaitRun& free = gait_run("tripod", 16);
+  const GaitRun r = run(
+      faulted_yaml(
+          16, "  - {t: 5, sensor: {leg: R2, kind: noise, channel: joint_angle, value: 0.05}}\n"),
+      "fault_noisy_pots_R2");
+  const double masked = first_active_or(r.tel, "R2", "masked", kFaultAt);
+  EXPECT_GT(masked, kFaultAt);
+  EXPECT_LE(masked, kFaultAt + 2.0);
+  EXPECT_LT(first_active_or(r.tel, "R2", "lame", 0.0), 0.0) << "masked, not lame";
+  EXPECT_FALSE(r.summary.value("fell", true));
+  EXPECT_GE(r.summary.value("distance_m", 0.0), 0.95 * free.summary.value("distance_m", 0.0));
+  EXPECT_LT(std::abs(r.summary.value("heading_change_deg", 99.0) -
+                     free.summary.value("heading_change_deg", 0.0)),
+            3.0);
+  const nlohmann::json& fault = r.summary.at("faults").at(0);
+  EXPECT_EQ(fault.value("recognised_by", nlohmann::json::array()), nlohmann::json({"R2"}));
+  EXPECT_NE(fault.value("response", std::string()).find("pot"), std::string::npos)
+      << fault.dump();
+}
+
 // A stuck swing pot: the scenario's `joint_angle` channel sticks all three of the leg's
 // joint pots, so its joints seem not to follow, and the leg declares itself lame.
 TEST(FaultTolerance, AStuckPotMakesTheLegLame) {

@@ -80,16 +80,20 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const bl::OutPort lame_active = t->output("lame_active");
   const bl::OutPort masked_active = t->output("masked_active");
   // A masked pot's stand-in, every tick.
-  const std::array<bl::OutPort, 3> pot_in_place = {
-      t->output("lift_pot"), t->output("swing_pot"), t->output("ext_pot")};
+  const std::array<bl::OutPort, 3> pot_in_place = {t->output("lift_pot"), t->output("swing_pot"),
+                                                   t->output("ext_pot")};
   const bl::VarId lame = t->variable("lame", 0);
   const std::array<bl::VarId, 3> bad_ticks = {t->variable("lift_bad_ticks", 0),
                                               t->variable("swing_bad_ticks", 0),
                                               t->variable("ext_bad_ticks", 0)};
   const bl::VarId good_ticks = t->variable("good_ticks", 0);
   const bl::VarId mask = t->variable("mask", 0);  // bit 0: ankle masked, bit 1: load
-  const bl::VarId ankle_votes = t->variable("ankle_votes", 0);
-  const bl::VarId load_votes = t->variable("load_votes", 0);
+  // Votes against each contact sensor, by what it said when outvoted: unloaded (a dead
+  // sensor) or loaded (one stuck on, biased).
+  const std::array<bl::VarId, 2> ankle_votes = {t->variable("ankle_unloaded_votes", 0),
+                                                t->variable("ankle_loaded_votes", 0)};
+  const std::array<bl::VarId, 2> load_votes = {t->variable("load_unloaded_votes", 0),
+                                               t->variable("load_loaded_votes", 0)};
   const bl::VarId last_clock = t->variable("last_clock", 0);
   const bl::VarId entered_ms = t->variable("entered_ms", 0);
   const bl::VarId last_stage = t->variable("last_stage", -1);
@@ -97,9 +101,9 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const std::array<bl::VarId, 3> pot_votes = {t->variable("lift_pot_votes", 0),
                                               t->variable("swing_pot_votes", 0),
                                               t->variable("ext_pot_votes", 0)};
-  const std::array<bl::VarId, 3> pot_last = {
-      t->variable("lift_pot_last", 0), t->variable("swing_pot_last", 0),
-      t->variable("ext_pot_last", 0)};
+  const std::array<bl::VarId, 3> pot_last = {t->variable("lift_pot_last", 0),
+                                             t->variable("swing_pot_last", 0),
+                                             t->variable("ext_pot_last", 0)};
   const std::array<bl::VarId, 3> pot_moved_ms = {t->variable("lift_pot_moved_ms", -1),
                                                  t->variable("swing_pot_moved_ms", -1),
                                                  t->variable("ext_pot_moved_ms", -1)};
@@ -109,9 +113,10 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const Ns stage = ns(p.stage_s);
   const std::int32_t persist = ticks(p, p.failure_persist_s);
   const std::int32_t recover = ticks(p, p.recover_s);
-  // A disagreement adds 4 votes, an agreement in a known phase takes one away: a dead
-  // sensor disagrees only while the foot is loaded (half the tripod's period) and still
-  // gets there; the brief disagreements of every touch-down and lift-off do not.
+  // A disagreement adds 4 votes, an agreement in a known phase takes one away from the
+  // votes it answers (both loaded: neither is dead; both unloaded: neither is stuck on): a
+  // dead sensor disagrees only while the foot is loaded (half the tripod's period) and
+  // still gets there; the brief disagreements of every touch-down and lift-off do not.
   const std::int32_t votes_to_mask = 4 * ticks(p, p.sensor_persist_s);
   const std::array<double, 3> lsb = {units::kAngle, units::kAngle, units::kExtension};
   const std::array<double, 3> limit = {p.joint_error_lift, p.joint_error_swing,
@@ -123,6 +128,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const Value ankle_on = to_value(2.0 * p.contact_ankle_m, units::kAnkle);
   const Value load_on = to_value(2.0 * p.contact_load_n, units::kLoad);
   const Value pushed_from_side = to_value(p.collision_force_n, units::kLoad);
+  const Value touching = to_value(p.touching_force_n, units::kLoad);
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.read(clock);
     const std::int32_t now = to_ms(api.now());
@@ -199,8 +205,8 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       api.set_var(pot_last[j], reading);
       api.set_var(pot_moved_ms[j], now);
       if (first) continue;
-      api.set_var(pot_votes[j],
-                  moved > can_move ? api.var(pot_votes[j]) + 4 : std::max(0, api.var(pot_votes[j]) - 1));
+      api.set_var(pot_votes[j], moved > can_move ? api.var(pot_votes[j]) + 4
+                                                 : std::max(0, api.var(pot_votes[j]) - 1));
       if (api.var(pot_votes[j]) < pot_votes_to_mask) continue;
       api.set_var(pot_mask, api.var(pot_mask) | (1 << j));
       api.set_var(bad_ticks[j], 0);
@@ -208,27 +214,33 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     }
     // Contact sensors: the phase says where the foot should be (support: loaded; stage 1
     // after half the stage: in the air; stage 2 held past its end, the clock waiting at the
-    // boundary for support: down on the ground), -1 when it cannot say. The held stage 2
+    // boundary for support: down on the ground), -1 when it cannot say; then a foot pushed
+    // sideways touches something. The held stage 2
     // counts because a sensor that denies the foot its contact (a dead load sensor) keeps
     // the leg there and would never be outvoted in support.
     const double since_s = ms_to_s(now - api.var(entered_ms));
-    const int expected = c >= 3                                     ? 1
+    const int by_phase = c >= 3                                     ? 1
                          : c == 1 && since_s > 0.5 * params.stage_s ? 0
                          : c == 2 && since_s > params.stage_s       ? 1
                                                                     : -1;
+    const int expected = by_phase < 0 && std::abs(api.read(hforce)) > touching ? 1 : by_phase;
     if (!params.fault_tolerance || expected < 0 || api.var(mask) != 0) return;
     const bool ankle_loaded = api.read(ankle) > ankle_on;
     const bool load_loaded = api.read(load) > load_on;
     if (ankle_loaded != load_loaded) {
-      const bl::VarId outvoted = (ankle_loaded == (expected == 1)) ? load_votes : ankle_votes;
+      const bool ankle_outvoted = ankle_loaded != (expected == 1);
+      const bl::VarId outvoted =
+          ankle_outvoted ? ankle_votes[ankle_loaded ? 1 : 0] : load_votes[load_loaded ? 1 : 0];
       api.set_var(outvoted, api.var(outvoted) + 4);
     } else {
-      api.set_var(ankle_votes, std::max(0, api.var(ankle_votes) - 1));
-      api.set_var(load_votes, std::max(0, api.var(load_votes) - 1));
+      const std::size_t answered = ankle_loaded ? 0 : 1;
+      api.set_var(ankle_votes[answered], std::max(0, api.var(ankle_votes[answered]) - 1));
+      api.set_var(load_votes[answered], std::max(0, api.var(load_votes[answered]) - 1));
     }
-    const int masked = api.var(ankle_votes) >= votes_to_mask  ? 1
-                       : api.var(load_votes) >= votes_to_mask ? 2
-                                                              : 0;
+    const auto outvoted = [&](const std::array<bl::VarId, 2>& votes) {
+      return api.var(votes[0]) >= votes_to_mask || api.var(votes[1]) >= votes_to_mask;
+    };
+    const int masked = outvoted(ankle_votes) ? 1 : outvoted(load_votes) ? 2 : 0;
     if (masked != 0) {
       api.set_var(mask, masked);
       api.output(mask_out, static_cast<Value>(masked));

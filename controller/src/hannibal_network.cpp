@@ -160,6 +160,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
                leg + ".step_in_hole.clock", leg + ".find_foothold.clock", leg + ".cliff.clock"});
     b.connect(names::leg_sensor(leg, "hforce"), leg + ".swing_collision.hforce");
     b.connect(names::leg_sensor(leg, "load"), leg + ".swing_collision.load");
+    b.connect(names::leg_sensor(leg, "ankle"), leg + ".swing_collision.ankle");
     b.connect(leg + ".swing_collision.collision", leg + ".step_high.collision");
     b.connect(leg + ".swing.arrived", leg + ".step_high.arrived");
     // Extend-elbow: step-high's height overrides the walking agents' while it is active.
@@ -208,7 +209,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
       b.connect(names::leg_sensor(leg, sensor),
                 leg + ".failure_recognition." + std::string(sensor));
     }
-    b.connect(leg + ".failure_recognition.mask", leg + ".ground_contact.mask");
+    b.connect(leg + ".failure_recognition.mask",
+              {leg + ".ground_contact.mask", leg + ".swing_collision.mask"});
     // A masked pot: the recognition's stand-in suppresses it at each reader, a tick late
     // (the stand-in is the servo's command, which the readers' targets make: a loop).
     for (std::size_t j = 0; j < 3; ++j) {

@@ -56,6 +56,8 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
   const bl::InPort clock = t->input("clock", {.type = "clock"});
   const bl::InPort hforce = t->input("hforce");
   const bl::InPort load = t->input("load");
+  const bl::InPort ankle = t->input("ankle");
+  const bl::InPort mask = t->input("mask");  // failure recognition: 2, the load masked
   const bl::InPort direction = t->input("direction");
   const bl::OutPort collision = t->output("collision");
   const bl::VarId state = t->variable("collision", 0);
@@ -63,19 +65,25 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
   t->param("leg", 0);  // which leg, for the DOT export and the tests
   t->every_tick();
   const double on_n = p.collision_force_n;
+  const Value ankle_on = to_value(p.contact_ankle_m, units::kAnkle);
   t->whenever(When::always(), [=](Api& api) {
     const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
     const double push = -dir * api.read(hforce) * units::kLoad;  // against the swing
+    // Pushed more from the side than from below: an obstacle's face, not the ground the
+    // foot drags on. With the load sensor masked, a pressed ankle says the ground.
+    const bool from_side = api.read(mask) == 2
+                               ? api.read(ankle) <= ankle_on
+                               : push > 2.0 * std::abs(api.read(load) * units::kLoad);
     bool on = api.var(state) != 0;
     if (!in_recovery(api.read(clock))) {
       on = false;
       api.set_var(above, 0);
-    } else if (push > on_n && push > 2.0 * std::abs(api.read(load) * units::kLoad)) {
+    } else if (push > on_n && from_side) {
       api.set_var(above, api.var(above) + 1);
       on = on || api.var(above) >= 2;  // two ticks: not a single jolt
     } else {
       api.set_var(above, 0);
-      if (push < on_n / 2.0 || push <= 2.0 * std::abs(api.read(load) * units::kLoad)) on = false;
+      if (push < on_n / 2.0 || !from_side) on = false;
     }
     if (on != (api.var(state) != 0)) {
       api.set_var(state, on ? 1 : 0);

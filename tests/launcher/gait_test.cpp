@@ -1235,6 +1235,25 @@ TEST(FaultTolerance, ADeadLoadSensorIsMaskedAndWalkingGoesOn) {
   EXPECT_GE(r.summary.value("distance_m", 0.0), 0.7 * free.summary.value("distance_m", 0.0));
 }
 
+// The same on the rough course (L2 at 10 s, on the blocks): a foot that lands lower than
+// the ground it expected and seems to have no load is in a hole, so find-foothold searches,
+// re-initialising the recovery before its stage 2 can be held; the phase gives no vote
+// there, the sideways push on the foot does (it touches something), and once the load is
+// masked the swing-collision sensor tells the ground from an obstacle's face by the ankle
+// (before: L2 searched for the rest of the run, 0.71 m of the fault-free 1.86 m in 31 s).
+TEST(FaultTolerance, ADeadLoadSensorOnTheRoughCourseIsMaskedAndTheSearchEnds) {
+  const GaitRun& free = l2_lone_hold().base;
+  const GaitRun r =
+      run(rough_course_yaml(31, "  - {t: 10, sensor: {leg: L2, kind: dead, channel: load}}\n"),
+          "fault_dead_load_L2_rough");
+  const double masked = first_active_or(r.tel, "L2", "masked", 10.0);
+  EXPECT_GT(masked, 10.0);
+  EXPECT_LE(masked, 10.0 + 7.0);
+  EXPECT_LT(first_active_or(r.tel, "L2", "lame", 0.0), 0.0) << "masked, not lame";
+  EXPECT_FALSE(r.summary.value("fell", true));
+  EXPECT_GE(r.summary.value("distance_m", 0.0), 0.6 * free.summary.value("distance_m", 0.0));
+}
+
 // Noisy pots (0.05 rad of noise on each reading, inside the joints' limits): the readings
 // jump further between two ticks than the joints can move, so R2 masks its pots and its
 // agents take the servo commands instead; walking does not change (before the mask the
@@ -1256,8 +1275,7 @@ TEST(FaultTolerance, NoisyPotsAreMaskedAndWalkingGoesOn) {
             3.0);
   const nlohmann::json& fault = r.summary.at("faults").at(0);
   EXPECT_EQ(fault.value("recognised_by", nlohmann::json::array()), nlohmann::json({"R2"}));
-  EXPECT_NE(fault.value("response", std::string()).find("pot"), std::string::npos)
-      << fault.dump();
+  EXPECT_NE(fault.value("response", std::string()).find("pot"), std::string::npos) << fault.dump();
 }
 
 // A stuck swing pot: the scenario's `joint_angle` channel sticks all three of the leg's

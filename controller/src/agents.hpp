@@ -97,11 +97,17 @@ std::shared_ptr<behavior::AfsmType> make_peer_watch(const ControllerParams& p);
 int five_legged_stages(int commanded, behavior::Value legs_out) noexcept;
 // The one leg out (lost or lame) in a peer watch's status, 0..5; -1 for none or several.
 int the_leg_out(behavior::Value legs_out) noexcept;
+// The turn trim (units::kTurn) the turn agent adds to the commanded turn with legs out:
+// away from the side of a middle leg out (lame_trim or lost_trim, ControllerParams'
+// lame_turn_trim and lost_turn_trim); 0 otherwise.
+behavior::Value five_legged_turn_trim(behavior::Value legs_out, double lame_trim,
+                                      double lost_trim) noexcept;
 
 // Body agents (body_agents.cpp).
 std::shared_ptr<behavior::AfsmType> make_speed();
 std::shared_ptr<behavior::AfsmType> make_activate_phasing(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_broadcast_agent(const std::string& name);
+std::shared_ptr<behavior::AfsmType> make_turn(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_spine_level(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_backup(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_lean(const ControllerParams& p);

@@ -157,6 +157,30 @@ std::shared_ptr<bl::AfsmType> make_broadcast_agent(const std::string& name) {
   return t;
 }
 
+// Turn agent: relays the body's turn command to the legs on change, trimmed while a middle
+// leg is out (the peer watch's status; five_legged_turn_trim): the five legs turn towards
+// the leg out, and the trim shortens the stride of the other side. The peer watch sends
+// its status only on change, so a fault-free run never hears it and the agent relays the
+// command as it came.
+std::shared_ptr<bl::AfsmType> make_turn(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("turn");
+  const bl::InPort in = t->input("command");
+  const bl::InPort legs_out = t->input("legs_out");
+  const bl::OutPort out = t->output("out");
+  const bl::VarId last = t->variable("last", -32768);
+  const double lame_trim = p.lame_turn_trim;
+  const double lost_trim = p.lost_turn_trim;
+  t->whenever(When::any_received(), [=](Api& api) {
+    const Value trim = five_legged_turn_trim(api.read(legs_out), lame_trim, lost_trim);
+    const Value v = static_cast<Value>(std::clamp<std::int32_t>(
+        api.read(in) + trim, -to_value(1.0, units::kTurn), to_value(1.0, units::kTurn)));
+    if (v == api.var(last)) return;
+    api.set_var(last, v);
+    api.output(out, v);
+  });
+  return t;
+}
+
 // Spine agent (paper §2.2, §2.3): keeps the legs vertical in the world. The six hips sit
 // on the spine frame, whose pitch in the world is the inclinometer's body pitch plus the
 // spine pot's angle (a positive spine turns the hips' frame nose down relative to the

@@ -50,6 +50,18 @@ int five_legged_stages(int commanded, Value legs_out) noexcept {
   return std::max(commanded, kRippleStages);
 }
 
+Value five_legged_turn_trim(Value legs_out, double lame_trim, double lost_trim) noexcept {
+  const int out = the_leg_out(legs_out);
+  // Middle legs only: measured there (a corner leg out walks straight enough, R1 lame -0.1°,
+  // or falls).
+  if (out != 1 && out != 4) return 0;
+  const bool lost = (legs_out & (1 << out)) != 0;
+  const double trim = lost ? lost_trim : lame_trim;
+  // A positive turn shortens the left stride (turns left): a left leg out turns the robot
+  // left, so the trim is negative there.
+  return to_value(out < 3 ? -trim : trim, units::kTurn);
+}
+
 // Failure recognition of one leg. Its actuators against their commands: a joint whose pot
 // stays far from the command it was sent (a locked or limp joint, a stuck pot) while the
 // leg walks makes the leg lame. A lame leg holds itself lifted clear at its neutral point

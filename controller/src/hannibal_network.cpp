@@ -277,12 +277,13 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   b.afsm(body + ".speed", agents::make_speed(), on_body("gaits"));
   b.afsm(body + ".activate_phasing", agents::make_activate_phasing(p), on_body("gaits"));
   b.afsm(body + ".direction", agents::make_broadcast_agent("direction"), on_body("steering"));
-  b.afsm(body + ".turn", agents::make_broadcast_agent("turn"), on_body("steering"));
+  b.afsm(body + ".turn", agents::make_turn(p), on_body("steering"));
   b.afsm(body + ".spine_level", agents::make_spine_level(p), on_body("posture"));
   b.connect(std::string(names::kBodyGait), body + ".speed.gait");
   // The body's peer watch tells the speed agent which legs are out (five-legged gait).
   b.afsm(body + ".peer_watch", peer_watch, on_body("fault_tolerance"));
-  b.connect(body + ".peer_watch.status", {body + ".speed.legs_out", body + ".roll_level.legs_out"});
+  b.connect(body + ".peer_watch.status",
+            {body + ".speed.legs_out", body + ".roll_level.legs_out", body + ".turn.legs_out"});
   b.connect(body + ".speed.M", body + ".peer_watch.M");
   b.actuator(names::behaviour_actuator(body, "peer_lost"), {.host = body});
   b.actuator(names::behaviour_actuator(body, "five_legged"), {.host = body});

@@ -124,6 +124,41 @@ TEST(PeerWatch, ALameLegSaysSoAndTheBodyWalksTheFiveLeggedGaitLevelInRoll) {
   EXPECT_EQ(b.r.var("body.roll_level.target"), 0);
 }
 
+// Walking on five legs the robot turns towards the leg out; the body has no yaw sense, and
+// its turn agent trims the commanded turn away from a middle leg out (a lame one by
+// lame_turn_trim, a lost one by lost_turn_trim), adds nothing for a corner leg, and relays
+// the command as it came once every leg is back.
+TEST(HeadingTrim, TheTurnIsTrimmedAwayFromAMiddleLegOutWhileItIsOut) {
+  BodyWithPeers b;
+  const hb::Value turn = hc::to_value(0.2, hc::units::kTurn);
+  const auto trim = [](double t) { return hc::to_value(t, hc::units::kTurn); };
+  ASSERT_GT(b.p.lame_turn_trim, 0.0);
+  ASSERT_GT(b.p.lost_turn_trim, 0.0);
+  b.r.hold_sensor(hc::names::kBodyTurn, turn);
+  b.run_to(2.0);
+  EXPECT_EQ(b.r.var("body.turn.last"), turn) << "no leg out: the command as it came";
+  b.lame_leg = "L2";
+  b.beat_value = 2;
+  b.run_to(2.7);
+  ASSERT_TRUE(b.five_legged());
+  EXPECT_EQ(b.r.var("body.turn.last"), turn - trim(b.p.lame_turn_trim))
+      << "a lame left leg: trimmed to the right";
+  b.beat_value = 1;
+  b.run_to(3.4);
+  EXPECT_EQ(b.r.var("body.turn.last"), turn) << "back: untrimmed";
+  b.lame_leg = "L1";
+  b.beat_value = 2;
+  b.run_to(4.1);
+  ASSERT_TRUE(b.five_legged());
+  EXPECT_EQ(b.r.var("body.turn.last"), turn) << "a corner leg: no trim";
+  b.beat_value = 1;
+  b.silent.insert("R2");
+  b.run_to(8.0);
+  ASSERT_TRUE(b.peer_lost());
+  EXPECT_EQ(b.r.var("body.turn.last"), turn + trim(b.p.lost_turn_trim))
+      << "a lost right leg: trimmed to the left";
+}
+
 // ---- the five-legged table travels with the body's activation ---------------------------
 
 namespace {

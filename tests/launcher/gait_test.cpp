@@ -1246,3 +1246,64 @@ TEST(FaultTolerance, AStuckPotMakesTheLegLame) {
   EXPECT_LE(lame, kFaultAt + 2.0);
   EXPECT_FALSE(r.summary.value("fell", true));
 }
+
+// Straight on five legs whatever the onset. Where in the stride a fault comes decides how
+// the five-legged gait starts (which legs the re-phasing lifts at once) and so how far the
+// five legs turn towards the leg out: untrimmed, L2's lift locked at 5 s turned the robot
+// +9.5° in 10 s, at 6.2 s +17.4° and at 7 s +16.4°; R2 killed at 5 s, -12.5°, at 6.2 s
+// -18.3°, at 7 s -19.3°. The body has no yaw sense; its turn agent trims the turn away
+// from a middle leg out (lame_turn_trim, lost_turn_trim), and over the 10 s after each of
+// these onsets the heading changes by less than 15°, without a fall.
+namespace {
+
+std::string onset_name(const ::testing::TestParamInfo<double>& p) {
+  const long ds = std::lround(p.param * 10);
+  return "at_" + std::to_string(ds / 10) + "_" + std::to_string(ds % 10) + "s";
+}
+
+std::string onset_run_name(const std::string& what, double onset) {
+  return what + "_" + std::to_string(std::lround(onset * 10));
+}
+
+}  // namespace
+
+class FiveLeggedOnset : public ::testing::TestWithParam<double> {};
+
+TEST_P(FiveLeggedOnset, ALockedLiftJointOnL2KeepsTheRobotStraight) {
+  const double onset = GetParam();
+  const double duration = onset + 10.5;
+  const GaitRun& free = gait_run("tripod", 18);
+  const GaitRun r =
+      run(faulted_yaml(duration, "  - {t: " + std::to_string(onset) +
+                                     ", joint: {leg: L2, joint: lift, kind: locked}}\n"),
+          onset_run_name("onset_locked_lift_L2", onset));
+  const double lame = first_active_or(r.tel, "L2", "lame", onset);
+  ASSERT_GT(lame, onset) << "never recognised";
+  EXPECT_LE(lame, onset + 2.0);
+  EXPECT_EQ(m_at(r.tel, onset + 10.0), static_cast<double>(controller::kFiveLeggedStages));
+  const launcher::Motion after = launcher::motion(r.tel, onset, onset + 10.0);
+  EXPECT_LT(std::abs(after.heading_change_deg), 15.0);
+  // The trim shortens the other side's stride: 35 % to 52 % of the fault-free distance
+  // (untrimmed, 46 % to 58 %); at least the fault campaign's "degraded".
+  EXPECT_GE(after.distance_m, 0.3 * launcher::motion(free.tel, onset, onset + 10.0).distance_m);
+  EXPECT_FALSE(r.summary.value("fell", true));
+}
+
+TEST_P(FiveLeggedOnset, ALostR2KeepsTheRobotStraight) {
+  const double onset = GetParam();
+  const double duration = onset + 10.5;
+  const GaitRun r =
+      run(faulted_yaml(duration, "  - {t: " + std::to_string(onset) + ", kill: leg_R2}\n"),
+          onset_run_name("onset_lost_R2", onset));
+  const double lost = first_active_or(r.tel, "body", "peer_lost", onset);
+  ASSERT_GT(lost, onset) << "never noticed";
+  EXPECT_LE(lost, onset + 2 * kTripodPeriod);
+  EXPECT_EQ(m_at(r.tel, onset + 10.0), 12.0) << "the slow wave while R2 is lost";
+  const launcher::Motion after = launcher::motion(r.tel, onset, onset + 10.0);
+  EXPECT_LT(std::abs(after.heading_change_deg), 15.0);
+  EXPECT_GT(after.distance_m, 0.1);
+  EXPECT_FALSE(r.summary.value("fell", true));
+}
+
+INSTANTIATE_TEST_SUITE_P(Onsets, FiveLeggedOnset, ::testing::Values(5.0, 5.5, 6.2, 7.0),
+                         onset_name);

@@ -148,6 +148,17 @@ struct ControllerParams {
   double roll_level_dead_band = 1.0 * kDegree;
   double roll_level_gain_per_s = 2.0;
   double roll_level_max = 12.0 * kDegree;
+  // Walking on five legs the robot turns towards the leg out (a lame middle leg lifted
+  // clear: the side with one foot fewer slips more; a lost one: its frozen foot drags that
+  // side back before the verdict). The body has no yaw sense (the inclinometer gives pitch
+  // and roll), so the turn agent trims the commanded turn away from that side while a
+  // middle leg is out: a stride asymmetry measured on flat ground (heading_trim test),
+  // in turn-command units (+1 reverses the left stride). Measured (tripod commanded, the 10
+  // s after the fault, onsets 5 to 7 s): L2's lift locked, +9.5..+17.4° untrimmed, -3.5..
+  // +6.3° with 0.12 (the distance 0.47 -> 0.42 m at 5 s); R2 killed, the slow wave,
+  // -12.5..-19.3° untrimmed, -0.1..-8.8° with 0.45 (it walks a tenth of the stride a stage).
+  double lame_turn_trim = 0.12;
+  double lost_turn_trim = 0.45;
   // A peer is lost when this many of some other leg's heartbeats (one a stage, 0.6 s) have
   // crossed the bus since the peer's last (a host's own do not count: they never cross
   // it), and it has not spoken for lost_grace_s after that: four stages

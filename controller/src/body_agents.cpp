@@ -159,21 +159,39 @@ std::shared_ptr<bl::AfsmType> make_broadcast_agent(const std::string& name) {
 
 // Turn agent: relays the body's turn command to the legs on change, trimmed while a middle
 // leg is out (the peer watch's status; five_legged_turn_trim): the five legs turn towards
-// the leg out, and the trim shortens the stride of the other side. The peer watch sends
-// its status only on change, so a fault-free run never hears it and the agent relays the
-// command as it came.
+// the leg out, and the trim shortens the stride of the other side. A lame leg's trim lasts
+// while it is lame (the five legs keep turning); a lost leg's for lost_trim_s after the
+// verdict (its frozen foot turned the robot before it: the slow wave after it walks nearly
+// straight). The peer watch sends its status only on change, so a fault-free run never
+// hears it and the agent relays the command as it came.
 std::shared_ptr<bl::AfsmType> make_turn(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("turn");
   const bl::InPort in = t->input("command");
   const bl::InPort legs_out = t->input("legs_out");
   const bl::OutPort out = t->output("out");
   const bl::VarId last = t->variable("last", -32768);
+  const bl::VarId commanded = t->variable("commanded", 0);  // 1: a command has come
+  const bl::VarId lost_ms = t->variable("lost_ms", -1);     // when a leg was declared lost
+  t->every_tick();
   const double lame_trim = p.lame_turn_trim;
   const double lost_trim = p.lost_turn_trim;
-  t->whenever(When::any_received(), [=](Api& api) {
-    const Value trim = five_legged_turn_trim(api.read(legs_out), lame_trim, lost_trim);
-    const Value v = static_cast<Value>(std::clamp<std::int32_t>(
-        api.read(in) + trim, -to_value(1.0, units::kTurn), to_value(1.0, units::kTurn)));
+  const std::int32_t lost_trim_ms = to_ms(bl::seconds(p.lost_trim_s));
+  const auto limit = to_value(1.0, units::kTurn);
+  t->whenever(When::always(), [=](Api& api) {
+    if (api.received(in)) api.set_var(commanded, 1);
+    if (api.var(commanded) == 0) return;
+    const std::int32_t now = to_ms(api.now());
+    const Value status = api.read(legs_out);
+    const bool lost = (status & 0x3f) != 0;
+    if (!lost) {
+      api.set_var(lost_ms, -1);
+    } else if (api.var(lost_ms) < 0) {
+      api.set_var(lost_ms, now);
+    }
+    const bool lost_trimmed = lost && now - api.var(lost_ms) < lost_trim_ms;
+    const Value trim = five_legged_turn_trim(status, lame_trim, lost_trimmed ? lost_trim : 0.0);
+    const Value v =
+        static_cast<Value>(std::clamp<std::int32_t>(api.read(in) + trim, -limit, limit));
     if (v == api.var(last)) return;
     api.set_var(last, v);
     api.output(out, v);

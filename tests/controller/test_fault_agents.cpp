@@ -126,7 +126,8 @@ TEST(PeerWatch, ALameLegSaysSoAndTheBodyWalksTheFiveLeggedGaitLevelInRoll) {
 
 // Walking on five legs the robot turns towards the leg out; the body has no yaw sense, and
 // its turn agent trims the commanded turn away from a middle leg out (a lame one by
-// lame_turn_trim, a lost one by lost_turn_trim), adds nothing for a corner leg, and relays
+// lame_turn_trim while it is lame, a lost one by lost_turn_trim for lost_trim_s after the
+// verdict), adds nothing for a corner leg, and relays
 // the command as it came once every leg is back.
 TEST(HeadingTrim, TheTurnIsTrimmedAwayFromAMiddleLegOutWhileItIsOut) {
   BodyWithPeers b;
@@ -157,6 +158,9 @@ TEST(HeadingTrim, TheTurnIsTrimmedAwayFromAMiddleLegOutWhileItIsOut) {
   ASSERT_TRUE(b.peer_lost());
   EXPECT_EQ(b.r.var("body.turn.last"), turn + trim(b.p.lost_turn_trim))
       << "a lost right leg: trimmed to the left";
+  b.run_to(8.1 + b.p.lost_trim_s);  // the verdict came before 8 s
+  ASSERT_TRUE(b.peer_lost());
+  EXPECT_EQ(b.r.var("body.turn.last"), turn) << "lost_trim_s after the verdict: untrimmed";
 }
 
 // ---- the five-legged table travels with the body's activation ---------------------------

@@ -157,8 +157,12 @@ struct ControllerParams {
   // s after the fault, onsets 5 to 7 s): L2's lift locked, +9.5..+17.4° untrimmed, -3.5..
   // +6.3° with 0.12 (the distance 0.47 -> 0.42 m at 5 s); R2 killed, the slow wave,
   // -12.5..-19.3° untrimmed, -0.1..-8.8° with 0.45 (it walks a tenth of the stride a stage).
+  // A lost leg's trim lasts lost_trim_s after the verdict: it turns back what the frozen
+  // foot turned before it (a leg lost but walking on, partitioned from the bus, is turned
+  // by it instead: R2 partitioned at 5 s, -3° untrimmed, about +12° trimmed for ever).
   double lame_turn_trim = 0.12;
   double lost_turn_trim = 0.45;
+  double lost_trim_s = 7.0;
   // A peer is lost when this many of some other leg's heartbeats (one a stage, 0.6 s) have
   // crossed the bus since the peer's last (a host's own do not count: they never cross
   // it), and it has not spoken for lost_grace_s after that: four stages

@@ -1106,7 +1106,7 @@ TEST(FaultTolerance, AFaultFreeWalkRecognisesNothing) {
 // itself lame and holds itself lifted clear, and the body walks the five-legged gait (M = 5,
 // S per three stages: two thirds of the tripod's speed), levelled in roll: no fall,
 // straight on, and at least half the fault-free distance over the 10 s after the fault
-// (0.58 measured; the ripple it replaced kept 0.35).
+// (0.52 measured with the turn trim, 0.58 without; the ripple it replaced kept 0.35).
 TEST(FaultTolerance, ALockedLiftJointIsRecognisedAndTheRobotWalksOnFiveLegs) {
   const GaitRun& free = gait_run("tripod", 16);
   const GaitRun r =

@@ -152,14 +152,15 @@ struct ControllerParams {
   // clear: the side with one foot fewer slips more; a lost one: its frozen foot drags that
   // side back before the verdict). The body has no yaw sense (the inclinometer gives pitch
   // and roll), so the turn agent trims the commanded turn away from that side while a
-  // middle leg is out: a stride asymmetry measured on flat ground (heading_trim test),
+  // middle leg is out: a stride asymmetry measured on flat ground (Onsets/FiveLeggedOnset.*),
   // in turn-command units (+1 reverses the left stride). Measured (tripod commanded, the 10
-  // s after the fault, onsets 5 to 7 s): L2's lift locked, +9.5..+17.4° untrimmed, -3.5..
-  // +6.3° with 0.12 (the distance 0.47 -> 0.42 m at 5 s); R2 killed, the slow wave,
-  // -12.5..-19.3° untrimmed, -0.1..-8.8° with 0.45 (it walks a tenth of the stride a stage).
+  // s after the fault, onsets 5 to 7 s, both lockstep settings): L2's lift locked,
+  // +9.2..+17.9° untrimmed, -3.5..+8.1° with 0.12 (the distance 0.47 -> 0.42 m at 5 s); R2
+  // killed, the slow wave, -12.5..-19.6° untrimmed, -0.1..-8.8° with 0.45 (it walks a tenth
+  // of the stride a stage).
   // A lost leg's trim lasts lost_trim_s after the verdict: it turns back what the frozen
   // foot turned before it (a leg lost but walking on, partitioned from the bus, is turned
-  // by it instead: R2 partitioned at 5 s, -3° untrimmed, about +12° trimmed for ever).
+  // by it instead: R2 partitioned at 5 s, -3° untrimmed, +10° trimmed over the 15 s after).
   double lame_turn_trim = 0.12;
   double lost_turn_trim = 0.45;
   double lost_trim_s = 7.0;

@@ -253,7 +253,8 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
 // the stride (forward, back, further forward, further back), and meanwhile holds the other
 // legs' oscillators, as the step agent does. A foothold ends the search; one latched a drop
 // of h/4 or more below the ground the step expected (a foot wedged in a crevice, the ground
-// below a cliff: figure 17) is none, and the search goes on as from a hole. Each target
+// below a cliff: figure 17) is none, and the search goes on as from a hole; while it
+// searches, so is one edge_foothold_drop_m below (a foot on the hole's edge). Each target
 // without a foothold is reported (*missed*, its offset) to the cliff sensor, whose
 // *retreat* (a target offset: where the foot last stood) ends the pattern: one more step,
 // back there, so that the leg is not left dangling.
@@ -296,7 +297,12 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
     if (api.received(foothold)) {
       // The step expects the ground at the last foothold if that was lower (a decline).
       const double expected = std::min(0.0, api.var(ground) * units::kPosition);
-      const bool low = api.read(foothold) * units::kPosition < expected - params.hole_depth_m;
+      // While searching, a foot on the hole's edge (lower than the ground, by less than a
+      // drop) is none either: loaded, it would slide into the hole.
+      const double drop = api.var(active) != 0 && api.var(retreating) == 0
+                              ? params.edge_foothold_drop_m
+                              : params.hole_depth_m;
+      const bool low = api.read(foothold) * units::kPosition < expected - drop;
       if (low && api.var(retreating) == 0) {
         miss = true;
       } else {
@@ -341,8 +347,11 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
     if (in_hold_window(api, stage, lead)) {
       api.output(hold, 1);
       // A foot that stands (too low) has support, so its step agent does not hold its own
-      // oscillator: the re-init must not be followed by the boundary's advance.
-      if (api.var(pending) != 0) api.output(hold_own, 1);
+      // oscillator: the re-init must not be followed by the boundary's advance. And a
+      // foothold found at the end of the search's step, too late to end the search before
+      // this hold, must not advance this leg alone (its tripod mates are held): it waits
+      // with them.
+      if (api.var(pending) != 0 || api.read(clock) == 2) api.output(hold_own, 1);
     }
   });
   return t;

@@ -321,6 +321,25 @@ TEST(FindFoothold, ALowerFootholdWithinAQuarterOfTheBodyHeightIsOne) {
   EXPECT_EQ(r.value("L1.swing.offset"), 0);
 }
 
+// Searching, a foothold lower than the ground by more than edge_foothold_drop_m (a foot
+// resting on the hole's edge, its centre over the hole) is none: the search goes on to its
+// next target. Outside a search the same foothold is one (a lower step).
+TEST(FindFoothold, WhileSearchingAFootOnTheHolesEdgeIsNoFoothold) {
+  hc::ControllerParams p = rig_params();
+  Rig r = stepping_leg("R2", p, p.tick_s);
+  hold_foot_height(r, "R2", -p.hole_depth_m - 0.01);
+  r.run_to(after_boundary(1.8) + p.tick_s);
+  ASSERT_EQ(r.value("R2.clock"), 1) << "the search's first step";
+  r.run_to(after_boundary(2.4) + p.tick_s);
+  ASSERT_EQ(r.value("R2.clock"), 2);
+  hold_foot_height(r, "R2", -p.edge_foothold_drop_m - 0.004);
+  r.hold_sensor(hc::names::leg_sensor("R2", "load"), load(5.0));
+  r.run_to(after_boundary(3.0) + p.tick_s);
+  EXPECT_EQ(r.var("R2.find_foothold.active"), 1) << "on the edge: no foothold";
+  EXPECT_EQ(r.value("R2.clock"), 1) << "the search's next step";
+  EXPECT_EQ(r.value("R2.swing.offset"), pos(-p.foothold_search_step_m)) << "then back";
+}
+
 // Figure 17's cliff row. find-foothold searches forward, back, further forward; a crevice
 // has ground ahead (the search finds it: no cliff). When the farthest forward target has
 // no foothold either (here: ground a drop below), nothing is within the leg's reach ahead:

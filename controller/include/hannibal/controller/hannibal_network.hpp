@@ -95,7 +95,11 @@ struct ControllerParams {
   // h/4 below the expected ground: step-in-hole, and a foothold found that deep is none
   // (find-foothold searches on; at the farthest target, a cliff).
   double hole_depth_m = 0.025;
-  double hole_confirm_s = 0.15;           // ... for this long (a lower step is found sooner)
+  double hole_confirm_s = 0.15;  // ... for this long (a lower step is found sooner)
+  // While find-foothold searches, a foothold more than this below the expected ground is a
+  // foot resting on the hole's edge (a foot whose centre is over the hole sits on the
+  // corner, lower; loaded, it slides in): none, the search goes on (figures 13, 17).
+  double edge_foothold_drop_m = 0.008;
   double foothold_search_step_m = 0.035;  // find-foothold moves the target this far, then 2x
   double search_lift_first_s = 0.25;      // and lifts the foot this long before it swings
 

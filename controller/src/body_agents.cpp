@@ -311,16 +311,22 @@ std::shared_ptr<bl::AfsmType> make_backup(const ControllerParams& p) {
   t->every_tick();
   const std::int32_t duration_ms = to_ms(bl::seconds(p.backup_stages * p.stage_s));
   const Value turn_away = to_value(p.backup_turn, units::kTurn);
+  const std::int32_t obstacle_ms = to_ms(bl::seconds(p.backup_obstacle_stages * p.stage_s));
+  const Value obstacle_turn = to_value(p.backup_obstacle_turn, units::kTurn);
   t->whenever(When::always(), [=](Api& api) {
     if (api.received(direction_cmd)) api.set_var(commanded_direction, api.read(direction_cmd));
     if (api.received(turn_cmd)) api.set_var(commanded_turn, api.read(turn_cmd));
     const std::int32_t now = to_ms(api.now());
     const bool active = api.var(until_ms) >= 0;
     if (!active && api.received(avoid) && api.read(avoid) != 0) {
-      api.set_var(until_ms, now + duration_ms);
+      // The message's size says what was met (kAvoidObstacle: an obstacle too large to
+      // step over, else a cliff), which sets the steps and the turn's sharpness.
+      const bool obstacle = std::abs(api.read(avoid)) >= kAvoidObstacle;
+      api.set_var(until_ms, now + (obstacle ? obstacle_ms : duration_ms));
+      const Value turn_by = obstacle ? obstacle_turn : turn_away;
       // Backing up with a positive turn swings the nose to the right (the left stride is
       // the shorter one): away from an obstacle met on the left.
-      api.set_var(away, api.read(avoid) > 0 ? turn_away : static_cast<Value>(-turn_away));
+      api.set_var(away, api.read(avoid) > 0 ? turn_by : static_cast<Value>(-turn_by));
       api.output(active_out, 1);
     }
     if (api.var(until_ms) < 0) return;

@@ -153,6 +153,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     }
     b.connect(leg + ".swing_collision.collision", leg + ".step_high.collision");
     b.connect(leg + ".swing.arrived", leg + ".step_high.arrived");
+    // What the raised foot touches is the obstacle, no foothold (a tick late: a loop).
+    b.connect(leg + ".step_high.face", leg + ".step.face", {.delayed = true});
     // Extend-elbow: step-high's height overrides the walking agents' while it is active.
     b.suppressor(leg + ".extend_elbow", leg + ".servo.height", bl::seconds(0.03));
     b.connect(leg + ".step_high.height", leg + ".extend_elbow");

@@ -304,6 +304,7 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   const bl::InPort ext_pos = t->input("ext_pos");
   const bl::InPort raise = t->input("raise");
   const bl::InPort posture = t->input("posture");
+  const bl::InPort face = t->input("face");  // step-high: the foot touches an obstacle's face
   const bl::OutPort height = t->output("height");
   const bl::OutPort hold = t->output("hold");
   const bl::OutPort foothold = t->output("foothold");
@@ -350,7 +351,8 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
       const double u = (since - lower_from) / (approach_from - lower_from);
       h = top + (ground + params.approach_m - top) * smoothstep(u);
     }
-    if (touching && since > 0.3 * params.stage_s && api.var(is_frozen) == 0) {
+    if (touching && since > 0.3 * params.stage_s && api.var(is_frozen) == 0 &&
+        api.read(face) == 0) {
       const double measured =
           foot_height(params.model, api.param(leg), api.read(lift_pos), api.read(swing_pos),
                       api.read(ext_pos), api.read(posture));

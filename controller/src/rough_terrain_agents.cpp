@@ -106,11 +106,16 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
   const bl::OutPort recruit = t->output("recruit");
   const bl::OutPort avoid = t->output("avoid");
   const bl::OutPort active_out = t->output("active");
+  const bl::OutPort face_out = t->output("face");
   const bl::VarId active = t->variable("active", 0);
   const bl::VarId last_recruit_ms = t->variable("last_recruit_ms", -1000000);
   const bl::VarId x_hold = t->variable("x_hold", 0);
   const bl::VarId blocked_ms = t->variable("blocked_ms", -1);
+  const bl::VarId blocked_x = t->variable("blocked_x", 0);  // where the foot was blocked
+  const bl::VarId last_hit_ms = t->variable("last_hit_ms", -1);
   const bl::VarId gave_up = t->variable("gave_up", 0);
+  const bl::VarId backed_off = t->variable("backed_off", 0);  // gave up: the foot held off
+  const bl::VarId face = t->variable("face", 0);
   const AvoidAlert alert = add_avoid_alert(*t);
   const bl::ParamId leg = t->param("leg", 0);
   const bl::ParamId side = t->param("side", 1);
@@ -123,22 +128,63 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
     const double raised = foot_height(params.model, api.param(leg), api.read(lift_pos),
                                       api.read(swing_pos), api.read(ext_pos), api.read(posture));
     const std::int32_t now_ms = to_ms(api.now());
-    // Too large (figure 15): still colliding with the foot as high as it goes and the body
-    // raised. The leg gives up this step (the foot comes down in front of the obstacle) and
-    // alerts the body's backup agent, once a stage until the robot walks backwards.
+    // Too large (figure 15): a collision with the foot as high as it goes and the body
+    // raised, and the foot makes no headway towards its target (the swing pot) for
+    // avoid_after_s. The collision sensor flickers while the foot is pressed against the
+    // face (friction loads it vertically too), so the time runs from the first collision at
+    // the top and only headway, arriving or the end of the recovery start it again. The
+    // leg gives up this step (the foot comes down in front of the obstacle) and alerts the
+    // body's backup agent, once a stage until the robot walks backwards.
     const bool at_top = raised > params.high_step_height_m - params.arrived_tolerance_m &&
                         api.read(raise) * units::kPosition > 0.8 * params.lift_body_m;
-    if (was && api.read(collision) != 0 && at_top) {
-      if (api.var(blocked_ms) < 0) api.set_var(blocked_ms, now_ms);
-      if (now_ms - api.var(blocked_ms) >= to_ms(bl::seconds(params.avoid_after_s))) {
-        api.set_var(gave_up, 1);
-        raise_alert(api, alert, api.read(direction));
-      }
-    } else {
+    const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
+    const double x_now = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
+    const std::int32_t after_ms = to_ms(bl::seconds(params.avoid_after_s));
+    const double headway = dir * (x_now - api.var(blocked_x) * units::kPosition);
+    // Not blocked: not stepping high, the recovery over, at the target, or no longer
+    // pressed against anything.
+    const bool free = !was || !in_recovery(api.read(clock)) || api.read(arrived) != 0;
+    const bool hit = api.read(collision) != 0 && at_top;
+    if (free || (!hit && api.var(blocked_ms) >= 0 && now_ms - api.var(last_hit_ms) > after_ms)) {
       api.set_var(blocked_ms, -1);
+    } else if (hit) {
+      // Blocked from here, unless it was blocked already and has not got on since.
+      if (api.var(blocked_ms) < 0 || headway > params.blocked_headway_m) {
+        api.set_var(blocked_ms, now_ms);
+        api.set_var(blocked_x, to_value(x_now, units::kPosition));
+      }
+      api.set_var(last_hit_ms, now_ms);
+    }
+    if (api.var(blocked_ms) >= 0 && now_ms - api.var(blocked_ms) >= after_ms &&
+        headway <= params.blocked_headway_m) {
+      if (api.var(gave_up) == 0) {
+        // The foot comes down backed off the face, and stands there until its next
+        // recovery (swung on, it would press against the face and stand on it).
+        api.set_var(gave_up, 1);
+        api.set_var(x_hold, to_value(api.var(blocked_x) * units::kPosition -
+                                         dir * params.step_high_retract_m,
+                                     units::kPosition));
+        api.set_var(backed_off, 1);
+      }
+      // At once (the robot is blocked now), then once a stage.
+      if (api.var(alert.avoiding) == 0) api.set_var(alert.stage_seen, -1);
+      raise_alert(api, alert, api.read(direction));
     }
     if (!in_recovery(api.read(clock))) api.set_var(gave_up, 0);
-    keep_alerting(api, alert, api.read(direction), avoid, api.param(side), stage);
+    if (api.read(clock) == 1 && api.var(gave_up) == 0) api.set_var(backed_off, 0);
+    if (api.var(backed_off) != 0) api.output(x_out, static_cast<Value>(api.var(x_hold)));
+    // What the foot touches up here is the obstacle (its face), not a foothold: the step
+    // agent latches none while step-high lifts the foot, nor while a given-up foot comes
+    // down off the face.
+    const bool no_foothold = (api.var(active) != 0 && in_recovery(api.read(clock))) ||
+                             (api.var(gave_up) != 0 && raised + api.read(raise) * units::kPosition >
+                                                           params.model.step_height);
+    if (no_foothold != (api.var(face) != 0)) {
+      api.set_var(face, no_foothold ? 1 : 0);
+      api.output(face_out, no_foothold ? 1 : 0);
+    }
+    // The avoid-obstacle message: the side, sized kAvoidObstacle (not a cliff).
+    keep_alerting(api, alert, api.read(direction), avoid, kAvoidObstacle * api.param(side), stage);
     // Up, clear of the obstacle and at the target: step down.
     const bool done = was && api.read(collision) == 0 && api.read(arrived) != 0 &&
                       raised > params.high_step_height_m - params.arrived_tolerance_m;
@@ -152,9 +198,7 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
       api.output(active_out, on ? 1 : 0);
       if (on) {
         // Back off the obstacle's face: a foot pressed against it cannot slide up it.
-        const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
-        const double x = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
-        api.set_var(x_hold, to_value(x - dir * params.step_high_retract_m, units::kPosition));
+        api.set_var(x_hold, to_value(x_now - dir * params.step_high_retract_m, units::kPosition));
       }
     }
     if (!on) return;

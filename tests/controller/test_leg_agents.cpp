@@ -53,11 +53,12 @@ std::string case_name(std::string_view leg, int direction, double turn) {
 
 // The loops of a leg's network are closed by one-tick delays, and only those: the timing
 // every other test here relies on. Two are the walking network's (the coupling agent's
-// own clock, the common clock's advance); three are the rough-terrain layer's (find-foothold
+// own clock, the common clock's advance); four are the rough-terrain layer's (find-foothold
 // re-initialises its own oscillator, a step-in-hole restarts the search, step-high's
-// recruit raises the body it measures against); and three are explicit, the wires into
-// find-foothold and the hold inhibitor of figure 17's cliff (the step's foothold, the cliff
-// sensor's retreat, find-foothold's hold of its own oscillator). The fault-tolerance layer
+// recruit raises the body it measures against, and its face signal keeps the step agent,
+// which clocks it, from latching a foothold on an obstacle's face); and three are explicit, the
+// wires into find-foothold and the hold inhibitor of figure 17's cliff (the step's foothold, the
+// cliff sensor's retreat, find-foothold's hold of its own oscillator). The fault-tolerance layer
 // adds five: its failure recognition reads the clock (its quiet inhibits the step's hold,
 // which holds that clock), the servo's three targets explicitly (the lame pose suppresses
 // them), and the peer watch's lift-body recruit (the heartbeats it counts come from the
@@ -81,6 +82,7 @@ TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
                                   l + ".stage_clock.advance -> " + l + ".oscillator.advance",
                                   l + ".step.foothold -> " + l + ".find_foothold.foothold",
                                   l + ".step_high.recruit -> " + l + ".lift_body.request",
+                                  l + ".step_high.face -> " + l + ".step.face",
                                   l + ".step_in_hole.hole -> " + l + ".find_foothold.hole"}))
         << leg;
   }

@@ -258,7 +258,8 @@ TEST(StepHigh, BlockedAtTheTopGivesUpAndAsksTheBodyToBackUp) {
   const auto sent = avoids_until(r, t0 + p.avoid_after_s + 2.0 * p.stage_s + 0.05);
   ASSERT_FALSE(sent.empty()) << "blocked at the top: too large";
   EXPECT_LE(sent.front().first, t0 + p.avoid_after_s + 0.05);
-  for (const auto& [t, side] : sent) EXPECT_EQ(side, 1) << "the left side, at t=" << t;
+  // The left side, sized as an obstacle (not a cliff: the backup agent turns less sharply).
+  for (const auto& [t, side] : sent) EXPECT_EQ(side, 2) << "the left side, at t=" << t;
   EXPECT_GE(sent.size(), 2U) << "repeated while the robot still walks forward";
   EXPECT_LE(sent.size(), 4U) << "once a stage, not every tick";
   EXPECT_EQ(r.value("L1.step_high_active"), 0) << "gave this step up";

@@ -85,6 +85,10 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const bl::InPort ankle = t->input("ankle");
   const bl::InPort load = t->input("load");
   const bl::InPort hforce = t->input("hforce");
+  // The rough-terrain agents at work: a foot searching for a foothold (figure 13), a foot
+  // raised at an obstacle's face (figure 14).
+  const bl::InPort searching = t->input("searching");
+  const bl::InPort stepping_high = t->input("stepping_high");
   const bl::OutPort heartbeat = t->output("heartbeat");
   const bl::OutPort mask_out = t->output("mask");
   const std::array<bl::OutPort, 3> pose = {t->output("lift"), t->output("swing"), t->output("ext")};
@@ -226,16 +230,19 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     }
     // Contact sensors: the phase says where the foot should be (support: loaded; stage 1
     // after half the stage: in the air; stage 2 held past its end, the clock waiting at the
-    // boundary for support: down on the ground), -1 when it cannot say; then a foot pushed
-    // sideways touches something. The held stage 2
-    // counts because a sensor that denies the foot its contact (a dead load sensor) keeps
+    // boundary for support: down on the ground; not a foot held up at an obstacle's face),
+    // -1 when it cannot say; then a searching foot pushed sideways touches something. The held
+    // stage 2 counts because a sensor that denies the foot its contact (a dead load sensor) keeps
     // the leg there and would never be outvoted in support.
     const double since_s = ms_to_s(now - api.var(entered_ms));
-    const int by_phase = c >= 3                                     ? 1
-                         : c == 1 && since_s > 0.5 * params.stage_s ? 0
-                         : c == 2 && since_s > params.stage_s       ? 1
-                                                                    : -1;
-    const int expected = by_phase < 0 && std::abs(api.read(hforce)) > touching ? 1 : by_phase;
+    const bool at_a_face = api.read(stepping_high) != 0;
+    const int by_phase = c >= 3                                             ? 1
+                         : c == 1 && since_s > 0.5 * params.stage_s         ? 0
+                         : c == 2 && since_s > params.stage_s && !at_a_face ? 1
+                                                                            : -1;
+    const bool search_touches =
+        api.read(searching) != 0 && !at_a_face && std::abs(api.read(hforce)) > touching;
+    const int expected = by_phase < 0 && search_touches ? 1 : by_phase;
     if (!params.fault_tolerance || expected < 0 || api.var(mask) != 0) return;
     const bool ankle_loaded = api.read(ankle) > ankle_on;
     const bool load_loaded = api.read(load) > load_on;

@@ -213,6 +213,11 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     }
     b.connect(leg + ".failure_recognition.mask",
               {leg + ".ground_contact.mask", leg + ".swing_collision.mask"});
+    // (A tick late: the mask reaches the rough-terrain agents through the contact sensors.)
+    b.connect(leg + ".find_foothold.active", leg + ".failure_recognition.searching",
+              {.delayed = true});
+    b.connect(leg + ".step_high.active", leg + ".failure_recognition.stepping_high",
+              {.delayed = true});
     // A masked pot: the recognition's stand-in suppresses it at each reader, a tick late
     // (the stand-in is the servo's command, which the readers' targets make: a loop).
     for (std::size_t j = 0; j < 3; ++j) {

@@ -84,6 +84,7 @@ TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
                   l + ".failure_recognition.ext_pot -> " + l + ".masked_step_high_ext_pos",
                   l + ".failure_recognition.ext_pot -> " + l + ".masked_step_in_hole_ext_pos",
                   l + ".find_foothold.hold_own -> " + l + ".hold",
+                  l + ".find_foothold.active -> " + l + ".failure_recognition.searching",
                   l + ".oscillator.clock -> " + l + ".coupling_agent.own_clock",
                   l + ".oscillator.clock -> " + l + ".failure_recognition.clock",
                   l + ".oscillator.clock -> " + l + ".find_foothold.clock",
@@ -93,6 +94,7 @@ TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
                   l + ".servo.ext -> " + l + ".failure_recognition.ext_cmd",
                   l + ".stage_clock.advance -> " + l + ".oscillator.advance",
                   l + ".step.foothold -> " + l + ".find_foothold.foothold",
+                  l + ".step_high.active -> " + l + ".failure_recognition.stepping_high",
                   l + ".step_high.recruit -> " + l + ".lift_body.request",
                   l + ".step_high.face -> " + l + ".step.face",
                   l + ".step_in_hole.hole -> " + l + ".find_foothold.hole"}))

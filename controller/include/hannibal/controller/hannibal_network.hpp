@@ -150,8 +150,9 @@ struct ControllerParams {
   // ground-contact sensor uses its complement alone.
   double sensor_persist_s = 1.0;
   // Where the phase cannot say (a foot searching for a foothold, figure 13, re-initialised
-  // before its stage 2 can be held), a foot pushed sideways by at least this force touches
-  // something: the sensor that says it is not loaded is outvoted.
+  // before its stage 2 can be held), a searching foot pushed sideways by at least this
+  // force touches something: the sensor that says it is not loaded is outvoted. Neither
+  // vote counts for a foot raised at an obstacle's face (step-high, figure 14).
   double touching_force_n = 1.0;
   // A joint pot is checked against what a joint can do: a reading that moved further since
   // its last change than pot_speed_margin times the joint's largest velocity allows (plus

@@ -94,8 +94,8 @@ TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
                   l + ".servo.ext -> " + l + ".failure_recognition.ext_cmd",
                   l + ".stage_clock.advance -> " + l + ".oscillator.advance",
                   l + ".step.foothold -> " + l + ".find_foothold.foothold",
-                  l + ".step_high.active -> " + l + ".failure_recognition.stepping_high",
                   l + ".step_high.recruit -> " + l + ".lift_body.request",
+                  l + ".step_high.active -> " + l + ".failure_recognition.stepping_high",
                   l + ".step_high.face -> " + l + ".step.face",
                   l + ".step_in_hole.hole -> " + l + ".find_foothold.hole"}))
         << leg;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 
 #include "agents.hpp"
 
@@ -44,7 +45,9 @@ std::string behaviour_actuator(std::string_view host, std::string_view behaviour
 }  // namespace names
 
 namespace {
-constexpr std::array<std::string_view, 3> kPots = {"lift_pos", "swing_pos", "ext_pos"};
+// The joint pots: the first three leg sensors, in joint order (lift, swing, extension).
+constexpr std::span<const std::string_view, 3> kPots(names::kLegSensors.data(), 3);
+static_assert(kPots[0] == "lift_pos" && kPots[1] == "swing_pos" && kPots[2] == "ext_pos");
 }  // namespace
 
 behavior::NetworkBuilder describe_network(const ControllerParams& p) {

@@ -502,10 +502,12 @@ TEST_F(Multihost, DriveAndInjectFromAnotherHostReachTheRun) {
   const auto row = static_cast<std::size_t>(std::llround(t_turn / 0.01));
   ASSERT_GE(row, 100U) << "a turn before the robot walked: t = " << t_turn;
   ASSERT_LT(row + 300, tel.rows.size()) << "the turn came too late to be seen: t = " << t_turn;
-  // Straight before the turn (the second before it), turning after it.
-  EXPECT_LT(std::abs(tel.number(row, "yaw") - tel.number(row - 100, "yaw")), 0.02)
+  // Straight before the turn (the second before it), turning after it. Realtime under a
+  // loaded CI machine misses deadlines (53 in one run), and the robot then wobbles by up to
+  // 0.025 rad in a second; the turn of 0.5 takes it 0.7 rad round in the 13 s after.
+  EXPECT_LT(std::abs(tel.number(row, "yaw") - tel.number(row - 100, "yaw")), 0.06)
       << "turning before t = " << t_turn;
-  EXPECT_GT(tel.number(tel.rows.size() - 1, "yaw") - tel.number(row, "yaw"), 0.1)
+  EXPECT_GT(tel.number(tel.rows.size() - 1, "yaw") - tel.number(row, "yaw"), 0.3)
       << "turned from t = " << t_turn;
 
   // The bus fault: applied by the bus, at a tick of the run, and in scenario.yaml.

@@ -1,7 +1,11 @@
 #include "hannibal/lockstep/lateness.hpp"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <bit>
+#include <cstdio>
 
 namespace hannibal::lockstep {
 
@@ -57,6 +61,26 @@ LatenessSummary LatenessStats::summary() const noexcept {
     }
   }
   return s;
+}
+
+std::optional<double> host_steal_seconds() noexcept {
+  std::FILE* f = std::fopen("/proc/stat", "re");
+  if (f == nullptr) return std::nullopt;
+  // The first line sums every CPU: user nice system idle iowait irq softirq steal ..., in
+  // clock ticks.
+  unsigned long long v[8] = {};
+  const int got = std::fscanf(f, "cpu %llu %llu %llu %llu %llu %llu %llu %llu", &v[0], &v[1], &v[2],
+                              &v[3], &v[4], &v[5], &v[6], &v[7]);
+  std::fclose(f);
+  const long hz = sysconf(_SC_CLK_TCK);
+  if (got < 8 || hz <= 0) return std::nullopt;
+  return static_cast<double>(v[7]) / static_cast<double>(hz);
+}
+
+std::uint64_t thread_involuntary_switches() noexcept {
+  rusage u{};
+  if (getrusage(RUSAGE_THREAD, &u) != 0) return 0;
+  return static_cast<std::uint64_t>(u.ru_nivcsw);
 }
 
 }  // namespace hannibal::lockstep

@@ -1,6 +1,8 @@
 #include "hannibal/lockstep/server.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include <spdlog/spdlog.h>
 
@@ -214,13 +216,32 @@ bool LockstepServer::run_realtime(ServerPort& port) {
     return origin + std::chrono::duration_cast<RealtimeClock::duration>(
                         std::chrono::duration<double>(t_of(k) / realtime_factor_));
   };
+  origin_epoch_s_ = std::chrono::duration<double>(origin.time_since_epoch()).count();
   while (RealtimeClock::now() < origin) {
     port.wait_until(origin);
     if (poll(port)) return false;
   }
+  // What the machine takes from the loop over the run, from here to the loop's end (or a
+  // stop): the hypervisor's steal and this thread's preemptions.
+  const std::optional<double> steal_at_start = host_steal_seconds();
+  const std::uint64_t switches_at_start = thread_involuntary_switches();
+  const auto note_interference = [&] {
+    const std::optional<double> steal = host_steal_seconds();
+    interference_.steal_s =
+        steal && steal_at_start ? std::optional<double>(*steal - *steal_at_start) : std::nullopt;
+    interference_.involuntary_switches = thread_involuntary_switches() - switches_at_start;
+  };
+  const auto in_us = [](RealtimeClock::duration d) {
+    return static_cast<std::uint32_t>(std::clamp<std::int64_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(d).count(), 0, UINT32_MAX));
+  };
   for (std::uint32_t k = 0; k <= total_ticks_; ++k) {
-    start_lateness_.record(RealtimeClock::now() - scheduled(k));
-    if (poll(port)) return false;
+    const auto start_late = RealtimeClock::now() - scheduled(k);
+    start_lateness_.record(start_late);
+    if (poll(port)) {
+      note_interference();
+      return false;
+    }
     begin_tick(k);
     const auto sent = RealtimeClock::now();
     port.send(k, NodeSet().set());
@@ -235,12 +256,24 @@ bool LockstepServer::run_realtime(ServerPort& port) {
       record_responses(before, sent);
       if (due) break;
       port.wait_until(tick_end);
-      if (poll(port)) return false;
+      if (poll(port)) {
+        note_interference();
+        return false;
+      }
     }
-    wake_lateness_.record(RealtimeClock::now() - tick_end);
-    end_tick(k, barrier_.arrived(), barrier_.missing(), true);
+    const auto wake_late = RealtimeClock::now() - tick_end;
+    wake_lateness_.record(wake_late);
+    const NodeSet missing = barrier_.missing();
+    if (missing.any()) {
+      late_ticks_.record({.tick = k,
+                          .late_nodes = static_cast<std::uint32_t>(missing.to_ulong()),
+                          .start_us = in_us(start_late),
+                          .wake_us = in_us(wake_late)});
+    }
+    end_tick(k, barrier_.arrived(), missing, true);
     if (k % stage_.progress_every() == 0) port.progress(k);
   }
+  note_interference();
   return true;
 }
 

@@ -184,6 +184,28 @@ void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_m
           us(lateness->response_by_node[n]);
     }
     stats["response_us_by_process"] = std::move(response);
+    // When the misses happened, to line them up with the machine's records, and what the
+    // machine took from the loop meanwhile.
+    nlohmann::json ticks = nlohmann::json::array();
+    for (const lockstep::LateTick& lt : lateness->late_ticks) {
+      nlohmann::json nodes = nlohmann::json::array();
+      for (std::size_t n = 0; n < model::kNodeCount; ++n) {
+        if ((lt.late_nodes >> n) & 1U)
+          nodes.push_back(model::process_name(static_cast<model::NodeId>(n)));
+      }
+      ticks.push_back({{"tick", lt.tick},
+                       {"t", static_cast<double>(lt.tick) * tick_s_},
+                       {"late", std::move(nodes)},
+                       {"start_lateness_us", lt.start_us},
+                       {"wake_lateness_us", lt.wake_us}});
+    }
+    stats["late_ticks"] = std::move(ticks);
+    stats["late_ticks_total"] = lateness->late_ticks_total;
+    stats["realtime_origin_epoch_s"] = lateness->origin_epoch_s;
+    stats["host_steal_s"] = lateness->interference.steal_s
+                                ? nlohmann::json(*lateness->interference.steal_s)
+                                : nlohmann::json(nullptr);
+    stats["loop_involuntary_switches"] = lateness->interference.involuntary_switches;
   }
   std::ofstream(run_dir_ / "physics_stats.json") << stats.dump(2) << "\n";
 }

@@ -304,6 +304,28 @@ TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {
   EXPECT_GE(port.waits_until, 6);                          // paced by absolute deadlines
   EXPECT_EQ(server.lateness().start.ticks, 6U);            // ticks 0..5
   EXPECT_EQ(server.lateness().wake.ticks, 6U);
+  // Each late tick is logged: which tick, and who missed it.
+  const ls::TickLateness l = server.lateness();
+  ASSERT_EQ(l.late_ticks.size(), 6U);
+  EXPECT_EQ(l.late_ticks_total, 6U);
+  for (std::uint32_t k = 0; k < 6; ++k) {
+    EXPECT_EQ(l.late_ticks[k].tick, k);
+    EXPECT_EQ(l.late_ticks[k].late_nodes, 1U << 2) << k;
+  }
+  EXPECT_GT(l.origin_epoch_s, 1.7e9);               // a wall time, not a duration
+  ASSERT_TRUE(l.interference.steal_s.has_value());  // Linux's /proc/stat has the column
+  EXPECT_GE(*l.interference.steal_s, 0.0);
+}
+
+TEST(LateTickLog, KeepsTheFirstTicksAndCountsThemAll) {
+  ls::LateTickLog log;
+  for (std::uint32_t k = 0; k < ls::LateTickLog::kCapacity + 5; ++k)
+    log.record({.tick = k, .late_nodes = 1});
+  EXPECT_EQ(log.total(), ls::LateTickLog::kCapacity + 5);
+  const std::vector<ls::LateTick> kept = log.kept();
+  ASSERT_EQ(kept.size(), ls::LateTickLog::kCapacity);
+  EXPECT_EQ(kept.front().tick, 0U);
+  EXPECT_EQ(kept.back().tick, ls::LateTickLog::kCapacity - 1);
 }
 
 TEST(LockstepServer, RealtimeStartsAtThePortsOrigin) {

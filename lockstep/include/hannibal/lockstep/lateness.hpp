@@ -4,9 +4,13 @@
 // is computed once at the end.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
 
 #include "hannibal/model/node.hpp"
 
@@ -21,6 +25,28 @@ struct LatenessSummary {
   std::uint64_t max_us = 0;
 };
 
+// One tick of a realtime run at which a controller's input came after the deadline: when
+// (so that it can be lined up with the machine's own records) and by how much the loop was
+// late itself.
+struct LateTick {
+  std::uint32_t tick = 0;
+  std::uint32_t late_nodes = 0;  // bit n: node id n (model/node.hpp) missed this tick
+  std::uint32_t start_us = 0;    // this tick started this long after its scheduled time
+  std::uint32_t wake_us = 0;     // the loop woke this long after this tick's deadline
+};
+
+// What the machine took from the realtime loop over a run: the hypervisor's steal time (a
+// virtual machine's CPUs not running at all, summed over the CPUs, from /proc/stat) and the
+// loop thread's involuntary context switches (preempted while runnable).
+struct HostInterference {
+  std::optional<double> steal_s;  // absent where /proc/stat has no steal column
+  std::uint64_t involuntary_switches = 0;
+};
+// The host's steal time so far, summed over every CPU (Linux /proc/stat), if it reports it.
+std::optional<double> host_steal_seconds() noexcept;
+// The calling thread's involuntary context switches so far (getrusage RUSAGE_THREAD).
+std::uint64_t thread_involuntary_switches() noexcept;
+
 // The two lateness figures of a realtime run.
 struct TickLateness {
   LatenessSummary start;  // tick start vs its scheduled time: the wake-up plus the work of
@@ -33,6 +59,31 @@ struct TickLateness {
   // arriving (as the loop saw it; late inputs count too), so a multi-host run can say how
   // far each host's round trip is from the deadline.
   std::array<LatenessSummary, model::kNodeCount> response_by_node{};
+  // The first LateTickLog::kCapacity late ticks, in order, and how many there were in all.
+  std::vector<LateTick> late_ticks;
+  std::uint64_t late_ticks_total = 0;
+  double origin_epoch_s = 0.0;  // the wall time (Unix epoch) of tick 0's schedule
+  HostInterference interference;
+};
+
+// The late ticks of a run, kept in a preallocated log (recording allocates nothing).
+class LateTickLog {
+ public:
+  static constexpr std::size_t kCapacity = 1024;
+  void record(const LateTick& late) noexcept {
+    if (count_ < kCapacity) (*log_)[count_] = late;
+    ++count_;
+  }
+  std::uint64_t total() const noexcept { return count_; }
+  std::vector<LateTick> kept() const {
+    return {log_->begin(), log_->begin() + static_cast<std::ptrdiff_t>(
+                                               std::min<std::uint64_t>(count_, kCapacity))};
+  }
+
+ private:
+  std::unique_ptr<std::array<LateTick, kCapacity>> log_ =
+      std::make_unique<std::array<LateTick, kCapacity>>();
+  std::uint64_t count_ = 0;
 };
 
 class LatenessStats {

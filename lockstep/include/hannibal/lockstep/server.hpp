@@ -120,7 +120,11 @@ class LockstepServer {
   TickLateness lateness() const noexcept {
     TickLateness l{.start = start_lateness_.summary(),
                    .wake = wake_lateness_.summary(),
-                   .late_by_node = late_by_node_};
+                   .late_by_node = late_by_node_,
+                   .late_ticks = late_ticks_.kept(),
+                   .late_ticks_total = late_ticks_.total(),
+                   .origin_epoch_s = origin_epoch_s_,
+                   .interference = interference_};
     for (std::size_t n = 0; n < model::kNodeCount; ++n)
       l.response_by_node[n] = (*response_by_node_)[n].summary();
     return l;
@@ -179,6 +183,9 @@ class LockstepServer {
   std::array<std::uint64_t, model::kNodeCount> late_by_node_{};  // realtime
   LatenessStats start_lateness_;
   LatenessStats wake_lateness_;
+  LateTickLog late_ticks_;
+  double origin_epoch_s_ = 0.0;
+  HostInterference interference_;
   // 96 KiB each: on the heap, allocated once.
   std::unique_ptr<std::array<LatenessStats, model::kNodeCount>> response_by_node_ =
       std::make_unique<std::array<LatenessStats, model::kNodeCount>>();

@@ -193,6 +193,31 @@ TEST(RunData, UtilisationIsPerDutyWindow) {
   EXPECT_NEAR(rows[6][1].get<double>(), 0.00047 / 0.05, 1e-9);
 }
 
+// A live run's utilisation counts each frame once as bus.csv grows: after every refresh it
+// equals a fresh reading of the file so far.
+TEST(RunData, LiveUtilisationFollowsTheGrowingBusFile) {
+  const RunDir run("utilisation_live");
+  write(run.dir / "bus.csv", "t_queued,t_start,t_end,src,dst,wire,value,status\n");
+  RunData live(run.dir, true);
+  const char* lines[] = {"0.000000000,0.000000000,0.000470000,body,all,84,1,delivered\n",
+                         "0.099800000,0.099800000,0.100270000,L1,body,3,7,delivered\n",
+                         "0.150000000,0.150000000,0.150470000,L2,L3,4,9,delivered\n",
+                         "0.420000000,0.420000000,0.420470000,R3,body,5,2,delivered\n"};
+  for (const char* line : lines) {
+    write(run.dir / "bus.csv", line, true);
+    live.refresh();
+    const json now = json::parse(live.utilization_json());
+    const json fresh = json::parse(RunData(run.dir).utilization_json());
+    EXPECT_EQ(now["rows"], fresh["rows"]) << line;
+  }
+  // The frame across 0.1 s counts in both windows, once.
+  const json u = json::parse(live.utilization_json());
+  const json& rows = u["rows"];
+  ASSERT_EQ(rows.size(), 5U) << rows;
+  EXPECT_NEAR(rows[0][1].get<double>(), (0.00047 + 0.0002) / 0.1, 1e-9);
+  EXPECT_NEAR(rows[1][1].get<double>(), (0.00027 + 0.00047) / 0.1, 1e-9);
+}
+
 // The timeline's markers: commands (the scenario's, and the drive commands of commands.csv,
 // once each whether or not the launcher has folded them into scenario.yaml yet), faults,
 // and the behaviour bits the page finds its events in.

@@ -508,12 +508,16 @@ std::string RunData::utilization_json() const {
                              : json(nullptr);
   // Each window's share of bus time, total and per sending node, from bus.csv's frames so
   // far (a frame is bus time from t_start to t_end; a frame across a boundary counts in
-  // both windows by its part in each).
+  // both windows by its part in each). The frames only grow, so the windows are kept and
+  // each call counts the frames that came since the last.
   std::vector<std::array<double, model::kNodeCount + 1>> busy;
   const auto max_windows = static_cast<std::size_t>(std::ceil(span_s / window_s));
   {
     const std::lock_guard lock(mutex_);
-    for (const BusIndex::Frame& f : bus_->frames()) {
+    const std::vector<BusIndex::Frame>& frames = bus_->frames();
+    std::vector<std::array<double, model::kNodeCount + 1>>& kept = busy_windows_;
+    for (std::size_t i = busy_frames_counted_; i < frames.size(); ++i) {
+      const BusIndex::Frame& f = frames[i];
       if (!std::isfinite(f.t_start) || !std::isfinite(f.t_end) || f.t_end <= f.t_start ||
           f.t_start < 0)
         continue;
@@ -522,11 +526,13 @@ std::string RunData::utilization_json() const {
         const double lo = static_cast<double>(w) * window_s;
         const double overlap = std::min(f.t_end, lo + window_s) - std::max(f.t_start, lo);
         if (overlap <= 0) continue;
-        if (busy.size() <= w) busy.resize(w + 1, {});
-        busy[w][0] += overlap;
-        if (f.src >= 0) busy[w][static_cast<std::size_t>(f.src) + 1] += overlap;
+        if (kept.size() <= w) kept.resize(w + 1, {});
+        kept[w][0] += overlap;
+        if (f.src >= 0) kept[w][static_cast<std::size_t>(f.src) + 1] += overlap;
       }
     }
+    busy_frames_counted_ = frames.size();
+    busy = kept;
   }
   json rows = json::array();
   for (std::size_t w = 0; w < busy.size(); ++w) {

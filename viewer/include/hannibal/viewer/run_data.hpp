@@ -6,6 +6,7 @@
 // its line is complete. Every method is safe to call from several threads.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -117,6 +118,10 @@ class RunData {
   mutable std::mutex mutex_;
   CsvIndex telemetry_;
   std::unique_ptr<BusIndex> bus_;
+  // utilization_json's windows so far (bus time per window: total, then per node) and how
+  // many of bus.csv's frames they count: a live run's poll adds only the new frames.
+  mutable std::vector<std::array<double, model::kNodeCount + 1>> busy_windows_;
+  mutable std::size_t busy_frames_counted_ = 0;
 };
 
 // One CSV line as a JSON array: numbers as they are written, anything else as a string

@@ -333,6 +333,39 @@ std::shared_ptr<bl::AfsmType> make_roll_level(const ControllerParams& p) {
   return t;
 }
 
+// Corner-shift agent (fault tolerance): while one corner leg is out (the peer watch's
+// status: lame or lost), every foot is shifted towards that leg's end of
+// the body (corner_shift_front_m, corner_shift_rear_m), so that the centre of mass, which the
+// missing corner no longer supports, moves away from it (corner_shift). Ramped at
+// corner_shift_rate_m_s: the supporting feet move together, and the body with them. Broadcast to
+// every leg's servo, swing and support (a fore/aft offset of the foot targets) when it moved by
+// corner_shift_step_m; back to zero when the leg is back. The peer watch sends its status only on
+// change, so a fault-free run never hears it and nothing is sent.
+std::shared_ptr<bl::AfsmType> make_corner_shift(const ControllerParams& p) {
+  auto t = std::make_shared<bl::AfsmType>("corner_shift");
+  const bl::InPort legs_out = t->input("legs_out");
+  const bl::OutPort shift = t->output("shift");
+  const bl::VarId now_at = t->variable("shift", 0);  // units::kPosition
+  const bl::VarId sent = t->variable("sent", 0);
+  t->every_tick();
+  const double front = p.corner_shift_front_m;
+  const double rear = p.corner_shift_rear_m;
+  const auto rate =
+      std::max<std::int32_t>(1, to_value(p.corner_shift_rate_m_s * p.tick_s, units::kPosition));
+  const auto step = std::max<std::int32_t>(1, to_value(p.corner_shift_step_m, units::kPosition));
+  t->whenever(When::always(), [=](Api& api) {
+    const std::int32_t wanted =
+        to_value(corner_shift(api.read(legs_out), front, rear), units::kPosition);
+    const std::int32_t s = api.var(now_at);
+    const std::int32_t next = s + std::clamp(wanted - s, -rate, rate);
+    api.set_var(now_at, next);
+    if (std::abs(next - api.var(sent)) < step && !(next == wanted && next != api.var(sent))) return;
+    api.set_var(sent, next);
+    api.output(shift, static_cast<Value>(next));
+  });
+  return t;
+}
+
 // Broadcast backup agent (figure 15): on an avoid-obstacle message from a leg (its side,
 // +1 left, -1 right) it walks the robot back (against the commanded direction) for a
 // number of stages, turning away

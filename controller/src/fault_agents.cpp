@@ -43,17 +43,34 @@ int five_legged_stages(int commanded, Value legs_out) noexcept {
   const int lame = (legs_out >> 6) & 0x3f;
   if (lost == 0 && lame == 0) return commanded;
   // A lost leg holds whatever pose it had (it may drag on the ground): the slow wave, one
-  // leg in the air at a time. One lame leg is lifted clear: the five-legged gait (kFiveLegged,
-  // two legs in the air at a time, S per three stages). More than one: the ripple.
+  // leg in the air at a time. One lame middle leg is lifted clear: the five-legged gait
+  // (kFiveLegged, two legs in the air at a time, S per three stages). A lame corner leg
+  // leaves no foot at that end of its side: with two legs in the air the centre of mass
+  // leaves the support polygon (a rear leg out: the body tipped back over the middle legs
+  // whenever the rear leg left lifted), so the slow wave, with the feet shifted towards
+  // that end (corner_shift). More than one: the ripple.
   if (lost != 0) return std::max(commanded, kSlowWaveStages);
-  if (the_leg_out(legs_out) >= 0) return std::max(commanded, kFiveLeggedStages);
+  const int out = the_leg_out(legs_out);
+  if (out >= 0)
+    return std::max(commanded, is_corner_leg(out) ? kSlowWaveStages : kFiveLeggedStages);
   return std::max(commanded, kRippleStages);
+}
+
+bool is_corner_leg(int leg) noexcept {
+  return leg >= 0 && leg < 6 && leg != 1 && leg != 4;
+}
+
+double corner_shift(Value legs_out, double front, double rear) noexcept {
+  const int out = the_leg_out(legs_out);
+  if (!is_corner_leg(out)) return 0.0;
+  // A front leg out (L1, R1): the feet forward; a rear one (L3, R3): back.
+  return out % 3 == 0 ? front : -rear;
 }
 
 Value five_legged_turn_trim(Value legs_out, double lame_trim, double lost_trim) noexcept {
   const int out = the_leg_out(legs_out);
-  // Middle legs only: measured there (a corner leg out walks straight enough, R1 lame -0.1°,
-  // or falls).
+  // Middle legs only: measured there (a corner leg out walks the slow wave with the feet
+  // shifted, corner_shift: -4° to +10° over the flat fault campaign).
   if (out != 1 && out != 4) return 0;
   const bool lost = (legs_out & (1 << out)) != 0;
   const double trim = lost ? lost_trim : lame_trim;

@@ -317,7 +317,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   // The body's peer watch tells the speed agent which legs are out (five-legged gait).
   b.afsm(body + ".peer_watch", peer_watch, on_body("fault_tolerance"));
   b.connect(body + ".peer_watch.status",
-            {body + ".speed.legs_out", body + ".roll_level.legs_out", body + ".turn.legs_out"});
+            {body + ".speed.legs_out", body + ".roll_level.legs_out", body + ".turn.legs_out",
+             body + ".corner_shift.legs_out"});
   b.connect(body + ".speed.M", body + ".peer_watch.M");
   b.actuator(names::behaviour_actuator(body, "peer_lost"), {.host = body});
   b.actuator(names::behaviour_actuator(body, "five_legged"), {.host = body});
@@ -328,6 +329,12 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   for (std::string_view leg : kLegHosts)
     b.connect(body + ".roll_level.correction", std::string(leg) + ".servo.roll",
               {.broadcast = true});
+  b.afsm(body + ".corner_shift", agents::make_corner_shift(p), on_body("fault_tolerance"));
+  for (std::string_view leg : kLegHosts)
+    b.connect(body + ".corner_shift.shift",
+              {std::string(leg) + ".servo.shift", std::string(leg) + ".swing.shift",
+               std::string(leg) + ".support.shift"},
+              {.broadcast = true, .resend_unacknowledged = true});
   b.connect(std::string(names::kBodyDirection), body + ".direction.command");
   b.connect(std::string(names::kBodyTurn), body + ".turn.command");
   b.connect(std::string(names::kBodyPitch), body + ".spine_level.pitch");

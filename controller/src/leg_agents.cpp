@@ -239,6 +239,9 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
   const bl::InPort direction = t->input("direction");
   const bl::InPort turn = t->input("turn");
   const bl::InPort search = t->input("offset");
+  // The body's corner shift (fault tolerance): the servo adds it to every target, so the
+  // foot's place from its pot is the shift further than in the walking agents' terms.
+  const bl::InPort shift = t->input("shift");
   const bl::OutPort x_out = t->output("x");
   const bl::OutPort arrived = t->output("arrived");
   const bl::VarId x_start = t->variable("x_start", 0);
@@ -251,7 +254,8 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
     const int c = api.var(st.value);
     const bool starts = c == 1 || (c == 2 && api.var(st.previous) != 1);
     if (!starts) return;
-    const double x = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
+    const double x = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle) -
+                     api.read(shift) * units::kPosition;
     api.set_var(x_start, to_value(x, units::kPosition));
     // Entering at stage 2 (a re-init) leaves one stage for the whole swing.
     const std::int32_t begin =
@@ -277,7 +281,8 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
     api.output(x_out, to_value(x0 + (target - x0) * smoothstep(u), units::kPosition));
     // At the target: the swing pot says the foot is there (a foot stopped by an obstacle
     // is not, however late it is). Sent on change.
-    const double at = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
+    const double at = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle) -
+                      api.read(shift) * units::kPosition;
     const bool there = u >= 1.0 && std::abs(at - target) < params.arrived_tolerance_m;
     if (there != (api.var(reported) != 0)) {
       api.set_var(reported, there ? 1 : 0);
@@ -392,6 +397,7 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
   const bl::InPort foothold = t->input("foothold");
   const bl::InPort raise = t->input("raise");
   const bl::InPort search = t->input("offset");
+  const bl::InPort shift = t->input("shift");  // the body's corner shift (as the swing's)
   const bl::OutPort x_out = t->output("x");
   const bl::OutPort height = t->output("height");
   const bl::VarId x_start = t->variable("x_start", 0);
@@ -416,7 +422,8 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
     const int prev = api.var(st.previous);
     const int m = api.read(m_in);
     const double measured =
-        model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
+        model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle) -
+        api.read(shift) * units::kPosition;
     double x0 = measured;
     if (in_recovery(c)) api.set_var(standing, 0);
     if (c >= 3 && prev == c - 1 && prev >= 3) {
@@ -488,7 +495,8 @@ std::shared_ptr<bl::AfsmType> make_servo(const ControllerParams& p) {
   const bl::InPort x = t->input("x", {.allow_multiple_drivers = true});
   const bl::InPort height = t->input("height", {.allow_multiple_drivers = true});
   const bl::InPort posture = t->input("posture");
-  const bl::InPort roll = t->input("roll");  // the roll-level agent's correction
+  const bl::InPort roll = t->input("roll");    // the roll-level agent's correction
+  const bl::InPort shift = t->input("shift");  // the corner-shift agent's fore/aft shift
   const bl::OutPort lift = t->output("lift");
   const bl::OutPort swing = t->output("swing");
   const bl::OutPort ext = t->output("ext");
@@ -496,7 +504,7 @@ std::shared_ptr<bl::AfsmType> make_servo(const ControllerParams& p) {
   t->every_tick();
   const ControllerParams params = p;
   t->whenever(When::always(), [=](Api& api) {
-    const double fx = api.read(x) * units::kPosition;
+    const double fx = (api.read(x) + api.read(shift)) * units::kPosition;
     const double fh = api.read(height) * units::kPosition +
                       posture_rise(params.model, api.param(leg), fx, api.read(posture)) +
                       roll_rise(params.model, api.param(leg), api.read(roll));

@@ -153,7 +153,11 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
       const auto masked = first_active(*tel, leg, bit("masked"), fault.t);
       if (lame && (!masked || *lame <= *masked)) {
         at = lame;
-        response = "lame: lifted clear, the body walks the five-legged gait";
+        // A corner leg: the slow wave, the feet shifted towards its end (fault_agents.cpp).
+        const bool corner = leg == "L1" || leg == "L3" || leg == "R1" || leg == "R3";
+        response = corner ? "lame: lifted clear, the body walks the slow wave, the feet shifted "
+                            "towards its end"
+                          : "lame: lifted clear, the body walks the five-legged gait";
       } else if (masked) {
         at = masked;
         response = fault.channel == "joint_angle"

@@ -125,6 +125,43 @@ TEST(PeerWatch, ALameLegSaysSoAndTheBodyWalksTheFiveLeggedGaitLevelInRoll) {
   EXPECT_EQ(b.r.var("body.roll_level.target"), 0);
 }
 
+// A lame corner leg (R3) leaves no foot at the rear right: the body walks the slow wave,
+// not the five-legged gait, and its corner-shift agent shifts every foot back (the body
+// forward over them), ramped, in steps broadcast to the legs; a middle leg out shifts
+// nothing, and with every leg back the shift returns to zero.
+TEST(PeerWatch, ALameCornerLegIsTheSlowWaveWithTheFeetShiftedTowardsItsEnd) {
+  BodyWithPeers b;
+  b.run_to(2.0);
+  b.lame_leg = "R3";
+  b.beat_value = 2;
+  b.run_to(2.45);
+  EXPECT_TRUE(b.five_legged());
+  EXPECT_EQ(b.stages(), 12) << "a corner leg out: the slow wave";
+  b.run_to(3.4);
+  const auto shift = [&] { return b.r.var("body.corner_shift.shift"); };
+  EXPECT_EQ(shift(), hc::to_value(-b.p.corner_shift_rear_m, hc::units::kPosition))
+      << "the feet back for a rear leg";
+  EXPECT_EQ(b.r.var("body.corner_shift.sent"), shift()) << "the last step broadcast";
+  b.beat_value = 1;
+  b.run_to(4.6);
+  EXPECT_EQ(b.stages(), 4);
+  EXPECT_EQ(shift(), 0);
+  EXPECT_EQ(b.r.var("body.corner_shift.sent"), 0);
+  b.lame_leg = "L1";
+  b.beat_value = 2;
+  b.run_to(5.8);
+  EXPECT_EQ(b.stages(), 12);
+  EXPECT_EQ(shift(), hc::to_value(b.p.corner_shift_front_m, hc::units::kPosition))
+      << "the feet forward for a front leg";
+  b.beat_value = 1;
+  b.run_to(7.0);
+  b.lame_leg = "L2";
+  b.beat_value = 2;
+  b.run_to(8.2);
+  EXPECT_EQ(b.stages(), hc::kFiveLeggedStages) << "a middle leg: the five-legged gait";
+  EXPECT_EQ(shift(), 0) << "and no shift";
+}
+
 // Walking on five legs the robot turns towards the leg out; the body has no yaw sense, and
 // its turn agent trims the commanded turn away from a middle leg out (a lame one by
 // lame_turn_trim while it is lame, a lost one by lost_turn_trim for lost_trim_s after the
@@ -169,7 +206,7 @@ TEST(HeadingTrim, TheTurnIsTrimmedAwayFromAMiddleLegOutWhileItIsOut) {
 namespace {
 
 constexpr std::size_t kL2 = 1;
-constexpr std::size_t kR1 = 3;
+constexpr std::size_t kR2 = 4;
 
 // The clocks a coupling agent sent on its last tick, by leg (0: none): over the bus to the
 // other legs, to its own oscillator's re-init on its host.
@@ -245,9 +282,10 @@ TEST(FiveLeggedGait, ALegThatHasNotHeardTheLameBitStillPicksTheBodysTable) {
   expect_five_legged_table(coupled_clocks(leg, "R3"), leg_index("R3"), kL2);
 }
 
-// L2 recovers as R1 turns lame (their heartbeats at the same boundary): M stays 5, so the
-// oscillators get no new M, but the body sends a new activation with R1 out, and the legs
-// re-phase to kFiveLegged[R1] — also on a host that still has L2 for the leg out.
+// L2 recovers as R2 turns lame (their heartbeats at the same boundary): M stays 5, so the
+// oscillators get no new M, but the body sends a new activation with R2 out, and the legs
+// re-phase to kFiveLegged[R2] — also on a host that still has L2 for the leg out. (A corner
+// leg out is the slow wave: a new M.)
 TEST(FiveLeggedGait, ANewLegOutWhileMStaysFiveRephasesTheLegs) {
   BodyWithPeers b = walking_body(2.0);
   b.lame_leg = "L2";
@@ -256,28 +294,28 @@ TEST(FiveLeggedGait, ANewLegOutWhileMStaysFiveRephasesTheLegs) {
   ASSERT_EQ(hc::decode_gait_activation(activation_after_stage1(b, "R3")).out,
             static_cast<int>(kL2));
   b.run_to(3.3);
-  b.lame_leg = "R1";  // from the boundary at 3.6 s: L2 beats 1, R1 beats 2
+  b.lame_leg = "R2";  // from the boundary at 3.6 s: L2 beats 1, R2 beats 2
   int m_sent = 0;
   while (b.r.t() < 3.65 - 1e-9) {
     b.run_to(b.r.t() + b.p.tick_s);
     if (b.r.sent("body.speed.M")) ++m_sent;
   }
-  ASSERT_EQ(b.r.var("body.peer_watch.lame"), 1 << kR1) << "the premise: R1 is the leg out now";
+  ASSERT_EQ(b.r.var("body.peer_watch.lame"), 1 << kR2) << "the premise: R2 is the leg out now";
   EXPECT_EQ(b.stages(), hc::kFiveLeggedStages);
   EXPECT_EQ(m_sent, 0) << "the same M: nothing new for the oscillators";
   const hb::Value activation = activation_after_stage1(b, "L1");
   EXPECT_EQ(hc::decode_gait_activation(activation),
-            (hc::GaitActivation{hc::kFiveLeggedStages, static_cast<int>(kR1)}));
+            (hc::GaitActivation{hc::kFiveLeggedStages, static_cast<int>(kR2)}));
 
   Rig leg = leg_rig("L1");
   leg.bus("body.speed.M", 4);
   leg.run_to(2.45);
-  leg.bus("L2.failure_recognition.heartbeat", 2);  // L1's host heard L2 lame, not R1
+  leg.bus("L2.failure_recognition.heartbeat", 2);  // L1's host heard L2 lame, not R2
   leg.run_to(b.r.t());
   ASSERT_EQ(leg.var("L1.peer_watch.lame"), 1 << kL2);
   leg.bus("body.activate_phasing.activate_L1", activation);
   leg.step();
-  expect_five_legged_table(coupled_clocks(leg, "L1"), leg_index("L1"), kR1);
+  expect_five_legged_table(coupled_clocks(leg, "L1"), leg_index("L1"), kR2);
 }
 
 namespace {

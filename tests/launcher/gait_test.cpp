@@ -1291,6 +1291,53 @@ TEST(FaultTolerance, AStuckPotMakesTheLegLame) {
   EXPECT_FALSE(r.summary.value("fell", true));
 }
 
+// A corner leg out leaves no foot at that end of its side: with the centre of mass at the
+// body's centre the five-legged gait has it outside the support polygon whenever the other
+// leg at that end lifts (and the slow wave on its edge). The body walks the slow wave and
+// shifts every foot corner_shift_m towards that end (the feet back for a rear leg: the
+// body forward over them). The fault campaign's three falls on flat ground, each bounded
+// to a second or two past its old fall:
+// - R3's lift gone limp at 5 s (its foot pushed up by the load, lame 0.9 s later): the body
+//   rocked on the middle legs whenever L3 lifted, and tipped back at 14.1 s (2228 deg of
+//   heading on its back);
+// - L3 paused at 5 s (lost 2.5 s later, its frozen foot clear of the raised body): the slow
+//   wave tipped back over the middle legs as R3 lifted, at 15.8 s;
+// - R1's swing locked at 10 s (lame 1.9 s later): nose down over the middle legs as L1
+//   lifted, at 12.5 s.
+namespace {
+
+void expect_walks_on_after_a_corner_leg_out(const GaitRun& r, double onset, double duration) {
+  EXPECT_FALSE(r.summary.value("fell", true));
+  EXPECT_LT(r.summary.value("max_abs_pitch_deg", 90.0), 20.0);
+  EXPECT_LT(r.summary.value("max_abs_roll_deg", 90.0), 10.0);
+  EXPECT_EQ(m_at(r.tel, duration - 0.5), 12.0) << "the slow wave with a corner leg out";
+  const launcher::Motion after = launcher::motion(r.tel, onset, duration);
+  EXPECT_LT(std::abs(after.heading_change_deg), 15.0);
+  EXPECT_GT(after.distance_m, 0.1);
+}
+
+}  // namespace
+
+TEST(FaultTolerance, ALimpRearLiftJointShiftsTheFeetBackAndTheRobotWalksOn) {
+  const double duration = 16.0;
+  const GaitRun r =
+      run(faulted_yaml(duration, "  - {t: 5, joint: {leg: R3, joint: lift, kind: limp}}\n"),
+          "fault_limp_lift_R3");
+  const double lame = first_active_or(r.tel, "R3", "lame", kFaultAt);
+  ASSERT_GT(lame, kFaultAt) << "never recognised";
+  EXPECT_LE(lame, kFaultAt + 2.0);
+  expect_walks_on_after_a_corner_leg_out(r, kFaultAt, duration);
+}
+
+TEST(FaultTolerance, APausedRearLegShiftsTheFeetBackAndTheRobotWalksOn) {
+  const double duration = 17.0;
+  const GaitRun r = run(faulted_yaml(duration, "  - {t: 5, pause: leg_L3}\n"), "fault_paused_L3");
+  const double lost = first_active_or(r.tel, "body", "peer_lost", kFaultAt);
+  ASSERT_GT(lost, kFaultAt) << "never noticed";
+  EXPECT_LE(lost, kFaultAt + 2 * kTripodPeriod);
+  expect_walks_on_after_a_corner_leg_out(r, kFaultAt, duration);
+}
+
 // Straight on five legs whatever the onset. Where in the stride a fault comes decides how
 // the five-legged gait starts (which legs the re-phasing lifts at once) and so how far the
 // five legs turn towards the leg out: untrimmed, L2's lift locked at 5 s turned the robot

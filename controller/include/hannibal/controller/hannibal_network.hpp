@@ -174,6 +174,22 @@ struct ControllerParams {
   double roll_level_dead_band = 1.0 * kDegree;
   double roll_level_gain_per_s = 2.0;
   double roll_level_max = 12.0 * kDegree;
+  // A corner leg out (lame or lost) leaves no foot at that end of its side, and with the
+  // centre of mass at the body's centre no gait keeps it inside the support: the slow wave
+  // (one leg in the air at a time) has it on an edge of the polygon whenever the other
+  // leg at that end lifts, and the five-legged gait 3.3 cm outside. The body shifts every
+  // foot towards that end (the feet back for a rear leg: the body forward over them;
+  // corner_shift_rear_m, corner_shift_front_m), at corner_shift_rate_m_s, broadcast in
+  // steps of corner_shift_step_m: with the slow wave the centre of mass is then 3.4 cm
+  // (4 cm shift) or 2.1 cm (2 cm) inside the support polygon (feet at their neutral points
+  // plus the stroke). The swing joint reaches 10 cm fore/aft; a 4 cm shift and half the
+  // stride reach 9 cm. The front shift is the smaller (fault campaign, 20 s: R1's stuck
+  // pots at 5 s 0.57 m, L1's limp extension 0.46 m with the pitch at most 8°; with 4 cm
+  // 0.54 m, 0.43 m and 16°).
+  double corner_shift_rear_m = 0.04;
+  double corner_shift_front_m = 0.02;
+  double corner_shift_rate_m_s = 0.15;
+  double corner_shift_step_m = 0.001;
   // Walking on five legs the robot turns towards the leg out (a lame middle leg lifted
   // clear: the side with one foot fewer slips more; a lost one: its frozen foot drags that
   // side back before the verdict). The body has no yaw sense (the inclinometer gives pitch

@@ -204,11 +204,13 @@ TEST(Transport, WaitForMatchesBlocksUntilEveryCountIsReached) {
   ASSERT_GE(dds_get_status_mask(writer.handle(), &mask_before), 0);
   // The second reader comes later: the wait must last until it is matched.
   std::optional<Reader<hannibal_msg_RunControl>> second;
+  // Timed from before the thread starts: a loaded machine may run the thread's sleep before
+  // this thread reads the clock again.
+  const auto t0 = std::chrono::steady_clock::now();
   std::thread late([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(80));
     second.emplace(participant, topic, qos::control());
   });
-  const auto t0 = std::chrono::steady_clock::now();
   const std::array peers{match_target(writer, 2), match_target(first)};
   EXPECT_EQ(wait_for_matches(participant, peers, std::chrono::seconds(10)), MatchWait::matched);
   const auto waited = std::chrono::steady_clock::now() - t0;

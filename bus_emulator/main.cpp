@@ -106,7 +106,8 @@ class BusProcess final : public cl::ServerProcess {
   }
 
   // Lockstep: the batch of tick k of an expected node, queued at t(k). Realtime: every
-  // batch, queued when it arrives (here: the current tick's time).
+  // batch, queued when it arrives (here: the current tick's time); one of tick k or before
+  // is the node's answer for tick k, as physics counts its commands.
   void receive(std::uint32_t k, ls::TickBarrier& barrier, bool realtime) noexcept override {
     const double t = server_.t_of(k);
     for (std::size_t n = 0; n < md::kNodeCount; ++n) {
@@ -117,7 +118,7 @@ class BusProcess final : public cl::ServerProcess {
               return;
             if (realtime) {
               submit(node, std::max(t, b.sim_time), b);
-              barrier.arrive(n, b.tick);
+              if (b.tick <= k) barrier.arrive(n, k);
               return;
             }
             if (b.tick != k || barrier.has_arrived(n) || !barrier.accepts(n))

@@ -19,6 +19,9 @@ inline constexpr Ns kMs = 1'000'000;
 // The avoid-obstacle message (figure 15) is the side of the leg that met the hazard (+1
 // left, -1 right), times this for an obstacle too large to step over (a cliff: times 1).
 inline constexpr std::int32_t kAvoidObstacle = 2;
+// A leg's hello (oscillator.hello): at the run's first tick, or later (a restart, a pause).
+inline constexpr std::int32_t kHelloAtStart = 1;
+inline constexpr std::int32_t kHelloLate = 2;
 
 inline Ns ns(double s) {
   return static_cast<Ns>(std::llround(s * 1e9));

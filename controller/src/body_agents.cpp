@@ -59,11 +59,12 @@ std::shared_ptr<bl::AfsmType> make_speed() {
   });
   // A leg that starts later than the body (a restarted leg process) gets M again, and the
   // activate-phasing agent re-phases every leg so that it joins the running gait. The
-  // hellos of the first tick, when every leg starts, are not news. The activate-phasing
-  // agent asks here too when a start was lost on the bus.
+  // hellos of the first tick, when every leg starts, are not news; one from a leg that
+  // started later is, however soon. The activate-phasing agent asks here too when a start
+  // was lost on the bus.
   t->whenever(When::received(rejoin), [=](Api& api) {
     if (api.received(gait) || api.var(current) <= 0 || api.var(started_ms) < 0) return;
-    if (to_ms(api.now()) - api.var(started_ms) < 100) return;
+    if (api.read(rejoin) != kHelloLate && to_ms(api.now()) - api.var(started_ms) < 100) return;
     api.output(m, static_cast<Value>(api.var(current)));
     api.output(new_m, static_cast<Value>(api.var(current_activation)));
   });

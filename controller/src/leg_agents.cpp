@@ -117,8 +117,13 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
   const bl::VarId clock = t->variable("clock", 0);
   const bl::VarId m = t->variable("M", 0);
   const bl::VarId next_m = t->variable("next_M", 0);  // received, in force from the re-init
-  // A (re)started leg announces itself so that the body re-sends M and re-phases it.
-  t->whenever(When::start(), [=](Api& api) { api.output(hello, 1); });
+  // A (re)started leg announces itself so that the body re-sends M and re-phases it: 1 at
+  // the run's start, when the body's first M is on its way to it too; 2 when it starts
+  // later (a restarted process, or one paused or late over the run's first ticks), when
+  // the M it missed is not coming again unasked.
+  t->whenever(When::start(), [=](Api& api) {
+    api.output(hello, api.now() > bl::Duration::zero() ? kHelloLate : kHelloAtStart);
+  });
   t->whenever(When::received(m_in), [=](Api& api) {
     const int new_m = std::max<int>(0, api.read(m_in));
     // A walking oscillator keeps counting to its old M until the coupling agent re-phases

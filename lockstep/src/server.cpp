@@ -117,12 +117,33 @@ void LockstepServer::overlap_tick(std::uint32_t k) {
 void LockstepServer::end_tick(std::uint32_t k, const NodeSet& arrived, const NodeSet& missing,
                               bool realtime) {
   const double t = t_of(k);
+  NodeSet present = arrived;
   if (realtime) {
-    // Realtime has no barrier: a late node is counted, and absent for this tick only.
+    // Realtime has no barrier: a late node is late, not absent. Its last command holds and
+    // it stays on the bus (frames to it are acknowledged, its own go out when they come), as
+    // a slow processor on the real robot would. Only a node silent for the deadline is
+    // declared absent, as in lockstep, and it is present again from the tick it answers.
     deadline_misses_ += missing.count();
+    const auto now = Clock::now();
+    NodeSet overdue;
     for (std::size_t n = 0; n < model::kNodeCount; ++n) {
-      if (missing[n]) ++late_by_node_[n];
+      if (arrived[n]) last_answer_[n] = now;
+      if (!missing[n]) continue;
+      ++late_by_node_[n];
+      if (now - last_answer_[n] >= limits_.deadline) overdue.set(n);
     }
+    attendance_.settle(arrived, overdue, k, t);  // its misses are counted above
+    for (std::size_t n = 0; n < model::kNodeCount; ++n) {
+      if (!overdue[n]) continue;
+      departures_.push_back(
+          {.node = static_cast<model::NodeId>(n),
+           .tick = k,
+           .t = t,
+           .how = "deadline",
+           .waited_ms = std::chrono::duration<double, std::milli>(now - last_answer_[n]).count(),
+           .wall_time = epoch_seconds()});
+    }
+    present = (missing & ~overdue) | arrived;
   } else {
     deadline_misses_ += attendance_.settle(arrived, missing, k, t);
     if (missing.any()) {
@@ -141,7 +162,7 @@ void LockstepServer::end_tick(std::uint32_t k, const NodeSet& arrived, const Nod
   }
   in_tick_ = false;
   current_tick_ = k + 1;
-  stage_.end_tick(k, t, arrived, k >= total_ticks_);
+  stage_.end_tick(k, t, present, k >= total_ticks_);
 }
 
 bool LockstepServer::poll(ServerPort& port) {
@@ -199,7 +220,9 @@ bool LockstepServer::run_lockstep(ServerPort& port) {
     // The launcher restarts/resumes a node when our progress reaches the fault time; tell
     // it we are at tick k now, or it waits for a report that only comes after the barrier.
     if (roll.rejoining.any()) port.progress(k);
-    port.send(k, NodeSet().set());
+    // A node taken away gets nothing: what it is sent, it would act on after its return,
+    // where the in-process mode (and the run without it) has nothing.
+    port.send(k, roll.expected | roll.welcome);
     overlap_tick(k);
     if (wait_for_barrier(port, k, roll.rejoining) == Wait::stopped) return false;
     end_tick(k, barrier_.arrived(), barrier_.missing());
@@ -225,6 +248,7 @@ bool LockstepServer::run_realtime(ServerPort& port) {
   // stop): the hypervisor's steal and this thread's preemptions.
   const std::optional<double> steal_at_start = host_steal_seconds();
   const std::uint64_t switches_at_start = thread_involuntary_switches();
+  last_answer_.fill(Clock::now());  // the deadline counts from the start of the run
   const auto note_interference = [&] {
     const std::optional<double> steal = host_steal_seconds();
     interference_.steal_s =
@@ -242,9 +266,9 @@ bool LockstepServer::run_realtime(ServerPort& port) {
       note_interference();
       return false;
     }
-    begin_tick(k);
+    const Attendance::Roll roll = begin_tick(k);
     const auto sent = RealtimeClock::now();
-    port.send(k, NodeSet().set());
+    port.send(k, roll.expected | roll.welcome);
     overlap_tick(k);
     const auto tick_end = scheduled(k + 1);
     // Inputs are taken once more after the deadline: a loop that woke late must not count

@@ -3,9 +3,12 @@
 // bounded time, nothing of the run is left running, the run directory is complete up to the
 // failure (summary, logs, whole telemetry and bus rows) and the verdict names the process.
 // A controller stopped for 3 s (SIGSTOP, SIGCONT) is absent, then rejoins; the run completes.
+// In realtime, one stopped for 1 s is late, not absent.
 #include <cerrno>
 #include <ctime>
+#include <regex>
 
+#include "hannibal/transport/config.hpp"
 #include "integration_util.hpp"
 
 namespace hannibal::integration {
@@ -275,6 +278,71 @@ TEST(StoppedController, IsAbsentThenRejoinsAndTheRunCompletes) {
   for (std::size_t i = back; i < tel.rows.size(); ++i) ASSERT_EQ(l2(i), 1) << "row " << i;
   std::cout << "leg_L2 stopped: absent from t=" << tel.number(absent_from, "t")
             << " s, back at t=" << tel.number(back, "t") << " s\n";
+}
+
+// Realtime: a controller that is late (stopped from outside for 0.5 s, inside the 2 s
+// deadline, and inside the 64 ticks its DDS readers keep) is late, not absent. Its leg holds its
+// last command, it stays on the bus, and what the bus delivered to it meanwhile is handed to its
+// next step: here, among others, the body's one broadcast of a new gait, sent while it was stopped.
+TEST(StoppedController, LateInRealtimeStaysPresentAndGetsWhatTheBusDeliveredMeanwhile) {
+  const fs::path dir = test_dir();
+  const fs::path run = dir / "run";
+  const transport::DomainLease lease(static_cast<std::uint64_t>(getpid()) * 59U);
+  const std::string domain = std::to_string(lease.id());
+  Child launcher = spawn_hannibal(
+      {"launch", test_scenario("tripod_6s.yaml").string(), "--mode", "realtime", "--duration", "7",
+       "--domain", domain, "--out", run.string(), "--no-plots", "--no-progress"},
+      dir / "launch");
+  LineCounter telemetry(run / "telemetry.csv");
+  std::optional<pid_t> target;
+  const bool stopped = eventually(
+      [&] {
+        if (telemetry.count() < 201) return false;  // t = 2 s
+        target = pid_of(run, "leg_L2");
+        return target && ::kill(*target, SIGSTOP) == 0;
+      },
+      30s);
+  Result drive;
+  if (stopped) {
+    const auto stopped_at = Clock::now();
+    drive =
+        run_hannibal({"drive", "--domain", domain, "--send", "gait=ripple"}, dir / "drive", 20s);
+    std::this_thread::sleep_until(stopped_at + 500ms);
+    ::kill(*target, SIGCONT);
+  }
+  const Result r = wait_child(launcher, 60s);
+  ASSERT_TRUE(stopped) << r.transcript();
+  ASSERT_FALSE(r.timed_out) << r.transcript();
+  EXPECT_EQ(drive.exit_code, 0) << drive.transcript();
+  // 0, or 1 if the stall and the slower gait cost the 6 s walk's distance (its verdict).
+  EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.transcript();
+  EXPECT_TRUE(processes_using(run).empty()) << describe(processes_using(run));
+  const json s = read_json(run / "summary.json");
+  ASSERT_TRUE(s.is_object()) << r.transcript();
+  EXPECT_TRUE(s.value("complete", false)) << s.dump(2);
+  EXPECT_GE(s.value("deadline_misses", 0), 25) << "L2 was late for about 50 ticks";
+  EXPECT_TRUE(s["departures"].is_array() && s["departures"].empty()) << s["departures"].dump(2);
+
+  const Csv tel = whole_rows(run / "telemetry.csv", "t", 0.01);
+  ASSERT_EQ(tel.rows.size(), 701U);
+  const std::size_t l2_bit = 2;
+  for (std::size_t i = 0; i < tel.rows.size(); ++i) {
+    ASSERT_EQ((static_cast<long>(tel.number(i, "present_mask")) >> l2_bit) & 1, 1)
+        << "late is not absent; t=" << tel.number(i, "t");
+  }
+  // The ripple's M (6) reached L2: its clock counts past the tripod's 4.
+  double l2_max_phase = 0.0;
+  for (std::size_t i = 300; i < tel.rows.size(); ++i)
+    l2_max_phase = std::max(l2_max_phase, tel.number(i, "L2_phase"));
+  EXPECT_GE(l2_max_phase, 5.0) << "L2 never heard the new gait";
+  EXPECT_FALSE(s.value("fell", true));
+  EXPECT_GT(tel.number(tel.rows.size() - 1, "x"), tel.number(400, "x") + 0.05)
+      << "the robot walks on after L2's stall";
+  const std::string log = read_file(run / "logs" / "leg_L2.log");
+  std::smatch handed;
+  ASSERT_TRUE(std::regex_search(log, handed, std::regex("(\\d+) frames of skipped ticks handed")))
+      << log;
+  EXPECT_GE(std::stoi(handed[1].str()), 1) << "what the bus delivered while it was stopped";
 }
 
 // Killed from outside while the scenario has it paused: at the resume nothing answers, and

@@ -1186,6 +1186,26 @@ TEST(FaultTolerance, AStartLostOnTheBusIsRepeatedAndTheRobotWalks) {
   EXPECT_LT(first_active_or(r.tel, "L1", "peer_lost", 0.0), 0.0) << "no leg declared lost";
 }
 
+// Two legs away over the run's first tick (paused for it, as a process late for tick 0
+// would be): they miss the body's first M, which the body sends once. Their hello says they
+// started late, and the body sends M again at once: every leg walks and the robot goes
+// straight. Before, they stood all run (0.28 m in 20 s, -20 deg).
+TEST(FaultTolerance, LegsAwayAtTheFirstTickGetTheGaitAgainAndWalk) {
+  const GaitRun r =
+      run(faulted_yaml(10,
+                       "  - {t: 0, pause: leg_L1}\n  - {t: 0, pause: leg_R3}\n"
+                       "  - {t: 0.01, resume: leg_L1}\n  - {t: 0.01, resume: leg_R3}\n"),
+          "fault_away_first_tick");
+  for (const char* leg : {"L1", "R3"}) {
+    const auto phase = r.tel.index(std::string(leg) + "_phase");
+    double max_phase = 0.0;
+    for (const auto& row : r.tel.rows) max_phase = std::max(max_phase, row[phase]);
+    EXPECT_EQ(max_phase, 4.0) << leg << " walks the tripod";
+  }
+  EXPECT_GT(r.summary.value("distance_m", 0.0), 0.6);
+  EXPECT_LT(std::abs(r.summary.value("heading_change_deg", 90.0)), 5.0);
+}
+
 // A loss burst is not a lost leg: with this seed the bursts (10 frames on average, more
 // than a stage's traffic of this quiet bus) blank the bus for over four stages (from 17.4 s
 // to 20.3 s, 53 frames in a row lost); every leg is alive, and no host may declare one lost.

@@ -166,6 +166,8 @@ TEST(LockstepServer, AbsenceWindowsAreExactAndNotWaitedFor) {
     EXPECT_EQ(stage.expected[k][r1], !away) << "tick " << k;
     EXPECT_EQ(stage.present[k][r1], !away) << "tick " << k;
   }
+  // A node taken away is sent nothing (it would act on it after its return).
+  for (const auto& [k, to] : port.sends) EXPECT_EQ(to[r1], k != 2 && k != 3) << "tick " << k;
   // The launcher is told the tick when a node rejoins (it restarts the process then).
   EXPECT_NE(std::find(port.progress_ticks.begin(), port.progress_ticks.end(), 4U),
             port.progress_ticks.end());
@@ -300,9 +302,13 @@ TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GE(wall, 0.059);  // six ticks of 10 ms, never ahead of the wall clock
   EXPECT_EQ(server.deadline_misses(), 6U);
-  for (const auto& e : stage.expected) EXPECT_TRUE(e[2]);  // realtime never declares absence
-  EXPECT_GE(port.waits_until, 6);                          // paced by absolute deadlines
-  EXPECT_EQ(server.lateness().start.ticks, 6U);            // ticks 0..5
+  // Late is not absent: its last command holds and it stays on the bus (60 ms of silence
+  // are well inside the 2 s deadline).
+  for (const auto& e : stage.expected) EXPECT_TRUE(e[2]);
+  for (const auto& p : stage.present) EXPECT_TRUE(p[2]);
+  EXPECT_TRUE(server.departures().empty());
+  EXPECT_GE(port.waits_until, 6);                // paced by absolute deadlines
+  EXPECT_EQ(server.lateness().start.ticks, 6U);  // ticks 0..5
   EXPECT_EQ(server.lateness().wake.ticks, 6U);
   // Each late tick is logged: which tick, and who missed it.
   const ls::TickLateness l = server.lateness();
@@ -315,6 +321,33 @@ TEST(LockstepServer, RealtimeIsPacedByTheWallClockAndCountsLateNodes) {
   EXPECT_GT(l.origin_epoch_s, 1.7e9);               // a wall time, not a duration
   ASSERT_TRUE(l.interference.steal_s.has_value());  // Linux's /proc/stat has the column
   EXPECT_GE(*l.interference.steal_s, 0.0);
+}
+
+TEST(LockstepServer, RealtimeNodeSilentForTheDeadlineIsAbsentUntilItAnswers) {
+  const sc::Scenario s =
+      scenario("mode: realtime\nlockstep: {realtime_factor: 1, deadline_ms: 30}\n", "0.2");
+  RecordingStage stage;
+  ls::LockstepServer server(s, stage);
+  ScriptedPort port;
+  port.silent.set(2);  // L2 never answers until tick 15 (a SIGSTOP from outside)
+  port.back.set(2);
+  port.back_at = 15;
+  ASSERT_TRUE(server.run(port));
+  ASSERT_EQ(server.departures().size(), 1U);
+  const ls::Departure& d = server.departures()[0];
+  EXPECT_EQ(d.node, 2U);
+  EXPECT_EQ(d.how, "deadline");
+  EXPECT_GE(d.waited_ms, 30.0);
+  ASSERT_LT(d.tick, 15U) << "30 ms of silence take three ticks of 10 ms, not fifteen";
+  for (std::uint32_t k = 0; k < d.tick; ++k) EXPECT_TRUE(stage.present[k][2]) << "late, " << k;
+  for (std::uint32_t k = d.tick; k < 15; ++k) EXPECT_FALSE(stage.present[k][2]) << "absent, " << k;
+  for (std::uint32_t k = d.tick + 1; k < 15; ++k) {
+    EXPECT_FALSE(stage.expected[k][2]) << k;
+    // Still sent the tick's outputs, so that it can answer again.
+    EXPECT_TRUE(port.sends[k].second[2]) << k;
+  }
+  EXPECT_TRUE(stage.present[15][2]) << "present again at the tick it answered";
+  for (std::size_t k = 16; k < stage.expected.size(); ++k) EXPECT_TRUE(stage.expected[k][2]) << k;
 }
 
 TEST(LateTickLog, KeepsTheFirstTicksAndCountsThemAll) {

@@ -510,7 +510,7 @@ TEST_F(Multihost, DriveAndInjectFromAnotherHostReachTheRun) {
   EXPECT_TRUE(faults[0].value("applied", false)) << faults.dump(2);
   EXPECT_NE(read_file(run / "scenario.yaml").find("bus: {loss: 0.05}"), std::string::npos);
   // The body's network took it: its turn agent broadcast 0.5 (500 in the bus's units) from
-  // then on (delivered, or dropped because the body was late for that tick; below).
+  // then on, and the bus delivered it (a body late for that tick is still on the bus).
   const Csv bus = read_csv(run / "bus.csv");
   std::string turn_status;
   for (std::size_t i = 0; i < bus.rows.size() && turn_status.empty(); ++i) {
@@ -518,32 +518,20 @@ TEST_F(Multihost, DriveAndInjectFromAnotherHostReachTheRun) {
         bus.number(i, "value") == 500 && bus.number(i, "t_queued") >= t_turn - 1e-9)
       turn_status = bus.text(i, "status");
   }
-  EXPECT_TRUE(turn_status == "delivered" || turn_status == "sender_absent")
+  EXPECT_EQ(turn_status, "delivered")
       << "no turn broadcast by the body after t = " << t_turn << ": '" << turn_status << "'";
-  // Straight before the turn (the second before it), turning after it. Realtime under a
-  // loaded CI machine misses deadlines (53 in one run), and the robot then wobbles by up to
-  // 0.025 rad in a second; the turn of 0.5 takes it 0.7 rad round in the 13 s after.
-  // Known defect (README, Not yet): in realtime a process late for a tick is absent from the
-  // bus for it, and a one-shot message it sends or should receive then is lost for good. Seen
-  // here on 2026-12-17 in 4 runs of 11: L1 and R3 late for tick 0 missed the gait broadcast
-  // and stood all run (reproduced in-process by pausing them for tick 0); the body late at
-  // the turn's tick lost the turn broadcast (sender_absent). The robot then cannot turn, so
-  // the motion is judged only when every leg walked and the turn was delivered.
-  std::vector<std::string> stood;
+  // Every leg walked: in realtime a process late for a tick is late, not absent, and gets
+  // the frames of the ticks it skipped (before 2026-12-17, 4 runs of 11 here lost a one-shot
+  // message that way: L1 and R3, late for tick 0, missed the gait broadcast and stood).
   for (const char* leg : {"L1", "L2", "L3", "R1", "R2", "R3"}) {
     bool walked = false;
     for (std::size_t i = 0; i < tel.rows.size() && !walked; ++i)
       walked = tel.number(i, std::string(leg) + "_phase") != 0;
-    if (!walked) stood.emplace_back(leg);
+    EXPECT_TRUE(walked) << leg << " never walked";
   }
-  if (!stood.empty() || turn_status != "delivered") {
-    std::string legs;
-    for (const std::string& l : stood) legs += " " + l;
-    std::cout << "[ NOTE     ] a one-shot message lost to a late process (legs that never walked:"
-              << legs << "; the turn broadcast: " << turn_status
-              << "); the turn's motion is not judged\n";
-    return;
-  }
+  // Straight before the turn (the second before it), turning after it. Realtime under a
+  // loaded CI machine misses deadlines (53 in one run), and the robot then wobbles by up to
+  // 0.025 rad in a second; the turn of 0.5 takes it 0.7 rad round in the 13 s after.
   EXPECT_LT(std::abs(tel.number(row, "yaw") - tel.number(row - 100, "yaw")), 0.06)
       << "turning before t = " << t_turn;
   EXPECT_GT(tel.number(tel.rows.size() - 1, "yaw") - tel.number(row, "yaw"), 0.3)

@@ -8,8 +8,10 @@
 // Robustness rules, so that a late-joining, restarted or resumed node fits in:
 // - frames older than --start-tick are ignored (a restarted node rejoins at a known tick);
 // - a tick seen again (physics or bus re-sent it while waiting) re-sends the cached outputs;
-// - after a gap (the process was paused), the newest complete tick is stepped with the
-//   elapsed time as dt.
+// - after a gap (the process was paused, or late in realtime), the newest complete tick is
+//   stepped with the elapsed time as dt, and with the frames of the delivery batches of the
+//   ticks it skipped before its own (the bus delivered them; a receive buffer holds them):
+//   at most a batch's worth, the newest kept.
 //
 // The centralised hosting (controller/satellite.hpp): the master also writes the report of
 // every node whose state it holds (`hosted_reports`, every tick, before its command), and a
@@ -17,6 +19,7 @@
 // report the master writes.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -24,6 +27,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -182,8 +186,10 @@ class LockstepNode {
     }
     status_.publish(hannibal_msg_HEALTH_DONE, last_sim_time_);
     spdlog::info(
-        "node {} stopping after tick {} ({} steps, {} resends, {} samples or frames refused)",
-        model::node_name(config_.node), last_tick_, steps_, resends_, refused_.count());
+        "node {} stopping after tick {} ({} steps, {} resends, {} samples or frames refused; "
+        "after gaps, {} frames of skipped ticks handed over, {} dropped)",
+        model::node_name(config_.node), last_tick_, steps_, resends_, refused_.count(),
+        skipped_frames_, skipped_dropped_);
     return 0;
   }
 
@@ -259,6 +265,10 @@ class LockstepNode {
       return;
     if (b.tick < config_.start_tick) return;
     DeliverySlot& slot = deliveries_[b.tick % kSlots];
+    // A batch not stepped yet that a newer tick's takes the place of (a long gap): its
+    // frames wait in the backlog for the next step.
+    if (slot.valid && slot.tick < b.tick && (!have_stepped_ || slot.tick > last_tick_))
+      keep_in_backlog({slot.messages.data(), slot.count});
     slot.valid = true;
     slot.tick = b.tick;
     slot.count = 0;
@@ -270,6 +280,54 @@ class LockstepNode {
         refused_.refuse(why, "delivered frame");
       }
     }
+  }
+
+  // The frames the step of `tick` gets: those of the batches of the ticks skipped since the
+  // last step (the backlog's, then the slots'), oldest first, then its own. A lockstep node skips
+  // no batch it was sent: the barrier waits for it, and a node taken away is sent none.
+  void keep_in_backlog(std::span<const BusFrame> frames) noexcept {
+    for (const BusFrame& f : frames) {
+      if (backlog_count_ == backlog_.size()) {  // full: the oldest goes
+        std::copy(backlog_.begin() + 1, backlog_.end(), backlog_.begin());
+        --backlog_count_;
+        ++skipped_dropped_;
+      }
+      backlog_[backlog_count_++] = f;
+    }
+  }
+
+  std::span<const BusFrame> inbox_of(std::uint32_t tick, const DeliverySlot& own) noexcept {
+    std::array<const DeliverySlot*, kSlots> skipped{};
+    std::size_t n_skipped = 0;
+    std::size_t total = backlog_count_ + own.count;
+    for (const DeliverySlot& d : deliveries_) {
+      if (!d.valid || d.tick >= tick || (have_stepped_ && d.tick <= last_tick_)) continue;
+      std::size_t i = n_skipped++;
+      for (; i > 0 && skipped[i - 1]->tick > d.tick; --i) skipped[i] = skipped[i - 1];
+      skipped[i] = &d;
+      total += d.count;
+    }
+    if (n_skipped == 0 && backlog_count_ == 0) return {own.messages.data(), own.count};
+    // More than a batch: the oldest are dropped, the newest state wins.
+    std::size_t drop = total > merged_.size() ? total - merged_.size() : 0;
+    skipped_dropped_ += drop;
+    std::size_t len = 0;
+    const auto append = [&](std::span<const BusFrame> frames) {
+      for (const BusFrame& f : frames) {
+        if (drop > 0) {
+          --drop;
+          continue;
+        }
+        merged_[len++] = f;
+      }
+    };
+    append({backlog_.data(), backlog_count_});
+    backlog_count_ = 0;
+    for (std::size_t i = 0; i < n_skipped; ++i)
+      append({skipped[i]->messages.data(), skipped[i]->count});
+    skipped_frames_ += len;
+    append({own.messages.data(), own.count});
+    return {merged_.data(), len};
   }
 
   // Steps the newest tick for which both halves are here; re-sends for a repeated tick.
@@ -307,8 +365,9 @@ class LockstepNode {
     ctx.sim_time = s.sample.sim_time;
     ctx.dt =
         have_stepped_ ? static_cast<double>(tick - last_tick_) * config_.tick_s : config_.tick_s;
-    ctx.messages = d.messages.data();
-    ctx.message_count = d.count;
+    const std::span<const BusFrame> inbox = inbox_of(tick, d);
+    ctx.messages = inbox.data();
+    ctx.message_count = inbox.size();
     tx_.clear();
     Report state = report_;
     step(s.sample, ctx, command_, state, tx_);
@@ -379,6 +438,11 @@ class LockstepNode {
   Command command_{};
   Report report_{};  // the last report written
   TransmitList tx_;
+  std::array<BusFrame, hannibal_msg_MAX_FRAMES_PER_BATCH> merged_{};   // inbox_of's
+  std::array<BusFrame, hannibal_msg_MAX_FRAMES_PER_BATCH> backlog_{};  // of evicted batches
+  std::size_t backlog_count_ = 0;
+  std::uint64_t skipped_frames_ = 0;   // frames of skipped ticks handed to a later step
+  std::uint64_t skipped_dropped_ = 0;  // frames of skipped ticks that did not fit
   std::array<hannibal_msg_BusFrame, hannibal_msg_MAX_FRAMES_PER_BATCH> tx_frames_{};
   hannibal_msg_BusTransmitBatch tx_sample_{};
   bool stopping_ = false;

@@ -5,6 +5,7 @@
 // the same begin_tick/end_tick and hands the inputs to the stages itself.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -181,6 +182,8 @@ class LockstepServer {
   std::chrono::steady_clock::time_point wait_started_;  // of the current tick's barrier
   std::uint64_t deadline_misses_ = 0;
   std::array<std::uint64_t, model::kNodeCount> late_by_node_{};  // realtime
+  // Realtime: when each node last answered (a node silent for the deadline is absent).
+  std::array<std::chrono::steady_clock::time_point, model::kNodeCount> last_answer_{};
   LatenessStats start_lateness_;
   LatenessStats wake_lateness_;
   LateTickLog late_ticks_;

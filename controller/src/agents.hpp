@@ -100,8 +100,6 @@ std::shared_ptr<behavior::AfsmType> make_peer_watch(const ControllerParams& p);
 int five_legged_stages(int commanded, behavior::Value legs_out) noexcept;
 // The one leg out (lost or lame) in a peer watch's status, 0..5; -1 for none or several.
 int the_leg_out(behavior::Value legs_out) noexcept;
-// L1, L3, R1, R3: a leg at a corner of the body (0..5; false for the middle legs, -1).
-bool is_corner_leg(int leg) noexcept;
 // The fore/aft shift (m, + forward) of every foot with one corner leg out (lost or lame):
 // towards that leg's end of the body, `front` or `rear` far; 0 otherwise.
 double corner_shift(behavior::Value legs_out, double front, double rear) noexcept;

@@ -9,6 +9,7 @@
 
 #include "agents.hpp"
 #include "hannibal/model/kinematics.hpp"
+#include "hannibal/model/robot_model.hpp"
 
 namespace hannibal::controller::agents {
 
@@ -52,17 +53,13 @@ int five_legged_stages(int commanded, Value legs_out) noexcept {
   if (lost != 0) return std::max(commanded, kSlowWaveStages);
   const int out = the_leg_out(legs_out);
   if (out >= 0)
-    return std::max(commanded, is_corner_leg(out) ? kSlowWaveStages : kFiveLeggedStages);
+    return std::max(commanded, model::is_corner_leg(out) ? kSlowWaveStages : kFiveLeggedStages);
   return std::max(commanded, kRippleStages);
-}
-
-bool is_corner_leg(int leg) noexcept {
-  return leg >= 0 && leg < 6 && leg != 1 && leg != 4;
 }
 
 double corner_shift(Value legs_out, double front, double rear) noexcept {
   const int out = the_leg_out(legs_out);
-  if (!is_corner_leg(out)) return 0.0;
+  if (!model::is_corner_leg(out)) return 0.0;
   // A front leg out (L1, R1): the feet forward; a rear one (L3, R3): back.
   return out % 3 == 0 ? front : -rear;
 }

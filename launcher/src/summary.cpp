@@ -7,6 +7,7 @@
 #include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/launcher/launch.hpp"
 #include "hannibal/launcher/run_dir.hpp"
+#include "hannibal/model/robot_model.hpp"
 #include "hannibal/scenario/validate.hpp"
 
 namespace hannibal::launcher {
@@ -154,7 +155,7 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
       if (lame && (!masked || *lame <= *masked)) {
         at = lame;
         // A corner leg: the slow wave, the feet shifted towards its end (fault_agents.cpp).
-        const bool corner = leg == "L1" || leg == "L3" || leg == "R1" || leg == "R3";
+        const bool corner = model::is_corner_leg(model::leg_from_name(leg).value_or(-1));
         response = corner ? "lame: lifted clear, the body walks the slow wave, the feet shifted "
                             "towards its end"
                           : "lame: lifted clear, the body walks the five-legged gait";

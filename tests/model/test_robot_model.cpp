@@ -1,3 +1,5 @@
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "hannibal/model/kinematics.hpp"
@@ -46,4 +48,16 @@ TEST(RobotModel, LegNamesAndOrder) {
   EXPECT_GT(m.hip_position(0).y, 0.0);
   EXPECT_LT(m.hip_position(3).y, 0.0);
   EXPECT_EQ(m.hip_position(0).x, m.hip_position(3).x);
+}
+
+// The corner legs, by name: the front and rear of each side; nothing else is one.
+TEST(RobotModel, TheCornerLegsAreTheFrontAndRearOfEachSide) {
+  std::string corners;
+  for (int leg = 0; leg < hm::kNumLegs; ++leg) {
+    if (hm::is_corner_leg(leg))
+      corners += std::string(hm::kLegNames[static_cast<std::size_t>(leg)]);
+  }
+  EXPECT_EQ(corners, "L1L3R1R3");
+  EXPECT_FALSE(hm::is_corner_leg(-1));
+  EXPECT_FALSE(hm::is_corner_leg(hm::kNumLegs));
 }

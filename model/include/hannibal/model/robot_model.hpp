@@ -41,6 +41,11 @@ constexpr double side_sign(int leg) noexcept {
 constexpr int leg_row(int leg) noexcept {
   return leg % 3;
 }
+// A leg at a corner of the body: L1, L3, R1, R3 (front or rear row). False for the middle
+// legs and for anything that is not a leg (-1: none).
+constexpr bool is_corner_leg(int leg) noexcept {
+  return is_valid_leg(leg) && leg_row(leg) != 1;
+}
 
 // Joint order inside a leg: index 0..2.
 enum class Joint : int { lift = 0, swing = 1, extension = 2 };

@@ -340,7 +340,8 @@ std::shared_ptr<bl::AfsmType> make_roll_level(const ControllerParams& p) {
 // corner_shift_rate_m_s: the supporting feet move together, and the body with them. Broadcast to
 // every leg's servo, swing and support (a fore/aft offset of the foot targets) when it moved by
 // corner_shift_step_m; back to zero when the leg is back. The peer watch sends its status only on
-// change, so a fault-free run never hears it and nothing is sent.
+// change, so a fault-free run never hears it and nothing is sent; nor, by default, a run with
+// a front corner leg out (corner_shift_front_m is 0).
 std::shared_ptr<bl::AfsmType> make_corner_shift(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("corner_shift");
   const bl::InPort legs_out = t->input("legs_out");

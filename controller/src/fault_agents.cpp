@@ -60,8 +60,9 @@ int five_legged_stages(int commanded, Value legs_out) noexcept {
 double corner_shift(Value legs_out, double front, double rear) noexcept {
   const int out = the_leg_out(legs_out);
   if (!model::is_corner_leg(out)) return 0.0;
-  // A front leg out (L1, R1): the feet forward; a rear one (L3, R3): back.
-  return out % 3 == 0 ? front : -rear;
+  // A front leg out (L1, R1): the feet forward (by default not at all,
+  // corner_shift_front_m); a rear one (L3, R3): back.
+  return model::leg_row(out) == 0 ? front : -rear;
 }
 
 Value five_legged_turn_trim(Value legs_out, double lame_trim, double lost_trim) noexcept {

@@ -154,11 +154,13 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
       const auto masked = first_active(*tel, leg, bit("masked"), fault.t);
       if (lame && (!masked || *lame <= *masked)) {
         at = lame;
-        // A corner leg: the slow wave, the feet shifted towards its end (fault_agents.cpp).
-        const bool corner = model::is_corner_leg(model::leg_from_name(leg).value_or(-1));
-        response = corner ? "lame: lifted clear, the body walks the slow wave, the feet shifted "
-                            "towards its end"
-                          : "lame: lifted clear, the body walks the five-legged gait";
+        // A corner leg: the slow wave, the feet shifted back for a rear one (fault_agents.cpp).
+        const int index = model::leg_from_name(leg).value_or(-1);
+        response = !model::is_corner_leg(index)
+                       ? "lame: lifted clear, the body walks the five-legged gait"
+                   : model::leg_row(index) == 0
+                       ? "lame: lifted clear, the body walks the slow wave"
+                       : "lame: lifted clear, the body walks the slow wave, the feet shifted back";
       } else if (masked) {
         at = masked;
         response = fault.channel == "joint_angle"

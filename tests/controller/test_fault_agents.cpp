@@ -127,8 +127,9 @@ TEST(PeerWatch, ALameLegSaysSoAndTheBodyWalksTheFiveLeggedGaitLevelInRoll) {
 
 // A lame corner leg (R3) leaves no foot at the rear right: the body walks the slow wave,
 // not the five-legged gait, and its corner-shift agent shifts every foot back (the body
-// forward over them), ramped, in steps broadcast to the legs; a middle leg out shifts
-// nothing, and with every leg back the shift returns to zero.
+// forward over them), ramped, in steps broadcast to the legs; a front corner (L1) walks the
+// slow wave unshifted and a middle leg out shifts nothing, and with every leg back the
+// shift returns to zero.
 TEST(PeerWatch, ALameCornerLegIsTheSlowWaveWithTheFeetShiftedTowardsItsEnd) {
   BodyWithPeers b;
   b.run_to(2.0);
@@ -151,8 +152,11 @@ TEST(PeerWatch, ALameCornerLegIsTheSlowWaveWithTheFeetShiftedTowardsItsEnd) {
   b.beat_value = 2;
   b.run_to(5.8);
   EXPECT_EQ(b.stages(), 12);
-  EXPECT_EQ(shift(), hc::to_value(b.p.corner_shift_front_m, hc::units::kPosition))
-      << "the feet forward for a front leg";
+  // A front corner: the feet stay where the slow wave puts them (corner_shift_front_m 0; 2 cm
+  // forward tipped R1's locked swing at 10 s back over the L2-R3 diagonal sooner).
+  EXPECT_EQ(b.p.corner_shift_front_m, 0.0);
+  EXPECT_EQ(shift(), 0) << "no shift for a front leg";
+  EXPECT_EQ(b.r.var("body.corner_shift.sent"), 0) << "and nothing broadcast";
   b.beat_value = 1;
   b.run_to(7.0);
   b.lame_leg = "L2";

@@ -1338,6 +1338,24 @@ TEST(FaultTolerance, APausedRearLegShiftsTheFeetBackAndTheRobotWalksOn) {
   expect_walks_on_after_a_corner_leg_out(r, kFaultAt, duration);
 }
 
+// A lame front corner leg walks the slow wave with the feet where the gait puts them. L1's
+// extension gone limp at 5 s (lame 0.56 s later): with the feet shifted 2 cm forward (the
+// body back over them) the robot pitched up to 8.4 deg and walked 0.46 m in 20 s, 30 % of
+// the fault-free run; unshifted, 0.60 m (38 %) and at most 1.6 deg.
+TEST(FaultTolerance, ALimpFrontExtensionWalksTheSlowWaveUnshiftedAndLevel) {
+  const double duration = 20.0;
+  const GaitRun& free = gait_run("tripod", duration);
+  const GaitRun r =
+      run(faulted_yaml(duration, "  - {t: 5, joint: {leg: L1, joint: extension, kind: limp}}\n"),
+          "fault_limp_extension_L1");
+  const double lame = first_active_or(r.tel, "L1", "lame", kFaultAt);
+  ASSERT_GT(lame, kFaultAt) << "never recognised";
+  EXPECT_LE(lame, kFaultAt + 2.0);
+  expect_walks_on_after_a_corner_leg_out(r, kFaultAt, duration);
+  EXPECT_LT(r.summary.value("max_abs_pitch_deg", 90.0), 5.0) << "level in pitch";
+  EXPECT_GE(r.summary.value("distance_m", 0.0), 0.35 * free.summary.value("distance_m", 0.0));
+}
+
 // Straight on five legs whatever the onset. Where in the stride a fault comes decides how
 // the five-legged gait starts (which legs the re-phasing lifts at once) and so how far the
 // five legs turn towards the leg out: untrimmed, L2's lift locked at 5 s turned the robot

@@ -153,7 +153,8 @@ TEST(PeerWatch, ALameCornerLegIsTheSlowWaveWithTheFeetShiftedTowardsItsEnd) {
   b.run_to(5.8);
   EXPECT_EQ(b.stages(), 12);
   // A front corner: the feet stay where the slow wave puts them (corner_shift_front_m 0; 2 cm
-  // forward tipped R1's locked swing at 10 s back over the L2-R3 diagonal sooner).
+  // forward moved the diagonal the slow wave stands on as the rear leg across lifts in front
+  // of the centre of mass: L1's limp extension at 5 s pitched 8.4 deg and walked 0.46 m).
   EXPECT_EQ(b.p.corner_shift_front_m, 0.0);
   EXPECT_EQ(shift(), 0) << "no shift for a front leg";
   EXPECT_EQ(b.r.var("body.corner_shift.sent"), 0) << "and nothing broadcast";

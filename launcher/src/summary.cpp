@@ -7,6 +7,7 @@
 #include "hannibal/controller/wire_faults.hpp"
 #include "hannibal/launcher/launch.hpp"
 #include "hannibal/launcher/run_dir.hpp"
+#include "hannibal/model/robot_model.hpp"
 #include "hannibal/scenario/validate.hpp"
 
 namespace hannibal::launcher {
@@ -153,11 +154,13 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
       const auto masked = first_active(*tel, leg, bit("masked"), fault.t);
       if (lame && (!masked || *lame <= *masked)) {
         at = lame;
-        // A corner leg: the slow wave, the feet shifted towards its end (fault_agents.cpp).
-        const bool corner = leg == "L1" || leg == "L3" || leg == "R1" || leg == "R3";
-        response = corner ? "lame: lifted clear, the body walks the slow wave, the feet shifted "
-                            "towards its end"
-                          : "lame: lifted clear, the body walks the five-legged gait";
+        // A corner leg: the slow wave, the feet shifted back for a rear one (fault_agents.cpp).
+        const int index = model::leg_from_name(leg).value_or(-1);
+        response = !model::is_corner_leg(index)
+                       ? "lame: lifted clear, the body walks the five-legged gait"
+                   : model::leg_row(index) == 0
+                       ? "lame: lifted clear, the body walks the slow wave"
+                       : "lame: lifted clear, the body walks the slow wave, the feet shifted back";
       } else if (masked) {
         at = masked;
         response = fault.channel == "joint_angle"

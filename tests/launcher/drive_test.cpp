@@ -148,8 +148,10 @@ TEST(Drive, RealtimeGaitAndTurnReachTheBodyAndShowInTelemetry) {
   const double yaw_at_turn = tel.rows[at_turn][yi];
   const double yaw_end = tel.rows.back()[yi];
   EXPECT_GT(yaw_end - yaw_at_turn, 0.15) << "yaw " << yaw_at_turn << " -> " << yaw_end;
-  // before it the robot did not turn left (the gait change may yaw it a little either way)
-  EXPECT_LT(yaw_at_turn - tel.rows[row_at(tel, 1.0)][yi], 0.1);
+  // Before it the robot did not turn left. The change of gait yaws it too: in-process, with
+  // this scenario and the ripple commanded at 2.50 / 2.57 / 2.60 s, by 0.118 / 0.100 / 0.086
+  // rad at 5.5 s (0.137 at 2.04 s); the turn of 0.5 takes it 0.76 rad round in the 8.4 s after.
+  EXPECT_LT(yaw_at_turn - tel.rows[row_at(tel, 1.0)][yi], 0.2);
 
   // scenario.yaml now has the two commands at the ticks they took effect
   const sc::Scenario replay = sc::load_scenario(run_dir / "scenario.yaml");

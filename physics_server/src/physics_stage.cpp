@@ -1,6 +1,8 @@
 #include "hannibal/physics_server/physics_stage.hpp"
 
+#include <cmath>
 #include <fstream>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -11,7 +13,13 @@ PhysicsStage::PhysicsStage(const scenario::Scenario& s, std::filesystem::path ru
     : world_(model::kHannibal, s.physics, s.terrain, s.seed),
       run_dir_(std::move(run_dir)),
       tick_s_(s.controller.tick_ms / 1000.0),
-      actuation_delay_ticks_(s.lockstep.actuation_delay_ticks) {}
+      actuation_delay_ticks_(s.lockstep.actuation_delay_ticks) {
+  // Checked once here, so that World::step_tick cannot refuse a tick (TickStatus) later.
+  if (!(std::isfinite(tick_s_) && tick_s_ > 0.0)) {
+    throw std::invalid_argument(fmt::format(
+        "controller.tick_ms: {} is not a positive number of milliseconds", s.controller.tick_ms));
+  }
+}
 
 void PhysicsStage::open_files() {
   if (run_dir_.empty()) return;
@@ -24,19 +32,13 @@ bool PhysicsStage::owns(const scenario::Fault& f) const noexcept {
 }
 
 bool PhysicsStage::apply(const scenario::Fault& f) noexcept {
-  try {
-    return world_.apply_fault(f);
-  } catch (const std::exception& e) {
-    spdlog::error("{} fault on {}: {}", scenario::to_string(f.action), f.target, e.what());
-    return false;
-  }
+  return world_.apply_fault(f);
 }
 
 void PhysicsStage::begin_tick(std::uint32_t k, double /*t*/,
                               const lockstep::NodeSet& /*expected*/) noexcept {
   tick_ = k;
-  for (int leg = 0; leg < model::kNumLegs; ++leg)
-    leg_sensors_[static_cast<std::size_t>(leg)] = world_.leg_sensors(leg);
+  leg_sensors_ = world_.leg_sensor_frames();
   body_sensors_ = world_.body_sensors();
 }
 
@@ -102,7 +104,7 @@ void PhysicsStage::overlap_tick(std::uint32_t /*k*/, double /*t*/, bool last) no
   }
   if (pending_.has_body) apply_body(pending_.body);
   pending_.has_body = false;
-  if (!last) world_.step_tick(tick_s_);
+  if (!last) (void)world_.step_tick(tick_s_);  // tick_s_ checked at construction
 }
 
 void PhysicsStage::record(double t, const Telemetry& tel,
@@ -121,7 +123,7 @@ void PhysicsStage::end_tick(std::uint32_t /*k*/, double t, const lockstep::NodeS
   }
   apply_presence(present);
   record(t, world_.telemetry(), present);
-  if (!last) world_.step_tick(tick_s_);
+  if (!last) (void)world_.step_tick(tick_s_);  // tick_s_ checked at construction
 }
 
 void PhysicsStage::finish(bool complete, double wall_s, std::uint64_t deadline_misses,

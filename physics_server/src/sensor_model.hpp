@@ -44,6 +44,7 @@ class SensorModel {
   void sample(const std::array<LegReading, model::kNumLegs>& legs,
               const BodyReading& body) noexcept;
   const LegSensors& leg(int leg) const noexcept { return legs_[static_cast<std::size_t>(leg)]; }
+  const std::array<LegSensors, model::kNumLegs>& legs() const noexcept { return legs_; }
   const BodySensors& body() const noexcept { return body_; }
 
   // World::set_sensor_fault: false (and nothing changes) for a bad node, a channel the

@@ -47,7 +47,7 @@ bool finite(const LegJoints& j) {
 
 // --- stepping ------------------------------------------------------------------------
 
-void World::Impl::update_servos() {
+void World::Impl::update_servos() noexcept {
   const bool limp_absent = config.absent_policy == scenario::PhysicsConfig::AbsentPolicy::limp;
   for (int i = 0; i < kNumDof; ++i) {
     Servo& sv = servos[static_cast<std::size_t>(i)];
@@ -93,7 +93,7 @@ void World::Impl::update_servos() {
   }
 }
 
-void World::Impl::accumulate_contacts(bool last_step) {
+void World::Impl::accumulate_contacts(bool last_step) noexcept {
   if (last_step) {
     for (auto& c : contact) c.touching = false;
   }
@@ -153,20 +153,16 @@ void World::Impl::sample_sensors(int substeps) noexcept {
                  BodyReading{rot.pitch, rot.roll, body->getJointPos(0), body->getJointVel(0)});
 }
 
-void World::Impl::step_tick(double tick_s) {
-  if (!(std::isfinite(tick_s) && tick_s > 0.0)) {
-    throw std::invalid_argument("step_tick: tick must be a finite positive number of seconds");
-  }
-  const int n = substeps(tick_s);
+void World::Impl::step_tick(int substep_count) noexcept {
   for (auto& c : contact) c = LegContact{};
-  for (int k = 0; k < n; ++k) {
+  for (int k = 0; k < substep_count; ++k) {
     update_servos();
     world->stepSimulation(dt, 0, dt);
     ++steps;
-    accumulate_contacts(k == n - 1);
+    accumulate_contacts(k == substep_count - 1);
   }
   ++ticks;
-  sample_sensors(n);
+  sample_sensors(substep_count);
 }
 
 int World::Impl::substeps(double tick_s) const noexcept {
@@ -264,8 +260,10 @@ const CommandCounters& World::command_counters() const noexcept {
   return impl_->counters;
 }
 
-void World::step_tick(double tick_s) {
-  impl_->step_tick(tick_s);
+TickStatus World::step_tick(double tick_s) noexcept {
+  if (!(std::isfinite(tick_s) && tick_s > 0.0)) return TickStatus::invalid_tick;
+  impl_->step_tick(impl_->substeps(tick_s));
+  return TickStatus::stepped;
 }
 double World::sim_time() const noexcept {
   return static_cast<double>(impl_->steps) * impl_->dt;
@@ -287,11 +285,14 @@ LegSensors World::leg_sensors(int leg) const {
   if (!model::is_valid_leg(leg)) throw std::out_of_range("leg index");
   return impl_->sensors.leg(leg);
 }
+const std::array<LegSensors, kNumLegs>& World::leg_sensor_frames() const noexcept {
+  return impl_->sensors.legs();
+}
 BodySensors World::body_sensors() const noexcept {
   return impl_->sensors.body();
 }
 
-Telemetry World::telemetry() const {
+Telemetry World::telemetry() const noexcept {
   Telemetry t;
   t.t = sim_time();
   const btTransform tr = impl_->body->getBaseWorldTransform();
@@ -305,20 +306,20 @@ Telemetry World::telemetry() const {
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const auto i = static_cast<std::size_t>(leg);
     t.contact[i] = impl_->contact[i].touching;
-    t.foot[i] = foot_position(leg);
-    t.joints[i] = joint_positions(leg);
+    t.foot[i] = impl_->foot_position(leg);
+    t.joints[i] = impl_->joint_positions(leg);
   }
-  t.spine = spine_angle();
+  t.spine = impl_->body->getJointPos(0);
   return t;
 }
 
 bool World::set_sensor_fault(model::NodeId node_id, SensorChannel channel, SensorFaultKind kind,
-                             double value) {
+                             double value) noexcept {
   const int node = slot_of(node_id);
   return node >= 0 && impl_->sensors.set_fault(node, channel, kind, value);
 }
 
-bool World::set_joint_fault(model::NodeId node_id, JointId joint, JointFaultKind kind) {
+bool World::set_joint_fault(model::NodeId node_id, JointId joint, JointFaultKind kind) noexcept {
   const int node = slot_of(node_id);
   int servo = -1;
   if (node == kBodySlot) {
@@ -348,7 +349,7 @@ bool World::set_joint_fault(model::NodeId node_id, JointId joint, JointFaultKind
   return true;
 }
 
-bool World::apply_fault(const scenario::Fault& fault) {
+bool World::apply_fault(const scenario::Fault& fault) noexcept {
   const auto node = model::node_from_name(fault.target);
   if (!node || !model::is_node(*node)) return false;
   if (fault.action == scenario::FaultAction::sensor) {
@@ -362,7 +363,7 @@ bool World::apply_fault(const scenario::Fault& fault) {
   return false;
 }
 
-void World::set_node_absent(model::NodeId node_id, bool absent) {
+void World::set_node_absent(model::NodeId node_id, bool absent) noexcept {
   const int node = slot_of(node_id);
   if (node < 0) return;
   if (impl_->absent[static_cast<std::size_t>(node)] == absent) return;
@@ -382,12 +383,21 @@ bool World::node_absent(model::NodeId node_id) const noexcept {
   return node >= 0 && impl_->absent[static_cast<std::size_t>(node)];
 }
 
+LegJoints World::Impl::joint_positions(int leg) const noexcept {
+  LegJoints q;
+  for (int j = 0; j < 3; ++j) q[static_cast<std::size_t>(j)] = body->getJointPos(link_of(leg, j));
+  return q;
+}
+
+Vec3 World::Impl::foot_position(int leg) const noexcept {
+  const double s = model::side_sign(leg);
+  return vec(
+      body->localPosToWorld(link_of(leg, 2), btVector3(0, s * model.shank_com_from_foot, 0)));
+}
+
 LegJoints World::joint_positions(int leg) const {
   if (!model::is_valid_leg(leg)) throw std::out_of_range("leg index");
-  LegJoints q;
-  for (int j = 0; j < 3; ++j)
-    q[static_cast<std::size_t>(j)] = impl_->body->getJointPos(link_of(leg, j));
-  return q;
+  return impl_->joint_positions(leg);
 }
 
 LegJoints World::joint_velocities(int leg) const {
@@ -404,9 +414,7 @@ double World::spine_angle() const {
 
 Vec3 World::foot_position(int leg) const {
   if (!model::is_valid_leg(leg)) throw std::out_of_range("leg index");
-  const double s = model::side_sign(leg);
-  return vec(impl_->body->localPosToWorld(link_of(leg, 2),
-                                          btVector3(0, s * impl_->model.shank_com_from_foot, 0)));
+  return impl_->foot_position(leg);
 }
 
 Vec3 World::body_position() const {

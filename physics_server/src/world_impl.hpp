@@ -150,10 +150,13 @@ struct World::Impl {
   void build_robot();
   // world.cpp: one tick is round(tick/step) steps of update_servos, a Bullet step and
   // accumulate_contacts, then sample_sensors
-  void update_servos();
-  void accumulate_contacts(bool last_step);
+  void update_servos() noexcept;
+  void accumulate_contacts(bool last_step) noexcept;
   void sample_sensors(int substeps) noexcept;
-  void step_tick(double tick_s);
+  void step_tick(int substep_count) noexcept;
+  // Ground truth of one leg (leg index checked by the caller).
+  model::LegJoints joint_positions(int leg) const noexcept;
+  model::Vec3 foot_position(int leg) const noexcept;
   int substeps(double tick_s) const noexcept;
 };
 

@@ -336,8 +336,15 @@ TEST(World, BadCommandsAreRejectedCountedAndNeverApplied) {
   // A good one still goes through.
   EXPECT_EQ(w.set_leg_command(2, held), hp::CommandStatus::accepted);
   EXPECT_EQ(w.command_counters().accepted, 1u);
-  EXPECT_THROW(w.step_tick(nan), std::invalid_argument);
-  EXPECT_THROW(w.step_tick(-0.01), std::invalid_argument);
+  // A bad tick length is refused, and steps nothing.
+  const std::uint64_t ticks = w.ticks();
+  const double time = w.sim_time();
+  EXPECT_EQ(w.step_tick(nan), hp::TickStatus::invalid_tick);
+  EXPECT_EQ(w.step_tick(-0.01), hp::TickStatus::invalid_tick);
+  EXPECT_EQ(w.ticks(), ticks);
+  EXPECT_EQ(w.sim_time(), time);
+  EXPECT_EQ(w.step_tick(0.01), hp::TickStatus::stepped);
+  EXPECT_EQ(w.ticks(), ticks + 1);
 }
 
 namespace {

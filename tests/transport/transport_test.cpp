@@ -5,6 +5,7 @@
 #include <future>
 #include <optional>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -176,6 +177,44 @@ TEST(Transport, TypedWriteTakeInOneProcess) {
   EXPECT_EQ(n, 1);
   // Nothing left: the wait times out.
   EXPECT_EQ(waitset.wait(fired, DDS_MSECS(50)), 0);
+}
+
+// take() is noexcept exactly when its callback is, and a callback's exception reaches the
+// caller (it used to be std::terminate: take() was noexcept whatever the callback did) with
+// the loan returned, so the reader goes on taking.
+TEST(Transport, TakePassesACallbacksExceptionOnAndTheReaderGoesOn) {
+  const DomainLease lease = test_domain(9);
+  Participant participant(lease.id());
+  Topic<hannibal_msg_LegCommand> topic(participant, hannibal::cluster::topics::leg_command(3),
+                                       qos::lockstep());
+  Writer<hannibal_msg_LegCommand> writer(participant, topic, qos::lockstep());
+  Reader<hannibal_msg_LegCommand> reader(participant, topic, qos::lockstep());
+  const auto quiet = [](const hannibal_msg_LegCommand&, const dds_sample_info_t&) noexcept {};
+  const auto loud = [](const hannibal_msg_LegCommand&, const dds_sample_info_t&) {
+    throw std::runtime_error("callback");
+  };
+  static_assert(noexcept(reader.take(quiet)));
+  static_assert(!noexcept(reader.take(loud)));
+
+  WaitSet waitset(participant);
+  waitset.attach(reader.condition(), 1);
+  std::array<dds_attach_t, 2> fired{};
+  hannibal_msg_LegCommand cmd{};
+  cmd.node = 3;
+  cmd.tick = 1;
+  ASSERT_GE(writer.write(cmd), 0);
+  ASSERT_EQ(waitset.wait(fired, DDS_SECS(5)), 1);
+  EXPECT_THROW(reader.take(loud), std::runtime_error);
+
+  cmd.tick = 2;
+  ASSERT_GE(writer.write(cmd), 0);
+  ASSERT_EQ(waitset.wait(fired, DDS_SECS(5)), 1);
+  std::uint32_t taken = 0;
+  EXPECT_EQ(reader.take([&](const hannibal_msg_LegCommand& c, const dds_sample_info_t&) {
+    taken = c.tick;
+  }),
+            1);
+  EXPECT_EQ(taken, 2u);
 }
 
 TEST(Transport, GuardConditionWakesWaitSet) {

@@ -57,6 +57,11 @@ enum class CommandStatus {
 };
 std::string_view to_string(CommandStatus s) noexcept;
 
+enum class TickStatus {
+  stepped,
+  invalid_tick,  // the tick length is not a finite positive number of seconds
+};
+
 struct CommandCounters {
   std::uint64_t accepted = 0;
   std::uint64_t bad_node = 0;
@@ -113,9 +118,9 @@ class World {
 
   // --- time ---
   // One control tick of tick_s seconds: the servos, then round(tick_s/step) >= 1 physics
-  // steps, then the sensor frames. Throws std::invalid_argument if tick_s is not a
-  // finite positive number.
-  void step_tick(double tick_s = 0.01);
+  // steps, then the sensor frames. A tick_s that is not a finite positive number steps
+  // nothing and returns invalid_tick.
+  TickStatus step_tick(double tick_s = 0.01) noexcept;
   double sim_time() const noexcept;
   std::uint64_t ticks() const noexcept;
   std::uint64_t physics_steps() const noexcept;
@@ -123,9 +128,10 @@ class World {
   int substeps_per_tick(double tick_s) const noexcept;
 
   // --- sensor frames of the last tick (quantised; noise and faults applied) ---
-  LegSensors leg_sensors(int leg) const;
+  LegSensors leg_sensors(int leg) const;  // throws std::out_of_range for a bad leg index
+  const std::array<LegSensors, model::kNumLegs>& leg_sensor_frames() const noexcept;
   BodySensors body_sensors() const noexcept;
-  Telemetry telemetry() const;
+  Telemetry telemetry() const noexcept;
 
   // --- faults ---
   // Sensor fault on a node's channel (SensorChannel::all = every channel of the node):
@@ -136,18 +142,19 @@ class World {
   //   clear: back to normal
   // Returns false (and changes nothing) for a bad node or a channel the node lacks.
   bool set_sensor_fault(model::NodeId node, SensorChannel channel, scenario::SensorFaultKind kind,
-                        double value = std::numeric_limits<double>::quiet_NaN());
+                        double value = std::numeric_limits<double>::quiet_NaN()) noexcept;
   // Joint fault: locked (held where it is, commands ignored), limp (no motor force),
   // clear (back to the command in force). JointId::spine only for the body, lift/swing/
   // extension only for legs; returns false otherwise.
-  bool set_joint_fault(model::NodeId node, scenario::JointId joint, scenario::JointFaultKind kind);
+  bool set_joint_fault(model::NodeId node, scenario::JointId joint,
+                       scenario::JointFaultKind kind) noexcept;
   // Applies a scenario fault of action sensor or joint (target "L1".."R3" or "body",
   // channel names as sensor_channel_from_string); false if it is not one of those or
   // does not apply.
-  bool apply_fault(const scenario::Fault& fault);
+  bool apply_fault(const scenario::Fault& fault) noexcept;
   // A node declared absent (missed its deadline): its joints hold the last command
   // (PhysicsConfig::AbsentPolicy::hold) or go limp (limp) until it is present again.
-  void set_node_absent(model::NodeId node, bool absent);
+  void set_node_absent(model::NodeId node, bool absent) noexcept;
   bool node_absent(model::NodeId node) const noexcept;
 
   // --- ground truth and queries (not sensors: exact, no noise) ---

@@ -102,8 +102,11 @@ class Reader {
   // Takes every available sample, calling on_sample(const T&, const dds_sample_info_t&)
   // for each one with valid data. Samples are loaned (no copy, no allocation) and
   // returned before take() returns. Returns the number of samples taken or a negative code.
+  // noexcept exactly when on_sample is: a callback that may throw (the launcher's, which
+  // write files) has its exception passed on, after the loan is returned.
   template <typename F>
-  dds_return_t take(F&& on_sample) noexcept {
+  dds_return_t take(F&& on_sample) noexcept(
+      noexcept(on_sample(std::declval<const T&>(), std::declval<const dds_sample_info_t&>()))) {
     dds_return_t total = 0;
     for (;;) {
       std::array<void*, kBatch> buffer{};
@@ -113,11 +116,11 @@ class Reader {
                    static_cast<std::uint32_t>(kBatch));
       if (n < 0) return n;
       if (n == 0) break;
+      const Loan loan{entity_.handle(), buffer.data(), n};
       for (dds_return_t i = 0; i < n; ++i) {
         const auto idx = static_cast<std::size_t>(i);
         if (info[idx].valid_data) on_sample(*static_cast<const T*>(buffer[idx]), info[idx]);
       }
-      dds_return_loan(entity_.handle(), buffer.data(), n);
       total += n;
       if (n < kBatch) break;
     }
@@ -135,6 +138,21 @@ class Reader {
   dds_entity_t condition() const noexcept { return condition_.handle(); }
 
  private:
+  // The samples of one dds_take, returned to the reader however the scope ends.
+  class Loan {
+   public:
+    Loan(dds_entity_t reader, void** samples, dds_return_t count) noexcept
+        : reader_(reader), samples_(samples), count_(count) {}
+    Loan(const Loan&) = delete;
+    Loan& operator=(const Loan&) = delete;
+    ~Loan() { (void)dds_return_loan(reader_, samples_, count_); }
+
+   private:
+    dds_entity_t reader_;
+    void** samples_;
+    dds_return_t count_;
+  };
+
   std::string topic_name_;
   Entity entity_;
   Entity condition_;

@@ -22,6 +22,8 @@ inline constexpr std::int32_t kAvoidObstacle = 2;
 // A leg's hello (oscillator.hello): at the run's first tick, or later (a restart, a pause).
 inline constexpr std::int32_t kHelloAtStart = 1;
 inline constexpr std::int32_t kHelloLate = 2;
+// The most stage boundaries one advance message carries (a stall of 20 minutes at 0.6 s).
+inline constexpr std::int32_t kMaxAdvance = 2000;
 
 inline Ns ns(double s) {
   return static_cast<Ns>(std::llround(s * 1e9));

@@ -85,7 +85,10 @@ double foot_height(const model::RobotModel& m, int leg, Value lift, Value swing,
 // ---- leg AFSM types -------------------------------------------------------------------
 
 // The common clock of §6.1: every oscillator advances at the same sim-time boundaries, one
-// stage (0.6 s) apart. Emits "advance" at each boundary; the hold inhibitor sits on it.
+// stage (0.6 s) apart. Emits "advance" at each boundary, valued with the boundaries crossed
+// since the last one: 1 on every tick grid, more after a stalled controller's jump in time
+// (realtime), so that a leg whose peers were silent meanwhile comes back in their phase.
+// The hold inhibitor sits on it.
 std::shared_ptr<bl::AfsmType> make_stage_clock(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("stage_clock");
   const bl::OutPort advance = t->output("advance");
@@ -95,7 +98,8 @@ std::shared_ptr<bl::AfsmType> make_stage_clock(const ControllerParams& p) {
   t->whenever(When::always(), [=](Api& api) {
     const std::int32_t idx = stage_index(api, stage);
     if (idx != api.var(last)) {
-      if (api.var(last) >= 0) api.output(advance, 1);
+      if (api.var(last) >= 0)
+        api.output(advance, static_cast<Value>(std::clamp(idx - api.var(last), 1, kMaxAdvance)));
       api.set_var(last, idx);
     }
   });
@@ -161,7 +165,8 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
   });
   t->whenever(When::received(advance), [=](Api& api) {
     if (api.received(reinit) || api.var(m) <= 0 || api.var(clock) <= 0) return;
-    const int c = api.var(clock) % api.var(m) + 1;
+    const int stages_crossed = std::clamp<int>(api.read(advance), 1, kMaxAdvance);
+    const int c = (api.var(clock) - 1 + stages_crossed) % api.var(m) + 1;
     api.set_var(clock, c);
     api.output(clock_out, static_cast<Value>(c));
     if (c == 1) api.output(stage1, 1);

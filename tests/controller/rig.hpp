@@ -70,6 +70,18 @@ class Rig {
     once_.clear();
     inbox_.clear();
   }
+  // One tick `gap_s` after the last one: a controller that stalled (realtime) and steps the
+  // newest tick.
+  void step_after(double gap_s) {
+    std::vector<hb::SensorInput> in;
+    for (const auto& [name, v] : held_) in.push_back({net_.sensor(name), v});
+    in.insert(in.end(), once_.begin(), once_.end());
+    const hb::StepReport rep = net_.step(ctx_, hb::seconds(gap_s), {.bus = inbox_, .sensors = in});
+    ASSERT_EQ(rep.counters.faults, 0u) << "at t=" << t();
+    started_ = true;
+    once_.clear();
+    inbox_.clear();
+  }
   // Steps until the last executed tick is at `until_s` (the tick grid is exact).
   void run_to(double until_s) {
     while (!started_ || ctx_.time() < hb::seconds(until_s)) {

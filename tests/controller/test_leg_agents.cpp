@@ -142,6 +142,32 @@ TEST(StageClock, HoldLastsHoldPeriod) {
   EXPECT_TRUE(advances(held, "L1", 0.65).empty());
 }
 
+// A controller that stalls (realtime) steps the newest tick next: a jump in time. The
+// oscillator advances by every boundary the jump crossed, as its peers did tick by tick
+// (it used to advance by one whatever the gap: a leg back from a 1.2 s stall was a stage
+// behind the others).
+TEST(StageClock, AJumpInTimeAdvancesByEveryBoundaryItCrossed) {
+  for (const double gap : {0.5, 1.25, 2.0, 3.0}) {
+    Rig steady = leg_rig("L1");
+    Rig stalled = leg_rig("L1");
+    for (Rig* r : {&steady, &stalled}) {
+      r->bus(kM, 6);
+      r->run_to(0.7);
+      reinit(*r, "L1", 2);
+      r->step();
+    }
+    const double until = stalled.t() + gap;
+    steady.run_to(until);
+    stalled.step_after(gap);
+    ASSERT_NEAR(stalled.t(), steady.t(), 1e-9);
+    // The advance reaches the oscillator a tick later (the loop's one-tick delay).
+    steady.step();
+    stalled.step();
+    EXPECT_EQ(stalled.value("L1.clock"), steady.value("L1.clock")) << "gap " << gap << " s";
+    EXPECT_NE(stalled.value("L1.clock"), 2) << "gap " << gap << " s";
+  }
+}
+
 // ---- oscillator ------------------------------------------------------------------------
 
 TEST(Oscillator, AnnouncesItselfOnStart) {

@@ -106,6 +106,10 @@ int the_leg_out(behavior::Value legs_out) noexcept;
 // The fore/aft shift (m, + forward) of every foot with one corner leg out (lost or lame):
 // towards that leg's end of the body, `front` or `rear` far; 0 otherwise.
 double corner_shift(behavior::Value legs_out, double front, double rear) noexcept;
+// The leg that leads the slow wave with one corner leg out (lost or lame): the leg across
+// from it, the other leg at that end; -1 otherwise (the most posterior leg in stage 1
+// leads, figure 7).
+int slow_wave_lead(behavior::Value legs_out) noexcept;
 // The turn trim (units::kTurn) the turn agent adds to the commanded turn with legs out:
 // away from the side of a middle leg out (lame_trim or lost_trim, ControllerParams'
 // lame_turn_trim and lost_turn_trim); 0 otherwise.

@@ -72,7 +72,18 @@ std::shared_ptr<bl::AfsmType> make_speed() {
 }
 
 // Activate-phasing agent (figure 7): on a new M, finds the most posterior leg in stage 1
-// and activates its coupling agent (from standing, L3's).
+// and activates its coupling agent (from standing, L3's). With one corner leg out (the
+// peer watch's status) the slow wave is led by the leg across from it instead, the other
+// leg at that end (slow_wave_lead). The re-phasing leaves the feet where the tripod put
+// them (the tripod entering stage 1 at its PEPs, the other at its AEPs), and the first
+// period walks out of that. Led by the most posterior leg, with L1 out R3 lifted first,
+// the rear edge of the support on L3 and R2 just put down at their AEPs, and R1 four
+// stages later, with L2 still waiting at its PEP and the front edge behind the centre of
+// mass (L1's lift locked at 5 s fell so at 10 s). Led by the leg across, it lifts while the
+// other middle leg is at its AEP, and the rear leg of its tripod after the feet at their
+// AEPs have stroked back: with the feet shifted corner_shift_front_m forward the centre of
+// mass stays inside the four feet in every stage (from the feet's places, 2.9 cm at least
+// in the first period; led by the most posterior leg, 2.3 cm outside).
 // A start can be lost on the bus (the one M broadcast or the one activation frame: the
 // robot then stood for the whole run). So after a start from standing the agent waits one
 // period of the new gait for any leg's stage-1 report; with none it asks the speed agent
@@ -82,6 +93,7 @@ std::shared_ptr<bl::AfsmType> make_speed() {
 std::shared_ptr<bl::AfsmType> make_activate_phasing(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("activate_phasing");
   const bl::InPort new_m = t->input("newM");
+  const bl::InPort legs_out = t->input("legs_out");
   std::array<bl::InPort, 6> stage1{};
   std::array<bl::OutPort, 6> activate{};
   std::array<bl::VarId, 6> seen{};
@@ -132,6 +144,18 @@ std::shared_ptr<bl::AfsmType> make_activate_phasing(const ControllerParams& p) {
       return;
     }
     if (api.var(pending) <= 0) return;
+    // The slow wave with a corner leg out is led by the leg across from it (see above).
+    const int lead = decode_gait_activation(api.var(pending)).m == kGaits[0].m
+                         ? slow_wave_lead(api.read(legs_out))
+                         : -1;
+    if (lead >= 0) {
+      const auto i = static_cast<std::size_t>(lead);
+      if (now - api.var(seen[i]) < stage_ms - 20) {
+        api.output(activate[i], static_cast<Value>(api.var(pending)));
+        api.set_var(pending, 0);
+      }
+      return;
+    }
     for (std::size_t i : kPosterior) {
       // "performing the lift-and-swing stage": entered stage 1 within the current stage.
       if (now - api.var(seen[i]) < stage_ms - 20) {
@@ -341,8 +365,7 @@ std::shared_ptr<bl::AfsmType> make_roll_level(const ControllerParams& p) {
 // corner_shift_rate_m_s: the supporting feet move together, and the body with them. Broadcast to
 // every leg's servo, swing and support (a fore/aft offset of the foot targets) when it moved by
 // corner_shift_step_m; back to zero when the leg is back. The peer watch sends its status only on
-// change, so a fault-free run never hears it and nothing is sent; nor, by default, a run with
-// a front corner leg out (corner_shift_front_m is 0).
+// change, so a fault-free run never hears it and nothing is sent.
 std::shared_ptr<bl::AfsmType> make_corner_shift(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("corner_shift");
   const bl::InPort legs_out = t->input("legs_out");

@@ -65,6 +65,14 @@ double corner_shift(Value legs_out, double front, double rear) noexcept {
   return model::leg_row(out) == 0 ? front : -rear;
 }
 
+int slow_wave_lead(Value legs_out) noexcept {
+  const int out = the_leg_out(legs_out);
+  if (!model::is_corner_leg(out)) return -1;
+  // The leg across: the other leg at that end of the body (L1 <-> R1, L3 <-> R3), which is
+  // in the other tripod.
+  return (out + model::kNumLegs / 2) % model::kNumLegs;
+}
+
 Value five_legged_turn_trim(Value legs_out, double lame_trim, double lost_trim) noexcept {
   const int out = the_leg_out(legs_out);
   // Middle legs only: measured there (a corner leg out walks the slow wave with the feet

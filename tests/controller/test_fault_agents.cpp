@@ -7,6 +7,7 @@
 #include <set>
 #include <string>
 #include <string_view>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -127,9 +128,9 @@ TEST(PeerWatch, ALameLegSaysSoAndTheBodyWalksTheFiveLeggedGaitLevelInRoll) {
 
 // A lame corner leg (R3) leaves no foot at the rear right: the body walks the slow wave,
 // not the five-legged gait, and its corner-shift agent shifts every foot back (the body
-// forward over them), ramped, in steps broadcast to the legs; a front corner (L1) walks the
-// slow wave unshifted and a middle leg out shifts nothing, and with every leg back the
-// shift returns to zero.
+// forward over them), ramped, in steps broadcast to the legs; a front corner (L1) shifts
+// them forward, a middle leg out shifts nothing, and with every leg back the shift returns
+// to zero.
 TEST(PeerWatch, ALameCornerLegIsTheSlowWaveWithTheFeetShiftedTowardsItsEnd) {
   BodyWithPeers b;
   b.run_to(2.0);
@@ -152,12 +153,11 @@ TEST(PeerWatch, ALameCornerLegIsTheSlowWaveWithTheFeetShiftedTowardsItsEnd) {
   b.beat_value = 2;
   b.run_to(5.8);
   EXPECT_EQ(b.stages(), 12);
-  // A front corner: the feet stay where the slow wave puts them (corner_shift_front_m 0; 2 cm
-  // forward moved the diagonal the slow wave stands on as the rear leg across lifts in front
-  // of the centre of mass: L1's limp extension at 5 s pitched 8.4 deg and walked 0.46 m).
-  EXPECT_EQ(b.p.corner_shift_front_m, 0.0);
-  EXPECT_EQ(shift(), 0) << "no shift for a front leg";
-  EXPECT_EQ(b.r.var("body.corner_shift.sent"), 0) << "and nothing broadcast";
+  // A front corner: the feet forward (the body back over them), as far as for a rear one.
+  EXPECT_EQ(shift(), hc::to_value(b.p.corner_shift_front_m, hc::units::kPosition))
+      << "the feet forward for a front leg";
+  EXPECT_GT(shift(), 0);
+  EXPECT_EQ(b.r.var("body.corner_shift.sent"), shift());
   b.beat_value = 1;
   b.run_to(7.0);
   b.lame_leg = "L2";
@@ -262,6 +262,27 @@ hb::Value activation_after_stage1(BodyWithPeers& b, std::string_view leg) {
 }
 
 }  // namespace
+
+// With a corner leg out the slow wave is led by the leg across from it, not by the most
+// posterior leg in stage 1: L1 lame in a tripod walk, and R3 and R1 (one tripod) entering
+// stage 1 together, R1 is activated; with L3 lame, R3 is, though L3 (the leg out, whose
+// oscillator still runs) is the most posterior.
+TEST(PeerWatch, ACornerLegOutHasTheSlowWaveLedByTheLegAcross) {
+  for (const auto& [lame, across, other] :
+       {std::tuple{"L1", "R1", "R3"}, std::tuple{"L3", "R3", "L3"}}) {
+    BodyWithPeers b = walking_body(2.0);
+    b.lame_leg = lame;
+    b.beat_value = 2;
+    b.run_to(2.45);
+    ASSERT_EQ(b.stages(), 12) << lame;
+    b.r.bus(std::string(other) + ".oscillator.stage1", 1);
+    b.r.step();
+    EXPECT_FALSE(b.r.sent("body.activate_phasing.activate_" + std::string(other)))
+        << "led by the leg across, not by " << other;
+    const hb::Value v = activation_after_stage1(b, across);
+    EXPECT_EQ(hc::decode_gait_activation(v).m, 12) << lame;
+  }
+}
 
 // The body decides M = 5 because L2 is lame, and the leg out goes with M in the activation:
 // R3's host, which never heard L2's lame heartbeat (lost on its way there, say), still

@@ -1358,11 +1358,12 @@ TEST(FaultTolerance, APausedRearLegShiftsTheFeetBackAndTheRobotWalksOn) {
   expect_walks_on_after_a_corner_leg_out(r, kFaultAt, duration);
 }
 
-// A lame front corner leg walks the slow wave with the feet where the gait puts them. L1's
-// extension gone limp at 5 s (lame 0.56 s later): with the feet shifted 2 cm forward (the
-// body back over them) the robot pitched up to 8.4 deg and walked 0.46 m in 20 s, 30 % of
-// the fault-free run; unshifted, 0.60 m (38 %) and at most 1.6 deg.
-TEST(FaultTolerance, ALimpFrontExtensionWalksTheSlowWaveUnshiftedAndLevel) {
+// A lame front corner leg walks the slow wave level. L1's extension gone limp at 5 s (lame
+// 0.56 s later): with the feet shifted 2 cm forward (the body back over them) and the slow
+// wave led by the most posterior leg the robot pitched up to 8.4 deg and walked 0.46 m in
+// 20 s, 30 % of the fault-free run; unshifted, 0.60 m (38 %) and at most 1.6 deg; led by
+// the leg across (R1) with the feet 4 cm forward, 0.60 m and at most 0.9 deg.
+TEST(FaultTolerance, ALimpFrontExtensionWalksTheSlowWaveLevel) {
   const double duration = 20.0;
   const GaitRun& free = gait_run("tripod", duration);
   const GaitRun r =
@@ -1374,6 +1375,63 @@ TEST(FaultTolerance, ALimpFrontExtensionWalksTheSlowWaveUnshiftedAndLevel) {
   expect_walks_on_after_a_corner_leg_out(r, kFaultAt, duration);
   EXPECT_LT(r.summary.value("max_abs_pitch_deg", 90.0), 5.0) << "level in pitch";
   EXPECT_GE(r.summary.value("distance_m", 0.0), 0.35 * free.summary.value("distance_m", 0.0));
+}
+
+// A front corner leg out: the slow wave, led by the leg across from it (the other front
+// leg), with every foot shifted corner_shift_front_m (4 cm) forward. Led by the most
+// posterior leg and unshifted, each of these fell on flat ground: L1's lift locked at 5 s
+// (lame 1.34 s later; R3 led, R1's first lift four stages into the slow wave found L2 still
+// at its PEP and the front edge of the support behind the centre of mass: on its back at
+// 12 s), R1's lift locked at 7 s (at 11.4 s), L1's swing locked at 7 s (at 9.4 s) and R1's
+// swing locked at 10 s (L3 led, the body rocked onto the L1-R2 diagonal: nose down at 13 s).
+namespace {
+
+// The leg whose clock is 1 at the first tick of the slow wave after `from` (a clock past the
+// tripod's 4 says the slow wave's re-phasing has come).
+std::string slow_wave_lead(const Table& tel, double from) {
+  const std::size_t t = tel.index("t");
+  for (const auto& row : tel.rows) {
+    if (row[t] < from) continue;
+    bool slow_wave = false;
+    for (std::string_view leg : controller::kLegHosts)
+      slow_wave = slow_wave || row[tel.index(std::string(leg) + "_phase")] > 4.5;
+    if (!slow_wave) continue;
+    for (std::string_view leg : controller::kLegHosts)
+      if (row[tel.index(std::string(leg) + "_phase")] == 1.0) return std::string(leg);
+    return "none";
+  }
+  return "never";
+}
+
+void expect_a_front_corner_leg_out_walks_on(const std::string& leg, const std::string& fault,
+                                            double onset, double duration,
+                                            const std::string& across) {
+  const GaitRun r = run(faulted_yaml(duration, "  - {t: " + std::to_string(onset) +
+                                                   ", joint: {leg: " + leg + ", " + fault + "}}\n"),
+                        "fault_front_corner_" + leg + "_" + fault.substr(7, 4) + "_" +
+                            std::to_string(std::lround(onset)));
+  const double lame = first_active_or(r.tel, leg, "lame", onset);
+  ASSERT_GT(lame, onset) << "never recognised";
+  EXPECT_LE(lame, onset + 2.0);
+  EXPECT_EQ(slow_wave_lead(r.tel, lame), across) << "the slow wave led by the leg across";
+  expect_walks_on_after_a_corner_leg_out(r, onset, duration);
+  // Walks on: at least half the slow wave's speed (a stride per ten stages) once recognised
+  // (within 2 s). Measured 0.11 to 0.20 m over these windows (0.075 m the bound).
+  const double slow_wave_speed = 0.1 / (10 * kStage);
+  EXPECT_GT(launcher::motion(r.tel, onset, duration).distance_m,
+            0.5 * slow_wave_speed * (duration - onset - 2.0));
+}
+
+}  // namespace
+
+TEST(FaultTolerance, ALockedLiftOnAFrontCornerLegWalksTheSlowWaveLedByTheLegAcross) {
+  expect_a_front_corner_leg_out_walks_on("L1", "joint: lift, kind: locked", kFaultAt, 16.0, "R1");
+  expect_a_front_corner_leg_out_walks_on("R1", "joint: lift, kind: locked", 7.0, 18.0, "L1");
+}
+
+TEST(FaultTolerance, ALockedSwingOnAFrontCornerLegWalksTheSlowWaveLedByTheLegAcross) {
+  expect_a_front_corner_leg_out_walks_on("L1", "joint: swing, kind: locked", 7.0, 18.0, "R1");
+  expect_a_front_corner_leg_out_walks_on("R1", "joint: swing, kind: locked", 10.0, 20.0, "L1");
 }
 
 // Straight on five legs whatever the onset. Where in the stride a fault comes decides how

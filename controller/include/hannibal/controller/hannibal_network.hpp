@@ -180,18 +180,21 @@ struct ControllerParams {
   // leg at that end lifts, and the five-legged gait 3.3 cm outside. The body shifts every
   // foot towards that end (the feet back for a rear leg: the body forward over them;
   // corner_shift_rear_m, corner_shift_front_m), at corner_shift_rate_m_s, broadcast in
-  // steps of corner_shift_step_m: with the slow wave and a rear leg out the centre of mass
-  // is then 3.4 cm inside the support polygon (feet at their neutral points plus the
-  // stroke). The swing joint reaches 10 cm fore/aft; a 4 cm shift and half the stride
-  // reach 9 cm. A front leg out is not shifted: the slow wave then stands on a diagonal
-  // (with R1 out, L2-R3 as L3 lifts) that a forward shift moves in front of the centre of
-  // mass, and the tripod leaves it there at the change of gait (fault campaign, flat, 20 s,
-  // 2 cm -> 0: L1's limp extension at 5 s 0.46 -> 0.60 m, the pitch at most 8.4° -> 1.6°;
-  // R1's stuck pots at 5 s / 10 s 0.57 / 0.89 -> 0.59 / 0.91 m; L1 killed at 5 s / 10 s
-  // 0.62 / 0.93 -> 0.64 / 0.96 m; with 4 cm 0.54 m, 0.43 m and 16°; 1 cm back: 0.59 m,
-  // 0.60 m, 0.87 m and +16° at 10 s).
+  // steps of corner_shift_step_m: with the slow wave and a corner leg out the centre of
+  // mass is then 3.4 cm inside the support polygon (feet at their neutral points plus the
+  // stroke), front or rear alike. The swing joint reaches 10 cm fore/aft; a 4 cm shift and
+  // half the stride reach 9 cm. The front shift needs the slow wave led by the leg across
+  // from the leg out (the activate-phasing agent): led by the most posterior leg, its first
+  // period had the centre of mass outside whatever the shift (no shift: on the front edge
+  // as the other front leg lifted, 0 and 2 cm forward fell; 4 cm: behind the rear edge as
+  // a rear leg lifted). Measured (flat, tripod, 20 s; a lift or swing joint of L1 or R1
+  // locked at 11 onsets from 5 to 10 s or limp at 3, R1's stuck pots, L1's limp extension,
+  // L1 killed, each at 5 and 10 s: 62 runs): led by the most posterior leg, unshifted, 31
+  // fell; led by the leg across, 4 cm forward, 1 (L1's lift limp at 5 s). On the 26 runs
+  // at the fault campaign's onsets (5, 5.5, 6.2, 7, 10 s), 1 / 2 / 2.5 / 3 / 3.5 / 4 cm:
+  // 3 / 2 / 0 / 1 / 0 / 0 fell.
   double corner_shift_rear_m = 0.04;
-  double corner_shift_front_m = 0.0;
+  double corner_shift_front_m = 0.04;
   double corner_shift_rate_m_s = 0.15;
   double corner_shift_step_m = 0.001;
   // Walking on five legs the robot turns towards the leg out (a lame middle leg lifted

@@ -1084,6 +1084,16 @@ double first_active_or(const Table& tel, const std::string& host, std::string_vi
   return launcher::first_active(tel, host, behaviour_bit(b), from).value_or(-1.0);
 }
 
+// When `host` first reported behaviour `b` after `onset` (-1 if never), which must be within
+// `within` seconds of it.
+double expect_recognised_within(const Table& tel, const std::string& host, std::string_view b,
+                                double onset, double within) {
+  const double at = first_active_or(tel, host, b, onset);
+  EXPECT_GT(at, onset) << host << " never reported " << b;
+  EXPECT_LE(at, onset + within) << host << " reported " << b << " too late";
+  return at;
+}
+
 double m_at(const Table& tel, double t) {
   return column_at(tel, t, "M");
 }
@@ -1112,9 +1122,7 @@ TEST(FaultTolerance, ALockedLiftJointIsRecognisedAndTheRobotWalksOnFiveLegs) {
   const GaitRun r =
       run(faulted_yaml(16, "  - {t: 5, joint: {leg: L2, joint: lift, kind: locked}}\n"),
           "fault_locked_lift_L2");
-  const double lame = first_active_or(r.tel, "L2", "lame", kFaultAt);
-  ASSERT_GT(lame, kFaultAt) << "never recognised";
-  EXPECT_LE(lame, kFaultAt + 2.0);
+  const double lame = expect_recognised_within(r.tel, "L2", "lame", kFaultAt, 2.0);
   EXPECT_GT(first_active_or(r.tel, "body", "five_legged", lame), 0.0);
   EXPECT_EQ(m_at(r.tel, 15.0), static_cast<double>(controller::kFiveLeggedStages))
       << "the five-legged gait";
@@ -1247,9 +1255,7 @@ TEST(FaultTolerance, ADeadLoadSensorIsMaskedAndWalkingGoesOn) {
   const GaitRun r =
       run(faulted_yaml(16, "  - {t: 5, sensor: {leg: L2, kind: dead, channel: load}}\n"),
           "fault_dead_load_L2");
-  const double masked = first_active_or(r.tel, "L2", "masked", kFaultAt);
-  EXPECT_GT(masked, kFaultAt);
-  EXPECT_LE(masked, kFaultAt + 4.0);
+  expect_recognised_within(r.tel, "L2", "masked", kFaultAt, 4.0);
   EXPECT_LT(first_active_or(r.tel, "L2", "lame", 0.0), 0.0) << "masked, not lame";
   EXPECT_FALSE(r.summary.value("fell", true));
   EXPECT_GE(r.summary.value("distance_m", 0.0), 0.7 * free.summary.value("distance_m", 0.0));
@@ -1285,9 +1291,7 @@ TEST(FaultTolerance, NoisyPotsAreMaskedAndWalkingGoesOn) {
       faulted_yaml(
           16, "  - {t: 5, sensor: {leg: R2, kind: noise, channel: joint_angle, value: 0.05}}\n"),
       "fault_noisy_pots_R2");
-  const double masked = first_active_or(r.tel, "R2", "masked", kFaultAt);
-  EXPECT_GT(masked, kFaultAt);
-  EXPECT_LE(masked, kFaultAt + 2.0);
+  expect_recognised_within(r.tel, "R2", "masked", kFaultAt, 2.0);
   EXPECT_LT(first_active_or(r.tel, "R2", "lame", 0.0), 0.0) << "masked, not lame";
   EXPECT_FALSE(r.summary.value("fell", true));
   EXPECT_GE(r.summary.value("distance_m", 0.0), 0.95 * free.summary.value("distance_m", 0.0));
@@ -1305,9 +1309,7 @@ TEST(FaultTolerance, AStuckPotMakesTheLegLame) {
   const GaitRun r =
       run(faulted_yaml(10, "  - {t: 5, sensor: {leg: R1, kind: stuck, channel: joint_angle}}\n"),
           "fault_stuck_pot_R1");
-  const double lame = first_active_or(r.tel, "R1", "lame", kFaultAt);
-  EXPECT_GT(lame, kFaultAt);
-  EXPECT_LE(lame, kFaultAt + 2.0);
+  expect_recognised_within(r.tel, "R1", "lame", kFaultAt, 2.0);
   EXPECT_FALSE(r.summary.value("fell", true));
 }
 
@@ -1343,18 +1345,14 @@ TEST(FaultTolerance, ALimpRearLiftJointShiftsTheFeetBackAndTheRobotWalksOn) {
   const GaitRun r =
       run(faulted_yaml(duration, "  - {t: 5, joint: {leg: R3, joint: lift, kind: limp}}\n"),
           "fault_limp_lift_R3");
-  const double lame = first_active_or(r.tel, "R3", "lame", kFaultAt);
-  ASSERT_GT(lame, kFaultAt) << "never recognised";
-  EXPECT_LE(lame, kFaultAt + 2.0);
+  expect_recognised_within(r.tel, "R3", "lame", kFaultAt, 2.0);
   expect_walks_on_after_a_corner_leg_out(r, kFaultAt, duration);
 }
 
 TEST(FaultTolerance, APausedRearLegShiftsTheFeetBackAndTheRobotWalksOn) {
   const double duration = 17.0;
   const GaitRun r = run(faulted_yaml(duration, "  - {t: 5, pause: leg_L3}\n"), "fault_paused_L3");
-  const double lost = first_active_or(r.tel, "body", "peer_lost", kFaultAt);
-  ASSERT_GT(lost, kFaultAt) << "never noticed";
-  EXPECT_LE(lost, kFaultAt + 2 * kTripodPeriod);
+  expect_recognised_within(r.tel, "body", "peer_lost", kFaultAt, 2 * kTripodPeriod);
   expect_walks_on_after_a_corner_leg_out(r, kFaultAt, duration);
 }
 
@@ -1369,9 +1367,7 @@ TEST(FaultTolerance, ALimpFrontExtensionWalksTheSlowWaveLevel) {
   const GaitRun r =
       run(faulted_yaml(duration, "  - {t: 5, joint: {leg: L1, joint: extension, kind: limp}}\n"),
           "fault_limp_extension_L1");
-  const double lame = first_active_or(r.tel, "L1", "lame", kFaultAt);
-  ASSERT_GT(lame, kFaultAt) << "never recognised";
-  EXPECT_LE(lame, kFaultAt + 2.0);
+  expect_recognised_within(r.tel, "L1", "lame", kFaultAt, 2.0);
   expect_walks_on_after_a_corner_leg_out(r, kFaultAt, duration);
   EXPECT_LT(r.summary.value("max_abs_pitch_deg", 90.0), 5.0) << "level in pitch";
   EXPECT_GE(r.summary.value("distance_m", 0.0), 0.35 * free.summary.value("distance_m", 0.0));
@@ -1410,9 +1406,7 @@ void expect_a_front_corner_leg_out_walks_on(const std::string& leg, const std::s
                                                    ", joint: {leg: " + leg + ", " + fault + "}}\n"),
                         "fault_front_corner_" + leg + "_" + fault.substr(7, 4) + "_" +
                             std::to_string(std::lround(onset)));
-  const double lame = first_active_or(r.tel, leg, "lame", onset);
-  ASSERT_GT(lame, onset) << "never recognised";
-  EXPECT_LE(lame, onset + 2.0);
+  const double lame = expect_recognised_within(r.tel, leg, "lame", onset, 2.0);
   EXPECT_EQ(slow_wave_lead(r.tel, lame), across) << "the slow wave led by the leg across";
   expect_walks_on_after_a_corner_leg_out(r, onset, duration);
   // Walks on: at least half the slow wave's speed (a stride per ten stages) once recognised
@@ -1464,9 +1458,7 @@ TEST_P(FiveLeggedOnset, ALockedLiftJointOnL2KeepsTheRobotStraight) {
       run(faulted_yaml(duration, "  - {t: " + std::to_string(onset) +
                                      ", joint: {leg: L2, joint: lift, kind: locked}}\n"),
           onset_run_name("onset_locked_lift_L2", onset));
-  const double lame = first_active_or(r.tel, "L2", "lame", onset);
-  ASSERT_GT(lame, onset) << "never recognised";
-  EXPECT_LE(lame, onset + 2.0);
+  expect_recognised_within(r.tel, "L2", "lame", onset, 2.0);
   EXPECT_EQ(m_at(r.tel, onset + 10.0), static_cast<double>(controller::kFiveLeggedStages));
   const launcher::Motion after = launcher::motion(r.tel, onset, onset + 10.0);
   EXPECT_LT(std::abs(after.heading_change_deg), 15.0);
@@ -1482,9 +1474,7 @@ TEST_P(FiveLeggedOnset, ALostR2KeepsTheRobotStraight) {
   const GaitRun r =
       run(faulted_yaml(duration, "  - {t: " + std::to_string(onset) + ", kill: leg_R2}\n"),
           onset_run_name("onset_lost_R2", onset));
-  const double lost = first_active_or(r.tel, "body", "peer_lost", onset);
-  ASSERT_GT(lost, onset) << "never noticed";
-  EXPECT_LE(lost, onset + 2 * kTripodPeriod);
+  expect_recognised_within(r.tel, "body", "peer_lost", onset, 2 * kTripodPeriod);
   EXPECT_EQ(m_at(r.tel, onset + 10.0), 12.0) << "the slow wave while R2 is lost";
   const launcher::Motion after = launcher::motion(r.tel, onset, onset + 10.0);
   EXPECT_LT(std::abs(after.heading_change_deg), 15.0);

@@ -148,13 +148,28 @@ TEST(Transport, NetworkOptionsValidated) {
   EXPECT_TRUE(is_ipv4_address("10.213.4.1"));
 }
 
+namespace {
+
+// A leg-command topic with a writer and a reader of it, in one participant on a leased domain.
+struct LegCommandLoop {
+  LegCommandLoop(int domain_offset, hannibal::model::NodeId node)
+      : lease(test_domain(domain_offset)),
+        participant(lease.id()),
+        topic(participant, hannibal::cluster::topics::leg_command(node), qos::lockstep()),
+        writer(participant, topic, qos::lockstep()),
+        reader(participant, topic, qos::lockstep()) {}
+  DomainLease lease;
+  Participant participant;
+  Topic<hannibal_msg_LegCommand> topic;
+  Writer<hannibal_msg_LegCommand> writer;
+  Reader<hannibal_msg_LegCommand> reader;
+};
+
+}  // namespace
+
 TEST(Transport, TypedWriteTakeInOneProcess) {
-  const DomainLease lease = test_domain(1);
-  Participant participant(lease.id());
-  Topic<hannibal_msg_LegCommand> topic(participant, hannibal::cluster::topics::leg_command(2),
-                                       qos::lockstep());
-  Writer<hannibal_msg_LegCommand> writer(participant, topic, qos::lockstep());
-  Reader<hannibal_msg_LegCommand> reader(participant, topic, qos::lockstep());
+  LegCommandLoop loop(1, 2);
+  auto& [lease, participant, topic, writer, reader] = loop;
   hannibal_msg_LegCommand cmd{};
   cmd.node = 2;
   cmd.tick = 77;
@@ -183,12 +198,8 @@ TEST(Transport, TypedWriteTakeInOneProcess) {
 // caller (it used to be std::terminate: take() was noexcept whatever the callback did) with
 // the loan returned, so the reader goes on taking.
 TEST(Transport, TakePassesACallbacksExceptionOnAndTheReaderGoesOn) {
-  const DomainLease lease = test_domain(9);
-  Participant participant(lease.id());
-  Topic<hannibal_msg_LegCommand> topic(participant, hannibal::cluster::topics::leg_command(3),
-                                       qos::lockstep());
-  Writer<hannibal_msg_LegCommand> writer(participant, topic, qos::lockstep());
-  Reader<hannibal_msg_LegCommand> reader(participant, topic, qos::lockstep());
+  LegCommandLoop loop(9, 3);
+  auto& [lease, participant, topic, writer, reader] = loop;
   const auto quiet = [](const hannibal_msg_LegCommand&, const dds_sample_info_t&) noexcept {};
   const auto loud = [](const hannibal_msg_LegCommand&, const dds_sample_info_t&) {
     throw std::runtime_error("callback");

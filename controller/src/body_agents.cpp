@@ -145,7 +145,7 @@ std::shared_ptr<bl::AfsmType> make_activate_phasing(const ControllerParams& p) {
     }
     if (api.var(pending) <= 0) return;
     // The slow wave with a corner leg out is led by the leg across from it (see above).
-    const int lead = decode_gait_activation(api.var(pending)).m == kGaits[0].m
+    const int lead = decode_gait_activation(static_cast<Value>(api.var(pending))).m == kGaits[0].m
                          ? slow_wave_lead(api.read(legs_out))
                          : -1;
     if (lead >= 0) {

@@ -68,9 +68,8 @@ double corner_shift(Value legs_out, double front, double rear) noexcept {
 int slow_wave_lead(Value legs_out) noexcept {
   const int out = the_leg_out(legs_out);
   if (!model::is_corner_leg(out)) return -1;
-  // The leg across: the other leg at that end of the body (L1 <-> R1, L3 <-> R3), which is
-  // in the other tripod.
-  return (out + model::kNumLegs / 2) % model::kNumLegs;
+  // The other leg at that end of the body, which is in the other tripod.
+  return model::leg_across(out);
 }
 
 Value five_legged_turn_trim(Value legs_out, double lame_trim, double lost_trim) noexcept {

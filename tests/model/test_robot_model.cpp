@@ -61,3 +61,15 @@ TEST(RobotModel, TheCornerLegsAreTheFrontAndRearOfEachSide) {
   EXPECT_FALSE(hm::is_corner_leg(-1));
   EXPECT_FALSE(hm::is_corner_leg(hm::kNumLegs));
 }
+
+TEST(RobotModel, TheLegAcrossIsTheSameRowOnTheOtherSide) {
+  std::string pairs;
+  for (int leg = 0; leg < hm::kNumLegs; ++leg) {
+    const int across = hm::leg_across(leg);
+    EXPECT_EQ(hm::leg_row(across), hm::leg_row(leg));
+    EXPECT_NE(hm::is_left(across), hm::is_left(leg));
+    EXPECT_EQ(hm::leg_across(across), leg);
+    pairs += std::string(hm::kLegNames[static_cast<std::size_t>(across)]);
+  }
+  EXPECT_EQ(pairs, "R1R2R3L1L2L3");
+}

@@ -41,6 +41,10 @@ constexpr double side_sign(int leg) noexcept {
 constexpr int leg_row(int leg) noexcept {
   return leg % 3;
 }
+// The leg of the same row on the other side (L1 <-> R1, L2 <-> R2, L3 <-> R3).
+constexpr int leg_across(int leg) noexcept {
+  return is_left(leg) ? leg + 3 : leg - 3;
+}
 // A leg at a corner of the body: L1, L3, R1, R3 (front or rear row). False for the middle
 // legs and for anything that is not a leg (-1: none).
 constexpr bool is_corner_leg(int leg) noexcept {

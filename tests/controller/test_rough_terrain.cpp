@@ -65,6 +65,26 @@ TEST(SwingCollision, AFootPushedBackWhileSwingingCollidesOnlyInRecovery) {
   EXPECT_EQ(r.value("L1.step_high.collision"), 0) << "pushed with the swing";
 }
 
+// A foot raised against an obstacle's face is pulled down by the face's friction as it
+// slides up it (negative load, as big as the push): that is the face, not the ground, which
+// only pushes up. Judged by the load's size, it was no collision, and step-high ended with
+// the foot still at the face (fig17_box_large climbed the 12 cm box).
+TEST(SwingCollision, AFootPulledDownByTheFacesFrictionStillCollides) {
+  hc::ControllerParams p = rig_params();
+  Rig r = recovering_leg("L1", p);
+  r.hold_sensor(hc::names::leg_sensor("L1", "hforce"), force(-3.0 * p.collision_force_n));
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(-3.0 * p.collision_force_n));
+  r.step();
+  r.step();
+  r.step();
+  EXPECT_EQ(r.value("L1.step_high.collision"), 1) << "pulled down while pushed back";
+  // Loaded from below as much: the ground.
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(3.0 * p.collision_force_n));
+  r.step();
+  r.step();
+  EXPECT_EQ(r.value("L1.step_high.collision"), 0) << "loaded from below";
+}
+
 TEST(StepHigh, RaisesTheFootBacksItOffAndRecruitsLiftBodyAboveASmallObstacle) {
   hc::ControllerParams p = rig_params();
   Rig r = recovering_leg("L2", p);

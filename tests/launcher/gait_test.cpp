@@ -841,6 +841,42 @@ TEST_P(Obstacles, CrossedWithTheBehaviourOfFigure17) {
 // avoid-obstacle crossed the bus and the backup agent ran.
 class Cliffs : public ::testing::TestWithParam<ObstacleCase> {};
 
+namespace {
+
+// The avoid-obstacle messages one agent of the legs sent the body's backup agent, in bus.csv.
+struct AvoidAlerts {
+  int count = 0;
+  double first_side = 0.0;  // the first one's side, the sign of its value: +1 left, -1 right
+};
+
+AvoidAlerts avoid_alerts(const std::filesystem::path& bus_csv, const std::string& agent) {
+  const Table bus = launcher::read_csv(bus_csv);
+  AvoidAlerts a;
+  double first_t = 1e300;
+  for (std::string_view leg : controller::kLegHosts) {
+    const std::string wire = std::string(leg) + "." + agent + ".avoid";
+    const auto port = controller::build_for_host({}, leg).find_bus_port(wire);
+    if (!port) {
+      ADD_FAILURE() << wire << ": no such bus port";
+      continue;
+    }
+    for (const auto& row : bus.rows) {
+      if (row[bus.index("wire")] != static_cast<double>(*port)) continue;
+      ++a.count;
+      if (row[bus.index("t_queued")] < first_t) {
+        first_t = row[bus.index("t_queued")];
+        // The 16-bit message as bus.csv writes it, unsigned.
+        const double raw = row[bus.index("value")];
+        const double v = raw >= 32768.0 ? raw - 65536.0 : raw;
+        a.first_side = v > 0.0 ? 1.0 : v < 0.0 ? -1.0 : 0.0;
+      }
+    }
+  }
+  return a;
+}
+
+}  // namespace
+
 TEST_P(Cliffs, StopsBacksUpAndTurnsAwayNeverFallsOff) {
   const ObstacleCase& c = GetParam();
   const std::string name = std::string(c.scenario) + "_" + c.gait;
@@ -855,25 +891,9 @@ TEST_P(Cliffs, StopsBacksUpAndTurnsAwayNeverFallsOff) {
   for (double z : r.tel.column("z")) body_low = std::min(body_low, z);
   // The avoid-obstacle messages of the legs' cliff sensors, in bus.csv: the first one's
   // value is the side of the leg that found the cliff (+1 left, -1 right).
-  const Table bus = launcher::read_csv(run_base() / name / "bus.csv");
-  int alerts = 0;
-  double side = 0.0;
-  double first_t = 1e300;
-  for (std::string_view leg : controller::kLegHosts) {
-    const std::string wire = std::string(leg) + ".cliff.avoid";
-    const auto port = controller::build_for_host({}, leg).find_bus_port(wire);
-    ASSERT_TRUE(port) << wire;
-    for (const auto& row : bus.rows) {
-      if (row[bus.index("wire")] != static_cast<double>(*port)) continue;
-      ++alerts;
-      if (row[bus.index("t_queued")] < first_t) {
-        first_t = row[bus.index("t_queued")];
-        // The 16-bit message as bus.csv writes it, unsigned.
-        const double v = row[bus.index("value")];
-        side = v >= 32768.0 ? v - 65536.0 : v;
-      }
-    }
-  }
+  const AvoidAlerts cliff = avoid_alerts(run_base() / name / "bus.csv", "cliff");
+  const int alerts = cliff.count;
+  const double side = cliff.first_side;
   const double yaw_deg = r.tel.rows.back()[r.tel.index("yaw")] * 180.0 / std::numbers::pi;
   const nlohmann::json& events = r.summary.at("behaviour_events");
   std::printf(
@@ -896,6 +916,67 @@ INSTANTIATE_TEST_SUITE_P(Obstacles, Cliffs,
                          [](const auto& p) {
                            return std::string(p.param.scenario) + "_" + p.param.gait;
                          });
+
+// Figure 17's large-obstacle row (a box over 5h/6, across the whole path): step-high and
+// lift-body cannot get the foot over it, so the leg that is blocked at its top gives the
+// step up and alerts the backup agent over the bus (figure 15); the robot backs up turning
+// away from that leg's side, and never climbs the box: no fall, no foot ever on its top,
+// the body's centre never past its face. The ripple backs up too but turns little (README,
+// figure 17): its turn is printed, not judged.
+struct LargeObstacleCase {
+  ObstacleCase run;
+  double min_turn_away_deg;
+};
+
+class LargeObstacles : public ::testing::TestWithParam<LargeObstacleCase> {};
+
+TEST_P(LargeObstacles, BacksUpAndTurnsAwayNeverClimbs) {
+  const ObstacleCase& c = GetParam().run;
+  const std::string name = std::string(c.scenario) + "_" + c.gait;
+  const GaitRun r = run(obstacle_yaml(c), name);
+  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
+  const scenario::TerrainFeature& f = only_feature(s, scenario::TerrainType::box);
+  const model::RobotModel& m = model::kHannibal;
+  ASSERT_GE(f.height, 5.0 * m.clearance / 6.0) << "a large obstacle";
+  EXPECT_FALSE(launcher::motion(r.tel).fell);
+  // A foot on the top has its centre a foot's radius above it; one pressed against the face
+  // or raised in front of it is lower, or not over the box.
+  double top_foot = 0.0;
+  for (std::string_view leg : controller::kLegHosts) {
+    const std::size_t fx = r.tel.index(std::string(leg) + "_foot_x");
+    const std::size_t fz = r.tel.index(std::string(leg) + "_foot_z");
+    for (const auto& row : r.tel.rows) {
+      if (row[fx] > f.x + m.foot_radius()) top_foot = std::max(top_foot, row[fz]);
+    }
+  }
+  const double body_front = column_max(r.tel, "x");
+  const AvoidAlerts blocked = avoid_alerts(run_base() / name / "bus.csv", "step_high");
+  // The heading turned furthest away from the side that was blocked first.
+  double away_deg = -1e300;
+  for (double yaw : r.tel.column("yaw")) {
+    away_deg = std::max(away_deg, -blocked.first_side * yaw * 180.0 / std::numbers::pi);
+  }
+  const nlohmann::json& events = r.summary.at("behaviour_events");
+  std::printf(
+      "%s: body centre up to x %.3f m (face %.2f); highest foot centre over the box %.3f m (top "
+      "%.2f); %d avoid-obstacle alerts, first from side %+.0f; turned away by up to %.1f "
+      "deg; backups %d\n",
+      name.c_str(), body_front, f.x, top_foot, f.height, blocked.count, blocked.first_side,
+      away_deg, events.at("backup").at("activations").get<int>());
+  EXPECT_LT(top_foot, f.height + m.foot_radius() - 0.005) << "no foot on the box's top";
+  EXPECT_LT(body_front, f.x) << "the body never over the box";
+  EXPECT_GT(events.at("step_high").at("activations").get<int>(), 0) << events.dump();
+  EXPECT_GT(events.at("lift_body").at("activations").get<int>(), 0) << events.dump();
+  EXPECT_GT(blocked.count, 0) << "the blocked leg alerted the body over the bus";
+  EXPECT_GT(events.at("backup").at("activations").get<int>(), 0) << events.dump();
+  EXPECT_GE(away_deg, GetParam().min_turn_away_deg) << "turned away from the side blocked first";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Obstacles, LargeObstacles,
+    ::testing::Values(LargeObstacleCase{{"fig17_box_large", "tripod"}, 10.0},
+                      LargeObstacleCase{{"fig17_box_large", "ripple"}, -180.0}),
+    [](const auto& p) { return std::string(p.param.run.scenario) + "_" + p.param.run.gait; });
 
 INSTANTIATE_TEST_SUITE_P(Obstacles, Obstacles,
                          ::testing::Values(ObstacleCase{"fig17_box_small", "tripod"},

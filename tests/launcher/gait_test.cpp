@@ -982,9 +982,60 @@ INSTANTIATE_TEST_SUITE_P(Obstacles, Obstacles,
                          ::testing::Values(ObstacleCase{"fig17_box_small", "tripod"},
                                            ObstacleCase{"fig17_box_step_high", "tripod"},
                                            ObstacleCase{"fig17_box_medium", "tripod"},
+                                           ObstacleCase{"fig17_box_medium_8cm", "tripod"},
                                            ObstacleCase{"fig17_box_small", "ripple"},
                                            ObstacleCase{"fig17_box_step_high", "ripple"},
                                            ObstacleCase{"fig17_box_medium", "ripple"}),
+                         [](const auto& p) {
+                           return std::string(p.param.scenario) + "_" + p.param.gait;
+                         });
+
+// Figure 17's gap rows under 3/4 of a stride (3 cm, 7 cm): crossed without a fall, every foot
+// beyond the trench at the end, and a foot that stepped down into the trench (h/4 below the
+// ground, step-in-hole's depth, in its recovery) started find-foothold (figure 13). A
+// supporting foot that slides off the trench's edge is another matter (README, figure 17). The 7 cm
+// trench with the ripple is not crossed in one lockstep setting (README, figure 17), so it is not
+// here.
+class Gaps : public ::testing::TestWithParam<ObstacleCase> {};
+
+TEST_P(Gaps, CrossedWithFindFootholdWhereAFootLandsInIt) {
+  const ObstacleCase& c = GetParam();
+  const std::string name = std::string(c.scenario) + "_" + c.gait;
+  const GaitRun r = run(obstacle_yaml(c), name);
+  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
+  const scenario::TerrainFeature& f = only_feature(s, scenario::TerrainType::gap);
+  const model::RobotModel& m = model::kHannibal;
+  ASSERT_LT(f.width, 0.75 * m.stride) << "a gap the robot can cross";
+  EXPECT_FALSE(launcher::motion(r.tel).fell);
+  const double far_edge = f.x + f.width;
+  // Down in the trench: lower than step-in-hole's h/4 under the ground's surface.
+  const double in_trench = m.foot_radius() - m.clearance / 4.0;
+  int feet_in = 0;
+  for (std::string_view leg : controller::kLegHosts) {
+    const std::size_t fx = r.tel.index(std::string(leg) + "_foot_x");
+    const std::size_t fz = r.tel.index(std::string(leg) + "_foot_z");
+    EXPECT_GT(r.tel.rows.back()[fx], far_edge) << leg << ": beyond the trench at the end";
+    const std::size_t recovering = r.tel.index(std::string(leg) + "_recovery");
+    bool in = false;
+    for (const auto& row : r.tel.rows) {
+      in = in ||
+           (row[recovering] != 0.0 && row[fx] > f.x && row[fx] < far_edge && row[fz] < in_trench);
+    }
+    if (in) ++feet_in;
+  }
+  const int searches =
+      r.summary.at("behaviour_events").at("find_foothold").at("activations").get<int>();
+  std::printf("%s: %d feet stepped into the trench, %d find-foothold activations\n", name.c_str(),
+              feet_in, searches);
+  if (feet_in > 0) {
+    EXPECT_GT(searches, 0) << "a foot in the trench searched for a foothold";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Obstacles, Gaps,
+                         ::testing::Values(ObstacleCase{"fig17_gap_small", "tripod"},
+                                           ObstacleCase{"fig17_gap_small", "ripple"},
+                                           ObstacleCase{"fig17_gap_medium", "tripod"}),
                          [](const auto& p) {
                            return std::string(p.param.scenario) + "_" + p.param.gait;
                          });

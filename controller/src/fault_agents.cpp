@@ -166,6 +166,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const Value ankle_on = to_value(2.0 * p.contact_ankle_m, units::kAnkle);
   const Value load_on = to_value(2.0 * p.contact_load_n, units::kLoad);
   const Value pushed_from_side = to_value(p.collision_force_n, units::kLoad);
+  const Value ankle_contact = to_value(p.contact_ankle_m, units::kAnkle);
   const Value touching = to_value(p.touching_force_n, units::kLoad);
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.read(clock);
@@ -191,7 +192,13 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     // while lame, how far the worst is from the lame pose.
     double worst = 0.0;
     bool failed = false;
-    const bool pushed = std::abs(api.read(hforce)) > pushed_from_side;
+    // Pushed from the side, more than from below (the swing-collision sensor's test): an
+    // obstacle's face. A foot that drags on the ground it should be clear of (a limp lift in
+    // the recovery) is pushed back as hard, but from below too, and that is no excuse.
+    const int side = std::abs(api.read(hforce));
+    const bool from_side = (api.var(mask) & 2) != 0 ? api.read(ankle) <= ankle_contact
+                                                    : side > 2 * std::abs(api.read(load));
+    const bool pushed = side > pushed_from_side && from_side;
     for (std::size_t j = 0; j < 3; ++j) {
       const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];
       if ((api.var(pot_mask) & (1 << j)) != 0) {

@@ -24,6 +24,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -1426,6 +1427,29 @@ TEST(FaultTolerance, ALockedLiftOnAFrontCornerLegWalksTheSlowWaveLedByTheLegAcro
 TEST(FaultTolerance, ALockedSwingOnAFrontCornerLegWalksTheSlowWaveLedByTheLegAcross) {
   expect_a_front_corner_leg_out_walks_on("L1", "joint: swing, kind: locked", 7.0, 18.0, "R1");
   expect_a_front_corner_leg_out_walks_on("R1", "joint: swing, kind: locked", 10.0, 20.0, "L1");
+}
+
+// A corner leg's lift gone limp in the recovery: the foot drops onto the ground it should be
+// clear of and drags there, pushed back as hard as at an obstacle's face, but from below
+// too. That push used to excuse the joint's error (the count waited), and the leg was lame
+// only 0.5 s after it had taken weight: L1's at 5 s lame 1.27 s later, its extension
+// stretched for the touch-down propping the front up, the body tipped back and then fell
+// onto the missing corner (at 6.6 s); L3's at 7.5 s lame 1.45 s later, the rear corner sunk
+// on it in the support and the body on its back (at 9.3 s; 14° of pitch with no actuation
+// delay). A push from below is no excuse: lame 0.52 s after the onset, before the leg is
+// loaded, and the slow wave walks level (pitch at most 0.9° and 1.8°).
+TEST(FaultTolerance, ALimpLiftOnACornerLegIsRecognisedWhileItDragsAndTheRobotWalksOn) {
+  for (const auto& [leg, onset, duration] :
+       {std::tuple{"L1", kFaultAt, 16.0}, std::tuple{"L3", 7.5, 18.0}}) {
+    SCOPED_TRACE(leg);
+    const GaitRun r =
+        run(faulted_yaml(duration, "  - {t: " + std::to_string(onset) + ", joint: {leg: " + leg +
+                                       ", joint: lift, kind: limp}}\n"),
+            std::string("fault_limp_corner_lift_") + leg);
+    expect_recognised_within(r.tel, leg, "lame", onset, 0.8);
+    expect_walks_on_after_a_corner_leg_out(r, onset, duration);
+    EXPECT_LT(r.summary.value("max_abs_pitch_deg", 90.0), 5.0) << "level in pitch";
+  }
 }
 
 // Straight on five legs whatever the onset. Where in the stride a fault comes decides how

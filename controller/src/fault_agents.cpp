@@ -121,6 +121,8 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const std::array<bl::OutPort, 3> pot_in_place = {t->output("lift_pot"), t->output("swing_pot"),
                                                    t->output("ext_pot")};
   const bl::VarId lame = t->variable("lame", 0);
+  // The support stage a leg turned lame in: it lifts clear when its clock leaves it (-1: posed).
+  const bl::VarId pose_after = t->variable("pose_after", -1);
   const std::array<bl::VarId, 3> bad_ticks = {t->variable("lift_bad_ticks", 0),
                                               t->variable("swing_bad_ticks", 0),
                                               t->variable("ext_bad_ticks", 0)};
@@ -166,7 +168,6 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const Value ankle_on = to_value(2.0 * p.contact_ankle_m, units::kAnkle);
   const Value load_on = to_value(2.0 * p.contact_load_n, units::kLoad);
   const Value pushed_from_side = to_value(p.collision_force_n, units::kLoad);
-  const Value ankle_contact = to_value(p.contact_ankle_m, units::kAnkle);
   const Value touching = to_value(p.touching_force_n, units::kLoad);
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.read(clock);
@@ -192,13 +193,15 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     // while lame, how far the worst is from the lame pose.
     double worst = 0.0;
     bool failed = false;
-    // Pushed from the side, more than from below (the swing-collision sensor's test): an
-    // obstacle's face. A foot that drags on the ground it should be clear of (a limp lift in
-    // the recovery) is pushed back as hard, but from below too, and that is no excuse.
+    // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
+    // error, but not a lift below its command in the recovery with the foot pushed from
+    // below as much (the swing-collision sensor's test): nothing the foot touches pulls it
+    // down, and a lift gone limp drops the foot onto the ground it should be clear of,
+    // where it drags, pushed back as hard as at a face. (With the load masked: unknown.)
     const int side = std::abs(api.read(hforce));
-    const bool from_side = (api.var(mask) & 2) != 0 ? api.read(ankle) <= ankle_contact
-                                                    : side > 2 * std::abs(api.read(load));
-    const bool pushed = side > pushed_from_side && from_side;
+    const bool pushed = side > pushed_from_side;
+    const bool dragged = pushed && in_recovery(c) && (api.var(mask) & 2) == 0 &&
+                         side <= 2 * std::abs(api.read(load));
     for (std::size_t j = 0; j < 3; ++j) {
       const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];
       if ((api.var(pot_mask) & (1 << j)) != 0) {
@@ -210,7 +213,8 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       worst = std::max(worst, error);
       // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
       // error: the count waits, neither growing nor starting again.
-      if (pushed) continue;
+      const bool sagging = j == 0 && api.read(pos[j]) * lsb[j] < target - limit[j];
+      if (pushed && !(dragged && sagging)) continue;
       const bool bad = params.fault_tolerance && c > 0 && error > 1.0;
       api.set_var(bad_ticks[j], bad ? api.var(bad_ticks[j]) + 1 : 0);
       failed = failed || api.var(bad_ticks[j]) >= persist;
@@ -218,6 +222,12 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     if (!is_lame) {
       if (failed) {
         api.set_var(lame, 1);
+        // Turned lame in the support, the foot stays down until the stage ends: lifted at
+        // once, it left its tripod's two other feet, a line, while the other tripod was in
+        // the air (measured with the push from below unexcused in the support too: L3's lift
+        // limp at 6.2 s, lame in the support 0.54 s later, fell on its back; so did rear swing
+        // joints locked at 5 to 7 s; R3's extension limp at 5 s and L3's at 6.2 s fell before).
+        api.set_var(pose_after, c >= 3 ? c : -1);
         api.set_var(good_ticks, 0);
         api.output(heartbeat, 2);
         api.output(lame_active, 1);
@@ -231,10 +241,14 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
         api.output(lame_active, 0);
       }
     }
+    if (api.var(lame) != 0 && api.var(pose_after) >= 0 && c != api.var(pose_after))
+      api.set_var(pose_after, -1);
     if (api.var(lame) != 0) {
-      api.output(pose[0], to_value(lifted.lift, units::kAngle));
-      api.output(pose[1], to_value(lifted.swing, units::kAngle));
-      api.output(pose[2], to_value(lifted.extension, units::kExtension));
+      if (api.var(pose_after) < 0) {
+        api.output(pose[0], to_value(lifted.lift, units::kAngle));
+        api.output(pose[1], to_value(lifted.swing, units::kAngle));
+        api.output(pose[2], to_value(lifted.extension, units::kExtension));
+      }
       api.output(quiet, 1);
     }
     // Pots: a reading further from the last than the joint can move since is a jump.

@@ -1436,8 +1436,8 @@ TEST(FaultTolerance, ALockedSwingOnAFrontCornerLegWalksTheSlowWaveLedByTheLegAcr
 // stretched for the touch-down propping the front up, the body tipped back and then fell
 // onto the missing corner (at 6.6 s); L3's at 7.5 s lame 1.45 s later, the rear corner sunk
 // on it in the support and the body on its back (at 9.3 s; 14° of pitch with no actuation
-// delay). A push from below is no excuse: lame 0.52 s after the onset, before the leg is
-// loaded, and the slow wave walks level (pitch at most 0.9° and 1.8°).
+// delay). In the recovery a push from below is no excuse: lame 0.52 s after the onset,
+// before the leg is loaded, and the slow wave walks level (pitch at most 0.9° and 1.8°).
 TEST(FaultTolerance, ALimpLiftOnACornerLegIsRecognisedWhileItDragsAndTheRobotWalksOn) {
   for (const auto& [leg, onset, duration] :
        {std::tuple{"L1", kFaultAt, 16.0}, std::tuple{"L3", 7.5, 18.0}}) {

@@ -121,6 +121,8 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const std::array<bl::OutPort, 3> pot_in_place = {t->output("lift_pot"), t->output("swing_pot"),
                                                    t->output("ext_pot")};
   const bl::VarId lame = t->variable("lame", 0);
+  // The support stage a leg turned lame in: it lifts clear when its clock leaves it (-1: posed).
+  const bl::VarId pose_after = t->variable("pose_after", -1);
   const std::array<bl::VarId, 3> bad_ticks = {t->variable("lift_bad_ticks", 0),
                                               t->variable("swing_bad_ticks", 0),
                                               t->variable("ext_bad_ticks", 0)};
@@ -191,7 +193,15 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     // while lame, how far the worst is from the lame pose.
     double worst = 0.0;
     bool failed = false;
-    const bool pushed = std::abs(api.read(hforce)) > pushed_from_side;
+    // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
+    // error, but not a lift below its command in the recovery with the foot pushed from
+    // below as much (the swing-collision sensor's test): nothing the foot touches pulls it
+    // down, and a lift gone limp drops the foot onto the ground it should be clear of,
+    // where it drags, pushed back as hard as at a face. (With the load masked: unknown.)
+    const int side = std::abs(api.read(hforce));
+    const bool pushed = side > pushed_from_side;
+    const bool dragged = pushed && in_recovery(c) && (api.var(mask) & 2) == 0 &&
+                         side <= 2 * std::abs(api.read(load));
     for (std::size_t j = 0; j < 3; ++j) {
       const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];
       if ((api.var(pot_mask) & (1 << j)) != 0) {
@@ -203,7 +213,8 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       worst = std::max(worst, error);
       // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
       // error: the count waits, neither growing nor starting again.
-      if (pushed) continue;
+      const bool sagging = j == 0 && api.read(pos[j]) * lsb[j] < target - limit[j];
+      if (pushed && !(dragged && sagging)) continue;
       const bool bad = params.fault_tolerance && c > 0 && error > 1.0;
       api.set_var(bad_ticks[j], bad ? api.var(bad_ticks[j]) + 1 : 0);
       failed = failed || api.var(bad_ticks[j]) >= persist;
@@ -211,6 +222,12 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     if (!is_lame) {
       if (failed) {
         api.set_var(lame, 1);
+        // Turned lame in the support, the foot stays down until the stage ends: lifted at
+        // once, it left its tripod's two other feet, a line, while the other tripod was in
+        // the air (measured with the push from below unexcused in the support too: L3's lift
+        // limp at 6.2 s, lame in the support 0.54 s later, fell on its back; so did rear swing
+        // joints locked at 5 to 7 s; R3's extension limp at 5 s and L3's at 6.2 s fell before).
+        api.set_var(pose_after, c >= 3 ? c : -1);
         api.set_var(good_ticks, 0);
         api.output(heartbeat, 2);
         api.output(lame_active, 1);
@@ -224,10 +241,14 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
         api.output(lame_active, 0);
       }
     }
+    if (api.var(lame) != 0 && api.var(pose_after) >= 0 && c != api.var(pose_after))
+      api.set_var(pose_after, -1);
     if (api.var(lame) != 0) {
-      api.output(pose[0], to_value(lifted.lift, units::kAngle));
-      api.output(pose[1], to_value(lifted.swing, units::kAngle));
-      api.output(pose[2], to_value(lifted.extension, units::kExtension));
+      if (api.var(pose_after) < 0) {
+        api.output(pose[0], to_value(lifted.lift, units::kAngle));
+        api.output(pose[1], to_value(lifted.swing, units::kAngle));
+        api.output(pose[2], to_value(lifted.extension, units::kExtension));
+      }
       api.output(quiet, 1);
     }
     // Pots: a reading further from the last than the joint can move since is a jump.

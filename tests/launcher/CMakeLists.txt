@@ -53,7 +53,8 @@ set(gait_group_filters
   hosting "Hosting.*" slopes.tripod "Slopes/*_tripod" slopes.ripple "Slopes/*_ripple"
   obstacles.tripod "Obstacles/*_tripod" obstacles.ripple "Obstacles/*_ripple"
   rough_course "RoughCourse.*" fault_tolerance "FaultTolerance.*"
-  fault_tolerance.onsets "Onsets/FiveLeggedOnset.*")
+  fault_tolerance.onsets "Onsets/FiveLeggedOnset.*"
+  fault_tolerance.recognition "Onsets/LockedSwingOnset.*")
 hannibal_cluster_properties(one_cluster 1)
 foreach(gait tripod ripple slow_wave)
   list(APPEND gait_group_filters cluster.${gait} "Cluster/*/${gait}")

@@ -1484,3 +1484,27 @@ TEST_P(FiveLeggedOnset, ALostR2KeepsTheRobotStraight) {
 
 INSTANTIATE_TEST_SUITE_P(Onsets, FiveLeggedOnset, ::testing::Values(5.0, 5.5, 6.2, 7.0),
                          onset_name);
+
+// A locked swing joint is recognised within 2 s whatever the onset, on every leg. Locked
+// where its stroke's target passes it at the start of the support (R1 at 5 s and 7 s, L1 at
+// 5.5 s and 6.2 s), the joint is near its command in the recovery stroke (the swing is
+// ramped from where the joint is) and far from it only in the support, where the foot,
+// dragged along the ground by the other legs, is pushed sideways the whole stroke: that
+// push used to excuse the error (meant for a foot at an obstacle's face) and the leg was
+// never recognised (the robot walked on six legs, one dragging, 13° to 44° off course).
+class LockedSwingOnset : public ::testing::TestWithParam<double> {};
+
+TEST_P(LockedSwingOnset, IsRecognisedWithinTwoSecondsOnEveryLeg) {
+  const double onset = GetParam();
+  for (std::string_view leg : controller::kLegHosts) {
+    const std::string name(leg);
+    const GaitRun r = run(
+        faulted_yaml(onset + 2.5, "  - {t: " + std::to_string(onset) + ", joint: {leg: " + name +
+                                      ", joint: swing, kind: locked}}\n"),
+        onset_run_name("onset_locked_swing_" + name, onset));
+    expect_recognised_within(r.tel, name, "lame", onset, 2.0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Onsets, LockedSwingOnset, ::testing::Values(5.0, 5.5, 6.2, 7.0, 10.0),
+                         onset_name);

@@ -29,6 +29,8 @@ constexpr int kRippleStages = 6;
 constexpr int kSlowWaveStages = 12;
 // The clock's stages 1 and 2 are the recovery stroke, from 3 on the support.
 constexpr int kFirstSupportStage = 3;
+// The joints' order in the recognition's ports (lift, swing, extension).
+constexpr std::size_t kSwing = 1;
 static_assert(kGaits[0].m == kSlowWaveStages && kGaits[1].m == kRippleStages);
 
 }  // namespace
@@ -193,13 +195,13 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     // while lame, how far the worst is from the lame pose.
     double worst = 0.0;
     bool failed = false;
-    // A foot pushed from the side in its recovery stroke, or held up at an obstacle's face
-    // (step-high, figure 14), explains its joints' error. A supporting foot pushed from the
-    // side does not: a healthy leg carries the body over its foot, while a leg whose joint
-    // does not follow is dragged along the ground by the others (a locked swing joint pushes
-    // its foot sideways for the whole support stroke, which used to hide it).
-    const bool excused = std::abs(api.read(hforce)) > pushed_from_side &&
-                         (c < kFirstSupportStage || api.read(stepping_high) != 0);
+    // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
+    // error: the count waits, neither growing nor starting again. Not the swing joint's in
+    // the support stroke, unless the foot is held up at a face (step-high): a swing joint
+    // that does not follow drags its foot sideways along the ground the whole support (the
+    // other legs carry the body on), and the push it makes itself used to hide it.
+    const bool pushed = std::abs(api.read(hforce)) > pushed_from_side;
+    const bool dragged = c >= kFirstSupportStage && api.read(stepping_high) == 0;
     for (std::size_t j = 0; j < 3; ++j) {
       const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];
       if ((api.var(pot_mask) & (1 << j)) != 0) {
@@ -209,9 +211,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       }
       const double error = std::abs(api.read(pos[j]) * lsb[j] - target) / limit[j];
       worst = std::max(worst, error);
-      // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
-      // error: the count waits, neither growing nor starting again.
-      if (excused) continue;
+      if (pushed && !(j == kSwing && dragged)) continue;
       const bool bad = params.fault_tolerance && c > 0 && error > 1.0;
       api.set_var(bad_ticks[j], bad ? api.var(bad_ticks[j]) + 1 : 0);
       failed = failed || api.var(bad_ticks[j]) >= persist;

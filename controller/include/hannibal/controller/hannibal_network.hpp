@@ -136,9 +136,9 @@ struct ControllerParams {
   // failure recognition). A joint whose pot stays further than joint_error_* from its
   // command for failure_persist_s in a row while the leg walks (locked, limp, or a stuck
   // pot) makes the leg lame; a lame leg whose joints follow within half that for
-  // recover_s rejoins. A foot pushed from the side (collision_force_n) in its recovery
-  // stroke or at an obstacle's face (step-high) stops the count; a supporting foot does
-  // not (a locked swing joint drags its foot sideways the whole support). Measured on the
+  // recover_s rejoins. A foot pushed from the side (collision_force_n) stops the count,
+  // except the swing joint's in the support stroke away from an obstacle's face (a
+  // locked swing joint drags its foot sideways the whole support). Measured on the
   // shipped scenarios, a healthy joint is off by more
   // than these for at most 0.2 s (lift), 0.37 s (swing: a foot stopped by an obstacle)
   // and 0.3 s (extension) in a row; a lift locked mid-walk, for about 1 s.

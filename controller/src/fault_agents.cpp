@@ -27,6 +27,11 @@ std::int32_t ticks(const ControllerParams& p, double s) {
 // The slowest gait a robot with legs out walks at least (kGaits: M per gait).
 constexpr int kRippleStages = 6;
 constexpr int kSlowWaveStages = 12;
+// The clock's stages 1 and 2 are the recovery stroke, from 3 on the support.
+constexpr int kFirstSupportStage = 3;
+// The joints' order in the recognition's ports (lift, swing, extension).
+constexpr std::size_t kLift = 0;
+constexpr std::size_t kSwing = 1;
 static_assert(kGaits[0].m == kSlowWaveStages && kGaits[1].m == kRippleStages);
 
 }  // namespace
@@ -194,14 +199,20 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     double worst = 0.0;
     bool failed = false;
     // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
-    // error, but not a lift below its command in the recovery with the foot pushed from
-    // below as much (the swing-collision sensor's test): nothing the foot touches pulls it
-    // down, and a lift gone limp drops the foot onto the ground it should be clear of,
-    // where it drags, pushed back as hard as at a face. (With the load masked: unknown.)
+    // error: the count waits, neither growing nor starting again. Not where the push is the
+    // failed joint's own doing:
+    // - a lift below its command in the recovery with the foot pushed from below as much (the
+    //   swing-collision sensor's test): nothing the foot touches pulls it down, and a lift
+    //   gone limp drops the foot onto the ground it should be clear of, where it drags,
+    //   pushed back as hard as at a face (with the load masked: unknown);
+    // - the swing joint in the support stroke, unless the foot is held up at a face
+    //   (step-high): a swing joint that does not follow drags its foot sideways along the
+    //   ground the whole support (the other legs carry the body on).
     const int side = std::abs(api.read(hforce));
     const bool pushed = side > pushed_from_side;
-    const bool dragged = pushed && in_recovery(c) && (api.var(mask) & 2) == 0 &&
-                         side <= 2 * std::abs(api.read(load));
+    const bool lift_dragged = pushed && in_recovery(c) && (api.var(mask) & 2) == 0 &&
+                              side <= 2 * std::abs(api.read(load));
+    const bool swing_dragged = c >= kFirstSupportStage && api.read(stepping_high) == 0;
     for (std::size_t j = 0; j < 3; ++j) {
       const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];
       if ((api.var(pot_mask) & (1 << j)) != 0) {
@@ -211,10 +222,9 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       }
       const double error = std::abs(api.read(pos[j]) * lsb[j] - target) / limit[j];
       worst = std::max(worst, error);
-      // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
-      // error: the count waits, neither growing nor starting again.
-      const bool sagging = j == 0 && api.read(pos[j]) * lsb[j] < target - limit[j];
-      if (pushed && !(dragged && sagging)) continue;
+      const bool sagging = j == kLift && api.read(pos[j]) * lsb[j] < target - limit[j];
+      const bool own_push = (lift_dragged && sagging) || (j == kSwing && swing_dragged);
+      if (pushed && !own_push) continue;
       const bool bad = params.fault_tolerance && c > 0 && error > 1.0;
       api.set_var(bad_ticks[j], bad ? api.var(bad_ticks[j]) + 1 : 0);
       failed = failed || api.var(bad_ticks[j]) >= persist;
@@ -227,7 +237,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
         // the air (measured with the push from below unexcused in the support too: L3's lift
         // limp at 6.2 s, lame in the support 0.54 s later, fell on its back; so did rear swing
         // joints locked at 5 to 7 s; R3's extension limp at 5 s and L3's at 6.2 s fell before).
-        api.set_var(pose_after, c >= 3 ? c : -1);
+        api.set_var(pose_after, c >= kFirstSupportStage ? c : -1);
         api.set_var(good_ticks, 0);
         api.output(heartbeat, 2);
         api.output(lame_active, 1);

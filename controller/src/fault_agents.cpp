@@ -202,16 +202,17 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     // error: the count waits, neither growing nor starting again. Not where the push is the
     // failed joint's own doing:
     // - a lift below its command in the recovery with the foot pushed from below as much (the
-    //   swing-collision sensor's test): nothing the foot touches pulls it down, and a lift
-    //   gone limp drops the foot onto the ground it should be clear of, where it drags,
-    //   pushed back as hard as at a face (with the load masked: unknown);
+    //   swing-collision sensor's test: only an upward load is the ground's): nothing the
+    //   foot touches pulls it down but a face's friction, and a lift gone limp drops the foot
+    //   onto the ground it should be clear of, where it drags, pushed back as hard as at a
+    //   face (with the load masked: unknown);
     // - the swing joint in the support stroke, unless the foot is held up at a face
     //   (step-high): a swing joint that does not follow drags its foot sideways along the
     //   ground the whole support (the other legs carry the body on).
     const int side = std::abs(api.read(hforce));
     const bool pushed = side > pushed_from_side;
     const bool lift_dragged = pushed && in_recovery(c) && (api.var(mask) & 2) == 0 &&
-                              side <= 2 * std::abs(api.read(load));
+                              side <= 2 * std::max<int>(0, api.read(load));
     const bool swing_dragged = c >= kFirstSupportStage && api.read(stepping_high) == 0;
     for (std::size_t j = 0; j < 3; ++j) {
       const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];

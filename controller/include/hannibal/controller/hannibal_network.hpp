@@ -138,9 +138,10 @@ struct ControllerParams {
   // pot) makes the leg lame; a lame leg whose joints follow within half that for
   // recover_s rejoins. A foot pushed from the side (collision_force_n) stops the count,
   // except the swing joint's in the support stroke away from an obstacle's face (a
-  // locked swing joint drags its foot sideways the whole support). Measured on the
-  // shipped scenarios, a healthy joint is off by more
-  // than these for at most 0.2 s (lift), 0.37 s (swing: a foot stopped by an obstacle)
+  // locked swing joint drags its foot sideways the whole support) and a lift's below its
+  // command in the recovery with the foot loaded from below as much (a limp lift drags its
+  // foot on the ground). Measured on the shipped scenarios, a healthy joint is off by more
+  // than these for at most 0.2 s (lift), 0.41 s (swing: a foot stopped by an obstacle)
   // and 0.3 s (extension) in a row; a lift locked mid-walk, for about 1 s.
   double joint_error_lift = 0.02;        // rad
   double joint_error_swing = 0.2;        // rad

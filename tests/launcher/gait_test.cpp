@@ -752,6 +752,22 @@ const scenario::TerrainFeature& only_feature(const scenario::Scenario& s,
   return s.terrain[0];
 }
 
+// A figure-17 row's run: its scenario walked with the case's gait, the run's name, and the
+// scenario's one terrain feature, of the row's type.
+struct RowRun {
+  std::string name;
+  GaitRun run;
+  scenario::TerrainFeature feature;
+};
+
+RowRun run_row(const ObstacleCase& c, scenario::TerrainType type) {
+  RowRun row{std::string(c.scenario) + "_" + c.gait, {}, {}};
+  row.run = run(obstacle_yaml(c), row.name);
+  row.feature =
+      only_feature(scenario::load_scenario(run_base() / row.name / "scenario.yaml"), type);
+  return row;
+}
+
 double column_max(const Table& tel, const std::string& name) {
   double m = -1e300;
   for (double v : tel.column(name)) m = std::max(m, v);
@@ -766,11 +782,7 @@ double column_max(const Table& tel, const std::string& name) {
 // step-high (a foot raised higher there) and no lift-body (the body stays at its standing
 // height), a block of h/3 .. 5h/6 with step-high and lift-body (the body raised).
 TEST_P(Obstacles, CrossedWithTheBehaviourOfFigure17) {
-  const ObstacleCase& c = GetParam();
-  const std::string name = std::string(c.scenario) + "_" + c.gait;
-  const GaitRun r = run(obstacle_yaml(c), name);
-  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
-  const scenario::TerrainFeature& f = only_feature(s, scenario::TerrainType::box);
+  const auto& [name, r, f] = run_row(GetParam(), scenario::TerrainType::box);
   const model::RobotModel& m = model::kHannibal;
   const double stand_z = m.body_center_height(m.clearance);
   EXPECT_FALSE(launcher::motion(r.tel).fell);
@@ -879,11 +891,7 @@ AvoidAlerts avoid_alerts(const std::filesystem::path& bus_csv, const std::string
 }  // namespace
 
 TEST_P(Cliffs, StopsBacksUpAndTurnsAwayNeverFallsOff) {
-  const ObstacleCase& c = GetParam();
-  const std::string name = std::string(c.scenario) + "_" + c.gait;
-  const GaitRun r = run(obstacle_yaml(c), name);
-  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
-  const scenario::TerrainFeature& f = only_feature(s, scenario::TerrainType::cliff);
+  const auto& [name, r, f] = run_row(GetParam(), scenario::TerrainType::cliff);
   const model::RobotModel& m = model::kHannibal;
   const double stand_z = m.body_center_height(m.clearance);
   EXPECT_FALSE(launcher::motion(r.tel).fell);
@@ -932,11 +940,7 @@ struct LargeObstacleCase {
 class LargeObstacles : public ::testing::TestWithParam<LargeObstacleCase> {};
 
 TEST_P(LargeObstacles, BacksUpAndTurnsAwayNeverClimbs) {
-  const ObstacleCase& c = GetParam().run;
-  const std::string name = std::string(c.scenario) + "_" + c.gait;
-  const GaitRun r = run(obstacle_yaml(c), name);
-  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
-  const scenario::TerrainFeature& f = only_feature(s, scenario::TerrainType::box);
+  const auto& [name, r, f] = run_row(GetParam().run, scenario::TerrainType::box);
   const model::RobotModel& m = model::kHannibal;
   ASSERT_GE(f.height, 5.0 * m.clearance / 6.0) << "a large obstacle";
   EXPECT_FALSE(launcher::motion(r.tel).fell);
@@ -1000,11 +1004,7 @@ INSTANTIATE_TEST_SUITE_P(Obstacles, Obstacles,
 class Gaps : public ::testing::TestWithParam<ObstacleCase> {};
 
 TEST_P(Gaps, CrossedWithFindFootholdWhereAFootLandsInIt) {
-  const ObstacleCase& c = GetParam();
-  const std::string name = std::string(c.scenario) + "_" + c.gait;
-  const GaitRun r = run(obstacle_yaml(c), name);
-  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
-  const scenario::TerrainFeature& f = only_feature(s, scenario::TerrainType::gap);
+  const auto& [name, r, f] = run_row(GetParam(), scenario::TerrainType::gap);
   const model::RobotModel& m = model::kHannibal;
   ASSERT_LT(f.width, 0.75 * m.stride) << "a gap the robot can cross";
   EXPECT_FALSE(launcher::motion(r.tel).fell);

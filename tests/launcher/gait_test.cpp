@@ -934,7 +934,7 @@ INSTANTIATE_TEST_SUITE_P(Obstacles, Cliffs,
 // figure 17): its turn is printed, not judged.
 struct LargeObstacleCase {
   ObstacleCase run;
-  double min_turn_away_deg;
+  std::optional<double> min_turn_away_deg;  // none: printed, not judged
 };
 
 class LargeObstacles : public ::testing::TestWithParam<LargeObstacleCase> {};
@@ -974,13 +974,15 @@ TEST_P(LargeObstacles, BacksUpAndTurnsAwayNeverClimbs) {
   EXPECT_GT(events.at("lift_body").at("activations").get<int>(), 0) << events.dump();
   EXPECT_GT(blocked.count, 0) << "the blocked leg alerted the body over the bus";
   EXPECT_GT(events.at("backup").at("activations").get<int>(), 0) << events.dump();
-  EXPECT_GE(away_deg, GetParam().min_turn_away_deg) << "turned away from the side blocked first";
+  if (const auto min_turn = GetParam().min_turn_away_deg) {
+    EXPECT_GE(away_deg, *min_turn) << "turned away from the side blocked first";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Obstacles, LargeObstacles,
     ::testing::Values(LargeObstacleCase{{"fig17_box_large", "tripod"}, 10.0},
-                      LargeObstacleCase{{"fig17_box_large", "ripple"}, -180.0}),
+                      LargeObstacleCase{{"fig17_box_large", "ripple"}, std::nullopt}),
     [](const auto& p) { return std::string(p.param.run.scenario) + "_" + p.param.run.gait; });
 
 INSTANTIATE_TEST_SUITE_P(Obstacles, Obstacles,

@@ -4,6 +4,7 @@
 // (hannibal_network.cpp) instantiates and wires them.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -63,6 +64,13 @@ inline bool in_hold_window(const behavior::Api& api, Ns stage, Ns lead) {
   return stage - api.now().count() % stage <= lead;
 }
 // Clock 1 or 2: the recovery phase is excited (figure 10).
+// An obstacle's face, not the ground: the foot pushed back (push, a magnitude) more than
+// twice as hard as it is pushed up. Only an upward load is the ground's: a foot raised
+// against a face is pulled down by the face's friction. Any unit, the same for both.
+inline bool pushed_from_side(double push, double load) {
+  return push > 2.0 * std::max(load, 0.0);
+}
+
 inline bool in_recovery(int clock) {
   return clock == 1 || clock == 2;
 }

@@ -172,7 +172,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const std::int32_t tick_ms = to_ms(bl::seconds(p.tick_s));
   const Value ankle_on = to_value(2.0 * p.contact_ankle_m, units::kAnkle);
   const Value load_on = to_value(2.0 * p.contact_load_n, units::kLoad);
-  const Value pushed_from_side = to_value(p.collision_force_n, units::kLoad);
+  const Value side_push_on = to_value(p.collision_force_n, units::kLoad);
   const Value touching = to_value(p.touching_force_n, units::kLoad);
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.read(clock);
@@ -201,18 +201,18 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     // A foot pushed from the side (an obstacle's face, figure 14) explains its joints'
     // error: the count waits, neither growing nor starting again. Not where the push is the
     // failed joint's own doing:
-    // - a lift below its command in the recovery with the foot pushed from below as much (the
-    //   swing-collision sensor's test: only an upward load is the ground's): nothing the
-    //   foot touches pulls it down but a face's friction, and a lift gone limp drops the foot
-    //   onto the ground it should be clear of, where it drags, pushed back as hard as at a
-    //   face (with the load masked: unknown);
+    // - a lift below its command in the recovery with the foot pushed from below as much (not
+    //   pushed_from_side, the swing-collision sensor's test): nothing the foot touches pulls
+    //   it down but a face's friction, and a lift gone limp drops the foot onto the ground it
+    //   should be clear of, where it drags, pushed back as hard as at a face (with the load
+    //   masked: unknown);
     // - the swing joint in the support stroke, unless the foot is held up at a face
     //   (step-high): a swing joint that does not follow drags its foot sideways along the
     //   ground the whole support (the other legs carry the body on).
     const int side = std::abs(api.read(hforce));
-    const bool pushed = side > pushed_from_side;
+    const bool pushed = side > side_push_on;
     const bool lift_dragged = pushed && in_recovery(c) && (api.var(mask) & 2) == 0 &&
-                              side <= 2 * std::max<int>(0, api.read(load));
+                              !pushed_from_side(side, api.read(load));
     const bool swing_dragged = c >= kFirstSupportStage && api.read(stepping_high) == 0;
     for (std::size_t j = 0; j < 3; ++j) {
       const double target = is_lame ? lifted[j] : api.read(cmd[j]) * lsb[j];

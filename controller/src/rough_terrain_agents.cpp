@@ -70,12 +70,10 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
     const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
     const double push = -dir * api.read(hforce) * units::kLoad;  // against the swing
     // Pushed more from the side than from below: an obstacle's face, not the ground the
-    // foot drags on. Only an upward load is the ground's: a foot raised against a face is
-    // pulled down by its friction. With the load sensor masked, a pressed ankle says the
-    // ground.
+    // foot drags on. With the load sensor masked, a pressed ankle says the ground.
     const bool from_side = api.read(mask) == 2
                                ? api.read(ankle) <= ankle_on
-                               : push > 2.0 * std::max(api.read(load) * units::kLoad, 0.0);
+                               : pushed_from_side(push, api.read(load) * units::kLoad);
     bool on = api.var(state) != 0;
     if (!in_recovery(api.read(clock))) {
       on = false;

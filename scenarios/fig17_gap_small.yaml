@@ -1,6 +1,7 @@
 # Figure 17, gap row: a 3 cm trench (about a foot and a half wide) across the path. A foot
 # that steps into it finds no ground (step-in-hole), find-foothold searches for another
-# foothold while the other legs wait (figure 13); the robot crosses.
+# foothold while the other legs wait (figure 13): ground behind the trench, then ahead of
+# it, close enough together for a narrow gap; the foot stands ahead and the robot crosses.
 name: fig17_gap_small
 duration_s: 20
 gait: tripod

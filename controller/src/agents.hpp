@@ -4,6 +4,7 @@
 // (hannibal_network.cpp) instantiates and wires them.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -63,12 +64,13 @@ inline bool in_recovery(int clock) {
 }
 
 // Find-foothold's search pattern (figure 13): the target's shift from the AEP at each
-// attempt (forward, back, further forward, further back, then round again), and the
+// of its kSearchTargets attempts (back, further back, forward, further forward: the
+// ground behind the hole first, so that a narrow hole is measured in two steps), and the
 // farthest forward of them (the cliff sensor's reach: nothing there, nothing ahead).
+inline constexpr int kSearchTargets = 4;
 inline double search_offset(const ControllerParams& p, int attempt) {
-  const int n = attempt % 4;
-  const double step = (n < 2 ? 1.0 : 2.0) * p.foothold_search_step_m;
-  return n % 2 == 0 ? step : -step;
+  static constexpr std::array<double, kSearchTargets> kSteps{-1.0, -2.0, 1.0, 2.0};
+  return kSteps.at(static_cast<std::size_t>(attempt % kSearchTargets)) * p.foothold_search_step_m;
 }
 inline double farthest_search_offset(const ControllerParams& p) {
   return 2.0 * p.foothold_search_step_m;

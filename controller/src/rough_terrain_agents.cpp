@@ -1,6 +1,7 @@
 // The rough-terrain agents of each leg (paper §7.1, figures 12–15, 17): the swing-collision,
 // step-in-hole and cliff virtual sensors, step-high, lift-body and find-foothold.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 
@@ -302,14 +303,23 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
 
 // Find-foothold agent (figure 13): on step-in-hole it makes the leg's oscillator repeat
 // the recovery (a re-init to clock 1 at the next stage boundary) with a new target along
-// the stride (forward, back, further forward, further back), and meanwhile holds the other
-// legs' oscillators, as the step agent does. A foothold ends the search; one latched a drop
-// of h/4 or more below the ground the step expected (a foot wedged in a crevice, the ground
-// below a cliff: figure 17) is none, and the search goes on as from a hole; while it
-// searches, so is one edge_foothold_drop_m below (a foot on the hole's edge). Each target
-// without a foothold is reported (*missed*, its offset) to the cliff sensor, whose
-// *retreat* (a target offset: where the foot last stood) ends the pattern: one more step,
-// back there, so that the leg is not left dangling.
+// the stride, and meanwhile holds the other legs' oscillators, as the step agent does. A
+// foothold latched a drop of h/4 or more below the ground the step expected (a foot wedged
+// in a crevice, the ground below a cliff: figure 17) is none, and the search goes on as
+// from a hole; while it searches, so is one edge_foothold_drop_m below (a foot on the
+// hole's edge).
+//
+// The search measures the hole before the leg crosses it (figure 17: a gap up to 3/4
+// stride is crossed, a wider one is not). Its targets (search_offset: back, forward,
+// further forward, further back) look for the nearest ground behind the hole and ahead of
+// it; the leg crosses, stepping to the ground ahead, once both are found no more than
+// crossable_gap_span_m apart. Ground ahead only beyond that from the ground behind (or
+// none behind within the search's reach), or no ground ahead within the leg's reach, is
+// too wide: reported to the cliff sensor as a miss at the farthest forward target (nothing
+// crossable within reach). Each target without a foothold is reported (*missed*, its
+// offset) to the cliff sensor, whose *retreat* (a target offset: where the foot last
+// stood) ends the pattern: one more step, back there, so that the leg is not left
+// dangling.
 std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("find_foothold");
   const bl::InPort hole = t->input("hole");
@@ -323,16 +333,21 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
   const bl::OutPort missed = t->output("missed");
   const bl::OutPort active_out = t->output("active");
   const bl::VarId active = t->variable("active", 0);
-  const bl::VarId attempt = t->variable("attempt", 0);
   const bl::VarId pending = t->variable("pending_reinit", 0);
   const bl::VarId last_stage = t->variable("stage_index", -1);
-  const bl::VarId shifted = t->variable("offset", 0);
+  const bl::VarId shifted = t->variable("offset", 0);  // the target of the next or current step
+  const bl::VarId stepping = t->variable("stepping_to", 0);  // the current step's target
+  const bl::VarId tried = t->variable("tried", 0);           // search targets stepped to (bits)
+  const bl::VarId ahead = t->variable("ground_ahead", 0);    // nearest ground ahead (0: none)
+  const bl::VarId behind = t->variable("ground_behind", 0);  // nearest ground behind (0: none)
   const bl::VarId retreating = t->variable("retreating", 0);
   const bl::VarId ground = t->variable("ground", 0);  // the last foothold that was one
   t->every_tick();
   const ControllerParams params = p;
   const Ns stage = ns(p.stage_s);
   const Ns lead = ns(p.hold_lead_s);
+  const Value span = to_value(p.crossable_gap_span_m, units::kPosition);
+  const Value reach = to_value(farthest_search_offset(p), units::kPosition);
   auto start = [=](Api& api) {
     api.set_var(pending, 1);
     if (api.var(active) == 0) {
@@ -340,13 +355,48 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
       api.output(active_out, 1);
     }
   };
+  auto finish = [=](Api& api) {
+    api.set_var(active, 0);
+    api.set_var(retreating, 0);
+    api.set_var(pending, 0);
+    api.set_var(tried, 0);
+    api.set_var(ahead, 0);
+    api.set_var(behind, 0);
+    api.output(active_out, 0);
+  };
+  // The next target from what the search knows (0: none is worth stepping to).
+  auto next_target = [=](Api& api) -> Value {
+    const Value a = static_cast<Value>(api.var(ahead));
+    const Value b = static_cast<Value>(api.var(behind));
+    // The untried targets that could still pair with the other side's ground.
+    std::array<Value, kSearchTargets> open{};
+    bool open_ahead = false;
+    bool open_behind = false;
+    for (int n = 0; n < kSearchTargets; ++n) {
+      if ((api.var(tried) & (1 << n)) != 0) continue;
+      const Value x = to_value(search_offset(params, n), units::kPosition);
+      if (x > 0 && (a != 0 || (b != 0 && x - b > span))) continue;
+      if (x < 0 && (b != 0 || (a != 0 && a - x > span))) continue;
+      open.at(static_cast<std::size_t>(n)) = x;
+      open_ahead = open_ahead || x > 0;
+      open_behind = open_behind || x < 0;
+    }
+    // A side with no ground found and none left to find: nothing to cross to, or from.
+    if ((a == 0 && !open_ahead) || (b == 0 && !open_behind)) return 0;
+    for (const Value x : open) {
+      if (x != 0) return x;
+    }
+    return 0;
+  };
   t->whenever(When::always(), [=](Api& api) {
     const std::int32_t idx = stage_index(api, stage);
     const bool boundary = idx != api.var(last_stage);
     api.set_var(last_stage, idx);
-    bool miss = api.received(hole) && api.read(hole) != 0;
+    // One result per step: once the next step is decided, the rest of this one is not.
+    const bool deciding = api.var(active) == 0 || api.var(pending) == 0;
+    bool miss = api.received(hole) && api.read(hole) != 0 && deciding;
     bool found = false;
-    if (api.received(foothold)) {
+    if (api.received(foothold) && deciding) {
       // The step expects the ground at the last foothold if that was lower (a decline).
       const double expected = std::min(0.0, api.var(ground) * units::kPosition);
       // While searching, a foot on the hole's edge (lower than the ground, by less than a
@@ -362,30 +412,50 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
         found = api.var(active) != 0;
       }
     }
+    const Value here = static_cast<Value>(api.var(stepping));
     if (api.received(retreat)) {
       api.set_var(retreating, 1);
       api.set_var(shifted, api.read(retreat));
       start(api);
-    } else if (miss && api.var(retreating) != 0) {
-      start(api);  // no ground where it stood: the same step again
-    } else if (miss) {
-      api.output(missed, static_cast<Value>(api.var(shifted)));
-      const double x = search_offset(params, api.var(attempt));
-      api.set_var(attempt, api.var(attempt) + 1);
-      api.set_var(shifted, to_value(x, units::kPosition));
-      start(api);
-    }
-    if (found) {
-      api.set_var(active, 0);
-      api.set_var(attempt, 0);
-      api.set_var(retreating, 0);
-      api.set_var(pending, 0);
-      api.output(active_out, 0);
+    } else if (api.var(retreating) != 0) {
+      if (miss) start(api);  // no ground where it stood: the same step again
+      if (found) finish(api);
+    } else if (miss || found) {
+      if (found && here > 0) api.set_var(ahead, here);
+      if (found && here < 0) api.set_var(behind, here);
+      if (miss && here == api.var(ahead)) api.set_var(ahead, 0);  // it slipped off
+      if (miss && here == api.var(behind)) api.set_var(behind, 0);
+      if (miss) api.output(missed, here);
+      const Value a = static_cast<Value>(api.var(ahead));
+      const Value b = static_cast<Value>(api.var(behind));
+      const Value x = next_target(api);
+      if (found && here == 0) {
+        finish(api);  // ground where the hole was: found
+      } else if (a != 0 && b != 0 && a - b <= span) {
+        // Ground on both sides, the hole between them narrow enough: cross it.
+        if (found && here == a) {
+          finish(api);
+        } else {
+          api.set_var(shifted, a);
+          start(api);
+        }
+      } else if (miss && here >= reach) {
+        start(api);  // nothing at the farthest target: the cliff sensor's retreat follows
+      } else if (x != 0) {
+        api.set_var(shifted, x);
+        start(api);
+      } else {
+        // Too wide to cross, or nothing ahead within reach: as a miss at the farthest
+        // forward target, for the cliff sensor.
+        api.output(missed, reach);
+        start(api);
+      }
     }
     // The shifted target is for the search only: the next normal step goes to the AEP.
     if (api.var(active) == 0 && api.var(shifted) != 0 && !in_recovery(api.read(clock)) &&
         api.read(clock) != 3) {
       api.set_var(shifted, 0);
+      api.set_var(stepping, 0);
       api.output(offset, 0);
     }
     if (api.var(active) == 0) return;
@@ -393,6 +463,11 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
     // would catch the hole's edge.
     if (boundary && api.var(pending) != 0) {
       api.set_var(pending, 0);
+      api.set_var(stepping, api.var(shifted));
+      for (int n = 0; n < kSearchTargets; ++n) {
+        if (to_value(search_offset(params, n), units::kPosition) == api.var(shifted))
+          api.set_var(tried, api.var(tried) | (1 << n));
+      }
       api.output(offset, static_cast<Value>(api.var(shifted)));
       api.output(reinit, 1);
     }

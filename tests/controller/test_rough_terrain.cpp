@@ -140,21 +140,37 @@ TEST(FindFoothold, AFootInAHoleRepeatsItsRecoveryWhileTheOthersWait) {
   EXPECT_TRUE(held_others);
   r.run_to(after_boundary(1.2) + p.tick_s);
   EXPECT_EQ(r.value("L3.clock"), 1) << "the recovery again, to the new target";
-  EXPECT_EQ(r.value("L3.swing.offset"), pos(p.foothold_search_step_m)) << "forward first";
-  // The foot finds ground at the end of the new step: the search ends.
+  EXPECT_EQ(r.value("L3.swing.offset"), pos(-p.foothold_search_step_m)) << "behind first";
+  // The foot finds ground behind the hole at the end of the new step: the search goes on,
+  // forward, to measure the hole.
   hold_foot_height(r, "L3", 0.0);
   r.run_to(1.8 + 0.5 * p.stage_s);
   ASSERT_EQ(r.value("L3.clock"), 2);
   r.hold_sensor(hc::names::leg_sensor("L3", "load"), load(5.0));
-  r.run_to(2.4 - 0.05);
-  bool holds = false;
-  while (r.t() < 2.4 - 1e-9) {
-    r.step();
-    holds = holds || r.sent("L3.find_foothold.hold").has_value();
-  }
-  EXPECT_FALSE(holds) << "found: the others go on";
+  auto holds_until = [&r](double until) {
+    bool holds = false;
+    while (r.t() < until - 1e-9) {
+      r.step();
+      holds = holds || r.sent("L3.find_foothold.hold").has_value();
+    }
+    return holds;
+  };
+  EXPECT_TRUE(holds_until(2.4)) << "ground behind: on searching";
   r.run_to(after_boundary(2.4) + p.tick_s);
+  EXPECT_EQ(r.value("L3.clock"), 1);
+  EXPECT_EQ(r.value("L3.swing.offset"), pos(p.foothold_search_step_m)) << "then ahead";
+  // Ground ahead too, two search steps from the ground behind (a narrow hole): the foot
+  // stands on it, the search ends and the others go on.
+  r.hold_sensor(hc::names::leg_sensor("L3", "load"), load(0.0));
+  r.run_to(3.0 + 0.5 * p.stage_s);
+  ASSERT_EQ(r.value("L3.clock"), 2);
+  r.hold_sensor(hc::names::leg_sensor("L3", "load"), load(5.0));
+  r.run_to(3.6 - 0.05);
+  EXPECT_FALSE(holds_until(3.6)) << "found: the others go on";
+  r.run_to(after_boundary(3.6) + p.tick_s);
   EXPECT_EQ(r.value("L3.clock"), 3);
+  EXPECT_EQ(r.var("L3.find_foothold.active"), 0);
+  EXPECT_EQ(r.var("L3.cliff.cliff"), 0) << "crossed, no cliff";
 }
 
 // Figure 15: a leg's avoid-obstacle message makes the body walk backwards, turning away from
@@ -304,7 +320,7 @@ TEST(FindFoothold, AFootholdADropBelowIsNoneTheSearchGoesOn) {
   EXPECT_TRUE(held) << "the others wait";
   r.run_to(after_boundary(1.8) + p.tick_s);
   EXPECT_EQ(r.value("R1.clock"), 1) << "the search's next step";
-  EXPECT_EQ(r.value("R1.swing.offset"), pos(p.foothold_search_step_m)) << "forward first";
+  EXPECT_EQ(r.value("R1.swing.offset"), pos(-p.foothold_search_step_m)) << "behind first";
   r.run_to(1.8 + 0.5 * p.stage_s);
   EXPECT_EQ(r.value("R1.clock"), 1) << "no advance: its own oscillator is held";
   EXPECT_EQ(r.var("R1.cliff.cliff"), 0) << "a crevice or a cliff: not known yet";
@@ -338,27 +354,40 @@ TEST(FindFoothold, WhileSearchingAFootOnTheHolesEdgeIsNoFoothold) {
   r.run_to(after_boundary(3.0) + p.tick_s);
   EXPECT_EQ(r.var("R2.find_foothold.active"), 1) << "on the edge: no foothold";
   EXPECT_EQ(r.value("R2.clock"), 1) << "the search's next step";
-  EXPECT_EQ(r.value("R2.swing.offset"), pos(-p.foothold_search_step_m)) << "then back";
+  EXPECT_EQ(r.value("R2.swing.offset"), pos(-2.0 * p.foothold_search_step_m))
+      << "then further back";
 }
 
-// Figure 17's cliff row. find-foothold searches forward, back, further forward; a crevice
-// has ground ahead (the search finds it: no cliff). When the farthest forward target has
-// no foothold either (here: ground a drop below), nothing is within the leg's reach ahead:
-// a cliff. The leg steps back to where its foot stood, holding the others meanwhile, and
-// only then (stability first, figure 16) alerts the backup agent, its side, once a stage
-// until the robot walks backwards.
+// Figure 17's cliff and gap rows. find-foothold searches behind the hole, then ahead; a
+// narrow hole has ground behind and ahead (the search finds both: no cliff, the foot
+// stands ahead). No foothold at the farthest forward target (here: ground a drop below)
+// is nothing within the leg's reach ahead: a cliff; and a hole with no ground within two
+// search steps behind it is too wide to cross: the same. The leg steps back to where its
+// foot stood, holding the others meanwhile, and only then (stability first, figure 16)
+// alerts the backup agent, its side, once a stage until the robot walks backwards.
 TEST(Cliff, NoFootholdAtTheFarthestForwardTargetIsACliffACreviceIsNot) {
   hc::ControllerParams p = rig_params();
-  for (const bool crevice : {true, false}) {
-    SCOPED_TRACE(crevice ? "crevice" : "cliff");
+  enum class Case { crevice, cliff, wide };
+  for (const Case c : {Case::crevice, Case::cliff, Case::wide}) {
+    const bool crevice = c == Case::crevice;
+    SCOPED_TRACE(crevice ? "crevice" : (c == Case::cliff ? "cliff" : "wide"));
     Rig r = stepping_leg("L2", p, p.tick_s);
-    // The targets, in search steps from the AEP: the crevice has ground at the first
-    // forward one; the cliff none up to the farthest forward one, where the ground is low.
-    const std::vector<double> targets =
-        crevice ? std::vector<double>{0.0, 1.0} : std::vector<double>{0.0, 1.0, -1.0, 2.0};
+    // The targets, in search steps from the AEP, and whether the foot finds ground there:
+    // the crevice has ground behind and at the first forward one; the cliff ground behind
+    // but none up to the farthest forward one, where the ground is low; the wide gap none
+    // behind.
+    struct Target {
+      double steps;
+      bool ground;
+    };
+    const std::vector<Target> targets =
+        crevice ? std::vector<Target>{{0.0, false}, {-1.0, true}, {1.0, true}}
+        : c == Case::cliff
+            ? std::vector<Target>{{0.0, false}, {-1.0, true}, {1.0, false}, {2.0, false}}
+            : std::vector<Target>{{0.0, false}, {-1.0, false}, {-2.0, false}};
     double boundary = 1.8;  // the end of the stage in which the foot is down
     for (std::size_t i = 0; i < targets.size(); ++i) {
-      const double target = targets[i];
+      const double target = targets[i].steps;
       EXPECT_EQ(r.value("L2.swing.offset"), pos(target * p.foothold_search_step_m));
       const bool last = i + 1 == targets.size();
       if (crevice && last) {
@@ -369,7 +398,10 @@ TEST(Cliff, NoFootholdAtTheFarthestForwardTargetIsACliffACreviceIsNot) {
         EXPECT_EQ(r.var("L2.find_foothold.active"), 0) << "found";
         break;
       }
-      if (last) {
+      if (targets[i].ground) {
+        hold_foot_height(r, "L2", 0.0);
+        r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(5.0));
+      } else if (last && c == Case::cliff) {
         hold_foot_height(r, "L2", -p.hole_depth_m - 0.01);
         r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(5.0));
       } else {

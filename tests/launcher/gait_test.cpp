@@ -890,6 +890,75 @@ TEST_P(Cliffs, StopsBacksUpAndTurnsAwayNeverFallsOff) {
   EXPECT_GT(-side * yaw_deg, 10.0) << "turned away";
 }
 
+// Figure 17's gap rows: a trench up to 3/4 stride wide (fig17_gap_small, 3 cm) is crossed,
+// a wider one (fig17_gap_wide, 12 cm) is not and the robot does not fall: treated like a
+// cliff (search, step back, back up). Judged from the feet's and the body's motion (every
+// foot beyond the trench at the end; or none ever beyond it and the body never sinking),
+// the behaviour events and the cliff sensor's alerts over the bus (none for the narrow gap).
+// Crossing the narrow one, a foot can still slide into it (the body then dips: the ripple's
+// R3, the undelayed tripod's body by 3.3 cm), so only the wide one bounds the sink.
+class Gaps : public ::testing::TestWithParam<ObstacleCase> {};
+
+TEST_P(Gaps, ANarrowGapIsCrossedAWideOneIsNotNoFall) {
+  const ObstacleCase& c = GetParam();
+  const std::string name = std::string(c.scenario) + "_" + c.gait;
+  const GaitRun r = run(obstacle_yaml(c), name);
+  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
+  const scenario::TerrainFeature& f = only_feature(s, scenario::TerrainType::gap);
+  const model::RobotModel& m = model::kHannibal;
+  const double stand_z = m.body_center_height(m.clearance);
+  const double far_edge = f.x + f.width;
+  const bool narrow = f.width <= 0.75 * m.stride;
+  EXPECT_FALSE(launcher::motion(r.tel).fell);
+  double body_low = 1e300;
+  for (double z : r.tel.column("z")) body_low = std::min(body_low, z);
+  // How far forward the feet came.
+  double foremost = -1e300;
+  for (std::string_view leg : controller::kLegHosts) {
+    const std::size_t fx = r.tel.index(std::string(leg) + "_foot_x");
+    for (const auto& row : r.tel.rows) foremost = std::max(foremost, row[fx]);
+    if (narrow) {
+      EXPECT_GT(r.tel.rows.back()[fx], far_edge) << leg << ": crossed (beyond the trench)";
+    }
+  }
+  const nlohmann::json& events = r.summary.at("behaviour_events");
+  const int searches = events.at("find_foothold").at("activations").get<int>();
+  const int backups = events.at("backup").at("activations").get<int>();
+  int alerts = 0;
+  const Table bus = launcher::read_csv(run_base() / name / "bus.csv");
+  for (std::string_view leg : controller::kLegHosts) {
+    const auto port =
+        controller::build_for_host({}, leg).find_bus_port(std::string(leg) + ".cliff.avoid");
+    ASSERT_TRUE(port) << leg;
+    for (const auto& row : bus.rows) {
+      if (row[bus.index("wire")] == static_cast<double>(*port)) ++alerts;
+    }
+  }
+  std::printf(
+      "%s: feet up to x %.3f m (trench %.2f-%.2f), body centre lowest %.3f m (standing "
+      "%.3f); searches %d, cliff alerts %d, backups %d\n",
+      name.c_str(), foremost, f.x, far_edge, body_low, stand_z, searches, alerts, backups);
+  if (narrow) {
+    EXPECT_EQ(alerts, 0) << "a narrow gap is no cliff";
+    EXPECT_EQ(backups, 0) << events.dump();
+  } else {
+    EXPECT_LT(foremost, far_edge) << "not crossed: no foot ever beyond the trench";
+    EXPECT_GT(body_low, stand_z - 0.01) << "the body never went into the trench";
+    EXPECT_GT(searches, 0) << events.dump();
+    EXPECT_GT(alerts, 0) << "too wide: the cliff sensor alerted the body over the bus";
+    EXPECT_GT(backups, 0) << events.dump();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Obstacles, Gaps,
+                         ::testing::Values(ObstacleCase{"fig17_gap_small", "tripod"},
+                                           ObstacleCase{"fig17_gap_wide", "tripod"},
+                                           ObstacleCase{"fig17_gap_small", "ripple"},
+                                           ObstacleCase{"fig17_gap_wide", "ripple"}),
+                         [](const auto& p) {
+                           return std::string(p.param.scenario) + "_" + p.param.gait;
+                         });
+
 INSTANTIATE_TEST_SUITE_P(Obstacles, Cliffs,
                          ::testing::Values(ObstacleCase{"fig17_cliff", "tripod"},
                                            ObstacleCase{"fig17_cliff", "ripple"}),

@@ -107,6 +107,11 @@ struct ControllerParams {
   double edge_foothold_drop_m = 0.008;
   double foothold_search_step_m = 0.035;  // find-foothold moves the target this far, then 2x
   double search_lift_first_s = 0.25;      // and lifts the foot this long before it swings
+  // A hole whose nearest ground behind and ahead (the search's targets, 3.5 cm apart) are
+  // at most this far apart is crossed: figure 17's gap of up to 3/4 stride. The targets
+  // bound a 7 cm gap within 10.5 cm and a 12 cm one beyond it; a wider hole, or one with no
+  // ground ahead within the leg's reach, is treated as a cliff.
+  double crossable_gap_span_m = 0.105;
 
   // Posture on slopes (paper §2.2, §2.3, §7, figure 17). Angles in rad, pitch in REP 103
   // (positive = nose down). The spine agent keeps the legs vertical: it turns the spine

@@ -3,7 +3,7 @@
 # (step-in-hole): find-foothold searches forward, back and sideways while the step agent
 # holds the others (figure 13), and the robot walks on across.
 name: fig17_gap_medium
-duration_s: 20
+duration_s: 30
 gait: tripod
 terrain:
   - {type: gap, x: 0.6, width: 0.07}

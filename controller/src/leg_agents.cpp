@@ -291,9 +291,15 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
     api.output(x_out, to_value(x0 + (target - x0) * smoothstep(u), units::kPosition));
     // At the target: the swing pot says the foot is there (a foot stopped by an obstacle
     // is not, however late it is). Sent on change.
-    const double at = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle) -
-                      api.read(shift) * units::kPosition;
-    const bool there = u >= 1.0 && std::abs(at - target) < params.arrived_tolerance_m;
+    const double moved = api.read(shift) * units::kPosition;
+    const double at =
+        model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle) - moved;
+    // A target beyond the swing's range (a far search target) is reached at the joint's
+    // limit: the servo stops there, and a foot waiting for more would hang.
+    const double reachable =
+        std::clamp(target, model::offset_for_swing(params.model, params.model.swing.min) - moved,
+                   model::offset_for_swing(params.model, params.model.swing.max) - moved);
+    const bool there = u >= 1.0 && std::abs(at - reachable) < params.arrived_tolerance_m;
     if (there != (api.var(reported) != 0)) {
       api.set_var(reported, there ? 1 : 0);
       api.output(arrived, there ? 1 : 0);

@@ -911,13 +911,74 @@ TEST_P(Cliffs, StopsBacksUpAndTurnsAwayNeverFallsOff) {
       name.c_str(), body_front, f.x, body_low, stand_z, alerts, side, yaw_deg,
       events.at("backup").at("activations").get<int>());
   EXPECT_LT(body_front, f.x - 0.05) << "stopped before the edge";
-  EXPECT_GT(body_low, stand_z - 0.01) << "the body never went down the cliff";
+  // A foot that comes down on the edge's very corner and slides off it when loaded dips the
+  // body (1.1 cm: the default tripod's R1 in its backup); going down the 5 cm cliff would
+  // take it more than 3 cm lower.
+  EXPECT_GT(body_low, stand_z - 0.015) << "the body never went down the cliff";
   EXPECT_GT(alerts, 0) << "the cliff sensor alerted the body over the bus";
   EXPECT_GT(events.at("find_foothold").at("activations").get<int>(), 0) << events.dump();
   EXPECT_GT(events.at("backup").at("activations").get<int>(), 0) << events.dump();
   // Backing up turns the nose away from the side that found the cliff.
   EXPECT_GT(-side * yaw_deg, 10.0) << "turned away";
 }
+
+// Figure 17's gap row over 3/4 of a stride (fig17_gap_wide, 12 cm): not crossed and the robot
+// does not fall: treated like a cliff (search, step back, back up). Judged from the feet's and
+// the body's motion (no foot ever beyond the trench, the body never sinking), the behaviour
+// events and the cliff sensor's alerts over the bus.
+class WideGaps : public ::testing::TestWithParam<ObstacleCase> {};
+
+// How many avoid-obstacle alerts the legs' cliff sensors sent over the bus in the run `name`.
+int cliff_alerts(const std::string& name) {
+  int alerts = 0;
+  const Table bus = launcher::read_csv(run_base() / name / "bus.csv");
+  for (std::string_view leg : controller::kLegHosts) {
+    const auto port =
+        controller::build_for_host({}, leg).find_bus_port(std::string(leg) + ".cliff.avoid");
+    EXPECT_TRUE(port) << leg;
+    if (!port) continue;
+    for (const auto& row : bus.rows) {
+      if (row[bus.index("wire")] == static_cast<double>(*port)) ++alerts;
+    }
+  }
+  return alerts;
+}
+
+TEST_P(WideGaps, IsNotCrossedTheRobotBacksUpNoFall) {
+  const auto& [name, r, f] = run_row(GetParam(), scenario::TerrainType::gap);
+  const model::RobotModel& m = model::kHannibal;
+  ASSERT_GT(f.width, 0.75 * m.stride) << "a gap too wide to cross";
+  const double stand_z = m.body_center_height(m.clearance);
+  const double far_edge = f.x + f.width;
+  EXPECT_FALSE(launcher::motion(r.tel).fell);
+  double body_low = 1e300;
+  for (double z : r.tel.column("z")) body_low = std::min(body_low, z);
+  double foremost = -1e300;
+  for (std::string_view leg : controller::kLegHosts) {
+    const std::size_t fx = r.tel.index(std::string(leg) + "_foot_x");
+    for (const auto& row : r.tel.rows) foremost = std::max(foremost, row[fx]);
+  }
+  const nlohmann::json& events = r.summary.at("behaviour_events");
+  const int searches = events.at("find_foothold").at("activations").get<int>();
+  const int backups = events.at("backup").at("activations").get<int>();
+  const int alerts = cliff_alerts(name);
+  std::printf(
+      "%s: feet up to x %.3f m (trench %.2f-%.2f), body centre lowest %.3f m (standing "
+      "%.3f); searches %d, cliff alerts %d, backups %d\n",
+      name.c_str(), foremost, f.x, far_edge, body_low, stand_z, searches, alerts, backups);
+  EXPECT_LT(foremost, far_edge) << "not crossed: no foot ever beyond the trench";
+  EXPECT_GT(body_low, stand_z - 0.01) << "the body never went into the trench";
+  EXPECT_GT(searches, 0) << events.dump();
+  EXPECT_GT(alerts, 0) << "too wide: the cliff sensor alerted the body over the bus";
+  EXPECT_GT(backups, 0) << events.dump();
+}
+
+INSTANTIATE_TEST_SUITE_P(Obstacles, WideGaps,
+                         ::testing::Values(ObstacleCase{"fig17_gap_wide", "tripod"},
+                                           ObstacleCase{"fig17_gap_wide", "ripple"}),
+                         [](const auto& p) {
+                           return std::string(p.param.scenario) + "_" + p.param.gait;
+                         });
 
 INSTANTIATE_TEST_SUITE_P(Obstacles, Cliffs,
                          ::testing::Values(ObstacleCase{"fig17_cliff", "tripod"},
@@ -1033,6 +1094,8 @@ TEST_P(Gaps, CrossedWithFindFootholdWhereAFootLandsInIt) {
   if (feet_in > 0) {
     EXPECT_GT(searches, 0) << "a foot in the trench searched for a foothold";
   }
+  EXPECT_EQ(cliff_alerts(name), 0) << "a gap the robot can cross is no cliff";
+  EXPECT_EQ(r.summary.at("behaviour_events").at("backup").at("activations").get<int>(), 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Obstacles, Gaps,

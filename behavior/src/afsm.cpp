@@ -85,7 +85,7 @@ ParamId AfsmType::param(std::string name, std::int32_t default_value) {
   return ParamId{static_cast<std::uint16_t>(params_.size() - 1)};
 }
 
-AfsmType& AfsmType::add_rule(When when, Action action, std::string rule_name) {
+AfsmType& AfsmType::add_rule(When when, Action action, RuleCall direct, std::string rule_name) {
   if (!action)
     throw WiringError("AFSM type '" + name_ + "': rule '" + rule_name + "' has no action");
   if (when.kind() == When::Kind::received && when.arg() >= inputs_.size())
@@ -99,7 +99,7 @@ AfsmType& AfsmType::add_rule(When when, Action action, std::string rule_name) {
     throw WiringError("AFSM type '" + name_ + "': rule '" + rule_name +
                       "' names a state it does not declare");
   if (rule_name.empty()) rule_name = "rule" + std::to_string(rules_.size());
-  rules_.push_back(Rule{std::move(rule_name), when, std::move(action)});
+  rules_.push_back(Rule{std::move(rule_name), when, std::move(action), direct});
   return *this;
 }
 

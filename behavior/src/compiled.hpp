@@ -57,16 +57,19 @@ struct OutSide {
   std::uint32_t tx_begin = 0, tx_end = 0;
 };
 
+/// A rule as the tick runs it: its condition, and its action called as `call(fn, api)`
+/// (the callable inside the type's Action, or the Action itself).
 struct RuleRt {
   When::Kind kind = When::Kind::always;
   std::uint16_t arg = 0;
   std::int32_t state = -1;
-  const Action* action = nullptr;
+  Status (*call)(const void* fn, Api& api) = nullptr;
+  const void* fn = nullptr;
 };
 
-struct TypeRt {
+/// An AFSM type: the counts (TypeShape, read by the Api), timers, rules and state names.
+struct TypeRt : TypeShape {
   std::shared_ptr<const AfsmType> def;
-  std::uint32_t n_in = 0, n_out = 0, n_states = 0, n_timers = 0, n_vars = 0, n_params = 0;
   bool every_tick = false;
   std::vector<Duration> timer_period;
   std::vector<RuleRt> rules;
@@ -96,16 +99,12 @@ struct GateRt {
 
 /// One entry of the schedule, by rank: what a run of the node reads first, in one record
 /// (for an AFSM a copy of its AfsmRt fields, so a run touches no second table).
-struct NodeRt {
+struct NodeRt : AfsmAt {       // AfsmAt::index: the AFSM, or the gate
   std::uint8_t kind = 0;       ///< 0 AFSM, 1 gate
   std::uint8_t gate_mode = 0;  ///< as AfsmRt::gate_mode
-  std::uint32_t index = 0;     ///< AFSM or gate index
+  const TypeRt* ty = nullptr;  ///< &Compiled::types[type] (AFSMs)
   std::uint32_t type = 0;
-  std::uint32_t reg_base = 0;
   std::uint32_t out_base = 0;
-  std::uint32_t var_base = 0;
-  std::uint32_t timer_base = 0;
-  std::uint32_t param_base = 0;
   std::uint32_t gate = kNone;
   std::uint32_t dest_begin = 0;
   // state its outputs are likely to touch (kNone: none), for prefetching
@@ -274,7 +273,7 @@ struct Compiled {
 /// Executes one tick on a context. Lives on the stack of Network::step().
 class Runtime {
  public:
-  Runtime(const Compiled& c, Context& x) noexcept : c_(c), x_(x) {}
+  Runtime(const Compiled& c, Context& x) noexcept : c_(c), x_(x), h_(hot(c, x)) {}
   StepReport tick(Duration dt, const StepInputs& in) noexcept;
   void arm_timer(std::uint32_t timer, std::int64_t deadline) noexcept;
   void disarm_timer(std::uint32_t timer) noexcept;
@@ -289,46 +288,93 @@ class Runtime {
   static void wheel_unlink(Context& x, std::uint32_t timer) noexcept;
 
  private:
+  // Checked: a wire fault is in force or the trace is on, so emissions look for their wire's
+  // fault and deliveries record trace events. The tick picks one of the two instances once,
+  // so a tick without either runs no check for them at all.
+  template <bool Checked>
   void deliver(const Dest& d, Value v, std::uint32_t wire) noexcept;
-  // Faulted: a wire fault is in force, emissions look for theirs. The tick picks one of the
-  // two instances once, so a tick without wire faults runs no check for them at all.
-  template <bool Faulted>
+  template <bool Checked>
   void emit(std::uint32_t out, Value v) noexcept;
+  template <bool Checked>
   void propagate(const OutInfo& o, const OutSide* side, Value v) noexcept;
   bool pass_wire_fault(std::uint32_t out, Value& v) noexcept;
   void inject_wire_faults() noexcept;
-  template <bool Faulted>
+  template <bool Checked>
   void run_afsm(const NodeRt& af) noexcept;
-  template <bool Faulted>
+  template <bool Checked>
   void run_nodes(std::uint64_t* wake_words) noexcept;
-  template <bool Faulted>
+  template <bool Checked>
   void inject_sensors(std::span<const SensorInput> in) noexcept;
   void eval_gate(std::uint32_t g) noexcept;
-  template <bool Faulted>
+  template <bool Checked>
   void run_prefetching(std::uint64_t* wake_words) noexcept;
   void prefetch_dest(const Dest& d) noexcept;
   void prefetch_pending(std::uint32_t i, std::uint32_t n) noexcept;
   void prefetch_sensor(std::span<const SensorInput> in, std::size_t i) noexcept;
-  void wake(std::uint32_t rank) noexcept {
-    if (rank != kNone) x_.wake_[rank >> 6] |= std::uint64_t{1} << (rank & 63U);
+  // (not const: it sets the context's wake bits, through a raw pointer)
+  void wake(std::uint32_t rank) noexcept {  // NOLINT(readability-make-member-function-const)
+    if (rank != kNone) h_.wake[rank >> 6] |= std::uint64_t{1} << (rank & 63U);
   }
   void expire_timers(std::int64_t before) noexcept;
+  template <bool Checked>
   void deliver_reg(const Dest& d, std::uint32_t chain_begin, std::uint32_t chain_count, Value v,
                    std::uint32_t wire) noexcept;
+  template <bool Checked>
   void trace(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
              Value v) noexcept {
-    if (tracing_) [[unlikely]]
-      record(k, wire, tkind, target, v);
+    if constexpr (Checked) {
+      if (tracing_) [[unlikely]]
+        record(k, wire, tkind, target, v);
+    }
   }
   void record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind, std::uint32_t target,
               Value v) noexcept;
 
+  /// The arrays the tick touches most, as raw pointers (one load per access instead of
+  /// two, through c_ or x_ and the vector).
+  struct Hot {
+    RegSlot* regs;
+    AfsmSlot* afsm;
+    std::int32_t* vars;
+    TimerSlot* timers;
+    std::uint64_t* wake;
+    std::int64_t* sup_until;
+    std::int64_t* inh_until;
+    std::uint8_t* gate_active;
+    std::uint32_t* gate_rise;
+    std::int32_t* gate_accum;
+    std::uint8_t* pend_flag;
+    std::uint32_t* pend_list;
+    Value* pend_val;
+    const NodeRt* nodes;
+    const OutInfo* outs;
+    const OutSide* out_side;
+    const Dest* dests;
+    const std::uint32_t* chain;
+    const std::uint32_t* inh_list;
+    const std::int64_t* sup_period;
+    const std::int64_t* inh_period;
+    const std::int32_t* params;
+    const std::uint32_t* reg_chain_begin;
+  };
+  static Hot hot(const Compiled& c, Context& x) noexcept {
+    return Hot{
+        x.regs_.data(),      x.afsm_.data(),       x.vars_.data(),          x.timers_.data(),
+        x.wake_.data(),      x.sup_until_.data(),  x.inh_until_.data(),     x.gate_active_.data(),
+        x.gate_rise_.data(), x.gate_accum_.data(), x.pend_flag_.data(),     x.pend_list_.data(),
+        x.pend_val_.data(),  c.nodes.data(),       c.outs.data(),           c.out_side.data(),
+        c.dests.data(),      c.chain.data(),       c.inh_list.data(),       c.sup_period.data(),
+        c.inh_period.data(), c.params.data(),      c.reg_chain_begin.data()};
+  }
+
   const Compiled& c_;
   Context& x_;
+  Hot h_;
   StepReport rep_{};
   std::int64_t now_ = 0;
   std::uint32_t tick_ = 0;
   bool tracing_ = false;
+  Api api_;  ///< the rules' Api: its time is set once per tick, its AFSM per run
 };
 
 }  // namespace hannibal::behavior::detail

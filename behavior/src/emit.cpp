@@ -74,9 +74,18 @@ void Compiler::emit_types() {
     tr.n_params = u32(t->params().size());
     tr.every_tick = t->is_every_tick();
     for (const auto& tm : t->timers()) tr.timer_period.push_back(tm.period);
-    for (const auto& r : t->rules())
-      tr.rules.push_back(
-          detail::RuleRt{r.when.kind(), r.when.arg(), r.when.state_filter(), &r.action});
+    for (const auto& r : t->rules()) {
+      detail::RuleRt rr{r.when.kind(), r.when.arg(), r.when.state_filter()};
+      const void* fn = r.direct.target != nullptr ? r.direct.target(r.action) : nullptr;
+      if (fn != nullptr) {
+        rr.call = r.direct.call;
+        rr.fn = fn;
+      } else {  // through the std::function
+        rr.call = [](const void* a, Api& api) { return (*static_cast<const Action*>(a))(api); };
+        rr.fn = &r.action;
+      }
+      tr.rules.push_back(rr);
+    }
     tr.state_names = t->states();
     if (tr.state_names.empty()) tr.state_names.emplace_back("idle");
     c.types.push_back(std::move(tr));
@@ -197,6 +206,7 @@ void Compiler::emit_afsms() {
     if (n.kind == 0) {
       const detail::AfsmRt& ar = c.afsms[n.index];
       n.gate_mode = ar.gate_mode;
+      n.ty = &c.types[ar.type];  // c.types is complete (emit_types)
       n.type = ar.type;
       n.reg_base = ar.reg_base;
       n.out_base = ar.out_base;

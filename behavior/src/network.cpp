@@ -10,29 +10,30 @@ namespace hannibal::behavior {
 // --- Api methods that need the runtime -------------------------------------------------
 
 void Api::start_timer(TimerId t) {
-  if (t.index >= n_timers_) {
+  if (t.index >= shape_->n_timers) {
     fault_ = true;
     return;
   }
-  const std::int64_t p = std::max<std::int64_t>(0, timer_default_[t.index].count());
-  rt_->arm_timer(timer_base_ + t.index, now_ + p);
+  const auto& ty = static_cast<const detail::TypeRt&>(*shape_);
+  const std::int64_t p = std::max<std::int64_t>(0, ty.timer_period[t.index].count());
+  rt_->arm_timer(at_->timer_base + t.index, now_ + p);
 }
 
 void Api::start_timer(TimerId t, Duration period) {
-  if (t.index >= n_timers_) {
+  if (t.index >= shape_->n_timers) {
     fault_ = true;
     return;
   }
   const std::int64_t p = std::max<std::int64_t>(0, period.count());
-  rt_->arm_timer(timer_base_ + t.index, now_ + p);
+  rt_->arm_timer(at_->timer_base + t.index, now_ + p);
 }
 
 void Api::stop_timer(TimerId t) {
-  if (t.index >= n_timers_) {
+  if (t.index >= shape_->n_timers) {
     fault_ = true;
     return;
   }
-  rt_->disarm_timer(timer_base_ + t.index);
+  rt_->disarm_timer(at_->timer_base + t.index);
 }
 
 namespace detail {
@@ -105,7 +106,7 @@ void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
 
 [[gnu::always_inline]] inline void Runtime::arm_timer(std::uint32_t timer,
                                                       std::int64_t deadline) noexcept {
-  TimerSlot& ts = x_.timers_[timer];
+  TimerSlot& ts = h_.timers[timer];
   const bool queued = ts.deadline != kNever;
   if (queued && wheel_bucket(ts.deadline) == wheel_bucket(deadline) && deadline != kNever) {
     ts.deadline = deadline;  // same bucket: the list stays as it is
@@ -117,7 +118,7 @@ void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
 }
 
 void Runtime::disarm_timer(std::uint32_t timer) noexcept {
-  TimerSlot& ts = x_.timers_[timer];
+  TimerSlot& ts = h_.timers[timer];
   if (ts.deadline == kNever) return;
   wheel_unlink(x_, timer);
   ts.deadline = kNever;
@@ -133,7 +134,7 @@ void Runtime::expire_timers(std::int64_t before) noexcept {
   for (std::uint64_t k = 0; k < count; ++k) {
     std::uint32_t t = x_.wheel_[(first + k) & (kWheelSize - 1)];
     while (t != kNone) {
-      TimerSlot& ts = x_.timers_[t];
+      TimerSlot& ts = h_.timers[t];
       const std::uint32_t next = ts.next;
       if (ts.deadline <= now_) {
         wheel_unlink(x_, t);
@@ -157,85 +158,93 @@ void Runtime::record(TraceEvent::Kind k, std::uint32_t wire, std::uint8_t tkind,
 
 // --- delivery -------------------------------------------------------------------------
 
+template <bool Checked>
 [[gnu::always_inline]] inline void Runtime::deliver_reg(const Dest& d, std::uint32_t chain_begin,
                                                         std::uint32_t chain_count, Value v,
                                                         std::uint32_t wire) noexcept {
   if (chain_count != 0) {
-    const std::uint32_t* chain = c_.chain.data() + chain_begin;
+    const std::uint32_t* chain = h_.chain + chain_begin;
     for (std::uint32_t i = 0; i < chain_count; ++i) {
-      if (now_ < x_.sup_until_[chain[i]]) {
+      if (now_ < h_.sup_until[chain[i]]) {
         ++rep_.counters.suppressed;
-        trace(TraceEvent::Kind::suppressed, wire, 0, d.reg, v);
+        trace<Checked>(TraceEvent::Kind::suppressed, wire, 0, d.reg, v);
         return;
       }
     }
   }
-  detail::RegSlot& slot = x_.regs_[d.reg];
+  detail::RegSlot& slot = h_.regs[d.reg];
   slot.value = v;
   slot.tick = tick_;
   ++rep_.counters.messages;
   wake(d.wake);
-  trace(TraceEvent::Kind::delivered, wire, 0, d.reg, v);
+  trace<Checked>(TraceEvent::Kind::delivered, wire, 0, d.reg, v);
 }
 
+template <bool Checked>
 [[gnu::always_inline]] inline void Runtime::deliver(const Dest& d, Value v,
                                                     std::uint32_t wire) noexcept {
+  if (d.kind == DestKind::reg) [[likely]] {
+    deliver_reg<Checked>(d, d.target, d.chain_count, v, wire);
+    return;
+  }
   switch (d.kind) {
-    case DestKind::reg: deliver_reg(d, d.target, d.chain_count, v, wire); break;
+    case DestKind::reg: break;
     case DestKind::sup:
-      x_.sup_until_[d.target] = now_ + c_.sup_period[d.target];
-      trace(TraceEvent::Kind::delivered, wire, 1, d.target, v);
-      deliver_reg(d, d.chain_count != 0 ? c_.reg_chain_begin[d.reg] : 0, d.chain_count, v, wire);
+      h_.sup_until[d.target] = now_ + h_.sup_period[d.target];
+      trace<Checked>(TraceEvent::Kind::delivered, wire, 1, d.target, v);
+      deliver_reg<Checked>(d, d.chain_count != 0 ? h_.reg_chain_begin[d.reg] : 0, d.chain_count, v,
+                           wire);
       break;
     case DestKind::inh:
-      x_.inh_until_[d.target] = now_ + c_.inh_period[d.target];
-      trace(TraceEvent::Kind::delivered, wire, 2, d.target, v);
+      h_.inh_until[d.target] = now_ + h_.inh_period[d.target];
+      trace<Checked>(TraceEvent::Kind::delivered, wire, 2, d.target, v);
       wake(d.wake);  // kNone: inhibitors need no run, the edge only orders the schedule
       break;
     case DestKind::gate: {
-      const std::int64_t sum = std::int64_t{x_.gate_accum_[d.target]} + v;
-      x_.gate_accum_[d.target] = static_cast<std::int32_t>(std::clamp<std::int64_t>(
+      const std::int64_t sum = std::int64_t{h_.gate_accum[d.target]} + v;
+      h_.gate_accum[d.target] = static_cast<std::int32_t>(std::clamp<std::int64_t>(
           sum, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
-      trace(TraceEvent::Kind::delivered, wire, 3, d.target, v);
+      trace<Checked>(TraceEvent::Kind::delivered, wire, 3, d.target, v);
       break;
     }
     case DestKind::delay: {
       // written now, delivered at the start of the next tick (the last write wins)
       const std::uint32_t slot = d.target;
-      if (x_.pend_flag_[slot] == 0) {
-        x_.pend_flag_[slot] = 1;
-        x_.pend_list_[x_.pend_count_++] = slot;
+      if (h_.pend_flag[slot] == 0) {
+        h_.pend_flag[slot] = 1;
+        h_.pend_list[x_.pend_count_++] = slot;
       }
-      x_.pend_val_[slot] = v;
+      h_.pend_val[slot] = v;
       break;
     }
   }
 }
 
-template <bool Faulted>
+template <bool Checked>
 [[gnu::always_inline]] inline void Runtime::emit(std::uint32_t out, Value v) noexcept {
-  const OutInfo& o = c_.outs[out];
-  if (o.wire == kNone) return;
-  const OutSide* side = o.side != 0 ? &c_.out_side[out] : nullptr;
+  const OutInfo& o = h_.outs[out];  // (an unconnected output has no destination nor side)
+  const OutSide* side = o.side != 0 ? &h_.out_side[out] : nullptr;
   if (side != nullptr) {
     for (std::uint32_t i = side->inh_begin; i < side->inh_end; ++i) {
-      if (now_ < x_.inh_until_[c_.inh_list[i]]) {
+      if (now_ < h_.inh_until[h_.inh_list[i]]) {
         ++rep_.counters.inhibited;
-        trace(TraceEvent::Kind::inhibited, o.wire, 2, c_.inh_list[i], v);
+        trace<Checked>(TraceEvent::Kind::inhibited, o.wire, 2, h_.inh_list[i], v);
         return;
       }
     }
   }
-  if constexpr (Faulted) {
+  if constexpr (Checked) {
     if (!pass_wire_fault(out, v)) return;
   }
-  propagate(o, side, v);
+  propagate<Checked>(o, side, v);
 }
 
 // What a message on a source reaches once past its inhibitors (and its wire's fault).
+template <bool Checked>
 [[gnu::always_inline]] inline void Runtime::propagate(const OutInfo& o, const OutSide* side,
                                                       Value v) noexcept {
-  for (std::uint32_t i = o.dest_begin; i < o.dest_end; ++i) deliver(c_.dests[i], v, o.wire);
+  for (std::uint32_t i = o.dest_begin; i < o.dest_end; ++i)
+    deliver<Checked>(h_.dests[i], v, o.wire);
   if (side == nullptr) return;
   for (std::uint32_t i = side->tx_begin; i < side->tx_end; ++i) {
     const TxInfo& t = c_.txs[i];
@@ -245,7 +254,7 @@ template <bool Faulted>
     }
     x_.tx_[x_.tx_count_++] = BusMessage{t.port, v, t.src, t.dst};
     ++rep_.counters.transmitted;
-    trace(TraceEvent::Kind::transmitted, o.wire, 4, t.dst, v);
+    trace<Checked>(TraceEvent::Kind::transmitted, o.wire, 4, t.dst, v);
   }
 }
 
@@ -295,82 +304,73 @@ Value saturate(std::int32_t v) noexcept {
 void Runtime::inject_wire_faults() noexcept {
   for (std::uint32_t i = 0; i < x_.wire_fault_count_; ++i) {
     WireFaultSlot& f = x_.wire_faults_[i];
-    const OutInfo& o = c_.outs[f.out];
-    const OutSide* side = o.side != 0 ? &c_.out_side[f.out] : nullptr;
+    const OutInfo& o = h_.outs[f.out];
+    const OutSide* side = o.side != 0 ? &h_.out_side[f.out] : nullptr;
     if (f.fault.kind == WireFaultKind::stuck) {
-      propagate(o, side, f.fault.value);
+      propagate<true>(o, side, f.fault.value);
     } else if (f.fault.kind == WireFaultKind::delay) {
       const std::size_t at = tick_ % WireFaultSlot::kRing;
       if (f.held_tick[at] != tick_) continue;
       f.held_tick[at] = 0;
-      propagate(o, side, f.held_value[at]);
+      propagate<true>(o, side, f.held_value[at]);
     }
   }
 }
 
 // --- nodes ----------------------------------------------------------------------------
 
-template <bool Faulted>
-void Runtime::run_afsm(const NodeRt& af) noexcept {
-  const std::uint32_t a = af.index;
-  if (af.gate_mode != 0 && (af.gate_mode == 2 || x_.gate_active_[af.gate] == 0)) return;
-  const TypeRt& ty = c_.types[af.type];
-  Api api;
-  AfsmSlot& me = x_.afsm_[a];
-  api.in_ = x_.regs_.data() + af.reg_base;
-  api.state_ = &me.state;
-  api.vars_ = x_.vars_.data() + af.var_base;
-  api.params_ = c_.params.data() + af.param_base;
-  api.timers_ = x_.timers_.data();
-  api.timer_default_ = ty.timer_period.data();
-  api.rt_ = this;
-  api.now_ = now_;
-  api.tick_ = tick_;
-  api.timer_base_ = af.timer_base;
-  api.n_in_ = ty.n_in;
-  api.n_out_ = ty.n_out;
-  api.n_states_ = ty.n_states;
-  api.n_timers_ = ty.n_timers;
-  api.n_vars_ = ty.n_vars;
-  api.n_params_ = ty.n_params;
-  api.first_run_ = me.started == 0;
+template <bool Checked>
+[[gnu::always_inline]] inline void Runtime::run_afsm(const NodeRt& af) noexcept {
+  if (af.gate_mode != 0 && (af.gate_mode == 2 || h_.gate_active[af.gate] == 0)) return;
+  const TypeRt& ty = *af.ty;
+  AfsmSlot& me = h_.afsm[af.index];
+  Api& api = api_;  // the context's arrays and the time were set by tick()
+  api.at_ = &af;
+  api.shape_ = &ty;
+  api.out_mask_ = 0;
+  api.fault_ = false;
+  const bool first = me.started == 0;
   me.started = 1;
+  api.first_run_ = first;
   // a behaviour that is always active rose on tick 1, which is every member's first run
-  api.activated_ = af.gate_mode == 1 ? x_.gate_rise_[af.gate] == tick_ : api.first_run_;
+  api.activated_ = af.gate_mode == 1 ? h_.gate_rise[af.gate] == tick_ : first;
   ++rep_.counters.runs;
 
+  // (a rule's input or timer index is below the type's count: AfsmType::whenever checks it)
   bool fault = false;
   for (const RuleRt& r : ty.rules) {
     bool fire = false;
-    switch (r.kind) {
-      case When::Kind::always: fire = true; break;
-      case When::Kind::received: fire = r.arg < ty.n_in && api.in_[r.arg].tick == tick_; break;
-      case When::Kind::any_received: fire = api.any_received(); break;
-      case When::Kind::timer:
-        fire = r.arg < ty.n_timers && x_.timers_[af.timer_base + r.arg].fired == tick_;
-        break;
-      case When::Kind::start: fire = api.first_run_; break;
-      case When::Kind::activated: fire = api.activated_; break;
+    if (r.kind == When::Kind::received) [[likely]] {
+      fire = h_.regs[af.reg_base + r.arg].tick == tick_;
+    } else {
+      switch (r.kind) {
+        case When::Kind::always: fire = true; break;
+        case When::Kind::received: break;
+        case When::Kind::any_received: fire = api.any_received(); break;
+        case When::Kind::timer: fire = h_.timers[af.timer_base + r.arg].fired == tick_; break;
+        case When::Kind::start: fire = api.first_run_; break;
+        case When::Kind::activated: fire = api.activated_; break;
+      }
     }
-    if (fire && r.state >= 0 && *api.state_ != r.state) fire = false;
-    if (fire && (*r.action)(api) == Status::fault) fault = true;
+    if (fire && r.state >= 0 && me.state != r.state) fire = false;
+    if (fire && r.call(r.fn, api) == Status::fault) fault = true;
   }
-  if (fault || api.fault_) {
+  if (fault || api.fault_) [[unlikely]] {
     ++rep_.counters.faults;
-    if (!rep_.first_fault.valid()) rep_.first_fault = AfsmId{a};
+    if (!rep_.first_fault.valid()) rep_.first_fault = AfsmId{af.index};
   }
   std::uint64_t mask = api.out_mask_;
   while (mask != 0) {
     const auto i = static_cast<std::uint32_t>(std::countr_zero(mask));
     mask &= mask - 1;
-    emit<Faulted>(af.out_base + i, api.out_val_[i]);
+    emit<Checked>(af.out_base + i, api.out_val_[i]);
   }
 }
 
 void Runtime::eval_gate(std::uint32_t g) noexcept {
   const GateRt& gr = c_.gates[g];
-  const std::int32_t ra = std::clamp(x_.gate_accum_[g], gr.lo, gr.hi);
-  x_.gate_accum_[g] = 0;
+  const std::int32_t ra = std::clamp(h_.gate_accum[g], gr.lo, gr.hi);
+  h_.gate_accum[g] = 0;
   const std::int64_t level64 = std::int64_t{ra} + gr.constant;
   const auto level = static_cast<std::int32_t>(std::clamp<std::int64_t>(
       level64, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
@@ -378,10 +378,10 @@ void Runtime::eval_gate(std::uint32_t g) noexcept {
   const bool above = level >= gr.threshold;
   if (above) x_.gate_last_above_[g] = now_;
   const bool act = above || now_ < x_.gate_last_above_[g] + gr.continuance;
-  const bool was = x_.gate_active_[g] != 0;
-  x_.gate_active_[g] = act ? 1 : 0;
+  const bool was = h_.gate_active[g] != 0;
+  h_.gate_active[g] = act ? 1 : 0;
   if (act && !was) {
-    x_.gate_rise_[g] = tick_;
+    h_.gate_rise[g] = tick_;
     for (std::uint32_t i = gr.members_begin; i < gr.members_end; ++i)
       wake(c_.afsms[c_.gate_members[i]].rank);
   }
@@ -394,12 +394,12 @@ void Runtime::eval_gate(std::uint32_t g) noexcept {
 // register); touching the links of later inputs ahead, one step further for each, lets
 // their cache misses overlap.
 void Runtime::prefetch_dest(const Dest& d) noexcept {
-  if (d.reg != kNone) __builtin_prefetch(&x_.regs_[d.reg], 1);
-  if (d.wake != kNone) __builtin_prefetch(&x_.wake_[d.wake >> 6], 1);
+  if (d.reg != kNone) __builtin_prefetch(&h_.regs[d.reg], 1);
+  if (d.wake != kNone) __builtin_prefetch(&h_.wake[d.wake >> 6], 1);
   switch (d.kind) {
-    case DestKind::sup: __builtin_prefetch(&x_.sup_until_[d.target], 1); break;
-    case DestKind::inh: __builtin_prefetch(&x_.inh_until_[d.target], 1); break;
-    case DestKind::delay: __builtin_prefetch(&x_.pend_val_[d.target], 1); break;
+    case DestKind::sup: __builtin_prefetch(&h_.sup_until[d.target], 1); break;
+    case DestKind::inh: __builtin_prefetch(&h_.inh_until[d.target], 1); break;
+    case DestKind::delay: __builtin_prefetch(&h_.pend_val[d.target], 1); break;
     case DestKind::reg:
     case DestKind::gate: break;
   }
@@ -407,12 +407,12 @@ void Runtime::prefetch_dest(const Dest& d) noexcept {
 
 void Runtime::prefetch_pending(std::uint32_t i, std::uint32_t n) noexcept {
   if (i + kPrefetchFar < n) {
-    const std::uint32_t slot = x_.pend_list_[i + kPrefetchFar];
+    const std::uint32_t slot = h_.pend_list[i + kPrefetchFar];
     __builtin_prefetch(&c_.delay_dests[slot]);
-    __builtin_prefetch(&x_.pend_val_[slot], 1);
-    __builtin_prefetch(&x_.pend_flag_[slot], 1);
+    __builtin_prefetch(&h_.pend_val[slot], 1);
+    __builtin_prefetch(&h_.pend_flag[slot], 1);
   }
-  if (i + kPrefetchNear < n) prefetch_dest(c_.delay_dests[x_.pend_list_[i + kPrefetchNear]]);
+  if (i + kPrefetchNear < n) prefetch_dest(c_.delay_dests[h_.pend_list[i + kPrefetchNear]]);
 }
 
 void Runtime::prefetch_sensor(std::span<const SensorInput> in, std::size_t i) noexcept {
@@ -425,22 +425,22 @@ void Runtime::prefetch_sensor(std::span<const SensorInput> in, std::size_t i) no
     __builtin_prefetch(&c_.sensor_out[in[i + 3 * kPrefetchStep].sensor.index]);
   if (i + 2 * kPrefetchStep < n) {
     const std::uint32_t o = source(i + 2 * kPrefetchStep);
-    if (o != kNone) __builtin_prefetch(&c_.outs[o]);
+    if (o != kNone) __builtin_prefetch(&h_.outs[o]);
   }
   if (i + kPrefetchStep < n) {
     const std::uint32_t o = source(i + kPrefetchStep);
-    if (o != kNone && c_.outs[o].dest_begin < c_.outs[o].dest_end)
-      __builtin_prefetch(&c_.dests[c_.outs[o].dest_begin]);
+    if (o != kNone && h_.outs[o].dest_begin < h_.outs[o].dest_end)
+      __builtin_prefetch(&h_.dests[h_.outs[o].dest_begin]);
   }
   if (i + 1 < n) {
     const std::uint32_t o = source(i + 1);
     if (o != kNone)
-      for (std::uint32_t k = c_.outs[o].dest_begin; k < c_.outs[o].dest_end; ++k)
-        prefetch_dest(c_.dests[k]);
+      for (std::uint32_t k = h_.outs[o].dest_begin; k < h_.outs[o].dest_end; ++k)
+        prefetch_dest(h_.dests[k]);
   }
 }
 
-template <bool Faulted>
+template <bool Checked>
 void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
   // Large networks: the same pass with two look-ahead
   // cursors over the wake bits prefetch the nodes that will run next (far ahead: the node
@@ -449,7 +449,7 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
   // The cursors advance by rank: one step each time the run reaches a rank that the near
   // cursor had yielded, so they stay a fixed number of pre-woken nodes ahead.
   Cursor far{wake_words, c_.n_words}, near{wake_words, c_.n_words};
-  const NodeRt* nodes = c_.nodes.data();
+  const NodeRt* nodes = h_.nodes;
   std::uint32_t ring[kPrefetchNear];
   std::uint32_t ring_head = 0, ring_size = 0;
   auto advance = [&] {
@@ -462,24 +462,24 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
     if (n.kind != 0) return;
     // the rest of a chain usually sits at the next ranks: take a few lines of each array
     prefetch_lines(&nodes[r], 5);
-    prefetch_lines(&x_.afsm_[n.index], 1);
-    prefetch_lines(&x_.regs_[n.reg_base], 2);
-    if (n.var_base < x_.vars_.size()) prefetch_lines(&x_.vars_[n.var_base], 1);
-    if (n.timer_base < x_.timers_.size()) prefetch_lines(&x_.timers_[n.timer_base], 1);
-    if (n.out_base < c_.outs.size()) prefetch_lines(&c_.outs[n.out_base], 2);
-    if (n.inh != kNone) prefetch_lines(&c_.out_side[n.out_base], 2);
-    if (n.dest_begin < c_.dests.size()) prefetch_lines(&c_.dests[n.dest_begin], 2);
+    prefetch_lines(&h_.afsm[n.index], 1);
+    prefetch_lines(&h_.regs[n.reg_base], 2);
+    if (n.var_base < x_.vars_.size()) prefetch_lines(&h_.vars[n.var_base], 1);
+    if (n.timer_base < x_.timers_.size()) prefetch_lines(&h_.timers[n.timer_base], 1);
+    if (n.out_base < c_.outs.size()) prefetch_lines(&h_.outs[n.out_base], 2);
+    if (n.inh != kNone) prefetch_lines(&h_.out_side[n.out_base], 2);
+    if (n.dest_begin < c_.dests.size()) prefetch_lines(&h_.dests[n.dest_begin], 2);
     if (n.inh != kNone) {
-      prefetch_lines(&x_.inh_until_[n.inh], 1);
-      prefetch_lines(&c_.inh_period[n.inh], 1);
+      prefetch_lines(&h_.inh_until[n.inh], 1);
+      prefetch_lines(&h_.inh_period[n.inh], 1);
     }
     if (n.sup != kNone) {
-      prefetch_lines(&x_.sup_until_[n.sup], 1);
-      prefetch_lines(&c_.sup_period[n.sup], 1);
+      prefetch_lines(&h_.sup_until[n.sup], 1);
+      prefetch_lines(&h_.sup_period[n.sup], 1);
     }
     if (n.slot != kNone) {
-      prefetch_lines(&x_.pend_flag_[n.slot], 1);
-      prefetch_lines(&x_.pend_val_[n.slot], 1);
+      prefetch_lines(&h_.pend_flag[n.slot], 1);
+      prefetch_lines(&h_.pend_val[n.slot], 1);
     }
   };
   for (int i = 0; i < kPrefetchFar - kPrefetchNear; ++i) {
@@ -500,14 +500,14 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
       }
       const NodeRt& n = nodes[rank];
       if (n.kind == 0)
-        run_afsm<Faulted>(n);
+        run_afsm<Checked>(n);
       else
         eval_gate(n.index);
     }
   }
 }
 
-template <bool Faulted>
+template <bool Checked>
 void Runtime::inject_sensors(std::span<const SensorInput> in) noexcept {
   for (std::size_t i = 0; i < in.size(); ++i) {
     if (c_.prefetch) prefetch_sensor(in, i);
@@ -516,14 +516,14 @@ void Runtime::inject_sensors(std::span<const SensorInput> in) noexcept {
       ++rep_.counters.ignored_sensors;
       continue;
     }
-    emit<Faulted>(c_.sensor_out[s.sensor.index], s.value);
+    emit<Checked>(c_.sensor_out[s.sensor.index], s.value);
   }
 }
 
-template <bool Faulted>
+template <bool Checked>
 void Runtime::run_nodes(std::uint64_t* wake_words) noexcept {
   if (c_.prefetch) {
-    run_prefetching<Faulted>(wake_words);
+    run_prefetching<Checked>(wake_words);
     return;
   }
   for (std::uint32_t w = 0; w < c_.n_words; ++w) {
@@ -531,9 +531,9 @@ void Runtime::run_nodes(std::uint64_t* wake_words) noexcept {
     while ((bits = wake_words[w]) != 0) {
       const auto b = static_cast<std::uint32_t>(std::countr_zero(bits));
       wake_words[w] = bits & (bits - 1);
-      const NodeRt& n = c_.nodes[(w << 6) | b];
+      const NodeRt& n = h_.nodes[(w << 6) | b];
       if (n.kind == 0)
-        run_afsm<Faulted>(n);
+        run_afsm<Checked>(n);
       else
         eval_gate(n.index);
     }
@@ -550,17 +550,26 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   x_.tx_count_ = 0;
   tracing_ = !x_.trace_.empty();
   const bool faulted = x_.wire_fault_count_ != 0;
+  const bool checked = faulted || tracing_;
+  api_.regs_ = h_.regs;
+  api_.afsms_ = h_.afsm;
+  api_.vars_ = h_.vars;
+  api_.params_ = h_.params;
+  api_.timers_ = h_.timers;
+  api_.rt_ = this;
+  api_.now_ = now_;
+  api_.tick_ = tick_;
 
   // 1. messages on delayed wires written during the previous tick
   const std::uint32_t npend = x_.pend_count_;
   x_.pend_count_ = 0;
   for (std::uint32_t i = 0; i < npend; ++i) {
     if (c_.prefetch) prefetch_pending(i, npend);
-    const std::uint32_t slot = x_.pend_list_[i];
-    x_.pend_flag_[slot] = 0;
-    const Value v = x_.pend_val_[slot];
-    x_.pend_val_[slot] = 0;
-    deliver(c_.delay_dests[slot], v, c_.delay_wire[slot]);
+    const std::uint32_t slot = h_.pend_list[i];
+    h_.pend_flag[slot] = 0;
+    const Value v = h_.pend_val[slot];
+    h_.pend_val[slot] = 0;
+    deliver<true>(c_.delay_dests[slot], v, c_.delay_wire[slot]);
   }
 
   // 1b. what faulted wires carry now (stuck values, delayed messages)
@@ -577,13 +586,13 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
       continue;
     }
     ++rep_.counters.received_bus;
-    trace(TraceEvent::Kind::received, c_.port_wire[m.port], 4, m.src, m.value);
+    trace<true>(TraceEvent::Kind::received, c_.port_wire[m.port], 4, m.src, m.value);
     for (std::uint32_t i = c_.port_dest_begin[m.port]; i < c_.port_dest_end[m.port]; ++i)
-      deliver(c_.port_dests[i], m.value, c_.port_wire[m.port]);
+      deliver<true>(c_.port_dests[i], m.value, c_.port_wire[m.port]);
   }
 
   // 3. sensors
-  if (faulted) [[unlikely]]
+  if (checked) [[unlikely]]
     inject_sensors<true>(in.sensors);
   else
     inject_sensors<false>(in.sensors);
@@ -592,12 +601,12 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   expire_timers(before);
 
   // 5. who runs: woken above, plus every-tick AFSMs and dynamic gates (all on tick 1)
-  std::uint64_t* wake_words = x_.wake_.data();
+  std::uint64_t* wake_words = h_.wake;
   const std::uint64_t* always = (tick_ == 1 ? c_.all_afsms : c_.continuous).data();
   for (std::uint32_t w = 0; w < c_.n_words; ++w) wake_words[w] |= always[w];
 
   // 6. run in rank order; runs only wake higher ranks, so one pass suffices
-  if (faulted) [[unlikely]]
+  if (checked) [[unlikely]]
     run_nodes<true>(wake_words);
   else
     run_nodes<false>(wake_words);

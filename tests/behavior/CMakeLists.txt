@@ -14,6 +14,11 @@ if(TARGET benchmark::benchmark)
     DEPS hannibal::behavior benchmark::benchmark)
 endif()
 
+# A fixed number of ticks of the benchmark network, for instruction counts under callgrind.
+hannibal_add_executable(behavior_ticks
+  SOURCES behavior_ticks.cpp
+  DEPS hannibal::behavior)
+
 # The README's worked example, built and run so that it stays correct.
 hannibal_add_executable(behavior_example_leg_lift
   SOURCES ${PROJECT_SOURCE_DIR}/behavior/examples/leg_lift.cpp

@@ -83,6 +83,17 @@ class When {
 namespace detail {
 class Runtime;
 struct Compiled;
+/// What an Api needs of its AFSM's type: the counts that check handles (the base of the
+/// runtime's record of the type, pointed to by the Api during a run).
+struct TypeShape {
+  std::uint32_t n_in = 0, n_out = 0, n_states = 0, n_timers = 0, n_vars = 0, n_params = 0;
+};
+/// Where an AFSM's state, registers, variables, parameters and timers are in the context's
+/// arrays (the head of its schedule record, pointed to by the Api during a run).
+struct AfsmAt {
+  std::uint32_t index = 0;  ///< the AFSM (its state slot)
+  std::uint32_t reg_base = 0, var_base = 0, param_base = 0, timer_base = 0;
+};
 }  // namespace detail
 
 /// What a rule may do while its AFSM runs. Obtained only as the argument of a rule.
@@ -96,23 +107,24 @@ class Api {
   // --- input registers -------------------------------------------------------------
   /// Last message held by the register (0 before any message).
   [[nodiscard]] Value read(InPort p) const {
-    if (p.index >= n_in_) return bad();
-    return in_[p.index].value;
+    if (p.index >= shape_->n_in) return bad();
+    return regs_[at_->reg_base + p.index].value;
   }
   /// True when a message arrived on the port during this tick.
   [[nodiscard]] bool received(InPort p) const {
-    if (p.index >= n_in_) return bad() != 0;
-    return in_[p.index].tick == tick_;
+    if (p.index >= shape_->n_in) return bad() != 0;
+    return regs_[at_->reg_base + p.index].tick == tick_;
   }
   [[nodiscard]] bool any_received() const {
-    for (std::uint32_t i = 0; i < n_in_; ++i)
-      if (in_[i].tick == tick_) return true;
+    const detail::RegSlot* in = regs_ + at_->reg_base;
+    for (std::uint32_t i = 0, n = shape_->n_in; i < n; ++i)
+      if (in[i].tick == tick_) return true;
     return false;
   }
 
   // --- outputs ---------------------------------------------------------------------
   void output(OutPort p, Value v) {
-    if (p.index >= n_out_) {
+    if (p.index >= shape_->n_out) {
       fault_ = true;
       return;
     }
@@ -121,14 +133,14 @@ class Api {
   }
 
   // --- state -----------------------------------------------------------------------
-  [[nodiscard]] StateId state() const { return StateId{*state_}; }
-  [[nodiscard]] bool in(StateId s) const { return *state_ == s.index; }
+  [[nodiscard]] StateId state() const { return StateId{afsms_[at_->index].state}; }
+  [[nodiscard]] bool in(StateId s) const { return afsms_[at_->index].state == s.index; }
   void set_state(StateId s) {
-    if (s.index >= n_states_) {
+    if (s.index >= shape_->n_states) {
       fault_ = true;
       return;
     }
-    *state_ = s.index;
+    afsms_[at_->index].state = s.index;
   }
 
   // --- timers ----------------------------------------------------------------------
@@ -138,30 +150,30 @@ class Api {
   void start_timer(TimerId t, Duration period);
   void stop_timer(TimerId t);
   [[nodiscard]] bool timer_expired(TimerId t) const {
-    if (t.index >= n_timers_) return bad() != 0;
-    return timers_[timer_base_ + t.index].fired == tick_;
+    if (t.index >= shape_->n_timers) return bad() != 0;
+    return timers_[at_->timer_base + t.index].fired == tick_;
   }
   [[nodiscard]] bool timer_running(TimerId t) const {
-    if (t.index >= n_timers_) return bad() != 0;
-    return timers_[timer_base_ + t.index].deadline != kNever;
+    if (t.index >= shape_->n_timers) return bad() != 0;
+    return timers_[at_->timer_base + t.index].deadline != kNever;
   }
 
   // --- variables and parameters ----------------------------------------------------
   [[nodiscard]] std::int32_t var(VarId v) const {
-    if (v.index >= n_vars_) return bad();
-    return vars_[v.index];
+    if (v.index >= shape_->n_vars) return bad();
+    return vars_[at_->var_base + v.index];
   }
   void set_var(VarId v, std::int32_t x) {
-    if (v.index >= n_vars_) {
+    if (v.index >= shape_->n_vars) {
       fault_ = true;
       return;
     }
-    vars_[v.index] = x;
+    vars_[at_->var_base + v.index] = x;
   }
   /// Per-instance constant (NetworkBuilder AfsmOptions::params).
   [[nodiscard]] std::int32_t param(ParamId p) const {
-    if (p.index >= n_params_) return bad();
-    return params_[p.index];
+    if (p.index >= shape_->n_params) return bad();
+    return params_[at_->param_base + p.index];
   }
 
   // --- time ------------------------------------------------------------------------
@@ -180,18 +192,19 @@ class Api {
     return 0;
   }
 
-  const detail::RegSlot* in_ = nullptr;
-  std::uint16_t* state_ = nullptr;
+  // The runtime keeps one Api for a tick: the context's arrays and the time are set once,
+  // the running AFSM (at_, shape_) and the run's outputs and flags for each run.
+  const detail::RegSlot* regs_ = nullptr;
+  detail::AfsmSlot* afsms_ = nullptr;
   std::int32_t* vars_ = nullptr;
   const std::int32_t* params_ = nullptr;
   const detail::TimerSlot* timers_ = nullptr;
-  const Duration* timer_default_ = nullptr;
   detail::Runtime* rt_ = nullptr;
-  std::uint64_t out_mask_ = 0;
   std::int64_t now_ = 0;
   std::uint32_t tick_ = 0;
-  std::uint32_t timer_base_ = 0;
-  std::uint32_t n_in_ = 0, n_out_ = 0, n_states_ = 0, n_timers_ = 0, n_vars_ = 0, n_params_ = 0;
+  const detail::AfsmAt* at_ = nullptr;
+  const detail::TypeShape* shape_ = nullptr;
+  std::uint64_t out_mask_ = 0;
   bool first_run_ = false;
   bool activated_ = false;
   mutable bool fault_ = false;
@@ -200,6 +213,29 @@ class Api {
 
 /// A rule's action. Plain lambdas returning void or Status are accepted by whenever().
 using Action = std::function<Status(Api&)>;
+
+namespace detail {
+/// What whenever() stores in a rule's Action: the callable, returning Status whatever it
+/// returns. `call` runs it given `target` of the Action, so the runtime calls the rule
+/// through one plain function pointer instead of std::function's dispatch.
+template <class Fn>
+struct RuleFn {
+  Fn fn;
+  Status operator()(Api& api) {
+    if constexpr (std::is_void_v<std::invoke_result_t<Fn&, Api&>>) {
+      std::invoke(fn, api);
+      return Status::ok;
+    } else {
+      return std::invoke(fn, api);
+    }
+  }
+  static Status call(const void* self, Api& api) {
+    // the Action is not a const object; rules() only hands it out as const
+    return (*static_cast<RuleFn*>(const_cast<void*>(self)))(api);  // NOLINT(*-const-cast)
+  }
+  static const void* target(const Action& a) { return a.target<RuleFn>(); }
+};
+}  // namespace detail
 
 /// An AFSM type: the static declaration of ports, states, timers, variables, parameters
 /// and rules, shared by every instance (NetworkBuilder::afsm). The first declared state is
@@ -229,16 +265,25 @@ class AfsmType {
   /// throw and should not allocate (it runs inside the noexcept, allocation-free step).
   template <class F>
   AfsmType& whenever(When when, F&& action, std::string rule_name = {}) {
-    if constexpr (std::is_void_v<std::invoke_result_t<F&, Api&>>) {
-      return add_rule(when, Action{[f = std::forward<F>(action)](Api& api) mutable {
-                        f(api);
-                        return Status::ok;
-                      }},
-                      std::move(rule_name));
-    } else {
-      return add_rule(when, Action{std::forward<F>(action)}, std::move(rule_name));
+    using Fn = std::decay_t<F>;
+    using Wrapped = detail::RuleFn<Fn>;
+    bool empty = false;  // as std::function: a null pointer or an empty function is no action
+    if constexpr (std::is_pointer_v<std::remove_reference_t<F>> ||
+                  std::is_member_pointer_v<std::remove_reference_t<F>>) {
+      empty = action == nullptr;
+    } else if constexpr (std::is_same_v<Fn, Action>) {
+      empty = !action;
     }
+    if (empty) return add_rule(when, Action{}, {}, std::move(rule_name));
+    return add_rule(when, Action{Wrapped{std::forward<F>(action)}},
+                    RuleCall{&Wrapped::call, &Wrapped::target}, std::move(rule_name));
   }
+
+  /// How the runtime calls a rule's action directly: `call(target(action), api)`.
+  struct RuleCall {
+    Status (*call)(const void* fn, Api& api) = nullptr;
+    const void* (*target)(const Action& action) = nullptr;
+  };
 
   struct Port {
     std::string name;
@@ -256,6 +301,7 @@ class AfsmType {
     std::string name;
     When when;
     Action action;
+    RuleCall direct{};  ///< set by whenever()
   };
 
   [[nodiscard]] const std::string& name() const { return name_; }
@@ -269,7 +315,7 @@ class AfsmType {
   [[nodiscard]] bool is_every_tick() const { return every_tick_; }
 
  private:
-  AfsmType& add_rule(When when, Action action, std::string rule_name);
+  AfsmType& add_rule(When when, Action action, RuleCall direct, std::string rule_name);
   void check_new_name(const std::string& what, const std::string& n) const;
 
   std::string name_;

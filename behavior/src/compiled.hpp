@@ -163,6 +163,7 @@ struct Compiled {
   BigVector<std::int32_t> var_init;
   BigVector<std::uint32_t> timer_owner;  ///< timer -> AFSM
   BigVector<std::uint32_t> timer_rank;   ///< timer -> rank of its AFSM
+  BigVector<std::int64_t> timer_period;  ///< timer -> its declared period (ns)
   BigVector<std::uint64_t> continuous;   ///< wake mask applied every tick
   BigVector<std::uint64_t> all_afsms;    ///< wake mask of the first tick
   BigVector<std::uint8_t> local_host;    ///< by HostId
@@ -276,6 +277,8 @@ class Runtime {
   Runtime(const Compiled& c, Context& x) noexcept : c_(c), x_(x), h_(hot(c, x)) {}
   StepReport tick(Duration dt, const StepInputs& in) noexcept;
   void arm_timer(std::uint32_t timer, std::int64_t deadline) noexcept;
+  /// Starts the timer with its declared period (Compiled::timer_period).
+  void arm_timer_default(std::uint32_t timer, std::int64_t now) noexcept;
   void disarm_timer(std::uint32_t timer) noexcept;
 
   // Timer wheel: a timer with a deadline is in the list of bucket (deadline >> kWheelShift)
@@ -308,7 +311,7 @@ class Runtime {
   void eval_gate(std::uint32_t g) noexcept;
   template <bool Checked>
   void run_prefetching(std::uint64_t* wake_words) noexcept;
-  void prefetch_dest(const Dest& d) noexcept;
+  void prefetch_dest(const Dest& d) const noexcept;
   void prefetch_pending(std::uint32_t i, std::uint32_t n) noexcept;
   void prefetch_sensor(std::span<const SensorInput> in, std::size_t i) noexcept;
   // (not const: it sets the context's wake bits, through a raw pointer)

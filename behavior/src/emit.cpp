@@ -188,7 +188,10 @@ void Compiler::emit_afsms() {
       src_local_[src_base_[s] + p] = outs + p;
     }
     for (const auto& v : ad.type->variables()) c.var_init.push_back(v.value);
-    for (std::uint32_t t = 0; t < tr.n_timers; ++t) c.timer_owner.push_back(i);
+    for (std::uint32_t t = 0; t < tr.n_timers; ++t) {
+      c.timer_owner.push_back(i);
+      c.timer_period.push_back(tr.timer_period[t].count());
+    }
     regs += tr.n_in;
     outs += tr.n_out;
     vars += tr.n_vars;

@@ -14,9 +14,7 @@ void Api::start_timer(TimerId t) {
     fault_ = true;
     return;
   }
-  const auto& ty = static_cast<const detail::TypeRt&>(*shape_);
-  const std::int64_t p = std::max<std::int64_t>(0, ty.timer_period[t.index].count());
-  rt_->arm_timer(at_->timer_base + t.index, now_ + p);
+  rt_->arm_timer_default(at_->timer_base + t.index, now_);
 }
 
 void Api::start_timer(TimerId t, Duration period) {
@@ -115,6 +113,10 @@ void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
   if (queued) wheel_unlink(x_, timer);
   ts.deadline = deadline;
   if (deadline != kNever) wheel_insert(x_, timer);
+}
+
+void Runtime::arm_timer_default(std::uint32_t timer, std::int64_t now) noexcept {
+  arm_timer(timer, now + std::max<std::int64_t>(0, c_.timer_period[timer]));
 }
 
 void Runtime::disarm_timer(std::uint32_t timer) noexcept {
@@ -393,7 +395,7 @@ void Runtime::eval_gate(std::uint32_t g) noexcept {
 // network, each through a chain of dependent loads (sensor -> source -> destination ->
 // register); touching the links of later inputs ahead, one step further for each, lets
 // their cache misses overlap.
-void Runtime::prefetch_dest(const Dest& d) noexcept {
+void Runtime::prefetch_dest(const Dest& d) const noexcept {
   if (d.reg != kNone) __builtin_prefetch(&h_.regs[d.reg], 1);
   if (d.wake != kNone) __builtin_prefetch(&h_.wake[d.wake >> 6], 1);
   switch (d.kind) {

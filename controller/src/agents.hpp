@@ -83,7 +83,9 @@ inline bool in_recovery(int clock) {
 inline constexpr int kSearchTargets = 4;
 inline double search_offset(const ControllerParams& p, int attempt) {
   static constexpr std::array<double, kSearchTargets> kSteps{-1.0, -2.0, 1.0, 2.0};
-  return kSteps.at(static_cast<std::size_t>(attempt % kSearchTargets)) * p.foothold_search_step_m;
+  // Per-tick code: no throwing `at`; the index is made non-negative for any attempt.
+  const int n = ((attempt % kSearchTargets) + kSearchTargets) % kSearchTargets;
+  return kSteps[static_cast<std::size_t>(n)] * p.foothold_search_step_m;
 }
 inline double farthest_search_offset(const ControllerParams& p) {
   return 2.0 * p.foothold_search_step_m;

@@ -310,8 +310,8 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
 // hole's edge).
 //
 // The search measures the hole before the leg crosses it (figure 17: a gap up to 3/4
-// stride is crossed, a wider one is not). Its targets (search_offset: back, forward,
-// further forward, further back) look for the nearest ground behind the hole and ahead of
+// stride is crossed, a wider one is not). Its targets (search_offset: back, further
+// back, forward, further forward) look for the nearest ground behind the hole and ahead of
 // it; the leg crosses, stepping to the ground ahead, once both are found no more than
 // crossable_gap_span_m apart. Ground ahead only beyond that from the ground behind (or
 // none behind within the search's reach), or no ground ahead within the leg's reach, is
@@ -377,7 +377,7 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
       const Value x = to_value(search_offset(params, n), units::kPosition);
       if (x > 0 && (a != 0 || (b != 0 && x - b > span))) continue;
       if (x < 0 && (b != 0 || (a != 0 && a - x > span))) continue;
-      open.at(static_cast<std::size_t>(n)) = x;
+      open[static_cast<std::size_t>(n)] = x;
       open_ahead = open_ahead || x > 0;
       open_behind = open_behind || x < 0;
     }

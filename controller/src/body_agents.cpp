@@ -232,24 +232,45 @@ std::shared_ptr<bl::AfsmType> make_turn(const ControllerParams& p) {
 // message), whose servo changes the legs' lengths so that the legs turn with the spine
 // while the body keeps its attitude to the ground. The agent integrates the legs' pitch
 // beyond a dead band into the spine angle, so the legs settle upright on any slope; on
-// flat ground they are upright at spine 0 and it stays there.
+// flat ground they are upright at spine 0 and it stays there. A corner that sinks on a lame
+// leg pitches the body as a slope would, and the legs that carry it cannot follow the
+// posture message: turning the spine after it turned the body further, up to the spine's
+// stop. When a leg turns lame (the peer watch's status) the spine goes back to where it had
+// settled (spine_settled_s), and while one is lame it turns at lame_spine_gain of the gain.
 std::shared_ptr<bl::AfsmType> make_spine_level(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("spine_level");
   const bl::InPort pitch = t->input("pitch");
   const bl::InPort spine_pos = t->input("spine_pos");
+  // The peer watch's status: bits 6..11 the lame legs.
+  const bl::InPort legs_out = t->input("legs_out");
   const bl::OutPort spine = t->output("spine");
   const bl::VarId target = t->variable("target", 0);
+  // The target low-passed over spine_settled_s (units::kAngle / kSettledScale): where the
+  // spine was before a transient of a second or so.
+  static constexpr std::int32_t kSettledScale = 64;
+  const bl::VarId settled = t->variable("settled", 0);
+  const bl::VarId was_lame = t->variable("lame", 0);
   t->every_tick();
   // A margin inside the joint's range, so the servo never presses on its stop.
   const double lowest = 0.9 * p.model.spine.min;
   const double highest = 0.9 * p.model.spine.max;
   const double dead_band = p.legs_vertical_dead_band;
   const double step = p.legs_vertical_gain_per_s * p.tick_s;
+  const double lame_step = p.lame_spine_gain * step;
+  const double alpha = std::clamp(p.tick_s / p.spine_settled_s, 0.0, 1.0);
   t->whenever(When::always(), [=](Api& api) {
     const double legs = (api.read(pitch) + api.read(spine_pos)) * units::kAngle;
     const double err = std::abs(legs) < dead_band ? 0.0 : legs - std::copysign(dead_band, legs);
     const double now = api.var(target) * units::kAngle;
-    const double next = std::clamp(now - step * err, lowest, highest);
+    const double before = api.var(settled) * units::kAngle / kSettledScale;
+    // A leg lame: the pitch is the fault's as much as the ground's (spine_settled_s). On the
+    // first tick of it, back to where the spine had settled; then at the reduced gain.
+    const bool lame = ((api.read(legs_out) >> 6) & 0x3f) != 0;
+    double next = std::clamp(now - (lame ? lame_step : step) * err, lowest, highest);
+    if (lame && api.var(was_lame) == 0) next = before;
+    api.set_var(was_lame, lame ? 1 : 0);
+    api.set_var(settled, static_cast<std::int32_t>(std::lround((before + alpha * (next - before)) *
+                                                               kSettledScale / units::kAngle)));
     api.set_var(target, to_value(next, units::kAngle));
     api.output(spine, to_value(next, units::kAngle));
   });

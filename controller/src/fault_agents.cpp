@@ -32,6 +32,7 @@ constexpr int kFirstSupportStage = 3;
 // The joints' order in the recognition's ports (lift, swing, extension).
 constexpr std::size_t kLift = 0;
 constexpr std::size_t kSwing = 1;
+constexpr std::size_t kExtension = 2;
 static_assert(kGaits[0].m == kSlowWaveStages && kGaits[1].m == kRippleStages);
 
 }  // namespace
@@ -191,9 +192,11 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     // Actuators: how far the worst joint is from what it was sent, in units of its limit.
     // The lame pose: the foot lifted clear by the lift joint and the leg drawn in fully, so
     // that it clears the ground whichever joint failed (a locked lift still draws it up).
-    model::LegJoints lifted = model::lifted_joints(params.model, api.param(leg), 0.0,
-                                                   params.model.clearance, params.lame_lift_m);
-    lifted.extension = params.model.extension.min;
+    // With its pot masked, the extension is taken to follow (the stand-in's value).
+    const double extension = (api.var(pot_mask) & (1 << kExtension)) != 0
+                                 ? params.model.extension.min
+                                 : api.read(pos[kExtension]) * units::kExtension;
+    const model::LegJoints lifted = lame_pose(params, api.param(leg), extension);
     // Each joint's ticks in a row further than its limit from its command while walking;
     // while lame, how far the worst is from the lame pose.
     double worst = 0.0;
@@ -227,7 +230,15 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       const bool own_push = (lift_dragged && sagging) || (j == kSwing && swing_dragged);
       if (pushed && !own_push) continue;
       const bool bad = params.fault_tolerance && c > 0 && error > 1.0;
-      api.set_var(bad_ticks[j], bad ? api.var(bad_ticks[j]) + 1 : 0);
+      // In the support an extension shorter than sent counts its error (a tick k limits off
+      // counts k): a limp extension under load collapses at its stop within 0.2 s, 5 limits
+      // off, and the corner sinks with it; 0.5 s of that pitched the body 17° to 29° before
+      // it was lame. Not in the recovery: a foot pressed onto the ground it searches below (a
+      // dead load sensor on the rough course) is short too, and weighted there turned L2 lame.
+      const bool collapsing =
+          j == kExtension && c >= kFirstSupportStage && api.read(pos[j]) * lsb[j] < target;
+      const std::int32_t weight = collapsing ? static_cast<std::int32_t>(error) : 1;
+      api.set_var(bad_ticks[j], bad ? api.var(bad_ticks[j]) + weight : 0);
       failed = failed || api.var(bad_ticks[j]) >= persist;
     }
     if (!is_lame) {
@@ -417,3 +428,20 @@ std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
 }
 
 }  // namespace hannibal::controller::agents
+
+namespace hannibal::controller {
+
+model::LegJoints lame_pose(const ControllerParams& p, int leg, double extension) noexcept {
+  model::LegJoints q = model::lifted_joints(p.model, leg, 0.0, p.model.clearance, p.lame_lift_m);
+  q.extension = p.model.extension.min;
+  // The foot's height below the hip in the pose; with the extension at `extension` the lift
+  // that puts it there (a longer leg raised further).
+  const model::Vec3 foot = model::stance_foot_position(p.model, leg, 0.0, p.model.clearance);
+  const double below_hip = foot.z + p.lame_lift_m - p.model.hip_position(leg).z;
+  const double reach = std::max(extension, p.model.extension.min);
+  const double raised = std::asin(std::clamp(below_hip / reach, -1.0, 1.0));
+  q.lift = std::clamp(std::max(q.lift, raised), p.model.lift.min, p.model.lift.max);
+  return q;
+}
+
+}  // namespace hannibal::controller

@@ -318,7 +318,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   b.afsm(body + ".peer_watch", peer_watch, on_body("fault_tolerance"));
   b.connect(body + ".peer_watch.status",
             {body + ".speed.legs_out", body + ".roll_level.legs_out", body + ".turn.legs_out",
-             body + ".corner_shift.legs_out", body + ".activate_phasing.legs_out"});
+             body + ".corner_shift.legs_out", body + ".activate_phasing.legs_out",
+             body + ".spine_level.legs_out"});
   b.connect(body + ".speed.M", body + ".peer_watch.M");
   b.actuator(names::behaviour_actuator(body, "peer_lost"), {.host = body});
   b.actuator(names::behaviour_actuator(body, "five_legged"), {.host = body});

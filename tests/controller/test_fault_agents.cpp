@@ -428,11 +428,24 @@ TEST(FailureRecognition, AJointThatDoesNotFollowMakesTheLegLameUntilItFollowsAga
   ASSERT_GT(lame_at, 0.6 + p.failure_persist_s - 0.05) << "lame before failure_persist_s";
   EXPECT_LT(lame_at, 0.6 + p.stage_s + p.failure_persist_s) << "within the recovery";
   EXPECT_EQ(r.var("L2.failure_recognition.lame"), 1);
-  // Lame: the actuators hold the lame pose, lifted clear and drawn in.
+  // Lame: the actuators hold the lame pose, lifted clear and drawn in; with the extension
+  // still at its stance (its pot held there), the lift raised so that the foot clears the
+  // ground all the same.
   const auto& m = p.model;
-  hannibal::model::LegJoints pose =
+  const hannibal::model::LegJoints stance =
+      hannibal::model::lifted_joints(m, 1, 0.0, m.clearance, 0.0);
+  const hannibal::model::LegJoints pose = hc::lame_pose(p, 1, stance.extension);
+  hannibal::model::LegJoints drawn_in =
       hannibal::model::lifted_joints(m, 1, 0.0, m.clearance, p.lame_lift_m);
-  pose.extension = m.extension.min;
+  drawn_in.extension = m.extension.min;
+  EXPECT_EQ(pose.extension, drawn_in.extension);
+  EXPECT_GT(pose.lift, drawn_in.lift) << "a longer leg raised further";
+  EXPECT_EQ(hc::lame_pose(p, 1, m.extension.min).lift, drawn_in.lift) << "drawn in: as before";
+  // The foot lame_lift_m above its stance, with the extension where it is.
+  const double hip_z = m.hip_position(1).z;
+  EXPECT_NEAR(hip_z + stance.extension * std::sin(pose.lift),
+              hannibal::model::stance_foot_position(m, 1, 0.0, m.clearance).z + p.lame_lift_m,
+              1e-9);
   r.step();
   EXPECT_EQ(r.value("L2.lift_cmd"), angle(pose.lift));
   EXPECT_EQ(r.value("L2.ext_cmd"), hc::to_value(pose.extension, hc::units::kExtension));

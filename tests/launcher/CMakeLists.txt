@@ -54,7 +54,8 @@ set(gait_group_filters
   obstacles.tripod "Obstacles/*_tripod" obstacles.ripple "Obstacles/*_ripple"
   rough_course "RoughCourse.*" fault_tolerance "FaultTolerance.*"
   fault_tolerance.onsets "Onsets/FiveLeggedOnset.*"
-  fault_tolerance.recognition "Onsets/LockedSwingOnset.*")
+  fault_tolerance.recognition "Onsets/LockedSwingOnset.*"
+  fault_tolerance.limp_extension "Onsets/LimpExtensionOnset.*")
 hannibal_cluster_properties(one_cluster 1)
 foreach(gait tripod ripple slow_wave)
   list(APPEND gait_group_filters cluster.${gait} "Cluster/*/${gait}")

@@ -119,6 +119,20 @@ struct ControllerParams {
   // per second per rad of the legs' pitch in the world beyond the dead band.
   double legs_vertical_gain_per_s = 3.0;
   double legs_vertical_dead_band = 0.5 * kDegree;
+  // While a leg is lame the body's pitch is the fault's as much as the ground's: a limp
+  // extension collapses its corner under load within 0.2 s (the body pitched 17° to 29°), and
+  // the agent, turning the spine after it with the legs that carry the body unable to follow
+  // the posture message, pitched the body further (the spine at its stop, 26°: R3's limp
+  // extension at 5.5, 7.5 and 10 s fell nose up). When a leg turns lame the spine goes back to
+  // where it was before (its target low-passed over spine_settled_s: what the slope asked for),
+  // and while a leg is lame it turns at lame_spine_gain times legs_vertical_gain_per_s, which
+  // still levels the legs on a slope within a few seconds. Measured on R3's limp extension at
+  // 5.5, 7.5 and 10 s and L1's on the rough course at 10 and 25 s: at the full gain after the
+  // reset 2 of the 5 fell (on their backs), held there (gain 0) L1's at 10 s on the course
+  // fell at the blocks, and brought back to zero instead of where it had settled both on the
+  // course fell.
+  double spine_settled_s = 2.0;
+  double lame_spine_gain = 0.1;
   // The lean agent (figure 17): the ground's pitch under the body, low-passed over
   // slope_filter_s, starts a lean when the slope reaches lean_onset (5°: no lean below)
   // and ends it when the slope falls under lean_release (the hysteresis that stops it
@@ -176,7 +190,8 @@ struct ControllerParams {
   double pot_slack_extension = 0.002;  // m
   double pot_persist_s = 0.5;
   // A lame leg is held lifted clear this far above its nominal stance at its neutral point,
-  // its extension drawn in fully.
+  // its extension drawn in fully (lame_pose: with an extension that stays out, a limp one
+  // hanging at its stop, the lift raises the foot that high all the same).
   double lame_lift_m = 0.05;
   // With a leg out the body is levelled in roll: the roll beyond the dead band is
   // integrated at this gain into a correction of at most roll_level_max.
@@ -324,6 +339,14 @@ inline constexpr std::array<std::array<int, 6>, 6> kFiveLegged = {{
     {1, 3, 5, 4, 3, 2},  // R2 out
     {1, 3, 5, 4, 2, 5},  // R3 out
 }};
+// The lame pose of a leg (failure recognition): the foot lifted lame_lift_m above its nominal
+// stance at its neutral point, the extension drawn in fully. `extension` is where the
+// extension's pot says it is: a joint that does not follow its command (a limp extension
+// hangs at its outer stop, a locked one stays where it stopped) would leave the foot lower
+// than the pose means, on the ground (a lame leg's foot dragged along for the rest of the
+// run), so the lift is raised until the foot is that high with the extension where it is.
+model::LegJoints lame_pose(const ControllerParams& p, int leg, double extension) noexcept;
+
 // Clock value for leg `leg` when leg `ref` is at `ref_clock` in gait `m`; 0 for an unknown m.
 // The five-legged gait needs the leg out (`out`, 0..5; -1 without one: no such gait).
 int coupled_clock(int m, int ref, int ref_clock, int leg, int out = -1) noexcept;

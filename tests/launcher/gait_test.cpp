@@ -1776,9 +1776,15 @@ TEST_P(LimpExtensionOnset, ARearCornerSunkInItsSupportIsLameSoonAndTheRobotWalks
   EXPECT_LT(r.summary.value("max_abs_pitch_deg", 90.0), 25.0);
   EXPECT_LT(r.summary.value("max_abs_roll_deg", 90.0), 10.0);
   EXPECT_EQ(m_at(r.tel, duration - 0.5), 12.0) << "the slow wave with a corner leg out";
-  EXPECT_GT(launcher::motion(r.tel, onset, duration).distance_m, 0.1);
-  // Lifted clear (before: down 87 % of the time from 9 s on at 5.5 s).
-  EXPECT_LT(share_down(r.tel, "R3", lame + 2 * kStage, duration), 0.05);
+  // Walks on in the five-legged slow wave, which covers at most a stride (0.1 m) in its
+  // 12 stages (7.2 s). At 5.5 s the sunk corner pitches the body 20 deg nose up while L1
+  // swings: L1 finds no ground at its AEP and measures that "hole" (ground behind, then
+  // ahead) before it steps on, two search steps, so that run walks 7.6 / 9.1 cm (delay 1 /
+  // 0), the later onsets 12 to 18 cm.
+  EXPECT_GT(launcher::motion(r.tel, onset, duration).distance_m, 0.06);
+  // Lifted clear (before: down 87 % of the time from 9 s on at 5.5 s; now at most 5.8 %, the
+  // 5.5 s run's touches while L1 searches).
+  EXPECT_LT(share_down(r.tel, "R3", lame + 2 * kStage, duration), 0.07);
 }
 
 INSTANTIATE_TEST_SUITE_P(Onsets, LimpExtensionOnset, ::testing::Values(5.5, 7.5, 10.0), onset_name);

@@ -76,6 +76,21 @@ inline bool in_recovery(int clock) {
   return clock == 1 || clock == 2;
 }
 
+// A leg's heartbeat (failure recognition, one a stage): there (1), or lame (2), and whether
+// its foot was down at the stage boundary (+4), so that the others know how a leg that
+// then falls silent left its foot.
+inline constexpr int kHeartbeatThere = 1;
+inline constexpr int kHeartbeatLame = 2;
+inline constexpr int kHeartbeatFootDown = 4;
+
+inline bool heartbeat_lame(int beat) {
+  return (beat & kHeartbeatLame) != 0;
+}
+
+inline bool heartbeat_foot_down(int beat) {
+  return (beat & kHeartbeatFootDown) != 0;
+}
+
 // Find-foothold's search pattern (figure 13): the target's shift from the AEP at each
 // of its kSearchTargets attempts (back, further back, forward, further forward: the
 // ground behind the hole first, so that a narrow hole is measured in two steps), and the

@@ -106,6 +106,7 @@ Value five_legged_turn_trim(Value legs_out, double lame_trim, double lost_trim) 
 std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("failure_recognition");
   const bl::InPort clock = t->input("clock", {.type = "clock"});
+  const bl::InPort stages = t->input("stages");  // the gait's M (the clock's last value)
   const std::array<bl::InPort, 3> pos = {t->input("lift_pos"), t->input("swing_pos"),
                                          t->input("ext_pos")};
   const std::array<bl::InPort, 3> cmd = {t->input("lift_cmd"), t->input("swing_cmd"),
@@ -186,7 +187,14 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     // From the first boundary on (at t = 0 the hellos say every leg is there).
     const std::int32_t stage_now = stage_index(api, stage);
     if (stage_now != api.var(last_stage)) {
-      if (api.var(last_stage) >= 0) api.output(heartbeat, is_lame ? 2 : 1);
+      // The clock read here is the stage that ends (a tick late); the heartbeat tells
+      // whether the foot is down in the stage that begins (its support: a lame leg's is
+      // lifted clear).
+      const int m = std::max(static_cast<int>(api.read(stages)), kFirstSupportStage);
+      const bool down = !is_lame && !in_recovery(c % m + 1);
+      if (api.var(last_stage) >= 0)
+        api.output(heartbeat,
+                   (is_lame ? kHeartbeatLame : kHeartbeatThere) | (down ? kHeartbeatFootDown : 0));
       api.set_var(last_stage, stage_now);
     }
     // Actuators: how far the worst joint is from what it was sent, in units of its limit.
@@ -251,7 +259,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
         // joints locked at 5 to 7 s; R3's extension limp at 5 s and L3's at 6.2 s fell before).
         api.set_var(pose_after, c >= kFirstSupportStage ? c : -1);
         api.set_var(good_ticks, 0);
-        api.output(heartbeat, 2);
+        api.output(heartbeat, kHeartbeatLame);
         api.output(lame_active, 1);
       }
     } else {
@@ -259,7 +267,7 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       if (api.var(good_ticks) >= recover) {
         api.set_var(lame, 0);
         for (const bl::VarId v : bad_ticks) api.set_var(v, 0);
-        api.output(heartbeat, 1);
+        api.output(heartbeat, kHeartbeatThere);
         api.output(lame_active, 0);
       }
     }
@@ -369,6 +377,7 @@ std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
   }
   const bl::VarId lost = t->variable("lost", 0);
   const bl::VarId lame = t->variable("lame", 0);
+  const bl::VarId down = t->variable("foot_down", 0);  // bit j: leg j's foot down at its last
   const bl::VarId sent = t->variable("status", 0);
   const bl::VarId last_m = t->variable("M", 0);
   const bl::ParamId own_leg = t->param("own_leg", -1);  // the host's leg; -1 on the body
@@ -387,11 +396,14 @@ std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
     }
     int lost_mask = api.var(lost);
     int lame_mask = api.var(lame);
+    int down_mask = api.var(down);
     // A leg's own message first: the heartbeats of one tick count once for each other.
     for (std::size_t j = 0; j < 6; ++j) {
       const int bit = 1 << j;
       if (api.received(beat[j])) {
-        lame_mask = api.read(beat[j]) == 2 ? (lame_mask | bit) : (lame_mask & ~bit);
+        const int value = static_cast<int>(api.read(beat[j]));
+        lame_mask = heartbeat_lame(value) ? (lame_mask | bit) : (lame_mask & ~bit);
+        down_mask = heartbeat_foot_down(value) ? (down_mask | bit) : (down_mask & ~bit);
       } else if (!api.received(hello[j])) {
         continue;
       }
@@ -414,9 +426,13 @@ std::shared_ptr<bl::AfsmType> make_peer_watch(const ControllerParams& p) {
     lame_mask &= ~lost_mask;
     api.set_var(lost, lost_mask);
     api.set_var(lame, lame_mask);
-    // A lost leg holds whatever pose it had: the body is lifted so that its foot clears
-    // the ground rather than dragging (the lift-body agent, figure 14, recruited).
-    if (lost_mask != 0) api.output(raise_body, 1);
+    api.set_var(down, down_mask);
+    // A lost leg holds whatever pose it had: the body is lifted so that a foot it left in
+    // the air clears the ground rather than dragging (the lift-body agent, figure 14,
+    // recruited). Not one it left down: its leg, rigid, would pin that corner while the
+    // others raised the rest (an L1 killed in its support on the rough course pitched the
+    // body 37 deg nose down, and it fell).
+    if ((lost_mask & ~down_mask) != 0) api.output(raise_body, 1);
     const int now_status = lost_mask | (lame_mask << 6);
     if (now_status == api.var(sent)) return;
     const bool any_lost = lost_mask != 0;

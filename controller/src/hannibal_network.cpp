@@ -114,7 +114,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     }
     b.connect(leg + ".oscillator.clock",
               {leg + ".coupling_agent.own_clock", names::leg_actuator(leg, "clock")});
-    b.connect(leg + ".oscillator.stages", leg + ".support.M");
+    b.connect(leg + ".oscillator.stages",
+              {leg + ".support.M", leg + ".failure_recognition.stages"});
     b.connect(leg + ".oscillator.stage1", body + ".activate_phasing.stage1_" + leg);
     b.connect(leg + ".oscillator.hello", body + ".speed.rejoin", {.broadcast = true});
     b.connect(leg + ".oscillator.hello", body + ".peer_watch.hello_" + leg, {.broadcast = true});

@@ -404,6 +404,38 @@ TEST(PeerWatch, ALegsOwnHeartbeatsAreNoEvidenceAgainstItsPeers) {
   EXPECT_EQ(r.value("L2.peer_lost_active"), 1);
 }
 
+// A lost leg holds whatever pose it had. One whose last heartbeat said its foot was in the
+// air recruits the lift-body agent (its foot clears the ground); one whose foot was down
+// does not: its rigid leg would pin that corner while the others raised the rest.
+TEST(PeerWatch, ALostLegRaisesTheBodyOnlyIfItsFootWasInTheAir) {
+  const hc::ControllerParams p;
+  constexpr int kThere = 1;     // a heartbeat: there, not lame
+  constexpr int kFootDown = 4;  // ... and its foot down at the boundary
+  for (const int last_beat : {kThere, kThere | kFootDown}) {
+    SCOPED_TRACE(last_beat);
+    Rig r = walking_leg("L2", p);
+    const double silent_from = 3.0;
+    while (r.t() < silent_from + p.lost_after_messages * p.stage_s + p.lost_grace_s + 0.5) {
+      const double next = r.t() + p.tick_s;
+      const double k = std::round(next / p.stage_s);
+      if (std::abs(next - k * p.stage_s - p.tick_s) < 1e-6) {
+        for (const char* peer : {"L1", "L3", "R1", "R3"})
+          r.bus(std::string(peer) + ".failure_recognition.heartbeat", kThere | kFootDown);
+        if (next < silent_from) r.bus("R2.failure_recognition.heartbeat", last_beat);
+      }
+      follow(r, "L2");
+      contact_by_phase(r, "L2", false);
+      r.step();
+    }
+    EXPECT_EQ(r.var("L2.peer_watch.lost"), 1 << 4) << "R2 (bit 4) lost, and only R2";
+    if ((last_beat & kFootDown) != 0) {
+      EXPECT_EQ(r.var("L2.lift_body.raise"), 0) << "raised with R2's foot pinning its corner";
+    } else {
+      EXPECT_GT(r.var("L2.lift_body.raise"), 0) << "R2's foot in the air, left to drag";
+    }
+  }
+}
+
 TEST(FailureRecognition, ALegWhoseJointsFollowIsNeverLame) {
   const hc::ControllerParams p;
   Rig r = walking_leg("L2", p);

@@ -59,9 +59,9 @@ std::string case_name(std::string_view leg, int direction, double turn) {
 // which clocks it, from latching a foothold on an obstacle's face); and three are explicit, the
 // wires into find-foothold and the hold inhibitor of figure 17's cliff (the step's foothold, the
 // cliff sensor's retreat, find-foothold's hold of its own oscillator). The fault-tolerance layer
-// adds five: its failure recognition reads the clock (its quiet inhibits the step's hold,
-// which holds that clock), the servo's three targets explicitly (the lame pose suppresses
-// them), and the peer watch's lift-body recruit (the heartbeats it counts come from the
+// adds six: its failure recognition reads the clock and the gait's M (its quiet inhibits
+// the step's hold, which holds that clock), the servo's three targets explicitly (the lame pose
+// suppresses them), and the peer watch's lift-body recruit (the heartbeats it counts come from the
 // recognition, which reads the servo the raise moves). (The five-legged table comes with
 // the body's activation, not from the leg's own peer watch: no wire, no loop.)
 TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
@@ -88,6 +88,7 @@ TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
                   l + ".oscillator.clock -> " + l + ".coupling_agent.own_clock",
                   l + ".oscillator.clock -> " + l + ".failure_recognition.clock",
                   l + ".oscillator.clock -> " + l + ".find_foothold.clock",
+                  l + ".oscillator.stages -> " + l + ".failure_recognition.stages",
                   l + ".peer_watch.raise_body -> " + l + ".lift_body.request",
                   l + ".servo.lift -> " + l + ".failure_recognition.lift_cmd",
                   l + ".servo.swing -> " + l + ".failure_recognition.swing_cmd",

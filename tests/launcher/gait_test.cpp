@@ -1810,3 +1810,20 @@ TEST(FaultTolerance, ALimpFrontExtensionOnTheRoughCourseIsLiftedClearAndTheRobot
     EXPECT_GT(launcher::motion(r.tel, onset, duration).distance_m, 0.03);
   }
 }
+
+// L1 killed on the rough course at 10 s, in its support, its foot down before the 3 cm
+// block: the peers declare it lost 2.3 s later. Lifting the body for a lost leg (so that
+// a foot left in the air clears the ground) pinned that corner on L1's rigid leg while the
+// others raised the rest: the body pitched 37 deg nose down and the robot fell at 13 s
+// (0.71 m). A lost leg's last heartbeat now says where it left its foot, and a foot left
+// down is dragged instead (pitch at most 5 deg, no fall in 55 s).
+TEST(FaultTolerance, ALegKilledInItsSupportOnTheRoughCourseDoesNotTipTheBodyOverIt) {
+  const GaitRun r = run(rough_course_yaml(30, "  - {t: 10, kill: leg_L1}\n"), "rough_kill_L1_10");
+  const double lost = first_active_or(r.tel, "R1", "peer_lost", kFaultAt);
+  EXPECT_GT(lost, 10.0);
+  EXPECT_LE(lost, 10.0 + 2 * kTripodPeriod);
+  EXPECT_FALSE(r.summary.value("fell", true));
+  EXPECT_LT(r.summary.value("max_abs_pitch_deg", 90.0), 15.0);
+  // Walks on in the slow wave, the dead foot dragged: 15 / 21 cm by 30 s (delay 1 / 0).
+  EXPECT_GT(launcher::motion(r.tel, lost, 30.0).distance_m, 0.1);
+}

@@ -110,8 +110,17 @@ hannibal_add_test(sweep_test SOURCES sweep_test.cpp DEPS hannibal::launcher NO_D
 target_compile_definitions(sweep_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/sweep_runs"
   HANNIBAL_BIN="$<TARGET_FILE:hannibal>" HANNIBAL_SCENARIOS="${CMAKE_SOURCE_DIR}/scenarios")
 add_dependencies(sweep_test hannibal physics_server bus_emulator body_process leg_process)
-hannibal_discover_tests(sweep_test FILTER "-SweepCluster.*" LABELS launcher TIMEOUT 300
-  TEST_PREFIX "launcher.")
+hannibal_discover_tests(sweep_test FILTER "-SweepCluster.*:SweepCampaign.*" LABELS launcher
+  TIMEOUT 300 TEST_PREFIX "launcher.")
+# The shipped fault campaigns, whole (29 runs each, two at a time: both cores).
+foreach(campaign IN ITEMS flat:OnFlatGround* rough:OnTheRoughCourse*)
+  string(REPLACE ":" ";" parts "${campaign}")
+  list(GET parts 0 name)
+  list(GET parts 1 filter)
+  add_test(NAME launcher.fault_campaign.${name} COMMAND sweep_test --gtest_filter=SweepCampaign.${filter})
+  set_tests_properties(launcher.fault_campaign.${name} PROPERTIES TIMEOUT 600 PROCESSORS 2
+    LABELS launcher FAIL_REGULAR_EXPRESSION "\\[  PASSED  \\] 0 tests")
+endforeach()
 hannibal_discover_tests(sweep_test FILTER "SweepCluster.*" CLUSTERS 1 LABELS launcher TIMEOUT 300
   TEST_PREFIX "launcher.")
 

@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -548,5 +550,94 @@ metrics: [bus_utilization, deadline_misses]
     const std::string summary = read_file(out / "runs" / run / "summary.json");
     EXPECT_NE(summary.find("\"domain_id\""), std::string::npos) << run;
     EXPECT_EQ(summary.find("\"in_process\""), std::string::npos) << run << ": not on the cluster";
+  }
+}
+
+// results.csv's fields, a quoted field (the faults column: a YAML list) as one.
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> fields(1);
+  bool quoted = false;
+  for (const char ch : line) {
+    if (ch == '"') {
+      quoted = !quoted;
+    } else if (ch == ',' && !quoted) {
+      fields.emplace_back();
+    } else {
+      fields.back() += ch;
+    }
+  }
+  return fields;
+}
+
+struct Campaign {
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> runs;
+
+  std::string text(std::size_t run, const std::string& column) const {
+    const auto at = std::find(columns.begin(), columns.end(), column);
+    if (at == columns.end()) throw std::runtime_error("results.csv has no column " + column);
+    return runs.at(run).at(static_cast<std::size_t>(at - columns.begin()));
+  }
+  // NaN where the field is empty (no value: a fault not recognised).
+  double value(std::size_t run, const std::string& column) const {
+    const std::string v = text(run, column);
+    return v.empty() ? std::nan("") : std::stod(v);
+  }
+};
+
+Campaign run_campaign(const std::string& name) {
+  const auto dir = kOut / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto experiment =
+      std::filesystem::path(HANNIBAL_SCENARIOS).parent_path() / "experiments" / (name + ".yaml");
+  const auto out = dir / "out";
+  const int rc = run_hannibal({"sweep", experiment.string(), "--out", out.string(), "--in-process",
+                               "--jobs", "2", "--no-progress"},
+                              dir / "sweep.log", std::chrono::seconds(540));
+  EXPECT_EQ(rc, 0) << read_file(dir / "sweep.log");
+  Campaign c;
+  const auto lines = lines_of(out / "results.csv");
+  if (lines.empty()) return c;
+  c.columns = csv_fields(lines[0]);
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    c.runs.push_back(csv_fields(lines[i]));
+    EXPECT_EQ(c.runs.back().size(), c.columns.size()) << lines[i];
+  }
+  return c;
+}
+
+// The shipped fault campaigns (experiments/fault_matrix*.yaml, the README's fault matrix)
+// run whole, in-process: every run completes and none falls; on flat ground the network
+// recognises every fault it can (all but a partition and bus loss, which no leg's own
+// sensors see) and each run walks at least 0.3 of the fault-free distance (degraded, not
+// stalled); on the rough course the fault-free run crosses it.
+TEST(SweepCampaign, OnFlatGroundEveryFaultIsRecognisedAndNoRunFallsOrStalls) {
+  const Campaign c = run_campaign("fault_matrix");
+  ASSERT_EQ(c.runs.size(), 29u);
+  ASSERT_EQ(c.text(0, "faults"), "[]") << "the first run is the fault-free one";
+  const double free = c.value(0, "distance_m");
+  EXPECT_GT(free, 1.4);
+  for (std::size_t i = 0; i < c.runs.size(); ++i) {
+    const std::string faults = c.text(i, "faults");
+    SCOPED_TRACE(faults);
+    EXPECT_EQ(c.value(i, "complete"), 1.0);
+    EXPECT_EQ(c.value(i, "fell"), 0.0);
+    EXPECT_GE(c.value(i, "distance_m"), 0.3 * free);
+    const bool seen_by_the_network = i > 0 && faults.find("partition") == std::string::npos &&
+                                     faults.find("bus:") == std::string::npos;
+    if (seen_by_the_network) EXPECT_TRUE(std::isfinite(c.value(i, "fault_latency_s")));
+  }
+}
+
+TEST(SweepCampaign, OnTheRoughCourseNoRunFalls) {
+  const Campaign c = run_campaign("fault_matrix_rough");
+  ASSERT_EQ(c.runs.size(), 29u);
+  ASSERT_EQ(c.text(0, "faults"), "[]") << "the first run is the fault-free one";
+  EXPECT_EQ(c.value(0, "passed"), 1.0) << "the fault-free run crosses";
+  for (std::size_t i = 0; i < c.runs.size(); ++i) {
+    SCOPED_TRACE(c.text(i, "faults"));
+    EXPECT_EQ(c.value(i, "complete"), 1.0);
+    EXPECT_EQ(c.value(i, "fell"), 0.0);
   }
 }

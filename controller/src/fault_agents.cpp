@@ -129,6 +129,14 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const bl::VarId lame = t->variable("lame", 0);
   // The support stage a leg turned lame in: it lifts clear when its clock leaves it (-1: posed).
   const bl::VarId pose_after = t->variable("pose_after", -1);
+  // The joints whose count made the leg lame (bit j: joint j), where their pots were then, and
+  // which of them have moved since by more than their limit: a lame leg rejoins only when each
+  // of them has been seen to move (a joint locked at its lame pose does not, yet is "at" it).
+  const bl::VarId failed_joints = t->variable("failed_joints", 0);
+  const bl::VarId moved_joints = t->variable("moved_joints", 0);
+  const std::array<bl::VarId, 3> pot_at_lame = {t->variable("lift_pot_at_lame", 0),
+                                                t->variable("swing_pot_at_lame", 0),
+                                                t->variable("ext_pot_at_lame", 0)};
   const std::array<bl::VarId, 3> bad_ticks = {t->variable("lift_bad_ticks", 0),
                                               t->variable("swing_bad_ticks", 0),
                                               t->variable("ext_bad_ticks", 0)};
@@ -239,7 +247,11 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
           j == kExtension && c >= kFirstSupportStage && api.read(pos[j]) * lsb[j] < target;
       const std::int32_t weight = collapsing ? static_cast<std::int32_t>(error) : 1;
       api.set_var(bad_ticks[j], bad ? api.var(bad_ticks[j]) + weight : 0);
-      failed = failed || api.var(bad_ticks[j]) >= persist;
+      if (!is_lame && api.var(bad_ticks[j]) >= persist) {
+        failed = true;
+        api.set_var(failed_joints, api.var(failed_joints) | (1 << j));
+        api.set_var(pot_at_lame[j], api.read(pos[j]));
+      }
     }
     if (!is_lame) {
       if (failed) {
@@ -251,13 +263,27 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
         // joints locked at 5 to 7 s; R3's extension limp at 5 s and L3's at 6.2 s fell before).
         api.set_var(pose_after, c >= kFirstSupportStage ? c : -1);
         api.set_var(good_ticks, 0);
+        api.set_var(moved_joints, 0);
         api.output(heartbeat, 2);
         api.output(lame_active, 1);
       }
     } else {
-      api.set_var(good_ticks, worst < 0.5 ? api.var(good_ticks) + 1 : 0);
+      // A joint locked where the lame pose puts it seems to follow it: R1's swing locked at
+      // 5.5 s, 0.07 rad from the pose, rejoined after recover_s and was lame again 1.2 s later,
+      // over and over (7 spells in 20 s, the spine reset each time), and fell. Only a failed
+      // joint that has moved since is evidence that it follows (a masked pot is none).
+      for (std::size_t j = 0; j < 3; ++j) {
+        const int bit = 1 << static_cast<int>(j);
+        if ((api.var(failed_joints) & bit) == 0 || (api.var(pot_mask) & bit) != 0) continue;
+        if (std::abs(api.read(pos[j]) - api.var(pot_at_lame[j])) * lsb[j] > limit[j])
+          api.set_var(moved_joints, api.var(moved_joints) | bit);
+      }
+      const int must_move = api.var(failed_joints) & ~api.var(pot_mask);
+      const bool followed = (api.var(moved_joints) & must_move) == must_move;
+      api.set_var(good_ticks, worst < 0.5 && followed ? api.var(good_ticks) + 1 : 0);
       if (api.var(good_ticks) >= recover) {
         api.set_var(lame, 0);
+        api.set_var(failed_joints, 0);
         for (const bl::VarId v : bad_ticks) api.set_var(v, 0);
         api.output(heartbeat, 1);
         api.output(lame_active, 0);

@@ -55,7 +55,8 @@ set(gait_group_filters
   rough_course "RoughCourse.*" fault_tolerance "FaultTolerance.*"
   fault_tolerance.onsets "Onsets/FiveLeggedOnset.*"
   fault_tolerance.recognition "Onsets/LockedSwingOnset.*"
-  fault_tolerance.limp_extension "Onsets/LimpExtensionOnset.*")
+  fault_tolerance.limp_extension "Onsets/LimpExtensionOnset.*"
+  fault_tolerance.corners "CornerMatrix.*")
 hannibal_cluster_properties(one_cluster 1)
 foreach(gait tripod ripple slow_wave)
   list(APPEND gait_group_filters cluster.${gait} "Cluster/*/${gait}")

@@ -1789,6 +1789,48 @@ TEST_P(LimpExtensionOnset, ARearCornerSunkInItsSupportIsLameSoonAndTheRobotWalks
 
 INSTANTIATE_TEST_SUITE_P(Onsets, LimpExtensionOnset, ::testing::Values(5.5, 7.5, 10.0), onset_name);
 
+// The corner matrix's two falls (L1, R1, L3, R3 x lift, swing, extension x limp, locked x
+// onsets 5, 5.5, 6.2, 7, 7.5 and 10 s: 144 runs, tripod, flat, 20 s). R1's swing locked at
+// 5.5 s locks 0.07 rad from the lame pose's swing angle, within half the joint's limit of
+// it: the lame leg seemed to follow its pose, rejoined after recover_s and was lame again
+// 1.2 s later, over and over (7 spells in 20 s, the spine reset and the gait changed each
+// time), and fell at 14 s. Now a lame leg rejoins only once each joint that failed has been
+// seen to move: it stays lame and the robot walks the slow wave on the other five.
+TEST(CornerMatrix, ASwingLockedAtItsLamePoseKeepsTheLegLameAndTheRobotUp) {
+  const double onset = 5.5;
+  const double duration = 20.0;
+  const GaitRun r =
+      run(faulted_yaml(duration, "  - {t: 5.5, joint: {leg: R1, joint: swing, kind: locked}}\n"),
+          "corner_locked_swing_R1_55");
+  expect_recognised_within(r.tel, "R1", "lame", onset, 2.0);
+  const launcher::BehaviourActivity lame =
+      launcher::behaviour_activity(r.tel, behaviour_bit("lame"));
+  EXPECT_EQ(lame.activations, 1) << "one lame spell: the leg never rejoins";
+  EXPECT_FALSE(r.summary.value("fell", true));
+  EXPECT_LT(r.summary.value("max_abs_pitch_deg", 90.0), 10.0);
+  EXPECT_EQ(m_at(r.tel, duration - 0.5), 12.0) << "the slow wave with a corner leg out";
+  EXPECT_GT(launcher::motion(r.tel, onset, duration).distance_m, 0.2);
+}
+
+// R1's limp extension at 7.5 s, in its support: the front corner sinks, the body pitches
+// 20 deg nose down and rolls 8 deg, and the front legs of the other tripod, in their
+// recovery, come down on the ground early. Lame 0.29 s after the onset; the corner shift
+// then moved every foot 4 cm forward within 0.27 s and the roll levelling, integrating the
+// sunk corner's roll at 2/s, lengthened R2: the planted front feet levered the body past
+// level as the corner came up, onto its back (40 deg at 8.7 s; 27.3 deg with no actuation
+// delay). With the roll levelling at 1/s: 23.4 / 19.9 deg (delay 1 / 0), walking on.
+TEST(CornerMatrix, AFrontCornerSunkOnALimpExtensionIsNotLeveredOntoItsBack) {
+  const double onset = 7.5;
+  const double duration = 20.0;
+  const GaitRun r =
+      run(faulted_yaml(duration, limp_extension("R1", onset)), "corner_limp_extension_R1_75");
+  expect_recognised_within(r.tel, "R1", "lame", onset, 0.6);
+  EXPECT_FALSE(r.summary.value("fell", true));
+  EXPECT_LT(r.summary.value("max_abs_pitch_deg", 90.0), 25.0);
+  EXPECT_EQ(m_at(r.tel, duration - 0.5), 12.0) << "the slow wave with a corner leg out";
+  EXPECT_GT(launcher::motion(r.tel, onset, duration).distance_m, 0.1);
+}
+
 // The same on the rough course, L1's (the fault campaign's row): at 10 s, on the first
 // blocks, lame 1.1 s later with its foot left on the ground (down 74 % of the time), dragged
 // over the course until the robot fell at 48.8 s; at 25 s, on the hills, the front corner sank

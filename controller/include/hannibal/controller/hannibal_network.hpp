@@ -194,9 +194,13 @@ struct ControllerParams {
   // hanging at its stop, the lift raises the foot that high all the same).
   double lame_lift_m = 0.05;
   // With a leg out the body is levelled in roll: the roll beyond the dead band is
-  // integrated at this gain into a correction of at most roll_level_max.
+  // integrated at this gain into a correction of at most roll_level_max. The verdict comes
+  // while a corner sunk on a limp extension still rolls the body: at 2/s the correction of
+  // that roll (R1's at 7.5 s: 8 deg), lengthening the right legs' feet on the ground, with
+  // the corner shift levered the body past level as the corner came up, onto its back
+  // (roll +8 -> -11 deg, pitch +20 -> -40 deg); at 1/s it is not (20.5 deg at most).
   double roll_level_dead_band = 1.0 * kDegree;
-  double roll_level_gain_per_s = 2.0;
+  double roll_level_gain_per_s = 1.0;
   double roll_level_max = 12.0 * kDegree;
   // A corner leg out (lame or lost) leaves no foot at that end of its side, and with the
   // centre of mass at the body's centre no gait keeps it inside the support: the slow wave

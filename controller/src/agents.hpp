@@ -77,7 +77,7 @@ inline bool in_recovery(int clock) {
 }
 
 // A leg's heartbeat (failure recognition, one a stage): there (1), or lame (2), and whether
-// its foot was down at the stage boundary (+4), so that the others know how a leg that
+// its foot is down in the stage that begins (+4), so that the others know how a leg that
 // then falls silent left its foot.
 inline constexpr int kHeartbeatThere = 1;
 inline constexpr int kHeartbeatLame = 2;

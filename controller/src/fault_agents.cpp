@@ -196,10 +196,11 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     const std::int32_t stage_now = stage_index(api, stage);
     if (stage_now != api.var(last_stage)) {
       // The clock read here is the stage that ends (a tick late); the heartbeat tells
-      // whether the foot is down in the stage that begins (its support: a lame leg's is
-      // lifted clear).
+      // whether the foot is down in the stage that begins: its support, or standing (clock
+      // 0); a lame leg's is lifted clear. (A hold that keeps the clock at this boundary is
+      // not foreseen: a foot held in the air at the end of its recovery says down.)
       const int m = std::max(static_cast<int>(api.read(stages)), kFirstSupportStage);
-      const bool down = !is_lame && !in_recovery(c % m + 1);
+      const bool down = !is_lame && (c == 0 || !in_recovery(c % m + 1));
       if (api.var(last_stage) >= 0)
         api.output(heartbeat,
                    (is_lame ? kHeartbeatLame : kHeartbeatThere) | (down ? kHeartbeatFootDown : 0));

@@ -1740,7 +1740,7 @@ INSTANTIATE_TEST_SUITE_P(Onsets, LockedSwingOnset, ::testing::Values(5.0, 5.5, 6
 // the run. Now an extension short of its command in the support counts its error (lame 0.27
 // to 0.38 s after), the spine goes back to where it had settled when a leg turns lame and
 // turns slowly while one is, and the lame pose raises the lift for the extension where its
-// pot says it is (pitch at most 16.5 to 21.7 deg, the foot clear of the ground).
+// pot says it is (pitch at most 16.3 to 21.7 deg, the foot clear of the ground).
 namespace {
 
 // The share of the ticks from `from` to `to` in which `leg`'s foot is on the ground.

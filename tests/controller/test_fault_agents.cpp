@@ -409,9 +409,9 @@ TEST(PeerWatch, ALegsOwnHeartbeatsAreNoEvidenceAgainstItsPeers) {
 // does not: its rigid leg would pin that corner while the others raised the rest.
 TEST(PeerWatch, ALostLegRaisesTheBodyOnlyIfItsFootWasInTheAir) {
   const hc::ControllerParams p;
-  constexpr int kThere = 1;     // a heartbeat: there, not lame
-  constexpr int kFootDown = 4;  // ... and its foot down at the boundary
-  for (const int last_beat : {kThere, kThere | kFootDown}) {
+  constexpr hb::Value kThere = 1;              // a heartbeat: there, not lame
+  constexpr hb::Value kThereFootDown = 1 | 4;  // ... and its foot down in the stage that begins
+  for (const hb::Value last_beat : {kThere, kThereFootDown}) {
     SCOPED_TRACE(last_beat);
     Rig r = walking_leg("L2", p);
     const double silent_from = 3.0;
@@ -420,7 +420,7 @@ TEST(PeerWatch, ALostLegRaisesTheBodyOnlyIfItsFootWasInTheAir) {
       const double k = std::round(next / p.stage_s);
       if (std::abs(next - k * p.stage_s - p.tick_s) < 1e-6) {
         for (const char* peer : {"L1", "L3", "R1", "R3"})
-          r.bus(std::string(peer) + ".failure_recognition.heartbeat", kThere | kFootDown);
+          r.bus(std::string(peer) + ".failure_recognition.heartbeat", kThereFootDown);
         if (next < silent_from) r.bus("R2.failure_recognition.heartbeat", last_beat);
       }
       follow(r, "L2");
@@ -428,7 +428,7 @@ TEST(PeerWatch, ALostLegRaisesTheBodyOnlyIfItsFootWasInTheAir) {
       r.step();
     }
     EXPECT_EQ(r.var("L2.peer_watch.lost"), 1 << 4) << "R2 (bit 4) lost, and only R2";
-    if ((last_beat & kFootDown) != 0) {
+    if (last_beat == kThereFootDown) {
       EXPECT_EQ(r.var("L2.lift_body.raise"), 0) << "raised with R2's foot pinning its corner";
     } else {
       EXPECT_GT(r.var("L2.lift_body.raise"), 0) << "R2's foot in the air, left to drag";

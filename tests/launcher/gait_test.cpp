@@ -1779,11 +1779,11 @@ TEST_P(LimpExtensionOnset, ARearCornerSunkInItsSupportIsLameSoonAndTheRobotWalks
   // Walks on in the five-legged slow wave, which covers at most a stride (0.1 m) in its
   // 12 stages (7.2 s). At 5.5 s the sunk corner pitches the body 20 deg nose up while L1
   // swings: L1 finds no ground at its AEP and measures that "hole" (ground behind, then
-  // ahead) before it steps on, two search steps, so that run walks 7.6 / 9.1 cm (delay 1 /
-  // 0), the later onsets 12 to 18 cm.
+  // ahead) before it steps on, two search steps, so that run walks 7.0 cm (both settings),
+  // the later onsets 7.7 to 12.4 cm (with the roll levelling at 2/s: 7.6 / 9.1 cm, 12 to 18).
   EXPECT_GT(launcher::motion(r.tel, onset, duration).distance_m, 0.06);
-  // Lifted clear (before: down 87 % of the time from 9 s on at 5.5 s; now at most 5.8 %, the
-  // 5.5 s run's touches while L1 searches).
+  // Lifted clear (before: down 87 % of the time from 9 s on at 5.5 s; now at most 6.9 %:
+  // touches while the others search or the corner sags, 10 s with no actuation delay).
   EXPECT_LT(share_down(r.tel, "R3", lame + 2 * kStage, duration), 0.07);
 }
 

@@ -626,7 +626,9 @@ TEST(SweepCampaign, OnFlatGroundEveryFaultIsRecognisedAndNoRunFallsOrStalls) {
     EXPECT_GE(c.value(i, "distance_m"), 0.3 * free);
     const bool seen_by_the_network = i > 0 && faults.find("partition") == std::string::npos &&
                                      faults.find("bus:") == std::string::npos;
-    if (seen_by_the_network) EXPECT_TRUE(std::isfinite(c.value(i, "fault_latency_s")));
+    if (seen_by_the_network) {
+      EXPECT_TRUE(std::isfinite(c.value(i, "fault_latency_s")));
+    }
   }
 }
 

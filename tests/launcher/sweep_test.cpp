@@ -553,12 +553,18 @@ metrics: [bus_utilization, deadline_misses]
   }
 }
 
-// results.csv's fields, a quoted field (the faults column: a YAML list) as one.
+// results.csv's fields, a quoted field (the faults column: a YAML list) as one, a doubled
+// quote in it as one quote (as sweep_results.cpp writes them). launcher::read_csv reads
+// numbers only and drops a row whose cells do not match the header.
 std::vector<std::string> csv_fields(const std::string& line) {
   std::vector<std::string> fields(1);
   bool quoted = false;
-  for (const char ch : line) {
-    if (ch == '"') {
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char ch = line[i];
+    if (ch == '"' && quoted && i + 1 < line.size() && line[i + 1] == '"') {
+      fields.back() += '"';
+      ++i;
+    } else if (ch == '"') {
       quoted = !quoted;
     } else if (ch == ',' && !quoted) {
       fields.emplace_back();

@@ -63,7 +63,7 @@ struct RuleRt {
   When::Kind kind = When::Kind::always;
   std::uint16_t arg = 0;
   std::int32_t state = -1;
-  Status (*call)(const void* fn, Api& api) = nullptr;
+  void (*call)(const void* fn, Api& api) = nullptr;  ///< a fault returned is set in the Api
   const void* fn = nullptr;
 };
 
@@ -101,11 +101,9 @@ struct GateRt {
 /// (for an AFSM a copy of its AfsmRt fields, so a run touches no second table).
 struct NodeRt : AfsmAt {       // AfsmAt::index: the AFSM, or the gate
   std::uint8_t kind = 0;       ///< 0 AFSM, 1 gate
-  std::uint8_t gate_mode = 0;  ///< as AfsmRt::gate_mode
   const TypeRt* ty = nullptr;  ///< &Compiled::types[type] (AFSMs)
   std::uint32_t type = 0;
   std::uint32_t out_base = 0;
-  std::uint32_t gate = kNone;
   std::uint32_t dest_begin = 0;
   // state its outputs are likely to touch (kNone: none), for prefetching
   std::uint32_t inh = kNone;   ///< an inhibitor on one of its outputs

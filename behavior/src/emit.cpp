@@ -81,7 +81,7 @@ void Compiler::emit_types() {
         rr.call = r.direct.call;
         rr.fn = fn;
       } else {  // through the std::function
-        rr.call = [](const void* a, Api& api) { return (*static_cast<const Action*>(a))(api); };
+        rr.call = &detail::call_action;
         rr.fn = &r.action;
       }
       tr.rules.push_back(rr);

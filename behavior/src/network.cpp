@@ -36,6 +36,11 @@ void Api::stop_timer(TimerId t) {
 
 namespace detail {
 
+// A rule's action called through its std::function (one whenever() did not wrap).
+void call_action(const void* action, Api& api) {
+  if ((*static_cast<const Action*>(action))(api) == Status::fault) api.fault_ = true;
+}
+
 namespace {
 constexpr int kPrefetchFar = 12;
 constexpr int kPrefetchNear = 6;
@@ -325,39 +330,34 @@ template <bool Checked>
 [[gnu::always_inline]] inline void Runtime::run_afsm(const NodeRt& af) noexcept {
   if (af.gate_mode != 0 && (af.gate_mode == 2 || h_.gate_active[af.gate] == 0)) return;
   const TypeRt& ty = *af.ty;
-  AfsmSlot& me = h_.afsm[af.index];
   Api& api = api_;  // the context's arrays and the time were set by tick()
-  api.at_ = &af;
+  api.at_ = &af;    // (first_run() and activated() read the AFSM's record when asked)
   api.shape_ = &ty;
   api.out_mask_ = 0;
   api.fault_ = false;
-  const bool first = me.started == 0;
-  me.started = 1;
-  api.first_run_ = first;
-  // a behaviour that is always active rose on tick 1, which is every member's first run
-  api.activated_ = af.gate_mode == 1 ? h_.gate_rise[af.gate] == tick_ : first;
   ++rep_.counters.runs;
 
   // (a rule's input or timer index is below the type's count: AfsmType::whenever checks it)
-  bool fault = false;
   for (const RuleRt& r : ty.rules) {
-    bool fire = false;
     if (r.kind == When::Kind::received) [[likely]] {
-      fire = h_.regs[af.reg_base + r.arg].tick == tick_;
+      if (h_.regs[af.reg_base + r.arg].tick != tick_) continue;
     } else {
+      bool fire = false;
       switch (r.kind) {
         case When::Kind::always: fire = true; break;
         case When::Kind::received: break;
         case When::Kind::any_received: fire = api.any_received(); break;
         case When::Kind::timer: fire = h_.timers[af.timer_base + r.arg].fired == tick_; break;
-        case When::Kind::start: fire = api.first_run_; break;
-        case When::Kind::activated: fire = api.activated_; break;
+        case When::Kind::start: fire = api.first_run(); break;
+        case When::Kind::activated: fire = api.activated(); break;
       }
+      if (!fire) continue;
     }
-    if (fire && r.state >= 0 && me.state != r.state) fire = false;
-    if (fire && r.call(r.fn, api) == Status::fault) fault = true;
+    if (r.state >= 0 && h_.afsm[af.index].state != r.state) continue;
+    r.call(r.fn, api);
   }
-  if (fault || api.fault_) [[unlikely]] {
+  h_.afsm[af.index].started = 1;
+  if (api.fault_) [[unlikely]] {
     ++rep_.counters.faults;
     if (!rep_.first_fault.valid()) rep_.first_fault = AfsmId{af.index};
   }
@@ -558,6 +558,7 @@ StepReport Runtime::tick(Duration dt, const StepInputs& in) noexcept {
   api_.vars_ = h_.vars;
   api_.params_ = h_.params;
   api_.timers_ = h_.timers;
+  api_.gate_rise_ = h_.gate_rise;
   api_.rt_ = this;
   api_.now_ = now_;
   api_.tick_ = tick_;

@@ -80,6 +80,7 @@ class When {
   std::int32_t state_ = -1;
 };
 
+class Api;
 namespace detail {
 class Runtime;
 struct Compiled;
@@ -89,11 +90,17 @@ struct TypeShape {
   std::uint32_t n_in = 0, n_out = 0, n_states = 0, n_timers = 0, n_vars = 0, n_params = 0;
 };
 /// Where an AFSM's state, registers, variables, parameters and timers are in the context's
-/// arrays (the head of its schedule record, pointed to by the Api during a run).
+/// arrays, and its behaviour (the head of its schedule record, pointed to by the Api during
+/// a run).
 struct AfsmAt {
   std::uint32_t index = 0;  ///< the AFSM (its state slot)
   std::uint32_t reg_base = 0, var_base = 0, param_base = 0, timer_base = 0;
+  std::uint32_t gate = 0xFFFFFFFFU;  ///< its behaviour's gate (none: ~0)
+  std::uint8_t gate_mode = 0;  ///< 0: no behaviour or always active, 1: dynamic, 2: never active
 };
+template <class Fn>
+struct RuleFn;
+void call_action(const void* action, Api& api);
 }  // namespace detail
 
 /// What a rule may do while its AFSM runs. Obtained only as the argument of a rule.
@@ -179,13 +186,20 @@ class Api {
   // --- time ------------------------------------------------------------------------
   [[nodiscard]] Duration now() const { return Duration{now_}; }
   [[nodiscard]] std::uint32_t tick() const { return tick_; }
-  [[nodiscard]] bool first_run() const { return first_run_; }
-  [[nodiscard]] bool activated() const { return activated_; }
+  /// (an AFSM is marked as started when its first run ends)
+  [[nodiscard]] bool first_run() const { return afsms_[at_->index].started == 0; }
+  /// A behaviour that is always active rose on tick 1, which is every member's first run.
+  [[nodiscard]] bool activated() const {
+    return at_->gate_mode == 1 ? gate_rise_[at_->gate] == tick_ : first_run();
+  }
 
   static constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
 
  private:
   friend class detail::Runtime;
+  template <class Fn>
+  friend struct detail::RuleFn;
+  friend void detail::call_action(const void* action, Api& api);
   Api() = default;
   [[nodiscard]] Value bad() const {
     fault_ = true;
@@ -193,9 +207,10 @@ class Api {
   }
 
   // The runtime keeps one Api for a tick: the context's arrays and the time are set once,
-  // the running AFSM (at_, shape_) and the run's outputs and flags for each run.
+  // the running AFSM (at_, shape_) and the run's outputs and fault flag for each run.
   const detail::RegSlot* regs_ = nullptr;
   detail::AfsmSlot* afsms_ = nullptr;
+  const std::uint32_t* gate_rise_ = nullptr;
   std::int32_t* vars_ = nullptr;
   const std::int32_t* params_ = nullptr;
   const detail::TimerSlot* timers_ = nullptr;
@@ -205,9 +220,7 @@ class Api {
   const detail::AfsmAt* at_ = nullptr;
   const detail::TypeShape* shape_ = nullptr;
   std::uint64_t out_mask_ = 0;
-  bool first_run_ = false;
-  bool activated_ = false;
-  mutable bool fault_ = false;
+  mutable bool fault_ = false;  ///< set by a misused handle or a rule returning fault
   Value out_val_[kMaxOutputs];
 };
 
@@ -217,7 +230,8 @@ using Action = std::function<Status(Api&)>;
 namespace detail {
 /// What whenever() stores in a rule's Action: the callable, returning Status whatever it
 /// returns. `call` runs it given `target` of the Action, so the runtime calls the rule
-/// through one plain function pointer instead of std::function's dispatch.
+/// through one plain function pointer instead of std::function's dispatch; a fault is
+/// recorded in the Api (as a misused handle is), so a void rule returns nothing to test.
 template <class Fn>
 struct RuleFn {
   Fn fn;
@@ -229,9 +243,14 @@ struct RuleFn {
       return std::invoke(fn, api);
     }
   }
-  static Status call(const void* self, Api& api) {
+  static void call(const void* self, Api& api) {
     // the Action is not a const object; rules() only hands it out as const
-    return (*static_cast<RuleFn*>(const_cast<void*>(self)))(api);  // NOLINT(*-const-cast)
+    auto& rule = *static_cast<RuleFn*>(const_cast<void*>(self));  // NOLINT(*-const-cast)
+    if constexpr (std::is_void_v<std::invoke_result_t<Fn&, Api&>>) {
+      std::invoke(rule.fn, api);
+    } else if (std::invoke(rule.fn, api) == Status::fault) {
+      api.fault_ = true;
+    }
   }
   static const void* target(const Action& a) { return a.target<RuleFn>(); }
 };
@@ -279,9 +298,10 @@ class AfsmType {
                     RuleCall{&Wrapped::call, &Wrapped::target}, std::move(rule_name));
   }
 
-  /// How the runtime calls a rule's action directly: `call(target(action), api)`.
+  /// How the runtime calls a rule's action directly: `call(target(action), api)` (a fault
+  /// returned is recorded in the Api).
   struct RuleCall {
-    Status (*call)(const void* fn, Api& api) = nullptr;
+    void (*call)(const void* fn, Api& api) = nullptr;
     const void* (*target)(const Action& action) = nullptr;
   };
 

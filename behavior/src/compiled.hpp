@@ -357,15 +357,19 @@ class Runtime {
     const std::int64_t* inh_period;
     const std::int32_t* params;
     const std::uint32_t* reg_chain_begin;
+    std::uint32_t* wheel;
+    const std::int64_t* timer_period;
   };
   static Hot hot(const Compiled& c, Context& x) noexcept {
-    return Hot{
-        x.regs_.data(),      x.afsm_.data(),       x.vars_.data(),          x.timers_.data(),
-        x.wake_.data(),      x.sup_until_.data(),  x.inh_until_.data(),     x.gate_active_.data(),
-        x.gate_rise_.data(), x.gate_accum_.data(), x.pend_flag_.data(),     x.pend_list_.data(),
-        x.pend_val_.data(),  c.nodes.data(),       c.outs.data(),           c.out_side.data(),
-        c.dests.data(),      c.chain.data(),       c.inh_list.data(),       c.sup_period.data(),
-        c.inh_period.data(), c.params.data(),      c.reg_chain_begin.data()};
+    return Hot{x.regs_.data(),       x.afsm_.data(),           x.vars_.data(),
+               x.timers_.data(),     x.wake_.data(),           x.sup_until_.data(),
+               x.inh_until_.data(),  x.gate_active_.data(),    x.gate_rise_.data(),
+               x.gate_accum_.data(), x.pend_flag_.data(),      x.pend_list_.data(),
+               x.pend_val_.data(),   c.nodes.data(),           c.outs.data(),
+               c.out_side.data(),    c.dests.data(),           c.chain.data(),
+               c.inh_list.data(),    c.sup_period.data(),      c.inh_period.data(),
+               c.params.data(),      c.reg_chain_begin.data(), x.wheel_.data(),
+               c.timer_period.data()};
   }
 
   const Compiled& c_;

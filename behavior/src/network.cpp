@@ -7,33 +7,6 @@
 
 namespace hannibal::behavior {
 
-// --- Api methods that need the runtime -------------------------------------------------
-
-void Api::start_timer(TimerId t) {
-  if (t.index >= shape_->n_timers) {
-    fault_ = true;
-    return;
-  }
-  rt_->arm_timer_default(at_->timer_base + t.index, now_);
-}
-
-void Api::start_timer(TimerId t, Duration period) {
-  if (t.index >= shape_->n_timers) {
-    fault_ = true;
-    return;
-  }
-  const std::int64_t p = std::max<std::int64_t>(0, period.count());
-  rt_->arm_timer(at_->timer_base + t.index, now_ + p);
-}
-
-void Api::stop_timer(TimerId t) {
-  if (t.index >= shape_->n_timers) {
-    fault_ = true;
-    return;
-  }
-  rt_->disarm_timer(at_->timer_base + t.index);
-}
-
 namespace detail {
 
 // A rule's action called through its std::function (one whenever() did not wrap).
@@ -86,25 +59,36 @@ inline std::uint32_t wheel_bucket(std::int64_t t) noexcept {
   return static_cast<std::uint32_t>(static_cast<std::uint64_t>(t) >> Runtime::kWheelShift) &
          (Runtime::kWheelSize - 1);
 }
-}  // namespace
 
-void Runtime::wheel_insert(Context& x, std::uint32_t timer) noexcept {
-  TimerSlot& ts = x.timers_[timer];
-  std::uint32_t& head = x.wheel_[wheel_bucket(ts.deadline)];
+// The list operations on the context's slots and bucket heads (the tick's through Hot).
+[[gnu::always_inline]] inline void wheel_link(TimerSlot* timers, std::uint32_t* wheel,
+                                              std::uint32_t timer) noexcept {
+  TimerSlot& ts = timers[timer];
+  std::uint32_t& head = wheel[wheel_bucket(ts.deadline)];
   ts.prev = kNone;
   ts.next = head;
-  if (head != kNone) x.timers_[head].prev = timer;
+  if (head != kNone) timers[head].prev = timer;
   head = timer;
 }
 
-void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
-  TimerSlot& ts = x.timers_[timer];
+[[gnu::always_inline]] inline void wheel_cut(TimerSlot* timers, std::uint32_t* wheel,
+                                             std::uint32_t timer) noexcept {
+  TimerSlot& ts = timers[timer];
   if (ts.prev != kNone)
-    x.timers_[ts.prev].next = ts.next;
+    timers[ts.prev].next = ts.next;
   else
-    x.wheel_[wheel_bucket(ts.deadline)] = ts.next;
-  if (ts.next != kNone) x.timers_[ts.next].prev = ts.prev;
+    wheel[wheel_bucket(ts.deadline)] = ts.next;
+  if (ts.next != kNone) timers[ts.next].prev = ts.prev;
   ts.next = ts.prev = kNone;
+}
+}  // namespace
+
+void Runtime::wheel_insert(Context& x, std::uint32_t timer) noexcept {
+  wheel_link(x.timers_.data(), x.wheel_.data(), timer);
+}
+
+void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
+  wheel_cut(x.timers_.data(), x.wheel_.data(), timer);
 }
 
 [[gnu::always_inline]] inline void Runtime::arm_timer(std::uint32_t timer,
@@ -115,21 +99,53 @@ void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
     ts.deadline = deadline;  // same bucket: the list stays as it is
     return;
   }
-  if (queued) wheel_unlink(x_, timer);
+  if (queued) wheel_cut(h_.timers, h_.wheel, timer);
   ts.deadline = deadline;
-  if (deadline != kNever) wheel_insert(x_, timer);
+  if (deadline != kNever) wheel_link(h_.timers, h_.wheel, timer);
 }
 
-void Runtime::arm_timer_default(std::uint32_t timer, std::int64_t now) noexcept {
-  arm_timer(timer, now + std::max<std::int64_t>(0, c_.timer_period[timer]));
+[[gnu::always_inline]] inline void Runtime::arm_timer_default(std::uint32_t timer,
+                                                              std::int64_t now) noexcept {
+  arm_timer(timer, now + std::max<std::int64_t>(0, h_.timer_period[timer]));
 }
 
 void Runtime::disarm_timer(std::uint32_t timer) noexcept {
   TimerSlot& ts = h_.timers[timer];
   if (ts.deadline == kNever) return;
-  wheel_unlink(x_, timer);
+  wheel_cut(h_.timers, h_.wheel, timer);
   ts.deadline = kNever;
 }
+
+}  // namespace detail
+
+// --- Api methods that need the runtime -------------------------------------------------
+
+void Api::start_timer(TimerId t) {
+  if (t.index >= shape_->n_timers) {
+    fault_ = true;
+    return;
+  }
+  rt_->arm_timer_default(at_->timer_base + t.index, now_);
+}
+
+void Api::start_timer(TimerId t, Duration period) {
+  if (t.index >= shape_->n_timers) {
+    fault_ = true;
+    return;
+  }
+  const std::int64_t p = std::max<std::int64_t>(0, period.count());
+  rt_->arm_timer(at_->timer_base + t.index, now_ + p);
+}
+
+void Api::stop_timer(TimerId t) {
+  if (t.index >= shape_->n_timers) {
+    fault_ = true;
+    return;
+  }
+  rt_->disarm_timer(at_->timer_base + t.index);
+}
+
+namespace detail {
 
 void Runtime::expire_timers(std::int64_t before) noexcept {
   // every bucket from the previous tick's time to this tick's (one turn at most); a bucket
@@ -139,12 +155,12 @@ void Runtime::expire_timers(std::int64_t before) noexcept {
   const auto last = static_cast<std::uint64_t>(now_) >> kWheelShift;
   const std::uint64_t count = std::min<std::uint64_t>(last - first + 1, kWheelSize);
   for (std::uint64_t k = 0; k < count; ++k) {
-    std::uint32_t t = x_.wheel_[(first + k) & (kWheelSize - 1)];
+    std::uint32_t t = h_.wheel[(first + k) & (kWheelSize - 1)];
     while (t != kNone) {
       TimerSlot& ts = h_.timers[t];
       const std::uint32_t next = ts.next;
       if (ts.deadline <= now_) {
-        wheel_unlink(x_, t);
+        wheel_cut(h_.timers, h_.wheel, t);
         ts.deadline = kNever;
         ts.fired = tick_;
         wake(ts.wake_rank);

@@ -22,7 +22,8 @@ inline constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max()
 inline constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
 inline constexpr std::int64_t kLongAgo = std::numeric_limits<std::int64_t>::min() / 4;
 
-enum class DestKind : std::uint8_t { reg = 0, sup = 1, inh = 2, gate = 3, delay = 4 };
+/// none: an output's first destination when it has none (unconnected or bus only).
+enum class DestKind : std::uint8_t { reg = 0, sup = 1, inh = 2, gate = 3, delay = 4, none = 5 };
 
 /// One local destination of a wire (16 bytes: a unit's wires share few cache lines). The
 /// wire itself (for the trace) is known to the caller.
@@ -43,14 +44,17 @@ struct TxInfo {
   HostId dst = 0;
 };
 
-/// What a message on a source reaches: 16 bytes read on every emission; the rarer
-/// inhibitors and bus transmissions are in OutSide, read only when `side` is set.
+/// What a message on a source reaches: 32 bytes read on every emission, holding its first
+/// destination (most wires have one: an emission reads no second table); further ones are
+/// in `dests`, the rarer inhibitors and bus transmissions in OutSide, read only when `side`
+/// is set.
 struct OutInfo {
-  std::uint32_t wire = kNone;  ///< kNone: the output is not connected
-  std::uint32_t dest_begin = 0, dest_end = 0;
+  Dest first{.kind = DestKind::none};
+  std::uint32_t wire = kNone;                  ///< kNone: the output is not connected
+  std::uint32_t more_begin = 0, more_end = 0;  ///< further destinations, in `dests`
   std::uint32_t side = 0;  ///< 1: has inhibitors or bus transmissions (out_side)
 };
-static_assert(sizeof(OutInfo) == 16);
+static_assert(sizeof(OutInfo) == 32);
 
 struct OutSide {
   std::uint32_t inh_begin = 0, inh_end = 0;
@@ -104,7 +108,7 @@ struct NodeRt : AfsmAt {       // AfsmAt::index: the AFSM, or the gate
   const TypeRt* ty = nullptr;  ///< &Compiled::types[type] (AFSMs)
   std::uint32_t type = 0;
   std::uint32_t out_base = 0;
-  std::uint32_t dest_begin = 0;
+  std::uint32_t dest_begin = kNone;  ///< the first of its outputs' further destinations
   // state its outputs are likely to touch (kNone: none), for prefetching
   std::uint32_t inh = kNone;   ///< an inhibitor on one of its outputs
   std::uint32_t sup = kNone;   ///< a suppressor its wires reach or pass
@@ -146,7 +150,7 @@ struct Compiled {
   BigVector<std::uint32_t> gate_members;
   BigVector<OutInfo> outs;      ///< local AFSM outputs, then local sensors
   BigVector<OutSide> out_side;  ///< by source, as outs
-  BigVector<Dest> dests;
+  BigVector<Dest> dests;        ///< sources' destinations after their first (OutInfo::more_*)
   BigVector<TxInfo> txs;
   BigVector<std::uint32_t> chain;  ///< suppressor indices, closest to the register first
   BigVector<std::uint32_t> reg_chain_begin, reg_chain_count;  ///< per register
@@ -194,7 +198,8 @@ struct Compiled {
       case DestKind::sup: return sups[e.index].name;
       case DestKind::inh: return inhs[e.index].name;
       case DestKind::gate:
-      case DestKind::delay: break;  // edges name what they reach, never a delay slot
+      case DestKind::delay:
+      case DestKind::none: break;  // edges name what they reach, never a delay slot
     }
     return gate_names[e.index];
   }

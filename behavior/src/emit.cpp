@@ -423,7 +423,8 @@ void Compiler::emit_wires() {
       c.out_of_wire[wi] = ls;
       detail::OutInfo& o = c.outs[ls];
       o.wire = wi;
-      o.dest_begin = u32(c.dests.size());
+      o.more_begin = o.more_end = u32(c.dests.size());
+      bool first = true;
       std::set<HostId> remote;
       for (std::uint32_t j = 0; j < w.dests.size(); ++j) {
         const TmpDest& t = w.dests[j];
@@ -443,9 +444,13 @@ void Compiler::emit_wires() {
           c.delay_wire.push_back(wi);
           d = slot;
         }
-        c.dests.push_back(d);
+        if (first)
+          o.first = d;
+        else
+          c.dests.push_back(d);
+        first = false;
       }
-      o.dest_end = u32(c.dests.size());
+      o.more_end = u32(c.dests.size());
       detail::OutSide& side = c.out_side[ls];
       side.tx_begin = u32(c.txs.size());
       const HostId src_h = sh;
@@ -484,19 +489,21 @@ void Compiler::emit_node_summaries() {
     c.timer_rank[t] = c.afsms[c.timer_owner[t]].rank;
   for (auto& n : c.nodes) {
     if (n.kind != 0 || n.out_base >= c.outs.size()) continue;
-    n.dest_begin = c.outs[n.out_base].dest_begin;
     const std::uint32_t n_out = c.types[c.afsms[n.index].type].n_out;
+    auto note = [&](const detail::Dest& d) {
+      if (n.slot == kNone && d.kind == detail::DestKind::delay) n.slot = d.target;
+      if (n.sup == kNone && d.kind == detail::DestKind::sup) n.sup = d.target;
+      if (n.sup == kNone && (d.kind == detail::DestKind::reg || d.kind == detail::DestKind::sup) &&
+          d.chain_count > 0)
+        n.sup = c.chain[c.reg_chain_begin[d.reg]];
+    };
     for (std::uint32_t o = n.out_base; o < n.out_base + n_out; ++o) {
       const detail::OutInfo& oi = c.outs[o];
       const detail::OutSide& side = c.out_side[o];
       if (n.inh == kNone && side.inh_begin < side.inh_end) n.inh = c.inh_list[side.inh_begin];
-      for (std::uint32_t k = oi.dest_begin; k < oi.dest_end; ++k) {
-        const detail::Dest& d = c.dests[k];
-        if (n.slot == kNone && d.kind == detail::DestKind::delay) n.slot = d.target;
-        if (n.sup == kNone && d.kind == detail::DestKind::sup) n.sup = d.target;
-        if (n.sup == kNone && d.kind != detail::DestKind::delay && d.chain_count > 0)
-          n.sup = c.chain[c.reg_chain_begin[d.reg]];
-      }
+      if (n.dest_begin == kNone && oi.more_begin < oi.more_end) n.dest_begin = oi.more_begin;
+      note(oi.first);
+      for (std::uint32_t k = oi.more_begin; k < oi.more_end; ++k) note(c.dests[k]);
     }
   }
 }

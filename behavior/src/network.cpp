@@ -230,6 +230,7 @@ template <bool Checked>
       trace<Checked>(TraceEvent::Kind::delivered, wire, 3, d.target, v);
       break;
     }
+    case DestKind::none: break;
     case DestKind::delay: {
       // written now, delivered at the start of the next tick (the last write wins)
       const std::uint32_t slot = d.target;
@@ -266,7 +267,8 @@ template <bool Checked>
 template <bool Checked>
 [[gnu::always_inline]] inline void Runtime::propagate(const OutInfo& o, const OutSide* side,
                                                       Value v) noexcept {
-  for (std::uint32_t i = o.dest_begin; i < o.dest_end; ++i)
+  deliver<Checked>(o.first, v, o.wire);
+  for (std::uint32_t i = o.more_begin; i < o.more_end; ++i)
     deliver<Checked>(h_.dests[i], v, o.wire);
   if (side == nullptr) return;
   for (std::uint32_t i = side->tx_begin; i < side->tx_end; ++i) {
@@ -419,7 +421,8 @@ void Runtime::prefetch_dest(const Dest& d) const noexcept {
     case DestKind::inh: __builtin_prefetch(&h_.inh_until[d.target], 1); break;
     case DestKind::delay: __builtin_prefetch(&h_.pend_val[d.target], 1); break;
     case DestKind::reg:
-    case DestKind::gate: break;
+    case DestKind::gate:
+    case DestKind::none: break;
   }
 }
 
@@ -447,14 +450,16 @@ void Runtime::prefetch_sensor(std::span<const SensorInput> in, std::size_t i) no
   }
   if (i + kPrefetchStep < n) {
     const std::uint32_t o = source(i + kPrefetchStep);
-    if (o != kNone && h_.outs[o].dest_begin < h_.outs[o].dest_end)
-      __builtin_prefetch(&h_.dests[h_.outs[o].dest_begin]);
+    if (o != kNone && h_.outs[o].more_begin < h_.outs[o].more_end)
+      __builtin_prefetch(&h_.dests[h_.outs[o].more_begin]);
   }
   if (i + 1 < n) {
     const std::uint32_t o = source(i + 1);
-    if (o != kNone)
-      for (std::uint32_t k = h_.outs[o].dest_begin; k < h_.outs[o].dest_end; ++k)
+    if (o != kNone) {
+      prefetch_dest(h_.outs[o].first);
+      for (std::uint32_t k = h_.outs[o].more_begin; k < h_.outs[o].more_end; ++k)
         prefetch_dest(h_.dests[k]);
+    }
   }
 }
 
@@ -484,7 +489,7 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
     prefetch_lines(&h_.regs[n.reg_base], 2);
     if (n.var_base < x_.vars_.size()) prefetch_lines(&h_.vars[n.var_base], 1);
     if (n.timer_base < x_.timers_.size()) prefetch_lines(&h_.timers[n.timer_base], 1);
-    if (n.out_base < c_.outs.size()) prefetch_lines(&h_.outs[n.out_base], 2);
+    if (n.out_base < c_.outs.size()) prefetch_lines(&h_.outs[n.out_base], 4);
     if (n.inh != kNone) prefetch_lines(&h_.out_side[n.out_base], 2);
     if (n.dest_begin < c_.dests.size()) prefetch_lines(&h_.dests[n.dest_begin], 2);
     if (n.inh != kNone) {

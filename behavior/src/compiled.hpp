@@ -65,6 +65,7 @@ struct OutSide {
 /// (the callable inside the type's Action, or the Action itself).
 struct RuleRt {
   When::Kind kind = When::Kind::always;
+  bool plain = false;  ///< received, in any state: the common case, tested first
   std::uint16_t arg = 0;
   std::int32_t state = -1;
   void (*call)(const void* fn, Api& api) = nullptr;  ///< a fault returned is set in the Api
@@ -307,6 +308,7 @@ class Runtime {
   void inject_wire_faults() noexcept;
   template <bool Checked>
   void run_afsm(const NodeRt& af) noexcept;
+  bool fires(const RuleRt& r, const NodeRt& af) const noexcept;
   template <bool Checked>
   void run_nodes(std::uint64_t* wake_words) noexcept;
   template <bool Checked>

@@ -75,7 +75,10 @@ void Compiler::emit_types() {
     tr.every_tick = t->is_every_tick();
     for (const auto& tm : t->timers()) tr.timer_period.push_back(tm.period);
     for (const auto& r : t->rules()) {
-      detail::RuleRt rr{r.when.kind(), r.when.arg(), r.when.state_filter()};
+      detail::RuleRt rr{.kind = r.when.kind(),
+                        .plain = r.when.kind() == When::Kind::received && r.when.state_filter() < 0,
+                        .arg = r.when.arg(),
+                        .state = r.when.state_filter()};
       const void* fn = r.direct.target != nullptr ? r.direct.target(r.action) : nullptr;
       if (fn != nullptr) {
         rr.call = r.direct.call;

@@ -344,6 +344,21 @@ void Runtime::inject_wire_faults() noexcept {
 
 // --- nodes ----------------------------------------------------------------------------
 
+// Whether a rule other than a plain `received` one fires now (api_ is set for the AFSM).
+// (a rule's input or timer index is below the type's count: AfsmType::whenever checks it)
+inline bool Runtime::fires(const RuleRt& r, const NodeRt& af) const noexcept {
+  bool fire = false;
+  switch (r.kind) {
+    case When::Kind::always: fire = true; break;
+    case When::Kind::received: fire = h_.regs[af.reg_base + r.arg].tick == tick_; break;
+    case When::Kind::any_received: fire = api_.any_received(); break;
+    case When::Kind::timer: fire = h_.timers[af.timer_base + r.arg].fired == tick_; break;
+    case When::Kind::start: fire = api_.first_run(); break;
+    case When::Kind::activated: fire = api_.activated(); break;
+  }
+  return fire && (r.state < 0 || h_.afsm[af.index].state == r.state);
+}
+
 template <bool Checked>
 [[gnu::always_inline]] inline void Runtime::run_afsm(const NodeRt& af) noexcept {
   if (af.gate_mode != 0 && (af.gate_mode == 2 || h_.gate_active[af.gate] == 0)) return;
@@ -352,30 +367,19 @@ template <bool Checked>
   api.at_ = &af;    // (first_run() and activated() read the AFSM's record when asked)
   api.shape_ = &ty;
   api.out_mask_ = 0;
-  api.fault_ = false;
   ++rep_.counters.runs;
 
-  // (a rule's input or timer index is below the type's count: AfsmType::whenever checks it)
   for (const RuleRt& r : ty.rules) {
-    if (r.kind == When::Kind::received) [[likely]] {
+    if (r.plain) [[likely]] {
       if (h_.regs[af.reg_base + r.arg].tick != tick_) continue;
-    } else {
-      bool fire = false;
-      switch (r.kind) {
-        case When::Kind::always: fire = true; break;
-        case When::Kind::received: break;
-        case When::Kind::any_received: fire = api.any_received(); break;
-        case When::Kind::timer: fire = h_.timers[af.timer_base + r.arg].fired == tick_; break;
-        case When::Kind::start: fire = api.first_run(); break;
-        case When::Kind::activated: fire = api.activated(); break;
-      }
-      if (!fire) continue;
+    } else if (!fires(r, af)) {
+      continue;
     }
-    if (r.state >= 0 && h_.afsm[af.index].state != r.state) continue;
     r.call(r.fn, api);
   }
   h_.afsm[af.index].started = 1;
   if (api.fault_) [[unlikely]] {
+    api.fault_ = false;  // (the flag is clear at the start of every run)
     ++rep_.counters.faults;
     if (!rep_.first_fault.valid()) rep_.first_fault = AfsmId{af.index};
   }
@@ -532,14 +536,18 @@ void Runtime::run_prefetching(std::uint64_t* wake_words) noexcept {
 
 template <bool Checked>
 void Runtime::inject_sensors(std::span<const SensorInput> in) noexcept {
+  const bool prefetch = c_.prefetch;
+  const std::uint32_t* sensor_out = c_.sensor_out.data();
+  const std::size_t n_sensors = c_.sensor_out.size();
   for (std::size_t i = 0; i < in.size(); ++i) {
-    if (c_.prefetch) prefetch_sensor(in, i);
+    if (prefetch) prefetch_sensor(in, i);
     const SensorInput& s = in[i];
-    if (s.sensor.index >= c_.sensor_out.size() || c_.sensor_out[s.sensor.index] == kNone) {
+    const std::uint32_t out = s.sensor.index < n_sensors ? sensor_out[s.sensor.index] : kNone;
+    if (out == kNone) {
       ++rep_.counters.ignored_sensors;
       continue;
     }
-    emit<Checked>(c_.sensor_out[s.sensor.index], s.value);
+    emit<Checked>(out, s.value);
   }
 }
 

@@ -46,13 +46,15 @@ struct TxInfo {
 
 /// What a message on a source reaches: 32 bytes read on every emission, holding its first
 /// destination (most wires have one: an emission reads no second table); further ones are
-/// in `dests`, the rarer inhibitors and bus transmissions in OutSide, read only when `side`
-/// is set.
+/// in `dests`, the rarer inhibitors and bus transmissions in OutSide, read only when
+/// `extra` says so.
 struct OutInfo {
+  static constexpr std::uint32_t kSide = 1;  ///< has inhibitors or bus transmissions (out_side)
+  static constexpr std::uint32_t kMore = 2;  ///< has destinations after `first`
   Dest first{.kind = DestKind::none};
   std::uint32_t wire = kNone;                  ///< kNone: the output is not connected
   std::uint32_t more_begin = 0, more_end = 0;  ///< further destinations, in `dests`
-  std::uint32_t side = 0;  ///< 1: has inhibitors or bus transmissions (out_side)
+  std::uint32_t extra = 0;  ///< kSide | kMore; 0: `first` is all an emission reaches
 };
 static_assert(sizeof(OutInfo) == 32);
 

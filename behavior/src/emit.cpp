@@ -466,7 +466,9 @@ void Compiler::emit_wires() {
         }
       }
       side.tx_end = u32(c.txs.size());
-      o.side = side.inh_begin != side.inh_end || side.tx_begin != side.tx_end ? 1 : 0;
+      const bool has_side = side.inh_begin != side.inh_end || side.tx_begin != side.tx_end;
+      o.extra = (has_side ? detail::OutInfo::kSide : 0U) |
+                (o.more_begin != o.more_end ? detail::OutInfo::kMore : 0U);
       // a sensor may be injected more than once a tick: leave room for a few
       tx_cap += (side.tx_end - side.tx_begin) * (w.src >= sensor_base_ ? 4U : 1U);
     } else if (wire_port_[wi] != kNone && any_local_dest) {

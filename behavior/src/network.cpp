@@ -246,8 +246,15 @@ template <bool Checked>
 
 template <bool Checked>
 [[gnu::always_inline]] inline void Runtime::emit(std::uint32_t out, Value v) noexcept {
-  const OutInfo& o = h_.outs[out];  // (an unconnected output has no destination nor side)
-  const OutSide* side = o.side != 0 ? &h_.out_side[out] : nullptr;
+  const OutInfo& o = h_.outs[out];
+  if (o.extra == 0) [[likely]] {  // one destination (or none), no inhibitor, no bus
+    if constexpr (Checked) {
+      if (!pass_wire_fault(out, v)) return;
+    }
+    deliver<Checked>(o.first, v, o.wire);
+    return;
+  }
+  const OutSide* side = (o.extra & OutInfo::kSide) != 0 ? &h_.out_side[out] : nullptr;
   if (side != nullptr) {
     for (std::uint32_t i = side->inh_begin; i < side->inh_end; ++i) {
       if (now_ < h_.inh_until[h_.inh_list[i]]) {
@@ -330,7 +337,7 @@ void Runtime::inject_wire_faults() noexcept {
   for (std::uint32_t i = 0; i < x_.wire_fault_count_; ++i) {
     WireFaultSlot& f = x_.wire_faults_[i];
     const OutInfo& o = h_.outs[f.out];
-    const OutSide* side = o.side != 0 ? &h_.out_side[f.out] : nullptr;
+    const OutSide* side = (o.extra & OutInfo::kSide) != 0 ? &h_.out_side[f.out] : nullptr;
     if (f.fault.kind == WireFaultKind::stuck) {
       propagate<true>(o, side, f.fault.value);
     } else if (f.fault.kind == WireFaultKind::delay) {

@@ -91,8 +91,10 @@ void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
   wheel_cut(x.timers_.data(), x.wheel_.data(), timer);
 }
 
-[[gnu::always_inline]] inline void Runtime::arm_timer(std::uint32_t timer,
-                                                      std::int64_t deadline) noexcept {
+// (arm and disarm are not const: they change the context's timers, through raw pointers)
+[[gnu::always_inline]] inline void
+Runtime::arm_timer(  // NOLINT(readability-make-member-function-const)
+    std::uint32_t timer, std::int64_t deadline) noexcept {
   TimerSlot& ts = h_.timers[timer];
   const bool queued = ts.deadline != kNever;
   if (queued && wheel_bucket(ts.deadline) == wheel_bucket(deadline) && deadline != kNever) {
@@ -109,7 +111,8 @@ void Runtime::wheel_unlink(Context& x, std::uint32_t timer) noexcept {
   arm_timer(timer, now + std::max<std::int64_t>(0, h_.timer_period[timer]));
 }
 
-void Runtime::disarm_timer(std::uint32_t timer) noexcept {
+void Runtime::disarm_timer(  // NOLINT(readability-make-member-function-const)
+    std::uint32_t timer) noexcept {
   TimerSlot& ts = h_.timers[timer];
   if (ts.deadline == kNever) return;
   wheel_cut(h_.timers, h_.wheel, timer);

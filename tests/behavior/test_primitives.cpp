@@ -566,3 +566,22 @@ TEST(Afsm, StatesVariablesParamsAndFaults) {
   EXPECT_EQ(rep.counters.faults, 1U);
   EXPECT_EQ(ctx.value(net.reg("out")), 40);
 }
+
+TEST(Afsm, AFaultIsCountedForItsRunOnly) {
+  auto t = std::make_shared<hb::AfsmType>("checker");
+  const auto in = t->input("in");
+  t->whenever(hb::When::received(in),
+              [=](hb::Api& a) { return a.read(in) < 0 ? hb::Status::fault : hb::Status::ok; });
+  hb::NetworkBuilder b;
+  b.sensor("x").sensor("y").afsm("a", t).afsm("b", t);
+  b.connect("x", "a.in").connect("y", "b.in");
+  const auto net = b.build();
+  auto ctx = net.make_context();
+  net.step(ctx, kDt, {});
+  // a (first by name) faults; b, run after it in the same tick, does not
+  const std::vector<hb::SensorInput> msgs{{net.sensor("x"), -1}, {net.sensor("y"), 1}};
+  const auto rep = net.step(ctx, kDt, {{}, msgs});
+  EXPECT_EQ(rep.counters.runs, 2U);
+  EXPECT_EQ(rep.counters.faults, 1U);
+  EXPECT_EQ(rep.first_fault, net.afsm("a"));
+}

@@ -92,7 +92,7 @@ struct AfsmRt {
   std::uint32_t param_base = 0;
   std::uint32_t gate = kNone;
   std::uint32_t rank = 0;
-  std::uint8_t gate_mode = 0;  ///< 0: no behaviour or always active, 1: dynamic, 2: never active
+  std::uint8_t gate_mode = 0;  ///< as AfsmAt::gate_mode
 };
 
 struct GateRt {

@@ -124,7 +124,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
                 {.broadcast = true});
     }
     b.connect(names::leg_sensor(leg, "ankle"), leg + ".ground_contact.ankle");
-    b.connect(names::leg_sensor(leg, "load"), leg + ".ground_contact.load");
+    b.connect(names::leg_sensor(leg, "load"), {leg + ".ground_contact.load", leg + ".step.load"});
     b.connect(names::leg_sensor(leg, "hforce"), leg + ".ground_contact.hforce");
     b.connect(leg + ".ground_contact.contact", leg + ".step.contact");
     // The readers of the joint pots (failure recognition aside): while the recognition has a
@@ -216,7 +216,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
                 leg + ".failure_recognition." + std::string(sensor));
     }
     b.connect(leg + ".failure_recognition.mask",
-              {leg + ".ground_contact.mask", leg + ".swing_collision.mask"});
+              {leg + ".ground_contact.mask", leg + ".swing_collision.mask", leg + ".step.mask"});
     // (A tick late: the mask reaches the rough-terrain agents through the contact sensors.)
     b.connect(leg + ".find_foothold.active", leg + ".failure_recognition.searching",
               {.delayed = true});

@@ -326,6 +326,8 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   const bl::InPort raise = t->input("raise");
   const bl::InPort posture = t->input("posture");
   const bl::InPort face = t->input("face");  // step-high: the foot touches an obstacle's face
+  const bl::InPort load = t->input("load");
+  const bl::InPort mask = t->input("mask");  // failure recognition: 2, the load masked
   const bl::OutPort height = t->output("height");
   const bl::OutPort hold = t->output("hold");
   const bl::OutPort foothold = t->output("foothold");
@@ -333,14 +335,21 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   const bl::VarId frozen = t->variable("frozen_height", 0);
   const bl::VarId held = t->variable("holding", 0);
   const bl::VarId is_frozen = t->variable("is_frozen", 0);
+  // The contact sensor has said "no contact" since the stage began: what it says next is a
+  // touch. One that says "contact" all along, the foot lifted clear (an ankle stuck on or
+  // biased, before failure recognition masks it), is believed only once the F1 load sensor
+  // feels the foot loaded too (the pots cannot tell: the leg lifts the body instead).
+  const bl::VarId was_clear = t->variable("was_clear", 0);
   const bl::ParamId leg = t->param("leg", 0);
   t->every_tick();
   const ControllerParams params = p;
   const Ns stage = ns(p.stage_s);
   const Ns lead = ns(p.hold_lead_s);
+  const Value load_on = to_value(p.contact_load_n, units::kLoad);
   // The frozen height stays the last foothold until the next touch: the lift started from it.
   t->whenever(When::received(st.clock), [=](Api& api) {
     api.set_var(is_frozen, 0);
+    api.set_var(was_clear, 0);
     if (api.var(held) != 0) {
       api.set_var(held, 0);
       api.output(holding, 0);
@@ -372,19 +381,22 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
       const double u = (since - lower_from) / (approach_from - lower_from);
       h = top + (ground + params.approach_m - top) * smoothstep(u);
     }
+    if (!touching) api.set_var(was_clear, 1);
     if (touching && since > 0.3 * params.stage_s && api.var(is_frozen) == 0 &&
         api.read(face) == 0) {
       const double measured =
           foot_height(params.model, api.param(leg), api.read(lift_pos), api.read(swing_pos),
                       api.read(ext_pos), api.read(posture));
-      // Within the flat-ground tolerance the foothold is the expected ground (the body's
-      // own sag must not ratchet the stance height); beyond it, where the foot is.
-      const double landed = std::abs(measured - ground) < params.flat_ground_tolerance_m
-                                ? ground
-                                : measured - params.foothold_preload_m;
-      api.set_var(is_frozen, 1);
-      api.set_var(frozen, to_value(landed - lowered, units::kPosition));
-      api.output(foothold, static_cast<Value>(api.var(frozen)));
+      if (api.var(was_clear) != 0 || api.read(mask) == 2 || api.read(load) > load_on) {
+        // Within the flat-ground tolerance the foothold is the expected ground (the body's
+        // own sag must not ratchet the stance height); beyond it, where the foot is.
+        const double landed = std::abs(measured - ground) < params.flat_ground_tolerance_m
+                                  ? ground
+                                  : measured - params.foothold_preload_m;
+        api.set_var(is_frozen, 1);
+        api.set_var(frozen, to_value(landed - lowered, units::kPosition));
+        api.output(foothold, static_cast<Value>(api.var(frozen)));
+      }
     }
     if (api.var(is_frozen) != 0) h = api.var(frozen) * units::kPosition + lowered;
     api.output(height, to_value(h, units::kPosition));

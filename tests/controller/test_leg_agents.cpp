@@ -483,6 +483,36 @@ TEST(Step, FirstTouchLatchesTheHeight) {
   EXPECT_EQ(r.value("L1.clock"), 3);
 }
 
+// Figure 12's complementary sensors: an ankle that reports contact all through the step
+// (stuck on, or biased; failure recognition masks it only seconds later), the foot lifted
+// clear, is no touch until the F1 load sensor feels the ground too. Latched at once, the
+// foot stood in the air for its support and the body tipped onto it (L3's ankle biased by
+// 4 mm at 5 s on flat ground walked 0.72 m in 20 s where the fault-free run walks 1.56).
+TEST(Step, AContactReportedAllAlongIsATouchOnlyOnceTheLoadSensorFeelsIt) {
+  hc::ControllerParams p = rig_params();
+  Rig r(hc::build_for_host(p, "L1"), p);
+  hold_foot_height(r, "L1", p.model.step_height);  // in the air
+  r.hold_sensor(hc::names::leg_sensor("L1", "ankle"), ankle(0.004));
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "L1", 1);
+  r.run_to(after_boundary(0.6));
+  ASSERT_EQ(r.value("L1.clock"), 2);
+  r.run_to(0.6 + 0.98 * p.stage_s);
+  EXPECT_LT(r.value("L1.servo.height"), pos(0.005)) << "lowered to the ground, not latched above";
+  hold_foot_height(r, "L1", 0.0);
+  r.step();
+  r.step();
+  EXPECT_LT(r.value("L1.servo.height"), 0) << "reaching down: the ankle alone is no touch";
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));  // the ground, felt
+  r.step();
+  EXPECT_EQ(r.value("L1.servo.height"), 0) << "latched at the ground";
+  for (int i = 0; i < 5; ++i) {
+    r.step();
+    EXPECT_EQ(r.value("L1.servo.height"), 0) << "and held there, t=" << r.t();
+  }
+}
+
 // Figure 17's small obstacle: a foot that lands on something higher stands on it through
 // the support phase and lifts from it; it is never driven back down to the nominal ground.
 TEST(Step, AFootOnAStoneStaysOnTheStone) {

@@ -384,10 +384,10 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
     if (!touching) api.set_var(was_clear, 1);
     if (touching && since > 0.3 * params.stage_s && api.var(is_frozen) == 0 &&
         api.read(face) == 0) {
-      const double measured =
-          foot_height(params.model, api.param(leg), api.read(lift_pos), api.read(swing_pos),
-                      api.read(ext_pos), api.read(posture));
       if (api.var(was_clear) != 0 || api.read(mask) == 2 || api.read(load) > load_on) {
+        const double measured =
+            foot_height(params.model, api.param(leg), api.read(lift_pos), api.read(swing_pos),
+                        api.read(ext_pos), api.read(posture));
         // Within the flat-ground tolerance the foothold is the expected ground (the body's
         // own sag must not ratchet the stance height); beyond it, where the foot is.
         const double landed = std::abs(measured - ground) < params.flat_ground_tolerance_m

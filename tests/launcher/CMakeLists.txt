@@ -125,13 +125,15 @@ endforeach()
 hannibal_discover_tests(sweep_test FILTER "SweepCluster.*" CLUSTERS 1 LABELS launcher TIMEOUT 300
   TEST_PREFIX "launcher.")
 
-# `hannibal drive`: commands into a running cluster (realtime: M and heading follow them;
-# lockstep: the driven run replays from its scenario.yaml to the same bytes).
 # The README's fault-campaign tables are the committed results' (scripts/fault-table).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME launcher.readme_fault_tables
          COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/readme_fault_tables.py
                  ${CMAKE_SOURCE_DIR})
+set_tests_properties(launcher.readme_fault_tables PROPERTIES LABELS launcher TIMEOUT 60)
+
+# `hannibal drive`: commands into a running cluster (realtime: M and heading follow them;
+# lockstep: the driven run replays from its scenario.yaml to the same bytes).
 hannibal_add_test(drive_test SOURCES drive_test.cpp DEPS hannibal::launcher NO_DISCOVERY)
 hannibal_discover_tests(drive_test CLUSTERS 1 LABELS launcher TIMEOUT 300 TEST_PREFIX "launcher.")
 target_compile_definitions(drive_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/drive_runs"

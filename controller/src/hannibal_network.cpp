@@ -383,7 +383,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(
         body + ".direction.out",
         {leg + ".swing.direction", leg + ".support.direction", leg + ".swing_collision.direction",
-         leg + ".step_high.direction", leg + ".cliff.direction"},
+         leg + ".step_high.direction", leg + ".cliff.direction", leg + ".lift_body.direction"},
         kCommand);
     b.connect(body + ".turn.out", {leg + ".swing.turn", leg + ".support.turn", leg + ".cliff.turn"},
               kCommand);

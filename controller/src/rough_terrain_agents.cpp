@@ -232,10 +232,12 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
 
 // Lift-body agent (figure 14): recruited by any leg's step-high, it raises the body by
 // lowering every supporting foot (the stance heights), and lets it down again once no
-// request has come for a while (the collided leg has stepped over).
+// request has come for a while (the collided leg has stepped over), or, if the robot is
+// backing up then (figure 15), once it walks forward again.
 std::shared_ptr<bl::AfsmType> make_lift_body(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("lift_body");
   const bl::InPort request = t->input("request", {.allow_multiple_drivers = true});
+  const bl::InPort direction = t->input("direction");
   const bl::OutPort raise = t->output("raise");
   const bl::OutPort active_out = t->output("active");
   const bl::VarId last_ms = t->variable("last_request_ms", -1000000);
@@ -246,8 +248,11 @@ std::shared_ptr<bl::AfsmType> make_lift_body(const ControllerParams& p) {
     const std::int32_t now = to_ms(api.now());
     if (api.received(request)) api.set_var(last_ms, now);
     const bool wanted = now - api.var(last_ms) < to_ms(bl::seconds(params.lift_body_hold_s));
-    const double target = wanted ? params.lift_body_m : 0.0;
     const double was = api.var(current) * units::kPosition;
+    // Backing up (figure 15) from the obstacle it was raised for, the body stays where it
+    // is: its front can be over the obstacle's top, and let down it would rest on it.
+    const bool backing_up = api.read(direction) < 0;
+    const double target = wanted ? params.lift_body_m : (backing_up ? was : 0.0);
     const double step = params.lift_body_rate_m_s * params.tick_s;
     const double next = std::clamp(target, was - step, was + step);
     const Value v = to_value(next, units::kPosition);

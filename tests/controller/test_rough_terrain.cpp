@@ -157,6 +157,39 @@ TEST(LiftBody, ARecruitRaisesTheStanceAndTheBodyComesDownAfterTheHold) {
   EXPECT_EQ(r.value("R2.support.raise"), 0) << "down again without requests";
 }
 
+// Backing up (figure 15) from the obstacle the body was raised for, it stays up: its front
+// can be over the obstacle's top. It comes down once the robot walks forward again.
+TEST(LiftBody, TheBodyStaysUpWhileTheRobotBacksUp) {
+  hc::ControllerParams p = rig_params();
+  Rig r = leg_rig("R2", p);
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "R2", 3);  // supporting
+  r.run_to(0.3);
+  r.bus("L1.step_high.recruit", 1);
+  r.run_to(r.t() + p.lift_body_m / p.lift_body_rate_m_s + 0.05);
+  ASSERT_EQ(r.value("R2.support.raise"), pos(p.lift_body_m));
+  r.bus("body.direction.out", -1);
+  r.run_to(r.t() + 2.0 * p.lift_body_hold_s);
+  EXPECT_EQ(r.value("R2.support.raise"), pos(p.lift_body_m)) << "up while backing up";
+  r.bus("body.direction.out", 1);
+  r.run_to(r.t() + p.lift_body_m / p.lift_body_rate_m_s + 0.1);
+  EXPECT_EQ(r.value("R2.support.raise"), 0) << "down when walking forward";
+}
+
+// A backup with the body down does not raise it (the cliff of figure 17).
+TEST(LiftBody, ABackupAloneDoesNotRaiseTheBody) {
+  hc::ControllerParams p = rig_params();
+  Rig r = leg_rig("R2", p);
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "R2", 3);
+  r.run_to(0.3);
+  r.bus("body.direction.out", -1);
+  r.run_to(1.0);
+  EXPECT_EQ(r.value("R2.support.raise"), 0);
+}
+
 TEST(FindFoothold, AFootInAHoleRepeatsItsRecoveryWhileTheOthersWait) {
   hc::ControllerParams p = rig_params();
   Rig r = leg_rig("L3", p);

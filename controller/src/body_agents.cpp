@@ -422,6 +422,7 @@ std::shared_ptr<bl::AfsmType> make_backup(const ControllerParams& p) {
   const bl::InPort avoid = t->input("avoid", {.allow_multiple_drivers = true});
   const bl::InPort direction_cmd = t->input("direction_cmd");
   const bl::InPort turn_cmd = t->input("turn_cmd");
+  const bl::InPort stages = t->input("M");  // the gait's
   const bl::OutPort direction = t->output("direction");
   const bl::OutPort turn = t->output("turn");
   const bl::OutPort active_out = t->output("active");
@@ -430,10 +431,9 @@ std::shared_ptr<bl::AfsmType> make_backup(const ControllerParams& p) {
   const bl::VarId commanded_direction = t->variable("commanded_direction", 1);
   const bl::VarId commanded_turn = t->variable("commanded_turn", 0);
   t->every_tick();
-  const std::int32_t duration_ms = to_ms(bl::seconds(p.backup_stages * p.stage_s));
   const Value turn_away = to_value(p.backup_turn, units::kTurn);
-  const std::int32_t obstacle_ms = to_ms(bl::seconds(p.backup_obstacle_stages * p.stage_s));
   const Value obstacle_turn = to_value(p.backup_obstacle_turn, units::kTurn);
+  const ControllerParams params = p;
   t->whenever(When::always(), [=](Api& api) {
     if (api.received(direction_cmd)) api.set_var(commanded_direction, api.read(direction_cmd));
     if (api.received(turn_cmd)) api.set_var(commanded_turn, api.read(turn_cmd));
@@ -443,7 +443,10 @@ std::shared_ptr<bl::AfsmType> make_backup(const ControllerParams& p) {
       // The message's size says what was met (kAvoidObstacle: an obstacle too large to
       // step over, else a cliff), which sets the steps and the turn's sharpness.
       const bool obstacle = std::abs(api.read(avoid)) >= kAvoidObstacle;
-      api.set_var(until_ms, now + (obstacle ? obstacle_ms : duration_ms));
+      // A support stroke lasts M-2 stages (the tripod's before any M is heard).
+      const int m = api.read(stages) > 2 ? api.read(stages) : 4;
+      const double strokes = obstacle ? params.backup_obstacle_strokes : params.backup_strokes;
+      api.set_var(until_ms, now + to_ms(bl::seconds(strokes * (m - 2) * params.stage_s)));
       const Value turn_by = obstacle ? obstacle_turn : turn_away;
       // Backing up with a positive turn swings the nose to the right (the left stride is
       // the shorter one): away from an obstacle met on the left.

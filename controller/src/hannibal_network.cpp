@@ -321,7 +321,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
             {body + ".speed.legs_out", body + ".roll_level.legs_out", body + ".turn.legs_out",
              body + ".corner_shift.legs_out", body + ".activate_phasing.legs_out",
              body + ".spine_level.legs_out"});
-  b.connect(body + ".speed.M", body + ".peer_watch.M");
+  b.connect(body + ".speed.M", {body + ".peer_watch.M", body + ".backup.M"});
   b.actuator(names::behaviour_actuator(body, "peer_lost"), {.host = body});
   b.actuator(names::behaviour_actuator(body, "five_legged"), {.host = body});
   b.connect(body + ".peer_watch.lost_active", names::behaviour_actuator(body, "peer_lost"));

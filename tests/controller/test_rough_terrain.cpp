@@ -247,7 +247,8 @@ TEST(FindFoothold, AFootInAHoleRepeatsItsRecoveryWhileTheOthersWait) {
 }
 
 // Figure 15: a leg's avoid-obstacle message makes the body walk backwards, turning away from
-// the obstacle's side, for backup_stages stages; then the commanded direction and turn
+// the obstacle's side, for backup_strokes support strokes (the tripod's, 2 stages each, before
+// any gait is heard); then the commanded direction and turn
 // come back.
 TEST(Backup, AnAvoidMessageBacksTheRobotAwayAndThenResumes) {
   hc::ControllerParams p = rig_params();
@@ -266,9 +267,9 @@ TEST(Backup, AnAvoidMessageBacksTheRobotAwayAndThenResumes) {
       << "nose to the right, away from the left";
   // Later avoid messages while backing up change nothing.
   r.bus("R1.step_high.avoid", -1);
-  r.run_to(1.0 + 0.5 * p.backup_stages * p.stage_s);
+  r.run_to(1.0 + 0.5 * p.backup_strokes * 2 * p.stage_s);
   EXPECT_EQ(r.value("body.turn.command"), hc::to_value(p.backup_turn, hc::units::kTurn));
-  r.run_to(1.0 + p.backup_stages * p.stage_s + 0.1);
+  r.run_to(1.0 + p.backup_strokes * 2 * p.stage_s + 0.1);
   EXPECT_EQ(r.value("body.backup_active"), 0);
   EXPECT_EQ(r.value("body.direction.command"), 1) << "the commanded direction again";
   EXPECT_EQ(r.value("body.turn.command"), 0);
@@ -277,6 +278,27 @@ TEST(Backup, AnAvoidMessageBacksTheRobotAwayAndThenResumes) {
   r.step();
   r.step();
   EXPECT_EQ(r.value("body.turn.command"), -hc::to_value(p.backup_turn, hc::units::kTurn));
+}
+
+// Every gait backs up as far: the ripple's support stroke lasts M-2 = 4 stages, so its
+// backup lasts twice the tripod's stages.
+TEST(Backup, TheRippleBacksUpForAsManyStrokesAsTheTripod) {
+  hc::ControllerParams p = rig_params();
+  Rig r(hc::build_for_host(p, hc::kBodyHost), p);
+  r.sensor_once(hc::names::kBodyDirection, 1);
+  r.sensor_once(hc::names::kBodyTurn, 0);
+  r.sensor_once(hc::names::kBodyGait, 6);
+  r.run_to(1.0);
+  ASSERT_EQ(r.value(hc::names::kBodyStages), 6);
+  r.bus("L1.step_high.avoid", 1);
+  r.step();
+  r.step();
+  ASSERT_EQ(r.value("body.direction.command"), -1);
+  const double stroke_s = (6 - 2) * p.stage_s;
+  r.run_to(1.0 + p.backup_strokes * stroke_s - 0.1);
+  EXPECT_EQ(r.value("body.direction.command"), -1) << "still backing up";
+  r.run_to(1.0 + p.backup_strokes * stroke_s + 0.1);
+  EXPECT_EQ(r.value("body.direction.command"), 1) << "done";
 }
 
 namespace {

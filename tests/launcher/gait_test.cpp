@@ -991,11 +991,11 @@ INSTANTIATE_TEST_SUITE_P(Obstacles, Cliffs,
 // lift-body cannot get the foot over it, so the leg that is blocked at its top gives the
 // step up and alerts the backup agent over the bus (figure 15); the robot backs up turning
 // away from that leg's side, and never climbs the box: no fall, no foot ever on its top,
-// the body's centre never past its face. The ripple backs up too but turns little (README,
-// figure 17): its turn is printed, not judged.
+// the body's centre never past its face. Both gaits back up as far (the backup lasts a number
+// of support strokes) and turn away by more than 10 degrees.
 struct LargeObstacleCase {
   ObstacleCase run;
-  std::optional<double> min_turn_away_deg;  // none: printed, not judged
+  double min_turn_away_deg;
 };
 
 class LargeObstacles : public ::testing::TestWithParam<LargeObstacleCase> {};
@@ -1035,16 +1035,15 @@ TEST_P(LargeObstacles, BacksUpAndTurnsAwayNeverClimbs) {
   EXPECT_GT(events.at("lift_body").at("activations").get<int>(), 0) << events.dump();
   EXPECT_GT(blocked.count, 0) << "the blocked leg alerted the body over the bus";
   EXPECT_GT(events.at("backup").at("activations").get<int>(), 0) << events.dump();
-  if (const auto min_turn = GetParam().min_turn_away_deg) {
-    EXPECT_GE(away_deg, *min_turn) << "turned away from the side blocked first";
-  }
+  EXPECT_GE(away_deg, GetParam().min_turn_away_deg) << "turned away from the side blocked first";
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Obstacles, LargeObstacles,
-    ::testing::Values(LargeObstacleCase{{"fig17_box_large", "tripod"}, 10.0},
-                      LargeObstacleCase{{"fig17_box_large", "ripple"}, std::nullopt}),
-    [](const auto& p) { return std::string(p.param.run.scenario) + "_" + p.param.run.gait; });
+INSTANTIATE_TEST_SUITE_P(Obstacles, LargeObstacles,
+                         ::testing::Values(LargeObstacleCase{{"fig17_box_large", "tripod"}, 10.0},
+                                           LargeObstacleCase{{"fig17_box_large", "ripple"}, 10.0}),
+                         [](const auto& p) {
+                           return std::string(p.param.run.scenario) + "_" + p.param.run.gait;
+                         });
 
 INSTANTIATE_TEST_SUITE_P(Obstacles, Obstacles,
                          ::testing::Values(ObstacleCase{"fig17_box_small", "tripod"},

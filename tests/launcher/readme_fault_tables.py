@@ -15,7 +15,7 @@ import sys
 def strip_was(line):
     line = re.sub(r" \(was [^)]*\)", "", line)
     line = re.sub(r"; was [^)]*\)", ")", line)
-    return line.replace("¹", "")
+    return re.sub("[¹²³]", "", line)
 
 
 def readme_table(readme, header, skip):

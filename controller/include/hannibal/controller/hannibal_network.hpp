@@ -91,11 +91,13 @@ struct ControllerParams {
   double lift_body_hold_s = 1.5;       // and keeps it up this long after the last request
   double avoid_after_s = 0.2;       // step-high blocked at its top this long: too large (figure 15)
   double blocked_headway_m = 0.02;  // ... blocked: the foot got no further than this
-  double backup_stages = 8;         // the backup agent walks backwards this many stages
-  double backup_turn = 0.5;         // turning away this sharply (turn command units)
+  // The backup agent walks backwards this many support strokes (M-2 stages each: every
+  // gait backs up as far and turns as much; 8 stages of the tripod) ...
+  double backup_strokes = 4;
+  double backup_turn = 0.5;  // turning away this sharply (turn command units)
   // ... and from an obstacle too large to step over (a gentler turn: at 0.5 the stride of
   // the side turned towards is none, and the robot hardly moved back from the face).
-  double backup_obstacle_stages = 8;
+  double backup_obstacle_strokes = 4;
   double backup_obstacle_turn = 0.25;
   // h/4 below the expected ground: step-in-hole, and a foothold found that deep is none
   // (find-foothold searches on; at the farthest target, a cliff).

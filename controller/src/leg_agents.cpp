@@ -121,6 +121,12 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
   const bl::VarId clock = t->variable("clock", 0);
   const bl::VarId m = t->variable("M", 0);
   const bl::VarId next_m = t->variable("next_M", 0);  // received, in force from the re-init
+  // A re-init that came before the first M: at start-up the coupling agent's own copy is a
+  // local wire and can overtake a first M the bus lost and sent again. Applied with that M
+  // (the other legs' copies, over the bus, arrive after it too); otherwise the leg stood for
+  // the whole run. Later re-inits while standing are ignored (a gait start re-phases).
+  const bl::VarId early_reinit = t->variable("early_reinit", 0);
+  const bl::VarId had_m = t->variable("had_M", 0);
   // A (re)started leg announces itself so that the body re-sends M and re-phases it: 1 at
   // the run's start, when the body's first M is on its way to it too; 2 when it starts
   // later (a restarted process, or one paused or late over the run's first ticks), when
@@ -146,6 +152,16 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
     if (new_m == 0) {
       api.set_var(clock, 0);
       api.output(clock_out, 0);
+      return;
+    }
+    api.set_var(had_m, 1);
+    const int early = api.var(early_reinit);
+    api.set_var(early_reinit, 0);
+    if (early > 0 && !api.received(reinit)) {
+      const int c = std::min(early, new_m);
+      api.set_var(clock, c);
+      api.output(clock_out, static_cast<Value>(c));
+      if (c == 1) api.output(stage1, 1);
     }
   });
   t->whenever(When::received(reinit), [=](Api& api) {
@@ -154,7 +170,10 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
       api.set_var(next_m, 0);
       api.output(stages, static_cast<Value>(api.var(m)));
     }
-    if (api.var(m) <= 0) return;
+    if (api.var(m) <= 0) {
+      if (api.var(had_m) == 0) api.set_var(early_reinit, std::max<int>(1, api.read(reinit)));
+      return;
+    }
     const int c = std::clamp<int>(api.read(reinit), 1, api.var(m));
     const bool changed = c != api.var(clock);
     api.set_var(clock, c);

@@ -221,6 +221,28 @@ TEST(Oscillator, ReinitIsClampedAndNewMReTimes) {
   EXPECT_EQ(r.value("L1.clock"), 0) << "re-inits are ignored while standing";
 }
 
+// At start-up the coupling agent's own re-init (a local wire) can overtake a first M that
+// the bus lost and sent again: it is applied when that M comes, or the leg would stand for
+// the whole run. Only before the first M: later, standing ignores re-inits (above).
+TEST(Oscillator, AReinitBeforeTheFirstMIsAppliedWithIt) {
+  Rig r = leg_rig("L1");
+  r.step();
+  reinit(r, "L1", 3);
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 0) << "no M yet";
+  r.bus(kM, 6);
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 3);
+  EXPECT_EQ(r.value("L1.support.M"), 6);
+  r.bus(kM, 0);  // stand
+  r.step();
+  reinit(r, "L1", 2);
+  r.step();
+  r.bus(kM, 6);
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 0) << "after the first M a re-init while standing is none";
+}
+
 // While walking, a new M is in force from the coupling agent's re-init: until then the old
 // gait runs on, so that some leg still reaches stage 1 for the activate-phasing agent.
 TEST(Oscillator, ANewMWhileWalkingTakesEffectWithTheReinit) {

@@ -38,6 +38,16 @@ hb::Value force(double n) {
   return hc::to_value(n, hc::units::kLoad);
 }
 
+// `leg` walking the tripod, in its support stroke from t = 0.3.
+Rig supporting_leg(std::string_view leg, const hc::ControllerParams& p) {
+  Rig r = leg_rig(leg, p);
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, leg, 3);
+  r.run_to(0.3);
+  return r;
+}
+
 }  // namespace
 
 TEST(SwingCollision, AFootPushedBackWhileSwingingCollidesOnlyInRecovery) {
@@ -142,11 +152,7 @@ TEST(StepHigh, ATargetBeyondTheSwingsRangeIsReachedAtTheJointsLimit) {
 
 TEST(LiftBody, ARecruitRaisesTheStanceAndTheBodyComesDownAfterTheHold) {
   hc::ControllerParams p = rig_params();
-  Rig r = leg_rig("R2", p);
-  r.bus(kM, 4);
-  r.step();
-  reinit(r, "R2", 3);  // supporting
-  r.run_to(0.3);
+  Rig r = supporting_leg("R2", p);
   const hb::Value stance = r.value("R2.servo.height");
   r.bus("L1.step_high.recruit", 1);
   r.run_to(r.t() + p.lift_body_m / p.lift_body_rate_m_s + 0.05);
@@ -161,11 +167,7 @@ TEST(LiftBody, ARecruitRaisesTheStanceAndTheBodyComesDownAfterTheHold) {
 // can be over the obstacle's top. It comes down once the robot walks forward again.
 TEST(LiftBody, TheBodyStaysUpWhileTheRobotBacksUp) {
   hc::ControllerParams p = rig_params();
-  Rig r = leg_rig("R2", p);
-  r.bus(kM, 4);
-  r.step();
-  reinit(r, "R2", 3);  // supporting
-  r.run_to(0.3);
+  Rig r = supporting_leg("R2", p);
   r.bus("L1.step_high.recruit", 1);
   r.run_to(r.t() + p.lift_body_m / p.lift_body_rate_m_s + 0.05);
   ASSERT_EQ(r.value("R2.support.raise"), pos(p.lift_body_m));
@@ -180,11 +182,7 @@ TEST(LiftBody, TheBodyStaysUpWhileTheRobotBacksUp) {
 // A backup with the body down does not raise it (the cliff of figure 17).
 TEST(LiftBody, ABackupAloneDoesNotRaiseTheBody) {
   hc::ControllerParams p = rig_params();
-  Rig r = leg_rig("R2", p);
-  r.bus(kM, 4);
-  r.step();
-  reinit(r, "R2", 3);
-  r.run_to(0.3);
+  Rig r = supporting_leg("R2", p);
   r.bus("body.direction.out", -1);
   r.run_to(1.0);
   EXPECT_EQ(r.value("R2.support.raise"), 0);

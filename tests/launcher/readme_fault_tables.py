@@ -18,20 +18,17 @@ def strip_was(line):
     return re.sub("[¹²³]", "", line)
 
 
-def readme_table(readme, header, skip):
-    """The rows of the README's `skip`-th table (0-based) whose header is `header`."""
-    found = -1
+def readme_table(readme, header):
+    """The rows of the README's first table whose header is `header`."""
     lines = readme.splitlines()
     for i, line in enumerate(lines):
         if line.strip() == header:
-            found += 1
-            if found == skip:
-                rows = []
-                for row in lines[i + 2:]:
-                    if not row.startswith("|"):
-                        return rows
-                    rows.append(strip_was(row.strip()))
-                return rows
+            rows = []
+            for row in lines[i + 2:]:
+                if not row.startswith("|"):
+                    return rows
+                rows.append(strip_was(row.strip()))
+            return rows
     sys.exit(f"README.md: no table with the header {header}")
 
 
@@ -46,7 +43,7 @@ def main():
                              (["--course"] if course else []),
                              check=True, capture_output=True, text=True).stdout.splitlines()
         want = [strip_was(line.strip()) for line in out[2:]]
-        got = readme_table(readme, out[0].strip(), 0)
+        got = readme_table(readme, out[0].strip())
         if got != want:
             failed = True
             print(f"README.md's {results} table is not experiments/results/{results}.md's "

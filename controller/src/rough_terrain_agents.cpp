@@ -324,7 +324,8 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
 // crossable within reach). Each target without a foothold is reported (*missed*, its
 // offset) to the cliff sensor, whose *retreat* (a target offset: where the foot last
 // stood) ends the pattern: one more step, back there, so that the leg is not left
-// dangling.
+// dangling. Two of the steps' footholds too low, falling ahead at a decline's grade, are a
+// slope (decline_min_grade .. decline_max_grade): the search ends on the second.
 std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("find_foothold");
   const bl::InPort hole = t->input("hole");
@@ -347,6 +348,13 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
   const bl::VarId behind = t->variable("ground_behind", 0);  // nearest ground behind (0: none)
   const bl::VarId retreating = t->variable("retreating", 0);
   const bl::VarId ground = t->variable("ground", 0);  // the last foothold that was one
+  // The last two footholds too low, and the targets they were stepped to (a decline's first
+  // points), the older first.
+  const bl::VarId low_height = t->variable("low_height", 0);
+  const bl::VarId low_at = t->variable("low_at", 0);
+  const bl::VarId last_low_height = t->variable("last_low_height", 0);
+  const bl::VarId last_low_at = t->variable("last_low_at", 0);
+  const bl::VarId lows = t->variable("lows", 0);
   t->every_tick();
   const ControllerParams params = p;
   const Ns stage = ns(p.stage_s);
@@ -367,7 +375,26 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
     api.set_var(tried, 0);
     api.set_var(ahead, 0);
     api.set_var(behind, 0);
+    api.set_var(lows, 0);
     api.output(active_out, 0);
+  };
+  // A third foothold too low, on one line with the last two, falling ahead at a decline's
+  // grade: a slope.
+  auto on_decline = [=](Api& api, Value at, Value height) -> bool {
+    const auto grade = [](Value from_at, Value from_height, Value to_at, Value to_height) {
+      return static_cast<double>(from_height - to_height) / static_cast<double>(to_at - from_at);
+    };
+    const auto a_at = static_cast<Value>(api.var(low_at));
+    const auto b_at = static_cast<Value>(api.var(last_low_at));
+    if (api.var(lows) < 2 || at == b_at || b_at == a_at) return false;
+    const double first = grade(a_at, static_cast<Value>(api.var(low_height)), b_at,
+                               static_cast<Value>(api.var(last_low_height)));
+    const double second = grade(b_at, static_cast<Value>(api.var(last_low_height)), at, height);
+    const auto on_slope = [&](double g) {
+      return g >= params.decline_min_grade && g <= params.decline_max_grade;
+    };
+    return on_slope(first) && on_slope(second) &&
+           std::abs(first - second) <= params.decline_grade_spread;
   };
   // The next target from what the search knows (0: none is worth stepping to).
   auto next_target = [=](Api& api) -> Value {
@@ -401,21 +428,35 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
     const bool deciding = api.var(active) == 0 || api.var(pending) == 0;
     bool miss = api.received(hole) && api.read(hole) != 0 && deciding;
     bool found = false;
+    // The step expects the ground at the last foothold if that was lower (a decline).
+    const double expected = std::min(0.0, api.var(ground) * units::kPosition);
+    // While searching, a foot on the hole's edge (lower than the ground, by less than a
+    // drop) is none either: loaded, it would slide into the hole.
+    const double drop = api.var(active) != 0 && api.var(retreating) == 0
+                            ? params.edge_foothold_drop_m
+                            : params.hole_depth_m;
+    const double height = api.read(foothold) * units::kPosition;
+    const bool low = api.received(foothold) && height < expected - drop;
+    const Value at = static_cast<Value>(api.var(stepping));
+    const bool slope = low && api.var(retreating) == 0 && on_decline(api, at, api.read(foothold));
     if (api.received(foothold) && deciding) {
-      // The step expects the ground at the last foothold if that was lower (a decline).
-      const double expected = std::min(0.0, api.var(ground) * units::kPosition);
-      // While searching, a foot on the hole's edge (lower than the ground, by less than a
-      // drop) is none either: loaded, it would slide into the hole.
-      const double drop = api.var(active) != 0 && api.var(retreating) == 0
-                              ? params.edge_foothold_drop_m
-                              : params.hole_depth_m;
-      const bool low = api.read(foothold) * units::kPosition < expected - drop;
-      if (low && api.var(retreating) == 0) {
+      if (slope && api.var(active) != 0) {
+        api.set_var(ground, api.read(foothold));
+        finish(api);  // the foot stands on the slope
+      } else if (low && api.var(retreating) == 0) {
         miss = true;
       } else {
         api.set_var(ground, api.read(foothold));
         found = api.var(active) != 0;
       }
+    }
+    // Where the search found ground too low, for the next step's decline check.
+    if (low && api.var(retreating) == 0 && !slope) {
+      api.set_var(low_at, api.var(last_low_at));
+      api.set_var(low_height, api.var(last_low_height));
+      api.set_var(last_low_at, at);
+      api.set_var(last_low_height, api.read(foothold));
+      api.set_var(lows, std::min<std::int32_t>(api.var(lows) + 1, 2));
     }
     const Value here = static_cast<Value>(api.var(stepping));
     if (api.received(retreat)) {

@@ -1,6 +1,8 @@
 // The rough-terrain agents of figures 12–14 (controller/src/rough_terrain_agents.cpp),
 // each driven through one leg's built network: the swing-collision and step-in-hole
 // virtual sensors, step-high, lift-body and find-foothold.
+#include <cmath>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -449,6 +451,53 @@ TEST(FindFoothold, WhileSearchingAFootOnTheHolesEdgeIsNoFoothold) {
   EXPECT_EQ(r.value("R2.clock"), 1) << "the search's next step";
   EXPECT_EQ(r.value("R2.swing.offset"), pos(-2.0 * p.foothold_search_step_m))
       << "then further back";
+}
+
+// Figure 17's decline row at its limit (20 deg): the first foothold past the slope's edge
+// can lie h/4 below the flat, and so can the search's targets behind it. Three footholds
+// on one line falling ahead at a decline's grade are a slope: the search ends on the
+// third, with no cliff. Ground a drop below that is level (below a cliff) is no slope: with
+// no ground within two steps behind, the hole is too wide, and the leg steps back to where
+// it stood (the cliff sensor's retreat), as without the slope.
+TEST(FindFoothold, FootholdsFallingEvenlyAheadAreADeclineLevelOnesAreNot) {
+  hc::ControllerParams p = rig_params();
+  const double grade = std::tan(20.0 * std::numbers::pi / 180.0);
+  for (const bool decline : {true, false}) {
+    SCOPED_TRACE(decline ? "decline" : "level ground a drop below");
+    Rig r = stepping_leg("L2", p, p.tick_s);
+    // The search's first targets: the AEP, one step behind it, two steps behind.
+    const std::vector<double> steps{0.0, -1.0, -2.0};
+    double boundary = 1.8;  // the end of the stage in which the foot is down
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+      EXPECT_EQ(r.value("L2.swing.offset"), pos(steps[i] * p.foothold_search_step_m));
+      const double below = decline
+                               ? p.hole_depth_m + 0.01 + grade * steps[i] * p.foothold_search_step_m
+                               : p.hole_depth_m + 0.02;
+      ASSERT_GT(below, p.edge_foothold_drop_m) << "each one too low";
+      hold_foot_height(r, "L2", -below);
+      r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(5.0));
+      r.run_to(boundary - 0.1);
+      if (i + 1 == steps.size()) break;
+      EXPECT_EQ(r.var("L2.find_foothold.active"), 1) << steps[i];
+      r.run_to(after_boundary(boundary) + p.tick_s);
+      ASSERT_EQ(r.value("L2.clock"), 1);
+      r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(0.0));
+      hold_foot_height(r, "L2", p.model.step_height);
+      boundary += p.stage_s;
+      r.run_to(after_boundary(boundary) + p.tick_s);
+      ASSERT_EQ(r.value("L2.clock"), 2);
+      boundary += p.stage_s;
+    }
+    EXPECT_EQ(r.var("L2.find_foothold.active"), decline ? 0 : 1);
+    EXPECT_EQ(r.var("L2.cliff.cliff"), decline ? 0 : 1);
+    r.run_to(after_boundary(boundary) + p.tick_s);
+    if (decline) {
+      EXPECT_EQ(r.value("L2.clock"), 3) << "the foot stands on the slope: its support";
+    } else {
+      EXPECT_EQ(r.value("L2.clock"), 1) << "the retreat's step";
+      EXPECT_EQ(r.value("L2.swing.offset"), pos(-p.stride_m)) << "back where it stood";
+    }
+  }
 }
 
 // Figure 17's cliff and gap rows. find-foothold searches behind the hole, then ahead; a

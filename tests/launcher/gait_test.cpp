@@ -701,7 +701,8 @@ INSTANTIATE_TEST_SUITE_P(
     Slopes, Slopes,
     ::testing::Values(SlopeCase{"incline_10", "tripod", 1}, SlopeCase{"decline_15", "tripod", -1},
                       SlopeCase{"slope_3", "tripod", 0}, SlopeCase{"incline_10", "ripple", 1},
-                      SlopeCase{"decline_15", "ripple", -1}, SlopeCase{"slope_3", "ripple", 0}),
+                      SlopeCase{"decline_15", "ripple", -1}, SlopeCase{"slope_3", "ripple", 0},
+                      SlopeCase{"decline_20", "tripod", -1}, SlopeCase{"decline_20", "ripple", -1}),
     [](const auto& p) { return std::string(p.param.scenario) + "_" + p.param.gait; });
 
 // ---- figure 17: obstacles and gaps ----------------------------------------------------------

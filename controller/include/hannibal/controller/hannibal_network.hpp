@@ -114,6 +114,15 @@ struct ControllerParams {
   // bound a 7 cm gap within 10.5 cm and a 12 cm one beyond it; a wider hole, or one with no
   // ground ahead within the leg's reach, is treated as a cliff.
   double crossable_gap_span_m = 0.105;
+  // A decline is not a hole (figure 17: 5-20 deg, lean back). On a 20 deg decline the first
+  // foothold past its edge lies h/4 below the flat 7 cm on. Three footholds of the search,
+  // all too low, whose heights fall ahead evenly (the two grades within decline_grade_spread
+  // of each other) at a grade between these (figure 17's range, widened by the pots' error
+  // under a pitched body) are a slope: the third is the ground. Below a cliff the ground
+  // is level, and a foot on its corner is no point of a line through the lower ground.
+  double decline_min_grade = 0.07;  // tan 4 deg
+  double decline_max_grade = 0.47;  // tan 25 deg
+  double decline_grade_spread = 0.08;
 
   // Posture on slopes (paper §2.2, §2.3, §7, figure 17). Angles in rad, pitch in REP 103
   // (positive = nose down). The spine agent keeps the legs vertical: it turns the spine

@@ -179,6 +179,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
                leg + ".step_high.raise", leg + ".step_in_hole.raise"});
     b.connect(leg + ".ground_contact.contact", leg + ".step_in_hole.contact");
     b.connect(leg + ".step_in_hole.hole", leg + ".find_foothold.hole");
+    b.connect(leg + ".step_in_hole.on_ground", leg + ".swing_collision.on_ground");
     b.connect(leg + ".find_foothold.reinit", leg + ".oscillator.reinit");
     b.connect(leg + ".find_foothold.offset", {leg + ".swing.offset", leg + ".support.offset"});
     // Figure 17's cliff: a foothold a drop below is none; a target without one is a miss;

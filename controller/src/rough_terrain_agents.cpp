@@ -51,7 +51,10 @@ bool keep_alerting(Api& api, const AvoidAlert& a, Value direction, bl::OutPort a
 // Swing-collision virtual sensor (figure 14): while the leg recovers, the horizontal strain
 // gauge feels the foot pushed back against its swing (an obstacle in the way), harder than
 // the vertical one feels it pushed up (a foot brushing the ground as it lifts or lands is
-// mostly loaded vertically).
+// mostly loaded vertically). A foot that the pots put on the ground its step expected
+// (step-in-hole's *on_ground*) while the load sensor reads nothing at all, neither up nor
+// down (a face's friction pulls a foot down), is dragged on that ground: a dead load sensor
+// reads nothing at every touch-down.
 std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("swing_collision");
   const bl::InPort clock = t->input("clock", {.type = "clock"});
@@ -60,6 +63,7 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
   const bl::InPort ankle = t->input("ankle");
   const bl::InPort mask = t->input("mask");  // failure recognition: 2, the load masked
   const bl::InPort direction = t->input("direction");
+  const bl::InPort on_ground = t->input("on_ground");
   const bl::OutPort collision = t->output("collision");
   const bl::VarId state = t->variable("collision", 0);
   const bl::VarId above = t->variable("ticks_above", 0);
@@ -67,14 +71,18 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
   t->every_tick();
   const double on_n = p.collision_force_n;
   const Value ankle_on = to_value(p.contact_ankle_m, units::kAnkle);
+  const Value load_off =
+      to_value(p.contact_load_n * ControllerParams::kContactReleaseFraction, units::kLoad);
   t->whenever(When::always(), [=](Api& api) {
     const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
     const double push = -dir * api.read(hforce) * units::kLoad;  // against the swing
     // Pushed more from the side than from below: an obstacle's face, not the ground the
     // foot drags on. With the load sensor masked, a pressed ankle says the ground.
-    const bool from_side = api.read(mask) == 2
-                               ? api.read(ankle) <= ankle_on
-                               : pushed_from_side(push, api.read(load) * units::kLoad);
+    const bool unexplained = api.read(on_ground) != 0 && std::abs(api.read(load)) < load_off;
+    const bool from_side =
+        !unexplained &&
+        (api.read(mask) == 2 ? api.read(ankle) <= ankle_on
+                             : pushed_from_side(push, api.read(load) * units::kLoad));
     bool on = api.var(state) != 0;
     if (!in_recovery(api.read(clock))) {
       on = false;
@@ -267,7 +275,8 @@ std::shared_ptr<bl::AfsmType> make_lift_body(const ControllerParams& p) {
 
 // Step-in-hole virtual sensor (figure 13): the stepping foot has gone a quarter of the body
 // height below the ground it expected (P1, from the joint pots) and bears no load, and
-// stays so while the step agent reaches further down.
+// stays so while the step agent reaches further down. It also says when the stepping foot
+// is on the ground it expected (within flat_ground_tolerance_m), for swing-collision.
 std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("step_in_hole");
   const bl::InPort clock = t->input("clock", {.type = "clock"});
@@ -279,7 +288,9 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
   const bl::InPort posture = t->input("posture");
   const bl::InPort foothold = t->input("foothold");
   const bl::OutPort hole = t->output("hole");
+  const bl::OutPort on_ground_out = t->output("on_ground");
   const bl::VarId state = t->variable("hole", 0);
+  const bl::VarId at_ground = t->variable("on_ground", 0);
   const bl::VarId below = t->variable("ticks_below", 0);
   const bl::ParamId leg = t->param("leg", 0);
   t->every_tick();
@@ -287,13 +298,19 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
   const auto confirm = static_cast<std::int32_t>(std::lround(p.hole_confirm_s / p.tick_s));
   t->whenever(When::always(), [=](Api& api) {
     bool deep = false;
-    if (api.read(clock) == 2 && api.read(contact) == 0) {
+    bool level = false;
+    if (api.read(clock) == 2) {
       const double foot = foot_height(params.model, api.param(leg), api.read(lift_pos),
                                       api.read(swing_pos), api.read(ext_pos), api.read(posture)) +
                           api.read(raise) * units::kPosition;
       // The step agent expects the ground at the last foothold if that was lower.
       const double expected = std::min(0.0, api.read(foothold) * units::kPosition);
-      deep = foot < expected - params.hole_depth_m;
+      deep = api.read(contact) == 0 && foot < expected - params.hole_depth_m;
+      level = std::abs(foot - expected) < params.flat_ground_tolerance_m;
+    }
+    if (level != (api.var(at_ground) != 0)) {
+      api.set_var(at_ground, level ? 1 : 0);
+      api.output(on_ground_out, level ? 1 : 0);
     }
     // Deep for a while: the step agent, still reaching down, found no lower ground.
     api.set_var(below, deep ? api.var(below) + 1 : 0);

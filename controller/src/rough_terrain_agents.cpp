@@ -341,8 +341,8 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
 // crossable within reach). Each target without a foothold is reported (*missed*, its
 // offset) to the cliff sensor, whose *retreat* (a target offset: where the foot last
 // stood) ends the pattern: one more step, back there, so that the leg is not left
-// dangling. Two of the steps' footholds too low, falling ahead at a decline's grade, are a
-// slope (decline_min_grade .. decline_max_grade): the search ends on the second.
+// dangling. Three of the steps' footholds too low, on one line falling ahead at a decline's
+// grade, are a slope (decline_min_grade .. decline_max_grade): the search ends on the third.
 std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("find_foothold");
   const bl::InPort hole = t->input("hole");

@@ -356,14 +356,11 @@ bool sent_until(Rig& r, std::string_view wire, double until_s) {
 
 }  // namespace
 
-// Figure 15: a leg blocked with its foot at the top and the body raised gives the step up
-// (step-high lets go) and sends avoid-obstacle to the body, its side in the value, once a
-// stage until the robot walks the other way.
-// A foot that the pots put on the ground its step expected is dragged on that ground, not
-// pressed against a face, whatever the load sensor says. A dead load sensor reads no load at
-// every touch-down, where the stroke's drag pushes the foot back: before, each touch-down
-// was a collision, and step-high lifted the foot again (R3's dead load sensor at 7 s on
-// flat ground held the robot for 9 s).
+// A foot that the pots put on the ground its step expected, while the load sensor reads
+// nothing at all, is dragged on that ground, not pressed against a face. A dead load sensor
+// reads nothing at every touch-down, where the stroke's drag pushes the foot back: before,
+// each touch-down was a collision, and step-high lifted the foot again (R3's dead load
+// sensor at 7 s on flat ground held the robot for 9 s).
 TEST(SwingCollision, APushWithTheFootOnTheGroundItsStepExpectedIsTheGround) {
   hc::ControllerParams p = rig_params();
   Rig r = stepping_leg("L1", p, 0.5 * p.stage_s);
@@ -379,6 +376,9 @@ TEST(SwingCollision, APushWithTheFootOnTheGroundItsStepExpectedIsTheGround) {
   EXPECT_EQ(r.value("L1.step_high.collision"), 0) << "on the ground it expected, no load";
 }
 
+// Figure 15: a leg blocked with its foot at the top and the body raised gives the step up
+// (step-high lets go) and sends avoid-obstacle to the body, its side in the value, once a
+// stage until the robot walks the other way.
 TEST(StepHigh, BlockedAtTheTopGivesUpAndAsksTheBodyToBackUp) {
   hc::ControllerParams p = rig_params();
   Rig r = blocked_at_the_top(p);

@@ -344,6 +344,24 @@ Rig stepping_leg(std::string_view leg, const hc::ControllerParams& p, double int
   return r;
 }
 
+// The search's next step, from the end of the stage in which the foot was down
+// (`boundary`): the foot up in stage 1, then in the air into stage 2; `boundary` moves on to
+// the end of that stage 2. False if the leg's clock is not where the search puts it.
+bool to_the_next_search_step(Rig& r, std::string_view leg, double& boundary) {
+  const hc::ControllerParams& p = r.params();
+  const std::string l(leg);
+  r.run_to(after_boundary(boundary) + p.tick_s);
+  EXPECT_EQ(r.value(l + ".clock"), 1);
+  if (r.value(l + ".clock") != 1) return false;
+  r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(0.0));
+  hold_foot_height(r, leg, p.model.step_height);
+  boundary += p.stage_s;
+  r.run_to(after_boundary(boundary) + p.tick_s);
+  EXPECT_EQ(r.value(l + ".clock"), 2);
+  boundary += p.stage_s;
+  return r.value(l + ".clock") == 2;
+}
+
 // Whether `wire` is sent on any tick until `until_s`.
 bool sent_until(Rig& r, std::string_view wire, double until_s) {
   bool sent = false;
@@ -499,14 +517,7 @@ TEST(FindFoothold, FootholdsFallingEvenlyAheadAreADeclineLevelOnesAreNot) {
       r.run_to(boundary - 0.1);
       if (i + 1 == steps.size()) break;
       EXPECT_EQ(r.var("L2.find_foothold.active"), 1) << steps[i];
-      r.run_to(after_boundary(boundary) + p.tick_s);
-      ASSERT_EQ(r.value("L2.clock"), 1);
-      r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(0.0));
-      hold_foot_height(r, "L2", p.model.step_height);
-      boundary += p.stage_s;
-      r.run_to(after_boundary(boundary) + p.tick_s);
-      ASSERT_EQ(r.value("L2.clock"), 2);
-      boundary += p.stage_s;
+      ASSERT_TRUE(to_the_next_search_step(r, "L2", boundary));
     }
     EXPECT_EQ(r.var("L2.find_foothold.active"), decline ? 0 : 1);
     EXPECT_EQ(r.var("L2.cliff.cliff"), decline ? 0 : 1);
@@ -573,14 +584,7 @@ TEST(Cliff, NoFootholdAtTheFarthestForwardTargetIsACliffACreviceIsNot) {
       EXPECT_EQ(r.var("L2.find_foothold.active"), 1) << target;
       EXPECT_EQ(r.var("L2.cliff.cliff"), last ? 1 : 0) << target;
       // The next step: up again, then down into stage 2.
-      r.run_to(after_boundary(boundary) + p.tick_s);
-      ASSERT_EQ(r.value("L2.clock"), 1);
-      r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(0.0));
-      hold_foot_height(r, "L2", p.model.step_height);
-      boundary += p.stage_s;
-      r.run_to(after_boundary(boundary) + p.tick_s);
-      ASSERT_EQ(r.value("L2.clock"), 2);
-      boundary += p.stage_s;
+      ASSERT_TRUE(to_the_next_search_step(r, "L2", boundary));
     }
     if (crevice) continue;
     // Back where it lifted off: the PEP, a stride behind the AEP. No alert while it steps.

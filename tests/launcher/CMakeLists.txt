@@ -113,7 +113,8 @@ target_compile_definitions(sweep_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT
 add_dependencies(sweep_test hannibal physics_server bus_emulator body_process leg_process)
 hannibal_discover_tests(sweep_test FILTER "-SweepCluster.*:SweepCampaign.*" LABELS launcher
   TIMEOUT 300 TEST_PREFIX "launcher.")
-# The shipped fault campaigns, whole (29 runs each, two at a time: both cores).
+# The shipped fault campaigns, whole (29 runs each, two at a time: both cores), and their
+# committed results (experiments/results/fault_matrix*.md) checked against what they measure.
 foreach(campaign IN ITEMS flat:OnFlatGround* rough:OnTheRoughCourse*)
   string(REPLACE ":" ";" parts "${campaign}")
   list(GET parts 0 name)

@@ -602,6 +602,25 @@ Campaign run_campaign(const std::string& name) {
                                "--jobs", "2", "--no-progress"},
                               dir / "sweep.log", std::chrono::seconds(540));
   EXPECT_EQ(rc, 0) << read_file(dir / "sweep.log");
+  // The committed results (experiments/results, the README's fault tables) are this code's:
+  // the table rows of results.md, line by line (a campaign has no wall-time column).
+  const auto table_rows = [](const std::filesystem::path& md) {
+    std::vector<std::string> rows;
+    for (const std::string& line : lines_of(md)) {
+      if (line.rfind('|', 0) == 0) rows.push_back(line);
+    }
+    return rows;
+  };
+  const auto committed = experiment.parent_path() / "results" / (name + ".md");
+  const std::vector<std::string> measured = table_rows(out / "results.md");
+  const std::vector<std::string> expected = table_rows(committed);
+  EXPECT_FALSE(measured.empty());
+  EXPECT_EQ(measured.size(), expected.size()) << committed;
+  for (std::size_t i = 0; i < std::min(measured.size(), expected.size()); ++i) {
+    EXPECT_EQ(measured[i], expected[i])
+        << committed << " is stale: copy " << (out / "results.md")
+        << " over it and update the README's table (scripts/fault-table)";
+  }
   Campaign c;
   const auto lines = lines_of(out / "results.csv");
   if (lines.empty()) return c;
@@ -617,7 +636,8 @@ Campaign run_campaign(const std::string& name) {
 // run whole, in-process: every run completes and none falls; on flat ground the network
 // recognises every fault it can (all but a partition and bus loss, which no leg's own
 // sensors see) and each run walks at least 0.3 of the fault-free distance (degraded, not
-// stalled); on the rough course the fault-free run crosses it.
+// stalled); on the rough course the fault-free run crosses it. And the committed results the
+// README's tables come from are what the campaigns measure now (run_campaign).
 TEST(SweepCampaign, OnFlatGroundEveryFaultIsRecognisedAndNoRunFallsOrStalls) {
   const Campaign c = run_campaign("fault_matrix");
   ASSERT_EQ(c.runs.size(), 29u);

@@ -113,14 +113,16 @@ target_compile_definitions(sweep_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT
 add_dependencies(sweep_test hannibal physics_server bus_emulator body_process leg_process)
 hannibal_discover_tests(sweep_test FILTER "-SweepCluster.*:SweepCampaign.*" LABELS launcher
   TIMEOUT 300 TEST_PREFIX "launcher.")
-# The shipped fault campaigns, whole (29 runs each, two at a time: both cores), and their
-# committed results (experiments/results/fault_matrix*.md) checked against what they measure.
-foreach(campaign IN ITEMS flat:OnFlatGround* rough:OnTheRoughCourse*)
+# The shipped fault campaigns and two cheap experiments, whole (two runs at a time: both
+# cores), and their committed results (experiments/results/*.md) checked against what they
+# measure.
+foreach(campaign IN ITEMS fault_campaign.flat:OnFlatGround* fault_campaign.rough:OnTheRoughCourse*
+                 experiment.bus_load:BusLoad* experiment.burst_loss:BurstLoss*)
   string(REPLACE ":" ";" parts "${campaign}")
   list(GET parts 0 name)
   list(GET parts 1 filter)
-  add_test(NAME launcher.fault_campaign.${name} COMMAND sweep_test --gtest_filter=SweepCampaign.${filter})
-  set_tests_properties(launcher.fault_campaign.${name} PROPERTIES TIMEOUT 600 PROCESSORS 2
+  add_test(NAME launcher.${name} COMMAND sweep_test --gtest_filter=SweepCampaign.${filter})
+  set_tests_properties(launcher.${name} PROPERTIES TIMEOUT 600 PROCESSORS 2
     LABELS launcher FAIL_REGULAR_EXPRESSION "\\[  PASSED  \\] 0 tests")
 endforeach()
 hannibal_discover_tests(sweep_test FILTER "SweepCluster.*" CLUSTERS 1 LABELS launcher TIMEOUT 300

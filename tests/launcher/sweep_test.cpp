@@ -619,7 +619,8 @@ Campaign run_campaign(const std::string& name) {
   for (std::size_t i = 0; i < std::min(measured.size(), expected.size()); ++i) {
     EXPECT_EQ(measured[i], expected[i])
         << committed << " is stale: copy " << (out / "results.md")
-        << " over it and update the README's table (scripts/fault-table)";
+        << " over it and update what the README quotes of it (scripts/fault-table makes the "
+           "campaigns' tables)";
   }
   Campaign c;
   const auto lines = lines_of(out / "results.csv");
@@ -656,6 +657,17 @@ TEST(SweepCampaign, OnFlatGroundEveryFaultIsRecognisedAndNoRunFallsOrStalls) {
       EXPECT_TRUE(std::isfinite(c.value(i, "fault_latency_s")));
     }
   }
+}
+
+// Two shipped experiments cheap enough to run whole here (about 10 s and 30 s on 2 cores,
+// no wall-time column): their committed results, which the README quotes, are what they
+// measure now (run_campaign). The other experiments take minutes each and are not run.
+TEST(SweepCampaign, BusLoadResultsAreCurrent) {
+  EXPECT_EQ(run_campaign("bus_load").runs.size(), 16u);
+}
+
+TEST(SweepCampaign, BurstLossResultsAreCurrent) {
+  EXPECT_EQ(run_campaign("burst_loss").runs.size(), 36u);
 }
 
 TEST(SweepCampaign, OnTheRoughCourseNoRunFalls) {

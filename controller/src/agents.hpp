@@ -64,6 +64,10 @@ inline std::int32_t stage_index(const behavior::Api& api, Ns stage) {
 inline bool in_hold_window(const behavior::Api& api, Ns stage, Ns lead) {
   return stage - api.now().count() % stage <= lead;
 }
+// What a hold sent now says (hold_stamp): the next boundary, the one the hold window is before.
+inline behavior::Value hold_for_next_boundary(const behavior::Api& api, Ns stage) {
+  return hold_stamp(stage_index(api, stage) + 1);
+}
 // Clock 1 or 2: the recovery phase is excited (figure 10).
 // An obstacle's face, not the ground: the foot pushed back (push, a magnitude) more than
 // twice as hard as it is pushed up. Only an upward load is the ground's: a foot raised
@@ -108,14 +112,14 @@ inline double farthest_search_offset(const ControllerParams& p) {
 
 // Leg agents (leg_agents.cpp), one instance of each per leg.
 std::shared_ptr<behavior::AfsmType> make_stage_clock(const ControllerParams& p);
-std::shared_ptr<behavior::AfsmType> make_oscillator();
+std::shared_ptr<behavior::AfsmType> make_oscillator(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_ground_contact(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_lift(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_swing(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_step(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_support(const ControllerParams& p);
 std::shared_ptr<behavior::AfsmType> make_servo(const ControllerParams& p);
-std::shared_ptr<behavior::AfsmType> make_coupling();
+std::shared_ptr<behavior::AfsmType> make_coupling(const ControllerParams& p);
 
 // Rough-terrain leg agents (rough_terrain_agents.cpp), figures 12–15.
 std::shared_ptr<behavior::AfsmType> make_swing_collision(const ControllerParams& p);

@@ -53,14 +53,14 @@ static_assert(kPots[0] == "lift_pos" && kPots[1] == "swing_pos" && kPots[2] == "
 behavior::NetworkBuilder describe_network(const ControllerParams& p) {
   bl::NetworkBuilder b;
   const auto stage_clock = agents::make_stage_clock(p);
-  const auto oscillator = agents::make_oscillator();
+  const auto oscillator = agents::make_oscillator(p);
   const auto ground_contact = agents::make_ground_contact(p);
   const auto lift = agents::make_lift(p);
   const auto swing = agents::make_swing(p);
   const auto step = agents::make_step(p);
   const auto support = agents::make_support(p);
   const auto servo = agents::make_servo(p);
-  const auto coupling = agents::make_coupling();
+  const auto coupling = agents::make_coupling(p);
   const auto swing_collision = agents::make_swing_collision(p);
   const auto step_high = agents::make_step_high(p);
   const auto lift_body = agents::make_lift_body(p);
@@ -111,6 +111,7 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     b.connect(leg + ".stage_clock.advance", leg + ".oscillator.advance");
     for (const char* agent : {".lift", ".swing", ".step", ".support"}) {
       b.connect(leg + ".oscillator.clock", leg + agent + ".clock");
+      b.connect(leg + ".oscillator.undo", leg + agent + ".undo");
     }
     b.connect(leg + ".oscillator.clock",
               {leg + ".coupling_agent.own_clock", names::leg_actuator(leg, "clock")});
@@ -277,6 +278,18 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     holds.reserve(kLegHosts.size());
     for (std::string_view other : kLegHosts) holds.push_back(std::string(other) + ".hold");
     for (const auto& h : holds) b.connect(leg + ".step.hold", h, {.broadcast = true});
+    // ... and undo the boundary's advance where the hold came after it (agents.hpp,
+    // hold_stamp). Its own leg's copy is in time unless the wire itself is late (a wire
+    // fault): a tick late, it closes no loop.
+    for (std::string_view other : kLegHosts) {
+      const std::string to = std::string(other) + ".oscillator.late_hold";
+      if (other == leg) {
+        b.connect(leg + ".step.hold", to, {.delayed = true});
+      } else {
+        b.connect(leg + ".step.hold", to, {.broadcast = true});
+        b.connect(leg + ".find_foothold.hold", to, {.broadcast = true});
+      }
+    }
     // A coupling agent re-phases the others once per activation: one the bus lost would
     // leave that leg out of the gait until the next, so it is sent again.
     for (std::string_view other : kLegHosts) {

@@ -35,18 +35,41 @@ double smoothstep(double u) {
 }
 
 // Keeps the time at which the leg entered its current clock value, on the common grid.
+// An advance the oscillator undid (a late hold, make_oscillator) is forgotten: the leg is
+// back in the stage it had, entered when it entered it, and `undone` says so to the
+// agent's own clock handler, which then keeps what it set up for that stage.
 struct StageTracker {
   bl::InPort clock;
+  bl::InPort undo;
   bl::VarId value;
   bl::VarId entered_ms;
   bl::VarId previous;
+  bl::VarId entered_before;  // the entered_ms and previous before the last change
+  bl::VarId previous_before;
+  bl::VarId undone;  // the last change was an undo
 };
 
 StageTracker add_stage_tracker(bl::AfsmType& t, const ControllerParams& p) {
-  StageTracker s{t.input("clock", {.type = "clock"}), t.variable("clock", 0),
-                 t.variable("entered_ms", 0), t.variable("previous", 0)};
+  StageTracker s{t.input("clock", {.type = "clock"}),
+                 t.input("undo"),
+                 t.variable("clock", 0),
+                 t.variable("entered_ms", 0),
+                 t.variable("previous", 0),
+                 t.variable("entered_before", 0),
+                 t.variable("previous_before", 0),
+                 t.variable("undone", 0)};
   const Ns stage = ns(p.stage_s);
   t.whenever(When::received(s.clock), [=](Api& api) {
+    if (api.received(s.undo) && api.read(s.clock) == api.var(s.previous)) {
+      api.set_var(s.value, api.var(s.previous));
+      api.set_var(s.previous, api.var(s.previous_before));
+      api.set_var(s.entered_ms, api.var(s.entered_before));
+      api.set_var(s.undone, 1);
+      return;
+    }
+    api.set_var(s.undone, 0);
+    api.set_var(s.previous_before, api.var(s.previous));
+    api.set_var(s.entered_before, api.var(s.entered_ms));
     api.set_var(s.previous, api.var(s.value));
     api.set_var(s.value, api.read(s.clock));
     // The start of the current stage of the common clock (a re-init may come mid-stage).
@@ -109,16 +132,29 @@ std::shared_ptr<bl::AfsmType> make_stage_clock(const ControllerParams& p) {
 // The oscillator agent (figure 5): a clock 1..M. Re-initialised by the coupling agents,
 // re-timed by the speed agent's M (while walking, from the re-init on), advanced by the
 // common clock unless held.
-std::shared_ptr<bl::AfsmType> make_oscillator() {
+std::shared_ptr<bl::AfsmType> make_oscillator(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("oscillator");
   const bl::InPort advance = t->input("advance");
+  // Every leg's holds (step and find-foothold agents), stamped with their boundary.
+  const bl::InPort late_hold = t->input("late_hold", {.allow_multiple_drivers = true});
   const bl::InPort m_in = t->input("M");
   const bl::InPort reinit = t->input("reinit", {.type = "clock", .allow_multiple_drivers = true});
   const bl::OutPort clock_out = t->output("clock", {.type = "clock"});
   const bl::OutPort stage1 = t->output("stage1");
   const bl::OutPort hello = t->output("hello");
   const bl::OutPort stages = t->output("stages");  // the M in force (the support agent's S/(M-2))
+  const bl::OutPort undo = t->output("undo");      // with the clock: it goes back to what it was
   const bl::VarId clock = t->variable("clock", 0);
+  // The stage the last advance began, and the clock before it: what a late hold undoes.
+  const bl::VarId advanced_in = t->variable("advanced_in", -1);
+  const bl::VarId clock_before = t->variable("clock_before", 0);
+  // Which of the last kReinitStamps boundaries it advanced at (bit: index modulo
+  // kReinitStamps), up to the last one it heard of: what a stamped re-init is behind by.
+  const bl::VarId advanced_bits = t->variable("advanced_bits", 0);
+  const bl::VarId last_boundary = t->variable("last_boundary", -1);
+  const bl::VarId held_boundary = t->variable("held_boundary", -1);  // the last hold's
+  const Ns stage = ns(p.stage_s);
+  const Ns tick = ns(p.tick_s);
   const bl::VarId m = t->variable("M", 0);
   const bl::VarId next_m = t->variable("next_M", 0);  // received, in force from the re-init
   // A re-init that came before the first M: at start-up the coupling agent's own copy is a
@@ -133,6 +169,58 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
   // the M it missed is not coming again unasked.
   t->whenever(When::start(), [=](Api& api) {
     api.output(hello, api.now() > bl::Duration::zero() ? kHelloLate : kHelloAtStart);
+  });
+  // The stage whose boundary the oscillator has heard: its advance comes a tick late (a loop).
+  auto heard_stage = [=](const Api& api) {
+    return static_cast<std::int32_t>(std::max<Ns>(0, api.now().count() - tick) / stage);
+  };
+  // The boundaries up to `idx` (the stage now) since the last one recorded: the last
+  // `advanced` of them advanced at, the others held.
+  auto record_boundaries = [=](Api& api, std::int32_t idx, int advanced) {
+    std::int32_t bits = api.var(advanced_bits);
+    for (std::int32_t k = std::max(api.var(last_boundary) + 1, idx - kReinitStamps + 1); k <= idx;
+         ++k) {
+      const std::int32_t bit = 1 << (k % kReinitStamps);
+      bits = idx - k < advanced ? bits | bit : bits & ~bit;
+    }
+    api.set_var(advanced_bits, bits);
+    api.set_var(last_boundary, std::max(api.var(last_boundary), idx));
+  };
+  // The boundary's advance came, and no hold for it (one the hold inhibitor let past).
+  auto advance_applies = [=](Api& api) {
+    return api.received(advance) && api.var(held_boundary) != heard_stage(api);
+  };
+  // How many boundaries it advanced at since stage `sent` (modulo kReinitStamps) began.
+  auto advanced_since = [=](Api& api, int sent) {
+    const std::int32_t idx = heard_stage(api);
+    record_boundaries(api, idx, 0);  // any boundaries since the last advance were held
+    const int behind = ((idx - sent) % kReinitStamps + kReinitStamps) % kReinitStamps;
+    int n = 0;
+    for (int k = 0; k < behind; ++k) {
+      if ((api.var(advanced_bits) & (1 << ((idx - k) % kReinitStamps))) != 0) ++n;
+    }
+    return n;
+  };
+  // A hold for the boundary this stage began at that comes after its advance (the bus's
+  // latency): back to the clock of before, as the oscillators the hold reached in time
+  // stayed. (Its stage-1 report, if it went to 1, was sent and stands.) One that comes with
+  // the advance, past the hold inhibitor, holds it (advance_applies).
+  t->whenever(When::received(late_hold), [=](Api& api) {
+    const std::int32_t idx = heard_stage(api);
+    const int stamp = api.read(late_hold) - 1;
+    if (stamp < 0 || stamp >= kHoldStamps) return;
+    const std::int32_t boundary =
+        idx + ((stamp - idx % kHoldStamps) % kHoldStamps + kHoldStamps) % kHoldStamps;
+    if (boundary > idx + 1) return;  // for a boundary past
+    api.set_var(held_boundary, boundary);
+    if (boundary != idx || api.var(advanced_in) != idx || api.received(reinit) ||
+        api.received(m_in))
+      return;
+    api.set_var(advanced_in, -1);
+    api.set_var(advanced_bits, api.var(advanced_bits) & ~(1 << (idx % kReinitStamps)));
+    api.set_var(clock, api.var(clock_before));
+    api.output(undo, 1);
+    api.output(clock_out, static_cast<Value>(api.var(clock)));
   });
   t->whenever(When::received(m_in), [=](Api& api) {
     const int new_m = std::max<int>(0, api.read(m_in));
@@ -149,6 +237,7 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
     api.set_var(next_m, 0);
     api.set_var(m, new_m);
     api.output(stages, static_cast<Value>(new_m));
+    api.set_var(advanced_in, -1);
     if (new_m == 0) {
       api.set_var(clock, 0);
       api.output(clock_out, 0);
@@ -170,13 +259,20 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
       api.set_var(next_m, 0);
       api.output(stages, static_cast<Value>(api.var(m)));
     }
+    const Reinit r = decode_reinit(api.read(reinit));
     if (api.var(m) <= 0) {
-      if (api.var(had_m) == 0) api.set_var(early_reinit, std::max<int>(1, api.read(reinit)));
+      if (api.var(had_m) == 0) api.set_var(early_reinit, std::max<int>(1, r.clock));
       return;
     }
-    const int c = std::clamp<int>(api.read(reinit), 1, api.var(m));
+    int c = std::clamp<int>(r.clock, 1, api.var(m));
+    // This tick's advance, which the re-init replaces, is one it is behind by too.
+    if (advance_applies(api)) {
+      record_boundaries(api, heard_stage(api), std::clamp<int>(api.read(advance), 1, kMaxAdvance));
+    }
+    if (r.stage >= 0) c = (c - 1 + advanced_since(api, r.stage)) % api.var(m) + 1;
     const bool changed = c != api.var(clock);
     api.set_var(clock, c);
+    api.set_var(advanced_in, -1);
     if (changed) {
       api.output(clock_out, static_cast<Value>(c));
       if (c == 1) api.output(stage1, 1);
@@ -184,8 +280,13 @@ std::shared_ptr<bl::AfsmType> make_oscillator() {
   });
   t->whenever(When::received(advance), [=](Api& api) {
     if (api.received(reinit) || api.var(m) <= 0 || api.var(clock) <= 0) return;
+    // A hold for this boundary that comes with its advance, past the hold inhibitor: held.
+    if (!advance_applies(api)) return;
     const int stages_crossed = std::clamp<int>(api.read(advance), 1, kMaxAdvance);
     const int c = (api.var(clock) - 1 + stages_crossed) % api.var(m) + 1;
+    api.set_var(clock_before, api.var(clock));
+    api.set_var(advanced_in, heard_stage(api));
+    record_boundaries(api, heard_stage(api), stages_crossed);
     api.set_var(clock, c);
     api.output(clock_out, static_cast<Value>(c));
     if (c == 1) api.output(stage1, 1);
@@ -280,6 +381,7 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
   t->every_tick();
   const ControllerParams params = p;
   t->whenever(When::received(st.clock), [=](Api& api) {
+    if (api.var(st.undone) != 0) return;  // back in a stage set up already
     const int c = api.var(st.value);
     const bool starts = c == 1 || (c == 2 && api.var(st.previous) != 1);
     if (!starts) return;
@@ -367,6 +469,7 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   const Value load_on = to_value(p.contact_load_n, units::kLoad);
   // The frozen height stays the last foothold until the next touch: the lift started from it.
   t->whenever(When::received(st.clock), [=](Api& api) {
+    if (api.var(st.undone) != 0) return;  // back in a stage set up already
     api.set_var(is_frozen, 0);
     api.set_var(was_clear, 0);
     if (api.var(held) != 0) {
@@ -421,7 +524,7 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
     api.output(height, to_value(h, units::kPosition));
     // Just before a boundary of the common clock: no support yet means everyone holds.
     const bool holds = api.var(is_frozen) == 0 && in_hold_window(api, stage, lead);
-    if (holds) api.output(hold, 1);
+    if (holds) api.output(hold, hold_for_next_boundary(api, stage));
     // Holding from the first hold until the foot has support (for the telemetry).
     const bool now_holding = api.var(is_frozen) == 0 && (holds || api.var(held) != 0);
     if (now_holding != (api.var(held) != 0)) {
@@ -465,6 +568,7 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
     return a != 0 && b != 0 && (a < 0) != (b < 0);
   };
   t->whenever(When::received(st.clock), [=](Api& api) {
+    if (api.var(st.undone) != 0) return;  // back in a stage set up already
     const int c = api.var(st.value);
     const int prev = api.var(st.previous);
     const int m = api.read(m_in);
@@ -567,8 +671,10 @@ std::shared_ptr<bl::AfsmType> make_servo(const ControllerParams& p) {
 // Coupling agent (figures 8, 9): re-phases every leg's oscillator relative to its own. The
 // activation carries the five-legged gait's leg out with M (encode_gait_activation): the
 // table is the one the body chose M by, not what this leg's host has heard of its peers.
-std::shared_ptr<bl::AfsmType> make_coupling() {
+std::shared_ptr<bl::AfsmType> make_coupling(const ControllerParams& p) {
   auto t = std::make_shared<bl::AfsmType>("coupling");
+  const Ns stage = ns(p.stage_s);
+  const Ns tick = ns(p.tick_s);
   const bl::InPort new_m = t->input("newM");
   const bl::InPort own_clock = t->input("own_clock", {.type = "clock"});
   std::array<bl::OutPort, 6> outs{};
@@ -578,10 +684,14 @@ std::shared_ptr<bl::AfsmType> make_coupling() {
   t->whenever(When::received(new_m), [=](Api& api) {
     const GaitActivation activation = decode_gait_activation(api.read(new_m));
     const int ref = api.param(leg);
+    // The own clock comes a tick late (a loop) from an oscillator that hears each boundary a
+    // tick late: it is the clock of the stage two ticks ago.
+    const auto clock_stage =
+        static_cast<std::int32_t>(std::max<Ns>(0, api.now().count() - 2 * tick) / stage);
     for (std::size_t i = 0; i < 6; ++i) {
       const int c = coupled_clock(activation.m, ref, api.read(own_clock), static_cast<int>(i),
                                   activation.out);
-      if (c > 0) api.output(outs[i], static_cast<Value>(c));
+      if (c > 0) api.output(outs[i], encode_reinit(c, clock_stage));
     }
   });
   return t;

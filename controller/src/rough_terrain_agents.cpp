@@ -535,7 +535,7 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
       api.output(reinit, 1);
     }
     if (in_hold_window(api, stage, lead)) {
-      api.output(hold, 1);
+      api.output(hold, hold_for_next_boundary(api, stage));
       // A foot that stands (too low) has support, so its step agent does not hold its own
       // oscillator: the re-init must not be followed by the boundary's advance. And a
       // foothold found at the end of the search's step, too late to end the search before

@@ -221,11 +221,11 @@ std::array<int, 6> coupled_clocks(const Rig& r, std::string_view leg) {
     const std::string other(hc::kLegHosts[i]);
     if (other == leg) {
       const std::string reinit = other + ".oscillator.reinit";
-      c[i] = r.received(reinit) ? r.value(reinit) : 0;
+      c[i] = r.received(reinit) ? hc::decode_reinit(r.value(reinit)).clock : 0;
       continue;
     }
     const auto v = r.sent(std::string(leg) + ".coupling_agent." + other + "clock");
-    c[i] = v ? *v : 0;
+    c[i] = v ? hc::decode_reinit(*v).clock : 0;
   }
   return c;
 }

@@ -29,6 +29,13 @@ std::string reg(std::string_view leg, std::string_view what) {
   return std::string(leg) + "." + std::string(what);
 }
 
+// The clock a coupling agent's re-init on `wire` sent this tick carries, if any.
+std::optional<int> sent_clock(const Rig& r, const std::string& wire) {
+  const auto v = r.sent(wire);
+  if (!v) return std::nullopt;
+  return hc::decode_reinit(*v).clock;
+}
+
 // Ticks (as times) at which the oscillator's advance input received a message in [0, until].
 std::vector<double> advances(Rig& r, std::string_view leg, double until) {
   std::vector<double> at;
@@ -56,14 +63,15 @@ std::string case_name(std::string_view leg, int direction, double turn) {
 // own clock, the common clock's advance); four are the rough-terrain layer's (find-foothold
 // re-initialises its own oscillator, a step-in-hole restarts the search, step-high's
 // recruit raises the body it measures against, and its face signal keeps the step agent,
-// which clocks it, from latching a foothold on an obstacle's face); and three are explicit, the
+// which clocks it, from latching a foothold on an obstacle's face); and four are explicit, the
 // wires into find-foothold and the hold inhibitor of figure 17's cliff (the step's foothold, the
-// cliff sensor's retreat, find-foothold's hold of its own oscillator). The fault-tolerance layer
-// adds six: its failure recognition reads the clock and the gait's M (its quiet inhibits
-// the step's hold, which holds that clock), the servo's three targets explicitly (the lame pose
-// suppresses them), and the peer watch's lift-body recruit (the heartbeats it counts come from the
-// recognition, which reads the servo the raise moves). (The five-legged table comes with
-// the body's activation, not from the leg's own peer watch: no wire, no loop.)
+// cliff sensor's retreat, find-foothold's hold of its own oscillator), and the step's own copy
+// of its stamped hold to its oscillator (late only when the wire itself is: a wire fault). The
+// fault-tolerance layer adds six: its failure recognition reads the clock and the gait's M (its
+// quiet inhibits the step's hold, which holds that clock), the servo's three targets explicitly
+// (the lame pose suppresses them), and the peer watch's lift-body recruit (the heartbeats it counts
+// come from the recognition, which reads the servo the raise moves). (The five-legged table comes
+// with the body's activation, not from the leg's own peer watch: no wire, no loop.)
 TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
   for (std::string_view leg : hc::kLegHosts) {
     const hb::Network net = hc::build_for_host({}, leg);
@@ -94,6 +102,7 @@ TEST(Wiring, LegLoopsAreClosedByOneTickDelays) {
                   l + ".servo.swing -> " + l + ".failure_recognition.swing_cmd",
                   l + ".servo.ext -> " + l + ".failure_recognition.ext_cmd",
                   l + ".stage_clock.advance -> " + l + ".oscillator.advance",
+                  l + ".step.hold -> " + l + ".oscillator.late_hold",
                   l + ".step.foothold -> " + l + ".find_foothold.foothold",
                   l + ".step_high.recruit -> " + l + ".lift_body.request",
                   l + ".step_high.active -> " + l + ".failure_recognition.stepping_high",
@@ -288,6 +297,102 @@ TEST(Oscillator, AReinitOnAnAdvanceTickWins) {
   EXPECT_EQ(r.value("L1.clock"), 5) << "re-initialised, not re-initialised and advanced";
 }
 
+// Over a bus with latency a hold can come after the boundary it is for (its stamp,
+// hold_stamp): an oscillator that advanced there goes back, as those the hold reached in
+// time stayed, and the next boundary advances it with them. One that comes with the
+// advance holds it; one for a boundary past does nothing. (20 ms of latency split the
+// tripod on the rough course for good: latency_budget_rough in the README.)
+TEST(Oscillator, AHoldThatComesAfterItsBoundaryUndoesTheAdvance) {
+  Rig r = leg_rig("L1");
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "L1", 4);
+  r.run_to(after_boundary(0.6));
+  ASSERT_EQ(r.value("L1.clock"), 1);
+  r.bus("L3.step.hold", hc::hold_stamp(1));  // for the boundary at 0.6 s, which begins stage 1
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 4) << "undone";
+  EXPECT_FALSE(r.sent("L1.oscillator.stage1")) << "stage 1 was reported; undoing it is not one";
+  r.run_to(1.2);
+  EXPECT_EQ(r.value("L1.clock"), 4);
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 1) << "the next boundary advances it";
+  r.step();
+  r.bus("L3.step.hold", hc::hold_stamp(1));  // for 0.6 s: a boundary past
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 1);
+  r.run_to(1.8);
+  r.bus("R2.find_foothold.hold", hc::hold_stamp(3));  // a searching leg's, with 1.8 s's advance
+  r.step();
+  ASSERT_TRUE(r.received("L1.oscillator.advance"));
+  EXPECT_EQ(r.value("L1.clock"), 1) << "held";
+  r.run_to(after_boundary(2.4));
+  EXPECT_EQ(r.value("L1.clock"), 2);
+}
+
+// The leg an undone advance puts back in its stage is as it was: a foot that landed keeps
+// its foothold and holds no one, a foot that began to lift is set down again.
+TEST(Oscillator, AnUndoneAdvanceLeavesTheLegAsItWas) {
+  hc::ControllerParams p = rig_params();
+  Rig r(hc::build_for_host(p, "L1"), p);
+  hold_foot_height(r, "L1", 0.0);
+  r.bus(kM, 4);
+  r.step();
+  reinit(r, "L1", 1);
+  r.run_to(0.6 + 0.8 * p.stage_s);
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));  // landed in stage 2
+  r.run_to(1.2);
+  const hb::Value landed = r.value("L1.servo.height");
+  r.run_to(after_boundary(1.2));
+  ASSERT_EQ(r.value("L1.clock"), 3);
+  r.bus("L3.step.hold", hc::hold_stamp(2));
+  r.step();
+  ASSERT_EQ(r.value("L1.clock"), 2);
+  for (; r.t() < 1.8 - 1e-9; r.step()) {
+    EXPECT_EQ(r.value("L1.servo.height"), landed) << "t=" << r.t();
+    EXPECT_FALSE(r.sent("L1.step.hold")) << "t=" << r.t();
+  }
+  r.run_to(after_boundary(3.0));
+  ASSERT_EQ(r.value("L1.clock"), 1);
+  r.run_to(3.0 + 0.2 * p.stage_s);
+  ASSERT_GT(r.value("L1.servo.height"), landed + pos(0.005)) << "lifting";
+  r.bus("L3.step.hold", hc::hold_stamp(5));
+  r.step();
+  ASSERT_EQ(r.value("L1.clock"), 4);
+  r.run_to(3.5);
+  EXPECT_EQ(r.value("L1.servo.height"), landed) << "set down on its foothold";
+}
+
+// A re-init names the stage its clock was computed in (encode_reinit): one the bus delivers
+// after a boundary is advanced by the boundaries its receiver advanced at since, so the leg
+// lands where its sender meant it (150 ms of latency put the tripod's second phasing round
+// after the first boundary and split it: latency_budget in the README). A boundary the
+// receiver was held at is none.
+TEST(Oscillator, AStampedReinitIsAdvancedByTheBoundariesSinceItWasSent) {
+  Rig r = leg_rig("L1");
+  r.bus(kM, 6);
+  r.step();
+  reinit(r, "L1", 2);
+  r.run_to(after_boundary(1.2));
+  ASSERT_EQ(r.value("L1.clock"), 4);
+  r.bus("L3.coupling_agent.L1clock", hc::encode_reinit(5, 1));  // 5, in stage 1
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 6) << "5 and the boundary at 1.2 s";
+  r.bus("L3.coupling_agent.L1clock", hc::encode_reinit(5, 2));  // in this stage
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 5);
+  r.run_to(1.78);
+  r.bus("L3.step.hold", hc::hold_stamp(3));  // in time for 1.8 s
+  r.run_to(1.85);
+  ASSERT_EQ(r.value("L1.clock"), 5) << "held";
+  r.bus("L3.coupling_agent.L1clock", hc::encode_reinit(3, 2));  // 3, in stage 2
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 3) << "no boundary advanced it since";
+  r.bus("L3.coupling_agent.L1clock", hc::encode_reinit(2, 10));  // 2, in stage 2 (mod 8)
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 2);
+}
+
 // ---- ground_contact --------------------------------------------------------------------
 
 TEST(GroundContact, AnkleOrLoadWithHysteresis) {
@@ -463,7 +568,9 @@ TEST(Step, HoldsEveryLegWhileTheFootFindsNoGround) {
       r.step();
       const bool lead = r.t() > boundary - p.hold_lead_s - 0.005;
       // One broadcast hold message on each of the last ticks before the boundary.
-      EXPECT_EQ(r.sent("R3.step.hold"), lead ? std::optional<hb::Value>(1) : std::nullopt)
+      // Stamped with the boundary it is for (hold_stamp: a late copy undoes its advance).
+      const auto stamp = hc::hold_stamp(static_cast<std::int32_t>(std::lround(boundary / 0.6)));
+      EXPECT_EQ(r.sent("R3.step.hold"), lead ? std::optional<hb::Value>(stamp) : std::nullopt)
           << "t=" << r.t();
       if (lead) {
         EXPECT_EQ(r.sent_to("R3.step.hold"), hb::kBroadcast);
@@ -782,7 +889,9 @@ TEST(Coupling, ReinitialisesEveryLegRelativeToItsOwnClock) {
   const std::map<std::string, int> expected = {
       {"L2", 6}, {"L3", 2}, {"R1", 1}, {"R2", 3}, {"R3", 5}};
   for (const auto& [leg, clock] : expected) {
-    EXPECT_EQ(r.sent("L1.coupling_agent." + leg + "clock"), static_cast<hb::Value>(clock)) << leg;
+    EXPECT_EQ(sent_clock(r, "L1.coupling_agent." + leg + "clock"), clock) << leg;
+    // Stamped with the stage of the own clock it was computed from.
+    EXPECT_EQ(hc::decode_reinit(r.sent("L1.coupling_agent." + leg + "clock").value_or(0)).stage, 0);
   }
   EXPECT_EQ(r.value("L1.clock"), 4) << "its own clock is the reference";
   r.step();
@@ -802,7 +911,7 @@ TEST(Coupling, TripodFromTheRearLeg) {
   const std::map<std::string, int> expected = {
       {"L1", 3}, {"L2", 1}, {"L3", 3}, {"R1", 1}, {"R2", 3}};
   for (const auto& [leg, clock] : expected) {
-    EXPECT_EQ(r.sent("R3.coupling_agent." + leg + "clock"), static_cast<hb::Value>(clock)) << leg;
+    EXPECT_EQ(sent_clock(r, "R3.coupling_agent." + leg + "clock"), clock) << leg;
   }
 }
 
@@ -867,5 +976,5 @@ TEST(Coupling, ContinuanceAndAnInactiveAgentDoesNothing) {
   EXPECT_TRUE(r.ctx().active(gate));
   r.bus("body.activate_phasing.activate_L3", 6);
   r.step();
-  EXPECT_EQ(r.sent("L3.coupling_agent.L1clock"), hb::Value{3});  // L3 standing counts as 1
+  EXPECT_EQ(sent_clock(r, "L3.coupling_agent.L1clock"), 3);  // L3 standing counts as 1
 }

@@ -52,7 +52,7 @@ set(gait_group_filters
   transitions.slowing_down "SlowingDown/EveryTransition.*" steering "Steering.*" stand "Stand.*"
   hosting "Hosting.*" slopes.tripod "Slopes/*_tripod" slopes.ripple "Slopes/*_ripple"
   obstacles.tripod "Obstacles/*_tripod" obstacles.ripple "Obstacles/*_ripple"
-  rough_course "RoughCourse.*" fault_tolerance "FaultTolerance.*"
+  rough_course "RoughCourse.*" bus_latency "BusLatency*" fault_tolerance "FaultTolerance.*"
   fault_tolerance.onsets "Onsets/FiveLeggedOnset.*"
   fault_tolerance.recognition "Onsets/LockedSwingOnset.*"
   fault_tolerance.limp_extension "Onsets/LimpExtensionOnset.*"

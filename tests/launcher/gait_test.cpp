@@ -1131,6 +1131,52 @@ TEST(RoughCourse, ReachesTheEndWithinItsDurationWithoutAFall) {
   EXPECT_GT(events.at("lean").at("activations").get<int>(), 0) << events.dump();
 }
 
+// ---- bus latency ---------------------------------------------------------------------------
+//
+// Late messages between legs (experiments/latency_budget*.yaml): a hold that reaches some
+// oscillators after its boundary undoes their advance, and a re-init advances by the
+// boundaries since it was sent (hold_stamp, encode_reinit), so the gait is not split.
+// Before, 20 ms split the tripod on the rough course (the own leg's hold in time, the
+// others' after the boundary) and 150 ms on flat ground (the second phasing round after
+// the first boundary).
+
+namespace {
+std::string with_bus_latency(const std::string& scenario, int latency_ms) {
+  std::ifstream in(std::string(HANNIBAL_SCENARIOS) + "/" + scenario + ".yaml");
+  std::string yaml;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("name:", 0) != 0 && line.rfind("bus:", 0) != 0) yaml += line + "\n";
+  }
+  return yaml +
+         "bus: {bitrate_bps: 100000, duty_cap: 0.30, latency_ms: " + std::to_string(latency_ms) +
+         "}\n";
+}
+}  // namespace
+
+class LateBus : public ::testing::TestWithParam<int> {};
+
+// The course's own verdict (every foot past its end in 55 s, no fall, |roll| <= 10 deg,
+// |pitch| <= 15 deg) with every bus message late.
+TEST_P(LateBus, TheRoughCourseIsCrossed) {
+  const GaitRun r = run(with_bus_latency("rough_course", GetParam()),
+                        "rough_course_latency" + std::to_string(GetParam()));
+  EXPECT_TRUE(r.summary.value("passed", false)) << r.summary.dump(2);
+  EXPECT_FALSE(launcher::motion(r.tel).fell);
+}
+
+INSTANTIATE_TEST_SUITE_P(BusLatency, LateBus, ::testing::Values(20, 100),
+                         [](const auto& p) { return std::to_string(p.param) + "ms"; });
+
+// On flat ground the tripod keeps its gait with 150 ms of latency: as far as without it.
+TEST(BusLatency, TheTripodIsNotSplitByALatePhasingRound) {
+  const GaitRun on_time = run(with_bus_latency("default", 0), "default_latency0");
+  const GaitRun late = run(with_bus_latency("default", 150), "default_latency150");
+  const double d0 = launcher::motion(on_time.tel).distance_m;
+  EXPECT_GT(d0, 1.4);
+  EXPECT_GT(launcher::motion(late.tel).distance_m, 0.97 * d0);
+  EXPECT_TRUE(late.summary.value("passed", false)) << late.summary.dump(2);
+}
+
 // ---- faults on behaviour wires ---------------------------------------------------------
 
 namespace {
@@ -1234,9 +1280,21 @@ TEST(WireFaults, CuttingL2sHoldWireMissesItsHold) {
 }
 
 // A delay of one tick is within the step agent's lead (the hold is sent hold_lead_s = 20 ms
-// before the boundary): the boundary is still held. Five ticks are not: it is missed. Both
-// from a little before the hold, so that the runs are the same until then.
-TEST(WireFaults, DelayingL2sHoldPastTheBoundaryMissesIt) {
+// before the boundary): the boundary is still held. Five ticks are not: every oscillator,
+// L2's own too (the wire is late for all), advances at the boundary, and the hold, come
+// 30 ms later, undoes that advance (hold_stamp): the clocks are back where they were, as
+// in the fault-free run. Both from a little before the hold, so that the runs are the same
+// until then.
+namespace {
+std::vector<double> phases_at(const Table& tel, double t) {
+  std::vector<double> p;
+  p.reserve(launcher::kLegs.size());
+  for (const std::string& leg : launcher::kLegs) p.push_back(column_at(tel, t, leg + "_phase"));
+  return p;
+}
+}  // namespace
+
+TEST(WireFaults, AHoldDelayedPastItsBoundaryUndoesTheAdvance) {
   const LoneHold& h = l2_lone_hold();
   ASSERT_GT(h.t, 0.0);
   const double from = h.t - 0.3;
@@ -1245,7 +1303,11 @@ TEST(WireFaults, DelayingL2sHoldPastTheBoundaryMissesIt) {
   const GaitRun d5 =
       run(rough_course_yaml(31, l2_hold_fault(from, "kind: delay, value: 5")), "wire_delay5");
   EXPECT_FALSE(stage_changes(d1.tel, h.boundary, h.boundary + 0.05)) << "1 tick late: held";
-  EXPECT_TRUE(stage_changes(d5.tel, h.boundary, h.boundary + 0.01 + 1e-9)) << "5 ticks: missed";
+  EXPECT_TRUE(stage_changes(d5.tel, h.boundary, h.boundary + 0.01 + 1e-9)) << "5 ticks: advanced";
+  EXPECT_NE(phases_at(d5.tel, h.boundary + 0.01), phases_at(d5.tel, h.boundary - 0.01));
+  EXPECT_EQ(phases_at(d5.tel, h.boundary + 0.05), phases_at(d5.tel, h.boundary - 0.01))
+      << "and undone when the hold came";
+  EXPECT_EQ(phases_at(d5.tel, h.boundary + 0.05), phases_at(h.base.tel, h.boundary + 0.05));
 }
 
 // Stuck, the wire carries a hold every tick: every oscillator stops where it is (L2's at

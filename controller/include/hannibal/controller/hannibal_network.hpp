@@ -396,6 +396,36 @@ constexpr GaitActivation decode_gait_activation(behavior::Value v) noexcept {
   return {m, out_code - 1};
 }
 
+// A hold message (the step and find-foothold agents', figures 12, 13) names the boundary it
+// is for: the index of the stage that the boundary begins, modulo kHoldStamps, plus one. Over
+// a bus with latency a hold can reach some oscillators after that boundary and others (its
+// own leg's) before it; an oscillator that has advanced at the boundary when the hold comes
+// undoes the advance, so the late copies hold too rather than split the gait.
+inline constexpr int kHoldStamps = 8;
+constexpr behavior::Value hold_stamp(std::int32_t boundary_stage) noexcept {
+  return static_cast<behavior::Value>(boundary_stage % kHoldStamps + 1);
+}
+
+// A coupling agent's re-initialisation (figures 8, 9) names the stage it was computed in:
+// the clock in bits 0..7, and that stage's index modulo kReinitStamps, plus one, in bits
+// 8..11 (0: no stamp, as find-foothold's own re-init has). The receiver adds the boundaries
+// its oscillator has advanced at since, so that a re-init the bus delivers after a boundary
+// puts the leg where the sender meant it, not a stage behind its peers.
+inline constexpr int kReinitStamps = 8;
+inline constexpr int kReinitStampShift = 8;
+struct Reinit {
+  int clock = 0;
+  int stage = -1;  // the sender's stage index modulo kReinitStamps; -1: not stamped
+};
+constexpr behavior::Value encode_reinit(int clock, std::int32_t stage) noexcept {
+  return static_cast<behavior::Value>((clock & 0xff) |
+                                      ((stage % kReinitStamps + 1) << kReinitStampShift));
+}
+constexpr Reinit decode_reinit(behavior::Value v) noexcept {
+  const int stamp = (v >> kReinitStampShift) & 0xf;
+  return {v & 0xff, stamp >= 1 && stamp <= kReinitStamps ? stamp - 1 : -1};
+}
+
 // The whole description. Throws behavior::WiringError on a bad description.
 behavior::NetworkBuilder describe_network(const ControllerParams& params);
 

@@ -36,6 +36,17 @@ std::optional<int> sent_clock(const Rig& r, const std::string& wire) {
   return hc::decode_reinit(*v).clock;
 }
 
+// `leg`'s network walking with M = `m`, its clock set to `clock` on the second tick (a
+// re-init), run to `until`.
+Rig walking_leg(std::string_view leg, int m, int clock, double until) {
+  Rig r = leg_rig(leg);
+  r.bus(kM, static_cast<hb::Value>(m));
+  r.step();
+  reinit(r, leg, clock);
+  r.run_to(until);
+  return r;
+}
+
 // Ticks (as times) at which the oscillator's advance input received a message in [0, until].
 std::vector<double> advances(Rig& r, std::string_view leg, double until) {
   std::vector<double> at;
@@ -303,11 +314,7 @@ TEST(Oscillator, AReinitOnAnAdvanceTickWins) {
 // advance holds it; one for a boundary past does nothing. (20 ms of latency split the
 // tripod on the rough course for good: latency_budget_rough in the README.)
 TEST(Oscillator, AHoldThatComesAfterItsBoundaryUndoesTheAdvance) {
-  Rig r = leg_rig("L1");
-  r.bus(kM, 4);
-  r.step();
-  reinit(r, "L1", 4);
-  r.run_to(after_boundary(0.6));
+  Rig r = walking_leg("L1", 4, 4, after_boundary(0.6));
   ASSERT_EQ(r.value("L1.clock"), 1);
   r.bus("L3.step.hold", hc::hold_stamp(1));  // for the boundary at 0.6 s, which begins stage 1
   r.step();
@@ -369,11 +376,7 @@ TEST(Oscillator, AnUndoneAdvanceLeavesTheLegAsItWas) {
 // after the first boundary and split it: latency_budget in the README). A boundary the
 // receiver was held at is none.
 TEST(Oscillator, AStampedReinitIsAdvancedByTheBoundariesSinceItWasSent) {
-  Rig r = leg_rig("L1");
-  r.bus(kM, 6);
-  r.step();
-  reinit(r, "L1", 2);
-  r.run_to(after_boundary(1.2));
+  Rig r = walking_leg("L1", 6, 2, after_boundary(1.2));
   ASSERT_EQ(r.value("L1.clock"), 4);
   r.bus("L3.coupling_agent.L1clock", hc::encode_reinit(5, 1));  // 5, in stage 1
   r.step();

@@ -278,9 +278,9 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     holds.reserve(kLegHosts.size());
     for (std::string_view other : kLegHosts) holds.push_back(std::string(other) + ".hold");
     for (const auto& h : holds) b.connect(leg + ".step.hold", h, {.broadcast = true});
-    // ... and undo the boundary's advance where the hold came after it (agents.hpp,
-    // hold_stamp). Its own leg's copy is in time unless the wire itself is late (a wire
-    // fault): a tick late, it closes no loop.
+    // ... and undo the boundary's advance where the hold came after it (hold_stamp, in
+    // hannibal_network.hpp). Its own leg's copy is in time unless the wire itself is late (a
+    // wire fault): a tick late, it closes no loop.
     for (std::string_view other : kLegHosts) {
       const std::string to = std::string(other) + ".oscillator.late_hold";
       if (other == leg) {

@@ -1,7 +1,11 @@
 // The leg agents of Hannibal's network (paper §6.1, figures 4, 5, 8, 9, 12).
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <memory>
+#include <string>
+#include <utility>
 
 #include "agents.hpp"
 #include "hannibal/model/kinematics.hpp"
@@ -79,6 +83,32 @@ StageTracker add_stage_tracker(bl::AfsmType& t, const ControllerParams& p) {
   return s;
 }
 
+// What an agent's clock handler sets up for a stage, with the values it had before the last
+// entry, so that an undone advance (StageTracker) puts them back: keep() on every entry,
+// restore() on an undo.
+template <std::size_t N>
+struct StageSetup {
+  std::array<bl::VarId, N> now;
+  std::array<bl::VarId, N> before;
+  void keep(Api& api) const {
+    for (std::size_t i = 0; i < N; ++i) api.set_var(before[i], api.var(now[i]));
+  }
+  void restore(Api& api) const {
+    for (std::size_t i = 0; i < N; ++i) api.set_var(now[i], api.var(before[i]));
+  }
+};
+
+template <std::size_t N>
+StageSetup<N> add_stage_setup(bl::AfsmType& t,
+                              const std::array<std::pair<bl::VarId, const char*>, N>& vars) {
+  StageSetup<N> s{};
+  for (std::size_t i = 0; i < N; ++i) {
+    s.now[i] = vars[i].first;
+    s.before[i] = t.variable(std::string(vars[i].second) + "_before", 0);
+  }
+  return s;
+}
+
 }  // namespace
 
 double aep(const ControllerParams& p, int side, Value direction, Value turn) {
@@ -145,9 +175,8 @@ std::shared_ptr<bl::AfsmType> make_oscillator(const ControllerParams& p) {
   const bl::OutPort stages = t->output("stages");  // the M in force (the support agent's S/(M-2))
   const bl::OutPort undo = t->output("undo");      // with the clock: it goes back to what it was
   const bl::VarId clock = t->variable("clock", 0);
-  // The stage the last advance began, and the clock before it: what a late hold undoes.
+  // The stage the last advance began: the one a late hold undoes.
   const bl::VarId advanced_in = t->variable("advanced_in", -1);
-  const bl::VarId clock_before = t->variable("clock_before", 0);
   // Which of the last kReinitStamps boundaries it advanced at (bit: index modulo
   // kReinitStamps), up to the last one it heard of: what a stamped re-init is behind by.
   const bl::VarId advanced_bits = t->variable("advanced_bits", 0);
@@ -195,6 +224,7 @@ std::shared_ptr<bl::AfsmType> make_oscillator(const ControllerParams& p) {
     const std::int32_t idx = heard_stage(api);
     record_boundaries(api, idx, 0);  // any boundaries since the last advance were held
     const int behind = ((idx - sent) % kReinitStamps + kReinitStamps) % kReinitStamps;
+    if (behind > kReinitStamps / 2) return 0;  // a stage ahead of this host's (a late host)
     int n = 0;
     for (int k = 0; k < behind; ++k) {
       if ((api.var(advanced_bits) & (1 << ((idx - k) % kReinitStamps))) != 0) ++n;
@@ -213,14 +243,25 @@ std::shared_ptr<bl::AfsmType> make_oscillator(const ControllerParams& p) {
         idx + ((stamp - idx % kHoldStamps) % kHoldStamps + kHoldStamps) % kHoldStamps;
     if (boundary > idx + 1) return;  // for a boundary past
     api.set_var(held_boundary, boundary);
-    if (boundary != idx || api.var(advanced_in) != idx || api.received(reinit) ||
-        api.received(m_in))
+    if (boundary != idx) return;
+    // That boundary was held: a re-init that comes with this hold counts no advance there.
+    api.set_var(advanced_bits, api.var(advanced_bits) & ~(1 << (idx % kReinitStamps)));
+    // A re-init, or a stop, on this tick sets the clock anew.
+    if (api.var(advanced_in) != idx || api.received(reinit) ||
+        (api.received(m_in) && api.read(m_in) <= 0))
       return;
     api.set_var(advanced_in, -1);
-    api.set_var(advanced_bits, api.var(advanced_bits) & ~(1 << (idx % kReinitStamps)));
-    api.set_var(clock, api.var(clock_before));
+    // One stage back (an advance over several, after a jump in time, keeps the others).
+    const int m_now = std::max(1, static_cast<int>(api.var(m)));
+    api.set_var(clock, (api.var(clock) + m_now - 2) % m_now + 1);
     api.output(undo, 1);
     api.output(clock_out, static_cast<Value>(api.var(clock)));
+  });
+  // Every boundary the common clock passed unheld is one a stamped re-init is behind by,
+  // whether or not this leg walks yet (a leg still standing is phased by one).
+  t->whenever(When::received(advance), [=](Api& api) {
+    if (advance_applies(api))
+      record_boundaries(api, heard_stage(api), std::clamp<int>(api.read(advance), 1, kMaxAdvance));
   });
   t->whenever(When::received(m_in), [=](Api& api) {
     const int new_m = std::max<int>(0, api.read(m_in));
@@ -244,10 +285,11 @@ std::shared_ptr<bl::AfsmType> make_oscillator(const ControllerParams& p) {
       return;
     }
     api.set_var(had_m, 1);
-    const int early = api.var(early_reinit);
+    const Reinit early = decode_reinit(static_cast<Value>(api.var(early_reinit)));
     api.set_var(early_reinit, 0);
-    if (early > 0 && !api.received(reinit)) {
-      const int c = std::min(early, new_m);
+    if (early.clock > 0 && !api.received(reinit)) {
+      int c = std::min(early.clock, new_m);
+      if (early.stage >= 0) c = (c - 1 + advanced_since(api, early.stage)) % new_m + 1;
       api.set_var(clock, c);
       api.output(clock_out, static_cast<Value>(c));
       if (c == 1) api.output(stage1, 1);
@@ -261,14 +303,10 @@ std::shared_ptr<bl::AfsmType> make_oscillator(const ControllerParams& p) {
     }
     const Reinit r = decode_reinit(api.read(reinit));
     if (api.var(m) <= 0) {
-      if (api.var(had_m) == 0) api.set_var(early_reinit, std::max<int>(1, r.clock));
+      if (api.var(had_m) == 0 && r.clock > 0) api.set_var(early_reinit, api.read(reinit));
       return;
     }
     int c = std::clamp<int>(r.clock, 1, api.var(m));
-    // This tick's advance, which the re-init replaces, is one it is behind by too.
-    if (advance_applies(api)) {
-      record_boundaries(api, heard_stage(api), std::clamp<int>(api.read(advance), 1, kMaxAdvance));
-    }
     if (r.stage >= 0) c = (c - 1 + advanced_since(api, r.stage)) % api.var(m) + 1;
     const bool changed = c != api.var(clock);
     api.set_var(clock, c);
@@ -284,9 +322,7 @@ std::shared_ptr<bl::AfsmType> make_oscillator(const ControllerParams& p) {
     if (!advance_applies(api)) return;
     const int stages_crossed = std::clamp<int>(api.read(advance), 1, kMaxAdvance);
     const int c = (api.var(clock) - 1 + stages_crossed) % api.var(m) + 1;
-    api.set_var(clock_before, api.var(clock));
     api.set_var(advanced_in, heard_stage(api));
-    record_boundaries(api, heard_stage(api), stages_crossed);
     api.set_var(clock, c);
     api.output(clock_out, static_cast<Value>(c));
     if (c == 1) api.output(stage1, 1);
@@ -381,7 +417,8 @@ std::shared_ptr<bl::AfsmType> make_swing(const ControllerParams& p) {
   t->every_tick();
   const ControllerParams params = p;
   t->whenever(When::received(st.clock), [=](Api& api) {
-    if (api.var(st.undone) != 0) return;  // back in a stage set up already
+    // Undone: a swing set up on entering 1 is set up anew when the leg enters 1 again.
+    if (api.var(st.undone) != 0) return;
     const int c = api.var(st.value);
     const bool starts = c == 1 || (c == 2 && api.var(st.previous) != 1);
     if (!starts) return;
@@ -461,6 +498,8 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   // biased, before failure recognition masks it), is believed only once the F1 load sensor
   // feels the foot loaded too (the pots cannot tell: the leg lifts the body instead).
   const bl::VarId was_clear = t->variable("was_clear", 0);
+  const auto setup = add_stage_setup<3>(
+      *t, {{{is_frozen, "is_frozen"}, {was_clear, "was_clear"}, {held, "holding"}}});
   const bl::ParamId leg = t->param("leg", 0);
   t->every_tick();
   const ControllerParams params = p;
@@ -469,7 +508,12 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   const Value load_on = to_value(p.contact_load_n, units::kLoad);
   // The frozen height stays the last foothold until the next touch: the lift started from it.
   t->whenever(When::received(st.clock), [=](Api& api) {
-    if (api.var(st.undone) != 0) return;  // back in a stage set up already
+    if (api.var(st.undone) != 0) {  // back in the stage as it was: a landed foot stays
+      setup.restore(api);
+      if (api.var(held) != 0) api.output(holding, 1);
+      return;
+    }
+    setup.keep(api);
     api.set_var(is_frozen, 0);
     api.set_var(was_clear, 0);
     if (api.var(held) != 0) {
@@ -560,6 +604,10 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
   const bl::VarId swung_turn = t->variable("swung_turn", 0);
   const bl::VarId stroke_direction = t->variable("stroke_direction", 0);
   const bl::VarId standing = t->variable("standing", 0);
+  const auto setup = add_stage_setup<4>(*t, {{{x_start, "x_start"},
+                                              {x_end, "x_end"},
+                                              {standing, "standing"},
+                                              {stroke_direction, "stroke_direction"}}});
   const bl::ParamId side = t->param("side", 1);
   t->every_tick();
   const ControllerParams params = p;
@@ -568,7 +616,11 @@ std::shared_ptr<bl::AfsmType> make_support(const ControllerParams& p) {
     return a != 0 && b != 0 && (a < 0) != (b < 0);
   };
   t->whenever(When::received(st.clock), [=](Api& api) {
-    if (api.var(st.undone) != 0) return;  // back in a stage set up already
+    if (api.var(st.undone) != 0) {  // back in the stage's stroke as it was
+      setup.restore(api);
+      return;
+    }
+    setup.keep(api);
     const int c = api.var(st.value);
     const int prev = api.var(st.previous);
     const int m = api.read(m_in);

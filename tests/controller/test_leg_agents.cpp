@@ -338,16 +338,18 @@ TEST(Oscillator, AHoldThatComesAfterItsBoundaryUndoesTheAdvance) {
 }
 
 // The leg an undone advance puts back in its stage is as it was: a foot that landed keeps
-// its foothold and holds no one, a foot that began to lift is set down again.
+// its foothold and holds no one, even on a touch that only the ankle felt (its load sensor
+// dead: no second touch latches it again); a foot that began to lift is set down again.
 TEST(Oscillator, AnUndoneAdvanceLeavesTheLegAsItWas) {
   hc::ControllerParams p = rig_params();
   Rig r(hc::build_for_host(p, "L1"), p);
   hold_foot_height(r, "L1", 0.0);
+  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(0.0));
   r.bus(kM, 4);
   r.step();
   reinit(r, "L1", 1);
   r.run_to(0.6 + 0.8 * p.stage_s);
-  r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));  // landed in stage 2
+  r.hold_sensor(hc::names::leg_sensor("L1", "ankle"), ankle(0.003));  // landed in stage 2
   r.run_to(1.2);
   const hb::Value landed = r.value("L1.servo.height");
   r.run_to(after_boundary(1.2));
@@ -368,6 +370,26 @@ TEST(Oscillator, AnUndoneAdvanceLeavesTheLegAsItWas) {
   ASSERT_EQ(r.value("L1.clock"), 4);
   r.run_to(3.5);
   EXPECT_EQ(r.value("L1.servo.height"), landed) << "set down on its foothold";
+}
+
+// A supporting foot whose advance is undone stands where its stroke ended, and strokes on
+// from there at the next boundary (it does not jump to the end of the next stage's stroke:
+// the ripple's and the slow wave's feet support over several stages).
+TEST(Oscillator, AnUndoneSupportStageKeepsTheStroke) {
+  Rig r = walking_leg("L1", 6, 2, 1.2);  // 3 from 0.61 s: the first stage of its support
+  const hb::Value stroke_end = r.value("L1.servo.x");
+  r.run_to(after_boundary(1.2));
+  ASSERT_EQ(r.value("L1.clock"), 4);
+  r.bus("L3.step.hold", hc::hold_stamp(2));
+  r.step();
+  ASSERT_EQ(r.value("L1.clock"), 3);
+  for (; r.t() < 1.8 - 1e-9; r.step())
+    EXPECT_NEAR(r.value("L1.servo.x"), stroke_end, 1) << "t=" << r.t();
+  r.run_to(2.4);
+  ASSERT_EQ(r.value("L1.clock"), 4);
+  const auto& prm = r.params();
+  const double increment = prm.stride_m / 4.0;  // S/(M-2), straight ahead
+  EXPECT_NEAR(r.value("L1.servo.x"), stroke_end - pos(increment), 2) << "one stroke on";
 }
 
 // A re-init names the stage its clock was computed in (encode_reinit): one the bus delivers
@@ -394,6 +416,19 @@ TEST(Oscillator, AStampedReinitIsAdvancedByTheBoundariesSinceItWasSent) {
   r.bus("L3.coupling_agent.L1clock", hc::encode_reinit(2, 10));  // 2, in stage 2 (mod 8)
   r.step();
   EXPECT_EQ(r.value("L1.clock"), 2);
+}
+
+// A leg not yet phased (M known, no clock: it stands until its first re-init) counts the
+// boundaries too: the first re-init of a walk, late by one, still puts it in its sender's
+// phase (the sender's own copy, a local wire, was in time and advanced with the boundary).
+TEST(Oscillator, AStampedReinitPhasesALegThatStoodSinceItWasSent) {
+  Rig r = leg_rig("L1");
+  r.bus(kM, 4);
+  r.run_to(after_boundary(0.6) + 0.04);
+  ASSERT_EQ(r.value("L1.clock"), 0);
+  r.bus("L3.coupling_agent.L1clock", hc::encode_reinit(2, 0));  // 2, in stage 0
+  r.step();
+  EXPECT_EQ(r.value("L1.clock"), 3);
 }
 
 // ---- ground_contact --------------------------------------------------------------------

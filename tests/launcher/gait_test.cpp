@@ -1164,7 +1164,7 @@ TEST_P(LateBus, TheRoughCourseIsCrossed) {
   EXPECT_FALSE(launcher::motion(r.tel).fell);
 }
 
-INSTANTIATE_TEST_SUITE_P(BusLatency, LateBus, ::testing::Values(20, 100),
+INSTANTIATE_TEST_SUITE_P(BusLatency, LateBus, ::testing::Values(20, 150),
                          [](const auto& p) { return std::to_string(p.param) + "ms"; });
 
 // On flat ground the tripod keeps its gait with 150 ms of latency: as far as without it.

@@ -232,9 +232,9 @@ std::shared_ptr<bl::AfsmType> make_oscillator(const ControllerParams& p) {
     return n;
   };
   // A hold for the boundary this stage began at that comes after its advance (the bus's
-  // latency): back to the clock of before, as the oscillators the hold reached in time
-  // stayed. (Its stage-1 report, if it went to 1, was sent and stands.) One that comes with
-  // the advance, past the hold inhibitor, holds it (advance_applies).
+  // latency): a stage back, where the oscillators the hold reached in time stayed. (Its
+  // stage-1 report, if it went to 1, was sent and stands.) One that comes with the advance,
+  // past the hold inhibitor, holds it (advance_applies).
   t->whenever(When::received(late_hold), [=](Api& api) {
     const std::int32_t idx = heard_stage(api);
     const int stamp = api.read(late_hold) - 1;

@@ -47,6 +47,18 @@ Rig walking_leg(std::string_view leg, int m, int clock, double until) {
   return r;
 }
 
+// Runs to the tick after boundary `k` (the start of stage k), where `leg`'s clock must have
+// advanced to `advanced`; another leg's hold for that boundary, come then, puts it a stage
+// back (make_oscillator's late hold).
+void undo_by_a_late_hold(Rig& r, std::string_view leg, int k, int advanced) {
+  const double boundary = k * r.params().stage_s;
+  r.run_to(after_boundary(boundary));
+  ASSERT_EQ(r.value(reg(leg, "clock")), advanced);
+  r.bus(std::string(leg == "L3" ? "L2" : "L3") + ".step.hold", hc::hold_stamp(k));
+  r.step();
+  ASSERT_EQ(r.value(reg(leg, "clock")), advanced - 1) << "undone";
+}
+
 // Ticks (as times) at which the oscillator's advance input received a message in [0, until].
 std::vector<double> advances(Rig& r, std::string_view leg, double until) {
   std::vector<double> at;
@@ -352,11 +364,8 @@ TEST(Oscillator, AnUndoneAdvanceLeavesTheLegAsItWas) {
   r.hold_sensor(hc::names::leg_sensor("L1", "ankle"), ankle(0.003));  // landed in stage 2
   r.run_to(1.2);
   const hb::Value landed = r.value("L1.servo.height");
-  r.run_to(after_boundary(1.2));
-  ASSERT_EQ(r.value("L1.clock"), 3);
-  r.bus("L3.step.hold", hc::hold_stamp(2));
-  r.step();
-  ASSERT_EQ(r.value("L1.clock"), 2);
+  undo_by_a_late_hold(r, "L1", 2, 3);
+  if (::testing::Test::HasFatalFailure()) return;
   for (; r.t() < 1.8 - 1e-9; r.step()) {
     EXPECT_EQ(r.value("L1.servo.height"), landed) << "t=" << r.t();
     EXPECT_FALSE(r.sent("L1.step.hold")) << "t=" << r.t();
@@ -378,11 +387,8 @@ TEST(Oscillator, AnUndoneAdvanceLeavesTheLegAsItWas) {
 TEST(Oscillator, AnUndoneSupportStageKeepsTheStroke) {
   Rig r = walking_leg("L1", 6, 2, 1.2);  // 3 from 0.61 s: the first stage of its support
   const hb::Value stroke_end = r.value("L1.servo.x");
-  r.run_to(after_boundary(1.2));
-  ASSERT_EQ(r.value("L1.clock"), 4);
-  r.bus("L3.step.hold", hc::hold_stamp(2));
-  r.step();
-  ASSERT_EQ(r.value("L1.clock"), 3);
+  undo_by_a_late_hold(r, "L1", 2, 4);
+  if (::testing::Test::HasFatalFailure()) return;
   for (; r.t() < 1.8 - 1e-9; r.step())
     EXPECT_NEAR(r.value("L1.servo.x"), stroke_end, 1) << "t=" << r.t();
   r.run_to(2.4);

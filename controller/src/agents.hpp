@@ -61,6 +61,11 @@ double foot_height(const model::RobotModel& m, int leg, behavior::Value lift, be
 inline std::int32_t stage_index(const behavior::Api& api, Ns stage) {
   return static_cast<std::int32_t>(api.now().count() / stage);
 }
+// The index of the stage `lag` before now was in (0 before the run's start): what a clock
+// that comes that late through loops belongs to.
+inline std::int32_t stage_index_before(const behavior::Api& api, Ns stage, Ns lag) {
+  return static_cast<std::int32_t>(std::max<Ns>(0, api.now().count() - lag) / stage);
+}
 inline bool in_hold_window(const behavior::Api& api, Ns stage, Ns lead) {
   return stage - api.now().count() % stage <= lead;
 }

@@ -200,9 +200,7 @@ std::shared_ptr<bl::AfsmType> make_oscillator(const ControllerParams& p) {
     api.output(hello, api.now() > bl::Duration::zero() ? kHelloLate : kHelloAtStart);
   });
   // The stage whose boundary the oscillator has heard: its advance comes a tick late (a loop).
-  auto heard_stage = [=](const Api& api) {
-    return static_cast<std::int32_t>(std::max<Ns>(0, api.now().count() - tick) / stage);
-  };
+  auto heard_stage = [=](const Api& api) { return stage_index_before(api, stage, tick); };
   // The boundaries up to `idx` (the stage now) since the last one recorded: the last
   // `advanced` of them advanced at, the others held.
   auto record_boundaries = [=](Api& api, std::int32_t idx, int advanced) {
@@ -738,8 +736,7 @@ std::shared_ptr<bl::AfsmType> make_coupling(const ControllerParams& p) {
     const int ref = api.param(leg);
     // The own clock comes a tick late (a loop) from an oscillator that hears each boundary a
     // tick late: it is the clock of the stage two ticks ago.
-    const auto clock_stage =
-        static_cast<std::int32_t>(std::max<Ns>(0, api.now().count() - 2 * tick) / stage);
+    const std::int32_t clock_stage = stage_index_before(api, stage, 2 * tick);
     for (std::size_t i = 0; i < 6; ++i) {
       const int c = coupled_clock(activation.m, ref, api.read(own_clock), static_cast<int>(i),
                                   activation.out);

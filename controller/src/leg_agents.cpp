@@ -33,6 +33,23 @@ double lifted_height(double foothold, double step) {
   return std::max(foothold, 0.0) + step;
 }
 
+// Where a touch latches the foothold (heights relative to the nominal stance; `ground` is
+// the ground the step expected: the nominal one, or the last foothold if that was lower).
+// Within the flat-ground tolerance of the nominal ground, that ground: the body's own sag
+// must not ratchet the stance height. Near a lower expected ground, never below it: a
+// touch a little under it is that ground (a touch read late, the foot already pressed
+// down, would otherwise latch each foothold a little deeper than the last), and one above
+// it is where the foot is, less the preload (a search stepping back up a decline finds
+// each foothold higher than the last by less than the tolerance). Further below, where the
+// foot is: a step down.
+double latched_foothold(const ControllerParams& p, double measured, double nominal, double ground) {
+  if (std::abs(measured - nominal) < p.flat_ground_tolerance_m) return nominal;
+  if (measured >= ground - p.flat_ground_tolerance_m) {
+    return std::max(measured - p.foothold_preload_m, ground);
+  }
+  return measured - p.foothold_preload_m;
+}
+
 double smoothstep(double u) {
   u = std::clamp(u, 0.0, 1.0);
   return u * u * (3.0 - 2.0 * u);
@@ -552,11 +569,7 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
         const double measured =
             foot_height(params.model, api.param(leg), api.read(lift_pos), api.read(swing_pos),
                         api.read(ext_pos), api.read(posture));
-        // Within the flat-ground tolerance the foothold is the expected ground (the body's
-        // own sag must not ratchet the stance height); beyond it, where the foot is.
-        const double landed = std::abs(measured - ground) < params.flat_ground_tolerance_m
-                                  ? ground
-                                  : measured - params.foothold_preload_m;
+        const double landed = latched_foothold(params, measured, lowered, ground);
         api.set_var(is_frozen, 1);
         api.set_var(frozen, to_value(landed - lowered, units::kPosition));
         api.output(foothold, static_cast<Value>(api.var(frozen)));

@@ -742,6 +742,49 @@ TEST(Step, AFootThatSteppedDownComesBackToTheNominalStance) {
   EXPECT_GE(r.value("L1.servo.height"), 0) << "the lift starts at the stance, not below";
 }
 
+// After a step down, a touch a little above the lower last foothold (within the
+// flat-ground tolerance) is where the foot is, less the preload: a search stepping back up
+// a gentle decline finds each foothold a little higher than the last. Taken for the last
+// one, the footholds of such a search were level (FindFoothold.FootholdsFalling...). A touch
+// a little below it is the last foothold: read late, with the foot already pressed down
+// (the centralised hosting's 100 ms sensing), each foothold would otherwise latch a little
+// deeper than the last, and the stance sank step by step (85 kbit/s, the body pushed up
+// 2 cm and tipped over).
+TEST(Step, NearALowerLastFootholdATouchAboveItIsWhereTheFootIsOneBelowIsIt) {
+  hc::ControllerParams p = rig_params();
+  const double down = -0.02;
+  const double last = down - p.foothold_preload_m;
+  // The second step's touch, `next`; what it latches.
+  const auto second_foothold = [&](double next) {
+    Rig r(hc::build_for_host(p, "L1"), p);
+    hold_foot_height(r, "L1", 0.02);
+    r.bus(kM, 4);
+    r.step();
+    reinit(r, "L1", 1);
+    r.run_to(0.6 + 0.98 * p.stage_s);
+    hold_foot_height(r, "L1", down);
+    r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));
+    r.step();
+    EXPECT_NEAR(r.value("L1.servo.height"), pos(last), 2);
+    r.run_to(after_boundary(3.0) + p.tick_s);
+    EXPECT_EQ(r.value("L1.clock"), 1) << "the next step";
+    hold_foot_height(r, "L1", 0.02);
+    r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(0.0));
+    r.run_to(3.6 + 0.98 * p.stage_s);
+    EXPECT_EQ(r.value("L1.clock"), 2);
+    hold_foot_height(r, "L1", next);
+    r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(5.0));
+    r.step();
+    return r.value("L1.servo.height");
+  };
+  const double above = last + 0.7 * p.flat_ground_tolerance_m;
+  EXPECT_NEAR(second_foothold(above), pos(above - p.foothold_preload_m), 2)
+      << "a touch above the last foothold: where the foot is, not the last one " << pos(last);
+  const double below = last - 0.5 * p.flat_ground_tolerance_m;
+  EXPECT_NEAR(second_foothold(below), pos(last), 2)
+      << "a touch a little below it: the last foothold, not " << pos(below - p.foothold_preload_m);
+}
+
 // Figure 12 on the whole robot: one recovering leg without ground holds all six.
 TEST(Step, OneFootWithoutGroundHoldsTheRobot) {
   hc::ControllerParams p = rig_params();

@@ -491,27 +491,34 @@ TEST(FindFoothold, WhileSearchingAFootOnTheHolesEdgeIsNoFoothold) {
       << "then further back";
 }
 
-// Figure 17's decline row at its limit (20 deg): the first foothold past the slope's edge
-// can lie h/4 below the flat, and so can the search's targets behind it. Three footholds
-// on one line falling ahead at a decline's grade are a slope: the search ends on the
-// third, with no cliff. Ground a drop below that is level (below a cliff) is no slope: with
-// no ground within two steps behind, the hole is too wide, and the leg steps back to where
-// it stood (the cliff sensor's retreat), as without the slope.
+// Figure 17's decline row at its limit (20 deg) and a gentle one (8 deg): the first foothold
+// past the slope's edge can lie h/4 below the flat, and so can the search's targets behind
+// it. Three footholds on one line falling ahead at a decline's grade are a slope: the search
+// ends on the third, with no cliff. On the gentle one each target behind is higher than the
+// last by less than the flat-ground tolerance, and the step agent reports where the foot is
+// (it once took such a foothold for the last one: the line was level, and the ripple on the
+// rough course's ridge backed up). Ground a drop below that is level (below a cliff) is no
+// slope: with no ground within two steps behind, the hole is too wide, and the leg steps
+// back to where it stood (the cliff sensor's retreat), as without the slope.
 TEST(FindFoothold, FootholdsFallingEvenlyAheadAreADeclineLevelOnesAreNot) {
   hc::ControllerParams p = rig_params();
-  const double grade = std::tan(20.0 * std::numbers::pi / 180.0);
-  for (const bool decline : {true, false}) {
-    SCOPED_TRACE(decline ? "decline" : "level ground a drop below");
+  for (const double degrees : {20.0, 8.0, 0.0}) {
+    const bool decline = degrees > 0.0;
+    SCOPED_TRACE(decline ? std::to_string(static_cast<int>(degrees)) + " deg decline"
+                         : "level ground a drop below");
+    const double grade = std::tan(degrees * std::numbers::pi / 180.0);
     Rig r = stepping_leg("L2", p, p.tick_s);
     // The search's first targets: the AEP, one step behind it, two steps behind.
     const std::vector<double> steps{0.0, -1.0, -2.0};
     double boundary = 1.8;  // the end of the stage in which the foot is down
     for (std::size_t i = 0; i < steps.size(); ++i) {
       EXPECT_EQ(r.value("L2.swing.offset"), pos(steps[i] * p.foothold_search_step_m));
-      const double below = decline
-                               ? p.hole_depth_m + 0.01 + grade * steps[i] * p.foothold_search_step_m
-                               : p.hole_depth_m + 0.02;
+      const double below = p.hole_depth_m + 0.01 + grade * steps[i] * p.foothold_search_step_m;
       ASSERT_GT(below, p.edge_foothold_drop_m) << "each one too low";
+      if (i > 0 && decline) {
+        ASSERT_EQ(degrees < 10.0, grade * p.foothold_search_step_m < p.flat_ground_tolerance_m)
+            << "the gentle decline's footholds rise by less than the tolerance";
+      }
       hold_foot_height(r, "L2", -below);
       r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(5.0));
       r.run_to(boundary - 0.1);

@@ -601,15 +601,17 @@ struct SlopeCase {
   int lean;  // +1 forward (nose down relative to the slope), -1 back, 0 none
 };
 
-std::string slope_yaml(const SlopeCase& c) {
-  std::ifstream in(std::string(HANNIBAL_SCENARIOS) + "/" + c.scenario + ".yaml");
+// A shipped tripod scenario walked with `gait`: the ripple at half the tripod's speed gets
+// twice the duration.
+std::string at_half_speed_yaml(const char* scenario, const char* gait) {
+  std::ifstream in(std::string(HANNIBAL_SCENARIOS) + "/" + scenario + ".yaml");
   std::string yaml;
   bool gait_seen = false;
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("name:", 0) == 0) continue;  // run() names the run
-    if (std::string(c.gait) != "tripod") {
+    if (std::string(gait) != "tripod") {
       if (line == "gait: tripod") {
-        line = std::string("gait: ") + c.gait;
+        line = std::string("gait: ") + gait;
         gait_seen = true;
       }
       if (line.rfind("duration_s: ", 0) == 0) {
@@ -618,8 +620,12 @@ std::string slope_yaml(const SlopeCase& c) {
     }
     yaml += line + "\n";
   }
-  EXPECT_TRUE(gait_seen || std::string(c.gait) == "tripod") << c.scenario << ": no tripod line";
+  EXPECT_TRUE(gait_seen || std::string(gait) == "tripod") << scenario << ": no tripod line";
   return yaml;
+}
+
+std::string slope_yaml(const SlopeCase& c) {
+  return at_half_speed_yaml(c.scenario, c.gait);
 }
 
 class Slopes : public ::testing::TestWithParam<SlopeCase> {};
@@ -1108,13 +1114,18 @@ INSTANTIATE_TEST_SUITE_P(Obstacles, Gaps,
 
 // ---- the obstacle course -----------------------------------------------------------------
 
-// rough_course.yaml as shipped: within its duration every foot is past the end of its last
-// feature, without a fall, and on the way the behaviours it strings together showed
-// (step-high at the 3 cm block, the lean on the ridge).
-TEST(RoughCourse, ReachesTheEndWithinItsDurationWithoutAFall) {
-  const GaitRun r = run(obstacle_yaml({"rough_course", "tripod"}), "rough_course");
-  const scenario::Scenario s =
-      scenario::load_scenario(run_base() / "rough_course" / "scenario.yaml");
+// rough_course.yaml as shipped (the tripod), and with the ripple (half the speed: twice the
+// duration): within its duration every foot is past the end of its last feature, without a
+// fall, and on the way the behaviours it strings together showed (the lean on the ridge;
+// with the tripod step-high at the 3 cm block: the ripple's left feet pass beside it, the
+// ripple's yaw drift of its first seconds, README, Not yet).
+class RoughCourse : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(RoughCourse, ReachesTheEndWithinItsDurationWithoutAFall) {
+  const std::string gait = GetParam();
+  const std::string name = "rough_course_" + gait;
+  const GaitRun r = run(at_half_speed_yaml("rough_course", GetParam()), name);
+  const scenario::Scenario s = scenario::load_scenario(run_base() / name / "scenario.yaml");
   ASSERT_GE(s.terrain.size(), 4U);
   double end = 0.0;
   for (const scenario::TerrainFeature& f : s.terrain)
@@ -1127,9 +1138,15 @@ TEST(RoughCourse, ReachesTheEndWithinItsDurationWithoutAFall) {
         << leg << ": past the course's end at x = " << end << " m";
   }
   const nlohmann::json& events = r.summary.at("behaviour_events");
-  EXPECT_GT(events.at("step_high").at("activations").get<int>(), 0) << events.dump();
+  if (gait == "tripod") {
+    EXPECT_GT(events.at("step_high").at("activations").get<int>(), 0) << events.dump();
+  }
   EXPECT_GT(events.at("lean").at("activations").get<int>(), 0) << events.dump();
+  EXPECT_EQ(events.at("backup").at("activations").get<int>(), 0) << events.dump();
 }
+
+INSTANTIATE_TEST_SUITE_P(Course, RoughCourse, ::testing::Values("tripod", "ripple"),
+                         [](const auto& p) { return std::string(p.param); });
 
 // ---- bus latency ---------------------------------------------------------------------------
 //

@@ -35,19 +35,22 @@ double lifted_height(double foothold, double step) {
 
 // Where a touch latches the foothold (heights relative to the nominal stance; `ground` is
 // the ground the step expected: the nominal one, or the last foothold if that was lower).
-// Within the flat-ground tolerance of the nominal ground, that ground: the body's own sag
-// must not ratchet the stance height. Near a lower expected ground, never below it: a
-// touch a little under it is that ground (a touch read late, the foot already pressed
-// down, would otherwise latch each foothold a little deeper than the last), and one above
-// it is where the foot is, less the preload (a search stepping back up a decline finds
-// each foothold higher than the last by less than the tolerance). Further below, where the
-// foot is: a step down.
-double latched_foothold(const ControllerParams& p, double measured, double nominal, double ground) {
-  if (std::abs(measured - nominal) < p.flat_ground_tolerance_m) return nominal;
-  if (measured >= ground - p.flat_ground_tolerance_m) {
-    return std::max(measured - p.foothold_preload_m, ground);
+// Within the flat-ground tolerance of the nominal ground, that ground, also after a step
+// down: the body's own sag must not ratchet the stance height. After a step down, never
+// below the lower ground: a touch up to the tolerance under it is that ground (a touch read
+// late, the foot already pressed down, would otherwise latch each foothold a little deeper
+// than the last; so footholds falling by less than the tolerance per step read level), and
+// one above it is where the foot is, less the preload (a search stepping back up a decline
+// finds each foothold higher than the last by less than the tolerance). Otherwise where the
+// foot is, less the preload: something higher, or a step down.
+double latched_foothold(const ControllerParams& p, double measured, double nominal_ground,
+                        double ground) {
+  const double at_foot = measured - p.foothold_preload_m;
+  if (std::abs(measured - nominal_ground) < p.flat_ground_tolerance_m) return nominal_ground;
+  if (ground < nominal_ground && measured >= ground - p.flat_ground_tolerance_m) {
+    return std::max(at_foot, ground);
   }
-  return measured - p.foothold_preload_m;
+  return at_foot;
 }
 
 double smoothstep(double u) {

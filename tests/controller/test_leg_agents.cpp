@@ -746,16 +746,19 @@ TEST(Step, AFootThatSteppedDownComesBackToTheNominalStance) {
 // flat-ground tolerance) is where the foot is, less the preload: a search stepping back up
 // a gentle decline finds each foothold a little higher than the last. Taken for the last
 // one, the footholds of such a search were level (FindFoothold.FootholdsFalling...). A touch
-// a little below it is the last foothold: read late, with the foot already pressed down
-// (the centralised hosting's 100 ms sensing), each foothold would otherwise latch a little
-// deeper than the last, and the stance sank step by step (85 kbit/s, the body pushed up
-// 2 cm and tipped over).
+// a little below it is the last foothold, as it always was: the rule tried first, which
+// snapped to the nominal ground only, latched each late-read touch (the foot already
+// pressed down, the centralised hosting's 100 ms sensing) a little deeper than the last, and
+// the stance sank step by step (85 kbit/s: the body pushed up 2 cm, turned over). And a
+// touch back at the nominal ground is the nominal ground (it used to latch one preload
+// below it, and every later touch there snapped to that).
 TEST(Step, NearALowerLastFootholdATouchAboveItIsWhereTheFootIsOneBelowIsIt) {
   hc::ControllerParams p = rig_params();
   const double down = -0.02;
   const double last = down - p.foothold_preload_m;
   // The second step's touch, `next`; what it latches.
   const auto second_foothold = [&](double next) {
+    SCOPED_TRACE("second touch at " + std::to_string(next) + " m");
     Rig r(hc::build_for_host(p, "L1"), p);
     hold_foot_height(r, "L1", 0.02);
     r.bus(kM, 4);
@@ -783,6 +786,7 @@ TEST(Step, NearALowerLastFootholdATouchAboveItIsWhereTheFootIsOneBelowIsIt) {
   const double below = last - 0.5 * p.flat_ground_tolerance_m;
   EXPECT_NEAR(second_foothold(below), pos(last), 2)
       << "a touch a little below it: the last foothold, not " << pos(below - p.foothold_preload_m);
+  EXPECT_EQ(second_foothold(0.0), 0) << "a touch back at the nominal ground: the nominal ground";
 }
 
 // Figure 12 on the whole robot: one recovering leg without ground holds all six.

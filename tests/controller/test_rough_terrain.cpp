@@ -502,6 +502,11 @@ TEST(FindFoothold, WhileSearchingAFootOnTheHolesEdgeIsNoFoothold) {
 // back to where it stood (the cliff sensor's retreat), as without the slope.
 TEST(FindFoothold, FootholdsFallingEvenlyAheadAreADeclineLevelOnesAreNot) {
   hc::ControllerParams p = rig_params();
+  const auto rise_per_step = [&](double degrees) {
+    return std::tan(degrees * std::numbers::pi / 180.0) * p.foothold_search_step_m;
+  };
+  ASSERT_LT(rise_per_step(8.0), p.flat_ground_tolerance_m) << "the gentle decline's rise";
+  ASSERT_GT(rise_per_step(20.0), p.flat_ground_tolerance_m) << "the steep decline's rise";
   for (const double degrees : {20.0, 8.0, 0.0}) {
     const bool decline = degrees > 0.0;
     SCOPED_TRACE(decline ? std::to_string(static_cast<int>(degrees)) + " deg decline"
@@ -515,10 +520,6 @@ TEST(FindFoothold, FootholdsFallingEvenlyAheadAreADeclineLevelOnesAreNot) {
       EXPECT_EQ(r.value("L2.swing.offset"), pos(steps[i] * p.foothold_search_step_m));
       const double below = p.hole_depth_m + 0.01 + grade * steps[i] * p.foothold_search_step_m;
       ASSERT_GT(below, p.edge_foothold_drop_m) << "each one too low";
-      if (i > 0 && decline) {
-        ASSERT_EQ(degrees < 10.0, grade * p.foothold_search_step_m < p.flat_ground_tolerance_m)
-            << "the gentle decline's footholds rise by less than the tolerance";
-      }
       hold_foot_height(r, "L2", -below);
       r.hold_sensor(hc::names::leg_sensor("L2", "load"), load(5.0));
       r.run_to(boundary - 0.1);

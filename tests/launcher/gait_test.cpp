@@ -1116,9 +1116,9 @@ INSTANTIATE_TEST_SUITE_P(Obstacles, Gaps,
 
 // rough_course.yaml as shipped (the tripod), and with the ripple (half the speed: twice the
 // duration): within its duration every foot is past the end of its last feature, without a
-// fall, and on the way the behaviours it strings together showed (the lean on the ridge;
-// with the tripod step-high at the 3 cm block: the ripple's left feet pass beside it, the
-// ripple's yaw drift of its first seconds, README, Not yet).
+// fall or a backup, and the lean showed on the ridge. Step-high at the 3 cm block is
+// checked for the tripod only: the ripple turns a few degrees left in its first seconds
+// (README, Not yet), and its left feet pass beside the block.
 class RoughCourse : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(RoughCourse, ReachesTheEndWithinItsDurationWithoutAFall) {

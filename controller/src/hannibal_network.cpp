@@ -271,13 +271,16 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
       b.connect(from, std::string(other) + ".peer_watch.heartbeat_" + std::string(leg), kHeartbeat);
   }
   // Inter-leg wires: every step agent can hold every oscillator (one broadcast message),
-  // every coupling agent re-initialises every oscillator.
+  // every coupling agent re-initialises every oscillator. A hold the bus lost is sent again:
+  // the legs that heard it would wait and the others step on, splitting the gait; a copy
+  // that comes after its boundary undoes the advance (hold_stamp).
+  constexpr bl::WireOptions kHold{.broadcast = true, .resend_unacknowledged = true};
   for (std::size_t i = 0; i < 6; ++i) {
     const std::string leg(kLegHosts[i]);
     std::vector<std::string> holds;
     holds.reserve(kLegHosts.size());
     for (std::string_view other : kLegHosts) holds.push_back(std::string(other) + ".hold");
-    for (const auto& h : holds) b.connect(leg + ".step.hold", h, {.broadcast = true});
+    for (const auto& h : holds) b.connect(leg + ".step.hold", h, kHold);
     // ... and undo the boundary's advance where the hold came after it (hold_stamp, in
     // hannibal_network.hpp). Its own leg's copy is in time unless the wire itself is late (a
     // wire fault): a tick late, it closes no loop.
@@ -286,8 +289,8 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
       if (other == leg) {
         b.connect(leg + ".step.hold", to, {.delayed = true});
       } else {
-        b.connect(leg + ".step.hold", to, {.broadcast = true});
-        b.connect(leg + ".find_foothold.hold", to, {.broadcast = true});
+        b.connect(leg + ".step.hold", to, kHold);
+        b.connect(leg + ".find_foothold.hold", to, kHold);
       }
     }
     // A coupling agent re-phases the others once per activation: one the bus lost would
@@ -301,12 +304,12 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     // leg's lift-body agent (figure 14).
     for (std::string_view other : kLegHosts) {
       if (other != leg) {
-        b.connect(leg + ".find_foothold.hold", std::string(other) + ".hold", {.broadcast = true});
+        b.connect(leg + ".find_foothold.hold", std::string(other) + ".hold", kHold);
       }
       b.connect(
           leg + ".find_foothold.hold",
           {std::string(other) + ".stability_first", std::string(other) + ".cliff_stability_first"},
-          {.broadcast = true});
+          kHold);
       b.connect(leg + ".step_high.recruit", std::string(other) + ".lift_body.request",
                 {.broadcast = true});
     }

@@ -1,6 +1,8 @@
 // A host's controller and the bus frame status: only frames that carry data reach the
 // network; a NACK (the bus handing an unacknowledged frame back to its sender) never does.
 #include <map>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -97,7 +99,8 @@ std::map<std::uint16_t, int> frames_by_port(const ctl::ControllerParams& p,
 
 // A heartbeat the bus lost is sent again (the peer watch counts heartbeats), at most
 // kMaxResends times, and so are the coupling agent's re-phasings (once per activation); the
-// other wires carry values the next message supersedes, and are not.
+// other wires this flat run uses carry values the next message supersedes, and are not (the
+// holds, which it does not send, are: NodeBus.ALostHoldIsSentAgain).
 TEST(NodeBus, ALostHeartbeatIsSentAgainTheOthersAreNot) {
   const ctl::ControllerParams p;
   const auto traffic = body_traffic(p, 600);
@@ -124,6 +127,23 @@ TEST(NodeBus, ALostHeartbeatIsSentAgainTheOthersAreNot) {
   }
   EXPECT_GT(coupling, 0U) << "L3 re-phased nobody";
   EXPECT_EQ(resent, (static_cast<std::uint64_t>(beats) + coupling) * ctl::kMaxResends);
+}
+
+// A hold the bus lost is sent again, like the heartbeats and the re-phasing (the flat run
+// above sends none): the step agent's and the searching find-foothold agent's. Stamped with
+// its boundary (hold_stamp), a copy that arrives after it undoes the advance. Before, a
+// lost hold split the gait (experiments/loss_rough.yaml: the course failed from 30 % loss).
+TEST(NodeBus, ALostHoldIsSentAgain) {
+  const ctl::ControllerParams p;
+  for (std::string_view leg : ctl::kLegHosts) {
+    const ctl::LegNode node(p, std::string(leg));
+    for (const char* agent : {".step.hold", ".find_foothold.hold"}) {
+      const std::string name = std::string(leg) + agent;
+      const auto port = node.network().find_bus_port(name);
+      ASSERT_TRUE(port.has_value()) << name << " crosses the bus";
+      EXPECT_TRUE(node.network().resends_unacknowledged(*port)) << name;
+    }
+  }
 }
 
 // Only the message a wire sent last is resent: a NACK of a message the host never sent on

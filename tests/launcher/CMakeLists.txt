@@ -53,7 +53,7 @@ set(gait_group_filters
   hosting "Hosting.*" slopes.tripod "Slopes/*_tripod" slopes.ripple "Slopes/*_ripple"
   obstacles.tripod "Obstacles/*_tripod" obstacles.ripple "Obstacles/*_ripple"
   rough_course "Course/RoughCourse.*/tripod" rough_course.ripple "Course/RoughCourse.*/ripple"
-  bus_latency "BusLatency*" fault_tolerance "FaultTolerance.*"
+  bus_latency "BusLatency*" bus_loss "BusLoss.*" fault_tolerance "FaultTolerance.*"
   fault_tolerance.onsets "Onsets/FiveLeggedOnset.*"
   fault_tolerance.recognition "Onsets/LockedSwingOnset.*"
   fault_tolerance.limp_extension "Onsets/LimpExtensionOnset.*"
@@ -114,11 +114,12 @@ target_compile_definitions(sweep_test PRIVATE HANNIBAL_TEST_OUT="${CMAKE_CURRENT
 add_dependencies(sweep_test hannibal physics_server bus_emulator body_process leg_process)
 hannibal_discover_tests(sweep_test FILTER "-SweepCluster.*:SweepCampaign.*" LABELS launcher
   TIMEOUT 300 TEST_PREFIX "launcher.")
-# The shipped fault campaigns and two cheap experiments, whole (two runs at a time: both
+# The shipped fault campaigns and three cheap experiments, whole (two runs at a time: both
 # cores), and their committed results (experiments/results/*.md) checked against what they
 # measure.
 foreach(campaign IN ITEMS fault_campaign.flat:OnFlatGround* fault_campaign.rough:OnTheRoughCourse*
-                 experiment.bus_load:BusLoad* experiment.burst_loss:BurstLoss*)
+                 experiment.bus_load:BusLoad* experiment.burst_loss:BurstLoss*
+                 experiment.loss_rough:LossRough*)
   string(REPLACE ":" ";" parts "${campaign}")
   list(GET parts 0 name)
   list(GET parts 1 filter)

@@ -1158,15 +1158,21 @@ INSTANTIATE_TEST_SUITE_P(Course, RoughCourse, ::testing::Values("tripod", "rippl
 // the first boundary).
 
 namespace {
-std::string with_bus_latency(const std::string& scenario, int latency_ms) {
+// A shipped scenario on Hannibal's bus with `bus_keys` added (latency, loss, ...) and, if
+// not 0, another seed.
+std::string with_bus(const std::string& scenario, const std::string& bus_keys, int seed = 0) {
   std::ifstream in(std::string(HANNIBAL_SCENARIOS) + "/" + scenario + ".yaml");
   std::string yaml;
   for (std::string line; std::getline(in, line);) {
-    if (line.rfind("name:", 0) != 0 && line.rfind("bus:", 0) != 0) yaml += line + "\n";
+    const bool replaced = line.rfind("bus:", 0) == 0 || (seed != 0 && line.rfind("seed:", 0) == 0);
+    if (line.rfind("name:", 0) != 0 && !replaced) yaml += line + "\n";
   }
-  return yaml +
-         "bus: {bitrate_bps: 100000, duty_cap: 0.30, latency_ms: " + std::to_string(latency_ms) +
-         "}\n";
+  if (seed != 0) yaml += "seed: " + std::to_string(seed) + "\n";
+  return yaml + "bus: {bitrate_bps: 100000, duty_cap: 0.30, " + bus_keys + "}\n";
+}
+
+std::string with_bus_latency(const std::string& scenario, int latency_ms) {
+  return with_bus(scenario, "latency_ms: " + std::to_string(latency_ms));
 }
 }  // namespace
 
@@ -1192,6 +1198,21 @@ TEST(BusLatency, TheTripodIsNotSplitByALatePhasingRound) {
   EXPECT_GT(d0, 1.4);
   EXPECT_GT(launcher::motion(late.tel).distance_m, 0.97 * d0);
   EXPECT_TRUE(late.summary.value("passed", false)) << late.summary.dump(2);
+}
+
+// ---- bus loss ------------------------------------------------------------------------------
+//
+// Frames lost on the way (experiments/loss_rough.yaml): a hold the bus lost is sent again,
+// as its sender hears no ACK, and a copy that arrives after its boundary undoes the advance
+// (hold_stamp, above). Before, holds were not resent: with 30 % of the frames lost, seed 2
+// lost holds on the course, its tripod split, and it rolled 22.8 deg and got 1.26 m.
+
+// The course's own verdict with 30 % of the frames lost, in the seed that failed.
+TEST(BusLoss, TheRoughCourseIsCrossedWithThirtyPercentOfTheFramesLost) {
+  const GaitRun r = run(with_bus("rough_course", "loss: 0.3", 2), "rough_course_loss30_seed2");
+  EXPECT_TRUE(r.summary.value("passed", false)) << r.summary.dump(2);
+  EXPECT_FALSE(launcher::motion(r.tel).fell);
+  EXPECT_GT(r.summary.at("bus").value("lost", 0), 0) << "frames were lost";
 }
 
 // ---- faults on behaviour wires ---------------------------------------------------------

@@ -659,15 +659,29 @@ TEST(SweepCampaign, OnFlatGroundEveryFaultIsRecognisedAndNoRunFallsOrStalls) {
   }
 }
 
-// Two shipped experiments cheap enough to run whole here (about 10 s and 30 s on 2 cores,
-// no wall-time column): their committed results, which the README quotes, are what they
-// measure now (run_campaign). The other experiments take minutes each and are not run.
+// Three shipped experiments cheap enough to run whole here (about 10, 30 and 20 s on 2
+// cores, no wall-time column): their committed results, which the README quotes, are what
+// they measure now (run_campaign). The other experiments take minutes each and are not run.
 TEST(SweepCampaign, BusLoadResultsAreCurrent) {
   EXPECT_EQ(run_campaign("bus_load").runs.size(), 16u);
 }
 
 TEST(SweepCampaign, BurstLossResultsAreCurrent) {
   EXPECT_EQ(run_campaign("burst_loss").runs.size(), 36u);
+}
+
+// And on the obstacle course, with the holds resent (README, random frame loss on rough
+// ground): every run up to 40 % loss crosses it.
+TEST(SweepCampaign, LossRoughResultsAreCurrent) {
+  const Campaign c = run_campaign("loss_rough");
+  ASSERT_EQ(c.runs.size(), 12u);
+  for (std::size_t i = 0; i < c.runs.size(); ++i) {
+    SCOPED_TRACE("loss " + c.text(i, "bus.loss") + ", seed " + c.text(i, "seed"));
+    EXPECT_EQ(c.value(i, "complete"), 1.0);
+    if (c.value(i, "bus.loss") <= 0.4 + 1e-9) {
+      EXPECT_EQ(c.value(i, "passed"), 1.0) << "the course is crossed";
+    }
+  }
 }
 
 TEST(SweepCampaign, OnTheRoughCourseNoRunFalls) {

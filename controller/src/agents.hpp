@@ -55,6 +55,13 @@ double roll_rise(const model::RobotModel& m, int leg, behavior::Value roll);
 double foot_height(const model::RobotModel& m, int leg, behavior::Value lift, behavior::Value swing,
                    behavior::Value ext, behavior::Value posture);
 
+// Where a step expects the ground (m above the nominal ground): at the last foothold if
+// that was lower (stepping down a decline, the next foothold is lower too), else at the
+// nominal ground. The step agent, step-in-hole and find-foothold must agree on it.
+inline double expected_ground(double last_foothold_m) {
+  return std::min(0.0, last_foothold_m);
+}
+
 // The common clock's grid (§6.1): every leg's stages start at multiples of the stage.
 // The index of the stage `now` is in, and whether it is within `lead` of its end (when a
 // leg that must hold the others sends its hold, so that it crosses the bus in time).

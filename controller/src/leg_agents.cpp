@@ -543,12 +543,10 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
     if (api.var(st.value) != 2) return;
     const bool touching = api.read(contact) != 0;
     const double since = now_s(api) - ms_to_s(api.var(st.entered_ms));
-    // Heights are commanded relative to the nominal stance, lowered by a raised body. The
-    // ground is expected where the last foothold was if that was lower (stepping down a
-    // decline, the next foothold is lower too), else at the nominal ground.
+    // Heights are commanded relative to the nominal stance, lowered by a raised body.
     const double lowered = -api.read(raise) * units::kPosition;
     const double last = api.var(frozen) * units::kPosition;
-    const double ground = lowered + std::min(0.0, last);
+    const double ground = lowered + expected_ground(last);
     const double top = lowered + lifted_height(last, params.model.step_height);
     const double lower_from = params.step_lower_from * params.stage_s;
     const double touch_at = params.stage_s - params.touchdown_lead_s - params.actuation_delay_s;

@@ -303,8 +303,7 @@ std::shared_ptr<bl::AfsmType> make_step_in_hole(const ControllerParams& p) {
       const double foot = foot_height(params.model, api.param(leg), api.read(lift_pos),
                                       api.read(swing_pos), api.read(ext_pos), api.read(posture)) +
                           api.read(raise) * units::kPosition;
-      // The step agent expects the ground at the last foothold if that was lower.
-      const double expected = std::min(0.0, api.read(foothold) * units::kPosition);
+      const double expected = expected_ground(api.read(foothold) * units::kPosition);
       deep = api.read(contact) == 0 && foot < expected - params.hole_depth_m;
       level = std::abs(foot - expected) < params.flat_ground_tolerance_m;
     }
@@ -445,8 +444,7 @@ std::shared_ptr<bl::AfsmType> make_find_foothold(const ControllerParams& p) {
     const bool deciding = api.var(active) == 0 || api.var(pending) == 0;
     bool miss = api.received(hole) && api.read(hole) != 0 && deciding;
     bool found = false;
-    // The step expects the ground at the last foothold if that was lower (a decline).
-    const double expected = std::min(0.0, api.var(ground) * units::kPosition);
+    const double expected = expected_ground(api.var(ground) * units::kPosition);
     // While searching, a foot on the hole's edge (lower than the ground, by less than a
     // drop) is none either: loaded, it would slide into the hole.
     const double drop = api.var(active) != 0 && api.var(retreating) == 0

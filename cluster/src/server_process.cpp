@@ -25,6 +25,9 @@ RealtimeClock::time_point realtime_origin_of(const hannibal_msg_RunControl& star
     spdlog::warn("START carries no usable realtime origin ({}); ticking from now", start.fvalue);
     return now;
   }
+  if (start.fvalue < now_s)
+    spdlog::warn("START came {:.1f} ms after the realtime origin: the first ticks are late",
+                 (now_s - start.fvalue) * 1e3);
   return RealtimeClock::time_point(std::chrono::duration_cast<RealtimeClock::duration>(
       std::chrono::duration<double>(start.fvalue)));
 }

@@ -212,6 +212,55 @@ double mean_phase_lag(const std::vector<double>& a, const std::vector<double>& b
   return phase;
 }
 
+namespace {
+std::optional<double> median_in(const Table& tel, std::size_t column, double from, double to) {
+  const std::size_t ti = tel.index("t");
+  std::vector<double> v;
+  for (const auto& r : tel.rows)
+    if (r[ti] >= from - 1e-9 && r[ti] <= to + 1e-9) v.push_back(r[column]);
+  if (v.empty()) return std::nullopt;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+}  // namespace
+
+FaultResponse fault_response(const Table& tel, const std::string& leg, double fault_t, double at) {
+  FaultResponse out;
+  const std::size_t ti = tel.index("t");
+  const double end = tel.rows.empty() ? 0.0 : tel.rows.back()[ti];
+  if (const auto mi = tel.find("M")) {
+    for (const auto& r : tel.rows) {
+      if (r[ti] >= fault_t - 1e-9 && !out.m_before) out.m_before = r[*mi];
+      if (!out.m_before || r[ti] < at - 1e-9 || r[ti] > at + kFaultResponseWindowS) continue;
+      if (r[*mi] != *out.m_before) {
+        out.m_after = r[*mi];
+        out.m_changed_t = r[ti];
+        break;
+      }
+    }
+  }
+  if (const auto ci = tel.find(leg + "_contact")) {
+    std::optional<double> off_since;
+    for (const auto& r : tel.rows) {
+      if (r[ti] < at - 1e-9) continue;
+      if (r[*ci] != 0.0) {
+        off_since.reset();
+        continue;
+      }
+      if (!off_since) off_since = r[ti];
+      if (r[ti] - *off_since >= kLiftedClearS - 1e-9) break;
+    }
+    const double need = std::min(kLiftedClearS, std::max(1.0, end - at));
+    if (off_since && (std::min(end, *off_since + kLiftedClearS) - *off_since) >= need - 1e-6)
+      out.lifted_clear_t = off_since;
+  }
+  const auto before = median_in(tel, tel.index("z"), fault_t - 1.0, fault_t);
+  const auto after = median_in(tel, tel.index("z"), at + 1.0, at + 3.0);
+  if (before && after) out.body_raise_m = *after - *before;
+  return out;
+}
+
 Motion motion(const Table& tel, double t_from, double t_to) {
   Motion m;
   const std::size_t ti = tel.index("t");

@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <string>
 
 #include <spdlog/spdlog.h>
 
@@ -21,6 +23,7 @@
 #include "hannibal/launcher/run_dir.hpp"
 #include "hannibal/model/node.hpp"
 #include "hannibal/transport/dds.hpp"
+#include "hannibal/transport/process.hpp"
 #include "hannibal/transport/signals.hpp"
 
 namespace hannibal::launcher {
@@ -29,7 +32,12 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 namespace tp = hannibal::transport;
-constexpr std::chrono::milliseconds kRealtimeStartAhead{20};
+// How far ahead of START the realtime origin (the wall time of tick 0) lies. A server whose
+// control reader has just matched the launcher's writer can get START up to about 200 ms
+// late (measured under SCHED_FIFO, one start in 30 even once the writer has matched all
+// nine readers: the reader's side of the reliable handshake), and every tick it is late for
+// is a deadline missed by all seven controllers.
+constexpr std::chrono::milliseconds kRealtimeStartAhead{500};
 
 // The status topic's key of a process: its node id (model/node.hpp), or physics' and the bus's.
 int status_key(std::string_view process) {
@@ -56,6 +64,7 @@ class Run {
  private:
   void start_children();
   bool wait_ready();
+  bool control_matched(Clock::time_point deadline);
   void loop();
   void handle_status();
   void apply_faults(double sim_time);
@@ -142,8 +151,32 @@ void Run::handle_status() {
   });
 }
 
+// A process is ready once its control reader has matched the launcher's control writer,
+// but discovery is two-sided: the writer may not have matched that reader yet. START
+// written then reaches it only when the writer's side of discovery completes, about 200 ms
+// later in one start of four under SCHED_FIFO (measured: the bus ticking that late, 126
+// deadline misses at the start of a realtime run), so START waits for all nine.
+bool Run::control_matched(Clock::time_point deadline) {
+  const auto remaining =
+      std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+  const std::array<tp::MatchTarget, 1> readers{tp::match_target(
+      *control_writer_, static_cast<std::uint32_t>(scenario::kProcessNames.size()))};
+  const tp::MatchWait result = tp::wait_for_matches(
+      *participant_, readers, std::max(remaining, std::chrono::milliseconds(0)),
+      stop_guard_->handle());
+  if (result == tp::MatchWait::matched) return true;
+  incomplete_reason_ = result == tp::MatchWait::aborted
+                           ? "interrupted during start-up"
+                           : "start-up timed out: the control writer matched " +
+                                 std::to_string(control_writer_->matched_readers()) + " of " +
+                                 std::to_string(scenario::kProcessNames.size()) + " processes";
+  return false;
+}
+
 bool Run::wait_ready() {
-  const auto deadline = Clock::now() + std::chrono::duration<double>(options_.startup_timeout_s);
+  const Clock::time_point deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(options_.startup_timeout_s));
   while (Clock::now() < deadline) {
     std::array<dds_attach_t, 4> fired{};
     waitset_->wait(fired, DDS_MSECS(100));
@@ -163,7 +196,7 @@ bool Run::wait_ready() {
       auto it = status_.find(status_key(name));
       if (it != status_.end() && it->second.health >= hannibal_msg_HEALTH_READY) ++ready;
     }
-    if (ready == static_cast<int>(scenario::kProcessNames.size())) return true;
+    if (ready == static_cast<int>(scenario::kProcessNames.size())) return control_matched(deadline);
   }
   std::string missing;
   for (std::string_view name : scenario::kProcessNames) {
@@ -434,8 +467,8 @@ int Run::execute() {
               << std::endl;
     hannibal_msg_RunControl start{};
     start.kind = hannibal_msg_CONTROL_START;
-    // Realtime: physics and the bus tick from this one wall time, a little ahead so that
-    // both have START before it comes.
+    // Realtime: physics and the bus tick from this one wall time, ahead so that both have
+    // START before it comes (lockstep ignores it).
     start.fvalue = std::chrono::duration<double>(
                        (std::chrono::system_clock::now() + kRealtimeStartAhead).time_since_epoch())
                        .count();

@@ -1,6 +1,10 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <string>
+#include <vector>
+
+#include <spdlog/spdlog.h>
 
 #include "hannibal/cluster/spawn.hpp"
 #include "hannibal/controller/hannibal_network.hpp"
@@ -118,11 +122,47 @@ nlohmann::json wire_faults_json(const scenario::Scenario& s) {
   return out;
 }
 
+// What the network did, as read from the telemetry after the recognition at `at`: the
+// gait's M, the faulty leg's foot and the body's height. `leg` empty: no leg of its own.
+std::string observed(const Table& tel, const std::string& leg, double fault_t, double at,
+                     nlohmann::json& network) {
+  const FaultResponse r = fault_response(tel, leg, fault_t, at);
+  const auto opt = [](const std::optional<double>& v) {
+    return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+  };
+  network = {{"M_before", opt(r.m_before)},
+             {"M_after", opt(r.m_after)},
+             {"M_changed_t", opt(r.m_changed_t)},
+             {"body_raise_m", opt(r.body_raise_m)}};
+  std::vector<std::string> parts;
+  if (r.m_before && r.m_after && r.m_changed_t) {
+    parts.push_back(
+        fmt::format("M {:g} → {:g} at {:.2f} s", *r.m_before, *r.m_after, *r.m_changed_t));
+  } else if (r.m_before) {
+    parts.push_back(fmt::format("M stays {:g}", *r.m_before));
+  }
+  if (!leg.empty()) {
+    network["off_ground_t"] = opt(r.lifted_clear_t);
+    parts.push_back(r.lifted_clear_t ? fmt::format("{}'s foot off the ground from {:.2f} s", leg,
+                                                   *r.lifted_clear_t)
+                                     : leg + "'s foot stays down");
+  }
+  // Below 5 mm the body's height is the gait's own bobbing.
+  if (r.body_raise_m && std::abs(*r.body_raise_m) >= 0.005)
+    parts.push_back(fmt::format("the body {} {:.1f} cm", *r.body_raise_m > 0 ? "raised" : "lowered",
+                                std::abs(*r.body_raise_m) * 100.0));
+  std::string text;
+  for (const std::string& p : parts) text += (text.empty() ? "" : "; ") + p;
+  return text;
+}
+
 // What the network made of each injected fault (the issue's `faults` section), from the
 // behaviours masks: a sensor or joint fault on a leg is recognised when that leg turns
-// lame or masks a sensor; a leg process killed or paused, when its peers declare it lost
-// (by whom: the hosts whose peer_lost bit rose); a restart or resume, when no host has a
-// leg lost any more. Other faults (bus, partition, wire) are not recognised by the network.
+// lame or masks a sensor; a leg process killed, paused or cut off the bus, when its peers
+// declare it lost (by whom: the hosts whose peer_lost bit rose); a restart, resume or heal,
+// when no host has a leg lost any more. Bus and wire faults are not recognised by the
+// network (no agent senses the bus; wire_faults lists the wire faults). `response` says
+// what the network then did, as the telemetry shows it (`network` has the figures).
 nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
   using scenario::FaultAction;
   const auto bit = [](std::string_view b) {
@@ -145,8 +185,13 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
     nlohmann::json by = nlohmann::json::array();
     std::optional<double> at;
     std::string response;
+    nlohmann::json network = nullptr;
     const bool leg_process = fault.target.rfind("leg_", 0) == 0;
     const std::string leg = leg_process ? fault.target.substr(4) : fault.target;
+    const bool cut_off = fault.action == FaultAction::kill || fault.action == FaultAction::pause ||
+                         fault.action == FaultAction::partition;
+    const bool back = fault.action == FaultAction::restart || fault.action == FaultAction::resume ||
+                      fault.action == FaultAction::heal;
     if (tel != nullptr &&
         (fault.action == FaultAction::sensor || fault.action == FaultAction::joint) &&
         leg != "body") {
@@ -154,22 +199,16 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
       const auto masked = first_active(*tel, leg, bit("masked"), fault.t);
       if (lame && (!masked || *lame <= *masked)) {
         at = lame;
-        // A corner leg: the slow wave, the feet shifted back for a rear one (fault_agents.cpp).
-        const int index = model::leg_from_name(leg).value_or(-1);
-        response = !model::is_corner_leg(index)
-                       ? "lame: lifted clear, the body walks the five-legged gait"
-                   : model::leg_row(index) == 0
-                       ? "lame: lifted clear, the body walks the slow wave"
-                       : "lame: lifted clear, the body walks the slow wave, the feet shifted back";
+        response = "lame: " + observed(*tel, leg, fault.t, *at, network);
       } else if (masked) {
         at = masked;
         response = fault.channel == "joint_angle"
                        ? "pots masked: the joints' positions from their commands"
                        : "sensor masked: ground contact from its complement";
+        response += "; " + observed(*tel, "", fault.t, *at, network);
       }
       if (at) by.push_back(leg);
-    } else if (tel != nullptr && leg_process &&
-               (fault.action == FaultAction::kill || fault.action == FaultAction::pause)) {
+    } else if (tel != nullptr && leg_process && cut_off) {
       for (const std::string& h : hosts) {
         if (h == leg) continue;
         const auto lost = first_active(*tel, h, bit("peer_lost"), fault.t);
@@ -177,16 +216,16 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
         by.push_back(h);
         at = at ? std::min(*at, *lost) : *lost;
       }
-      if (at) response = "lost: the body is lifted and walks the slow wave";
-    } else if (tel != nullptr && leg_process &&
-               (fault.action == FaultAction::restart || fault.action == FaultAction::resume)) {
+      if (at) response = "lost: " + observed(*tel, leg, fault.t, *at, network);
+    } else if (tel != nullptr && leg_process && back) {
       at = first_clear(*tel, bit("peer_lost"), fault.t);
-      if (at) response = "rejoined: the commanded gait again";
+      if (at) response = "rejoined: " + observed(*tel, "", fault.t, *at, network);
     }
     e["recognised_t"] = at ? nlohmann::json(*at) : nlohmann::json(nullptr);
     e["latency_s"] = at ? nlohmann::json(*at - fault.t) : nlohmann::json(nullptr);
     e["recognised_by"] = by;
     e["response"] = response;
+    e["network"] = network;
     out.push_back(std::move(e));
   }
   return out;

@@ -1443,6 +1443,15 @@ TEST(FaultTolerance, ALockedLiftJointIsRecognisedAndTheRobotWalksOnFiveLegs) {
   const nlohmann::json& f = r.summary.at("faults").at(0);
   EXPECT_EQ(f.value("recognised_by", nlohmann::json::array()), nlohmann::json({"L2"}));
   EXPECT_NEAR(f.value("latency_s", -1.0), lame - kFaultAt, 1e-6);
+  // What the network did, as the telemetry shows it: the five-legged gait, L2 held clear.
+  const nlohmann::json& did = f.at("network");
+  EXPECT_EQ(did.value("M_before", 0.0), 4.0) << f.dump();
+  EXPECT_EQ(did.value("M_after", 0.0), m_at(r.tel, kFaultAt + 5.0)) << f.dump();
+  EXPECT_EQ(did.value("M_after", 0.0), 5.0) << f.dump();
+  EXPECT_GE(did.value("off_ground_t", -1.0), lame) << f.dump();
+  EXPECT_NE(f.value("response", std::string()).find("M 4 → 5"), std::string::npos) << f.dump();
+  EXPECT_NE(f.value("response", std::string()).find("L2's foot off the ground"), std::string::npos)
+      << f.dump();
 }
 
 // R2's process killed without the controllers being told: its heartbeats stop, its
@@ -1467,6 +1476,18 @@ TEST(FaultTolerance, ALostLegIsNoticedOverTheBusAndRejoinsWhenRestarted) {
   EXPECT_GT(back, 12.0);
   EXPECT_LE(back, 12.0 + 2 * kTripodPeriod);
   EXPECT_EQ(m_at(r.tel, 12.0 + 2 * kTripodPeriod), 4.0) << "six legs, the tripod again";
+  // The faults section says what the network did: the slow wave over the lost leg with the
+  // body raised, then the tripod again.
+  const nlohmann::json& lost = r.summary.at("faults").at(0);
+  EXPECT_EQ(lost.at("network").value("M_after", 0.0), 12.0) << lost.dump();
+  const double raised = lost.at("network").value("body_raise_m", 0.0);
+  EXPECT_GT(raised, 0.01) << lost.dump();
+  EXPECT_NE(lost.value("response", std::string()).find("the body raised"), std::string::npos)
+      << lost.dump();
+  const nlohmann::json& rejoined = r.summary.at("faults").at(1);
+  EXPECT_EQ(rejoined.at("network").value("M_after", 0.0), 4.0) << rejoined.dump();
+  EXPECT_NE(rejoined.value("response", std::string()).find("rejoined: M 12 → 4"), std::string::npos)
+      << rejoined.dump();
 }
 
 // A start lost on the bus (with this seed the burst loss swallows L3's activation frame

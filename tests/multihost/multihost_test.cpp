@@ -467,6 +467,9 @@ TEST_F(Multihost, DriveAndInjectFromAnotherHostReachTheRun) {
                        "--out", run.string(), "--hosts", (dir_ / "hosts.yaml").string()},
                       dir_ / "multi");
   ASSERT_TRUE(started(c));
+  // Tick 0 comes 0.5 s after START (the realtime origin's lead); the turn must come after
+  // the robot has walked a second, so the drive waits that long on top of the lonely try.
+  std::this_thread::sleep_for(std::chrono::seconds(1));
   const auto from_c = [&](std::vector<std::string> args, std::string* out) {
     args.insert(args.begin(), {"netns", "exec", lab_->ns('c'), hannibal_bin().string()});
     return run_tool(lab_->ip(), args, out);

@@ -76,6 +76,23 @@ std::optional<double> first_active(const Table& telemetry, const std::string& ho
 // The first sim time at or after `from` when no host has bit `bit` set.
 std::optional<double> first_clear(const Table& telemetry, unsigned bit, double from);
 
+// What the network did once a fault was recognised at `at` (summary.json's faults), read
+// from the telemetry: the gait's M at the fault and the first different M within
+// kFaultResponseWindowS after `at`; when `leg`'s foot left the ground for good (off it for
+// kLiftedClearS, or to the run's end, at least a second); the body's height change (median z
+// over [at + 1, at + 3] s against [fault_t - 1, fault_t]).
+inline constexpr double kFaultResponseWindowS = 10.0;
+inline constexpr double kLiftedClearS = 2.0;
+struct FaultResponse {
+  std::optional<double> m_before;
+  std::optional<double> m_after;
+  std::optional<double> m_changed_t;
+  std::optional<double> lifted_clear_t;
+  std::optional<double> body_raise_m;
+};
+FaultResponse fault_response(const Table& telemetry, const std::string& leg, double fault_t,
+                             double at);
+
 struct Motion {
   double distance_m = 0.0;  // displacement along the start heading (+x)
   // Travel along the body's own heading, summed row by row (forward positive): the arc

@@ -1,4 +1,5 @@
-# The fault campaign (issue 14): every fault kind on a representative leg, each at two
+# The fault campaign (issue 14): every fault kind on a representative leg (two faults on
+# behaviour wires: L2's hold cut, L1's ground contact stuck at 0), each at two
 # onset times (5 s and 10 s), on flat ground, tripod, 20 s, plus the fault-free run the
 # outcomes are measured against. Per run: distance, fall, the network's recognition
 # latency of the fault (summary.json `faults`), the behaviours it started. On 2 cores:
@@ -40,6 +41,10 @@ axes:
     - [{t: 10, partition: leg_R2}]
     - [{t: 5, bus: {loss: 0.3}}]
     - [{t: 10, bus: {loss: 0.3}}]
+    - [{t: 5, wire: {name: L2.step.hold, kind: cut}}]
+    - [{t: 10, wire: {name: L2.step.hold, kind: cut}}]
+    - [{t: 5, wire: {name: L1.ground_contact.contact, kind: stuck, value: 0}}]
+    - [{t: 10, wire: {name: L1.ground_contact.contact, kind: stuck, value: 0}}]
 seeds: 1
 metrics: [distance_ratio, fell, heading_change_deg, fault_latency_s, stall_s,
           behaviour_events.lame.activations, behaviour_events.masked.activations,

@@ -1,5 +1,6 @@
-# The fault campaign on the rough course (issue 14): the faults of fault_matrix.yaml, at
-# 10 s (on the first blocks) and 25 s (on the hills), on scenarios/rough_course.yaml
+# The fault campaign on the rough course (issue 14): the faults of fault_matrix.yaml (the
+# wire faults too), at 10 s (on the first blocks) and 25 s (on the hills), on
+# scenarios/rough_course.yaml
 # (blocks of 1.5 and 3 cm, hills, a 10-degree ridge; 55 s, tripod), plus the fault-free
 # run. `passed` is the course's own verdict (past its end, no fall, roll and pitch within
 # limits); the outcome in the README is the distance against the fault-free run's. On 2
@@ -37,6 +38,10 @@ axes:
     - [{t: 25, partition: leg_R2}]
     - [{t: 10, bus: {loss: 0.3}}]
     - [{t: 25, bus: {loss: 0.3}}]
+    - [{t: 10, wire: {name: L2.step.hold, kind: cut}}]
+    - [{t: 25, wire: {name: L2.step.hold, kind: cut}}]
+    - [{t: 10, wire: {name: L1.ground_contact.contact, kind: stuck, value: 0}}]
+    - [{t: 25, wire: {name: L1.ground_contact.contact, kind: stuck, value: 0}}]
 seeds: 1
 metrics: [distance_ratio, fell, heading_change_deg, fault_latency_s, stall_s,
           max_abs_roll_deg, max_abs_pitch_deg,

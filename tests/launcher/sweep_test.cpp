@@ -635,13 +635,16 @@ Campaign run_campaign(const std::string& name) {
 
 // The shipped fault campaigns (experiments/fault_matrix*.yaml, the README's fault matrix)
 // run whole, in-process: every run completes and none falls; on flat ground the network
-// recognises every fault it can (all but a partition and bus loss, which no leg's own
-// sensors see) and each run walks at least 0.3 of the fault-free distance (degraded, not
-// stalled); on the rough course the fault-free run crosses it. And the committed results the
-// README's tables come from are what the campaigns measure now (run_campaign).
+// recognises every fault of a sensor, a joint or a process (a partition too: the peers
+// hear the leg no more), and each of those runs walks at least 0.3 of the fault-free
+// distance (degraded, not stalled). Bus loss and the faults on behaviour wires are inside
+// what no agent senses: they are not recognised, and a ground contact stuck at 0 stalls the
+// robot (the README's matrix). On the rough course the fault-free run crosses it. And the
+// committed results the README's tables come from are what the campaigns measure now
+// (run_campaign).
 TEST(SweepCampaign, OnFlatGroundEveryFaultIsRecognisedAndNoRunFallsOrStalls) {
   const Campaign c = run_campaign("fault_matrix");
-  ASSERT_EQ(c.runs.size(), 29u);
+  ASSERT_EQ(c.runs.size(), 33u);
   ASSERT_EQ(c.text(0, "faults"), "[]") << "the first run is the fault-free one";
   const double free = c.value(0, "distance_m");
   EXPECT_GT(free, 1.4);
@@ -650,11 +653,13 @@ TEST(SweepCampaign, OnFlatGroundEveryFaultIsRecognisedAndNoRunFallsOrStalls) {
     SCOPED_TRACE(faults);
     EXPECT_EQ(c.value(i, "complete"), 1.0);
     EXPECT_EQ(c.value(i, "fell"), 0.0);
-    EXPECT_GE(c.value(i, "distance_m"), 0.3 * free);
-    const bool seen_by_the_network = i > 0 && faults.find("partition") == std::string::npos &&
-                                     faults.find("bus:") == std::string::npos;
-    if (seen_by_the_network) {
+    const bool unseen =
+        faults.find("bus:") != std::string::npos || faults.find("wire:") != std::string::npos;
+    if (i > 0 && !unseen) {
+      EXPECT_GE(c.value(i, "distance_m"), 0.3 * free);
       EXPECT_TRUE(std::isfinite(c.value(i, "fault_latency_s")));
+    } else if (i > 0) {
+      EXPECT_FALSE(std::isfinite(c.value(i, "fault_latency_s")));
     }
   }
 }
@@ -686,7 +691,7 @@ TEST(SweepCampaign, LossRoughResultsAreCurrent) {
 
 TEST(SweepCampaign, OnTheRoughCourseNoRunFalls) {
   const Campaign c = run_campaign("fault_matrix_rough");
-  ASSERT_EQ(c.runs.size(), 29u);
+  ASSERT_EQ(c.runs.size(), 33u);
   ASSERT_EQ(c.text(0, "faults"), "[]") << "the first run is the fault-free one";
   EXPECT_EQ(c.value(0, "passed"), 1.0) << "the fault-free run crosses";
   for (std::size_t i = 0; i < c.runs.size(); ++i) {

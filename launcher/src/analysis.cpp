@@ -166,15 +166,28 @@ BehaviourActivity behaviour_activity(const Table& tel, unsigned bit) {
   return a;
 }
 
-std::optional<double> first_active(const Table& tel, const std::string& host, unsigned bit,
-                                   double from) {
+namespace {
+// The first sim time at or after `from` when `host`'s bit `bit` is `set`.
+std::optional<double> first_with(const Table& tel, const std::string& host, unsigned bit,
+                                 double from, bool set) {
   const auto c = tel.find(host + "_behaviours");
   if (!c) return std::nullopt;
   const std::size_t ti = tel.index("t");
   for (const auto& r : tel.rows) {
-    if (r[ti] >= from - 1e-9 && bit_set(r[*c], bit)) return r[ti];
+    if (r[ti] >= from - 1e-9 && bit_set(r[*c], bit) == set) return r[ti];
   }
   return std::nullopt;
+}
+}  // namespace
+
+std::optional<double> first_active(const Table& tel, const std::string& host, unsigned bit,
+                                   double from) {
+  return first_with(tel, host, bit, from, true);
+}
+
+std::optional<double> first_inactive(const Table& tel, const std::string& host, unsigned bit,
+                                     double from) {
+  return first_with(tel, host, bit, from, false);
 }
 
 std::optional<double> first_clear(const Table& tel, unsigned bit, double from) {

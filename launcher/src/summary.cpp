@@ -192,9 +192,24 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
                          fault.action == FaultAction::partition;
     const bool back = fault.action == FaultAction::restart || fault.action == FaultAction::resume ||
                       fault.action == FaultAction::heal;
-    if (tel != nullptr &&
-        (fault.action == FaultAction::sensor || fault.action == FaultAction::joint) &&
-        leg != "body") {
+    const bool cleared =
+        (fault.action == FaultAction::sensor &&
+         fault.sensor_kind == scenario::SensorFaultKind::clear) ||
+        (fault.action == FaultAction::joint && fault.joint_kind == scenario::JointFaultKind::clear);
+    if (tel != nullptr && cleared && leg != "body") {
+      // A fault cleared: recognised when the leg is lame no more (it rejoins). A masked
+      // sensor stays masked until the leg's process restarts.
+      const auto lame_at_clear = first_active(*tel, leg, bit("lame"), fault.t);
+      if (lame_at_clear && *lame_at_clear <= fault.t + 1e-6) {
+        at = first_inactive(*tel, leg, bit("lame"), fault.t);
+        if (at) {
+          by.push_back(leg);
+          response = "rejoined: " + observed(*tel, "", fault.t, *at, network);
+        }
+      }
+    } else if (tel != nullptr &&
+               (fault.action == FaultAction::sensor || fault.action == FaultAction::joint) &&
+               leg != "body") {
       const auto lame = first_active(*tel, leg, bit("lame"), fault.t);
       const auto masked = first_active(*tel, leg, bit("masked"), fault.t);
       if (lame && (!masked || *lame <= *masked)) {

@@ -1454,6 +1454,29 @@ TEST(FaultTolerance, ALockedLiftJointIsRecognisedAndTheRobotWalksOnFiveLegs) {
       << f.dump();
 }
 
+// The locked joint freed again (a `clear` at 10 s): the joint is seen to follow, L2 is lame
+// no more and the body walks the tripod again within two periods; the faults section
+// says so (recognised when the leg rejoined, by L2 itself).
+TEST(FaultTolerance, AClearedJointRejoinsTheSixLeggedGait) {
+  const GaitRun r = run(faulted_yaml(18,
+                                     "  - {t: 5, joint: {leg: L2, joint: lift, kind: locked}}\n"
+                                     "  - {t: 10, joint: {leg: L2, joint: lift, kind: clear}}\n"),
+                        "fault_cleared_lift_L2");
+  EXPECT_EQ(m_at(r.tel, 9.5), 5.0) << "five legs while the joint is locked";
+  const double back =
+      launcher::first_inactive(r.tel, "L2", behaviour_bit("lame"), 10.0).value_or(-1.0);
+  EXPECT_GT(back, 10.0) << "lame until the joint is seen to follow";
+  EXPECT_LE(back, 10.0 + 2 * kTripodPeriod);
+  EXPECT_EQ(m_at(r.tel, 10.0 + 2 * kTripodPeriod), 4.0) << "six legs, the tripod again";
+  EXPECT_FALSE(r.summary.value("fell", true));
+  const nlohmann::json& cleared = r.summary.at("faults").at(1);
+  EXPECT_NEAR(cleared.value("recognised_t", -1.0), back, 1e-6) << cleared.dump();
+  EXPECT_EQ(cleared.value("recognised_by", nlohmann::json::array()), nlohmann::json({"L2"}));
+  EXPECT_EQ(cleared.at("network").value("M_after", 0.0), 4.0) << cleared.dump();
+  EXPECT_EQ(cleared.value("response", std::string()).rfind("rejoined: M 5 → 4", 0), 0U)
+      << cleared.dump();
+}
+
 // R2's process killed without the controllers being told: its heartbeats stop, its
 // neighbours and the body declare it lost within two periods, the body is lifted over
 // its frozen leg and walks the slow wave, straight; restarted, R2 says hello and the

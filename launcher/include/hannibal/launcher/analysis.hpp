@@ -73,6 +73,9 @@ BehaviourActivity behaviour_activity(const Table& telemetry, unsigned bit);
 // "R3", "body"); nullopt if it never is (or the column is missing).
 std::optional<double> first_active(const Table& telemetry, const std::string& host, unsigned bit,
                                    double from);
+// The first sim time at or after `from` when `host`'s bit `bit` is clear; nullopt if never.
+std::optional<double> first_inactive(const Table& telemetry, const std::string& host, unsigned bit,
+                                     double from);
 // The first sim time at or after `from` when no host has bit `bit` set.
 std::optional<double> first_clear(const Table& telemetry, unsigned bit, double from);
 

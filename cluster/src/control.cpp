@@ -147,6 +147,8 @@ std::vector<hannibal_msg_RunControl> to_control(const scenario::Fault& f) {
     case A::sensor: {
       auto c = base(f, hannibal_msg_CONTROL_SENSOR_FAULT);
       c.ivalue = static_cast<std::int32_t>(f.sensor_kind);
+      // The joint of a one-pot fault, plus 1; 0: every reading of the channel.
+      c.ivalue2 = f.sensor_joint ? static_cast<std::int32_t>(*f.sensor_joint) + 1 : 0;
       c.fvalue = f.value;
       set_text(c, f.channel);
       out.push_back(c);
@@ -224,6 +226,11 @@ std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c) {
     f.sensor_kind = *kind;
     f.channel = std::string(c.text, len);
     f.value = c.fvalue;
+    if (c.ivalue2 != 0) {
+      const auto joint = scenario::joint_from(c.ivalue2 - 1);
+      if (!joint) return std::nullopt;
+      f.sensor_joint = *joint;
+    }
   } else {
     const auto kind = scenario::joint_fault_kind_from(c.ivalue);
     const auto joint = scenario::joint_from(c.ivalue2);

@@ -178,6 +178,7 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
     if (fault.action == FaultAction::sensor) {
       e["kind"] = std::string(scenario::to_string(fault.sensor_kind));
       e["channel"] = fault.channel;
+      if (fault.sensor_joint) e["joint"] = std::string(scenario::to_string(*fault.sensor_joint));
     } else if (fault.action == FaultAction::joint) {
       e["kind"] = std::string(scenario::to_string(fault.joint_kind));
       e["joint"] = std::string(scenario::to_string(fault.joint));

@@ -48,9 +48,10 @@ class SensorModel {
   const BodySensors& body() const noexcept { return body_; }
 
   // World::set_sensor_fault: false (and nothing changes) for a bad node, a channel the
-  // node lacks, a non-finite bias or noise sigma, or an infinite stuck value.
-  bool set_fault(int node, SensorChannel channel, scenario::SensorFaultKind kind,
-                 double value) noexcept;
+  // node lacks, a non-finite bias or noise sigma, an infinite stuck value, or a reading
+  // `element` (0..2; -1: every reading of the channel) it does not have.
+  bool set_fault(int node, SensorChannel channel, scenario::SensorFaultKind kind, double value,
+                 int element = -1) noexcept;
 
  private:
   // SensorChannel values before `all`: the channels that exist (on some node).
@@ -58,9 +59,12 @@ class SensorModel {
   // Up to three readings per channel (a leg's three joints, pitch and roll, spine angle
   // and velocity); k indexes them.
   using ChannelValues = std::array<double, 3>;
+  // Per reading: a joint channel's pots can fail one by one.
   struct ChannelFault {
-    scenario::SensorFaultKind kind = scenario::SensorFaultKind::clear;
-    double value = 0.0;
+    std::array<scenario::SensorFaultKind, 3> kind{scenario::SensorFaultKind::clear,
+                                                  scenario::SensorFaultKind::clear,
+                                                  scenario::SensorFaultKind::clear};
+    ChannelValues value{};
     ChannelValues stuck{};
   };
 

@@ -65,11 +65,11 @@ double SensorModel::read(int node, SensorChannel channel, std::size_t k, double 
     if (spec.sigma > 0.0) v += spec.sigma * rng_.gaussian();
   }
   const ChannelFault& f = fault(node, channel);
-  switch (f.kind) {
+  switch (f.kind[k]) {
     case SensorFaultKind::stuck: v = f.stuck[k]; break;
     case SensorFaultKind::dead: v = 0.0; break;
-    case SensorFaultKind::bias: v += f.value; break;
-    case SensorFaultKind::noise: v += f.value * rng_.gaussian(); break;
+    case SensorFaultKind::bias: v += f.value[k]; break;
+    case SensorFaultKind::noise: v += f.value[k] * rng_.gaussian(); break;
     case SensorFaultKind::clear: break;
   }
   return quantize(v, lsb);
@@ -123,9 +123,13 @@ SensorModel::ChannelValues SensorModel::current_reading(int node,
   }
 }
 
-bool SensorModel::set_fault(int node, SensorChannel channel, SensorFaultKind kind,
-                            double value) noexcept {
+bool SensorModel::set_fault(int node, SensorChannel channel, SensorFaultKind kind, double value,
+                            int element) noexcept {
   if (!channel_on_node(channel, node)) return false;
+  // One reading of a leg's joint channel (a pot, a tachometer), or all of them.
+  const bool per_joint =
+      channel == SensorChannel::joint_angle || channel == SensorChannel::joint_velocity;
+  if (element != -1 && !(per_joint && element >= 0 && element < 3)) return false;
   if ((kind == SensorFaultKind::bias || kind == SensorFaultKind::noise) && !std::isfinite(value))
     return false;
   if (kind == SensorFaultKind::stuck && std::isinf(value)) return false;
@@ -134,10 +138,12 @@ bool SensorModel::set_fault(int node, SensorChannel channel, SensorFaultKind kin
     if (channel != SensorChannel::all && channel != c) continue;
     if (!channel_on_node(c, node)) continue;
     ChannelFault& f = fault(node, c);
-    f.kind = kind;
-    f.value = value;
-    if (kind == SensorFaultKind::stuck) {
-      f.stuck = std::isnan(value) ? current_reading(node, c) : ChannelValues{value, value, value};
+    const ChannelValues now = current_reading(node, c);
+    for (std::size_t k = 0; k < f.kind.size(); ++k) {
+      if (element >= 0 && k != static_cast<std::size_t>(element)) continue;
+      f.kind[k] = kind;
+      f.value[k] = value;
+      if (kind == SensorFaultKind::stuck) f.stuck[k] = std::isnan(value) ? now[k] : value;
     }
   }
   return true;

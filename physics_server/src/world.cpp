@@ -314,9 +314,10 @@ Telemetry World::telemetry() const noexcept {
 }
 
 bool World::set_sensor_fault(model::NodeId node_id, SensorChannel channel, SensorFaultKind kind,
-                             double value) noexcept {
+                             double value, std::optional<JointId> joint) noexcept {
   const int node = slot_of(node_id);
-  return node >= 0 && impl_->sensors.set_fault(node, channel, kind, value);
+  const int element = joint ? static_cast<int>(*joint) : -1;
+  return node >= 0 && impl_->sensors.set_fault(node, channel, kind, value, element);
 }
 
 bool World::set_joint_fault(model::NodeId node_id, JointId joint, JointFaultKind kind) noexcept {
@@ -355,7 +356,7 @@ bool World::apply_fault(const scenario::Fault& fault) noexcept {
   if (fault.action == scenario::FaultAction::sensor) {
     const auto ch = sensor_channel_from_string(fault.channel);
     if (!ch) return false;
-    return set_sensor_fault(*node, *ch, fault.sensor_kind, fault.value);
+    return set_sensor_fault(*node, *ch, fault.sensor_kind, fault.value, fault.sensor_joint);
   }
   if (fault.action == scenario::FaultAction::joint) {
     return set_joint_fault(*node, fault.joint, fault.joint_kind);

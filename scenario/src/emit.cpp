@@ -28,7 +28,11 @@ void emit_fault(YAML::Emitter& out, const Fault& f) {
       flow_map_begin(out);
       out << YAML::Key << "leg" << YAML::Value << f.target << YAML::Key << "kind" << YAML::Value
           << std::string(to_string(f.sensor_kind)) << YAML::Key << "channel" << YAML::Value
-          << f.channel << YAML::Key << "value" << YAML::Value << f.value << YAML::EndMap;
+          << f.channel;
+      if (f.sensor_joint) {
+        out << YAML::Key << "joint" << YAML::Value << std::string(to_string(*f.sensor_joint));
+      }
+      out << YAML::Key << "value" << YAML::Value << f.value << YAML::EndMap;
       break;
     case FaultAction::joint:
       out << YAML::Key << "joint" << YAML::Value;

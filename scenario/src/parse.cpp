@@ -379,7 +379,7 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
       f.action = FaultAction::sensor;
       const YAML::Node& n = kv.second;
       r.expect_map(n, key);
-      r.only_keys(n, key, {"leg", "kind", "channel", "value"});
+      r.only_keys(n, key, {"leg", "kind", "channel", "joint", "value"});
       f.target = leg_target(r, n, key);
       if (!n["kind"])
         r.fail(n, key + ".kind", "missing: expected stuck, noise, bias, dead or clear");
@@ -390,6 +390,13 @@ Fault parse_fault(const Reader& r, const YAML::Node& node, const std::string& p,
         if (std::string problem = sensor_channel_problem(f.target, detail::shown(f.channel));
             !problem.empty()) {
           r.fail(m, key + ".channel", problem);
+        }
+      }
+      if (auto m = n["joint"]) {
+        f.sensor_joint = r.choice(m, key + ".joint", &joint_from_name, "lift, swing, extension");
+        if (std::string problem = sensor_joint_problem(f.channel, *f.sensor_joint);
+            !problem.empty()) {
+          r.fail(m, key + ".joint", problem);
         }
       }
       if (auto m = n["value"])

@@ -70,6 +70,16 @@ std::string joint_problem(std::string_view target, JointId joint) {
   return "the spine joint belongs to body; legs have lift, swing, extension";
 }
 
+std::string sensor_joint_problem(std::string_view channel, JointId joint) {
+  if (channel != "joint_angle" && channel != "joint_velocity") {
+    return "only the joint_angle and joint_velocity channels have a reading per joint; got "
+           "channel '" +
+           std::string(channel) + "'";
+  }
+  if (joint == JointId::spine) return "expected lift, swing or extension (a leg's joints)";
+  return {};
+}
+
 std::optional<SensorFaultKind> sensor_fault_kind_from(int value) noexcept {
   if (value < 0 || value > static_cast<int>(SensorFaultKind::clear)) return std::nullopt;
   return static_cast<SensorFaultKind>(value);
@@ -173,6 +183,10 @@ std::string check_fault(const Fault& f, double max_t) {
       }
       if (std::string p = sensor_channel_problem(f.target, f.channel); !p.empty())
         return "channel: " + p;
+      if (f.sensor_joint) {
+        if (std::string p = sensor_joint_problem(f.channel, *f.sensor_joint); !p.empty())
+          return "joint: " + p;
+      }
       if (!(std::isfinite(f.value) && std::abs(f.value) <= kMaxSensorFaultValue)) {
         return "value: expected a number in [-1e+06, 1e+06], got " + number_text(f.value);
       }

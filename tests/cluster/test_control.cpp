@@ -42,6 +42,23 @@ TEST(Control, SensorFaultRoundTrip) {
   EXPECT_FALSE(cl::bus_fault(samples[0]));
 }
 
+TEST(Control, OnePotSensorFaultRoundTrip) {
+  sc::Fault f = fault(sc::FaultAction::sensor, "R1");
+  f.sensor_kind = sc::SensorFaultKind::stuck;
+  f.channel = "joint_angle";
+  f.sensor_joint = sc::JointId::swing;
+  const auto back = cl::physics_fault(cl::to_control(f).at(0));
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->sensor_joint, sc::JointId::swing);
+  f.sensor_joint.reset();
+  const auto all = cl::physics_fault(cl::to_control(f).at(0));
+  ASSERT_TRUE(all);
+  EXPECT_FALSE(all->sensor_joint.has_value()) << "every pot";
+  auto bad = cl::to_control(f).at(0);
+  bad.ivalue2 = 9;
+  EXPECT_FALSE(cl::physics_fault(bad)) << "no joint 8";
+}
+
 TEST(Control, JointFaultRoundTrip) {
   sc::Fault f = fault(sc::FaultAction::joint, "body");
   f.joint_kind = sc::JointFaultKind::limp;

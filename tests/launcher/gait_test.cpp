@@ -1645,14 +1645,31 @@ TEST(FaultTolerance, NoisyPotsAreMaskedAndWalkingGoesOn) {
   EXPECT_NE(fault.value("response", std::string()).find("pot"), std::string::npos) << fault.dump();
 }
 
-// A stuck swing pot: the scenario's `joint_angle` channel sticks all three of the leg's
-// joint pots, so its joints seem not to follow, and the leg declares itself lame.
+// Stuck pots: the scenario's `joint_angle` channel sticks all three of the leg's joint
+// pots, so its joints seem not to follow, and the leg declares itself lame.
 TEST(FaultTolerance, AStuckPotMakesTheLegLame) {
   const GaitRun r =
       run(faulted_yaml(10, "  - {t: 5, sensor: {leg: R1, kind: stuck, channel: joint_angle}}\n"),
           "fault_stuck_pot_R1");
   expect_recognised_within(r.tel, "R1", "lame", kFaultAt, 2.0);
   EXPECT_FALSE(r.summary.value("fell", true));
+}
+
+// The case itself: R1's swing pot alone stuck (`joint: swing`), its lift and
+// extension pots reading on. The swing seems not to follow its stroke, and R1 declares
+// itself lame (1.90 s after, in both lockstep settings: the swing's error grows with the
+// stroke, where all three pots stuck show at once in the extension's). No fall.
+TEST(FaultTolerance, AStuckSwingPotAloneMakesTheLegLame) {
+  const GaitRun r = run(
+      faulted_yaml(
+          10, "  - {t: 5, sensor: {leg: R1, kind: stuck, channel: joint_angle, joint: swing}}\n"),
+      "fault_stuck_swing_pot_R1");
+  const double lame = expect_recognised_within(r.tel, "R1", "lame", kFaultAt, 2.0);
+  EXPECT_FALSE(r.summary.value("fell", true));
+  const nlohmann::json& fault = r.summary.at("faults").at(0);
+  EXPECT_EQ(fault.value("joint", std::string()), "swing") << fault.dump();
+  EXPECT_NEAR(fault.value("recognised_t", -1.0), lame, 1e-6) << fault.dump();
+  EXPECT_EQ(fault.value("recognised_by", nlohmann::json::array()), nlohmann::json({"R1"}));
 }
 
 // A corner leg out leaves no foot at that end of its side: with the centre of mass at the

@@ -146,6 +146,39 @@ TEST(Faults, SensorStuckBiasNoiseDeadAndClear) {
                                   hs::SensorFaultKind::bias, std::nan("")));
 }
 
+// One pot of a leg's joint channel: the swing pot stuck, the lift and extension pots read
+// on; clearing it clears that pot only; a joint on a channel without one reading per joint
+// is refused.
+TEST(Faults, OnePotStuckAloneTheOthersReadOn) {
+  hp::World w(robot(), hs::PhysicsConfig{}, {}, 1);
+  run(w, 0.5);
+  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::joint_angle,
+                                 hs::SensorFaultKind::stuck, std::nan(""), hs::JointId::swing));
+  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::joint_angle,
+                                 hs::SensorFaultKind::bias, 0.2, hs::JointId::extension));
+  const hm::LegJoints frozen = w.leg_sensors(2).angle;
+  hm::LegJoints target = hm::lifted_joints(robot(), 2, 0.03, robot().clearance, 0.05);
+  ASSERT_EQ(w.set_leg_command(2, hp::full_power_command(robot(), target)),
+            hp::CommandStatus::accepted);
+  run(w, 0.5);
+  const hm::LegJoints now = w.joint_positions(2);
+  ASSERT_GT(std::abs(now.swing - frozen.swing), 0.05) << "the swing joint itself moved";
+  EXPECT_EQ(w.leg_sensors(2).angle.swing, frozen.swing);
+  EXPECT_NEAR(w.leg_sensors(2).angle.lift, now.lift, 2 * hp::scale::kAngle);
+  EXPECT_NEAR(w.leg_sensors(2).angle.extension, now.extension + 0.2, 2 * hp::scale::kExtension);
+  ASSERT_TRUE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::joint_angle,
+                                 hs::SensorFaultKind::clear, 0.0, hs::JointId::swing));
+  run(w, 0.1);
+  EXPECT_NEAR(w.leg_sensors(2).angle.swing, w.joint_positions(2).swing, 2 * hp::scale::kAngle);
+  EXPECT_NEAR(w.leg_sensors(2).angle.extension, w.joint_positions(2).extension + 0.2,
+              2 * hp::scale::kExtension)
+      << "the extension pot's own fault stays";
+  EXPECT_FALSE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::load,
+                                  hs::SensorFaultKind::dead, 0.0, hs::JointId::lift));
+  EXPECT_FALSE(w.set_sensor_fault(hm::leg_node(2), hp::SensorChannel::all,
+                                  hs::SensorFaultKind::dead, 0.0, hs::JointId::lift));
+}
+
 TEST(Faults, ScenarioFaultsApply) {
   hp::World w(robot(), hs::PhysicsConfig{}, {}, 1);
   hs::Fault f;

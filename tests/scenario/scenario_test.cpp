@@ -290,6 +290,28 @@ TEST(Scenario, SensorAndJointFaults) {
                "faults[0].joint.joint", "spine");
 }
 
+// One pot (or tachometer) of a leg: `joint` on the joint_angle and joint_velocity channels
+// only, and one of the leg's three joints; it survives the run directory's scenario.yaml.
+TEST(Scenario, ASensorFaultOnOneJointsReading) {
+  const Scenario s = parse_scenario(
+      "faults:\n  - {t: 1, sensor: {leg: R1, kind: stuck, channel: joint_angle, joint: swing}}\n",
+      "f.yaml");
+  ASSERT_EQ(s.faults.size(), 1u);
+  ASSERT_TRUE(s.faults[0].sensor_joint.has_value());
+  EXPECT_EQ(*s.faults[0].sensor_joint, JointId::swing);
+  const Scenario again = parse_scenario(to_yaml(s), "again.yaml");
+  ASSERT_EQ(again.faults.size(), 1u);
+  EXPECT_EQ(again.faults[0].sensor_joint, s.faults[0].sensor_joint);
+  expect_error("faults:\n  - {t: 1, sensor: {leg: R1, kind: dead, channel: load, joint: lift}}\n",
+               2, "faults[0].sensor.joint", "only the joint_angle and joint_velocity");
+  expect_error(
+      "faults:\n  - {t: 1, sensor: {leg: R1, kind: dead, channel: joint_angle, joint: knee}}\n", 2,
+      "faults[0].sensor.joint", "lift, swing, extension");
+  expect_error(
+      "faults:\n  - {t: 1, sensor: {leg: R1, kind: dead, channel: joint_angle, joint: spine}}\n", 2,
+      "faults[0].sensor.joint", "a leg's joints");
+}
+
 TEST(Scenario, SensorChannelMustBelongToTheNode) {
   expect_error("faults:\n  - {t: 1, sensor: {leg: L2, kind: dead, channel: inclinometer}}\n", 2,
                "faults[0].sensor.channel", "body's");

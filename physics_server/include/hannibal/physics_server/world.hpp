@@ -140,9 +140,13 @@ class World {
   //   bias:  adds `value`
   //   dead:  the reading is 0
   //   clear: back to normal
-  // Returns false (and changes nothing) for a bad node or a channel the node lacks.
+  // `joint`: only that joint's reading of joint_angle or joint_velocity (one pot, one
+  // tachometer); nullopt: every reading of the channel.
+  // Returns false (and changes nothing) for a bad node, a channel the node lacks, or a
+  // joint on another channel.
   bool set_sensor_fault(model::NodeId node, SensorChannel channel, scenario::SensorFaultKind kind,
-                        double value = std::numeric_limits<double>::quiet_NaN()) noexcept;
+                        double value = std::numeric_limits<double>::quiet_NaN(),
+                        std::optional<scenario::JointId> joint = std::nullopt) noexcept;
   // Joint fault: locked (held where it is, commands ignored), limp (no motor force),
   // clear (back to the command in force). JointId::spine only for the body, lift/swing/
   // extension only for legs; returns false otherwise.

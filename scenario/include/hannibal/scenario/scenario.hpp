@@ -189,8 +189,10 @@ struct Fault {
   // sensor faults
   SensorFaultKind sensor_kind = SensorFaultKind::stuck;
   std::string channel = "all";  // a SensorChannel name (sensor_channel_from_string)
-  double value = 0.0;           // stuck value, bias, or noise sigma; wire: the stuck value,
-                                // the noise amplitude or the delay in ticks (0 for cut, clear)
+  // joint_angle and joint_velocity: only this joint's reading (one pot); nullopt: all three
+  std::optional<JointId> sensor_joint;
+  double value = 0.0;  // stuck value, bias, or noise sigma; wire: the stuck value,
+                       // the noise amplitude or the delay in ticks (0 for cut, clear)
   // wire faults
   WireFaultKind wire_kind = WireFaultKind::cut;
   // joint faults

@@ -30,6 +30,9 @@ bool is_sensor_channel(std::string_view channel) noexcept;
 std::string sensor_channel_problem(std::string_view target, std::string_view channel);
 // "" if `joint` belongs to `target`, else why not.
 std::string joint_problem(std::string_view target, JointId joint);
+// A sensor fault's `joint` (one reading of a leg's joint channel): empty if `joint` names one
+// of the leg's joints on the joint_angle or joint_velocity channel, else what is wrong.
+std::string sensor_joint_problem(std::string_view channel, JointId joint);
 
 // Enumerators from integers off the wire: nullopt unless the value names one.
 std::optional<SensorFaultKind> sensor_fault_kind_from(int value) noexcept;

@@ -243,9 +243,16 @@ FaultResponse fault_response(const Table& tel, const std::string& leg, double fa
   const std::size_t ti = tel.index("t");
   const double end = tel.rows.empty() ? 0.0 : tel.rows.back()[ti];
   if (const auto mi = tel.find("M")) {
+    // M just before the recognition's row (the network may answer in that very row).
+    std::optional<double> last;
     for (const auto& r : tel.rows) {
-      if (r[ti] >= fault_t - 1e-9 && !out.m_before) out.m_before = r[*mi];
-      if (!out.m_before || r[ti] < at - 1e-9 || r[ti] > at + kFaultResponseWindowS) continue;
+      if (std::isnan(r[*mi])) continue;
+      if (r[ti] < at - 1e-9) {
+        last = r[*mi];
+        continue;
+      }
+      if (r[ti] > at + kFaultResponseWindowS) break;
+      if (!out.m_before) out.m_before = last.value_or(r[*mi]);
       if (r[*mi] != *out.m_before) {
         out.m_after = r[*mi];
         out.m_changed_t = r[ti];
@@ -255,6 +262,7 @@ FaultResponse fault_response(const Table& tel, const std::string& leg, double fa
   }
   if (const auto ci = tel.find(leg + "_contact")) {
     std::optional<double> off_since;
+    bool held = false;  // off for kLiftedClearS
     for (const auto& r : tel.rows) {
       if (r[ti] < at - 1e-9) continue;
       if (r[*ci] != 0.0) {
@@ -262,15 +270,20 @@ FaultResponse fault_response(const Table& tel, const std::string& leg, double fa
         continue;
       }
       if (!off_since) off_since = r[ti];
-      if (r[ti] - *off_since >= kLiftedClearS - 1e-9) break;
+      if (r[ti] - *off_since >= kLiftedClearS - 1e-9) {
+        held = true;
+        break;
+      }
     }
-    const double need = std::min(kLiftedClearS, std::max(1.0, end - at));
-    if (off_since && (std::min(end, *off_since + kLiftedClearS) - *off_since) >= need - 1e-6)
-      out.lifted_clear_t = off_since;
+    // Or off from there to the run's end, for at least a second.
+    if (off_since && (held || end - *off_since >= 1.0 - 1e-9)) out.lifted_clear_t = off_since;
   }
-  const auto before = median_in(tel, tel.index("z"), fault_t - 1.0, fault_t);
-  const auto after = median_in(tel, tel.index("z"), at + 1.0, at + 3.0);
-  if (before && after) out.body_raise_m = *after - *before;
+  // A fault in the first second has no height of the settled body to compare with.
+  if (fault_t >= 1.0) {
+    const auto before = median_in(tel, tel.index("z"), fault_t - 1.0, fault_t);
+    const auto after = median_in(tel, tel.index("z"), at + 1.0, at + 3.0);
+    if (before && after) out.body_raise_m = *after - *before;
+  }
   return out;
 }
 

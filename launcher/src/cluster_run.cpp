@@ -152,24 +152,28 @@ void Run::handle_status() {
 }
 
 // A process is ready once its control reader has matched the launcher's control writer,
-// but discovery is two-sided: the writer may not have matched that reader yet. START
-// written then reaches it only when the writer's side of discovery completes, about 200 ms
-// later in one start of four under SCHED_FIFO (measured: the bus ticking that late, 126
-// deadline misses at the start of a realtime run), so START waits for all nine.
+// but discovery is two-sided: the writer may not have matched that reader yet. A START
+// written then reached the bus 200 ms late in one start of four under SCHED_FIFO (126
+// deadline misses at the start of a realtime run). Waiting for all nine cut that to one
+// start in 30; the realtime origin's lead (kRealtimeStartAhead) covers the rest.
 bool Run::control_matched(Clock::time_point deadline) {
   const auto remaining =
       std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
   const std::array<tp::MatchTarget, 1> readers{tp::match_target(
       *control_writer_, static_cast<std::uint32_t>(scenario::kProcessNames.size()))};
-  const tp::MatchWait result = tp::wait_for_matches(
-      *participant_, readers, std::max(remaining, std::chrono::milliseconds(0)),
-      stop_guard_->handle());
-  if (result == tp::MatchWait::matched) return true;
-  incomplete_reason_ = result == tp::MatchWait::aborted
-                           ? "interrupted during start-up"
-                           : "start-up timed out: the control writer matched " +
-                                 std::to_string(control_writer_->matched_readers()) + " of " +
-                                 std::to_string(scenario::kProcessNames.size()) + " processes";
+  try {
+    const tp::MatchWait result = tp::wait_for_matches(
+        *participant_, readers, std::max(remaining, std::chrono::milliseconds(0)),
+        stop_guard_->handle());
+    if (result == tp::MatchWait::matched) return true;
+    incomplete_reason_ = result == tp::MatchWait::aborted
+                             ? "interrupted during start-up"
+                             : "start-up timed out: the control writer matched " +
+                                   std::to_string(control_writer_->matched_readers()) + " of " +
+                                   std::to_string(scenario::kProcessNames.size()) + " processes";
+  } catch (const std::exception& e) {
+    incomplete_reason_ = std::string("start-up: ") + e.what();
+  }
   return false;
 }
 

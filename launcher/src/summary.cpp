@@ -200,13 +200,14 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
     if (tel != nullptr && cleared && leg != "body") {
       // A fault cleared: recognised when the leg is lame no more (it rejoins). A masked
       // sensor stays masked until the leg's process restarts.
-      const auto lame_at_clear = first_active(*tel, leg, bit("lame"), fault.t);
-      if (lame_at_clear && *lame_at_clear <= fault.t + 1e-6) {
-        at = first_inactive(*tel, leg, bit("lame"), fault.t);
-        if (at) {
-          by.push_back(leg);
-          response = "rejoined: " + observed(*tel, "", fault.t, *at, network);
-        }
+      // Lame at the clear: at the first row from it, the leg's lame bit rises no later than
+      // it falls.
+      const auto lame = first_active(*tel, leg, bit("lame"), fault.t);
+      const auto rejoined = first_inactive(*tel, leg, bit("lame"), fault.t);
+      if (lame && rejoined && *lame < *rejoined) {
+        at = rejoined;
+        by.push_back(leg);
+        response = "rejoined: " + observed(*tel, "", fault.t, *at, network);
       }
     } else if (tel != nullptr &&
                (fault.action == FaultAction::sensor || fault.action == FaultAction::joint) &&
@@ -234,8 +235,17 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
       }
       if (at) response = "lost: " + observed(*tel, leg, fault.t, *at, network);
     } else if (tel != nullptr && leg_process && back) {
-      at = first_clear(*tel, bit("peer_lost"), fault.t);
-      if (at) response = "rejoined: " + observed(*tel, "", fault.t, *at, network);
+      // Only a leg some host had declared lost when it came back rejoins.
+      std::optional<double> lost;
+      for (const std::string& h : hosts) {
+        const auto t = first_active(*tel, h, bit("peer_lost"), fault.t);
+        if (t) lost = lost ? std::min(*lost, *t) : *t;
+      }
+      const auto rejoined = first_clear(*tel, bit("peer_lost"), fault.t);
+      if (lost && rejoined && *lost < *rejoined) {
+        at = rejoined;
+        response = "rejoined: " + observed(*tel, "", fault.t, *at, network);
+      }
     }
     e["recognised_t"] = at ? nlohmann::json(*at) : nlohmann::json(nullptr);
     e["latency_s"] = at ? nlohmann::json(*at - fault.t) : nlohmann::json(nullptr);

@@ -57,6 +57,8 @@ TEST(Control, OnePotSensorFaultRoundTrip) {
   auto bad = cl::to_control(f).at(0);
   bad.ivalue2 = 9;
   EXPECT_FALSE(cl::physics_fault(bad)) << "no joint 8";
+  bad.ivalue2 = 4;
+  EXPECT_FALSE(cl::physics_fault(bad)) << "a leg's pot, never the spine";
 }
 
 TEST(Control, JointFaultRoundTrip) {

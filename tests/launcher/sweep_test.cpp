@@ -637,12 +637,12 @@ Campaign run_campaign(const std::string& name) {
 // run whole, in-process: every run completes and none falls; on flat ground the network
 // recognises every fault of a sensor, a joint or a process (a partition too: the peers
 // hear the leg no more), and each of those runs walks at least 0.3 of the fault-free
-// distance (degraded, not stalled). Bus loss and the faults on behaviour wires are inside
-// what no agent senses: they are not recognised, and a ground contact stuck at 0 stalls the
-// robot (the README's matrix). On the rough course the fault-free run crosses it. And the
-// committed results the README's tables come from are what the campaigns measure now
+// distance (degraded, not stalled), as does bus loss. Bus loss and the faults on behaviour
+// wires are inside what no agent senses: they are not recognised, and a ground contact
+// stuck at 0 stalls the robot (the README's matrix). On the rough course the fault-free run crosses
+// it. And the committed results the README's tables come from are what the campaigns measure now
 // (run_campaign).
-TEST(SweepCampaign, OnFlatGroundEveryFaultIsRecognisedAndNoRunFallsOrStalls) {
+TEST(SweepCampaign, OnFlatGroundEveryFaultTheLegsSenseIsRecognisedAndNoRunFalls) {
   const Campaign c = run_campaign("fault_matrix");
   ASSERT_EQ(c.runs.size(), 33u);
   ASSERT_EQ(c.text(0, "faults"), "[]") << "the first run is the fault-free one";
@@ -653,13 +653,13 @@ TEST(SweepCampaign, OnFlatGroundEveryFaultIsRecognisedAndNoRunFallsOrStalls) {
     SCOPED_TRACE(faults);
     EXPECT_EQ(c.value(i, "complete"), 1.0);
     EXPECT_EQ(c.value(i, "fell"), 0.0);
-    const bool unseen =
-        faults.find("bus:") != std::string::npos || faults.find("wire:") != std::string::npos;
-    if (i > 0 && !unseen) {
+    const bool wire = faults.find("wire:") != std::string::npos;
+    const bool unseen = wire || faults.find("bus:") != std::string::npos;
+    if (!wire) {
       EXPECT_GE(c.value(i, "distance_m"), 0.3 * free);
-      EXPECT_TRUE(std::isfinite(c.value(i, "fault_latency_s")));
-    } else if (i > 0) {
-      EXPECT_FALSE(std::isfinite(c.value(i, "fault_latency_s")));
+    }
+    if (i > 0) {
+      EXPECT_EQ(std::isfinite(c.value(i, "fault_latency_s")), !unseen);
     }
   }
 }

@@ -80,10 +80,12 @@ std::optional<double> first_inactive(const Table& telemetry, const std::string& 
 std::optional<double> first_clear(const Table& telemetry, unsigned bit, double from);
 
 // What the network did once a fault was recognised at `at` (summary.json's faults), read
-// from the telemetry: the gait's M at the fault and the first different M within
-// kFaultResponseWindowS after `at`; when `leg`'s foot left the ground for good (off it for
-// kLiftedClearS, or to the run's end, at least a second); the body's height change (median z
-// over [at + 1, at + 3] s against [fault_t - 1, fault_t]).
+// from the telemetry: the gait's M just before the recognition and the first different M
+// within kFaultResponseWindowS from it (a command before the recognition is not the
+// response);
+// when `leg`'s foot left the ground for good (off it for kLiftedClearS, or from then to the
+// run's end, at least a second); the body's height change (median z over [at + 1, at + 3] s
+// against [fault_t - 1, fault_t]; none for a fault in the first second).
 inline constexpr double kFaultResponseWindowS = 10.0;
 inline constexpr double kLiftedClearS = 2.0;
 struct FaultResponse {

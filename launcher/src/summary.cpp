@@ -160,7 +160,8 @@ std::string observed(const Table& tel, const std::string& leg, double fault_t, d
 // behaviours masks: a sensor or joint fault on a leg is recognised when that leg turns
 // lame or masks a sensor; a leg process killed, paused or cut off the bus, when its peers
 // declare it lost (by whom: the hosts whose peer_lost bit rose); a restart, resume or heal,
-// when no host has a leg lost any more. Bus and wire faults are not recognised by the
+// if a leg was lost then, when no host has one lost any more; a clear, when the leg is lame
+// no more. Bus and wire faults are not recognised by the
 // network (no agent senses the bus; wire_faults lists the wire faults). `response` says
 // what the network then did, as the telemetry shows it (`network` has the figures).
 nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
@@ -198,10 +199,9 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
          fault.sensor_kind == scenario::SensorFaultKind::clear) ||
         (fault.action == FaultAction::joint && fault.joint_kind == scenario::JointFaultKind::clear);
     if (tel != nullptr && cleared && leg != "body") {
-      // A fault cleared: recognised when the leg is lame no more (it rejoins). A masked
-      // sensor stays masked until the leg's process restarts.
-      // Lame at the clear: at the first row from it, the leg's lame bit rises no later than
-      // it falls.
+      // A fault cleared: recognised when the leg, lame at the clear (its lame bit set in the
+      // first row from it), is lame no more. A masked sensor stays masked until the leg's
+      // process restarts.
       const auto lame = first_active(*tel, leg, bit("lame"), fault.t);
       const auto rejoined = first_inactive(*tel, leg, bit("lame"), fault.t);
       if (lame && rejoined && *lame < *rejoined) {

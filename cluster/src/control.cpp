@@ -227,7 +227,9 @@ std::optional<scenario::Fault> physics_fault(const hannibal_msg_RunControl& c) {
     f.channel = std::string(c.text, len);
     f.value = c.fvalue;
     if (c.ivalue2 != 0) {
-      const auto joint = scenario::joint_from(c.ivalue2 - 1);
+      // Any int32 may come off the wire: a negative one must not be decremented past its
+      // range (the samples fuzzer's INT32_MIN).
+      const auto joint = c.ivalue2 > 0 ? scenario::joint_from(c.ivalue2 - 1) : std::nullopt;
       if (!joint) return std::nullopt;
       f.sensor_joint = *joint;
     }

@@ -59,6 +59,8 @@ TEST(Control, OnePotSensorFaultRoundTrip) {
   EXPECT_FALSE(cl::physics_fault(bad)) << "no joint 8";
   bad.ivalue2 = 4;
   EXPECT_FALSE(cl::physics_fault(bad)) << "a leg's pot, never the spine";
+  bad.ivalue2 = std::numeric_limits<std::int32_t>::min();
+  EXPECT_FALSE(cl::physics_fault(bad)) << "negative, and not decremented past its range";
 }
 
 TEST(Control, JointFaultRoundTrip) {

@@ -177,6 +177,13 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const std::array<double, 3> limit = {p.joint_error_lift, p.joint_error_swing,
                                        p.joint_error_extension};
   const std::int32_t pot_votes_to_mask = 4 * ticks(p, p.pot_persist_s);
+  // The votes are capped at the masking count; a masked sensor is believed again once they
+  // have fallen to this.
+  const auto unmask_at = [&](std::int32_t to_mask) {
+    return static_cast<std::int32_t>(std::lround(p.unmask_votes_fraction * to_mask));
+  };
+  const std::int32_t votes_to_unmask = unmask_at(votes_to_mask);
+  const std::int32_t pot_votes_to_unmask = unmask_at(pot_votes_to_mask);
   const std::array<double, 3> pot_slack = {p.pot_slack_angle, p.pot_slack_angle,
                                            p.pot_slack_extension};
   const std::int32_t tick_ms = to_ms(bl::seconds(p.tick_s));
@@ -308,9 +315,11 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       }
       api.output(quiet, 1);
     }
-    // Pots: a reading further from the last than the joint can move since is a jump.
+    // Pots: a reading further from the last than the joint can move since is a jump. A masked
+    // pot is still checked: one that has stopped jumping is believed again.
     for (std::size_t j = 0; j < 3; ++j) {
-      if (!params.fault_tolerance || (api.var(pot_mask) & (1 << j)) != 0) continue;
+      if (!params.fault_tolerance) continue;
+      const int bit = 1 << static_cast<int>(j);
       const Value reading = api.read(pos[j]);
       const bool first = api.var(pot_moved_ms[j]) < 0;
       if (!first && reading == api.var(pot_last[j])) continue;
@@ -321,12 +330,19 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       api.set_var(pot_last[j], reading);
       api.set_var(pot_moved_ms[j], now);
       if (first) continue;
-      api.set_var(pot_votes[j], moved > can_move ? api.var(pot_votes[j]) + 4
-                                                 : std::max(0, api.var(pot_votes[j]) - 1));
-      if (api.var(pot_votes[j]) < pot_votes_to_mask) continue;
-      api.set_var(pot_mask, api.var(pot_mask) | (1 << j));
-      api.set_var(bad_ticks[j], 0);
-      if (api.var(mask) == 0 && api.var(pot_mask) == (1 << j)) api.output(masked_active, 1);
+      api.set_var(pot_votes[j], moved > can_move
+                                    ? std::min(api.var(pot_votes[j]) + 4, pot_votes_to_mask)
+                                    : std::max(0, api.var(pot_votes[j]) - 1));
+      const bool masked = (api.var(pot_mask) & bit) != 0;
+      if (!masked && api.var(pot_votes[j]) >= pot_votes_to_mask) {
+        api.set_var(pot_mask, api.var(pot_mask) | bit);
+        api.set_var(bad_ticks[j], 0);
+        if (api.var(mask) == 0 && api.var(pot_mask) == bit) api.output(masked_active, 1);
+      } else if (masked && api.var(pot_votes[j]) <= pot_votes_to_unmask) {
+        api.set_var(pot_mask, api.var(pot_mask) & ~bit);
+        api.set_var(bad_ticks[j], 0);
+        if (api.var(mask) == 0 && api.var(pot_mask) == 0) api.output(masked_active, 0);
+      }
     }
     // Contact sensors: the phase says where the foot should be (support: loaded; stage 1
     // after half the stage: in the air; stage 2 held past its end, the clock waiting at the
@@ -343,14 +359,17 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     const bool search_touches =
         api.read(searching) != 0 && !at_a_face && std::abs(api.read(hforce)) > touching;
     const int expected = by_phase < 0 && search_touches ? 1 : by_phase;
-    if (!params.fault_tolerance || expected < 0 || api.var(mask) != 0) return;
+    if (!params.fault_tolerance || expected < 0) return;
+    const int masked_now = api.var(mask);
     const bool ankle_loaded = api.read(ankle) > ankle_on;
     const bool load_loaded = api.read(load) > load_on;
     if (ankle_loaded != load_loaded) {
       const bool ankle_outvoted = ankle_loaded != (expected == 1);
       const bl::VarId outvoted =
           ankle_outvoted ? ankle_votes[ankle_loaded ? 1 : 0] : load_votes[load_loaded ? 1 : 0];
-      api.set_var(outvoted, api.var(outvoted) + 4);
+      // With one masked, only it is voted on: the other is all the leg believes.
+      if (masked_now == 0 || ankle_outvoted == (masked_now == 1))
+        api.set_var(outvoted, std::min(api.var(outvoted) + 4, votes_to_mask));
     } else {
       const std::size_t answered = ankle_loaded ? 0 : 1;
       api.set_var(ankle_votes[answered], std::max(0, api.var(ankle_votes[answered]) - 1));
@@ -359,11 +378,21 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     const auto outvoted = [&](const std::array<bl::VarId, 2>& votes) {
       return api.var(votes[0]) >= votes_to_mask || api.var(votes[1]) >= votes_to_mask;
     };
-    const int masked = outvoted(ankle_votes) ? 1 : outvoted(load_votes) ? 2 : 0;
-    if (masked != 0) {
-      api.set_var(mask, masked);
-      api.output(mask_out, static_cast<Value>(masked));
-      if (api.var(pot_mask) == 0) api.output(masked_active, 1);
+    if (masked_now == 0) {
+      const int masked = outvoted(ankle_votes) ? 1 : outvoted(load_votes) ? 2 : 0;
+      if (masked != 0) {
+        api.set_var(mask, masked);
+        api.output(mask_out, static_cast<Value>(masked));
+        if (api.var(pot_mask) == 0) api.output(masked_active, 1);
+      }
+      return;
+    }
+    // Believed again once the masked sensor's votes have fallen back: its fault cleared.
+    const std::array<bl::VarId, 2>& votes = masked_now == 1 ? ankle_votes : load_votes;
+    if (api.var(votes[0]) <= votes_to_unmask && api.var(votes[1]) <= votes_to_unmask) {
+      api.set_var(mask, 0);
+      api.output(mask_out, 0);
+      if (api.var(pot_mask) == 0) api.output(masked_active, 0);
     }
   });
   return t;

@@ -200,15 +200,21 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
         (fault.action == FaultAction::joint && fault.joint_kind == scenario::JointFaultKind::clear);
     if (tel != nullptr && cleared && leg != "body") {
       // A fault cleared: recognised when the leg, lame at the clear (its lame bit set in the
-      // first row from it), is lame no more. A masked sensor stays masked until the leg's
-      // process restarts.
+      // first row from it), is lame no more, or when a sensor masked at the clear is believed
+      // again.
       const auto lame = first_active(*tel, leg, bit("lame"), fault.t);
       const auto rejoined = first_inactive(*tel, leg, bit("lame"), fault.t);
+      const auto masked = first_active(*tel, leg, bit("masked"), fault.t);
+      const auto unmasked = first_inactive(*tel, leg, bit("masked"), fault.t);
       if (lame && rejoined && *lame < *rejoined) {
         at = rejoined;
-        by.push_back(leg);
         response = "rejoined: " + observed(*tel, "", fault.t, *at, network);
+      } else if (masked && unmasked && *masked < *unmasked) {
+        at = unmasked;
+        response =
+            "unmasked: the sensor is believed again; " + observed(*tel, "", fault.t, *at, network);
       }
+      if (at) by.push_back(leg);
     } else if (tel != nullptr &&
                (fault.action == FaultAction::sensor || fault.action == FaultAction::joint) &&
                leg != "body") {

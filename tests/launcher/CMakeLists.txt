@@ -57,7 +57,8 @@ set(gait_group_filters
   fault_tolerance.onsets "Onsets/FiveLeggedOnset.*"
   fault_tolerance.recognition "Onsets/LockedSwingOnset.*"
   fault_tolerance.limp_extension "Onsets/LimpExtensionOnset.*"
-  fault_tolerance.corners "CornerMatrix.*")
+  fault_tolerance.corners "CornerMatrix.*"
+  fault_tolerance.cleared_sensors "FaultTolerance/ClearedSensors.*")
 hannibal_cluster_properties(one_cluster 1)
 foreach(gait tripod ripple slow_wave)
   list(APPEND gait_group_filters cluster.${gait} "Cluster/*/${gait}")

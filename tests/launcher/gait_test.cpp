@@ -1583,10 +1583,52 @@ TEST(FaultTolerance, ADeadAnkleIsMaskedAndWalkingGoesOn) {
   const GaitRun r =
       run(faulted_yaml(16, "  - {t: 5, sensor: {leg: L1, kind: dead, channel: ankle}}\n"),
           "fault_dead_ankle_L1");
-  EXPECT_GT(first_active_or(r.tel, "L1", "masked", kFaultAt), kFaultAt);
+  const double masked = first_active_or(r.tel, "L1", "masked", kFaultAt);
+  EXPECT_GT(masked, kFaultAt);
+  EXPECT_LT(launcher::first_inactive(r.tel, "L1", behaviour_bit("masked"), masked).value_or(-1.0),
+            0.0)
+      << "a sensor still dead is never believed again";
   EXPECT_LT(first_active_or(r.tel, "L1", "lame", 0.0), 0.0) << "masked, not lame";
   EXPECT_GE(r.summary.value("distance_m", 0.0), 0.95 * free.summary.value("distance_m", 0.0));
 }
+
+// A sensor whose fault clears is believed again: masked while dead or noisy, still voted on
+// against its complement (the ankle) or for its jumps (the pots), and unmasked once it has
+// agreed for long enough (within two tripod periods of the clear); the faults section
+// names the moment. A masked sensor was masked until the leg's process restarted.
+struct ClearedSensor {
+  std::string leg;
+  std::string channel;
+  std::string fault;  // the fault's kind and value
+};
+
+class ClearedSensors : public ::testing::TestWithParam<ClearedSensor> {};
+
+TEST_P(ClearedSensors, AreBelievedAgain) {
+  const ClearedSensor& c = GetParam();
+  const std::string sensor = "sensor: {leg: " + c.leg + ", channel: " + c.channel + ", ";
+  const GaitRun r = run(faulted_yaml(18, "  - {t: 5, " + sensor + c.fault + "}}\n  - {t: 10, " +
+                                             sensor + "kind: clear}}\n"),
+                        "fault_cleared_" + c.leg + "_" + c.channel);
+  const double masked = expect_recognised_within(r.tel, c.leg, "masked", kFaultAt, 4.0);
+  const double believed =
+      launcher::first_inactive(r.tel, c.leg, behaviour_bit("masked"), masked).value_or(-1.0);
+  EXPECT_GT(believed, 10.0) << "masked until the fault cleared";
+  EXPECT_LE(believed, 10.0 + 2 * kTripodPeriod);
+  EXPECT_LT(first_active_or(r.tel, c.leg, "masked", believed), 0.0) << "and not masked again";
+  EXPECT_LT(first_active_or(r.tel, c.leg, "lame", 0.0), 0.0);
+  EXPECT_FALSE(r.summary.value("fell", true));
+  const nlohmann::json& cleared = r.summary.at("faults").at(1);
+  EXPECT_NEAR(cleared.value("recognised_t", -1.0), believed, 1e-6) << cleared.dump();
+  EXPECT_EQ(cleared.value("recognised_by", nlohmann::json::array()), nlohmann::json({c.leg}));
+  EXPECT_EQ(cleared.value("response", std::string()).rfind("unmasked", 0), 0U) << cleared.dump();
+}
+
+INSTANTIATE_TEST_SUITE_P(FaultTolerance, ClearedSensors,
+                         ::testing::Values(ClearedSensor{"L1", "ankle", "kind: dead"},
+                                           ClearedSensor{"R2", "joint_angle",
+                                                         "kind: noise, value: 0.05"}),
+                         [](const auto& p) { return p.param.leg + "_" + p.param.channel; });
 
 // A dead F1 load sensor: the ground contact sees no load from below, so L2's foot never
 // seems down and its step agent holds the clock at the end of its stage 2; there the

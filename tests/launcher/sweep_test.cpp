@@ -644,7 +644,7 @@ Campaign run_campaign(const std::string& name) {
 // (run_campaign).
 TEST(SweepCampaign, OnFlatGroundEveryFaultTheLegsSenseIsRecognisedAndNoRunFalls) {
   const Campaign c = run_campaign("fault_matrix");
-  ASSERT_EQ(c.runs.size(), 33u);
+  ASSERT_EQ(c.runs.size(), 59u);
   ASSERT_EQ(c.text(0, "faults"), "[]") << "the first run is the fault-free one";
   const double free = c.value(0, "distance_m");
   EXPECT_GT(free, 1.4);
@@ -691,7 +691,7 @@ TEST(SweepCampaign, LossRoughResultsAreCurrent) {
 
 TEST(SweepCampaign, OnTheRoughCourseNoRunFalls) {
   const Campaign c = run_campaign("fault_matrix_rough");
-  ASSERT_EQ(c.runs.size(), 33u);
+  ASSERT_EQ(c.runs.size(), 59u);
   ASSERT_EQ(c.text(0, "faults"), "[]") << "the first run is the fault-free one";
   EXPECT_EQ(c.value(0, "passed"), 1.0) << "the fault-free run crosses";
   for (std::size_t i = 0; i < c.runs.size(); ++i) {

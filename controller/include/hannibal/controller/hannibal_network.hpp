@@ -200,6 +200,13 @@ struct ControllerParams {
   double pot_slack_angle = 0.01;       // rad
   double pot_slack_extension = 0.002;  // m
   double pot_persist_s = 0.5;
+  // A masked sensor is still voted on (a contact sensor against its complement and the
+  // phase, a pot for its jumps), its votes capped at the masking count; it is believed again
+  // once they have fallen to this fraction of it: a fault that cleared (2 s of agreeing support
+  // for a contact sensor, 1 s of plausible changes for a pot). Only what a faulty sensor would
+  // not say takes its votes away (a dead one loaded with its complement, one stuck on
+  // unloaded, a noisy pot still), so one still faulty is not believed again.
+  double unmask_votes_fraction = 0.5;
   // A lame leg is held lifted clear this far above its nominal stance at its neutral point,
   // its extension drawn in fully (lame_pose: with an extension that stays out, a limp one
   // hanging at its stop, the lift raises the foot that high all the same).

@@ -133,12 +133,16 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
   const bl::VarId gave_up = t->variable("gave_up", 0);
   const bl::VarId backed_off = t->variable("backed_off", 0);  // gave up: the foot held off
   const bl::VarId face = t->variable("face", 0);
+  // The highest the foot has been since step-high became active, and when it got there.
+  const bl::VarId peak = t->variable("peak", 0);
+  const bl::VarId peak_ms = t->variable("peak_ms", 0);
   const AvoidAlert alert = add_avoid_alert(*t);
   const bl::ParamId leg = t->param("leg", 0);
   const bl::ParamId side = t->param("side", 1);
   t->every_tick();
   const ControllerParams params = p;
   const Ns stage = ns(p.stage_s);
+  const std::int32_t stall_ms = to_ms(bl::seconds(p.step_high_stall_s));
   t->whenever(When::always(), [=](Api& api) {
     const bool was = api.var(active) != 0;
     bool on = was;
@@ -151,9 +155,16 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
     // face (friction loads it vertically too), so the time runs from the first collision at
     // the top and only headway, arriving or the end of the recovery start it again. The
     // leg gives up this step (the foot comes down in front of the obstacle) and alerts the
-    // body's backup agent, once a stage until the robot walks backwards.
-    const bool at_top = raised > params.high_step_height_m - params.arrived_tolerance_m &&
-                        api.read(raise) * units::kPosition > 0.8 * params.lift_body_m;
+    // body's backup agent, once a stage until the robot walks backwards. A foot that has
+    // not risen for step_high_stall_s below the top is as high as it goes, colliding or not:
+    // the corner it would lift is what the body rests on.
+    const bool below_top = raised <= params.high_step_height_m - params.arrived_tolerance_m;
+    if (!was || raised > api.var(peak) * units::kPosition + params.arrived_tolerance_m) {
+      api.set_var(peak, to_value(raised, units::kPosition));
+      api.set_var(peak_ms, now_ms);
+    }
+    const bool cannot_rise = was && below_top && now_ms - api.var(peak_ms) >= stall_ms;
+    const bool at_top = !below_top && api.read(raise) * units::kPosition > 0.8 * params.lift_body_m;
     const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
     const double x_now = model::offset_for_swing(params.model, api.read(swing_pos) * units::kAngle);
     const std::int32_t after_ms = to_ms(bl::seconds(params.avoid_after_s));
@@ -161,7 +172,7 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
     // Not blocked: not stepping high, the recovery over, at the target, or no longer
     // pressed against anything.
     const bool free = !was || !in_recovery(api.read(clock)) || api.read(arrived) != 0;
-    const bool hit = api.read(collision) != 0 && at_top;
+    const bool hit = (api.read(collision) != 0 && at_top) || cannot_rise;
     if (free || (!hit && api.var(blocked_ms) >= 0 && now_ms - api.var(last_hit_ms) > after_ms)) {
       api.set_var(blocked_ms, -1);
     } else if (hit) {
@@ -202,9 +213,9 @@ std::shared_ptr<bl::AfsmType> make_step_high(const ControllerParams& p) {
     }
     // The avoid-obstacle message: the side, sized kAvoidObstacle (not a cliff).
     keep_alerting(api, alert, api.read(direction), avoid, kAvoidObstacle * api.param(side), stage);
-    // Up, clear of the obstacle and at the target: step down.
-    const bool done = was && api.read(collision) == 0 && api.read(arrived) != 0 &&
-                      raised > params.high_step_height_m - params.arrived_tolerance_m;
+    // Up (or as far as it goes), clear of the obstacle and at the target: step down.
+    const bool done =
+        was && api.read(collision) == 0 && api.read(arrived) != 0 && (!below_top || cannot_rise);
     if (!in_recovery(api.read(clock)) || api.var(gave_up) != 0 || done) {
       on = false;
     } else if (api.read(collision) != 0) {

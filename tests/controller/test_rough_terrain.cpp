@@ -418,6 +418,29 @@ TEST(StepHigh, BlockedAtTheTopGivesUpAndAsksTheBodyToBackUp) {
   EXPECT_TRUE(avoids_until(r, r.t() + 2.0 * p.stage_s).empty()) << "heard: walking back";
 }
 
+// A foot that step-high cannot raise (the body's corner rests on it: a lame L2 lifted
+// clear, L3 at a block's face) is as high as it goes too: no higher for step_high_stall_s,
+// the leg gives the step up and asks for a backup, pressed against the face or not
+// (before, step-high waited for the top and held every clock for the rest of the run).
+TEST(StepHigh, AFootItCannotRaiseIsGivenUpAsAtTheTop) {
+  hc::ControllerParams p = rig_params();
+  p.step_high_stall_s = 0.4;  // within the recovery
+  Rig r = recovering_leg("L1", p);
+  const std::string hforce = hc::names::leg_sensor("L1", "hforce");
+  r.hold_sensor(hforce, force(-3.0 * p.collision_force_n));
+  hold_foot_height(r, "L1", 0.5 * p.high_step_height_m);  // and there it stays
+  r.run_to(r.t() + 0.05);
+  ASSERT_EQ(r.value("L1.step_high_active"), 1);
+  const double t0 = r.t();
+  r.hold_sensor(hforce, 0);  // no longer pressed against the face
+  EXPECT_TRUE(avoids_until(r, t0 + p.step_high_stall_s - 0.1).empty()) << "not before the stall";
+  EXPECT_EQ(r.value("L1.step_high_active"), 1);
+  const auto sent = avoids_until(r, t0 + p.step_high_stall_s + p.avoid_after_s + 0.1);
+  ASSERT_FALSE(sent.empty()) << "a foot that does not rise: too large";
+  EXPECT_EQ(sent.front().second, 2) << "the left side, as an obstacle";
+  EXPECT_EQ(r.value("L1.step_high_active"), 0) << "gave this step up";
+}
+
 // Figure 16, stability first: while another leg's find-foothold holds the robot, this
 // leg's avoid-obstacle is inhibited; once the foothold is found, it goes out.
 TEST(StepHigh, AvoidWaitsWhileAnotherLegSearchesForAFoothold) {

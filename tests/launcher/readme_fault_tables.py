@@ -15,7 +15,7 @@ import sys
 def strip_was(line):
     line = re.sub(r" \(was [^)]*\)", "", line)
     line = re.sub(r"; was [^)]*\)", ")", line)
-    return re.sub("[¹²³⁴⁵⁶⁷⁸]", "", line)
+    return re.sub("[¹²³⁴⁵⁶⁷⁸⁹]", "", line)
 
 
 def readme_table(readme, header):

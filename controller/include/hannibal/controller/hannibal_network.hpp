@@ -91,6 +91,11 @@ struct ControllerParams {
   double lift_body_hold_s = 1.5;       // and keeps it up this long after the last request
   double avoid_after_s = 0.2;       // step-high blocked at its top this long: too large (figure 15)
   double blocked_headway_m = 0.02;  // ... blocked: the foot got no further than this
+  // A foot that step-high cannot raise any further below its top (no higher by
+  // arrived_tolerance_m for this long) is as high as it goes: a collision there is blocked
+  // too. (The corner it would lift is what the body rests on: with L2 lame on the rough
+  // course, L3 at the 3-cm block, pressed against its face, held every clock for 30 s.)
+  double step_high_stall_s = 1.0;
   // The backup agent walks backwards this many support strokes (M-2 stages each: every
   // gait backs up as far and turns as much; 8 stages of the tripod) ...
   double backup_strokes = 4;

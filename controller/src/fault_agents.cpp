@@ -367,8 +367,16 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       const bool ankle_outvoted = ankle_loaded != (expected == 1);
       const bl::VarId outvoted =
           ankle_outvoted ? ankle_votes[ankle_loaded ? 1 : 0] : load_votes[load_loaded ? 1 : 0];
+      // Where the phase says down, the sensor that says unloaded is not outvoted while the
+      // other has votes for saying loaded in the air (stuck on, biased): the foot may be
+      // unloaded (held over lower ground, or in support on a hill's trough), and a biased
+      // ankle on the rough course had the F1 load sensor masked instead of itself; the
+      // step agent, believing the ankle alone, then latched each foothold 1.8 cm higher in
+      // the air (R2 at 10 s: -116 deg, 48 %; at 25 s: -56 deg, 76 %).
+      const bl::VarId other_loaded = ankle_outvoted ? load_votes[1] : ankle_votes[1];
+      const bool suspect_says_loaded = expected == 1 && api.var(other_loaded) > 0;
       // With one masked, only it is voted on: the other is all the leg believes.
-      if (masked_now == 0 || ankle_outvoted == (masked_now == 1))
+      if ((masked_now == 0 || ankle_outvoted == (masked_now == 1)) && !suspect_says_loaded)
         api.set_var(outvoted, std::min(api.var(outvoted) + 4, votes_to_mask));
     } else {
       const std::size_t answered = ankle_loaded ? 0 : 1;

@@ -554,3 +554,26 @@ TEST(FailureRecognition, ADeadAnkleIsOutvotedAndMasked) {
   EXPECT_EQ(r.var("L1.failure_recognition.mask"), 1) << "the ankle (bit 0), not the load";
   EXPECT_EQ(r.value("L1.lame_active"), 0);
 }
+
+// A biased ankle (pressed all the time) on a foot that is unloaded for one support stage
+// in two (a hill's trough: the other feet carry the body): the phase would outvote the F1
+// load sensor there, but the ankle has been outvoted for saying loaded in the air, so
+// the load's unloaded readings do not count against it, and it is the ankle that is
+// masked (before, the load was, and the step agent, believing the ankle alone, latched
+// each foothold higher in the air).
+TEST(FailureRecognition, ABiasedAnkleIsMaskedNotTheLoadItDisagreesWithInSupport) {
+  const hc::ControllerParams p;
+  Rig r = walking_leg("L1", p);
+  int load_masked = 0;
+  while (r.t() < 16.0) {
+    follow(r, "L1");
+    const int c = r.value("L1.clock");
+    r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(c == 2 || c == 4 ? 10.0 : 0.0));
+    r.hold_sensor(hc::names::leg_sensor("L1", "ankle"), ankle(0.004));
+    r.step();
+    if (r.var("L1.failure_recognition.mask") == 2) ++load_masked;
+  }
+  EXPECT_EQ(load_masked, 0) << "the load masked for " << load_masked << " ticks";
+  EXPECT_EQ(r.var("L1.failure_recognition.mask"), 1) << "the biased ankle (bit 0)";
+  EXPECT_EQ(r.value("L1.lame_active"), 0);
+}

@@ -15,7 +15,7 @@ import sys
 def strip_was(line):
     line = re.sub(r" \(was [^)]*\)", "", line)
     line = re.sub(r"; was [^)]*\)", ")", line)
-    return re.sub("[¹²³⁴⁵⁶⁷⁸⁹]", "", line)
+    return re.sub("[⁰¹²³⁴⁵⁶⁷⁸⁹]", "", line)
 
 
 def readme_table(readme, header):

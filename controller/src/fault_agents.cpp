@@ -191,6 +191,17 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const Value load_on = to_value(2.0 * p.contact_load_n, units::kLoad);
   const Value side_push_on = to_value(p.collision_force_n, units::kLoad);
   const Value touching = to_value(p.touching_force_n, units::kLoad);
+  // The contact sensors' and the pots' masks: the ground-contact sensor hears the first, the
+  // telemetry's `masked` behaviour is either.
+  const auto set_masks = [=](Api& api, std::int32_t contact, std::int32_t pots) {
+    const bool was_any = api.var(mask) != 0 || api.var(pot_mask) != 0;
+    if (contact != api.var(mask)) {
+      api.set_var(mask, contact);
+      api.output(mask_out, static_cast<Value>(contact));
+    }
+    api.set_var(pot_mask, pots);
+    if ((contact != 0 || pots != 0) != was_any) api.output(masked_active, was_any ? 0 : 1);
+  };
   t->whenever(When::always(), [=](Api& api) {
     const int c = api.read(clock);
     const std::int32_t now = to_ms(api.now());
@@ -335,13 +346,11 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
                                     : std::max(0, api.var(pot_votes[j]) - 1));
       const bool masked = (api.var(pot_mask) & bit) != 0;
       if (!masked && api.var(pot_votes[j]) >= pot_votes_to_mask) {
-        api.set_var(pot_mask, api.var(pot_mask) | bit);
+        set_masks(api, api.var(mask), api.var(pot_mask) | bit);
         api.set_var(bad_ticks[j], 0);
-        if (api.var(mask) == 0 && api.var(pot_mask) == bit) api.output(masked_active, 1);
       } else if (masked && api.var(pot_votes[j]) <= pot_votes_to_unmask) {
-        api.set_var(pot_mask, api.var(pot_mask) & ~bit);
+        set_masks(api, api.var(mask), api.var(pot_mask) & ~bit);
         api.set_var(bad_ticks[j], 0);
-        if (api.var(mask) == 0 && api.var(pot_mask) == 0) api.output(masked_active, 0);
       }
     }
     // Contact sensors: the phase says where the foot should be (support: loaded; stage 1
@@ -375,8 +384,14 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       // the air (R2 at 10 s: -116 deg, 48 %; at 25 s: -56 deg, 76 %).
       const bl::VarId other_loaded = ankle_outvoted ? load_votes[1] : ankle_votes[1];
       const bool suspect_says_loaded = expected == 1 && api.var(other_loaded) > 0;
-      // With one masked, only it is voted on: the other is all the leg believes.
-      if ((masked_now == 0 || ankle_outvoted == (masked_now == 1)) && !suspect_says_loaded)
+      // With one masked, it is voted on, and the other only where the phase alone says it
+      // is wrong about the air: loaded with the foot lifted (biased or stuck on), it would
+      // have the step agent believe touches in the air. Unloaded in support is no evidence
+      // on its own (lower ground, a hole searched).
+      const int outvoted_bit = ankle_outvoted ? 1 : 2;
+      const bool loaded_in_air = expected == 0 && (ankle_outvoted ? ankle_loaded : load_loaded);
+      if ((masked_now == 0 || (masked_now & outvoted_bit) != 0 || loaded_in_air) &&
+          !suspect_says_loaded)
         api.set_var(outvoted, std::min(api.var(outvoted) + 4, votes_to_mask));
     } else {
       const std::size_t answered = ankle_loaded ? 0 : 1;
@@ -389,18 +404,22 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
     if (masked_now == 0) {
       const int masked = outvoted(ankle_votes) ? 1 : outvoted(load_votes) ? 2 : 0;
       if (masked != 0) {
-        api.set_var(mask, masked);
-        api.output(mask_out, static_cast<Value>(masked));
-        if (api.var(pot_mask) == 0) api.output(masked_active, 1);
+        set_masks(api, masked, api.var(pot_mask));
       }
       return;
     }
-    // Believed again once the masked sensor's votes have fallen back: its fault cleared.
-    const std::array<bl::VarId, 2>& votes = masked_now == 1 ? ankle_votes : load_votes;
-    if (api.var(votes[0]) <= votes_to_unmask && api.var(votes[1]) <= votes_to_unmask) {
-      api.set_var(mask, 0);
-      api.output(mask_out, 0);
-      if (api.var(pot_mask) == 0) api.output(masked_active, 0);
+    // The other one too (both masked: the step agent places the foot by position alone);
+    // a masked one is believed again once its votes have fallen back: its fault cleared.
+    int masked = masked_now;
+    if ((masked & 1) == 0 && outvoted(ankle_votes)) masked |= 1;
+    if ((masked & 2) == 0 && outvoted(load_votes)) masked |= 2;
+    const auto fell_back = [&](const std::array<bl::VarId, 2>& votes) {
+      return api.var(votes[0]) <= votes_to_unmask && api.var(votes[1]) <= votes_to_unmask;
+    };
+    if ((masked_now & 1) != 0 && fell_back(ankle_votes)) masked &= ~1;
+    if ((masked_now & 2) != 0 && fell_back(load_votes)) masked &= ~2;
+    if (masked != masked_now) {
+      set_masks(api, masked, api.var(pot_mask));
     }
   });
   return t;

@@ -357,7 +357,7 @@ std::shared_ptr<bl::AfsmType> make_ground_contact(const ControllerParams& p) {
   const bl::InPort ankle = t->input("ankle");
   const bl::InPort load = t->input("load");
   const bl::InPort hforce = t->input("hforce");
-  const bl::InPort mask = t->input("mask");  // failure recognition: 1 ankle masked, 2 load
+  const bl::InPort mask = t->input("mask");  // failure recognition: bit 0 ankle, bit 1 load
   const bl::OutPort contact = t->output("contact");
   const bl::VarId state = t->variable("contact", -1);
   const Value ankle_on = to_value(p.contact_ankle_m, units::kAnkle);
@@ -503,7 +503,7 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
   const bl::InPort posture = t->input("posture");
   const bl::InPort face = t->input("face");  // step-high: the foot touches an obstacle's face
   const bl::InPort load = t->input("load");
-  const bl::InPort mask = t->input("mask");  // failure recognition: 2, the load masked
+  const bl::InPort mask = t->input("mask");  // failure recognition: bit 0 ankle, bit 1 load
   const bl::OutPort height = t->output("height");
   const bl::OutPort hold = t->output("hold");
   const bl::OutPort foothold = t->output("foothold");
@@ -564,9 +564,16 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
       h = top + (ground + params.approach_m - top) * smoothstep(u);
     }
     if (!touching) api.set_var(was_clear, 1);
-    if (touching && since > 0.3 * params.stage_s && api.var(is_frozen) == 0 &&
+    // With the load sensor masked, an ankle that never said clear is believed where the foot
+    // has come down to the expected ground (position, the third vote of figure 12); with both
+    // masked, the foot is placed there by position alone.
+    const Value m = api.read(mask);
+    const bool at_ground = since >= touch_at;
+    const bool blind = m == 3 && at_ground;
+    if ((touching || blind) && since > 0.3 * params.stage_s && api.var(is_frozen) == 0 &&
         api.read(face) == 0) {
-      if (api.var(was_clear) != 0 || api.read(mask) == 2 || api.read(load) > load_on) {
+      if (api.var(was_clear) != 0 || blind ||
+          ((m & 2) != 0 ? at_ground : api.read(load) > load_on)) {
         const double measured =
             foot_height(params.model, api.param(leg), api.read(lift_pos), api.read(swing_pos),
                         api.read(ext_pos), api.read(posture));

@@ -61,7 +61,7 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
   const bl::InPort hforce = t->input("hforce");
   const bl::InPort load = t->input("load");
   const bl::InPort ankle = t->input("ankle");
-  const bl::InPort mask = t->input("mask");  // failure recognition: 2, the load masked
+  const bl::InPort mask = t->input("mask");  // failure recognition: bit 0 ankle, bit 1 load
   const bl::InPort direction = t->input("direction");
   const bl::InPort on_ground = t->input("on_ground");
   const bl::OutPort collision = t->output("collision");
@@ -77,12 +77,13 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
     const double dir = api.read(direction) < 0 ? -1.0 : 1.0;
     const double push = -dir * api.read(hforce) * units::kLoad;  // against the swing
     // Pushed more from the side than from below: an obstacle's face, not the ground the
-    // foot drags on. With the load sensor masked, a pressed ankle says the ground.
+    // foot drags on. With the load sensor masked, a pressed ankle says the ground (with the
+    // ankle masked too, nothing does: a push is a face).
     const bool unexplained = api.read(on_ground) != 0 && std::abs(api.read(load)) < load_off;
     const bool from_side =
         !unexplained &&
-        (api.read(mask) == 2 ? api.read(ankle) <= ankle_on
-                             : pushed_from_side(push, api.read(load) * units::kLoad));
+        ((api.read(mask) & 2) != 0 ? (api.read(mask) & 1) != 0 || api.read(ankle) <= ankle_on
+                                   : pushed_from_side(push, api.read(load) * units::kLoad));
     bool on = api.var(state) != 0;
     if (!in_recovery(api.read(clock))) {
       on = false;

@@ -158,10 +158,11 @@ std::string observed(const Table& tel, const std::string& leg, double fault_t, d
 
 // What the network made of each injected fault (the issue's `faults` section), from the
 // behaviours masks: a sensor or joint fault on a leg is recognised when that leg turns
-// lame or masks a sensor; a leg process killed, paused or cut off the bus, when its peers
-// declare it lost (by whom: the hosts whose peer_lost bit rose); a restart, resume or heal,
-// if a leg was lost then, when no host has one lost any more; a clear, when the leg is lame
-// no more. Bus and wire faults are not recognised by the
+// lame or masks a sensor (a bit already set says nothing of a second fault); a leg process
+// killed, paused or cut off the bus, when its peers declare it lost (by whom: the hosts
+// whose peer_lost bit rose); a restart, resume or heal, if a leg was lost then, when no
+// host has one lost any more; a clear, when the leg is lame no more or has no sensor masked
+// any more (the one bit cannot say which sensor). Bus and wire faults are not recognised by the
 // network (no agent senses the bus; wire_faults lists the wire faults). `response` says
 // what the network then did, as the telemetry shows it (`network` has the figures).
 nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
@@ -218,8 +219,18 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
     } else if (tel != nullptr &&
                (fault.action == FaultAction::sensor || fault.action == FaultAction::joint) &&
                leg != "body") {
-      const auto lame = first_active(*tel, leg, bit("lame"), fault.t);
-      const auto masked = first_active(*tel, leg, bit("masked"), fault.t);
+      // A bit already set when the fault came (a second fault on a leg already lame or with
+      // a sensor masked) says nothing about this one: only its next rise does.
+      bool already = false;
+      const auto rise = [&](unsigned b) -> std::optional<double> {
+        const auto on = first_active(*tel, leg, b, fault.t);
+        if (!on || *on > fault.t + 1e-9) return on;
+        already = true;
+        const auto off = first_inactive(*tel, leg, b, fault.t);
+        return off ? first_active(*tel, leg, b, *off) : std::nullopt;
+      };
+      const auto lame = rise(bit("lame"));
+      const auto masked = rise(bit("masked"));
       if (lame && (!masked || *lame <= *masked)) {
         at = lame;
         response = "lame: " + observed(*tel, leg, fault.t, *at, network);
@@ -229,6 +240,10 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
                        ? "pots masked: the joints' positions from their commands"
                        : "sensor masked: ground contact from its complement";
         response += "; " + observed(*tel, "", fault.t, *at, network);
+      } else if (already) {
+        response = leg +
+                   " was lame or had a sensor masked already: the behaviours do not tell "
+                   "a second fault's recognition apart";
       }
       if (at) by.push_back(leg);
     } else if (tel != nullptr && leg_process && cut_off) {

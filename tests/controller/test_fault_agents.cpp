@@ -348,9 +348,10 @@ namespace {
 
 // One leg walking the tripod alone (its peers' verdicts do not matter here), put into
 // stage 1 of its recovery at t = 0.6 through another leg's coupling agent.
-Rig walking_leg(std::string_view leg, const hc::ControllerParams& p) {
+Rig walking_leg(std::string_view leg, const hc::ControllerParams& p, bool ankle_pressed = false) {
   Rig r(hc::build_for_host(p, leg), p);
   r.hold_sensor(hc::names::leg_sensor(leg, "load"), load(10.0));
+  if (ankle_pressed) r.hold_sensor(hc::names::leg_sensor(leg, "ankle"), ankle(0.004));
   hold_foot_height(r, leg, 0.0);
   r.bus("body.speed.M", 4);
   r.step();
@@ -576,4 +577,65 @@ TEST(FailureRecognition, ABiasedAnkleIsMaskedNotTheLoadItDisagreesWithInSupport)
   EXPECT_EQ(load_masked, 0) << "the load masked for " << load_masked << " ticks";
   EXPECT_EQ(r.var("L1.failure_recognition.mask"), 1) << "the biased ankle (bit 0)";
   EXPECT_EQ(r.value("L1.lame_active"), 0);
+}
+
+// Two faults on one leg's contact sensors: the F1 load sensor dead (masked), then the ankle
+// biased, saying loaded with the foot lifted. The ankle is masked too, once the phase has
+// outvoted it for saying loaded in the air; until then the step agent does not believe a
+// touch it never saw begin until the foot is down at the expected ground (before, a masked
+// load had any reported contact believed, and the foot latched 1.8 cm up in the air: L2 at
+// 10 s on flat ground rolled 15 deg and turned 21 deg). With both masked the foot is placed
+// by position, and the ankle, healthy again, is believed again.
+TEST(FailureRecognition, AnAnkleBiasedOnALegWhoseLoadIsMaskedIsMaskedToo) {
+  const hc::ControllerParams p;
+  Rig r = walking_leg("L1", p, true);
+  // A healthy ankle: pressed in support and once stage 2 has brought the foot down.
+  const auto loaded = [&] {
+    const hb::Value c = r.value("L1.clock");
+    return c >= 3 || (c == 2 && r.value("L1.servo.height") <= pos(0.001));
+  };
+  bool ankle_biased = false;
+  int holds = 0;
+  const auto walk_to = [&](double until_s) {
+    while (r.t() < until_s - 1e-9) {
+      follow(r, "L1");
+      r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(0.0));  // dead
+      r.hold_sensor(hc::names::leg_sensor("L1", "ankle"),
+                    ankle(ankle_biased || loaded() ? 0.004 : 0.0));
+      const bool frozen_before = r.var("L1.step.is_frozen") != 0;
+      r.step();
+      if (::testing::Test::HasFailure()) return;
+      if (!frozen_before && r.var("L1.step.is_frozen") != 0) {
+        // Where the foot was latched: at the nominal ground (height 0), not above it.
+        EXPECT_LE(r.value("L1.servo.height"), pos(0.0045)) << "latched in the air, t=" << r.t();
+      }
+      if (r.sent("L1.step.hold")) ++holds;
+    }
+  };
+  walk_to(8.0);
+  ASSERT_EQ(r.var("L1.failure_recognition.mask"), 2) << "the dead load (bit 1)";
+  ankle_biased = true;
+  double both_at = -1.0;
+  for (double t = 8.0; t < 24.0 && both_at < 0; t += 0.1) {
+    walk_to(t + 0.1);
+    if (r.var("L1.failure_recognition.mask") == 3) both_at = r.t();
+  }
+  ASSERT_GT(both_at, 0.0) << "the biased ankle was never masked beside the dead load";
+  EXPECT_GE(both_at, 8.0 + p.sensor_persist_s) << "masked before sensor_persist_s";
+  EXPECT_EQ(r.value("L1.masked_active"), 1);
+  EXPECT_EQ(r.value("L1.lame_active"), 0);
+  // Both masked: the foot comes down to the ground by position, and the clock never waits.
+  holds = 0;
+  walk_to(both_at + 5.0);
+  EXPECT_EQ(r.var("L1.failure_recognition.mask"), 3);
+  EXPECT_EQ(holds, 0) << "the clock held for a foot placed by position";
+  // The ankle's bias cleared: believed again; the dead load stays masked.
+  ankle_biased = false;
+  double ankle_back_at = -1.0;
+  for (double t = r.t(); t < both_at + 45.0 && ankle_back_at < 0; t += 0.1) {
+    walk_to(t + 0.1);
+    if (r.var("L1.failure_recognition.mask") == 2) ankle_back_at = r.t();
+  }
+  EXPECT_GT(ankle_back_at, 0.0) << "the healthy ankle was never believed again";
+  EXPECT_EQ(r.value("L1.masked_active"), 1) << "the load is still masked";
 }

@@ -1592,14 +1592,19 @@ TEST(FaultTolerance, ADeadAnkleIsMaskedAndWalkingGoesOn) {
   EXPECT_GE(r.summary.value("distance_m", 0.0), 0.95 * free.summary.value("distance_m", 0.0));
 }
 
-// A sensor whose fault clears is believed again: masked while dead or noisy, still voted on
-// against its complement (the ankle) or for its jumps (the pots), and unmasked once it has
-// agreed for long enough (within two tripod periods of the clear); the faults section
-// names the moment. A masked sensor was masked until the leg's process restarted.
+// A sensor whose fault clears is believed again: masked while dead, biased or noisy, still
+// voted on against its complement (the ankle) or for its jumps (the pots), and unmasked once
+// it has agreed for long enough (a dead ankle or noisy pots within two tripod periods of
+// the clear; a biased ankle's votes fall only where both contact sensors say unloaded, late
+// in stage 1, an eighth of the period: within 20 s); the faults section names the moment. A
+// masked sensor was masked until the leg's process restarted.
 struct ClearedSensor {
   std::string leg;
   std::string channel;
   std::string fault;  // the fault's kind and value
+  double mask_within_s = 4.0;
+  double clear_at = 10.0;
+  double believed_within_s = 2 * kTripodPeriod;
 };
 
 class ClearedSensors : public ::testing::TestWithParam<ClearedSensor> {};
@@ -1607,14 +1612,17 @@ class ClearedSensors : public ::testing::TestWithParam<ClearedSensor> {};
 TEST_P(ClearedSensors, AreBelievedAgain) {
   const ClearedSensor& c = GetParam();
   const std::string sensor = "sensor: {leg: " + c.leg + ", channel: " + c.channel + ", ";
-  const GaitRun r = run(faulted_yaml(18, "  - {t: 5, " + sensor + c.fault + "}}\n  - {t: 10, " +
-                                             sensor + "kind: clear}}\n"),
+  const double duration = c.clear_at + c.believed_within_s + 4.0;
+  const GaitRun r = run(faulted_yaml(duration, "  - {t: 5, " + sensor + c.fault + "}}\n  - {t: " +
+                                                   std::to_string(std::lround(c.clear_at)) + ", " +
+                                                   sensor + "kind: clear}}\n"),
                         "fault_cleared_" + c.leg + "_" + c.channel);
-  const double masked = expect_recognised_within(r.tel, c.leg, "masked", kFaultAt, 4.0);
+  const double masked = expect_recognised_within(r.tel, c.leg, "masked", kFaultAt, c.mask_within_s);
+  ASSERT_LT(masked, c.clear_at) << "masked before the clear";
   const double believed =
       launcher::first_inactive(r.tel, c.leg, behaviour_bit("masked"), masked).value_or(-1.0);
-  EXPECT_GT(believed, 10.0) << "masked until the fault cleared";
-  EXPECT_LE(believed, 10.0 + 2 * kTripodPeriod);
+  EXPECT_GT(believed, c.clear_at) << "masked until the fault cleared";
+  EXPECT_LE(believed, c.clear_at + c.believed_within_s);
   EXPECT_LT(first_active_or(r.tel, c.leg, "masked", believed), 0.0) << "and not masked again";
   EXPECT_LT(first_active_or(r.tel, c.leg, "lame", 0.0), 0.0);
   EXPECT_FALSE(r.summary.value("fell", true));
@@ -1624,11 +1632,15 @@ TEST_P(ClearedSensors, AreBelievedAgain) {
   EXPECT_EQ(cleared.value("response", std::string()).rfind("unmasked", 0), 0U) << cleared.dump();
 }
 
-INSTANTIATE_TEST_SUITE_P(FaultTolerance, ClearedSensors,
-                         ::testing::Values(ClearedSensor{"L1", "ankle", "kind: dead"},
-                                           ClearedSensor{"R2", "joint_angle",
-                                                         "kind: noise, value: 0.05"}),
-                         [](const auto& p) { return p.param.leg + "_" + p.param.channel; });
+INSTANTIATE_TEST_SUITE_P(
+    FaultTolerance, ClearedSensors,
+    ::testing::Values(ClearedSensor{"L1", "ankle", "kind: dead"},
+                      ClearedSensor{"R2", "joint_angle", "kind: noise, value: 0.05"},
+                      ClearedSensor{"L3", "ankle", "kind: bias, value: 0.004", 10.0, 20.0, 20.0}),
+    [](const auto& p) {
+      return p.param.leg + "_" + p.param.channel +
+             (p.param.fault.find("bias") != std::string::npos ? "_biased" : "");
+    });
 
 // A dead F1 load sensor: the ground contact sees no load from below, so L2's foot never
 // seems down and its step agent holds the clock at the end of its stage 2; there the

@@ -207,8 +207,10 @@ struct ControllerParams {
   double pot_persist_s = 0.5;
   // A masked sensor is still voted on (a contact sensor against its complement and the
   // phase, a pot for its jumps), its votes capped at the masking count; it is believed again
-  // once they have fallen to this fraction of it: a fault that cleared (2 s of agreeing support
-  // for a contact sensor, 1 s of plausible changes for a pot). Only what a faulty sensor would
+  // once they have fallen to this fraction of it: a fault that cleared (2 s of agreeing
+  // readings for a contact sensor: for a dead one both loaded, about 4 s of tripod walking;
+  // for one stuck on both unloaded late in stage 1, about 17 s; 1 s of plausible changes
+  // for a pot). Only what a faulty sensor would
   // not say takes its votes away (a dead one loaded with its complement, one stuck on
   // unloaded, a noisy pot still), so one still faulty is not believed again.
   double unmask_votes_fraction = 0.5;

@@ -124,6 +124,10 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   const bl::OutPort quiet = t->output("quiet");
   const bl::OutPort lame_active = t->output("lame_active");
   const bl::OutPort masked_active = t->output("masked_active");
+  // Which: the ankle, the F1 load sensor, any of the pots.
+  const bl::OutPort ankle_masked_active = t->output("ankle_masked_active");
+  const bl::OutPort load_masked_active = t->output("load_masked_active");
+  const bl::OutPort pots_masked_active = t->output("pots_masked_active");
   // A masked pot's stand-in, every tick.
   const std::array<bl::OutPort, 3> pot_in_place = {t->output("lift_pot"), t->output("swing_pot"),
                                                    t->output("ext_pot")};
@@ -194,12 +198,17 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
   // The contact sensors' and the pots' masks: the ground-contact sensor hears the first, the
   // telemetry's `masked` behaviour is either.
   const auto set_masks = [=](Api& api, std::int32_t contact, std::int32_t pots) {
-    const bool was_any = api.var(mask) != 0 || api.var(pot_mask) != 0;
-    if (contact != api.var(mask)) {
+    const std::int32_t was_contact = api.var(mask);
+    const bool was_any = was_contact != 0 || api.var(pot_mask) != 0;
+    const bool was_pots = api.var(pot_mask) != 0;
+    if (contact != was_contact) {
       api.set_var(mask, contact);
       api.output(mask_out, static_cast<Value>(contact));
+      if ((contact & 1) != (was_contact & 1)) api.output(ankle_masked_active, contact & 1);
+      if ((contact & 2) != (was_contact & 2)) api.output(load_masked_active, (contact & 2) >> 1);
     }
     api.set_var(pot_mask, pots);
+    if ((pots != 0) != was_pots) api.output(pots_masked_active, pots != 0 ? 1 : 0);
     if ((contact != 0 || pots != 0) != was_any) api.output(masked_active, was_any ? 0 : 1);
   };
   t->whenever(When::always(), [=](Api& api) {

@@ -258,6 +258,9 @@ behavior::NetworkBuilder describe_network(const ControllerParams& p) {
     }
     b.connect(leg + ".failure_recognition.lame_active", names::behaviour_actuator(leg, "lame"));
     b.connect(leg + ".failure_recognition.masked_active", names::behaviour_actuator(leg, "masked"));
+    for (const char* which : {"ankle_masked", "load_masked", "pots_masked"})
+      b.connect(leg + ".failure_recognition." + which + "_active",
+                names::behaviour_actuator(leg, which));
     b.connect(leg + ".peer_watch.lost_active", names::behaviour_actuator(leg, "peer_lost"));
     b.connect(leg + ".peer_watch.raise_body", leg + ".lift_body.request");
   }

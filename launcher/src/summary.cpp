@@ -156,13 +156,23 @@ std::string observed(const Table& tel, const std::string& leg, double fault_t, d
   return text;
 }
 
+// The behaviour that says a sensor fault's sensor is masked (a contact sensor, the pots);
+// `masked`, any of the leg's, for a joint fault or a sensor the network does not check.
+std::string_view masked_behaviour(const scenario::Fault& fault) {
+  if (fault.action != scenario::FaultAction::sensor) return "masked";
+  if (fault.channel == "ankle") return "ankle_masked";
+  if (fault.channel == "load") return "load_masked";
+  if (fault.channel == "joint_angle") return "pots_masked";
+  return "masked";
+}
+
 // What the network made of each injected fault (the issue's `faults` section), from the
 // behaviours masks: a sensor or joint fault on a leg is recognised when that leg turns
-// lame or masks a sensor (a bit already set says nothing of a second fault); a leg process
+// lame or masks that sensor (a bit already set says nothing of a second fault); a leg process
 // killed, paused or cut off the bus, when its peers declare it lost (by whom: the hosts
 // whose peer_lost bit rose); a restart, resume or heal, if a leg was lost then, when no
-// host has one lost any more; a clear, when the leg is lame no more or has no sensor masked
-// any more (the one bit cannot say which sensor). Bus and wire faults are not recognised by the
+// host has one lost any more; a clear, when the leg is lame no more or believes that sensor
+// again. Bus and wire faults are not recognised by the
 // network (no agent senses the bus; wire_faults lists the wire faults). `response` says
 // what the network then did, as the telemetry shows it (`network` has the figures).
 nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
@@ -205,8 +215,8 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
       // again.
       const auto lame = first_active(*tel, leg, bit("lame"), fault.t);
       const auto rejoined = first_inactive(*tel, leg, bit("lame"), fault.t);
-      const auto masked = first_active(*tel, leg, bit("masked"), fault.t);
-      const auto unmasked = first_inactive(*tel, leg, bit("masked"), fault.t);
+      const auto masked = first_active(*tel, leg, bit(masked_behaviour(fault)), fault.t);
+      const auto unmasked = first_inactive(*tel, leg, bit(masked_behaviour(fault)), fault.t);
       if (lame && rejoined && *lame < *rejoined) {
         at = rejoined;
         response = "rejoined: " + observed(*tel, "", fault.t, *at, network);
@@ -229,21 +239,32 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
         const auto off = first_inactive(*tel, leg, b, fault.t);
         return off ? first_active(*tel, leg, b, *off) : std::nullopt;
       };
+      // A sensor fault is recognised by the masking of that sensor; a joint fault by any.
+      const std::string_view own = masked_behaviour(fault);
       const auto lame = rise(bit("lame"));
-      const auto masked = rise(bit("masked"));
+      const auto masked = rise(bit(own));
       if (lame && (!masked || *lame <= *masked)) {
         at = lame;
         response = "lame: " + observed(*tel, leg, fault.t, *at, network);
       } else if (masked) {
         at = masked;
+        // Both contact sensors masked: no complement left.
+        const std::string_view complement = own == "ankle_masked"  ? "load_masked"
+                                            : own == "load_masked" ? "ankle_masked"
+                                                                   : "";
+        const auto both =
+            complement.empty() ? std::nullopt : first_active(*tel, leg, bit(complement), *at);
         response = fault.channel == "joint_angle"
                        ? "pots masked: the joints' positions from their commands"
+                   : both && *both <= *at + 1e-9
+                       ? "both contact sensors masked: the foot placed by position"
                        : "sensor masked: ground contact from its complement";
         response += "; " + observed(*tel, "", fault.t, *at, network);
+      } else if (const auto other = own == "masked" ? std::nullopt : rise(bit("masked"))) {
+        response = fmt::format("not recognised: {} masked another of its sensors at {:.2f} s", leg,
+                               *other);
       } else if (already) {
-        response = leg +
-                   " was lame or had a sensor masked already: the behaviours do not tell "
-                   "a second fault's recognition apart";
+        response = leg + " was lame already";
       }
       if (at) by.push_back(leg);
     } else if (tel != nullptr && leg_process && cut_off) {

@@ -1657,6 +1657,40 @@ TEST(FaultTolerance, ADeadLoadSensorIsMaskedAndWalkingGoesOn) {
   EXPECT_GE(r.summary.value("distance_m", 0.0), 0.7 * free.summary.value("distance_m", 0.0));
 }
 
+// Both of a leg's contact sensors fail, one after the other: L2's load dead at 3 s (masked,
+// the ankle believed alone), then its ankle biased (saying loaded with the foot lifted) at
+// 10 s. The phase outvotes the ankle in the air and it is masked too; the foot is then put
+// down at the expected ground by position, and the walk goes on as with the dead load
+// alone. `faults` reports each masking by its own sensor's behaviour. Before, the ankle was
+// believed at every touch and the foot latched in the air: 0.63 of the fault-free
+// distance in 25 s, +21 deg, the body sunk 1.8 cm.
+TEST(FaultTolerance, BothContactSensorsFailingOneAfterTheOtherAreBothMasked) {
+  const GaitRun& free = gait_run("tripod", 25);
+  const GaitRun r =
+      run(faulted_yaml(25,
+                       "  - {t: 3, sensor: {leg: L2, kind: dead, channel: load}}\n"
+                       "  - {t: 10, sensor: {leg: L2, kind: bias, channel: ankle, value: "
+                       "0.004}}\n"),
+          "fault_dead_load_biased_ankle_L2");
+  const double load_masked = first_active_or(r.tel, "L2", "load_masked", 3.0);
+  EXPECT_GT(load_masked, 3.0);
+  EXPECT_LT(load_masked, 10.0);
+  const double ankle_masked = first_active_or(r.tel, "L2", "ankle_masked", 10.0);
+  EXPECT_GT(ankle_masked, 10.0) << "the biased ankle never masked";
+  EXPECT_LT(launcher::first_inactive(r.tel, "L2", behaviour_bit("load_masked"), load_masked)
+                .value_or(-1.0),
+            0.0)
+      << "the dead load believed again";
+  EXPECT_LT(first_active_or(r.tel, "L2", "lame", 0.0), 0.0) << "masked, not lame";
+  EXPECT_FALSE(r.summary.value("fell", true));
+  EXPECT_GE(r.summary.value("distance_m", 0.0), 0.75 * free.summary.value("distance_m", 0.0));
+  EXPECT_LT(std::abs(r.summary.value("heading_change_deg", 99.0)), 5.0);
+  const nlohmann::json& second = r.summary.at("faults").at(1);
+  EXPECT_NEAR(second.value("recognised_t", -1.0), ankle_masked, 1e-6) << second.dump();
+  EXPECT_EQ(second.value("response", std::string()).rfind("both contact sensors masked", 0), 0U)
+      << second.dump();
+}
+
 // The same on the rough course (L2 at 10 s, on the blocks): a foot that lands lower than
 // the ground it expected and seems to have no load is in a hole, so find-foothold searches,
 // re-initialising the recovery before its stage 2 can be held; the phase gives no vote

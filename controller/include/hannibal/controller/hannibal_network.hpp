@@ -300,8 +300,11 @@ inline constexpr std::string_view kBodySpine = "body.spine_cmd";     // actuator
 inline constexpr std::string_view kBodyStages = "body.stages";       // actuator: M in force
 // Actuators that say a behaviour is active (non-zero), for the telemetry (behaviour_events):
 // a leg's, then the body's (peer_lost is on both).
-inline constexpr std::array<std::string_view, 7> kLegBehaviours = {
-    "hold", "find_foothold", "step_high", "lift_body", "lame", "masked", "peer_lost"};
+// `masked` is any of a leg's sensors masked; `ankle_masked`, `load_masked` and `pots_masked`
+// say which (a second sensor masked on a leg leaves `masked` as it was).
+inline constexpr std::array<std::string_view, 10> kLegBehaviours = {
+    "hold",   "find_foothold", "step_high",    "lift_body",   "lame",
+    "masked", "peer_lost",     "ankle_masked", "load_masked", "pots_masked"};
 inline constexpr std::array<std::string_view, 4> kBodyBehaviours = {"lean", "backup", "peer_lost",
                                                                     "five_legged"};
 }  // namespace names
@@ -309,9 +312,9 @@ inline constexpr std::array<std::string_view, 4> kBodyBehaviours = {"lean", "bac
 // The behaviours whose activity the telemetry records, in bit order of the behaviours
 // masks (bit i: kBehaviours[i]). New behaviours take new bits at the end, so the masks of
 // older runs keep their meaning.
-inline constexpr std::array<std::string_view, 10> kBehaviours = {
-    "hold",   "find_foothold", "step_high", "lift_body", "lean",
-    "backup", "lame",          "masked",    "peer_lost", "five_legged"};
+inline constexpr std::array<std::string_view, 13> kBehaviours = {
+    "hold",   "find_foothold", "step_high",   "lift_body",    "lean",        "backup",     "lame",
+    "masked", "peer_lost",     "five_legged", "ankle_masked", "load_masked", "pots_masked"};
 // The bit of a behaviour in the masks; kBehaviours.size() for an unknown name.
 constexpr std::size_t behaviour_bit(std::string_view name) noexcept {
   for (std::size_t i = 0; i < kBehaviours.size(); ++i)

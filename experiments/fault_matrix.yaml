@@ -75,4 +75,6 @@ axes:
 seeds: 1
 metrics: [distance_ratio, fell, heading_change_deg, fault_latency_s, stall_s,
           behaviour_events.lame.activations, behaviour_events.masked.activations,
-          behaviour_events.peer_lost.activations]
+          behaviour_events.peer_lost.activations,
+          behaviour_events.ankle_masked.activations, behaviour_events.load_masked.activations,
+          behaviour_events.pots_masked.activations]

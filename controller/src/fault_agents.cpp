@@ -391,15 +391,19 @@ std::shared_ptr<bl::AfsmType> make_failure_recognition(const ControllerParams& p
       // ankle on the rough course had the F1 load sensor masked instead of itself; the
       // step agent, believing the ankle alone, then latched each foothold 1.8 cm higher in
       // the air (R2 at 10 s: -116 deg, 48 %; at 25 s: -56 deg, 76 %).
+      // (A suspect already masked is discounted: its record protects nothing.)
       const bl::VarId other_loaded = ankle_outvoted ? load_votes[1] : ankle_votes[1];
-      const bool suspect_says_loaded = expected == 1 && api.var(other_loaded) > 0;
-      // With one masked, it is voted on, and the other only where the phase alone says it
-      // is wrong about the air: loaded with the foot lifted (biased or stuck on), it would
-      // have the step agent believe touches in the air. Unloaded in support is no evidence
-      // on its own (lower ground, a hole searched).
       const int outvoted_bit = ankle_outvoted ? 1 : 2;
-      const bool loaded_in_air = expected == 0 && (ankle_outvoted ? ankle_loaded : load_loaded);
-      if ((masked_now == 0 || (masked_now & outvoted_bit) != 0 || loaded_in_air) &&
+      const int other_bit = 3 - outvoted_bit;
+      const bool suspect_says_loaded =
+          expected == 1 && api.var(other_loaded) > 0 && (masked_now & other_bit) == 0;
+      // With one masked, it is voted on, and the other only where the phase alone says it
+      // is wrong: loaded in the air (biased or stuck on: the step agent would believe
+      // touches there; not at an obstacle's face), or unloaded in a stage 2 held for its
+      // support (dead: the clock would wait for it for ever). Unloaded in support is no
+      // evidence on its own (lower ground, a hole searched).
+      const bool alone_wrong = (expected == 0 && !at_a_face) || (by_phase == 1 && c == 2);
+      if ((masked_now == 0 || (masked_now & outvoted_bit) != 0 || alone_wrong) &&
           !suspect_says_loaded)
         api.set_var(outvoted, std::min(api.var(outvoted) + 4, votes_to_mask));
     } else {

@@ -564,12 +564,16 @@ std::shared_ptr<bl::AfsmType> make_step(const ControllerParams& p) {
       h = top + (ground + params.approach_m - top) * smoothstep(u);
     }
     if (!touching) api.set_var(was_clear, 1);
-    // With the load sensor masked, an ankle that never said clear is believed where the foot
-    // has come down to the expected ground (position, the third vote of figure 12); with both
-    // masked, the foot is placed there by position alone.
+    // With the load sensor masked, an ankle that never said clear is believed once the foot
+    // is due at the expected ground; with both masked, the foot is placed there by position
+    // alone (the pots, the third sense of figure 12).
     const Value m = api.read(mask);
     const bool at_ground = since >= touch_at;
-    const bool blind = m == 3 && at_ground;
+    // (Not a foot still up where step-high held it: due at the ground and near it.)
+    const bool blind = m == 3 && at_ground &&
+                       foot_height(params.model, api.param(leg), api.read(lift_pos),
+                                   api.read(swing_pos), api.read(ext_pos),
+                                   api.read(posture)) <= ground + params.flat_ground_tolerance_m;
     if ((touching || blind) && since > 0.3 * params.stage_s && api.var(is_frozen) == 0 &&
         api.read(face) == 0) {
       if (api.var(was_clear) != 0 || blind ||

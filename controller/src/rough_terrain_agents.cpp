@@ -78,12 +78,13 @@ std::shared_ptr<bl::AfsmType> make_swing_collision(const ControllerParams& p) {
     const double push = -dir * api.read(hforce) * units::kLoad;  // against the swing
     // Pushed more from the side than from below: an obstacle's face, not the ground the
     // foot drags on. With the load sensor masked, a pressed ankle says the ground (with the
-    // ankle masked too, nothing does: a push is a face).
+    // ankle masked too, the foot's height: a push off the expected ground is a face).
     const bool unexplained = api.read(on_ground) != 0 && std::abs(api.read(load)) < load_off;
     const bool from_side =
         !unexplained &&
-        ((api.read(mask) & 2) != 0 ? (api.read(mask) & 1) != 0 || api.read(ankle) <= ankle_on
-                                   : pushed_from_side(push, api.read(load) * units::kLoad));
+        (api.read(mask) == 3   ? api.read(on_ground) == 0
+         : api.read(mask) == 2 ? api.read(ankle) <= ankle_on
+                               : pushed_from_side(push, api.read(load) * units::kLoad));
     bool on = api.var(state) != 0;
     if (!in_recovery(api.read(clock))) {
       on = false;

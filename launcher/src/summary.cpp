@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -157,13 +158,14 @@ std::string observed(const Table& tel, const std::string& leg, double fault_t, d
 }
 
 // The behaviour that says a sensor fault's sensor is masked (a contact sensor, the pots);
-// `masked`, any of the leg's, for a joint fault or a sensor the network does not check.
+// `masked`, any of the leg's, for a joint fault or every channel (`all`); none for a sensor
+// the network does not check (the horizontal strain gauge, the tachometers).
 std::string_view masked_behaviour(const scenario::Fault& fault) {
-  if (fault.action != scenario::FaultAction::sensor) return "masked";
+  if (fault.action != scenario::FaultAction::sensor || fault.channel == "all") return "masked";
   if (fault.channel == "ankle") return "ankle_masked";
   if (fault.channel == "load") return "load_masked";
   if (fault.channel == "joint_angle") return "pots_masked";
-  return "masked";
+  return "";
 }
 
 // What the network made of each injected fault (the issue's `faults` section), from the
@@ -215,8 +217,11 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
       // again.
       const auto lame = first_active(*tel, leg, bit("lame"), fault.t);
       const auto rejoined = first_inactive(*tel, leg, bit("lame"), fault.t);
-      const auto masked = first_active(*tel, leg, bit(masked_behaviour(fault)), fault.t);
-      const auto unmasked = first_inactive(*tel, leg, bit(masked_behaviour(fault)), fault.t);
+      const std::string_view sensor_bit = masked_behaviour(fault);
+      const auto masked =
+          sensor_bit.empty() ? std::nullopt : first_active(*tel, leg, bit(sensor_bit), fault.t);
+      const auto unmasked =
+          sensor_bit.empty() ? std::nullopt : first_inactive(*tel, leg, bit(sensor_bit), fault.t);
       if (lame && rejoined && *lame < *rejoined) {
         at = rejoined;
         response = "rejoined: " + observed(*tel, "", fault.t, *at, network);
@@ -231,18 +236,29 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
                leg != "body") {
       // A bit already set when the fault came (a second fault on a leg already lame or with
       // a sensor masked) says nothing about this one: only its next rise does.
-      bool already = false;
-      const auto rise = [&](unsigned b) -> std::optional<double> {
+      std::vector<std::string_view> already;  // the bits set when the fault came
+      const auto rise = [&](std::string_view name) -> std::optional<double> {
+        const unsigned b = bit(name);
         const auto on = first_active(*tel, leg, b, fault.t);
         if (!on || *on > fault.t + 1e-9) return on;
-        already = true;
+        already.push_back(name);
         const auto off = first_inactive(*tel, leg, b, fault.t);
         return off ? first_active(*tel, leg, b, *off) : std::nullopt;
       };
-      // A sensor fault is recognised by the masking of that sensor; a joint fault by any.
+      // A sensor fault is recognised by the masking of that sensor (of a sensor the network
+      // does not check, by the leg turning lame only); a joint fault by any masking.
       const std::string_view own = masked_behaviour(fault);
-      const auto lame = rise(bit("lame"));
-      const auto masked = rise(bit(own));
+      const auto lame = rise("lame");
+      const auto masked = own.empty() ? std::nullopt : rise(own);
+      // Another of the leg's sensors masked instead.
+      std::optional<double> other;
+      if (own != "masked") {
+        for (const std::string_view b : {"ankle_masked", "load_masked", "pots_masked"}) {
+          if (b == own) continue;
+          const auto t = rise(b);
+          if (t && (!other || *t < *other)) other = t;
+        }
+      }
       if (lame && (!masked || *lame <= *masked)) {
         at = lame;
         response = "lame: " + observed(*tel, leg, fault.t, *at, network);
@@ -260,11 +276,18 @@ nlohmann::json faults_json(const scenario::Scenario& s, const Table* tel) {
                        ? "both contact sensors masked: the foot placed by position"
                        : "sensor masked: ground contact from its complement";
         response += "; " + observed(*tel, "", fault.t, *at, network);
-      } else if (const auto other = own == "masked" ? std::nullopt : rise(bit("masked"))) {
+      } else if (other) {
         response = fmt::format("not recognised: {} masked another of its sensors at {:.2f} s", leg,
                                *other);
-      } else if (already) {
-        response = leg + " was lame already";
+      } else if (std::find_if(already.begin(), already.end(), [&](std::string_view b) {
+                   return b == "lame" || b == own;
+                 }) != already.end()) {
+        // Set already: the bits that would have said so.
+        std::string set;
+        for (const std::string_view b : already)
+          if (b == "lame" || b == own) set += (set.empty() ? "" : ", ") + std::string(b);
+        response = "not recognised: " + leg + " had " + set +
+                   " already when it came (only a new rise counts)";
       }
       if (at) by.push_back(leg);
     } else if (tel != nullptr && leg_process && cut_off) {

@@ -639,3 +639,43 @@ TEST(FailureRecognition, AnAnkleBiasedOnALegWhoseLoadIsMaskedIsMaskedToo) {
   EXPECT_GT(ankle_back_at, 0.0) << "the healthy ankle was never believed again";
   EXPECT_EQ(r.value("L1.masked_active"), 1) << "the load is still masked";
 }
+
+// The other order: the ankle biased (masked), then the F1 load sensor dead. The foot never
+// seems down, the step agent holds its stage 2 for support, and there the phase alone
+// outvotes the load for saying unloaded (before, the masked ankle's record of saying loaded
+// in the air protected it, and the clock waited for ever); both masked, the foot is placed
+// by position and the clock goes on.
+TEST(FailureRecognition, ALoadSensorDeadOnALegWhoseAnkleIsMaskedIsMaskedToo) {
+  const hc::ControllerParams p;
+  Rig r = walking_leg("L1", p, true);
+  bool load_dead = false;
+  const auto walk_to = [&](double until_s) {
+    while (r.t() < until_s - 1e-9) {
+      follow(r, "L1");
+      const hb::Value c = r.value("L1.clock");
+      const bool down = c >= 3 || (c == 2 && r.value("L1.servo.height") <= pos(0.001));
+      r.hold_sensor(hc::names::leg_sensor("L1", "load"), load(down && !load_dead ? 10.0 : 0.0));
+      r.hold_sensor(hc::names::leg_sensor("L1", "ankle"), ankle(0.004));  // biased
+      r.step();
+    }
+  };
+  walk_to(16.0);
+  ASSERT_EQ(r.var("L1.failure_recognition.mask"), 1) << "the biased ankle (bit 0)";
+  load_dead = true;
+  double both_at = -1.0;
+  for (double t = 16.0; t < 30.0 && both_at < 0; t += 0.1) {
+    walk_to(t + 0.1);
+    if (r.var("L1.failure_recognition.mask") == 3) both_at = r.t();
+  }
+  ASSERT_GT(both_at, 0.0) << "the dead load was never masked beside the biased ankle";
+  EXPECT_GE(both_at, 16.0 + p.sensor_persist_s);
+  // The clock goes on: the leg's stage changes again within a period.
+  const hb::Value stage_then = r.value("L1.clock");
+  bool moved_on = false;
+  for (double t = r.t(); t < both_at + 2 * 2.4 && !moved_on; t += 0.05) {
+    walk_to(t + 0.05);
+    moved_on = r.value("L1.clock") != stage_then;
+  }
+  EXPECT_TRUE(moved_on) << "the clock still waits for L1";
+  EXPECT_EQ(r.value("L1.lame_active"), 0);
+}

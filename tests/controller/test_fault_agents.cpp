@@ -377,6 +377,17 @@ void contact_by_phase(Rig& r, std::string_view leg, bool ankle_dead) {
   r.hold_sensor(hc::names::leg_sensor(leg, "ankle"), ankle(support && !ankle_dead ? 0.004 : 0.0));
 }
 
+// Walks on (`walk_to`, `step_s` at a time) until `done()`, at most to `until_s`: when it was
+// done, -1 if never.
+template <class Walk, class Done>
+double walk_until(const Rig& r, Walk&& walk_to, double until_s, double step_s, Done&& done) {
+  for (double t = r.t(); t < until_s - 1e-9; t += step_s) {
+    walk_to(t + step_s);
+    if (done()) return r.t();
+  }
+  return -1.0;
+}
+
 }  // namespace
 
 // A leg's own heartbeats reach its own peer watch whatever the bus does: they are no
@@ -615,11 +626,8 @@ TEST(FailureRecognition, AnAnkleBiasedOnALegWhoseLoadIsMaskedIsMaskedToo) {
   walk_to(8.0);
   ASSERT_EQ(r.var("L1.failure_recognition.mask"), 2) << "the dead load (bit 1)";
   ankle_biased = true;
-  double both_at = -1.0;
-  for (double t = 8.0; t < 24.0 && both_at < 0; t += 0.1) {
-    walk_to(t + 0.1);
-    if (r.var("L1.failure_recognition.mask") == 3) both_at = r.t();
-  }
+  const double both_at =
+      walk_until(r, walk_to, 24.0, 0.1, [&] { return r.var("L1.failure_recognition.mask") == 3; });
   ASSERT_GT(both_at, 0.0) << "the biased ankle was never masked beside the dead load";
   EXPECT_GE(both_at, 8.0 + p.sensor_persist_s) << "masked before sensor_persist_s";
   EXPECT_EQ(r.value("L1.masked_active"), 1);
@@ -631,11 +639,8 @@ TEST(FailureRecognition, AnAnkleBiasedOnALegWhoseLoadIsMaskedIsMaskedToo) {
   EXPECT_EQ(holds, 0) << "the clock held for a foot placed by position";
   // The ankle's bias cleared: believed again; the dead load stays masked.
   ankle_biased = false;
-  double ankle_back_at = -1.0;
-  for (double t = r.t(); t < both_at + 45.0 && ankle_back_at < 0; t += 0.1) {
-    walk_to(t + 0.1);
-    if (r.var("L1.failure_recognition.mask") == 2) ankle_back_at = r.t();
-  }
+  const double ankle_back_at = walk_until(
+      r, walk_to, both_at + 45.0, 0.1, [&] { return r.var("L1.failure_recognition.mask") == 2; });
   EXPECT_GT(ankle_back_at, 0.0) << "the healthy ankle was never believed again";
   EXPECT_EQ(r.value("L1.masked_active"), 1) << "the load is still masked";
 }
@@ -662,20 +667,14 @@ TEST(FailureRecognition, ALoadSensorDeadOnALegWhoseAnkleIsMaskedIsMaskedToo) {
   walk_to(16.0);
   ASSERT_EQ(r.var("L1.failure_recognition.mask"), 1) << "the biased ankle (bit 0)";
   load_dead = true;
-  double both_at = -1.0;
-  for (double t = 16.0; t < 30.0 && both_at < 0; t += 0.1) {
-    walk_to(t + 0.1);
-    if (r.var("L1.failure_recognition.mask") == 3) both_at = r.t();
-  }
+  const double both_at =
+      walk_until(r, walk_to, 30.0, 0.1, [&] { return r.var("L1.failure_recognition.mask") == 3; });
   ASSERT_GT(both_at, 0.0) << "the dead load was never masked beside the biased ankle";
   EXPECT_GE(both_at, 16.0 + p.sensor_persist_s);
   // The clock goes on: the leg's stage changes again within a period.
   const hb::Value stage_then = r.value("L1.clock");
-  bool moved_on = false;
-  for (double t = r.t(); t < both_at + 2 * 2.4 && !moved_on; t += 0.05) {
-    walk_to(t + 0.05);
-    moved_on = r.value("L1.clock") != stage_then;
-  }
+  const bool moved_on = walk_until(r, walk_to, both_at + 2 * 2.4, 0.05,
+                                   [&] { return r.value("L1.clock") != stage_then; }) > 0;
   EXPECT_TRUE(moved_on) << "the clock still waits for L1";
   EXPECT_EQ(r.value("L1.lame_active"), 0);
 }
